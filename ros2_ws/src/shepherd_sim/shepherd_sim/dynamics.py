@@ -59,10 +59,3 @@ def step(
     new_herders = herders + herder_velocity(herders, commands, obstacles, params) * dt
     return project_outside(new_herders, obstacles, params), project_outside(new_targets, obstacles, params)
 
-
-def draw_noise(rngs: list[np.random.Generator], num_targets: int) -> np.ndarray:
-    """Standard normal noise (B, M, 2), one generator per episode.
-
-    Each episode draws from its own generator, so a batch reproduces B single runs exactly.
-    """
-    return np.stack([g.standard_normal((num_targets, 2)) for g in rngs])
