@@ -1,0 +1,67 @@
+"""Export a trained PPO agent to ``models/driving_policy.pt`` with its sidecar JSON.
+
+``python -m shepherd_herder.export --run-dir runs/ppo_main [--agent agent_00012345678.pt]``
+takes the latest (or the named) agent snapshot of a training run.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+from shepherd_sim.params import load_params
+
+from .policy import export_policy
+from .ppo import ActorCritic
+
+DEFAULT_MODEL = Path("models/driving_policy.pt")
+
+
+def latest_agent(run_dir: Path) -> Path:
+    snapshots = sorted(run_dir.glob("agent_*.pt"))
+    if not snapshots:
+        raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    return snapshots[-1]
+
+
+def training_record(run_dir: Path, agent_path: Path) -> dict:
+    """What the sidecar says about training: config, env steps and wall time at the snapshot."""
+    config = json.loads((run_dir / "config.json").read_text())
+    steps = int(agent_path.stem.split("_")[1])
+    wall = None
+    with open(run_dir / "progress.csv") as f:
+        for row in csv.DictReader(f):
+            if int(row["env_steps"]) == steps:
+                wall = float(row["wall_s"])
+    ppo = config["ppo"]
+    command = "scripts/train " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in ppo.items())
+    return {"training_command": command, "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "snapshot": agent_path.name}
+
+
+def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path = DEFAULT_MODEL) -> dict:
+    params = load_params()
+    agent_path = agent_path if agent_path is not None else latest_agent(run_dir)
+    agent = ActorCritic(params)
+    agent.load_state_dict(torch.load(agent_path, weights_only=True))
+    meta = training_record(run_dir, agent_path)
+    return export_policy(agent.actor, agent.obs_scale, agent.action_scale, model_path, meta)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Export a PPO snapshot to TorchScript + sidecar JSON.")
+    parser.add_argument("--run-dir", type=Path, required=True)
+    parser.add_argument("--agent", type=Path, default=None, help="snapshot file (default: latest in run-dir)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_MODEL)
+    args = parser.parse_args(argv)
+    agent = args.agent if args.agent is None or args.agent.is_absolute() or args.agent.exists() else args.run_dir / args.agent
+    sidecar = export_run(args.run_dir, agent, args.out)
+    print(f"exported {args.out} (sha256 {sidecar['sha256'][:12]}..., {sidecar['env_steps']} env steps)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
