@@ -59,18 +59,28 @@ class BatchSim:
     def chi(self) -> np.ndarray:
         return self.metrics.chi
 
-    def step(self, commands: np.ndarray) -> None:
-        """Advance every unfinished episode by dt under ``commands`` (B, N, 2) a.u./s."""
-        active = ~self.done
-        if not active.any():
+    def active_indices(self) -> np.ndarray:
+        """Indices of the unfinished episodes."""
+        return np.flatnonzero(~self.done)
+
+    def step(self, commands: np.ndarray, indices: np.ndarray | None = None) -> None:
+        """Advance unfinished episodes by dt.
+
+        commands: (B, N, 2) a.u./s for every episode, or (len(indices), N, 2) when
+        ``indices`` (the active episodes, from :meth:`active_indices`) is given. Only
+        unfinished episodes are computed and each draws noise from its own generator.
+        """
+        idx = self.active_indices() if indices is None else np.asarray(indices)
+        if indices is None:
+            commands = commands[idx]
+        if idx.size == 0:
             return
-        noise = np.zeros_like(self.targets)
-        for b in np.flatnonzero(active):
-            noise[b] = self.rngs[b].standard_normal(self.targets.shape[1:])
-        herders, targets = dynamics.step(self.herders, self.targets, commands, self.obstacles, noise, self.params)
-        old = self.herders
-        self.herders = np.where(active[:, None, None], herders, self.herders)
-        self.targets = np.where(active[:, None, None], targets, self.targets)
+        noise = np.stack([self.rngs[b].standard_normal(self.targets.shape[1:]) for b in idx])
+        obstacles = Obstacles(self.obstacles.centers[idx], self.obstacles.yaw[idx])
+        old = self.herders.copy()
+        self.herders[idx], self.targets[idx] = dynamics.step(self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params)
+        active = np.zeros(self.size, dtype=bool)
+        active[idx] = True
         self.metrics.update(old, self.herders, self.targets, active)
 
     def summaries(self) -> list[EpisodeSummary]:
