@@ -1,0 +1,69 @@
+"""Shared pytest fixtures for the shepherd test suite.
+
+Run the suite with ``scripts/test`` (it runs scripts/setup and sources scripts/env.sh, which puts
+the venv, the colcon install of ros2_ws and the ament index on the environment).
+
+DDS isolation: every test that talks over DDS must use its own ROS_DOMAIN_ID. ``domain_id``
+reserves a free one per test (ros-jazzy-domain-coordinator, ids 1..100), ``ros_env`` gives a copy
+of os.environ for subprocesses with that id, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and
+FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (no shared-memory files in /dev/shm that a killed process could
+leave behind). The pytest process itself also gets a session-wide reserved domain and the same
+transport settings, for tests that use rclpy in-process.
+"""
+
+import contextlib
+import os
+import pathlib
+import sys
+
+import pytest
+
+REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+DDS_ENV = {
+    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+    'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4',
+    'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
+}
+
+_session_domain = contextlib.ExitStack()
+
+
+def pytest_configure(config):
+    if not os.environ.get('SHEPHERD_ENV'):
+        pytest.exit('the shepherd environment is not set up: run scripts/test '
+                    '(or scripts/setup, then source scripts/env.sh)', returncode=4)
+    from domain_coordinator import domain_id as reserve_domain_id
+    for key, value in DDS_ENV.items():
+        os.environ[key] = value
+    os.environ.pop('ROS_LOCALHOST_ONLY', None)  # deprecated in Jazzy; conflicts with the range
+    os.environ['ROS_DOMAIN_ID'] = str(_session_domain.enter_context(reserve_domain_id()))
+
+
+def pytest_unconfigure(config):
+    _session_domain.close()
+
+
+@pytest.fixture
+def domain_id():
+    """A ROS_DOMAIN_ID (1..100) reserved for this test only."""
+    from domain_coordinator import domain_id as reserve_domain_id
+    with reserve_domain_id() as did:
+        yield did
+
+
+@pytest.fixture
+def ros_env(domain_id):
+    """Environment dict for ROS subprocesses of this test: own domain, localhost-only, UDPv4."""
+    env = dict(os.environ)
+    env.update(DDS_ENV)
+    env.pop('ROS_LOCALHOST_ONLY', None)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['PYTHONUNBUFFERED'] = '1'
+    return env
+
+
+@pytest.fixture
+def python_exe():
+    """The interpreter of the venv (the one running the tests)."""
+    return sys.executable
