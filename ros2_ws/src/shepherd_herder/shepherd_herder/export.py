@@ -45,7 +45,8 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
 def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path = DEFAULT_MODEL) -> dict:
     params = load_params()
     agent_path = agent_path if agent_path is not None else latest_agent(run_dir)
-    agent = ActorCritic(params)
+    ppo = json.loads((run_dir / "config.json").read_text())["ppo"]
+    agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo.get("obs_features", "relative"))
     agent.load_state_dict(torch.load(agent_path, weights_only=True))
     meta = training_record(run_dir, agent_path)
     return export_policy(agent.actor, agent.obs_scale, agent.action_scale, model_path, meta)

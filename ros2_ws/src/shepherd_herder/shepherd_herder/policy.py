@@ -22,7 +22,10 @@ class PolicyError(RuntimeError):
 
 
 class DeterministicActor(nn.Module):
-    """clip(actor(S / obs_scale), -1, 1) * action_scale: the Gaussian mean, std = 0."""
+    """clip(actor(S / obs_scale), -1, 1) * action_scale: the Gaussian mean, std = 0.
+
+    The trainer's actor carries its own observation features, so it exports with obs_scale 1.
+    """
 
     def __init__(self, actor: nn.Module, obs_scale: float, action_scale: float) -> None:
         super().__init__()

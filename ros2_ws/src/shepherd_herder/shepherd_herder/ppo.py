@@ -42,6 +42,7 @@ class PPOConfig:
     num_minibatches: int = 128
     hidden_layers: int = 5
     hidden_units: int = 64
+    obs_features: str = "relative"  # departure: "scaled" is the paper's S/R input
     total_steps: int = 120_000_000
     seed: int = 1
     # Departures from Table II (documented in the README):
@@ -76,30 +77,57 @@ def mlp(inputs: int, outputs: int, layers: int, units: int, out_gain: float) -> 
     return nn.Sequential(*mods)
 
 
-class ActorCritic(nn.Module):
-    """Separate actor and critic MLPs on S/R; Gaussian actor with state-independent log-std.
+class ObsFeatures(nn.Module):
+    """Fixed, invertible linear map of the raw observation S = [H, T, P] (K, 6).
 
-    The actor's mean is in units of v_H: the env action is clip(a, -1, 1) * v_H.
+    ``scaled``: S / R (the paper's input, only rescaled). ``relative``: [(T - H)/rho_G,
+    T/R, (P - T)/L]: the same information, but the herder-target offset that decides the
+    push is an input instead of a difference the network must learn to take at 1/25 scale.
     """
 
-    def __init__(self, params: Params, layers: int = 5, units: int = 64) -> None:
+    def __init__(self, kind: str, params: Params) -> None:
         super().__init__()
-        self.obs_scale = float(params.domain_radius)
+        w = torch.zeros(6, 6)
+        if kind == "scaled":
+            w = torch.eye(6) / params.domain_radius
+        elif kind == "relative":
+            for axis in range(2):
+                w[axis, axis], w[axis, 2 + axis] = -1.0 / params.goal_radius, 1.0 / params.goal_radius
+                w[2 + axis, 2 + axis] = 1.0 / params.domain_radius
+                w[4 + axis, 2 + axis], w[4 + axis, 4 + axis] = -1.0 / params.obstacle_length, 1.0 / params.obstacle_length
+        else:
+            raise ValueError(f"unknown observation features '{kind}' (use 'scaled' or 'relative')")
+        self.register_buffer("weight", w)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs @ self.weight.T
+
+
+class ActorCritic(nn.Module):
+    """Separate actor and critic MLPs (on fixed observation features); Gaussian actor with state-independent log-std.
+
+    ``actor`` maps the raw S (K, 6) to the action mean in units of v_H; the env action is
+    clip(a, -1, 1) * v_H.
+    """
+
+    def __init__(self, params: Params, layers: int = 5, units: int = 64, features: str = "relative") -> None:
+        super().__init__()
+        self.obs_scale = 1.0  # the features are part of the actor and critic
         self.action_scale = float(params.herder_speed)
-        self.actor = mlp(6, 2, layers, units, 0.01)
-        self.critic = mlp(6, 1, layers, units, 1.0)
+        self.actor = nn.Sequential(ObsFeatures(features, params), mlp(6, 2, layers, units, 0.01))
+        self.critic = nn.Sequential(ObsFeatures(features, params), mlp(6, 1, layers, units, 1.0))
         self.log_std = nn.Parameter(torch.zeros(2))
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.critic(obs / self.obs_scale).squeeze(-1)
+        return self.critic(obs).squeeze(-1)
 
     def dist(self, obs: torch.Tensor) -> torch.distributions.Normal:
-        mean = self.actor(obs / self.obs_scale)
+        mean = self.actor(obs)
         return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Action (K, 2) and its log-probability (K,), without building a distribution (rollout hot path)."""
-        mean = self.actor(obs / self.obs_scale)
+        mean = self.actor(obs)
         std = self.log_std.exp()
         noise = torch.randn_like(mean)
         logp = (-0.5 * noise**2 - self.log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
@@ -140,7 +168,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
-    agent = ActorCritic(params, config.hidden_layers, config.hidden_units)
+    agent = ActorCritic(params, config.hidden_layers, config.hidden_units, config.obs_features)
     optimizer = torch.optim.Adam(agent.parameters(), lr=config.learning_rate, eps=1e-5)
     ckpt_path = run_dir / "checkpoint.pt"
     num_updates = max(1, config.total_steps // config.batch_size)

@@ -1,0 +1,40 @@
+"""Topic names and QoS profiles of the shepherd stack: the one place every node reads them from.
+
+Names are absolute for the world's topics and relative for a herder's own (``cmd_vel``
+resolves to ``/herder_<id>/cmd_vel`` in the herder's namespace). The QoS profiles import
+rclpy lazily so this module stays importable without ROS.
+"""
+from __future__ import annotations
+
+STATE = "/swarm/state"  # shepherd_msgs/SwarmState, every step
+OBSTACLES = "/swarm/obstacles"  # shepherd_msgs/ObstacleSet, latched (transient local), per episode
+STATUS = "/swarm/status"  # shepherd_msgs/EpisodeStatus, every status_every steps and at episode end
+HERDER_POSES = "/swarm/herders"  # geometry_msgs/PoseArray, every view_every steps
+TARGET_POSES = "/swarm/targets"  # geometry_msgs/PoseArray, every view_every steps
+MARKERS = "/swarm/markers"  # visualization_msgs/MarkerArray, every view_every steps
+CLOCK = "/clock"  # rosgraph_msgs/Clock, every step
+CMD_VEL = "cmd_vel"  # geometry_msgs/TwistStamped, relative to the herder's namespace
+
+
+def herder_namespace(herder_id: int) -> str:
+    """Default namespace of herder ``herder_id``."""
+    return f"/herder_{herder_id}"
+
+
+def herder_cmd_topic(herder_id: int) -> str:
+    """Absolute command topic of a herder in its default namespace."""
+    return f"{herder_namespace(herder_id)}/{CMD_VEL}"
+
+
+def stream_qos(depth: int = 1000):
+    """Reliable, volatile, deep history: per-step data that no subscriber may miss (recording, lockstep)."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def latched_qos():
+    """Reliable, transient local, depth 1: static data that late joiners must still get (obstacles)."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
