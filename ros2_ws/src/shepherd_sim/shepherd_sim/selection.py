@@ -103,3 +103,25 @@ def herder_commands(
     if has_target.any():
         commands[has_target] = controller(obs[has_target])
     return commands
+
+
+def single_herder_command(
+    herder: int,
+    controller: Controller,
+    herders: np.ndarray,
+    targets: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    rng: np.random.Generator | None = None,
+    sensing_radius: float | None = None,
+) -> np.ndarray:
+    """Command (2,) of herder index ``herder`` in one episode (herders (1, N, 2), targets (1, M, 2)).
+
+    What a herder node computes from the shared state: the same selection and observation
+    as :func:`herder_commands`, with the controller called on this herder's row only.
+    """
+    chosen, has_target = select_targets(herders, targets, params, sensing_radius)
+    if not has_target[0, herder]:
+        return idle_command(herders[:, herder : herder + 1], params)[0, 0]
+    obs = driving_observations(herders, targets, chosen, obstacles, params, rng)
+    return np.asarray(controller(obs[0, herder : herder + 1]), dtype=float)[0]
