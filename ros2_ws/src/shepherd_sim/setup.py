@@ -23,6 +23,8 @@ setup(
     entry_points={
         'console_scripts': [
             'info = shepherd_sim.cli_info:main',
+            'recorder = shepherd_sim.recorder_node:main',
+            'replay = shepherd_sim.replay_node:main',
         ],
     },
 )
