@@ -1,9 +1,10 @@
 """Synthetic shepherd stream for the recording tests (stands in for the world and herder nodes).
 
-    python recording_publisher.py --steps 150 --episodes 2 --seed 3 --metrics OUT.jsonl [--period 0.001]
+    python recording_publisher.py --steps 150 --episodes 2 --seed 3 --metrics OUT.jsonl [--period 0.001] [--near]
 
 Runs BatchSim (B = 1, N = 2 herders, M = 6 targets, C = 1 obstacle; vortex herders) for each
-episode (seed + e, at most --steps steps) and publishes what the world would, on the contract's
+episode (seed + e, at most --steps steps; sampled as in Sec. VI, or with --near a fixed layout
+with the targets just outside the goal, which the herders gather in ~50-100 steps) and publishes what the world would, on the contract's
 topics and QoS: ObstacleSet (latched) at each episode start; per step SwarmState, /clock and one
 TwistStamped per herder; EpisodeStatus every 10 steps and done=true at the end; PoseArray and
 MarkerArray every 10 steps. Header stamps follow the world's global sim time. Waits for one
@@ -38,6 +39,14 @@ def pose_array(points, st):
     return msg
 
 
+def near_goal_scenario():
+    """Six targets on an arc at radius 5.6 (goal radius 5), two herders behind them, one obstacle far away."""
+    from shepherd_sim.scenario import Scenario
+    a = np.linspace(-0.3, 0.3, N_TARGETS)
+    targets = np.stack((5.6 * np.cos(a), 5.6 * np.sin(a)), axis=-1)
+    return Scenario(np.array([[-15.0, 0.0]]), np.array([[7.5, -1.0], [7.5, 1.0]]), targets)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--steps', type=int, default=150)
@@ -45,6 +54,7 @@ def main():
     ap.add_argument('--seed', type=int, default=3)
     ap.add_argument('--period', type=float, default=0.001)
     ap.add_argument('--metrics', required=True)
+    ap.add_argument('--near', action='store_true', help='targets start just outside the goal (gathered quickly)')
     args = ap.parse_args()
 
     import rclpy
@@ -84,7 +94,11 @@ def main():
     index = 0  # global state index: stamp = index * dt
     with open(args.metrics, 'w') as out:
         for e in range(args.episodes):
-            sim = BatchSim.sample(params, N_HERDERS, N_TARGETS, N_OBSTACLES, [args.seed + e], max_steps=args.steps)
+            seed = args.seed + e
+            if args.near:
+                sim = BatchSim(params, [near_goal_scenario()], [np.random.default_rng(seed)], [seed], args.steps)
+            else:
+                sim = BatchSim.sample(params, N_HERDERS, N_TARGETS, N_OBSTACLES, [seed], max_steps=args.steps)
             obs = ObstacleSet()
             obs.header.stamp, obs.header.frame_id = stamp(index * dt_ns), 'world'
             c, yaw = sim.obstacles.centers[0], sim.obstacles.yaw[0]
