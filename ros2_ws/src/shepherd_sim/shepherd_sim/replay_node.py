@@ -6,7 +6,7 @@ recorded QoS (reliability and durability as offered when recorded; the obstacles
 transient local). Pacing: ``--timing log`` (default) keeps the recorded receive times,
 ``--timing sim`` follows the recorded /clock (one simulated second per wall second at rate 1),
 both divided by ``--rate`` (2 = twice as fast). ``--wait-subscribers S`` first waits up to S
-seconds for a subscriber on /swarm/state. Exit 0 when done, 130 on Ctrl-C, 2 on a bad bag.
+seconds until every topic has a subscriber (e.g. a recorder). Exit 0 when done, 130 on Ctrl-C, 2 on a bad bag.
 """
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("bag", help="bag directory (with metadata.yaml) or .mcap file")
     ap.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1: as recorded)")
     ap.add_argument("--timing", choices=("log", "sim"), default="log", help="pace by the recorded receive time or by /clock")
-    ap.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S", help="wait up to S s for a /swarm/state subscriber first")
+    ap.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S", help="first wait up to S s until every topic has a subscriber")
     args = ap.parse_args(argv)
     if not args.rate > 0:
         ap.error("--rate must be > 0")
@@ -74,10 +74,9 @@ def main(argv: list[str] | None = None) -> int:
         node = rclpy.create_node(PROG)
         pubs = {c["topic"]: node.create_publisher(message_class(c["type"]), c["topic"], qos_from_recorded(c["metadata"], c["topic"] == topics.OBSTACLES))
                 for c in chans}
-        if args.wait_subscribers > 0 and topics.STATE in pubs:
-            deadline = time.monotonic() + args.wait_subscribers
-            while pubs[topics.STATE].get_subscription_count() < 1 and time.monotonic() < deadline and not stop:
-                time.sleep(0.05)
+        deadline = time.monotonic() + args.wait_subscribers
+        while any(p.get_subscription_count() < 1 for p in pubs.values()) and time.monotonic() < deadline and not stop:
+            time.sleep(0.05)
         node.get_logger().info(f"replaying {sum(c['count'] for c in chans)} messages on {len(pubs)} topics from {args.bag} "
                                f"(timing {args.timing}, rate {args.rate:g})")
         t0_wall = time.monotonic()
