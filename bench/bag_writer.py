@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import statistics
 import tempfile
@@ -92,7 +93,8 @@ def main() -> None:
         results[name] = {"msgs_per_s": args.count / statistics.median(secs), "mcap_bytes": size}
         print(f"{name:14s} {results[name]['msgs_per_s']:9.0f} msg/s  {size / 1e6:7.2f} MB for {args.count} msgs")
     out = {"message_bytes": len(data[0]), "count": args.count, "repeats": args.repeats,
-           "machine": f"{platform.node()} {platform.processor() or platform.machine()}", "results": results}
+           "machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
+           "loadavg_1min_after": os.getloadavg()[0], "results": results}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out + ".json").write_text(json.dumps(out, indent=2) + "\n")
     print(f"message size {len(data[0])} B; wrote {args.out}.json")

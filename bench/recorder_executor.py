@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -95,7 +96,7 @@ def main() -> None:
         r = results[kind]
         print(f"{kind:12s} {r['msgs_per_s']:8.0f} msg/s received, {r['received']}/{args.count} ({100 * r['fraction']:.1f} %)")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out + ".json").write_text(json.dumps({"count": args.count, "results": results}, indent=2) + "\n")
+    Path(args.out + ".json").write_text(json.dumps({"count": args.count, "cpus": os.cpu_count(), "loadavg_1min_after": os.getloadavg()[0], "results": results}, indent=2) + "\n")
 
 
 if __name__ == "__main__":
