@@ -56,7 +56,7 @@ class EvalConfig:
     model: str = str(DEFAULT_MODEL)
     max_steps: int | None = None  # None: params.episode_steps_multi
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
-    chunk: int = 16
+    chunk: int = 32
     workers: int = 1
 
     @property
@@ -383,7 +383,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", choices=(*CONTROLLERS, "both"), default="both")
     parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript policy for ppo (default models/driving_policy.pt)")
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
-    parser.add_argument("--chunk", type=int, default=16, help="episodes per BatchSim (default 16: fastest per episode-step here)")
+    parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
     parser.add_argument("--workers", type=int, default=1, help="processes running chunks in parallel (default 1)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
