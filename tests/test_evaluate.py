@@ -32,7 +32,7 @@ def policy(tmp_path_factory, params):
 
 
 def tiny_config(policy, **kw):
-    base = dict(herders=3, targets=10, obstacles=1, episodes=3, seed=11, model=policy, max_steps=300, chunk=16)
+    base = dict(herders=3, targets=10, obstacles=1, episodes=3, seed=11, model=policy, max_steps=150, chunk=16)
     base.update(kw)
     return EvalConfig(**base)
 
