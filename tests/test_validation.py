@@ -1,0 +1,94 @@
+"""1H-1T validation tooling: identical episodes for both controllers, the CLI outputs, the sidecar update."""
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from shepherd_herder import validation
+from shepherd_herder.evaluate import episode_record
+from shepherd_herder.policy import export_policy, load_policy
+from shepherd_herder.ppo import ActorCritic, PPOConfig, train
+from shepherd_herder.vortex import VortexController
+from shepherd_sim.geometry import obstacles_facing_goal, signed_distance
+from shepherd_sim.params import load_params
+from shepherd_sim.plotting import obstacle_outline
+
+
+@pytest.fixture(scope="module")
+def params():
+    return load_params()
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory, params):
+    path = tmp_path_factory.mktemp("model") / "policy.pt"
+    torch.manual_seed(0)
+    export_policy(ActorCritic(params).actor, 1.0, params.herder_speed, path, {"env_steps": 0, "training_command": "test"})
+    return path
+
+
+def test_obstacle_outline_lies_on_the_rounded_boundary(params):
+    center = np.array([[-7.0, 12.0]])
+    obstacles = obstacles_facing_goal(center[None])
+    outline = obstacle_outline(center[0], obstacles.yaw[0, 0], params)
+    sd, _ = signed_distance(outline[None], obstacles, params)
+    assert np.abs(sd).max() < 1e-9
+    assert np.allclose(outline[0], outline[-1])  # closed
+
+
+def test_batched_episodes_equal_single_runs(params):
+    vortex = VortexController(params)
+    seeds = [3, 4, 5, 6]
+    batched = validation.run_episodes(vortex, params, seeds, max_steps=300, chunk=3, progress=False)
+    for s, b in zip(seeds, batched):
+        single = validation.run_episodes(vortex, params, [s], max_steps=300, progress=False)[0]
+        assert episode_record(single) == episode_record(b)  # NaN-free form: failed episodes compare too
+
+
+def test_trajectory_replays_the_batched_episode(params):
+    vortex = VortexController(params)
+    batched = validation.run_episodes(vortex, params, [0, 1, 2], max_steps=300, progress=False)[1]
+    traj = validation.record_trajectory(vortex, params, 1, max_steps=300)
+    assert episode_record(traj["summary"]) == episode_record(batched)
+    assert len(traj["herder"]) == batched.steps + 1
+
+
+def test_wilson_interval():
+    lo, hi = validation.wilson_interval(993, 1000)
+    assert lo < 0.993 < hi and 0.985 < lo and hi < 0.997
+    assert validation.wilson_interval(0, 10)[0] == 0.0
+
+
+def test_validate_cli_writes_results_and_updates_the_sidecar(tmp_path, model):
+    out = tmp_path / "out"
+    before = load_policy(model).sha256
+    assert validation.main(["validate", "--model", str(model), "--episodes", "6", "--max-steps", "150", "--chunk", "4", "--out", str(out), "--update-sidecar", "--no-progress"]) == 0
+    report = json.loads((out / "episodes.json").read_text())
+    assert [e["seed"] for e in report["controllers"]["ppo"]["episodes"]] == list(range(6))
+    assert [e["seed"] for e in report["controllers"]["vortex"]["episodes"]] == list(range(6))
+    assert (out / "summary.md").read_text().count("99.3%") == 1
+    assert (out / "fig3ab_metrics.png").is_file()
+    policy = load_policy(model)  # the sidecar is still valid for the unchanged .pt
+    assert policy.sha256 == before
+    side = policy.sidecar
+    assert side["validation"]["episodes"] == 6 and set(side["validation"]) >= {"ppo", "vortex", "command"}
+    reg = side["regression_50"]
+    assert reg["seeds"] == list(range(50)) and 0 <= reg["successes"] <= 50 and reg["max_steps"] == 150
+
+
+def test_validate_cli_bad_model_is_one_line(tmp_path, capsys):
+    assert validation.main(["validate", "--model", str(tmp_path / "missing.pt"), "--episodes", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("validate_1h1t: error:") and "\n" not in err
+
+
+def test_snapshot_controller_equals_the_exported_policy(tmp_path, params):
+    cfg = PPOConfig(num_envs=2, num_steps=16, num_minibatches=1, update_epochs=1, total_steps=32, seed=2, checkpoint_every=1)
+    run = tmp_path / "run"
+    agent = train(cfg, run, params.replace(episode_steps_1h1t=50), progress=False)
+    snap = validation.snapshot_controller(run, run / "agent_00000000032.pt", params)
+    exported = tmp_path / "p.pt"
+    export_policy(agent.actor, agent.obs_scale, agent.action_scale, exported, {})
+    obs = np.random.default_rng(0).uniform(-25, 25, (32, 6))
+    assert snap(obs) == pytest.approx(load_policy(exported)(obs), abs=1e-6)
