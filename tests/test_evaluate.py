@@ -94,11 +94,11 @@ def test_bad_input_is_one_line(bad, tmp_path, capsys):
 def test_scaling_study_and_reuse(tmp_path, policy, capsys):
     from shepherd_herder.studies import main as study
 
-    argv = ["scaling", "--cells", "3x10", "--obstacle-counts", "1", "--episodes", "1", "--max-steps", "100", "--model", policy, "--controller", "both", "--out", str(tmp_path), "--no-progress"]
+    argv = ["scaling", "--cells", "3x10:1", "--obstacle-counts", "1", "--episodes", "5", "--max-steps", "100", "--model", policy, "--controller", "both", "--out", str(tmp_path), "--no-progress"]
     assert study(argv) == 0
     for name in ("scaling.md", "scaling.json", "scaling_success.png", "scaling_tg.png", "scaling/3h10t_c1/results.json"):
         assert (tmp_path / name).is_file(), name
-    assert "| 3 | 10 | 1 |" in (tmp_path / "scaling.md").read_text()
+    assert "| 3 | 10 | 1 | 1 |" in (tmp_path / "scaling.md").read_text()
     capsys.readouterr()
     assert study(argv) == 0
     assert "reusing" in capsys.readouterr().err

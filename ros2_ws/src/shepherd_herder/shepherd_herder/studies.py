@@ -75,13 +75,13 @@ def _success(s: dict[str, Any]) -> str:
 def study_markdown(title: str, rows: list[dict[str, Any]], key_cols: list[tuple[str, Any]], command: str, notes: list[str]) -> str:
     """One table: key columns, then success / t_g / infeasible per controller."""
     names = list(rows[0]["controllers"])
-    head = [k for k, _ in key_cols]
+    head = [k for k, _ in key_cols] + ["E"]
     for n in names:
         head += [f"{n} success", f"{n} t_g [steps]", f"{n} path/herder at t_g"]
     head += ["infeasible layouts", "wall [s]"]
     lines = [f"# {title}", "", f"- command: `{command}`", *[f"- {n}" for n in notes], "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for row in rows:
-        cells = [fmt(row["setup"]) for _, fmt in key_cols]
+        cells = [fmt(row["setup"]) for _, fmt in key_cols] + [str(row["setup"]["episodes"])]
         for n in names:
             s = row["controllers"][n]
             cells += [_success(s), format_stat(s["t_g_steps"], 1, 0), format_stat(s["path_length_at_t_g"])]
@@ -182,22 +182,30 @@ def _ints(text: str) -> list[int]:
     return [int(v) for v in text.split(",") if v.strip()]
 
 
-def _sizes(text: str) -> list[tuple[int, int]]:
+def _sizes(text: str) -> list[tuple[int, int, int | None]]:
+    """'5x50,50x500:20' -> [(5, 50, None), (50, 500, 20)]: N x M, optionally :E episodes for that size."""
+    out = []
     try:
-        return [(int(a), int(b)) for a, b in (v.lower().split("x") for v in text.split(",") if v.strip())]
+        for item in (v.strip().lower() for v in text.split(",") if v.strip()):
+            size, _, episodes = item.partition(":")
+            n, m = size.split("x")
+            out.append((int(n), int(m), int(episodes) if episodes else None))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--cells wants NxM pairs like {PAPER_CELLS}, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"--cells wants NxM[:E] items like {PAPER_CELLS},50x500:20, got {text!r}") from None
+    return out
 
 
 def _base(args: argparse.Namespace, **kw: Any) -> EvalConfig:
-    return EvalConfig(episodes=args.episodes, seed=args.seed, controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps, chunk=args.chunk, workers=args.workers, **kw)
+    kw.setdefault("episodes", args.episodes)
+    return EvalConfig(seed=args.seed, controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps, chunk=args.chunk, workers=args.workers, **kw)
 
 
 def scaling(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
-    cells = [(f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c)) for n, m in args.cells for c in args.obstacle_counts]
+    cells = [(f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e or args.episodes)) for n, m, e in args.cells for c in args.obstacle_counts]
     reports = run_cells(cells, args.out / "scaling", params, command, args.force, not args.no_progress)
     rows = [cell_row(r) for r in reports]
-    notes = [f"{args.episodes} episodes per cell, seeds {args.seed}..{args.seed + args.episodes - 1} in every cell; episode limit {rows[0]['setup']['max_steps']} steps",
+    per_cell = sorted({r["setup"]["episodes"] for r in rows})
+    notes = [f"{'/'.join(map(str, per_cell))} episodes per cell (see the table), seeds {args.seed}..{args.seed}+E-1 in every cell; episode limit {rows[0]['setup']['max_steps']} steps",
              "infeasible: no obstacle layout met the spacing rule within layout_max_tries for that seed"]
     md = args.out / "scaling.md"
     md.write_text(study_markdown("Scaling: success and t_g vs (N, M) and C", rows, [("N", lambda s: str(s["herders"])), ("M", lambda s: str(s["targets"])), ("C", lambda s: str(s["obstacles"]))], command, notes))
@@ -223,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m shepherd_herder.studies", description="Scaling and limited-sensing studies with the batch evaluator.")
     sub = parser.add_subparsers(dest="study", required=True)
     p_scale = sub.add_parser("scaling", prog="scripts/scaling_study", help="success and t_g for (N, M) x C")
-    p_scale.add_argument("--cells", type=_sizes, default=_sizes(PAPER_CELLS), help=f"NxM pairs (default {PAPER_CELLS})")
+    p_scale.add_argument("--cells", type=_sizes, default=_sizes(PAPER_CELLS), help=f"NxM[:E] items, E overriding --episodes for that size (default {PAPER_CELLS})")
     p_scale.add_argument("--obstacle-counts", type=_ints, default=[1, 3, 5], help="C values (default 1,3,5)")
     p_sense = sub.add_parser("sensing", prog="scripts/sensing_study", help="success vs sensing radius xi")
     p_sense.add_argument("--radii", default=SENSING_RADII, help=f"xi values, inf = unlimited (default {SENSING_RADII})")
