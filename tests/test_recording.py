@@ -182,7 +182,7 @@ def test_sigint_mid_stream_leaves_a_readable_bag(tmp_path, ros_env):
 
 def test_replay_republishes_the_recording(recorded, tmp_path, ros_env):
     rec = start_recorder(tmp_path / 'again', ros_env, episodes=2)
-    rep = subprocess.Popen(['ros2', 'run', 'shepherd_sim', 'replay', str(recorded['bag']), '--rate', '4', '--wait-subscribers', '20'],
+    rep = subprocess.Popen(['ros2', 'run', 'shepherd_sim', 'replay', str(recorded['bag']), '--rate', '10', '--wait-subscribers', '20'],
                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     rep_rc, rep_out = finish(rep)
     rec_rc, rec_out = finish(rec)

@@ -25,8 +25,10 @@ Parameters:
   linger_s         then keep recording this long for trailing messages (commands, views)
   executor         events (rclpy.experimental.EventsExecutor, default) or single
 
-Exit: 0 once the requested episodes are recorded, 128+signal on SIGINT/SIGTERM (the bag is
-closed properly either way: MCAP summary written, metadata.yaml written), 2 on bad parameters.
+Exit: 0 once the requested episodes are recorded with every state (count = sum over episodes
+of final step + 1, from the done statuses), 1 if states are missing (the reader fell more than
+the QoS depth behind), 128+signal on SIGINT/SIGTERM; the bag is closed properly in every case
+(MCAP summary, metadata.yaml). 2 on bad parameters.
 """
 from __future__ import annotations
 
@@ -235,6 +237,9 @@ def main(argv: list[str] | None = None) -> int:
         while not received and not recorder.finished():
             executor.spin_once(timeout_sec=0.05)
         code = 128 + received[0] if received else 0
+        if not received and recorder.states != recorder.expected_states:
+            node.get_logger().error(f"recorded {recorder.states} SwarmStates, the world published {recorder.expected_states}: steps are missing")
+            code = 1
     except (NodeConfigError, ParamsError, BagError) as exc:
         return fail(PROG, str(exc))
     finally:
