@@ -18,6 +18,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'herder = shepherd_herder.herder_node:main',
         ],
     },
 )

@@ -25,6 +25,8 @@ setup(
             'info = shepherd_sim.cli_info:main',
             'recorder = shepherd_sim.recorder_node:main',
             'replay = shepherd_sim.replay_node:main',
+            'world = shepherd_sim.world_node:main',
+            'run_episode = shepherd_sim.launcher:main',
         ],
     },
 )

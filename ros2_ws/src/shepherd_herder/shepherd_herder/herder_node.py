@@ -1,0 +1,221 @@
+"""`ros2 run shepherd_herder herder --id 3 [--controller vortex]`: one decentralized herder.
+
+Subscribes only to the world's /swarm/state and /swarm/obstacles and answers every state with
+a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u./s, header.stamp copied
+from the state it answers). The command is the core's
+:func:`shepherd_sim.selection.single_herder_command` (decentralized target selection, closest
+obstacle, observation [H, T*, P]) driven by the TorchScript policy (parameter ``model_path``,
+sha256-checked) or by the vortex heuristic (``controller: vortex``).
+
+Identity, the ROS 2 way: a read-only ``id`` parameter and the namespace ``/herder_<id>``.
+``--id`` and ``--controller`` (read from the argv that ``remove_ros_args`` leaves) only set the
+defaults of the ``id`` and ``controller`` parameters and of the namespace, so ``-p id:=3``,
+``-r __ns:=/robot3`` and a shared ``--params-file`` (``/**:`` and per-robot blocks) work.
+Parameters: id, controller (policy|vortex), model_path (default <repo>/models/driving_policy.pt:
+$SHEPHERD_ROOT, else the source tree above this file, else the package share), params_file
+(physics, default packaged shepherd.yaml; must match the world's), sensing_radius (<= 0: none),
+executor (events|single). Missing/corrupt model or bad parameter: one line, exit code 2.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+PROG = "herder"
+CONTROLLERS = ("policy", "vortex")
+MODEL_NAME = "driving_policy.pt"
+
+
+def default_model_path() -> Path:
+    """<repo>/models/driving_policy.pt, found via $SHEPHERD_ROOT, the source tree or the package share."""
+    candidates = []
+    if os.environ.get("SHEPHERD_ROOT"):
+        candidates.append(Path(os.environ["SHEPHERD_ROOT"]) / "models" / MODEL_NAME)
+    here = Path(__file__).resolve()
+    candidates += [p / "models" / MODEL_NAME for p in here.parents]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.append(Path(get_package_share_directory("shepherd_herder")) / "models" / MODEL_NAME)
+    except Exception:  # not installed through the ament index
+        pass
+    for c in candidates:
+        if c.is_file():
+            return c
+    return candidates[0]
+
+
+def parse_cli(argv: list[str]) -> argparse.Namespace:
+    """The non-ROS arguments (argv without argv[0], ROS args already removed)."""
+    parser = argparse.ArgumentParser(prog=PROG, description="One decentralized shepherding herder node.")
+    parser.add_argument("--id", type=int, default=None, help="herder id: default of the 'id' parameter and of the namespace /herder_<id>")
+    parser.add_argument("--controller", choices=CONTROLLERS, default=None, help="default of the 'controller' parameter (policy)")
+    return parser.parse_args(argv)
+
+
+def create_herder_node(cli_id: int | None):
+    """Create the node in the right namespace and return (node, herder id)."""
+    import rclpy
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    from shepherd_sim.ros_common import NodeConfigError, coerce
+    from shepherd_sim.topics import herder_namespace
+
+    read_only = ParameterDescriptor(description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True)
+    if cli_id is not None:
+        node = rclpy.create_node(PROG, namespace=herder_namespace(cli_id))
+        return node, coerce("id", node.declare_parameter("id", cli_id, read_only).value, int)
+    # No --id: the id comes from -p id:=N; the namespace from -r __ns:=..., else /herder_<id>.
+    probe = rclpy.create_node(PROG)
+    herder_id = coerce("id", probe.declare_parameter("id", -1, read_only).value, int)
+    if herder_id < 0:
+        probe.destroy_node()
+        raise NodeConfigError("no herder id: pass --id N or -p id:=N")
+    if probe.get_namespace() != "/":
+        return probe, herder_id
+    probe.destroy_node()
+    node = rclpy.create_node(PROG, namespace=herder_namespace(herder_id))
+    return node, coerce("id", node.declare_parameter("id", herder_id, read_only).value, int)
+
+
+def make_controller(kind: str, model_path: str, params):
+    """The driving controller (K, 6) -> (K, 2) and a description for the log."""
+    from shepherd_sim.ros_common import NodeConfigError
+
+    if kind == "vortex":
+        from .vortex import VortexController
+
+        return VortexController(params), "vortex heuristic"
+    if kind != "policy":
+        raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(CONTROLLERS)}, got {kind!r}")
+    import torch
+
+    from .policy import PolicyError, load_policy
+
+    torch.set_num_threads(1)  # one row per call: threads only add overhead
+    try:
+        policy = load_policy(model_path)
+    except PolicyError as exc:
+        raise NodeConfigError(str(exc)) from None
+    return policy, f"policy {model_path} (sha256 {policy.sha256[:12]})"
+
+
+class Herder:
+    """Answers each SwarmState with this herder's command."""
+
+    def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None) -> None:
+        from geometry_msgs.msg import TwistStamped
+        from shepherd_msgs.msg import ObstacleSet, SwarmState
+
+        from shepherd_sim import topics
+
+        self.node, self.id, self.controller, self.params = node, herder_id, controller, params
+        self.sensing_radius = sensing_radius
+        self.log = node.get_logger()
+        self.obstacles = None
+        self.obstacles_ns = None
+        self.pending = None  # a state that arrived before its episode's obstacles
+        self.warned_missing = False
+        self.answered = 0
+        self.pub = node.create_publisher(TwistStamped, topics.CMD_VEL, topics.stream_qos())
+        node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
+        node.create_subscription(SwarmState, topics.STATE, self.on_state, topics.stream_qos())
+
+    def on_obstacles(self, msg) -> None:
+        from shepherd_sim.geometry import Obstacles
+        from shepherd_sim.ros_common import stamp_to_ns
+
+        centers = np.stack((np.asarray(msg.center_x), np.asarray(msg.center_y)), axis=-1)[None]
+        self.obstacles = Obstacles(centers, np.asarray(msg.yaw, dtype=float)[None])
+        self.obstacles_ns = stamp_to_ns(msg.header.stamp)
+        if self.pending is not None:
+            state, self.pending = self.pending, None
+            self.on_state(state)
+
+    def on_state(self, msg) -> None:
+        from geometry_msgs.msg import TwistStamped
+
+        from shepherd_sim.ros_common import stamp_to_ns
+        from shepherd_sim.selection import single_herder_command
+
+        # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
+        if self.obstacles is None or (msg.step == 0 and self.obstacles_ns != stamp_to_ns(msg.header.stamp)):
+            self.pending = msg
+            return
+        ids = np.asarray(msg.herder_ids)
+        row = np.flatnonzero(ids == self.id)
+        if row.size == 0:
+            if not self.warned_missing:
+                self.log.warning(f"herder id {self.id} is not in the world's state (ids {ids.min()}..{ids.max()}): not answering")
+                self.warned_missing = True
+            return
+        herders = np.stack((np.asarray(msg.herder_x), np.asarray(msg.herder_y)), axis=-1)[None]
+        targets = np.stack((np.asarray(msg.target_x), np.asarray(msg.target_y)), axis=-1)[None]
+        u = single_herder_command(int(row[0]), self.controller, herders, targets, self.obstacles, self.params, sensing_radius=self.sensing_radius)
+        out = TwistStamped()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = msg.header.frame_id
+        out.twist.linear.x, out.twist.linear.y = float(u[0]), float(u[1])
+        self.pub.publish(out)
+        self.answered += 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:  # Ctrl-C while still importing torch / starting
+        return 130
+
+
+def _main(argv: list[str] | None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.utilities import remove_ros_args
+
+    from shepherd_sim.params import ParamsError, load_params
+    from shepherd_sim.ros_common import NodeConfigError, declare, fail, make_executor, spin_while
+
+    argv = sys.argv if argv is None else argv
+    try:
+        cli = parse_cli(remove_ros_args(args=argv)[1:])
+    except Exception as exc:  # remove_ros_args raises on a malformed --ros-args block
+        return fail(PROG, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # malformed --params-file / --ros-args
+        return fail(PROG, f"invalid ROS arguments: {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}")
+    node = None
+    try:
+        try:
+            node, herder_id = create_herder_node(cli.id)
+            kind = declare(node, "controller", cli.controller or "policy", "driving controller: policy | vortex")
+            model_path = declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)")
+            params_file = declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's")
+            sensing = declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)")
+            executor_name = declare(node, "executor", "events", "events | single")
+            params = load_params(params_file or None)
+            controller, what = make_controller(kind, model_path, params)
+            executor = make_executor(executor_name)
+        except (NodeConfigError, ParamsError) as exc:
+            return fail(PROG, str(exc))
+        except Exception as exc:  # rclpy parameter exceptions
+            return fail(PROG, f"{type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}")
+        herder = Herder(node, herder_id, controller, params, sensing if sensing > 0 else None)
+        node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}")
+        executor.add_node(node)
+        spin_while(executor)
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""Small rclpy helpers shared by the world and herder nodes: typed parameters, stamps, executors.
+
+Imports rclpy lazily inside functions where possible so the module is cheap to import.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+EXECUTORS = ("events", "single")
+NS_PER_S = 1_000_000_000
+
+
+class NodeConfigError(ValueError):
+    """A node parameter or input file is invalid; the message is one line."""
+
+
+def fail(prog: str, message: str, code: int = 2) -> int:
+    """Print ``prog: error: message`` on stderr (one line) and return ``code`` for sys.exit."""
+    print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
+    return code
+
+
+def declare(node, name: str, default: Any, description: str = "", read_only: bool = False) -> Any:
+    """Declare a parameter whose type follows ``default`` and return its value.
+
+    Declared with dynamic typing so that an integer given for a float parameter (``-p dt:=1``)
+    is accepted; the value is then checked here and a wrong type raises NodeConfigError.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    descriptor = ParameterDescriptor(description=description, read_only=read_only, dynamic_typing=True)
+    value = node.declare_parameter(name, default, descriptor).value
+    return coerce(name, value, type(default))
+
+
+def coerce(name: str, value: Any, kind: type) -> Any:
+    """``value`` as ``kind`` (bool, int, float or str), or NodeConfigError naming the parameter."""
+    if kind is bool:
+        if isinstance(value, bool):
+            return value
+    elif kind is int:
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif kind is float:
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif kind is str:
+        if isinstance(value, str):
+            return value
+    else:
+        return value
+    raise NodeConfigError(f"parameter '{name}' must be {kind.__name__}, got {type(value).__name__} {value!r}")
+
+
+def make_executor(name: str, context=None):
+    """The executor named ``name``: 'events' (rclpy.experimental.EventsExecutor) or 'single'."""
+    if name == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    if name == "single":
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor(context=context)
+    raise NodeConfigError(f"parameter 'executor' must be one of {', '.join(EXECUTORS)}, got {name!r}")
+
+
+def spin_while(executor, keep_going=lambda: True, period_s: float = 0.1) -> None:
+    """Spin ``executor`` while rclpy is ok and ``keep_going()``.
+
+    Uses spin_once with a timeout on purpose: with the rclpy 7.1.6 wheel, EventsExecutor.spin()
+    and spin_until_future_complete() without a timeout busy-loop holding the GIL (a full core
+    while idle, signals never handled); spin_once(timeout_sec) idles and stays interruptible.
+    """
+    import rclpy
+
+    while rclpy.ok() and keep_going():
+        executor.spin_once(timeout_sec=period_s)
+
+
+def stamp_to_ns(stamp) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def ns_to_stamp(ns: int):
+    """Integer nanoseconds -> builtin_interfaces/Time."""
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+
+
+def steady_clock():
+    """A steady (wall, monotonic) rclpy clock: node timers keep wall time even with use_sim_time."""
+    from rclpy.clock import Clock, ClockType
+
+    return Clock(clock_type=ClockType.STEADY_TIME)

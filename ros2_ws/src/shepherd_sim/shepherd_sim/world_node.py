@@ -1,0 +1,442 @@
+"""`ros2 run shepherd_sim world`: the shepherding world, integrating the core's dynamics over ROS 2.
+
+One seeded episode at a time runs on :class:`shepherd_sim.sim.BatchSim` with B = 1 and
+seed ``seed + e`` for episode ``e``, exactly as the batch evaluator samples it. Every step it
+publishes one SwarmState snapshot and /clock; every ``status_every`` steps an EpisodeStatus
+(and one with done=true at the episode's end); every ``view_every`` steps PoseArray and
+MarkerArray views; at each episode start the latched ObstacleSet.
+
+Modes:
+- ``lockstep``: state k is published, step k+1 is taken once every active herder has answered
+  with a command stamped like state k (commands indexed by herder id, so the DDS arrival order
+  does not matter). Deterministic, as fast as the machine allows.
+- ``realtime``: a steady timer at 1/dt integrates with each herder's last command; a command
+  older than ``max_command_age_s`` counts as zero. Missed periods are counted.
+
+Herders: a herder silent for ``herder_timeout_s`` while the world waits (or not discovered
+within ``startup_timeout_s``) is inactive (zero command, herder_active false); it is active
+again once it answers. Commands with NaN/inf are rejected (zero), out-of-range ones are
+clamped to v_H per axis; both are counted and logged once per herder.
+
+Global time: header.stamp of state k of episode e is (sum over earlier episodes of their
+published states, steps + 1 each, plus k) * dt, equal to the /clock time; strictly increasing,
+so no command for one episode's last state can be taken for the next episode's first. The
+world's own timers use the steady wall clock (use_sim_time does not affect them).
+
+Every parameter of shepherd.yaml is a ROS parameter (defaults from ``params_file`` or the
+packaged file), validated by Params.replace. Bad input: one line on stderr, exit code 2.
+Exit 0 when all episodes are done, 130 when interrupted.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import topics, views
+from .params import Params, ParamsError, load_params
+from .ros_common import NodeConfigError, declare, fail, make_executor, ns_to_stamp, spin_while, stamp_to_ns, steady_clock
+from .scenario import ScenarioError
+from .sim import BatchSim
+
+PROG = "world"
+MODES = ("lockstep", "realtime")
+LINGER_S = 0.5  # keep spinning after the last episode so reliable readers get the final messages
+LATENCY_KEEP = 256  # published stamps remembered for state-to-command latency
+
+
+@dataclasses.dataclass
+class RunConfig:
+    """The world's run knobs (all ROS parameters; times in s of wall time)."""
+
+    num_herders: int = 10
+    num_targets: int = 100
+    num_obstacles: int = 3
+    seed: int = 0
+    episodes: int = 1
+    mode: str = "lockstep"
+    max_steps: int = 0  # declared with default params.episode_steps_multi
+    herder_timeout_s: float = 2.0
+    startup_timeout_s: float = 60.0
+    max_command_age_s: float = 0.05
+    status_every: int = 10
+    view_every: int = 10
+    extra_state_subscribers: int = 0  # wait for these besides the herders (e.g. 1 recorder)
+    metrics_path: str = ""
+    executor: str = "events"
+
+
+def validate_run(cfg: RunConfig) -> None:
+    """Raise NodeConfigError on an out-of-range run knob."""
+    positive = ("num_herders", "num_targets", "episodes", "max_steps", "status_every", "view_every")
+    for name in positive:
+        if getattr(cfg, name) < 1:
+            raise NodeConfigError(f"parameter '{name}' must be >= 1, got {getattr(cfg, name)}")
+    for name in ("num_obstacles", "seed", "extra_state_subscribers"):
+        if getattr(cfg, name) < 0:
+            raise NodeConfigError(f"parameter '{name}' must be >= 0, got {getattr(cfg, name)}")
+    for name in ("herder_timeout_s", "startup_timeout_s", "max_command_age_s"):
+        v = getattr(cfg, name)
+        if not (math.isfinite(v) and v > 0):
+            raise NodeConfigError(f"parameter '{name}' must be a positive number of seconds, got {v}")
+    if cfg.mode not in MODES:
+        raise NodeConfigError(f"parameter 'mode' must be one of {', '.join(MODES)}, got {cfg.mode!r}")
+
+
+def declare_params(node) -> tuple[Params, RunConfig]:
+    """Declare every physics parameter and run knob on ``node``; return them validated."""
+    params_file = declare(node, "params_file", "", "YAML file with the physics/scenario defaults (empty: packaged shepherd.yaml)")
+    base = load_params(params_file or None)
+    physics = {}
+    for field in dataclasses.fields(Params):
+        default = getattr(base, field.name)
+        value = node.declare_parameter(field.name, default, _dynamic(f"shepherd.yaml: {field.name}")).value
+        physics[field.name] = value
+    params = base.replace(**physics)
+    values = {}
+    for field in dataclasses.fields(RunConfig):
+        default = params.episode_steps_multi if field.name == "max_steps" else field.default
+        values[field.name] = declare(node, field.name, default, f"world run knob {field.name}")
+    cfg = RunConfig(**values)
+    validate_run(cfg)
+    return params, cfg
+
+
+def _dynamic(description: str):
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    return ParameterDescriptor(description=description, dynamic_typing=True)
+
+
+def percentile_ms(samples: list[float], q: float) -> float | None:
+    return float(np.percentile(samples, q) * 1e3) if samples else None
+
+
+def _json_safe(record: dict) -> dict:
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
+
+
+class CommandCheck:
+    """Validates herder commands: NaN/inf rejected (zero), out-of-range clamped; counted, logged once."""
+
+    def __init__(self, num_herders: int, limit: float, logger) -> None:
+        self.limit = limit
+        self.logger = logger
+        self.rejected = np.zeros(num_herders, dtype=np.int64)
+        self.clamped = np.zeros(num_herders, dtype=np.int64)
+
+    def __call__(self, i: int, ux: float, uy: float) -> np.ndarray:
+        u = np.array([ux, uy], dtype=float)
+        if not np.isfinite(u).all():
+            if self.rejected[i] == 0:
+                self.logger.warning(f"herder {i}: non-finite command {u.tolist()} rejected (counts as zero; logged once)")
+            self.rejected[i] += 1
+            return np.zeros(2)
+        c = np.clip(u, -self.limit, self.limit)
+        if (c != u).any():
+            if self.clamped[i] == 0:
+                self.logger.warning(f"herder {i}: command {u.tolist()} beyond v_H={self.limit} clamped (logged once)")
+            self.clamped[i] += 1
+        return c
+
+
+class World:
+    """The world node's state machine (wait for herders -> episodes -> done)."""
+
+    def __init__(self, node, params: Params, cfg: RunConfig) -> None:
+        from geometry_msgs.msg import PoseArray, TwistStamped
+        from rosgraph_msgs.msg import Clock
+        from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
+        from visualization_msgs.msg import MarkerArray
+
+        self.node, self.params, self.cfg = node, params, cfg
+        self.log = node.get_logger()
+        self.dt_ns = round(params.dt * 1e9)
+        n = cfg.num_herders
+        self.check = CommandCheck(n, params.herder_speed, self.log)
+        self.active = np.zeros(n, dtype=bool)
+        self.heard = np.zeros(n, dtype=bool)
+        self.cmd = np.zeros((n, 2))
+        self.cmd_time = np.full(n, -math.inf)
+        self.answered = np.zeros(n, dtype=bool)
+        self.episode = 0
+        self.global_index = 0  # index of the current state in the run, its stamp is this * dt
+        self.finished = False
+        self.exit_code = 0
+        self.sim = self._sample(0)  # infeasible layouts fail here, before any waiting
+
+        stream, latched = topics.stream_qos(), topics.latched_qos()
+        self.pub_state = node.create_publisher(SwarmState, topics.STATE, stream)
+        self.pub_obstacles = node.create_publisher(ObstacleSet, topics.OBSTACLES, latched)
+        self.pub_status = node.create_publisher(EpisodeStatus, topics.STATUS, stream)
+        self.pub_herders = node.create_publisher(PoseArray, topics.HERDER_POSES, stream)
+        self.pub_targets = node.create_publisher(PoseArray, topics.TARGET_POSES, stream)
+        self.pub_markers = node.create_publisher(MarkerArray, topics.MARKERS, stream)
+        self.pub_clock = node.create_publisher(Clock, topics.CLOCK, stream)
+        self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), stream) for i in range(n)]
+        self.msg_types = (SwarmState, ObstacleSet, EpisodeStatus, Clock)
+
+        self.clock = steady_clock()
+        self.t_start = time.monotonic()
+        self.wait_timer = node.create_timer(0.05, self._wait_for_herders, clock=self.clock)
+        self.watch_timer = None
+        self.tick_timer = None
+        self.log.info(
+            f"{cfg.mode} world: {n} herders, {cfg.num_targets} targets, {cfg.num_obstacles} obstacles, "
+            f"{cfg.episodes} episode(s) from seed {cfg.seed}, max {cfg.max_steps} steps, dt={params.dt}; "
+            f"waiting up to {cfg.startup_timeout_s:g} s for the herders"
+        )
+
+    # --- episodes ------------------------------------------------------------------------------
+    def _sample(self, episode: int) -> BatchSim:
+        c = self.cfg
+        return BatchSim.sample(self.params, c.num_herders, c.num_targets, c.num_obstacles, [c.seed + episode], max_steps=c.max_steps)
+
+    def _wait_for_herders(self) -> None:
+        found = np.array([s.get_publisher_count() > 0 for s in self.subs])
+        readers = self.pub_state.get_subscription_count()
+        ready = found.all() and readers >= self.cfg.num_herders + self.cfg.extra_state_subscribers
+        if not ready and time.monotonic() - self.t_start < self.cfg.startup_timeout_s:
+            return
+        self.wait_timer.cancel()
+        self.node.destroy_timer(self.wait_timer)
+        self.active[:] = found
+        self.run_start = time.monotonic()
+        if not found.all():
+            self.log.warning(f"herders never started within {self.cfg.startup_timeout_s:g} s (inactive): {np.flatnonzero(~found).tolist()}")
+        if self.cfg.mode == "lockstep":
+            self.watch_timer = self.node.create_timer(0.02, self._watch_lockstep, clock=self.clock)
+        self._begin_episode()
+        if self.cfg.mode == "realtime":
+            self.tick_timer = self.node.create_timer(self.params.dt, self._tick_realtime, clock=self.clock)
+
+    def _begin_episode(self) -> None:
+        from shepherd_msgs.msg import ObstacleSet
+
+        if self.episode > 0:
+            self.sim = self._sample(self.episode)
+        self.ep_wall_start = time.monotonic()
+        self.latencies: list[float] = []
+        self.pub_times: dict[int, float] = {}
+        self.missed = 0
+        self.ticks = 0
+        self.last_tick = None
+        self.inactive_events = 0
+        self.check.rejected[:] = 0
+        self.check.clamped[:] = 0
+        self.ep_start_index = self.global_index
+        stamp = ns_to_stamp(self.global_index * self.dt_ns)
+        obs = ObstacleSet()
+        obs.header.stamp, obs.header.frame_id = stamp, views.FRAME
+        centers, yaw = self.sim.obstacles.centers[0], self.sim.obstacles.yaw[0]
+        obs.center_x, obs.center_y, obs.yaw = centers[:, 0].tolist(), centers[:, 1].tolist(), yaw.tolist()
+        obs.length, obs.width, obs.corner_radius = self.params.obstacle_length, self.params.obstacle_width, self.params.corner_radius
+        self.pub_obstacles.publish(obs)
+        self.static_markers = views.static_markers(centers, yaw, self.params, stamp)
+        self._publish_state()
+
+    def _end_episode(self) -> None:
+        s = self.sim.summaries()[0]
+        wall = time.monotonic() - self.ep_wall_start
+        self._publish_status(done=True)
+        record = {
+            "episode": self.episode,
+            **s.as_dict(),
+            "num_herders": self.cfg.num_herders,
+            "num_targets": self.cfg.num_targets,
+            "num_obstacles": self.cfg.num_obstacles,
+            "mode": self.cfg.mode,
+            "dt": self.params.dt,
+            "wall_s": wall,
+            "steps_per_s": s.steps / wall if wall > 0 else None,
+            "realtime_factor": s.steps * self.params.dt / wall if wall > 0 else None,
+            "missed_periods": self.missed,
+            "missed_fraction": self.missed / (self.missed + self.ticks) if self.ticks else None,
+            "latency_ms_p50": percentile_ms(self.latencies, 50),
+            "latency_ms_p99": percentile_ms(self.latencies, 99),
+            "rejected_commands": self.check.rejected.tolist(),
+            "clamped_commands": self.check.clamped.tolist(),
+            "inactive_events": self.inactive_events,
+        }
+        tg = f"{s.gathering_time:.2f} s ({s.gathering_step} steps)" if s.success else "not gathered"
+        self.log.info(
+            f"episode {self.episode} seed {s.seed}: chi={s.final_chi:.3f} t_g={tg} mean path length={s.mean_path_length:.1f} a.u. "
+            f"steps={s.steps} ({record['steps_per_s'] or 0:.0f} steps/s, {record['realtime_factor'] or 0:.2f}x real time)"
+        )
+        if self.cfg.metrics_path:
+            with open(self.cfg.metrics_path, "a") as f:
+                f.write(json.dumps(_json_safe(record)) + "\n")
+        self.global_index += 1
+        self.episode += 1
+        if self.episode < self.cfg.episodes:
+            self._begin_episode()
+        else:
+            self.finished = True
+            for t in (self.watch_timer, self.tick_timer):
+                if t is not None:
+                    t.cancel()
+
+    # --- publishing ----------------------------------------------------------------------------
+    def _publish_state(self) -> None:
+        from rosgraph_msgs.msg import Clock
+        from shepherd_msgs.msg import SwarmState
+
+        ns = self.global_index * self.dt_ns
+        stamp = ns_to_stamp(ns)
+        k = self.global_index - self.ep_start_index
+        h, t = self.sim.herders[0], self.sim.targets[0]
+        msg = SwarmState()
+        msg.header.stamp, msg.header.frame_id = stamp, views.FRAME
+        msg.episode, msg.step, msg.t = self.episode, k, k * self.params.dt
+        msg.herder_ids = list(range(self.cfg.num_herders))
+        msg.herder_active = self.active.tolist()
+        msg.herder_x, msg.herder_y = h[:, 0].tolist(), h[:, 1].tolist()
+        msg.target_x, msg.target_y = t[:, 0].tolist(), t[:, 1].tolist()
+        msg.chi = float(self.sim.chi[0])
+        self.stamp_ns = ns
+        self.answered[:] = False
+        self.state_time = time.monotonic()
+        self.pub_times[ns] = self.state_time
+        if len(self.pub_times) > LATENCY_KEEP:
+            self.pub_times.pop(next(iter(self.pub_times)))
+        self.pub_state.publish(msg)
+        self.pub_clock.publish(Clock(clock=stamp))
+        done = bool(self.sim.done[0])
+        if k % self.cfg.status_every == 0 and not done:
+            self._publish_status(done=False)
+        if k % self.cfg.view_every == 0 or done:
+            self.pub_herders.publish(views.pose_array(h, stamp))
+            self.pub_targets.publish(views.pose_array(t, stamp))
+            self.pub_markers.publish(views.marker_array(self.static_markers + views.agent_markers(h, t, stamp)))
+
+    def _publish_status(self, done: bool) -> None:
+        from shepherd_msgs.msg import EpisodeStatus
+
+        m = self.sim.metrics
+        k = self.global_index - self.ep_start_index
+        msg = EpisodeStatus()
+        msg.header.stamp, msg.header.frame_id = ns_to_stamp(self.global_index * self.dt_ns), views.FRAME
+        msg.episode, msg.seed, msg.step, msg.t = self.episode, self.cfg.seed + self.episode, k, k * self.params.dt
+        msg.chi = float(m.chi[0])
+        msg.done = done
+        msg.success = bool(m.gathered[0])
+        msg.gathering_time = float(m.gathering_step[0] * self.params.dt) if m.gathered[0] else math.nan
+        msg.mean_path_length = float(m.path[0].mean())
+        self.pub_status.publish(msg)
+
+    # --- stepping ------------------------------------------------------------------------------
+    def _step(self, commands: np.ndarray) -> None:
+        self.sim.step(commands[None])
+        self.global_index += 1
+        self._publish_state()
+        if self.sim.done[0]:
+            self._end_episode()
+
+    def _command_callback(self, i: int):
+        def callback(msg) -> None:
+            if self.finished:
+                return
+            now = time.monotonic()
+            ns = stamp_to_ns(msg.header.stamp)
+            u = self.check(i, msg.twist.linear.x, msg.twist.linear.y)
+            self.heard[i] = True
+            if ns in self.pub_times:
+                self.latencies.append(now - self.pub_times[ns])
+            if not self.active[i]:
+                self.active[i] = True
+                self.log.info(f"herder {i} answered: active again")
+            if self.cfg.mode == "realtime":
+                self.cmd[i], self.cmd_time[i] = u, now
+            elif ns == self.stamp_ns and not self.answered[i]:
+                self.cmd[i], self.answered[i] = u, True
+                self._maybe_step()
+
+        return callback
+
+    def _maybe_step(self) -> None:
+        if self.finished or (self.active & ~self.answered).any():
+            return
+        self._step(np.where(self.active[:, None], self.cmd, 0.0))
+
+    def _watch_lockstep(self) -> None:
+        """Mark herders inactive that have not answered the current state in time."""
+        if self.finished:
+            return
+        waited = time.monotonic() - self.state_time
+        limit = np.where(self.heard, self.cfg.herder_timeout_s, self.cfg.startup_timeout_s)
+        late = self.active & ~self.answered & (waited > limit)
+        if late.any():
+            self.active[late] = False
+            self.inactive_events += int(late.sum())
+            self.log.warning(f"herders {np.flatnonzero(late).tolist()} silent for {waited:.2f} s: inactive (zero command)")
+        # With no herder active nothing else triggers a step: run some here, keeping callbacks responsive.
+        end = time.monotonic() + 0.015
+        while not self.finished and not self.active.any() and time.monotonic() < end:
+            self._maybe_step()
+        self._maybe_step()
+
+    def _tick_realtime(self) -> None:
+        if self.finished:
+            return
+        now = time.monotonic()
+        if self.last_tick is not None:
+            self.missed += max(0, round((now - self.last_tick) / self.params.dt) - 1)
+        self.last_tick = now
+        self.ticks += 1
+        since = np.where(self.heard, now - self.cmd_time, now - self.run_start)
+        silent = self.active & (since > np.where(self.heard, self.cfg.herder_timeout_s, self.cfg.startup_timeout_s))
+        if silent.any():
+            self.active[silent] = False
+            self.inactive_events += int(silent.sum())
+            self.log.warning(f"herders {np.flatnonzero(silent).tolist()} silent: inactive (zero command)")
+        fresh = self.active & (now - self.cmd_time <= self.cfg.max_command_age_s)
+        self._step(np.where(fresh[:, None], self.cmd, 0.0))
+
+
+def main(argv: list[str] | None = None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    argv = sys.argv if argv is None else argv
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # rcl reports a malformed --params-file / --ros-args here
+        return fail(PROG, f"invalid ROS arguments: {_first_line(exc)}")
+    node = None
+    try:
+        node = rclpy.create_node(PROG)
+        try:
+            params, cfg = declare_params(node)
+            world = World(node, params, cfg)
+            executor = make_executor(cfg.executor)
+        except (ParamsError, NodeConfigError, ScenarioError) as exc:
+            return fail(PROG, str(exc))
+        except Exception as exc:  # rclpy parameter exceptions (e.g. a read-only or bad override)
+            return fail(PROG, _first_line(exc))
+        executor.add_node(node)
+        spin_while(executor, lambda: not world.finished)
+        if not world.finished:
+            return 130
+        end = time.monotonic() + LINGER_S
+        spin_while(executor, lambda: time.monotonic() < end, 0.05)
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 130
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
