@@ -117,10 +117,6 @@ def percentile_ms(samples: list[float], q: float) -> float | None:
     return float(np.percentile(samples, q) * 1e3) if samples else None
 
 
-def _json_safe(record: dict) -> dict:
-    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in record.items()}
-
-
 class CommandCheck:
     """Validates herder commands: NaN/inf rejected (zero), out-of-range clamped; counted, logged once."""
 
@@ -270,7 +266,7 @@ class World:
         )
         if self.cfg.metrics_path:
             with open(self.cfg.metrics_path, "a") as f:
-                f.write(json.dumps(_json_safe(record)) + "\n")
+                f.write(json.dumps(record) + "\n")  # NaN for t_g when not gathered, as in EpisodeSummary
         self.global_index += 1
         self.episode += 1
         if self.episode < self.cfg.episodes:
