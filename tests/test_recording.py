@@ -191,3 +191,10 @@ def test_replay_republishes_the_recording(recorded, tmp_path, ros_env):
     again = [m.data for _, _, m in bag.iter_raw(tmp_path / 'again', [topics.STATE])]
     assert again == original
     assert {c['topic']: c['count'] for c in bag.channels(tmp_path / 'again')} == {c['topic']: c['count'] for c in bag.channels(recorded['bag'])}
+
+
+def test_compare_treats_json_null_as_nan():
+    # The world's metrics JSONL writes NaN (not gathered) as null.
+    cmp = analyze.compare({'gathering_time': math.nan, 'steps': 3}, {'gathering_time': None, 'steps': 3}, ('gathering_time', 'steps'))
+    assert cmp['gathering_time']['match'] and cmp['steps']['match']
+    assert not analyze.compare({'steps': 3}, {'steps': 4}, ('steps',))['steps']['match']

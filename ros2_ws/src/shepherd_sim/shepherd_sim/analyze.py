@@ -109,7 +109,7 @@ def recompute(rec: EpisodeRecording, params: Params, seed: int) -> tuple[Episode
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, bool) or isinstance(b, bool):
         return bool(a) == bool(b)
-    a, b = float(a), float(b)
+    a, b = (math.nan if v is None else float(v) for v in (a, b))  # JSON null = NaN (world's metrics file)
     if math.isnan(a) or math.isnan(b):
         return math.isnan(a) and math.isnan(b)
     return math.isclose(a, b, rel_tol=REL_TOL, abs_tol=REL_TOL)
