@@ -1,0 +1,159 @@
+"""The ROS 2 stack as real processes on an isolated domain: world + herders (+ recorder), the main job.
+
+- A short seeded lockstep episode (2 herders, 10 targets, 3 obstacles, 250 steps) with the
+  world configured through ``--ros-args --params-file``: every message type appears, the
+  herders subscribe to no other herder's topic, and the trajectory equals the in-process core
+  (BatchSim + single_herder_command per herder, in id order) for every step.
+- The herder's identity: ``-p id:=3``, ``-r __ns:=...`` with a shared params file (``/**:`` and
+  a per-robot block), ``--id``.
+- The main job (launcher) end to end: exit 0, metrics, bag, analysis.
+"""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from ros_nodes_helpers import Listener, log_text, ros2_run, state_arrays, stop, synthetic_policy
+
+SEED, N, M, C, STEPS = 7, 2, 10, 3, 250
+
+
+@pytest.fixture(scope="module")
+def policy(tmp_path_factory):
+    return synthetic_policy(tmp_path_factory.mktemp("policy") / "policy.pt")
+
+
+def recorder_installed() -> bool:
+    from shepherd_sim.launcher import executable_exists
+
+    return executable_exists("shepherd_sim", "recorder")
+
+
+def core_trajectory(policy_path, steps: int):
+    """The same episode in-process: herders (K, N, 2), targets (K, M, 2) for steps 0..K-1."""
+    import torch
+
+    from shepherd_herder.policy import load_policy
+    from shepherd_sim.params import load_params
+    from shepherd_sim.selection import single_herder_command
+    from shepherd_sim.sim import BatchSim
+
+    torch.set_num_threads(1)
+    params = load_params()
+    controller = load_policy(policy_path)
+    sim = BatchSim.sample(params, N, M, C, [SEED], max_steps=STEPS)
+    herders, targets = [sim.herders[0].copy()], [sim.targets[0].copy()]
+    for _ in range(steps - 1):
+        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params) for j in range(N)])
+        sim.step(u[None])
+        herders.append(sim.herders[0].copy())
+        targets.append(sim.targets[0].copy())
+    return np.stack(herders), np.stack(targets), sim.summaries()[0]
+
+
+def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
+    from geometry_msgs.msg import PoseArray, TwistStamped
+    from rosgraph_msgs.msg import Clock
+    from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
+    from visualization_msgs.msg import MarkerArray
+
+    from shepherd_sim import topics
+
+    record = recorder_installed()
+    metrics = tmp_path / "metrics.jsonl"
+    world_yaml = tmp_path / "world.yaml"
+    world_yaml.write_text(
+        "/world:\n  ros__parameters:\n"
+        f"    num_herders: {N}\n    num_targets: {M}\n    num_obstacles: {C}\n    seed: {SEED}\n"
+        f"    max_steps: {STEPS}\n    episodes: 1\n    startup_timeout_s: 120.0\n    herder_timeout_s: 20.0\n"
+        f"    extra_state_subscribers: {1 + int(record)}\n    metrics_path: {metrics}\n"
+    )
+    listener = Listener(domain_id)
+    stream, latched = topics.stream_qos(), topics.latched_qos()
+    types = {topics.STATE: SwarmState, topics.STATUS: EpisodeStatus, topics.HERDER_POSES: PoseArray, topics.TARGET_POSES: PoseArray, topics.MARKERS: MarkerArray, topics.CLOCK: Clock}
+    for topic, msg_type in types.items():
+        listener.subscribe(topic, msg_type, stream)
+    listener.subscribe(topics.OBSTACLES, ObstacleSet, latched)
+    for i in range(N):
+        listener.subscribe(topics.herder_cmd_topic(i), TwistStamped, stream)
+    procs = []
+    try:
+        if record:
+            procs.append(ros2_run("shepherd_sim", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log"))
+        herders = [ros2_run("shepherd_herder", "herder", ["--id", str(i), "--ros-args", "-p", f"model_path:={policy}"], ros_env, tmp_path / f"herder_{i}.log") for i in range(N)]
+        procs += herders
+        world = ros2_run("shepherd_sim", "world", ["--ros-args", "--params-file", str(world_yaml)], ros_env, tmp_path / "world.log")
+        procs.append(world)
+        states = listener.messages[topics.STATE]
+        assert listener.spin_until(lambda: len(states) > 0 or world.poll() is not None, 150), "no state published"
+        # Graph introspection while the herders run: each subscribes to the world's topics only.
+        graph = {}
+        for i in range(N):
+            graph[i] = {name for name, _ in listener.node.get_subscriber_names_and_types_by_node("herder", f"/herder_{i}")}
+        assert listener.spin_until(lambda: world.poll() is not None, 150), "world did not finish"
+        listener.spin_until(lambda: len(listener.messages[topics.herder_cmd_topic(N - 1)]) >= STEPS, 2.0)
+        assert world.returncode == 0, log_text(tmp_path / "world.log")
+        if record:
+            assert procs[0].wait(30) == 0, log_text(tmp_path / "recorder.log")
+    finally:
+        stop(procs)
+        listener.close()
+
+    for i, subs in graph.items():
+        assert {topics.STATE, topics.OBSTACLES} <= subs, subs
+        assert not any(re.match(r"^/herder_\d+/", s) for s in subs), f"herder {i} subscribes to a herder topic: {subs}"
+    for topic, msgs in listener.messages.items():
+        assert msgs, f"no message on {topic}"
+    assert listener.messages[topics.STATUS][-1].done
+    steps, h_ros, t_ros = state_arrays(states)
+    assert steps.tolist() == list(range(STEPS + 1))  # every step exactly once, in order
+
+    h_core, t_core, summary = core_trajectory(policy, STEPS + 1)
+    np.testing.assert_allclose(h_ros, h_core, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(t_ros, t_core, rtol=0, atol=1e-9)
+    assert np.abs(np.diff(h_ros, axis=0)).max() > 0.01  # the herders did move
+    logged = json.loads(metrics.read_text().splitlines()[0])
+    assert logged["steps"] == summary.steps == STEPS
+    assert logged["mean_path_length"] == pytest.approx(summary.mean_path_length, abs=1e-9)
+    assert logged["final_chi"] == summary.final_chi
+    assert logged["rejected_commands"] == [0] * N and logged["inactive_events"] == 0
+
+
+def test_herder_identity_ros_way(tmp_path, ros_env):
+    shared = tmp_path / "robots.yaml"
+    shared.write_text("/**:\n  ros__parameters:\n    controller: vortex\n/robot6/herder:\n  ros__parameters:\n    id: 6\n")
+    cases = {
+        "param": (["--ros-args", "-p", "id:=3", "-p", "controller:=vortex"], "herder 3 in /herder_3 with vortex"),
+        "cli": (["--id", "5", "--controller", "vortex"], "herder 5 in /herder_5 with vortex"),
+        "ns_file": (["--ros-args", "-r", "__ns:=/robot6", "--params-file", str(shared)], "herder 6 in /robot6 with vortex"),
+    }
+    procs = {k: ros2_run("shepherd_herder", "herder", args, ros_env, tmp_path / f"{k}.log") for k, (args, _) in cases.items()}
+    try:
+        end = time.monotonic() + 90
+        while time.monotonic() < end and not all(cases[k][1] in log_text(tmp_path / f"{k}.log") or p.poll() is not None for k, p in procs.items()):
+            time.sleep(0.2)
+        for k, p in procs.items():
+            assert cases[k][1] in log_text(tmp_path / f"{k}.log"), f"{k}: {log_text(tmp_path / f'{k}.log')}"
+    finally:
+        stop(list(procs.values()))
+    assert all(p.returncode == 0 for p in procs.values()), {k: p.returncode for k, p in procs.items()}
+
+
+def test_main_job_launcher(tmp_path, domain_id):
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "shepherd_sim.launcher", "--herders", "2", "--targets", "10", "--obstacles", "3", "--seed", "3",
+           "--max-steps", "200", "--controller", "vortex", "--out", str(out), "--domain-id", str(domain_id), "--progress-every", "0.5"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=170)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "chi =" in proc.stdout and "final metrics" in proc.stdout
+    record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
+    assert record["seed"] == 3 and record["steps"] == 200
+    if recorder_installed():
+        assert (out / "bag" / "metadata.yaml").is_file()
+        assert (out / "analysis.json").is_file() and list(out.glob("*.png"))
