@@ -40,7 +40,6 @@ from .vortex import VortexController
 CONTROLLERS = ("ppo", "vortex")
 DEFAULT_MODEL = Path("models/driving_policy.pt")
 PROGRESS_EVERY = 50  # steps between progress-bar refreshes
-MIN_POLICY_ROWS = 16  # see BatchInvariant
 
 
 @dataclass(frozen=True)
@@ -81,34 +80,12 @@ class EvalConfig:
             raise ValueError(f"unknown controller {bad}: choose from {CONTROLLERS}")
 
 
-class BatchInvariant:
-    """A policy called on at least ``min_rows`` rows, so each row's output does not depend on the batch.
-
-    CPU torch (2.13, float32) computes small batches (< 16 rows here) with other GEMM kernels
-    than large ones: the same observation gives outputs differing by ~1e-6 with the batch
-    size, so an episode's result would depend on how many episodes share its chunk. From 16
-    rows on the kernel is the same and every row is bit-identical whatever the batch, so
-    small batches are padded with copies of their first row.
-    """
-
-    def __init__(self, policy: Controller, min_rows: int = MIN_POLICY_ROWS) -> None:
-        self.policy = policy
-        self.min_rows = min_rows
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        k = len(obs)
-        if k >= self.min_rows or k == 0:
-            return self.policy(obs)
-        padded = np.concatenate((obs, np.repeat(obs[:1], self.min_rows - k, axis=0)))
-        return self.policy(padded)[:k]
-
-
 def make_controller(name: str, params: Params, model: str | Path) -> tuple[Controller, dict[str, Any] | None]:
     """The controller ``name`` and, for ppo, a record of the policy file (path, sha256, sidecar)."""
     if name == "vortex":
         return VortexController(params), None
     policy = load_policy(model)
-    return BatchInvariant(policy), {"path": str(model), "sha256": policy.sha256, "sidecar": policy.sidecar}
+    return policy, {"path": str(model), "sha256": policy.sha256, "sidecar": policy.sidecar}
 
 
 def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[BatchSim | None, list[dict[str, Any]]]:

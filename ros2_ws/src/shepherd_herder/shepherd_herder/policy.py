@@ -17,6 +17,10 @@ import torch
 from torch import nn
 
 
+MIN_BATCH_ROWS = 16
+"""Smallest batch the scripted module is called with (see TorchScriptPolicy.__call__)."""
+
+
 class PolicyError(RuntimeError):
     """The policy file is missing, corrupt or does not match its sidecar (one-line message)."""
 
@@ -79,9 +83,16 @@ class TorchScriptPolicy:
         return self.sidecar["sha256"]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        k = len(obs)
+        if 0 < k < MIN_BATCH_ROWS:
+            # CPU torch uses other GEMM kernels below ~16 rows, whose results differ in the
+            # last bits: padding makes a row's action independent of the batch it came in,
+            # so a herder node (1 row) and the batch evaluator (many) act identically.
+            obs = np.concatenate((obs, np.repeat(obs[:1], MIN_BATCH_ROWS - k, axis=0)))
         with torch.no_grad():
-            out = self.module(torch.as_tensor(np.asarray(obs), dtype=torch.float32))
-        return out.numpy().astype(float)
+            out = self.module(torch.from_numpy(obs))
+        return out.numpy()[:k].astype(float)
 
 
 def load_policy(model_path: str | Path, check_sha256: bool = True) -> TorchScriptPolicy:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Obstacles, obstacle_force, project_outside
+from .geometry import Obstacles, norm, obstacle_force, project_outside
 from .params import Params
 
 
@@ -20,7 +20,7 @@ def saturate(v: np.ndarray, limit: float) -> np.ndarray:
 def herder_repulsion(herders: np.ndarray, targets: np.ndarray, params: Params) -> np.ndarray:
     """beta * sum over herders within lambda of (lambda - |d|) d_hat, d = T - H; (B, M, 2)."""
     d = targets[:, :, None, :] - herders[:, None, :, :]  # (B, M, N, 2)
-    dist = np.hypot(d[..., 0], d[..., 1])
+    dist = norm(d)
     lam = params.interaction_radius
     # Coincident points have no direction and get no push.
     gain = np.where((dist <= lam) & (dist > 0.0), (lam - dist) / np.where(dist > 0.0, dist, 1.0), 0.0)

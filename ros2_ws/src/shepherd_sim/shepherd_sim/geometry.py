@@ -33,6 +33,12 @@ class Obstacles:
         return Obstacles(self.centers[b : b + 1], self.yaw[b : b + 1])
 
 
+def norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis of (..., 2) vectors (several times faster than np.hypot)."""
+    x, y = v[..., 0], v[..., 1]
+    return np.sqrt(x * x + y * y)
+
+
 def facing_yaw(centers: np.ndarray) -> np.ndarray:
     """Yaw that puts the long side orthogonal to the line from each centre to the goal (origin).
 
@@ -47,27 +53,41 @@ def obstacles_facing_goal(centers: np.ndarray) -> Obstacles:
     return Obstacles(centers, facing_yaw(centers))
 
 
+def _local(points: np.ndarray, obstacles: Obstacles, params: Params):
+    """Points in every obstacle's frame, and their offsets from the shrunk inner rectangle."""
+    half_l = 0.5 * params.obstacle_length - params.corner_radius
+    half_s = 0.5 * params.obstacle_width - params.corner_radius
+    cos = np.cos(obstacles.yaw)[:, None, :]  # (B, 1, C)
+    sin = np.sin(obstacles.yaw)[:, None, :]
+    rel = points[:, :, None, :] - obstacles.centers[:, None, :, :]  # (B, P, C, 2)
+    lx = cos * rel[..., 0] + sin * rel[..., 1]
+    ly = -sin * rel[..., 0] + cos * rel[..., 1]
+    qx = np.abs(lx) - half_l
+    qy = np.abs(ly) - half_s
+    return cos, sin, lx, ly, qx, qy
+
+
+def _distance(qx: np.ndarray, qy: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    ox = np.maximum(qx, 0.0)
+    oy = np.maximum(qy, 0.0)
+    outer = np.sqrt(ox * ox + oy * oy)
+    return outer + np.minimum(np.maximum(qx, qy), 0.0) - r, ox, oy, outer
+
+
+def surface_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Signed distance (B, P, C) from points (B, P, 2) to every obstacle's boundary, a.u. (negative inside)."""
+    _, _, _, _, qx, qy = _local(points, obstacles, params)
+    return _distance(qx, qy, params.corner_radius)[0]
+
+
 def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> tuple[np.ndarray, np.ndarray]:
     """Signed distance from points to every obstacle's boundary, and its gradient.
 
     points: (B, P, 2). Returns ``sd`` (B, P, C) in a.u. (negative inside) and ``grad``
     (B, P, C, 2), the unit outward direction of steepest increase of ``sd``.
     """
-    half = np.array([0.5 * params.obstacle_length, 0.5 * params.obstacle_width])
-    r = params.corner_radius
-    cos = np.cos(obstacles.yaw)[:, None, :]  # (B, 1, C)
-    sin = np.sin(obstacles.yaw)[:, None, :]
-    rel = points[:, :, None, :] - obstacles.centers[:, None, :, :]  # (B, P, C, 2)
-    lx = cos * rel[..., 0] + sin * rel[..., 1]
-    ly = -sin * rel[..., 0] + cos * rel[..., 1]
-    qx = np.abs(lx) - (half[0] - r)
-    qy = np.abs(ly) - (half[1] - r)
-    ox = np.maximum(qx, 0.0)
-    oy = np.maximum(qy, 0.0)
-    outer = np.hypot(ox, oy)
-    inner = np.minimum(np.maximum(qx, qy), 0.0)
-    sd = outer + inner - r
-
+    cos, sin, lx, ly, qx, qy = _local(points, obstacles, params)
+    sd, ox, oy, outer = _distance(qx, qy, params.corner_radius)
     sx = np.where(lx >= 0.0, 1.0, -1.0)
     sy = np.where(ly >= 0.0, 1.0, -1.0)
     outside_core = outer > 0.0
@@ -104,10 +124,10 @@ def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) ->
     """
     if obstacles.count == 0:
         return points
+    if not (surface_distance(points, obstacles, params) < 0.0).any():
+        return points
     sd, grad = signed_distance(points, obstacles, params)
     inside = sd < 0.0
-    if not inside.any():
-        return points
     # The small extra margin keeps the projected point strictly outside after rounding.
     push = np.where(inside, -sd + 1e-9, 0.0)[..., None] * grad
     return points + push.sum(axis=2)
@@ -118,7 +138,7 @@ def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, r
 
     Exact ties are broken uniformly at random with ``rng`` (first index if ``rng`` is None).
     """
-    sd, _ = signed_distance(points, obstacles, params)
+    sd = surface_distance(points, obstacles, params)
     best = np.argmin(sd, axis=-1)
     if rng is not None and obstacles.count > 1:
         ties = sd == sd.min(axis=-1, keepdims=True)

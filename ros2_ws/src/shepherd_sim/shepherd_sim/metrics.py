@@ -8,12 +8,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .geometry import norm
 from .params import Params
 
 
 def chi(targets: np.ndarray, goal_radius: float) -> np.ndarray:
     """Fraction of targets inside the closed goal disc, (B,)."""
-    return (np.hypot(targets[..., 0], targets[..., 1]) <= goal_radius).mean(axis=-1)
+    return (norm(targets) <= goal_radius).mean(axis=-1)
 
 
 @dataclass
@@ -53,7 +54,7 @@ class MetricsTracker:
         """Account one step of the episodes in ``active`` (B,) bool (default: all)."""
         if active is None:
             active = np.ones(len(self.steps), dtype=bool)
-        moved = np.hypot(*(new_herders - old_herders).transpose(2, 0, 1))
+        moved = norm(new_herders - old_herders)
         self.path += np.where(active[:, None], moved, 0.0)
         self.steps += active
         self.chi = np.where(active, chi(targets, self.params.goal_radius), self.chi)

@@ -9,7 +9,7 @@ from typing import Callable
 
 import numpy as np
 
-from .geometry import Obstacles, closest_obstacle
+from .geometry import Obstacles, closest_obstacle, norm
 from .params import Params
 
 Controller = Callable[[np.ndarray], np.ndarray]
@@ -18,8 +18,7 @@ Controller = Callable[[np.ndarray], np.ndarray]
 
 def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances (B, A, K) between a (B, A, 2) and b (B, K, 2)."""
-    d = a[:, :, None, :] - b[:, None, :, :]
-    return np.hypot(d[..., 0], d[..., 1])
+    return norm(a[:, :, None, :] - b[:, None, :, :])
 
 
 def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> np.ndarray:
@@ -30,7 +29,7 @@ def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params,
     herders within xi of itself; with None it sees everything.
     """
     d_ht = _pairwise(herders, targets)  # (B, N, M)
-    outside = np.hypot(targets[..., 0], targets[..., 1]) > params.goal_radius  # (B, M)
+    outside = norm(targets) > params.goal_radius  # (B, M)
     n = herders.shape[1]
     if sensing_radius is None:
         # Strictly closest herder: the minimum over herders, and unique.
@@ -52,7 +51,7 @@ def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sen
     ``has_target`` (B, N) bool.
     """
     mask = admissible_targets(herders, targets, params, sensing_radius)
-    radius = np.hypot(targets[..., 0], targets[..., 1])  # (B, M)
+    radius = norm(targets)  # (B, M)
     score = np.where(mask, radius[:, None, :], -np.inf)
     chosen = np.argmax(score, axis=-1)
     has_target = mask.any(axis=-1)
