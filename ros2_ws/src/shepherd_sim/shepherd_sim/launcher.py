@@ -62,6 +62,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
+    ap.add_argument("--executor", choices=("events", "single"), default="events", help="rclpy executor of the world and herders (default events)")
     ap.add_argument("--startup-timeout", type=float, default=120.0, help="s to wait for the herders to come up (default 120)")
     ap.add_argument("--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)")
     ap.add_argument("--progress-every", type=float, default=2.0, help="s of wall time between progress lines (default 2)")
@@ -243,12 +244,12 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             if recorder.poll() is not None or node.count_subscribers(topics.STATE) == 0:
                 raise LaunchError(f"the recorder did not start (log {recorder.log_path}):\n{recorder.tail()}")
         for i in range(args.herders):
-            herder_params = ros_params(model_path=model, **({} if args.params_file is None else {"params_file": args.params_file}))
+            herder_params = ros_params(model_path=model, executor=args.executor, **({} if args.params_file is None else {"params_file": args.params_file}))
             herders.append(Proc(f"herder_{i}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", args.controller, "--ros-args", *herder_params], env, log_dir))
         world = Proc("world", ["ros2", "run", "shepherd_sim", "world", "--ros-args", *ros_params(
             num_herders=args.herders, num_targets=args.targets, num_obstacles=args.obstacles, seed=args.seed, episodes=args.episodes,
             mode=args.mode, max_steps=max_steps, startup_timeout_s=args.startup_timeout, extra_state_subscribers=int(record),
-            metrics_path=metrics_path), *pfile], env, log_dir)
+            metrics_path=metrics_path, executor=args.executor), *pfile], env, log_dir)
         reported_dead: set[str] = set()
         while not stop_signal and world.poll() is None:
             spin_for(0.5)
