@@ -24,12 +24,13 @@ def driving_reward(herder: np.ndarray, target: np.ndarray, action: np.ndarray, p
     The approach and goal terms apply only while the target is outside the goal disc. The
     paper writes the indicator of Omega_0 minus Omega_G; read literally, a target pushed
     beyond R would stop costing anything, so we use "outside the goal" as the issue states.
+    The effort term is k_c |u| / effort_scale (see the parameter file for why).
     """
     t_norm = np.hypot(target[:, 0], target[:, 1])
     outside = t_norm > params.goal_radius
     approach = params.k_a * np.hypot(*(target - herder).T)
     goal = params.k_s * (t_norm - params.goal_radius)
-    effort = params.k_c * np.hypot(action[:, 0], action[:, 1])
+    effort = params.k_c * np.hypot(action[:, 0], action[:, 1]) / params.effort_scale
     return -np.where(outside, approach + goal, 0.0) - effort
 
 

@@ -50,6 +50,7 @@ class Params:
     k_a: float
     k_s: float
     k_c: float
+    effort_scale: float
 
     @property
     def obstacle_spacing(self) -> float:
@@ -96,6 +97,7 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "k_a": (0.0, math.inf, True),
     "k_s": (0.0, math.inf, True),
     "k_c": (0.0, math.inf, True),
+    "effort_scale": (0.0, math.inf, False),
 }
 
 

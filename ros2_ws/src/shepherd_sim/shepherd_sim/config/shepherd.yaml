@@ -54,3 +54,10 @@ episode_steps_multi: 30000
 k_a: 0.05   # herder-target distance penalty (while the target is outside the goal)
 k_s: 0.1    # target-goal distance penalty (while the target is outside the goal)
 k_c: 0.02   # control effort penalty
+# The effort term is k_c |u| / effort_scale. With effort_scale = v_H it penalises the command
+# in units of v_H (the policy's own action range, |u|/v_H <= sqrt 2). With effort_scale = 1
+# (|u| in a.u./s) the effort of driving at full speed, k_c v_H sqrt 2 = 0.23 per step, equals
+# what pushing a target at ~4 a.u./s saves over the gamma = 0.98 horizon
+# (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target, and our
+# run with that reading plateaued at ~25% success (runs/ppo_rel, see results/1h1t/).
+effort_scale: 8.0
