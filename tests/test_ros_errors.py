@@ -41,6 +41,7 @@ def test_nan_command_rejected_and_counted(tmp_path, domain_id, ros_env):
     world = ros2_run("shepherd_sim", "world", args, ros_env, tmp_path / "world.log")
     try:
         assert listener.spin_until(lambda: world.poll() is not None, 120), "world did not finish"
+        listener.spin_until(lambda: len(listener.messages[topics.STATE]) > STEPS, 30.0)  # drain what is queued here
     finally:
         stop([world])
         listener.close()

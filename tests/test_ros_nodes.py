@@ -97,7 +97,8 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
         for i in range(N):
             graph[i] = {name for name, _ in listener.node.get_subscriber_names_and_types_by_node("herder", f"/herder_{i}")}
         assert listener.spin_until(lambda: world.poll() is not None, 150), "world did not finish"
-        listener.spin_until(lambda: len(listener.messages[topics.herder_cmd_topic(N - 1)]) >= STEPS, 2.0)
+        # The world waits for every reader's acknowledgement before it exits; take what is queued here.
+        listener.spin_until(lambda: len(states) > STEPS and all(len(listener.messages[topics.herder_cmd_topic(i)]) >= STEPS for i in range(N)), 30.0)
         assert world.returncode == 0, log_text(tmp_path / "world.log")
         if record:
             assert procs[0].wait(30) == 0, log_text(tmp_path / "recorder.log")

@@ -47,6 +47,7 @@ from .sim import BatchSim
 PROG = "world"
 MODES = ("lockstep", "realtime")
 LINGER_S = 0.5  # keep spinning after the last episode so reliable readers get the final messages
+ACK_TIMEOUT_S = 10.0  # at exit, wait this long at most for slow reliable readers to acknowledge everything
 LATENCY_KEEP = 256  # published stamps remembered for state-to-command latency
 
 
@@ -325,6 +326,18 @@ class World:
         msg.mean_path_length = float(m.path[0].mean())
         self.pub_status.publish(msg)
 
+    def wait_for_readers(self, timeout_s: float) -> None:
+        """Block until every reliable reader acknowledged every message (or ``timeout_s``), so a slow
+        reader (a recorder, a test) gets the last states before this process and its DDS queues exit."""
+        from rclpy.duration import Duration
+
+        end = time.monotonic() + timeout_s
+        for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_herders, self.pub_targets, self.pub_markers, self.pub_obstacles):
+            left = end - time.monotonic()
+            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+                self.log.warning(f"a reader of {pub.topic_name} did not acknowledge every message within {timeout_s:g} s")
+                return
+
     # --- stepping ------------------------------------------------------------------------------
     def _step(self, commands: np.ndarray) -> None:
         self.sim.step(commands[None])
@@ -420,6 +433,7 @@ def main(argv: list[str] | None = None) -> int:
             return 130
         end = time.monotonic() + LINGER_S
         spin_while(executor, lambda: time.monotonic() < end, 0.05)
+        world.wait_for_readers(ACK_TIMEOUT_S)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
