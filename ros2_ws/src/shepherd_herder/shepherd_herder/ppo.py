@@ -49,6 +49,7 @@ class PPOConfig:
     norm_adv: bool = True  # per-minibatch advantage normalisation (CleanRL default)
     anneal_lr: bool = False
     checkpoint_every: int = 10  # updates between checkpoints
+    init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
     torch_threads: int = 1
 
     @property
@@ -185,6 +186,8 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
         for name in ("herder", "target", "center", "in_cone", "steps"):
             setattr(envs, name, ck["envs"][name])
     else:
+        if config.init_from:
+            agent.load_state_dict(torch.load(config.init_from, weights_only=True))
         envs.reset()
     (run_dir / "config.json").write_text(json.dumps({"ppo": dataclasses.asdict(config), "params": params.as_dict()}, indent=2))
     log = Logger(run_dir, resuming)
