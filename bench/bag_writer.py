@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import tempfile
 import time
@@ -23,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from shepherd_sim.bag import BagWriter, qos_profile
+from shepherd_sim.machine import machine_info
 
 
 def state_pool(size: int = 256, herders: int = 10, targets: int = 100) -> list[bytes]:
@@ -76,6 +76,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--out", default="results/bag_writer")
     args = ap.parse_args()
+    machine = machine_info()
     data = state_pool()
     cases = {f"mcap_{c}": (lambda root, c=c: time_bag_writer(data, args.count, c, root)) for c in ("zstd", "lz4", "none")}
     try:
@@ -93,7 +94,7 @@ def main() -> None:
         results[name] = {"msgs_per_s": args.count / statistics.median(secs), "mcap_bytes": size}
         print(f"{name:14s} {results[name]['msgs_per_s']:9.0f} msg/s  {size / 1e6:7.2f} MB for {args.count} msgs")
     out = {"message_bytes": len(data[0]), "count": args.count, "repeats": args.repeats,
-           "machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs",
+           "machine": machine,
            "loadavg_1min_after": os.getloadavg()[0], "results": results}
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out + ".json").write_text(json.dumps(out, indent=2) + "\n")

@@ -19,8 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -28,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from shepherd_sim import dynamics
+from shepherd_sim.machine import machine_info
 from shepherd_sim.params import load_params
 from shepherd_sim.selection import herder_commands
 from shepherd_sim.sim import BatchSim
@@ -42,28 +41,6 @@ CONFIGS = [
 def toward_target(obs: np.ndarray) -> np.ndarray:
     """Trivial controller (K, 6) -> (K, 2): straight at T* at v_H (stands in for the policy)."""
     return dynamics.saturate(20.0 * (obs[:, 2:4] - obs[:, :2]), 8.0)
-
-
-def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "cpu": cpu,
-        "logical_cores": os.cpu_count(),
-        "usable_cores": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count(),
-        "load_average_at_start": [round(x, 2) for x in os.getloadavg()],
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "platform": platform.platform(),
-        "omp_num_threads": os.environ.get("OMP_NUM_THREADS"),
-        "nice": os.nice(0),
-    }
 
 
 def median_seconds_per_step(run_steps, steps: int, repeats: int) -> float:
@@ -134,8 +111,8 @@ def write_markdown(path: Path, record: dict) -> None:
         "# Core step benchmark",
         "",
         f"Command: `{record['command']}`  ",
-        f"Machine: {m['cpu']}, {m['usable_cores']} usable / {m['logical_cores']} logical cores, "
-        f"load average at start {m['load_average_at_start']} (shared with other jobs), nice {m['nice']}; "
+        f"Machine: {m['cpu']}, {m['usable_cores']} usable / {m['cpu_count']} logical cores, "
+        f"load average at start {m['load_avg_at_start']} (shared with other jobs), nice {m['nice']}; "
         f"Python {m['python']}, NumPy {m['numpy']}, {m['platform']}.  ",
         f"Median of {record['repeats']} repeats of ~{record['seconds_per_repeat']} s each, after a warm-up. "
         "On a machine shared with a training job the figures move by up to ~2x between runs.",
@@ -176,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     params = load_params()
     record = {
         "command": " ".join(["nice -n 10 python bench/core_steps.py", *(argv if argv is not None else sys.argv[1:])]),
-        "machine": machine(),
+        "machine": machine_info(),
         "repeats": args.repeats,
         "seconds_per_repeat": args.seconds,
         "results": {},

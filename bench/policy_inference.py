@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from shepherd_herder.evaluate import machine_info
 from shepherd_herder.policy import PolicyError, load_policy
 from shepherd_herder.vortex import VortexController
+from shepherd_sim.machine import machine_info
 from shepherd_sim.params import load_params
 from shepherd_sim.sim import BatchSim
 

@@ -21,7 +21,8 @@ import sys
 import time
 from pathlib import Path
 
-from shepherd_herder.evaluate import EvalConfig, machine_info, make_controller, run_chunk
+from shepherd_herder.evaluate import EvalConfig, make_controller, run_chunk
+from shepherd_sim.machine import machine_info
 from shepherd_sim.params import load_params
 
 

@@ -23,6 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from shepherd_sim.machine import machine_info
+
 PUBLISHER = r"""
 import sys, time, rclpy
 from rclpy.serialization import serialize_message
@@ -90,13 +92,14 @@ def main() -> None:
     ap.add_argument("--cases", default="single+info,single,events")
     ap.add_argument("--out", default="results/recorder_executor")
     args = ap.parse_args()
+    machine = machine_info()
     results = {}
     for kind in args.cases.split(","):
         results[kind] = run_case(kind, args.count)
         r = results[kind]
         print(f"{kind:12s} {r['msgs_per_s']:8.0f} msg/s received, {r['received']}/{args.count} ({100 * r['fraction']:.1f} %)")
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out + ".json").write_text(json.dumps({"count": args.count, "cpus": os.cpu_count(), "loadavg_1min_after": os.getloadavg()[0], "results": results}, indent=2) + "\n")
+    Path(args.out + ".json").write_text(json.dumps({"count": args.count, "machine": machine, "loadavg_1min_after": os.getloadavg()[0], "results": results}, indent=2) + "\n")
 
 
 if __name__ == "__main__":

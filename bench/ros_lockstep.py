@@ -17,14 +17,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from shepherd_sim.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = {
@@ -33,11 +33,6 @@ CONFIGS = {
     "lockstep/events+record": ["--mode", "lockstep", "--executor", "events", "--no-analyze"],
     "realtime/events": ["--mode", "realtime", "--executor", "events", "--no-record"],
 }
-
-
-def machine() -> dict:
-    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines() if line.startswith("model name")), platform.processor())
-    return {"cpu": cpu, "cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min_start": os.getloadavg()[0]}
 
 
 def run(name: str, extra: list[str], args: argparse.Namespace, out: Path) -> list[dict]:
@@ -76,7 +71,7 @@ def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path
         f"Command: `nice -n 10 python bench/ros_lockstep.py --episodes {args.episodes} --steps {args.steps}{' --model ' + args.model if args.model else ''}` "
         f"({args.herders}H-{args.targets}T, 3 obstacles, seeds {args.seed}..{args.seed + args.episodes - 1}, dt = 0.01 s, "
         f"policy {args.model or 'models/driving_policy.pt'}).",
-        f"Machine: {info['cpu']}, {info['cpus']} cores, Python {info['python']}; 1-min load average at start {info['loadavg_1min_start']:.1f} "
+        f"Machine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}; 1-min load average at start {info['load_avg_at_start'][0]:.1f} "
         "(shared: a PPO training job and other engineers' processes ran at the same time, so absolute numbers are pessimistic and noisy).",
         f"Each configuration is one launch of {args.herders} herder processes and the world; the figures are medians over its "
         f"{args.episodes} episodes of {args.steps} steps (each episode is one repeat).",
@@ -107,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", default=list(CONFIGS), choices=list(CONFIGS))
     ap.add_argument("--out", type=Path, default=ROOT / "results" / "ros_benchmark")
     args = ap.parse_args(argv)
-    info = machine()
+    info = machine_info()
     results = {}
     with tempfile.TemporaryDirectory(prefix="ros_bench_") as tmp:
         for name in args.only:

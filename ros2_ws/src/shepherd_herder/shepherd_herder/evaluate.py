@@ -16,8 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import shlex
 import subprocess
 import sys
@@ -28,6 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from shepherd_sim.machine import machine_info
 from shepherd_sim.params import Params, ParamsError, load_params
 from shepherd_sim.rollout import run_batch
 from shepherd_sim.scenario import ScenarioError
@@ -233,29 +232,6 @@ def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) ->
         "path_length_all": _mean_std([r["mean_path_length"] for r in records]),
         "final_chi": _mean_std([r["final_chi"] for r in records]),
         "failed_seeds": [r["seed"] for r in records if not r["success"]],
-    }
-
-
-def machine_info() -> dict[str, Any]:
-    """Where the numbers come from: host, CPU, load, library versions."""
-    import torch
-
-    cpu = platform.processor()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {
-        "host": platform.node(),
-        "cpu": cpu,
-        "cpu_count": os.cpu_count(),
-        "load_avg_at_start": list(os.getloadavg()),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "torch": torch.__version__,
     }
 
 

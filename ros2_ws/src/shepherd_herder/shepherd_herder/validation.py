@@ -29,6 +29,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from shepherd_sim.machine import machine_info
 from shepherd_sim.metrics import EpisodeSummary
 from shepherd_sim.params import Params, ParamsError, load_params
 from shepherd_sim.rollout import run_batch
@@ -36,7 +37,7 @@ from shepherd_sim.scenario import ScenarioError, cone_half_angle, in_cone
 from shepherd_sim.selection import Controller
 from shepherd_sim.sim import BatchSim
 
-from .evaluate import episode_record, format_stat, git_commit, machine_info, summarize
+from .evaluate import episode_record, format_stat, git_commit, summarize
 from .policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
 from .ppo import ActorCritic
 from .vortex import VortexController
