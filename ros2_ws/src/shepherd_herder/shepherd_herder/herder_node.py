@@ -177,7 +177,7 @@ def _main(argv: list[str] | None) -> int:
     from rclpy.utilities import remove_ros_args
 
     from shepherd_sim.params import ParamsError, load_params
-    from shepherd_sim.ros_common import NodeConfigError, declare, fail, make_executor, spin_while
+    from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while
 
     argv = sys.argv if argv is None else argv
     try:
@@ -187,7 +187,7 @@ def _main(argv: list[str] | None) -> int:
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # malformed --params-file / --ros-args
-        return fail(PROG, f"invalid ROS arguments: {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}")
+        return fail(PROG, f"invalid ROS arguments: {first_line(exc)}")
     node = None
     try:
         try:
@@ -203,7 +203,7 @@ def _main(argv: list[str] | None) -> int:
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
-            return fail(PROG, f"{type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}")
+            return fail(PROG, first_line(exc))
         herder = Herder(node, herder_id, controller, params, sensing if sensing > 0 else None)
         node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}")
         executor.add_node(node)
@@ -212,9 +212,7 @@ def _main(argv: list[str] | None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown(node)
 
 
 if __name__ == "__main__":

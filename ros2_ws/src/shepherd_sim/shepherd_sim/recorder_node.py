@@ -43,7 +43,7 @@ from datetime import datetime, timezone
 from . import topics
 from .bag import RUN_METADATA, BagError, BagWriter, qos_profile
 from .params import ParamsError, load_params
-from .ros_common import NodeConfigError, declare, fail, make_executor
+from .ros_common import NodeConfigError, declare, fail, make_executor, shutdown
 
 PROG = "recorder"
 RECORDING_METADATA = "shepherd_recording"  # counts written at close (states, episodes, interrupted)
@@ -249,9 +249,7 @@ def main(argv: list[str] | None = None) -> int:
             writer.close()
             print(f"{PROG}: wrote {writer.bag_dir} ({writer.message_count()} messages, "
                   f"{writer.message_count(topics.STATE)} states)", flush=True)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown(node)
     return code
 
 

@@ -19,7 +19,7 @@ import yaml
 
 from . import topics
 from .bag import BagError, channels, iter_raw
-from .ros_common import fail
+from .ros_common import fail, shutdown
 
 PROG = "replay"
 DEFAULT_DEPTH = 1000  # when the recorded offer has no history depth (DDS does not advertise it)
@@ -104,9 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     except BagError as exc:
         return fail(PROG, str(exc))
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown(node)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Small rclpy helpers shared by the world and herder nodes: typed parameters, stamps, executors.
+"""Small rclpy helpers shared by the nodes: typed parameters, stamps, executors, errors, shutdown.
 
 Imports rclpy lazily inside functions where possible so the module is cheap to import.
 """
@@ -19,6 +19,21 @@ def fail(prog: str, message: str, code: int = 2) -> int:
     """Print ``prog: error: message`` on stderr (one line) and return ``code`` for sys.exit."""
     print(f"{prog}: error: {message}", file=sys.stderr, flush=True)
     return code
+
+
+def first_line(exc: BaseException) -> str:
+    """``ExceptionType: first line of its message``, for a one-line error report."""
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}"
+
+
+def shutdown(node=None) -> None:
+    """Destroy ``node`` (if not None) and shut the default rclpy context down (no-op if already down)."""
+    import rclpy
+
+    if node is not None:
+        node.destroy_node()
+    rclpy.try_shutdown()
 
 
 def declare(node, name: str, default: Any, description: str = "", read_only: bool = False) -> Any:

@@ -40,7 +40,8 @@ import numpy as np
 
 from . import topics, views
 from .params import Params, ParamsError, load_params
-from .ros_common import NodeConfigError, declare, fail, make_executor, ns_to_stamp, spin_while, stamp_to_ns, steady_clock
+from .ros_common import (NodeConfigError, declare, fail, first_line, make_executor, ns_to_stamp, shutdown, spin_while, stamp_to_ns,
+                         steady_clock)
 from .scenario import ScenarioError
 from .sim import BatchSim
 
@@ -415,7 +416,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # rcl reports a malformed --params-file / --ros-args here
-        return fail(PROG, f"invalid ROS arguments: {_first_line(exc)}")
+        return fail(PROG, f"invalid ROS arguments: {first_line(exc)}")
     node = None
     try:
         node = rclpy.create_node(PROG)
@@ -426,7 +427,7 @@ def main(argv: list[str] | None = None) -> int:
         except (ParamsError, NodeConfigError, ScenarioError) as exc:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions (e.g. a read-only or bad override)
-            return fail(PROG, _first_line(exc))
+            return fail(PROG, first_line(exc))
         executor.add_node(node)
         spin_while(executor, lambda: not world.finished)
         if not world.finished:
@@ -438,14 +439,7 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def _first_line(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    return f"{type(exc).__name__}: {text[0] if text else ''}"
+        shutdown(node)
 
 
 if __name__ == "__main__":
