@@ -13,7 +13,7 @@ from pathlib import Path
 
 import torch
 
-from shepherd_sim.params import load_params
+from shepherd_sim.params import Params, load_params
 
 from .policy import export_policy
 from .ppo import ActorCritic
@@ -42,12 +42,18 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
     return {"training_command": command, "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "snapshot": agent_path.name}
 
 
-def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path = DEFAULT_MODEL) -> dict:
-    params = load_params()
-    agent_path = agent_path if agent_path is not None else latest_agent(run_dir)
+def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> ActorCritic:
+    """The ActorCritic of a training run (architecture from run_dir/config.json) with the weights of ``snapshot``."""
+    params = load_params() if params is None else params
     ppo = json.loads((run_dir / "config.json").read_text())["ppo"]
     agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo.get("obs_features", "relative"))
-    agent.load_state_dict(torch.load(agent_path, weights_only=True))
+    agent.load_state_dict(torch.load(snapshot, weights_only=True))
+    return agent
+
+
+def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path = DEFAULT_MODEL) -> dict:
+    agent_path = agent_path if agent_path is not None else latest_agent(run_dir)
+    agent = load_agent(run_dir, agent_path)
     meta = training_record(run_dir, agent_path)
     return export_policy(agent.actor, agent.obs_scale, agent.action_scale, model_path, meta)
 

@@ -38,8 +38,8 @@ from shepherd_sim.selection import Controller
 from shepherd_sim.sim import BatchSim
 
 from .evaluate import episode_record, format_stat, git_commit, summarize
+from .export import load_agent
 from .policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
-from .ppo import ActorCritic
 from .vortex import VortexController
 
 DEFAULT_MODEL = Path("models/driving_policy.pt")
@@ -234,9 +234,7 @@ def regression_record(policy: Controller, params: Params) -> dict[str, Any]:
 
 def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> TorchScriptPolicy:
     """The deterministic actor of a training snapshot, as the exported module computes it (not scripted)."""
-    ppo = json.loads((run_dir / "config.json").read_text())["ppo"]
-    agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo.get("obs_features", "relative"))
-    agent.load_state_dict(torch.load(snapshot, weights_only=True))
+    agent = load_agent(run_dir, snapshot, params)
     module = DeterministicActor(agent.actor, agent.obs_scale, agent.action_scale).eval()
     return TorchScriptPolicy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
 
