@@ -24,16 +24,23 @@ def test_reward_gains_are_table_ii(params):
 
 
 def test_reward_outside_goal_has_all_three_terms(params):
-    # |T - H| = 5, |T| = 10 (5 beyond rho_G), |u| = 5.
+    # |T - H| = 5, |T| = 10 (5 beyond rho_G), |u| = 5 a.u./s, i.e. 5/8 in units of v_H.
     herder, target, action = np.array([[9.0, 12.0]]), np.array([[6.0, 8.0]]), np.array([[3.0, 4.0]])
-    expected = -(0.05 * 5.0 + 0.1 * 5.0) - 0.02 * 5.0
+    assert params.effort_scale == params.herder_speed == 8.0
+    expected = -(0.05 * 5.0 + 0.1 * 5.0) - 0.02 * 5.0 / 8.0
     assert driving_reward(herder, target, action, params) == pytest.approx([expected])
 
 
 def test_reward_inside_goal_is_only_the_effort_term(params):
     herder, target = np.array([[20.0, -3.0], [0.0, 0.0]]), np.array([[1.0, 2.0], [0.0, -5.0]])  # second: on the boundary
     action = np.array([[-6.0, 8.0], [0.0, 0.0]])
-    assert driving_reward(herder, target, action, params) == pytest.approx([-0.02 * 10.0, 0.0])
+    assert driving_reward(herder, target, action, params) == pytest.approx([-0.02 * 10.0 / 8.0, 0.0])
+
+
+def test_reward_effort_scale_one_is_the_literal_formula(params):
+    literal = params.replace(effort_scale=1.0)
+    herder, target, action = np.array([[9.0, 12.0]]), np.array([[6.0, 8.0]]), np.array([[3.0, 4.0]])
+    assert driving_reward(herder, target, action, literal) == pytest.approx([-(0.05 * 5.0 + 0.1 * 5.0) - 0.02 * 5.0])
 
 
 def test_reward_is_batched_row_by_row(params):

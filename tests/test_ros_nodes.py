@@ -93,6 +93,12 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
         states = listener.messages[topics.STATE]
         assert listener.spin_until(lambda: len(states) > 0 or world.poll() is not None, 150), "no state published"
         # Graph introspection while the herders run: each subscribes to the world's topics only.
+        # The world has heard every herder, but this listener may still be discovering them.
+        def herders_discovered() -> bool:
+            names = set(listener.node.get_node_names_and_namespaces())
+            return all(("herder", f"/herder_{i}") in names for i in range(N))
+
+        assert listener.spin_until(herders_discovered, 30), "the listener never discovered every herder"
         graph = {}
         for i in range(N):
             graph[i] = {name for name, _ in listener.node.get_subscriber_names_and_types_by_node("herder", f"/herder_{i}")}
