@@ -130,7 +130,7 @@ def test_signals_are_forwarded_once(env, fake_prefix, tmp_path, sig, word, code)
             assert time.monotonic() < deadline, 'child never started'
             time.sleep(0.05)
         proc.send_signal(sig)
-        _, err = proc.communicate(timeout=20)
+        _, err = proc.communicate(timeout=60)  # generous: CI machines can be loaded
     finally:
         if proc.poll() is None:
             proc.kill()

@@ -190,7 +190,12 @@ def test_replay_republishes_the_recording(recorded, tmp_path, ros_env):
     original = [m.data for _, _, m in bag.iter_raw(recorded['bag'], [topics.STATE])]
     again = [m.data for _, _, m in bag.iter_raw(tmp_path / 'again', [topics.STATE])]
     assert again == original
-    assert {c['topic']: c['count'] for c in bag.channels(tmp_path / 'again')} == {c['topic']: c['count'] for c in bag.channels(recorded['bag'])}
+    counts_again = {c['topic']: c['count'] for c in bag.channels(tmp_path / 'again')}
+    counts = {c['topic']: c['count'] for c in bag.channels(recorded['bag'])}
+    # Obstacles are latched with depth 1: a slow reader may only get the newest of two
+    # publications in quick succession, which is what transient-local depth 1 promises.
+    assert 1 <= counts_again.pop(topics.OBSTACLES) <= counts.pop(topics.OBSTACLES)
+    assert counts_again == counts
 
 
 def test_compare_treats_json_null_as_nan():

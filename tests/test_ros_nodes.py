@@ -88,6 +88,10 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
             procs.append(ros2_run("shepherd_sim", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log"))
         herders = [ros2_run("shepherd_herder", "herder", ["--id", str(i), "--ros-args", "-p", f"model_path:={policy}"], ros_env, tmp_path / f"herder_{i}.log") for i in range(N)]
         procs += herders
+        # The world waits for the herders, not for this listener: let it discover every
+        # herder's publisher first, or a loaded machine can run the short episode before.
+        herder_topics = [topics.herder_cmd_topic(i) for i in range(N)]
+        assert listener.spin_until(lambda: all(listener.node.count_publishers(t) >= 1 for t in herder_topics), 120), "herders never advertised cmd_vel"
         world = ros2_run("shepherd_sim", "world", ["--ros-args", "--params-file", str(world_yaml)], ros_env, tmp_path / "world.log")
         procs.append(world)
         states = listener.messages[topics.STATE]
