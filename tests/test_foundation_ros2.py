@@ -121,8 +121,11 @@ def test_other_verbs_say_full_install_needed(env, verb):
                                            (signal.SIGTERM, 'TERM', 43)])
 def test_signals_are_forwarded_once(env, fake_prefix, tmp_path, sig, word, code):
     out = tmp_path / 'trap.log'
+    # A shell's background job starts with SIGINT ignored, and bash cannot trap a signal that
+    # was ignored at entry: give the stand-in (and so the trapper) the default disposition.
     proc = subprocess.Popen([_ros2(), 'run', 'fakepkg', 'trapper', str(out)], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 30
         while not (out.exists() and out.read_text().startswith('ready')):
