@@ -50,7 +50,7 @@ def synthetic_policy(path: Path) -> Path:
     with torch.no_grad():
         last = [m for m in agent.actor.modules() if isinstance(m, torch.nn.Linear)][-1]
         last.weight.mul_(100.0)  # the trainer's 0.01 output gain would make the herders crawl
-    export_policy(agent.actor, agent.obs_scale, agent.action_scale, path, {"source": "tests: seeded random actor"})
+    export_policy(agent.actor, agent.action_scale, path, {"source": "tests: seeded random actor"})
     return path
 
 

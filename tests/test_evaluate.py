@@ -27,7 +27,7 @@ def policy(tmp_path_factory, params):
     torch.manual_seed(0)
     agent = ActorCritic(params, layers=2, units=16)
     path = tmp_path_factory.mktemp("policy") / "tiny.pt"
-    export_policy(agent.actor, agent.obs_scale, agent.action_scale, path, {"note": "untrained, for tests"})
+    export_policy(agent.actor, agent.action_scale, path, {"note": "untrained, for tests"})
     return str(path)
 
 

@@ -91,7 +91,7 @@ def test_exported_action_bound_is_inside_the_module(tmp_path, short_params):
     with torch.no_grad():
         agent.actor[-1][-1].weight.mul_(1000.0)  # saturate the mean: the clamp must act
     model = tmp_path / "big.pt"
-    export_policy(agent.actor, agent.obs_scale, agent.action_scale, model, {})
+    export_policy(agent.actor, agent.action_scale, model, {})
     obs = np.random.default_rng(1).uniform(-25, 25, (64, 6))
     out = load_policy(model)(obs)
     assert np.abs(out).max() == pytest.approx(short_params.herder_speed)
@@ -101,7 +101,7 @@ def test_exported_action_bound_is_inside_the_module(tmp_path, short_params):
 @pytest.fixture
 def exported(tmp_path, short_params):
     model = tmp_path / "p.pt"
-    export_policy(ActorCritic(short_params).actor, 1.0, short_params.herder_speed, model, {"note": "test"})
+    export_policy(ActorCritic(short_params).actor, short_params.herder_speed, model, {"note": "test"})
     return model
 
 

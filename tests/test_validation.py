@@ -24,7 +24,7 @@ def params():
 def model(tmp_path_factory, params):
     path = tmp_path_factory.mktemp("model") / "policy.pt"
     torch.manual_seed(0)
-    export_policy(ActorCritic(params).actor, 1.0, params.herder_speed, path, {"env_steps": 0, "training_command": "test"})
+    export_policy(ActorCritic(params).actor, params.herder_speed, path, {"env_steps": 0, "training_command": "test"})
     return path
 
 
@@ -89,6 +89,6 @@ def test_snapshot_controller_equals_the_exported_policy(tmp_path, params):
     agent = train(cfg, run, params.replace(episode_steps_1h1t=50), progress=False)
     snap = validation.snapshot_controller(run, run / "agent_00000000032.pt", params)
     exported = tmp_path / "p.pt"
-    export_policy(agent.actor, agent.obs_scale, agent.action_scale, exported, {})
+    export_policy(agent.actor, agent.action_scale, exported, {})
     obs = np.random.default_rng(0).uniform(-25, 25, (32, 6))
     assert snap(obs) == pytest.approx(load_policy(exported)(obs), abs=1e-6)

@@ -55,7 +55,7 @@ def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path =
     agent_path = agent_path if agent_path is not None else latest_agent(run_dir)
     agent = load_agent(run_dir, agent_path)
     meta = training_record(run_dir, agent_path)
-    return export_policy(agent.actor, agent.obs_scale, agent.action_scale, model_path, meta)
+    return export_policy(agent.actor, agent.action_scale, model_path, meta)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,19 +26,18 @@ class PolicyError(RuntimeError):
 
 
 class DeterministicActor(nn.Module):
-    """clip(actor(S / obs_scale), -1, 1) * action_scale: the Gaussian mean, std = 0.
+    """clip(actor(S), -1, 1) * action_scale: the Gaussian mean, std = 0.
 
-    The trainer's actor carries its own observation features, so it exports with obs_scale 1.
+    The trainer's actor carries its own fixed observation features, so S goes in raw.
     """
 
-    def __init__(self, actor: nn.Module, obs_scale: float, action_scale: float) -> None:
+    def __init__(self, actor: nn.Module, action_scale: float) -> None:
         super().__init__()
         self.actor = actor
-        self.obs_scale = obs_scale
         self.action_scale = action_scale
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.clamp(self.actor(obs / self.obs_scale), -1.0, 1.0) * self.action_scale
+        return torch.clamp(self.actor(obs), -1.0, 1.0) * self.action_scale
 
 
 def sha256_of(path: Path) -> str:
@@ -53,19 +52,19 @@ def sidecar_path(model_path: Path) -> Path:
     return Path(model_path).with_suffix(".json")
 
 
-def export_policy(actor: nn.Module, obs_scale: float, action_scale: float, model_path: Path, metadata: dict[str, Any]) -> dict[str, Any]:
+def export_policy(actor: nn.Module, action_scale: float, model_path: Path, metadata: dict[str, Any]) -> dict[str, Any]:
     """Script ``actor`` into ``model_path`` and write its sidecar; returns the sidecar dict."""
     import copy
     import warnings
 
     model_path = Path(model_path)
     model_path.parent.mkdir(parents=True, exist_ok=True)
-    module = DeterministicActor(copy.deepcopy(actor).cpu().eval(), float(obs_scale), float(action_scale))
+    module = DeterministicActor(copy.deepcopy(actor).cpu().eval(), float(action_scale))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # torch 2.13 deprecates jit.script but saves/loads fine
         scripted = torch.jit.script(module)
         scripted.save(str(model_path))
-    sidecar = {**metadata, "file": model_path.name, "sha256": sha256_of(model_path), "input_shape": [-1, 6], "output_shape": [-1, 2], "obs_scale": obs_scale, "action_scale": action_scale}
+    sidecar = {**metadata, "file": model_path.name, "sha256": sha256_of(model_path), "input_shape": [-1, 6], "output_shape": [-1, 2], "action_scale": action_scale}
     sidecar_path(model_path).write_text(json.dumps(sidecar, indent=2) + "\n")
     return sidecar
 

@@ -113,7 +113,6 @@ class ActorCritic(nn.Module):
 
     def __init__(self, params: Params, layers: int = 5, units: int = 64, features: str = "relative") -> None:
         super().__init__()
-        self.obs_scale = 1.0  # the features are part of the actor and critic
         self.action_scale = float(params.herder_speed)
         self.actor = nn.Sequential(ObsFeatures(features, params), mlp(6, 2, layers, units, 0.01))
         self.critic = nn.Sequential(ObsFeatures(features, params), mlp(6, 1, layers, units, 1.0))

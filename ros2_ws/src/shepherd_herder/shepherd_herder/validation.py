@@ -235,7 +235,7 @@ def regression_record(policy: Controller, params: Params) -> dict[str, Any]:
 def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> TorchScriptPolicy:
     """The deterministic actor of a training snapshot, as the exported module computes it (not scripted)."""
     agent = load_agent(run_dir, snapshot, params)
-    module = DeterministicActor(agent.actor, agent.obs_scale, agent.action_scale).eval()
+    module = DeterministicActor(agent.actor, agent.action_scale).eval()
     return TorchScriptPolicy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
 
 
