@@ -89,7 +89,7 @@ def test_export_load_round_trip_matches_the_in_memory_actor(tmp_path, tiny_run):
 def test_exported_action_bound_is_inside_the_module(tmp_path, short_params):
     agent = ActorCritic(short_params)
     with torch.no_grad():
-        agent.actor[-1][-1].weight.mul_(1000.0)  # saturate the mean: the clamp must act
+        agent.actor.net[-1].weight.mul_(1000.0)  # saturate the mean: the clamp must act
     model = tmp_path / "big.pt"
     export_policy(agent.actor, agent.action_scale, model, {})
     obs = np.random.default_rng(1).uniform(-25, 25, (64, 6))
@@ -144,3 +144,16 @@ def test_load_rejects_a_corrupt_file_even_with_a_matching_hash(exported):
     meta["sha256"] = sha256_of(exported)
     side.write_text(json.dumps(meta))
     assert "not a loadable TorchScript module" in _one_line_error(exported)
+
+
+def test_frame_actor_is_equivariant_under_rotations_about_the_goal(short_params):
+    # Rotating the whole scene about the goal rotates the action and leaves the value unchanged.
+    agent = ActorCritic(short_params, features="frame")
+    obs = torch.as_tensor(np.random.default_rng(2).uniform(-25, 25, (64, 6)), dtype=torch.float32)
+    for angle in (0.3, 2.0, -2.7):
+        c, s = np.cos(angle), np.sin(angle)
+        rot = torch.tensor([[c, -s], [s, c]], dtype=torch.float32)
+        turned = torch.cat([obs[:, k : k + 2] @ rot.T for k in (0, 2, 4)], dim=1)
+        with torch.no_grad():
+            assert agent.actor(turned) == pytest.approx((agent.actor(obs) @ rot.T).numpy(), abs=1e-5)
+            assert agent.value(turned) == pytest.approx(agent.value(obs).numpy(), abs=1e-5)

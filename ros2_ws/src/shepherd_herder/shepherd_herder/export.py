@@ -46,7 +46,7 @@ def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> A
     """The ActorCritic of a training run (architecture from run_dir/config.json) with the weights of ``snapshot``."""
     params = load_params() if params is None else params
     ppo = json.loads((run_dir / "config.json").read_text())["ppo"]
-    agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo.get("obs_features", "relative"))
+    agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo["obs_features"])
     agent.load_state_dict(torch.load(snapshot, weights_only=True))
     return agent
 

@@ -42,7 +42,7 @@ class PPOConfig:
     num_minibatches: int = 128
     hidden_layers: int = 5
     hidden_units: int = 64
-    obs_features: str = "relative"  # departure: "scaled" is the paper's S/R input
+    obs_features: str = "frame"  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
     total_steps: int = 120_000_000
     seed: int = 1
     # Departures from Table II (documented in the README):
@@ -97,11 +97,77 @@ class ObsFeatures(nn.Module):
                 w[2 + axis, 2 + axis] = 1.0 / params.domain_radius
                 w[4 + axis, 2 + axis], w[4 + axis, 4 + axis] = -1.0 / params.obstacle_length, 1.0 / params.obstacle_length
         else:
-            raise ValueError(f"unknown observation features '{kind}' (use 'scaled' or 'relative')")
+            raise ValueError(f"unknown observation features '{kind}' (use 'scaled', 'relative' or 'frame')")
         self.register_buffer("weight", w)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return obs @ self.weight.T
+
+
+class ObstacleFrame(nn.Module):
+    """Rotation-invariant features of S = [H, T, P] (K, 6): the relative features in the obstacle's frame.
+
+    The task is symmetric under rotations about the goal: the obstacle's orientation is a
+    function of P alone (long side orthogonal to P), so a policy need not learn the same
+    detour once for every bearing of P. The frame's x axis points from the goal to P;
+    features (K, 9): [R(T - H)/rho_G, R T/R, R(P - T)/L, R(H - P)/L, |P|/R] with R the
+    rotation into that frame. (The per-axis saturations break the symmetry slightly; the
+    policy's output is clipped to the box after rotating back.)
+    """
+
+    size = 9
+
+    def __init__(self, params: Params) -> None:
+        super().__init__()
+        self.goal_radius = float(params.goal_radius)
+        self.domain_radius = float(params.domain_radius)
+        self.length = float(params.obstacle_length)
+
+    @staticmethod
+    def basis(obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """cos and sin (K,) of the bearing of P (never at the origin: obstacles avoid the goal)."""
+        p = obs[:, 4:6]
+        r = torch.sqrt((p * p).sum(-1)).clamp_min(1e-6)
+        return p[:, 0] / r, p[:, 1] / r
+
+    @staticmethod
+    def rotate(v: torch.Tensor, c: torch.Tensor, s: torch.Tensor) -> torch.Tensor:
+        """World -> frame: R(-phi) v for v (K, 2)."""
+        return torch.stack((c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]), -1)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        h, t, p = obs[:, 0:2], obs[:, 2:4], obs[:, 4:6]
+        c, s = self.basis(obs)
+        r = torch.sqrt((p * p).sum(-1, keepdim=True))
+        return torch.cat((self.rotate(t - h, c, s) / self.goal_radius, self.rotate(t, c, s) / self.domain_radius, self.rotate(p - t, c, s) / self.length, self.rotate(h - p, c, s) / self.length, r / self.domain_radius), -1)
+
+
+class FrameActor(nn.Module):
+    """Equivariant actor: the MLP acts in the obstacle frame and its output is rotated back to the world."""
+
+    def __init__(self, params: Params, layers: int, units: int) -> None:
+        super().__init__()
+        self.features = ObstacleFrame(params)
+        self.net = mlp(ObstacleFrame.size, 2, layers, units, 0.01)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        a = self.net(self.features(obs))
+        c, s = ObstacleFrame.basis(obs)
+        return torch.stack((c * a[:, 0] - s * a[:, 1], s * a[:, 0] + c * a[:, 1]), -1)
+
+
+def make_actor(params: Params, layers: int, units: int, features: str) -> nn.Module:
+    """Raw S (K, 6) -> action mean (K, 2) in units of v_H."""
+    if features == "frame":
+        return FrameActor(params, layers, units)
+    return nn.Sequential(ObsFeatures(features, params), mlp(6, 2, layers, units, 0.01))
+
+
+def make_critic(params: Params, layers: int, units: int, features: str) -> nn.Module:
+    """Raw S (K, 6) -> value (K, 1)."""
+    if features == "frame":
+        return nn.Sequential(ObstacleFrame(params), mlp(ObstacleFrame.size, 1, layers, units, 1.0))
+    return nn.Sequential(ObsFeatures(features, params), mlp(6, 1, layers, units, 1.0))
 
 
 class ActorCritic(nn.Module):
@@ -111,11 +177,11 @@ class ActorCritic(nn.Module):
     clip(a, -1, 1) * v_H.
     """
 
-    def __init__(self, params: Params, layers: int = 5, units: int = 64, features: str = "relative") -> None:
+    def __init__(self, params: Params, layers: int = 5, units: int = 64, features: str = "frame") -> None:
         super().__init__()
         self.action_scale = float(params.herder_speed)
-        self.actor = nn.Sequential(ObsFeatures(features, params), mlp(6, 2, layers, units, 0.01))
-        self.critic = nn.Sequential(ObsFeatures(features, params), mlp(6, 1, layers, units, 1.0))
+        self.actor = make_actor(params, layers, units, features)
+        self.critic = make_critic(params, layers, units, features)
         self.log_std = nn.Parameter(torch.zeros(2))
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:

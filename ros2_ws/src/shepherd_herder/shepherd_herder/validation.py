@@ -48,6 +48,7 @@ PAPER_SUCCESS = {"ppo": 0.993, "vortex": 0.965}
 REGRESSION_SEEDS = list(range(50))  # the committed-model regression guard (tests/test_committed_model.py)
 SNAPSHOT_SEED_BASE = 1_000_000  # snapshot episodes: disjoint from the validation seeds 0..E-1
 P_OBS = 0.5
+LIMITS = (1200, 1500, 2000, 2500, 3000)  # episode limits [steps] of the summary's success-by-limit table
 
 
 # --- running episodes ------------------------------------------------------------------------
@@ -171,6 +172,16 @@ def _cone_split(report: dict[str, Any], name: str) -> str:
     return ", ".join(parts)
 
 
+def success_by_limit(report: dict[str, Any], limits: Sequence[int] = LIMITS) -> dict[str, list[tuple[int, float]]]:
+    """Per controller: the success rate each shorter episode limit (steps) would have given, from the gathering steps."""
+    out = {}
+    for name, c in report["controllers"].items():
+        steps = [e["gathering_step"] for e in c["episodes"] if e["success"]]
+        n = len(c["episodes"])
+        out[name] = [(limit, sum(k <= limit for k in steps) / n) for limit in limits if limit <= report["setup"]["max_steps"]]
+    return out
+
+
 def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -> str:
     """The validation table and how it was made."""
     s, m, mach = report["setup"], report["model"], report["machine"]
@@ -194,6 +205,12 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
     lines += ["", "Mean ± std (population) over each controller's successful episodes; t_g = first step with the target in the goal, times dt."]
     if pr["n"]:
         lines.append(f"On the {pr['n']} episodes both solve: mean t_g {pr['ppo_mean']:.2f} s (PPO) vs {pr['vortex_mean']:.2f} s (vortex); PPO faster in {100 * pr['ppo_faster_fraction']:.1f}% of them.")
+    by_limit = success_by_limit(report)
+    if len(by_limit["ppo"]) > 1:
+        lines += ["", "Success had the episode limit been shorter (same episodes, from the gathering steps):", "", "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["ppo"]) + " |", "|---|" + "---:|" * len(by_limit["ppo"])]
+        for name in ("ppo", "vortex"):
+            lines.append(f"| {name} | " + " | ".join(f"{100 * r:.1f}%" for _, r in by_limit[name]) + " |")
+        lines.append("")
     for name in ("ppo", "vortex"):
         failed = ctrl[name]["summary"]["failed_seeds"]
         lines.append(f"- {name} failed seeds ({len(failed)}): {failed[:40]}{' ...' if len(failed) > 40 else ''}")
@@ -374,7 +391,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     v.add_argument("--model", type=Path, default=DEFAULT_MODEL)
     v.add_argument("--episodes", type=int, default=1000, help="E (default 1000)")
     v.add_argument("--base-seed", type=int, default=0, help="episodes use seeds S..S+E-1 (default 0)")
-    v.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_1h1t = 1200, the paper's)")
+    v.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_1h1t)")
     v.add_argument("--chunk", type=int, default=250, help="episodes per BatchSim (default 250)")
     v.add_argument("--run-dir", type=Path, default=None, help="training run for Fig. 2 (episodes.csv, progress.csv)")
     v.add_argument("--trajectory-seed", type=int, default=None, help="episode for Fig. 3c-d (default: picked from the results)")

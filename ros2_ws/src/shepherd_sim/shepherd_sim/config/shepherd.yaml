@@ -44,8 +44,12 @@ p_obs: 0.5
 cone_scale: 1.0
 
 # --- Episode limits ----------------------------------------------------------
-# 1H-1T training/validation episodes: the paper's 1.2e8 steps over 1e5 episodes = 1200.
-episode_steps_1h1t: 1200
+# 1H-1T training/validation episodes: 2000 steps (20 s). The paper's 1.2e8 steps over 1e5
+# episodes is an *average* of 1200 steps per episode; with episodes ending on success, the
+# limit must lie above it. At 1200 the paper's own baseline, the vortex herder, solves only
+# 88.4% of our 1000 validation episodes (targets far behind an obstacle need ~15 s); its
+# success saturates by 2000 (98.4%; 98.6% at 3000; results/1h1t_3000/summary.md).
+episode_steps_1h1t: 2000
 # Multi-agent episodes: the paper reports t_g = 9.49e3 +- 3.38e3 steps for 10H-100T, so
 # the limit must sit well above mean + 3 std.
 episode_steps_multi: 30000
