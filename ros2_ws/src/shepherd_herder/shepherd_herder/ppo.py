@@ -124,22 +124,26 @@ class ObstacleFrame(nn.Module):
         self.length = float(params.obstacle_length)
 
     @staticmethod
-    def basis(obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """cos and sin (K,) of the bearing of P (never at the origin: obstacles avoid the goal)."""
+    def basis(obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """cos, sin and |P| (K,) of the bearing of P (never at the origin: obstacles avoid the goal)."""
         p = obs[:, 4:6]
-        r = torch.sqrt((p * p).sum(-1)).clamp_min(1e-6)
-        return p[:, 0] / r, p[:, 1] / r
+        r = torch.sqrt((p * p).sum(-1))
+        safe = r.clamp_min(1e-6)
+        return p[:, 0] / safe, p[:, 1] / safe, r
 
     @staticmethod
     def rotate(v: torch.Tensor, c: torch.Tensor, s: torch.Tensor) -> torch.Tensor:
-        """World -> frame: R(-phi) v for v (K, 2)."""
+        """World -> frame: R(-phi) v for v (K, 2); (c, -s) rotates back, frame -> world."""
         return torch.stack((c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]), -1)
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+    def embed(self, obs: torch.Tensor, c: torch.Tensor, s: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
+        """The features (K, 9) given the frame ``basis(obs)``."""
         h, t, p = obs[:, 0:2], obs[:, 2:4], obs[:, 4:6]
-        c, s = self.basis(obs)
-        r = torch.sqrt((p * p).sum(-1, keepdim=True))
-        return torch.cat((self.rotate(t - h, c, s) / self.goal_radius, self.rotate(t, c, s) / self.domain_radius, self.rotate(p - t, c, s) / self.length, self.rotate(h - p, c, s) / self.length, r / self.domain_radius), -1)
+        return torch.cat((self.rotate(t - h, c, s) / self.goal_radius, self.rotate(t, c, s) / self.domain_radius, self.rotate(p - t, c, s) / self.length, self.rotate(h - p, c, s) / self.length, r[:, None] / self.domain_radius), -1)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        c, s, r = self.basis(obs)
+        return self.embed(obs, c, s, r)
 
 
 class FrameActor(nn.Module):
@@ -151,9 +155,8 @@ class FrameActor(nn.Module):
         self.net = mlp(ObstacleFrame.size, 2, layers, units, 0.01)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        a = self.net(self.features(obs))
-        c, s = ObstacleFrame.basis(obs)
-        return torch.stack((c * a[:, 0] - s * a[:, 1], s * a[:, 0] + c * a[:, 1]), -1)
+        c, s, r = ObstacleFrame.basis(obs)  # once per call: the features and the rotation back share it
+        return ObstacleFrame.rotate(self.net(self.features.embed(obs, c, s, r)), c, -s)
 
 
 def make_actor(params: Params, layers: int, units: int, features: str) -> nn.Module:
