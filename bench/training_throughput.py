@@ -5,8 +5,9 @@ within one run (``--repeats`` rounds, so load changes hit all of them alike), on
 
   ours, Table II       shepherd_herder.ppo with the paper's settings: 8 envs x 4096 steps,
                        10 epochs x 128 minibatches, 5 x 64 ReLU actor and critic;
-  ours, as trained     the settings the committed model was trained with: 128 envs x 256 steps
-                       (the same 32768 steps per update), 32 minibatches;
+  ours, as trained     the settings the committed model was trained with (its sidecar's ppo
+                       record): 128 envs x 256 steps (the same 32768 steps per update),
+                       32 minibatches, gamma 0.995;
   SB3, Table II        stable_baselines3.PPO on shepherd_herder.driving_env.DrivingEnv (the
                        Gymnasium env, 8 copies in a DummyVecEnv), the same Table II settings.
 
@@ -36,15 +37,18 @@ from shepherd_sim.machine import machine_info
 from shepherd_sim.params import load_params
 
 PAPER_STEPS_PER_S = 1.11e4
+SIDECAR = Path("models/driving_policy.json")
 
 
 def table_ii() -> PPOConfig:
     """The paper's Table II (our trainer's defaults)."""
-    return PPOConfig(obs_features="relative")
+    return PPOConfig()
 
 
 def as_trained() -> PPOConfig:
-    return PPOConfig(num_envs=128, num_steps=256, num_minibatches=32, obs_features="relative")
+    """The committed model's training settings, read from its sidecar."""
+    ppo = json.loads(SIDECAR.read_text())["ppo"]
+    return PPOConfig(**{**ppo, "init_from": ""})
 
 
 def run_ours(config: PPOConfig, updates: int, seed: int) -> float:
@@ -114,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def markdown(record: dict) -> str:
     m = record["machine"]
-    labels = {"ours_table_ii": "ours (shepherd_herder.ppo), Table II: 8 envs x 4096, 128 minibatches", "ours_as_trained": "ours, as trained: 128 envs x 256, 32 minibatches", "sb3_table_ii": f"Stable-Baselines3 {record['sb3']} PPO, Table II, DummyVecEnv of 8 DrivingEnv"}
+    labels = {"ours_table_ii": "ours (shepherd_herder.ppo), Table II: 8 envs x 4096, 128 minibatches", "ours_as_trained": "ours, as trained (models/driving_policy.json): 128 envs x 256, 32 minibatches", "sb3_table_ii": f"Stable-Baselines3 {record['sb3']} PPO, Table II, DummyVecEnv of 8 DrivingEnv"}
     lines = [
         "# PPO training throughput (env steps/s including updates)",
         "",
