@@ -1,6 +1,6 @@
 """Bag writer throughput: raw state-sized CDR messages written per second.
 
-Compares shepherd_sim.bag.BagWriter (the plain ``mcap`` Writer; chunk compression zstd, lz4 or
+Compares shepherd_bag.bag.BagWriter (the plain ``mcap`` Writer; chunk compression zstd, lz4 or
 none) with the ``rosbags`` rosbag2 Writer (MCAP storage), if ``rosbags`` is importable (it is not a
 project dependency: ``pip install --target DIR rosbags==0.11.9`` and put DIR on PYTHONPATH).
 Payload: real serialized 10H-100T shepherd_msgs/SwarmStates (a pool of 256 along a random walk). Each figure is the
@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shepherd_sim.bag import BagWriter, qos_profile
-from shepherd_sim.machine import machine_info
+from shepherd_bag.bag import BagWriter, qos_profile
+from shepherd_core.machine import machine_info
 
 
 def state_pool(size: int = 256, herders: int = 10, targets: int = 100) -> list[bytes]:
@@ -58,7 +58,7 @@ def time_bag_writer(data: list[bytes], count: int, compression: str, root: Path)
 def time_rosbags(data: list[bytes], count: int, root: Path) -> float:
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    from shepherd_sim.bag import message_definition
+    from shepherd_bag.bag import message_definition
 
     store = get_typestore(Stores.ROS2_JAZZY)
     store.register(get_types_from_msg(message_definition("shepherd_msgs/msg/SwarmState").split("\n" + "=" * 80)[0], "shepherd_msgs/msg/SwarmState"))

@@ -25,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from shepherd_sim import dynamics
-from shepherd_sim.machine import machine_info
-from shepherd_sim.params import load_params
-from shepherd_sim.selection import herder_commands
-from shepherd_sim.sim import BatchSim
+from shepherd_core import dynamics
+from shepherd_core.machine import machine_info
+from shepherd_core.params import load_params
+from shepherd_core.selection import herder_commands
+from shepherd_core.sim import BatchSim
 
 CONFIGS = [
     ("a_1h1t_b1024", "1024 x 1H-1T, C=1", dict(batch=1024, herders=1, targets=1, obstacles=1)),

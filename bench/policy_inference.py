@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from shepherd_herder.policy import PolicyError, load_policy
-from shepherd_herder.vortex import VortexController
-from shepherd_sim.machine import machine_info
-from shepherd_sim.params import load_params
-from shepherd_sim.sim import BatchSim
+from shepherd_core.controllers.policy import PolicyError, load_policy
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.machine import machine_info
+from shepherd_core.params import load_params
+from shepherd_core.sim import BatchSim
 
 BATCHES = (10, 100, 1000)
 

@@ -21,9 +21,9 @@ import sys
 import time
 from pathlib import Path
 
-from shepherd_herder.evaluate import EvalConfig, make_controller, run_chunk
-from shepherd_sim.machine import machine_info
-from shepherd_sim.params import load_params
+from shepherd_core.evaluation.evaluate import EvalConfig, make_controller, run_chunk
+from shepherd_core.machine import machine_info
+from shepherd_core.params import load_params
 
 
 def timed_chunk(params, cfg: EvalConfig, controller, profile: bool) -> tuple[float, float, int, pstats.Stats | None]:

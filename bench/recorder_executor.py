@@ -23,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from shepherd_sim.machine import machine_info
+from shepherd_core.machine import machine_info
 
 PUBLISHER = r"""
 import sys, time, rclpy
@@ -50,7 +50,7 @@ def run_case(kind: str, count: int) -> dict:
     import rclpy
     from shepherd_msgs.msg import SwarmState
     from shepherd_sim import topics
-    from shepherd_sim.bag import BagWriter, qos_profile
+    from shepherd_bag.bag import BagWriter, qos_profile
 
     rclpy.init()
     node = rclpy.create_node("bench_recorder")

@@ -24,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from shepherd_sim.machine import machine_info
+from shepherd_core.machine import machine_info
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = {
@@ -36,7 +36,7 @@ CONFIGS = {
 
 
 def run(name: str, extra: list[str], args: argparse.Namespace, out: Path) -> list[dict]:
-    cmd = [sys.executable, "-m", "shepherd_sim.launcher", "--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", "3",
+    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", "3",
            "--seed", str(args.seed), "--episodes", str(args.episodes), "--max-steps", str(args.steps), "--out", str(out), "--progress-every", "1e9", *extra]
     if args.model:
         cmd += ["--model", args.model]

@@ -3,12 +3,12 @@
 Each trainer learns the same 1H-1T driving task for ``--updates`` PPO updates, in alternation
 within one run (``--repeats`` rounds, so load changes hit all of them alike), one torch thread:
 
-  ours, Table II       shepherd_herder.ppo with the paper's settings: 8 envs x 4096 steps,
+  ours, Table II       shepherd_core.learn.ppo with the paper's settings: 8 envs x 4096 steps,
                        10 epochs x 128 minibatches, 5 x 64 ReLU actor and critic;
   ours, as trained     the settings the committed model was trained with (its sidecar's ppo
                        record): 128 envs x 256 steps (the same 32768 steps per update),
                        32 minibatches, gamma 0.995;
-  SB3, Table II        stable_baselines3.PPO on shepherd_herder.driving_env.DrivingEnv (the
+  SB3, Table II        stable_baselines3.PPO on shepherd_core.driving_env.DrivingEnv (the
                        Gymnasium env, 8 copies in a DummyVecEnv), the same Table II settings.
 
 Steps/s = env steps / wall time of ``learn``/``train`` (rollouts + updates). Reports the median
@@ -31,10 +31,10 @@ from typing import Callable
 import numpy as np
 import torch
 
-from shepherd_herder.driving_env import DrivingEnv
-from shepherd_herder.ppo import PPOConfig, train
-from shepherd_sim.machine import machine_info
-from shepherd_sim.params import load_params
+from shepherd_core.driving_env import DrivingEnv
+from shepherd_core.learn.ppo import PPOConfig, train
+from shepherd_core.machine import machine_info
+from shepherd_core.params import load_params
 
 PAPER_STEPS_PER_S = 1.11e4
 SIDECAR = Path("models/driving_policy.json")
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def markdown(record: dict) -> str:
     m = record["machine"]
-    labels = {"ours_table_ii": "ours (shepherd_herder.ppo), Table II: 8 envs x 4096, 128 minibatches", "ours_as_trained": "ours, as trained (models/driving_policy.json): 128 envs x 256, 32 minibatches", "sb3_table_ii": f"Stable-Baselines3 {record['sb3']} PPO, Table II, DummyVecEnv of 8 DrivingEnv"}
+    labels = {"ours_table_ii": "ours (shepherd_core.learn.ppo), Table II: 8 envs x 4096, 128 minibatches", "ours_as_trained": "ours, as trained (models/driving_policy.json): 128 envs x 256, 32 minibatches", "sb3_table_ii": f"Stable-Baselines3 {record['sb3']} PPO, Table II, DummyVecEnv of 8 DrivingEnv"}
     lines = [
         "# PPO training throughput (env steps/s including updates)",
         "",

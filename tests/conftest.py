@@ -3,6 +3,11 @@
 Run the suite with ``scripts/test`` (it runs scripts/setup and sources scripts/env.sh, which puts
 the venv, the colcon install of ros2_ws and the ament index on the environment).
 
+Markers: ``ros`` (needs the ROS 2 environment: DDS, the colcon install, ``ros2 run``) and ``slow``
+(longer than a few seconds). The core's tests need no ROS: in a plain venv with only
+``pip install -e ros2_ws/src/shepherd_core`` run ``pytest -m "not ros"``. Selecting a ``ros``
+test without the ROS environment stops the run with one line saying how to set it up.
+
 DDS isolation: every test that talks over DDS must use its own ROS_DOMAIN_ID. ``domain_id``
 reserves a free one per test (ros-jazzy-domain-coordinator, ids 1..100), ``ros_env`` gives a copy
 of os.environ for subprocesses with that id, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and
@@ -29,15 +34,36 @@ DDS_ENV = {
 _session_domain = contextlib.ExitStack()
 
 
-def pytest_configure(config):
+def ros_available() -> bool:
+    """True inside the shepherd ROS environment (scripts/env.sh sourced, rclpy importable)."""
     if not os.environ.get('SHEPHERD_ENV'):
-        pytest.exit('the shepherd environment is not set up: run scripts/test '
-                    '(or scripts/setup, then source scripts/env.sh)', returncode=4)
+        return False
+    try:
+        import domain_coordinator  # noqa: F401
+        import rclpy  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def pytest_configure(config):
+    if not ros_available():
+        if 'not ros' not in (config.option.markexpr or ''):
+            pytest.exit('the ROS 2 shepherd environment is not set up: run scripts/test (or scripts/setup, then '
+                        'source scripts/env.sh), or run only the core tests with -m "not ros"', returncode=4)
+        return
     from domain_coordinator import domain_id as reserve_domain_id
     for key, value in DDS_ENV.items():
         os.environ[key] = value
     os.environ.pop('ROS_LOCALHOST_ONLY', None)  # deprecated in Jazzy; conflicts with the range
     os.environ['ROS_DOMAIN_ID'] = str(_session_domain.enter_context(reserve_domain_id()))
+
+
+def pytest_ignore_collect(collection_path, config):
+    """Without ROS (and with -m "not ros"), modules marked ``ros`` are not even imported."""
+    if collection_path.suffix != '.py' or ros_available():
+        return None
+    return True if 'pytestmark = pytest.mark.ros' in collection_path.read_text() else None
 
 
 def pytest_unconfigure(config):

@@ -41,7 +41,7 @@ def pose_array(points, st):
 
 def near_goal_scenario():
     """Six targets on an arc at radius 5.6 (goal radius 5), two herders behind them, one obstacle far away."""
-    from shepherd_sim.scenario import Scenario
+    from shepherd_core.scenario import Scenario
     a = np.linspace(-0.3, 0.3, N_TARGETS)
     targets = np.stack((5.6 * np.cos(a), 5.6 * np.sin(a)), axis=-1)
     return Scenario(np.array([[-15.0, 0.0]]), np.array([[7.5, -1.0], [7.5, 1.0]]), targets)
@@ -60,12 +60,12 @@ def main():
     import rclpy
     from geometry_msgs.msg import TwistStamped
     from rosgraph_msgs.msg import Clock
-    from shepherd_herder.vortex import VortexController
+    from shepherd_core.controllers.vortex import VortexController
     from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
     from shepherd_sim import topics
-    from shepherd_sim.params import load_params
-    from shepherd_sim.selection import herder_commands
-    from shepherd_sim.sim import BatchSim
+    from shepherd_core.params import load_params
+    from shepherd_core.selection import herder_commands
+    from shepherd_core.sim import BatchSim
     from visualization_msgs.msg import Marker, MarkerArray
 
     rclpy.init()

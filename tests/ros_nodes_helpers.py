@@ -41,9 +41,9 @@ def synthetic_policy(path: Path) -> Path:
     """Export a seeded, randomly initialised actor (actions of order v_H) as a TorchScript policy."""
     import torch
 
-    from shepherd_herder.policy import export_policy
-    from shepherd_herder.ppo import ActorCritic
-    from shepherd_sim.params import load_params
+    from shepherd_core.controllers.policy import export_policy
+    from shepherd_core.learn.ppo import ActorCritic
+    from shepherd_core.params import load_params
 
     torch.manual_seed(0)
     agent = ActorCritic(load_params())

@@ -3,7 +3,9 @@ import sys
 
 import pytest
 
-from shepherd_herder import agreement
+from shepherd_bringup import agreement
+
+pytestmark = pytest.mark.ros
 
 
 @pytest.mark.parametrize("controller", ["policy"])

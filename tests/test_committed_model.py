@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from shepherd_herder.policy import load_policy, sha256_of
-from shepherd_herder.validation import success_count
-from shepherd_sim.params import load_params
+from shepherd_core.controllers.policy import load_policy, sha256_of
+from shepherd_core.evaluation.validation import success_count
+from shepherd_core.params import load_params
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 MODEL = REPO_ROOT / "models" / "driving_policy.pt"

@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from shepherd_sim import dynamics
-from shepherd_sim.geometry import Obstacles, obstacles_facing_goal, project_outside, signed_distance
-from shepherd_sim.params import load_params
-from shepherd_sim.rollout import run_batch
-from shepherd_sim.scenario import Scenario, sample_layout, sample_scenario
-from shepherd_sim.sim import BatchSim
+from shepherd_core import dynamics
+from shepherd_core.geometry import Obstacles, obstacles_facing_goal, project_outside, signed_distance
+from shepherd_core.params import load_params
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import Scenario, sample_layout, sample_scenario
+from shepherd_core.sim import BatchSim
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,7 @@ y = +-0.5 and the upper-right corner arc is centred at (4.75, 0.25).
 import numpy as np
 import pytest
 
-from shepherd_sim.geometry import (
+from shepherd_core.geometry import (
     Obstacles,
     closest_obstacle,
     facing_yaw,
@@ -16,7 +16,7 @@ from shepherd_sim.geometry import (
     project_outside,
     signed_distance,
 )
-from shepherd_sim.params import load_params
+from shepherd_core.params import load_params
 
 
 @pytest.fixture(scope="module")

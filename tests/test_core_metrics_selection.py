@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from shepherd_sim.geometry import Obstacles
-from shepherd_sim.metrics import MetricsTracker, chi
-from shepherd_sim.params import load_params
-from shepherd_sim.selection import (
+from shepherd_core.geometry import Obstacles
+from shepherd_core.metrics import MetricsTracker, chi
+from shepherd_core.params import load_params
+from shepherd_core.selection import (
     admissible_targets,
     driving_observations,
     herder_commands,

@@ -4,7 +4,7 @@ import dataclasses
 import pytest
 import yaml
 
-from shepherd_sim.params import DEFAULT_PARAMS_FILE, Params, ParamsError, load_params
+from shepherd_core.params import DEFAULT_PARAMS_FILE, Params, ParamsError, load_params
 
 
 @pytest.fixture

@@ -2,9 +2,9 @@
 import numpy as np
 import pytest
 
-from shepherd_sim.geometry import Obstacles, facing_yaw, signed_distance
-from shepherd_sim.params import load_params
-from shepherd_sim.scenario import (
+from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
+from shepherd_core.params import load_params
+from shepherd_core.scenario import (
     ScenarioError,
     cone_half_angle,
     in_cone,

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from shepherd_herder.driving_env import DrivingBatch, DrivingEnv, driving_reward
-from shepherd_sim.params import load_params
-from shepherd_sim.scenario import in_cone
+from shepherd_core.driving_env import DrivingBatch, DrivingEnv, driving_reward
+from shepherd_core.params import load_params
+from shepherd_core.scenario import in_cone
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Batch evaluator (shepherd_herder.evaluate), its studies and the Fig. 4 episode plot, on tiny episodes.
+"""Batch evaluator (shepherd_core.evaluation.evaluate), its studies and the Fig. 4 episode plot, on tiny episodes.
 
 The ppo controller is a tiny untrained ActorCritic exported to a temp path, so these tests never
 depend on training.
@@ -7,10 +7,10 @@ import json
 
 import pytest
 
-from shepherd_herder.evaluate import EvalConfig, main, run_evaluation
-from shepherd_herder.policy import export_policy
-from shepherd_herder.ppo import ActorCritic
-from shepherd_sim.params import load_params
+from shepherd_core.evaluation.evaluate import EvalConfig, main, run_evaluation
+from shepherd_core.controllers.policy import export_policy
+from shepherd_core.learn.ppo import ActorCritic
+from shepherd_core.params import load_params
 
 TINY = ["--herders", "3", "--targets", "10", "--obstacles", "1", "--max-steps", "300", "--no-progress"]
 
@@ -92,7 +92,7 @@ def test_bad_input_is_one_line(bad, tmp_path, capsys):
 
 
 def test_scaling_study_and_reuse(tmp_path, policy, capsys):
-    from shepherd_herder.studies import main as study
+    from shepherd_core.evaluation.studies import main as study
 
     argv = ["scaling", "--cells", "3x10:1", "--obstacle-counts", "1", "--episodes", "5", "--max-steps", "100", "--model", policy, "--controller", "both", "--out", str(tmp_path), "--no-progress"]
     assert study(argv) == 0
@@ -105,7 +105,7 @@ def test_scaling_study_and_reuse(tmp_path, policy, capsys):
 
 
 def test_sensing_study(tmp_path, policy):
-    from shepherd_herder.studies import main as study
+    from shepherd_core.evaluation.studies import main as study
 
     argv = ["sensing", "--radii", "2.5,inf", "--herders", "3", "--targets", "10", "--obstacles", "1", "--episodes", "1", "--max-steps", "100", "--controller", "vortex", "--out", str(tmp_path), "--no-progress"]
     assert study(argv) == 0
@@ -114,7 +114,7 @@ def test_sensing_study(tmp_path, policy):
 
 
 def test_episode_figure(tmp_path, policy):
-    from shepherd_herder.episode_figure import main as plot
+    from shepherd_core.evaluation.episode_figure import main as plot
 
     out = tmp_path / "fig4.png"
     assert plot(["--herders", "3", "--targets", "10", "--obstacles", "1", "--seed", "4", "--max-steps", "120", "--model", policy, "--out", str(out)]) == 0
@@ -123,7 +123,7 @@ def test_episode_figure(tmp_path, policy):
 
 
 def test_representative_episode_is_median_success(tmp_path):
-    from shepherd_herder.episode_figure import representative
+    from shepherd_core.evaluation.episode_figure import representative
 
     eps = [{"seed": s, "success": ok, "gathering_step": g} for s, ok, g in ((0, True, 100), (1, False, -1), (2, True, 300), (3, True, 210))]
     path = tmp_path / "results.json"

@@ -7,6 +7,9 @@ import sys
 from pathlib import Path
 
 import foundation_swarm_pubsub as pubsub
+import pytest
+
+pytestmark = pytest.mark.ros
 
 HELPER = str(Path(pubsub.__file__).resolve())
 

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.ros
+
 
 def _ros2():
     path = shutil.which('ros2')
@@ -69,7 +71,7 @@ def test_runs_installed_executable_with_args_and_exit_code(env):
     assert res.returncode == 3, res.stderr
     report = json.loads(res.stdout)
     assert report['package'] == 'shepherd_sim'
-    assert report['version'] == '0.1.0'
+    assert report['version'] == '0.2.0'
     assert report['ros_args'] == ['-p', 'use_sim_time:=true', '-r', '__node:=x']
     assert report['prefix'] and Path(report['prefix'], 'lib', 'shepherd_sim', 'info').exists()
     assert '[ros2run]: Process exited with failure 3' in res.stderr

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from shepherd_herder.driving_env import DrivingBatch
-from shepherd_herder.export import export_run
-from shepherd_herder.policy import PolicyError, export_policy, load_policy, sha256_of
-from shepherd_herder.ppo import ActorCritic, PPOConfig, train
-from shepherd_sim.params import load_params
+from shepherd_core.driving_env import DrivingBatch
+from shepherd_core.learn.export import export_run
+from shepherd_core.controllers.policy import PolicyError, export_policy, load_policy, sha256_of
+from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
+from shepherd_core.params import load_params
 
 SHORT_LIMIT = 300  # steps per episode in the learning test (3 s): enough to reach the target and push
 

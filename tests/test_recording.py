@@ -15,8 +15,12 @@ from pathlib import Path
 import pytest
 import yaml
 
-from shepherd_sim import analyze, bag, topics
-from shepherd_sim.recorder_node import RECORDING_METADATA, contract_topics, run_info_arg
+from shepherd_bag import analyze, bag
+
+from shepherd_sim import topics
+from shepherd_bag.recorder_node import RECORDING_METADATA, contract_topics, run_info_arg
+
+pytestmark = pytest.mark.ros
 
 HERE = Path(__file__).resolve().parent
 PUBLISHER = HERE / 'recording_publisher.py'
@@ -24,7 +28,7 @@ RUN_INFO = {'seed': 11, 'model_sha256': 'f' * 64, 'num_herders': 2, 'num_targets
 
 
 def start_recorder(out_dir, env, episodes, num_herders=2):
-    cmd = ['ros2', 'run', 'shepherd_sim', 'recorder', '--ros-args',
+    cmd = ['ros2', 'run', 'shepherd_bag', 'recorder', '--ros-args',
            '-p', f'output_dir:={out_dir}', '-p', f'num_herders:={num_herders}', '-p', f'episodes:={episodes}',
            '-p', run_info_arg(RUN_INFO)]
     return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -153,7 +157,7 @@ def test_analyze_reproduces_the_metrics(recorded):
 
 def test_analyze_bad_input_is_one_line(tmp_path):
     (tmp_path / 'x.mcap').write_bytes(b'not an mcap')
-    res = subprocess.run([sys.executable, '-m', 'shepherd_sim.analyze', str(tmp_path / 'x.mcap')], capture_output=True, text=True, timeout=30)
+    res = subprocess.run([sys.executable, '-m', 'shepherd_bag.analyze', str(tmp_path / 'x.mcap')], capture_output=True, text=True, timeout=30)
     assert res.returncode == 2 and res.stderr.count('\n') == 1 and 'analyze: error' in res.stderr
 
 
@@ -182,7 +186,7 @@ def test_sigint_mid_stream_leaves_a_readable_bag(tmp_path, ros_env):
 
 def test_replay_republishes_the_recording(recorded, tmp_path, ros_env):
     rec = start_recorder(tmp_path / 'again', ros_env, episodes=2)
-    rep = subprocess.Popen(['ros2', 'run', 'shepherd_sim', 'replay', str(recorded['bag']), '--rate', '10', '--wait-subscribers', '20'],
+    rep = subprocess.Popen(['ros2', 'run', 'shepherd_bag', 'replay', str(recorded['bag']), '--rate', '10', '--wait-subscribers', '20'],
                            env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     rep_rc, rep_out = finish(rep)
     rec_rc, rec_out = finish(rec)

@@ -15,6 +15,9 @@ import numpy as np
 
 from ros_nodes_helpers import Listener, log_text, ros2_run, state_arrays, stop
 
+import pytest
+pytestmark = pytest.mark.ros
+
 STEPS = 60
 
 

@@ -21,6 +21,8 @@ import pytest
 
 from ros_nodes_helpers import Listener, log_text, ros2_run, state_arrays, stop, synthetic_policy
 
+pytestmark = pytest.mark.ros
+
 SEED, N, M, C, STEPS = 7, 2, 10, 3, 250
 
 
@@ -30,19 +32,19 @@ def policy(tmp_path_factory):
 
 
 def recorder_installed() -> bool:
-    from shepherd_sim.launcher import executable_exists
+    from shepherd_bringup.launcher import executable_exists
 
-    return executable_exists("shepherd_sim", "recorder")
+    return executable_exists("shepherd_bag", "recorder")
 
 
 def core_trajectory(policy_path, steps: int):
     """The same episode in-process: herders (K, N, 2), targets (K, M, 2) for steps 0..K-1."""
     import torch
 
-    from shepherd_herder.policy import load_policy
-    from shepherd_sim.params import load_params
-    from shepherd_sim.selection import single_herder_command
-    from shepherd_sim.sim import BatchSim
+    from shepherd_core.controllers.policy import load_policy
+    from shepherd_core.params import load_params
+    from shepherd_core.selection import single_herder_command
+    from shepherd_core.sim import BatchSim
 
     torch.set_num_threads(1)
     params = load_params()
@@ -85,7 +87,7 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
     procs = []
     try:
         if record:
-            procs.append(ros2_run("shepherd_sim", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log"))
+            procs.append(ros2_run("shepherd_bag", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log"))
         herders = [ros2_run("shepherd_herder", "herder", ["--id", str(i), "--ros-args", "-p", f"model_path:={policy}"], ros_env, tmp_path / f"herder_{i}.log") for i in range(N)]
         procs += herders
         # The world waits for the herders, not for this listener: let it discover every
@@ -158,7 +160,7 @@ def test_herder_identity_ros_way(tmp_path, ros_env):
 
 def test_main_job_launcher(tmp_path, domain_id):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "shepherd_sim.launcher", "--herders", "2", "--targets", "10", "--obstacles", "3", "--seed", "3",
+    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "2", "--targets", "10", "--obstacles", "3", "--seed", "3",
            "--max-steps", "200", "--controller", "vortex", "--out", str(out), "--domain-id", str(domain_id), "--progress-every", "0.5"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=170)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]

@@ -1,10 +1,10 @@
 """The stall diagnostic counts herders near the last targets outside the goal."""
 import json
 
-from shepherd_herder import stall
-from shepherd_herder.vortex import VortexController
-from shepherd_sim.params import load_params
-from shepherd_sim.sim import BatchSim
+from shepherd_core.evaluation import stall
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.params import load_params
+from shepherd_core.sim import BatchSim
 
 
 def test_counts_idle_herders_on_the_goal_boundary():

@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 import torch
 
-from shepherd_herder import validation
-from shepherd_herder.evaluate import episode_record
-from shepherd_herder.policy import export_policy, load_policy
-from shepherd_herder.ppo import ActorCritic, PPOConfig, train
-from shepherd_herder.vortex import VortexController
-from shepherd_sim.geometry import obstacles_facing_goal, signed_distance
-from shepherd_sim.params import load_params
-from shepherd_sim.plotting import obstacle_outline
+from shepherd_core.evaluation import validation
+from shepherd_core.evaluation.evaluate import episode_record
+from shepherd_core.controllers.policy import export_policy, load_policy
+from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.geometry import obstacles_facing_goal, signed_distance
+from shepherd_core.params import load_params
+from shepherd_core.plotting import obstacle_outline
 
 
 @pytest.fixture(scope="module")

@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from shepherd_herder.vortex import VortexController
-from shepherd_sim.geometry import signed_distance
-from shepherd_sim.params import load_params
-from shepherd_sim.rollout import run_batch
-from shepherd_sim.scenario import Scenario, in_cone
-from shepherd_sim.sim import BatchSim
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.geometry import signed_distance
+from shepherd_core.params import load_params
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import Scenario, in_cone
+from shepherd_core.sim import BatchSim
 
 NOISE_SEEDS = (0, 1, 2)
 

@@ -4,7 +4,7 @@ package_name = 'shepherd_herder'
 
 setup(
     name=package_name,
-    version='0.1.0',
+    version='0.2.0',
     packages=find_packages(exclude=['test', 'tests']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
@@ -14,7 +14,7 @@ setup(
     zip_safe=False,
     maintainer='shepherd maintainers',
     maintainer_email='shepherd@example.com',
-    description='Herder side of the shepherd stack (decentralized deep-RL herders).',
+    description='Decentralized herder node of shepherd.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [

@@ -3,7 +3,7 @@
 Subscribes only to the world's /swarm/state and /swarm/obstacles and answers every state with
 a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u./s, header.stamp copied
 from the state it answers). The command is the core's
-:func:`shepherd_sim.selection.single_herder_command` (decentralized target selection, closest
+:func:`shepherd_core.selection.single_herder_command` (decentralized target selection, closest
 obstacle, observation [H, T*, P]) driven by the TorchScript policy (parameter ``model_path``,
 sha256-checked) or by the vortex heuristic (``controller: vortex``).
 
@@ -11,8 +11,8 @@ Identity, the ROS 2 way: a read-only ``id`` parameter and the namespace ``/herde
 ``--id`` and ``--controller`` (read from the argv that ``remove_ros_args`` leaves) only set the
 defaults of the ``id`` and ``controller`` parameters and of the namespace, so ``-p id:=3``,
 ``-r __ns:=/robot3`` and a shared ``--params-file`` (``/**:`` and per-robot blocks) work.
-Parameters: id, controller (policy|vortex), model_path (default <repo>/models/driving_policy.pt:
-$SHEPHERD_ROOT, else the source tree above this file, else the package share), params_file
+Parameters: id, controller (policy|vortex), model_path (default <repo>/models/driving_policy.pt,
+see :func:`shepherd_core.paths.default_model_path`), params_file
 (physics, default packaged shepherd.yaml; must match the world's), sensing_radius (<= 0: none),
 executor (events|single). Missing/corrupt model or bad parameter: one line, exit code 2.
 """
@@ -25,28 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
+from shepherd_core.paths import default_model_path
+
 PROG = "herder"
 CONTROLLERS = ("policy", "vortex")
-MODEL_NAME = "driving_policy.pt"
-
-
-def default_model_path() -> Path:
-    """<repo>/models/driving_policy.pt, found via $SHEPHERD_ROOT, the source tree or the package share."""
-    candidates = []
-    if os.environ.get("SHEPHERD_ROOT"):
-        candidates.append(Path(os.environ["SHEPHERD_ROOT"]) / "models" / MODEL_NAME)
-    here = Path(__file__).resolve()
-    candidates += [p / "models" / MODEL_NAME for p in here.parents]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        candidates.append(Path(get_package_share_directory("shepherd_herder")) / "models" / MODEL_NAME)
-    except Exception:  # not installed through the ament index
-        pass
-    for c in candidates:
-        if c.is_file():
-            return c
-    return candidates[0]
 
 
 def parse_cli(argv: list[str]) -> argparse.Namespace:
@@ -87,14 +69,14 @@ def make_controller(kind: str, model_path: str, params):
     from shepherd_sim.ros_common import NodeConfigError
 
     if kind == "vortex":
-        from .vortex import VortexController
+        from shepherd_core.controllers.vortex import VortexController
 
         return VortexController(params), "vortex heuristic"
     if kind != "policy":
         raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(CONTROLLERS)}, got {kind!r}")
     import torch
 
-    from .policy import PolicyError, load_policy
+    from shepherd_core.controllers.policy import PolicyError, load_policy
 
     torch.set_num_threads(1)  # one row per call: threads only add overhead
     try:
@@ -126,7 +108,7 @@ class Herder:
         node.create_subscription(SwarmState, topics.STATE, self.on_state, topics.stream_qos())
 
     def on_obstacles(self, msg) -> None:
-        from shepherd_sim.geometry import Obstacles
+        from shepherd_core.geometry import Obstacles
         from shepherd_sim.ros_common import stamp_to_ns
 
         centers = np.stack((np.asarray(msg.center_x), np.asarray(msg.center_y)), axis=-1)[None]
@@ -140,7 +122,7 @@ class Herder:
         from geometry_msgs.msg import TwistStamped
 
         from shepherd_sim.ros_common import stamp_to_ns
-        from shepherd_sim.selection import single_herder_command
+        from shepherd_core.selection import single_herder_command
 
         # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
         if self.obstacles is None or (msg.step == 0 and self.obstacles_ns != stamp_to_ns(msg.header.stamp)):
@@ -176,7 +158,7 @@ def _main(argv: list[str] | None) -> int:
     from rclpy.executors import ExternalShutdownException
     from rclpy.utilities import remove_ros_args
 
-    from shepherd_sim.params import ParamsError, load_params
+    from shepherd_core.params import ParamsError, load_params
     from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while
 
     argv = sys.argv if argv is None else argv

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import Params
+from shepherd_core.params import Params
 
 FRAME = "world"
 ARC_POINTS = 6  # points per rounded corner of an obstacle outline

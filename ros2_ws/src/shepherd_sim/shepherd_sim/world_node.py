@@ -1,6 +1,6 @@
 """`ros2 run shepherd_sim world`: the shepherding world, integrating the core's dynamics over ROS 2.
 
-One seeded episode at a time runs on :class:`shepherd_sim.sim.BatchSim` with B = 1 and
+One seeded episode at a time runs on :class:`shepherd_core.sim.BatchSim` with B = 1 and
 seed ``seed + e`` for episode ``e``, exactly as the batch evaluator samples it. Every step it
 publishes one SwarmState snapshot and /clock; every ``status_every`` steps an EpisodeStatus
 (and one with done=true at the episode's end); every ``view_every`` steps PoseArray and
@@ -38,12 +38,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import topics, views
-from .params import Params, ParamsError, load_params
-from .ros_common import (NodeConfigError, declare, fail, first_line, make_executor, ns_to_stamp, shutdown, spin_while, stamp_to_ns,
+from shepherd_sim import topics, views
+from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_sim.ros_common import (NodeConfigError, declare, fail, first_line, make_executor, ns_to_stamp, shutdown, spin_while, stamp_to_ns,
                          steady_clock)
-from .scenario import ScenarioError
-from .sim import BatchSim
+from shepherd_core.scenario import ScenarioError
+from shepherd_core.sim import BatchSim
 
 PROG = "world"
 MODES = ("lockstep", "realtime")

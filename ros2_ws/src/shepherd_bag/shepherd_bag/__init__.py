@@ -1,0 +1,1 @@
+"""shepherd_bag: MCAP recording, replay and offline analysis."""

@@ -1,0 +1,283 @@
+"""Offline analysis of a recorded bag: ``scripts/analyze <bag_dir | file.mcap> [--out DIR] [--metrics FILE]``.
+
+From the recording alone (the SwarmState stream and the bag's ``shepherd_run`` parameters) it
+recomputes, per episode, chi(t), the gathering time t_g and the herders' path lengths with the
+core's MetricsTracker (the world's own code: same formulas, same float64 inputs, so the same
+numbers), checks that no step is missing (steps 0..K each exactly once), compares the results
+with the recorded done=true EpisodeStatus and, with ``--metrics``, with the world's metrics
+JSONL, and says whether they match. Plots (PNG, matplotlib Agg) into --out (default: the bag's
+directory): ``episode_<e>_radial.png`` (mean +- std radial distance of targets and herders over
+time with the goal radius: the paper's Fig. 4) and ``episode_<e>_trajectories.png`` (paths with
+the obstacles and the goal). Writes ``analysis.json``. Exit 0 when everything matches, 1 on a
+mismatch or a missing step, 2 on unreadable input.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shepherd_sim import topics
+from shepherd_bag.bag import RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata
+from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
+from shepherd_core.params import Params, ParamsError, load_params
+
+PROG = "analyze"
+COMPARED = ("gathering_time", "gathering_step", "mean_path_length", "path_length_at_gathering", "steps", "final_chi", "success")
+REL_TOL = 1e-12  # "equal": identical up to float printing; in practice the values are bit-identical
+
+
+@dataclass
+class EpisodeRecording:
+    """One episode as recorded. Arrays over the K+1 recorded steps: herders (K+1, N, 2), targets (K+1, M, 2)."""
+
+    episode: int
+    steps: np.ndarray  # (K+1,) step indices as recorded, sorted
+    t: np.ndarray  # (K+1,) s
+    herders: np.ndarray
+    targets: np.ndarray
+    chi: np.ndarray  # (K+1,) as the world published it
+    obstacles: Any = None  # decoded ObstacleSet of this episode, or None
+    status: Any = None  # decoded done=true EpisodeStatus, or None
+    duplicates: int = 0
+    missing: list[int] = field(default_factory=list)
+
+
+def load_params_from_bag(bag: str | Path) -> tuple[Params, dict]:
+    """The run's Params (``params`` of the shepherd_run record; packaged defaults if absent) and run info."""
+    meta = read_metadata(bag, RUN_METADATA)
+    info = json.loads(meta.get("run_info_json", "{}"))
+    raw = info.get("params") or json.loads(meta.get("params_json", "{}"))
+    return (load_params(**raw) if raw else load_params()), info
+
+
+def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
+    """Group the recorded SwarmStates by episode (sorted by step) with their obstacles and final status."""
+    states: dict[int, dict[int, Any]] = {}
+    duplicates: dict[int, int] = {}
+    obstacles: list[Any] = []
+    done: dict[int, Any] = {}
+    for topic, _, msg in iter_decoded(bag, [topics.STATE, topics.OBSTACLES, topics.STATUS]):
+        if topic == topics.STATE:
+            per = states.setdefault(int(msg.episode), {})
+            if int(msg.step) in per:
+                duplicates[int(msg.episode)] = duplicates.get(int(msg.episode), 0) + 1
+            per[int(msg.step)] = msg
+        elif topic == topics.OBSTACLES:
+            obstacles.append(msg)
+        elif msg.done:
+            done[int(msg.episode)] = msg
+    episodes = []
+    for e in sorted(states):
+        by_step = states[e]
+        steps = np.array(sorted(by_step))
+        msgs = [by_step[k] for k in steps]
+        first_stamp = _stamp_ns(msgs[0].header.stamp)
+        # The ObstacleSet of an episode is published at its start, stamped like its step-0 state.
+        obs = next((o for o in obstacles if _stamp_ns(o.header.stamp) == first_stamp), None)
+        if obs is None and len(obstacles) == len(states):
+            obs = obstacles[sorted(states).index(e)]
+        episodes.append(EpisodeRecording(
+            episode=e, steps=steps, t=np.array([m.t for m in msgs]),
+            herders=np.array([np.stack((m.herder_x, m.herder_y), axis=-1) for m in msgs], dtype=float),
+            targets=np.array([np.stack((m.target_x, m.target_y), axis=-1) for m in msgs], dtype=float),
+            chi=np.array([m.chi for m in msgs]), obstacles=obs, status=done.get(e),
+            duplicates=duplicates.get(e, 0), missing=sorted(set(range(int(steps[-1]) + 1)) - set(steps.tolist())),
+        ))
+    return episodes
+
+
+def _stamp_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def recompute(rec: EpisodeRecording, params: Params, seed: int) -> tuple[EpisodeSummary, np.ndarray]:
+    """MetricsTracker fed by the recorded states: the episode summary and chi(t) (K+1,)."""
+    tracker = MetricsTracker(1, rec.herders.shape[1], params)
+    tracker.start(rec.targets[:1])
+    for k in range(1, len(rec.steps)):
+        tracker.update(rec.herders[k - 1:k], rec.herders[k:k + 1], rec.targets[k:k + 1])
+    return tracker.summary(0, seed), chi(rec.targets, params.goal_radius)
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool):
+        return bool(a) == bool(b)
+    a, b = (math.nan if v is None else float(v) for v in (a, b))  # JSON null = NaN (world's metrics file)
+    if math.isnan(a) or math.isnan(b):
+        return math.isnan(a) and math.isnan(b)
+    return math.isclose(a, b, rel_tol=REL_TOL, abs_tol=REL_TOL)
+
+
+def compare(ours: dict, theirs: dict, keys: tuple[str, ...]) -> dict[str, dict]:
+    """Per key present in ``theirs``: both values and whether they match."""
+    return {k: {"analyze": ours[k], "recorded": theirs[k], "match": _same(ours[k], theirs[k])} for k in keys if k in theirs}
+
+
+def status_values(status) -> dict:
+    """The comparable fields of a done=true EpisodeStatus, named like EpisodeSummary."""
+    return {"gathering_time": status.gathering_time, "mean_path_length": status.mean_path_length, "steps": int(status.step),
+            "final_chi": status.chi, "success": bool(status.success)}
+
+
+def read_metrics(path: str | Path) -> dict[int, dict]:
+    """The world's metrics JSONL (one record per episode) keyed by episode."""
+    out = {}
+    for line in Path(path).read_text().splitlines():
+        if line.strip():
+            rec = json.loads(line)
+            out[int(rec["episode"])] = rec
+    return out
+
+
+def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
+    """Everything analyze reports, as a JSON-able dict (see the module docstring)."""
+    params, info = load_params_from_bag(bag)
+    report: dict[str, Any] = {"bag": str(bag), "run_info": info, "episodes": []}
+    for rec in load_episodes(bag):
+        seed = int(rec.status.seed) if rec.status is not None else int(info.get("seed", 0)) + rec.episode
+        summary, chi_t = recompute(rec, params, seed)
+        ours = summary.as_dict()
+        ep = {"episode": rec.episode, "seed": seed, "recorded_states": len(rec.steps), "missing_steps": rec.missing,
+              "duplicate_states": rec.duplicates, "summary": ours,
+              "chi_matches_recorded": bool(np.array_equal(chi_t, rec.chi)),
+              "status": compare(ours, status_values(rec.status), COMPARED) if rec.status is not None else None}
+        if metrics is not None:
+            ep["world_metrics"] = compare(ours, metrics.get(rec.episode, {}), COMPARED) if rec.episode in metrics else None
+        checks = [not rec.missing, rec.duplicates == 0, ep["chi_matches_recorded"], rec.status is not None]
+        checks += [v["match"] for v in (ep["status"] or {}).values()]
+        if metrics is not None:
+            checks += [ep["world_metrics"] is not None] + [v["match"] for v in (ep["world_metrics"] or {}).values()]
+        ep["match"] = all(checks)
+        report["episodes"].append((ep, rec, chi_t))
+    report["match"] = bool(report["episodes"]) and all(ep["match"] for ep, _, _ in report["episodes"])
+    return report
+
+
+def plot_radial(rec: EpisodeRecording, params: Params, path: Path) -> None:
+    """Fig. 4: mean +- std of |T_i| and |H_j| over time, with the goal radius."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 3.6))
+    for pts, color, label in ((rec.targets, "m", "targets"), (rec.herders, "tab:blue", "herders")):
+        r = np.hypot(pts[..., 0], pts[..., 1])
+        mean, std = r.mean(axis=1), r.std(axis=1)
+        ax.plot(rec.t, mean, color=color, lw=1.2, label=f"{label}: mean radius")
+        ax.fill_between(rec.t, mean - std, mean + std, color=color, alpha=0.2, lw=0, label=f"{label}: ± std")
+    ax.axhline(params.goal_radius, color="k", ls="--", lw=1.0, label=r"goal radius $\rho_G$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("distance from goal centre [a.u.]")
+    ax.set_title(f"episode {rec.episode}: radial distance (recorded)")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_trajectories(rec: EpisodeRecording, params: Params, path: Path) -> None:
+    """Target and herder paths with the episode's obstacles and the goal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles
+
+    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    draw_domain(ax, params)
+    draw_goal(ax, params)
+    if rec.obstacles is not None:
+        centers = np.stack((rec.obstacles.center_x, rec.obstacles.center_y), axis=-1).reshape(-1, 2)
+        draw_obstacles(ax, centers, np.asarray(rec.obstacles.yaw, dtype=float), params)
+    for pts, color, lw in ((rec.targets, "m", 0.5), (rec.herders, "tab:blue", 0.9)):
+        for i in range(pts.shape[1]):
+            ax.plot(pts[:, i, 0], pts[:, i, 1], color=color, lw=lw, alpha=0.6)
+        ax.scatter(pts[0, :, 0], pts[0, :, 1], s=8, color=color, marker="o", zorder=3)
+        ax.scatter(pts[-1, :, 0], pts[-1, :, 1], s=14, color=color, marker="x", zorder=3)
+    lim = params.domain_radius * 1.15
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [a.u.]")
+    ax.set_ylabel("y [a.u.]")
+    ax.set_title(f"episode {rec.episode}: trajectories (o start, x end; magenta targets, blue herders)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def _fmt(v: Any) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def print_report(report: dict) -> None:
+    for ep, rec, chi_t in report["episodes"]:
+        s = ep["summary"]
+        tg = f"{s['gathering_time']:.2f} s (step {s['gathering_step']})" if s["success"] else "not gathered"
+        print(f"episode {ep['episode']} (seed {ep['seed']}): {ep['recorded_states']} states, steps 0..{int(rec.steps[-1])}, "
+              f"missing {len(ep['missing_steps'])}, duplicates {ep['duplicate_states']}")
+        marks = np.linspace(0, len(chi_t) - 1, min(len(chi_t), 6)).round().astype(int)
+        print("  chi(t): " + ", ".join(f"{rec.t[i]:.2f}s:{chi_t[i]:.3f}" for i in marks))
+        print(f"  t_g = {tg}; mean path length = {s['mean_path_length']:.6g} a.u.; path length at t_g = {_fmt(s['path_length_at_gathering'])}; final chi = {s['final_chi']:.4f}")
+        for label, key in (("recorded EpisodeStatus (done)", "status"), ("world metrics", "world_metrics")):
+            if key not in ep:
+                continue
+            cmp = ep[key]
+            if cmp is None:
+                print(f"  {label}: MISSING")
+                continue
+            bad = [f"{k}: analyze {_fmt(v['analyze'])} vs {_fmt(v['recorded'])}" for k, v in cmp.items() if not v["match"]]
+            print(f"  {label}: " + ("match (" + ", ".join(cmp) + ")" if not bad else "MISMATCH " + "; ".join(bad)))
+        print(f"  chi recomputed == chi recorded at every step: {ep['chi_matches_recorded']}")
+    print("analysis: " + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)"))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog=PROG, description="Recompute chi(t), t_g and path lengths from a recorded shepherd bag; plot Fig. 4 and trajectories.")
+    ap.add_argument("bag", help="bag directory (with metadata.yaml) or .mcap file")
+    ap.add_argument("--out", help="directory for the PNGs and analysis.json (default: the bag's directory)")
+    ap.add_argument("--metrics", help="the world's metrics JSONL (metrics_path) to compare with")
+    ap.add_argument("--no-plots", action="store_true", help="skip the figures")
+    args = ap.parse_args(argv)
+    try:
+        mcap = mcap_path(args.bag)
+        metrics = read_metrics(args.metrics) if args.metrics else None
+        report = analyze(args.bag, metrics)
+    except (BagError, ParamsError, OSError, ValueError, KeyError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        return 2
+    if not report["episodes"]:
+        print(f"{PROG}: error: {args.bag}: no /swarm/state messages recorded", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else mcap.parent
+    out.mkdir(parents=True, exist_ok=True)
+    print_report(report)
+    params, _ = load_params_from_bag(args.bag)
+    if not args.no_plots:
+        for _, rec, _ in report["episodes"]:
+            plot_radial(rec, params, out / f"episode_{rec.episode}_radial.png")
+            plot_trajectories(rec, params, out / f"episode_{rec.episode}_trajectories.png")
+    episodes = [{**ep, "chi_t": chi_t.tolist(), "t": rec.t.tolist()} for ep, rec, chi_t in report["episodes"]]
+    (out / "analysis.json").write_text(json.dumps({**report, "episodes": episodes}, indent=1, default=_json_default) + "\n")
+    print(f"{PROG}: wrote {out}/analysis.json" + ("" if args.no_plots else f" and episode_<e>_radial.png / _trajectories.png"))
+    return 0 if report["match"] else 1
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, (np.integer, np.floating, np.bool_)):
+        return v.item()
+    raise TypeError(type(v).__name__)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

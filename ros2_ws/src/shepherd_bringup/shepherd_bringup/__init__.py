@@ -1,0 +1,1 @@
+"""shepherd_bringup: the main-job launcher and the ROS/evaluator agreement check."""

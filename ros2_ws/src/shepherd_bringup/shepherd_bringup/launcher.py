@@ -1,0 +1,332 @@
+"""The main job (`scripts/run_main`, `ros2 run shepherd_bringup run_episode`): a whole shepherding run.
+
+Starts, on its own ROS_DOMAIN_ID (reserved with domain_coordinator unless --domain-id is given;
+discovery on localhost, Fast DDS over UDPv4), each as `ros2 run ...` in its own process group:
+the recorder (when installed), N herder processes and the world; prints chi over time from
+/swarm/status; when the world is done, waits for the recorder to close the bag, stops the
+herders, prints the final metrics (the world's metrics JSONL) and runs the offline analysis
+(plots next to the bag). Output directory (--out, default recordings/<UTC time>_<N>h<M>t_c<C>_s<seed>):
+bag/ (MCAP + metadata.yaml), metrics.jsonl, logs/<process>.log, the analysis PNGs and analysis.json.
+
+Ctrl-C / SIGTERM: the world and herders get SIGINT, then SIGTERM and SIGKILL after --grace
+seconds; the recorder is stopped last with SIGINT, so the bag is closed and readable.
+Exit: 0 when every episode ran and the recording and analysis succeeded, 1 when a process
+failed, 2 on bad arguments, 130/143 when interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib.util
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from shepherd_core.paths import default_model_path, repo_root
+from shepherd_sim import topics
+from shepherd_core.params import ParamsError, load_params
+
+PROG = "run_main"
+DDS_ENV = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONUNBUFFERED": "1"}
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog=PROG, description="Run a shepherding episode over ROS 2: world, N herders, recording, analysis.")
+    ap.add_argument("--herders", type=int, default=10, help="number of herders N (default 10)")
+    ap.add_argument("--targets", type=int, default=100, help="number of targets M (default 100)")
+    ap.add_argument("--obstacles", type=int, default=3, help="number of obstacles C (default 3)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of episode 0; episode e uses seed+e (default 0)")
+    ap.add_argument("--episodes", type=int, default=1, help="number of episodes (default 1)")
+    ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    ap.add_argument("--controller", choices=("policy", "vortex"), default="policy", help="herder controller (default: the trained policy)")
+    ap.add_argument("--model", default=None, help="TorchScript policy (default <repo>/models/driving_policy.pt)")
+    ap.add_argument("--max-steps", type=int, default=None, help="episode step limit (default: episode_steps_multi of the params file)")
+    ap.add_argument("--params-file", default=None, help="shepherd.yaml to use (default: the packaged one)")
+    ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
+    ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
+    ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
+    ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
+    ap.add_argument("--executor", choices=("events", "single"), default="events", help="rclpy executor of the world and herders (default events)")
+    ap.add_argument("--startup-timeout", type=float, default=120.0, help="s to wait for the herders to come up (default 120)")
+    ap.add_argument("--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)")
+    ap.add_argument("--progress-every", type=float, default=2.0, help="s of wall time between progress lines (default 2)")
+    args = ap.parse_args(argv)
+    for name in ("herders", "targets", "episodes"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name} must be >= 1")
+    if args.obstacles < 0 or args.seed < 0:
+        ap.error("--obstacles and --seed must be >= 0")
+    if args.max_steps is not None and args.max_steps < 1:
+        ap.error("--max-steps must be >= 1")
+    return args
+
+
+def model_sha256(model: Path) -> str:
+    """The sha256 from the policy's sidecar (the herders verify it against the file)."""
+    try:
+        return json.loads(model.with_suffix(".json").read_text())["sha256"]
+    except (OSError, ValueError, KeyError):
+        raise LaunchError(f"policy sidecar {model.with_suffix('.json')} missing or unreadable (export writes it next to {model.name})") from None
+
+
+class LaunchError(RuntimeError):
+    """A launch precondition failed (one-line message)."""
+
+
+def executable_exists(package: str, name: str) -> bool:
+    try:
+        from ament_index_python.packages import get_package_prefix
+
+        return (Path(get_package_prefix(package)) / "lib" / package / name).is_file()
+    except Exception:
+        return False
+
+
+class Proc:
+    """One child `ros2 run` process, its log file and its stopping."""
+
+    def __init__(self, name: str, cmd: list[str], env: dict, log_dir: Path) -> None:
+        self.name = name
+        self.log_path = log_dir / f"{name}.log"
+        self.log = open(self.log_path, "wb")
+        # Own session: a terminal Ctrl-C reaches only the launcher, which stops children in order.
+        self.popen = subprocess.Popen(cmd, env=env, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True)
+
+    def poll(self) -> int | None:
+        return self.popen.poll()
+
+    def tail(self, lines: int = 5) -> str:
+        self.log.flush()
+        text = self.log_path.read_text(errors="replace").strip().splitlines()
+        return "\n".join(f"    {line}" for line in text[-lines:] if "RTPS_TRANSPORT_SHM" not in line)
+
+    def signal(self, sig: int) -> None:
+        if self.popen.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                self.popen.send_signal(sig)
+
+
+def stop(procs: list[Proc], grace: float) -> None:
+    """SIGINT every process, then SIGTERM after ``grace`` s, then SIGKILL (to the process group)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        for p in procs:
+            p.signal(sig)
+        end = time.monotonic() + grace
+        while time.monotonic() < end and any(p.poll() is None for p in procs):
+            time.sleep(0.05)
+    for p in procs:
+        if p.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(p.popen.pid, signal.SIGKILL)
+            p.popen.wait()
+
+
+def ros_params(**kv) -> list[str]:
+    out = []
+    for k, v in kv.items():
+        if v is None:
+            continue
+        out += ["-p", f"{k}:={str(v).lower() if isinstance(v, bool) else v}"]
+    return out
+
+
+def format_metrics(record: dict) -> str:
+    tg = record.get("gathering_time")
+    tg_text = f"t_g = {tg:.2f} s ({record['gathering_step']} steps)" if tg is not None and math.isfinite(tg) else "not gathered"
+    return (
+        f"episode {record['episode']} seed {record['seed']}: success={record['success']} {tg_text}, final chi={record['final_chi']:.3f}, "
+        f"mean path length={record['mean_path_length']:.1f} a.u., steps={record['steps']}, "
+        f"{record.get('steps_per_s') or 0:.0f} steps/s ({record.get('realtime_factor') or 0:.2f}x real time)"
+    )
+
+
+class Progress:
+    """Prints chi over time from /swarm/status, at most every ``every`` s, and every done status."""
+
+    def __init__(self, node, every: float) -> None:
+        from shepherd_msgs.msg import EpisodeStatus
+
+        self.every = every
+        self.last = -math.inf
+        self.done = 0
+        node.create_subscription(EpisodeStatus, topics.STATUS, self.on_status, topics.stream_qos())
+
+    def on_status(self, msg) -> None:
+        now = time.monotonic()
+        if msg.done:
+            self.done += 1
+            tg = f"gathered at t_g = {msg.gathering_time:.2f} s" if msg.success else "time limit reached"
+            print(f"[episode {msg.episode} seed {msg.seed}] done at step {msg.step}: chi = {msg.chi:.3f}, {tg}, mean path length {msg.mean_path_length:.1f} a.u.", flush=True)
+        elif now - self.last >= self.every:
+            print(f"[episode {msg.episode}] step {msg.step:6d}  t = {msg.t:7.2f} s  chi = {msg.chi:.3f}", flush=True)
+        else:
+            return
+        self.last = now
+
+
+def launch(args: argparse.Namespace, domain: int) -> int:
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    root = repo_root()
+    params = load_params(args.params_file)  # ParamsError -> caller
+    max_steps = args.max_steps or params.episode_steps_multi
+    model = Path(args.model) if args.model else None
+    if args.controller == "policy":
+        if model is None:
+            model = default_model_path()
+        if not model.is_file():
+            raise LaunchError(f"policy file not found: {model} (export one with scripts/export_policy, pass --model, or use --controller vortex)")
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    out = Path(args.out) if args.out else root / "recordings" / f"{stamp}_{args.herders}h{args.targets}t_c{args.obstacles}_s{args.seed}"
+    bag_dir, metrics_path, log_dir = out / "bag", out / "metrics.jsonl", out / "logs"
+    if bag_dir.exists() and any(bag_dir.iterdir()):
+        raise LaunchError(f"output {bag_dir} already holds a recording: pass another --out")
+    log_dir.mkdir(parents=True, exist_ok=True)
+    metrics_path.unlink(missing_ok=True)
+
+    env = {**os.environ, **DDS_ENV, "ROS_DOMAIN_ID": str(domain)}
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", *DDS_ENV)})
+    record = not args.no_record and executable_exists("shepherd_bag", "recorder")
+    if not args.no_record and not record:
+        print(f"{PROG}: warning: recorder executable not installed: running without a recording", file=sys.stderr, flush=True)
+    sha = model_sha256(model) if model else None
+    run_info = {
+        "seed": args.seed, "episodes": args.episodes, "num_herders": args.herders, "num_targets": args.targets,
+        "num_obstacles": args.obstacles, "mode": args.mode, "max_steps": max_steps, "controller": args.controller,
+        "model_path": str(model) if model else None, "model_sha256": sha, "params": params.as_dict(), "started_utc": stamp,
+    }
+    (out / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
+    print(f"{PROG}: {args.herders} herders ({args.controller}{', sha256 ' + sha[:12] if sha else ''}), {args.targets} targets, {args.obstacles} obstacles, "
+          f"{args.mode}, {args.episodes} episode(s) from seed {args.seed}, max {max_steps} steps; ROS_DOMAIN_ID={domain}; output {out}", flush=True)
+
+    stop_signal: list[int] = []
+    rclpy.init(args=["launcher"], signal_handler_options=SignalHandlerOptions.NO)
+    previous = {s: signal.signal(s, lambda signum, _f: stop_signal.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    recorder = world = None
+    herders: list[Proc] = []
+    failed: list[str] = []
+    try:
+        node = rclpy.create_node("run_main")
+        progress = Progress(node, args.progress_every)
+        pfile = ros_params(params_file=args.params_file)
+
+        def spin_for(seconds: float, until=lambda: False) -> None:
+            end = time.monotonic() + seconds
+            while not stop_signal and time.monotonic() < end and not until():
+                rclpy.spin_once(node, timeout_sec=0.05)
+
+        if record:
+            from shepherd_bag.recorder_node import run_info_arg
+
+            recorder = Proc("recorder", ["ros2", "run", "shepherd_bag", "recorder", "--ros-args", *ros_params(output_dir=bag_dir, num_herders=args.herders, episodes=args.episodes), "-p", run_info_arg(run_info), *pfile], env, log_dir)
+            spin_for(args.startup_timeout, lambda: node.count_subscribers(topics.STATE) > 0 or recorder.poll() is not None)
+            if recorder.poll() is not None or node.count_subscribers(topics.STATE) == 0:
+                raise LaunchError(f"the recorder did not start (log {recorder.log_path}):\n{recorder.tail()}")
+        for i in range(args.herders):
+            herder_params = ros_params(model_path=model, executor=args.executor, **({} if args.params_file is None else {"params_file": args.params_file}))
+            herders.append(Proc(f"herder_{i}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", args.controller, "--ros-args", *herder_params], env, log_dir))
+        world = Proc("world", ["ros2", "run", "shepherd_sim", "world", "--ros-args", *ros_params(
+            num_herders=args.herders, num_targets=args.targets, num_obstacles=args.obstacles, seed=args.seed, episodes=args.episodes,
+            mode=args.mode, max_steps=max_steps, startup_timeout_s=args.startup_timeout, extra_state_subscribers=int(record),
+            metrics_path=metrics_path, executor=args.executor), *pfile], env, log_dir)
+        reported_dead: set[str] = set()
+        while not stop_signal and world.poll() is None:
+            spin_for(0.5)
+            for h in herders:
+                if h.poll() is not None and h.name not in reported_dead:
+                    reported_dead.add(h.name)
+                    print(f"{PROG}: warning: {h.name} exited with code {h.poll()} (the world marks it inactive):\n{h.tail(3)}", file=sys.stderr, flush=True)
+            if len(reported_dead) == len(herders) and herders:
+                failed.append("every herder exited")
+                break
+        if stop_signal:
+            print(f"{PROG}: {signal.Signals(stop_signal[0]).name}: stopping the world and the herders", flush=True)
+        elif world.poll() not in (0, None):
+            failed.append(f"world exited with code {world.poll()}:\n{world.tail()}")
+        stop([world, *herders] if (stop_signal or failed) else [world], args.grace)
+        if recorder is not None:
+            if not stop_signal and not failed:
+                spin_for(30.0, lambda: recorder.poll() is not None)  # it exits after the last done status
+            stop([recorder], 3 * args.grace)
+            if not stop_signal and not failed and recorder.poll() != 0:
+                failed.append(f"recorder exited with code {recorder.poll()}:\n{recorder.tail()}")
+        stop(herders, args.grace)
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        procs = [p for p in (recorder, world, *herders) if p is not None]
+        stop(procs, args.grace)
+        for p in procs:
+            p.log.close()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+    records = [json.loads(line) for line in metrics_path.read_text().splitlines()] if metrics_path.is_file() else []
+    if records:
+        print(f"{PROG}: final metrics ({metrics_path}):", flush=True)
+        for r in records:
+            print("  " + format_metrics(r), flush=True)
+    if record and bag_dir.exists():
+        print(f"{PROG}: recording: {bag_dir}", flush=True)
+    if stop_signal:
+        print(f"{PROG}: interrupted after {len(records)} of {args.episodes} episode(s); logs in {log_dir}", flush=True)
+        return 128 + stop_signal[0]
+    if failed:
+        for f in failed:
+            print(f"{PROG}: error: {f}", file=sys.stderr, flush=True)
+        return 1
+    if len(records) != args.episodes:
+        print(f"{PROG}: error: the world logged {len(records)} of {args.episodes} episodes (log {world.log_path})", file=sys.stderr, flush=True)
+        return 1
+    if record and not args.no_analyze:
+        return analyze(bag_dir, out, metrics_path)
+    return 0
+
+
+def analyze(bag_dir: Path, out: Path, metrics_path: Path) -> int:
+    """Run the offline analysis (plots, analysis.json) on the bag; its exit code."""
+    if importlib.util.find_spec("shepherd_bag.analyze") is None:
+        print(f"{PROG}: warning: shepherd_bag.analyze not installed: no plots", file=sys.stderr, flush=True)
+        return 0
+    print(f"{PROG}: analysis: python -m shepherd_bag.analyze {bag_dir} --out {out} --metrics {metrics_path}", flush=True)
+    rc = subprocess.call([sys.executable, "-m", "shepherd_bag.analyze", str(bag_dir), "--out", str(out), "--metrics", str(metrics_path)])
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    if pngs:
+        print(f"{PROG}: plots in {out}: {', '.join(pngs)}", flush=True)
+    if rc != 0:
+        print(f"{PROG}: error: the analysis exited with code {rc}", file=sys.stderr, flush=True)
+    return 0 if rc == 0 else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    if shutil.which("ros2") is None:
+        print(f"{PROG}: error: no 'ros2' on PATH: source scripts/env.sh (or run scripts/run_main)", file=sys.stderr)
+        return 2
+    try:
+        if args.domain_id is not None:
+            return launch(args, args.domain_id)
+        from domain_coordinator import domain_id as reserve_domain_id
+
+        with reserve_domain_id() as domain:
+            return launch(args, domain)
+    except (LaunchError, ParamsError) as exc:
+        print(f"{PROG}: error: {exc}", file=sys.stderr, flush=True)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

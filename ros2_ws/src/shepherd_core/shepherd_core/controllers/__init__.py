@@ -1,0 +1,1 @@
+"""Driving controllers: the TorchScript PPO policy and the vortex heuristic."""

@@ -1,0 +1,125 @@
+"""The 1H-1T driving task (Sec. IV.A): one herder, one target, one obstacle.
+
+:class:`DrivingBatch` steps ``B`` independent episodes as one array operation through the
+core's batch step (the training path); :class:`DrivingEnv` is the standard single-episode
+Gymnasium env on top of a batch of one. Observation S = [H, T, P] (6,) in a.u., goal at
+the origin; action u in [-v_H, v_H]^2 a.u./s.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from shepherd_core import dynamics
+from shepherd_core.geometry import Obstacles, facing_yaw
+from shepherd_core.params import Params, load_params
+from shepherd_core.scenario import sample_scenario_1h1t
+
+
+def driving_reward(herder: np.ndarray, target: np.ndarray, action: np.ndarray, params: Params) -> np.ndarray:
+    """r_D of eq. 9, (B,), from herder (B, 2), target (B, 2) and the applied action (B, 2).
+
+    The approach and goal terms apply only while the target is outside the goal disc. The
+    paper writes the indicator of Omega_0 minus Omega_G; read literally, a target pushed
+    beyond R would stop costing anything, so we use "outside the goal" as the issue states.
+    The effort term is k_c |u| / effort_scale (see the parameter file for why).
+    """
+    t_norm = np.hypot(target[:, 0], target[:, 1])
+    outside = t_norm > params.goal_radius
+    approach = params.k_a * np.hypot(*(target - herder).T)
+    goal = params.k_s * (t_norm - params.goal_radius)
+    effort = params.k_c * np.hypot(action[:, 0], action[:, 1]) / params.effort_scale
+    return -np.where(outside, approach + goal, 0.0) - effort
+
+
+class DrivingBatch:
+    """``B`` 1H-1T episodes stepped together; each is reset on demand.
+
+    positions: herder (B, 2), target (B, 2), obstacle centre (B, 2). One generator drives
+    every episode's sampling and noise.
+    """
+
+    def __init__(self, num_envs: int, params: Params, rng: np.random.Generator, max_steps: int | None = None, p_obs: float | None = None) -> None:
+        self.params = params
+        self.rng = rng
+        self.num_envs = num_envs
+        self.max_steps = params.episode_steps_1h1t if max_steps is None else max_steps
+        self.p_obs = params.p_obs if p_obs is None else p_obs
+        self.herder = np.zeros((num_envs, 2))
+        self.target = np.zeros((num_envs, 2))
+        self.center = np.zeros((num_envs, 2))
+        self.in_cone = np.zeros(num_envs, dtype=bool)
+        self.steps = np.zeros(num_envs, dtype=np.int64)
+
+    def reset(self, indices: np.ndarray | None = None) -> None:
+        """Sample new initial conditions for the episodes in ``indices`` (default: all)."""
+        indices = np.arange(self.num_envs) if indices is None else indices
+        for i in indices:
+            scenario, cone = sample_scenario_1h1t(self.rng, self.params, self.p_obs)
+            self.herder[i] = scenario.herders[0]
+            self.target[i] = scenario.targets[0]
+            self.center[i] = scenario.obstacle_centers[0]
+            self.in_cone[i] = cone
+            self.steps[i] = 0
+
+    def observations(self) -> np.ndarray:
+        """S = [H, T, P] for every episode, (B, 6)."""
+        return np.concatenate((self.herder, self.target, self.center), axis=1)
+
+    @property
+    def obstacles(self) -> Obstacles:
+        c = self.center[:, None, :]
+        return Obstacles(c, facing_yaw(c))
+
+    def step(self, actions: np.ndarray, noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance all episodes one step with ``actions`` (B, 2).
+
+        Returns reward (B,), terminated (B,) (target reached the goal) and truncated (B,)
+        (episode limit). Finished episodes are not reset here.
+        """
+        u = dynamics.saturate(np.asarray(actions, dtype=float), self.params.herder_speed)
+        if noise is None:
+            noise = self.rng.standard_normal((self.num_envs, 1, 2))
+        herders, targets = dynamics.step(self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params)
+        self.herder, self.target = herders[:, 0], targets[:, 0]
+        self.steps += 1
+        reward = driving_reward(self.herder, self.target, u, self.params)
+        terminated = np.hypot(self.target[:, 0], self.target[:, 1]) <= self.params.goal_radius
+        truncated = ~terminated & (self.steps >= self.max_steps)
+        return reward, terminated, truncated
+
+
+class DrivingEnv(gym.Env):
+    """Gymnasium env of one 1H-1T episode (S = [H, T, P], u in [-v_H, v_H]^2)."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, params: Params | None = None, max_steps: int | None = None, p_obs: float | None = None) -> None:
+        self.params = params if params is not None else load_params()
+        bound = np.float32(4.0 * self.params.domain_radius)
+        self.observation_space = gym.spaces.Box(-bound, bound, shape=(6,), dtype=np.float32)
+        v = np.float32(self.params.herder_speed)
+        self.action_space = gym.spaces.Box(-v, v, shape=(2,), dtype=np.float32)
+        self._max_steps = max_steps
+        self._p_obs = p_obs
+        self._batch: DrivingBatch | None = None
+
+    def _obs(self) -> np.ndarray:
+        # Agents can be pushed beyond R; clip only to keep the observation inside its space.
+        obs = self._batch.observations()[0]
+        return np.clip(obs, self.observation_space.low, self.observation_space.high).astype(np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        self._batch = DrivingBatch(1, self.params, self.np_random, self._max_steps, self._p_obs)
+        self._batch.reset()
+        return self._obs(), {"in_cone": bool(self._batch.in_cone[0])}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if self._batch is None:
+            raise RuntimeError("call reset() before step()")
+        reward, terminated, truncated = self._batch.step(np.asarray(action, dtype=float).reshape(1, 2))
+        info = {"success": bool(terminated[0])}
+        return self._obs(), float(reward[0]), bool(terminated[0]), bool(truncated[0]), info

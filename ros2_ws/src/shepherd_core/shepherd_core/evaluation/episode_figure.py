@@ -1,0 +1,138 @@
+"""The paper's Fig. 4 for one episode: radial distance of targets and herders over time.
+
+``python -m shepherd_core.evaluation.episode_figure --representative results/multi/paper/results.json``
+replays the successful episode whose t_g is closest to the median of that evaluation (same
+seed, setup and controller, so the same episode bit for bit) and plots mean ± std of |T_i|
+and |H_j| against time with the goal radius, and the initial configuration beside it.
+``--seed S`` with ``--herders/--targets/--obstacles`` picks an episode directly.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import ScenarioError
+from shepherd_core.selection import Controller
+from shepherd_core.sim import BatchSim
+
+from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, make_controller, parse_radius
+from shepherd_core.controllers.policy import PolicyError
+
+
+def record_episode(params: Params, herders: int, targets: int, obstacles: int, seed: int, controller: Controller, max_steps: int | None = None, sensing_radius: float | None = None) -> dict[str, Any]:
+    """Run one episode; radii statistics per step (K+1,) from step 0, initial scene, summary record."""
+    sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
+    radii: list[tuple[float, float, float, float]] = []
+
+    def snapshot(s: BatchSim) -> None:
+        rt = np.hypot(s.targets[0, :, 0], s.targets[0, :, 1])
+        rh = np.hypot(s.herders[0, :, 0], s.herders[0, :, 1])
+        radii.append((rt.mean(), rt.std(), rh.mean(), rh.std()))
+
+    initial = {"herders": sim.herders[0].copy(), "targets": sim.targets[0].copy(), "centers": sim.obstacles.centers[0].copy(), "yaw": sim.obstacles.yaw[0].copy()}
+    snapshot(sim)
+    summary = run_batch(sim, controller, None, sensing_radius, snapshot)[0]
+    r = np.asarray(radii)
+    return {"summary": episode_record(summary), "initial": initial, "target_mean": r[:, 0], "target_std": r[:, 1], "herder_mean": r[:, 2], "herder_std": r[:, 3]}
+
+
+def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) -> None:
+    """Fig. 4: mean ± std radius of targets (magenta) and herders (blue), goal radius; initial scene on the right."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = np.arange(len(rec["target_mean"]))
+    fig, (ax, scene) = plt.subplots(1, 2, figsize=(9.5, 4.0), gridspec_kw={"width_ratios": (2.2, 1.0)})
+    for key, color, label in (("target", "m", "targets"), ("herder", "tab:blue", "herders")):
+        mean, std = rec[f"{key}_mean"], rec[f"{key}_std"]
+        ax.plot(steps, mean, color=color, lw=1.2, label=f"{label}: mean radius")
+        ax.fill_between(steps, mean - std, mean + std, color=color, alpha=0.2, lw=0, label=f"{label}: ± std")
+    ax.axhline(params.goal_radius, color="tab:green", ls="--", lw=1.2, label=r"goal radius $\rho_G$")
+    s = rec["summary"]
+    if s["success"]:
+        ax.axvline(s["gathering_step"], color="0.4", ls=":", lw=1.0, label=f"$t_g$ = {s['gathering_step']} steps")
+    ax.set_xlabel(f"time step (dt = {params.dt:g} s)")
+    ax.set_ylabel("distance from goal centre [a.u.]")
+    ax.set_xlim(0, steps[-1])
+    ax.set_ylim(bottom=0)
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    fig.suptitle(title, fontsize=10)
+
+    init = rec["initial"]
+    draw_domain(scene, params)
+    draw_goal(scene, params)
+    draw_obstacles(scene, init["centers"], init["yaw"], params)
+    scene.scatter(init["targets"][:, 0], init["targets"][:, 1], s=3, c="m", zorder=3)
+    scene.scatter(init["herders"][:, 0], init["herders"][:, 1], s=10, c="tab:blue", marker="s", zorder=4)
+    lim = params.domain_radius * 1.05
+    scene.set_xlim(-lim, lim)
+    scene.set_ylim(-lim, lim)
+    scene.set_aspect("equal")
+    scene.set_title("initial configuration", fontsize=9)
+    scene.tick_params(labelsize=7)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def representative(results_path: Path, controller: str) -> tuple[dict[str, Any], int]:
+    """Setup of an evaluation and the seed of its successful episode with t_g closest to the median."""
+    report = json.loads(results_path.read_text())
+    if controller not in report["controllers"]:
+        raise ValueError(f"{results_path} has no {controller} results (it has {sorted(report['controllers'])})")
+    wins = [r for r in report["controllers"][controller]["episodes"] if r["success"]]
+    if not wins:
+        raise ValueError(f"{results_path}: no successful {controller} episode to show")
+    median = float(np.median([r["gathering_step"] for r in wins]))
+    best = min(wins, key=lambda r: (abs(r["gathering_step"] - median), r["seed"]))
+    return report["setup"], int(best["seed"])
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="scripts/plot_episode", description="Fig. 4: radial distances of targets and herders in one episode.")
+    parser.add_argument("--representative", type=Path, default=None, help="results.json of an evaluation: replay its median-t_g successful episode")
+    parser.add_argument("--herders", type=int, default=10)
+    parser.add_argument("--targets", type=int, default=100)
+    parser.add_argument("--obstacles", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--controller", choices=("ppo", "vortex"), default="ppo")
+    parser.add_argument("--model", default=str(DEFAULT_MODEL))
+    parser.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)")
+    parser.add_argument("--sensing-radius", type=parse_radius, default=None)
+    parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
+    args = parser.parse_args(argv)
+    command = "scripts/plot_episode " + shlex.join(sys.argv[1:] if argv is None else argv)
+    try:
+        params = load_params()
+        n, m, c, seed, max_steps, xi = args.herders, args.targets, args.obstacles, args.seed, args.max_steps, args.sensing_radius
+        if args.representative is not None:
+            setup, seed = representative(args.representative, args.controller)
+            n, m, c, max_steps, xi = setup["herders"], setup["targets"], setup["obstacles"], setup["max_steps"], setup["sensing_radius"]
+        controller, model = make_controller(args.controller, params, args.model)
+        rec = record_episode(params, n, m, c, seed, controller, max_steps, xi)
+    except (ValueError, OSError, ParamsError, PolicyError, ScenarioError) as exc:
+        print(f"plot_episode: error: {exc}", file=sys.stderr)
+        return 2
+    s = rec["summary"]
+    outcome = f"t_g = {s['gathering_step']} steps" if s["success"] else f"not gathered, final chi = {s['final_chi']:.2f}"
+    plot_episode(rec, params, args.out, f"{args.controller}, {n}H-{m}T, C={c}, seed {seed}: {outcome}")
+    meta = {"command": command, "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "episode": s}
+    args.out.with_suffix(".json").write_text(json.dumps(meta, indent=1) + "\n")
+    print(f"wrote {args.out} ({outcome})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,381 @@
+"""Batch evaluator of the driving controllers on multi-agent episodes (ROS-free).
+
+``python -m shepherd_core.evaluation.evaluate --herders 10 --targets 100 --obstacles 3 --episodes 1000
+--seed 0 --controller both`` runs episodes seeded S..S+E-1 (identical episodes for every
+controller) in chunks of B episodes per :class:`~shepherd_core.sim.BatchSim`, through
+:func:`shepherd_core.rollout.run_batch`: the herder node's target selection and observation
+code, one controller call per step for every herder of every unfinished episode.
+Writes ``OUT/results.json`` (per-episode records and run metadata) and ``OUT/summary.md``.
+
+Episodes end at chi >= chi* or after ``--max-steps`` (default ``episode_steps_multi`` =
+30000 steps = 300 s at dt = 0.01). Closest-obstacle ties are broken by first index (no
+shared generator), so every episode depends on its own seed only.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shlex
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from shepherd_core.machine import machine_info
+from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import ScenarioError
+from shepherd_core.selection import Controller
+from shepherd_core.sim import BatchSim
+
+from shepherd_core.controllers.policy import PolicyError, load_policy
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.paths import default_model_path
+
+CONTROLLERS = ("ppo", "vortex")
+DEFAULT_MODEL = default_model_path()
+PROGRESS_EVERY = 50  # steps between progress-bar refreshes
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """One evaluation: E episodes of N herders, M targets, C obstacles, seeds S..S+E-1."""
+
+    herders: int
+    targets: int
+    obstacles: int
+    episodes: int
+    seed: int = 0
+    controllers: tuple[str, ...] = CONTROLLERS
+    model: str = str(DEFAULT_MODEL)
+    max_steps: int | None = None  # None: params.episode_steps_multi
+    sensing_radius: float | None = None  # xi in a.u.; None: unlimited
+    chunk: int = 32
+    workers: int = 1
+
+    @property
+    def seeds(self) -> list[int]:
+        return list(range(self.seed, self.seed + self.episodes))
+
+    def check(self) -> None:
+        """Raise ValueError with a one-line message on a bad setting."""
+        for name in ("herders", "targets", "episodes", "chunk", "workers"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name} must be >= 1, got {getattr(self, name)}")
+        if self.obstacles < 0:
+            raise ValueError(f"--obstacles must be >= 0, got {self.obstacles}")
+        if self.obstacles == 0:
+            raise ValueError("--obstacles 0 is not supported: the driving observation needs a closest obstacle")
+        if self.max_steps is not None and self.max_steps < 1:
+            raise ValueError(f"--max-steps must be >= 1, got {self.max_steps}")
+        if self.sensing_radius is not None and not self.sensing_radius > 0:
+            raise ValueError(f"--sensing-radius must be > 0 (or inf), got {self.sensing_radius}")
+        bad = [c for c in self.controllers if c not in CONTROLLERS]
+        if bad or not self.controllers:
+            raise ValueError(f"unknown controller {bad}: choose from {CONTROLLERS}")
+
+
+def make_controller(name: str, params: Params, model: str | Path) -> tuple[Controller, dict[str, Any] | None]:
+    """The controller ``name`` and, for ppo, a record of the policy file (path, sha256, sidecar)."""
+    if name == "vortex":
+        return VortexController(params), None
+    policy = load_policy(model)
+    return policy, {"path": str(model), "sha256": policy.sha256, "sidecar": policy.sidecar}
+
+
+def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[BatchSim | None, list[dict[str, Any]]]:
+    """BatchSim of the feasible seeds, and the infeasible ones as {seed, error} records.
+
+    A seed is infeasible when its obstacle layout cannot be sampled (ScenarioError).
+    """
+    try:
+        return BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, seeds, cfg.max_steps), []
+    except ScenarioError:
+        pass
+    feasible, infeasible = [], []
+    for s in seeds:
+        try:
+            BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, [s], cfg.max_steps)
+            feasible.append(s)
+        except ScenarioError as exc:
+            infeasible.append({"seed": s, "error": str(exc)})
+    sim = BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, feasible, cfg.max_steps) if feasible else None
+    return sim, infeasible
+
+
+def episode_record(summary: Any) -> dict[str, Any]:
+    """JSON-ready record of one EpisodeSummary (NaN -> null), with t_g also in steps."""
+    rec = summary.as_dict()
+    rec["t_g_steps"] = rec["gathering_step"] if rec["success"] else None
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in rec.items()}
+
+
+def run_chunk(
+    params: Params,
+    cfg: EvalConfig,
+    seeds: list[int],
+    controller: Controller,
+    report: Callable[[int, float], None] | None = None,
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Run one chunk of episodes; returns (episode records, infeasible seeds).
+
+    ``report(newly_finished, mean_chi_of_chunk)`` is called every PROGRESS_EVERY steps.
+    """
+    sim, infeasible = sample_batch(params, cfg, seeds)
+    if sim is None:
+        return [], infeasible
+    state = {"step": 0, "done": int(sim.done.sum())}
+    if report is not None and state["done"]:
+        report(state["done"], float(sim.chi.mean()))
+
+    def on_step(s: BatchSim) -> None:
+        state["step"] += 1
+        if report is None or state["step"] % PROGRESS_EVERY:
+            return
+        n = int(s.done.sum())
+        report(n - state["done"], float(s.chi.mean()))
+        state["done"] = n
+
+    summaries = run_batch(sim, controller, None, cfg.sensing_radius, on_step)
+    if report is not None:
+        report(sim.size - state["done"], float(sim.chi.mean()))
+    return [episode_record(s) for s in summaries], infeasible
+
+
+# --- worker processes (``--workers`` > 1): each loads its own controller -------------------
+
+_WORKER: dict[str, Any] = {}
+
+
+def _worker_init(params: Params, name: str, model: str, queue: Any) -> None:
+    import torch
+
+    torch.set_num_threads(1)
+    _WORKER.update(params=params, controller=make_controller(name, params, model)[0], queue=queue)
+
+
+def _worker_chunk(cfg: EvalConfig, seeds: list[int]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    queue = _WORKER["queue"]
+    return run_chunk(_WORKER["params"], cfg, seeds, _WORKER["controller"], lambda n, chi: queue.put((n, chi)))
+
+
+def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bool = True) -> dict[str, Any]:
+    """All episodes of ``cfg`` under controller ``name``: records, infeasible seeds, summary, wall time."""
+    import torch
+    from tqdm import tqdm
+
+    torch.set_num_threads(1)  # parallelism comes from --workers, not intra-op threads
+    controller, model_info = make_controller(name, params, cfg.model)
+    seeds = cfg.seeds
+    chunks = [seeds[i : i + cfg.chunk] for i in range(0, len(seeds), cfg.chunk)]
+    bar = tqdm(total=len(seeds), desc=f"{name} {cfg.herders}H-{cfg.targets}T C={cfg.obstacles}", unit="ep", disable=not progress, dynamic_ncols=True)
+
+    def report(n: int, chi: float) -> None:
+        bar.set_postfix(chi=f"{chi:.2f}")
+        bar.update(n)
+
+    start = time.perf_counter()
+    results = []
+    if cfg.workers == 1 or len(chunks) == 1:
+        results = [run_chunk(params, cfg, c, controller, report) for c in chunks]
+    else:
+        results = _run_parallel(params, cfg, name, chunks, report)
+    wall = time.perf_counter() - start
+    bar.close()
+    records = sorted((r for rec, _ in results for r in rec), key=lambda r: r["seed"])
+    infeasible = sorted((r for _, inf in results for r in inf), key=lambda r: r["seed"])
+    return {"wall_s": wall, "model": model_info, "summary": summarize(records, len(infeasible), params), "infeasible": infeasible, "episodes": records}
+
+
+def _run_parallel(params: Params, cfg: EvalConfig, name: str, chunks: list[list[int]], report: Callable[[int, float], None]) -> list:
+    import multiprocessing as mp
+    import queue as queue_mod
+    from concurrent.futures import ProcessPoolExecutor
+
+    ctx = mp.get_context("spawn")  # no fork after torch has started its thread pool
+    q = ctx.Queue()
+    with ProcessPoolExecutor(cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q)) as pool:
+        futures = [pool.submit(_worker_chunk, cfg, c) for c in chunks]
+        while not all(f.done() for f in futures):
+            try:
+                report(*q.get(timeout=0.5))
+            except queue_mod.Empty:
+                pass
+        results = [f.result() for f in futures]
+    while not q.empty():
+        report(*q.get())
+    return results
+
+
+def _mean_std(values: list[float]) -> dict[str, float | None]:
+    if not values:
+        return {"mean": None, "std": None, "n": 0}
+    a = np.asarray(values, dtype=float)
+    return {"mean": float(a.mean()), "std": float(a.std()), "n": int(a.size)}
+
+
+def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) -> dict[str, Any]:
+    """Success rate; t_g (steps and s) and path length per herder, mean/std (population) over successes."""
+    wins = [r for r in records if r["success"]]
+    return {
+        "episodes": len(records),
+        "infeasible": infeasible,
+        "successes": len(wins),
+        "success_rate": len(wins) / len(records) if records else None,
+        "t_g_steps": _mean_std([r["gathering_step"] for r in wins]),
+        "t_g_s": _mean_std([r["gathering_time"] for r in wins]),
+        "path_length_at_t_g": _mean_std([r["path_length_at_gathering"] for r in wins]),
+        "path_length_all": _mean_std([r["mean_path_length"] for r in records]),
+        "final_chi": _mean_std([r["final_chi"] for r in records]),
+        "failed_seeds": [r["seed"] for r in records if not r["success"]],
+    }
+
+
+def git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent)
+        return out.stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def run_evaluation(cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None) -> dict[str, Any]:
+    """Evaluate every controller of ``cfg`` on the same seeds; the full report as a JSON-ready dict."""
+    cfg.check()
+    params = load_params() if params is None else params
+    setup = asdict(cfg)
+    setup["controllers"] = list(cfg.controllers)
+    setup["max_steps"] = params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps
+    setup["seeds"] = [cfg.seed, cfg.seed + cfg.episodes - 1]
+    report: dict[str, Any] = {
+        "command": command,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "git_commit": git_commit(),
+        "machine": machine_info(),
+        "setup": setup,
+        "params": params.as_dict(),
+        "controllers": {},
+    }
+    cfg_run = EvalConfig(**{**asdict(cfg), "max_steps": setup["max_steps"]})
+    for name in cfg.controllers:
+        report["controllers"][name] = evaluate_controller(params, cfg_run, name, progress)
+    return report
+
+
+def format_stat(stat: dict[str, Any], scale: float = 1.0, digits: int = 1) -> str:
+    if stat["mean"] is None:
+        return "n/a"
+    return f"{stat['mean'] * scale:.{digits}f} ± {stat['std'] * scale:.{digits}f}"
+
+
+def summary_markdown(report: dict[str, Any]) -> str:
+    """Markdown summary: setup, one column per controller."""
+    s = report["setup"]
+    ctrl = report["controllers"]
+    names = list(ctrl)
+    xi = "unlimited" if s["sensing_radius"] is None else f"{s['sensing_radius']:g}"
+    lines = [
+        f"# {s['herders']}H-{s['targets']}T, C={s['obstacles']}: {s['episodes']} episodes",
+        "",
+        f"- command: `{report['command']}`",
+        f"- seeds {s['seeds'][0]}..{s['seeds'][1]} (identical episodes for every controller); episode limit {s['max_steps']} steps "
+        f"({s['max_steps'] * report['params']['dt']:g} s at dt = {report['params']['dt']:g} s); sensing radius xi: {xi}",
+        f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start {report['machine']['load_avg_at_start'][0]:.2f}); "
+        f"chunk {s['chunk']} episodes, {s['workers']} worker(s); git {str(report['git_commit'])[:10]}",
+    ]
+    for n in names:
+        if ctrl[n]["model"]:
+            lines.append(f"- {n} model: `{ctrl[n]['model']['path']}` sha256 {ctrl[n]['model']['sha256'][:16]}")
+    rows = [
+        ("episodes (feasible)", lambda c: str(c["summary"]["episodes"])),
+        ("infeasible layouts", lambda c: str(c["summary"]["infeasible"])),
+        ("success rate", lambda c: "n/a" if c["summary"]["success_rate"] is None else f"{100 * c['summary']['success_rate']:.1f}% ({c['summary']['successes']})"),
+        ("t_g [steps], successes", lambda c: format_stat(c["summary"]["t_g_steps"], 1, 0)),
+        ("t_g [s], successes", lambda c: format_stat(c["summary"]["t_g_s"], 1, 2)),
+        ("path length per herder at t_g [a.u.]", lambda c: format_stat(c["summary"]["path_length_at_t_g"])),
+        ("path length per herder, all episodes [a.u.]", lambda c: format_stat(c["summary"]["path_length_all"])),
+        ("final chi, all episodes", lambda c: format_stat(c["summary"]["final_chi"], 1, 3)),
+        ("wall time [s]", lambda c: f"{c['wall_s']:.1f}"),
+    ]
+    lines += ["", "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    lines += [f"| {label} | " + " | ".join(f(ctrl[n]) for n in names) + " |" for label, f in rows]
+    lines += ["", "Mean ± std (population std) over successful episodes unless stated; t_g = first step with chi >= chi*."]
+    for n in names:
+        failed = ctrl[n]["summary"]["failed_seeds"]
+        if failed:
+            shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
+            lines.append(f"- {n} failed seeds ({len(failed)}): {shown}")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(report: dict[str, Any], out: Path) -> None:
+    """Write ``out/results.json`` and ``out/summary.md``."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
+    (out / "summary.md").write_text(summary_markdown(report))
+
+
+def parse_radius(text: str) -> float | None:
+    """'inf' -> None (unlimited sensing), else a float."""
+    value = float(text)
+    return None if math.isinf(value) else value
+
+
+def default_out(cfg: EvalConfig) -> Path:
+    xi = "" if cfg.sensing_radius is None else f"_xi{cfg.sensing_radius:g}"
+    return Path("results/multi") / f"{cfg.herders}h{cfg.targets}t_c{cfg.obstacles}_e{cfg.episodes}_s{cfg.seed}{xi}"
+
+
+def add_common_args(parser: argparse.ArgumentParser) -> None:
+    """Flags shared by the evaluator and the studies."""
+    parser.add_argument("--seed", type=int, default=0, help="first seed; episodes use seeds S..S+E-1 (default 0)")
+    parser.add_argument("--controller", choices=(*CONTROLLERS, "both"), default="both")
+    parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript policy for ppo (default models/driving_policy.pt)")
+    parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
+    parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
+    parser.add_argument("--workers", type=int, default=1, help="processes running chunks in parallel (default 1)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def controllers_of(choice: str) -> tuple[str, ...]:
+    return CONTROLLERS if choice == "both" else (choice,)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="scripts/evaluate", description="Batch evaluation of ppo / vortex herders on multi-agent episodes (ROS-free core).")
+    parser.add_argument("--herders", type=int, required=True)
+    parser.add_argument("--targets", type=int, required=True)
+    parser.add_argument("--obstacles", type=int, required=True)
+    parser.add_argument("--episodes", type=int, required=True)
+    parser.add_argument("--sensing-radius", type=parse_radius, default=None, help="xi in a.u. (default inf: herders see everything)")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)")
+    add_common_args(parser)
+    args = parser.parse_args(argv)
+    cfg = EvalConfig(
+        herders=args.herders, targets=args.targets, obstacles=args.obstacles, episodes=args.episodes, seed=args.seed,
+        controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps,
+        sensing_radius=args.sensing_radius, chunk=args.chunk, workers=args.workers,
+    )
+    out = args.out if args.out is not None else default_out(cfg)
+    command = "scripts/evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)
+    try:
+        report = run_evaluation(cfg, progress=not args.no_progress, command=command)
+    except (ValueError, ParamsError, PolicyError, ScenarioError) as exc:
+        print(f"evaluate: error: {exc}", file=sys.stderr)
+        return 2
+    write_report(report, out)
+    for name, res in report["controllers"].items():
+        s = res["summary"]
+        rate = "n/a" if s["success_rate"] is None else f"{100 * s['success_rate']:.1f}%"
+        print(f"{name}: success {rate} of {s['episodes']}, t_g {format_stat(s['t_g_steps'], 1, 0)} steps, wall {res['wall_s']:.1f} s")
+    print(f"wrote {out / 'results.json'} and {out / 'summary.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,82 @@
+"""Why a large swarm stalls at chi < 1: who is near the last targets outside the goal.
+
+Replays one seeded episode with the batch evaluator's code path and, over the steps where at
+most ``--last`` targets are outside the goal, averages for each such target the herders within
+the interaction radius lambda, how many of them are idle (no admissible target: by the paper's
+rule they wait on the goal boundary, where their repulsion pushes targets back out) and the
+idle herders' distance from the goal centre.
+
+Usage: python -m shepherd_core.evaluation.stall --herders 20 --targets 200 --obstacles 1 --seed 0 [--steps 8000]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from shepherd_core.geometry import norm
+from shepherd_core.params import ParamsError, load_params
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import ScenarioError
+from shepherd_core.selection import select_targets
+from shepherd_core.sim import BatchSim
+
+from shepherd_core.evaluation.evaluate import make_controller
+from shepherd_core.controllers.policy import PolicyError
+from shepherd_core.paths import default_model_path
+
+
+def stall_stats(sim: BatchSim, controller, last: int) -> dict:
+    """Run ``sim`` (one episode) to its end; the averages described in the module docstring."""
+    params = sim.params
+    near, idle, idle_radius, steps = [], [], [], 0
+
+    def on_step(s: BatchSim) -> None:
+        nonlocal steps
+        outside = np.flatnonzero(norm(s.targets[0]) > params.goal_radius)
+        if not 0 < len(outside) <= last:
+            return
+        steps += 1
+        _, has = select_targets(s.herders, s.targets, params)
+        for i in outside:
+            close = norm(s.herders[0] - s.targets[0, i]) < params.interaction_radius
+            near.append(int(close.sum()))
+            idle.append(int((close & ~has[0]).sum()))
+        if (~has[0]).any():
+            idle_radius.append(norm(s.herders[0][~has[0]]).mean())
+
+    summary = run_batch(sim, controller, on_step=on_step)[0]
+    return {
+        "success": bool(summary.success), "final_chi": float(summary.final_chi), "steps_with_few_outside": steps,
+        "herders_within_lambda": float(np.mean(near)) if near else None,
+        "idle_herders_within_lambda": float(np.mean(idle)) if idle else None,
+        "idle_herder_radius": float(np.mean(idle_radius)) if idle_radius else None,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--herders", type=int, default=20)
+    parser.add_argument("--targets", type=int, default=200)
+    parser.add_argument("--obstacles", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--steps", type=int, default=8000, help="episode limit (default 8000)")
+    parser.add_argument("--last", type=int, default=2, help="count steps with at most this many targets outside (default 2)")
+    parser.add_argument("--controller", choices=("ppo", "vortex"), default="ppo")
+    parser.add_argument("--model", default=str(default_model_path()))
+    args = parser.parse_args(argv)
+    try:
+        params = load_params()
+        controller, _ = make_controller(args.controller, params, args.model)
+        sim = BatchSim.sample(params, args.herders, args.targets, args.obstacles, [args.seed], args.steps)
+    except (PolicyError, ParamsError, ScenarioError, ValueError) as exc:
+        print(f"stall: error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps({"setup": vars(args), **stall_stats(sim, controller, args.last)}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,261 @@
+"""Studies beyond the paper, built on the batch evaluator: scaling in (N, M, C) and limited sensing.
+
+``python -m shepherd_core.evaluation.studies scaling --episodes 100`` evaluates every (N, M) x C cell;
+``python -m shepherd_core.evaluation.studies sensing --episodes 100`` evaluates 10H-100T C=3 for each
+sensing radius xi. Each cell is one evaluator run, written to ``OUT/<study>/<cell>/``
+(results.json + summary.md) and reused on a rerun with the same setup and model (``--force``
+recomputes), so a long study can be resumed. The study writes ``OUT/<study>.md``,
+``OUT/<study>.json`` (the per-cell summaries) and PNG plots.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.scenario import ScenarioError
+
+from shepherd_core.evaluation.evaluate import EvalConfig, format_stat, add_common_args, controllers_of, parse_radius, run_evaluation, write_report
+from shepherd_core.controllers.policy import PolicyError, sha256_of
+
+PAPER_CELLS = "5x50,10x100,20x200,50x500"
+SENSING_RADII = "2.5,5,10,20,50,inf"
+_SETUP_KEYS = ("herders", "targets", "obstacles", "episodes", "seed", "controllers", "max_steps", "sensing_radius")
+
+
+def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, Any] | None:
+    """The cell's earlier report if it was made with the same setup, params and policy file."""
+    path = cell_dir / "results.json"
+    if not path.is_file():
+        return None
+    try:
+        report = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    want = {"controllers": list(cfg.controllers), "max_steps": params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps}
+    setup = report.get("setup", {})
+    if any(setup.get(k) != want.get(k, getattr(cfg, k)) for k in _SETUP_KEYS) or report.get("params") != params.as_dict():
+        return None
+    ppo = report.get("controllers", {}).get("ppo")
+    if ppo is not None and (not Path(cfg.model).is_file() or ppo["model"]["sha256"] != sha256_of(Path(cfg.model))):
+        return None
+    return report
+
+
+def run_cells(cells: list[tuple[str, EvalConfig]], study_dir: Path, params: Params, command: str, force: bool, progress: bool) -> list[dict[str, Any]]:
+    """Evaluate (or reuse) every cell; returns their reports in order."""
+    reports = []
+    for label, cfg in cells:
+        cell_dir = study_dir / label
+        report = None if force else cached_report(cell_dir, cfg, params)
+        if report is None:
+            report = run_evaluation(cfg, params, progress, command=f"{command}  # cell {label}")
+            write_report(report, cell_dir)
+        else:
+            print(f"{label}: reusing {cell_dir / 'results.json'}", file=sys.stderr)
+        reports.append(report)
+    return reports
+
+
+def cell_row(report: dict[str, Any]) -> dict[str, Any]:
+    """The per-controller summaries of one cell, with its setup."""
+    return {"setup": report["setup"], "controllers": {n: {"wall_s": c["wall_s"], **c["summary"]} for n, c in report["controllers"].items()}}
+
+
+def _success(s: dict[str, Any]) -> str:
+    if s["episodes"] == 0:
+        return "infeasible"
+    return f"{100 * s['success_rate']:.1f}% ({s['successes']}/{s['episodes']})"
+
+
+def study_markdown(title: str, rows: list[dict[str, Any]], key_cols: list[tuple[str, Any]], command: str, notes: list[str]) -> str:
+    """One table: key columns, then success / t_g / infeasible per controller."""
+    names = list(rows[0]["controllers"])
+    head = [k for k, _ in key_cols] + ["E"]
+    for n in names:
+        head += [f"{n} success", f"{n} t_g [steps]", f"{n} path/herder at t_g"]
+    head += ["infeasible layouts", "wall [s]"]
+    lines = [f"# {title}", "", f"- command: `{command}`", *[f"- {n}" for n in notes], "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        cells = [fmt(row["setup"]) for _, fmt in key_cols] + [str(row["setup"]["episodes"])]
+        for n in names:
+            s = row["controllers"][n]
+            cells += [_success(s), format_stat(s["t_g_steps"], 1, 0), format_stat(s["path_length_at_t_g"])]
+        first = row["controllers"][names[0]]
+        cells += [str(first["infeasible"]), " + ".join(f"{row['controllers'][n]['wall_s']:.0f}" for n in names)]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "t_g and path length: mean ± std over successful episodes. Per-episode records: the cell folders' results.json."]
+    return "\n".join(lines) + "\n"
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _nan(v: float | None) -> float:
+    return float("nan") if v is None else float(v)
+
+
+def plot_scaling(rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
+    """scaling_success.png (success vs C per (N, M)) and scaling_tg.png (t_g vs N per C)."""
+    plt = _pyplot()
+    names = list(rows[0]["controllers"])
+    styles = {"ppo": "-", "vortex": "--"}
+    sizes = sorted({(r["setup"]["herders"], r["setup"]["targets"]) for r in rows})
+    counts = sorted({r["setup"]["obstacles"] for r in rows})
+    at = {(r["setup"]["herders"], r["setup"]["targets"], r["setup"]["obstacles"]): r["controllers"] for r in rows}
+    paths = [out_dir / "scaling_success.png", out_dir / "scaling_tg.png"]
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, (n, m) in enumerate(sizes):
+        for name in names:
+            y = [100 * _nan(at[(n, m, c)][name]["success_rate"]) if (n, m, c) in at else float("nan") for c in counts]
+            ax.plot(counts, y, styles.get(name, ":"), marker="o", color=f"C{i}", label=f"{name} {n}H-{m}T")
+    ax.set_xlabel("obstacles C")
+    ax.set_ylabel("success rate [%]")
+    ax.set_xticks(counts)
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(paths[0], dpi=150)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for i, c in enumerate(counts):
+        for name in names:
+            keys = [(n, m) for n, m in sizes if (n, m, c) in at]
+            stats = [at[(n, m, c)][name]["t_g_steps"] for n, m in keys]
+            ax.errorbar([n for n, _ in keys], [_nan(s["mean"]) for s in stats], yerr=[_nan(s["std"]) for s in stats], fmt=styles.get(name, ":"), marker="o", capsize=3, color=f"C{i}", label=f"{name} C={c}")
+    ax.set_xscale("log")
+    ax.set_xticks([n for n, _ in sizes], [f"{n}H-{m}T" for n, m in sizes])
+    ax.set_xlabel("herders N (targets M = 10 N)")
+    ax.set_ylabel("t_g [steps], successes (mean ± std)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(paths[1], dpi=150)
+    plt.close(fig)
+    return paths
+
+
+def plot_sensing(rows: list[dict[str, Any]], out_dir: Path) -> Path:
+    """sensing.png: success and t_g vs xi (unlimited sensing drawn at the right end)."""
+    plt = _pyplot()
+    names = list(rows[0]["controllers"])
+    radii = [r["setup"]["sensing_radius"] for r in rows]
+    finite = [x for x in radii if x is not None]
+    far = (max(finite) * 2.0) if finite else 1.0
+    xs = [far if x is None else x for x in radii]
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for name in names:
+        a1.plot(xs, [100 * _nan(r["controllers"][name]["success_rate"]) for r in rows], marker="o", label=name)
+        st = [r["controllers"][name]["t_g_steps"] for r in rows]
+        a2.errorbar(xs, [_nan(s["mean"]) for s in st], yerr=[_nan(s["std"]) for s in st], marker="o", capsize=3, label=name)
+    for ax in (a1, a2):
+        ax.set_xscale("log")
+        ax.set_xticks(xs, ["inf" if x is None else f"{x:g}" for x in radii])
+        ax.minorticks_off()
+        ax.set_xlabel("sensing radius xi [a.u.]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    a1.set_ylabel("success rate [%]")
+    a2.set_ylabel("t_g [steps], successes")
+    s = rows[0]["setup"]
+    fig.suptitle(f"{s['herders']}H-{s['targets']}T, C={s['obstacles']}, {s['episodes']} episodes per xi", fontsize=10)
+    fig.tight_layout()
+    path = out_dir / "sensing.png"
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return path
+
+
+def _ints(text: str) -> list[int]:
+    return [int(v) for v in text.split(",") if v.strip()]
+
+
+def _sizes(text: str) -> list[tuple[int, int, int | None]]:
+    """'5x50,50x500:20' -> [(5, 50, None), (50, 500, 20)]: N x M, optionally :E episodes for that size."""
+    out = []
+    try:
+        for item in (v.strip().lower() for v in text.split(",") if v.strip()):
+            size, _, episodes = item.partition(":")
+            n, m = size.split("x")
+            out.append((int(n), int(m), int(episodes) if episodes else None))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--cells wants NxM[:E] items like {PAPER_CELLS},50x500:20, got {text!r}") from None
+    return out
+
+
+def _base(args: argparse.Namespace, **kw: Any) -> EvalConfig:
+    kw.setdefault("episodes", args.episodes)
+    return EvalConfig(seed=args.seed, controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps, chunk=args.chunk, workers=args.workers, **kw)
+
+
+def scaling(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
+    cells = [(f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e or args.episodes)) for n, m, e in args.cells for c in args.obstacle_counts]
+    reports = run_cells(cells, args.out / "scaling", params, command, args.force, not args.no_progress)
+    rows = [cell_row(r) for r in reports]
+    per_cell = sorted({r["setup"]["episodes"] for r in rows})
+    notes = [f"{'/'.join(map(str, per_cell))} episodes per cell (see the table), seeds {args.seed}..{args.seed}+E-1 in every cell; episode limit {rows[0]['setup']['max_steps']} steps",
+             "infeasible: no obstacle layout met the spacing rule within layout_max_tries for that seed"]
+    md = args.out / "scaling.md"
+    md.write_text(study_markdown("Scaling: success and t_g vs (N, M) and C", rows, [("N", lambda s: str(s["herders"])), ("M", lambda s: str(s["targets"])), ("C", lambda s: str(s["obstacles"]))], command, notes))
+    (args.out / "scaling.json").write_text(json.dumps({"command": command, "cells": rows}, indent=1) + "\n")
+    return [md, *plot_scaling(rows, args.out)]
+
+
+def sensing(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
+    radii = [parse_radius(v) for v in args.radii.split(",") if v.strip()]
+    label = lambda xi: "xi_inf" if xi is None else f"xi_{xi:g}"  # noqa: E731
+    cells = [(label(xi), _base(args, herders=args.herders, targets=args.targets, obstacles=args.obstacles, sensing_radius=xi)) for xi in radii]
+    reports = run_cells(cells, args.out / "sensing", params, command, args.force, not args.no_progress)
+    rows = [cell_row(r) for r in reports]
+    notes = [f"{args.episodes} episodes per xi, seeds {args.seed}..{args.seed + args.episodes - 1} for every xi; episode limit {rows[0]['setup']['max_steps']} steps",
+             "xi: herders see targets and other herders only within xi (selection.admissible_targets); obstacle sensing unchanged (closest obstacle)"]
+    md = args.out / "sensing.md"
+    md.write_text(study_markdown(f"Limited sensing: {args.herders}H-{args.targets}T, C={args.obstacles}", rows, [("xi", lambda s: "inf" if s["sensing_radius"] is None else f"{s['sensing_radius']:g}")], command, notes))
+    (args.out / "sensing.json").write_text(json.dumps({"command": command, "cells": rows}, indent=1) + "\n")
+    return [md, plot_sensing(rows, args.out)]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.studies", description="Scaling and limited-sensing studies with the batch evaluator.")
+    sub = parser.add_subparsers(dest="study", required=True)
+    p_scale = sub.add_parser("scaling", prog="scripts/scaling_study", help="success and t_g for (N, M) x C")
+    p_scale.add_argument("--cells", type=_sizes, default=_sizes(PAPER_CELLS), help=f"NxM[:E] items, E overriding --episodes for that size (default {PAPER_CELLS})")
+    p_scale.add_argument("--obstacle-counts", type=_ints, default=[1, 3, 5], help="C values (default 1,3,5)")
+    p_sense = sub.add_parser("sensing", prog="scripts/sensing_study", help="success vs sensing radius xi")
+    p_sense.add_argument("--radii", default=SENSING_RADII, help=f"xi values, inf = unlimited (default {SENSING_RADII})")
+    p_sense.add_argument("--herders", type=int, default=10)
+    p_sense.add_argument("--targets", type=int, default=100)
+    p_sense.add_argument("--obstacles", type=int, default=3)
+    for p in (p_scale, p_sense):
+        p.add_argument("--episodes", type=int, default=20, help="episodes per cell (default 20)")
+        p.add_argument("--out", type=Path, default=Path("results/multi"), help="folder for <study>.md/.json/.png and the cell folders (default results/multi)")
+        p.add_argument("--force", action="store_true", help="recompute cells that have results with the same setup")
+        add_common_args(p)
+    args = parser.parse_args(argv)
+    script = {"scaling": "scripts/scaling_study", "sensing": "scripts/sensing_study"}[args.study]
+    command = f"{script} " + shlex.join((sys.argv[2:] if argv is None else argv[1:]))
+    try:
+        params = load_params()
+        args.out.mkdir(parents=True, exist_ok=True)
+        written = (scaling if args.study == "scaling" else sensing)(args, params, command)
+    except (ValueError, ParamsError, PolicyError, ScenarioError, OSError) as exc:
+        print(f"{args.study}: error: {exc}", file=sys.stderr)
+        return 2
+    print("wrote " + ", ".join(map(str, written)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

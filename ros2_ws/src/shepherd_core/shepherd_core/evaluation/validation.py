@@ -1,0 +1,431 @@
+"""1H-1T validation of the driving policy against the vortex baseline (Sec. VI.A, Figs. 2-3).
+
+``python -m shepherd_core.evaluation.validation validate --episodes 1000 --run-dir runs/ppo_main``
+(or ``scripts/validate_1h1t validate ...``) runs E episodes seeded S..S+E-1 with the training
+curriculum (p_obs = 0.5, 1200-step limit) for the TorchScript policy and for
+:class:`~shepherd_core.controllers.vortex.VortexController`. Each episode owns its generator and the
+herder never draws from it, so both controllers see identical initial conditions and noise.
+Writes under ``--out`` (default results/1h1t): ``episodes.json`` (per-episode records),
+``summary.md``, ``fig2_training.png`` (with ``--run-dir``), ``fig3ab_metrics.png`` and
+``fig3cd_trajectories.png``. ``--update-sidecar`` adds ``validation`` and ``regression_50``
+to the model's sidecar JSON (the sha256 is of the .pt file, so it stays valid).
+
+``python -m shepherd_core.evaluation.validation time-to-99 --run-dir runs/ppo_main`` evaluates the
+run's ``agent_*.pt`` snapshots (deterministic actor, fixed episodes) and reports the env
+steps and training wall time at which the success rate first reaches 99%.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+
+from shepherd_core.machine import machine_info
+from shepherd_core.metrics import EpisodeSummary
+from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
+from shepherd_core.selection import Controller
+from shepherd_core.sim import BatchSim
+
+from shepherd_core.evaluation.evaluate import episode_record, format_stat, git_commit, summarize
+from shepherd_core.learn.export import load_agent
+from shepherd_core.controllers.policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.paths import default_model_path
+
+DEFAULT_MODEL = default_model_path()
+DEFAULT_OUT = Path("results/1h1t")
+PAPER_SUCCESS = {"ppo": 0.993, "vortex": 0.965}
+REGRESSION_SEEDS = list(range(50))  # the committed-model regression guard (tests/test_committed_model.py)
+SNAPSHOT_SEED_BASE = 1_000_000  # snapshot episodes: disjoint from the validation seeds 0..E-1
+P_OBS = 0.5
+LIMITS = (1200, 1500, 2000, 2500, 3000)  # episode limits [steps] of the summary's success-by-limit table
+
+
+# --- running episodes ------------------------------------------------------------------------
+
+
+def run_episodes(controller: Controller, params: Params, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, chunk: int = 250, desc: str | None = None, progress: bool = True) -> list[EpisodeSummary]:
+    """1H-1T episodes with ``seeds`` under ``controller``, ``chunk`` per BatchSim; one summary per seed, in order."""
+    from tqdm import tqdm
+
+    seeds = list(seeds)
+    out: list[EpisodeSummary] = []
+    with tqdm(total=len(seeds), desc=desc, unit="ep", disable=not progress, dynamic_ncols=True, leave=False) as bar:
+        for i in range(0, len(seeds), chunk):
+            sim = BatchSim.sample_1h1t(params, seeds[i : i + chunk], p_obs, max_steps)
+            out += run_batch(sim, controller)
+            bar.update(sim.size)
+    return out
+
+
+def initial_conditions(params: Params, seeds: Sequence[int], p_obs: float = P_OBS) -> list[dict[str, Any]]:
+    """Per seed: herder, target and obstacle centre at t = 0 (a.u.) and whether the target starts in the cone."""
+    sim = BatchSim.sample_1h1t(params, list(seeds), p_obs)
+    records = []
+    for b, seed in enumerate(sim.seeds):
+        center = sim.obstacles.centers[b, 0]
+        target = sim.targets[b, 0]
+        records.append({"seed": int(seed), "herder": sim.herders[b, 0].tolist(), "target": target.tolist(), "obstacle": center.tolist(), "in_cone": bool(in_cone(target[None], center, params)[0])})
+    return records
+
+
+def record_trajectory(controller: Controller, params: Params, seed: int, p_obs: float = P_OBS, max_steps: int | None = None) -> dict[str, Any]:
+    """Herder and target paths (K+1, 2) of one episode (the same episode as in a batch, bit for bit)."""
+    sim = BatchSim.sample_1h1t(params, [seed], p_obs, max_steps)
+    herder, target = [sim.herders[0, 0].copy()], [sim.targets[0, 0].copy()]
+
+    def on_step(s: BatchSim) -> None:
+        herder.append(s.herders[0, 0].copy())
+        target.append(s.targets[0, 0].copy())
+
+    summary = run_batch(sim, controller, on_step=on_step)[0]
+    return {"herder": np.array(herder), "target": np.array(target), "center": sim.obstacles.centers[0, 0], "yaw": float(sim.obstacles.yaw[0, 0]), "summary": summary}
+
+
+def success_count(controller: Controller, params: Params, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, progress: bool = False) -> int:
+    """Number of successful episodes among ``seeds``."""
+    return sum(s.success for s in run_episodes(controller, params, seeds, p_obs, max_steps, progress=progress))
+
+
+# --- statistics ------------------------------------------------------------------------------
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a binomial proportion."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def paired_t_g(ppo: list[dict[str, Any]], vortex: list[dict[str, Any]]) -> dict[str, Any]:
+    """t_g [s] of both controllers on the episodes both solve."""
+    both = [(p["gathering_time"], v["gathering_time"]) for p, v in zip(ppo, vortex) if p["success"] and v["success"]]
+    if not both:
+        return {"n": 0}
+    a = np.asarray(both)
+    return {"n": len(both), "ppo_mean": float(a[:, 0].mean()), "vortex_mean": float(a[:, 1].mean()), "ppo_faster_fraction": float((a[:, 0] < a[:, 1]).mean())}
+
+
+# --- validation ------------------------------------------------------------------------------
+
+
+def validate(policy: TorchScriptPolicy, params: Params, episodes: int, base_seed: int = 0, chunk: int = 250, progress: bool = True) -> dict[str, Any]:
+    """Both controllers on seeds base_seed..base_seed+episodes-1; the JSON-ready report."""
+    seeds = list(range(base_seed, base_seed + episodes))
+    report: dict[str, Any] = {
+        "setup": {"episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": params.episode_steps_1h1t, "chunk": chunk},
+        "model": {"path": str(policy.path), "sha256": policy.sha256, "env_steps": policy.sidecar.get("env_steps"), "training_command": policy.sidecar.get("training_command")},
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "git_commit": git_commit(),
+        "machine": machine_info(),
+        "initial": initial_conditions(params, seeds),
+        "controllers": {},
+    }
+    for name, controller in (("ppo", policy), ("vortex", VortexController(params))):
+        start = time.perf_counter()
+        summaries = run_episodes(controller, params, seeds, chunk=chunk, desc=name, progress=progress)
+        records = [episode_record(s) for s in summaries]
+        report["controllers"][name] = {"wall_s": time.perf_counter() - start, "summary": summarize(records, 0, params), "episodes": records}
+    report["paired"] = paired_t_g(report["controllers"]["ppo"]["episodes"], report["controllers"]["vortex"]["episodes"])
+    return report
+
+
+def trajectory_seed(report: dict[str, Any], params: Params) -> int | None:
+    """An in-cone episode both controllers solve, the target deepest behind the obstacle's middle."""
+    best, best_score = None, math.inf
+    ctrl = report["controllers"]
+    for init, p, v in zip(report["initial"], ctrl["ppo"]["episodes"], ctrl["vortex"]["episodes"]):
+        if not (init["in_cone"] and p["success"] and v["success"]):
+            continue
+        t, c = np.asarray(init["target"]), np.asarray(init["obstacle"])
+        angle = math.acos(np.clip(t @ c / (np.linalg.norm(t) * np.linalg.norm(c)), -1.0, 1.0))
+        score = angle / cone_half_angle(c, params)
+        if score < best_score:
+            best, best_score = init["seed"], score
+    return best
+
+
+def _rate(summary: dict[str, Any]) -> str:
+    lo, hi = wilson_interval(summary["successes"], summary["episodes"])
+    return f"{100 * summary['success_rate']:.1f}% ({summary['successes']}/{summary['episodes']}; 95% CI {100 * lo:.1f}-{100 * hi:.1f}%)"
+
+
+def _cone_split(report: dict[str, Any], name: str) -> str:
+    eps = report["controllers"][name]["episodes"]
+    parts = []
+    for flag, label in ((True, "in cone"), (False, "outside")):
+        sel = [e["success"] for e, i in zip(eps, report["initial"]) if i["in_cone"] == flag]
+        parts.append(f"{label} {sum(sel)}/{len(sel)}")
+    return ", ".join(parts)
+
+
+def success_by_limit(report: dict[str, Any], limits: Sequence[int] = LIMITS) -> dict[str, list[tuple[int, float]]]:
+    """Per controller: the success rate each shorter episode limit (steps) would have given, from the gathering steps."""
+    out = {}
+    for name, c in report["controllers"].items():
+        steps = [e["gathering_step"] for e in c["episodes"] if e["success"]]
+        n = len(c["episodes"])
+        out[name] = [(limit, sum(k <= limit for k in steps) / n) for limit in limits if limit <= report["setup"]["max_steps"]]
+    return out
+
+
+def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -> str:
+    """The validation table and how it was made."""
+    s, m, mach = report["setup"], report["model"], report["machine"]
+    ctrl = report["controllers"]
+    lines = [
+        f"# 1H-1T validation: learned policy vs vortex heuristic, {s['episodes']} episodes",
+        "",
+        f"- command: `{command}`",
+        f"- seeds {s['seeds'][0]}..{s['seeds'][1]}, p_obs = {s['p_obs']}, limit {s['max_steps']} steps; both controllers on identical initial conditions and noise",
+        f"- model: `{m['path']}` sha256 {m['sha256'][:16]}, {m['env_steps']} training env steps",
+        f"- machine: {mach['cpu']} ({mach['cpu_count']} cores, load at start {mach['load_avg_at_start'][0]:.2f}), torch {mach['torch']}; git {str(report['git_commit'])[:10]}; {report['created']}",
+        "",
+        "| controller | success rate | paper | t_g [s], successes | path length [a.u.], successes | success in cone / outside | wall [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, label in (("ppo", "PPO policy"), ("vortex", "vortex heuristic")):
+        c = ctrl[name]
+        sm = c["summary"]
+        lines.append(f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | {format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |")
+    pr = report["paired"]
+    lines += ["", "Mean ± std (population) over each controller's successful episodes; t_g = first step with the target in the goal, times dt."]
+    if pr["n"]:
+        lines.append(f"On the {pr['n']} episodes both solve: mean t_g {pr['ppo_mean']:.2f} s (PPO) vs {pr['vortex_mean']:.2f} s (vortex); PPO faster in {100 * pr['ppo_faster_fraction']:.1f}% of them.")
+    by_limit = success_by_limit(report)
+    if len(by_limit["ppo"]) > 1:
+        lines += ["", "Success had the episode limit been shorter (same episodes, from the gathering steps):", "", "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["ppo"]) + " |", "|---|" + "---:|" * len(by_limit["ppo"])]
+        for name in ("ppo", "vortex"):
+            lines.append(f"| {name} | " + " | ".join(f"{100 * r:.1f}%" for _, r in by_limit[name]) + " |")
+        lines.append("")
+    for name in ("ppo", "vortex"):
+        failed = ctrl[name]["summary"]["failed_seeds"]
+        lines.append(f"- {name} failed seeds ({len(failed)}): {failed[:40]}{' ...' if len(failed) > 40 else ''}")
+    if figures:
+        lines += ["", "Figures: " + ", ".join(f"`{f}`" for f in figures)]
+    return "\n".join(lines) + "\n"
+
+
+def update_sidecar(policy: TorchScriptPolicy, report: dict[str, Any], regression: dict[str, Any], command: str) -> Path:
+    """Write ``validation`` and ``regression_50`` into the policy's sidecar JSON (atomically)."""
+    path = sidecar_path(policy.path)
+    sidecar = json.loads(path.read_text())
+    if sidecar.get("sha256") != policy.sha256:
+        raise PolicyError(f"{path} changed since the policy was loaded; not updating it")
+    ctrl = report["controllers"]
+    sidecar["validation"] = {
+        "command": command,
+        "created": report["created"],
+        "machine": report["machine"]["cpu"],
+        **report["setup"],
+        **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in ("ppo", "vortex")},
+        "paper_success_rate": PAPER_SUCCESS,
+    }
+    sidecar["regression_50"] = regression
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(sidecar, indent=2) + "\n")
+    tmp.replace(path)
+    return path
+
+
+def regression_record(policy: Controller, params: Params) -> dict[str, Any]:
+    """Successes of ``policy`` on the fixed regression episodes (what the committed-model test re-checks)."""
+    return {"seeds": REGRESSION_SEEDS, "p_obs": P_OBS, "max_steps": params.episode_steps_1h1t, "successes": success_count(policy, params, REGRESSION_SEEDS)}
+
+
+# --- snapshots: time to 99% ------------------------------------------------------------------
+
+
+def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> TorchScriptPolicy:
+    """The deterministic actor of a training snapshot, as the exported module computes it (not scripted)."""
+    agent = load_agent(run_dir, snapshot, params)
+    module = DeterministicActor(agent.actor, agent.action_scale).eval()
+    return TorchScriptPolicy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
+
+
+def progress_wall(run_dir: Path) -> dict[int, float]:
+    """Training wall time [s] at each logged env-step count (progress.csv)."""
+    with open(run_dir / "progress.csv") as f:
+        return {int(r["env_steps"]): float(r["wall_s"]) for r in csv.DictReader(f)}
+
+
+def time_to_success(run_dir: Path, params: Params, episodes: int = 200, every: int = 5, threshold: float = 0.99, base_seed: int = SNAPSHOT_SEED_BASE, refine: bool = True, stop_at_first: bool = False, progress: bool = True) -> dict[str, Any]:
+    """Success rate of every ``every``-th snapshot (and the last) on fixed episodes; the first to reach ``threshold``.
+
+    With ``refine`` the snapshots skipped just before the first coarse hit are evaluated too,
+    so the reported snapshot is the first one at or above the threshold in run order.
+    """
+    snaps = sorted(run_dir.glob("agent_*.pt"))
+    if not snaps:
+        raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    walls = progress_wall(run_dir)
+    seeds = list(range(base_seed, base_seed + episodes))
+    coarse = sorted(set(range(every - 1, len(snaps), every)) | {len(snaps) - 1})
+    rows: dict[int, dict[str, Any]] = {}
+
+    def evaluate(i: int) -> bool:
+        steps = int(snaps[i].stem.split("_")[1])
+        ctrl = snapshot_controller(run_dir, snaps[i], params)
+        wins = success_count(ctrl, params, seeds)
+        rows[i] = {"snapshot": snaps[i].name, "env_steps": steps, "train_wall_s": walls.get(steps), "successes": wins, "episodes": episodes, "success_rate": wins / episodes}
+        if progress:
+            print(f"{snaps[i].name}: {wins}/{episodes}", file=sys.stderr, flush=True)
+        return wins / episodes >= threshold
+
+    first, prev = None, -1
+    for i in coarse:
+        if evaluate(i) and first is None:
+            first = i
+            if refine:
+                for j in range(prev + 1, i):
+                    if evaluate(j):
+                        first = j
+                        break
+            if stop_at_first:
+                break
+        prev = i
+    table = [rows[i] for i in sorted(rows)]
+    return {"run_dir": str(run_dir), "threshold": threshold, "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "every": every, "snapshots": table, "first": rows[first] if first is not None else None}
+
+
+def time_to_success_markdown(result: dict[str, Any], command: str) -> str:
+    first = result["first"]
+    lines = [f"# Time to {100 * result['threshold']:.0f}% 1H-1T success: `{result['run_dir']}`", "", f"- command: `{command}`",
+             f"- each evaluated snapshot: deterministic actor on {result['episodes']} episodes, seeds {result['seeds'][0]}..{result['seeds'][1]}, p_obs = {result['p_obs']}; every {result['every']} snapshot(s) in run order (and the last), then the skipped ones before the first hit",
+             f"- machine: {machine_info()['cpu']}", ""]
+    if first is None:
+        lines.append(f"**Not reached** by any evaluated snapshot (best {max(r['success_rate'] for r in result['snapshots']):.3f}).")
+    else:
+        wall = "n/a" if first["train_wall_s"] is None else f"{first['train_wall_s']:.0f} s ({first['train_wall_s'] / 60:.1f} min)"
+        lines.append(f"**First reached** at `{first['snapshot']}`: {first['env_steps']:.3e} env steps, training wall time {wall} (from progress.csv), {first['successes']}/{first['episodes']} successes.")
+    lines += ["", "| snapshot | env steps | train wall [s] | success |", "|---|---|---|---|"]
+    for r in result["snapshots"]:
+        wall = "" if r["train_wall_s"] is None else f"{r['train_wall_s']:.0f}"
+        lines.append(f"| {r['snapshot']} | {r['env_steps']} | {wall} | {r['successes']}/{r['episodes']} |")
+    return "\n".join(lines) + "\n"
+
+
+# --- command line ----------------------------------------------------------------------------
+
+
+def _command(argv: list[str] | None) -> str:
+    return "scripts/validate_1h1t " + shlex.join(sys.argv[1:] if argv is None else argv)
+
+
+def _main_validate(args: argparse.Namespace, command: str) -> int:
+    from shepherd_core.evaluation import plots
+
+    params = load_params(args.params)
+    if args.max_steps is not None:
+        params = params.replace(episode_steps_1h1t=args.max_steps)
+    policy = load_policy(args.model)
+    torch.set_num_threads(args.threads)
+    report = validate(policy, params, args.episodes, args.base_seed, args.chunk, progress=not args.no_progress)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    figures = []
+    if not args.no_figures:
+        if args.run_dir is not None:
+            figures.append(plots.training_curve(args.run_dir, out / "fig2_training.png"))
+        figures.append(plots.metric_comparison(report, out / "fig3ab_metrics.png"))
+        seed = args.trajectory_seed if args.trajectory_seed is not None else trajectory_seed(report, params)
+        if seed is None:
+            print("validate_1h1t: no in-cone episode solved by both controllers; no trajectory figure", file=sys.stderr)
+        else:
+            trajs = {"vortex": record_trajectory(VortexController(params), params, seed), "ppo": record_trajectory(policy, params, seed)}
+            figures.append(plots.trajectory_pair(trajs, params, seed, out / "fig3cd_trajectories.png"))
+            report["trajectory_seed"] = seed
+    report["command"] = command
+    (out / "episodes.json").write_text(json.dumps(report, indent=1) + "\n")
+    (out / "summary.md").write_text(summary_markdown(report, command, [str(f) for f in figures]))
+    if args.update_sidecar:
+        path = update_sidecar(policy, report, regression_record(policy, params), command)
+        print(f"updated {path}")
+    for name in ("ppo", "vortex"):
+        sm = report["controllers"][name]["summary"]
+        print(f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path {format_stat(sm['path_length_at_t_g'])} a.u.")
+    print(f"wrote {out / 'summary.md'}, {out / 'episodes.json'}" + "".join(f", {f}" for f in figures))
+    return 0
+
+
+def _main_time_to_success(args: argparse.Namespace, command: str) -> int:
+    from shepherd_core.evaluation import plots
+
+    params = load_params(args.params)
+    torch.set_num_threads(args.threads)
+    result = time_to_success(args.run_dir, params, args.episodes, args.every, args.threshold, args.base_seed, not args.no_refine, args.stop_at_first, not args.no_progress)
+    result["command"] = command
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "time_to_99.json").write_text(json.dumps(result, indent=1) + "\n")
+    (out / "time_to_99.md").write_text(time_to_success_markdown(result, command))
+    fig = plots.snapshot_success(result, out / "fig_snapshot_success.png")
+    first = result["first"]
+    print("not reached" if first is None else f"first >= {args.threshold:g}: {first['snapshot']} at {first['env_steps']} env steps, train wall {first['train_wall_s']} s")
+    print(f"wrote {out / 'time_to_99.md'}, {fig}")
+    return 0
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="scripts/validate_1h1t", description="1H-1T validation of the driving policy against the vortex baseline.")
+    sub = parser.add_subparsers(dest="cmd", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--params", type=Path, default=None, help="parameter YAML (default: the packaged one)")
+    common.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
+    common.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
+    common.add_argument("--no-progress", action="store_true")
+    v = sub.add_parser("validate", parents=[common], help="E episodes, both controllers, table and figures")
+    v.add_argument("--model", type=Path, default=DEFAULT_MODEL)
+    v.add_argument("--episodes", type=int, default=1000, help="E (default 1000)")
+    v.add_argument("--base-seed", type=int, default=0, help="episodes use seeds S..S+E-1 (default 0)")
+    v.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_1h1t)")
+    v.add_argument("--chunk", type=int, default=250, help="episodes per BatchSim (default 250)")
+    v.add_argument("--run-dir", type=Path, default=None, help="training run for Fig. 2 (episodes.csv, progress.csv)")
+    v.add_argument("--trajectory-seed", type=int, default=None, help="episode for Fig. 3c-d (default: picked from the results)")
+    v.add_argument("--no-figures", action="store_true")
+    v.add_argument("--update-sidecar", action="store_true", help="record the result (and regression_50) in the model's sidecar JSON")
+    t = sub.add_parser("time-to-99", parents=[common], help="evaluate training snapshots; first to reach the threshold")
+    t.add_argument("--run-dir", type=Path, required=True)
+    t.add_argument("--episodes", type=int, default=200, help="episodes per snapshot (default 200)")
+    t.add_argument("--base-seed", type=int, default=SNAPSHOT_SEED_BASE, help=f"snapshot episodes use seeds S..S+E-1 (default {SNAPSHOT_SEED_BASE})")
+    t.add_argument("--every", type=int, default=5, help="evaluate every k-th snapshot (default 5)")
+    t.add_argument("--threshold", type=float, default=0.99)
+    t.add_argument("--no-refine", action="store_true", help="do not evaluate the snapshots skipped before the first hit")
+    t.add_argument("--stop-at-first", action="store_true", help="stop after the first snapshot that reaches the threshold")
+    args = parser.parse_args(argv)
+    for name in ("episodes", "chunk", "every", "threads", "max_steps"):
+        if (getattr(args, name, 1) or 1) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1")
+    if args.cmd == "time-to-99" and not 0.0 < args.threshold <= 1.0:
+        parser.error("--threshold must be in (0, 1]")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    command = _command(argv)
+    try:
+        if args.cmd == "validate":
+            return _main_validate(args, command)
+        return _main_time_to_success(args, command)
+    except (PolicyError, ParamsError, ScenarioError, OSError, KeyError, ValueError) as exc:
+        print(f"validate_1h1t: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

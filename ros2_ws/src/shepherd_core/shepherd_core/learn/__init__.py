@@ -1,0 +1,1 @@
+"""PPO training of the driving policy and its TorchScript export."""

@@ -1,0 +1,75 @@
+"""Export a trained PPO agent to ``models/driving_policy.pt`` with its sidecar JSON.
+
+``python -m shepherd_core.learn.export --run-dir runs/ppo_main [--agent agent_00012345678.pt]``
+takes the latest (or the named) agent snapshot of a training run.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import torch
+
+from shepherd_core.params import Params, load_params
+
+from shepherd_core.controllers.policy import export_policy
+from shepherd_core.learn.ppo import ActorCritic
+from shepherd_core.paths import default_model_path
+
+DEFAULT_MODEL = default_model_path()
+
+
+def latest_agent(run_dir: Path) -> Path:
+    snapshots = sorted(run_dir.glob("agent_*.pt"))
+    if not snapshots:
+        raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    return snapshots[-1]
+
+
+def training_record(run_dir: Path, agent_path: Path) -> dict:
+    """What the sidecar says about training: config, env steps and wall time at the snapshot."""
+    config = json.loads((run_dir / "config.json").read_text())
+    steps = int(agent_path.stem.split("_")[1])
+    wall = None
+    with open(run_dir / "progress.csv") as f:
+        for row in csv.DictReader(f):
+            if int(row["env_steps"]) == steps:
+                wall = float(row["wall_s"])
+    ppo = config["ppo"]
+    command = "scripts/train " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in ppo.items())
+    return {"training_command": command, "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "snapshot": agent_path.name}
+
+
+def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> ActorCritic:
+    """The ActorCritic of a training run (architecture from run_dir/config.json) with the weights of ``snapshot``."""
+    params = load_params() if params is None else params
+    ppo = json.loads((run_dir / "config.json").read_text())["ppo"]
+    agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo["obs_features"])
+    agent.load_state_dict(torch.load(snapshot, weights_only=True))
+    return agent
+
+
+def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path = DEFAULT_MODEL) -> dict:
+    agent_path = agent_path if agent_path is not None else latest_agent(run_dir)
+    agent = load_agent(run_dir, agent_path)
+    meta = training_record(run_dir, agent_path)
+    return export_policy(agent.actor, agent.action_scale, model_path, meta)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="Export a PPO snapshot to TorchScript + sidecar JSON.")
+    parser.add_argument("--run-dir", type=Path, required=True)
+    parser.add_argument("--agent", type=Path, default=None, help="snapshot file (default: latest in run-dir)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_MODEL)
+    args = parser.parse_args(argv)
+    agent = args.agent if args.agent is None or args.agent.is_absolute() or args.agent.exists() else args.run_dir / args.agent
+    sidecar = export_run(args.run_dir, agent, args.out)
+    print(f"exported {args.out} (sha256 {sidecar['sha256'][:12]}..., {sidecar['env_steps']} env steps)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""Shepherding metrics (Sec. III.C): chi(t), gathering time t_g, mean herder path length.
+
+Batched over episodes: targets (B, M, 2), herders (B, N, 2).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from shepherd_core.geometry import norm
+from shepherd_core.params import Params
+
+
+def chi(targets: np.ndarray, goal_radius: float) -> np.ndarray:
+    """Fraction of targets inside the closed goal disc, (B,)."""
+    return (norm(targets) <= goal_radius).mean(axis=-1)
+
+
+@dataclass
+class EpisodeSummary:
+    """One episode's outcome. Times in s of simulated time; path length in a.u."""
+
+    seed: int
+    success: bool
+    gathering_time: float  # t_g, NaN when chi* was never reached
+    gathering_step: int  # step index at t_g, -1 when never reached
+    mean_path_length: float  # d(t_end) averaged over herders
+    path_length_at_gathering: float  # d(t_g), NaN when never reached
+    steps: int
+    final_chi: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class MetricsTracker:
+    """Accumulates chi, t_g and path length over the steps of a batch of episodes."""
+
+    def __init__(self, num_episodes: int, num_herders: int, params: Params) -> None:
+        self.params = params
+        self.steps = np.zeros(num_episodes, dtype=np.int64)
+        self.path = np.zeros((num_episodes, num_herders))
+        self.chi = np.zeros(num_episodes)
+        self.gathering_step = np.full(num_episodes, -1, dtype=np.int64)
+        self.path_at_gathering = np.full(num_episodes, np.nan)
+
+    def start(self, targets: np.ndarray) -> None:
+        """Record the initial state (step 0)."""
+        self.chi = chi(targets, self.params.goal_radius)
+        self._mark_gathered(np.ones(len(self.steps), dtype=bool))
+
+    def update(self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None) -> None:
+        """Account one step of the episodes in ``active`` (B,) bool (default: all)."""
+        if active is None:
+            active = np.ones(len(self.steps), dtype=bool)
+        moved = norm(new_herders - old_herders)
+        self.path += np.where(active[:, None], moved, 0.0)
+        self.steps += active
+        self.chi = np.where(active, chi(targets, self.params.goal_radius), self.chi)
+        self._mark_gathered(active)
+
+    def _mark_gathered(self, active: np.ndarray) -> None:
+        new = active & (self.gathering_step < 0) & (self.chi >= self.params.chi_star - 1e-12)
+        self.gathering_step[new] = self.steps[new]
+        self.path_at_gathering[new] = self.path[new].mean(axis=-1)
+
+    @property
+    def gathered(self) -> np.ndarray:
+        """(B,) bool, chi* reached at some step."""
+        return self.gathering_step >= 0
+
+    def summary(self, b: int, seed: int) -> EpisodeSummary:
+        """The record of episode ``b``."""
+        g = int(self.gathering_step[b])
+        return EpisodeSummary(
+            seed=int(seed),
+            success=g >= 0,
+            gathering_time=g * self.params.dt if g >= 0 else float("nan"),
+            gathering_step=g,
+            mean_path_length=float(self.path[b].mean()),
+            path_length_at_gathering=float(self.path_at_gathering[b]),
+            steps=int(self.steps[b]),
+            final_chi=float(self.chi[b]),
+        )

@@ -1,0 +1,184 @@
+"""Scenario sampling: obstacle layouts, initial positions in Omega_0, the curriculum cone.
+
+All samplers take a ``numpy.random.Generator`` and work on one episode; positions are
+(K, 2) arrays in a.u., goal at the origin.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
+from shepherd_core.params import Params
+
+
+class ScenarioError(ValueError):
+    """A requested scenario cannot be sampled; the message names the infeasible parameters."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Initial condition of one episode: obstacle centres (C, 2), herders (N, 2), targets (M, 2)."""
+
+    obstacle_centers: np.ndarray
+    herders: np.ndarray
+    targets: np.ndarray
+
+    @property
+    def obstacles(self) -> Obstacles:
+        """The obstacles as a batch of one episode."""
+        c = self.obstacle_centers[None]
+        return Obstacles(c, facing_yaw(c))
+
+
+def uniform_disc(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
+    """``n`` points uniform in the disc of ``radius`` about the origin, (n, 2)."""
+    r = radius * np.sqrt(rng.random(n))
+    theta = rng.uniform(-np.pi, np.pi, n)
+    return np.stack((r * np.cos(theta), r * np.sin(theta)), axis=-1)
+
+
+def _layout_ok(candidate: np.ndarray, placed: list[np.ndarray], params: Params) -> bool:
+    # Oriented tangentially, the obstacle's point nearest the goal is at |P| - S/2.
+    if np.hypot(*candidate) - 0.5 * params.obstacle_width <= params.goal_radius + params.goal_clearance:
+        return False
+    return all(np.hypot(*(candidate - p)) > params.obstacle_spacing for p in placed)
+
+
+def sample_layout(rng: np.random.Generator, count: int, params: Params) -> np.ndarray:
+    """Obstacle centres (count, 2), uniform in the disc of radius R, meeting the spacing rule.
+
+    Centres are placed one at a time by rejection; after ``layout_max_tries`` failed draws
+    in total the request is declared infeasible and a :class:`ScenarioError` is raised.
+    """
+    placed: list[np.ndarray] = []
+    tries = 0
+    while len(placed) < count:
+        if tries >= params.layout_max_tries:
+            raise ScenarioError(
+                f"cannot place C={count} obstacles of {params.obstacle_length:g}x{params.obstacle_width:g} "
+                f"with centre spacing > {params.obstacle_spacing:.2f} outside the goal (rho_G={params.goal_radius:g}) "
+                f"in the disc R={params.domain_radius:g} ({params.layout_max_tries} tries): lower C or d_o*, or raise R"
+            )
+        tries += 1
+        candidate = uniform_disc(rng, 1, params.domain_radius)[0]
+        if _layout_ok(candidate, placed, params):
+            placed.append(candidate)
+    return np.array(placed, dtype=float).reshape(count, 2)
+
+
+def _free(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Mask (K,) of points outside every obstacle."""
+    if obstacles.count == 0:
+        return np.ones(len(points), dtype=bool)
+    sd, _ = signed_distance(points[None], obstacles, params)
+    return (sd[0] > 0.0).all(axis=-1)
+
+
+def _rejection(rng: np.random.Generator, n: int, draw, accept, what: str, max_rounds: int = 1000) -> np.ndarray:
+    """Draw candidates in rounds until ``n`` are accepted."""
+    out: list[np.ndarray] = []
+    have = 0
+    for _ in range(max_rounds):
+        if have >= n:
+            break
+        cand = draw(max(2 * (n - have), 8))
+        cand = cand[accept(cand)]
+        out.append(cand)
+        have += len(cand)
+    if have < n:
+        raise ScenarioError(f"cannot sample {n} {what}: the admissible region is (nearly) empty")
+    return np.concatenate(out)[:n]
+
+
+def sample_free(rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params, outside_goal: bool = False) -> np.ndarray:
+    """``n`` points uniform in Omega_0 (disc of radius R minus obstacles), (n, 2).
+
+    With ``outside_goal`` the goal disc is excluded as well.
+    """
+
+    def accept(p: np.ndarray) -> np.ndarray:
+        ok = _free(p, obstacles, params)
+        if outside_goal:
+            ok &= np.hypot(p[:, 0], p[:, 1]) > params.goal_radius
+        return ok
+
+    return _rejection(rng, n, lambda k: uniform_disc(rng, k, params.domain_radius), accept, "points in Omega_0")
+
+
+def cone_half_angle(center: np.ndarray, params: Params) -> float:
+    """Half-angle (rad) of the cone Omega_0* behind an obstacle at ``center`` (2,)."""
+    return params.cone_scale * float(np.arctan2(0.5 * params.obstacle_length, np.hypot(*center)))
+
+
+def in_cone(points: np.ndarray, center: np.ndarray, params: Params) -> np.ndarray:
+    """Mask (K,) of points in Omega_0*: farther than the obstacle and within its shadow cone."""
+    dist = np.hypot(points[:, 0], points[:, 1])
+    c_dist = np.hypot(*center)
+    cos_angle = (points @ center) / np.maximum(dist * c_dist, 1e-12)
+    angle = np.arccos(np.clip(cos_angle, -1.0, 1.0))
+    return (dist > c_dist) & (angle <= cone_half_angle(center, params)) & (dist <= params.domain_radius)
+
+
+def sample_cone(rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """``n`` points uniform in Omega_0* behind obstacle 0 (as seen from the goal), (n, 2)."""
+    center = obstacles.centers[0, 0]
+    c_dist = float(np.hypot(*center))
+    r_min, r_max = c_dist, params.domain_radius
+    if r_min >= r_max:
+        raise ScenarioError(f"no cone behind an obstacle at distance {c_dist:.2f} >= R={r_max:g}")
+    half = cone_half_angle(center, params)
+    phi = np.arctan2(center[1], center[0])
+
+    def draw(k: int) -> np.ndarray:
+        # Uniform in area of the annular sector: r^2 uniform on [r_min^2, r_max^2].
+        r = np.sqrt(rng.uniform(r_min**2, r_max**2, k))
+        theta = phi + rng.uniform(-half, half, k)
+        return np.stack((r * np.cos(theta), r * np.sin(theta)), axis=-1)
+
+    return _rejection(rng, n, draw, lambda p: _free(p, obstacles, params), "points in the cone Omega_0*")
+
+
+def sample_scenario(rng: np.random.Generator, num_herders: int, num_targets: int, num_obstacles: int, params: Params) -> Scenario:
+    """A multi-agent initial condition: layout first, then herders and targets uniform in Omega_0."""
+    centers = sample_layout(rng, num_obstacles, params)
+    obstacles = Obstacles(centers[None], facing_yaw(centers[None]))
+    herders = sample_free(rng, num_herders, obstacles, params)
+    targets = sample_free(rng, num_targets, obstacles, params)
+    return Scenario(centers, herders, targets)
+
+
+def sample_scenario_1h1t(rng: np.random.Generator, params: Params, p_obs: float | None = None) -> tuple[Scenario, bool]:
+    """The training/validation initial condition: one herder, one target, one obstacle.
+
+    With probability ``p_obs`` (default ``params.p_obs``) the target is uniform in the cone
+    behind the obstacle and the herder uniform in Omega_0; otherwise both are uniform in
+    Omega_0 minus the cone. The target never starts inside the goal (such an episode is
+    already solved and carries no signal). Returns the scenario and whether the cone was used.
+    """
+    p_obs = params.p_obs if p_obs is None else p_obs
+    while True:
+        centers = sample_layout(rng, 1, params)
+        if np.hypot(*centers[0]) < params.domain_radius - 0.5 * params.obstacle_width:
+            break  # the cone behind this obstacle is not empty
+    obstacles = Obstacles(centers[None], facing_yaw(centers[None]))
+    use_cone = bool(rng.random() < p_obs)
+    center = centers[0]
+
+    def outside_cone(k: int, goal: bool) -> np.ndarray:
+        def accept(p: np.ndarray) -> np.ndarray:
+            ok = _free(p, obstacles, params) & ~in_cone(p, center, params)
+            if goal:
+                ok &= np.hypot(p[:, 0], p[:, 1]) > params.goal_radius
+            return ok
+
+        return _rejection(rng, k, lambda n: uniform_disc(rng, n, params.domain_radius), accept, "points in Omega_0 outside the cone")
+
+    if use_cone:
+        target = sample_cone(rng, 1, obstacles, params)
+        herder = sample_free(rng, 1, obstacles, params)
+    else:
+        target = outside_cone(1, goal=True)
+        herder = outside_cone(1, goal=False)
+    return Scenario(centers, herder, target), use_cone

@@ -1,0 +1,87 @@
+"""A batch of seeded shepherding episodes: the one episode runner behind the world node and the evaluator.
+
+Episode ``b`` owns ``numpy.random.default_rng(seeds[b])``: it samples the episode's
+scenario and then its noise, one draw per step, so a batch of B episodes reproduces B
+single-episode runs bit for bit. Shapes: herders (B, N, 2), targets (B, M, 2).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from shepherd_core import dynamics
+from shepherd_core.geometry import Obstacles, facing_yaw
+from shepherd_core.metrics import EpisodeSummary, MetricsTracker
+from shepherd_core.params import Params
+from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h1t
+
+
+class BatchSim:
+    """B independent episodes stepped together; finished episodes freeze."""
+
+    def __init__(self, params: Params, scenarios: Sequence[Scenario], rngs: Sequence[np.random.Generator], seeds: Sequence[int], max_steps: int) -> None:
+        self.params = params
+        self.seeds = list(seeds)
+        self.rngs = list(rngs)
+        self.max_steps = max_steps
+        self.herders = np.stack([s.herders for s in scenarios]).astype(float)
+        self.targets = np.stack([s.targets for s in scenarios]).astype(float)
+        centers = np.stack([s.obstacle_centers for s in scenarios]).astype(float)
+        self.obstacles = Obstacles(centers, facing_yaw(centers))
+        self.metrics = MetricsTracker(len(scenarios), self.herders.shape[1], params)
+        self.metrics.start(self.targets)
+
+    @classmethod
+    def sample(cls, params: Params, num_herders: int, num_targets: int, num_obstacles: int, seeds: Sequence[int], max_steps: int | None = None) -> "BatchSim":
+        """Episodes with N herders, M targets and C obstacles sampled as in Sec. VI."""
+        rngs = [np.random.default_rng(s) for s in seeds]
+        scenarios = [sample_scenario(r, num_herders, num_targets, num_obstacles, params) for r in rngs]
+        return cls(params, scenarios, rngs, seeds, params.episode_steps_multi if max_steps is None else max_steps)
+
+    @classmethod
+    def sample_1h1t(cls, params: Params, seeds: Sequence[int], p_obs: float | None = None, max_steps: int | None = None) -> "BatchSim":
+        """1H-1T validation episodes with the training curriculum (target in the cone w.p. p_obs)."""
+        rngs = [np.random.default_rng(s) for s in seeds]
+        scenarios = [sample_scenario_1h1t(r, params, p_obs)[0] for r in rngs]
+        return cls(params, scenarios, rngs, seeds, params.episode_steps_1h1t if max_steps is None else max_steps)
+
+    @property
+    def size(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def done(self) -> np.ndarray:
+        """(B,) episodes that reached chi* or the step limit."""
+        return self.metrics.gathered | (self.metrics.steps >= self.max_steps)
+
+    @property
+    def chi(self) -> np.ndarray:
+        return self.metrics.chi
+
+    def active_indices(self) -> np.ndarray:
+        """Indices of the unfinished episodes."""
+        return np.flatnonzero(~self.done)
+
+    def step(self, commands: np.ndarray, indices: np.ndarray | None = None) -> None:
+        """Advance unfinished episodes by dt.
+
+        commands: (B, N, 2) a.u./s for every episode, or (len(indices), N, 2) when
+        ``indices`` (the active episodes, from :meth:`active_indices`) is given. Only
+        unfinished episodes are computed and each draws noise from its own generator.
+        """
+        idx = self.active_indices() if indices is None else np.asarray(indices)
+        if indices is None:
+            commands = commands[idx]
+        if idx.size == 0:
+            return
+        noise = np.stack([self.rngs[b].standard_normal(self.targets.shape[1:]) for b in idx])
+        obstacles = Obstacles(self.obstacles.centers[idx], self.obstacles.yaw[idx])
+        old = self.herders.copy()
+        self.herders[idx], self.targets[idx] = dynamics.step(self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params)
+        active = np.zeros(self.size, dtype=bool)
+        active[idx] = True
+        self.metrics.update(old, self.herders, self.targets, active)
+
+    def summaries(self) -> list[EpisodeSummary]:
+        return [self.metrics.summary(b, s) for b, s in enumerate(self.seeds)]
