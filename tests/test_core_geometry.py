@@ -12,6 +12,7 @@ from shepherd_core.geometry import (
     closest_obstacle,
     facing_yaw,
     obstacle_force,
+    obstacle_outline,
     obstacles_facing_goal,
     project_outside,
     signed_distance,
@@ -221,3 +222,25 @@ def test_signed_distance_batched_over_episodes(params):
     for b in range(4):
         sd_b, grad_b = signed_distance(points[b : b + 1], obstacles.episode(b), params)
         assert np.array_equal(sd_b[0], sd[b]) and np.array_equal(grad_b[0], grad[b])
+
+
+def test_obstacle_outline_lies_on_the_rounded_boundary(params):
+    center = np.array([[-7.0, 12.0]])
+    obstacles = obstacles_facing_goal(center[None])
+    outline = obstacle_outline(center[0], obstacles.yaw[0, 0], params)
+    assert outline.shape == (4 * 12 + 1, 2)
+    sd, _ = signed_distance(outline[None], obstacles, params)
+    assert np.abs(sd).max() < 1e-9
+    assert np.array_equal(outline[0], outline[-1])  # closed
+
+
+def test_obstacle_outline_batched_equals_one_by_one(params):
+    centers = np.array([[3.0, -9.0], [-11.0, 4.0], [0.5, 15.0]])
+    yaw = facing_yaw(centers)
+    batch = obstacle_outline(centers, yaw, params, points_per_corner=6)
+    assert batch.shape == (3, 4 * 6 + 1, 2)
+    for k in range(3):
+        assert np.array_equal(batch[k], obstacle_outline(centers[k], yaw[k], params, points_per_corner=6))
+    sd, _ = signed_distance(batch.reshape(1, -1, 2), obstacles_facing_goal(centers[None]), params)
+    per_own = sd[0].reshape(3, -1, 3)[np.arange(3), :, np.arange(3)]  # each outline against its own obstacle
+    assert np.abs(per_own).max() < 1e-9

@@ -10,9 +10,7 @@ from shepherd_core.evaluation.evaluate import episode_record
 from shepherd_core.controllers.policy import export_policy, load_policy
 from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.geometry import obstacles_facing_goal, signed_distance
 from shepherd_core.params import load_params
-from shepherd_core.plotting import obstacle_outline
 
 
 @pytest.fixture(scope="module")
@@ -26,15 +24,6 @@ def model(tmp_path_factory, params):
     torch.manual_seed(0)
     export_policy(ActorCritic(params).actor, params.herder_speed, path, {"env_steps": 0, "training_command": "test"})
     return path
-
-
-def test_obstacle_outline_lies_on_the_rounded_boundary(params):
-    center = np.array([[-7.0, 12.0]])
-    obstacles = obstacles_facing_goal(center[None])
-    outline = obstacle_outline(center[0], obstacles.yaw[0, 0], params)
-    sd, _ = signed_distance(outline[None], obstacles, params)
-    assert np.abs(sd).max() < 1e-9
-    assert np.allclose(outline[0], outline[-1])  # closed
 
 
 def test_batched_episodes_equal_single_runs(params):

@@ -53,6 +53,28 @@ def obstacles_facing_goal(centers: np.ndarray) -> Obstacles:
     return Obstacles(centers, facing_yaw(centers))
 
 
+def obstacle_outline(centers: np.ndarray, yaw: np.ndarray | float, params: Params, points_per_corner: int = 12) -> np.ndarray:
+    """Closed outline of each obstacle: the boundary ``signed_distance`` = 0, in a.u.
+
+    centers: (..., 2); yaw: (...) rad (angle of the long side, broadcast against the centres).
+    Returns (..., K, 2) with K = 4 * points_per_corner + 1, counter-clockwise, the first point
+    repeated last; e.g. one obstacle (2,), () -> (K, 2), an episode (C, 2), (C,) -> (C, K, 2).
+    """
+    r = params.corner_radius
+    hx, hy = 0.5 * params.obstacle_length - r, 0.5 * params.obstacle_width - r
+    arcs = []
+    for (cx, cy), start in (((hx, hy), 0.0), ((-hx, hy), 0.5 * np.pi), ((-hx, -hy), np.pi), ((hx, -hy), 1.5 * np.pi)):
+        a = np.linspace(start, start + 0.5 * np.pi, points_per_corner)
+        arcs.append(np.stack((cx + r * np.cos(a), cy + r * np.sin(a)), axis=-1))
+    local = np.concatenate(arcs + [arcs[0][:1]])  # (K, 2)
+    centers = np.asarray(centers, dtype=float)
+    yaw = np.asarray(yaw, dtype=float)[..., None]  # (..., 1)
+    c, s = np.cos(yaw), np.sin(yaw)
+    x = c * local[:, 0] - s * local[:, 1]  # (..., K)
+    y = s * local[:, 0] + c * local[:, 1]
+    return np.stack((x, y), axis=-1) + centers[..., None, :]
+
+
 def _local(points: np.ndarray, obstacles: Obstacles, params: Params):
     """Points in every obstacle's frame, and their offsets from the shrunk inner rectangle."""
     half_l = 0.5 * params.obstacle_length - params.corner_radius

@@ -1,8 +1,8 @@
 """Drawing helpers shared by every figure: the rounded-rectangle obstacle and the goal disc.
 
-The outline is plain numpy (the same shape as ``geometry.signed_distance``: length L along
-the yaw, width S, corners rounded to ``corner_radius``); matplotlib is imported only inside
-the patch functions, so importing this module costs nothing on a headless robot.
+The outline is ``geometry.obstacle_outline`` (the zero set of ``geometry.signed_distance``);
+matplotlib is imported only inside the functions, so importing this module costs nothing on a
+headless robot.
 """
 from __future__ import annotations
 
@@ -10,21 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from shepherd_core.geometry import obstacle_outline
 from shepherd_core.params import Params
-
-
-def obstacle_outline(center: np.ndarray, yaw: float, params: Params, points_per_corner: int = 12) -> np.ndarray:
-    """Closed outline (K, 2) in a.u. of the obstacle centred at ``center`` (2,) with long side at ``yaw`` (rad)."""
-    r = params.corner_radius
-    hx, hy = 0.5 * params.obstacle_length - r, 0.5 * params.obstacle_width - r
-    loops = []
-    for (cx, cy), start in (((hx, hy), 0.0), ((-hx, hy), 0.5 * np.pi), ((-hx, -hy), np.pi), ((hx, -hy), 1.5 * np.pi)):
-        a = np.linspace(start, start + 0.5 * np.pi, points_per_corner)
-        loops.append(np.stack((cx + r * np.cos(a), cy + r * np.sin(a)), axis=-1))
-    local = np.concatenate(loops + [loops[0][:1]])
-    c, s = np.cos(yaw), np.sin(yaw)
-    rot = np.array([[c, -s], [s, c]])
-    return local @ rot.T + np.asarray(center, dtype=float)
 
 
 def obstacle_patch(center: np.ndarray, yaw: float, params: Params, **style: Any):
