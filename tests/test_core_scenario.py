@@ -6,8 +6,10 @@ from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
 from shepherd_core.params import load_params
 from shepherd_core.scenario import (
     ScenarioError,
+    check_scenario_args,
     cone_half_angle,
     in_cone,
+    max_obstacles,
     sample_cone,
     sample_free,
     sample_layout,
@@ -69,6 +71,37 @@ def test_infeasible_layout_raises_clear_error(params):
     # Also through the full scenario sampler, and with a smaller budget.
     with pytest.raises(ScenarioError, match="C=20"):
         sample_scenario(np.random.default_rng(0), 10, 100, 20, params.replace(layout_max_tries=50))
+
+
+def test_packing_bound_is_sound_and_refuses_impossible_counts(params):
+    most = max_obstacles(params)
+    assert most == 12  # R = 25, spacing 17.46: Groemer's bound 2A/(sqrt3 d^2) + P/(2d) + 1 = 12.9
+    rng = np.random.default_rng(0)
+    assert len(sample_layout(rng, 5, params)) == 5  # below the bound the sampler succeeds
+    # A denser rule (smaller d_o*) admits more obstacles.
+    assert max_obstacles(params.replace(obstacle_activation=1.0)) > most
+    check_scenario_args(10, 100, most, params, seed=0, episodes=1)  # allowed up front
+    with pytest.raises(ScenarioError) as info:
+        check_scenario_args(10, 100, 50, params)
+    message = str(info.value)
+    assert "\n" not in message and "C=50" in message and f"at most {most}" in message
+
+
+@pytest.mark.parametrize(
+    "args, part",
+    [
+        ((0, 100, 3, 0, 1), "herders N must be >= 1, got 0"),
+        ((10, 0, 3, 0, 1), "targets M must be >= 1, got 0"),
+        ((10, 100, 0, 0, 1), "obstacles C must be >= 1"),
+        ((10, 100, -1, 0, 1), "obstacles C must be >= 1"),
+        ((10, 100, 3, -1, 1), "seed must be >= 0, got -1"),
+        ((10, 100, 3, 0, 0), "episodes must be >= 1, got 0"),
+    ],
+)
+def test_check_scenario_args_names_the_bad_value(params, args, part):
+    n, m, c, seed, episodes = args
+    with pytest.raises(ScenarioError, match=part):
+        check_scenario_args(n, m, c, params, seed=seed, episodes=episodes)
 
 
 def test_sample_free_is_in_omega0(params):

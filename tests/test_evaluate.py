@@ -84,11 +84,21 @@ def test_limited_sensing_runs(policy, params):
     assert len(report["controllers"]["vortex"]["episodes"]) == 3
 
 
-@pytest.mark.parametrize("bad", [["--episodes", "0"], ["--episodes", "1", "--obstacles", "0"], ["--episodes", "1", "--model", "/nonexistent/p.pt"]])
-def test_bad_input_is_one_line(bad, tmp_path, capsys):
+@pytest.mark.parametrize(
+    "bad, says",
+    [
+        (["--episodes", "0"], "episodes must be >= 1"),
+        (["--episodes", "1", "--obstacles", "0"], "obstacles C must be >= 1"),
+        (["--episodes", "1", "--obstacles", "50"], "C=50 obstacles cannot be placed"),
+        (["--episodes", "1", "--seed", "-1"], "seed must be >= 0"),
+        (["--episodes", "1", "--model", "/nonexistent/p.pt"], "/nonexistent/p.pt"),
+    ],
+)
+def test_bad_input_is_one_line(bad, says, tmp_path, capsys):
     assert main([*TINY, *bad, "--controller", "ppo", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("evaluate: error:") and "\n" not in err
+    assert err.startswith("evaluate: error:") and "\n" not in err and says in err
+    assert not (tmp_path / "x").exists()
 
 
 def test_scaling_study_and_reuse(tmp_path, policy, capsys):

@@ -17,6 +17,40 @@ class ScenarioError(ValueError):
     """A requested scenario cannot be sampled; the message names the infeasible parameters."""
 
 
+def max_obstacles(params: Params) -> int:
+    """Upper bound on how many obstacle centres the spacing rule admits in the disc of radius R.
+
+    Centres lie in the disc of radius R (area A, perimeter P) with pairwise distance above
+    d = ``obstacle_spacing``; Groemer's inequality for points at mutual distance >= d in a
+    convex set bounds their number by 2 A / (sqrt(3) d^2) + P / (2 d) + 1. A count above it
+    can never be sampled; one at or below it may still exhaust ``layout_max_tries`` for
+    some seeds (``sample_layout`` then raises ScenarioError for that seed).
+    """
+    r, d = params.domain_radius, params.obstacle_spacing
+    bound = 2.0 * np.pi * r * r / (np.sqrt(3.0) * d * d) + np.pi * r / d + 1.0
+    return int(np.floor(bound))
+
+
+def check_scenario_args(num_herders: int, num_targets: int, num_obstacles: int, params: Params, seed: int = 0, episodes: int = 1) -> None:
+    """Refuse a request that no seed can satisfy; raise ScenarioError with a one-line message.
+
+    N herders >= 1, M targets >= 1, 1 <= C obstacles <= ``max_obstacles(params)`` (the driving
+    observation needs a closest obstacle), first seed >= 0 (numpy seeds are non-negative),
+    episodes >= 1 (episode e uses seed + e).
+    """
+    for what, value, low in (("number of herders N", num_herders, 1), ("number of targets M", num_targets, 1), ("number of episodes", episodes, 1), ("seed", seed, 0)):
+        if value < low:
+            raise ScenarioError(f"{what} must be >= {low}, got {value}")
+    if num_obstacles < 1:
+        raise ScenarioError(f"number of obstacles C must be >= 1 (the driving observation needs a closest obstacle), got {num_obstacles}")
+    most = max_obstacles(params)
+    if num_obstacles > most:
+        raise ScenarioError(
+            f"C={num_obstacles} obstacles cannot be placed: at most {most} centres with spacing > {params.obstacle_spacing:.2f} "
+            f"fit in the disc R={params.domain_radius:g} (packing bound): lower C or d_o*, or raise R"
+        )
+
+
 @dataclass(frozen=True)
 class Scenario:
     """Initial condition of one episode: obstacle centres (C, 2), herders (N, 2), targets (M, 2)."""

@@ -29,7 +29,7 @@ import numpy as np
 from shepherd_core.machine import machine_info
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.rollout import run_batch
-from shepherd_core.scenario import ScenarioError
+from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
@@ -62,15 +62,12 @@ class EvalConfig:
     def seeds(self) -> list[int]:
         return list(range(self.seed, self.seed + self.episodes))
 
-    def check(self) -> None:
-        """Raise ValueError with a one-line message on a bad setting."""
-        for name in ("herders", "targets", "episodes", "chunk", "workers"):
+    def check(self, params: Params) -> None:
+        """Raise ScenarioError (N, M, C, seed, episodes) or ValueError (the rest) with a one-line message."""
+        check_scenario_args(self.herders, self.targets, self.obstacles, params, self.seed, self.episodes)
+        for name in ("chunk", "workers"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name} must be >= 1, got {getattr(self, name)}")
-        if self.obstacles < 0:
-            raise ValueError(f"--obstacles must be >= 0, got {self.obstacles}")
-        if self.obstacles == 0:
-            raise ValueError("--obstacles 0 is not supported: the driving observation needs a closest obstacle")
         if self.max_steps is not None and self.max_steps < 1:
             raise ValueError(f"--max-steps must be >= 1, got {self.max_steps}")
         if self.sensing_radius is not None and not self.sensing_radius > 0:
@@ -246,8 +243,8 @@ def git_commit() -> str | None:
 
 def run_evaluation(cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None) -> dict[str, Any]:
     """Evaluate every controller of ``cfg`` on the same seeds; the full report as a JSON-ready dict."""
-    cfg.check()
     params = load_params() if params is None else params
+    cfg.check(params)
     setup = asdict(cfg)
     setup["controllers"] = list(cfg.controllers)
     setup["max_steps"] = params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps
