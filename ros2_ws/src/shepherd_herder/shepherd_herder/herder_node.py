@@ -19,13 +19,23 @@ executor (events|single). Missing/corrupt model or bad parameter: one line, exit
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from pathlib import Path
 
 import numpy as np
+import rclpy
+from geometry_msgs.msg import TwistStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.utilities import remove_ros_args
+from shepherd_msgs.msg import ObstacleSet, SwarmState
 
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.geometry import Obstacles
+from shepherd_core.params import ParamsError, load_params
 from shepherd_core.paths import default_model_path
+from shepherd_core.selection import single_herder_command
+from shepherd_sim import conversions, topics
+from shepherd_sim.ros_common import NodeConfigError, coerce, declare, fail, first_line, make_executor, shutdown, spin_while
 
 PROG = "herder"
 CONTROLLERS = ("policy", "vortex")
@@ -41,15 +51,9 @@ def parse_cli(argv: list[str]) -> argparse.Namespace:
 
 def create_herder_node(cli_id: int | None):
     """Create the node in the right namespace and return (node, herder id)."""
-    import rclpy
-    from rcl_interfaces.msg import ParameterDescriptor
-
-    from shepherd_sim.ros_common import NodeConfigError, coerce
-    from shepherd_sim.topics import herder_namespace
-
     read_only = ParameterDescriptor(description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True)
     if cli_id is not None:
-        node = rclpy.create_node(PROG, namespace=herder_namespace(cli_id))
+        node = rclpy.create_node(PROG, namespace=topics.herder_namespace(cli_id))
         return node, coerce("id", node.declare_parameter("id", cli_id, read_only).value, int)
     # No --id: the id comes from -p id:=N; the namespace from -r __ns:=..., else /herder_<id>.
     probe = rclpy.create_node(PROG)
@@ -60,17 +64,17 @@ def create_herder_node(cli_id: int | None):
     if probe.get_namespace() != "/":
         return probe, herder_id
     probe.destroy_node()
-    node = rclpy.create_node(PROG, namespace=herder_namespace(herder_id))
+    node = rclpy.create_node(PROG, namespace=topics.herder_namespace(herder_id))
     return node, coerce("id", node.declare_parameter("id", herder_id, read_only).value, int)
 
 
 def make_controller(kind: str, model_path: str, params):
-    """The driving controller (K, 6) -> (K, 2) and a description for the log."""
-    from shepherd_sim.ros_common import NodeConfigError
+    """The driving controller (K, 6) -> (K, 2) and a description for the log.
 
+    torch is imported only for the policy, so a vortex herder and a bad-parameter error do not
+    pay its import time.
+    """
     if kind == "vortex":
-        from shepherd_core.controllers.vortex import VortexController
-
         return VortexController(params), "vortex heuristic"
     if kind != "policy":
         raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(CONTROLLERS)}, got {kind!r}")
@@ -90,11 +94,6 @@ class Herder:
     """Answers each SwarmState with this herder's command."""
 
     def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None) -> None:
-        from geometry_msgs.msg import TwistStamped
-        from shepherd_msgs.msg import ObstacleSet, SwarmState
-
-        from shepherd_sim import topics
-
         self.node, self.id, self.controller, self.params = node, herder_id, controller, params
         self.sensing_radius = sensing_radius
         self.log = node.get_logger()
@@ -102,48 +101,34 @@ class Herder:
         self.obstacles_ns = None
         self.pending = None  # a state that arrived before its episode's obstacles
         self.warned_missing = False
-        self.answered = 0
         self.pub = node.create_publisher(TwistStamped, topics.CMD_VEL, topics.stream_qos())
         node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
         node.create_subscription(SwarmState, topics.STATE, self.on_state, topics.stream_qos())
 
-    def on_obstacles(self, msg) -> None:
-        from shepherd_core.geometry import Obstacles
-        from shepherd_sim.ros_common import stamp_to_ns
-
-        centers = np.stack((np.asarray(msg.center_x), np.asarray(msg.center_y)), axis=-1)[None]
-        self.obstacles = Obstacles(centers, np.asarray(msg.yaw, dtype=float)[None])
-        self.obstacles_ns = stamp_to_ns(msg.header.stamp)
+    def on_obstacles(self, msg: ObstacleSet) -> None:
+        centers, yaw = conversions.obstacle_arrays(msg)
+        self.obstacles = Obstacles(centers[None], yaw[None])
+        self.obstacles_ns = conversions.stamp_to_ns(msg.header.stamp)
         if self.pending is not None:
             state, self.pending = self.pending, None
             self.on_state(state)
 
-    def on_state(self, msg) -> None:
-        from geometry_msgs.msg import TwistStamped
-
-        from shepherd_sim.ros_common import stamp_to_ns
-        from shepherd_core.selection import single_herder_command
-
+    def on_state(self, msg: SwarmState) -> None:
         # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
-        if self.obstacles is None or (msg.step == 0 and self.obstacles_ns != stamp_to_ns(msg.header.stamp)):
+        if self.obstacles is None or (msg.step == 0 and self.obstacles_ns != conversions.stamp_to_ns(msg.header.stamp)):
             self.pending = msg
             return
-        ids = np.asarray(msg.herder_ids)
+        state = conversions.swarm_arrays(msg)
+        ids = state.herder_ids
         row = np.flatnonzero(ids == self.id)
         if row.size == 0:
             if not self.warned_missing:
                 self.log.warning(f"herder id {self.id} is not in the world's state (ids {ids.min()}..{ids.max()}): not answering")
                 self.warned_missing = True
             return
-        herders = np.stack((np.asarray(msg.herder_x), np.asarray(msg.herder_y)), axis=-1)[None]
-        targets = np.stack((np.asarray(msg.target_x), np.asarray(msg.target_y)), axis=-1)[None]
-        u = single_herder_command(int(row[0]), self.controller, herders, targets, self.obstacles, self.params, sensing_radius=self.sensing_radius)
-        out = TwistStamped()
-        out.header.stamp = msg.header.stamp
-        out.header.frame_id = msg.header.frame_id
-        out.twist.linear.x, out.twist.linear.y = float(u[0]), float(u[1])
-        self.pub.publish(out)
-        self.answered += 1
+        u = single_herder_command(int(row[0]), self.controller, state.herders[None], state.targets[None], self.obstacles, self.params,
+                                  sensing_radius=self.sensing_radius)
+        self.pub.publish(conversions.command_msg(msg.header.stamp, u, msg.header.frame_id))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -154,13 +139,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str] | None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.utilities import remove_ros_args
-
-    from shepherd_core.params import ParamsError, load_params
-    from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while
-
     argv = sys.argv if argv is None else argv
     try:
         cli = parse_cli(remove_ros_args(args=argv)[1:])
@@ -174,11 +152,11 @@ def _main(argv: list[str] | None) -> int:
     try:
         try:
             node, herder_id = create_herder_node(cli.id)
-            kind = declare(node, "controller", cli.controller or "policy", "driving controller: policy | vortex")
-            model_path = declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)")
-            params_file = declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's")
-            sensing = declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)")
-            executor_name = declare(node, "executor", "events", "events | single")
+            kind = declare(node, "controller", cli.controller or "policy", "driving controller: policy | vortex", read_only=True)
+            model_path = declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)", read_only=True)
+            params_file = declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's", read_only=True)
+            sensing = declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True)
+            executor_name = declare(node, "executor", "events", "events | single", read_only=True)
             params = load_params(params_file or None)
             controller, what = make_controller(kind, model_path, params)
             executor = make_executor(executor_name)

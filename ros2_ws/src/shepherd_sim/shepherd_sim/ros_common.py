@@ -1,14 +1,19 @@
-"""Small rclpy helpers shared by the nodes: typed parameters, stamps, executors, errors, shutdown.
+"""Small rclpy helpers shared by the nodes: typed parameters, executors, errors, shutdown, clocks.
 
-Imports rclpy lazily inside functions where possible so the module is cheap to import.
+Message/array conversions (stamps included) are in :mod:`shepherd_sim.conversions`.
 """
 from __future__ import annotations
 
 import sys
 from typing import Any
 
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
+
 EXECUTORS = ("events", "single")
-NS_PER_S = 1_000_000_000
 
 
 class NodeConfigError(ValueError):
@@ -29,8 +34,6 @@ def first_line(exc: BaseException) -> str:
 
 def shutdown(node=None) -> None:
     """Destroy ``node`` (if not None) and shut the default rclpy context down (no-op if already down)."""
-    import rclpy
-
     if node is not None:
         node.destroy_node()
     rclpy.try_shutdown()
@@ -42,8 +45,6 @@ def declare(node, name: str, default: Any, description: str = "", read_only: boo
     Declared with dynamic typing so that an integer given for a float parameter (``-p dt:=1``)
     is accepted; the value is then checked here and a wrong type raises NodeConfigError.
     """
-    from rcl_interfaces.msg import ParameterDescriptor
-
     descriptor = ParameterDescriptor(description=description, read_only=read_only, dynamic_typing=True)
     value = node.declare_parameter(name, default, descriptor).value
     return coerce(name, value, type(default))
@@ -71,12 +72,8 @@ def coerce(name: str, value: Any, kind: type) -> Any:
 def make_executor(name: str, context=None):
     """The executor named ``name``: 'events' (rclpy.experimental.EventsExecutor) or 'single'."""
     if name == "events":
-        from rclpy.experimental import EventsExecutor
-
         return EventsExecutor(context=context)
     if name == "single":
-        from rclpy.executors import SingleThreadedExecutor
-
         return SingleThreadedExecutor(context=context)
     raise NodeConfigError(f"parameter 'executor' must be one of {', '.join(EXECUTORS)}, got {name!r}")
 
@@ -88,26 +85,10 @@ def spin_while(executor, keep_going=lambda: True, period_s: float = 0.1) -> None
     and spin_until_future_complete() without a timeout busy-loop holding the GIL (a full core
     while idle, signals never handled); spin_once(timeout_sec) idles and stays interruptible.
     """
-    import rclpy
-
     while rclpy.ok() and keep_going():
         executor.spin_once(timeout_sec=period_s)
 
 
-def stamp_to_ns(stamp) -> int:
-    """builtin_interfaces/Time -> integer nanoseconds."""
-    return stamp.sec * NS_PER_S + stamp.nanosec
-
-
-def ns_to_stamp(ns: int):
-    """Integer nanoseconds -> builtin_interfaces/Time."""
-    from builtin_interfaces.msg import Time
-
-    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
-
-
 def steady_clock():
     """A steady (wall, monotonic) rclpy clock: node timers keep wall time even with use_sim_time."""
-    from rclpy.clock import Clock, ClockType
-
     return Clock(clock_type=ClockType.STEADY_TIME)

@@ -34,19 +34,26 @@ import json
 import math
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from shepherd_sim import topics, views
+import rclpy
+from geometry_msgs.msg import PoseArray, TwistStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException
+from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
+from visualization_msgs.msg import MarkerArray
+from rosgraph_msgs.msg import Clock
+
 from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_sim.ros_common import (NodeConfigError, declare, fail, first_line, make_executor, ns_to_stamp, shutdown, spin_while, stamp_to_ns,
-                         steady_clock)
 from shepherd_core.scenario import ScenarioError
 from shepherd_core.sim import BatchSim
+from shepherd_sim import conversions, topics, views
+from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock
+from shepherd_sim.scheduling import MODES, Lockstep, make_schedule
 
 PROG = "world"
-MODES = ("lockstep", "realtime")
 LINGER_S = 0.5  # keep spinning after the last episode so reliable readers get the final messages
 ACK_TIMEOUT_S = 10.0  # at exit, wait this long at most for slow reliable readers to acknowledge everything
 LATENCY_KEEP = 256  # published stamps remembered for state-to-command latency
@@ -91,28 +98,26 @@ def validate_run(cfg: RunConfig) -> None:
 
 
 def declare_params(node) -> tuple[Params, RunConfig]:
-    """Declare every physics parameter and run knob on ``node``; return them validated."""
-    params_file = declare(node, "params_file", "", "YAML file with the physics/scenario defaults (empty: packaged shepherd.yaml)")
+    """Declare every physics parameter and run knob on ``node``; return them validated.
+
+    All are read-only: the world reads them once at start, so ``ros2 param set`` is refused
+    instead of reporting a change that would have no effect.
+    """
+    params_file = declare(node, "params_file", "", "YAML file with the physics/scenario defaults (empty: packaged shepherd.yaml)", read_only=True)
     base = load_params(params_file or None)
     physics = {}
     for field in dataclasses.fields(Params):
-        default = getattr(base, field.name)
-        value = node.declare_parameter(field.name, default, _dynamic(f"shepherd.yaml: {field.name}")).value
-        physics[field.name] = value
+        # Types are checked by Params.replace (its errors name the key), so no coercion here.
+        descriptor = ParameterDescriptor(description=f"shepherd.yaml: {field.name}", read_only=True, dynamic_typing=True)
+        physics[field.name] = node.declare_parameter(field.name, getattr(base, field.name), descriptor).value
     params = base.replace(**physics)
     values = {}
     for field in dataclasses.fields(RunConfig):
         default = params.episode_steps_multi if field.name == "max_steps" else field.default
-        values[field.name] = declare(node, field.name, default, f"world run knob {field.name}")
+        values[field.name] = declare(node, field.name, default, f"world run knob {field.name}", read_only=True)
     cfg = RunConfig(**values)
     validate_run(cfg)
     return params, cfg
-
-
-def _dynamic(description: str):
-    from rcl_interfaces.msg import ParameterDescriptor
-
-    return ParameterDescriptor(description=description, dynamic_typing=True)
 
 
 def percentile_ms(samples: list[float], q: float) -> float | None:
@@ -144,28 +149,19 @@ class CommandCheck:
 
 
 class World:
-    """The world node's state machine (wait for herders -> episodes -> done)."""
+    """The world node's state machine (wait for herders -> episodes -> done); stepping decided by
+    a :mod:`shepherd_sim.scheduling` schedule."""
 
     def __init__(self, node, params: Params, cfg: RunConfig) -> None:
-        from geometry_msgs.msg import PoseArray, TwistStamped
-        from rosgraph_msgs.msg import Clock
-        from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
-        from visualization_msgs.msg import MarkerArray
-
         self.node, self.params, self.cfg = node, params, cfg
         self.log = node.get_logger()
         self.dt_ns = round(params.dt * 1e9)
         n = cfg.num_herders
         self.check = CommandCheck(n, params.herder_speed, self.log)
-        self.active = np.zeros(n, dtype=bool)
-        self.heard = np.zeros(n, dtype=bool)
-        self.cmd = np.zeros((n, 2))
-        self.cmd_time = np.full(n, -math.inf)
-        self.answered = np.zeros(n, dtype=bool)
+        self.schedule = make_schedule(cfg.mode, n, cfg.herder_timeout_s, cfg.startup_timeout_s, cfg.max_command_age_s, params.dt, time.monotonic())
         self.episode = 0
         self.global_index = 0  # index of the current state in the run, its stamp is this * dt
         self.finished = False
-        self.exit_code = 0
         self.sim = self._sample(0)  # infeasible layouts fail here, before any waiting
 
         stream, latched = topics.stream_qos(), topics.latched_qos()
@@ -177,10 +173,8 @@ class World:
         self.pub_markers = node.create_publisher(MarkerArray, topics.MARKERS, stream)
         self.pub_clock = node.create_publisher(Clock, topics.CLOCK, stream)
         self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), stream) for i in range(n)]
-        self.msg_types = (SwarmState, ObstacleSet, EpisodeStatus, Clock)
 
         self.clock = steady_clock()
-        self.t_start = time.monotonic()
         self.wait_timer = node.create_timer(0.05, self._wait_for_herders, clock=self.clock)
         self.watch_timer = None
         self.tick_timer = None
@@ -198,44 +192,35 @@ class World:
     def _wait_for_herders(self) -> None:
         found = np.array([s.get_publisher_count() > 0 for s in self.subs])
         readers = self.pub_state.get_subscription_count()
-        ready = found.all() and readers >= self.cfg.num_herders + self.cfg.extra_state_subscribers
-        if not ready and time.monotonic() - self.t_start < self.cfg.startup_timeout_s:
+        all_found = found.all() and readers >= self.cfg.num_herders + self.cfg.extra_state_subscribers
+        now = time.monotonic()
+        if not self.schedule.startup_over(all_found, now):
             return
         self.wait_timer.cancel()
         self.node.destroy_timer(self.wait_timer)
-        self.active[:] = found
-        self.run_start = time.monotonic()
-        if not found.all():
-            self.log.warning(f"herders never started within {self.cfg.startup_timeout_s:g} s (inactive): {np.flatnonzero(~found).tolist()}")
-        if self.cfg.mode == "lockstep":
+        missing = self.schedule.start(found, now)
+        if missing.size:
+            self.log.warning(f"herders never started within {self.cfg.startup_timeout_s:g} s (inactive): {missing.tolist()}")
+        if isinstance(self.schedule, Lockstep):
             self.watch_timer = self.node.create_timer(0.02, self._watch_lockstep, clock=self.clock)
         self._begin_episode()
-        if self.cfg.mode == "realtime":
+        if not isinstance(self.schedule, Lockstep):
             self.tick_timer = self.node.create_timer(self.params.dt, self._tick_realtime, clock=self.clock)
 
     def _begin_episode(self) -> None:
-        from shepherd_msgs.msg import ObstacleSet
-
         if self.episode > 0:
             self.sim = self._sample(self.episode)
         self.ep_wall_start = time.monotonic()
         self.latencies: list[float] = []
         self.pub_times: dict[int, float] = {}
-        self.missed = 0
-        self.ticks = 0
-        self.last_tick = None
-        self.inactive_events = 0
+        self.schedule.new_episode()
         self.check.rejected[:] = 0
         self.check.clamped[:] = 0
         self.ep_start_index = self.global_index
-        stamp = ns_to_stamp(self.global_index * self.dt_ns)
-        obs = ObstacleSet()
-        obs.header.stamp, obs.header.frame_id = stamp, views.FRAME
+        ns = self.global_index * self.dt_ns
         centers, yaw = self.sim.obstacles.centers[0], self.sim.obstacles.yaw[0]
-        obs.center_x, obs.center_y, obs.yaw = centers[:, 0].tolist(), centers[:, 1].tolist(), yaw.tolist()
-        obs.length, obs.width, obs.corner_radius = self.params.obstacle_length, self.params.obstacle_width, self.params.corner_radius
-        self.pub_obstacles.publish(obs)
-        self.static_markers = views.static_markers(centers, yaw, self.params, stamp)
+        self.pub_obstacles.publish(conversions.obstacle_set_msg(ns, centers, yaw, self.params))
+        self.static_markers = views.static_markers(centers, yaw, self.params, conversions.ns_to_stamp(ns))
         self._publish_state()
 
     def _end_episode(self) -> None:
@@ -253,13 +238,13 @@ class World:
             "wall_s": wall,
             "steps_per_s": s.steps / wall if wall > 0 else None,
             "realtime_factor": s.steps * self.params.dt / wall if wall > 0 else None,
-            "missed_periods": self.missed,
-            "missed_fraction": self.missed / (self.missed + self.ticks) if self.ticks else None,
+            "missed_periods": self.schedule.missed,
+            "missed_fraction": self.schedule.missed_fraction(),
             "latency_ms_p50": percentile_ms(self.latencies, 50),
             "latency_ms_p99": percentile_ms(self.latencies, 99),
             "rejected_commands": self.check.rejected.tolist(),
             "clamped_commands": self.check.clamped.tolist(),
-            "inactive_events": self.inactive_events,
+            "inactive_events": self.schedule.inactive_events,
         }
         tg = f"{s.gathering_time:.2f} s ({s.gathering_step} steps)" if s.success else "not gathered"
         self.log.info(
@@ -281,57 +266,37 @@ class World:
 
     # --- publishing ----------------------------------------------------------------------------
     def _publish_state(self) -> None:
-        from rosgraph_msgs.msg import Clock
-        from shepherd_msgs.msg import SwarmState
-
         ns = self.global_index * self.dt_ns
-        stamp = ns_to_stamp(ns)
         k = self.global_index - self.ep_start_index
         h, t = self.sim.herders[0], self.sim.targets[0]
-        msg = SwarmState()
-        msg.header.stamp, msg.header.frame_id = stamp, views.FRAME
-        msg.episode, msg.step, msg.t = self.episode, k, k * self.params.dt
-        msg.herder_ids = list(range(self.cfg.num_herders))
-        msg.herder_active = self.active.tolist()
-        msg.herder_x, msg.herder_y = h[:, 0].tolist(), h[:, 1].tolist()
-        msg.target_x, msg.target_y = t[:, 0].tolist(), t[:, 1].tolist()
-        msg.chi = float(self.sim.chi[0])
-        self.stamp_ns = ns
-        self.answered[:] = False
-        self.state_time = time.monotonic()
-        self.pub_times[ns] = self.state_time
+        state = conversions.SwarmArrays(
+            stamp_ns=ns, episode=self.episode, step=k, t=k * self.params.dt, herder_ids=np.arange(self.cfg.num_herders),
+            herder_active=self.schedule.active, herders=h, targets=t, chi=float(self.sim.chi[0]))
+        msg = conversions.swarm_state_msg(state)
+        now = time.monotonic()
+        self.schedule.published(ns, now)
+        self.pub_times[ns] = now
         if len(self.pub_times) > LATENCY_KEEP:
             self.pub_times.pop(next(iter(self.pub_times)))
         self.pub_state.publish(msg)
-        self.pub_clock.publish(Clock(clock=stamp))
+        self.pub_clock.publish(Clock(clock=msg.header.stamp))
         done = bool(self.sim.done[0])
         if k % self.cfg.status_every == 0 and not done:
             self._publish_status(done=False)
         if k % self.cfg.view_every == 0 or done:
+            stamp = msg.header.stamp
             self.pub_herders.publish(views.pose_array(h, stamp))
             self.pub_targets.publish(views.pose_array(t, stamp))
             self.pub_markers.publish(views.marker_array(self.static_markers + views.agent_markers(h, t, stamp)))
 
     def _publish_status(self, done: bool) -> None:
-        from shepherd_msgs.msg import EpisodeStatus
-
-        m = self.sim.metrics
         k = self.global_index - self.ep_start_index
-        msg = EpisodeStatus()
-        msg.header.stamp, msg.header.frame_id = ns_to_stamp(self.global_index * self.dt_ns), views.FRAME
-        msg.episode, msg.seed, msg.step, msg.t = self.episode, self.cfg.seed + self.episode, k, k * self.params.dt
-        msg.chi = float(m.chi[0])
-        msg.done = done
-        msg.success = bool(m.gathered[0])
-        msg.gathering_time = float(m.gathering_step[0] * self.params.dt) if m.gathered[0] else math.nan
-        msg.mean_path_length = float(m.path[0].mean())
-        self.pub_status.publish(msg)
+        self.pub_status.publish(conversions.episode_status_msg(
+            self.global_index * self.dt_ns, self.episode, self.cfg.seed + self.episode, k, self.params.dt, self.sim.metrics, 0, done))
 
     def wait_for_readers(self, timeout_s: float) -> None:
         """Block until every reliable reader acknowledged every message (or ``timeout_s``), so a slow
         reader (a recorder, a test) gets the last states before this process and its DDS queues exit."""
-        from rclpy.duration import Duration
-
         end = time.monotonic() + timeout_s
         for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_herders, self.pub_targets, self.pub_markers, self.pub_obstacles):
             left = end - time.monotonic()
@@ -348,70 +313,49 @@ class World:
             self._end_episode()
 
     def _command_callback(self, i: int):
-        def callback(msg) -> None:
+        def callback(msg: TwistStamped) -> None:
             if self.finished:
                 return
             now = time.monotonic()
-            ns = stamp_to_ns(msg.header.stamp)
-            u = self.check(i, msg.twist.linear.x, msg.twist.linear.y)
-            self.heard[i] = True
+            ns, velocity = conversions.command_of(msg)
+            u = self.check(i, velocity[0], velocity[1])
             if ns in self.pub_times:
                 self.latencies.append(now - self.pub_times[ns])
-            if not self.active[i]:
-                self.active[i] = True
+            if self.schedule.on_command(i, ns, u, now):
                 self.log.info(f"herder {i} answered: active again")
-            if self.cfg.mode == "realtime":
-                self.cmd[i], self.cmd_time[i] = u, now
-            elif ns == self.stamp_ns and not self.answered[i]:
-                self.cmd[i], self.answered[i] = u, True
+            if isinstance(self.schedule, Lockstep):
                 self._maybe_step()
 
         return callback
 
     def _maybe_step(self) -> None:
-        if self.finished or (self.active & ~self.answered).any():
-            return
-        self._step(np.where(self.active[:, None], self.cmd, 0.0))
+        if not self.finished and self.schedule.ready():
+            self._step(self.schedule.step_commands())
 
     def _watch_lockstep(self) -> None:
         """Mark herders inactive that have not answered the current state in time."""
         if self.finished:
             return
-        waited = time.monotonic() - self.state_time
-        limit = np.where(self.heard, self.cfg.herder_timeout_s, self.cfg.startup_timeout_s)
-        late = self.active & ~self.answered & (waited > limit)
-        if late.any():
-            self.active[late] = False
-            self.inactive_events += int(late.sum())
-            self.log.warning(f"herders {np.flatnonzero(late).tolist()} silent for {waited:.2f} s: inactive (zero command)")
+        late = self.schedule.expire(time.monotonic())
+        if late.size:
+            waited = time.monotonic() - self.schedule.published_at
+            self.log.warning(f"herders {late.tolist()} silent for {waited:.2f} s: inactive (zero command)")
         # With no herder active nothing else triggers a step: run some here, keeping callbacks responsive.
         end = time.monotonic() + 0.015
-        while not self.finished and not self.active.any() and time.monotonic() < end:
+        while not self.finished and not self.schedule.active.any() and time.monotonic() < end:
             self._maybe_step()
         self._maybe_step()
 
     def _tick_realtime(self) -> None:
         if self.finished:
             return
-        now = time.monotonic()
-        if self.last_tick is not None:
-            self.missed += max(0, round((now - self.last_tick) / self.params.dt) - 1)
-        self.last_tick = now
-        self.ticks += 1
-        since = np.where(self.heard, now - self.cmd_time, now - self.run_start)
-        silent = self.active & (since > np.where(self.heard, self.cfg.herder_timeout_s, self.cfg.startup_timeout_s))
-        if silent.any():
-            self.active[silent] = False
-            self.inactive_events += int(silent.sum())
-            self.log.warning(f"herders {np.flatnonzero(silent).tolist()} silent: inactive (zero command)")
-        fresh = self.active & (now - self.cmd_time <= self.cfg.max_command_age_s)
-        self._step(np.where(fresh[:, None], self.cmd, 0.0))
+        commands, silent = self.schedule.tick(time.monotonic())
+        if silent.size:
+            self.log.warning(f"herders {silent.tolist()} silent: inactive (zero command)")
+        self._step(commands)
 
 
 def main(argv: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
     argv = sys.argv if argv is None else argv
     try:
         rclpy.init(args=argv)

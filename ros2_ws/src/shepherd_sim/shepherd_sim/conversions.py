@@ -1,0 +1,157 @@
+"""Messages <-> numpy arrays: the one place where the shepherd messages' fields are read and written.
+
+Readers take any object with the message's fields: an rclpy message or a message decoded from a
+bag by ``mcap_ros2`` (lists instead of ``array.array``), so the offline analysis uses them with no
+ROS graph. Builders return rclpy messages; their message classes are imported inside the
+functions, so importing this module needs neither rclpy nor the generated message packages.
+
+Units: positions in a.u., velocities in a.u./s, times as integer nanoseconds of simulation time
+(``header.stamp``). Shapes: N herders, M targets, C obstacles.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+NS_PER_S = 1_000_000_000
+FRAME = "world"  # frame_id of every message the world publishes
+
+
+# --- time -----------------------------------------------------------------------------------
+
+def stamp_to_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time (or anything with ``sec``/``nanosec``) -> integer nanoseconds."""
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int):
+    """Integer nanoseconds -> builtin_interfaces/Time."""
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=ns // NS_PER_S, nanosec=ns % NS_PER_S)
+
+
+def clock_msg(ns: int):
+    """rosgraph_msgs/Clock at ``ns``."""
+    from rosgraph_msgs.msg import Clock
+
+    return Clock(clock=ns_to_stamp(ns))
+
+
+# --- points ---------------------------------------------------------------------------------
+
+def xy_to_points(x: Any, y: Any) -> np.ndarray:
+    """Two coordinate sequences of length K -> float (K, 2) array."""
+    return np.stack((np.asarray(x, dtype=float), np.asarray(y, dtype=float)), axis=-1).reshape(-1, 2)
+
+
+def points_to_xy(points: np.ndarray) -> tuple[list[float], list[float]]:
+    """(K, 2) array -> (x list, y list), the form of the messages' float64[] fields."""
+    return points[:, 0].tolist(), points[:, 1].tolist()
+
+
+# --- SwarmState -----------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SwarmArrays:
+    """One SwarmState as arrays: herders (N, 2), targets (M, 2), herder_ids (N,) int, herder_active (N,) bool."""
+
+    stamp_ns: int
+    episode: int
+    step: int
+    t: float  # s since the episode's start
+    herder_ids: np.ndarray
+    herder_active: np.ndarray
+    herders: np.ndarray
+    targets: np.ndarray
+    chi: float
+
+
+def swarm_arrays(msg: Any) -> SwarmArrays:
+    """A SwarmState (rclpy or decoded from a bag) as :class:`SwarmArrays`."""
+    return SwarmArrays(
+        stamp_ns=stamp_to_ns(msg.header.stamp), episode=int(msg.episode), step=int(msg.step), t=float(msg.t),
+        herder_ids=np.asarray(msg.herder_ids, dtype=np.int64), herder_active=np.asarray(msg.herder_active, dtype=bool),
+        herders=herder_points(msg), targets=target_points(msg), chi=float(msg.chi),
+    )
+
+
+def herder_points(msg: Any) -> np.ndarray:
+    """Herder positions (N, 2) of a SwarmState."""
+    return xy_to_points(msg.herder_x, msg.herder_y)
+
+
+def target_points(msg: Any) -> np.ndarray:
+    """Target positions (M, 2) of a SwarmState."""
+    return xy_to_points(msg.target_x, msg.target_y)
+
+
+def swarm_state_msg(state: SwarmArrays, frame_id: str = FRAME):
+    """shepherd_msgs/SwarmState from :class:`SwarmArrays`."""
+    from shepherd_msgs.msg import SwarmState
+
+    msg = SwarmState()
+    msg.header.stamp, msg.header.frame_id = ns_to_stamp(state.stamp_ns), frame_id
+    msg.episode, msg.step, msg.t = state.episode, state.step, state.t
+    msg.herder_ids = np.asarray(state.herder_ids).tolist()
+    msg.herder_active = np.asarray(state.herder_active, dtype=bool).tolist()
+    msg.herder_x, msg.herder_y = points_to_xy(state.herders)
+    msg.target_x, msg.target_y = points_to_xy(state.targets)
+    msg.chi = float(state.chi)
+    return msg
+
+
+# --- ObstacleSet ----------------------------------------------------------------------------
+
+def obstacle_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray]:
+    """An ObstacleSet's centres (C, 2) a.u. and yaws (C,) rad."""
+    return xy_to_points(msg.center_x, msg.center_y), np.asarray(msg.yaw, dtype=float).reshape(-1)
+
+
+def obstacle_set_msg(stamp_ns: int, centers: np.ndarray, yaw: np.ndarray, params, frame_id: str = FRAME):
+    """shepherd_msgs/ObstacleSet of centres (C, 2), yaws (C,) and the sizes in ``params``."""
+    from shepherd_msgs.msg import ObstacleSet
+
+    msg = ObstacleSet()
+    msg.header.stamp, msg.header.frame_id = ns_to_stamp(stamp_ns), frame_id
+    msg.center_x, msg.center_y = points_to_xy(np.asarray(centers, dtype=float).reshape(-1, 2))
+    msg.yaw = np.asarray(yaw, dtype=float).reshape(-1).tolist()
+    msg.length, msg.width, msg.corner_radius = params.obstacle_length, params.obstacle_width, params.corner_radius
+    return msg
+
+
+# --- TwistStamped commands ------------------------------------------------------------------
+
+def command_of(msg: Any) -> tuple[int, np.ndarray]:
+    """A herder's TwistStamped as (stamp ns of the state it answers, velocity (2,) a.u./s)."""
+    return stamp_to_ns(msg.header.stamp), np.array([msg.twist.linear.x, msg.twist.linear.y], dtype=float)
+
+
+def command_msg(stamp: Any, velocity: np.ndarray, frame_id: str = FRAME):
+    """geometry_msgs/TwistStamped with linear.x/y = ``velocity`` (2,) a.u./s, stamped ``stamp``
+    (a builtin_interfaces/Time: the answered state's stamp, copied)."""
+    from geometry_msgs.msg import TwistStamped
+
+    msg = TwistStamped()
+    msg.header.stamp, msg.header.frame_id = stamp, frame_id
+    msg.twist.linear.x, msg.twist.linear.y = float(velocity[0]), float(velocity[1])
+    return msg
+
+
+# --- EpisodeStatus --------------------------------------------------------------------------
+
+def episode_status_msg(stamp_ns: int, episode: int, seed: int, step: int, dt: float, metrics, b: int, done: bool, frame_id: str = FRAME):
+    """shepherd_msgs/EpisodeStatus of episode ``b`` of a MetricsTracker at ``step`` (t = step * dt s)."""
+    from shepherd_msgs.msg import EpisodeStatus
+
+    msg = EpisodeStatus()
+    msg.header.stamp, msg.header.frame_id = ns_to_stamp(stamp_ns), frame_id
+    msg.episode, msg.seed, msg.step, msg.t = episode, seed, step, step * dt
+    msg.chi = float(metrics.chi[b])
+    msg.done = done
+    msg.success = bool(metrics.gathered[b])
+    msg.gathering_time = float(metrics.gathering_step[b] * dt) if metrics.gathered[b] else float("nan")
+    msg.mean_path_length = float(metrics.path[b].mean())
+    return msg

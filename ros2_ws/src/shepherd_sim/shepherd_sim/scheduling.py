@@ -1,0 +1,169 @@
+"""When the world takes its next step, and with which commands: lockstep and realtime, ROS-free.
+
+The world node feeds these classes what happens (a state published, a herder's command, a timer
+firing) with the wall time ``now`` in seconds (``time.monotonic()``), and they answer whether to
+step and with which commands (N, 2) a.u./s. No rclpy: unit-tested with made-up times.
+
+Herders (ids 0..N-1): one that is active and silent for longer than ``herder_timeout_s`` (or,
+before it was ever heard, ``startup_timeout_s``) becomes inactive (its command counts as zero and
+the world does not wait for it); any command from it makes it active again.
+
+- :class:`Lockstep`: state k is published, step k+1 is taken once every active herder has
+  answered with a command stamped like state k.
+- :class:`Realtime`: one step per timer period with each herder's last command; a command older
+  than ``max_command_age_s`` counts as zero; periods the timer missed are counted.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MODES = ("lockstep", "realtime")
+
+
+class HerderRoster:
+    """Which herders are active, what they last sent and when; shared by both schedules.
+
+    active, heard: (N,) bool; commands: (N, 2) a.u./s; command_time: (N,) s (-inf: never).
+    """
+
+    def __init__(self, num_herders: int, herder_timeout_s: float, startup_timeout_s: float, now: float) -> None:
+        self.herder_timeout_s = herder_timeout_s
+        self.startup_timeout_s = startup_timeout_s
+        self.created = now
+        self.run_start = now
+        self.active = np.zeros(num_herders, dtype=bool)
+        self.heard = np.zeros(num_herders, dtype=bool)
+        self.commands = np.zeros((num_herders, 2))
+        self.command_time = np.full(num_herders, -math.inf)
+        self.inactive_events = 0  # herders marked inactive in this episode
+        self.ticks = 0  # realtime timer periods of this episode (0 in lockstep)
+        self.missed = 0  # realtime timer periods missed in this episode (0 in lockstep)
+
+    def startup_over(self, all_found: bool, now: float) -> bool:
+        """True once every herder was found, or ``startup_timeout_s`` after creation."""
+        return all_found or now - self.created >= self.startup_timeout_s
+
+    def start(self, found: np.ndarray, now: float) -> np.ndarray:
+        """The run starts: the ``found`` (N,) herders are active; returns the ids of the others."""
+        self.active[:] = found
+        self.run_start = now
+        return np.flatnonzero(~self.active)
+
+    def new_episode(self) -> None:
+        """Reset the per-episode counters."""
+        self.inactive_events = 0
+        self.ticks = 0
+        self.missed = 0
+
+    def missed_fraction(self) -> float | None:
+        """Missed periods / all periods of the episode (None without a timer period)."""
+        return self.missed / (self.missed + self.ticks) if self.ticks else None
+
+    def published(self, stamp_ns: int, now: float) -> None:
+        """The world published the state ``stamp_ns`` at ``now`` (lockstep waits for its answers)."""
+
+    def timeouts(self) -> np.ndarray:
+        """(N,) s of silence after which each herder is inactive (startup timeout until first heard)."""
+        return np.where(self.heard, self.herder_timeout_s, self.startup_timeout_s)
+
+    def _heard_from(self, i: int) -> bool:
+        """Herder ``i`` sent something: it is active; True if it was inactive."""
+        self.heard[i] = True
+        was_inactive = not self.active[i]
+        self.active[i] = True
+        return was_inactive
+
+    def deactivate(self, mask: np.ndarray) -> np.ndarray:
+        """Mark the (N,) ``mask`` herders inactive; returns their ids."""
+        self.active[mask] = False
+        self.inactive_events += int(mask.sum())
+        return np.flatnonzero(mask)
+
+
+class Lockstep(HerderRoster):
+    """Step k+1 once every active herder has answered state k."""
+
+    def __init__(self, num_herders: int, herder_timeout_s: float, startup_timeout_s: float, now: float) -> None:
+        super().__init__(num_herders, herder_timeout_s, startup_timeout_s, now)
+        self.answered = np.zeros(num_herders, dtype=bool)
+        self.stamp_ns: int | None = None
+        self.published_at = now
+
+    def published(self, stamp_ns: int, now: float) -> None:
+        """State ``stamp_ns`` went out at ``now``: wait for its answers."""
+        self.stamp_ns, self.published_at = stamp_ns, now
+        self.answered[:] = False
+
+    def on_command(self, i: int, stamp_ns: int, velocity: np.ndarray, now: float) -> bool:
+        """Herder ``i`` answered the state ``stamp_ns`` with ``velocity`` (2,); True if it was
+        inactive and is active again.
+
+        Only the first answer to the current state counts; an answer to an older state only
+        shows that the herder is alive.
+        """
+        was_inactive = self._heard_from(i)
+        if stamp_ns == self.stamp_ns and not self.answered[i]:
+            self.commands[i], self.command_time[i] = velocity, now
+            self.answered[i] = True
+        return was_inactive
+
+    def ready(self) -> bool:
+        """True when every active herder has answered the current state."""
+        return not (self.active & ~self.answered).any()
+
+    def step_commands(self) -> np.ndarray:
+        """(N, 2) commands of the next step: the answers of the active herders, zero for the others."""
+        return np.where(self.active[:, None], self.commands, 0.0)
+
+    def expire(self, now: float) -> np.ndarray:
+        """Mark inactive the active herders that have not answered the current state in time; their ids."""
+        late = self.active & ~self.answered & (now - self.published_at > self.timeouts())
+        return self.deactivate(late)
+
+
+class Realtime(HerderRoster):
+    """One step per period of ``period_s`` with each active herder's last command, if fresh."""
+
+    def __init__(self, num_herders: int, herder_timeout_s: float, startup_timeout_s: float, max_command_age_s: float,
+                 period_s: float, now: float) -> None:
+        super().__init__(num_herders, herder_timeout_s, startup_timeout_s, now)
+        self.max_command_age_s = max_command_age_s
+        self.period_s = period_s
+        self.last_tick: float | None = None
+
+    def new_episode(self) -> None:
+        super().new_episode()
+        self.last_tick = None
+
+    def on_command(self, i: int, stamp_ns: int, velocity: np.ndarray, now: float) -> bool:
+        """Herder ``i`` sent ``velocity`` (2,) (any stamp): its command from now on; True if it
+        was inactive and is active again."""
+        was_inactive = self._heard_from(i)
+        self.commands[i], self.command_time[i] = velocity, now
+        return was_inactive
+
+    def tick(self, now: float) -> tuple[np.ndarray, np.ndarray]:
+        """The timer fired at ``now``: (commands (N, 2) of this step, ids of herders just marked inactive).
+
+        Periods since the last tick beyond the one expected count as missed.
+        """
+        if self.last_tick is not None:
+            self.missed += max(0, round((now - self.last_tick) / self.period_s) - 1)
+        self.last_tick = now
+        self.ticks += 1
+        silent_for = np.where(self.heard, now - self.command_time, now - self.run_start)
+        silent = self.deactivate(self.active & (silent_for > self.timeouts()))
+        fresh = self.active & (now - self.command_time <= self.max_command_age_s)
+        return np.where(fresh[:, None], self.commands, 0.0), silent
+
+
+def make_schedule(mode: str, num_herders: int, herder_timeout_s: float, startup_timeout_s: float, max_command_age_s: float,
+                  period_s: float, now: float) -> HerderRoster:
+    """The schedule of ``mode`` (one of :data:`MODES`); ValueError on another."""
+    if mode == "lockstep":
+        return Lockstep(num_herders, herder_timeout_s, startup_timeout_s, now)
+    if mode == "realtime":
+        return Realtime(num_herders, herder_timeout_s, startup_timeout_s, max_command_age_s, period_s, now)
+    raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
