@@ -27,6 +27,7 @@ from shepherd_sim import topics
 from shepherd_bag.bag import RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, draw_radial, pyplot, radial_profile, save_figure
 
 PROG = "analyze"
 COMPARED = ("gathering_time", "gathering_step", "mean_path_length", "path_length_at_gathering", "steps", "final_chi", "success")
@@ -162,38 +163,16 @@ def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
 
 def plot_radial(rec: EpisodeRecording, params: Params, path: Path) -> None:
     """Fig. 4: mean +- std of |T_i| and |H_j| over time, with the goal radius."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 3.6))
-    for pts, color, label in ((rec.targets, "m", "targets"), (rec.herders, "tab:blue", "herders")):
-        r = np.hypot(pts[..., 0], pts[..., 1])
-        mean, std = r.mean(axis=1), r.std(axis=1)
-        ax.plot(rec.t, mean, color=color, lw=1.2, label=f"{label}: mean radius")
-        ax.fill_between(rec.t, mean - std, mean + std, color=color, alpha=0.2, lw=0, label=f"{label}: ± std")
-    ax.axhline(params.goal_radius, color="k", ls="--", lw=1.0, label=r"goal radius $\rho_G$")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("distance from goal centre [a.u.]")
+    fig, ax = pyplot().subplots(figsize=(7.0, 3.6))
+    t_g = rec.status.gathering_time if rec.status is not None and rec.status.success else None
+    draw_radial(ax, rec.t, radial_profile(rec.targets), radial_profile(rec.herders), params, t_g)
     ax.set_title(f"episode {rec.episode}: radial distance (recorded)")
-    ax.set_ylim(bottom=0)
-    ax.legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def plot_trajectories(rec: EpisodeRecording, params: Params, path: Path) -> None:
     """Target and herder paths with the episode's obstacles and the goal."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles
-
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    fig, ax = pyplot().subplots(figsize=(5.5, 5.5))
     draw_domain(ax, params)
     draw_goal(ax, params)
     if rec.obstacles is not None:
@@ -211,9 +190,7 @@ def plot_trajectories(rec: EpisodeRecording, params: Params, path: Path) -> None
     ax.set_xlabel("x [a.u.]")
     ax.set_ylabel("y [a.u.]")
     ax.set_title(f"episode {rec.episode}: trajectories (o start, x end; magenta targets, blue herders)", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def _fmt(v: Any) -> str:

@@ -1,4 +1,4 @@
-"""Drawing helpers shared by every figure: the rounded-rectangle obstacle and the goal disc.
+"""Drawing helpers shared by every figure: the matplotlib set-up, the obstacle, the goal disc, Fig. 4.
 
 The outline is ``geometry.obstacle_outline`` (the zero set of ``geometry.signed_distance``);
 matplotlib is imported only inside the functions, so importing this module costs nothing on a
@@ -6,12 +6,66 @@ headless robot.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from shepherd_core.geometry import obstacle_outline
 from shepherd_core.params import Params
+
+
+DPI = 150  # every PNG the tools write
+COLORS = {"targets": "m", "herders": "tab:blue", "goal": "tab:green"}
+
+
+def pyplot():
+    """``matplotlib.pyplot`` on the headless Agg backend: the one matplotlib set-up of the tools."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig, path: Path) -> Path:
+    """Lay out ``fig``, write it to ``path`` (PNG, DPI dots per inch; parents created), close it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    pyplot().close(fig)
+    return path
+
+
+def radial_profile(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and (population) std of the agents' distance from the goal centre.
+
+    points: (..., P, 2) a.u. -> mean (...,), std (...,) a.u., over the P agents.
+    """
+    r = np.hypot(points[..., 0], points[..., 1])
+    return r.mean(axis=-1), r.std(axis=-1)
+
+
+def draw_radial(ax, t: np.ndarray, targets: tuple[np.ndarray, np.ndarray], herders: tuple[np.ndarray, np.ndarray], params: Params, t_g: float | None = None) -> None:
+    """The paper's Fig. 4 on ``ax``: mean ± std radius of targets and herders over time, goal radius.
+
+    t: (K,) s; ``targets`` and ``herders``: (mean (K,), std (K,)) in a.u., e.g. from
+    :func:`radial_profile`; ``t_g``: gathering time in s (a dotted line), None if not gathered.
+    """
+    for (mean, std), key in ((targets, "targets"), (herders, "herders")):
+        ax.plot(t, mean, color=COLORS[key], lw=1.2, label=f"{key}: mean radius")
+        ax.fill_between(t, mean - std, mean + std, color=COLORS[key], alpha=0.2, lw=0, label=f"{key}: ± std")
+    ax.axhline(params.goal_radius, color=COLORS["goal"], ls="--", lw=1.2, label=r"goal radius $\rho_G$")
+    if t_g is not None:
+        ax.axvline(t_g, color="0.4", ls=":", lw=1.0, label=f"$t_g$ = {t_g:.2f} s")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("distance from goal centre [a.u.]")
+    if len(t) > 1:
+        ax.set_xlim(t[0], t[-1])
+    ax.set_ylim(bottom=0)
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
 
 
 def obstacle_patch(center: np.ndarray, yaw: float, params: Params, **style: Any):

@@ -6,7 +6,7 @@ unfinished episode.
 """
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -15,18 +15,93 @@ from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
 
 
+class StepHook:
+    """Watches a rollout without changing it: ``start`` before the first step, ``step`` after
+    every step, ``end`` once every episode is done. Subclasses override what they need; a hook
+    must only read ``sim`` (the runs stay bit-identical with and without hooks)."""
+
+    def start(self, sim: BatchSim) -> None:
+        pass
+
+    def step(self, sim: BatchSim) -> None:
+        pass
+
+    def end(self, sim: BatchSim) -> None:
+        pass
+
+
+class _CallEachStep(StepHook):
+    def __init__(self, fn: Callable[[BatchSim], None]) -> None:
+        self.fn = fn
+
+    def step(self, sim: BatchSim) -> None:
+        self.fn(sim)
+
+
+class Record(StepHook):
+    """``values``: ``fn(sim)`` at step 0 and after every step (K+1 entries for a K-step rollout).
+
+    ``fn`` must return copies (e.g. ``sim.herders[0].copy()``), not views of the live arrays.
+    """
+
+    def __init__(self, fn: Callable[[BatchSim], Any]) -> None:
+        self.fn = fn
+        self.values: list[Any] = []
+
+    def start(self, sim: BatchSim) -> None:
+        self.values.append(self.fn(sim))
+
+    step = start
+
+
+class Progress(StepHook):
+    """Calls ``report(newly_finished, mean_chi)`` at the start, every ``every`` steps and at the end.
+
+    The ``newly_finished`` counts add up to the batch size.
+    """
+
+    def __init__(self, report: Callable[[int, float], None], every: int = 50) -> None:
+        self.report, self.every = report, every
+        self.steps = self.reported = 0
+
+    def _report(self, sim: BatchSim) -> None:
+        done = int(sim.done.sum())
+        self.report(done - self.reported, float(sim.chi.mean()))
+        self.reported = done
+
+    def start(self, sim: BatchSim) -> None:
+        if sim.done.any():
+            self._report(sim)
+
+    def step(self, sim: BatchSim) -> None:
+        self.steps += 1
+        if self.steps % self.every == 0:
+            self._report(sim)
+
+    def end(self, sim: BatchSim) -> None:
+        self._report(sim)
+
+
+def trajectory(b: int = 0) -> Record:
+    """A Record hook of episode ``b``'s positions: values[k] = (herders (N, 2), targets (M, 2)) at step k."""
+    return Record(lambda s: (s.herders[b].copy(), s.targets[b].copy()))
+
+
 def run_batch(
     sim: BatchSim,
     controller: Controller,
     rng: np.random.Generator | None = None,
     sensing_radius: float | None = None,
-    on_step: Callable[[BatchSim], None] | None = None,
+    on_step: StepHook | Callable[[BatchSim], None] | None = None,
 ) -> list[EpisodeSummary]:
     """Step ``sim`` until every episode is done; returns one summary per episode.
 
-    ``rng`` breaks exact closest-obstacle ties; ``on_step`` is called after every step
-    (progress bars, trajectory recording).
+    The one closed loop of the evaluation tools. ``rng`` breaks exact closest-obstacle ties
+    (None: first index); ``sensing_radius`` is xi in a.u. (None: unlimited); ``on_step`` is a
+    :class:`StepHook` or a plain callable run after every step (progress bars, recording).
     """
+    hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
+    hook.start(sim)
     while True:
         idx = sim.active_indices()
         if idx.size == 0:
@@ -34,6 +109,6 @@ def run_batch(
         obstacles = type(sim.obstacles)(sim.obstacles.centers[idx], sim.obstacles.yaw[idx])
         commands = herder_commands(controller, sim.herders[idx], sim.targets[idx], obstacles, sim.params, rng, sensing_radius)
         sim.step(commands, idx)
-        if on_step is not None:
-            on_step(sim)
+        hook.step(sim)
+    hook.end(sim)
     return sim.summaries()

@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles
-from shepherd_core.rollout import run_batch
+from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
+from shepherd_core.rollout import Record, run_batch
 from shepherd_core.scenario import ScenarioError
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
@@ -29,62 +29,34 @@ from shepherd_core.controllers.policy import PolicyError
 
 
 def record_episode(params: Params, herders: int, targets: int, obstacles: int, seed: int, controller: Controller, max_steps: int | None = None, sensing_radius: float | None = None) -> dict[str, Any]:
-    """Run one episode; radii statistics per step (K+1,) from step 0, initial scene, summary record."""
+    """Run one episode; radial statistics per step (K+1,) from step 0, initial scene, summary record."""
     sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
-    radii: list[tuple[float, float, float, float]] = []
-
-    def snapshot(s: BatchSim) -> None:
-        rt = np.hypot(s.targets[0, :, 0], s.targets[0, :, 1])
-        rh = np.hypot(s.herders[0, :, 0], s.herders[0, :, 1])
-        radii.append((rt.mean(), rt.std(), rh.mean(), rh.std()))
-
     initial = {"herders": sim.herders[0].copy(), "targets": sim.targets[0].copy(), "centers": sim.obstacles.centers[0].copy(), "yaw": sim.obstacles.yaw[0].copy()}
-    snapshot(sim)
-    summary = run_batch(sim, controller, None, sensing_radius, snapshot)[0]
-    r = np.asarray(radii)
+    radii = Record(lambda s: (*radial_profile(s.targets[0]), *radial_profile(s.herders[0])))
+    summary = run_batch(sim, controller, None, sensing_radius, radii)[0]
+    r = np.asarray(radii.values)
     return {"summary": episode_record(summary), "initial": initial, "target_mean": r[:, 0], "target_std": r[:, 1], "herder_mean": r[:, 2], "herder_std": r[:, 3]}
 
 
 def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) -> None:
-    """Fig. 4: mean ± std radius of targets (magenta) and herders (blue), goal radius; initial scene on the right."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    steps = np.arange(len(rec["target_mean"]))
+    """Fig. 4 (:func:`shepherd_core.plotting.draw_radial`) with the initial scene on the right."""
+    plt = pyplot()
+    t = np.arange(len(rec["target_mean"])) * params.dt
     fig, (ax, scene) = plt.subplots(1, 2, figsize=(9.5, 4.0), gridspec_kw={"width_ratios": (2.2, 1.0)})
-    for key, color, label in (("target", "m", "targets"), ("herder", "tab:blue", "herders")):
-        mean, std = rec[f"{key}_mean"], rec[f"{key}_std"]
-        ax.plot(steps, mean, color=color, lw=1.2, label=f"{label}: mean radius")
-        ax.fill_between(steps, mean - std, mean + std, color=color, alpha=0.2, lw=0, label=f"{label}: ± std")
-    ax.axhline(params.goal_radius, color="tab:green", ls="--", lw=1.2, label=r"goal radius $\rho_G$")
     s = rec["summary"]
-    if s["success"]:
-        ax.axvline(s["gathering_step"], color="0.4", ls=":", lw=1.0, label=f"$t_g$ = {s['gathering_step']} steps")
-    ax.set_xlabel(f"time step (dt = {params.dt:g} s)")
-    ax.set_ylabel("distance from goal centre [a.u.]")
-    ax.set_xlim(0, steps[-1])
-    ax.set_ylim(bottom=0)
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    draw_radial(ax, t, (rec["target_mean"], rec["target_std"]), (rec["herder_mean"], rec["herder_std"]), params, s["gathering_time"] if s["success"] else None)
     fig.suptitle(title, fontsize=10)
 
     init = rec["initial"]
-    draw_domain(scene, params)
-    draw_goal(scene, params)
-    draw_obstacles(scene, init["centers"], init["yaw"], params)
-    scene.scatter(init["targets"][:, 0], init["targets"][:, 1], s=3, c="m", zorder=3)
-    scene.scatter(init["herders"][:, 0], init["herders"][:, 1], s=10, c="tab:blue", marker="s", zorder=4)
+    draw_environment(scene, init["centers"], init["yaw"], params)
+    scene.scatter(init["targets"][:, 0], init["targets"][:, 1], s=3, c=COLORS["targets"], zorder=3)
+    scene.scatter(init["herders"][:, 0], init["herders"][:, 1], s=10, c=COLORS["herders"], marker="s", zorder=4)
     lim = params.domain_radius * 1.05
     scene.set_xlim(-lim, lim)
     scene.set_ylim(-lim, lim)
-    scene.set_aspect("equal")
     scene.set_title("initial configuration", fontsize=9)
     scene.tick_params(labelsize=7)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 def representative(results_path: Path, controller: str) -> tuple[dict[str, Any], int]:

@@ -28,7 +28,7 @@ import numpy as np
 
 from shepherd_core.machine import machine_info
 from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_core.rollout import run_batch
+from shepherd_core.rollout import Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
@@ -126,21 +126,8 @@ def run_chunk(
     sim, infeasible = sample_batch(params, cfg, seeds)
     if sim is None:
         return [], infeasible
-    state = {"step": 0, "done": int(sim.done.sum())}
-    if report is not None and state["done"]:
-        report(state["done"], float(sim.chi.mean()))
-
-    def on_step(s: BatchSim) -> None:
-        state["step"] += 1
-        if report is None or state["step"] % PROGRESS_EVERY:
-            return
-        n = int(s.done.sum())
-        report(n - state["done"], float(s.chi.mean()))
-        state["done"] = n
-
-    summaries = run_batch(sim, controller, None, cfg.sensing_radius, on_step)
-    if report is not None:
-        report(sim.size - state["done"], float(sim.chi.mean()))
+    hook = Progress(report, PROGRESS_EVERY) if report is not None else None
+    summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook)
     return [episode_record(s) for s in summaries], infeasible
 
 

@@ -11,27 +11,10 @@ from typing import Any
 import numpy as np
 
 from shepherd_core.params import Params
-from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles
+from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, pyplot, save_figure
 
 COLORS = {"ppo": "tab:blue", "vortex": "tab:orange"}
 LABELS = {"ppo": "PPO policy", "vortex": "vortex heuristic"}
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    _pyplot().close(fig)
-    return path
 
 
 def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:
@@ -53,7 +36,7 @@ def read_episodes(run_dir: Path) -> dict[str, np.ndarray]:
 
 def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path:
     """Fig. 2: episode return (cumulative reward) and success rate vs training episodes, smoothed."""
-    plt = _pyplot()
+    plt = pyplot()
     eps = read_episodes(run_dir)
     n = len(eps["episode_return"])
     window = window or max(10, min(500, n // 50))
@@ -73,12 +56,12 @@ def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path
     ax_s.set_ylabel("success rate")
     ax_s.set_xlabel("training episodes")
     ax_s.legend(loc="lower right", fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def metric_comparison(report: dict[str, Any], path: Path) -> Path:
     """Fig. 3a-b: box plots of t_g [s] and path length [a.u.] over each controller's successful episodes."""
-    plt = _pyplot()
+    plt = pyplot()
     names = [n for n in ("vortex", "ppo") if n in report["controllers"]]
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.4))
     for ax, key, label in zip(axes, ("gathering_time", "path_length_at_gathering"), ("gathering time $t_g$ [s]", "herder path length [a.u.]")):
@@ -93,12 +76,12 @@ def metric_comparison(report: dict[str, Any], path: Path) -> Path:
     axes[0].set_title("(a)", fontsize=10)
     axes[1].set_title("(b)", fontsize=10)
     fig.suptitle(f"{report['setup']['episodes']} episodes, successes only (triangle: mean)", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def trajectory_pair(trajs: dict[str, dict[str, Any]], params: Params, seed: int, path: Path) -> Path:
     """Fig. 3c-d: herder and target paths of both controllers from the same initial condition."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(8.0, 4.2))
     pts = np.concatenate([np.concatenate((t["herder"], t["target"])) for t in trajs.values()])
     lo, hi = pts.min(axis=0) - 3.0, pts.max(axis=0) + 3.0
@@ -120,12 +103,12 @@ def trajectory_pair(trajs: dict[str, dict[str, Any]], params: Params, seed: int,
         ax.set_aspect("equal")
         ax.legend(loc="best", fontsize=7)
     fig.suptitle(f"same initial condition and noise (seed {seed}); square/circle: start", fontsize=9)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def snapshot_success(result: dict[str, Any], path: Path) -> Path:
     """Success rate of the evaluated training snapshots vs env steps, with the threshold."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = result["snapshots"]
     fig, ax = plt.subplots(figsize=(6.5, 3.4))
     ax.plot([r["env_steps"] for r in rows], [r["success_rate"] for r in rows], "o-", ms=3, color="tab:blue")
@@ -136,4 +119,4 @@ def snapshot_success(result: dict[str, Any], path: Path) -> Path:
     ax.set_ylabel(f"success ({result['episodes']} episodes)")
     ax.set_ylim(0, 1.02)
     ax.legend(loc="lower right", fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)

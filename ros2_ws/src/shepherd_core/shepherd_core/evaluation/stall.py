@@ -13,14 +13,15 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import Any
 
 import numpy as np
 
 from shepherd_core.geometry import norm
 from shepherd_core.params import ParamsError, load_params
-from shepherd_core.rollout import run_batch
+from shepherd_core.rollout import StepHook, run_batch
 from shepherd_core.scenario import ScenarioError
-from shepherd_core.selection import select_targets
+from shepherd_core.selection import Controller, select_targets
 from shepherd_core.sim import BatchSim
 
 from shepherd_core.evaluation.evaluate import make_controller
@@ -28,31 +29,39 @@ from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 
 
-def stall_stats(sim: BatchSim, controller, last: int) -> dict:
-    """Run ``sim`` (one episode) to its end; the averages described in the module docstring."""
-    params = sim.params
-    near, idle, idle_radius, steps = [], [], [], 0
+class StallCounter(StepHook):
+    """Per step with 0 < (targets outside the goal) <= ``last`` in episode 0: the counts of the module docstring."""
 
-    def on_step(s: BatchSim) -> None:
-        nonlocal steps
-        outside = np.flatnonzero(norm(s.targets[0]) > params.goal_radius)
-        if not 0 < len(outside) <= last:
+    def __init__(self, last: int) -> None:
+        self.last = last
+        self.steps = 0
+        self.near: list[int] = []
+        self.idle: list[int] = []
+        self.idle_radius: list[float] = []
+
+    def step(self, sim: BatchSim) -> None:
+        params = sim.params
+        outside = np.flatnonzero(norm(sim.targets[0]) > params.goal_radius)
+        if not 0 < len(outside) <= self.last:
             return
-        steps += 1
-        _, has = select_targets(s.herders, s.targets, params)
+        self.steps += 1
+        _, has = select_targets(sim.herders, sim.targets, params)
         for i in outside:
-            close = norm(s.herders[0] - s.targets[0, i]) < params.interaction_radius
-            near.append(int(close.sum()))
-            idle.append(int((close & ~has[0]).sum()))
+            close = norm(sim.herders[0] - sim.targets[0, i]) < params.interaction_radius
+            self.near.append(int(close.sum()))
+            self.idle.append(int((close & ~has[0]).sum()))
         if (~has[0]).any():
-            idle_radius.append(norm(s.herders[0][~has[0]]).mean())
+            self.idle_radius.append(float(norm(sim.herders[0][~has[0]]).mean()))
 
-    summary = run_batch(sim, controller, on_step=on_step)[0]
+
+def stall_stats(sim: BatchSim, controller: Controller, last: int) -> dict[str, Any]:
+    """Run ``sim`` (one episode) to its end; the averages described in the module docstring."""
+    counter = StallCounter(last)
+    summary = run_batch(sim, controller, on_step=counter)[0]
+    mean = lambda v: float(np.mean(v)) if v else None  # noqa: E731
     return {
-        "success": bool(summary.success), "final_chi": float(summary.final_chi), "steps_with_few_outside": steps,
-        "herders_within_lambda": float(np.mean(near)) if near else None,
-        "idle_herders_within_lambda": float(np.mean(idle)) if idle else None,
-        "idle_herder_radius": float(np.mean(idle_radius)) if idle_radius else None,
+        "success": bool(summary.success), "final_chi": float(summary.final_chi), "steps_with_few_outside": counter.steps,
+        "herders_within_lambda": mean(counter.near), "idle_herders_within_lambda": mean(counter.idle), "idle_herder_radius": mean(counter.idle_radius),
     }
 
 

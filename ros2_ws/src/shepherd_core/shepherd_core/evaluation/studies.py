@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.plotting import pyplot, save_figure
 from shepherd_core.scenario import ScenarioError
 
 from shepherd_core.evaluation.evaluate import EvalConfig, format_stat, add_common_args, controllers_of, parse_radius, run_evaluation, write_report
@@ -92,22 +93,13 @@ def study_markdown(title: str, rows: list[dict[str, Any]], key_cols: list[tuple[
     return "\n".join(lines) + "\n"
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _nan(v: float | None) -> float:
     return float("nan") if v is None else float(v)
 
 
 def plot_scaling(rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
     """scaling_success.png (success vs C per (N, M)) and scaling_tg.png (t_g vs N per C)."""
-    plt = _pyplot()
+    plt = pyplot()
     names = list(rows[0]["controllers"])
     styles = {"ppo": "-", "vortex": "--"}
     sizes = sorted({(r["setup"]["herders"], r["setup"]["targets"]) for r in rows})
@@ -125,9 +117,7 @@ def plot_scaling(rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
     ax.set_xticks(counts)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(paths[0], dpi=150)
-    plt.close(fig)
+    save_figure(fig, paths[0])
 
     fig, ax = plt.subplots(figsize=(6, 4))
     for i, c in enumerate(counts):
@@ -141,15 +131,13 @@ def plot_scaling(rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
     ax.set_ylabel("t_g [steps], successes (mean ± std)")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(paths[1], dpi=150)
-    plt.close(fig)
+    save_figure(fig, paths[1])
     return paths
 
 
 def plot_sensing(rows: list[dict[str, Any]], out_dir: Path) -> Path:
     """sensing.png: success and t_g vs xi (unlimited sensing drawn at the right end)."""
-    plt = _pyplot()
+    plt = pyplot()
     names = list(rows[0]["controllers"])
     radii = [r["setup"]["sensing_radius"] for r in rows]
     finite = [x for x in radii if x is not None]
@@ -171,11 +159,7 @@ def plot_sensing(rows: list[dict[str, Any]], out_dir: Path) -> Path:
     a2.set_ylabel("t_g [steps], successes")
     s = rows[0]["setup"]
     fig.suptitle(f"{s['herders']}H-{s['targets']}T, C={s['obstacles']}, {s['episodes']} episodes per xi", fontsize=10)
-    fig.tight_layout()
-    path = out_dir / "sensing.png"
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+    return save_figure(fig, out_dir / "sensing.png")
 
 
 def _ints(text: str) -> list[int]:

@@ -32,7 +32,7 @@ import torch
 from shepherd_core.machine import machine_info
 from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_core.rollout import run_batch
+from shepherd_core.rollout import run_batch, trajectory
 from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
@@ -83,14 +83,10 @@ def initial_conditions(params: Params, seeds: Sequence[int], p_obs: float = P_OB
 def record_trajectory(controller: Controller, params: Params, seed: int, p_obs: float = P_OBS, max_steps: int | None = None) -> dict[str, Any]:
     """Herder and target paths (K+1, 2) of one episode (the same episode as in a batch, bit for bit)."""
     sim = BatchSim.sample_1h1t(params, [seed], p_obs, max_steps)
-    herder, target = [sim.herders[0, 0].copy()], [sim.targets[0, 0].copy()]
-
-    def on_step(s: BatchSim) -> None:
-        herder.append(s.herders[0, 0].copy())
-        target.append(s.targets[0, 0].copy())
-
-    summary = run_batch(sim, controller, on_step=on_step)[0]
-    return {"herder": np.array(herder), "target": np.array(target), "center": sim.obstacles.centers[0, 0], "yaw": float(sim.obstacles.yaw[0, 0]), "summary": summary}
+    path = trajectory()
+    summary = run_batch(sim, controller, on_step=path)[0]
+    herders, targets = (np.array(v) for v in zip(*path.values))  # (K+1, 1, 2) each
+    return {"herder": herders[:, 0], "target": targets[:, 0], "center": sim.obstacles.centers[0, 0], "yaw": float(sim.obstacles.yaw[0, 0]), "summary": summary}
 
 
 def success_count(controller: Controller, params: Params, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, progress: bool = False) -> int:
