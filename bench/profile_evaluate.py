@@ -1,6 +1,6 @@
 """Profile the evaluator's hot loop on a small run and extrapolate the wall time of E episodes.
 
-    nice -n 10 python bench/profile_evaluate.py [--episodes 32] [--steps 2000] [--controller ppo]
+    nice -n 10 python bench/profile_evaluate.py [--episodes 32] [--steps 2000] [--controller policy]
         [--model models/driving_policy.pt] [--chunks 8,16,32] [--mean-steps 9490] [--out results/multi/profile.md]
 
 Runs ``--episodes`` 10H-100T C=3 episodes for ``--steps`` steps (the limit; episodes that gather
@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from shepherd_core.evaluation.evaluate import EvalConfig, make_controller, run_chunk
+from shepherd_core.evaluation.evaluate import CONTROLLERS, DEFAULT_MODEL, EvalConfig, make_controller, run_chunk
 from shepherd_core.machine import machine_info
 from shepherd_core.params import load_params
 
@@ -47,8 +47,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=32)
     parser.add_argument("--steps", type=int, default=2000)
-    parser.add_argument("--controller", choices=("ppo", "vortex"), default="ppo")
-    parser.add_argument("--model", default="models/driving_policy.pt")
+    parser.add_argument("--controller", choices=CONTROLLERS, default="policy")
+    parser.add_argument("--model", default=str(DEFAULT_MODEL))
     parser.add_argument("--chunks", default="8,16,32,64", help="chunk sizes to time without the profiler")
     parser.add_argument("--timing-steps", type=int, default=300)
     parser.add_argument("--mean-steps", type=float, default=9490.0, help="mean episode length used to extrapolate (steps)")

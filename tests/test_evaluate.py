@@ -1,6 +1,6 @@
 """Batch evaluator (shepherd_core.evaluation.evaluate), its studies and the Fig. 4 episode plot, on tiny episodes.
 
-The ppo controller is a tiny untrained ActorCritic exported to a temp path, so these tests never
+The policy controller is a tiny untrained ActorCritic exported to a temp path, so these tests never
 depend on training.
 """
 import json
@@ -48,8 +48,8 @@ def test_cli_writes_json_and_summary(tmp_path, policy):
     for key in ("command", "machine", "setup", "params", "git_commit", "controllers"):
         assert key in report
     assert report["setup"]["max_steps"] == 300 and report["setup"]["seeds"] == [5, 6]
-    assert set(report["controllers"]) == {"ppo", "vortex"}
-    assert report["controllers"]["ppo"]["model"]["sha256"] and report["controllers"]["vortex"]["model"] is None
+    assert set(report["controllers"]) == {"policy", "vortex"}
+    assert report["controllers"]["policy"]["model"]["sha256"] and report["controllers"]["vortex"]["model"] is None
     for res in report["controllers"].values():
         assert [r["seed"] for r in res["episodes"]] == [5, 6]
         for rec in res["episodes"]:
@@ -58,13 +58,13 @@ def test_cli_writes_json_and_summary(tmp_path, policy):
         s = res["summary"]
         assert s["episodes"] == 2 and 0.0 <= s["success_rate"] <= 1.0 and res["wall_s"] > 0
     md = (out / "summary.md").read_text()
-    assert "success rate" in md and "| ppo | vortex |" in md and "300 steps" in md
+    assert "success rate" in md and "| policy | vortex |" in md and "300 steps" in md
 
 
 def test_deterministic_per_seed(policy, params):
     a = run_evaluation(tiny_config(policy), params, progress=False)
     b = run_evaluation(tiny_config(policy), params, progress=False)
-    for name in ("ppo", "vortex"):
+    for name in ("policy", "vortex"):
         assert records(a, name) == records(b, name)
     # Different seeds give different episodes.
     c = run_evaluation(tiny_config(policy, seed=12, controllers=("vortex",)), params, progress=False)
@@ -74,7 +74,7 @@ def test_deterministic_per_seed(policy, params):
 def test_batched_equals_one_at_a_time(policy, params):
     batched = run_evaluation(tiny_config(policy, chunk=3), params, progress=False)
     single = run_evaluation(tiny_config(policy, chunk=1), params, progress=False)
-    for name in ("ppo", "vortex"):
+    for name in ("policy", "vortex"):
         assert records(batched, name) == records(single, name)
 
 
@@ -95,7 +95,7 @@ def test_limited_sensing_runs(policy, params):
     ],
 )
 def test_bad_input_is_one_line(bad, says, tmp_path, capsys):
-    assert main([*TINY, *bad, "--controller", "ppo", "--out", str(tmp_path / "x")]) == 2
+    assert main([*TINY, *bad, "--controller", "policy", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("evaluate: error:") and "\n" not in err and says in err
     assert not (tmp_path / "x").exists()
@@ -137,8 +137,11 @@ def test_representative_episode_is_median_success(tmp_path):
 
     eps = [{"seed": s, "success": ok, "gathering_step": g} for s, ok, g in ((0, True, 100), (1, False, -1), (2, True, 300), (3, True, 210))]
     path = tmp_path / "results.json"
-    path.write_text(json.dumps({"setup": {"herders": 3}, "controllers": {"ppo": {"episodes": eps}}}))
-    setup, seed = representative(path, "ppo")
+    path.write_text(json.dumps({"setup": {"herders": 3}, "controllers": {"policy": {"episodes": eps}}}))
+    setup, seed = representative(path, "policy")
     assert seed == 3 and setup["herders"] == 3
     with pytest.raises(ValueError):
         representative(path, "vortex")
+    # A results file written before the controller was renamed from "ppo" reads the same.
+    path.write_text(json.dumps({"setup": {"herders": 3, "controllers": ["ppo"]}, "controllers": {"ppo": {"episodes": eps}}}))
+    assert representative(path, "policy") == ({"herders": 3, "controllers": ["policy"]}, 3)

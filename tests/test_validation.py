@@ -54,14 +54,14 @@ def test_validate_cli_writes_results_and_updates_the_sidecar(tmp_path, model):
     before = load_policy(model).sha256
     assert validation.main(["validate", "--model", str(model), "--episodes", "6", "--max-steps", "150", "--chunk", "4", "--out", str(out), "--update-sidecar", "--no-progress"]) == 0
     report = json.loads((out / "episodes.json").read_text())
-    assert [e["seed"] for e in report["controllers"]["ppo"]["episodes"]] == list(range(6))
+    assert [e["seed"] for e in report["controllers"]["policy"]["episodes"]] == list(range(6))
     assert [e["seed"] for e in report["controllers"]["vortex"]["episodes"]] == list(range(6))
     assert (out / "summary.md").read_text().count("99.3%") == 1
     assert (out / "fig3ab_metrics.png").is_file()
     policy = load_policy(model)  # the sidecar is still valid for the unchanged .pt
     assert policy.sha256 == before
     side = policy.sidecar
-    assert side["validation"]["episodes"] == 6 and set(side["validation"]) >= {"ppo", "vortex", "command"}
+    assert side["validation"]["episodes"] == 6 and set(side["validation"]) >= {"policy", "vortex", "command"}
     reg = side["regression_50"]
     assert reg["seeds"] == list(range(50)) and 0 <= reg["successes"] <= 50 and reg["max_steps"] == 150
 

@@ -28,7 +28,7 @@ def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
 
 
 def run_batch(args: argparse.Namespace, out: Path) -> list[dict]:
-    controller = "ppo" if args.controller == "policy" else "vortex"
+    controller = args.controller  # the evaluator and the ROS nodes name the controllers alike
     cmd = [sys.executable, "-m", "shepherd_core.evaluation.evaluate", "--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", str(args.obstacles), "--seed", str(args.seed), "--episodes", str(args.episodes), "--max-steps", str(args.max_steps), "--controller", controller, "--out", str(out), "--no-progress"]
     if args.model:
         cmd += ["--model", args.model]

@@ -24,7 +24,7 @@ from shepherd_core.scenario import ScenarioError
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, make_controller, parse_radius
+from shepherd_core.evaluation.evaluate import CONTROLLERS, DEFAULT_MODEL, episode_record, make_controller, parse_radius, read_results
 from shepherd_core.controllers.policy import PolicyError
 
 
@@ -61,7 +61,7 @@ def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) ->
 
 def representative(results_path: Path, controller: str) -> tuple[dict[str, Any], int]:
     """Setup of an evaluation and the seed of its successful episode with t_g closest to the median."""
-    report = json.loads(results_path.read_text())
+    report = read_results(results_path)
     if controller not in report["controllers"]:
         raise ValueError(f"{results_path} has no {controller} results (it has {sorted(report['controllers'])})")
     wins = [r for r in report["controllers"][controller]["episodes"] if r["success"]]
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--targets", type=int, default=100)
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--controller", choices=("ppo", "vortex"), default="ppo")
+    parser.add_argument("--controller", choices=CONTROLLERS, default="policy")
     parser.add_argument("--model", default=str(DEFAULT_MODEL))
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)")
     parser.add_argument("--sensing-radius", type=parse_radius, default=None)

@@ -37,7 +37,8 @@ from shepherd_core.controllers.policy import PolicyError, load_policy
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.paths import default_model_path
 
-CONTROLLERS = ("ppo", "vortex")
+CONTROLLERS = ("policy", "vortex")  # the learned TorchScript policy and the vortex heuristic
+LEGACY_NAMES = {"ppo": "policy"}  # results files written before the rename say "ppo"
 DEFAULT_MODEL = default_model_path()
 PROGRESS_EVERY = 50  # steps between progress-bar refreshes
 
@@ -77,8 +78,22 @@ class EvalConfig:
             raise ValueError(f"unknown controller {bad}: choose from {CONTROLLERS}")
 
 
+def read_results(path: Path) -> dict[str, Any]:
+    """A results file of the evaluation tools (``results.json``, ``episodes.json``), controller
+    names as they are now: files written before the rename of "ppo" to "policy" read the same."""
+    report = json.loads(Path(path).read_text())
+    if "controllers" in report:
+        report["controllers"] = {LEGACY_NAMES.get(k, k): v for k, v in report["controllers"].items()}
+    setup = report.get("setup", {})
+    if "controllers" in setup:
+        setup["controllers"] = [LEGACY_NAMES.get(k, k) for k in setup["controllers"]]
+    return report
+
+
 def make_controller(name: str, params: Params, model: str | Path) -> tuple[Controller, dict[str, Any] | None]:
-    """The controller ``name`` and, for ppo, a record of the policy file (path, sha256, sidecar)."""
+    """The controller ``name`` and, for the policy, a record of its file (path, sha256, sidecar)."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"unknown controller {name!r}: choose from {', '.join(CONTROLLERS)}")
     if name == "vortex":
         return VortexController(params), None
     policy = load_policy(model)
@@ -319,7 +334,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     """Flags shared by the evaluator and the studies."""
     parser.add_argument("--seed", type=int, default=0, help="first seed; episodes use seeds S..S+E-1 (default 0)")
     parser.add_argument("--controller", choices=(*CONTROLLERS, "both"), default="both")
-    parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript policy for ppo (default models/driving_policy.pt)")
+    parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript file of the policy controller (default models/driving_policy.pt)")
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
     parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
     parser.add_argument("--workers", type=int, default=1, help="processes running chunks in parallel (default 1)")
@@ -331,7 +346,7 @@ def controllers_of(choice: str) -> tuple[str, ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="scripts/evaluate", description="Batch evaluation of ppo / vortex herders on multi-agent episodes (ROS-free core).")
+    parser = argparse.ArgumentParser(prog="scripts/evaluate", description="Batch evaluation of the policy / vortex herders on multi-agent episodes (ROS-free core).")
     parser.add_argument("--herders", type=int, required=True)
     parser.add_argument("--targets", type=int, required=True)
     parser.add_argument("--obstacles", type=int, required=True)

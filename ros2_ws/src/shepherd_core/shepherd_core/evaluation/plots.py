@@ -13,8 +13,8 @@ import numpy as np
 from shepherd_core.params import Params
 from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, pyplot, save_figure
 
-COLORS = {"ppo": "tab:blue", "vortex": "tab:orange"}
-LABELS = {"ppo": "PPO policy", "vortex": "vortex heuristic"}
+COLORS = {"policy": "tab:blue", "vortex": "tab:orange"}
+LABELS = {"policy": "learned policy", "vortex": "vortex heuristic"}
 
 
 def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:
@@ -62,7 +62,7 @@ def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path
 def metric_comparison(report: dict[str, Any], path: Path) -> Path:
     """Fig. 3a-b: box plots of t_g [s] and path length [a.u.] over each controller's successful episodes."""
     plt = pyplot()
-    names = [n for n in ("vortex", "ppo") if n in report["controllers"]]
+    names = [n for n in ("vortex", "policy") if n in report["controllers"]]
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.4))
     for ax, key, label in zip(axes, ("gathering_time", "path_length_at_gathering"), ("gathering time $t_g$ [s]", "herder path length [a.u.]")):
         data = [[e[key] for e in report["controllers"][n]["episodes"] if e["success"]] for n in names]
@@ -86,7 +86,7 @@ def trajectory_pair(trajs: dict[str, dict[str, Any]], params: Params, seed: int,
     pts = np.concatenate([np.concatenate((t["herder"], t["target"])) for t in trajs.values()])
     lo, hi = pts.min(axis=0) - 3.0, pts.max(axis=0) + 3.0
     lo, hi = np.minimum(lo, -params.goal_radius - 1.0), np.maximum(hi, params.goal_radius + 1.0)
-    for ax, name, letter in zip(axes, ("vortex", "ppo"), ("c", "d")):
+    for ax, name, letter in zip(axes, ("vortex", "policy"), ("c", "d")):
         t = trajs[name]
         draw_domain(ax, params)
         draw_goal(ax, params)

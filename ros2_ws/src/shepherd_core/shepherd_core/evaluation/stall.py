@@ -24,7 +24,7 @@ from shepherd_core.scenario import ScenarioError
 from shepherd_core.selection import Controller, select_targets
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import make_controller
+from shepherd_core.evaluation.evaluate import CONTROLLERS, make_controller
 from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=8000, help="episode limit (default 8000)")
     parser.add_argument("--last", type=int, default=2, help="count steps with at most this many targets outside (default 2)")
-    parser.add_argument("--controller", choices=("ppo", "vortex"), default="ppo")
+    parser.add_argument("--controller", choices=CONTROLLERS, default="policy")
     parser.add_argument("--model", default=str(default_model_path()))
     args = parser.parse_args(argv)
     try:

@@ -41,8 +41,8 @@ def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, 
     setup = report.get("setup", {})
     if any(setup.get(k) != want.get(k, getattr(cfg, k)) for k in _SETUP_KEYS) or report.get("params") != params.as_dict():
         return None
-    ppo = report.get("controllers", {}).get("ppo")
-    if ppo is not None and (not Path(cfg.model).is_file() or ppo["model"]["sha256"] != sha256_of(Path(cfg.model))):
+    policy = report.get("controllers", {}).get("policy")
+    if policy is not None and (not Path(cfg.model).is_file() or policy["model"]["sha256"] != sha256_of(Path(cfg.model))):
         return None
     return report
 
@@ -101,7 +101,7 @@ def plot_scaling(rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
     """scaling_success.png (success vs C per (N, M)) and scaling_tg.png (t_g vs N per C)."""
     plt = pyplot()
     names = list(rows[0]["controllers"])
-    styles = {"ppo": "-", "vortex": "--"}
+    styles = {"policy": "-", "vortex": "--"}
     sizes = sorted({(r["setup"]["herders"], r["setup"]["targets"]) for r in rows})
     counts = sorted({r["setup"]["obstacles"] for r in rows})
     at = {(r["setup"]["herders"], r["setup"]["targets"], r["setup"]["obstacles"]): r["controllers"] for r in rows}

@@ -1,8 +1,9 @@
 """1H-1T validation of the driving policy against the vortex baseline (Sec. VI.A, Figs. 2-3).
 
-``python -m shepherd_core.evaluation.validation validate --episodes 1000 --run-dir runs/ppo_main``
-(or ``scripts/validate_1h1t validate ...``) runs E episodes seeded S..S+E-1 with the training
-curriculum (p_obs = 0.5, 1200-step limit) for the TorchScript policy and for
+``python -m shepherd_core.evaluation.validation validate --episodes 1000 --run-dir RUN``
+(or ``scripts/validate_1h1t validate ...``; RUN is a training run folder, e.g.
+results/training/frame_g995) runs E episodes seeded S..S+E-1 with the training curriculum
+(p_obs = 0.5, the 1H-1T episode limit ``episode_steps_1h1t`` of training.yaml) for the TorchScript policy and for
 :class:`~shepherd_core.controllers.vortex.VortexController`. Each episode owns its generator and the
 herder never draws from it, so both controllers see identical initial conditions and noise.
 Writes under ``--out`` (default results/1h1t): ``episodes.json`` (per-episode records),
@@ -10,7 +11,7 @@ Writes under ``--out`` (default results/1h1t): ``episodes.json`` (per-episode re
 ``fig3cd_trajectories.png``. ``--update-sidecar`` adds ``validation`` and ``regression_50``
 to the model's sidecar JSON (the sha256 is of the .pt file, so it stays valid).
 
-``python -m shepherd_core.evaluation.validation time-to-99 --run-dir runs/ppo_main`` evaluates the
+``python -m shepherd_core.evaluation.validation time-to-99 --run-dir RUN`` evaluates the
 run's ``agent_*.pt`` snapshots (deterministic actor, fixed episodes) and reports the env
 steps and training wall time at which the success rate first reaches 99%.
 """
@@ -31,7 +32,7 @@ import torch
 
 from shepherd_core.machine import machine_info
 from shepherd_core.metrics import EpisodeSummary
-from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
 from shepherd_core.rollout import run_batch, trajectory
 from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
 from shepherd_core.selection import Controller
@@ -45,7 +46,8 @@ from shepherd_core.paths import default_model_path
 
 DEFAULT_MODEL = default_model_path()
 DEFAULT_OUT = Path("results/1h1t")
-PAPER_SUCCESS = {"ppo": 0.993, "vortex": 0.965}
+PAPER_SUCCESS = {"policy": 0.993, "vortex": 0.965}
+LABELS = {"policy": "learned policy", "vortex": "vortex heuristic"}
 REGRESSION_SEEDS = list(range(50))  # the committed-model regression guard (tests/test_committed_model.py)
 SNAPSHOT_SEED_BASE = 1_000_000  # snapshot episodes: disjoint from the validation seeds 0..E-1
 P_OBS = 0.5
@@ -55,7 +57,7 @@ LIMITS = (1200, 1500, 2000, 2500, 3000)  # episode limits [steps] of the summary
 # --- running episodes ------------------------------------------------------------------------
 
 
-def run_episodes(controller: Controller, params: Params, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, chunk: int = 250, desc: str | None = None, progress: bool = True) -> list[EpisodeSummary]:
+def run_episodes(controller: Controller, params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, chunk: int = 250, desc: str | None = None, progress: bool = True) -> list[EpisodeSummary]:
     """1H-1T episodes with ``seeds`` under ``controller``, ``chunk`` per BatchSim; one summary per seed, in order."""
     from tqdm import tqdm
 
@@ -63,35 +65,35 @@ def run_episodes(controller: Controller, params: Params, seeds: Sequence[int], p
     out: list[EpisodeSummary] = []
     with tqdm(total=len(seeds), desc=desc, unit="ep", disable=not progress, dynamic_ncols=True, leave=False) as bar:
         for i in range(0, len(seeds), chunk):
-            sim = BatchSim.sample_1h1t(params, seeds[i : i + chunk], p_obs, max_steps)
+            sim = BatchSim.sample_1h1t(params, training, seeds[i : i + chunk], p_obs, max_steps)
             out += run_batch(sim, controller)
             bar.update(sim.size)
     return out
 
 
-def initial_conditions(params: Params, seeds: Sequence[int], p_obs: float = P_OBS) -> list[dict[str, Any]]:
+def initial_conditions(params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS) -> list[dict[str, Any]]:
     """Per seed: herder, target and obstacle centre at t = 0 (a.u.) and whether the target starts in the cone."""
-    sim = BatchSim.sample_1h1t(params, list(seeds), p_obs)
+    sim = BatchSim.sample_1h1t(params, training, list(seeds), p_obs)
     records = []
     for b, seed in enumerate(sim.seeds):
         center = sim.obstacles.centers[b, 0]
         target = sim.targets[b, 0]
-        records.append({"seed": int(seed), "herder": sim.herders[b, 0].tolist(), "target": target.tolist(), "obstacle": center.tolist(), "in_cone": bool(in_cone(target[None], center, params)[0])})
+        records.append({"seed": int(seed), "herder": sim.herders[b, 0].tolist(), "target": target.tolist(), "obstacle": center.tolist(), "in_cone": bool(in_cone(target[None], center, params, training.cone_scale)[0])})
     return records
 
 
-def record_trajectory(controller: Controller, params: Params, seed: int, p_obs: float = P_OBS, max_steps: int | None = None) -> dict[str, Any]:
+def record_trajectory(controller: Controller, params: Params, training: TrainingConfig, seed: int, p_obs: float = P_OBS, max_steps: int | None = None) -> dict[str, Any]:
     """Herder and target paths (K+1, 2) of one episode (the same episode as in a batch, bit for bit)."""
-    sim = BatchSim.sample_1h1t(params, [seed], p_obs, max_steps)
+    sim = BatchSim.sample_1h1t(params, training, [seed], p_obs, max_steps)
     path = trajectory()
     summary = run_batch(sim, controller, on_step=path)[0]
     herders, targets = (np.array(v) for v in zip(*path.values))  # (K+1, 1, 2) each
     return {"herder": herders[:, 0], "target": targets[:, 0], "center": sim.obstacles.centers[0, 0], "yaw": float(sim.obstacles.yaw[0, 0]), "summary": summary}
 
 
-def success_count(controller: Controller, params: Params, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, progress: bool = False) -> int:
+def success_count(controller: Controller, params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, progress: bool = False) -> int:
     """Number of successful episodes among ``seeds``."""
-    return sum(s.success for s in run_episodes(controller, params, seeds, p_obs, max_steps, progress=progress))
+    return sum(s.success for s in run_episodes(controller, params, training, seeds, p_obs, max_steps, progress=progress))
 
 
 # --- statistics ------------------------------------------------------------------------------
@@ -107,49 +109,49 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def paired_t_g(ppo: list[dict[str, Any]], vortex: list[dict[str, Any]]) -> dict[str, Any]:
+def paired_t_g(policy: list[dict[str, Any]], vortex: list[dict[str, Any]]) -> dict[str, Any]:
     """t_g [s] of both controllers on the episodes both solve."""
-    both = [(p["gathering_time"], v["gathering_time"]) for p, v in zip(ppo, vortex) if p["success"] and v["success"]]
+    both = [(p["gathering_time"], v["gathering_time"]) for p, v in zip(policy, vortex) if p["success"] and v["success"]]
     if not both:
         return {"n": 0}
     a = np.asarray(both)
-    return {"n": len(both), "ppo_mean": float(a[:, 0].mean()), "vortex_mean": float(a[:, 1].mean()), "ppo_faster_fraction": float((a[:, 0] < a[:, 1]).mean())}
+    return {"n": len(both), "policy_mean": float(a[:, 0].mean()), "vortex_mean": float(a[:, 1].mean()), "policy_faster_fraction": float((a[:, 0] < a[:, 1]).mean())}
 
 
 # --- validation ------------------------------------------------------------------------------
 
 
-def validate(policy: TorchScriptPolicy, params: Params, episodes: int, base_seed: int = 0, chunk: int = 250, progress: bool = True) -> dict[str, Any]:
+def validate(policy: TorchScriptPolicy, params: Params, training: TrainingConfig, episodes: int, base_seed: int = 0, chunk: int = 250, progress: bool = True) -> dict[str, Any]:
     """Both controllers on seeds base_seed..base_seed+episodes-1; the JSON-ready report."""
     seeds = list(range(base_seed, base_seed + episodes))
     report: dict[str, Any] = {
-        "setup": {"episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": params.episode_steps_1h1t, "chunk": chunk},
+        "setup": {"episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "chunk": chunk},
         "model": {"path": str(policy.path), "sha256": policy.sha256, "env_steps": policy.sidecar.get("env_steps"), "training_command": policy.sidecar.get("training_command")},
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "git_commit": git_commit(),
         "machine": machine_info(),
-        "initial": initial_conditions(params, seeds),
+        "initial": initial_conditions(params, training, seeds),
         "controllers": {},
     }
-    for name, controller in (("ppo", policy), ("vortex", VortexController(params))):
+    for name, controller in (("policy", policy), ("vortex", VortexController(params))):
         start = time.perf_counter()
-        summaries = run_episodes(controller, params, seeds, chunk=chunk, desc=name, progress=progress)
+        summaries = run_episodes(controller, params, training, seeds, chunk=chunk, desc=name, progress=progress)
         records = [episode_record(s) for s in summaries]
         report["controllers"][name] = {"wall_s": time.perf_counter() - start, "summary": summarize(records, 0, params), "episodes": records}
-    report["paired"] = paired_t_g(report["controllers"]["ppo"]["episodes"], report["controllers"]["vortex"]["episodes"])
+    report["paired"] = paired_t_g(report["controllers"]["policy"]["episodes"], report["controllers"]["vortex"]["episodes"])
     return report
 
 
-def trajectory_seed(report: dict[str, Any], params: Params) -> int | None:
+def trajectory_seed(report: dict[str, Any], params: Params, training: TrainingConfig) -> int | None:
     """An in-cone episode both controllers solve, the target deepest behind the obstacle's middle."""
     best, best_score = None, math.inf
     ctrl = report["controllers"]
-    for init, p, v in zip(report["initial"], ctrl["ppo"]["episodes"], ctrl["vortex"]["episodes"]):
+    for init, p, v in zip(report["initial"], ctrl["policy"]["episodes"], ctrl["vortex"]["episodes"]):
         if not (init["in_cone"] and p["success"] and v["success"]):
             continue
         t, c = np.asarray(init["target"]), np.asarray(init["obstacle"])
         angle = math.acos(np.clip(t @ c / (np.linalg.norm(t) * np.linalg.norm(c)), -1.0, 1.0))
-        score = angle / cone_half_angle(c, params)
+        score = angle / cone_half_angle(c, params, training.cone_scale)
         if score < best_score:
             best, best_score = init["seed"], score
     return best
@@ -194,21 +196,21 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
         "| controller | success rate | paper | t_g [s], successes | path length [a.u.], successes | success in cone / outside | wall [s] |",
         "|---|---|---|---|---|---|---|",
     ]
-    for name, label in (("ppo", "PPO policy"), ("vortex", "vortex heuristic")):
+    for name, label in LABELS.items():
         c = ctrl[name]
         sm = c["summary"]
         lines.append(f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | {format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |")
     pr = report["paired"]
     lines += ["", "Mean ± std (population) over each controller's successful episodes; t_g = first step with the target in the goal, times dt."]
     if pr["n"]:
-        lines.append(f"On the {pr['n']} episodes both solve: mean t_g {pr['ppo_mean']:.2f} s (PPO) vs {pr['vortex_mean']:.2f} s (vortex); PPO faster in {100 * pr['ppo_faster_fraction']:.1f}% of them.")
+        lines.append(f"On the {pr['n']} episodes both solve: mean t_g {pr['policy_mean']:.2f} s (policy) vs {pr['vortex_mean']:.2f} s (vortex); the policy faster in {100 * pr['policy_faster_fraction']:.1f}% of them.")
     by_limit = success_by_limit(report)
-    if len(by_limit["ppo"]) > 1:
-        lines += ["", "Success had the episode limit been shorter (same episodes, from the gathering steps):", "", "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["ppo"]) + " |", "|---|" + "---:|" * len(by_limit["ppo"])]
-        for name in ("ppo", "vortex"):
+    if len(by_limit["policy"]) > 1:
+        lines += ["", "Success had the episode limit been shorter (same episodes, from the gathering steps):", "", "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["policy"]) + " |", "|---|" + "---:|" * len(by_limit["policy"])]
+        for name in LABELS:
             lines.append(f"| {name} | " + " | ".join(f"{100 * r:.1f}%" for _, r in by_limit[name]) + " |")
         lines.append("")
-    for name in ("ppo", "vortex"):
+    for name in LABELS:
         failed = ctrl[name]["summary"]["failed_seeds"]
         lines.append(f"- {name} failed seeds ({len(failed)}): {failed[:40]}{' ...' if len(failed) > 40 else ''}")
     if figures:
@@ -228,7 +230,7 @@ def update_sidecar(policy: TorchScriptPolicy, report: dict[str, Any], regression
         "created": report["created"],
         "machine": report["machine"]["cpu"],
         **report["setup"],
-        **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in ("ppo", "vortex")},
+        **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in LABELS},
         "paper_success_rate": PAPER_SUCCESS,
     }
     sidecar["regression_50"] = regression
@@ -238,9 +240,9 @@ def update_sidecar(policy: TorchScriptPolicy, report: dict[str, Any], regression
     return path
 
 
-def regression_record(policy: Controller, params: Params) -> dict[str, Any]:
+def regression_record(policy: Controller, params: Params, training: TrainingConfig) -> dict[str, Any]:
     """Successes of ``policy`` on the fixed regression episodes (what the committed-model test re-checks)."""
-    return {"seeds": REGRESSION_SEEDS, "p_obs": P_OBS, "max_steps": params.episode_steps_1h1t, "successes": success_count(policy, params, REGRESSION_SEEDS)}
+    return {"seeds": REGRESSION_SEEDS, "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "successes": success_count(policy, params, training, REGRESSION_SEEDS)}
 
 
 # --- snapshots: time to 99% ------------------------------------------------------------------
@@ -259,7 +261,7 @@ def progress_wall(run_dir: Path) -> dict[int, float]:
         return {int(r["env_steps"]): float(r["wall_s"]) for r in csv.DictReader(f)}
 
 
-def time_to_success(run_dir: Path, params: Params, episodes: int = 200, every: int = 5, threshold: float = 0.99, base_seed: int = SNAPSHOT_SEED_BASE, refine: bool = True, stop_at_first: bool = False, progress: bool = True) -> dict[str, Any]:
+def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, episodes: int = 200, every: int = 5, threshold: float = 0.99, base_seed: int = SNAPSHOT_SEED_BASE, refine: bool = True, stop_at_first: bool = False, progress: bool = True) -> dict[str, Any]:
     """Success rate of every ``every``-th snapshot (and the last) on fixed episodes; the first to reach ``threshold``.
 
     With ``refine`` the snapshots skipped just before the first coarse hit are evaluated too,
@@ -276,7 +278,7 @@ def time_to_success(run_dir: Path, params: Params, episodes: int = 200, every: i
     def evaluate(i: int) -> bool:
         steps = int(snaps[i].stem.split("_")[1])
         ctrl = snapshot_controller(run_dir, snaps[i], params)
-        wins = success_count(ctrl, params, seeds)
+        wins = success_count(ctrl, params, training, seeds)
         rows[i] = {"snapshot": snaps[i].name, "env_steps": steps, "train_wall_s": walls.get(steps), "successes": wins, "episodes": episodes, "success_rate": wins / episodes}
         if progress:
             print(f"{snaps[i].name}: {wins}/{episodes}", file=sys.stderr, flush=True)
@@ -325,12 +327,12 @@ def _command(argv: list[str] | None) -> str:
 def _main_validate(args: argparse.Namespace, command: str) -> int:
     from shepherd_core.evaluation import plots
 
-    params = load_params(args.params)
+    params, training = load_params(args.params), load_training(args.training)
     if args.max_steps is not None:
-        params = params.replace(episode_steps_1h1t=args.max_steps)
+        training = training.replace(episode_steps_1h1t=args.max_steps)
     policy = load_policy(args.model)
     torch.set_num_threads(args.threads)
-    report = validate(policy, params, args.episodes, args.base_seed, args.chunk, progress=not args.no_progress)
+    report = validate(policy, params, training, args.episodes, args.base_seed, args.chunk, progress=not args.no_progress)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     figures = []
@@ -338,20 +340,20 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
         if args.run_dir is not None:
             figures.append(plots.training_curve(args.run_dir, out / "fig2_training.png"))
         figures.append(plots.metric_comparison(report, out / "fig3ab_metrics.png"))
-        seed = args.trajectory_seed if args.trajectory_seed is not None else trajectory_seed(report, params)
+        seed = args.trajectory_seed if args.trajectory_seed is not None else trajectory_seed(report, params, training)
         if seed is None:
             print("validate_1h1t: no in-cone episode solved by both controllers; no trajectory figure", file=sys.stderr)
         else:
-            trajs = {"vortex": record_trajectory(VortexController(params), params, seed), "ppo": record_trajectory(policy, params, seed)}
+            trajs = {"vortex": record_trajectory(VortexController(params), params, training, seed), "policy": record_trajectory(policy, params, training, seed)}
             figures.append(plots.trajectory_pair(trajs, params, seed, out / "fig3cd_trajectories.png"))
             report["trajectory_seed"] = seed
     report["command"] = command
     (out / "episodes.json").write_text(json.dumps(report, indent=1) + "\n")
     (out / "summary.md").write_text(summary_markdown(report, command, [str(f) for f in figures]))
     if args.update_sidecar:
-        path = update_sidecar(policy, report, regression_record(policy, params), command)
+        path = update_sidecar(policy, report, regression_record(policy, params, training), command)
         print(f"updated {path}")
-    for name in ("ppo", "vortex"):
+    for name in LABELS:
         sm = report["controllers"][name]["summary"]
         print(f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path {format_stat(sm['path_length_at_t_g'])} a.u.")
     print(f"wrote {out / 'summary.md'}, {out / 'episodes.json'}" + "".join(f", {f}" for f in figures))
@@ -361,9 +363,9 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
 def _main_time_to_success(args: argparse.Namespace, command: str) -> int:
     from shepherd_core.evaluation import plots
 
-    params = load_params(args.params)
+    params, training = load_params(args.params), load_training(args.training)
     torch.set_num_threads(args.threads)
-    result = time_to_success(args.run_dir, params, args.episodes, args.every, args.threshold, args.base_seed, not args.no_refine, args.stop_at_first, not args.no_progress)
+    result = time_to_success(args.run_dir, params, training, args.episodes, args.every, args.threshold, args.base_seed, not args.no_refine, args.stop_at_first, not args.no_progress)
     result["command"] = command
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -380,7 +382,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="scripts/validate_1h1t", description="1H-1T validation of the driving policy against the vortex baseline.")
     sub = parser.add_subparsers(dest="cmd", required=True)
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--params", type=Path, default=None, help="parameter YAML (default: the packaged one)")
+    common.add_argument("--params", type=Path, default=None, help="physics YAML (default: the packaged shepherd.yaml)")
+    common.add_argument("--training", type=Path, default=None, help="curriculum/episode-limit YAML (default: the packaged training.yaml)")
     common.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     common.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
     common.add_argument("--no-progress", action="store_true")
@@ -388,7 +391,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     v.add_argument("--model", type=Path, default=DEFAULT_MODEL)
     v.add_argument("--episodes", type=int, default=1000, help="E (default 1000)")
     v.add_argument("--base-seed", type=int, default=0, help="episodes use seeds S..S+E-1 (default 0)")
-    v.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_1h1t)")
+    v.add_argument("--max-steps", type=int, default=None, help="episode limit (default training.yaml's episode_steps_1h1t)")
     v.add_argument("--chunk", type=int, default=250, help="episodes per BatchSim (default 250)")
     v.add_argument("--run-dir", type=Path, default=None, help="training run for Fig. 2 (episodes.csv, progress.csv)")
     v.add_argument("--trajectory-seed", type=int, default=None, help="episode for Fig. 3c-d (default: picked from the results)")
