@@ -14,29 +14,12 @@ Exit 0; 3 if no subscriber appeared within 30 s.
 """
 import argparse
 import json
-import math
 import sys
 import time
 
 import numpy as np
 
 N_HERDERS, N_TARGETS, N_OBSTACLES = 2, 6, 1
-
-
-def stamp(ns):
-    from builtin_interfaces.msg import Time
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def pose_array(points, st):
-    from geometry_msgs.msg import Pose, PoseArray
-    msg = PoseArray()
-    msg.header.stamp, msg.header.frame_id = st, 'world'
-    for x, y in points.tolist():
-        p = Pose()
-        p.position.x, p.position.y = x, y
-        msg.poses.append(p)
-    return msg
 
 
 def near_goal_scenario():
@@ -58,11 +41,12 @@ def main():
     args = ap.parse_args()
 
     import rclpy
-    from geometry_msgs.msg import TwistStamped
+    from geometry_msgs.msg import PoseArray, TwistStamped
     from rosgraph_msgs.msg import Clock
     from shepherd_core.controllers.vortex import VortexController
     from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
-    from shepherd_sim import topics
+    from shepherd_sim import conversions, topics
+    from shepherd_sim.views import pose_array
     from shepherd_core.params import load_params
     from shepherd_core.selection import herder_commands
     from shepherd_core.sim import BatchSim
@@ -75,8 +59,8 @@ def main():
         'state': node.create_publisher(SwarmState, topics.STATE, stream),
         'obstacles': node.create_publisher(ObstacleSet, topics.OBSTACLES, latched),
         'status': node.create_publisher(EpisodeStatus, topics.STATUS, stream),
-        'herders': node.create_publisher(type(pose_array(np.zeros((0, 2)), stamp(0))), topics.HERDER_POSES, stream),
-        'targets': node.create_publisher(type(pose_array(np.zeros((0, 2)), stamp(0))), topics.TARGET_POSES, stream),
+        'herders': node.create_publisher(PoseArray, topics.HERDER_POSES, stream),
+        'targets': node.create_publisher(PoseArray, topics.TARGET_POSES, stream),
         'markers': node.create_publisher(MarkerArray, topics.MARKERS, stream),
         'clock': node.create_publisher(Clock, topics.CLOCK, stream),
     }
@@ -99,32 +83,19 @@ def main():
                 sim = BatchSim(params, [near_goal_scenario()], [np.random.default_rng(seed)], [seed], args.steps)
             else:
                 sim = BatchSim.sample(params, N_HERDERS, N_TARGETS, N_OBSTACLES, [seed], max_steps=args.steps)
-            obs = ObstacleSet()
-            obs.header.stamp, obs.header.frame_id = stamp(index * dt_ns), 'world'
-            c, yaw = sim.obstacles.centers[0], sim.obstacles.yaw[0]
-            obs.center_x, obs.center_y, obs.yaw = c[:, 0].tolist(), c[:, 1].tolist(), yaw.tolist()
-            obs.length, obs.width, obs.corner_radius = params.obstacle_length, params.obstacle_width, params.corner_radius
-            pub['obstacles'].publish(obs)
+            pub['obstacles'].publish(conversions.obstacle_set_msg(index * dt_ns, sim.obstacles.centers[0], sim.obstacles.yaw[0], params))
             k = 0
             while True:
-                st = stamp(index * dt_ns)
+                ns = index * dt_ns
+                st = conversions.ns_to_stamp(ns)
                 h, t = sim.herders[0], sim.targets[0]
                 done = bool(sim.done[0])
-                msg = SwarmState(episode=e, step=k, t=k * params.dt, chi=float(sim.chi[0]))
-                msg.header.stamp, msg.header.frame_id = st, 'world'
-                msg.herder_ids, msg.herder_active = list(range(N_HERDERS)), [True] * N_HERDERS
-                msg.herder_x, msg.herder_y = h[:, 0].tolist(), h[:, 1].tolist()
-                msg.target_x, msg.target_y = t[:, 0].tolist(), t[:, 1].tolist()
-                pub['state'].publish(msg)
-                pub['clock'].publish(Clock(clock=st))
+                pub['state'].publish(conversions.swarm_state_msg(conversions.SwarmArrays(
+                    stamp_ns=ns, episode=e, step=k, t=k * params.dt, herder_ids=np.arange(N_HERDERS),
+                    herder_active=np.ones(N_HERDERS, dtype=bool), herders=h, targets=t, chi=float(sim.chi[0]))))
+                pub['clock'].publish(conversions.clock_msg(ns))
                 if k % 10 == 0 or done:
-                    m = sim.metrics
-                    status = EpisodeStatus(episode=e, seed=args.seed + e, step=k, t=k * params.dt, chi=float(m.chi[0]),
-                                           done=done, success=bool(m.gathered[0]),
-                                           gathering_time=float(m.gathering_step[0] * params.dt) if m.gathered[0] else math.nan,
-                                           mean_path_length=float(m.path[0].mean()))
-                    status.header.stamp, status.header.frame_id = st, 'world'
-                    pub['status'].publish(status)
+                    pub['status'].publish(conversions.episode_status_msg(ns, e, args.seed + e, k, params.dt, sim.metrics, 0, done))
                     pub['herders'].publish(pose_array(h, st))
                     pub['targets'].publish(pose_array(t, st))
                     marker = Marker(type=Marker.SPHERE_LIST, ns='targets')
@@ -134,10 +105,7 @@ def main():
                     break
                 u = herder_commands(controller, sim.herders, sim.targets, sim.obstacles, params)
                 for i in range(N_HERDERS):
-                    tw = TwistStamped()
-                    tw.header.stamp, tw.header.frame_id = st, 'world'
-                    tw.twist.linear.x, tw.twist.linear.y = float(u[0, i, 0]), float(u[0, i, 1])
-                    cmd[i].publish(tw)
+                    cmd[i].publish(conversions.command_msg(st, u[0, i]))
                 sim.step(u)
                 index += 1
                 k += 1

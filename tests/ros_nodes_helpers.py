@@ -99,7 +99,7 @@ class Listener:
 
 def state_arrays(states: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(steps (K,), herders (K, N, 2), targets (K, M, 2)) from decoded SwarmState messages."""
-    steps = np.array([m.step for m in states])
-    herders = np.stack([np.stack((np.asarray(m.herder_x), np.asarray(m.herder_y)), axis=-1) for m in states])
-    targets = np.stack([np.stack((np.asarray(m.target_x), np.asarray(m.target_y)), axis=-1) for m in states])
-    return steps, herders, targets
+    from shepherd_sim.conversions import swarm_arrays
+
+    arrays = [swarm_arrays(m) for m in states]
+    return np.array([a.step for a in arrays]), np.stack([a.herders for a in arrays]), np.stack([a.targets for a in arrays])

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from shepherd_sim import topics
+from shepherd_sim import conversions, topics
 from shepherd_bag.bag import RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError, load_params
@@ -66,10 +66,11 @@ def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
     done: dict[int, Any] = {}
     for topic, _, msg in iter_decoded(bag, [topics.STATE, topics.OBSTACLES, topics.STATUS]):
         if topic == topics.STATE:
-            per = states.setdefault(int(msg.episode), {})
-            if int(msg.step) in per:
-                duplicates[int(msg.episode)] = duplicates.get(int(msg.episode), 0) + 1
-            per[int(msg.step)] = msg
+            state = conversions.swarm_arrays(msg)
+            per = states.setdefault(state.episode, {})
+            if state.step in per:
+                duplicates[state.episode] = duplicates.get(state.episode, 0) + 1
+            per[state.step] = state
         elif topic == topics.OBSTACLES:
             obstacles.append(msg)
         elif msg.done:
@@ -78,24 +79,18 @@ def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
     for e in sorted(states):
         by_step = states[e]
         steps = np.array(sorted(by_step))
-        msgs = [by_step[k] for k in steps]
-        first_stamp = _stamp_ns(msgs[0].header.stamp)
+        recorded = [by_step[k] for k in steps]
         # The ObstacleSet of an episode is published at its start, stamped like its step-0 state.
-        obs = next((o for o in obstacles if _stamp_ns(o.header.stamp) == first_stamp), None)
+        obs = next((o for o in obstacles if conversions.stamp_to_ns(o.header.stamp) == recorded[0].stamp_ns), None)
         if obs is None and len(obstacles) == len(states):
             obs = obstacles[sorted(states).index(e)]
         episodes.append(EpisodeRecording(
-            episode=e, steps=steps, t=np.array([m.t for m in msgs]),
-            herders=np.array([np.stack((m.herder_x, m.herder_y), axis=-1) for m in msgs], dtype=float),
-            targets=np.array([np.stack((m.target_x, m.target_y), axis=-1) for m in msgs], dtype=float),
-            chi=np.array([m.chi for m in msgs]), obstacles=obs, status=done.get(e),
+            episode=e, steps=steps, t=np.array([m.t for m in recorded]),
+            herders=np.stack([m.herders for m in recorded]), targets=np.stack([m.targets for m in recorded]),
+            chi=np.array([m.chi for m in recorded]), obstacles=obs, status=done.get(e),
             duplicates=duplicates.get(e, 0), missing=sorted(set(range(int(steps[-1]) + 1)) - set(steps.tolist())),
         ))
     return episodes
-
-
-def _stamp_ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 def recompute(rec: EpisodeRecording, params: Params, seed: int) -> tuple[EpisodeSummary, np.ndarray]:
@@ -176,8 +171,7 @@ def plot_trajectories(rec: EpisodeRecording, params: Params, path: Path) -> None
     draw_domain(ax, params)
     draw_goal(ax, params)
     if rec.obstacles is not None:
-        centers = np.stack((rec.obstacles.center_x, rec.obstacles.center_y), axis=-1).reshape(-1, 2)
-        draw_obstacles(ax, centers, np.asarray(rec.obstacles.yaw, dtype=float), params)
+        draw_obstacles(ax, *conversions.obstacle_arrays(rec.obstacles), params)
     for pts, color, lw in ((rec.targets, "m", 0.5), (rec.herders, "tab:blue", 0.9)):
         for i in range(pts.shape[1]):
             ax.plot(pts[:, i, 0], pts[:, i, 1], color=color, lw=lw, alpha=0.6)

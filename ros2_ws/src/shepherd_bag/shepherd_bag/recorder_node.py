@@ -40,9 +40,14 @@ import sys
 import time
 from datetime import datetime, timezone
 
-from shepherd_sim import topics
+import rclpy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+from shepherd_msgs.msg import EpisodeStatus
+
 from shepherd_bag.bag import RUN_METADATA, BagError, BagWriter, qos_profile
 from shepherd_core.params import ParamsError, load_params
+from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, declare, fail, make_executor, shutdown
 
 PROG = "recorder"
@@ -131,9 +136,6 @@ class Recorder:
     """Raw subscriptions -> BagWriter; knows when the last episode has been recorded."""
 
     def __init__(self, node, writer: BagWriter, cfg: RecorderConfig) -> None:
-        from rclpy.serialization import deserialize_message
-        from shepherd_msgs.msg import EpisodeStatus
-
         self.node, self.writer, self.cfg = node, writer, cfg
         self._decode_status = lambda data: deserialize_message(data, EpisodeStatus)
         self.channels: dict[str, int] = {}
@@ -212,9 +214,6 @@ def declare_config(node) -> RecorderConfig:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
     argv = sys.argv if argv is None else argv
     # Own signal handling: a flag checked between callbacks, so a Ctrl-C never interrupts a write
     # halfway and the bag is always closed (summary + metadata.yaml).

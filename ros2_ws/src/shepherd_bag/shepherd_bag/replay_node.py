@@ -15,10 +15,17 @@ import signal
 import sys
 import time
 
+import rclpy
 import yaml
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
 
-from shepherd_sim import topics
 from shepherd_bag.bag import BagError, channels, iter_raw
+from shepherd_bag.recorder_node import message_class
+from shepherd_sim import conversions, topics
 from shepherd_sim.ros_common import fail, shutdown
 
 PROG = "replay"
@@ -27,8 +34,6 @@ DEFAULT_DEPTH = 1000  # when the recorded offer has no history depth (DDS does n
 
 def qos_from_recorded(metadata: dict[str, str], latched_default: bool):
     """An rclpy QoSProfile from a channel's offered_qos_profiles (first profile), or the contract's."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
     profiles = yaml.safe_load(metadata.get("offered_qos_profiles") or "[]") or []
     if not profiles:
         return topics.latched_qos() if latched_default else topics.stream_qos()
@@ -54,14 +59,6 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.serialization import deserialize_message
-    from rclpy.signals import SignalHandlerOptions
-    from rclpy.utilities import remove_ros_args
-    from rosgraph_msgs.msg import Clock
-
-    from shepherd_bag.recorder_node import message_class
-
     argv = sys.argv if argv is None else argv
     args = parse_args(remove_ros_args(argv)[1:])
     stop: list[int] = []
@@ -86,8 +83,7 @@ def main(argv: list[str] | None = None) -> int:
             if stop:
                 break
             if args.timing == "sim" and channel.topic == topics.CLOCK:
-                c = deserialize_message(message.data, Clock).clock
-                sim_ns = c.sec * 1_000_000_000 + c.nanosec
+                sim_ns = conversions.stamp_to_ns(deserialize_message(message.data, Clock).clock)
             now_bag = message.log_time if args.timing == "log" else sim_ns
             if now_bag is not None:
                 if t0_bag is None:

@@ -2,7 +2,7 @@
 
 Starts, on its own ROS_DOMAIN_ID (reserved with domain_coordinator unless --domain-id is given;
 discovery on localhost, Fast DDS over UDPv4), each as `ros2 run ...` in its own process group:
-the recorder (when installed), N herder processes and the world; prints chi over time from
+the recorder (unless --no-record), N herder processes and the world; prints chi over time from
 /swarm/status; when the world is done, waits for the recorder to close the bag, stops the
 herders, prints the final metrics (the world's metrics JSONL) and runs the offline analysis
 (plots next to the bag). Output directory (--out, default recordings/<UTC time>_<N>h<M>t_c<C>_s<seed>):
@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import importlib.util
 import json
 import math
 import os
@@ -29,9 +28,16 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
-from shepherd_core.paths import default_model_path, repo_root
-from shepherd_sim import topics
+import rclpy
+from domain_coordinator import domain_id as reserve_domain_id
+from rclpy.signals import SignalHandlerOptions
+from shepherd_msgs.msg import EpisodeStatus
+
+from shepherd_bag.recorder_node import run_info_arg
 from shepherd_core.params import ParamsError, load_params
+from shepherd_core.paths import default_model_path, repo_root
+from shepherd_core.scenario import ScenarioError, check_scenario_args
+from shepherd_sim import topics
 
 PROG = "run_main"
 DDS_ENV = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONUNBUFFERED": "1"}
@@ -58,11 +64,6 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)")
     ap.add_argument("--progress-every", type=float, default=2.0, help="s of wall time between progress lines (default 2)")
     args = ap.parse_args(argv)
-    for name in ("herders", "targets", "episodes"):
-        if getattr(args, name) < 1:
-            ap.error(f"--{name} must be >= 1")
-    if args.obstacles < 0 or args.seed < 0:
-        ap.error("--obstacles and --seed must be >= 0")
     if args.max_steps is not None and args.max_steps < 1:
         ap.error("--max-steps must be >= 1")
     return args
@@ -78,15 +79,6 @@ def model_sha256(model: Path) -> str:
 
 class LaunchError(RuntimeError):
     """A launch precondition failed (one-line message)."""
-
-
-def executable_exists(package: str, name: str) -> bool:
-    try:
-        from ament_index_python.packages import get_package_prefix
-
-        return (Path(get_package_prefix(package)) / "lib" / package / name).is_file()
-    except Exception:
-        return False
 
 
 class Proc:
@@ -151,8 +143,6 @@ class Progress:
     """Prints chi over time from /swarm/status, at most every ``every`` s, and every done status."""
 
     def __init__(self, node, every: float) -> None:
-        from shepherd_msgs.msg import EpisodeStatus
-
         self.every = every
         self.last = -math.inf
         self.done = 0
@@ -172,11 +162,9 @@ class Progress:
 
 
 def launch(args: argparse.Namespace, domain: int) -> int:
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-
     root = repo_root()
     params = load_params(args.params_file)  # ParamsError -> caller
+    check_scenario_args(args.herders, args.targets, args.obstacles, params, args.seed, args.episodes)  # ScenarioError -> caller
     max_steps = args.max_steps or params.episode_steps_multi
     model = Path(args.model) if args.model else None
     if args.controller == "policy":
@@ -195,9 +183,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     env = {**os.environ, **DDS_ENV, "ROS_DOMAIN_ID": str(domain)}
     env.pop("ROS_LOCALHOST_ONLY", None)
     os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", *DDS_ENV)})
-    record = not args.no_record and executable_exists("shepherd_bag", "recorder")
-    if not args.no_record and not record:
-        print(f"{PROG}: warning: recorder executable not installed: running without a recording", file=sys.stderr, flush=True)
+    record = not args.no_record
     sha = model_sha256(model) if model else None
     run_info = {
         "seed": args.seed, "episodes": args.episodes, "num_herders": args.herders, "num_targets": args.targets,
@@ -226,8 +212,6 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                 rclpy.spin_once(node, timeout_sec=0.05)
 
         if record:
-            from shepherd_bag.recorder_node import run_info_arg
-
             recorder = Proc("recorder", ["ros2", "run", "shepherd_bag", "recorder", "--ros-args", *ros_params(output_dir=bag_dir, num_herders=args.herders, episodes=args.episodes), "-p", run_info_arg(run_info), *pfile], env, log_dir)
             spin_for(args.startup_timeout, lambda: node.count_subscribers(topics.STATE) > 0 or recorder.poll() is not None)
             if recorder.poll() is not None or node.count_subscribers(topics.STATE) == 0:
@@ -296,9 +280,6 @@ def launch(args: argparse.Namespace, domain: int) -> int:
 
 def analyze(bag_dir: Path, out: Path, metrics_path: Path) -> int:
     """Run the offline analysis (plots, analysis.json) on the bag; its exit code."""
-    if importlib.util.find_spec("shepherd_bag.analyze") is None:
-        print(f"{PROG}: warning: shepherd_bag.analyze not installed: no plots", file=sys.stderr, flush=True)
-        return 0
     print(f"{PROG}: analysis: python -m shepherd_bag.analyze {bag_dir} --out {out} --metrics {metrics_path}", flush=True)
     rc = subprocess.call([sys.executable, "-m", "shepherd_bag.analyze", str(bag_dir), "--out", str(out), "--metrics", str(metrics_path)])
     pngs = sorted(p.name for p in out.glob("*.png"))
@@ -317,11 +298,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.domain_id is not None:
             return launch(args, args.domain_id)
-        from domain_coordinator import domain_id as reserve_domain_id
-
         with reserve_domain_id() as domain:
             return launch(args, domain)
-    except (LaunchError, ParamsError) as exc:
+    except (LaunchError, ParamsError, ScenarioError) as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr, flush=True)
         return 2
     except KeyboardInterrupt:

@@ -47,7 +47,7 @@ from visualization_msgs.msg import MarkerArray
 from rosgraph_msgs.msg import Clock
 
 from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_core.scenario import ScenarioError
+from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.sim import BatchSim
 from shepherd_sim import conversions, topics, views
 from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock
@@ -80,15 +80,15 @@ class RunConfig:
     executor: str = "events"
 
 
-def validate_run(cfg: RunConfig) -> None:
-    """Raise NodeConfigError on an out-of-range run knob."""
-    positive = ("num_herders", "num_targets", "episodes", "max_steps", "status_every", "view_every")
-    for name in positive:
+def validate_run(cfg: RunConfig, params: Params) -> None:
+    """Raise ScenarioError on an impossible N, M, C, seed or episode count (the core's one check),
+    NodeConfigError on another out-of-range run knob."""
+    check_scenario_args(cfg.num_herders, cfg.num_targets, cfg.num_obstacles, params, cfg.seed, cfg.episodes)
+    for name in ("max_steps", "status_every", "view_every"):
         if getattr(cfg, name) < 1:
             raise NodeConfigError(f"parameter '{name}' must be >= 1, got {getattr(cfg, name)}")
-    for name in ("num_obstacles", "seed", "extra_state_subscribers"):
-        if getattr(cfg, name) < 0:
-            raise NodeConfigError(f"parameter '{name}' must be >= 0, got {getattr(cfg, name)}")
+    if cfg.extra_state_subscribers < 0:
+        raise NodeConfigError(f"parameter 'extra_state_subscribers' must be >= 0, got {cfg.extra_state_subscribers}")
     for name in ("herder_timeout_s", "startup_timeout_s", "max_command_age_s"):
         v = getattr(cfg, name)
         if not (math.isfinite(v) and v > 0):
@@ -116,7 +116,7 @@ def declare_params(node) -> tuple[Params, RunConfig]:
         default = params.episode_steps_multi if field.name == "max_steps" else field.default
         values[field.name] = declare(node, field.name, default, f"world run knob {field.name}", read_only=True)
     cfg = RunConfig(**values)
-    validate_run(cfg)
+    validate_run(cfg, params)
     return params, cfg
 
 
