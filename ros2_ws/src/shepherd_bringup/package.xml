@@ -13,7 +13,6 @@
   <exec_depend>shepherd_herder</exec_depend>
   <exec_depend>shepherd_bag</exec_depend>
   <exec_depend>shepherd_core</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-domain-coordinator</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -13,7 +13,6 @@
   <exec_depend>shepherd_msgs</exec_depend>
   <exec_depend>shepherd_sim</exec_depend>
   <exec_depend>shepherd_core</exec_depend>
-  <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
 

@@ -1,21 +1,22 @@
 """`ros2 run shepherd_sim info`: report where and how shepherd_sim is installed.
 
 Prints the package version, its install prefix and share directory, the parameter file that
-would be used (``--params PATH`` if given, else the packaged ``shepherd_sim/config/shepherd.yaml``)
-and whether it exists, the installed copy under ``share/shepherd_sim/config``, and the ROS
-arguments it was given. ``--json`` prints the same as one JSON object; ``--exit-code N`` exits with
+would be used (``--params PATH`` if given, else the core's packaged
+``shepherd_core/config/shepherd.yaml``) and whether it exists, and the ROS arguments it was given. ``--json`` prints the same as one JSON object; ``--exit-code N`` exits with
 status N afterwards (useful to check that wrappers such as ``ros2 run`` pass exit codes through).
 """
 
 import argparse
 import json
-import os
 import sys
 from importlib import metadata
 from pathlib import Path
 
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix, get_package_share_directory
+
+from shepherd_core.params import DEFAULT_PARAMS_FILE
+
 PACKAGE = 'shepherd_sim'
-PARAMS_NAME = 'shepherd.yaml'
 
 
 def split_ros_args(argv):
@@ -46,11 +47,6 @@ def _version():
 
 def _ament_locations():
     try:
-        from ament_index_python.packages import (
-            PackageNotFoundError, get_package_prefix, get_package_share_directory)
-    except ImportError:
-        return None, None
-    try:
         return get_package_prefix(PACKAGE), get_package_share_directory(PACKAGE)
     except (PackageNotFoundError, LookupError, ValueError):
         return None, None
@@ -58,10 +54,8 @@ def _ament_locations():
 
 def collect(params=None, ros_args=()):
     """Return the report as a dict."""
-    packaged = Path(__file__).resolve().parent / 'config' / PARAMS_NAME
-    chosen = Path(params).expanduser().resolve() if params else packaged
+    chosen = Path(params).expanduser().resolve() if params else DEFAULT_PARAMS_FILE
     prefix, share = _ament_locations()
-    share_params = str(Path(share) / 'config' / PARAMS_NAME) if share else None
     return {
         'package': PACKAGE,
         'version': _version(),
@@ -71,8 +65,6 @@ def collect(params=None, ros_args=()):
         'params_file': str(chosen),
         'params_file_source': '--params' if params else 'packaged default',
         'params_file_exists': chosen.is_file(),
-        'share_params_file': share_params,
-        'share_params_file_exists': bool(share_params) and os.path.isfile(share_params),
         'ros_args': list(ros_args),
         'python': sys.executable,
     }
