@@ -11,6 +11,7 @@ from shepherd_core.evaluation.evaluate import EvalConfig, main, run_evaluation
 from shepherd_core.controllers.policy import export_policy
 from shepherd_core.learn.ppo import ActorCritic
 from shepherd_core.params import load_params
+from shepherd_core.provenance import source_sha256
 
 TINY = ["--herders", "3", "--targets", "10", "--obstacles", "1", "--max-steps", "300", "--no-progress"]
 
@@ -45,8 +46,11 @@ def test_cli_writes_json_and_summary(tmp_path, policy):
     out = tmp_path / "run"
     assert main([*TINY, "--episodes", "2", "--seed", "5", "--controller", "both", "--model", policy, "--out", str(out)]) == 0
     report = json.loads((out / "results.json").read_text())
-    for key in ("command", "machine", "setup", "params", "git_commit", "controllers"):
+    for key in ("command", "machine", "setup", "params", "controllers"):
         assert key in report
+    prov = report["machine"]["provenance"]
+    assert len(prov["git_commit"]) == 40 and isinstance(prov["git_dirty"], bool)
+    assert prov["source_sha256"] == source_sha256() and len(prov["source_sha256"]) == 64
     assert report["setup"]["max_steps"] == 300 and report["setup"]["seeds"] == [5, 6]
     assert set(report["controllers"]) == {"policy", "vortex"}
     assert report["controllers"]["policy"]["model"]["sha256"] and report["controllers"]["vortex"]["model"] is None
@@ -78,10 +82,14 @@ def test_batched_equals_one_at_a_time(policy, params):
         assert records(batched, name) == records(single, name)
 
 
-def test_limited_sensing_runs(policy, params):
-    report = run_evaluation(tiny_config(policy, sensing_radius=2.5, controllers=("vortex",)), params, progress=False)
-    assert report["setup"]["sensing_radius"] == 2.5
-    assert len(report["controllers"]["vortex"]["episodes"]) == 3
+def test_limited_sensing_changes_the_episodes(policy, params):
+    limited = run_evaluation(tiny_config(policy, sensing_radius=2.5, controllers=("vortex",)), params, progress=False)
+    unlimited = run_evaluation(tiny_config(policy, controllers=("vortex",)), params, progress=False)
+    assert limited["setup"]["sensing_radius"] == 2.5 and unlimited["setup"]["sensing_radius"] is None
+    a, b = limited["controllers"]["vortex"]["episodes"], unlimited["controllers"]["vortex"]["episodes"]
+    assert [r["seed"] for r in a] == [r["seed"] for r in b] == [11, 12, 13]
+    # Same initial conditions and noise; herders that see less steer differently.
+    assert all(x["mean_path_length"] != y["mean_path_length"] for x, y in zip(a, b))
 
 
 @pytest.mark.parametrize(
@@ -101,35 +109,57 @@ def test_bad_input_is_one_line(bad, says, tmp_path, capsys):
     assert not (tmp_path / "x").exists()
 
 
-def test_scaling_study_and_reuse(tmp_path, policy, capsys):
-    from shepherd_core.evaluation.studies import main as study
+def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys, monkeypatch):
+    from shepherd_core.evaluation import studies
 
-    argv = ["scaling", "--cells", "3x10:1", "--obstacle-counts", "1", "--episodes", "5", "--max-steps", "100", "--model", policy, "--controller", "both", "--out", str(tmp_path), "--no-progress"]
-    assert study(argv) == 0
-    for name in ("scaling.md", "scaling.json", "scaling_success.png", "scaling_tg.png", "scaling/3h10t_c1/results.json"):
-        assert (tmp_path / name).is_file(), name
-    assert "| 3 | 10 | 1 | 1 |" in (tmp_path / "scaling.md").read_text()
+    argv = ["scaling", "--cells", "3x10:2", "--obstacle-counts", "1,2", "--episodes", "5", "--max-steps", "100", "--model", policy, "--controller", "both", "--out", str(tmp_path), "--no-progress"]
+    assert studies.main(argv) == 0
+    table = json.loads((tmp_path / "scaling.json").read_text())
+    assert table["provenance"]["source_sha256"] == source_sha256()
+    assert [(c["setup"]["herders"], c["setup"]["targets"], c["setup"]["obstacles"], c["setup"]["episodes"]) for c in table["cells"]] == [(3, 10, 1, 2), (3, 10, 2, 2)]
+    md = (tmp_path / "scaling.md").read_text()
+    for cell in table["cells"]:
+        c = cell["setup"]["obstacles"]
+        report = json.loads((tmp_path / f"scaling/3h10t_c{c}/results.json").read_text())
+        for name in ("policy", "vortex"):
+            assert cell["controllers"][name]["success_rate"] == report["controllers"][name]["summary"]["success_rate"]
+            assert [r["seed"] for r in report["controllers"][name]["episodes"]] == [0, 1]
+        vortex = report["controllers"]["vortex"]["summary"]
+        assert f"| 3 | 10 | {c} | 2 | " in md and md.count(f"{100 * vortex['success_rate']:.1f}% ({vortex['successes']}/2)") >= 1
+    for png in ("scaling_success.png", "scaling_tg.png"):
+        assert (tmp_path / png).stat().st_size > 0
     capsys.readouterr()
-    assert study(argv) == 0
-    assert "reusing" in capsys.readouterr().err
+    assert studies.main(argv) == 0  # same code and setup: every cell is reused, same table
+    assert capsys.readouterr().err.count("reusing") == 2
+    assert json.loads((tmp_path / "scaling.json").read_text())["cells"] == table["cells"]
+    monkeypatch.setattr(studies, "source_sha256", lambda: "0" * 64)  # other code: nothing is reused
+    assert studies.main(argv) == 0
+    assert "reusing" not in capsys.readouterr().err
 
 
-def test_sensing_study(tmp_path, policy):
+def test_sensing_study_rows_follow_xi(tmp_path, policy):
     from shepherd_core.evaluation.studies import main as study
 
-    argv = ["sensing", "--radii", "2.5,inf", "--herders", "3", "--targets", "10", "--obstacles", "1", "--episodes", "1", "--max-steps", "100", "--controller", "vortex", "--out", str(tmp_path), "--no-progress"]
+    argv = ["sensing", "--radii", "2.5,inf", "--herders", "3", "--targets", "10", "--obstacles", "1", "--episodes", "2", "--max-steps", "100", "--controller", "vortex", "--out", str(tmp_path), "--no-progress"]
     assert study(argv) == 0
+    rows = json.loads((tmp_path / "sensing.json").read_text())["cells"]
+    assert [r["setup"]["sensing_radius"] for r in rows] == [2.5, None]
+    limited, unlimited = (r["controllers"]["vortex"] for r in rows)
+    assert limited["path_length_all"]["mean"] != unlimited["path_length_all"]["mean"]  # xi changes the outcome
     text = (tmp_path / "sensing.md").read_text()
-    assert "| 2.5 |" in text and "| inf |" in text and (tmp_path / "sensing.png").is_file()
+    assert "| 2.5 | 2 |" in text and "| inf | 2 |" in text and (tmp_path / "sensing.png").stat().st_size > 0
 
 
-def test_episode_figure(tmp_path, policy):
+def test_episode_figure_replays_the_evaluated_episode(tmp_path, policy, params):
     from shepherd_core.evaluation.episode_figure import main as plot
 
     out = tmp_path / "fig4.png"
     assert plot(["--herders", "3", "--targets", "10", "--obstacles", "1", "--seed", "4", "--max-steps", "120", "--model", policy, "--out", str(out)]) == 0
     meta = json.loads(out.with_suffix(".json").read_text())
-    assert out.stat().st_size > 0 and meta["seed"] == 4 and meta["episode"]["steps"] <= 120
+    assert out.stat().st_size > 0 and meta["seed"] == 4 and meta["controller"] == "policy"
+    assert meta["provenance"]["source_sha256"] == source_sha256()
+    evaluated = run_evaluation(tiny_config(policy, seed=4, episodes=1, max_steps=120, controllers=("policy",)), params, progress=False)
+    assert meta["episode"] == evaluated["controllers"]["policy"]["episodes"][0]
 
 
 def test_representative_episode_is_median_success(tmp_path):

@@ -1,4 +1,4 @@
-"""Where a measured number comes from: a description of the machine, for result files (ROS-free)."""
+"""Where a measured number comes from: a description of the machine and the code, for result files (ROS-free)."""
 from __future__ import annotations
 
 import os
@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from shepherd_core.provenance import provenance
 
 
 def _cpu_model() -> str:
@@ -30,7 +32,8 @@ def _version(package: str) -> str | None:
 
 
 def machine_info() -> dict[str, Any]:
-    """Host, CPU, cores, load averages (1, 5, 15 min) at call time, nice, library versions.
+    """Host, CPU, cores, load averages (1, 5, 15 min) at call time, nice, library versions, and
+    ``provenance`` (git commit, dirty tree, source hash: :func:`shepherd_core.provenance.provenance`).
 
     Call it before measuring: ``load_avg_at_start`` is the load when the call is made.
     ``torch`` is None where torch is not installed.
@@ -48,4 +51,5 @@ def machine_info() -> dict[str, Any]:
         "numpy": np.__version__,
         "torch": _version("torch"),
         "platform": platform.platform(),
+        "provenance": provenance(),
     }

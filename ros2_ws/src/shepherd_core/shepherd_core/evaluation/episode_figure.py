@@ -1,6 +1,6 @@
 """The paper's Fig. 4 for one episode: radial distance of targets and herders over time.
 
-``python -m shepherd_core.evaluation.episode_figure --representative results/multi/paper/results.json``
+``python -m shepherd_core.evaluation.episode_figure --representative results/multi/paper_10h100t_ppo/results.json``
 replays the successful episode whose t_g is closest to the median of that evaluation (same
 seed, setup and controller, so the same episode bit for bit) and plots mean ± std of |T_i|
 and |H_j| against time with the goal radius, and the initial configuration beside it.
@@ -19,6 +19,7 @@ import numpy as np
 
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
+from shepherd_core.provenance import provenance
 from shepherd_core.rollout import Record, run_batch
 from shepherd_core.scenario import ScenarioError
 from shepherd_core.selection import Controller
@@ -100,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     s = rec["summary"]
     outcome = f"t_g = {s['gathering_step']} steps" if s["success"] else f"not gathered, final chi = {s['final_chi']:.2f}"
     plot_episode(rec, params, args.out, f"{args.controller}, {n}H-{m}T, C={c}, seed {seed}: {outcome}")
-    meta = {"command": command, "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "episode": s}
+    meta = {"command": command, "provenance": provenance(), "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "episode": s}
     args.out.with_suffix(".json").write_text(json.dumps(meta, indent=1) + "\n")
     print(f"wrote {args.out} ({outcome})")
     return 0

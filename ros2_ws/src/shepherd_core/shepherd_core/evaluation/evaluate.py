@@ -17,7 +17,6 @@ import argparse
 import json
 import math
 import shlex
-import subprocess
 import sys
 import time
 from dataclasses import asdict, dataclass
@@ -28,6 +27,7 @@ import numpy as np
 
 from shepherd_core.machine import machine_info
 from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.provenance import describe
 from shepherd_core.rollout import Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
@@ -235,14 +235,6 @@ def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) ->
     }
 
 
-def git_commit() -> str | None:
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5, cwd=Path(__file__).resolve().parent)
-        return out.stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
 def run_evaluation(cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None) -> dict[str, Any]:
     """Evaluate every controller of ``cfg`` on the same seeds; the full report as a JSON-ready dict."""
     params = load_params() if params is None else params
@@ -254,8 +246,7 @@ def run_evaluation(cfg: EvalConfig, params: Params | None = None, progress: bool
     report: dict[str, Any] = {
         "command": command,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "git_commit": git_commit(),
-        "machine": machine_info(),
+        "machine": machine_info(),  # with the code's provenance
         "setup": setup,
         "params": params.as_dict(),
         "controllers": {},
@@ -285,7 +276,7 @@ def summary_markdown(report: dict[str, Any]) -> str:
         f"- seeds {s['seeds'][0]}..{s['seeds'][1]} (identical episodes for every controller); episode limit {s['max_steps']} steps "
         f"({s['max_steps'] * report['params']['dt']:g} s at dt = {report['params']['dt']:g} s); sensing radius xi: {xi}",
         f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start {report['machine']['load_avg_at_start'][0]:.2f}); "
-        f"chunk {s['chunk']} episodes, {s['workers']} worker(s); git {str(report['git_commit'])[:10]}",
+        f"chunk {s['chunk']} episodes, {s['workers']} worker(s); {describe(report['machine']['provenance'])}",
     ]
     for n in names:
         if ctrl[n]["model"]:

@@ -19,6 +19,7 @@ import numpy as np
 
 from shepherd_core.geometry import norm
 from shepherd_core.params import ParamsError, load_params
+from shepherd_core.provenance import provenance
 from shepherd_core.rollout import StepHook, run_batch
 from shepherd_core.scenario import ScenarioError
 from shepherd_core.selection import Controller, select_targets
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     except (PolicyError, ParamsError, ScenarioError, ValueError) as exc:
         print(f"stall: error: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps({"setup": vars(args), **stall_stats(sim, controller, args.last)}, indent=1))
+    print(json.dumps({"setup": vars(args), "provenance": provenance(), **stall_stats(sim, controller, args.last)}, indent=1))
     return 0
 
 

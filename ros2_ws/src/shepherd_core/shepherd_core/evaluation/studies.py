@@ -3,8 +3,8 @@
 ``python -m shepherd_core.evaluation.studies scaling --episodes 100`` evaluates every (N, M) x C cell;
 ``python -m shepherd_core.evaluation.studies sensing --episodes 100`` evaluates 10H-100T C=3 for each
 sensing radius xi. Each cell is one evaluator run, written to ``OUT/<study>/<cell>/``
-(results.json + summary.md) and reused on a rerun with the same setup and model (``--force``
-recomputes), so a long study can be resumed. The study writes ``OUT/<study>.md``,
+(results.json + summary.md) and reused on a rerun by the same code with the same setup, params
+and model (``--force`` recomputes), so a long study can be resumed. The study writes ``OUT/<study>.md``,
 ``OUT/<study>.json`` (the per-cell summaries) and PNG plots.
 """
 from __future__ import annotations
@@ -18,6 +18,7 @@ from typing import Any
 
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.plotting import pyplot, save_figure
+from shepherd_core.provenance import provenance, source_sha256
 from shepherd_core.scenario import ScenarioError
 
 from shepherd_core.evaluation.evaluate import EvalConfig, format_stat, add_common_args, controllers_of, parse_radius, run_evaluation, write_report
@@ -29,7 +30,9 @@ _SETUP_KEYS = ("herders", "targets", "obstacles", "episodes", "seed", "controlle
 
 
 def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, Any] | None:
-    """The cell's earlier report if it was made with the same setup, params and policy file."""
+    """The cell's earlier report if it was made by the same code (source hash) with the same
+    setup (_SETUP_KEYS), params and policy file: everything a result depends on. Chunk size and
+    workers are left out: results do not depend on them."""
     path = cell_dir / "results.json"
     if not path.is_file():
         return None
@@ -40,6 +43,8 @@ def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, 
     want = {"controllers": list(cfg.controllers), "max_steps": params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps}
     setup = report.get("setup", {})
     if any(setup.get(k) != want.get(k, getattr(cfg, k)) for k in _SETUP_KEYS) or report.get("params") != params.as_dict():
+        return None
+    if report.get("machine", {}).get("provenance", {}).get("source_sha256") != source_sha256():
         return None
     policy = report.get("controllers", {}).get("policy")
     if policy is not None and (not Path(cfg.model).is_file() or policy["model"]["sha256"] != sha256_of(Path(cfg.model))):
@@ -193,7 +198,7 @@ def scaling(args: argparse.Namespace, params: Params, command: str) -> list[Path
              "infeasible: no obstacle layout met the spacing rule within layout_max_tries for that seed"]
     md = args.out / "scaling.md"
     md.write_text(study_markdown("Scaling: success and t_g vs (N, M) and C", rows, [("N", lambda s: str(s["herders"])), ("M", lambda s: str(s["targets"])), ("C", lambda s: str(s["obstacles"]))], command, notes))
-    (args.out / "scaling.json").write_text(json.dumps({"command": command, "cells": rows}, indent=1) + "\n")
+    (args.out / "scaling.json").write_text(json.dumps({"command": command, "provenance": provenance(), "cells": rows}, indent=1) + "\n")
     return [md, *plot_scaling(rows, args.out)]
 
 
@@ -207,7 +212,7 @@ def sensing(args: argparse.Namespace, params: Params, command: str) -> list[Path
              "xi: herders see targets and other herders only within xi (selection.admissible_targets); obstacle sensing unchanged (closest obstacle)"]
     md = args.out / "sensing.md"
     md.write_text(study_markdown(f"Limited sensing: {args.herders}H-{args.targets}T, C={args.obstacles}", rows, [("xi", lambda s: "inf" if s["sensing_radius"] is None else f"{s['sensing_radius']:g}")], command, notes))
-    (args.out / "sensing.json").write_text(json.dumps({"command": command, "cells": rows}, indent=1) + "\n")
+    (args.out / "sensing.json").write_text(json.dumps({"command": command, "provenance": provenance(), "cells": rows}, indent=1) + "\n")
     return [md, plot_sensing(rows, args.out)]
 
 

@@ -31,6 +31,7 @@ import numpy as np
 import torch
 
 from shepherd_core.machine import machine_info
+from shepherd_core.provenance import describe
 from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
 from shepherd_core.rollout import run_batch, trajectory
@@ -38,7 +39,7 @@ from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import episode_record, format_stat, git_commit, summarize
+from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize
 from shepherd_core.learn.export import load_agent
 from shepherd_core.controllers.policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
@@ -128,8 +129,7 @@ def validate(policy: TorchScriptPolicy, params: Params, training: TrainingConfig
         "setup": {"episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "chunk": chunk},
         "model": {"path": str(policy.path), "sha256": policy.sha256, "env_steps": policy.sidecar.get("env_steps"), "training_command": policy.sidecar.get("training_command")},
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        "git_commit": git_commit(),
-        "machine": machine_info(),
+        "machine": machine_info(),  # with the code's provenance
         "initial": initial_conditions(params, training, seeds),
         "controllers": {},
     }
@@ -191,7 +191,7 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
         f"- command: `{command}`",
         f"- seeds {s['seeds'][0]}..{s['seeds'][1]}, p_obs = {s['p_obs']}, limit {s['max_steps']} steps; both controllers on identical initial conditions and noise",
         f"- model: `{m['path']}` sha256 {m['sha256'][:16]}, {m['env_steps']} training env steps",
-        f"- machine: {mach['cpu']} ({mach['cpu_count']} cores, load at start {mach['load_avg_at_start'][0]:.2f}), torch {mach['torch']}; git {str(report['git_commit'])[:10]}; {report['created']}",
+        f"- machine: {mach['cpu']} ({mach['cpu_count']} cores, load at start {mach['load_avg_at_start'][0]:.2f}), torch {mach['torch']}; {describe(mach['provenance'])}; {report['created']}",
         "",
         "| controller | success rate | paper | t_g [s], successes | path length [a.u.], successes | success in cone / outside | wall [s] |",
         "|---|---|---|---|---|---|---|",
@@ -229,6 +229,7 @@ def update_sidecar(policy: TorchScriptPolicy, report: dict[str, Any], regression
         "command": command,
         "created": report["created"],
         "machine": report["machine"]["cpu"],
+        "provenance": report["machine"]["provenance"],
         **report["setup"],
         **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in LABELS},
         "paper_success_rate": PAPER_SUCCESS,
@@ -270,6 +271,7 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
     snaps = sorted(run_dir.glob("agent_*.pt"))
     if not snaps:
         raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    machine = machine_info()  # with the code's provenance
     walls = progress_wall(run_dir)
     seeds = list(range(base_seed, base_seed + episodes))
     coarse = sorted(set(range(every - 1, len(snaps), every)) | {len(snaps) - 1})
@@ -297,14 +299,14 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
                 break
         prev = i
     table = [rows[i] for i in sorted(rows)]
-    return {"run_dir": str(run_dir), "threshold": threshold, "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "every": every, "snapshots": table, "first": rows[first] if first is not None else None}
+    return {"machine": machine, "run_dir": str(run_dir), "threshold": threshold, "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "every": every, "snapshots": table, "first": rows[first] if first is not None else None}
 
 
 def time_to_success_markdown(result: dict[str, Any], command: str) -> str:
     first = result["first"]
     lines = [f"# Time to {100 * result['threshold']:.0f}% 1H-1T success: `{result['run_dir']}`", "", f"- command: `{command}`",
              f"- each evaluated snapshot: deterministic actor on {result['episodes']} episodes, seeds {result['seeds'][0]}..{result['seeds'][1]}, p_obs = {result['p_obs']}; every {result['every']} snapshot(s) in run order (and the last), then the skipped ones before the first hit",
-             f"- machine: {machine_info()['cpu']}", ""]
+             f"- machine: {result['machine']['cpu']}; {describe(result['machine']['provenance'])}", ""]
     if first is None:
         lines.append(f"**Not reached** by any evaluated snapshot (best {max(r['success_rate'] for r in result['snapshots']):.3f}).")
     else:
