@@ -10,12 +10,17 @@ from shepherd_core.evaluation.evaluate import episode_record
 from shepherd_core.controllers.policy import export_policy, load_policy
 from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.params import load_params
+from shepherd_core.params import load_params, load_training
 
 
 @pytest.fixture(scope="module")
 def params():
     return load_params()
+
+
+@pytest.fixture(scope="module")
+def training():
+    return load_training()
 
 
 @pytest.fixture(scope="module")
@@ -26,19 +31,19 @@ def model(tmp_path_factory, params):
     return path
 
 
-def test_batched_episodes_equal_single_runs(params):
+def test_batched_episodes_equal_single_runs(params, training):
     vortex = VortexController(params)
     seeds = [3, 4, 5, 6]
-    batched = validation.run_episodes(vortex, params, seeds, max_steps=300, chunk=3, progress=False)
+    batched = validation.run_episodes(vortex, params, training, seeds, max_steps=300, chunk=3, progress=False)
     for s, b in zip(seeds, batched):
-        single = validation.run_episodes(vortex, params, [s], max_steps=300, progress=False)[0]
+        single = validation.run_episodes(vortex, params, training, [s], max_steps=300, progress=False)[0]
         assert episode_record(single) == episode_record(b)  # NaN-free form: failed episodes compare too
 
 
-def test_trajectory_replays_the_batched_episode(params):
+def test_trajectory_replays_the_batched_episode(params, training):
     vortex = VortexController(params)
-    batched = validation.run_episodes(vortex, params, [0, 1, 2], max_steps=300, progress=False)[1]
-    traj = validation.record_trajectory(vortex, params, 1, max_steps=300)
+    batched = validation.run_episodes(vortex, params, training, [0, 1, 2], max_steps=300, progress=False)[1]
+    traj = validation.record_trajectory(vortex, params, training, 1, max_steps=300)
     assert episode_record(traj["summary"]) == episode_record(batched)
     assert len(traj["herder"]) == batched.steps + 1
 
@@ -56,7 +61,14 @@ def test_validate_cli_writes_results_and_updates_the_sidecar(tmp_path, model):
     report = json.loads((out / "episodes.json").read_text())
     assert [e["seed"] for e in report["controllers"]["policy"]["episodes"]] == list(range(6))
     assert [e["seed"] for e in report["controllers"]["vortex"]["episodes"]] == list(range(6))
-    assert (out / "summary.md").read_text().count("99.3%") == 1
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]] for line in (out / "summary.md").read_text().splitlines() if line.startswith("| learned policy |") or line.startswith("| vortex heuristic |")}
+    for name, label, paper in (("policy", "learned policy", "99.3%"), ("vortex", "vortex heuristic", "96.5%")):
+        eps = report["controllers"][name]["episodes"]
+        wins = sum(e["success"] for e in eps)
+        assert report["controllers"][name]["summary"]["successes"] == wins
+        rate, paper_rate = rows[label][0], rows[label][1]
+        assert rate.startswith(f"{100 * wins / 6:.1f}% ({wins}/6; 95% CI") and paper_rate == paper
+        assert all(e["steps"] <= 150 for e in eps)
     assert (out / "fig3ab_metrics.png").is_file()
     policy = load_policy(model)  # the sidecar is still valid for the unchanged .pt
     assert policy.sha256 == before
@@ -72,10 +84,10 @@ def test_validate_cli_bad_model_is_one_line(tmp_path, capsys):
     assert err.startswith("validate_1h1t: error:") and "\n" not in err
 
 
-def test_snapshot_controller_equals_the_exported_policy(tmp_path, params):
+def test_snapshot_controller_equals_the_exported_policy(tmp_path, params, training):
     cfg = PPOConfig(num_envs=2, num_steps=16, num_minibatches=1, update_epochs=1, total_steps=32, seed=2, checkpoint_every=1)
     run = tmp_path / "run"
-    agent = train(cfg, run, params.replace(episode_steps_1h1t=50), progress=False)
+    agent = train(cfg, run, params, training.replace(episode_steps_1h1t=50), progress=False)
     snap = validation.snapshot_controller(run, run / "agent_00000000032.pt", params)
     exported = tmp_path / "p.pt"
     export_policy(agent.actor, agent.action_scale, exported, {})
