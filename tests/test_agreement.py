@@ -1,19 +1,34 @@
-"""The ROS lockstep stack and the batch evaluator agree on seeded episodes (issue 6)."""
-import sys
+"""The ROS lockstep stack and the batch evaluator agree on full-length, gathered episodes.
+
+For each controller (the committed policy and the vortex heuristic), one 3H-6T, C=1 episode
+(seed 3, which both gather in 1000-1400 steps) runs to its end with no step limit below the
+paper's (episode_steps_multi) through the launcher (world + 3 herder processes) and through the
+batch evaluator; both must gather, at the same step, with the same final chi and mean path
+length. Run from a scratch working directory: nothing depends on the cwd.
+"""
+import json
 
 import pytest
 
 from shepherd_bringup import agreement
+from shepherd_core.params import load_params
 
-pytestmark = pytest.mark.ros
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
-@pytest.mark.parametrize("controller", ["policy"])
-def test_ros_stack_and_batch_evaluator_agree(tmp_path, ros_env, monkeypatch, controller):
+@pytest.mark.parametrize("controller", ["policy", "vortex"])
+def test_ros_stack_and_batch_evaluator_agree_on_a_gathered_episode(tmp_path, ros_env, monkeypatch, controller):
     for key, value in ros_env.items():
         monkeypatch.setenv(key, value)
-    argv = ["--herders", "3", "--targets", "12", "--obstacles", "1", "--episodes", "2", "--seed", "5", "--max-steps", "400", "--controller", controller, "--out", str(tmp_path)]
+    monkeypatch.chdir(tmp_path)
+    max_steps = load_params().episode_steps_multi
+    argv = ["--herders", "3", "--targets", "6", "--obstacles", "1", "--episodes", "1", "--seed", "3", "--max-steps", str(max_steps),
+            "--controller", controller, "--out", "agreement"]
     rc = agreement.main(argv)
-    report = (tmp_path / "agreement.md").read_text()
+    report = (tmp_path / "agreement" / "agreement.md").read_text()
     assert rc == 0, report
-    assert "2/2 episodes agree" in report
+    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    assert row["ros_success"] and row["batch_success"], row  # gathered: t_g is compared, not -1 with -1
+    assert 0 < row["ros_gathering_step"] == row["batch_gathering_step"] < max_steps
+    assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] < agreement.PATH_RTOL
+    assert "1/1 episodes agree" in report

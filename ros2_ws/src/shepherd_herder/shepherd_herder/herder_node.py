@@ -19,6 +19,7 @@ executor (events|single). Missing/corrupt model or bad parameter: one line, exit
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 
 import numpy as np
@@ -66,6 +67,28 @@ def create_herder_node(cli_id: int | None):
     probe.destroy_node()
     node = rclpy.create_node(PROG, namespace=topics.herder_namespace(herder_id))
     return node, coerce("id", node.declare_parameter("id", herder_id, read_only).value, int)
+
+
+@dataclasses.dataclass
+class HerderConfig:
+    """The herder's parameters besides ``id`` (all read-only: read once at start)."""
+
+    controller: str
+    model_path: str
+    params_file: str
+    sensing_radius: float  # a.u.; <= 0: unlimited
+    executor: str
+
+
+def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
+    """Declare the herder's parameters on ``node`` (``cli_controller``: the --controller default) and return them."""
+    return HerderConfig(
+        controller=declare(node, "controller", cli_controller or "policy", "driving controller: policy | vortex", read_only=True),
+        model_path=declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)", read_only=True),
+        params_file=declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's", read_only=True),
+        sensing_radius=declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True),
+        executor=declare(node, "executor", "events", "events | single", read_only=True),
+    )
 
 
 def make_controller(kind: str, model_path: str, params):
@@ -152,19 +175,15 @@ def _main(argv: list[str] | None) -> int:
     try:
         try:
             node, herder_id = create_herder_node(cli.id)
-            kind = declare(node, "controller", cli.controller or "policy", "driving controller: policy | vortex", read_only=True)
-            model_path = declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)", read_only=True)
-            params_file = declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's", read_only=True)
-            sensing = declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True)
-            executor_name = declare(node, "executor", "events", "events | single", read_only=True)
-            params = load_params(params_file or None)
-            controller, what = make_controller(kind, model_path, params)
-            executor = make_executor(executor_name)
+            cfg = declare_herder_params(node, cli.controller)
+            params = load_params(cfg.params_file or None)
+            controller, what = make_controller(cfg.controller, cfg.model_path, params)
+            executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
-        herder = Herder(node, herder_id, controller, params, sensing if sensing > 0 else None)
+        herder = Herder(node, herder_id, controller, params, cfg.sensing_radius if cfg.sensing_radius > 0 else None)
         node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}")
         executor.add_node(node)
         spin_while(executor)
