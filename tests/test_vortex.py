@@ -1,11 +1,14 @@
-"""The vortex baseline drives a target into the goal, with and without an obstacle in the way."""
+"""The vortex baseline: it routes a target around an obstacle in its way, and replays the committed validation records."""
 import numpy as np
 import pytest
 
 from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.evaluation import validation
+from shepherd_core.evaluation.evaluate import episode_record, read_results
 from shepherd_core.geometry import signed_distance
-from shepherd_core.params import load_params
-from shepherd_core.rollout import run_batch
+from shepherd_core.params import load_params, load_training
+from shepherd_core.paths import repo_root
+from shepherd_core.rollout import run_batch, trajectory
 from shepherd_core.scenario import Scenario, in_cone
 from shepherd_core.sim import BatchSim
 
@@ -24,18 +27,47 @@ def params():
     return load_params()
 
 
-def test_cases_are_what_they_claim(params):
+@pytest.fixture(scope="module")
+def training():
+    return load_training()
+
+
+def test_cases_are_what_they_claim(params, training):
     for name, s in CASES.items():
-        behind = in_cone(s.targets, s.obstacle_centers[0], params)[0]
+        behind = in_cone(s.targets, s.obstacle_centers[0], params, training.cone_scale)[0]
         assert behind == (name == "obstructed")
         sd, _ = signed_distance(np.concatenate((s.herders, s.targets))[None], s.obstacles, params)
         assert (sd > 0).all()  # nobody starts inside the obstacle
 
 
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_vortex_gathers_within_the_limit(params, case):
-    s = CASES[case]
-    sim = BatchSim(params, [s] * len(NOISE_SEEDS), [np.random.default_rng(k) for k in NOISE_SEEDS], NOISE_SEEDS, params.episode_steps_1h1t)
-    summaries = run_batch(sim, VortexController(params))
-    assert all(e.success for e in summaries), [(e.seed, e.final_chi, e.steps) for e in summaries]
-    assert all(e.gathering_step <= params.episode_steps_1h1t for e in summaries)
+def run_case(params, training, case: str, noise_seed: int):
+    """One episode of ``case`` with noise seed ``noise_seed``: its summary and the target's path (K+1, 2)."""
+    sim = BatchSim(params, [CASES[case]], [np.random.default_rng(noise_seed)], [noise_seed], training.episode_steps_1h1t)
+    path = trajectory()
+    summary = run_batch(sim, VortexController(params), on_step=path)[0]
+    return summary, np.array([targets[0] for _, targets in path.values])
+
+
+@pytest.mark.parametrize("noise_seed", NOISE_SEEDS)
+def test_vortex_routes_the_target_around_the_obstacle(params, training, noise_seed):
+    free, _ = run_case(params, training, "unobstructed", noise_seed)
+    blocked, target = run_case(params, training, "obstructed", noise_seed)
+    assert free.success and blocked.success
+    # The obstacle (centre (12, 0), long side along y, ends at y = +-L/2) stands between the
+    # target and the goal: the target is pushed past an end, never through the obstacle.
+    assert np.abs(target[:, 1]).max() > 0.5 * params.obstacle_length
+    sd, _ = signed_distance(target[None], CASES["obstructed"].obstacles, params)
+    assert (sd > 0).all()
+    # The detour costs time and herder path with the same noise.
+    assert blocked.gathering_step > free.gathering_step
+    assert blocked.path_length_at_gathering > free.path_length_at_gathering
+
+
+def test_vortex_reproduces_the_committed_validation_records(params, training):
+    """Seeds 0..19 and two failures of the committed 1H-1T validation (results/1h1t, its own run), record for record."""
+    committed = read_results(repo_root() / "results" / "1h1t" / "episodes.json")
+    setup, records = committed["setup"], {r["seed"]: r for r in committed["controllers"]["vortex"]["episodes"]}
+    seeds = list(range(20)) + committed["controllers"]["vortex"]["summary"]["failed_seeds"][:2]
+    got = validation.run_episodes(VortexController(params), params, training, seeds, p_obs=setup["p_obs"], max_steps=setup["max_steps"], progress=False)
+    assert [episode_record(s) for s in got] == [records[s] for s in seeds]
+    assert [s.success for s in got].count(False) == 2
