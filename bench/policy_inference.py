@@ -25,7 +25,7 @@ import torch
 from shepherd_core.controllers.policy import PolicyError, load_policy
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.machine import machine_info
-from shepherd_core.params import load_params
+from shepherd_core.params import load_params, load_training
 from shepherd_core.sim import BatchSim
 
 BATCHES = (10, 100, 1000)
@@ -34,7 +34,7 @@ BATCHES = (10, 100, 1000)
 def observations(count: int, seed: int = 0) -> np.ndarray:
     """Driving observations S = [H, T, P] (count, 6) of seeded 1H-1T initial conditions."""
     params = load_params()
-    sim = BatchSim.sample_1h1t(params, range(seed, seed + count))
+    sim = BatchSim.sample_1h1t(params, load_training(), range(seed, seed + count))
     return np.concatenate((sim.herders[:, 0], sim.targets[:, 0], sim.obstacles.centers[:, 0]), axis=1)
 
 

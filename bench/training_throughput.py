@@ -21,6 +21,7 @@ Usage: nice -n 10 python bench/training_throughput.py [--updates 2] [--repeats 3
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 import tempfile
@@ -32,7 +33,7 @@ import numpy as np
 import torch
 
 from shepherd_core.driving_env import DrivingEnv
-from shepherd_core.learn.ppo import PPOConfig, train
+from shepherd_core.learn.ppo import PPOConfig, preset, train
 from shepherd_core.machine import machine_info
 from shepherd_core.params import load_params
 
@@ -41,8 +42,8 @@ SIDECAR = Path("models/driving_policy.json")
 
 
 def table_ii() -> PPOConfig:
-    """The paper's Table II (our trainer's defaults)."""
-    return PPOConfig()
+    """The paper's Table II (the trainer's ``--preset table2``), with the obstacle-frame features measured in results/training_throughput.md."""
+    return dataclasses.replace(preset("table2"), obs_features="frame")
 
 
 def as_trained() -> PPOConfig:

@@ -11,7 +11,7 @@ import pytest
 
 from shepherd_core.controllers.policy import load_policy, sha256_of
 from shepherd_core.evaluation.validation import success_count
-from shepherd_core.params import load_params
+from shepherd_core.params import load_params, load_training
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 MODEL = REPO_ROOT / "models" / "driving_policy.pt"
@@ -40,6 +40,6 @@ def test_no_regression_on_the_recorded_50_episodes(sidecar):
     record = sidecar.get("regression_50")
     assert record is not None, "sidecar has no regression_50: run scripts/validate_1h1t validate --update-sidecar"
     assert len(record["seeds"]) == 50
-    params = load_params().replace(episode_steps_1h1t=record["max_steps"])
-    wins = success_count(load_policy(MODEL), params, record["seeds"], p_obs=record["p_obs"])
+    training = load_training(episode_steps_1h1t=record["max_steps"])
+    wins = success_count(load_policy(MODEL), load_params(), training, record["seeds"], p_obs=record["p_obs"])
     assert wins >= record["successes"], f"{wins}/50 successes, the sidecar records {record['successes']}/50"

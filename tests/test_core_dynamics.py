@@ -4,7 +4,7 @@ import pytest
 
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, obstacles_facing_goal, project_outside, signed_distance
-from shepherd_core.params import load_params
+from shepherd_core.params import load_params, load_training
 from shepherd_core.rollout import run_batch
 from shepherd_core.scenario import Scenario, sample_layout, sample_scenario
 from shepherd_core.sim import BatchSim
@@ -201,7 +201,7 @@ def test_batch_equals_single_runs_multi_agent(params):
 
 
 def test_batch_equals_single_runs_1h1t(params):
-    _check_batch_equals_singles(lambda seeds: BatchSim.sample_1h1t(params, seeds=seeds, max_steps=150), [10, 11, 12, 13, 14, 15, 16, 17])
+    _check_batch_equals_singles(lambda seeds: BatchSim.sample_1h1t(params, load_training(), seeds=seeds, max_steps=150), [10, 11, 12, 13, 14, 15, 16, 17])
 
 
 def test_batch_with_early_finishers_equals_single_runs(params):

@@ -1,33 +1,45 @@
-"""Parameter loader: Table I defaults, and one-line ParamsError naming the key or file on bad input."""
+"""Settings loader: Table I and Table II defaults in two files, and one-line ParamsError naming the key or file on bad input."""
 import dataclasses
 
 import pytest
 import yaml
 
-from shepherd_core.params import DEFAULT_PARAMS_FILE, Params, ParamsError, load_params
+from shepherd_core.params import DEFAULT_PARAMS_FILE, DEFAULT_TRAINING_FILE, Params, ParamsError, TrainingConfig, load_params, load_training
+
+# (loader, packaged file, dataclass) of each settings file
+FILES = {"physics": (load_params, DEFAULT_PARAMS_FILE, Params), "training": (load_training, DEFAULT_TRAINING_FILE, TrainingConfig)}
 
 
-@pytest.fixture
-def write_params(tmp_path):
-    """Write the default file with some keys changed (value None deletes the key); returns the path."""
-
+def _writer(tmp_path, default_file):
     def write(**changes):
-        raw = yaml.safe_load(DEFAULT_PARAMS_FILE.read_text())
+        raw = yaml.safe_load(default_file.read_text())
         for key, value in changes.items():
             if value is None:
                 raw.pop(key)
             else:
                 raw[key] = value
-        path = tmp_path / "params.yaml"
+        path = tmp_path / default_file.name
         path.write_text(yaml.safe_dump(raw))
         return path
 
     return write
 
 
-def one_line_error(*args, **kwargs) -> str:
+@pytest.fixture
+def write_params(tmp_path):
+    """Write the default shepherd.yaml with some keys changed (value None deletes the key); returns the path."""
+    return _writer(tmp_path, DEFAULT_PARAMS_FILE)
+
+
+@pytest.fixture
+def write_training(tmp_path):
+    """The same for training.yaml."""
+    return _writer(tmp_path, DEFAULT_TRAINING_FILE)
+
+
+def one_line_error(*args, loader=load_params, **kwargs) -> str:
     with pytest.raises(ParamsError) as info:
-        load_params(*args, **kwargs)
+        loader(*args, **kwargs)
     message = str(info.value)
     assert "\n" not in message and message
     return message
@@ -39,9 +51,32 @@ def test_defaults_hold_table_one():
                      interaction_radius=2.5, obstacle_activation=3.0, herder_speed=8.0, target_speed=7.5, dt=0.01)
     for key, value in table_one.items():
         assert getattr(p, key) == value, key
-    assert isinstance(p.layout_max_tries, int) and isinstance(p.episode_steps_1h1t, int)
-    # Every dataclass field is in the file and vice versa (the loader rejects both mismatches).
-    assert set(yaml.safe_load(DEFAULT_PARAMS_FILE.read_text())) == {f.name for f in dataclasses.fields(Params)}
+    assert isinstance(p.layout_max_tries, int) and isinstance(p.episode_steps_multi, int)
+
+
+def test_training_defaults_hold_table_two_and_our_choices():
+    t = load_training()
+    assert (t.k_a, t.k_s, t.k_c) == (0.05, 0.1, 0.02)  # Table II
+    assert (t.p_obs, t.cone_scale, t.episode_steps_1h1t, t.effort_scale) == (0.5, 1.0, 2000, 8.0)
+    assert isinstance(t.episode_steps_1h1t, int)
+
+
+@pytest.mark.parametrize("kind", sorted(FILES))
+def test_each_file_holds_exactly_its_dataclass_fields(kind):
+    _, path, cls = FILES[kind]
+    assert set(yaml.safe_load(path.read_text())) == {f.name for f in dataclasses.fields(cls)}
+
+
+def test_physics_and_training_share_no_key():
+    assert not {f.name for f in dataclasses.fields(Params)} & {f.name for f in dataclasses.fields(TrainingConfig)}
+    assert DEFAULT_TRAINING_FILE.parent == DEFAULT_PARAMS_FILE.parent
+
+
+def test_a_training_key_in_the_physics_file_is_rejected_with_a_hint(write_params, write_training):
+    message = one_line_error(write_params(k_a=0.05))
+    assert "unknown parameter 'k_a'" in message and "training.yaml" in message
+    message = one_line_error(write_training(beta=3.0), loader=load_training)
+    assert "unknown parameter 'beta'" in message and "shepherd.yaml" in message
 
 
 def test_overrides_and_replace_are_validated():
@@ -56,6 +91,20 @@ def test_overrides_and_replace_are_validated():
     assert "unknown parameter 'bogus'" in one_line_error(bogus=1.0)
     with pytest.raises(dataclasses.FrozenInstanceError):
         p.beta = 1.0
+
+
+def test_training_overrides_and_replace_are_validated():
+    t = load_training(episode_steps_1h1t=300)
+    assert t.episode_steps_1h1t == 300
+    u = t.replace(p_obs=1.0)
+    assert u.p_obs == 1.0 and t.p_obs == 0.5 and type(u) is TrainingConfig
+    with pytest.raises(ParamsError, match="'p_obs'"):
+        t.replace(p_obs=1.5)
+    with pytest.raises(ParamsError, match="unknown parameter 'beta'"):
+        t.replace(beta=3.0)
+    assert "'effort_scale'" in one_line_error(loader=load_training, effort_scale=0.0)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        t.k_a = 1.0
 
 
 def test_unknown_key(write_params):
@@ -75,7 +124,7 @@ def test_missing_key(write_params):
         ("herder_speed", True, "must be a number"),
         ("dt", [0.01], "must be a number"),
         ("layout_max_tries", 2.5, "must be an integer"),
-        ("episode_steps_1h1t", 12.5, "must be an integer"),
+        ("episode_steps_multi", 12.5, "must be an integer"),
         ("diffusion", float("nan"), "must be finite"),
     ],
 )
@@ -85,12 +134,32 @@ def test_wrong_type(write_params, key, value, words):
 
 
 @pytest.mark.parametrize(
+    "key, value, words",
+    [("k_a", "big", "must be a number"), ("episode_steps_1h1t", 12.5, "must be an integer"), ("k_c", float("inf"), "must be finite")],
+)
+def test_wrong_type_in_the_training_file(write_training, key, value, words):
+    path = write_training(**{key: value})
+    message = one_line_error(path, loader=load_training)
+    assert f"'{key}'" in message and words in message and str(path) in message
+
+
+@pytest.mark.parametrize(
     "key, value",
-    [("dt", 2.0), ("dt", 0.0), ("p_obs", 1.5), ("goal_radius", -5.0), ("diffusion", -0.1), ("chi_star", 0.0), ("layout_max_tries", 0)],
+    [("dt", 2.0), ("dt", 0.0), ("goal_radius", -5.0), ("diffusion", -0.1), ("chi_star", 0.0), ("layout_max_tries", 0)],
 )
 def test_out_of_range(write_params, key, value):
     message = one_line_error(write_params(**{key: value}))
     assert f"'{key}'" in message and "out of range" in message
+
+
+@pytest.mark.parametrize("key, value", [("p_obs", 1.5), ("p_obs", -0.1), ("cone_scale", 0.0), ("episode_steps_1h1t", 0), ("k_s", -1.0), ("effort_scale", 0.0)])
+def test_out_of_range_in_the_training_file(write_training, key, value):
+    message = one_line_error(write_training(**{key: value}), loader=load_training)
+    assert f"'{key}'" in message and "out of range" in message
+
+
+def test_missing_training_key(write_training):
+    assert "missing parameter 'k_s'" in one_line_error(write_training(k_s=None), loader=load_training)
 
 
 def test_cross_field_rules(write_params):
@@ -102,23 +171,27 @@ def test_integer_valued_float_is_accepted_for_int_fields(write_params):
     assert load_params(write_params(layout_max_tries=100.0)).layout_max_tries == 100
 
 
-def test_malformed_yaml(tmp_path):
+@pytest.mark.parametrize("kind", sorted(FILES))
+def test_malformed_yaml(tmp_path, kind):
     path = tmp_path / "bad.yaml"
     path.write_text("beta: 3.0\ndt: [0.01,\n")
-    message = one_line_error(path)
+    message = one_line_error(path, loader=FILES[kind][0])
     assert "not valid YAML" in message and str(path) in message
 
 
-def test_not_a_mapping_and_empty(tmp_path):
+@pytest.mark.parametrize("kind", sorted(FILES))
+def test_not_a_mapping_and_empty(tmp_path, kind):
+    loader = FILES[kind][0]
     path = tmp_path / "list.yaml"
     path.write_text("- 1\n- 2\n")
-    assert "mapping" in one_line_error(path)
+    assert "mapping" in one_line_error(path, loader=loader)
     empty = tmp_path / "empty.yaml"
     empty.write_text("")
-    assert "empty" in one_line_error(empty)
+    assert "empty" in one_line_error(empty, loader=loader)
 
 
-def test_missing_file(tmp_path):
+@pytest.mark.parametrize("kind", sorted(FILES))
+def test_missing_file(tmp_path, kind):
     path = tmp_path / "nope.yaml"
-    message = one_line_error(path)
+    message = one_line_error(path, loader=FILES[kind][0])
     assert "cannot read parameter file" in message and str(path) in message

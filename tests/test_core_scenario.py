@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
-from shepherd_core.params import load_params
+from shepherd_core.params import load_params, load_training
 from shepherd_core.scenario import (
     ScenarioError,
     check_scenario_args,
@@ -22,6 +22,11 @@ from shepherd_core.scenario import (
 @pytest.fixture(scope="module")
 def params():
     return load_params()
+
+
+@pytest.fixture(scope="module")
+def training():
+    return load_training()
 
 
 def as_obstacles(centers: np.ndarray) -> Obstacles:
@@ -122,49 +127,49 @@ def test_sample_free_is_in_omega0(params):
     assert (np.hypot(plain[:, 0], plain[:, 1]) <= params.domain_radius).all()
 
 
-def test_cone_sampling_puts_points_in_the_cone(params):
+def test_cone_sampling_puts_points_in_the_cone(params, training):
     for seed in range(20):
         rng = np.random.default_rng(seed)
         centers = sample_layout(rng, 1, params)
         if np.hypot(*centers[0]) > params.domain_radius - 1.0:
             continue
         obstacles = as_obstacles(centers)
-        points = sample_cone(rng, 200, obstacles, params)
-        assert in_cone(points, centers[0], params).all()
+        points = sample_cone(rng, 200, obstacles, params, training.cone_scale)
+        assert in_cone(points, centers[0], params, training.cone_scale).all()
         # Independently: farther from the goal than the centre, within R, inside the shadow angle.
         dist = np.hypot(points[:, 0], points[:, 1])
         c_dist = np.hypot(*centers[0])
         angle = np.abs(np.angle((points[:, 0] + 1j * points[:, 1]) / (centers[0, 0] + 1j * centers[0, 1])))
-        half = params.cone_scale * np.arctan2(0.5 * params.obstacle_length, c_dist)
-        assert cone_half_angle(centers[0], params) == pytest.approx(half)
+        half = training.cone_scale * np.arctan2(0.5 * params.obstacle_length, c_dist)
+        assert cone_half_angle(centers[0], params, training.cone_scale) == pytest.approx(half)
         assert (dist > c_dist).all() and (dist <= params.domain_radius).all()
         assert (angle <= half + 1e-12).all()
         assert (signed_distance(points[None], obstacles, params)[0] > 0).all()
 
 
-def test_in_cone_hand_points(params):
+def test_in_cone_hand_points(params, training):
     center = np.array([10.0, 0.0])  # half-angle atan(5 / 10) ~ 26.6 deg
     points = np.array([[15.0, 0.0], [15.0, 7.0], [15.0, 8.0], [5.0, 0.0], [-15.0, 0.0], [26.0, 0.0]])
-    assert in_cone(points, center, params).tolist() == [True, True, False, False, False, False]
+    assert in_cone(points, center, params, training.cone_scale).tolist() == [True, True, False, False, False, False]
 
 
-def test_1h1t_curriculum(params):
+def test_1h1t_curriculum(params, training):
     for seed in range(30):
-        scenario, used = sample_scenario_1h1t(np.random.default_rng(seed), params, p_obs=1.0)
+        scenario, used = sample_scenario_1h1t(np.random.default_rng(seed), params, training, p_obs=1.0)
         assert used
         assert scenario.obstacle_centers.shape == (1, 2)
-        assert in_cone(scenario.targets, scenario.obstacle_centers[0], params).all()
-        scenario, used = sample_scenario_1h1t(np.random.default_rng(seed), params, p_obs=0.0)
+        assert in_cone(scenario.targets, scenario.obstacle_centers[0], params, training.cone_scale).all()
+        scenario, used = sample_scenario_1h1t(np.random.default_rng(seed), params, training, p_obs=0.0)
         assert not used
         t, h = scenario.targets, scenario.herders
-        assert not in_cone(t, scenario.obstacle_centers[0], params).any()
-        assert not in_cone(h, scenario.obstacle_centers[0], params).any()
+        assert not in_cone(t, scenario.obstacle_centers[0], params, training.cone_scale).any()
+        assert not in_cone(h, scenario.obstacle_centers[0], params, training.cone_scale).any()
         assert np.hypot(*t[0]) > params.goal_radius
         for pts in (t, h):
             assert (signed_distance(pts[None], scenario.obstacles, params)[0] > 0).all()
             assert np.hypot(*pts[0]) <= params.domain_radius
     # With the default p_obs = 0.5 both kinds occur.
-    kinds = [sample_scenario_1h1t(np.random.default_rng(s), params)[1] for s in range(40)]
+    kinds = [sample_scenario_1h1t(np.random.default_rng(s), params, training)[1] for s in range(40)]
     assert 5 < sum(kinds) < 35
 
 

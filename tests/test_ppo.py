@@ -1,6 +1,10 @@
-"""PPO trainer: a short run learns, a resumed run equals an uninterrupted one, export/load round trip."""
+"""PPO trainer: GAE with truncation bootstrap, a short run learns, a resumed run equals an uninterrupted one,
+the defaults are the committed model's recipe, the sidecar's command runs as written, export/load round trip."""
 import csv
+import dataclasses
 import json
+import math
+import shlex
 
 import numpy as np
 import pytest
@@ -9,20 +13,70 @@ import torch
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.export import export_run
 from shepherd_core.controllers.policy import PolicyError, export_policy, load_policy, sha256_of
-from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
-from shepherd_core.params import load_params
+from shepherd_core.learn.ppo import ActorCritic, PPOConfig, build_parser, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
+from shepherd_core.params import load_params, load_training
+from shepherd_core.paths import default_model_path
 
 SHORT_LIMIT = 300  # steps per episode in the learning test (3 s): enough to reach the target and push
 
 
 @pytest.fixture(scope="module")
 def short_params():
-    return load_params().replace(episode_steps_1h1t=SHORT_LIMIT)
+    return load_params()
 
 
-def deterministic_return(agent: ActorCritic, params, episodes: int = 16, seed: int = 123) -> float:
+@pytest.fixture(scope="module")
+def short_training():
+    return load_training(episode_steps_1h1t=SHORT_LIMIT)
+
+
+def test_gae_bootstraps_a_truncated_episode_and_not_a_terminated_one():
+    # Two episodes with the same rewards r = 1 and values V = 2 over T = 3 steps, both ending
+    # at t = 1; gamma = lambda = 0.5, V(s_3) = 2 after the rollout. Column 0 is truncated with
+    # V(s_T) = 4 for its final observation, column 1 terminated. By hand:
+    #   col 0: r_1 = 1 + 0.5 * 4 = 3;  A_2 = 1 + 0.5*2 - 2 = 0;  A_1 = 3 - 2 = 1 (the end cuts A_2);
+    #          A_0 = (1 + 0.5*2 - 2) + 0.25 * A_1 = 0.25
+    #   col 1: r_1 = 1;  A_2 = 0;  A_1 = 1 - 2 = -1;  A_0 = 0 + 0.25 * (-1) = -0.25
+    gamma = lam = 0.5
+    final_value = {0: 4.0}
+    rewards = np.ones((3, 2))
+    rewards[1] = np.array([1.0 + gamma * final_value[0], 1.0])
+    adv, ret = gae(torch.tensor(rewards, dtype=torch.float32), torch.full((3, 2), 2.0), torch.tensor([[0.0, 0.0], [1.0, 1.0], [0.0, 0.0]]), torch.full((2,), 2.0), gamma, lam)
+    assert adv.tolist() == [[0.25, -0.25], [1.0, -1.0], [0.0, 0.0]]
+    assert ret.tolist() == [[2.25, 1.75], [3.0, 1.0], [2.0, 2.0]]
+
+
+def test_step_bootstraps_truncation_from_the_final_observation(short_params, short_training):
+    # Limit 1: episode 0 starts inside the goal (terminated at step 1), episode 1 far out (truncated).
+    batch = DrivingBatch(2, short_params, short_training.replace(episode_steps_1h1t=1), np.random.default_rng(0))
+    batch.reset()
+    batch.target[:] = [[1.0, 0.5], [20.0, 0.0]]
+    batch.herder[:] = [[10.0, 10.0], [-20.0, 0.0]]
+    seen = []
+
+    def value(obs: torch.Tensor) -> torch.Tensor:
+        seen.append(obs.clone())
+        return obs.sum(-1)
+
+    reward, train_reward, terminated, truncated = step_and_bootstrap(batch, np.zeros((2, 2)), value, 0.9)
+    assert terminated.tolist() == [True, False] and truncated.tolist() == [False, True]
+    final = batch.observations()  # after the step: no reset has happened
+    assert len(seen) == 1 and torch.equal(seen[0], torch.as_tensor(final[1:], dtype=torch.float32))
+    assert train_reward[0] == reward[0]
+    assert train_reward[1] == pytest.approx(reward[1] + 0.9 * final[1].sum(), rel=1e-6)
+
+
+def test_explained_variance_hand_values():
+    target = torch.tensor([1.0, 2.0, 3.0, 4.0])
+    assert explained_variance(target, target) == 1.0
+    assert explained_variance(torch.full((4,), 2.5), target) == 0.0  # the mean explains nothing
+    assert explained_variance(target + 1.0, target) == 1.0  # a constant offset is not variance
+    assert math.isnan(explained_variance(target, torch.ones(4)))
+
+
+def deterministic_return(agent: ActorCritic, params, training, episodes: int = 16, seed: int = 123) -> float:
     """Mean undiscounted return of the actor's mean action on fixed seeded episodes."""
-    batch = DrivingBatch(episodes, params, np.random.default_rng(seed))
+    batch = DrivingBatch(episodes, params, training, np.random.default_rng(seed))
     batch.reset()
     total, alive = np.zeros(episodes), np.ones(episodes, dtype=bool)
     for _ in range(batch.max_steps):
@@ -36,24 +90,31 @@ def deterministic_return(agent: ActorCritic, params, episodes: int = 16, seed: i
     return float(total.mean())
 
 
-def test_short_training_improves_the_return(tmp_path, short_params):
+def test_short_training_improves_the_return(tmp_path, short_params, short_training):
     # 32 updates of 1024 steps, 5 epochs, lr 1e-3: on seeds 1-3 this gains 7-10% over the
     # untrained actor (which barely moves: head gain 0.01); the assertion asks for 3%.
-    config = PPOConfig(num_envs=16, num_steps=64, num_minibatches=4, update_epochs=5, total_steps=32 * 1024, learning_rate=1e-3, seed=1, checkpoint_every=1000)
+    config = PPOConfig(num_envs=16, num_steps=64, num_minibatches=4, update_epochs=5, total_steps=32 * 1024, learning_rate=1e-3, seed=1, checkpoint_every=1000, gamma=0.98)
     torch.manual_seed(config.seed)  # the same initial weights train() starts from
     untrained = ActorCritic(short_params, config.hidden_layers, config.hidden_units, config.obs_features)
-    trained = train(config, tmp_path / "run", short_params, progress=False)
-    before, after = deterministic_return(untrained, short_params), deterministic_return(trained, short_params)
+    trained = train(config, tmp_path / "run", short_params, short_training, progress=False)
+    before, after = deterministic_return(untrained, short_params, short_training), deterministic_return(trained, short_params, short_training)
     assert after > before + 0.03 * abs(before), (before, after)
+    with open(tmp_path / "run" / "progress.csv") as f:
+        rows = list(csv.DictReader(f))
+    # CleanRL's diagnostics are logged every update: clip fraction in [0, 1], and the critic
+    # explains a good part of the return's variance by the end.
+    assert all(0.0 <= float(r["clip_fraction"]) <= 1.0 for r in rows)
+    assert any(float(r["clip_fraction"]) > 0.0 for r in rows)
+    assert float(rows[-1]["explained_variance"]) > 0.3
 
 
 TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, checkpoint_every=1)
 
 
-def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params):
-    straight = train(PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "a", short_params, progress=False)
-    train(PPOConfig(total_steps=2 * 128, **TINY), tmp_path / "b", short_params, progress=False)
-    resumed = train(PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "b", short_params, resume=True, progress=False)
+def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training):
+    straight = train(PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "a", short_params, short_training, progress=False)
+    train(PPOConfig(total_steps=2 * 128, **TINY), tmp_path / "b", short_params, short_training, progress=False)
+    resumed = train(PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "b", short_params, short_training, resume=True, progress=False)
     for (name, a), (_, b) in zip(straight.state_dict().items(), resumed.state_dict().items()):
         assert torch.equal(a, b), name
     with open(tmp_path / "b" / "progress.csv") as f:
@@ -64,10 +125,63 @@ def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params):
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory, short_params):
+def tiny_run(tmp_path_factory, short_params, short_training):
     run_dir = tmp_path_factory.mktemp("tiny_run")
-    agent = train(PPOConfig(total_steps=2 * 128, **TINY), run_dir, short_params, progress=False)
+    agent = train(PPOConfig(total_steps=2 * 128, **TINY), run_dir, short_params, short_training, progress=False)
     return run_dir, agent
+
+
+SIDECAR = json.loads(default_model_path().with_suffix(".json").read_text())
+
+
+def test_defaults_are_the_committed_models_recipe():
+    # The committed sidecar's command, parsed by the trainer's own parser, gives its recorded
+    # config; the defaults are that config run up to the committed snapshot, the run's last.
+    written = shlex.split(SIDECAR["training_command"])
+    assert written[0] == "scripts/train"
+    config, args = parse_args(written[1:])
+    assert config == PPOConfig(**SIDECAR["ppo"])
+    assert PPOConfig() == dataclasses.replace(config, total_steps=SIDECAR["env_steps"])
+    assert SIDECAR["snapshot"] == f"agent_{PPOConfig().total_steps:011d}.pt"
+    assert PPOConfig().total_steps % PPOConfig().batch_size == 0
+    assert parse_args(["--run-dir", "RUN"])[0] == PPOConfig()
+
+
+def test_table_two_is_one_flag_away():
+    config, _ = parse_args(["--preset", "table2"])
+    assert config == preset("table2")
+    table2 = dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
+                  num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64)
+    assert {k: getattr(config, k) for k in table2} == table2
+    assert (config.obs_features, config.total_steps) == ("scaled", 120_000_000)
+    assert parse_args(["--preset", "table2", "--gamma", "0.99"])[0].gamma == 0.99  # flags override the preset
+
+
+def test_boolean_flags_reject_a_typo(capsys):
+    assert parse_args(["--norm-adv", "false"])[0].norm_adv is False
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--norm-adv", "flase"])
+    assert "expected true or false" in capsys.readouterr().err
+
+
+def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_training):
+    # A run started from the command line: the sidecar's command is that command line, quoted.
+    monkeypatch.setattr("shepherd_core.learn.ppo.load_training", lambda path=None: short_training)
+    run_dir = tmp_path / "cli run"
+    argv = ["--run-dir", str(run_dir), "--total-steps", "128", "--num-envs", "4", "--num-steps", "32", "--num-minibatches", "2", "--update-epochs", "1", "--init-from", "", "--no-progress"]
+    assert main(argv) == 0
+    sidecar = export_run(run_dir, None, tmp_path / "m.pt")
+    assert sidecar["training_command"] == shlex.join(["scripts/train", *argv])
+    assert parse_args(shlex.split(sidecar["training_command"])[1:])[0] == PPOConfig(**sidecar["ppo"])
+
+
+def test_training_command_of_a_run_from_python_names_every_flag(tmp_path, tiny_run):
+    run_dir, _ = tiny_run
+    sidecar = export_run(run_dir, None, tmp_path / "m.pt")
+    words = shlex.split(sidecar["training_command"])
+    config, args = parse_args(words[1:])
+    assert config == PPOConfig(total_steps=2 * 128, **TINY) and args.run_dir == run_dir
+    assert "''" in sidecar["training_command"]  # the empty --init-from is quoted, not dropped
 
 
 def in_memory_action(agent: ActorCritic, obs: np.ndarray) -> np.ndarray:

@@ -3,7 +3,8 @@
 :class:`DrivingBatch` steps ``B`` independent episodes as one array operation through the
 core's batch step (the training path); :class:`DrivingEnv` is the standard single-episode
 Gymnasium env on top of a batch of one. Observation S = [H, T, P] (6,) in a.u., goal at
-the origin; action u in [-v_H, v_H]^2 a.u./s.
+the origin; action u in [-v_H, v_H]^2 a.u./s. The physics comes from :class:`Params`, the
+reward gains, curriculum and episode limit from :class:`TrainingConfig`.
 """
 from __future__ import annotations
 
@@ -14,23 +15,23 @@ import numpy as np
 
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
-from shepherd_core.params import Params, load_params
+from shepherd_core.params import Params, TrainingConfig, load_params, load_training
 from shepherd_core.scenario import sample_scenario_1h1t
 
 
-def driving_reward(herder: np.ndarray, target: np.ndarray, action: np.ndarray, params: Params) -> np.ndarray:
+def driving_reward(herder: np.ndarray, target: np.ndarray, action: np.ndarray, params: Params, training: TrainingConfig) -> np.ndarray:
     """r_D of eq. 9, (B,), from herder (B, 2), target (B, 2) and the applied action (B, 2).
 
     The approach and goal terms apply only while the target is outside the goal disc. The
     paper writes the indicator of Omega_0 minus Omega_G; read literally, a target pushed
-    beyond R would stop costing anything, so we use "outside the goal" as the issue states.
-    The effort term is k_c |u| / effort_scale (see the parameter file for why).
+    beyond R would stop costing anything, so we use "outside the goal" (README, choices where the paper is silent).
+    The effort term is k_c |u| / effort_scale (see training.yaml for why).
     """
     t_norm = np.hypot(target[:, 0], target[:, 1])
     outside = t_norm > params.goal_radius
-    approach = params.k_a * np.hypot(*(target - herder).T)
-    goal = params.k_s * (t_norm - params.goal_radius)
-    effort = params.k_c * np.hypot(action[:, 0], action[:, 1]) / params.effort_scale
+    approach = training.k_a * np.hypot(*(target - herder).T)
+    goal = training.k_s * (t_norm - params.goal_radius)
+    effort = training.k_c * np.hypot(action[:, 0], action[:, 1]) / training.effort_scale
     return -np.where(outside, approach + goal, 0.0) - effort
 
 
@@ -38,15 +39,16 @@ class DrivingBatch:
     """``B`` 1H-1T episodes stepped together; each is reset on demand.
 
     positions: herder (B, 2), target (B, 2), obstacle centre (B, 2). One generator drives
-    every episode's sampling and noise.
+    every episode's sampling and noise. Episodes end at ``training.episode_steps_1h1t`` steps
+    and start in the cone with probability ``training.p_obs``.
     """
 
-    def __init__(self, num_envs: int, params: Params, rng: np.random.Generator, max_steps: int | None = None, p_obs: float | None = None) -> None:
+    def __init__(self, num_envs: int, params: Params, training: TrainingConfig, rng: np.random.Generator) -> None:
         self.params = params
+        self.training = training
         self.rng = rng
         self.num_envs = num_envs
-        self.max_steps = params.episode_steps_1h1t if max_steps is None else max_steps
-        self.p_obs = params.p_obs if p_obs is None else p_obs
+        self.max_steps = training.episode_steps_1h1t
         self.herder = np.zeros((num_envs, 2))
         self.target = np.zeros((num_envs, 2))
         self.center = np.zeros((num_envs, 2))
@@ -57,7 +59,7 @@ class DrivingBatch:
         """Sample new initial conditions for the episodes in ``indices`` (default: all)."""
         indices = np.arange(self.num_envs) if indices is None else indices
         for i in indices:
-            scenario, cone = sample_scenario_1h1t(self.rng, self.params, self.p_obs)
+            scenario, cone = sample_scenario_1h1t(self.rng, self.params, self.training)
             self.herder[i] = scenario.herders[0]
             self.target[i] = scenario.targets[0]
             self.center[i] = scenario.obstacle_centers[0]
@@ -85,25 +87,31 @@ class DrivingBatch:
         herders, targets = dynamics.step(self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params)
         self.herder, self.target = herders[:, 0], targets[:, 0]
         self.steps += 1
-        reward = driving_reward(self.herder, self.target, u, self.params)
+        reward = driving_reward(self.herder, self.target, u, self.params, self.training)
         terminated = np.hypot(self.target[:, 0], self.target[:, 1]) <= self.params.goal_radius
         truncated = ~terminated & (self.steps >= self.max_steps)
         return reward, terminated, truncated
 
 
 class DrivingEnv(gym.Env):
-    """Gymnasium env of one 1H-1T episode (S = [H, T, P], u in [-v_H, v_H]^2)."""
+    """Gymnasium env of one 1H-1T episode (S = [H, T, P], u in [-v_H, v_H]^2).
+
+    ``params`` and ``training`` default to the packaged files; ``max_steps`` and ``p_obs``
+    (e.g. as ``gymnasium.make`` keyword arguments) override the training config's
+    ``episode_steps_1h1t`` and ``p_obs``, validated the same way.
+    """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, params: Params | None = None, max_steps: int | None = None, p_obs: float | None = None) -> None:
+    def __init__(self, params: Params | None = None, training: TrainingConfig | None = None, max_steps: int | None = None, p_obs: float | None = None) -> None:
         self.params = params if params is not None else load_params()
+        training = training if training is not None else load_training()
+        overrides = {k: v for k, v in (("episode_steps_1h1t", max_steps), ("p_obs", p_obs)) if v is not None}
+        self.training = training.replace(**overrides) if overrides else training
         bound = np.float32(4.0 * self.params.domain_radius)
         self.observation_space = gym.spaces.Box(-bound, bound, shape=(6,), dtype=np.float32)
         v = np.float32(self.params.herder_speed)
         self.action_space = gym.spaces.Box(-v, v, shape=(2,), dtype=np.float32)
-        self._max_steps = max_steps
-        self._p_obs = p_obs
         self._batch: DrivingBatch | None = None
 
     def _obs(self) -> np.ndarray:
@@ -113,7 +121,7 @@ class DrivingEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        self._batch = DrivingBatch(1, self.params, self.np_random, self._max_steps, self._p_obs)
+        self._batch = DrivingBatch(1, self.params, self.training, self.np_random)
         self._batch.reset()
         return self._obs(), {"in_cone": bool(self._batch.in_cone[0])}
 

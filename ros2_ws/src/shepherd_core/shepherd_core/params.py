@@ -1,9 +1,13 @@
-"""Simulation parameters: one YAML file, loaded and validated once.
+"""Physics and training settings: two YAML files, loaded and validated by one loader.
 
-The default file is ``shepherd_sim/config/shepherd.yaml`` (installed with the package and
-linked from the repository's ``config/``). Every key is a field of :class:`Params`; the
-loader rejects unknown keys, missing keys, wrong types and out-of-range values with a
-:class:`ParamsError` whose message is one line naming the key.
+``config/shepherd.yaml`` holds the physical and scenario parameters (:class:`Params`), the
+only file the world node, the herder node and the evaluator read. ``config/training.yaml``
+holds the reward gains, the curriculum and the 1H-1T episode limit (:class:`TrainingConfig`),
+read by the driving env, the PPO trainer, the export and the 1H-1T validation. Both live in
+``shepherd_core/config/`` (installed with the package, linked from the repository's
+``config/``). Every key is a field of its dataclass; the loader rejects unknown keys,
+missing keys, wrong types and out-of-range values with a :class:`ParamsError` whose message
+is one line naming the key.
 """
 from __future__ import annotations
 
@@ -11,20 +15,69 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping, TypeVar
 
 import yaml
 
-DEFAULT_PARAMS_FILE = Path(__file__).resolve().parent / "config" / "shepherd.yaml"
+CONFIG_DIR = Path(__file__).resolve().parent / "config"
+DEFAULT_PARAMS_FILE = CONFIG_DIR / "shepherd.yaml"
+DEFAULT_TRAINING_FILE = CONFIG_DIR / "training.yaml"
+
+Range = tuple[float, float, bool]
+"""Allowed values of one key: (low, high, low_inclusive); high is always inclusive."""
+
+C = TypeVar("C", bound="_Validated")
 
 
 class ParamsError(ValueError):
     """A parameter file or override is malformed; the message is one line naming the key."""
 
 
+class _Validated:
+    """What both settings dataclasses share: validated construction from a mapping, replace, as_dict.
+
+    A subclass is a frozen dataclass with a ``RANGES`` entry for every field and may add
+    cross-field rules in :meth:`_check`.
+    """
+
+    RANGES: ClassVar[dict[str, Range]]
+
+    @classmethod
+    def from_mapping(cls: type[C], raw: Mapping[str, Any]) -> C:
+        """Validate a mapping of every field and build the dataclass."""
+        if not isinstance(raw, Mapping):
+            raise ParamsError(f"parameter file must hold a mapping of key: value, got {type(raw).__name__}")
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        for key in raw:
+            if key not in fields:
+                raise ParamsError(f"unknown parameter '{key}'{_elsewhere(key, cls)}")
+        missing = [k for k in fields if k not in raw]
+        if missing:
+            raise ParamsError(f"missing parameter '{missing[0]}'")
+        values = {k: _check_value(k, raw[k], int if fields[k].type in ("int", int) else float, cls.RANGES[k]) for k in fields}
+        config = cls(**values)
+        config._check()
+        return config
+
+    def _check(self) -> None:
+        """Cross-field rules (none by default); raise :class:`ParamsError` naming the key."""
+
+    def replace(self: C, **changes: Any) -> C:
+        """A validated copy with some fields changed."""
+        merged = dataclasses.asdict(self)
+        for key, value in changes.items():
+            if key not in merged:
+                raise ParamsError(f"unknown parameter '{key}'{_elsewhere(key, type(self))}")
+            merged[key] = value
+        return type(self).from_mapping(merged)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
 @dataclass(frozen=True)
-class Params:
-    """Physical, scenario and reward parameters (lengths in a.u., times in s)."""
+class Params(_Validated):
+    """Physical and scenario parameters (lengths in a.u., times in s): ``shepherd.yaml``."""
 
     goal_radius: float
     domain_radius: float
@@ -43,14 +96,7 @@ class Params:
     min_surface_distance: float
     goal_clearance: float
     layout_max_tries: int
-    p_obs: float
-    cone_scale: float
-    episode_steps_1h1t: int
     episode_steps_multi: int
-    k_a: float
-    k_s: float
-    k_c: float
-    effort_scale: float
 
     @property
     def obstacle_spacing(self) -> float:
@@ -58,91 +104,90 @@ class Params:
         d = self.obstacle_activation
         return math.hypot(self.obstacle_width + 2 * d, self.obstacle_length + 2 * d)
 
-    def replace(self, **changes: Any) -> "Params":
-        """A validated copy with some fields changed."""
-        merged = dataclasses.asdict(self)
-        for key, value in changes.items():
-            if key not in merged:
-                raise ParamsError(f"unknown parameter '{key}'")
-            merged[key] = value
-        return params_from_mapping(merged)
+    RANGES = {
+        "goal_radius": (0.0, math.inf, False),
+        "domain_radius": (0.0, math.inf, False),
+        "obstacle_length": (0.0, math.inf, False),
+        "obstacle_width": (0.0, math.inf, False),
+        "beta": (0.0, math.inf, True),
+        "diffusion": (0.0, math.inf, True),
+        "interaction_radius": (0.0, math.inf, False),
+        "obstacle_activation": (0.0, math.inf, False),
+        "herder_speed": (0.0, math.inf, False),
+        "target_speed": (0.0, math.inf, False),
+        "dt": (0.0, 1.0, False),
+        "chi_star": (0.0, 1.0, False),
+        "obstacle_gain": (0.0, math.inf, True),
+        "corner_radius": (0.0, math.inf, True),
+        "min_surface_distance": (0.0, math.inf, False),
+        "goal_clearance": (0.0, math.inf, True),
+        "layout_max_tries": (1, 10_000_000, True),
+        "episode_steps_multi": (1, 100_000_000, True),
+    }
 
-    def as_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-
-# Allowed range per key: (low, high, low_inclusive). Every key must be listed.
-_RANGES: dict[str, tuple[float, float, bool]] = {
-    "goal_radius": (0.0, math.inf, False),
-    "domain_radius": (0.0, math.inf, False),
-    "obstacle_length": (0.0, math.inf, False),
-    "obstacle_width": (0.0, math.inf, False),
-    "beta": (0.0, math.inf, True),
-    "diffusion": (0.0, math.inf, True),
-    "interaction_radius": (0.0, math.inf, False),
-    "obstacle_activation": (0.0, math.inf, False),
-    "herder_speed": (0.0, math.inf, False),
-    "target_speed": (0.0, math.inf, False),
-    "dt": (0.0, 1.0, False),
-    "chi_star": (0.0, 1.0, False),
-    "obstacle_gain": (0.0, math.inf, True),
-    "corner_radius": (0.0, math.inf, True),
-    "min_surface_distance": (0.0, math.inf, False),
-    "goal_clearance": (0.0, math.inf, True),
-    "layout_max_tries": (1, 10_000_000, True),
-    "p_obs": (0.0, 1.0, True),
-    "cone_scale": (0.0, 10.0, False),
-    "episode_steps_1h1t": (1, 100_000_000, True),
-    "episode_steps_multi": (1, 100_000_000, True),
-    "k_a": (0.0, math.inf, True),
-    "k_s": (0.0, math.inf, True),
-    "k_c": (0.0, math.inf, True),
-    "effort_scale": (0.0, math.inf, False),
-}
+    def _check(self) -> None:
+        if self.corner_radius > 0.5 * min(self.obstacle_length, self.obstacle_width):
+            raise ParamsError(f"parameter 'corner_radius' = {self.corner_radius} exceeds half the obstacle width {0.5 * self.obstacle_width}")
+        if self.goal_radius >= self.domain_radius:
+            raise ParamsError(f"parameter 'goal_radius' = {self.goal_radius} must be below domain_radius {self.domain_radius}")
 
 
-def _check_value(key: str, value: Any, kind: type) -> float | int:
+@dataclass(frozen=True)
+class TrainingConfig(_Validated):
+    """Reward gains, curriculum and 1H-1T episode limit of the driving task: ``training.yaml``.
+
+    p_obs: probability that a 1H-1T episode starts with the target in the cone Omega_0*;
+    cone_scale: the cone's half-angle in units of the obstacle's angular half-width;
+    episode_steps_1h1t: 1H-1T step limit (training and validation); k_a, k_s, k_c: reward
+    gains of eq. 9; effort_scale: the effort term is k_c |u| / effort_scale (a.u./s).
+    """
+
+    p_obs: float
+    cone_scale: float
+    episode_steps_1h1t: int
+    k_a: float
+    k_s: float
+    k_c: float
+    effort_scale: float
+
+    RANGES = {
+        "p_obs": (0.0, 1.0, True),
+        "cone_scale": (0.0, 10.0, False),
+        "episode_steps_1h1t": (1, 100_000_000, True),
+        "k_a": (0.0, math.inf, True),
+        "k_s": (0.0, math.inf, True),
+        "k_c": (0.0, math.inf, True),
+        "effort_scale": (0.0, math.inf, False),
+    }
+
+
+_FILES: dict[type, str] = {Params: DEFAULT_PARAMS_FILE.name, TrainingConfig: DEFAULT_TRAINING_FILE.name}
+
+
+def _elsewhere(key: str, cls: type) -> str:
+    """A hint when ``key`` belongs to the other file (e.g. a reward gain in shepherd.yaml)."""
+    for other, name in _FILES.items():
+        if other is not cls and key in {f.name for f in dataclasses.fields(other)}:
+            return f" (it is a setting of {name})"
+    return ""
+
+
+def _check_value(key: str, value: Any, kind: type, allowed: Range) -> float | int:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ParamsError(f"parameter '{key}' must be a number, got {type(value).__name__} {value!r}")
     if kind is int and not float(value).is_integer():
         raise ParamsError(f"parameter '{key}' must be an integer, got {value!r}")
     if not math.isfinite(value):
         raise ParamsError(f"parameter '{key}' must be finite, got {value!r}")
-    low, high, low_inclusive = _RANGES[key]
+    low, high, low_inclusive = allowed
     if value < low or (value == low and not low_inclusive) or value > high:
         bracket = "[" if low_inclusive else "("
         raise ParamsError(f"parameter '{key}' = {value!r} is out of range {bracket}{low}, {high}]")
     return kind(value)
 
 
-def params_from_mapping(raw: Mapping[str, Any]) -> Params:
-    """Validate a mapping of every parameter and build :class:`Params`."""
-    if not isinstance(raw, Mapping):
-        raise ParamsError(f"parameter file must hold a mapping of key: value, got {type(raw).__name__}")
-    fields = {f.name: f for f in dataclasses.fields(Params)}
-    for key in raw:
-        if key not in fields:
-            raise ParamsError(f"unknown parameter '{key}'")
-    missing = [k for k in fields if k not in raw]
-    if missing:
-        raise ParamsError(f"missing parameter '{missing[0]}'")
-    values = {k: _check_value(k, raw[k], int if fields[k].type in ("int", int) else float) for k in fields}
-    p = Params(**values)
-    if p.corner_radius > 0.5 * min(p.obstacle_length, p.obstacle_width):
-        raise ParamsError(
-            f"parameter 'corner_radius' = {p.corner_radius} exceeds half the obstacle width {0.5 * p.obstacle_width}"
-        )
-    if p.goal_radius >= p.domain_radius:
-        raise ParamsError(f"parameter 'goal_radius' = {p.goal_radius} must be below domain_radius {p.domain_radius}")
-    return p
-
-
-def load_params(path: str | Path | None = None, **overrides: Any) -> Params:
-    """Load and validate a parameter file (default: the packaged ``shepherd.yaml``).
-
-    ``overrides`` replace single keys after loading and are validated the same way.
-    """
-    path = Path(path) if path is not None else DEFAULT_PARAMS_FILE
+def _load(cls: type[C], path: Path, overrides: Mapping[str, Any]) -> C:
+    """Read, parse and validate one settings file; ``overrides`` replace single keys first."""
     try:
         text = path.read_text()
     except OSError as exc:
@@ -158,6 +203,19 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> Params:
     if isinstance(raw, Mapping):
         raw = {**raw, **overrides}
     try:
-        return params_from_mapping(raw)
+        return cls.from_mapping(raw)
     except ParamsError as exc:
         raise ParamsError(f"{path}: {exc}") from None
+
+
+def load_params(path: str | Path | None = None, **overrides: Any) -> Params:
+    """Load and validate the physics file (default: the packaged ``shepherd.yaml``).
+
+    ``overrides`` replace single keys after loading and are validated the same way.
+    """
+    return _load(Params, Path(path) if path is not None else DEFAULT_PARAMS_FILE, overrides)
+
+
+def load_training(path: str | Path | None = None, **overrides: Any) -> TrainingConfig:
+    """Load and validate the training file (default: the packaged ``training.yaml``); overrides as in :func:`load_params`."""
+    return _load(TrainingConfig, Path(path) if path is not None else DEFAULT_TRAINING_FILE, overrides)

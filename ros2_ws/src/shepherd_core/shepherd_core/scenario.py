@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
-from shepherd_core.params import Params
+from shepherd_core.params import Params, TrainingConfig
 
 
 class ScenarioError(ValueError):
@@ -141,28 +141,31 @@ def sample_free(rng: np.random.Generator, n: int, obstacles: Obstacles, params: 
     return _rejection(rng, n, lambda k: uniform_disc(rng, k, params.domain_radius), accept, "points in Omega_0")
 
 
-def cone_half_angle(center: np.ndarray, params: Params) -> float:
-    """Half-angle (rad) of the cone Omega_0* behind an obstacle at ``center`` (2,)."""
-    return params.cone_scale * float(np.arctan2(0.5 * params.obstacle_length, np.hypot(*center)))
+def cone_half_angle(center: np.ndarray, params: Params, cone_scale: float) -> float:
+    """Half-angle (rad) of the cone Omega_0* behind an obstacle at ``center`` (2,).
+
+    ``cone_scale`` (``TrainingConfig.cone_scale``) multiplies the obstacle's angular half-width seen from the goal.
+    """
+    return cone_scale * float(np.arctan2(0.5 * params.obstacle_length, np.hypot(*center)))
 
 
-def in_cone(points: np.ndarray, center: np.ndarray, params: Params) -> np.ndarray:
-    """Mask (K,) of points in Omega_0*: farther than the obstacle and within its shadow cone."""
+def in_cone(points: np.ndarray, center: np.ndarray, params: Params, cone_scale: float) -> np.ndarray:
+    """Mask (K,) of points (K, 2) in Omega_0*: farther than the obstacle and within its shadow cone."""
     dist = np.hypot(points[:, 0], points[:, 1])
     c_dist = np.hypot(*center)
     cos_angle = (points @ center) / np.maximum(dist * c_dist, 1e-12)
     angle = np.arccos(np.clip(cos_angle, -1.0, 1.0))
-    return (dist > c_dist) & (angle <= cone_half_angle(center, params)) & (dist <= params.domain_radius)
+    return (dist > c_dist) & (angle <= cone_half_angle(center, params, cone_scale)) & (dist <= params.domain_radius)
 
 
-def sample_cone(rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params) -> np.ndarray:
+def sample_cone(rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params, cone_scale: float) -> np.ndarray:
     """``n`` points uniform in Omega_0* behind obstacle 0 (as seen from the goal), (n, 2)."""
     center = obstacles.centers[0, 0]
     c_dist = float(np.hypot(*center))
     r_min, r_max = c_dist, params.domain_radius
     if r_min >= r_max:
         raise ScenarioError(f"no cone behind an obstacle at distance {c_dist:.2f} >= R={r_max:g}")
-    half = cone_half_angle(center, params)
+    half = cone_half_angle(center, params, cone_scale)
     phi = np.arctan2(center[1], center[0])
 
     def draw(k: int) -> np.ndarray:
@@ -183,15 +186,15 @@ def sample_scenario(rng: np.random.Generator, num_herders: int, num_targets: int
     return Scenario(centers, herders, targets)
 
 
-def sample_scenario_1h1t(rng: np.random.Generator, params: Params, p_obs: float | None = None) -> tuple[Scenario, bool]:
+def sample_scenario_1h1t(rng: np.random.Generator, params: Params, training: TrainingConfig, p_obs: float | None = None) -> tuple[Scenario, bool]:
     """The training/validation initial condition: one herder, one target, one obstacle.
 
-    With probability ``p_obs`` (default ``params.p_obs``) the target is uniform in the cone
+    With probability ``p_obs`` (default ``training.p_obs``) the target is uniform in the cone
     behind the obstacle and the herder uniform in Omega_0; otherwise both are uniform in
     Omega_0 minus the cone. The target never starts inside the goal (such an episode is
     already solved and carries no signal). Returns the scenario and whether the cone was used.
     """
-    p_obs = params.p_obs if p_obs is None else p_obs
+    p_obs = training.p_obs if p_obs is None else p_obs
     while True:
         centers = sample_layout(rng, 1, params)
         if np.hypot(*centers[0]) < params.domain_radius - 0.5 * params.obstacle_width:
@@ -202,7 +205,7 @@ def sample_scenario_1h1t(rng: np.random.Generator, params: Params, p_obs: float 
 
     def outside_cone(k: int, goal: bool) -> np.ndarray:
         def accept(p: np.ndarray) -> np.ndarray:
-            ok = _free(p, obstacles, params) & ~in_cone(p, center, params)
+            ok = _free(p, obstacles, params) & ~in_cone(p, center, params, training.cone_scale)
             if goal:
                 ok &= np.hypot(p[:, 0], p[:, 1]) > params.goal_radius
             return ok
@@ -210,7 +213,7 @@ def sample_scenario_1h1t(rng: np.random.Generator, params: Params, p_obs: float 
         return _rejection(rng, k, lambda n: uniform_disc(rng, n, params.domain_radius), accept, "points in Omega_0 outside the cone")
 
     if use_cone:
-        target = sample_cone(rng, 1, obstacles, params)
+        target = sample_cone(rng, 1, obstacles, params, training.cone_scale)
         herder = sample_free(rng, 1, obstacles, params)
     else:
         target = outside_cone(1, goal=True)

@@ -13,7 +13,7 @@ import numpy as np
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker
-from shepherd_core.params import Params
+from shepherd_core.params import Params, TrainingConfig
 from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h1t
 
 
@@ -40,11 +40,12 @@ class BatchSim:
         return cls(params, scenarios, rngs, seeds, params.episode_steps_multi if max_steps is None else max_steps)
 
     @classmethod
-    def sample_1h1t(cls, params: Params, seeds: Sequence[int], p_obs: float | None = None, max_steps: int | None = None) -> "BatchSim":
-        """1H-1T validation episodes with the training curriculum (target in the cone w.p. p_obs)."""
+    def sample_1h1t(cls, params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float | None = None, max_steps: int | None = None) -> "BatchSim":
+        """1H-1T validation episodes with the training curriculum: target in the cone w.p. ``p_obs``
+        (default ``training.p_obs``), ``max_steps`` steps at most (default ``training.episode_steps_1h1t``)."""
         rngs = [np.random.default_rng(s) for s in seeds]
-        scenarios = [sample_scenario_1h1t(r, params, p_obs)[0] for r in rngs]
-        return cls(params, scenarios, rngs, seeds, params.episode_steps_1h1t if max_steps is None else max_steps)
+        scenarios = [sample_scenario_1h1t(r, params, training, p_obs)[0] for r in rngs]
+        return cls(params, scenarios, rngs, seeds, training.episode_steps_1h1t if max_steps is None else max_steps)
 
     @property
     def size(self) -> int:

@@ -1,7 +1,9 @@
-# shepherd: every physical and scenario parameter, in one place.
+# shepherd: every physical and scenario parameter, in one place (what the world node, the
+# herder node and the evaluator read). Reward gains, the training curriculum and the 1H-1T
+# episode limit are in training.yaml next to this file.
 # Units are the paper's arbitrary units (a.u.) for length and seconds of simulated time.
 # Values marked "Table I" are the paper's (Punzo et al., Table I); the rest are our choices
-# where the paper is silent, each with its reason. The loader (shepherd_sim/params.py)
+# where the paper is silent, each with its reason. The loader (shepherd_core/params.py)
 # rejects unknown keys, wrong types and out-of-range values.
 
 # --- Table I ---------------------------------------------------------------
@@ -36,32 +38,9 @@ min_surface_distance: 0.05
 goal_clearance: 0.0
 # Rejection sampling budget for obstacle layouts; beyond it the request is infeasible.
 layout_max_tries: 2000
-# Training curriculum: probability that the target starts in the cone Omega_0* behind the
-# obstacle (Sec. IV.A). The cone's apex is the goal centre and its half-angle is the
-# obstacle's angular half-width seen from there, atan((L/2)/|P|) times cone_scale: the
-# region the obstacle shadows from the goal.
-p_obs: 0.5
-cone_scale: 1.0
 
-# --- Episode limits ----------------------------------------------------------
-# 1H-1T training/validation episodes: 2000 steps (20 s). The paper's 1.2e8 steps over 1e5
-# episodes is an *average* of 1200 steps per episode; with episodes ending on success, the
-# limit must lie above it. At 1200 the paper's own baseline, the vortex herder, solves only
-# 88.4% of our 1000 validation episodes (targets far behind an obstacle need ~15 s); its
-# success saturates by 2000 (98.4%; 98.6% at 3000; results/1h1t_3000/summary.md).
-episode_steps_1h1t: 2000
+# --- Episode limit -----------------------------------------------------------
 # Multi-agent episodes: the paper reports t_g = 9.49e3 +- 3.38e3 steps for 10H-100T, so
 # the limit must sit well above mean + 3 std.
 episode_steps_multi: 30000
 
-# --- Reward (Table II) -----------------------------------------------------
-k_a: 0.05   # herder-target distance penalty (while the target is outside the goal)
-k_s: 0.1    # target-goal distance penalty (while the target is outside the goal)
-k_c: 0.02   # control effort penalty
-# The effort term is k_c |u| / effort_scale. With effort_scale = v_H it penalises the command
-# in units of v_H (the policy's own action range, |u|/v_H <= sqrt 2). With effort_scale = 1
-# (|u| in a.u./s) the effort of driving at full speed, k_c v_H sqrt 2 = 0.23 per step, equals
-# what pushing a target at ~4 a.u./s saves over the gamma = 0.98 horizon
-# (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target, and our
-# run with that reading plateaued at ~25% success (runs/ppo_rel, see results/1h1t/).
-effort_scale: 8.0

@@ -1,7 +1,8 @@
 """Export a trained PPO agent to ``models/driving_policy.pt`` with its sidecar JSON.
 
-``python -m shepherd_core.learn.export --run-dir runs/ppo_main [--agent agent_00012345678.pt]``
-takes the latest (or the named) agent snapshot of a training run.
+``scripts/export_policy --run-dir RUN [--agent agent_00010158080.pt]`` (or
+``python -m shepherd_core.learn.export``) takes the latest (or the named) agent snapshot of
+a training run; the sidecar records the command that trained the run, runnable as written.
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import torch
 from shepherd_core.params import Params, load_params
 
 from shepherd_core.controllers.policy import export_policy
-from shepherd_core.learn.ppo import ActorCritic
+from shepherd_core.learn.ppo import ActorCritic, training_command
 from shepherd_core.paths import default_model_path
 
 DEFAULT_MODEL = default_model_path()
@@ -30,7 +31,7 @@ def latest_agent(run_dir: Path) -> Path:
 
 
 def training_record(run_dir: Path, agent_path: Path) -> dict:
-    """What the sidecar says about training: config, env steps and wall time at the snapshot."""
+    """What the sidecar says about training: the command, config, env steps and wall time at the snapshot."""
     config = json.loads((run_dir / "config.json").read_text())
     steps = int(agent_path.stem.split("_")[1])
     wall = None
@@ -39,8 +40,7 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
             if int(row["env_steps"]) == steps:
                 wall = float(row["wall_s"])
     ppo = config["ppo"]
-    command = "scripts/train " + " ".join(f"--{k.replace('_', '-')} {v}" for k, v in ppo.items())
-    return {"training_command": command, "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "snapshot": agent_path.name}
+    return {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "snapshot": agent_path.name}
 
 
 def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> ActorCritic:

@@ -1,8 +1,12 @@
 """PPO for the 1H-1T driving policy (Sec. IV.A, Table II), in the style of CleanRL's ppo_continuous_action.
 
-Run ``python -m shepherd_core.learn.ppo --help`` (or ``scripts/train``). A run directory holds
-``progress.csv`` (one row per update), ``episodes.csv`` (one row per finished episode),
-``checkpoint.pt`` (resumable state) and, at the end, the exported policy.
+Run ``python -m shepherd_core.learn.ppo --help`` (or ``scripts/train``). The defaults of
+:class:`PPOConfig` are the committed model's recipe (``scripts/train --run-dir RUN`` retrains
+it); ``--preset table2`` gives the paper's Table II. A run directory holds ``config.json``
+(the PPO config, physics and training settings, and the command line), ``progress.csv`` (one
+row per update), ``episodes.csv`` (one row per finished episode), ``checkpoint.pt``
+(resumable state) and ``agent_<env steps>.pt`` snapshots; ``scripts/export_policy`` turns a
+snapshot into the deployed TorchScript module.
 """
 from __future__ import annotations
 
@@ -11,42 +15,51 @@ import csv
 import dataclasses
 import json
 import math
+import shlex
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import torch
 from torch import nn
 
-from shepherd_core.params import Params, load_params
-
 from shepherd_core.driving_env import DrivingBatch
+from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
 
 
 @dataclass
 class PPOConfig:
-    """Hyperparameters. Defaults are Table II except where marked as a departure."""
+    """Hyperparameters. The defaults are the committed model's recipe (models/driving_policy.json).
+
+    They equal Table II (see :data:`PRESETS`) except where marked as a departure; the README's
+    "departures from Table II" table gives each one's reason.
+    """
 
     learning_rate: float = 5e-4
-    gamma: float = 0.98
+    gamma: float = 0.995  # departure (Table II: 0.98): the detour around an obstacle must pay within the horizon
     gae_lambda: float = 0.95
     clip_coef: float = 0.2
     ent_coef: float = 0.01
     vf_coef: float = 0.5
     max_grad_norm: float = 0.5
-    num_envs: int = 8
-    num_steps: int = 4096
+    # Departure: 128 x 256 (Table II: 8 x 4096) and 32 minibatches of 1024 (Table II: 128 of
+    # 256): the same 32,768-step batch with 4x fewer, cheaper-per-row gradient steps.
+    num_envs: int = 128
+    num_steps: int = 256
     update_epochs: int = 10
-    num_minibatches: int = 128
+    num_minibatches: int = 32
     hidden_layers: int = 5
     hidden_units: int = 64
     obs_features: str = "frame"  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
-    total_steps: int = 120_000_000
-    seed: int = 1
-    # Departures from Table II (documented in the README):
-    norm_adv: bool = True  # per-minibatch advantage normalisation (CleanRL default)
+    # 310 updates of 32,768 steps: the committed snapshot agent_00010158080.pt is the run's last.
+    # (That run was started with --total-steps 60000000 and stopped after this snapshot;
+    # total_steps only sets the number of updates, so the updates up to it are the same.)
+    total_steps: int = 10_158_080
+    seed: int = 3
+    norm_adv: bool = True  # departure: per-minibatch advantage normalisation (CleanRL default)
     anneal_lr: bool = False
     checkpoint_every: int = 10  # updates between checkpoints
     init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
@@ -59,6 +72,20 @@ class PPOConfig:
     @property
     def minibatch_size(self) -> int:
         return self.batch_size // self.num_minibatches
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # The paper's Table II, its S/R input and its 1.2e8 training steps (the reward gains k_a,
+    # k_s, k_c of Table II are training.yaml's; effort_scale and the episode limit are there too).
+    "table2": dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
+                   num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64,
+                   obs_features="scaled", total_steps=120_000_000),
+}
+
+
+def preset(name: str) -> PPOConfig:
+    """The defaults with a named preset applied (``"table2"``: the paper's Table II)."""
+    return PPOConfig(**PRESETS[name])
 
 
 def mlp(inputs: int, outputs: int, layers: int, units: int, out_gain: float) -> nn.Sequential:
@@ -216,12 +243,56 @@ class Logger:
         self.updates = csv.writer(self._upd)
         self.episodes = csv.writer(self._eps)
         if not resume:
-            self.updates.writerow(["update", "env_steps", "wall_s", "steps_per_s", "episodes", "success_rate_recent", "return_recent", "length_recent", "policy_loss", "value_loss", "entropy", "approx_kl", "std"])
+            self.updates.writerow(["update", "env_steps", "wall_s", "steps_per_s", "episodes", "success_rate_recent", "return_recent", "length_recent", "policy_loss", "value_loss", "entropy", "approx_kl", "std", "clip_fraction", "explained_variance"])
             self.episodes.writerow(["env_steps", "episode_return", "length", "success"])
 
     def flush(self) -> None:
         self._upd.flush()
         self._eps.flush()
+
+
+def step_and_bootstrap(envs: DrivingBatch, actions: np.ndarray, value: Callable[[torch.Tensor], torch.Tensor], gamma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Step every episode with ``actions`` (B, 2) a.u./s; returns reward, training reward, terminated, truncated (B,).
+
+    A time-limit end is not a terminal state: a truncated (not terminated) episode's
+    training reward adds gamma V(s_T), the value of its final observation (taken here, after
+    the step and before any reset). A terminated episode's return ends with its reward.
+    """
+    reward, terminated, truncated = envs.step(actions)
+    train_reward = reward
+    if truncated.any():
+        with torch.no_grad():
+            v_last = value(torch.as_tensor(envs.observations()[truncated], dtype=torch.float32)).numpy()
+        train_reward = reward.copy()
+        train_reward[truncated] += gamma * v_last
+    return reward, train_reward, terminated, truncated
+
+
+def gae(rewards: torch.Tensor, values: torch.Tensor, dones: torch.Tensor, next_value: torch.Tensor, gamma: float, lam: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Advantages and returns (T, B) by GAE(lambda) over a rollout of T steps of B episodes.
+
+    rewards (T, B): training rewards (truncations already bootstrapped, see
+    :func:`step_and_bootstrap`); values (T, B): V(s_t); dones (T, B): 1 where an episode
+    ended at step t (terminated or truncated), so no advantage looks past an episode's end;
+    next_value (B,): V of the observation after the last step.
+    """
+    steps = rewards.shape[0]
+    adv = torch.zeros_like(rewards)
+    last = torch.zeros_like(next_value)
+    for t in reversed(range(steps)):
+        nv = next_value if t == steps - 1 else values[t + 1]
+        nonterminal = 1.0 - dones[t]
+        delta = rewards[t] + gamma * nv * nonterminal - values[t]
+        last = delta + gamma * lam * nonterminal * last
+        adv[t] = last
+    return adv, adv + values
+
+
+def explained_variance(predicted: torch.Tensor, target: torch.Tensor) -> float:
+    """1 - Var(target - predicted) / Var(target) (CleanRL's diagnostic of the critic); nan if Var(target) = 0."""
+    y_pred, y_true = predicted.numpy(), target.numpy()
+    var_y = np.var(y_true)
+    return float("nan") if var_y == 0 else float(1.0 - np.var(y_true - y_pred) / var_y)
 
 
 def save_checkpoint(path: Path, agent: ActorCritic, optimizer: torch.optim.Optimizer, state: dict) -> None:
@@ -230,9 +301,53 @@ def save_checkpoint(path: Path, agent: ActorCritic, optimizer: torch.optim.Optim
     tmp.replace(path)  # atomic: an interrupted save never corrupts the previous checkpoint
 
 
-def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume: bool = False, progress: bool = True) -> ActorCritic:
-    """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked."""
+TRAIN_SCRIPT = "scripts/train"
+
+
+def write_run_config(path: Path, config: PPOConfig, params: Params, training: TrainingConfig, argv: Sequence[str] | None, resuming: bool) -> None:
+    """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null).
+
+    A resumed run with the same PPO config keeps the argv that started it.
+    """
+    record = {"ppo": dataclasses.asdict(config), "params": params.as_dict(), "training": training.as_dict(), "argv": None if argv is None else list(argv)}
+    if resuming and path.exists():
+        before = json.loads(path.read_text())
+        if before.get("ppo") == record["ppo"] and before.get("argv") is not None:
+            record["argv"] = before["argv"]
+    path.write_text(json.dumps(record, indent=2))
+
+
+def config_argv(config: PPOConfig) -> list[str]:
+    """Trainer arguments that give ``config`` whatever the defaults are: one flag per field."""
+    argv: list[str] = []
+    for field in dataclasses.fields(PPOConfig):
+        argv += ["--" + field.name.replace("_", "-"), str(getattr(config, field.name))]
+    return argv
+
+
+def training_command(run_config: dict[str, Any], run_dir: Path) -> str:
+    """The shell command that trains a run, from its ``config.json`` (runs as written).
+
+    The recorded argv if the trainer was started from its command line; otherwise (a run
+    from :func:`train` called in Python, or one older than the argv record) every PPO flag
+    and ``--run-dir``. Settings passed as Python objects rather than files cannot be named
+    on a command line: ``config.json`` records their values.
+    """
+    argv = run_config.get("argv")
+    if argv is None:
+        argv = config_argv(PPOConfig(**run_config["ppo"])) + ["--run-dir", str(run_dir)]
+    return shlex.join([TRAIN_SCRIPT, *argv])
+
+
+def train(config: PPOConfig, run_dir: Path, params: Params | None = None, training: TrainingConfig | None = None, resume: bool = False, progress: bool = True, argv: Sequence[str] | None = None) -> ActorCritic:
+    """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked.
+
+    ``params`` and ``training`` default to the packaged shepherd.yaml and training.yaml.
+    ``argv`` (the trainer's command-line arguments, if it was started from one) is recorded
+    in ``config.json`` so that the export can write the command that made the run.
+    """
     params = params if params is not None else load_params()
+    training = training if training is not None else load_training()
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
@@ -242,7 +357,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
     ckpt_path = run_dir / "checkpoint.pt"
     num_updates = max(1, config.total_steps // config.batch_size)
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
-    envs = DrivingBatch(config.num_envs, params, rng)
+    envs = DrivingBatch(config.num_envs, params, training, rng)
     resuming = resume and ckpt_path.exists()
     if resuming:
         ck = torch.load(ckpt_path, weights_only=False)
@@ -257,7 +372,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
         if config.init_from:
             agent.load_state_dict(torch.load(config.init_from, weights_only=True))
         envs.reset()
-    (run_dir / "config.json").write_text(json.dumps({"ppo": dataclasses.asdict(config), "params": params.as_dict()}, indent=2))
+    write_run_config(run_dir / "config.json", config, params, training, argv, resuming)
     log = Logger(run_dir, resuming)
 
     T, B = config.num_steps, config.num_envs
@@ -288,16 +403,10 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
                 action, logp_buf[t] = agent.sample(next_obs)
                 val_buf[t] = agent.value(next_obs)
             act_buf[t] = action
-            reward, terminated, truncated = envs.step(agent.to_env_action(action).numpy().astype(float))
+            reward, train_reward, terminated, truncated = step_and_bootstrap(envs, agent.to_env_action(action).numpy().astype(float), agent.value, config.gamma)
             ep_return += reward
             done = terminated | truncated
-            if truncated.any():
-                # Time-limit truncation is not a terminal state: bootstrap from V(s_T).
-                with torch.no_grad():
-                    v_last = agent.value(torch.as_tensor(envs.observations()[truncated], dtype=torch.float32)).numpy()
-                reward = reward.copy()
-                reward[truncated] += config.gamma * v_last
-            rew_buf[t] = torch.as_tensor(reward, dtype=torch.float32)
+            rew_buf[t] = torch.as_tensor(train_reward, dtype=torch.float32)
             done_buf[t] = torch.as_tensor(done, dtype=torch.float32)
             if done.any():
                 idx = np.flatnonzero(done)
@@ -311,20 +420,11 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
         global_step += T * B
 
         with torch.no_grad():
-            next_value = agent.value(next_obs)
-            adv = torch.zeros((T, B))
-            last = torch.zeros(B)
-            for t in reversed(range(T)):
-                nv = next_value if t == T - 1 else val_buf[t + 1]
-                nonterminal = 1.0 - done_buf[t]
-                delta = rew_buf[t] + config.gamma * nv * nonterminal - val_buf[t]
-                last = delta + config.gamma * config.gae_lambda * nonterminal * last
-                adv[t] = last
-            returns = adv + val_buf
+            adv, returns = gae(rew_buf, val_buf, done_buf, agent.value(next_obs), config.gamma, config.gae_lambda)
 
         b_obs, b_act, b_logp = obs_buf.reshape(-1, 6), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
         b_adv, b_ret, b_val = adv.reshape(-1), returns.reshape(-1), val_buf.reshape(-1)
-        kls = []
+        kls, clip_fracs = [], []
         for _ in range(config.update_epochs):
             perm = torch.randperm(config.batch_size)
             for start in range(0, config.batch_size, config.minibatch_size):
@@ -335,6 +435,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
                 ratio = (logp - b_logp[mb]).exp()
                 with torch.no_grad():
                     kls.append(((ratio - 1) - (logp - b_logp[mb])).mean().item())
+                    clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
                 mb_adv = b_adv[mb]
                 if config.norm_adv:
                     mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
@@ -354,7 +455,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
         succ = float(np.mean([w[2] for w in window])) if window else float("nan")
         ret = float(np.mean([w[0] for w in window])) if window else float("nan")
         length = float(np.mean([w[1] for w in window])) if window else float("nan")
-        log.updates.writerow([update, global_step, f"{wall:.1f}", f"{global_step / max(wall, 1e-9):.0f}", episodes_done, f"{succ:.4f}", f"{ret:.3f}", f"{length:.1f}", f"{pg_loss.item():.5f}", f"{v_loss.item():.4f}", f"{entropy.item():.4f}", f"{np.mean(kls):.5f}", f"{agent.log_std.exp().mean().item():.4f}"])
+        log.updates.writerow([update, global_step, f"{wall:.1f}", f"{global_step / max(wall, 1e-9):.0f}", episodes_done, f"{succ:.4f}", f"{ret:.3f}", f"{length:.1f}", f"{pg_loss.item():.5f}", f"{v_loss.item():.4f}", f"{entropy.item():.4f}", f"{np.mean(kls):.5f}", f"{agent.log_std.exp().mean().item():.4f}", f"{np.mean(clip_fracs):.4f}", f"{explained_variance(b_val, b_ret):.4f}"])
         log.flush()
         if bar is not None:
             bar.update(T * B)
@@ -369,29 +470,53 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, resume
     return agent
 
 
-def parse_args(argv: list[str] | None = None) -> tuple[PPOConfig, argparse.Namespace]:
-    parser = argparse.ArgumentParser(description="Train the 1H-1T driving policy with PPO (Table II defaults).")
-    defaults = PPOConfig()
+def _boolean(text: str) -> bool:
+    lowered = text.lower()
+    if lowered in ("1", "true", "yes"):
+        return True
+    if lowered in ("0", "false", "no"):
+        return False
+    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+
+def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
+    """The trainer's command line: one flag per :class:`PPOConfig` field (default from ``defaults``), and the run options."""
+    defaults = PPOConfig() if defaults is None else defaults
+    parser = argparse.ArgumentParser(prog=TRAIN_SCRIPT, description="Train the 1H-1T driving policy with PPO (defaults: the committed model's recipe).")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default=None, help="start from a preset instead of the recipe (table2: the paper's Table II); other flags override it")
     for field in dataclasses.fields(PPOConfig):
         value = getattr(defaults, field.name)
         flag = "--" + field.name.replace("_", "-")
-        if isinstance(value, bool):
-            parser.add_argument(flag, type=lambda s: s.lower() in ("1", "true", "yes"), default=value, help=f"(default {value})")
-        else:
-            parser.add_argument(flag, type=type(value), default=value, help=f"(default {value})")
+        parser.add_argument(flag, type=_boolean if isinstance(value, bool) else type(value), default=value, help=f"(default {value})")
     parser.add_argument("--run-dir", type=Path, default=Path("runs/ppo"), help="where logs and checkpoints go")
-    parser.add_argument("--params", type=Path, default=None, help="parameter YAML (default: the packaged one)")
+    parser.add_argument("--params", type=Path, default=None, help="physics YAML (default: the packaged shepherd.yaml)")
+    parser.add_argument("--training", type=Path, default=None, help="reward/curriculum YAML (default: the packaged training.yaml)")
     parser.add_argument("--resume", action="store_true", help="continue from run-dir/checkpoint.pt")
     parser.add_argument("--no-progress", action="store_true")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def parse_args(argv: Sequence[str] | None = None) -> tuple[PPOConfig, argparse.Namespace]:
+    """PPOConfig and the run options from the trainer's arguments (``--preset`` first sets the defaults)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    first = argparse.ArgumentParser(add_help=False)
+    first.add_argument("--preset", choices=sorted(PRESETS), default=None)
+    known, _ = first.parse_known_args(argv)
+    defaults = PPOConfig() if known.preset is None else preset(known.preset)
+    args = build_parser(defaults).parse_args(argv)
     config = PPOConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(PPOConfig)})
     return config, args
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     config, args = parse_args(argv)
-    params = load_params(args.params)
-    train(config, args.run_dir, params, resume=args.resume, progress=not args.no_progress)
+    try:
+        params, training = load_params(args.params), load_training(args.training)
+    except ParamsError as exc:
+        print(f"{TRAIN_SCRIPT}: error: {exc}", file=sys.stderr)
+        return 2
+    train(config, args.run_dir, params, training, resume=args.resume, progress=not args.no_progress, argv=argv)
     return 0
 
 

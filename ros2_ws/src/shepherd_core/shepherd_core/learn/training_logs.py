@@ -1,7 +1,7 @@
 """Join the CSV logs of a training run made of phases (``ppo --init-from``) into one run folder.
 
 ``python -m shepherd_core.learn.training_logs --out results/training/combined \
-    --phase runs/ppo_final:6881280 --phase runs/ppo_g995``
+    --phase runs/ppo_final:6881280 --phase runs/ppo_g995`` (how results/training/relative_two_phase was made)
 keeps each phase's rows up to its cut (the env-step count of the snapshot the next phase
 started from; none for the last) and offsets env steps, wall time and episode counts so the
 result reads as one run (``progress.csv``, ``episodes.csv``, ``phases.json``).
