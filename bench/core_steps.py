@@ -1,6 +1,6 @@
 """Core step throughput: how many simulation steps per second the ROS-free core sustains.
 
-Configurations (issue 3):
+Configurations:
   a) 1024 1H-1T episodes in one batch (N = M = C = 1),
   b) one 10H-100T episode with 3 obstacles,
   c) 64 10H-100T episodes with 3 obstacles in one batch.

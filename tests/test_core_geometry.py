@@ -220,7 +220,7 @@ def test_signed_distance_batched_over_episodes(params):
     sd, grad = signed_distance(points, obstacles, params)
     assert sd.shape == (4, 7, 3) and grad.shape == (4, 7, 3, 2)
     for b in range(4):
-        sd_b, grad_b = signed_distance(points[b : b + 1], obstacles.episode(b), params)
+        sd_b, grad_b = signed_distance(points[b : b + 1], obstacles.take([b]), params)
         assert np.array_equal(sd_b[0], sd[b]) and np.array_equal(grad_b[0], grad[b])
 
 

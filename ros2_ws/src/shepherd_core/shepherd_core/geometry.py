@@ -28,9 +28,9 @@ class Obstacles:
     def count(self) -> int:
         return self.centers.shape[1]
 
-    def episode(self, b: int) -> "Obstacles":
-        """The obstacles of episode ``b`` as a batch of one."""
-        return Obstacles(self.centers[b : b + 1], self.yaw[b : b + 1])
+    def take(self, episodes: np.ndarray) -> "Obstacles":
+        """The obstacles of the episodes with indices ``episodes`` (K,), as a batch of K."""
+        return Obstacles(self.centers[episodes], self.yaw[episodes])
 
 
 def norm(v: np.ndarray) -> np.ndarray:

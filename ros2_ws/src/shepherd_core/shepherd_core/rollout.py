@@ -106,8 +106,7 @@ def run_batch(
         idx = sim.active_indices()
         if idx.size == 0:
             break
-        obstacles = type(sim.obstacles)(sim.obstacles.centers[idx], sim.obstacles.yaw[idx])
-        commands = herder_commands(controller, sim.herders[idx], sim.targets[idx], obstacles, sim.params, rng, sensing_radius)
+        commands = herder_commands(controller, sim.herders[idx], sim.targets[idx], sim.obstacles.take(idx), sim.params, rng, sensing_radius)
         sim.step(commands, idx)
         hook.step(sim)
     hook.end(sim)
