@@ -89,6 +89,20 @@ def ros_env(domain_id):
     return env
 
 
+@pytest.fixture(scope='session')
+def params():
+    """The packaged physics parameters (shepherd.yaml); frozen, so one instance serves every test."""
+    from shepherd_core.params import load_params
+    return load_params()
+
+
+@pytest.fixture(scope='session')
+def training():
+    """The packaged training settings (training.yaml): curriculum, 1H-1T limit, reward."""
+    from shepherd_core.params import load_training
+    return load_training()
+
+
 @pytest.fixture
 def python_exe():
     """The interpreter of the venv (the one running the tests)."""

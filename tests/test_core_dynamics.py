@@ -4,15 +4,9 @@ import pytest
 
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, obstacles_facing_goal, project_outside, signed_distance
-from shepherd_core.params import load_params, load_training
 from shepherd_core.rollout import run_batch
 from shepherd_core.scenario import Scenario, sample_layout, sample_scenario
 from shepherd_core.sim import BatchSim
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
 
 
 def no_obstacles(batch: int) -> Obstacles:
@@ -200,8 +194,8 @@ def test_batch_equals_single_runs_multi_agent(params):
     _check_batch_equals_singles(lambda seeds: BatchSim.sample(params, 3, 10, 2, seeds=seeds, max_steps=80), [0, 1, 2, 3, 4, 5])
 
 
-def test_batch_equals_single_runs_1h1t(params):
-    _check_batch_equals_singles(lambda seeds: BatchSim.sample_1h1t(params, load_training(), seeds=seeds, max_steps=150), [10, 11, 12, 13, 14, 15, 16, 17])
+def test_batch_equals_single_runs_1h1t(params, training):
+    _check_batch_equals_singles(lambda seeds: BatchSim.sample_1h1t(params, training, seeds=seeds, max_steps=150), [10, 11, 12, 13, 14, 15, 16, 17])
 
 
 def test_batch_with_early_finishers_equals_single_runs(params):

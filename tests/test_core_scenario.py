@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 
 from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
-from shepherd_core.params import load_params, load_training
 from shepherd_core.scenario import (
     ScenarioError,
     check_scenario_args,
@@ -17,16 +16,6 @@ from shepherd_core.scenario import (
     sample_scenario_1h1t,
     uniform_disc,
 )
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
-
-
-@pytest.fixture(scope="module")
-def training():
-    return load_training()
 
 
 def as_obstacles(centers: np.ndarray) -> Obstacles:

@@ -6,18 +6,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from shepherd_core.driving_env import DrivingBatch, DrivingEnv, driving_reward
-from shepherd_core.params import load_params, load_training
 from shepherd_core.scenario import in_cone
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
-
-
-@pytest.fixture(scope="module")
-def training():
-    return load_training()
 
 
 def test_env_checker_passes(params):

@@ -10,17 +10,6 @@ from shepherd_core.evaluation.evaluate import episode_record
 from shepherd_core.controllers.policy import export_policy, load_policy
 from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.params import load_params, load_training
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
-
-
-@pytest.fixture(scope="module")
-def training():
-    return load_training()
 
 
 @pytest.fixture(scope="module")

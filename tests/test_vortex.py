@@ -6,7 +6,6 @@ from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.evaluation import validation
 from shepherd_core.evaluation.evaluate import episode_record, read_results
 from shepherd_core.geometry import signed_distance
-from shepherd_core.params import load_params, load_training
 from shepherd_core.paths import repo_root
 from shepherd_core.rollout import run_batch, trajectory
 from shepherd_core.scenario import Scenario, in_cone
@@ -20,16 +19,6 @@ CASES = {
     # target right behind the middle of the obstacle's long side, as seen from the goal
     "obstructed": Scenario(np.array([[12.0, 0.0]]), np.array([[22.0, 3.0]]), np.array([[16.0, 0.0]])),
 }
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_params()
-
-
-@pytest.fixture(scope="module")
-def training():
-    return load_training()
 
 
 def test_cases_are_what_they_claim(params, training):
