@@ -162,6 +162,16 @@ def test_episode_figure_replays_the_evaluated_episode(tmp_path, policy, params):
     assert meta["episode"] == evaluated["controllers"]["policy"]["episodes"][0]
 
 
+@pytest.mark.parametrize("bad, says", [(["--targets", "0"], "targets M must be >= 1"), (["--obstacles", "13"], "C=13 obstacles cannot be placed"), (["--max-steps", "0"], "--max-steps")])
+def test_episode_figure_bad_input_is_one_line(bad, says, tmp_path, capsys):
+    from shepherd_core.evaluation.episode_figure import main as plot
+
+    assert plot([*bad, "--controller", "vortex", "--out", str(tmp_path / "f.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("plot_episode: error:") and says in err
+    assert not (tmp_path / "f.png").exists()
+
+
 def test_representative_episode_is_median_success(tmp_path):
     from shepherd_core.evaluation.episode_figure import representative
 

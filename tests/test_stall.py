@@ -43,3 +43,10 @@ def test_cli_bad_model_is_one_line(capsys, tmp_path):
     assert stall.main(["--model", str(tmp_path / "missing.pt")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("stall: error:") and "missing.pt" in err
+
+
+@pytest.mark.parametrize("bad, says", [(["--herders", "0"], "herders N must be >= 1"), (["--obstacles", "50"], "C=50 obstacles cannot be placed"), (["--steps", "0"], "--steps")])
+def test_cli_bad_scenario_is_one_line(bad, says, capsys):
+    assert stall.main([*bad, "--controller", "vortex"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("stall: error:") and says in err

@@ -21,7 +21,7 @@ from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
 from shepherd_core.provenance import provenance
 from shepherd_core.rollout import Record, run_batch
-from shepherd_core.scenario import ScenarioError
+from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
@@ -93,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.representative is not None:
             setup, seed = representative(args.representative, args.controller)
             n, m, c, max_steps, xi = setup["herders"], setup["targets"], setup["obstacles"], setup["max_steps"], setup["sensing_radius"]
+        check_scenario_args(n, m, c, params, seed)
+        if max_steps is not None and max_steps < 1:
+            raise ValueError(f"--max-steps must be >= 1, got {max_steps}")
         controller, model = make_controller(args.controller, params, args.model)
         rec = record_episode(params, n, m, c, seed, controller, max_steps, xi)
     except (ValueError, OSError, ParamsError, PolicyError, ScenarioError) as exc:

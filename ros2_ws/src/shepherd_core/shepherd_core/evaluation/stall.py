@@ -21,7 +21,7 @@ from shepherd_core.geometry import norm
 from shepherd_core.params import ParamsError, load_params
 from shepherd_core.provenance import provenance
 from shepherd_core.rollout import StepHook, run_batch
-from shepherd_core.scenario import ScenarioError
+from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller, select_targets
 from shepherd_core.sim import BatchSim
 
@@ -79,6 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         params = load_params()
+        check_scenario_args(args.herders, args.targets, args.obstacles, params, args.seed)
+        if args.steps < 1 or args.last < 1:
+            raise ValueError(f"--steps and --last must be >= 1, got {args.steps} and {args.last}")
         controller, _ = make_controller(args.controller, params, args.model)
         sim = BatchSim.sample(params, args.herders, args.targets, args.obstacles, [args.seed], args.steps)
     except (PolicyError, ParamsError, ScenarioError, ValueError) as exc:
