@@ -2,7 +2,8 @@
 
 The same selection and observation code as the herder node (``selection.herder_commands``)
 turns states into commands: one controller call per step for every herder of every
-unfinished episode.
+unfinished episode. :func:`run_batch` is the one loop of every evaluation tool; what a tool
+records per step is a :class:`StepHook` (:class:`Record`, :func:`trajectory`, :class:`Progress`).
 """
 from __future__ import annotations
 
