@@ -11,11 +11,11 @@ import pytest
 import torch
 
 from shepherd_core.driving_env import DrivingBatch
-from shepherd_core.learn.export import export_run
+from shepherd_core.learn.export import export_run, run_training_settings
 from shepherd_core.controllers.policy import PolicyError, export_policy, load_policy, sha256_of
 from shepherd_core.learn.ppo import ActorCritic, PPOConfig, build_parser, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
 from shepherd_core.params import load_params, load_training
-from shepherd_core.paths import default_model_path
+from shepherd_core.paths import default_model_path, repo_root
 
 SHORT_LIMIT = 300  # steps per episode in the learning test (3 s): enough to reach the target and push
 
@@ -145,6 +145,9 @@ def test_defaults_are_the_committed_models_recipe():
     assert SIDECAR["snapshot"] == f"agent_{PPOConfig().total_steps:011d}.pt"
     assert PPOConfig().total_steps % PPOConfig().batch_size == 0
     assert parse_args(["--run-dir", "RUN"])[0] == PPOConfig()
+    # ... and with the packaged training settings (the run's config.json kept them among its params).
+    run_config = json.loads((repo_root() / "results" / "training" / "frame_g995" / "config.json").read_text())
+    assert SIDECAR["training"] == run_training_settings(run_config) == load_training().as_dict()
 
 
 def test_table_two_is_one_flag_away():
@@ -196,6 +199,7 @@ def test_export_load_round_trip_matches_the_in_memory_actor(tmp_path, tiny_run):
     policy = load_policy(model)
     assert policy.sha256 == sidecar["sha256"] == sha256_of(model)
     assert sidecar["env_steps"] == 256 and sidecar["seed"] == TINY["seed"]
+    assert sidecar["training"]["episode_steps_1h1t"] == SHORT_LIMIT
     obs = np.random.default_rng(0).uniform(-30, 30, (256, 6))
     assert policy(obs) == pytest.approx(in_memory_action(agent, obs), abs=1e-6)
 

@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import sys
 from pathlib import Path
 
 import torch
 
-from shepherd_core.params import Params, load_params
+from shepherd_core.params import Params, TrainingConfig, load_params
 
 from shepherd_core.controllers.policy import export_policy
 from shepherd_core.learn.ppo import ActorCritic, training_command
@@ -30,8 +31,15 @@ def latest_agent(run_dir: Path) -> Path:
     return snapshots[-1]
 
 
+def run_training_settings(config: dict) -> dict:
+    """The training.yaml values a run used, from its ``config.json`` (older runs kept them among ``params``)."""
+    if "training" in config:
+        return config["training"]
+    return {f.name: config["params"][f.name] for f in dataclasses.fields(TrainingConfig) if f.name in config["params"]}
+
+
 def training_record(run_dir: Path, agent_path: Path) -> dict:
-    """What the sidecar says about training: the command, config, env steps and wall time at the snapshot."""
+    """What the sidecar says about training: the command, PPO config, training settings, env steps and wall time at the snapshot."""
     config = json.loads((run_dir / "config.json").read_text())
     steps = int(agent_path.stem.split("_")[1])
     wall = None
@@ -40,7 +48,7 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
             if int(row["env_steps"]) == steps:
                 wall = float(row["wall_s"])
     ppo = config["ppo"]
-    return {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "snapshot": agent_path.name}
+    return {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
 
 
 def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> ActorCritic:

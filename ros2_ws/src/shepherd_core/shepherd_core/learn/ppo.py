@@ -105,6 +105,10 @@ def mlp(inputs: int, outputs: int, layers: int, units: int, out_gain: float) -> 
     return nn.Sequential(*mods)
 
 
+FEATURES = ("frame", "relative", "scaled")
+"""The observation features an actor and critic can be built on (see make_actor)."""
+
+
 class ObsFeatures(nn.Module):
     """Fixed, invertible linear map of the raw observation S = [H, T, P] (K, 6).
 
@@ -487,7 +491,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
     for field in dataclasses.fields(PPOConfig):
         value = getattr(defaults, field.name)
         flag = "--" + field.name.replace("_", "-")
-        parser.add_argument(flag, type=_boolean if isinstance(value, bool) else type(value), default=value, help=f"(default {value})")
+        parser.add_argument(flag, type=_boolean if isinstance(value, bool) else type(value), default=value, choices=FEATURES if field.name == "obs_features" else None, help=f"(default {value})")
     parser.add_argument("--run-dir", type=Path, default=Path("runs/ppo"), help="where logs and checkpoints go")
     parser.add_argument("--params", type=Path, default=None, help="physics YAML (default: the packaged shepherd.yaml)")
     parser.add_argument("--training", type=Path, default=None, help="reward/curriculum YAML (default: the packaged training.yaml)")
@@ -499,7 +503,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
 def parse_args(argv: Sequence[str] | None = None) -> tuple[PPOConfig, argparse.Namespace]:
     """PPOConfig and the run options from the trainer's arguments (``--preset`` first sets the defaults)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    first = argparse.ArgumentParser(add_help=False)
+    first = argparse.ArgumentParser(prog=TRAIN_SCRIPT, add_help=False)
     first.add_argument("--preset", choices=sorted(PRESETS), default=None)
     known, _ = first.parse_known_args(argv)
     defaults = PPOConfig() if known.preset is None else preset(known.preset)
