@@ -101,11 +101,12 @@ def test_short_training_improves_the_return(tmp_path, short_params, short_traini
     assert after > before + 0.03 * abs(before), (before, after)
     with open(tmp_path / "run" / "progress.csv") as f:
         rows = list(csv.DictReader(f))
-    # CleanRL's diagnostics are logged every update: clip fraction in [0, 1], and the critic
-    # explains a good part of the return's variance by the end.
+    # CleanRL's diagnostics are logged every update: clip fraction in [0, 1] (some ratios are
+    # clipped: up to 0.16 here), and the critic explains most of the return's variance by the
+    # end (0.994 on this seed).
     assert all(0.0 <= float(r["clip_fraction"]) <= 1.0 for r in rows)
     assert any(float(r["clip_fraction"]) > 0.0 for r in rows)
-    assert float(rows[-1]["explained_variance"]) > 0.3
+    assert float(rows[-1]["explained_variance"]) > 0.9
 
 
 TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, checkpoint_every=1)
