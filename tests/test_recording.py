@@ -161,21 +161,27 @@ def test_analyze_bad_input_is_one_line(tmp_path):
     assert res.returncode == 2 and res.stderr.count('\n') == 1 and 'analyze: error' in res.stderr
 
 
-def test_sigint_mid_stream_leaves_a_readable_bag(tmp_path, ros_env):
+def test_sigint_mid_stream_leaves_a_readable_bag(tmp_path, domain_id, ros_env):
+    from shepherd_msgs.msg import SwarmState
+
+    from ros_nodes_helpers import Listener
+
+    listener = Listener(domain_id)
+    listener.subscribe(topics.STATE, SwarmState, topics.stream_qos())
     rec = start_recorder(tmp_path / 'bag', ros_env, episodes=1)
+    # The publisher starts once it has one state reader: wait until the recorder is one of them.
+    assert listener.spin_until(lambda: listener.node.count_subscribers(topics.STATE) >= 2 or rec.poll() is not None, 60), 'recorder did not start'
     pub = start_publisher(ros_env, tmp_path / 'm.jsonl', '--steps', '5000', '--period', '0.002')
     try:
-        deadline = time.monotonic() + 30
-        while not (tmp_path / 'bag' / 'bag_0.mcap').exists():
-            assert time.monotonic() < deadline, 'recorder did not start'
-            time.sleep(0.1)
-        time.sleep(4.0)  # discovery, then ~1000+ of the 5000 steps (one per 2 ms)
+        # Mid-stream: a few hundred of the 5000 steps (one per 2 ms) are out.
+        assert listener.spin_until(lambda: len(listener.messages[topics.STATE]) >= 300 or pub.poll() is not None, 60)
         assert pub.poll() is None, pub.communicate()[0]
         rec.send_signal(signal.SIGINT)
         rc, out = finish(rec, timeout=20)
     finally:
         pub.terminate()
         finish(pub)
+        listener.close()
     assert rc == 130, out
     chans = {c['topic']: c['count'] for c in bag.channels(tmp_path / 'bag')}
     states = sum(1 for _ in bag.iter_decoded(tmp_path / 'bag', [topics.STATE]))
@@ -200,6 +206,38 @@ def test_replay_republishes_the_recording(recorded, tmp_path, ros_env):
     # publications in quick succession, which is what transient-local depth 1 promises.
     assert 1 <= counts_again.pop(topics.OBSTACLES) <= counts.pop(topics.OBSTACLES)
     assert counts_again == counts
+
+
+def test_replay_sim_timing_follows_the_recorded_clock(recorded, domain_id, ros_env):
+    from rosgraph_msgs.msg import Clock
+
+    from ros_nodes_helpers import Listener
+    from shepherd_bag.recorder_node import message_class
+    from shepherd_sim.conversions import stamp_to_ns
+
+    recorded_clock = [(stamp_to_ns(msg.clock), t) for _, t, msg in bag.iter_decoded(recorded['bag'], [topics.CLOCK])]
+    sim_span = (recorded_clock[-1][0] - recorded_clock[0][0]) / 1e9
+    log_span = (recorded_clock[-1][1] - recorded_clock[0][1]) / 1e9
+    assert 0.9 * sim_span > log_span, (sim_span, log_span)  # paced by log time, the replay would end sooner than checked below
+
+    listener = Listener(domain_id)
+    received = []
+    for c in bag.channels(recorded['bag']):
+        qos = topics.latched_qos() if c['topic'] == topics.OBSTACLES else topics.stream_qos()
+        callback = (lambda msg: received.append((stamp_to_ns(msg.clock), time.monotonic()))) if c['topic'] == topics.CLOCK else None
+        listener.subscribe(c['topic'], message_class(c['type']), qos, callback)
+    rep = subprocess.Popen(['ros2', 'run', 'shepherd_bag', 'replay', str(recorded['bag']), '--timing', 'sim', '--wait-subscribers', '30'],
+                           env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        listener.spin_until(lambda: len(received) == len(recorded_clock) or rep.poll() is not None, 60 + 3 * sim_span)
+        listener.spin_until(lambda: len(received) == len(recorded_clock), 5.0)
+    finally:
+        rep_rc, rep_out = finish(rep)
+        listener.close()
+    assert rep_rc == 0, rep_out
+    assert [ns for ns, _ in received] == [ns for ns, _ in recorded_clock]
+    wall_span = received[-1][1] - received[0][1]
+    assert 0.9 * sim_span <= wall_span <= 1.5 * sim_span + 2.0, (wall_span, sim_span)
 
 
 def test_compare_treats_json_null_as_nan():

@@ -1,4 +1,4 @@
-"""The ROS 2 stack as real processes on an isolated domain: world + herders (+ recorder), the main job.
+"""The ROS 2 stack as real processes on an isolated domain: world + herders + recorder, the main job.
 
 - A short seeded lockstep episode (2 herders, 10 targets, 3 obstacles, 250 steps) with the
   world configured through ``--ros-args --params-file``: every message type appears, the
@@ -6,12 +6,16 @@
   (BatchSim + single_herder_command per herder, in id order) for every step.
 - The herder's identity: ``-p id:=3``, ``-r __ns:=...`` with a shared params file (``/**:`` and
   a per-robot block), ``--id``.
-- The main job (launcher) end to end: exit 0, metrics, bag, analysis.
+- The herder's sensing radius: with ``sensing_radius`` below the distance to the target it
+  would otherwise chase, it answers the same state with another command (the core's).
+- The main job (launcher) end to end: exit 0, metrics, bag, analysis; and Ctrl-C mid-episode:
+  world and herders stop first, the recorder last, and the bag is readable.
 """
 from __future__ import annotations
 
 import json
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -29,12 +33,6 @@ SEED, N, M, C, STEPS = 7, 2, 10, 3, 250
 @pytest.fixture(scope="module")
 def policy(tmp_path_factory):
     return synthetic_policy(tmp_path_factory.mktemp("policy") / "policy.pt")
-
-
-def recorder_installed() -> bool:
-    from shepherd_bringup.launcher import executable_exists
-
-    return executable_exists("shepherd_bag", "recorder")
 
 
 def core_trajectory(policy_path, steps: int):
@@ -67,14 +65,13 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
 
     from shepherd_sim import topics
 
-    record = recorder_installed()
     metrics = tmp_path / "metrics.jsonl"
     world_yaml = tmp_path / "world.yaml"
     world_yaml.write_text(
         "/world:\n  ros__parameters:\n"
         f"    num_herders: {N}\n    num_targets: {M}\n    num_obstacles: {C}\n    seed: {SEED}\n"
         f"    max_steps: {STEPS}\n    episodes: 1\n    startup_timeout_s: 120.0\n    herder_timeout_s: 20.0\n"
-        f"    extra_state_subscribers: {1 + int(record)}\n    metrics_path: {metrics}\n"
+        f"    extra_state_subscribers: 2\n    metrics_path: {metrics}\n"  # this listener and the recorder
     )
     listener = Listener(domain_id)
     stream, latched = topics.stream_qos(), topics.latched_qos()
@@ -86,8 +83,8 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
         listener.subscribe(topics.herder_cmd_topic(i), TwistStamped, stream)
     procs = []
     try:
-        if record:
-            procs.append(ros2_run("shepherd_bag", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log"))
+        recorder = ros2_run("shepherd_bag", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log")
+        procs.append(recorder)
         herders = [ros2_run("shepherd_herder", "herder", ["--id", str(i), "--ros-args", "-p", f"model_path:={policy}"], ros_env, tmp_path / f"herder_{i}.log") for i in range(N)]
         procs += herders
         # The world waits for the herders, not for this listener: let it discover every
@@ -112,8 +109,7 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
         # The world waits for every reader's acknowledgement before it exits; take what is queued here.
         listener.spin_until(lambda: len(states) > STEPS and all(len(listener.messages[topics.herder_cmd_topic(i)]) >= STEPS for i in range(N)), 30.0)
         assert world.returncode == 0, log_text(tmp_path / "world.log")
-        if record:
-            assert procs[0].wait(30) == 0, log_text(tmp_path / "recorder.log")
+        assert recorder.wait(30) == 0, log_text(tmp_path / "recorder.log")
     finally:
         stop(procs)
         listener.close()
@@ -167,6 +163,85 @@ def test_main_job_launcher(tmp_path, domain_id):
     assert "chi =" in proc.stdout and "final metrics" in proc.stdout
     record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
     assert record["seed"] == 3 and record["steps"] == 200
-    if recorder_installed():
-        assert (out / "bag" / "metadata.yaml").is_file()
-        assert (out / "analysis.json").is_file() and list(out.glob("*.png"))
+    assert (out / "bag" / "metadata.yaml").is_file()
+    assert json.loads((out / "analysis.json").read_text())["match"] and list(out.glob("*.png"))
+
+
+def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env):
+    """One herder at (20, 0), a target 5 a.u. from it and one 30 a.u. away (farther from the goal,
+    so chosen without a sensing radius): with sensing_radius 10 only the near one is visible."""
+    from geometry_msgs.msg import TwistStamped
+    from shepherd_msgs.msg import ObstacleSet, SwarmState
+
+    from shepherd_core.controllers.vortex import VortexController
+    from shepherd_core.geometry import Obstacles
+    from shepherd_core.params import load_params
+    from shepherd_core.selection import single_herder_command
+    from shepherd_sim import conversions, topics
+
+    params = load_params()
+    herders, targets = np.array([[20.0, 0.0]]), np.array([[15.0, 0.0], [20.0, 30.0]])
+    centers, yaw = np.array([[-30.0, -30.0]]), np.array([0.7])
+    xi = 10.0
+    state = conversions.swarm_state_msg(conversions.SwarmArrays(
+        stamp_ns=0, episode=0, step=0, t=0.0, herder_ids=np.array([0]), herder_active=np.array([True]), herders=herders, targets=targets, chi=0.0))
+    listener = Listener(domain_id)
+    pub_state = listener.node.create_publisher(SwarmState, topics.STATE, topics.stream_qos())
+    pub_obstacles = listener.node.create_publisher(ObstacleSet, topics.OBSTACLES, topics.latched_qos())
+    pub_obstacles.publish(conversions.obstacle_set_msg(0, centers, yaw, params))
+    for ns in ("/unlimited", "/sensing"):
+        listener.subscribe(f"{ns}/{topics.CMD_VEL}", TwistStamped, topics.stream_qos())
+    args = ["--controller", "vortex", "--ros-args", "-p", "id:=0"]
+    procs = [ros2_run("shepherd_herder", "herder", args + ["-r", "__ns:=/unlimited"], ros_env, tmp_path / "unlimited.log"),
+             ros2_run("shepherd_herder", "herder", args + ["-r", "__ns:=/sensing", "-p", f"sensing_radius:={xi}"], ros_env, tmp_path / "sensing.log")]
+    answers = {ns: listener.messages[f"{ns}/{topics.CMD_VEL}"] for ns in ("/unlimited", "/sensing")}
+    try:
+        def answered() -> bool:
+            if pub_state.get_subscription_count() >= 2:
+                pub_state.publish(state)  # each herder answers every copy; latecomers get a later one
+            return all(answers.values())
+
+        assert listener.spin_until(answered, 90), {p.args[-1]: log_text(tmp_path / f"{n}.log") for p, n in zip(procs, ("unlimited", "sensing"))}
+    finally:
+        stop(procs)
+        listener.close()
+    got = {ns: conversions.command_of(msgs[0])[1] for ns, msgs in answers.items()}
+    obstacles = Obstacles(centers[None], yaw[None])
+    controller = VortexController(params)
+    expected_unlimited = single_herder_command(0, controller, herders[None], targets[None], obstacles, params)
+    expected_sensing = single_herder_command(0, controller, herders[None], targets[None], obstacles, params, sensing_radius=xi)
+    np.testing.assert_array_equal(got["/unlimited"], expected_unlimited)
+    np.testing.assert_array_equal(got["/sensing"], expected_sensing)
+    assert np.abs(expected_sensing - expected_unlimited).max() > 0.1  # the radius does change the command
+
+
+def test_main_job_ctrl_c_stops_world_and_herders_first_and_leaves_a_readable_bag(tmp_path, domain_id):
+    from shepherd_bag import bag
+    from shepherd_bag.recorder_node import RECORDING_METADATA
+    from shepherd_sim import topics
+
+    out = tmp_path / "run"
+    stdout = tmp_path / "launcher.out"
+    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "2", "--targets", "10", "--obstacles", "3", "--seed", "3",
+           "--max-steps", "100000", "--controller", "vortex", "--out", str(out), "--domain-id", str(domain_id), "--progress-every", "0.2"]
+    with open(stdout, "w") as f:
+        proc = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, text=True)
+    try:
+        end = time.monotonic() + 150
+        while "chi =" not in stdout.read_text() and proc.poll() is None and time.monotonic() < end:
+            time.sleep(0.1)
+        assert "chi =" in stdout.read_text(), stdout.read_text()
+        proc.send_signal(signal.SIGINT)
+        rc = proc.wait(90)
+    finally:
+        stop([proc])
+    text = stdout.read_text()
+    assert rc == 128 + signal.SIGINT, text
+    world_line = next(i for i, line in enumerate(text.splitlines()) if "world and herders stopped" in line)
+    recorder_line = next(i for i, line in enumerate(text.splitlines()) if "recorder stopped" in line)
+    assert world_line < recorder_line, text
+    assert "recorder stopped (exit code 130)" in text  # by SIGINT, not killed: it closed the bag itself
+    steps = [msg.step for _, _, msg in bag.iter_decoded(out / "bag", [topics.STATE])]
+    assert len(steps) > 1 and steps == list(range(len(steps)))  # every state the world published, in order
+    assert bag.load_bag_metadata(out / "bag")["message_count"] == sum(c["count"] for c in bag.channels(out / "bag"))
+    assert bag.read_metadata(out / "bag", RECORDING_METADATA)["interrupted"] == "SIGINT"

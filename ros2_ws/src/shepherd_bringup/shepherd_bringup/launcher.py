@@ -238,10 +238,15 @@ def launch(args: argparse.Namespace, domain: int) -> int:
         elif world.poll() not in (0, None):
             failed.append(f"world exited with code {world.poll()}:\n{world.tail()}")
         stop([world, *herders] if (stop_signal or failed) else [world], args.grace)
+        if stop_signal:
+            codes = " ".join(str(h.poll()) for h in herders)
+            print(f"{PROG}: world and herders stopped (exit codes: world {world.poll()}, herders {codes}); stopping the recorder last", flush=True)
         if recorder is not None:
             if not stop_signal and not failed:
                 spin_for(30.0, lambda: recorder.poll() is not None)  # it exits after the last done status
             stop([recorder], 3 * args.grace)
+            if stop_signal:
+                print(f"{PROG}: recorder stopped (exit code {recorder.poll()}): bag closed", flush=True)
             if not stop_signal and not failed and recorder.poll() != 0:
                 failed.append(f"recorder exited with code {recorder.poll()}:\n{recorder.tail()}")
         stop(herders, args.grace)
