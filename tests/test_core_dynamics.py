@@ -24,8 +24,8 @@ def test_saturate_is_element_wise():
 def test_herder_velocity_saturates_each_axis(params):
     herders = np.array([[[10.0, 10.0], [-10.0, 12.0]]])
     commands = np.array([[[20.0, 1.0], [-3.0, -100.0]]])
-    v = dynamics.herder_velocity(herders, commands, no_obstacles(1), params)
-    np.testing.assert_array_equal(v, [[[8.0, 1.0], [-3.0, -8.0]]])
+    h, _ = dynamics.step(herders, np.full((1, 1, 2), 50.0), commands, no_obstacles(1), np.zeros((1, 1, 2)), params)
+    np.testing.assert_allclose((h - herders) / params.dt, [[[8.0, 1.0], [-3.0, -8.0]]], atol=1e-9)
 
 
 def test_herder_repulsion_hand_value(params):
@@ -33,14 +33,15 @@ def test_herder_repulsion_hand_value(params):
     # a second herder 3 away is out of range; a coincident herder has no direction and adds nothing.
     herders = np.array([[[0.0, 0.0], [10.0, 3.0], [10.0, 0.0]]])
     targets = np.array([[[0.0, 1.0], [10.0, 0.0]]])
-    rep = dynamics.herder_repulsion(herders, targets, params)
-    np.testing.assert_allclose(rep, [[[0.0, 4.5], [0.0, 0.0]]], atol=1e-12)
-    drift = dynamics.target_drift(herders, targets, no_obstacles(1), params)
-    np.testing.assert_allclose(drift, [[[0.0, 4.5], [0.0, 0.0]]], atol=1e-12)
+    def drift(h: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Target velocity of one noise-free step without obstacles."""
+        _, new = dynamics.step(h, t, np.zeros_like(h), no_obstacles(1), np.zeros_like(t), params)
+        return (new - t) / params.dt
+
+    np.testing.assert_allclose(drift(herders, targets), [[[0.0, 4.5], [0.0, 0.0]]], atol=1e-9)
     # Target drift saturates at v_T per axis: 3 herders at 0.1 each push ~3 * 3 * 2.4 = 21.6.
-    close = np.array([[[0.0, -0.1], [0.1, -0.1], [-0.1, -0.1]]])
-    drift = dynamics.target_drift(close, np.zeros((1, 1, 2)), no_obstacles(1), params)
-    assert drift[0, 0, 1] == params.target_speed and abs(drift[0, 0, 0]) < params.target_speed
+    v = drift(np.array([[[0.0, -0.1], [0.1, -0.1], [-0.1, -0.1]]]), np.zeros((1, 1, 2)))
+    assert v[0, 0, 1] == pytest.approx(params.target_speed, rel=1e-12) and abs(v[0, 0, 0]) < params.target_speed
 
 
 def test_step_is_deterministic_given_noise(params):

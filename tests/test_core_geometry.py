@@ -181,7 +181,7 @@ def test_no_obstacles_gives_zero_force(params):
     empty = Obstacles(np.zeros((2, 0, 2)), np.zeros((2, 0)))
     points = np.ones((2, 3, 2))
     assert (obstacle_force(points, empty, params) == 0.0).all()
-    assert project_outside(points, empty, params) is points
+    np.testing.assert_array_equal(project_outside(points, empty, params), points)
 
 
 def test_project_outside_moves_inside_points_onto_boundary_only(params):

@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from shepherd_core.geometry import Obstacles, norm, obstacle_force, project_outside
+from shepherd_core import kernels
+from shepherd_core.geometry import Obstacles, as_points, force_args, shape_args
+from shepherd_core.metrics import MetricsTracker
 from shepherd_core.params import Params
 
 
@@ -17,26 +19,10 @@ def saturate(v: np.ndarray, limit: float) -> np.ndarray:
     return np.clip(v, -limit, limit)
 
 
-def herder_repulsion(herders: np.ndarray, targets: np.ndarray, params: Params) -> np.ndarray:
-    """beta * sum over herders within lambda of (lambda - |d|) d_hat, d = T - H; (B, M, 2)."""
-    d = targets[:, :, None, :] - herders[:, None, :, :]  # (B, M, N, 2)
-    dist = norm(d)
-    lam = params.interaction_radius
-    # Coincident points have no direction and get no push.
-    gain = np.where((dist <= lam) & (dist > 0.0), (lam - dist) / np.where(dist > 0.0, dist, 1.0), 0.0)
-    return params.beta * (gain[..., None] * d).sum(axis=2)
-
-
-def target_drift(herders: np.ndarray, targets: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
-    """Saturated deterministic target velocity {beta sum(...) + F_o(T)}_{v_T}, (B, M, 2)."""
-    force = herder_repulsion(herders, targets, params) + obstacle_force(targets, obstacles, params)
-    return saturate(force, params.target_speed)
-
-
-def herder_velocity(herders: np.ndarray, commands: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
-    """Herder velocity {u + F_o(H)}_{v_H} with u clipped to [-v_H, v_H]^2, (B, N, 2)."""
-    u = saturate(commands, params.herder_speed)
-    return saturate(u + obstacle_force(herders, obstacles, params), params.herder_speed)
+def physics_args(params: Params) -> tuple[float, ...]:
+    """The scalars of the step kernel: beta, D, lambda, d*, k_o, s_min, v_H, v_T, dt, L, S, r."""
+    p = params
+    return (float(p.beta), float(p.diffusion), float(p.interaction_radius), *force_args(p), float(p.herder_speed), float(p.target_speed), float(p.dt), *shape_args(p))
 
 
 def step(
@@ -49,13 +35,36 @@ def step(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Advance every episode by one step dt; returns new (herders, targets).
 
-    Targets: T += sqrt(2 D dt) xi + {beta sum(...) + F_o(T)}_{v_T} dt, xi = ``noise``.
-    Herders: H += {u + F_o(H)}_{v_H} dt. Both use the positions at the start of the step.
+    Targets: T += sqrt(2 D dt) xi + {beta sum_j (lambda - |d_j|) d_j/|d_j| + F_o(T)}_{v_T} dt,
+    xi = ``noise``, d_j = T - H_j over the herders within lambda (a coincident herder adds nothing).
+    Herders: H += {{u}_{v_H} + F_o(H)}_{v_H} dt. Both use the positions at the start of the step.
     An agent that would end the step inside an obstacle (possible through the noise term,
     which the bounded repulsion cannot always cancel) is projected onto the boundary.
     """
-    dt = params.dt
-    new_targets = targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(herders, targets, obstacles, params) * dt
-    new_herders = herders + herder_velocity(herders, commands, obstacles, params) * dt
-    return project_outside(new_herders, obstacles, params), project_outside(new_targets, obstacles, params)
+    return kernels.step(as_points(herders), as_points(targets), as_points(commands), *obstacles.arrays, as_points(noise), *physics_args(params))
 
+
+def step_and_measure(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    commands: np.ndarray,
+    obstacles: Obstacles,
+    noise: np.ndarray,
+    episodes: np.ndarray,
+    out_herders: np.ndarray,
+    out_targets: np.ndarray,
+    metrics: MetricsTracker,
+    params: Params,
+) -> None:
+    """:func:`step` of the episodes in ``episodes`` (B,) bool into ``out_herders`` (B, N, 2) and
+    ``out_targets`` (B, M, 2) (the other episodes are copied unchanged), and their metrics update
+    (path length, step count, chi, t_g) in ``metrics``, in one kernel call.
+
+    All arrays are float64 C-contiguous over the whole batch; the outputs must not alias the inputs.
+    """
+    m = metrics
+    kernels.step_measure(
+        herders, targets, as_points(commands), *obstacles.arrays, noise, episodes, out_herders, out_targets,
+        m.steps, m.path, m.chi, m.gathering_step, m.path_at_gathering,
+        *physics_args(params), float(params.goal_radius), float(params.chi_star),
+    )

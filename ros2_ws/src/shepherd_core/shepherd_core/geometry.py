@@ -4,13 +4,16 @@ Shapes: a batch of ``B`` episodes, each with ``C`` obstacles and ``P`` query poi
 Obstacle ``k`` of episode ``b`` is a rectangle of length ``L`` (local x) and width ``S``
 (local y) with corners rounded to radius ``r``, centred at ``centers[b, k]`` and rotated by
 ``yaw[b, k]`` (rad, angle of the long side). The signed distance is negative inside.
+The computations are the compiled kernels of :mod:`shepherd_core.kernels`.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+from shepherd_core import kernels
 from shepherd_core.params import Params
 
 
@@ -27,6 +30,14 @@ class Obstacles:
     @property
     def count(self) -> int:
         return self.centers.shape[1]
+
+    @cached_property
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What the kernels take: centers (B, C, 2) float64 C-contiguous, cos and sin of the yaw (B, C).
+
+        cos/sin are numpy's, computed once per obstacle set (see shepherd_core.kernels)."""
+        yaw = np.ascontiguousarray(self.yaw, dtype=float)
+        return np.ascontiguousarray(self.centers, dtype=float), np.cos(yaw), np.sin(yaw)
 
     def take(self, episodes: np.ndarray) -> "Obstacles":
         """The obstacles of the episodes with indices ``episodes`` (K,), as a batch of K."""
@@ -75,52 +86,35 @@ def obstacle_outline(centers: np.ndarray, yaw: np.ndarray | float, params: Param
     return np.stack((x, y), axis=-1) + centers[..., None, :]
 
 
-def _local(points: np.ndarray, obstacles: Obstacles, params: Params):
-    """Points in every obstacle's frame, and their offsets from the shrunk inner rectangle."""
-    half_l = 0.5 * params.obstacle_length - params.corner_radius
-    half_s = 0.5 * params.obstacle_width - params.corner_radius
-    cos = np.cos(obstacles.yaw)[:, None, :]  # (B, 1, C)
-    sin = np.sin(obstacles.yaw)[:, None, :]
-    rel = points[:, :, None, :] - obstacles.centers[:, None, :, :]  # (B, P, C, 2)
-    lx = cos * rel[..., 0] + sin * rel[..., 1]
-    ly = -sin * rel[..., 0] + cos * rel[..., 1]
-    qx = np.abs(lx) - half_l
-    qy = np.abs(ly) - half_s
-    return cos, sin, lx, ly, qx, qy
+def shape_args(params: Params) -> tuple[float, float, float]:
+    """(L, S, r) in a.u.: the obstacle shape as the kernels take it."""
+    return float(params.obstacle_length), float(params.obstacle_width), float(params.corner_radius)
 
 
-def _distance(qx: np.ndarray, qy: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    ox = np.maximum(qx, 0.0)
-    oy = np.maximum(qy, 0.0)
-    outer = np.sqrt(ox * ox + oy * oy)
-    return outer + np.minimum(np.maximum(qx, qy), 0.0) - r, ox, oy, outer
+def force_args(params: Params) -> tuple[float, float, float]:
+    """(d*, k_o, minimum surface distance): the repulsion of eq. 5 as the kernels take it."""
+    return float(params.obstacle_activation), float(params.obstacle_gain), float(params.min_surface_distance)
+
+
+def as_points(points: np.ndarray) -> np.ndarray:
+    """(B, P, 2) float64 C-contiguous (a copy only where needed)."""
+    return np.ascontiguousarray(points, dtype=float)
 
 
 def surface_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
     """Signed distance (B, P, C) from points (B, P, 2) to every obstacle's boundary, a.u. (negative inside)."""
-    _, _, _, _, qx, qy = _local(points, obstacles, params)
-    return _distance(qx, qy, params.corner_radius)[0]
+    return kernels.surface_distance(as_points(points), *obstacles.arrays, *shape_args(params))
 
 
 def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> tuple[np.ndarray, np.ndarray]:
     """Signed distance from points to every obstacle's boundary, and its gradient.
 
     points: (B, P, 2). Returns ``sd`` (B, P, C) in a.u. (negative inside) and ``grad``
-    (B, P, C, 2), the unit outward direction of steepest increase of ``sd``.
+    (B, P, C, 2), the unit outward direction of steepest increase of ``sd``. Outside the
+    inner (shrunk) rectangle the gradient points along the clipped offset; inside it, toward
+    the nearer pair of sides.
     """
-    cos, sin, lx, ly, qx, qy = _local(points, obstacles, params)
-    sd, ox, oy, outer = _distance(qx, qy, params.corner_radius)
-    sx = np.where(lx >= 0.0, 1.0, -1.0)
-    sy = np.where(ly >= 0.0, 1.0, -1.0)
-    outside_core = outer > 0.0
-    safe = np.where(outside_core, outer, 1.0)
-    # Outside the inner (shrunk) rectangle the gradient points along the clipped offset;
-    # inside it, toward the nearer pair of sides.
-    x_side = qx >= qy
-    gx_local = np.where(outside_core, ox / safe, np.where(x_side, 1.0, 0.0)) * sx
-    gy_local = np.where(outside_core, oy / safe, np.where(x_side, 0.0, 1.0)) * sy
-    grad = np.stack((cos * gx_local - sin * gy_local, sin * gx_local + cos * gy_local), axis=-1)
-    return sd, grad
+    return kernels.signed_distance(as_points(points), *obstacles.arrays, *shape_args(params))
 
 
 def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
@@ -130,29 +124,29 @@ def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> 
     boundary. Distances below ``min_surface_distance`` (including points inside, s < 0) are
     clamped there, so the force stays finite and always points out of the obstacle.
     """
-    if obstacles.count == 0:
-        return np.zeros_like(points)
-    sd, grad = signed_distance(points, obstacles, params)
-    d_star = params.obstacle_activation
-    s = np.maximum(sd, params.min_surface_distance)
-    magnitude = np.where(sd <= d_star, params.obstacle_gain * (1.0 / s - 1.0 / d_star) / s**2, 0.0)
-    return (magnitude[..., None] * grad).sum(axis=2)
+    return kernels.obstacle_force(as_points(points), *obstacles.arrays, *shape_args(params), *force_args(params))
 
 
 def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
-    """Move any point inside an obstacle onto its boundary along the signed-distance gradient.
+    """Move any point inside an obstacle onto its boundary along the signed-distance gradient
+    (plus 1e-9 a.u., strictly outside after rounding).
 
-    points: (B, P, 2) -> (B, P, 2). Points outside every obstacle are returned unchanged.
+    points: (B, P, 2) -> new (B, P, 2). Points outside every obstacle keep their coordinates.
     """
-    if obstacles.count == 0:
-        return points
-    if not (surface_distance(points, obstacles, params) < 0.0).any():
-        return points
-    sd, grad = signed_distance(points, obstacles, params)
-    inside = sd < 0.0
-    # The small extra margin keeps the projected point strictly outside after rounding.
-    push = np.where(inside, -sd + 1e-9, 0.0)[..., None] * grad
-    return points + push.sum(axis=2)
+    return kernels.project_outside(as_points(points), *obstacles.arrays, *shape_args(params))
+
+
+def break_ties(best: np.ndarray, ntied: np.ndarray, points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None) -> np.ndarray:
+    """Resolve exact closest-obstacle ties in ``best`` (B, P) in place: for every (b, p) with
+    ``ntied`` > 1, row-major, ``rng.choice`` among the tied obstacle indices. No draw without ties."""
+    tied = ntied > 1
+    if rng is None or not tied.any():
+        return best
+    sd = surface_distance(points, obstacles, params)
+    ties = sd == sd.min(axis=-1, keepdims=True)
+    for b, p in zip(*np.nonzero(tied)):
+        best[b, p] = rng.choice(np.flatnonzero(ties[b, p]))
+    return best
 
 
 def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -160,12 +154,6 @@ def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, r
 
     Exact ties are broken uniformly at random with ``rng`` (first index if ``rng`` is None).
     """
-    sd = surface_distance(points, obstacles, params)
-    best = np.argmin(sd, axis=-1)
-    if rng is not None and obstacles.count > 1:
-        ties = sd == sd.min(axis=-1, keepdims=True)
-        tied = ties.sum(axis=-1) > 1
-        if tied.any():
-            for b, p in zip(*np.nonzero(tied)):
-                best[b, p] = rng.choice(np.flatnonzero(ties[b, p]))
-    return best
+    points = as_points(points)
+    best, ntied = kernels.closest_obstacle(points, *obstacles.arrays, *shape_args(params))
+    return break_ties(best, ntied, points, obstacles, params, rng)

@@ -1,6 +1,7 @@
 """Shepherding metrics (Sec. III.C): chi(t), gathering time t_g, mean herder path length.
 
-Batched over episodes: targets (B, M, 2), herders (B, N, 2).
+Batched over episodes: targets (B, M, 2), herders (B, N, 2). The updates are kernels of
+:mod:`shepherd_core.kernels`, in place on the tracker's arrays.
 """
 from __future__ import annotations
 
@@ -8,13 +9,17 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from shepherd_core.geometry import norm
+from shepherd_core import kernels
 from shepherd_core.params import Params
+
+
+def _points(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
 
 
 def chi(targets: np.ndarray, goal_radius: float) -> np.ndarray:
     """Fraction of targets inside the closed goal disc, (B,)."""
-    return (norm(targets) <= goal_radius).mean(axis=-1)
+    return kernels.chi(_points(targets), float(goal_radius))
 
 
 @dataclass
@@ -45,25 +50,18 @@ class MetricsTracker:
         self.gathering_step = np.full(num_episodes, -1, dtype=np.int64)
         self.path_at_gathering = np.full(num_episodes, np.nan)
 
+    def _state(self) -> tuple[np.ndarray, ...]:
+        return self.steps, self.path, self.chi, self.gathering_step, self.path_at_gathering
+
     def start(self, targets: np.ndarray) -> None:
-        """Record the initial state (step 0)."""
-        self.chi = chi(targets, self.params.goal_radius)
-        self._mark_gathered(np.ones(len(self.steps), dtype=bool))
+        """Record the initial state (step 0): chi, and t_g = 0 where chi >= chi* already."""
+        kernels.metrics_start(_points(targets), *self._state(), float(self.params.goal_radius), float(self.params.chi_star))
 
     def update(self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None) -> None:
-        """Account one step of the episodes in ``active`` (B,) bool (default: all)."""
-        if active is None:
-            active = np.ones(len(self.steps), dtype=bool)
-        moved = norm(new_herders - old_herders)
-        self.path += np.where(active[:, None], moved, 0.0)
-        self.steps += active
-        self.chi = np.where(active, chi(targets, self.params.goal_radius), self.chi)
-        self._mark_gathered(active)
-
-    def _mark_gathered(self, active: np.ndarray) -> None:
-        new = active & (self.gathering_step < 0) & (self.chi >= self.params.chi_star - 1e-12)
-        self.gathering_step[new] = self.steps[new]
-        self.path_at_gathering[new] = self.path[new].mean(axis=-1)
+        """Account one step of the episodes in ``active`` (B,) bool (default: all): path += |H' - H|,
+        steps += 1, chi, and t_g (with the mean path at t_g) the first time chi >= chi* - 1e-12."""
+        active = np.ones(len(self.steps), dtype=bool) if active is None else np.ascontiguousarray(active, dtype=bool)
+        kernels.metrics_update(_points(old_herders), _points(new_herders), _points(targets), active, *self._state(), float(self.params.goal_radius), float(self.params.chi_star))
 
     @property
     def gathered(self) -> np.ndarray:

@@ -104,11 +104,11 @@ def run_batch(
     hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
     hook.start(sim)
     while True:
-        idx = sim.active_indices()
-        if idx.size == 0:
+        episodes = ~sim.done
+        if not episodes.any():
             break
-        commands = herder_commands(controller, sim.herders[idx], sim.targets[idx], sim.obstacles.take(idx), sim.params, rng, sensing_radius)
-        sim.step(commands, idx)
+        commands = herder_commands(controller, sim.herders, sim.targets, sim.obstacles, sim.params, rng, sensing_radius, episodes=episodes)
+        sim.step(commands)
         hook.step(sim)
     hook.end(sim)
     return sim.summaries()

@@ -1,7 +1,9 @@
 """Decentralized target selection (Sec. IV.B, the rule of Lama et al.) and driving observations.
 
 Every herder computes this from the shared state alone: no herder reads another's choice.
-Shapes: herders (B, N, 2), targets (B, M, 2); goal at the origin.
+Shapes: herders (B, N, 2), targets (B, M, 2); goal at the origin. ``active`` (B, N) bool
+(default: all) marks the herders taking part: an inactive herder is no competitor of the others
+and gets no target. The computations are the kernels of :mod:`shepherd_core.kernels`.
 """
 from __future__ import annotations
 
@@ -9,53 +11,47 @@ from typing import Callable
 
 import numpy as np
 
-from shepherd_core.geometry import Obstacles, closest_obstacle, norm
+from shepherd_core import kernels
+from shepherd_core.geometry import Obstacles, as_points, break_ties, closest_obstacle, shape_args
 from shepherd_core.params import Params
 
 Controller = Callable[[np.ndarray], np.ndarray]
 """Maps driving observations (K, 6) = [H, T*, P] to commands (K, 2), a.u./s."""
 
 
-def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Distances (B, A, K) between a (B, A, 2) and b (B, K, 2)."""
-    return norm(a[:, :, None, :] - b[:, None, :, :])
+def _active(active: np.ndarray | None, herders: np.ndarray) -> np.ndarray:
+    if active is None:
+        return np.ones(herders.shape[:2], dtype=bool)
+    active = np.ascontiguousarray(active, dtype=bool)
+    if active.shape != herders.shape[:2]:
+        raise ValueError(f"active mask has shape {active.shape}, expected {herders.shape[:2]} (episodes, herders)")
+    return active
 
 
-def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> np.ndarray:
+def _sensing(sensing_radius: float | None) -> tuple[float, bool]:
+    return (np.inf, False) if sensing_radius is None else (float(sensing_radius), True)
+
+
+def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> np.ndarray:
     """Mask (B, N, M): target i is admissible for herder j.
 
     Admissible means outside the goal and strictly closer to herder j than to any other
-    herder j can see (eq. 10). With ``sensing_radius`` xi, herder j only sees targets and
-    herders within xi of itself; with None it sees everything.
+    active herder j can see (eq. 10). With ``sensing_radius`` xi, herder j only sees targets and
+    herders within xi of itself; with None it sees everything. Inactive herders have no
+    admissible target.
     """
-    d_ht = _pairwise(herders, targets)  # (B, N, M)
-    outside = norm(targets) > params.goal_radius  # (B, M)
-    n = herders.shape[1]
-    if sensing_radius is None:
-        # Strictly closest herder: the minimum over herders, and unique.
-        if n == 1:
-            return outside[:, None, :].copy()
-        part = np.partition(d_ht, 1, axis=1)
-        nearest, second = part[:, 0], part[:, 1]  # (B, M)
-        return (d_ht == nearest[:, None]) & (nearest < second)[:, None] & outside[:, None, :]
-    sees = _pairwise(herders, herders) <= sensing_radius  # (B, N, N)
-    visible = (sees & ~np.eye(n, dtype=bool)[None])[..., None]  # (B, N, N, 1)
-    competitor = np.where(visible, d_ht[:, None, :, :], np.inf).min(axis=2)  # (B, N, M)
-    return (d_ht < competitor) & (d_ht <= sensing_radius) & outside[:, None, :]
+    herders = as_points(herders)
+    return kernels.admissible_targets(herders, as_points(targets), _active(active, herders), float(params.goal_radius), *_sensing(sensing_radius))
 
 
-def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Each herder's target T*: the admissible target farthest from the goal.
 
     Returns ``chosen`` (B, N) target indices (-1 where none is admissible) and
     ``has_target`` (B, N) bool.
     """
-    mask = admissible_targets(herders, targets, params, sensing_radius)
-    radius = norm(targets)  # (B, M)
-    score = np.where(mask, radius[:, None, :], -np.inf)
-    chosen = np.argmax(score, axis=-1)
-    has_target = mask.any(axis=-1)
-    return np.where(has_target, chosen, -1), has_target
+    herders = as_points(herders)
+    return kernels.select_targets(herders, as_points(targets), _active(active, herders), float(params.goal_radius), *_sensing(sensing_radius))
 
 
 def driving_observations(herders: np.ndarray, targets: np.ndarray, chosen: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -75,15 +71,42 @@ def driving_observations(herders: np.ndarray, targets: np.ndarray, chosen: np.nd
 def idle_command(herders: np.ndarray, params: Params) -> np.ndarray:
     """Command (B, N, 2) of a herder without a target: toward the goal boundary at v_H.
 
-    The speed drops to reach the boundary exactly instead of overshooting it in one step.
+    The speed drops to reach the boundary exactly instead of overshooting it in one step; a
+    herder exactly at the centre heads along +x.
     """
-    r = np.hypot(herders[..., 0], herders[..., 1])
-    # Nearest point of the goal circle; a herder exactly at the centre heads along +x.
-    direction = np.where(r[..., None] > 0, herders / np.where(r > 0, r, 1.0)[..., None], np.array([1.0, 0.0]))
-    offset = params.goal_radius * direction - herders
-    dist = np.hypot(offset[..., 0], offset[..., 1])
-    speed = np.minimum(params.herder_speed, dist / params.dt)
-    return np.where(dist[..., None] > 0, offset / np.where(dist > 0, dist, 1.0)[..., None] * speed[..., None], 0.0)
+    return kernels.idle_command(as_points(herders), float(params.goal_radius), float(params.herder_speed), float(params.dt))
+
+
+def observe(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    episodes: np.ndarray | None = None,
+    rng: np.random.Generator | None = None,
+    sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Selection, observations and idle commands of the episodes in ``episodes`` (B,) bool (default all).
+
+    Returns ``obs`` (B, N, 6) = [H, T*, P] (see :func:`driving_observations`), ``has_target``
+    (B, N) (False outside ``episodes``) and ``idle`` (B, N, 2), every herder's
+    :func:`idle_command`. Closest-obstacle ties are broken with ``rng`` over the computed
+    episodes, row-major, as :func:`closest_obstacle` on their sub-batch would.
+    """
+    herders, targets = as_points(herders), as_points(targets)
+    episodes = np.ones(herders.shape[0], dtype=bool) if episodes is None else np.ascontiguousarray(episodes, dtype=bool)
+    p = params
+    centers, cos, sin = obstacles.arrays
+    obs, _, has, nearest, ntied, idle = kernels.observe(
+        herders, targets, centers, cos, sin, _active(active, herders), episodes, float(p.goal_radius), *_sensing(sensing_radius),
+        *shape_args(p), float(p.herder_speed), float(p.dt),
+    )
+    if rng is not None and (ntied > 1).any():
+        idx = np.flatnonzero(episodes)
+        sub = break_ties(nearest[idx], ntied[idx], herders[idx], obstacles.take(idx), p, rng)
+        obs[idx, :, 4:6] = np.take_along_axis(centers[idx], sub[..., None], axis=1)
+    return obs, has, idle
 
 
 def herder_commands(
@@ -94,13 +117,15 @@ def herder_commands(
     params: Params,
     rng: np.random.Generator | None = None,
     sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+    episodes: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Commands (B, N, 2) for every herder: select, observe, drive (one controller call)."""
-    chosen, has_target = select_targets(herders, targets, params, sensing_radius)
-    obs = driving_observations(herders, targets, chosen, obstacles, params, rng)
-    commands = idle_command(herders, params)
-    if has_target.any():
-        commands[has_target] = controller(obs[has_target])
+    """Commands (B, N, 2) for every herder: select, observe, drive (one controller call on the
+    rows with a target, in row-major order; idle command elsewhere). With ``episodes`` (B,) bool
+    only those episodes are computed (the other rows are meaningless)."""
+    obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
+    if has.any():
+        commands[has] = controller(obs[has])
     return commands
 
 
@@ -113,13 +138,16 @@ def single_herder_command(
     params: Params,
     rng: np.random.Generator | None = None,
     sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
 ) -> np.ndarray:
     """Command (2,) of herder index ``herder`` in one episode (herders (1, N, 2), targets (1, M, 2)).
 
     What a herder node computes from the shared state: the same selection and observation
-    as :func:`herder_commands`, with the controller called on this herder's row only.
+    as :func:`herder_commands`, with the controller called on this herder's row only. A herder
+    without a target takes its idle command and draws nothing from ``rng``.
     """
-    chosen, has_target = select_targets(herders, targets, params, sensing_radius)
+    herders = as_points(herders)
+    chosen, has_target = select_targets(herders, targets, params, sensing_radius, active)
     if not has_target[0, herder]:
         return idle_command(herders[:, herder : herder + 1], params)[0, 0]
     obs = driving_observations(herders, targets, chosen, obstacles, params, rng)

@@ -31,6 +31,9 @@ class BatchSim:
         self.obstacles = Obstacles(centers, facing_yaw(centers))
         self.metrics = MetricsTracker(len(scenarios), self.herders.shape[1], params)
         self.metrics.start(self.targets)
+        # scratch of step(): the noise and the kernel's outputs (copied back into herders/targets)
+        self._noise = np.zeros_like(self.targets)
+        self._next = (np.empty_like(self.herders), np.empty_like(self.targets))
 
     @classmethod
     def sample(cls, params: Params, num_herders: int, num_targets: int, num_obstacles: int, seeds: Sequence[int], max_steps: int | None = None) -> "BatchSim":
@@ -72,17 +75,20 @@ class BatchSim:
         unfinished episodes are computed and each draws noise from its own generator.
         """
         idx = self.active_indices() if indices is None else np.asarray(indices)
-        if indices is None:
-            commands = commands[idx]
         if idx.size == 0:
             return
-        noise = np.stack([self.rngs[b].standard_normal(self.targets.shape[1:]) for b in idx])
-        obstacles = Obstacles(self.obstacles.centers[idx], self.obstacles.yaw[idx])
-        old = self.herders.copy()
-        self.herders[idx], self.targets[idx] = dynamics.step(self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params)
-        active = np.zeros(self.size, dtype=bool)
-        active[idx] = True
-        self.metrics.update(old, self.herders, self.targets, active)
+        if indices is not None:
+            full = np.zeros_like(self.herders)
+            full[idx] = commands
+            commands = full
+        episodes = np.zeros(self.size, dtype=bool)
+        episodes[idx] = True
+        for b in idx:
+            self.rngs[b].standard_normal(out=self._noise[b])
+        herders, targets = self._next
+        dynamics.step_and_measure(self.herders, self.targets, commands, self.obstacles, self._noise, episodes, herders, targets, self.metrics, self.params)
+        self.herders[...] = herders
+        self.targets[...] = targets
 
     def summaries(self) -> list[EpisodeSummary]:
         return [self.metrics.summary(b, s) for b, s in enumerate(self.seeds)]

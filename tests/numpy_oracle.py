@@ -1,0 +1,347 @@
+"""Test oracle: the plain numpy core that the compiled kernels (shepherd_core.kernels) replaced.
+
+These are the numpy implementations of geometry, dynamics, selection and metrics as they were
+before the kernels (commit 998d33f), unchanged, plus :class:`OracleSim` / :func:`run_batch`,
+the numpy BatchSim.step and rollout loop. tests/test_kernels.py holds the core equal to them
+bit for bit; bench/core_steps.py times them as "old". Not part of the installed package.
+Shapes and units as in the core modules: herders (B, N, 2), targets (B, M, 2), a.u. and s.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from shepherd_core.geometry import Obstacles, norm
+from shepherd_core.params import Params
+
+Controller = Callable[[np.ndarray], np.ndarray]
+
+
+def saturate(v: np.ndarray, limit: float) -> np.ndarray:
+    return np.clip(v, -limit, limit)
+
+
+def _local(points: np.ndarray, obstacles: Obstacles, params: Params):
+    """Points in every obstacle's frame, and their offsets from the shrunk inner rectangle."""
+    half_l = 0.5 * params.obstacle_length - params.corner_radius
+    half_s = 0.5 * params.obstacle_width - params.corner_radius
+    cos = np.cos(obstacles.yaw)[:, None, :]  # (B, 1, C)
+    sin = np.sin(obstacles.yaw)[:, None, :]
+    rel = points[:, :, None, :] - obstacles.centers[:, None, :, :]  # (B, P, C, 2)
+    lx = cos * rel[..., 0] + sin * rel[..., 1]
+    ly = -sin * rel[..., 0] + cos * rel[..., 1]
+    qx = np.abs(lx) - half_l
+    qy = np.abs(ly) - half_s
+    return cos, sin, lx, ly, qx, qy
+
+
+def _distance(qx: np.ndarray, qy: np.ndarray, r: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    ox = np.maximum(qx, 0.0)
+    oy = np.maximum(qy, 0.0)
+    outer = np.sqrt(ox * ox + oy * oy)
+    return outer + np.minimum(np.maximum(qx, qy), 0.0) - r, ox, oy, outer
+
+
+def surface_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Signed distance (B, P, C) from points (B, P, 2) to every obstacle's boundary, a.u. (negative inside)."""
+    _, _, _, _, qx, qy = _local(points, obstacles, params)
+    return _distance(qx, qy, params.corner_radius)[0]
+
+
+def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance from points to every obstacle's boundary, and its gradient.
+
+    points: (B, P, 2). Returns ``sd`` (B, P, C) in a.u. (negative inside) and ``grad``
+    (B, P, C, 2), the unit outward direction of steepest increase of ``sd``.
+    """
+    cos, sin, lx, ly, qx, qy = _local(points, obstacles, params)
+    sd, ox, oy, outer = _distance(qx, qy, params.corner_radius)
+    sx = np.where(lx >= 0.0, 1.0, -1.0)
+    sy = np.where(ly >= 0.0, 1.0, -1.0)
+    outside_core = outer > 0.0
+    safe = np.where(outside_core, outer, 1.0)
+    # Outside the inner (shrunk) rectangle the gradient points along the clipped offset;
+    # inside it, toward the nearer pair of sides.
+    x_side = qx >= qy
+    gx_local = np.where(outside_core, ox / safe, np.where(x_side, 1.0, 0.0)) * sx
+    gy_local = np.where(outside_core, oy / safe, np.where(x_side, 0.0, 1.0)) * sy
+    grad = np.stack((cos * gx_local - sin * gy_local, sin * gx_local + cos * gy_local), axis=-1)
+    return sd, grad
+
+
+def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Repulsive force F_o = -sum_k grad U_k at each point (eq. 5), (B, P, 2).
+
+    U_k = 0.5 k_o (1/s - 1/d*)^2 for s <= d*, else 0, with s the distance to obstacle k's
+    boundary. Distances below ``min_surface_distance`` (including points inside, s < 0) are
+    clamped there, so the force stays finite and always points out of the obstacle.
+    """
+    if obstacles.count == 0:
+        return np.zeros_like(points)
+    sd, grad = signed_distance(points, obstacles, params)
+    d_star = params.obstacle_activation
+    s = np.maximum(sd, params.min_surface_distance)
+    magnitude = np.where(sd <= d_star, params.obstacle_gain * (1.0 / s - 1.0 / d_star) / s**2, 0.0)
+    return (magnitude[..., None] * grad).sum(axis=2)
+
+
+def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Move any point inside an obstacle onto its boundary along the signed-distance gradient.
+
+    points: (B, P, 2) -> (B, P, 2). Points outside every obstacle are returned unchanged.
+    """
+    if obstacles.count == 0:
+        return points
+    if not (surface_distance(points, obstacles, params) < 0.0).any():
+        return points
+    sd, grad = signed_distance(points, obstacles, params)
+    inside = sd < 0.0
+    # The small extra margin keeps the projected point strictly outside after rounding.
+    push = np.where(inside, -sd + 1e-9, 0.0)[..., None] * grad
+    return points + push.sum(axis=2)
+
+
+def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Index (B, P) of the obstacle whose boundary is nearest to each point.
+
+    Exact ties are broken uniformly at random with ``rng`` (first index if ``rng`` is None).
+    """
+    sd = surface_distance(points, obstacles, params)
+    best = np.argmin(sd, axis=-1)
+    if rng is not None and obstacles.count > 1:
+        ties = sd == sd.min(axis=-1, keepdims=True)
+        tied = ties.sum(axis=-1) > 1
+        if tied.any():
+            for b, p in zip(*np.nonzero(tied)):
+                best[b, p] = rng.choice(np.flatnonzero(ties[b, p]))
+    return best
+
+
+def herder_repulsion(herders: np.ndarray, targets: np.ndarray, params: Params) -> np.ndarray:
+    """beta * sum over herders within lambda of (lambda - |d|) d_hat, d = T - H; (B, M, 2)."""
+    d = targets[:, :, None, :] - herders[:, None, :, :]  # (B, M, N, 2)
+    dist = norm(d)
+    lam = params.interaction_radius
+    # Coincident points have no direction and get no push.
+    gain = np.where((dist <= lam) & (dist > 0.0), (lam - dist) / np.where(dist > 0.0, dist, 1.0), 0.0)
+    return params.beta * (gain[..., None] * d).sum(axis=2)
+
+
+def target_drift(herders: np.ndarray, targets: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Saturated deterministic target velocity {beta sum(...) + F_o(T)}_{v_T}, (B, M, 2)."""
+    force = herder_repulsion(herders, targets, params) + obstacle_force(targets, obstacles, params)
+    return saturate(force, params.target_speed)
+
+
+def herder_velocity(herders: np.ndarray, commands: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+    """Herder velocity {u + F_o(H)}_{v_H} with u clipped to [-v_H, v_H]^2, (B, N, 2)."""
+    u = saturate(commands, params.herder_speed)
+    return saturate(u + obstacle_force(herders, obstacles, params), params.herder_speed)
+
+
+def step(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    commands: np.ndarray,
+    obstacles: Obstacles,
+    noise: np.ndarray,
+    params: Params,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Advance every episode by one step dt; returns new (herders, targets).
+
+    Targets: T += sqrt(2 D dt) xi + {beta sum(...) + F_o(T)}_{v_T} dt, xi = ``noise``.
+    Herders: H += {u + F_o(H)}_{v_H} dt. Both use the positions at the start of the step.
+    An agent that would end the step inside an obstacle (possible through the noise term,
+    which the bounded repulsion cannot always cancel) is projected onto the boundary.
+    """
+    dt = params.dt
+    new_targets = targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(herders, targets, obstacles, params) * dt
+    new_herders = herders + herder_velocity(herders, commands, obstacles, params) * dt
+    return project_outside(new_herders, obstacles, params), project_outside(new_targets, obstacles, params)
+
+
+def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances (B, A, K) between a (B, A, 2) and b (B, K, 2)."""
+    return norm(a[:, :, None, :] - b[:, None, :, :])
+
+
+def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> np.ndarray:
+    """Mask (B, N, M): target i is admissible for herder j.
+
+    Admissible means outside the goal and strictly closer to herder j than to any other
+    herder j can see (eq. 10). With ``sensing_radius`` xi, herder j only sees targets and
+    herders within xi of itself; with None it sees everything.
+    """
+    d_ht = _pairwise(herders, targets)  # (B, N, M)
+    outside = norm(targets) > params.goal_radius  # (B, M)
+    n = herders.shape[1]
+    if sensing_radius is None:
+        # Strictly closest herder: the minimum over herders, and unique.
+        if n == 1:
+            return outside[:, None, :].copy()
+        part = np.partition(d_ht, 1, axis=1)
+        nearest, second = part[:, 0], part[:, 1]  # (B, M)
+        return (d_ht == nearest[:, None]) & (nearest < second)[:, None] & outside[:, None, :]
+    sees = _pairwise(herders, herders) <= sensing_radius  # (B, N, N)
+    visible = (sees & ~np.eye(n, dtype=bool)[None])[..., None]  # (B, N, N, 1)
+    competitor = np.where(visible, d_ht[:, None, :, :], np.inf).min(axis=2)  # (B, N, M)
+    return (d_ht < competitor) & (d_ht <= sensing_radius) & outside[:, None, :]
+
+
+def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Each herder's target T*: the admissible target farthest from the goal.
+
+    Returns ``chosen`` (B, N) target indices (-1 where none is admissible) and
+    ``has_target`` (B, N) bool.
+    """
+    mask = admissible_targets(herders, targets, params, sensing_radius)
+    radius = norm(targets)  # (B, M)
+    score = np.where(mask, radius[:, None, :], -np.inf)
+    chosen = np.argmax(score, axis=-1)
+    has_target = mask.any(axis=-1)
+    return np.where(has_target, chosen, -1), has_target
+
+
+def driving_observations(herders: np.ndarray, targets: np.ndarray, chosen: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
+    """Observation S = [H, T*, P] (B, N, 6) of every herder: itself, its target, its closest obstacle centre.
+
+    Where a herder has no target (``chosen`` = -1) the target slot holds the herder's own
+    position; such rows are not used for driving.
+    """
+    idx = np.maximum(chosen, 0)
+    t_star = np.take_along_axis(targets, idx[..., None], axis=1)  # (B, N, 2)
+    t_star = np.where((chosen >= 0)[..., None], t_star, herders)
+    nearest = closest_obstacle(herders, obstacles, params, rng)  # (B, N)
+    p = np.take_along_axis(obstacles.centers, nearest[..., None], axis=1)
+    return np.concatenate((herders, t_star, p), axis=-1)
+
+
+def idle_command(herders: np.ndarray, params: Params) -> np.ndarray:
+    """Command (B, N, 2) of a herder without a target: toward the goal boundary at v_H.
+
+    The speed drops to reach the boundary exactly instead of overshooting it in one step.
+    """
+    r = np.hypot(herders[..., 0], herders[..., 1])
+    # Nearest point of the goal circle; a herder exactly at the centre heads along +x.
+    direction = np.where(r[..., None] > 0, herders / np.where(r > 0, r, 1.0)[..., None], np.array([1.0, 0.0]))
+    offset = params.goal_radius * direction - herders
+    dist = np.hypot(offset[..., 0], offset[..., 1])
+    speed = np.minimum(params.herder_speed, dist / params.dt)
+    return np.where(dist[..., None] > 0, offset / np.where(dist > 0, dist, 1.0)[..., None] * speed[..., None], 0.0)
+
+
+def herder_commands(
+    controller: Controller,
+    herders: np.ndarray,
+    targets: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    rng: np.random.Generator | None = None,
+    sensing_radius: float | None = None,
+) -> np.ndarray:
+    """Commands (B, N, 2) for every herder: select, observe, drive (one controller call)."""
+    chosen, has_target = select_targets(herders, targets, params, sensing_radius)
+    obs = driving_observations(herders, targets, chosen, obstacles, params, rng)
+    commands = idle_command(herders, params)
+    if has_target.any():
+        commands[has_target] = controller(obs[has_target])
+    return commands
+
+
+def chi(targets: np.ndarray, goal_radius: float) -> np.ndarray:
+    """Fraction of targets inside the closed goal disc, (B,)."""
+    return (norm(targets) <= goal_radius).mean(axis=-1)
+
+
+class MetricsTracker:
+    """Accumulates chi, t_g and path length over the steps of a batch of episodes."""
+
+    def __init__(self, num_episodes: int, num_herders: int, params: Params) -> None:
+        self.params = params
+        self.steps = np.zeros(num_episodes, dtype=np.int64)
+        self.path = np.zeros((num_episodes, num_herders))
+        self.chi = np.zeros(num_episodes)
+        self.gathering_step = np.full(num_episodes, -1, dtype=np.int64)
+        self.path_at_gathering = np.full(num_episodes, np.nan)
+
+    def start(self, targets: np.ndarray) -> None:
+        """Record the initial state (step 0)."""
+        self.chi = chi(targets, self.params.goal_radius)
+        self._mark_gathered(np.ones(len(self.steps), dtype=bool))
+
+    def update(self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None) -> None:
+        """Account one step of the episodes in ``active`` (B,) bool (default: all)."""
+        if active is None:
+            active = np.ones(len(self.steps), dtype=bool)
+        moved = norm(new_herders - old_herders)
+        self.path += np.where(active[:, None], moved, 0.0)
+        self.steps += active
+        self.chi = np.where(active, chi(targets, self.params.goal_radius), self.chi)
+        self._mark_gathered(active)
+
+    def _mark_gathered(self, active: np.ndarray) -> None:
+        new = active & (self.gathering_step < 0) & (self.chi >= self.params.chi_star - 1e-12)
+        self.gathering_step[new] = self.steps[new]
+        self.path_at_gathering[new] = self.path[new].mean(axis=-1)
+
+    @property
+    def gathered(self) -> np.ndarray:
+        """(B,) bool, chi* reached at some step."""
+        return self.gathering_step >= 0
+
+
+class OracleSim:
+    """numpy BatchSim.step and metrics on a copy of a freshly sampled BatchSim's state.
+
+    ``sim`` must not be stepped elsewhere: its per-episode generators are used (and advanced) here.
+    """
+
+    def __init__(self, sim) -> None:
+        self.params = sim.params
+        self.seeds = list(sim.seeds)
+        self.rngs = sim.rngs
+        self.max_steps = sim.max_steps
+        self.herders = sim.herders.copy()
+        self.targets = sim.targets.copy()
+        self.obstacles = Obstacles(sim.obstacles.centers.copy(), sim.obstacles.yaw.copy())
+        self.metrics = MetricsTracker(len(self.seeds), self.herders.shape[1], self.params)
+        self.metrics.start(self.targets)
+
+    @property
+    def size(self) -> int:
+        return len(self.seeds)
+
+    @property
+    def done(self) -> np.ndarray:
+        return self.metrics.gathered | (self.metrics.steps >= self.max_steps)
+
+    def active_indices(self) -> np.ndarray:
+        return np.flatnonzero(~self.done)
+
+    def step(self, commands: np.ndarray, idx: np.ndarray) -> None:
+        """The pre-kernel BatchSim.step with ``indices`` = idx, commands (len(idx), N, 2)."""
+        if idx.size == 0:
+            return
+        noise = np.stack([self.rngs[b].standard_normal(self.targets.shape[1:]) for b in idx])
+        obstacles = Obstacles(self.obstacles.centers[idx], self.obstacles.yaw[idx])
+        old = self.herders.copy()
+        self.herders[idx], self.targets[idx] = step(self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params)
+        active = np.zeros(self.size, dtype=bool)
+        active[idx] = True
+        self.metrics.update(old, self.herders, self.targets, active)
+
+    def step_closed_loop(self, controller: Controller, rng: np.random.Generator | None = None, sensing_radius: float | None = None) -> bool:
+        """One iteration of the pre-kernel rollout.run_batch loop; False once every episode is done."""
+        idx = self.active_indices()
+        if idx.size == 0:
+            return False
+        commands = herder_commands(controller, self.herders[idx], self.targets[idx], self.obstacles.take(idx), self.params, rng, sensing_radius)
+        self.step(commands, idx)
+        return True
+
+
+def run_batch(sim: OracleSim, controller: Controller, rng: np.random.Generator | None = None, sensing_radius: float | None = None) -> None:
+    """The pre-kernel rollout.run_batch (without hooks and summaries): step until every episode is done."""
+    while sim.step_closed_loop(controller, rng, sensing_radius):
+        pass
