@@ -3,7 +3,7 @@
 <package format="3">
   <name>shepherd_herder</name>
   <version>0.2.0</version>
-  <description>One decentralized herder per node: selects its target from the swarm state and drives it with the TorchScript PPO policy (or the vortex heuristic) from shepherd_core.</description>
+  <description>One decentralized herder per node: selects its target from the swarm state and drives it with the trained TorchScript policy (or the vortex heuristic) from shepherd_core.</description>
   <maintainer email="shepherd@example.com">shepherd maintainers</maintainer>
   <license>Apache-2.0</license>
 

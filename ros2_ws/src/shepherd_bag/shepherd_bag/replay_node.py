@@ -26,10 +26,11 @@ from rosgraph_msgs.msg import Clock
 from shepherd_bag.bag import BagError, channels, iter_raw
 from shepherd_bag.recorder_node import message_class
 from shepherd_sim import conversions, topics
-from shepherd_sim.ros_common import fail, shutdown
+from shepherd_sim.ros_common import fail, shutdown, wait_for_all_acked
 
 PROG = "replay"
 DEFAULT_DEPTH = 1000  # when the recorded offer has no history depth (DDS does not advertise it)
+ACK_TIMEOUT_S = 5.0  # at the end, wait this long at most for reliable readers to acknowledge everything
 
 
 def qos_from_recorded(metadata: dict[str, str], latched_default: bool):
@@ -94,7 +95,9 @@ def main(argv: list[str] | None = None) -> int:
                     wait = t0_wall + (now_bag - t0_bag) / 1e9 / args.rate - time.monotonic()
             pubs[channel.topic].publish(bytes(message.data))
             count += 1
-        time.sleep(0.5)  # let reliable readers take the last messages
+        unacked = wait_for_all_acked(pubs.values(), ACK_TIMEOUT_S)
+        if unacked is not None:
+            node.get_logger().warning(f"a reader of {unacked} did not acknowledge every message within {ACK_TIMEOUT_S:g} s")
         print(f"{PROG}: published {count} messages", flush=True)
         return 128 + stop[0] if stop else 0
     except BagError as exc:

@@ -14,7 +14,8 @@ defaults of the ``id`` and ``controller`` parameters and of the namespace, so ``
 Parameters: id, controller (policy|vortex), model_path (default <repo>/models/driving_policy.pt,
 see :func:`shepherd_core.paths.default_model_path`), params_file
 (physics, default packaged shepherd.yaml; must match the world's), sensing_radius (<= 0: none),
-executor (events|single). Missing/corrupt model or bad parameter: one line, exit code 2.
+executor (events|single); all read-only (read once at start). Message fields to and from
+arrays: :mod:`shepherd_sim.conversions`. Missing/corrupt model or bad parameter: one line, exit code 2.
 """
 from __future__ import annotations
 

@@ -5,11 +5,13 @@ Message/array conversions (stamps included) are in :mod:`shepherd_sim.conversion
 from __future__ import annotations
 
 import sys
-from typing import Any
+import time
+from typing import Any, Iterable
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
 
@@ -87,6 +89,18 @@ def spin_while(executor, keep_going=lambda: True, period_s: float = 0.1) -> None
     """
     while rclpy.ok() and keep_going():
         executor.spin_once(timeout_sec=period_s)
+
+
+def wait_for_all_acked(publishers: Iterable, timeout_s: float) -> str | None:
+    """Block until every reliable reader acknowledged every message of ``publishers`` (at most
+    ``timeout_s`` in all), so slow readers get the last messages before the process exits.
+    Returns None, or the topic of the first publisher still unacknowledged at the timeout."""
+    end = time.monotonic() + timeout_s
+    for pub in publishers:
+        left = end - time.monotonic()
+        if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
+            return pub.topic_name
+    return None
 
 
 def steady_clock():

@@ -6,7 +6,7 @@ publishes one SwarmState snapshot and /clock; every ``status_every`` steps an Ep
 (and one with done=true at the episode's end); every ``view_every`` steps PoseArray and
 MarkerArray views; at each episode start the latched ObstacleSet.
 
-Modes:
+Modes (the rules are :mod:`shepherd_sim.scheduling`, ROS-free and unit-tested):
 - ``lockstep``: state k is published, step k+1 is taken once every active herder has answered
   with a command stamped like state k (commands indexed by herder id, so the DDS arrival order
   does not matter). Deterministic, as fast as the machine allows.
@@ -24,7 +24,9 @@ so no command for one episode's last state can be taken for the next episode's f
 world's own timers use the steady wall clock (use_sim_time does not affect them).
 
 Every parameter of shepherd.yaml is a ROS parameter (defaults from ``params_file`` or the
-packaged file), validated by Params.replace. Bad input: one line on stderr, exit code 2.
+packaged file), validated by Params.replace; N, M, C, seed and episodes by the core's
+``scenario.check_scenario_args``. All parameters are read-only: they are read once at start, so
+``ros2 param set`` is refused. Bad input: one line on stderr, exit code 2.
 Exit 0 when all episodes are done, 130 when interrupted.
 """
 from __future__ import annotations
@@ -40,7 +42,6 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PoseArray, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
 from visualization_msgs.msg import MarkerArray
@@ -50,7 +51,8 @@ from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.sim import BatchSim
 from shepherd_sim import conversions, topics, views
-from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock
+from shepherd_sim.ros_common import (NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock,
+                                     wait_for_all_acked)
 from shepherd_sim.scheduling import MODES, Lockstep, make_schedule
 
 PROG = "world"
@@ -297,12 +299,10 @@ class World:
     def wait_for_readers(self, timeout_s: float) -> None:
         """Block until every reliable reader acknowledged every message (or ``timeout_s``), so a slow
         reader (a recorder, a test) gets the last states before this process and its DDS queues exit."""
-        end = time.monotonic() + timeout_s
-        for pub in (self.pub_state, self.pub_status, self.pub_clock, self.pub_herders, self.pub_targets, self.pub_markers, self.pub_obstacles):
-            left = end - time.monotonic()
-            if left <= 0 or not pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))):
-                self.log.warning(f"a reader of {pub.topic_name} did not acknowledge every message within {timeout_s:g} s")
-                return
+        pubs = (self.pub_state, self.pub_status, self.pub_clock, self.pub_herders, self.pub_targets, self.pub_markers, self.pub_obstacles)
+        unacked = wait_for_all_acked(pubs, timeout_s)
+        if unacked is not None:
+            self.log.warning(f"a reader of {unacked} did not acknowledge every message within {timeout_s:g} s")
 
     # --- stepping ------------------------------------------------------------------------------
     def _step(self, commands: np.ndarray) -> None:
