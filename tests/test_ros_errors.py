@@ -25,18 +25,15 @@ def test_nan_command_rejected_and_counted(tmp_path, domain_id, ros_env):
     from geometry_msgs.msg import TwistStamped
     from shepherd_msgs.msg import SwarmState
 
-    from shepherd_sim import topics
+    from shepherd_sim import conversions, topics
 
     metrics = tmp_path / "metrics.jsonl"
     listener = Listener(domain_id, "fake_herder")
     pub = listener.node.create_publisher(TwistStamped, topics.herder_cmd_topic(0), topics.stream_qos())
 
     def answer(state) -> None:  # steps 0-19 NaN, 20-39 inf, then far beyond v_H (clamped)
-        out = TwistStamped()
-        out.header.stamp = state.header.stamp
         value = math.nan if state.step < 20 else (math.inf if state.step < 40 else 100.0)
-        out.twist.linear.x, out.twist.linear.y = value, 0.0
-        pub.publish(out)
+        pub.publish(conversions.command_msg(state.header.stamp, [value, 0.0]))
 
     listener.subscribe(topics.STATE, SwarmState, topics.stream_qos(), answer)
     args = ["--ros-args", "-p", "num_herders:=1", "-p", "num_targets:=5", "-p", f"max_steps:={STEPS}", "-p", "seed:=2",

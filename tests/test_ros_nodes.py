@@ -245,3 +245,17 @@ def test_main_job_ctrl_c_stops_world_and_herders_first_and_leaves_a_readable_bag
     assert len(steps) > 1 and steps == list(range(len(steps)))  # every state the world published, in order
     assert bag.load_bag_metadata(out / "bag")["message_count"] == sum(c["count"] for c in bag.channels(out / "bag"))
     assert bag.read_metadata(out / "bag", RECORDING_METADATA)["interrupted"] == "SIGINT"
+
+
+def test_main_job_realtime_mode(tmp_path, domain_id):
+    """Realtime: one step per dt of wall time with the herders' last commands; periods are counted."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "2", "--targets", "10", "--obstacles", "1", "--seed", "3",
+           "--max-steps", "150", "--mode", "realtime", "--controller", "vortex", "--no-record", "--out", str(out), "--domain-id", str(domain_id)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=170)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
+    assert record["mode"] == "realtime" and record["steps"] == 150
+    assert record["wall_s"] >= 0.9 * 150 * record["dt"]  # paced by the timer, not as fast as possible
+    assert record["missed_fraction"] is not None and 0 <= record["missed_periods"] < 150
+    assert record["mean_path_length"] > 0  # the herders' commands were integrated
