@@ -16,6 +16,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from shepherd_core.paths import repo_root
+
 PATH_RTOL = 1e-9
 
 
@@ -67,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-steps", type=int, default=30000)
     ap.add_argument("--controller", choices=("policy", "vortex"), default="policy")
     ap.add_argument("--model", default=None)
-    ap.add_argument("--out", type=Path, default=Path("results/agreement"))
+    ap.add_argument("--out", type=Path, default=repo_root() / "results" / "agreement", help="report directory (default <repo>/results/agreement)")
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = compare(run_ros(args, args.out / "ros"), run_batch(args, args.out / "batch"))
