@@ -226,11 +226,14 @@ def test_main_job_ctrl_c_stops_world_and_herders_first_and_leaves_a_readable_bag
            "--max-steps", "100000", "--controller", "vortex", "--out", str(out), "--domain-id", str(domain_id), "--progress-every", "0.2"]
     with open(stdout, "w") as f:
         proc = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, text=True)
+    def steps_done() -> int:  # from the launcher's progress lines "[episode 0] step     40  t = ..."
+        return max([int(m) for m in re.findall(r"\] step +(\d+) ", stdout.read_text())], default=-1)
+
     try:
         end = time.monotonic() + 150
-        while "chi =" not in stdout.read_text() and proc.poll() is None and time.monotonic() < end:
+        while steps_done() < 20 and proc.poll() is None and time.monotonic() < end:  # mid-episode
             time.sleep(0.1)
-        assert "chi =" in stdout.read_text(), stdout.read_text()
+        assert steps_done() >= 20, stdout.read_text()
         proc.send_signal(signal.SIGINT)
         rc = proc.wait(90)
     finally:
@@ -242,7 +245,7 @@ def test_main_job_ctrl_c_stops_world_and_herders_first_and_leaves_a_readable_bag
     assert world_line < recorder_line, text
     assert "recorder stopped (exit code 130)" in text  # by SIGINT, not killed: it closed the bag itself
     steps = [msg.step for _, _, msg in bag.iter_decoded(out / "bag", [topics.STATE])]
-    assert len(steps) > 1 and steps == list(range(len(steps)))  # every state the world published, in order
+    assert len(steps) >= 20 and steps == list(range(len(steps)))  # the states up to the interruption, none missing
     assert bag.load_bag_metadata(out / "bag")["message_count"] == sum(c["count"] for c in bag.channels(out / "bag"))
     assert bag.read_metadata(out / "bag", RECORDING_METADATA)["interrupted"] == "SIGINT"
 
