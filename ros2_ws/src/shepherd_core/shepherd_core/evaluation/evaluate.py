@@ -9,13 +9,16 @@ Writes ``OUT/results.json`` (per-episode records and run metadata) and ``OUT/sum
 
 Episodes end at chi >= chi* or after ``--max-steps`` (default ``episode_steps_multi`` =
 30000 steps = 300 s at dt = 0.01). Closest-obstacle ties are broken by first index (no
-shared generator), so every episode depends on its own seed only.
+shared generator), so every episode depends on its own seed only: the records do not depend
+on ``--workers`` or ``--chunk``. By default one worker process per core runs the chunks
+(bench/core_steps.py measured processes faster than kernel threads on 2 cores).
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
 import shlex
 import sys
 import time
@@ -41,6 +44,7 @@ CONTROLLERS = ("policy", "vortex")  # the learned TorchScript policy and the vor
 LEGACY_NAMES = {"ppo": "policy"}  # results files written before the rename say "ppo"
 DEFAULT_MODEL = default_model_path()
 PROGRESS_EVERY = 50  # steps between progress-bar refreshes
+DEFAULT_WORKERS = os.cpu_count() or 1  # one process per core
 
 
 @dataclass(frozen=True)
@@ -57,7 +61,7 @@ class EvalConfig:
     max_steps: int | None = None  # None: params.episode_steps_multi
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
     chunk: int = 32
-    workers: int = 1
+    workers: int = DEFAULT_WORKERS
 
     @property
     def seeds(self) -> list[int]:
@@ -171,7 +175,9 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     torch.set_num_threads(1)  # parallelism comes from --workers, not intra-op threads
     controller, model_info = make_controller(name, params, cfg.model)
     seeds = cfg.seeds
-    chunks = [seeds[i : i + cfg.chunk] for i in range(0, len(seeds), cfg.chunk)]
+    # Smaller chunks where there are fewer than one per worker (the records do not depend on it).
+    size = min(cfg.chunk, -(-len(seeds) // cfg.workers))
+    chunks = [seeds[i : i + size] for i in range(0, len(seeds), size)]
     bar = tqdm(total=len(seeds), desc=f"{name} {cfg.herders}H-{cfg.targets}T C={cfg.obstacles}", unit="ep", disable=not progress, dynamic_ncols=True)
 
     def report(n: int, chi: float) -> None:
@@ -328,7 +334,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript file of the policy controller (default models/driving_policy.pt)")
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
     parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
-    parser.add_argument("--workers", type=int, default=1, help="processes running chunks in parallel (default 1)")
+    parser.add_argument("--workers", type=int, default=DEFAULT_WORKERS, help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
