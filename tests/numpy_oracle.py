@@ -12,8 +12,10 @@ from typing import Callable
 
 import numpy as np
 
+from shepherd_core import metrics
 from shepherd_core.geometry import Obstacles, norm
 from shepherd_core.params import Params
+from shepherd_core.sim import BatchSim
 
 Controller = Callable[[np.ndarray], np.ndarray]
 
@@ -254,16 +256,8 @@ def chi(targets: np.ndarray, goal_radius: float) -> np.ndarray:
     return (norm(targets) <= goal_radius).mean(axis=-1)
 
 
-class MetricsTracker:
-    """Accumulates chi, t_g and path length over the steps of a batch of episodes."""
-
-    def __init__(self, num_episodes: int, num_herders: int, params: Params) -> None:
-        self.params = params
-        self.steps = np.zeros(num_episodes, dtype=np.int64)
-        self.path = np.zeros((num_episodes, num_herders))
-        self.chi = np.zeros(num_episodes)
-        self.gathering_step = np.full(num_episodes, -1, dtype=np.int64)
-        self.path_at_gathering = np.full(num_episodes, np.nan)
+class MetricsTracker(metrics.MetricsTracker):
+    """The numpy start / update of chi, t_g and path length (the arrays and summaries are the core's)."""
 
     def start(self, targets: np.ndarray) -> None:
         """Record the initial state (step 0)."""
@@ -285,39 +279,20 @@ class MetricsTracker:
         self.gathering_step[new] = self.steps[new]
         self.path_at_gathering[new] = self.path[new].mean(axis=-1)
 
-    @property
-    def gathered(self) -> np.ndarray:
-        """(B,) bool, chi* reached at some step."""
-        return self.gathering_step >= 0
 
-
-class OracleSim:
+class OracleSim(BatchSim):
     """numpy BatchSim.step and metrics on a copy of a freshly sampled BatchSim's state.
 
     ``sim`` must not be stepped elsewhere: its per-episode generators are used (and advanced) here.
     """
 
-    def __init__(self, sim) -> None:
-        self.params = sim.params
-        self.seeds = list(sim.seeds)
-        self.rngs = sim.rngs
-        self.max_steps = sim.max_steps
+    def __init__(self, sim: BatchSim) -> None:  # a copy of sim, not BatchSim.__init__
+        self.__dict__.update(sim.__dict__)
         self.herders = sim.herders.copy()
         self.targets = sim.targets.copy()
         self.obstacles = Obstacles(sim.obstacles.centers.copy(), sim.obstacles.yaw.copy())
-        self.metrics = MetricsTracker(len(self.seeds), self.herders.shape[1], self.params)
+        self.metrics = MetricsTracker(self.size, self.herders.shape[1], self.params)
         self.metrics.start(self.targets)
-
-    @property
-    def size(self) -> int:
-        return len(self.seeds)
-
-    @property
-    def done(self) -> np.ndarray:
-        return self.metrics.gathered | (self.metrics.steps >= self.max_steps)
-
-    def active_indices(self) -> np.ndarray:
-        return np.flatnonzero(~self.done)
 
     def step(self, commands: np.ndarray, idx: np.ndarray) -> None:
         """The pre-kernel BatchSim.step with ``indices`` = idx, commands (len(idx), N, 2)."""

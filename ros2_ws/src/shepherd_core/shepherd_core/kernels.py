@@ -33,7 +33,7 @@ Compilation is lazy (each kernel on its first call, per argument types) and cach
 writable). ``python -m shepherd_core.kernels --warm`` compiles every kernel with the argument
 types the core uses (scripts/setup runs it). The episode loops use ``prange``, which is a plain
 range in these serial kernels; ``njit(parallel=True)(kernel.py_func)`` gives a threaded variant
-(bench/evaluator_parallelism.py measures it against worker processes).
+(bench/evaluator_parallelism.py, bench/core_steps.py measure it against worker processes).
 """
 from __future__ import annotations
 
@@ -427,6 +427,18 @@ def closest_obstacle(points, centers, ocos, osin, obstacle_length, obstacle_widt
 # ---------------------------------------------------------------------------------------------
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _admit(j, i, rad, want_mask, adm, has, best_r, chosen):
+    """Target i (at radius rad from the goal) is admissible for herder j: mark it and keep the
+    farthest (first on equal radius, as np.argmax)."""
+    if want_mask:
+        adm[j, i] = True
+    has[j] = True
+    if rad > best_r[j]:
+        best_r[j] = rad
+        chosen[j] = i
+
+
 @njit(cache=True, error_model="numpy")
 def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
     """Unlimited sensing: target i belongs to its strictly nearest active herder (numpy: d ==
@@ -493,13 +505,7 @@ def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
             s1 = math.sqrt(m1[i])
             if not (s1 == s1 and s1 < math.sqrt(m2[i])):
                 continue
-        k = k1[i]
-        if want_mask:
-            adm[k, i] = True
-        has[k] = True
-        if rad > best_r[k]:
-            best_r[k] = rad
-            chosen[k] = i
+        _admit(k1[i], i, rad, want_mask, adm, has, best_r, chosen)
 
 
 @njit(cache=True, error_model="numpy")
@@ -550,12 +556,7 @@ def _select_episode(h, t, act, goal_radius, sensing_radius, use_sensing, chosen,
                     if v < comp:
                         comp = v
             if dji < comp:
-                if want_mask:
-                    adm[j, i] = True
-                has[j] = True
-                if rad > best_r[j]:
-                    best_r[j] = rad
-                    chosen[j] = i
+                _admit(j, i, rad, want_mask, adm, has, best_r, chosen)
 
 
 @njit(cache=True, error_model="numpy")

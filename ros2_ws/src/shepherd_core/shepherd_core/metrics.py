@@ -10,11 +10,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from shepherd_core import kernels
+from shepherd_core.geometry import as_points as _points
 from shepherd_core.params import Params
-
-
-def _points(a: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=float)
 
 
 def chi(targets: np.ndarray, goal_radius: float) -> np.ndarray:
