@@ -4,7 +4,10 @@
 replays the successful episode whose t_g is closest to the median of that evaluation (same
 seed, setup and controller, so the same episode bit for bit) and plots mean ± std of |T_i|
 and |H_j| against time with the goal radius, and the initial configuration beside it.
-``--seed S`` with ``--herders/--targets/--obstacles`` picks an episode directly.
+``--seed S`` with ``--herders/--targets/--obstacles`` picks an episode directly. ``--animate``
+also writes an animation of the episode next to the PNG (``<out>.gif``, and ``<out>.mp4`` where
+an ffmpeg is installed; :mod:`shepherd_core.animation`), each herder's chosen target recomputed
+from the recorded states with the herders' selection rule (same sensing radius).
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from shepherd_core.animation import EpisodeFrames, add_animation_arguments, animation_options, chosen_targets, write_animation
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
 from shepherd_core.provenance import provenance
@@ -30,13 +34,25 @@ from shepherd_core.controllers.policy import PolicyError
 
 
 def record_episode(params: Params, herders: int, targets: int, obstacles: int, seed: int, controller: Controller, max_steps: int | None = None, sensing_radius: float | None = None) -> dict[str, Any]:
-    """Run one episode; radial statistics per step (K+1,) from step 0, initial scene, summary record."""
+    """Run one episode: positions ``herders`` (K+1, N, 2), ``targets`` (K+1, M, 2) and ``chi`` (K+1,)
+    from step 0, their radial statistics (K+1,), initial scene, summary record."""
     sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
     initial = {"herders": sim.herders[0].copy(), "targets": sim.targets[0].copy(), "centers": sim.obstacles.centers[0].copy(), "yaw": sim.obstacles.yaw[0].copy()}
-    radii = Record(lambda s: (*radial_profile(s.targets[0]), *radial_profile(s.herders[0])))
-    summary = run_batch(sim, controller, None, sensing_radius, radii)[0]
-    r = np.asarray(radii.values)
-    return {"summary": episode_record(summary), "initial": initial, "target_mean": r[:, 0], "target_std": r[:, 1], "herder_mean": r[:, 2], "herder_std": r[:, 3]}
+    states = Record(lambda s: (s.herders[0].copy(), s.targets[0].copy(), float(s.chi[0])))
+    summary = run_batch(sim, controller, None, sensing_radius, states)[0]
+    h, t = (np.stack([v[i] for v in states.values]) for i in (0, 1))
+    (t_mean, t_std), (h_mean, h_std) = radial_profile(t), radial_profile(h)
+    return {"summary": episode_record(summary), "initial": initial, "target_mean": t_mean, "target_std": t_std, "herder_mean": h_mean, "herder_std": h_std,
+            "herders": h, "targets": t, "chi": np.array([v[2] for v in states.values])}
+
+
+def episode_frames(rec: dict[str, Any], params: Params, sensing_radius: float | None, title: str) -> EpisodeFrames:
+    """The recorded episode as :class:`EpisodeFrames`: every herder active (the evaluator has no dropouts),
+    chosen targets by the herders' selection rule with ``sensing_radius``."""
+    init = rec["initial"]
+    t = np.arange(len(rec["chi"])) * params.dt
+    chosen = chosen_targets(rec["herders"], rec["targets"], params, sensing_radius)
+    return EpisodeFrames(t, rec["herders"], rec["targets"], rec["chi"], init["centers"], init["yaw"], None, chosen, title)
 
 
 def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) -> None:
@@ -85,6 +101,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)")
     parser.add_argument("--sensing-radius", type=parse_radius, default=None)
     parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
+    parser.add_argument("--animate", action="store_true", help="also write an animation of the episode: <out>.gif and <out>.mp4 (options below)")
+    add_animation_arguments(parser)
     args = parser.parse_args(argv)
     command = "scripts/plot_episode " + shlex.join(sys.argv[1:] if argv is None else argv)
     try:
@@ -96,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
         check_scenario_args(n, m, c, params, seed)
         if max_steps is not None and max_steps < 1:
             raise ValueError(f"--max-steps must be >= 1, got {max_steps}")
+        anim = animation_options(args) if args.animate else None
         controller, model = make_controller(args.controller, params, args.model)
         rec = record_episode(params, n, m, c, seed, controller, max_steps, xi)
     except (ValueError, OSError, ParamsError, PolicyError, ScenarioError) as exc:
@@ -107,6 +126,13 @@ def main(argv: list[str] | None = None) -> int:
     meta = {"command": command, "provenance": provenance(), "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "episode": s}
     args.out.with_suffix(".json").write_text(json.dumps(meta, indent=1) + "\n")
     print(f"wrote {args.out} ({outcome})")
+    if anim is not None:
+        title = f"{args.controller} {n}H-{m}T C={c} seed {seed}"
+        written, notes = write_animation(episode_frames(rec, params, xi, title), params, args.out.with_suffix(""), anim)
+        for path in written:
+            print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        for note in notes:
+            print(f"plot_episode: {note}")
     return 0
 
 
