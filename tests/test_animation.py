@@ -126,3 +126,61 @@ def test_plot_episode_animates_a_30s_episode_in_a_few_mb(tmp_path, capsys):
     assert 100_000 < gif.stat().st_size < 5_000_000
     assert len(gif_frames(gif)) == AnimationOptions().max_frames
     assert f"wrote {gif}" in capsys.readouterr().out
+
+
+def write_bag(path, params, seed=5):
+    """A bag as the recorder writes it, without DDS: 2 vortex herders, 6 targets, 1 obstacle, herder 1
+    marked inactive from step 30 on; the states, the episode's obstacles and its done status."""
+    from rclpy.serialization import serialize_message
+
+    from shepherd_bag import bag
+    from shepherd_core.controllers.vortex import VortexController
+    from shepherd_core.metrics import chi
+    from shepherd_core.rollout import trajectory, run_batch
+    from shepherd_core.sim import BatchSim
+    from shepherd_sim import conversions, topics
+
+    sim = BatchSim.sample(params, 2, 6, 1, [seed], max_steps=80)
+    traj = trajectory(0)
+    run_batch(sim, VortexController(params), None, None, traj)
+    ns = lambda k: 10**9 + k * int(round(params.dt * 1e9))  # noqa: E731
+    with bag.BagWriter(path) as w:
+        state = w.add_topic(topics.STATE, "shepherd_msgs/msg/SwarmState", [bag.qos_profile(depth=1000)])
+        obstacles = w.add_topic(topics.OBSTACLES, "shepherd_msgs/msg/ObstacleSet", [bag.qos_profile(depth=1, durability="transient_local")])
+        status = w.add_topic(topics.STATUS, "shepherd_msgs/msg/EpisodeStatus", [bag.qos_profile(depth=1000)])
+        w.write(obstacles, ns(0), serialize_message(conversions.obstacle_set_msg(ns(0), sim.obstacles.centers[0], sim.obstacles.yaw[0], params)))
+        for k, (h, t) in enumerate(traj.values):
+            arrays = conversions.SwarmArrays(ns(k), 0, k, k * params.dt, np.arange(2), np.array([True, k < 30]), h, t, float(chi(t[None], params.goal_radius)[0]))
+            msg = conversions.swarm_state_msg(arrays)
+            w.write(state, ns(k), serialize_message(msg))
+        last = len(traj.values) - 1
+        w.write(status, ns(last), serialize_message(conversions.episode_status_msg(ns(last), 0, seed, last, params.dt, sim.metrics, 0, True)))
+        w.add_metadata("shepherd_run", {"seed": str(seed), "run_info_json": json.dumps({"seed": seed, "params": params.as_dict()})})
+    return traj
+
+
+@pytest.mark.ros
+def test_analyze_animate_draws_the_recorded_episode(tmp_path, params, capsys):
+    from shepherd_bag import analyze
+    from shepherd_bag.animate import recording_frames
+
+    write_bag(tmp_path / "bag", params)
+    out = tmp_path / "out"
+    rc = analyze.main([str(tmp_path / "bag"), "--out", str(out), "--no-plots", "--animate", "--max-frames", "10", "--size", "320", "--trail", "0"])
+    printed = capsys.readouterr().out
+    assert rc == 0, printed
+    assert f"wrote {out / 'episode_0.gif'}" in printed and (out / "episode_0.mp4").stat().st_size > 0
+    frames = gif_frames(out / "episode_0.gif")
+    rec = analyze.load_episodes(tmp_path / "bag")[0]
+    assert rec.active.shape == (81, 2) and rec.active[29, 1] and not rec.active[30, 1]
+    ep = recording_frames(rec, params, None, "")
+    steps = frame_steps(len(rec.t), 10)
+    assert len(frames) == len(steps) == 10
+    projector = FrameRenderer(ep, params, AnimationOptions(max_frames=10, size=320, trail=0))
+    try:
+        for frame, k in zip(frames, steps):
+            (r0, c0), (r1, c1) = projector.pixel(rec.herders[k])
+            assert nearest_color(frame[r0, c0]) == "herder"
+            assert nearest_color(frame[r1, c1]) == ("herder" if k < 30 else "inactive")
+    finally:
+        projector.close()

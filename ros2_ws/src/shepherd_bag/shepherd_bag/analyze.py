@@ -8,7 +8,9 @@ with the recorded done=true EpisodeStatus and, with ``--metrics``, with the worl
 JSONL, and says whether they match. Plots (PNG, matplotlib Agg) into --out (default: the bag's
 directory): ``episode_<e>_radial.png`` (mean +- std radial distance of targets and herders over
 time with the goal radius: the paper's Fig. 4) and ``episode_<e>_trajectories.png`` (paths with
-the obstacles and the goal). Writes ``analysis.json``. Exit 0 when everything matches, 1 on a
+the obstacles and the goal). ``--animate`` also writes ``episode_<e>.gif`` (and ``.mp4``) per episode
+(:mod:`shepherd_bag.animate`; chosen targets recomputed with the herders' rule, the bag does not carry
+them). Writes ``analysis.json``. Exit 0 when everything matches, 1 on a
 mismatch or a missing step, 2 on unreadable input.
 """
 from __future__ import annotations
@@ -25,6 +27,8 @@ import numpy as np
 
 from shepherd_sim import conversions, topics
 from shepherd_bag.bag import RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata
+from shepherd_bag.animate import animate_episodes
+from shepherd_core.animation import add_animation_arguments, animation_options
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, draw_radial, pyplot, radial_profile, save_figure
@@ -48,6 +52,7 @@ class EpisodeRecording:
     status: Any = None  # decoded done=true EpisodeStatus, or None
     duplicates: int = 0
     missing: list[int] = field(default_factory=list)
+    active: np.ndarray | None = None  # (K+1, N) herder_active as recorded
 
 
 def load_params_from_bag(bag: str | Path) -> tuple[Params, dict]:
@@ -89,6 +94,7 @@ def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
             herders=np.stack([m.herders for m in recorded]), targets=np.stack([m.targets for m in recorded]),
             chi=np.array([m.chi for m in recorded]), obstacles=obs, status=done.get(e),
             duplicates=duplicates.get(e, 0), missing=sorted(set(range(int(steps[-1]) + 1)) - set(steps.tolist())),
+            active=np.stack([m.herder_active for m in recorded]),
         ))
     return episodes
 
@@ -219,8 +225,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", help="directory for the PNGs and analysis.json (default: the bag's directory)")
     ap.add_argument("--metrics", help="the world's metrics JSONL (metrics_path) to compare with")
     ap.add_argument("--no-plots", action="store_true", help="skip the figures")
+    ap.add_argument("--animate", action="store_true", help="also write episode_<e>.gif (and .mp4) per episode (options below)")
+    add_animation_arguments(ap)
     args = ap.parse_args(argv)
     try:
+        anim = animation_options(args) if args.animate else None
         mcap = mcap_path(args.bag)
         metrics = read_metrics(args.metrics) if args.metrics else None
         report = analyze(args.bag, metrics)
@@ -238,6 +247,8 @@ def main(argv: list[str] | None = None) -> int:
         for _, rec, _ in report["episodes"]:
             plot_radial(rec, params, out / f"episode_{rec.episode}_radial.png")
             plot_trajectories(rec, params, out / f"episode_{rec.episode}_trajectories.png")
+    if anim is not None:
+        animate_episodes(report, params, out, anim, PROG)
     episodes = [{**ep, "chi_t": chi_t.tolist(), "t": rec.t.tolist()} for ep, rec, chi_t in report["episodes"]]
     (out / "analysis.json").write_text(json.dumps({**report, "episodes": episodes}, indent=1, default=_json_default) + "\n")
     print(f"{PROG}: wrote {out}/analysis.json" + ("" if args.no_plots else f" and episode_<e>_radial.png / _trajectories.png"))
