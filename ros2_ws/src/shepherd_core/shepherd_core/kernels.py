@@ -263,7 +263,7 @@ def _force_term(px, py, cx, cy, c, s, half_l, half_s, r, d_star, inv_d, k_o, min
     return mag * gx, mag * gy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _force_soa(x, y, cen, oc, os, half_l, half_s, r, d_star, k_o, min_sd, fx, fy):
     """fx, fy (P,) = obstacle_force at points (x, y) (P,): 0.0 + sum over obstacles in order."""
     inv_d = 1.0 / d_star
@@ -282,7 +282,7 @@ def _force_soa(x, y, cen, oc, os, half_l, half_s, r, d_star, k_o, min_sd, fx, fy
             fy[i] += ty
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _project_soa(x, y, cen, oc, os, half_l, half_s, r, flag):
     """project_outside in place on points (x, y) (P,); flag (P,) bool: inside some obstacle.
     Returns whether any point was inside (see _signed_zero_fixup)."""
@@ -675,36 +675,35 @@ observe = njit(cache=True, error_model="numpy")(_observe)
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy")
-def _step_episode(h, t, u, cen, oc, os, noise, beta, diffusion, lam, d_star, k_o, min_sd, vh, vt, dt, half_l, half_s, r, out_h, out_t, flag_h, flag_t):
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_episode(h, t, u, cen, oc, os, noise, beta, diffusion, lam, d_star, k_o, min_sd, vh, vt, dt, half_l, half_s, r, out_h, out_t, flag_h, flag_t, work):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
     flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected."""
     n = h.shape[0]
     m = t.shape[0]
     ncen = cen.shape[0]
-    tx = np.empty(m)
-    ty = np.empty(m)
+    # scratch rows (work is (10, max(N, M)), reused across episodes: no allocation per episode)
+    tx, ty, ax, ay, fx, fy = work[0, :m], work[1, :m], work[2, :m], work[3, :m], work[4, :m], work[5, :m]
+    hx, hy, gx, gy = work[6, :n], work[7, :n], work[8, :n], work[9, :n]
     for i in range(m):
         tx[i] = t[i, 0]
         ty[i] = t[i, 1]
+        ax[i] = 0.0
+        ay[i] = 0.0
     # herder_repulsion: 0.0 + sum over herders j of gain * (T - H_j)
-    ax = np.zeros(m)
-    ay = np.zeros(m)
     for j in range(n):
-        hx = h[j, 0]
-        hy = h[j, 1]
+        hjx = h[j, 0]
+        hjy = h[j, 1]
         for i in range(m):
-            dx = tx[i] - hx
-            dy = ty[i] - hy
+            dx = tx[i] - hjx
+            dy = ty[i] - hjy
             dist = math.sqrt(dx * dx + dy * dy)
             ok = (dist <= lam) & (dist > 0.0)
             g = (lam - dist) / (dist if dist > 0.0 else 1.0)
             g = g if ok else 0.0
             ax[i] += g * dx
             ay[i] += g * dy
-    fx = np.empty(m)
-    fy = np.empty(m)
     if ncen > 0:
         _force_soa(tx, ty, cen, oc, os, half_l, half_s, r, d_star, k_o, min_sd, fx, fy)
     else:
@@ -722,13 +721,9 @@ def _step_episode(h, t, u, cen, oc, os, noise, beta, diffusion, lam, d_star, k_o
         out_t[i, 0] = tx[i]
         out_t[i, 1] = ty[i]
     # herders: {u + F_o(H)}_{v_H}
-    hx = np.empty(n)
-    hy = np.empty(n)
     for j in range(n):
         hx[j] = h[j, 0]
         hy[j] = h[j, 1]
-    gx = np.empty(n)
-    gy = np.empty(n)
     if ncen > 0:
         _force_soa(hx, hy, cen, oc, os, half_l, half_s, r, d_star, k_o, min_sd, gx, gy)
     else:
@@ -757,8 +752,9 @@ def step(herders, targets, commands, centers, ocos, osin, noise, beta, diffusion
     flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
     found_h = np.zeros(nb, dtype=np.bool_)
     found_t = np.zeros(nb, dtype=np.bool_)
+    work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))
     for b in range(nb):
-        found_h[b], found_t[b] = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], beta, diffusion, interaction_radius, obstacle_activation, obstacle_gain, min_surface_distance, herder_speed, target_speed, dt, half_l, half_s, corner_radius, out_h[b], out_t[b], flag_h[b], flag_t[b])
+        found_h[b], found_t[b] = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], beta, diffusion, interaction_radius, obstacle_activation, obstacle_gain, min_surface_distance, herder_speed, target_speed, dt, half_l, half_s, corner_radius, out_h[b], out_t[b], flag_h[b], flag_t[b], work[b])
     all_eps = np.ones(nb, dtype=np.bool_)
     _signed_zero_fixup(out_h, flag_h, all_eps, found_h)
     _signed_zero_fixup(out_t, flag_t, all_eps, found_t)
@@ -841,9 +837,10 @@ def _step_measure(herders, targets, commands, centers, ocos, osin, noise, ep_mas
     flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
     found_h = np.zeros(nb, dtype=np.bool_)
     found_t = np.zeros(nb, dtype=np.bool_)
+    work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))  # per episode: prange-safe
     for b in prange(nb):
         if ep_mask[b]:
-            fh, ft = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], beta, diffusion, interaction_radius, obstacle_activation, obstacle_gain, min_surface_distance, herder_speed, target_speed, dt, half_l, half_s, corner_radius, out_h[b], out_t[b], flag_h[b], flag_t[b])
+            fh, ft = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], beta, diffusion, interaction_radius, obstacle_activation, obstacle_gain, min_surface_distance, herder_speed, target_speed, dt, half_l, half_s, corner_radius, out_h[b], out_t[b], flag_h[b], flag_t[b], work[b])
             found_h[b] = fh
             found_t[b] = ft
             _metrics_episode(b, herders[b], out_h[b], out_t[b], steps, path, chi, gathering_step, path_at_gathering, goal_radius, chi_star)
