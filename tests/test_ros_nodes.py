@@ -165,6 +165,7 @@ def test_main_job_launcher(tmp_path, domain_id):
     assert record["seed"] == 3 and record["steps"] == 200
     assert (out / "bag" / "metadata.yaml").is_file()
     assert json.loads((out / "analysis.json").read_text())["match"] and list(out.glob("*.png"))
+    assert (out / "episode_0.gif").stat().st_size > 0 and f"animation: {out / 'episode_0.gif'}" in proc.stdout  # written by default
 
 
 def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env):

@@ -6,7 +6,8 @@ the recorder (unless --no-record), N herder processes and the world; prints chi 
 /swarm/status; when the world is done, waits for the recorder to close the bag, stops the
 herders, prints the final metrics (the world's metrics JSONL) and runs the offline analysis
 (plots next to the bag). Output directory (--out, default recordings/<UTC time>_<N>h<M>t_c<C>_s<seed>):
-bag/ (MCAP + metadata.yaml), metrics.jsonl, logs/<process>.log, the analysis PNGs and analysis.json.
+bag/ (MCAP + metadata.yaml), metrics.jsonl, logs/<process>.log, the analysis PNGs and analysis.json,
+and an animation of each episode (episode_<e>.gif, .mp4 where ffmpeg is installed; --no-animate skips it).
 
 Ctrl-C / SIGTERM: the world and herders get SIGINT, then SIGTERM and SIGKILL after --grace
 seconds; the recorder is stopped last with SIGINT, so the bag is closed and readable.
@@ -59,6 +60,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
+    ap.add_argument("--no-animate", action="store_true", help="skip the episode animations (episode_<e>.gif/.mp4) of the analysis")
     ap.add_argument("--executor", choices=("events", "single"), default="events", help="rclpy executor of the world and herders (default events)")
     ap.add_argument("--startup-timeout", type=float, default=120.0, help="s to wait for the herders to come up (default 120)")
     ap.add_argument("--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)")
@@ -279,17 +281,20 @@ def launch(args: argparse.Namespace, domain: int) -> int:
         print(f"{PROG}: error: the world logged {len(records)} of {args.episodes} episodes (log {world.log_path})", file=sys.stderr, flush=True)
         return 1
     if record and not args.no_analyze:
-        return analyze(bag_dir, out, metrics_path)
+        return analyze(bag_dir, out, metrics_path, not args.no_animate)
     return 0
 
 
-def analyze(bag_dir: Path, out: Path, metrics_path: Path) -> int:
-    """Run the offline analysis (plots, analysis.json) on the bag; its exit code."""
-    print(f"{PROG}: analysis: python -m shepherd_bag.analyze {bag_dir} --out {out} --metrics {metrics_path}", flush=True)
-    rc = subprocess.call([sys.executable, "-m", "shepherd_bag.analyze", str(bag_dir), "--out", str(out), "--metrics", str(metrics_path)])
+def analyze(bag_dir: Path, out: Path, metrics_path: Path, animate: bool = True) -> int:
+    """Run the offline analysis (plots, analysis.json, with ``animate`` the episode animations) on the bag; its exit code."""
+    cmd = [str(bag_dir), "--out", str(out), "--metrics", str(metrics_path)] + (["--animate"] if animate else [])
+    print(f"{PROG}: analysis: python -m shepherd_bag.analyze {' '.join(cmd)}", flush=True)
+    rc = subprocess.call([sys.executable, "-m", "shepherd_bag.analyze", *cmd])
     pngs = sorted(p.name for p in out.glob("*.png"))
     if pngs:
         print(f"{PROG}: plots in {out}: {', '.join(pngs)}", flush=True)
+    for movie in sorted([*out.glob("episode_*.gif"), *out.glob("episode_*.mp4")]):
+        print(f"{PROG}: animation: {movie}", flush=True)
     if rc != 0:
         print(f"{PROG}: error: the analysis exited with code {rc}", file=sys.stderr, flush=True)
     return 0 if rc == 0 else 1
