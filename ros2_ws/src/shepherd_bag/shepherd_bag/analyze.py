@@ -12,6 +12,11 @@ the obstacles and the goal). ``--animate`` also writes ``episode_<e>.gif`` (and 
 (:mod:`shepherd_bag.animate`; chosen targets recomputed with the herders' rule, the bag does not carry
 them). Writes ``analysis.json``. Exit 0 when everything matches, 1 on a
 mismatch or a missing step, 2 on unreadable input.
+
+A recording cut short is said so first: an MCAP file the recorder never closed (SIGKILL) is read
+sequentially up to its last complete chunk (how many states were recovered and where the recording
+stops; ``scripts/recover BAG`` rewrites it as a well-formed bag), and a recorder stopped by a signal
+left its ``shepherd_recording`` record with the signal and the episodes it saw finish.
 """
 from __future__ import annotations
 
@@ -26,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from shepherd_sim import conversions, topics
-from shepherd_bag.bag import RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata
+from shepherd_bag.bag import RECORDING_METADATA, RECOVERY_METADATA, RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata, truncation
 from shepherd_bag.animate import animate_episodes
 from shepherd_core.animation import add_animation_arguments, animation_options
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
@@ -138,11 +143,46 @@ def read_metrics(path: str | Path) -> dict[int, dict]:
     return out
 
 
+def recording_state(bag: str | Path, episodes: list[EpisodeRecording]) -> dict:
+    """Whether and where the recording was cut short: ``cut_short`` (bool), ``why`` (one line or ""),
+    ``truncation`` (file read up to its last complete chunk, or None), ``interrupted`` (signal name or ""),
+    ``requested_episodes`` (0: until a signal), ``stops_at`` (last recorded episode and step)."""
+    trunc = truncation(bag)
+    run = read_metadata(bag, RUN_METADATA)
+    rec = read_metadata(bag, RECORDING_METADATA)
+    recovered = read_metadata(bag, RECOVERY_METADATA)
+    requested = int(run.get("recorder_episodes", "0") or 0)
+    finished = sum(e.status is not None for e in episodes)
+    last = episodes[-1] if episodes else None
+    stops_at = {"episode": last.episode, "step": int(last.steps[-1]), "t": float(last.t[-1])} if last is not None else None
+    where = f"; the recording stops at episode {last.episode} step {int(last.steps[-1])} (t = {last.t[-1]:.2f} s)" if last else ""
+    why = ""
+    if trunc is not None:
+        states = sum(len(e.steps) for e in episodes)
+        why = f"recording cut short (file never closed): {states} states recovered, {trunc.describe()}{where}"
+    elif recovered:
+        why = (f"recording cut short: rewritten by scripts/recover from {recovered.get('source')}, which was never closed "
+               f"({recovered.get('messages')} messages recovered; the read stopped at {recovered.get('reason')}){where}")
+    elif rec.get("ended_by") == "new world":
+        why = (f"recording cut short: world {run.get('world', '1')} was replaced by a new world (recorded into the next "
+               f"<bag>_world<n> bag): {finished} episode(s) finished{where}")
+    elif rec.get("interrupted"):
+        why = (f"recording cut short by {rec['interrupted']}: {finished} episode(s) finished"
+               + (f" of the {requested} requested" if requested else "") + where)
+    elif requested and finished < requested:
+        why = f"recording incomplete: {finished} of {requested} requested episodes finished{where}"
+    return {"cut_short": bool(why), "why": why, "interrupted": rec.get("interrupted", ""), "requested_episodes": requested,
+            "finished_episodes": finished, "stops_at": stops_at,
+            "truncation": None if trunc is None else {k: str(v) if isinstance(v, Path) else v for k, v in vars(trunc).items()}}
+
+
 def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
     """Everything analyze reports, as a JSON-able dict (see the module docstring)."""
     params, info = load_params_from_bag(bag)
     report: dict[str, Any] = {"bag": str(bag), "run_info": info, "episodes": []}
-    for rec in load_episodes(bag):
+    recordings = load_episodes(bag)
+    report["recording"] = recording_state(bag, recordings)
+    for rec in recordings:
         seed = int(rec.status.seed) if rec.status is not None else int(info.get("seed", 0)) + rec.episode
         summary, chi_t = recompute(rec, params, seed)
         ours = summary.as_dict()
@@ -198,6 +238,9 @@ def _fmt(v: Any) -> str:
 
 
 def print_report(report: dict) -> None:
+    cut = report["recording"]["why"]
+    if cut:
+        print(f"WARNING: {cut}")
     for ep, rec, chi_t in report["episodes"]:
         s = ep["summary"]
         tg = f"{s['gathering_time']:.2f} s (step {s['gathering_step']})" if s["success"] else "not gathered"
@@ -211,12 +254,12 @@ def print_report(report: dict) -> None:
                 continue
             cmp = ep[key]
             if cmp is None:
-                print(f"  {label}: MISSING")
+                print(f"  {label}: MISSING" + (" (the recording stops before the episode's end)" if cut and ep is report["episodes"][-1][0] else ""))
                 continue
             bad = [f"{k}: analyze {_fmt(v['analyze'])} vs {_fmt(v['recorded'])}" for k, v in cmp.items() if not v["match"]]
             print(f"  {label}: " + ("match (" + ", ".join(cmp) + ")" if not bad else "MISMATCH " + "; ".join(bad)))
         print(f"  chi recomputed == chi recorded at every step: {ep['chi_matches_recorded']}")
-    print("analysis: " + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)"))
+    print("analysis: " + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)") + (f"; {cut}" if cut else ""))
 
 
 def main(argv: list[str] | None = None) -> int:

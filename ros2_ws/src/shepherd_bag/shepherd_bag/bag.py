@@ -16,18 +16,31 @@ needs (one state per step, lockstep runs at a few hundred steps/s), so the decid
 that the plain ``mcap`` Writer is already a pinned dependency and writes the named MCAP metadata
 records the run information needs (``rosbags`` writes only its own ``rosbag2`` record). Default
 chunk compression zstd (2.3x smaller files). Times are int nanoseconds.
+
+Durability: the writer ends a chunk and flushes the file at least every ``flush_interval_s``
+(default 1 s), so a recorder killed with SIGKILL loses at most that last second. Such a file has
+no summary or footer; every reader here then falls back to a sequential read (``mcap``'s
+StreamReader) that stops at the first incomplete record, and :func:`truncation` says how much was
+recovered. :func:`recover` rewrites a truncated bag as a well-formed one (summary, metadata.yaml).
 """
 from __future__ import annotations
 
+import collections
+import dataclasses
+import functools
 import os
 import pathlib
 import re
+import time
 from typing import Any, Iterator, Sequence
 
 import yaml
 
 ROSBAG2_VERSION = 9
 RUN_METADATA = "shepherd_run"  # name of the MCAP metadata record with the run parameters
+RECORDING_METADATA = "shepherd_recording"  # written at close: states, expected_states, episodes_done, interrupted
+RECOVERY_METADATA = "shepherd_recovery"  # written by recover(): what was read from a truncated file
+MCAP_MAGIC = b"\x89MCAP0\r\n"
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE as rosbag2 writes it
 _PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
                "int32", "uint32", "int64", "uint64", "string", "wstring"}
@@ -132,17 +145,24 @@ class BagWriter:
     ``add_topic`` once per topic, then ``write`` the serialized bytes; ``close`` (idempotent, also
     on context exit) finishes the MCAP summary and writes ``metadata.yaml``. Chunks are zstd
     compressed (rosbag2's ``zstd_fast`` preset level), which Foxglove and rosbag2 read natively.
+    A chunk ends when it holds ``chunk_size`` bytes or, at the next write, ``flush_interval_s``
+    after the last flush (0: only by size); each chunk is flushed to the file at once, so after a
+    SIGKILL every complete chunk is readable. ``file_name``: the MCAP file inside ``bag_dir``
+    (default ``<dir name>_0.mcap``, as rosbag2 names it).
     """
 
-    def __init__(self, bag_dir: str | os.PathLike, compression: str = "zstd", chunk_size: int = 1 << 20) -> None:
+    def __init__(self, bag_dir: str | os.PathLike, compression: str = "zstd", chunk_size: int = 1 << 20,
+                 flush_interval_s: float = 1.0, file_name: str | None = None) -> None:
         from mcap.writer import CompressionType, Writer
 
         self.bag_dir = pathlib.Path(bag_dir)
         if self.bag_dir.exists() and any(self.bag_dir.iterdir()):
             raise BagError(f"bag directory {self.bag_dir} exists and is not empty")
         self.bag_dir.mkdir(parents=True, exist_ok=True)
-        self.path = self.bag_dir / f"{self.bag_dir.name}_0.mcap"
+        self.path = self.bag_dir / (file_name or f"{self.bag_dir.name}_0.mcap")
         self._file = open(self.path, "wb")
+        self.flush_interval_ns = int(flush_interval_s * 1e9)
+        self._flushed_at = time.monotonic_ns()
         kinds = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
         if compression not in kinds:
             raise BagError(f"unknown compression {compression!r} (zstd, lz4 or none)")
@@ -155,11 +175,14 @@ class BagWriter:
         self.end_ns = 0
         self.closed = False
 
-    def add_topic(self, topic: str, type_name: str, qos_profiles: Sequence[dict] = (), type_hash: str = "") -> int:
-        """Register a topic; returns its channel id for :meth:`write`."""
+    def add_topic(self, topic: str, type_name: str, qos_profiles: Sequence[dict] = (), type_hash: str = "",
+                  schema_text: bytes | None = None) -> int:
+        """Register a topic; returns its channel id for :meth:`write`. ``schema_text``: the ros2msg
+        definition (default: built from the ament index by :func:`message_definition`)."""
         type_name = full_type_name(type_name)
         if type_name not in self._schemas:
-            self._schemas[type_name] = self._mcap.register_schema(type_name, "ros2msg", message_definition(type_name).encode())
+            text = schema_text if schema_text is not None else message_definition(type_name).encode()
+            self._schemas[type_name] = self._mcap.register_schema(type_name, "ros2msg", text)
         meta = {"offered_qos_profiles": qos_yaml(qos_profiles)}
         if type_hash:
             meta["topic_type_hash"] = type_hash
@@ -176,6 +199,13 @@ class BagWriter:
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
         self.end_ns = max(self.end_ns, log_time_ns)
+        if self.flush_interval_ns and time.monotonic_ns() - self._flushed_at >= self.flush_interval_ns:
+            self.flush()
+
+    def flush(self) -> None:
+        """End the current chunk and write it to the file (readable after a crash from now on)."""
+        self._mcap.flush()
+        self._flushed_at = time.monotonic_ns()
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """A named MCAP metadata record (string values); also copied into metadata.yaml's custom_data."""
@@ -260,6 +290,105 @@ def load_bag_metadata(bag_dir: str | os.PathLike) -> dict:
         raise BagError(f"{meta}: not a rosbag2 metadata file ({exc})") from None
 
 
+@dataclasses.dataclass
+class Truncation:
+    """How much of an MCAP file without summary (writer killed) a sequential read recovered."""
+
+    path: pathlib.Path
+    messages: int  # messages in the complete chunks
+    readable_bytes: int  # the first incomplete record starts here
+    file_bytes: int
+    first_log_time_ns: int | None
+    last_log_time_ns: int | None
+    reason: str  # why the read stopped (the reader's error, one line)
+
+    def describe(self) -> str:
+        """One line: what was recovered and where the file stops."""
+        return (f"{self.path.name} was not closed (no MCAP summary: the recorder was killed?): recovered {self.messages} messages "
+                f"from the complete chunks, {self.readable_bytes} of {self.file_bytes} bytes readable; stops at: {self.reason}")
+
+
+@dataclasses.dataclass
+class SequentialRead:
+    """Every record of an MCAP file read front to back: schemas and channels by id, messages in file order."""
+
+    schemas: dict[int, Any]
+    channels: dict[int, Any]
+    messages: list[Any]
+    metadata: list[tuple[str, dict[str, str]]]
+    truncation: Truncation | None  # None when the file ended with its footer
+
+
+def is_complete(path: str | os.PathLike) -> bool:
+    """True when the MCAP file ends with its footer and closing magic (the writer finished it)."""
+    path = pathlib.Path(path)
+    size = path.stat().st_size
+    if size < 2 * len(MCAP_MAGIC):
+        return False
+    with open(path, "rb") as f:
+        f.seek(size - len(MCAP_MAGIC))
+        return f.read() == MCAP_MAGIC
+
+
+@functools.lru_cache(maxsize=2)
+def _read_sequential(path: str, size: int, mtime_ns: int) -> SequentialRead:
+    from mcap.records import Channel, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+
+    schemas, chans, messages, metadata = {}, {}, [], []
+    reason, readable = "", 0
+    with open(path, "rb") as f:
+        reader = StreamReader(f, record_size_limit=size)
+        try:
+            for record in reader.records:
+                if isinstance(record, Message):
+                    messages.append(record)
+                elif isinstance(record, Channel):
+                    chans[record.id] = record
+                elif isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Metadata):
+                    metadata.append((record.name, dict(record.metadata)))
+                readable = f.tell()
+            readable = size
+        except Exception as exc:  # any record that cannot be read ends the readable part (EOF, garbage length, bad chunk)
+            reason = f"an incomplete record at byte {readable} ({type(exc).__module__}.{type(exc).__name__}: {first_line(exc)})"
+    truncation = None
+    if reason or not is_complete(path):
+        times = [m.log_time for m in messages]
+        truncation = Truncation(pathlib.Path(path), len(messages), readable, size, min(times, default=None), max(times, default=None),
+                                reason or "the file ends without its footer")
+    return SequentialRead(schemas, chans, messages, metadata, truncation)
+
+
+def read_sequential(bag: str | os.PathLike) -> SequentialRead:
+    """All records of the bag's MCAP file, read front to back (works on a truncated file; cached)."""
+    path = mcap_path(bag)
+    st = path.stat()
+    return _read_sequential(str(path), st.st_size, st.st_mtime_ns)
+
+
+def truncation(bag: str | os.PathLike) -> Truncation | None:
+    """None for a finished MCAP file, else what a sequential read of it recovered."""
+    path = mcap_path(bag)
+    return None if is_complete(path) else read_sequential(path).truncation
+
+
+def first_line(exc: BaseException) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__
+
+
+def _sequential_messages(bag, topics: Sequence[str] | None) -> Iterator[tuple[Any, Any, Any]]:
+    """(schema, channel, message) of a truncated file in log-time order (stable: file order on ties)."""
+    seq = read_sequential(bag)
+    wanted = None if topics is None else set(topics)
+    picked = [m for m in seq.messages if wanted is None or seq.channels[m.channel_id].topic in wanted]
+    for m in sorted(picked, key=lambda m: m.log_time):
+        channel = seq.channels[m.channel_id]
+        yield seq.schemas.get(channel.schema_id), channel, m
+
+
 def _reader(stream, decoder_factories=()):
     from mcap.exceptions import McapError
     from mcap.reader import make_reader
@@ -272,6 +401,8 @@ def _reader(stream, decoder_factories=()):
 
 def read_metadata(bag: str | os.PathLike, name: str = RUN_METADATA) -> dict[str, str]:
     """The MCAP metadata record ``name`` ({} if absent)."""
+    if truncation(bag) is not None:
+        return next((dict(data) for n, data in read_sequential(bag).metadata if n == name), {})
     with open(mcap_path(bag), "rb") as f:
         for record in _reader(f).iter_metadata():
             if record.name == name:
@@ -283,6 +414,9 @@ def iter_raw(bag: str | os.PathLike, topics: Sequence[str] | None = None) -> Ite
     """(schema, channel, message) records in log-time order; ``message.data`` is the raw CDR."""
     from mcap.exceptions import McapError
 
+    if truncation(bag) is not None:
+        yield from _sequential_messages(bag, topics)
+        return
     with open(mcap_path(bag), "rb") as f:
         try:
             yield from _reader(f).iter_messages(topics=topics, log_time_order=True)
@@ -296,6 +430,14 @@ def iter_decoded(bag: str | os.PathLike, topics: Sequence[str] | None = None) ->
     from mcap.exceptions import McapError
     from mcap_ros2.decoder import DecoderFactory
 
+    if truncation(bag) is not None:
+        factory = DecoderFactory()
+        for schema, channel, message in _sequential_messages(bag, topics):
+            decode = factory.decoder_for(channel.message_encoding, schema)
+            if decode is None:
+                raise BagError(f"{bag}: no ros2msg/cdr decoder for topic {channel.topic}")
+            yield channel.topic, message.log_time, decode(message.data)
+        return
     with open(mcap_path(bag), "rb") as f:
         try:
             for _, channel, message, decoded in _reader(f, [DecoderFactory()]).iter_decoded_messages(
@@ -307,14 +449,78 @@ def iter_decoded(bag: str | os.PathLike, topics: Sequence[str] | None = None) ->
 
 def channels(bag: str | os.PathLike) -> list[dict]:
     """One dict per channel: topic, type (schema name), schema_encoding, message_encoding, metadata, count."""
-    with open(mcap_path(bag), "rb") as f:
-        summary = _reader(f).get_summary()
-    if summary is None:
-        raise BagError(f"{bag}: MCAP file has no summary (not closed properly)")
-    counts = summary.statistics.channel_message_counts if summary.statistics else {}
+    if truncation(bag) is not None:
+        seq = read_sequential(bag)
+        schemas, chans = seq.schemas, seq.channels
+        counts = collections.Counter(m.channel_id for m in seq.messages)
+    else:
+        with open(mcap_path(bag), "rb") as f:
+            summary = _reader(f).get_summary()
+        if summary is None:
+            raise BagError(f"{bag}: MCAP file has no summary (not closed properly)")
+        schemas, chans = summary.schemas, summary.channels
+        counts = summary.statistics.channel_message_counts if summary.statistics else {}
     out = []
-    for cid, ch in sorted(summary.channels.items()):
-        schema = summary.schemas.get(ch.schema_id)
+    for cid, ch in sorted(chans.items()):
+        schema = schemas.get(ch.schema_id)
         out.append({"topic": ch.topic, "type": schema.name if schema else "", "schema_encoding": schema.encoding if schema else "",
                     "message_encoding": ch.message_encoding, "metadata": dict(ch.metadata), "count": counts.get(cid, 0)})
     return out
+
+
+# --- recovery -------------------------------------------------------------------------------
+
+def _copy_records(seq: SequentialRead, writer: BagWriter, source: Truncation | None, source_name: str) -> None:
+    """Channels (with their schemas and QoS), metadata records and messages of ``seq`` into ``writer``."""
+    new_id = {}
+    for cid, ch in sorted(seq.channels.items()):
+        schema = seq.schemas.get(ch.schema_id)
+        if schema is None:
+            raise BagError(f"{source_name}: channel {ch.topic} has no schema record")
+        qos = yaml.safe_load(ch.metadata.get("offered_qos_profiles") or "[]") or []
+        new_id[cid] = writer.add_topic(ch.topic, schema.name, qos, ch.metadata.get("topic_type_hash", ""), schema_text=schema.data)
+    for name, data in seq.metadata:
+        if name not in ("rosbag2", RECOVERY_METADATA):  # rosbag2's record is rewritten at close
+            writer.add_metadata(name, data)
+    if source is not None:
+        writer.add_metadata(RECOVERY_METADATA, {
+            "source": source_name, "messages": source.messages, "readable_bytes": source.readable_bytes,
+            "file_bytes": source.file_bytes, "last_log_time_ns": source.last_log_time_ns if source.last_log_time_ns is not None else "",
+            "reason": source.reason})
+    for m in seq.messages:
+        writer.write(new_id[m.channel_id], m.log_time, m.data, m.publish_time)
+
+
+def recover(bag: str | os.PathLike, out: str | os.PathLike | None = None) -> tuple[pathlib.Path, Truncation | None] | None:
+    """Rewrite a bag whose MCAP file was not closed (or that lacks metadata.yaml) as a well-formed bag.
+
+    Every message of the complete chunks is kept, in file order, with its channel, schema and QoS,
+    the run's metadata records and a ``shepherd_recovery`` record saying what was recovered.
+    ``out`` None: in place (the unreadable original is kept as ``<file>.mcap.truncated``); else a
+    new bag directory. Returns (bag directory, what the read recovered), or None when the bag is
+    already complete (MCAP footer and metadata.yaml present).
+    """
+    src = mcap_path(bag)
+    bag_dir = src.parent
+    trunc = truncation(src)
+    if trunc is None and (bag_dir / "metadata.yaml").is_file():
+        return None
+    seq = read_sequential(src)
+    if out is not None:
+        with BagWriter(out, flush_interval_s=0) as writer:
+            _copy_records(seq, writer, trunc, src.name)
+        return writer.bag_dir, trunc
+    tmp = bag_dir / ".recovering"
+    if tmp.exists():
+        for leftover in tmp.iterdir():  # a recovery that was itself interrupted
+            leftover.unlink()
+    with BagWriter(tmp, flush_interval_s=0, file_name=src.name) as writer:
+        _copy_records(seq, writer, trunc, src.name)
+    kept = src.with_name(src.name + ".truncated")
+    src.replace(kept)
+    (tmp / src.name).replace(src)
+    (tmp / "metadata.yaml").replace(bag_dir / "metadata.yaml")
+    tmp.rmdir()
+    if trunc is None:
+        kept.unlink()  # the MCAP file was complete: only metadata.yaml was missing
+    return bag_dir, trunc

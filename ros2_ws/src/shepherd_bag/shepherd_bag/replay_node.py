@@ -87,8 +87,8 @@ def main(argv: list[str] | None = None) -> int:
                 sim_ns = conversions.stamp_to_ns(deserialize_message(message.data, Clock).clock)
             now_bag = message.log_time if args.timing == "log" else sim_ns
             if now_bag is not None:
-                if t0_bag is None:
-                    t0_bag = now_bag
+                if t0_bag is None:  # the clock starts at the first paced message, not before the bag is opened
+                    t0_bag, t0_wall = now_bag, time.monotonic()
                 wait = t0_wall + (now_bag - t0_bag) / 1e9 / args.rate - time.monotonic()
                 while wait > 0 and not stop:
                     time.sleep(min(wait, 0.1))
