@@ -61,6 +61,25 @@ def median_per_call(fn, seconds: float, repeats: int) -> float:
     return float(np.median(times))
 
 
+def paired(old, new, seconds: float, repeats: int) -> tuple[float, float]:
+    """Median wall time of one call of ``old`` and of ``new``, their repeats alternating (load
+    changes on a shared machine hit both alike); each repeat ~``seconds`` long, after a warm-up."""
+    calls = []
+    for fn in (old, new):
+        fn()
+        t0 = time.perf_counter()
+        fn()
+        calls.append(max(1, int(seconds / max(time.perf_counter() - t0, 1e-9))))
+    times: tuple[list, list] = ([], [])
+    for _ in range(repeats):
+        for k, fn in enumerate((old, new)):
+            t0 = time.perf_counter()
+            for _ in range(calls[k]):
+                fn()
+            times[k].append((time.perf_counter() - t0) / calls[k])
+    return float(np.median(times[0])), float(np.median(times[1]))
+
+
 def new_loop(params, controller, n: int, m: int, c: int, batch: int):
     sim = BatchSim.sample(params, n, m, c, list(range(batch)), max_steps=ENDLESS)
 
@@ -76,8 +95,8 @@ def old_loop(params, controller, n: int, m: int, c: int, batch: int):
 
 
 def closed_loop_row(params, policy, n, m, c, batch, seconds, repeats) -> dict:
-    old = median_per_call(old_loop(params, policy, n, m, c, batch), seconds, repeats) / batch
-    new = median_per_call(new_loop(params, policy, n, m, c, batch), seconds, repeats) / batch
+    old, new = paired(old_loop(params, policy, n, m, c, batch), new_loop(params, policy, n, m, c, batch), seconds, repeats)
+    old, new = old / batch, new / batch
     return {"old_us": 1e6 * old, "new_us": 1e6 * new, "ratio": old / new, "batch": batch}
 
 
@@ -165,7 +184,7 @@ def world_step_row(params, seconds, repeats) -> dict:
         oracle.step(commands, np.array([0]))
         O.select_targets(oracle.herders, oracle.targets, params)
 
-    o, n = median_per_call(old, seconds, repeats), median_per_call(new, seconds, repeats)
+    o, n = paired(old, new, seconds, repeats)
     return {"old_us": 1e6 * o, "new_us": 1e6 * n, "ratio": o / n}
 
 
@@ -175,16 +194,19 @@ def driving_batch_row(params, seconds, repeats, envs: int = 4096) -> dict:
     batch.reset()
     actions = np.random.default_rng(1).uniform(-8.0, 8.0, (envs, 2))
 
-    def run() -> None:
+    kernel_step = dynamics.step
+
+    def new() -> None:
         batch.step(actions)
 
-    new = median_per_call(run, seconds, repeats)
-    saved = dynamics.step
-    dynamics.step = O.step  # DrivingBatch.step through the numpy oracle
-    try:
-        old = median_per_call(run, seconds, repeats)
-    finally:
-        dynamics.step = saved
+    def old() -> None:
+        dynamics.step = O.step  # DrivingBatch.step through the numpy oracle
+        try:
+            batch.step(actions)
+        finally:
+            dynamics.step = kernel_step
+
+    old, new = paired(old, new, seconds, repeats)
     return {"envs": envs, "old_steps_per_s": envs / old, "new_steps_per_s": envs / new, "ratio": old / new}
 
 
