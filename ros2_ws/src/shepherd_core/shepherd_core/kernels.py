@@ -586,6 +586,70 @@ def admissible_targets(herders, targets, active, goal_radius, sensing_radius, us
     return adm
 
 
+GOLDEN = 0.6180339887498949  # herder j's own offset fraction is frac(j * GOLDEN): well spread for any N
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _toward(hx, hy, gx, gy, herder_speed, dt):
+    """Command toward (gx, gy) at v_H, slowing to arrive exactly instead of overshooting."""
+    ox = gx - hx
+    oy = gy - hy
+    dist = math.sqrt(ox * ox + oy * oy)
+    if not dist > 0:
+        return 0.0, 0.0
+    speed = min(herder_speed, dist / dt)
+    return ox / dist * speed, oy / dist * speed
+
+
+@njit(cache=True, error_model="numpy")
+def follow_idle(herders, targets, idle, t, out, goal_radius, sensing_radius, use_sensing, standoff, sweep_period, sweep_min, sweep_max, herder_speed, dt):
+    """The ``follow`` idle rule (config/herding.yaml), written into ``out`` (B, N, 2) a.u./s for
+    the herders marked in ``idle`` (B, N) bool; other rows are left as they are.
+
+    An idle herder j heads for a point behind the nearest target it sees outside the goal: at
+    ``standoff * (1 + f/4)`` from it, on the side away from the goal, turned by (f - 1/2) * 90 deg,
+    f = frac(j * GOLDEN), so that followers neither coincide nor tie for the target. Seeing
+    none (only with ``use_sensing``), it sweeps: counter-clockwise about the goal at v_H, toward
+    a radius that breathes between ``sweep_min`` and ``sweep_max`` with period ``sweep_period``
+    s at its own phase f; t (B,) is each episode's time in s.
+    """
+    n_ep, n = herders.shape[0], herders.shape[1]
+    m = targets.shape[1]
+    r_goal2 = goal_radius * goal_radius
+    for b in range(n_ep):
+        for j in range(n):
+            if not idle[b, j]:
+                continue
+            hx, hy = herders[b, j, 0], herders[b, j, 1]
+            f = (j * GOLDEN) % 1.0
+            best, best_d = -1, np.inf
+            for i in range(m):
+                tx, ty = targets[b, i, 0], targets[b, i, 1]
+                if not tx * tx + ty * ty > r_goal2:
+                    continue
+                dx, dy = tx - hx, ty - hy
+                d = math.sqrt(dx * dx + dy * dy)
+                if (use_sensing and d > sensing_radius) or not d < best_d:
+                    continue
+                best, best_d = i, d
+            if best >= 0:
+                tx, ty = targets[b, best, 0], targets[b, best, 1]
+                r = math.sqrt(tx * tx + ty * ty)
+                a = (f - 0.5) * (0.5 * math.pi)
+                ux, uy = tx / r, ty / r
+                vx, vy = ux * math.cos(a) - uy * math.sin(a), ux * math.sin(a) + uy * math.cos(a)
+                dist = standoff * (1.0 + 0.25 * f)
+                out[b, j, 0], out[b, j, 1] = _toward(hx, hy, tx + vx * dist, ty + vy * dist, herder_speed, dt)
+            elif use_sensing:
+                r = math.sqrt(hx * hx + hy * hy)
+                ex, ey = (hx / r, hy / r) if r > 0 else (1.0, 0.0)
+                phase = 0.5 - 0.5 * math.cos(2.0 * math.pi * (t[b] / sweep_period + f))
+                k = (sweep_min + (sweep_max - sweep_min) * phase - r) / max(sensing_radius, 1.0)
+                vx, vy = -ey + k * ex, ex + k * ey
+                norm = math.sqrt(vx * vx + vy * vy)
+                out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _idle_point(hx, hy, goal_radius, herder_speed, dt):
     """numpy_oracle.idle_command for one herder (np.hypot as C hypot)."""
@@ -891,12 +955,14 @@ def warm() -> list[str]:
         admissible_targets(h, t, act, 5.0, xi, use)
         observe(h, t, cen, oc, os, act, ep, 5.0, xi, use, *shape, 5.0, 0.01)
     idle_command(h, 5.0, 5.0, 0.01)
+    for xi, use in ((np.inf, False), (6.0, True)):
+        follow_idle(h, t, act, np.zeros(b), u.copy(), 5.0, xi, use, 3.0, 20.0, 8.0, 31.0, 8.0, 0.01)
     step(h, t, u, cen, oc, os, noise, 1.0, 0.05, 2.5, *forces, 5.0, 1.0, 0.01, *shape)
     chi(t, 5.0)
     metrics_start(t, steps, path, chi_, gstep, pag, 5.0, 0.9)
     metrics_update(h, h.copy(), t, ep, steps, path, chi_, gstep, pag, 5.0, 0.9)
     step_measure(h, t, u, cen, oc, os, noise, ep, np.empty_like(h), np.empty_like(t), steps, path, chi_, gstep, pag, 1.0, 0.05, 2.5, *forces, 5.0, 1.0, 0.01, *shape, 5.0, 0.9)
-    return ["surface_distance", "signed_distance", "obstacle_force", "project_outside", "closest_obstacle", "select_targets", "admissible_targets", "observe", "idle_command", "step", "chi", "metrics_start", "metrics_update", "step_measure"]
+    return ["surface_distance", "signed_distance", "obstacle_force", "project_outside", "closest_obstacle", "select_targets", "admissible_targets", "observe", "idle_command", "follow_idle", "step", "chi", "metrics_start", "metrics_update", "step_measure"]
 
 
 def main(argv: list[str] | None = None) -> int:

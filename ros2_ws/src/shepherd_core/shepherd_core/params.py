@@ -1,9 +1,11 @@
-"""Physics and training settings: two YAML files, loaded and validated by one loader.
+"""Physics, training and herding settings: three YAML files, loaded and validated by one loader.
 
 ``config/shepherd.yaml`` holds the physical and scenario parameters (:class:`Params`), the
 only file the world node, the herder node and the evaluator read. ``config/training.yaml``
 holds the reward gains, the curriculum and the 1H-1T episode limit (:class:`TrainingConfig`),
-read by the driving env, the PPO trainer, the export and the 1H-1T validation. Both live in
+read by the driving env, the PPO trainer, the export and the 1H-1T validation.
+``config/herding.yaml`` holds the herders' idle rule (:class:`HerdingConfig`), read by the herder
+node and the evaluator. All live in
 ``shepherd_core/config/`` (installed with the package, linked from the repository's
 ``config/``). Every key is a field of its dataclass; the loader rejects unknown keys,
 missing keys, wrong types and out-of-range values with a :class:`ParamsError` whose message
@@ -22,6 +24,7 @@ import yaml
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
 DEFAULT_PARAMS_FILE = CONFIG_DIR / "shepherd.yaml"
 DEFAULT_TRAINING_FILE = CONFIG_DIR / "training.yaml"
+DEFAULT_HERDING_FILE = CONFIG_DIR / "herding.yaml"
 
 Range = tuple[float, float, bool]
 """Allowed values of one key: (low, high, low_inclusive); high is always inclusive."""
@@ -41,6 +44,7 @@ class _Validated:
     """
 
     RANGES: ClassVar[dict[str, Range]]
+    CHOICES: ClassVar[dict[str, tuple[str, ...]]] = {}
 
     @classmethod
     def from_mapping(cls: type[C], raw: Mapping[str, Any]) -> C:
@@ -54,7 +58,10 @@ class _Validated:
         missing = [k for k in fields if k not in raw]
         if missing:
             raise ParamsError(f"missing parameter '{missing[0]}'")
-        values = {k: _check_value(k, raw[k], int if fields[k].type in ("int", int) else float, cls.RANGES[k]) for k in fields}
+        values = {
+            k: _check_choice(k, raw[k], cls.CHOICES[k]) if k in cls.CHOICES else _check_value(k, raw[k], int if fields[k].type in ("int", int) else float, cls.RANGES[k])
+            for k in fields
+        }
         config = cls(**values)
         config._check()
         return config
@@ -161,7 +168,29 @@ class TrainingConfig(_Validated):
     }
 
 
-_FILES: dict[type, str] = {Params: DEFAULT_PARAMS_FILE.name, TrainingConfig: DEFAULT_TRAINING_FILE.name}
+IDLE_BEHAVIORS = ("follow", "goal_rim")
+
+
+@dataclass(frozen=True)
+class HerdingConfig(_Validated):
+    """The herders' decision rule beyond the paper's selection: ``herding.yaml``.
+
+    idle_behavior: what a herder without an admissible target does: ``follow`` (default: wait
+    behind the nearest visible target outside the goal, sweep outward when none is visible) or
+    ``goal_rim`` (the paper: go to the goal boundary); follow_standoff: distance in a.u. behind
+    the followed target (each herder adds its own 0..25% and a bearing within +-45 deg);
+    sweep_period: s, period of the sweep's breathing radius (used only with a sensing radius).
+    """
+
+    idle_behavior: str
+    follow_standoff: float
+    sweep_period: float
+
+    RANGES = {"follow_standoff": (0.0, math.inf, True), "sweep_period": (0.0, math.inf, False)}
+    CHOICES = {"idle_behavior": IDLE_BEHAVIORS}
+
+
+_FILES: dict[type, str] = {Params: DEFAULT_PARAMS_FILE.name, TrainingConfig: DEFAULT_TRAINING_FILE.name, HerdingConfig: DEFAULT_HERDING_FILE.name}
 
 
 def _elsewhere(key: str, cls: type) -> str:
@@ -170,6 +199,12 @@ def _elsewhere(key: str, cls: type) -> str:
         if other is not cls and key in {f.name for f in dataclasses.fields(other)}:
             return f" (it is a setting of {name})"
     return ""
+
+
+def _check_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise ParamsError(f"parameter '{key}' must be one of {', '.join(choices)}, got {value!r}")
+    return value
 
 
 def _check_value(key: str, value: Any, kind: type, allowed: Range) -> float | int:
@@ -219,3 +254,8 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> Params:
 def load_training(path: str | Path | None = None, **overrides: Any) -> TrainingConfig:
     """Load and validate the training file (default: the packaged ``training.yaml``); overrides as in :func:`load_params`."""
     return _load(TrainingConfig, Path(path) if path is not None else DEFAULT_TRAINING_FILE, overrides)
+
+
+def load_herding(path: str | Path | None = None, **overrides: Any) -> HerdingConfig:
+    """Load and validate the herding file (default: the packaged ``herding.yaml``); overrides as in :func:`load_params`."""
+    return _load(HerdingConfig, Path(path) if path is not None else DEFAULT_HERDING_FILE, overrides)

@@ -11,7 +11,11 @@ from typing import Any, Callable
 
 import numpy as np
 
+from dataclasses import dataclass
+from functools import lru_cache
+
 from shepherd_core.metrics import EpisodeSummary
+from shepherd_core.params import HerdingConfig
 from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
 
@@ -88,18 +92,56 @@ def trajectory(b: int = 0) -> Record:
     return Record(lambda s: (s.herders[b].copy(), s.targets[b].copy()))
 
 
+@lru_cache(maxsize=4096)
+def _victims(seed: int, num_herders: int, k: int, salt: int) -> np.ndarray:
+    return np.random.default_rng([seed, salt]).choice(num_herders, size=k, replace=False)
+
+
+@dataclass(frozen=True)
+class HerderLoss:
+    """k herders of every episode stop at ``kill_at`` s and, if ``revive_at`` is set, come back then.
+
+    Which ones is drawn per episode from ``numpy.random.default_rng([seed, SALT])``: seeded by
+    the episode's seed, independent of its noise stream. A stopped herder stands still (zero
+    command) and is no competitor in the others' target selection, as the world node treats a
+    herder that went silent; it still repels targets where it stands.
+    """
+
+    k: int
+    kill_at: float
+    revive_at: float | None = None
+
+    SALT = 0x5EED1055
+
+    def victims(self, seed: int, num_herders: int) -> np.ndarray:
+        """Indices (k,) of the herders lost in the episode of ``seed``."""
+        return _victims(seed, num_herders, self.k, self.SALT)
+
+    def active(self, sim: BatchSim) -> np.ndarray:
+        """(B, N) bool: which herders of each episode are working at its current time."""
+        t = sim.metrics.steps * sim.params.dt
+        down = (t >= self.kill_at) & ((t < self.revive_at) if self.revive_at is not None else True)
+        active = np.ones(sim.herders.shape[:2], dtype=bool)
+        for b in np.flatnonzero(down):
+            active[b, self.victims(sim.seeds[b], sim.herders.shape[1])] = False
+        return active
+
+
 def run_batch(
     sim: BatchSim,
     controller: Controller,
     rng: np.random.Generator | None = None,
     sensing_radius: float | None = None,
     on_step: StepHook | Callable[[BatchSim], None] | None = None,
+    herding: HerdingConfig | None = None,
+    loss: HerderLoss | None = None,
 ) -> list[EpisodeSummary]:
     """Step ``sim`` until every episode is done; returns one summary per episode.
 
     The one closed loop of the evaluation tools. ``rng`` breaks exact closest-obstacle ties
     (None: first index); ``sensing_radius`` is xi in a.u. (None: unlimited); ``on_step`` is a
-    :class:`StepHook` or a plain callable run after every step (progress bars, recording).
+    :class:`StepHook` or a plain callable run after every step (progress bars, recording);
+    ``herding`` the idle rule (None: the paper's goal rim); ``loss`` herders lost mid-episode.
     """
     hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
     hook.start(sim)
@@ -107,7 +149,9 @@ def run_batch(
         episodes = ~sim.done
         if not episodes.any():
             break
-        commands = herder_commands(controller, sim.herders, sim.targets, sim.obstacles, sim.params, rng, sensing_radius, episodes=episodes)
+        active = loss.active(sim) if loss is not None else None
+        t = sim.metrics.steps * sim.params.dt
+        commands = herder_commands(controller, sim.herders, sim.targets, sim.obstacles, sim.params, rng, sensing_radius, active, episodes, herding, t)
         sim.step(commands)
         hook.step(sim)
     hook.end(sim)

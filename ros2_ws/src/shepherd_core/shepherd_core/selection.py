@@ -13,7 +13,7 @@ import numpy as np
 
 from shepherd_core import kernels
 from shepherd_core.geometry import Obstacles, as_points, break_ties, closest_obstacle, shape_args
-from shepherd_core.params import Params
+from shepherd_core.params import HerdingConfig, Params
 
 Controller = Callable[[np.ndarray], np.ndarray]
 """Maps driving observations (K, 6) = [H, T*, P] to commands (K, 2), a.u./s."""
@@ -77,6 +77,36 @@ def idle_command(herders: np.ndarray, params: Params) -> np.ndarray:
     return kernels.idle_command(as_points(herders), float(params.goal_radius), float(params.herder_speed), float(params.dt))
 
 
+def apply_idle_rule(
+    commands: np.ndarray,
+    herders: np.ndarray,
+    targets: np.ndarray,
+    idle: np.ndarray,
+    t: np.ndarray | float,
+    params: Params,
+    herding: HerdingConfig | None,
+    sensing_radius: float | None = None,
+) -> None:
+    """Overwrite the commands (B, N, 2) of the ``idle`` (B, N) herders with ``herding``'s idle rule.
+
+    ``goal_rim`` (or ``herding`` None, the paper's rule) keeps :func:`idle_command`; ``follow``
+    waits behind the nearest visible target outside the goal and sweeps when none is visible
+    (:func:`shepherd_core.kernels.follow_idle`). ``t``: each episode's time in s ((B,) or scalar).
+    Every herder decides from its own view: its position, the targets it sees, its own index.
+    """
+    if herding is None or herding.idle_behavior == "goal_rim" or not idle.any():
+        return
+    herders, targets = as_points(herders), as_points(targets)
+    xi, use = _sensing(sensing_radius)
+    times = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), herders.shape[:1]))
+    sweep_min = params.goal_radius + (xi / 2 if use else 0.0)
+    sweep_max = params.domain_radius + (xi if use else 0.0)
+    kernels.follow_idle(
+        herders, targets, np.ascontiguousarray(idle, dtype=bool), times, commands, float(params.goal_radius), xi, use,
+        float(herding.follow_standoff), float(herding.sweep_period), float(sweep_min), float(sweep_max), float(params.herder_speed), float(params.dt),
+    )
+
+
 def observe(
     herders: np.ndarray,
     targets: np.ndarray,
@@ -119,13 +149,21 @@ def herder_commands(
     sensing_radius: float | None = None,
     active: np.ndarray | None = None,
     episodes: np.ndarray | None = None,
+    herding: HerdingConfig | None = None,
+    t: np.ndarray | float = 0.0,
 ) -> np.ndarray:
     """Commands (B, N, 2) for every herder: select, observe, drive (one controller call on the
-    rows with a target, in row-major order; idle command elsewhere). With ``episodes`` (B,) bool
-    only those episodes are computed (the other rows are meaningless)."""
+    rows with a target, in row-major order; the idle rule of ``herding`` elsewhere, the paper's
+    goal rim when None; zero for inactive herders). With ``episodes`` (B,) bool only those
+    episodes are computed (the other rows are meaningless). ``t``: episode time(s) in s."""
     obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
     if has.any():
         commands[has] = controller(obs[has])
+    live = _active(active, as_points(herders))
+    if episodes is not None:
+        live = live & np.asarray(episodes, dtype=bool)[:, None]
+    apply_idle_rule(commands, herders, targets, live & ~has, t, params, herding, sensing_radius)
+    commands[~_active(active, as_points(herders))] = 0.0
     return commands
 
 
@@ -139,16 +177,22 @@ def single_herder_command(
     rng: np.random.Generator | None = None,
     sensing_radius: float | None = None,
     active: np.ndarray | None = None,
+    herding: HerdingConfig | None = None,
+    t: float = 0.0,
 ) -> np.ndarray:
     """Command (2,) of herder index ``herder`` in one episode (herders (1, N, 2), targets (1, M, 2)).
 
-    What a herder node computes from the shared state: the same selection and observation
-    as :func:`herder_commands`, with the controller called on this herder's row only. A herder
-    without a target takes its idle command and draws nothing from ``rng``.
+    What a herder node computes from the shared state: the same selection, observation and
+    idle rule as :func:`herder_commands`, with the controller called on this herder's row only.
+    A herder without a target takes its idle command and draws nothing from ``rng``.
     """
     herders = as_points(herders)
     chosen, has_target = select_targets(herders, targets, params, sensing_radius, active)
     if not has_target[0, herder]:
-        return idle_command(herders[:, herder : herder + 1], params)[0, 0]
+        command = idle_command(herders, params)
+        idle = np.zeros(has_target.shape, dtype=bool)
+        idle[0, herder] = True
+        apply_idle_rule(command, herders, targets, idle, t, params, herding, sensing_radius)
+        return command[0, herder]
     obs = driving_observations(herders, targets, chosen, obstacles, params, rng)
     return np.asarray(controller(obs[0, herder : herder + 1]), dtype=float)[0]

@@ -29,9 +29,9 @@ from typing import Any, Callable
 import numpy as np
 
 from shepherd_core.machine import machine_info
-from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.params import IDLE_BEHAVIORS, HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.provenance import describe
-from shepherd_core.rollout import Progress, run_batch
+from shepherd_core.rollout import HerderLoss, Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
@@ -62,10 +62,23 @@ class EvalConfig:
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
     chunk: int = 32
     workers: int = DEFAULT_WORKERS
+    idle_behavior: str | None = None  # None: herding.yaml's (follow); "goal_rim": the paper's rule
+    kill: int = 0  # herders lost per episode (HerderLoss), drawn from the episode's seed
+    kill_at: float = 10.0  # s
+    revive_at: float | None = None  # s; None: lost for good
 
     @property
     def seeds(self) -> list[int]:
         return list(range(self.seed, self.seed + self.episodes))
+
+    @property
+    def herding(self) -> HerdingConfig:
+        """herding.yaml with ``idle_behavior`` overridden where set."""
+        return load_herding() if self.idle_behavior is None else load_herding(idle_behavior=self.idle_behavior)
+
+    @property
+    def loss(self) -> HerderLoss | None:
+        return HerderLoss(self.kill, self.kill_at, self.revive_at) if self.kill else None
 
     def check(self, params: Params) -> None:
         """Raise ScenarioError (N, M, C, seed, episodes) or ValueError (the rest) with a one-line message."""
@@ -77,6 +90,12 @@ class EvalConfig:
             raise ValueError(f"--max-steps must be >= 1, got {self.max_steps}")
         if self.sensing_radius is not None and not self.sensing_radius > 0:
             raise ValueError(f"--sensing-radius must be > 0 (or inf), got {self.sensing_radius}")
+        if not 0 <= self.kill <= self.herders:
+            raise ValueError(f"--kill must be in 0..{self.herders} (the herders), got {self.kill}")
+        if self.revive_at is not None and not self.revive_at > self.kill_at:
+            raise ValueError(f"--revive-at must be after --kill-at ({self.kill_at} s), got {self.revive_at}")
+        if self.idle_behavior is not None and self.idle_behavior not in IDLE_BEHAVIORS:
+            raise ValueError(f"unknown idle behavior {self.idle_behavior!r}: choose from {', '.join(IDLE_BEHAVIORS)}")
         bad = [c for c in self.controllers if c not in CONTROLLERS]
         if bad or not self.controllers:
             raise ValueError(f"unknown controller {bad}: choose from {CONTROLLERS}")
@@ -146,7 +165,7 @@ def run_chunk(
     if sim is None:
         return [], infeasible
     hook = Progress(report, PROGRESS_EVERY) if report is not None else None
-    summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook)
+    summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook, cfg.herding, cfg.loss)
     return [episode_record(s) for s in summaries], infeasible
 
 
@@ -249,6 +268,7 @@ def run_evaluation(cfg: EvalConfig, params: Params | None = None, progress: bool
     setup["controllers"] = list(cfg.controllers)
     setup["max_steps"] = params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps
     setup["seeds"] = [cfg.seed, cfg.seed + cfg.episodes - 1]
+    setup["herding"] = cfg.herding.as_dict()
     report: dict[str, Any] = {
         "command": command,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -284,6 +304,8 @@ def summary_markdown(report: dict[str, Any]) -> str:
         f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start {report['machine']['load_avg_at_start'][0]:.2f}); "
         f"chunk {s['chunk']} episodes, {s['workers']} worker(s); {describe(report['machine']['provenance'])}",
     ]
+    if "herding" in s:
+        lines.append(f"- idle rule: {s['herding']['idle_behavior']}" + (f"; {s['kill']} herders lost at {s['kill_at']:g} s" + (f", back at {s['revive_at']:g} s" if s.get('revive_at') else "") if s.get("kill") else ""))
     for n in names:
         if ctrl[n]["model"]:
             lines.append(f"- {n} model: `{ctrl[n]['model']['path']}` sha256 {ctrl[n]['model']['sha256'][:16]}")
@@ -349,6 +371,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--obstacles", type=int, required=True)
     parser.add_argument("--episodes", type=int, required=True)
     parser.add_argument("--sensing-radius", type=parse_radius, default=None, help="xi in a.u. (default inf: herders see everything)")
+    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    parser.add_argument("--kill", type=int, default=0, help="herders lost per episode, drawn from its seed (default 0)")
+    parser.add_argument("--kill-at", type=float, default=10.0, help="s of simulated time when they stop (default 10)")
+    parser.add_argument("--revive-at", type=float, default=None, help="s when they come back (default: never)")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)")
     add_common_args(parser)
     args = parser.parse_args(argv)
@@ -356,6 +382,7 @@ def main(argv: list[str] | None = None) -> int:
         herders=args.herders, targets=args.targets, obstacles=args.obstacles, episodes=args.episodes, seed=args.seed,
         controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps,
         sensing_radius=args.sensing_radius, chunk=args.chunk, workers=args.workers,
+        idle_behavior=args.idle_behavior, kill=args.kill, kill_at=args.kill_at, revive_at=args.revive_at,
     )
     out = args.out if args.out is not None else default_out(cfg)
     command = "scripts/evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)
