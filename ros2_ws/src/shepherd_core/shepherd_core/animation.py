@@ -9,8 +9,8 @@ in the upper-left corner, the time and chi(t). The episode is subsampled to at m
 episode length: a 30 s episode (3000 steps) gives a GIF of a few MB with the defaults.
 
 The GIF is written with Pillow on one palette shared by all frames (the scene's own colours plus
-a median cut of sample frames, no dithering), which keeps it small and the agents' colours
-exact; matplotlib's PillowWriter offers no control over the palette. The MP4 (H.264, yuv420p)
+a median cut of sample frames, no dithering; unchanged pixels transparent), which keeps it small
+and the agents' colours exact; matplotlib's PillowWriter offers no control over the palette. The MP4 (H.264, yuv420p)
 is piped to the ffmpeg binary of the pinned ``imageio-ffmpeg`` wheel, or an ``ffmpeg`` on PATH;
 without either it is skipped with a note. Units: positions in a.u., times in s.
 """
@@ -139,9 +139,11 @@ class FrameRenderer:
         ax.set_aspect("equal")
         draw_goal(ax, params)
         draw_obstacles(ax, ep.centers, ep.yaw, params)
-        self.target_trails = ax.add_collection(LineCollection([], colors=COLORS["targets"], linewidths=0.5, alpha=0.35, zorder=3))
-        self.herder_trails = ax.add_collection(LineCollection([], colors=COLORS["herders"], linewidths=1.0, alpha=0.5, zorder=4))
-        self.links = ax.add_collection(LineCollection([], colors=LINK, linewidths=0.7, zorder=5))
+        # Lines are not antialiased: the GIF gets a third smaller (fewer blended colours to encode).
+        lines = {"antialiaseds": False}
+        self.target_trails = ax.add_collection(LineCollection([], colors=COLORS["targets"], linewidths=0.5, alpha=0.35, zorder=3, **lines))
+        self.herder_trails = ax.add_collection(LineCollection([], colors=COLORS["herders"], linewidths=1.0, alpha=0.5, zorder=4, **lines))
+        self.links = ax.add_collection(LineCollection([], colors=LINK, linewidths=0.7, zorder=5, **lines))
         (self.targets,) = ax.plot([], [], "o", ms=2.6, mew=0, color=COLORS["targets"], zorder=6)
         (self.active,) = ax.plot([], [], "o", ms=5.5, mew=0.6, mec="black", color=COLORS["herders"], zorder=7)
         (self.inactive,) = ax.plot([], [], "X", ms=6.5, mew=0.6, mec="black", color=INACTIVE, zorder=7)
@@ -243,7 +245,7 @@ def write_gif(frames: list[np.ndarray], path: Path, options: AnimationOptions) -
         images.append(im)
     frame_ms = int(round(1000.0 / options.fps))
     durations = [frame_ms] * (len(images) - 1) + [max(frame_ms, LAST_FRAME_HOLD_MS)]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=durations, loop=0, optimize=False, disposal=1)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=durations, loop=0, optimize=True, disposal=1)
     return path
 
 
