@@ -11,11 +11,16 @@ the world does not wait for it); any command from it makes it active again.
 - :class:`Lockstep`: state k is published, step k+1 is taken once every active herder has
   answered with a command stamped like state k.
 - :class:`Realtime`: one step per timer period with each herder's last command; a command older
-  than ``max_command_age_s`` counts as zero; periods the timer missed are counted.
+  than ``max_command_age_s`` counts as zero (a stale command); periods the timer missed, states a
+  herder never answered and commands answering an older state than the newest are counted.
+
+:class:`CommandFaults` is the herders' test-only fault injection (dropped and delayed commands).
 """
 from __future__ import annotations
 
+import collections
 import math
+from typing import Any
 
 import numpy as np
 
@@ -63,6 +68,10 @@ class HerderRoster:
 
     def published(self, stamp_ns: int, now: float) -> None:
         """The world published the state ``stamp_ns`` at ``now`` (lockstep waits for its answers)."""
+
+    def counters(self) -> dict[str, Any]:
+        """Per-episode command counts for the metrics record (none in lockstep, where every state is answered)."""
+        return {}
 
     def timeouts(self) -> np.ndarray:
         """(N,) s of silence after which each herder is inactive (startup timeout until first heard)."""
@@ -132,17 +141,45 @@ class Realtime(HerderRoster):
         self.max_command_age_s = max_command_age_s
         self.period_s = period_s
         self.last_tick: float | None = None
+        self._reset_counts()
+
+    def _reset_counts(self) -> None:
+        n = self.active.size
+        self.published_states = 0  # states of this episode
+        self.latest_stamp_ns = -1
+        self.answered = np.zeros(n, dtype=np.int64)  # distinct states each herder answered
+        self.answered_stamp = np.full(n, -1, dtype=np.int64)
+        self.stale = np.zeros(n, dtype=np.int64)  # ticks an active herder's last command was too old (zero used)
+        self.late = np.zeros(n, dtype=np.int64)  # commands that arrived after a newer state was out
 
     def new_episode(self) -> None:
         super().new_episode()
         self.last_tick = None
+        self._reset_counts()
+
+    def published(self, stamp_ns: int, now: float) -> None:
+        """State ``stamp_ns`` went out: one more state to answer."""
+        self.published_states += 1
+        self.latest_stamp_ns = stamp_ns
 
     def on_command(self, i: int, stamp_ns: int, velocity: np.ndarray, now: float) -> bool:
         """Herder ``i`` sent ``velocity`` (2,) (any stamp): its command from now on; True if it
         was inactive and is active again."""
         was_inactive = self._heard_from(i)
         self.commands[i], self.command_time[i] = velocity, now
+        if stamp_ns > self.answered_stamp[i]:
+            self.answered[i] += 1
+            self.answered_stamp[i] = stamp_ns
+        if stamp_ns < self.latest_stamp_ns:
+            self.late[i] += 1
         return was_inactive
+
+    def counters(self) -> dict[str, Any]:
+        """stale_commands, late_commands, unanswered_states (states published in the episode that a
+        herder never answered: commands dropped on the way or states it skipped), each a list over herders."""
+        unanswered = np.maximum(0, self.published_states - self.answered)
+        return {"stale_commands": self.stale.tolist(), "late_commands": self.late.tolist(),
+                "unanswered_states": unanswered.tolist(), "published_states": self.published_states}
 
     def tick(self, now: float) -> tuple[np.ndarray, np.ndarray]:
         """The timer fired at ``now``: (commands (N, 2) of this step, ids of herders just marked inactive).
@@ -156,6 +193,7 @@ class Realtime(HerderRoster):
         silent_for = np.where(self.heard, now - self.command_time, now - self.run_start)
         silent = self.deactivate(self.active & (silent_for > self.timeouts()))
         fresh = self.active & (now - self.command_time <= self.max_command_age_s)
+        self.stale += self.active & ~fresh
         return np.where(fresh[:, None], self.commands, 0.0), silent
 
 
@@ -167,3 +205,45 @@ def make_schedule(mode: str, num_herders: int, herder_timeout_s: float, startup_
     if mode == "realtime":
         return Realtime(num_herders, herder_timeout_s, startup_timeout_s, max_command_age_s, period_s, now)
     raise ValueError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+
+
+class CommandFaults:
+    """Test-only fault injection on one herder's commands (never set in a real run): each command
+    is dropped with probability ``drop_rate``; the others go out ``delay_s`` later (0: at once).
+
+    ``submit(item, now)`` and ``due(now)`` return the items to send now, in order. Seeded, so a
+    run's drops are reproducible. Counts: ``dropped``, ``delayed``.
+    """
+
+    def __init__(self, drop_rate: float = 0.0, delay_s: float = 0.0, seed: int = 0) -> None:
+        if not (0.0 <= drop_rate <= 1.0):
+            raise ValueError(f"fault_drop_rate must be in [0, 1], got {drop_rate}")
+        if not (math.isfinite(delay_s) and delay_s >= 0.0):
+            raise ValueError(f"fault_delay_s must be >= 0 s, got {delay_s}")
+        self.drop_rate, self.delay_s = drop_rate, delay_s
+        self.rng = np.random.default_rng(seed)
+        self.queue: collections.deque = collections.deque()  # (due time s, item)
+        self.dropped = 0
+        self.delayed = 0
+
+    @property
+    def active(self) -> bool:
+        return self.drop_rate > 0.0 or self.delay_s > 0.0
+
+    def submit(self, item: Any, now: float) -> list:
+        """A command to send at ``now``: the items to send now (it, or none if dropped or delayed)."""
+        if self.drop_rate > 0.0 and self.rng.random() < self.drop_rate:
+            self.dropped += 1
+        elif self.delay_s > 0.0:
+            self.queue.append((now + self.delay_s, item))
+            self.delayed += 1
+        else:
+            return self.due(now) + [item]
+        return self.due(now)
+
+    def due(self, now: float) -> list:
+        """The delayed items whose time has come."""
+        out = []
+        while self.queue and self.queue[0][0] <= now:
+            out.append(self.queue.popleft()[1])
+        return out

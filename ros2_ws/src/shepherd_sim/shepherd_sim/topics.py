@@ -33,6 +33,24 @@ def stream_qos(depth: int = 1000):
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def fresh_qos():
+    """Best effort, volatile, keep last 1: realtime data where the freshest sample matters more than
+    every sample (the herders' state readers and the world's command readers in realtime mode).
+
+    A late sample is dropped instead of queued, so a reader that fell behind answers the newest
+    state, not a backlog. Writers stay reliable (:func:`stream_qos`): a best-effort reader matches a
+    reliable writer (that link is then best effort) while a recorder may still read every message.
+    """
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def reader_qos(mode: str):
+    """QoS of the per-step readers in ``mode``: lockstep needs every message, realtime the freshest."""
+    return fresh_qos() if mode == "realtime" else stream_qos()
+
+
 def latched_qos():
     """Reliable, transient local, depth 1: static data that late joiners must still get (obstacles)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
