@@ -55,8 +55,14 @@ if [ -x "$SHEPHERD_VENV/bin/python" ]; then
 fi
 
 export RMW_IMPLEMENTATION="${RMW_IMPLEMENTATION:-rmw_fastrtps_cpp}"
-# Keep DDS discovery on this host unless the caller asks for more.
-export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+# Keep DDS discovery on this host unless the caller asks for more: the Fast DDS profile
+# ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml (loopback, UDPv4, up to 120 participants per
+# domain; read with the SYSTEM_DEFAULT range: LOCALHOST would replace it and stop at 32).
+# A caller's own ROS_AUTOMATIC_DISCOVERY_RANGE or FASTRTPS_DEFAULT_PROFILES_FILE is kept.
+if [ -z "${ROS_AUTOMATIC_DISCOVERY_RANGE:-}" ]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT
+  export FASTRTPS_DEFAULT_PROFILES_FILE="${FASTRTPS_DEFAULT_PROFILES_FILE:-$SHEPHERD_ROOT/ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml}"
+fi
 export PYTHONUNBUFFERED=1
 export SHEPHERD_ENV=1
 

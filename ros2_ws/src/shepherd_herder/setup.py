@@ -19,6 +19,7 @@ setup(
     entry_points={
         'console_scripts': [
             'herder = shepherd_herder.herder_node:main',
+            'herders = shepherd_herder.herders:main',
         ],
     },
 )

@@ -11,8 +11,13 @@ and an animation of each episode (episode_<e>.gif, .mp4 where ffmpeg is installe
 
 Ctrl-C / SIGTERM: the world and herders get SIGINT, then SIGTERM and SIGKILL after --grace
 seconds; the recorder is stopped last with SIGINT, so the bag is closed and readable.
+Herders: ``--herders-per-process K`` nodes per process (``python -m shepherd_herder.herders``,
+one executor, one node per herder), 1 for one ``ros2 run shepherd_herder herder`` per herder;
+default one process per CPU core. DDS: the fleet profile ``ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml``
+(localhost, up to 120 participants per domain).
 Exit: 0 when every episode ran and the recording and analysis succeeded, 1 when a process
-failed, 2 on bad arguments, 130/143 when interrupted.
+failed, a herder process exited early, a herder never joined or two herders shared an id
+(lockstep), 2 on bad arguments, 130/143 when interrupted.
 """
 from __future__ import annotations
 
@@ -41,7 +46,22 @@ from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_sim import topics
 
 PROG = "run_main"
-DDS_ENV = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONUNBUFFERED": "1"}
+DDS_PROFILE = Path("ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml")  # relative to the repository root
+MAX_DOMAIN_ID = 101  # the profile's 120 participant indices stay below the ephemeral ports up to here
+
+
+def dds_env(root: Path) -> dict[str, str]:
+    """Environment of every process: discovery on this host with the fleet profile (up to 120
+    participants per domain; LOCALHOST would stop at 32, see the profile's comment), UDPv4 only."""
+    return {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT", "FASTRTPS_DEFAULT_PROFILES_FILE": str(root / DDS_PROFILE),
+            "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONUNBUFFERED": "1"}
+
+
+def herder_groups(num_herders: int, per_process: int) -> list[range]:
+    """Herder ids 0..N-1 split into consecutive groups of ``per_process`` (0: one group per CPU core)."""
+    if per_process <= 0:
+        per_process = math.ceil(num_herders / (os.cpu_count() or 1))
+    return [range(i, min(i + per_process, num_herders)) for i in range(0, num_herders, per_process)]
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -65,9 +85,16 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--startup-timeout", type=float, default=120.0, help="s to wait for the herders to come up (default 120)")
     ap.add_argument("--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)")
     ap.add_argument("--progress-every", type=float, default=2.0, help="s of wall time between progress lines (default 2)")
+    ap.add_argument("--herders-per-process", type=int, default=0, metavar="K",
+                    help="herder nodes per process: 1 = one `ros2 run shepherd_herder herder` per herder (deployment form), "
+                         "K > 1 = `python -m shepherd_herder.herders` processes of K nodes each; 0 (default) = N / CPU cores, one process per core")
     args = ap.parse_args(argv)
     if args.max_steps is not None and args.max_steps < 1:
         ap.error("--max-steps must be >= 1")
+    if args.herders_per_process < 0:
+        ap.error("--herders-per-process must be >= 0")
+    if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
+        ap.error(f"--domain-id must be in 0..{MAX_DOMAIN_ID} (the discovery ports of higher ids reach the ephemeral port range)")
     return args
 
 
@@ -132,6 +159,8 @@ def ros_params(**kv) -> list[str]:
 
 
 def format_metrics(record: dict) -> str:
+    if record.get("aborted"):
+        return f"episode {record['episode']} seed {record['seed']}: aborted at step {record['steps']}: {record['aborted']}"
     tg = record.get("gathering_time")
     tg_text = f"t_g = {tg:.2f} s ({record['gathering_step']} steps)" if tg is not None and math.isfinite(tg) else "not gathered"
     return (
@@ -182,9 +211,10 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     metrics_path.unlink(missing_ok=True)
 
-    env = {**os.environ, **DDS_ENV, "ROS_DOMAIN_ID": str(domain)}
+    dds = dds_env(root)
+    env = {**os.environ, **dds, "ROS_DOMAIN_ID": str(domain)}
     env.pop("ROS_LOCALHOST_ONLY", None)
-    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", *DDS_ENV)})
+    os.environ.update({k: env[k] for k in ("ROS_DOMAIN_ID", *dds)})
     record = not args.no_record
     sha = model_sha256(model) if model else None
     run_info = {
@@ -218,9 +248,13 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             spin_for(args.startup_timeout, lambda: node.count_subscribers(topics.STATE) > 0 or recorder.poll() is not None)
             if recorder.poll() is not None or node.count_subscribers(topics.STATE) == 0:
                 raise LaunchError(f"the recorder did not start (log {recorder.log_path}):\n{recorder.tail()}")
-        for i in range(args.herders):
-            herder_params = ros_params(model_path=model, executor=args.executor, **({} if args.params_file is None else {"params_file": args.params_file}))
-            herders.append(Proc(f"herder_{i}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", args.controller, "--ros-args", *herder_params], env, log_dir))
+        herder_params = ros_params(model_path=model, executor=args.executor, realtime=args.mode == "realtime", **({} if args.params_file is None else {"params_file": args.params_file}))
+        for ids in herder_groups(args.herders, args.herders_per_process):
+            if len(ids) == 1:
+                name, cmd = f"herder_{ids[0]}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(ids[0])]
+            else:
+                name, cmd = f"herders_{ids[0]}-{ids[-1]}", [sys.executable, "-m", "shepherd_herder.herders", "--ids", f"{ids[0]}-{ids[-1]}"]
+            herders.append(Proc(name, [*cmd, "--controller", args.controller, "--ros-args", *herder_params], env, log_dir))
         world = Proc("world", ["ros2", "run", "shepherd_sim", "world", "--ros-args", *ros_params(
             num_herders=args.herders, num_targets=args.targets, num_obstacles=args.obstacles, seed=args.seed, episodes=args.episodes,
             mode=args.mode, max_steps=max_steps, startup_timeout_s=args.startup_timeout, extra_state_subscribers=int(record),
@@ -233,8 +267,9 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                     reported_dead.add(h.name)
                     print(f"{PROG}: warning: {h.name} exited with code {h.poll()} (the world marks it inactive):\n{h.tail(3)}", file=sys.stderr, flush=True)
             if len(reported_dead) == len(herders) and herders:
-                failed.append("every herder exited")
                 break
+        if reported_dead and not stop_signal:
+            failed.append(f"herder processes exited before the world was done: {', '.join(sorted(reported_dead))} (logs in {log_dir})")
         if stop_signal:
             print(f"{PROG}: {signal.Signals(stop_signal[0]).name}: stopping the world and the herders", flush=True)
         elif world.poll() not in (0, None):
@@ -273,6 +308,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     if stop_signal:
         print(f"{PROG}: interrupted after {len(records)} of {args.episodes} episode(s); logs in {log_dir}", flush=True)
         return 128 + stop_signal[0]
+    failed += fleet_failures(records, args.mode)
     if failed:
         for f in failed:
             print(f"{PROG}: error: {f}", file=sys.stderr, flush=True)
@@ -283,6 +319,22 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     if record and not args.no_analyze:
         return analyze(bag_dir, out, metrics_path, not args.no_animate)
     return 0
+
+
+def fleet_failures(records: list[dict], mode: str) -> list[str]:
+    """Failures the world recorded in metrics.jsonl: herders that never joined, duplicate herder
+    ids (a failure in lockstep, a warning in realtime), an aborted episode."""
+    out = []
+    never = sorted({i for r in records for i in r.get("never_joined", [])})
+    if never:
+        out.append(f"herders never joined the world: {never}")
+    dup = sorted({int(i) for r in records for i in r.get("duplicate_ids", {})})
+    if dup and mode == "lockstep":
+        out.append(f"duplicate herder ids (two publishers on one cmd_vel topic): {dup}")
+    elif dup:
+        print(f"{PROG}: warning: duplicate herder ids (two publishers on one cmd_vel topic): {dup}", file=sys.stderr, flush=True)
+    out += [f"episode {r['episode']} aborted: {r['aborted']}" for r in records if r.get("aborted")]
+    return out
 
 
 def analyze(bag_dir: Path, out: Path, metrics_path: Path, animate: bool = True) -> int:

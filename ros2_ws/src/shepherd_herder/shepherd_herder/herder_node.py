@@ -14,14 +14,17 @@ defaults of the ``id`` and ``controller`` parameters and of the namespace, so ``
 Parameters: id, controller (policy|vortex), model_path (default <repo>/models/driving_policy.pt,
 see :func:`shepherd_core.paths.default_model_path`), params_file
 (physics, default packaged shepherd.yaml; must match the world's), sensing_radius (<= 0: none),
-executor (events|single); all read-only (read once at start). Message fields to and from
+executor (events|single), realtime and the TEST-ONLY fault_drop_rate / fault_delay_s / fault_seed
+(:mod:`shepherd_sim.command_link`); all read-only (read once at start). Message fields to and from
 arrays: :mod:`shepherd_sim.conversions`. Missing/corrupt model or bad parameter: one line, exit code 2.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import math
 import sys
+import time
 
 import numpy as np
 import rclpy
@@ -37,7 +40,8 @@ from shepherd_core.params import ParamsError, load_params
 from shepherd_core.paths import default_model_path
 from shepherd_core.selection import single_herder_command
 from shepherd_sim import conversions, topics
-from shepherd_sim.ros_common import NodeConfigError, coerce, declare, fail, first_line, make_executor, shutdown, spin_while
+from shepherd_sim.command_link import CommandLink
+from shepherd_sim.ros_common import NodeConfigError, coerce, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock
 
 PROG = "herder"
 CONTROLLERS = ("policy", "vortex")
@@ -79,6 +83,7 @@ class HerderConfig:
     params_file: str
     sensing_radius: float  # a.u.; <= 0: unlimited
     executor: str
+    world_timeout_s: float  # s of wall time without a state before "the world went silent" is logged
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
@@ -89,7 +94,14 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
         params_file=declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's", read_only=True),
         sensing_radius=declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True),
         executor=declare(node, "executor", "events", "events | single", read_only=True),
+        world_timeout_s=declare(node, "world_timeout_s", 3.0, "s without a state before the herder logs that the world went silent", read_only=True),
     )
+
+
+def check_herder_config(cfg: HerderConfig) -> None:
+    """NodeConfigError on an out-of-range herder parameter."""
+    if not (math.isfinite(cfg.world_timeout_s) and cfg.world_timeout_s > 0):
+        raise NodeConfigError(f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}")
 
 
 def make_controller(kind: str, model_path: str, params):
@@ -106,30 +118,82 @@ def make_controller(kind: str, model_path: str, params):
 
     from shepherd_core.controllers.policy import PolicyError, load_policy
 
+    from shepherd_herder.fast_policy import fast_policy
+
     torch.set_num_threads(1)  # one row per call: threads only add overhead
     try:
         policy = load_policy(model_path)
     except PolicyError as exc:
         raise NodeConfigError(str(exc)) from None
-    return policy, f"policy {model_path} (sha256 {policy.sha256[:12]})"
+    fast = fast_policy(policy)  # None unless equal to the TorchScript module bit for bit
+    how = "numba kernel, equal to TorchScript on the probe set" if fast is not None else "TorchScript"
+    return fast or policy, f"policy {model_path} (sha256 {policy.sha256[:12]}, {how})"
+
+
+def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:
+    """One line naming the obstacle sizes (L, S, corner radius) where the world's ObstacleSet and
+    this herder's params differ, or None when they agree."""
+    pairs = (("obstacle_length", msg.length), ("obstacle_width", msg.width), ("corner_radius", msg.corner_radius))
+    diff = [f"{name} {getattr(params, name):g} (world {value:g})" for name, value in pairs if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)]
+    if not diff:
+        return None
+    return f"this herder's parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
+
+
+class WorldWatch:
+    """Logs when the world goes silent (no state for ``timeout_s`` s of wall time) and when a
+    world appears again or a new one starts (state stamps restart: they only grow within a run)."""
+
+    def __init__(self, log, timeout_s: float) -> None:
+        self.log, self.timeout_s = log, timeout_s
+        self.last_wall: float | None = None  # monotonic s of the last state
+        self.last_stamp_ns = -1
+        self.silent = False
+        self.worlds = 0  # worlds seen so far
+
+    def on_state(self, stamp_ns: int, now: float) -> None:
+        """A state with ``stamp_ns`` arrived at ``now``."""
+        if self.last_wall is None or stamp_ns < self.last_stamp_ns:
+            self.worlds += 1
+            if self.worlds > 1:
+                self.log.warning(f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world #{self.worlds} seen by this herder)")
+        elif self.silent:
+            self.log.info(f"the world is back after {now - self.last_wall:.1f} s of silence")
+        self.silent = False
+        self.last_wall, self.last_stamp_ns = now, stamp_ns
+
+    def check(self, now: float) -> None:
+        """Periodic check: warn once per silence."""
+        if self.last_wall is not None and not self.silent and now - self.last_wall > self.timeout_s:
+            self.silent = True
+            self.log.warning(f"the world went silent: no state for {now - self.last_wall:.1f} s (waiting for it or a new one)")
 
 
 class Herder:
     """Answers each SwarmState with this herder's command."""
 
-    def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None) -> None:
+    def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None, world_timeout_s: float = 3.0) -> None:
         self.node, self.id, self.controller, self.params = node, herder_id, controller, params
         self.sensing_radius = sensing_radius
         self.log = node.get_logger()
+        self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
+        self.watch = WorldWatch(self.log, world_timeout_s)
+        node.create_timer(min(1.0, world_timeout_s / 2), lambda: self.watch.check(time.monotonic()), clock=steady_clock())
         self.obstacles = None
         self.obstacles_ns = None
         self.pending = None  # a state that arrived before its episode's obstacles
         self.warned_missing = False
+        self.link = CommandLink(node, herder_id)  # state QoS (realtime: freshest only) and test-only command faults
+        self.error = self.error or self.link.error
         self.pub = node.create_publisher(TwistStamped, topics.CMD_VEL, topics.stream_qos())
         node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
-        node.create_subscription(SwarmState, topics.STATE, self.on_state, topics.stream_qos())
+        node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos)
 
     def on_obstacles(self, msg: ObstacleSet) -> None:
+        mismatch = obstacle_mismatch(msg, self.params)
+        if mismatch is not None:
+            self.error = mismatch
+            return
         centers, yaw = conversions.obstacle_arrays(msg)
         self.obstacles = Obstacles(centers[None], yaw[None])
         self.obstacles_ns = conversions.stamp_to_ns(msg.header.stamp)
@@ -138,6 +202,9 @@ class Herder:
             self.on_state(state)
 
     def on_state(self, msg: SwarmState) -> None:
+        if self.error is not None:
+            return
+        self.watch.on_state(conversions.stamp_to_ns(msg.header.stamp), time.monotonic())
         # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
         if self.obstacles is None or (msg.step == 0 and self.obstacles_ns != conversions.stamp_to_ns(msg.header.stamp)):
             self.pending = msg
@@ -152,7 +219,7 @@ class Herder:
             return
         u = single_herder_command(int(row[0]), self.controller, state.herders[None], state.targets[None], self.obstacles, self.params,
                                   sensing_radius=self.sensing_radius)
-        self.pub.publish(conversions.command_msg(msg.header.stamp, u, msg.header.frame_id))
+        self.link.publish(self.pub, conversions.command_msg(msg.header.stamp, u, msg.header.frame_id))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -177,6 +244,7 @@ def _main(argv: list[str] | None) -> int:
         try:
             node, herder_id = create_herder_node(cli.id)
             cfg = declare_herder_params(node, cli.controller)
+            check_herder_config(cfg)
             params = load_params(cfg.params_file or None)
             controller, what = make_controller(cfg.controller, cfg.model_path, params)
             executor = make_executor(cfg.executor)
@@ -184,11 +252,11 @@ def _main(argv: list[str] | None) -> int:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
-        herder = Herder(node, herder_id, controller, params, cfg.sensing_radius if cfg.sensing_radius > 0 else None)
+        herder = Herder(node, herder_id, controller, params, cfg.sensing_radius if cfg.sensing_radius > 0 else None, cfg.world_timeout_s)
         node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}")
         executor.add_node(node)
-        spin_while(executor)
-        return 0
+        spin_while(executor, lambda: herder.error is None)
+        return 0 if herder.error is None else fail(PROG, herder.error)
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:

@@ -11,11 +11,18 @@ Modes (the rules are :mod:`shepherd_sim.scheduling`, ROS-free and unit-tested):
   with a command stamped like state k (commands indexed by herder id, so the DDS arrival order
   does not matter). Deterministic, as fast as the machine allows.
 - ``realtime``: a steady timer at 1/dt integrates with each herder's last command; a command
-  older than ``max_command_age_s`` counts as zero. Missed periods are counted.
+  older than ``max_command_age_s`` counts as zero. Missed periods, stale commands and unanswered
+  states are counted. Commands are read with :func:`shepherd_sim.topics.fresh_qos` (best effort,
+  keep last 1: the newest command matters, not every one); herders started with ``realtime:=true``
+  read the states the same way.
 
 Herders: a herder silent for ``herder_timeout_s`` while the world waits (or not discovered
 within ``startup_timeout_s``) is inactive (zero command, herder_active false); it is active
-again once it answers. Commands with NaN/inf are rejected (zero), out-of-range ones are
+again once it answers. Herders never discovered are named in the log and in every metrics
+record (``never_joined``). Identity: every 0.5 s each herder's cmd_vel topic must have one
+publisher; a second one (two herders with the same id) is logged and counted
+(``duplicate_ids``: id -> publishers); in lockstep it stops the run (record with ``aborted``,
+exit 1). Commands with NaN/inf are rejected (zero), out-of-range ones are
 clamped to v_H per axis; both are counted and logged once per herder.
 
 Global time: header.stamp of state k of episode e is (sum over earlier episodes of their
@@ -27,7 +34,8 @@ Every parameter of shepherd.yaml is a ROS parameter (defaults from ``params_file
 packaged file), validated by Params.replace; N, M, C, seed and episodes by the core's
 ``scenario.check_scenario_args``. All parameters are read-only: they are read once at start, so
 ``ros2 param set`` is refused. Bad input: one line on stderr, exit code 2.
-Exit 0 when all episodes are done, 130 when interrupted.
+Exit 0 when all episodes are done, 1 when the run failed (duplicate herder id in lockstep),
+130 when interrupted.
 """
 from __future__ import annotations
 
@@ -164,6 +172,9 @@ class World:
         self.episode = 0
         self.global_index = 0  # index of the current state in the run, its stamp is this * dt
         self.finished = False
+        self.failure: str | None = None  # why the run failed (the node exits 1), e.g. a duplicate herder id in lockstep
+        self.never_joined: list[int] = []  # herders not discovered within startup_timeout_s
+        self.duplicates: dict[int, int] = {}  # herder id -> most publishers seen on its cmd_vel topic (> 1)
         self.sim = self._sample(0)  # infeasible layouts fail here, before any waiting
 
         stream, latched = topics.stream_qos(), topics.latched_qos()
@@ -174,12 +185,13 @@ class World:
         self.pub_targets = node.create_publisher(PoseArray, topics.TARGET_POSES, stream)
         self.pub_markers = node.create_publisher(MarkerArray, topics.MARKERS, stream)
         self.pub_clock = node.create_publisher(Clock, topics.CLOCK, stream)
-        self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), stream) for i in range(n)]
+        self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), topics.reader_qos(cfg.mode)) for i in range(n)]
 
         self.clock = steady_clock()
         self.wait_timer = node.create_timer(0.05, self._wait_for_herders, clock=self.clock)
         self.watch_timer = None
         self.tick_timer = None
+        self.identity_timer = None
         self.log.info(
             f"{cfg.mode} world: {n} herders, {cfg.num_targets} targets, {cfg.num_obstacles} obstacles, "
             f"{cfg.episodes} episode(s) from seed {cfg.seed}, max {cfg.max_steps} steps, dt={params.dt}; "
@@ -202,7 +214,9 @@ class World:
         self.node.destroy_timer(self.wait_timer)
         missing = self.schedule.start(found, now)
         if missing.size:
-            self.log.warning(f"herders never started within {self.cfg.startup_timeout_s:g} s (inactive): {missing.tolist()}")
+            self.never_joined = missing.tolist()
+            self.log.error(f"herders never joined within {self.cfg.startup_timeout_s:g} s (inactive; the run fails): {self.never_joined}")
+        self.identity_timer = self.node.create_timer(0.5, self._check_identities, clock=self.clock)
         if isinstance(self.schedule, Lockstep):
             self.watch_timer = self.node.create_timer(0.02, self._watch_lockstep, clock=self.clock)
         self._begin_episode()
@@ -225,11 +239,11 @@ class World:
         self.static_markers = views.static_markers(centers, yaw, self.params, conversions.ns_to_stamp(ns))
         self._publish_state()
 
-    def _end_episode(self) -> None:
+    def _episode_record(self) -> dict:
+        """The metrics.jsonl record of the current episode (so far)."""
         s = self.sim.summaries()[0]
         wall = time.monotonic() - self.ep_wall_start
-        self._publish_status(done=True)
-        record = {
+        return {
             "episode": self.episode,
             **s.as_dict(),
             "num_herders": self.cfg.num_herders,
@@ -247,24 +261,58 @@ class World:
             "rejected_commands": self.check.rejected.tolist(),
             "clamped_commands": self.check.clamped.tolist(),
             "inactive_events": self.schedule.inactive_events,
+            **self.schedule.counters(),  # realtime: stale_commands, late_commands, unanswered_states (per herder)
+            "never_joined": self.never_joined,
+            "duplicate_ids": {str(i): n for i, n in sorted(self.duplicates.items())},
         }
+
+    def _write_record(self, record: dict) -> None:
+        if self.cfg.metrics_path:
+            with open(self.cfg.metrics_path, "a") as f:
+                f.write(json.dumps(record) + "\n")  # NaN for t_g when not gathered, as in EpisodeSummary
+
+    def _end_episode(self) -> None:
+        s = self.sim.summaries()[0]
+        self._publish_status(done=True)
+        record = self._episode_record()
         tg = f"{s.gathering_time:.2f} s ({s.gathering_step} steps)" if s.success else "not gathered"
         self.log.info(
             f"episode {self.episode} seed {s.seed}: chi={s.final_chi:.3f} t_g={tg} mean path length={s.mean_path_length:.1f} a.u. "
             f"steps={s.steps} ({record['steps_per_s'] or 0:.0f} steps/s, {record['realtime_factor'] or 0:.2f}x real time)"
         )
-        if self.cfg.metrics_path:
-            with open(self.cfg.metrics_path, "a") as f:
-                f.write(json.dumps(record) + "\n")  # NaN for t_g when not gathered, as in EpisodeSummary
+        self._write_record(record)
         self.global_index += 1
         self.episode += 1
         if self.episode < self.cfg.episodes:
             self._begin_episode()
         else:
-            self.finished = True
-            for t in (self.watch_timer, self.tick_timer):
-                if t is not None:
-                    t.cancel()
+            self._finish()
+
+    def _finish(self) -> None:
+        self.finished = True
+        for t in (self.watch_timer, self.tick_timer, self.identity_timer):
+            if t is not None:
+                t.cancel()
+
+    def _check_identities(self) -> None:
+        """Every herder id must have one publisher on its cmd_vel topic: a second one (two herders
+        started with the same id) is reported, counted and, in lockstep, fails the run (the world
+        could not tell whose command it steps with)."""
+        if self.finished:
+            return
+        for i, sub in enumerate(self.subs):
+            n = sub.get_publisher_count()
+            if n > 1 and n > self.duplicates.get(i, 1):
+                self.duplicates[i] = n
+                self.log.error(f"duplicate herder id {i}: {n} publishers on {topics.herder_cmd_topic(i)}")
+        if self.duplicates and isinstance(self.schedule, Lockstep):
+            ids = sorted(self.duplicates)
+            self.failure = f"duplicate herder ids {ids} in lockstep: the episode is not deterministic, stopping"
+            self.log.error(self.failure)
+            record = self._episode_record()
+            record["aborted"] = self.failure
+            self._write_record(record)
+            self._finish()
 
     # --- publishing ----------------------------------------------------------------------------
     def _publish_state(self) -> None:
@@ -376,6 +424,8 @@ def main(argv: list[str] | None = None) -> int:
         spin_while(executor, lambda: not world.finished)
         if not world.finished:
             return 130
+        if world.failure is not None:
+            return fail(PROG, world.failure, 1)
         end = time.monotonic() + LINGER_S
         spin_while(executor, lambda: time.monotonic() < end, 0.05)
         world.wait_for_readers(ACK_TIMEOUT_S)
