@@ -13,15 +13,19 @@ created or changed, and packets can only reach the other namespaces of the same 
 context manager so that happens on failure too.
 
 Also usable by hand (root): ``python tests/netns_helpers.py up world a b`` prints the names and
-addresses and waits for Ctrl-C, then tears everything down.
+addresses and waits for Ctrl-C (or SIGTERM/SIGHUP), then tears everything down.
 """
 from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import itertools
 import time
+
+_serial = itertools.count()
 
 
 class NetnsUnavailable(RuntimeError):
@@ -55,7 +59,7 @@ class Lan:
 
     def __init__(self, hosts: list[str], net: int = 0, tag: str | None = None, multicast: bool = True) -> None:
         self.multicast = multicast
-        tag = tag or f"shp{os.getpid()}"
+        tag = tag or f"shp{os.getpid()}" + (f"n{n}" if (n := next(_serial)) else "")
         self.hub = f"{tag}_hub"
         self.ns = {h: f"{tag}_{h}" for h in hosts}
         self.addr = {h: f"10.213.{net}.{i + 1}" for i, h in enumerate(hosts)}
@@ -111,12 +115,17 @@ class Lan:
 
 def main(argv: list[str]) -> int:
     if len(argv) < 2 or argv[0] != "up":
-        print("usage: netns_helpers.py up HOST [HOST...]  (root; Ctrl-C tears down)", file=sys.stderr)
+        print("usage: netns_helpers.py up HOST [HOST...]  (root; Ctrl-C or SIGTERM tears down)", file=sys.stderr)
         return 2
     reason = netns_unavailable_reason()
     if reason:
         print(f"netns_helpers: error: {reason}", file=sys.stderr)
         return 2
+    def stop(signum, _frame):
+        raise KeyboardInterrupt
+
+    for sig in (signal.SIGTERM, signal.SIGHUP, signal.SIGINT):
+        signal.signal(sig, stop)  # SIGINT too: a background job may start with it ignored
     with Lan(argv[1:]) as lan:
         for host in argv[1:]:
             print(f"{host}: namespace {lan.ns[host]}, eth0 {lan.addr[host]}/24  (run: ip netns exec {lan.ns[host]} CMD)", flush=True)

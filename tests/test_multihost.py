@@ -75,6 +75,14 @@ def lan_factory():
         lan.close()
 
 
+def lan_env(ros_env: dict) -> dict:
+    """``ros_env`` for hosts on a LAN: SUBNET discovery range, without the localhost-only profile
+    that scripts/env.sh installs for one-host runs (it whitelists 127.0.0.1)."""
+    env = {**ros_env, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    env.pop("FASTRTPS_DEFAULT_PROFILES_FILE", None)
+    return env
+
+
 def popen_in(lan: Lan | None, host: str, cmd: list[str], env: dict, log) -> subprocess.Popen:
     """``cmd`` in ``host``'s namespace of ``lan`` (``lan`` None: in this namespace), output to ``log``."""
     with open(log, "wb") as f:
@@ -140,7 +148,7 @@ def test_episode_across_namespaces_equals_the_core(tmp_path, ros_env, core_episo
     from shepherd_core.paths import repo_root
 
     lan = lan_factory(multicast=discovery == "multicast")
-    env = {**ros_env, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    env = lan_env(ros_env)
     server = None
     if discovery == "discovery_server":
         env["ROS_DISCOVERY_SERVER"] = f"{lan.addr['world']}:{SERVER_PORT}"
@@ -176,7 +184,7 @@ def test_without_a_server_a_multicast_free_lan_discovers_nothing(tmp_path, ros_e
     from shepherd_sim import topics
 
     lan = lan_factory(multicast=False)
-    env = {**ros_env, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    env = lan_env(ros_env)
     herders = [popen_in(lan, host, ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", "vortex"], env, tmp_path / f"herder_{i}.log")
                for i, host in HOST_OF.items()]
     try:
