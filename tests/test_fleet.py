@@ -194,3 +194,14 @@ def test_herder_logs_world_silence_and_a_new_world(tmp_path, fleet_env):
     finally:
         stop([h0])
     assert h0.returncode == 0
+
+
+@pytest.mark.parametrize("bad, says", [(["--obstacles", "50"], "C=50 obstacles cannot be placed"),
+                                       (["--domain-id", "150"], "--domain-id must be in 0..101"),
+                                       (["--herders-per-process", "-1"], "--herders-per-process must be >= 0")])
+def test_launcher_rejects_bad_arguments_before_starting_anything(tmp_path, bad, says):
+    out = tmp_path / "run"
+    t0 = time.monotonic()
+    proc = subprocess.run([sys.executable, "-m", "shepherd_bringup.launcher", "--out", str(out), *bad], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and says in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert not (out / "logs").exists() and time.monotonic() - t0 < 20  # nothing was started
