@@ -259,7 +259,7 @@ def print_report(report: dict) -> None:
             bad = [f"{k}: analyze {_fmt(v['analyze'])} vs {_fmt(v['recorded'])}" for k, v in cmp.items() if not v["match"]]
             print(f"  {label}: " + ("match (" + ", ".join(cmp) + ")" if not bad else "MISMATCH " + "; ".join(bad)))
         print(f"  chi recomputed == chi recorded at every step: {ep['chi_matches_recorded']}")
-    print("analysis: " + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)") + (f"; {cut}" if cut else ""))
+    print("analysis: " + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)") + ("; the recording was cut short (first line)" if cut else ""))
 
 
 def main(argv: list[str] | None = None) -> int:

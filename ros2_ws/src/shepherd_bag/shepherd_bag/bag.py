@@ -352,7 +352,10 @@ def _read_sequential(path: str, size: int, mtime_ns: int) -> SequentialRead:
                 readable = f.tell()
             readable = size
         except Exception as exc:  # any record that cannot be read ends the readable part (EOF, garbage length, bad chunk)
-            reason = f"an incomplete record at byte {readable} ({type(exc).__module__}.{type(exc).__name__}: {first_line(exc)})"
+            if readable == size:
+                reason = "the end of the file, right after a complete chunk (no summary, no footer)"
+            else:
+                reason = f"an incomplete record at byte {readable} ({type(exc).__module__}.{type(exc).__name__}: {first_line(exc)})"
     truncation = None
     if reason or not is_complete(path):
         times = [m.log_time for m in messages]
