@@ -70,5 +70,5 @@ def test_main_job_episode_equals_the_committed_evaluation(policy):
     assert committed_report["controllers"]["policy"]["model"]["sha256"] == policy.sha256
     record = committed_report["controllers"]["policy"]["episodes"][0]
     assert record["seed"] == 0 and record["t_g_steps"] == 2877
-    cfg = EvalConfig(herders=10, targets=100, obstacles=3, episodes=1, seed=0, controllers=("policy",), model=str(MODEL), max_steps=committed_report["setup"]["max_steps"])
+    cfg = EvalConfig(herders=10, targets=100, obstacles=3, episodes=1, seed=0, controllers=("policy",), model=str(MODEL), max_steps=committed_report["setup"]["max_steps"], idle_behavior="goal_rim")
     assert run_evaluation(cfg, load_params(), progress=False)["controllers"]["policy"]["episodes"] == [record]

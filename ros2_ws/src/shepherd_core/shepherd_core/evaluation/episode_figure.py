@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from shepherd_core.animation import EpisodeFrames, add_animation_arguments, animation_options, chosen_targets, write_animation
-from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.params import IDLE_BEHAVIORS, HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
 from shepherd_core.provenance import provenance
 from shepherd_core.rollout import Record, run_batch
@@ -33,13 +33,13 @@ from shepherd_core.evaluation.evaluate import CONTROLLERS, DEFAULT_MODEL, episod
 from shepherd_core.controllers.policy import PolicyError
 
 
-def record_episode(params: Params, herders: int, targets: int, obstacles: int, seed: int, controller: Controller, max_steps: int | None = None, sensing_radius: float | None = None) -> dict[str, Any]:
-    """Run one episode: positions ``herders`` (K+1, N, 2), ``targets`` (K+1, M, 2) and ``chi`` (K+1,)
+def record_episode(params: Params, herders: int, targets: int, obstacles: int, seed: int, controller: Controller, max_steps: int | None = None, sensing_radius: float | None = None, herding: HerdingConfig | None = None) -> dict[str, Any]:
+    """Run one episode (idle rule ``herding``, None: the paper's goal rim): positions ``herders`` (K+1, N, 2), ``targets`` (K+1, M, 2) and ``chi`` (K+1,)
     from step 0, their radial statistics (K+1,), initial scene, summary record."""
     sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
     initial = {"herders": sim.herders[0].copy(), "targets": sim.targets[0].copy(), "centers": sim.obstacles.centers[0].copy(), "yaw": sim.obstacles.yaw[0].copy()}
     states = Record(lambda s: (s.herders[0].copy(), s.targets[0].copy(), float(s.chi[0])))
-    summary = run_batch(sim, controller, None, sensing_radius, states)[0]
+    summary = run_batch(sim, controller, None, sensing_radius, states, herding)[0]
     h, t = (np.stack([v[i] for v in states.values]) for i in (0, 1))
     (t_mean, t_std), (h_mean, h_std) = radial_profile(t), radial_profile(h)
     return {"summary": episode_record(summary), "initial": initial, "target_mean": t_mean, "target_std": t_std, "herder_mean": h_mean, "herder_std": h_std,
@@ -100,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--model", default=str(DEFAULT_MODEL))
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)")
     parser.add_argument("--sensing-radius", type=parse_radius, default=None)
+    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
     parser.add_argument("--animate", action="store_true", help="also write an animation of the episode: <out>.gif and <out>.mp4 (options below)")
     add_animation_arguments(parser)
@@ -107,23 +108,26 @@ def main(argv: list[str] | None = None) -> int:
     command = "scripts/plot_episode " + shlex.join(sys.argv[1:] if argv is None else argv)
     try:
         params = load_params()
-        n, m, c, seed, max_steps, xi = args.herders, args.targets, args.obstacles, args.seed, args.max_steps, args.sensing_radius
+        n, m, c, seed, max_steps, xi, idle = args.herders, args.targets, args.obstacles, args.seed, args.max_steps, args.sensing_radius, args.idle_behavior
         if args.representative is not None:
             setup, seed = representative(args.representative, args.controller)
             n, m, c, max_steps, xi = setup["herders"], setup["targets"], setup["obstacles"], setup["max_steps"], setup["sensing_radius"]
+            # results written before the idle rule existed used the paper's goal rim
+            idle = idle or setup.get("herding", {}).get("idle_behavior", "goal_rim")
         check_scenario_args(n, m, c, params, seed)
         if max_steps is not None and max_steps < 1:
             raise ValueError(f"--max-steps must be >= 1, got {max_steps}")
         anim = animation_options(args) if args.animate else None
         controller, model = make_controller(args.controller, params, args.model)
-        rec = record_episode(params, n, m, c, seed, controller, max_steps, xi)
+        herding = load_herding() if idle is None else load_herding(idle_behavior=idle)
+        rec = record_episode(params, n, m, c, seed, controller, max_steps, xi, herding)
     except (ValueError, OSError, ParamsError, PolicyError, ScenarioError) as exc:
         print(f"plot_episode: error: {exc}", file=sys.stderr)
         return 2
     s = rec["summary"]
     outcome = f"t_g = {s['gathering_step']} steps" if s["success"] else f"not gathered, final chi = {s['final_chi']:.2f}"
     plot_episode(rec, params, args.out, f"{args.controller}, {n}H-{m}T, C={c}, seed {seed}: {outcome}")
-    meta = {"command": command, "provenance": provenance(), "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "episode": s}
+    meta = {"command": command, "provenance": provenance(), "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "idle_behavior": herding.idle_behavior, "episode": s}
     args.out.with_suffix(".json").write_text(json.dumps(meta, indent=1) + "\n")
     print(f"wrote {args.out} ({outcome})")
     if anim is not None:

@@ -357,6 +357,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
     parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
     parser.add_argument("--workers", type=int, default=DEFAULT_WORKERS, help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)")
+    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -371,7 +372,6 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--obstacles", type=int, required=True)
     parser.add_argument("--episodes", type=int, required=True)
     parser.add_argument("--sensing-radius", type=parse_radius, default=None, help="xi in a.u. (default inf: herders see everything)")
-    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     parser.add_argument("--kill", type=int, default=0, help="herders lost per episode, drawn from its seed (default 0)")
     parser.add_argument("--kill-at", type=float, default=10.0, help="s of simulated time when they stop (default 10)")
     parser.add_argument("--revive-at", type=float, default=None, help="s when they come back (default: never)")

@@ -1,4 +1,5 @@
-"""Studies beyond the paper, built on the batch evaluator: scaling in (N, M, C) and limited sensing.
+"""Studies beyond the paper, built on the batch evaluator: scaling in (N, M, C), limited sensing
+and robust herding (``robust``: herder loss, scale to 100H-1000T, sensing, idle-rule ablation).
 
 ``python -m shepherd_core.evaluation.studies scaling --episodes 100`` evaluates every (N, M) x C cell;
 ``python -m shepherd_core.evaluation.studies sensing --episodes 100`` evaluates 10H-100T C=3 for each
@@ -26,7 +27,7 @@ from shepherd_core.controllers.policy import PolicyError, sha256_of
 
 PAPER_CELLS = "5x50,10x100,20x200,50x500"
 SENSING_RADII = "2.5,5,10,20,50,inf"
-_SETUP_KEYS = ("herders", "targets", "obstacles", "episodes", "seed", "controllers", "max_steps", "sensing_radius")
+_SETUP_KEYS = ("herders", "targets", "obstacles", "episodes", "seed", "controllers", "max_steps", "sensing_radius", "idle_behavior", "kill", "kill_at", "revive_at")
 
 
 def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, Any] | None:
@@ -186,6 +187,7 @@ def _sizes(text: str) -> list[tuple[int, int, int | None]]:
 
 def _base(args: argparse.Namespace, **kw: Any) -> EvalConfig:
     kw.setdefault("episodes", args.episodes)
+    kw.setdefault("idle_behavior", args.idle_behavior)
     return EvalConfig(seed=args.seed, controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps, chunk=args.chunk, workers=args.workers, **kw)
 
 
@@ -216,6 +218,82 @@ def sensing(args: argparse.Namespace, params: Params, command: str) -> list[Path
     return [md, plot_sensing(rows, args.out)]
 
 
+ROBUST_PARTS = ("loss", "scale", "sensing", "ablation")
+
+
+def robust_cells(args: argparse.Namespace) -> dict[str, list[tuple[str, EvalConfig]]]:
+    """The robust-herding cells (issue figures): E per cell times ``args.fraction`` (at least 2)."""
+    e = lambda n: max(2, round(n * args.fraction))  # noqa: E731
+    base = dict(herders=10, targets=100, obstacles=3)
+    return {
+        "loss": [(f"10h100t_c3_k{k}", _base(args, **base, episodes=e(200), kill=k, kill_at=10.0)) for k in (1, 2, 5)],
+        "scale": [(f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e(ep))) for n, m, cs, ep in ((20, 200, (1, 3, 5), 200), (50, 500, (1, 3, 5), 100), (100, 1000, (3,), 50)) for c in cs],
+        "sensing": [(f"10h100t_c3_xi{xi:g}", _base(args, **base, episodes=e(200), sensing_radius=xi)) for xi in (5.0, 2.5)],
+        "ablation": [(f"10h100t_c3_{rule}", _base(args, **base, episodes=e(1000), idle_behavior=rule)) for rule in ("goal_rim", "follow")],
+    }
+
+
+def plot_robust(rows: dict[str, list[dict[str, Any]]], out_dir: Path) -> list[Path]:
+    """robust_<part>.png: success and t_g against N (scale), k (loss) and xi (sensing)."""
+    plt = pyplot()
+    axes_of = {
+        "scale": ("herders N (targets M = 10 N)", lambda s: s["herders"], lambda s: f"C={s['obstacles']}"),
+        "loss": ("herders lost at t = 10 s, k of 10", lambda s: s["kill"], lambda s: ""),
+        "sensing": ("sensing radius xi [a.u.]", lambda s: s["sensing_radius"], lambda s: ""),
+    }
+    paths = []
+    for part, (xlabel, xof, group) in axes_of.items():
+        if not rows.get(part):
+            continue
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
+        names = list(rows[part][0]["controllers"])
+        for gi, g in enumerate(sorted({group(r["setup"]) for r in rows[part]})):
+            sel = sorted((r for r in rows[part] if group(r["setup"]) == g), key=lambda r: xof(r["setup"]))
+            xs = [xof(r["setup"]) for r in sel]
+            for name in names:
+                style = "-" if name == "policy" else "--"
+                label = f"{name} {g}".strip()
+                a1.plot(xs, [100 * _nan(r["controllers"][name]["success_rate"]) for r in sel], style, marker="o", color=f"C{gi}", label=label)
+                st = [r["controllers"][name]["t_g_steps"] for r in sel]
+                a2.errorbar(xs, [_nan(s["mean"]) for s in st], yerr=[_nan(s["std"]) for s in st], fmt=style, marker="o", capsize=3, color=f"C{gi}", label=label)
+        for ax in (a1, a2):
+            ax.set_xlabel(xlabel)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+        if part == "scale":
+            for ax in (a1, a2):
+                ax.set_xscale("log")
+        a1.set_ylabel("success rate [%]")
+        a2.set_ylabel("t_g [steps], successes (mean ± std)")
+        paths.append(save_figure(fig, out_dir / f"robust_{part}.png"))
+    return paths
+
+
+def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
+    parts = [p for p in args.parts.split(",") if p]
+    bad = [p for p in parts if p not in ROBUST_PARTS]
+    if bad:
+        raise ValueError(f"unknown --parts {bad}: choose from {', '.join(ROBUST_PARTS)}")
+    cells = robust_cells(args)
+    keys = {
+        "loss": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("lost k at 10 s", lambda s: str(s["kill"]))],
+        "scale": [("N", lambda s: str(s["herders"])), ("M", lambda s: str(s["targets"])), ("C", lambda s: str(s["obstacles"]))],
+        "sensing": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("xi", lambda s: f"{s['sensing_radius']:g}")],
+        "ablation": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("idle rule", lambda s: s["herding"]["idle_behavior"])],
+    }
+    titles = {"loss": "Herder loss", "scale": "Scale", "sensing": "Limited sensing", "ablation": "Idle rule: the paper's goal rim vs follow"}
+    rows: dict[str, list[dict[str, Any]]] = {}
+    sections = []
+    for part in parts:
+        rows[part] = [cell_row(r) for r in run_cells(cells[part], args.out / "robust" / part, params, command, args.force, not args.no_progress)]
+        notes = [f"seeds {args.seed}..{args.seed}+E-1 in every cell; limit {rows[part][0]['setup']['max_steps']} steps; idle rule {rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"]
+        sections.append(study_markdown(titles[part], rows[part], keys[part], command, notes).replace("# ", "## ", 1))
+    md = args.out / "robust.md"
+    md.write_text("# Robust herding: herder loss, scale, limited sensing, idle rule\n\n" + "\n".join(sections))
+    (args.out / "robust.json").write_text(json.dumps({"command": command, "provenance": provenance(), "parts": rows}, indent=1) + "\n")
+    return [md, *plot_robust(rows, args.out)]
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.studies", description="Scaling and limited-sensing studies with the batch evaluator.")
     sub = parser.add_subparsers(dest="study", required=True)
@@ -227,18 +305,21 @@ def main(argv: list[str] | None = None) -> int:
     p_sense.add_argument("--herders", type=int, default=10)
     p_sense.add_argument("--targets", type=int, default=100)
     p_sense.add_argument("--obstacles", type=int, default=3)
-    for p in (p_scale, p_sense):
-        p.add_argument("--episodes", type=int, default=20, help="episodes per cell (default 20)")
+    p_robust = sub.add_parser("robust", prog="scripts/robust_study", help="herder loss, scale to 100H-1000T, limited sensing, idle-rule ablation")
+    p_robust.add_argument("--parts", default=",".join(ROBUST_PARTS), help=f"which parts (default {','.join(ROBUST_PARTS)})")
+    p_robust.add_argument("--fraction", type=float, default=1.0, help="scale every cell's episode count (default 1: E = 200/100/50/1000 as in the issue)")
+    for p in (p_scale, p_sense, p_robust):
+        p.add_argument("--episodes", type=int, default=20, help="episodes per cell (default 20; robust: see --fraction)")
         p.add_argument("--out", type=Path, default=Path("results/multi"), help="folder for <study>.md/.json/.png and the cell folders (default results/multi)")
         p.add_argument("--force", action="store_true", help="recompute cells that have results with the same setup")
         add_common_args(p)
     args = parser.parse_args(argv)
-    script = {"scaling": "scripts/scaling_study", "sensing": "scripts/sensing_study"}[args.study]
+    script = {"scaling": "scripts/scaling_study", "sensing": "scripts/sensing_study", "robust": "scripts/robust_study"}[args.study]
     command = f"{script} " + shlex.join((sys.argv[2:] if argv is None else argv[1:]))
     try:
         params = load_params()
         args.out.mkdir(parents=True, exist_ok=True)
-        written = (scaling if args.study == "scaling" else sensing)(args, params, command)
+        written = {"scaling": scaling, "sensing": sensing, "robust": robust}[args.study](args, params, command)
     except (ValueError, ParamsError, PolicyError, ScenarioError, OSError) as exc:
         print(f"{args.study}: error: {exc}", file=sys.stderr)
         return 2
