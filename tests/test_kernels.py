@@ -154,7 +154,7 @@ def test_selection_equals_oracle(params):
 @pytest.mark.parametrize("xi", [None, 6.0, 15.0])
 def test_inactive_herders_are_no_competitors(params, xi):
     """With an active mask, the active herders choose as the oracle does without the inactive ones;
-    inactive herders get no target and their idle command."""
+    inactive herders get no target and a zero command."""
     rng = np.random.default_rng(12)
     h, t, obs = random_state(rng, params, 6, 10, 60, 3)
     act = rng.random((6, 10)) < 0.6
@@ -169,7 +169,7 @@ def test_inactive_herders_are_no_competitors(params, xi):
             same(chosen[b, sub], cs[0], f"chosen b={b}")
             same(has[b, sub], hs[0], f"has b={b}")
     commands = selection.herder_commands(VortexController(params), h, t, obs, params, sensing_radius=xi, active=act)
-    same(commands[~act], O.idle_command(h, params)[~act], "inactive herders idle")
+    same(commands[~act], np.zeros(((~act).sum(), 2)), "inactive herders stand still")
     assert has[act].any() and not has[1].any()
     with pytest.raises(ValueError, match="active mask"):
         selection.select_targets(h, t, params, xi, act[:, :3])
