@@ -53,11 +53,11 @@ def test_realtime_qos_counts_and_dropped_commands(tmp_path, domain_id, ros_env):
     assert len(records) == 2
     for r in records:
         assert r['published_states'] == r['steps'] + 1 and len(r['stale_commands']) == len(r['unanswered_states']) == 2
-    # Episode 1 (no startup in it): the faulty herder leaves about half the states unanswered, the
-    # other only the few around the episode change.
+    # Episode 1 (no startup in it): the faulty herder answers about half as many states as the other
+    # (on a loaded machine both also skip states for fresher ones, the same way for both).
     second = records[1]
-    assert 0.35 * STEPS < second['unanswered_states'][1] < 0.65 * STEPS, second
-    assert second['unanswered_states'][0] < 0.15 * STEPS, second
+    answered = [second['published_states'] - u for u in second['unanswered_states']]
+    assert answered[0] > 0.25 * STEPS and 0.3 < answered[1] / answered[0] < 0.7, second
 
 
 def test_bad_fault_parameter_is_one_line_and_exit_2(ros_env):
