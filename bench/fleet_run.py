@@ -4,7 +4,7 @@
 <launcher args>`` and, every second, the RSS (VmRSS) of each descendant process (the ros2 wrappers,
 herder processes, world, recorder, not the analysis). Writes OUT.json: the launcher's exit code and
 wall time, peak total RSS (MB), the RSS of each process at its first and its last sample (MB), the
-number of processes, `uptime` before and after, and the metrics records. Linux only (/proc).
+number of processes, the RSS of each when the first episode's record appeared, `uptime` before and after, and the metrics records. Linux only (/proc).
 """
 from __future__ import annotations
 
@@ -68,6 +68,8 @@ def main() -> int:
     proc = subprocess.Popen([sys.executable, "-m", "shepherd_bringup.launcher", *args])
     first: dict[str, float] = {}
     last: dict[str, float] = {}
+    after_first_episode: dict[str, float] = {}  # RSS when metrics.jsonl got its first record
+    run_out = Path(args[args.index("--out") + 1]) if "--out" in args else None
     peak = 0.0
     while proc.poll() is None:
         total = 0.0
@@ -82,12 +84,13 @@ def main() -> int:
             last[key] = mb
             total += mb
         peak = max(peak, total)
+        if not after_first_episode and run_out and (run_out / "metrics.jsonl").is_file() and (run_out / "metrics.jsonl").read_text().strip():
+            after_first_episode = dict(last)
         time.sleep(1.0)
     wall = time.monotonic() - t0
-    run_out = Path(args[args.index("--out") + 1]) if "--out" in args else None
     records = [json.loads(x) for x in (run_out / "metrics.jsonl").read_text().splitlines()] if run_out and (run_out / "metrics.jsonl").is_file() else []
     result = {"command": "python -m shepherd_bringup.launcher " + " ".join(args), "rc": proc.returncode, "wall_s": wall,
-              "peak_total_rss_mb": peak, "processes": len(first), "rss_first_mb": first, "rss_last_mb": last,
+              "peak_total_rss_mb": peak, "processes": len(first), "rss_first_mb": first, "rss_after_episode_0_mb": after_first_episode, "rss_last_mb": last,
               "loadavg_before": uptime0, "loadavg_after": Path("/proc/loadavg").read_text().split()[:3],
               "records": [{k: r.get(k) for k in ("episode", "seed", "steps", "success", "gathering_step", "steps_per_s", "never_joined",
                                                  "inactive_events", "duplicate_ids", "latency_ms_p50", "latency_ms_p99")} for r in records]}
