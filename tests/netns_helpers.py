@@ -12,8 +12,9 @@ created or changed, and packets can only reach the other namespaces of the same 
 ``close()`` deletes the namespaces (their veths and the bridge go with them); use it as a
 context manager so that happens on failure too.
 
-Also usable by hand (root): ``python tests/netns_helpers.py up world a b`` prints the names and
-addresses and waits for Ctrl-C (or SIGTERM/SIGHUP), then tears everything down.
+Also usable by hand (root): ``python tests/netns_helpers.py up [--no-multicast] world a b`` prints
+the names and addresses and waits for Ctrl-C (or SIGTERM/SIGHUP), then tears everything down
+(scripts/netns_demo uses it).
 """
 from __future__ import annotations
 
@@ -114,8 +115,10 @@ class Lan:
 
 
 def main(argv: list[str]) -> int:
+    multicast = "--no-multicast" not in argv
+    argv = [a for a in argv if a != "--no-multicast"]
     if len(argv) < 2 or argv[0] != "up":
-        print("usage: netns_helpers.py up HOST [HOST...]  (root; Ctrl-C or SIGTERM tears down)", file=sys.stderr)
+        print("usage: netns_helpers.py up [--no-multicast] HOST [HOST...]  (root; Ctrl-C or SIGTERM tears down)", file=sys.stderr)
         return 2
     reason = netns_unavailable_reason()
     if reason:
@@ -126,7 +129,7 @@ def main(argv: list[str]) -> int:
 
     for sig in (signal.SIGTERM, signal.SIGHUP, signal.SIGINT):
         signal.signal(sig, stop)  # SIGINT too: a background job may start with it ignored
-    with Lan(argv[1:]) as lan:
+    with Lan(argv[1:], multicast=multicast) as lan:
         for host in argv[1:]:
             print(f"{host}: namespace {lan.ns[host]}, eth0 {lan.addr[host]}/24  (run: ip netns exec {lan.ns[host]} CMD)", flush=True)
         try:
