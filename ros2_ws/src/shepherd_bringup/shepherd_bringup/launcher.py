@@ -40,7 +40,7 @@ from rclpy.signals import SignalHandlerOptions
 from shepherd_msgs.msg import EpisodeStatus
 
 from shepherd_bag.recorder_node import run_info_arg
-from shepherd_core.params import ParamsError, load_params
+from shepherd_core.params import IDLE_BEHAVIORS, ParamsError, load_params
 from shepherd_core.paths import default_model_path, repo_root
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_sim import topics
@@ -78,6 +78,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--params-file", default=None, help="shepherd.yaml to use (default: the packaged one)")
     ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
+    ap.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
     ap.add_argument("--no-animate", action="store_true", help="skip the episode animations (episode_<e>.gif/.mp4) of the analysis")
@@ -248,7 +249,8 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             spin_for(args.startup_timeout, lambda: node.count_subscribers(topics.STATE) > 0 or recorder.poll() is not None)
             if recorder.poll() is not None or node.count_subscribers(topics.STATE) == 0:
                 raise LaunchError(f"the recorder did not start (log {recorder.log_path}):\n{recorder.tail()}")
-        herder_params = ros_params(model_path=model, executor=args.executor, realtime=args.mode == "realtime", **({} if args.params_file is None else {"params_file": args.params_file}))
+        herder_params = ros_params(model_path=model, executor=args.executor, realtime=args.mode == "realtime", **({} if args.params_file is None else {"params_file": args.params_file}),
+                                   **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}))
         for ids in herder_groups(args.herders, args.herders_per_process):
             if len(ids) == 1:
                 name, cmd = f"herder_{ids[0]}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(ids[0])]

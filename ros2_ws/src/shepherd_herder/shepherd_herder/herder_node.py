@@ -36,7 +36,7 @@ from shepherd_msgs.msg import ObstacleSet, SwarmState
 
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.geometry import Obstacles
-from shepherd_core.params import ParamsError, load_params
+from shepherd_core.params import HerdingConfig, ParamsError, load_herding, load_params
 from shepherd_core.paths import default_model_path
 from shepherd_core.selection import single_herder_command
 from shepherd_sim import conversions, topics
@@ -82,6 +82,8 @@ class HerderConfig:
     model_path: str
     params_file: str
     sensing_radius: float  # a.u.; <= 0: unlimited
+    herding_file: str  # idle rule settings (empty: packaged herding.yaml)
+    idle_behavior: str  # overrides the file's idle_behavior where set (follow | goal_rim)
     executor: str
     world_timeout_s: float  # s of wall time without a state before "the world went silent" is logged
 
@@ -93,6 +95,8 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
         model_path=declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)", read_only=True),
         params_file=declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's", read_only=True),
         sensing_radius=declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True),
+        herding_file=declare(node, "herding_file", "", "idle-rule settings (empty: packaged herding.yaml)", read_only=True),
+        idle_behavior=declare(node, "idle_behavior", "", "idle rule: follow | goal_rim (empty: herding_file's)", read_only=True),
         executor=declare(node, "executor", "events", "events | single", read_only=True),
         world_timeout_s=declare(node, "world_timeout_s", 3.0, "s without a state before the herder logs that the world went silent", read_only=True),
     )
@@ -102,6 +106,12 @@ def check_herder_config(cfg: HerderConfig) -> None:
     """NodeConfigError on an out-of-range herder parameter."""
     if not (math.isfinite(cfg.world_timeout_s) and cfg.world_timeout_s > 0):
         raise NodeConfigError(f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}")
+
+
+def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
+    """The idle rule of this herder: ``herding_file`` with ``idle_behavior`` overriding it where set (ParamsError if bad)."""
+    overrides = {"idle_behavior": cfg.idle_behavior} if cfg.idle_behavior else {}
+    return load_herding(cfg.herding_file or None, **overrides)
 
 
 def make_controller(kind: str, model_path: str, params):
@@ -172,9 +182,9 @@ class WorldWatch:
 class Herder:
     """Answers each SwarmState with this herder's command."""
 
-    def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None, world_timeout_s: float = 3.0) -> None:
+    def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None, herding: HerdingConfig, world_timeout_s: float = 3.0) -> None:
         self.node, self.id, self.controller, self.params = node, herder_id, controller, params
-        self.sensing_radius = sensing_radius
+        self.sensing_radius, self.herding = sensing_radius, herding
         self.log = node.get_logger()
         self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
         self.watch = WorldWatch(self.log, world_timeout_s)
@@ -217,8 +227,9 @@ class Herder:
                 self.log.warning(f"herder id {self.id} is not in the world's state (ids {ids.min()}..{ids.max()}): not answering")
                 self.warned_missing = True
             return
+        # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
         u = single_herder_command(int(row[0]), self.controller, state.herders[None], state.targets[None], self.obstacles, self.params,
-                                  sensing_radius=self.sensing_radius)
+                                  sensing_radius=self.sensing_radius, active=state.herder_active[None], herding=self.herding, t=state.t)
         self.link.publish(self.pub, conversions.command_msg(msg.header.stamp, u, msg.header.frame_id))
 
 
@@ -246,14 +257,15 @@ def _main(argv: list[str] | None) -> int:
             cfg = declare_herder_params(node, cli.controller)
             check_herder_config(cfg)
             params = load_params(cfg.params_file or None)
+            herding = load_herding_config(cfg)
             controller, what = make_controller(cfg.controller, cfg.model_path, params)
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
-        herder = Herder(node, herder_id, controller, params, cfg.sensing_radius if cfg.sensing_radius > 0 else None, cfg.world_timeout_s)
-        node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}")
+        herder = Herder(node, herder_id, controller, params, cfg.sensing_radius if cfg.sensing_radius > 0 else None, herding, cfg.world_timeout_s)
+        node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}, idle rule {herding.idle_behavior}")
         executor.add_node(node)
         spin_while(executor, lambda: herder.error is None)
         return 0 if herder.error is None else fail(PROG, herder.error)

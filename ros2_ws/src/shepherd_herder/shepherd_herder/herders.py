@@ -24,7 +24,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from shepherd_core.params import ParamsError, load_params
-from shepherd_herder.herder_node import CONTROLLERS, Herder, check_herder_config, declare_herder_params, make_controller
+from shepherd_herder.herder_node import CONTROLLERS, Herder, check_herder_config, declare_herder_params, load_herding_config, make_controller
 from shepherd_herder.herder_node import PROG as NODE_NAME
 from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, fail, first_line, make_executor, spin_while
@@ -97,6 +97,7 @@ def _main(argv: list[str]) -> int:
             if any(c != cfg for c in configs):
                 raise NodeConfigError("per-node herder parameters differ: run such herders in their own processes")
             params = load_params(cfg.params_file or None)
+            herding = load_herding_config(cfg)
             controller, what = make_controller(cfg.controller, cfg.model_path, params)  # loaded once: the shared weights
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
@@ -104,7 +105,7 @@ def _main(argv: list[str]) -> int:
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
         radius = cfg.sensing_radius if cfg.sensing_radius > 0 else None
-        herders = [Herder(node, i, controller, params, radius, cfg.world_timeout_s) for node, i in zip(nodes, cli.ids)]
+        herders = [Herder(node, i, controller, params, radius, herding, cfg.world_timeout_s) for node, i in zip(nodes, cli.ids)]
         for node in nodes:
             executor.add_node(node)
         nodes[0].get_logger().info(f"{len(herders)} herders {cli.ids[0]}..{cli.ids[-1]} in one process with {what}")

@@ -175,6 +175,8 @@ class World:
         self.failure: str | None = None  # why the run failed (the node exits 1), e.g. a duplicate herder id in lockstep
         self.never_joined: list[int] = []  # herders not discovered within startup_timeout_s
         self.duplicates: dict[int, int] = {}  # herder id -> most publishers seen on its cmd_vel topic (> 1)
+        self.answered_twice: set[int] = set()  # herder ids with two commands for one state
+        self.last_answer_ns: dict[int, int] = {}  # herder id -> stamp of the state it answered last
         self.sim = self._sample(0)  # infeasible layouts fail here, before any waiting
 
         stream, latched = topics.stream_qos(), topics.latched_qos()
@@ -295,14 +297,16 @@ class World:
                 t.cancel()
 
     def _check_identities(self) -> None:
-        """Every herder id must have one publisher on its cmd_vel topic: a second one (two herders
-        started with the same id) is reported, counted and, in lockstep, fails the run (the world
-        could not tell whose command it steps with)."""
+        """Every herder id must have one live publisher on its cmd_vel topic: two answers to one state
+        on one topic (two herders started with the same id) are reported, counted and, in lockstep,
+        fail the run (the world could not tell whose command it steps with). The publisher count
+        alone is no proof: a herder killed with SIGKILL stays in the DDS graph until its lease
+        expires, and a herder restarted under its id meanwhile must be able to rejoin."""
         if self.finished:
             return
-        for i, sub in enumerate(self.subs):
-            n = sub.get_publisher_count()
-            if n > 1 and n > self.duplicates.get(i, 1):
+        for i in sorted(self.answered_twice):
+            n = max(2, self.subs[i].get_publisher_count())
+            if n > self.duplicates.get(i, 1):
                 self.duplicates[i] = n
                 self.log.error(f"duplicate herder id {i}: {n} publishers on {topics.herder_cmd_topic(i)}")
         if self.duplicates and isinstance(self.schedule, Lockstep):
@@ -366,6 +370,9 @@ class World:
                 return
             now = time.monotonic()
             ns, velocity = conversions.command_of(msg)
+            if self.last_answer_ns.get(i) == ns:
+                self.answered_twice.add(i)
+            self.last_answer_ns[i] = ns
             u = self.check(i, velocity[0], velocity[1])
             if ns in self.pub_times:
                 self.latencies.append(now - self.pub_times[ns])
