@@ -11,8 +11,8 @@ its namespace with ``ip netns exec``, so DDS traffic between hosts can only cros
 The reference, ``single_host``: the same processes on this host with the project's localhost
 discovery. Each run is a 3H-10T, C=1, seed-3 lockstep episode with the vortex controller and a
 300-step limit; every recorded state (herders and targets, all 301 steps) equals the in-process core bit for bit
-(BatchSim + single_herder_command, the batch evaluator's computation), and the world's metrics
-record equals the core's summary exactly. Both hosts' veths carried the traffic.
+(BatchSim + single_herder_command with the packaged idle rule, the batch evaluator's
+computation), and the world's metrics record equals the core's summary exactly. Both hosts' veths carried the traffic.
 Control for the server case: on the same multicast-free LAN without a server, a node in the
 world's namespace discovers none of the herders' publishers within 15 s.
 
@@ -40,18 +40,21 @@ SERVER_PORT = 11811
 
 @pytest.fixture(scope="module")
 def core_episode():
-    """The episode in-process: herders (K+1, N, 2), targets (K+1, M, 2), summary."""
+    """The episode in-process, each herder's command as its node computes it (packaged idle rule,
+    every herder active, t = k dt): herders (K+1, N, 2), targets (K+1, M, 2), summary."""
     from shepherd_core.controllers.vortex import VortexController
-    from shepherd_core.params import load_params
+    from shepherd_core.params import load_herding, load_params
     from shepherd_core.selection import single_herder_command
     from shepherd_core.sim import BatchSim
 
-    params = load_params()
+    params, herding = load_params(), load_herding()
     controller = VortexController(params)
     sim = BatchSim.sample(params, N, M, C, [SEED], max_steps=STEPS)
     herders, targets = [sim.herders[0].copy()], [sim.targets[0].copy()]
-    for _ in range(STEPS):
-        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params) for j in range(N)])
+    active = np.ones((1, N), dtype=bool)
+    for k in range(STEPS):
+        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params, active=active, herding=herding, t=k * params.dt)
+                      for j in range(N)])
         sim.step(u[None])
         herders.append(sim.herders[0].copy())
         targets.append(sim.targets[0].copy())
