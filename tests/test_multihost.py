@@ -10,9 +10,10 @@ its namespace with ``ip netns exec``, so DDS traffic between hosts can only cros
   can only run if discovery goes through the server.
 The reference, ``single_host``: the same processes on this host with the project's localhost
 discovery. Each run is a 3H-10T, C=1, seed-3 lockstep episode with the vortex controller and a
-300-step limit; every recorded state (herders and targets, all 301 steps) equals the in-process core bit for bit
-(BatchSim + single_herder_command with the packaged idle rule, the batch evaluator's
-computation), and the world's metrics record equals the core's summary exactly. Both hosts' veths carried the traffic.
+300-step limit; every recorded state (herders and targets, all 301 steps) equals the in-process
+core bit for bit (BatchSim + single_herder_command with the packaged idle rule, the batch
+evaluator's computation), and the world's metrics record equals the core's summary exactly.
+Both hosts' veths carried the traffic.
 Control for the server case: on the same multicast-free LAN without a server, a node in the
 world's namespace discovers none of the herders' publishers within 15 s.
 
