@@ -608,7 +608,9 @@ def follow_idle(herders, targets, idle, t, out, goal_radius, sensing_radius, use
 
     An idle herder j heads for a point behind the nearest target it sees outside the goal: at
     ``standoff * (1 + f/4)`` from it, on the side away from the goal, turned by (f - 1/2) * 90 deg,
-    f = frac(j * GOLDEN), so that followers neither coincide nor tie for the target. Seeing
+    f = frac(j * GOLDEN), so that followers neither coincide nor tie for the target; it gets there
+    by circling the target at that distance (at most 60 deg of bearing ahead per step), never
+    through it. Seeing
     none (only with ``use_sensing``), it sweeps: counter-clockwise about the goal at v_H, toward
     a radius that breathes between ``sweep_min`` and ``sweep_max`` with period ``sweep_period``
     s at its own phase f; t (B,) is each episode's time in s.
@@ -634,12 +636,17 @@ def follow_idle(herders, targets, idle, t, out, goal_radius, sensing_radius, use
                 best, best_d = i, d
             if best >= 0:
                 tx, ty = targets[b, best, 0], targets[b, best, 1]
-                r = math.sqrt(tx * tx + ty * ty)
-                a = (f - 0.5) * (0.5 * math.pi)
-                ux, uy = tx / r, ty / r
-                vx, vy = ux * math.cos(a) - uy * math.sin(a), ux * math.sin(a) + uy * math.cos(a)
                 dist = standoff * (1.0 + 0.25 * f)
-                out[b, j, 0], out[b, j, 1] = _toward(hx, hy, tx + vx * dist, ty + vy * dist, herder_speed, dt)
+                # The herder's bearing around the target now, and the one it wants (away from the
+                # goal, turned by its own offset); it circles at ``dist`` toward the wanted bearing,
+                # at most 60 deg ahead, so it never cuts through the target's lambda zone and pushes
+                # it outward on its way behind it.
+                now = math.atan2(hy - ty, hx - tx)
+                want = math.atan2(ty, tx) + (f - 0.5) * (0.5 * math.pi)
+                turn = (want - now + math.pi) % (2.0 * math.pi) - math.pi
+                turn = min(max(turn, -math.pi / 3.0), math.pi / 3.0)
+                gx, gy = tx + dist * math.cos(now + turn), ty + dist * math.sin(now + turn)
+                out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)
             elif use_sensing:
                 r = math.sqrt(hx * hx + hy * hy)
                 ex, ey = (hx / r, hy / r) if r > 0 else (1.0, 0.0)
