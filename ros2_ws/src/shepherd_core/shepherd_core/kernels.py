@@ -587,6 +587,7 @@ def admissible_targets(herders, targets, active, goal_radius, sensing_radius, us
 
 
 GOLDEN = 0.6180339887498949  # herder j's own offset fraction is frac(j * GOLDEN): well spread for any N
+CIRCLE_UNTIL = 0.1  # rad: a follower circles its target until its bearing is this close to the wanted one
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -609,8 +610,8 @@ def follow_idle(herders, targets, idle, t, out, goal_radius, sensing_radius, use
     An idle herder j heads for a point behind the nearest target it sees outside the goal: at
     ``standoff * (1 + f/4)`` from it, on the side away from the goal, turned by (f - 1/2) * 90 deg,
     f = frac(j * GOLDEN), so that followers neither coincide nor tie for the target; it gets there
-    by circling the target at that distance (at most 60 deg of bearing ahead per step), never
-    through it. Seeing
+    by circling the target at that distance (until its bearing is within CIRCLE_UNTIL rad of the
+    wanted one), never through it. Seeing
     none (only with ``use_sensing``), it sweeps: counter-clockwise about the goal at v_H, toward
     a radius that breathes between ``sweep_min`` and ``sweep_max`` with period ``sweep_period``
     s at its own phase f; t (B,) is each episode's time in s.
@@ -638,15 +639,22 @@ def follow_idle(herders, targets, idle, t, out, goal_radius, sensing_radius, use
                 tx, ty = targets[b, best, 0], targets[b, best, 1]
                 dist = standoff * (1.0 + 0.25 * f)
                 # The herder's bearing around the target now, and the one it wants (away from the
-                # goal, turned by its own offset); it circles at ``dist`` toward the wanted bearing,
-                # at most 60 deg ahead, so it never cuts through the target's lambda zone and pushes
-                # it outward on its way behind it.
-                now = math.atan2(hy - ty, hx - tx)
+                # goal, turned by its own offset). Far from the wanted bearing it circles the target
+                # (tangential motion plus a radial pull toward ``dist``), so it never cuts through
+                # the target's lambda zone and pushes it outward on its way behind it.
+                ox, oy = hx - tx, hy - ty
+                dn = math.sqrt(ox * ox + oy * oy)
                 want = math.atan2(ty, tx) + (f - 0.5) * (0.5 * math.pi)
-                turn = (want - now + math.pi) % (2.0 * math.pi) - math.pi
-                turn = min(max(turn, -math.pi / 3.0), math.pi / 3.0)
-                gx, gy = tx + dist * math.cos(now + turn), ty + dist * math.sin(now + turn)
-                out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)
+                turn = (want - math.atan2(oy, ox) + math.pi) % (2.0 * math.pi) - math.pi
+                if abs(turn) < CIRCLE_UNTIL or not dn > 0:
+                    gx, gy = tx + dist * math.cos(want), ty + dist * math.sin(want)
+                    out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)
+                else:
+                    rx, ry = ox / dn, oy / dn
+                    side = 1.0 if turn > 0 else -1.0
+                    vx, vy = -ry * side + (dist - dn) * rx, rx * side + (dist - dn) * ry
+                    norm = math.sqrt(vx * vx + vy * vy)
+                    out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
             elif use_sensing:
                 r = math.sqrt(hx * hx + hy * hy)
                 ex, ey = (hx / r, hy / r) if r > 0 else (1.0, 0.0)
