@@ -40,7 +40,7 @@ def core_trajectory(policy_path, steps: int):
     import torch
 
     from shepherd_core.controllers.policy import load_policy
-    from shepherd_core.params import load_params
+    from shepherd_core.params import load_herding, load_params
     from shepherd_core.selection import single_herder_command
     from shepherd_core.sim import BatchSim
 
@@ -48,9 +48,11 @@ def core_trajectory(policy_path, steps: int):
     params = load_params()
     controller = load_policy(policy_path)
     sim = BatchSim.sample(params, N, M, C, [SEED], max_steps=STEPS)
+    herding = load_herding()  # the herder node's default idle rule
     herders, targets = [sim.herders[0].copy()], [sim.targets[0].copy()]
     for _ in range(steps - 1):
-        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params) for j in range(N)])
+        t_s = int(sim.metrics.steps[0]) * params.dt  # the state's t, as the herder node reads it
+        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params, herding=herding, t=t_s) for j in range(N)])
         sim.step(u[None])
         herders.append(sim.herders[0].copy())
         targets.append(sim.targets[0].copy())
@@ -176,7 +178,7 @@ def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env)
 
     from shepherd_core.controllers.vortex import VortexController
     from shepherd_core.geometry import Obstacles
-    from shepherd_core.params import load_params
+    from shepherd_core.params import load_herding, load_params
     from shepherd_core.selection import single_herder_command
     from shepherd_sim import conversions, topics
 
@@ -209,8 +211,9 @@ def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env)
     got = {ns: conversions.command_of(msgs[0])[1] for ns, msgs in answers.items()}
     obstacles = Obstacles(centers[None], yaw[None])
     controller = VortexController(params)
-    expected_unlimited = single_herder_command(0, controller, herders[None], targets[None], obstacles, params)
-    expected_sensing = single_herder_command(0, controller, herders[None], targets[None], obstacles, params, sensing_radius=xi)
+    herding = load_herding()
+    expected_unlimited = single_herder_command(0, controller, herders[None], targets[None], obstacles, params, herding=herding)
+    expected_sensing = single_herder_command(0, controller, herders[None], targets[None], obstacles, params, sensing_radius=xi, herding=herding)
     np.testing.assert_array_equal(got["/unlimited"], expected_unlimited)
     np.testing.assert_array_equal(got["/sensing"], expected_sensing)
     assert np.abs(expected_sensing - expected_unlimited).max() > 0.1  # the radius does change the command
