@@ -24,6 +24,7 @@ ALLOWED = {
 # Python module -> rosdep key of the packages that are not ROS packages of the same name.
 ROSDEP_KEYS = {
     "numpy": "python3-numpy", "yaml": "python3-yaml", "torch": "python3-torch", "matplotlib": "python3-matplotlib",
+    "numba": "python3-numba", "llvmlite": "python3-llvmlite",
     "mcap": "python3-mcap-pip", "mcap_ros2": "python3-mcap-ros2-support-pip", "domain_coordinator": "python3-domain-coordinator",
 }
 MESSAGE_TYPE = re.compile(r"[\"']([a-z_]+_msgs)/msg/")

@@ -15,6 +15,8 @@
   <exec_depend>shepherd_core</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-torch</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-llvmlite</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 
