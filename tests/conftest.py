@@ -18,6 +18,7 @@ transport settings, for tests that use rclpy in-process.
 
 import contextlib
 import os
+import re
 import pathlib
 import sys
 
@@ -63,7 +64,8 @@ def pytest_ignore_collect(collection_path, config):
     """Without ROS (and with -m "not ros"), modules marked ``ros`` are not even imported."""
     if collection_path.suffix != '.py' or ros_available():
         return None
-    return True if 'pytestmark = pytest.mark.ros' in collection_path.read_text() else None
+    marked = re.search(r'^pytestmark = .*pytest\.mark\.ros\b', collection_path.read_text(), re.M)
+    return True if marked else None
 
 
 def pytest_unconfigure(config):
