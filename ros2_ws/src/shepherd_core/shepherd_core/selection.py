@@ -159,11 +159,10 @@ def herder_commands(
     obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
     if has.any():
         commands[has] = controller(obs[has])
-    live = _active(active, as_points(herders))
-    if episodes is not None:
-        live = live & np.asarray(episodes, dtype=bool)[:, None]
+    working = _active(active, as_points(herders))
+    live = working if episodes is None else working & np.asarray(episodes, dtype=bool)[:, None]
     apply_idle_rule(commands, herders, targets, live & ~has, t, params, herding, sensing_radius)
-    commands[~_active(active, as_points(herders))] = 0.0
+    commands[~working] = 0.0
     return commands
 
 
