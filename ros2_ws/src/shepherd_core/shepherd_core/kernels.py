@@ -47,19 +47,19 @@ from numba import njit, prange
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _npmax(a, b):
     """np.maximum(a, b): NaN propagates, equal operands give b."""
     return a if ((a > b) | (a != a)) else b
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _npmin(a, b):
     """np.minimum(a, b): NaN propagates, equal operands give b."""
     return a if ((a < b) | (a != a)) else b
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _clip(x, limit):
     """np.clip(x, -limit, limit) (numpy's _NPY_CLIP: min(max(x, lo), hi), NaN passes)."""
     if x != x:
@@ -69,13 +69,13 @@ def _clip(x, limit):
     return t if t < limit else limit
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _less_nan_last(a, b):
     """a sorts before b in np.sort/np.partition order (NaN last)."""
     return (a < b) | ((b != b) & (a == a))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _pairwise_leaf(a, start, n):
     """DOUBLE_pairwise_sum for n <= 128 (8 accumulators, then the rest in order)."""
     if n < 8:
@@ -165,7 +165,7 @@ def _pairwise_sum(a, start, n):
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _frame(px, py, cx, cy, c, s, half_l, half_s, r):
     """numpy_oracle._local + _distance for one point and one obstacle."""
     relx = px - cx
@@ -181,7 +181,7 @@ def _frame(px, py, cx, cy, c, s, half_l, half_s, r):
     return lx, ly, qx, qy, ox, oy, outer, sd
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _gradient(lx, ly, qx, qy, ox, oy, outer, c, s):
     """numpy_oracle.signed_distance's gradient for one point and one obstacle."""
     sx = 1.0 if lx >= 0.0 else -1.0
@@ -223,7 +223,7 @@ def _project_point(px, py, cen, oc, os, half_l, half_s, r):
     return px + ax, py + ay
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _closest_point(px, py, cen, oc, os, half_l, half_s, r):
     """np.argmin over obstacles of the surface distance (first minimum; the first NaN if any)
     and the number of obstacles at exactly np.min of it (0 when that is NaN)."""
@@ -244,7 +244,7 @@ def _closest_point(px, py, cen, oc, os, half_l, half_s, r):
     return best, ntied
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _force_term(px, py, cx, cy, c, s, half_l, half_s, r, d_star, inv_d, k_o, min_sd):
     """Branch-free (numpy np.where) magnitude * gradient of one obstacle at one point."""
     lx, ly, qx, qy, ox, oy, outer, sd = _frame(px, py, cx, cy, c, s, half_l, half_s, r)
@@ -263,7 +263,7 @@ def _force_term(px, py, cx, cy, c, s, half_l, half_s, r, d_star, inv_d, k_o, min
     return mag * gx, mag * gy
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _force_soa(x, y, cen, oc, os, half_l, half_s, r, d_star, k_o, min_sd, fx, fy):
     """fx, fy (P,) = obstacle_force at points (x, y) (P,): 0.0 + sum over obstacles in order."""
     inv_d = 1.0 / d_star
@@ -282,7 +282,7 @@ def _force_soa(x, y, cen, oc, os, half_l, half_s, r, d_star, k_o, min_sd, fx, fy
             fy[i] += ty
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _project_soa(x, y, cen, oc, os, half_l, half_s, r, flag):
     """project_outside in place on points (x, y) (P,); flag (P,) bool: inside some obstacle.
     Returns whether any point was inside (see _signed_zero_fixup)."""
@@ -427,7 +427,7 @@ def closest_obstacle(points, centers, ocos, osin, obstacle_length, obstacle_widt
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _admit(j, i, rad, want_mask, adm, has, best_r, chosen):
     """Target i (at radius rad from the goal) is admissible for herder j: mark it and keep the
     farthest (first on equal radius, as np.argmax)."""
@@ -590,7 +590,7 @@ GOLDEN = 0.6180339887498949  # herder j's own offset fraction is frac(j * GOLDEN
 CIRCLE_UNTIL = 0.1  # rad: a follower circles its target until its bearing is this close to the wanted one
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _toward(hx, hy, gx, gy, herder_speed, dt):
     """Command toward (gx, gy) at v_H, slowing to arrive exactly instead of overshooting."""
     ox = gx - hx
@@ -665,7 +665,7 @@ def follow_idle(herders, targets, idle, t, out, goal_radius, sensing_radius, use
                 out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _idle_point(hx, hy, goal_radius, herder_speed, dt):
     """numpy_oracle.idle_command for one herder (np.hypot as C hypot)."""
     r = math.hypot(hx, hy)
@@ -754,7 +754,7 @@ observe = njit(cache=True, error_model="numpy")(_observe)
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _step_episode(h, t, u, cen, oc, os, noise, beta, diffusion, lam, d_star, k_o, min_sd, vh, vt, dt, half_l, half_s, r, out_h, out_t, flag_h, flag_t, work):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
@@ -845,7 +845,7 @@ def step(herders, targets, commands, centers, ocos, osin, noise, beta, diffusion
 # ---------------------------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _chi_episode(t, goal_radius):
     cnt = 0
     for i in range(t.shape[0]):
@@ -865,7 +865,7 @@ def chi(targets, goal_radius):
     return out
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _mark_gathered(b, steps, path, chi, gathering_step, path_at_gathering, chi_star):
     if gathering_step[b] < 0 and chi[b] >= chi_star - 1e-12:
         gathering_step[b] = steps[b]
@@ -873,7 +873,7 @@ def _mark_gathered(b, steps, path, chi, gathering_step, path_at_gathering, chi_s
         path_at_gathering[b] = (0.0 + _pairwise_sum(path[b], 0, n)) / n
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _metrics_episode(b, old_h, new_h, t, steps, path, chi, gathering_step, path_at_gathering, goal_radius, chi_star):
     for j in range(old_h.shape[0]):
         dx = new_h[j, 0] - old_h[j, 0]
