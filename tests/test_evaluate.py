@@ -185,3 +185,16 @@ def test_representative_episode_is_median_success(tmp_path):
     # A results file written before the controller was renamed from "ppo" reads the same.
     path.write_text(json.dumps({"setup": {"herders": 3, "controllers": ["ppo"]}, "controllers": {"ppo": {"episodes": eps}}}))
     assert representative(path, "policy") == ({"herders": 3, "controllers": ["policy"]}, 3)
+
+
+def test_robust_study_run_by_parts_keeps_the_other_parts(tmp_path):
+    from shepherd_core.evaluation.studies import main as study
+
+    common = ["--fraction", "0.001", "--max-steps", "40", "--controller", "vortex", "--out", str(tmp_path), "--no-progress"]
+    assert study(["robust", "--parts", "sensing", *common]) == 0
+    assert study(["robust", "--parts", "loss", *common]) == 0
+    report = json.loads((tmp_path / "robust.json").read_text())
+    assert list(report["parts"]) == ["sensing", "loss"] and set(report["commands"]) == {"sensing", "loss"}
+    md = (tmp_path / "robust.md").read_text()
+    assert md.index("## Herder loss") < md.index("## Limited sensing")  # the report's order, not the run's
+    assert "| 10-100 | 3 | 2.5 | 2 |" in md and "| 10-100 | 3 | 5 | 2 |" in md

@@ -5,7 +5,7 @@ import pytest
 
 from shepherd_core.evaluation import stall
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.params import load_params
+from shepherd_core.params import load_herding, load_params
 from shepherd_core.provenance import source_sha256
 from shepherd_core.rollout import run_batch
 from shepherd_core.sim import BatchSim
@@ -31,12 +31,21 @@ def test_counts_idle_herders_on_the_goal_boundary(params):
 
 
 def test_cli_prints_the_stats_of_the_episode(params, capsys):
-    argv = ["--herders", "3", "--targets", "6", "--obstacles", "1", "--seed", "5", "--steps", "3000", "--last", "1", "--controller", "vortex"]
+    argv = ["--herders", "3", "--targets", "6", "--obstacles", "1", "--seed", "5", "--steps", "3000", "--last", "1", "--controller", "vortex", "--idle-behavior", "goal_rim"]
     assert stall.main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     direct = stall.stall_stats(BatchSim.sample(params, 3, 6, 1, [5], 3000), VortexController(params), last=1)
     assert {k: out[k] for k in direct} == direct
     assert out["provenance"]["source_sha256"] == source_sha256()
+
+
+def test_counts_targets_no_herder_sees(params):
+    episode = (3, 6, 1, [5], 3000)
+    herding = load_herding(idle_behavior="follow")
+    blind = stall.stall_stats(BatchSim.sample(params, *episode), VortexController(params), last=6, sensing_radius=2.0, herding=herding)
+    full = stall.stall_stats(BatchSim.sample(params, *episode), VortexController(params), last=6, herding=herding)
+    assert full["unseen_fraction"] == 0.0 and full["herders_seeing_it"] == 3.0
+    assert 0.0 < blind["unseen_fraction"] <= 1.0 and blind["herders_seeing_it"] < 3.0
 
 
 def test_cli_bad_model_is_one_line(capsys, tmp_path):

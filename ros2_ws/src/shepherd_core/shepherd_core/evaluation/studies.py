@@ -269,6 +269,17 @@ def plot_robust(rows: dict[str, list[dict[str, Any]]], out_dir: Path) -> list[Pa
     return paths
 
 
+def earlier_robust_parts(path: Path) -> tuple[dict[str, list[dict[str, Any]]], dict[str, str]]:
+    """The rows and command of every part in an earlier robust.json (empty if none): a run of
+    some ``--parts`` keeps the others in the report."""
+    if not path.is_file():
+        return {}, {}
+    earlier = json.loads(path.read_text())
+    rows = earlier.get("parts", {})
+    commands = earlier.get("commands") or {part: earlier["command"] for part in rows}
+    return rows, commands
+
+
 def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
     parts = [p for p in args.parts.split(",") if p]
     bad = [p for p in parts if p not in ROBUST_PARTS]
@@ -282,15 +293,17 @@ def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]
         "ablation": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("idle rule", lambda s: s["herding"]["idle_behavior"])],
     }
     titles = {"loss": "Herder loss", "scale": "Scale", "sensing": "Limited sensing", "ablation": "Idle rule: the paper's goal rim vs follow"}
-    rows: dict[str, list[dict[str, Any]]] = {}
-    sections = []
+    rows, commands = earlier_robust_parts(args.out / "robust.json")
     for part in parts:
         rows[part] = [cell_row(r) for r in run_cells(cells[part], args.out / "robust" / part, params, command, args.force, not args.no_progress)]
-        notes = [f"seeds {args.seed}..{args.seed}+E-1 in every cell; limit {rows[part][0]['setup']['max_steps']} steps; idle rule {rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"]
-        sections.append(study_markdown(titles[part], rows[part], keys[part], command, notes).replace("# ", "## ", 1))
+        commands[part] = command
+    sections = []
+    for part in (p for p in ROBUST_PARTS if p in rows):
+        notes = [f"seeds {rows[part][0]['setup']['seed']}..+E-1 in every cell; limit {rows[part][0]['setup']['max_steps']} steps; idle rule {rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"]
+        sections.append(study_markdown(titles[part], rows[part], keys[part], commands[part], notes).replace("# ", "## ", 1))
     md = args.out / "robust.md"
     md.write_text("# Robust herding: herder loss, scale, limited sensing, idle rule\n\n" + "\n".join(sections))
-    (args.out / "robust.json").write_text(json.dumps({"command": command, "provenance": provenance(), "parts": rows}, indent=1) + "\n")
+    (args.out / "robust.json").write_text(json.dumps({"command": command, "commands": commands, "provenance": provenance(), "parts": rows}, indent=1) + "\n")
     return [md, *plot_robust(rows, args.out)]
 
 
