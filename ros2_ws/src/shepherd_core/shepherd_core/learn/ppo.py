@@ -61,6 +61,7 @@ class PPOConfig:
     seed: int = 3
     norm_adv: bool = True  # departure: per-minibatch advantage normalisation (CleanRL default)
     anneal_lr: bool = False
+    anneal_ent: bool = False  # entropy coefficient linearly from ent_coef to 0 over the run (the deployed actor is the mean: less noise late in training)
     checkpoint_every: int = 10  # updates between checkpoints
     init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
     torch_threads: int = 1
@@ -80,6 +81,11 @@ PRESETS: dict[str, dict[str, Any]] = {
     "table2": dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
                    num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64,
                    obs_features="scaled", total_steps=120_000_000),
+    # Minutes to 99%: the recipe with 10x fewer gradient steps and 2.5x fewer row passes per sample (4 epochs of 8
+    # minibatches of 4096 rows over 256 envs x 128 steps; an update costs ~3.6 us per row and
+    # epoch here, so 10 epochs cap throughput near 2.5e4 env steps/s), learning rate and
+    # entropy bonus annealed to 0 (2 torch threads measured no faster). README "Training in minutes".
+    "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, anneal_lr=True, anneal_ent=True, total_steps=20_000_000),
 }
 
 
@@ -399,8 +405,10 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
     t0 = time.time()
     next_obs = torch.as_tensor(envs.observations(), dtype=torch.float32)
     for update in range(start_update, num_updates + 1):
+        remaining = 1.0 - (update - 1.0) / num_updates
         if config.anneal_lr:
-            optimizer.param_groups[0]["lr"] = config.learning_rate * (1.0 - (update - 1.0) / num_updates)
+            optimizer.param_groups[0]["lr"] = config.learning_rate * remaining
+        ent_coef = config.ent_coef * remaining if config.anneal_ent else config.ent_coef
         for t in range(T):
             obs_buf[t] = next_obs
             with torch.no_grad():
@@ -445,7 +453,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
                     mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
                 pg_loss = torch.max(-mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)).mean()
                 v_loss = 0.5 * ((agent.value(b_obs[mb]) - b_ret[mb]) ** 2).mean()
-                loss = pg_loss - config.ent_coef * entropy + config.vf_coef * v_loss
+                loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
                 optimizer.zero_grad()
                 loss.backward()
                 # Separate networks, separate clipping: the critic's large early gradients
@@ -487,7 +495,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
     """The trainer's command line: one flag per :class:`PPOConfig` field (default from ``defaults``), and the run options."""
     defaults = PPOConfig() if defaults is None else defaults
     parser = argparse.ArgumentParser(prog=TRAIN_SCRIPT, description="Train the 1H-1T driving policy with PPO (defaults: the committed model's recipe).")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default=None, help="start from a preset instead of the recipe (table2: the paper's Table II); other flags override it")
+    parser.add_argument("--preset", choices=sorted(PRESETS), default=None, help="start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%); other flags override it")
     for field in dataclasses.fields(PPOConfig):
         value = getattr(defaults, field.name)
         flag = "--" + field.name.replace("_", "-")
