@@ -73,7 +73,7 @@ def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path
         f"policy {args.model or 'models/driving_policy.pt'}).",
         f"Machine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}; 1-min load average at start {info['load_avg_at_start'][0]:.1f} "
         "(shared: a PPO training job and other engineers' processes ran at the same time, so absolute numbers are pessimistic and noisy).",
-        f"Each configuration is one launch of {args.herders} herder processes and the world; the figures are medians over its "
+        f"Each configuration is one launch of the world and {args.herders} herders (the launcher's default: one herder process per core); the figures are medians over its "
         f"{args.episodes} episodes of {args.steps} steps (each episode is one repeat).",
         "",
         "| configuration | steps/s | x real time | latency p50 [ms] | latency p99 [ms] | missed periods |",
