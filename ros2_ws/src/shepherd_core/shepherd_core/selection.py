@@ -186,12 +186,13 @@ def single_herder_command(
     A herder without a target takes its idle command and draws nothing from ``rng``.
     """
     herders = as_points(herders)
-    chosen, has_target = select_targets(herders, targets, params, sensing_radius, active)
+    obs, has_target, command = observe(herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active)  # the evaluator's kernel
     if not has_target[0, herder]:
-        command = idle_command(herders, params)
         idle = np.zeros(has_target.shape, dtype=bool)
         idle[0, herder] = True
         apply_idle_rule(command, herders, targets, idle, t, params, herding, sensing_radius)
         return command[0, herder]
-    obs = driving_observations(herders, targets, chosen, obstacles, params, rng)
+    if rng is not None:  # closest-obstacle ties drawn as before: one draw per tied herder, row-major
+        nearest = closest_obstacle(herders, obstacles, params, rng)
+        obs[..., 4:6] = np.take_along_axis(obstacles.centers, nearest[..., None], axis=1)
     return np.asarray(controller(obs[0, herder : herder + 1]), dtype=float)[0]

@@ -197,7 +197,8 @@ class Herder:
         self.error = self.error or self.link.error
         self.pub = node.create_publisher(TwistStamped, topics.CMD_VEL, topics.stream_qos())
         node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
-        node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos)
+        # raw: the state arrives as CDR bytes and is read straight into arrays (conversions.swarm_arrays_cdr)
+        node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos, raw=True)
 
     def on_obstacles(self, msg: ObstacleSet) -> None:
         mismatch = obstacle_mismatch(msg, self.params)
@@ -211,15 +212,16 @@ class Herder:
             state, self.pending = self.pending, None
             self.on_state(state)
 
-    def on_state(self, msg: SwarmState) -> None:
+    def on_state(self, data: bytes) -> None:
+        """One serialized SwarmState: answer it with this herder's command (serialized too)."""
         if self.error is not None:
             return
-        self.watch.on_state(conversions.stamp_to_ns(msg.header.stamp), time.monotonic())
+        state = conversions.swarm_arrays_cdr(data)
+        self.watch.on_state(state.stamp_ns, time.monotonic())
         # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
-        if self.obstacles is None or (msg.step == 0 and self.obstacles_ns != conversions.stamp_to_ns(msg.header.stamp)):
-            self.pending = msg
+        if self.obstacles is None or (state.step == 0 and self.obstacles_ns != state.stamp_ns):
+            self.pending = data
             return
-        state = conversions.swarm_arrays(msg)
         ids = state.herder_ids
         row = np.flatnonzero(ids == self.id)
         if row.size == 0:
@@ -230,7 +232,7 @@ class Herder:
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
         u = single_herder_command(int(row[0]), self.controller, state.herders[None], state.targets[None], self.obstacles, self.params,
                                   sensing_radius=self.sensing_radius, active=state.herder_active[None], herding=self.herding, t=state.t)
-        self.link.publish(self.pub, conversions.command_msg(msg.header.stamp, u, msg.header.frame_id))
+        self.link.publish(self.pub, conversions.command_cdr(state.stamp_ns, u))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -144,18 +144,18 @@ class CommandCheck:
         self.clamped = np.zeros(num_herders, dtype=np.int64)
 
     def __call__(self, i: int, ux: float, uy: float) -> np.ndarray:
-        u = np.array([ux, uy], dtype=float)
-        if not np.isfinite(u).all():
+        ux, uy = float(ux), float(uy)  # scalar math: this runs once per command
+        if not (math.isfinite(ux) and math.isfinite(uy)):
             if self.rejected[i] == 0:
-                self.logger.warning(f"herder {i}: non-finite command {u.tolist()} rejected (counts as zero; logged once)")
+                self.logger.warning(f"herder {i}: non-finite command {[ux, uy]} rejected (counts as zero; logged once)")
             self.rejected[i] += 1
             return np.zeros(2)
-        c = np.clip(u, -self.limit, self.limit)
-        if (c != u).any():
+        cx, cy = min(max(ux, -self.limit), self.limit), min(max(uy, -self.limit), self.limit)
+        if cx != ux or cy != uy:
             if self.clamped[i] == 0:
-                self.logger.warning(f"herder {i}: command {u.tolist()} beyond v_H={self.limit} clamped (logged once)")
+                self.logger.warning(f"herder {i}: command {[ux, uy]} beyond v_H={self.limit} clamped (logged once)")
             self.clamped[i] += 1
-        return c
+        return np.array([cx, cy])
 
 
 class World:
@@ -187,7 +187,8 @@ class World:
         self.pub_targets = node.create_publisher(PoseArray, topics.TARGET_POSES, stream)
         self.pub_markers = node.create_publisher(MarkerArray, topics.MARKERS, stream)
         self.pub_clock = node.create_publisher(Clock, topics.CLOCK, stream)
-        self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), topics.reader_qos(cfg.mode)) for i in range(n)]
+        # raw: commands arrive as CDR bytes, read with conversions.command_of_cdr (no message objects per command)
+        self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), topics.reader_qos(cfg.mode), raw=True) for i in range(n)]
 
         self.clock = steady_clock()
         self.wait_timer = node.create_timer(0.05, self._wait_for_herders, clock=self.clock)
@@ -365,11 +366,11 @@ class World:
             self._end_episode()
 
     def _command_callback(self, i: int):
-        def callback(msg: TwistStamped) -> None:
+        def callback(data: bytes) -> None:
             if self.finished:
                 return
             now = time.monotonic()
-            ns, velocity = conversions.command_of(msg)
+            ns, velocity = conversions.command_of_cdr(data)
             if self.last_answer_ns.get(i) == ns:
                 self.answered_twice.add(i)
             self.last_answer_ns[i] = ns

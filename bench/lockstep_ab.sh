@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# ROS lockstep 10H-100T steps/s: the ROS packages of git revision REV ("old") against the working
+# tree ("new"), alternating launches so that load changes hit both alike.
+#
+# The old shepherd_sim and shepherd_herder sources are put first on PYTHONPATH (the core is the
+# working tree's in both). Each launch: `python -m shepherd_bringup.launcher --episodes 3
+# --max-steps 300 --no-record` (world + the default herder processes, policy); prints the
+# median steps/s and latency p99 over its 3 episodes.
+#
+# Usage (repository root, after source scripts/env.sh): bash bench/lockstep_ab.sh REV [ROUNDS=3]
+set -euo pipefail
+rev=${1:?usage: bash bench/lockstep_ab.sh REV [ROUNDS]}
+rounds=${2:-3}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+mkdir -p "$work/old"
+for pkg in shepherd_sim shepherd_herder; do
+  git archive "$rev" "ros2_ws/src/$pkg/$pkg" | tar -x -C "$work/old" --strip-components=3
+done
+echo "old = $rev ($(git rev-parse --short "$rev")), new = working tree ($(git rev-parse --short HEAD)$(git diff --quiet || echo +changes)); load $(cut -d' ' -f1-3 /proc/loadavg)"
+for i in $(seq "$rounds"); do
+  for v in old new; do
+    pp=$PYTHONPATH
+    [ "$v" = old ] && pp="$work/old:$PYTHONPATH"
+    PYTHONPATH=$pp python -m shepherd_bringup.launcher --episodes 3 --max-steps 300 --no-record --no-analyze --no-animate \
+      --progress-every 1e9 --out "$work/$v$i" > "$work/$v$i.log" 2>&1
+    python - "$work/$v$i/metrics.jsonl" "$v" "$i" <<'EOF'
+import json, statistics, sys
+r = [json.loads(line) for line in open(sys.argv[1])]
+print(f"{sys.argv[2]} round {sys.argv[3]}: {statistics.median(x['steps_per_s'] for x in r):.1f} steps/s, "
+      f"latency p99 {statistics.median(x['latency_ms_p99'] for x in r):.2f} ms")
+EOF
+  done
+done

@@ -1,0 +1,51 @@
+"""The CDR forms of the per-step messages equal rclpy's serialization both ways."""
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.ros
+
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
+
+from shepherd_sim import conversions  # noqa: E402
+
+
+def random_state(rng, n, m, frame="world"):
+    return conversions.SwarmArrays(
+        stamp_ns=int(rng.integers(0, 10**12)), episode=int(rng.integers(0, 9)), step=int(rng.integers(0, 10**6)), t=float(rng.uniform(0, 300)),
+        herder_ids=rng.permutation(n), herder_active=rng.random(n) < 0.7, herders=rng.normal(scale=20, size=(n, 2)), targets=rng.normal(scale=20, size=(m, 2)), chi=float(rng.random()))
+
+
+@pytest.mark.parametrize("n, m, frame", [(10, 100, "world"), (1, 1, "w"), (3, 0, "a_longer_frame_id"), (0, 5, "")])
+def test_swarm_state_bytes_read_like_the_message(n, m, frame):
+    rng = np.random.default_rng(n * 1000 + m)
+    state = random_state(rng, n, m)
+    data = serialize_message(conversions.swarm_state_msg(state, frame))
+    from shepherd_msgs.msg import SwarmState
+
+    want = conversions.swarm_arrays(deserialize_message(data, SwarmState))
+    got = conversions.swarm_arrays_cdr(data)
+    for field in ("stamp_ns", "episode", "step", "t", "chi"):
+        assert getattr(got, field) == getattr(want, field)
+    for field in ("herder_ids", "herder_active", "herders", "targets"):
+        a, b = getattr(got, field), getattr(want, field)
+        assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("frame", ["world", "", "odd", "seven77"])
+def test_command_bytes_both_ways(frame):
+    from geometry_msgs.msg import TwistStamped
+
+    rng = np.random.default_rng(len(frame))
+    for _ in range(20):
+        ns, u = int(rng.integers(0, 10**13)), rng.normal(scale=8, size=2)
+        data = conversions.command_cdr(ns, u, frame)
+        msg = deserialize_message(data, TwistStamped)
+        assert conversions.command_of(msg)[0] == ns and np.array_equal(conversions.command_of(msg)[1], u) and msg.header.frame_id == frame
+        ref = serialize_message(conversions.command_msg(conversions.ns_to_stamp(ns), u, frame))
+        got_ns, got_u = conversions.command_of_cdr(ref)
+        assert got_ns == ns and np.array_equal(got_u, u)
+
+
+def test_not_cdr_is_a_value_error():
+    with pytest.raises(ValueError):
+        conversions.command_of_cdr(b"\x00\x00\x00\x00")
