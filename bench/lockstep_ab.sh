@@ -3,9 +3,8 @@
 # tree ("new"), alternating launches so that load changes hit both alike.
 #
 # The old shepherd_sim and shepherd_herder sources are put first on PYTHONPATH (the core is the
-# working tree's in both). Each launch: `python -m shepherd_bringup.launcher --episodes 3
-# --max-steps 300 --no-record` (world + the default herder processes, policy); prints the
-# median steps/s and latency p99 over its 3 episodes.
+# working tree's in both). Each launch is bench/lockstep_launch.py (world + the default herder
+# processes, policy, 3 episodes of 300 steps): the median steps/s and latency p99.
 #
 # Usage (repository root, after source scripts/env.sh): bash bench/lockstep_ab.sh REV [ROUNDS=3]
 set -euo pipefail
@@ -22,13 +21,6 @@ for i in $(seq "$rounds"); do
   for v in old new; do
     pp=$PYTHONPATH
     [ "$v" = old ] && pp="$work/old:$PYTHONPATH"
-    PYTHONPATH=$pp python -m shepherd_bringup.launcher --episodes 3 --max-steps 300 --no-record --no-analyze --no-animate \
-      --progress-every 1e9 --out "$work/$v$i" > "$work/$v$i.log" 2>&1
-    python - "$work/$v$i/metrics.jsonl" "$v" "$i" <<'EOF'
-import json, statistics, sys
-r = [json.loads(line) for line in open(sys.argv[1])]
-print(f"{sys.argv[2]} round {sys.argv[3]}: {statistics.median(x['steps_per_s'] for x in r):.1f} steps/s, "
-      f"latency p99 {statistics.median(x['latency_ms_p99'] for x in r):.2f} ms")
-EOF
+    PYTHONPATH=$pp python bench/lockstep_launch.py "$v round $i" "$work/$v$i"
   done
 done
