@@ -25,6 +25,7 @@ import dataclasses
 import math
 import sys
 import time
+from typing import Callable
 
 import numpy as np
 import rclpy
@@ -242,16 +243,24 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-def _main(argv: list[str] | None) -> int:
-    argv = sys.argv if argv is None else argv
+def start_ros(prog: str, argv: list[str], parse: Callable[[list[str]], argparse.Namespace]) -> argparse.Namespace | int:
+    """The non-ROS arguments of ``argv`` parsed by ``parse``, then rclpy initialised with ``argv``;
+    on a malformed ``--ros-args`` block or params file, the exit code after a one-line error."""
     try:
-        cli = parse_cli(remove_ros_args(args=argv)[1:])
+        cli = parse(remove_ros_args(args=argv)[1:])
     except Exception as exc:  # remove_ros_args raises on a malformed --ros-args block
-        return fail(PROG, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
+        return fail(prog, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
     try:
         rclpy.init(args=argv)
     except Exception as exc:  # malformed --params-file / --ros-args
-        return fail(PROG, f"invalid ROS arguments: {first_line(exc)}")
+        return fail(prog, f"invalid ROS arguments: {first_line(exc)}")
+    return cli
+
+
+def _main(argv: list[str] | None) -> int:
+    cli = start_ros(PROG, sys.argv if argv is None else argv, parse_cli)
+    if isinstance(cli, int):
+        return cli
     node = None
     try:
         try:

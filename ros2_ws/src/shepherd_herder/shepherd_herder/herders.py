@@ -21,10 +21,9 @@ import sys
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
-from rclpy.utilities import remove_ros_args
 
 from shepherd_core.params import ParamsError, load_params
-from shepherd_herder.herder_node import CONTROLLERS, Herder, check_herder_config, declare_herder_params, load_herding_config, make_controller
+from shepherd_herder.herder_node import CONTROLLERS, Herder, check_herder_config, declare_herder_params, load_herding_config, make_controller, start_ros
 from shepherd_herder.herder_node import PROG as NODE_NAME
 from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, fail, first_line, make_executor, spin_while
@@ -79,14 +78,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _main(argv: list[str]) -> int:
-    try:
-        cli = parse_cli(remove_ros_args(args=argv)[1:])
-    except Exception as exc:  # remove_ros_args raises on a malformed --ros-args block
-        return fail(PROG, str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
-    try:
-        rclpy.init(args=argv)
-    except Exception as exc:
-        return fail(PROG, f"invalid ROS arguments: {first_line(exc)}")
+    cli = start_ros(PROG, argv, parse_cli)
+    if isinstance(cli, int):
+        return cli
     nodes: list = []
     try:
         try:
