@@ -302,6 +302,31 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
     return {"machine": machine, "run_dir": str(run_dir), "threshold": threshold, "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "every": every, "snapshots": table, "first": rows[first] if first is not None else None}
 
 
+SELECTION_SEED_BASE = 4_000_000
+"""Seeds of snapshot selection (``select``): disjoint from validation (0..), time to 99% (1000000..) and held-out (2000000..)."""
+
+
+def snapshot_scores(run_dir: Path, params: Params, training: TrainingConfig, episodes: int = 2000, last: int = 10, base_seed: int = SELECTION_SEED_BASE, early_limit: int = 1200, progress: bool = True) -> dict[str, Any]:
+    """Score the ``last`` snapshots of a run on selection episodes; the best by successes, then successes by ``early_limit``, then mean t_g.
+
+    Selection uses its own seeds, so a run's validation figures stay an unbiased estimate.
+    """
+    snaps = sorted(run_dir.glob("agent_*.pt"))[-last:]
+    if not snaps:
+        raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    seeds = list(range(base_seed, base_seed + episodes))
+    rows = []
+    for snap in snaps:
+        summaries = run_episodes(snapshot_controller(run_dir, snap, params), params, training, seeds, progress=False)
+        t_g = [s.gathering_time for s in summaries if s.success]
+        row = {"snapshot": snap.name, "successes": sum(s.success for s in summaries), f"successes_by_{early_limit}": sum(s.success and s.gathering_step < early_limit for s in summaries), "mean_t_g_s": float(np.mean(t_g)) if t_g else math.nan}
+        rows.append(row)
+        if progress:
+            print(f"{snap.name}: {row['successes']}/{episodes}, by {early_limit}: {row[f'successes_by_{early_limit}']}, t_g {row['mean_t_g_s']:.3f} s", file=sys.stderr, flush=True)
+    best = max(rows, key=lambda r: (r["successes"], r[f"successes_by_{early_limit}"], -r["mean_t_g_s"]))
+    return {"machine": machine_info(), "run_dir": str(run_dir), "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "early_limit": early_limit, "snapshots": rows, "best": best}
+
+
 def time_to_success_markdown(result: dict[str, Any], command: str) -> str:
     first = result["first"]
     lines = [f"# Time to {100 * result['threshold']:.0f}% 1H-1T success: `{result['run_dir']}`", "", f"- command: `{command}`",
@@ -380,6 +405,18 @@ def _main_time_to_success(args: argparse.Namespace, command: str) -> int:
     return 0
 
 
+def _main_select(args: argparse.Namespace, command: str) -> int:
+    params, training = load_params(args.params), load_training(args.training)
+    torch.set_num_threads(args.threads)
+    result = snapshot_scores(args.run_dir, params, training, args.episodes, args.last, args.base_seed, progress=not args.no_progress)
+    result["command"] = command
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "selection.json").write_text(json.dumps(result, indent=1) + "\n")
+    best = result["best"]
+    print(f"best: {best['snapshot']} ({best['successes']}/{result['episodes']}, t_g {best['mean_t_g_s']:.3f} s); wrote {args.out / 'selection.json'}")
+    return 0
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="scripts/validate_1h1t", description="1H-1T validation of the driving policy against the vortex baseline.")
     sub = parser.add_subparsers(dest="cmd", required=True)
@@ -407,8 +444,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     t.add_argument("--threshold", type=float, default=0.99)
     t.add_argument("--no-refine", action="store_true", help="do not evaluate the snapshots skipped before the first hit")
     t.add_argument("--stop-at-first", action="store_true", help="stop after the first snapshot that reaches the threshold")
+    c = sub.add_parser("select", parents=[common], help="score a run's last snapshots on selection seeds; the best")
+    c.add_argument("--run-dir", type=Path, required=True)
+    c.add_argument("--episodes", type=int, default=2000, help="episodes per snapshot (default 2000)")
+    c.add_argument("--base-seed", type=int, default=SELECTION_SEED_BASE, help=f"selection episodes use seeds S..S+E-1 (default {SELECTION_SEED_BASE})")
+    c.add_argument("--last", type=int, default=10, help="score the last N snapshots (default 10)")
     args = parser.parse_args(argv)
-    for name in ("episodes", "chunk", "every", "threads", "max_steps"):
+    for name in ("episodes", "last", "chunk", "every", "threads", "max_steps"):
         if (getattr(args, name, 1) or 1) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1")
     if args.cmd == "time-to-99" and not 0.0 < args.threshold <= 1.0:
@@ -422,6 +464,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.cmd == "validate":
             return _main_validate(args, command)
+        if args.cmd == "select":
+            return _main_select(args, command)
         return _main_time_to_success(args, command)
     except (PolicyError, ParamsError, ScenarioError, OSError, KeyError, ValueError) as exc:
         print(f"validate_1h1t: error: {type(exc).__name__}: {exc}", file=sys.stderr)
