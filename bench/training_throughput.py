@@ -49,7 +49,7 @@ def table_ii() -> PPOConfig:
 def as_trained() -> PPOConfig:
     """The committed model's training settings, read from its sidecar."""
     ppo = json.loads(SIDECAR.read_text())["ppo"]
-    return PPOConfig(**{**ppo, "init_from": ""})
+    return PPOConfig(**{**ppo, "init_from": "", "polish_steps": 0})  # the main phase's throughput
 
 
 def run_ours(config: PPOConfig, updates: int, seed: int) -> float:

@@ -5,6 +5,7 @@ import dataclasses
 import json
 import math
 import shlex
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ import torch
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.export import export_run, run_training_settings
 from shepherd_core.controllers.policy import PolicyError, export_policy, load_policy, sha256_of
-from shepherd_core.learn.ppo import ActorCritic, PPOConfig, build_parser, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
+from shepherd_core.learn.ppo import POLISH, ActorCritic, PPOConfig, build_parser, polish_config, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
 from shepherd_core.params import load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
 
@@ -93,7 +94,7 @@ def deterministic_return(agent: ActorCritic, params, training, episodes: int = 1
 def test_short_training_improves_the_return(tmp_path, short_params, short_training):
     # 32 updates of 1024 steps, 5 epochs, lr 1e-3: on seeds 1-3 this gains 7-10% over the
     # untrained actor (which barely moves: head gain 0.01); the assertion asks for 3%.
-    config = PPOConfig(num_envs=16, num_steps=64, num_minibatches=4, update_epochs=5, total_steps=32 * 1024, learning_rate=1e-3, seed=1, checkpoint_every=1000, gamma=0.98)
+    config = PPOConfig(num_envs=16, num_steps=64, num_minibatches=4, update_epochs=5, total_steps=32 * 1024, learning_rate=1e-3, seed=1, checkpoint_every=1000, gamma=0.98, polish_steps=0)
     torch.manual_seed(config.seed)  # the same initial weights train() starts from
     untrained = ActorCritic(short_params, config.hidden_layers, config.hidden_units, config.obs_features)
     trained = train(config, tmp_path / "run", short_params, short_training, progress=False)
@@ -109,7 +110,7 @@ def test_short_training_improves_the_return(tmp_path, short_params, short_traini
     assert float(rows[-1]["explained_variance"]) > 0.9
 
 
-TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, checkpoint_every=1)
+TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, checkpoint_every=1, polish_steps=0)
 
 
 def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training):
@@ -136,19 +137,25 @@ SIDECAR = json.loads(default_model_path().with_suffix(".json").read_text())
 
 
 def test_defaults_are_the_committed_models_recipe():
-    # The committed sidecar's command, parsed by the trainer's own parser, gives its recorded
-    # config; the defaults are that config run up to the committed snapshot, the run's last.
+    # The committed sidecar's command, parsed by the trainer's own parser, is the defaults: the
+    # main run up to its last snapshot, then the polish phase from it (polish/ in the run).
     written = shlex.split(SIDECAR["training_command"])
     assert written[0] == "scripts/train"
     config, args = parse_args(written[1:])
-    assert config == PPOConfig(**SIDECAR["ppo"])
-    assert PPOConfig() == dataclasses.replace(config, total_steps=SIDECAR["env_steps"])
-    assert SIDECAR["snapshot"] == f"agent_{PPOConfig().total_steps:011d}.pt"
-    assert PPOConfig().total_steps % PPOConfig().batch_size == 0
+    assert config == PPOConfig(**SIDECAR["ppo"]) == PPOConfig()
     assert parse_args(["--run-dir", "RUN"])[0] == PPOConfig()
-    # ... and with the packaged training settings (the run's config.json kept them among its params).
-    run_config = json.loads((repo_root() / "results" / "training" / "frame_g995" / "config.json").read_text())
+    batch = PPOConfig().batch_size
+    assert PPOConfig().total_steps % batch == 0
+    polish = SIDECAR["polish"]
+    assert polish["main_env_steps"] == PPOConfig().total_steps and polish["env_steps"] == PPOConfig().polish_steps // batch * batch
+    assert Path(polish["ppo"]["init_from"]).name == f"agent_{PPOConfig().total_steps:011d}.pt"
+    assert PPOConfig(**polish["ppo"]) == polish_config(PPOConfig(), Path(polish["ppo"]["init_from"]))
+    assert SIDECAR["snapshot"] == f"polish/agent_{polish['env_steps']:011d}.pt"
+    assert SIDECAR["env_steps"] == polish["main_env_steps"] + polish["env_steps"]
+    # ... with the packaged training settings, and the polish phase's p_obs from them.
+    run_config = json.loads((repo_root() / "results" / "training" / "recipe2" / "config.json").read_text())
     assert SIDECAR["training"] == run_training_settings(run_config) == load_training().as_dict()
+    assert polish["training"] == load_training().replace(p_obs=load_training().polish_p_obs).as_dict()
 
 
 def test_table_two_is_one_flag_away():
@@ -164,12 +171,34 @@ def test_table_two_is_one_flag_away():
 def test_fast_preset_changes_only_batching_and_annealing(tmp_path):
     config, _ = parse_args(["--preset", "fast"])
     changed = {f.name for f in dataclasses.fields(PPOConfig) if getattr(config, f.name) != getattr(PPOConfig(), f.name)}
-    assert changed == {"num_envs", "num_steps", "update_epochs", "num_minibatches", "anneal_lr", "anneal_ent", "total_steps"}
+    assert changed == {"num_envs", "num_steps", "update_epochs", "num_minibatches", "anneal_lr", "anneal_ent", "total_steps", "polish_steps"}
     assert config.batch_size == PPOConfig().batch_size and config.minibatch_size == 4096
     # an annealed run trains end to end (its last update has lr and entropy bonus near 0)
     short = dataclasses.replace(config, num_envs=4, num_steps=16, num_minibatches=2, update_epochs=1, total_steps=128, hidden_layers=1, hidden_units=8)
     train(short, tmp_path / "run", progress=False)
     assert len((tmp_path / "run" / "progress.csv").read_text().splitlines()) == 1 + 2
+
+
+def test_polish_phase_starts_from_the_main_runs_last_snapshot_and_exports_both(tmp_path, short_params, short_training, monkeypatch):
+    monkeypatch.setitem(POLISH, "num_envs", 4)  # the phase's own layout, small
+    monkeypatch.setitem(POLISH, "num_steps", 16)
+    config = PPOConfig(total_steps=2 * 128, **{**TINY, "polish_steps": 3 * 64})
+    run = tmp_path / "run"
+    agent = train(config, run, short_params, short_training.replace(polish_p_obs=1.0), progress=False)
+    polish = json.loads((run / "polish" / "config.json").read_text())
+    assert polish["ppo"]["init_from"] == str(run / "agent_00000000256.pt")
+    assert polish["training"]["p_obs"] == 1.0 and polish["ppo"]["fixed_std"] == POLISH["fixed_std"]
+    assert [r.split(",")[1] for r in (run / "polish" / "progress.csv").read_text().splitlines()[1:]] == ["64", "128", "192"]
+    assert agent.log_std.exp().tolist() == pytest.approx([POLISH["fixed_std"]] * 2)  # held, not learned
+    sidecar = export_run(run, None, tmp_path / "m.pt")  # the polish phase's last snapshot, counting both phases
+    assert sidecar["snapshot"] == "polish/agent_00000000192.pt" and sidecar["env_steps"] == 256 + 192
+    assert sidecar["polish"]["main_env_steps"] == 256 and sidecar["ppo"] == json.loads((run / "config.json").read_text())["ppo"]
+    obs = np.random.default_rng(2).uniform(-30, 30, (64, 6))
+    assert load_policy(tmp_path / "m.pt")(obs) == pytest.approx(in_memory_action(agent, obs), abs=1e-6)
+    # a resumed run whose main phase is complete goes on with the polish phase only
+    resumed = train(dataclasses.replace(config, polish_steps=4 * 64), run, short_params, short_training.replace(polish_p_obs=1.0), resume=True, progress=False)
+    assert (run / "polish" / "agent_00000000256.pt").is_file() and len((run / "progress.csv").read_text().splitlines()) == 1 + 2
+    assert resumed.log_std.exp().tolist() == pytest.approx([POLISH["fixed_std"]] * 2)
 
 
 def test_boolean_flags_reject_a_typo(capsys):
@@ -183,7 +212,7 @@ def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_
     # A run started from the command line: the sidecar's command is that command line, quoted.
     monkeypatch.setattr("shepherd_core.learn.ppo.load_training", lambda path=None: short_training)
     run_dir = tmp_path / "cli run"
-    argv = ["--run-dir", str(run_dir), "--total-steps", "128", "--num-envs", "4", "--num-steps", "32", "--num-minibatches", "2", "--update-epochs", "1", "--init-from", "", "--no-progress"]
+    argv = ["--run-dir", str(run_dir), "--total-steps", "128", "--num-envs", "4", "--num-steps", "32", "--num-minibatches", "2", "--update-epochs", "1", "--init-from", "", "--polish-steps", "0", "--no-progress"]
     assert main(argv) == 0
     sidecar = export_run(run_dir, None, tmp_path / "m.pt")
     assert sidecar["training_command"] == shlex.join(["scripts/train", *argv])

@@ -146,7 +146,8 @@ class TrainingConfig(_Validated):
     p_obs: probability that a 1H-1T episode starts with the target in the cone Omega_0*;
     cone_scale: the cone's half-angle in units of the obstacle's angular half-width;
     episode_steps_1h1t: 1H-1T step limit (training and validation); k_a, k_s, k_c: reward
-    gains of eq. 9; effort_scale: the effort term is k_c |u| / effort_scale (a.u./s).
+    gains of eq. 9; effort_scale: the effort term is k_c |u| / effort_scale (a.u./s);
+    polish_p_obs: p_obs of the trainer's low-noise polish phase.
     """
 
     p_obs: float
@@ -156,9 +157,11 @@ class TrainingConfig(_Validated):
     k_s: float
     k_c: float
     effort_scale: float
+    polish_p_obs: float
 
     RANGES = {
         "p_obs": (0.0, 1.0, True),
+        "polish_p_obs": (0.0, 1.0, True),
         "cone_scale": (0.0, 10.0, False),
         "episode_steps_1h1t": (1, 100_000_000, True),
         "k_a": (0.0, math.inf, True),

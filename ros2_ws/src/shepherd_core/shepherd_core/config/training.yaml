@@ -10,6 +10,11 @@
 # goal.
 p_obs: 0.5
 cone_scale: 1.0
+# p_obs of the trainer's polish phase (the low-noise phase after the main run, ppo.py POLISH):
+# the main phase's remaining failures mostly start in the cone, so the phase sees more of them.
+# Polishing the main run's last snapshot with 0.5 / 0.7 / 0.9: 4988 / 4996 / 4993 of 5000
+# selection episodes, 4975 / 4984 / 4980 within 1200 steps (results/training/polish.md).
+polish_p_obs: 0.7
 
 # --- Episode limit -----------------------------------------------------------
 # 1H-1T training/validation episodes: 2000 steps (20 s). The paper's 1.2e8 steps over 1e5

@@ -34,22 +34,37 @@ def read_episodes(run_dir: Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) for r in rows]) for k in ("env_steps", "episode_return", "length", "success")}
 
 
+def last_progress(run_dir: Path) -> tuple[float, float]:
+    """Env steps and wall time [s] of a run's last progress.csv row."""
+    with open(run_dir / "progress.csv") as f:
+        last = list(csv.DictReader(f))[-1]
+    return float(last["env_steps"]), float(last["wall_s"])
+
+
 def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path:
-    """Fig. 2: episode return (cumulative reward) and success rate vs training episodes, smoothed."""
+    """Fig. 2: episode return (cumulative reward) and success rate vs training episodes, smoothed; a polish phase (run_dir/polish) follows the main run's episodes."""
     plt = pyplot()
     eps = read_episodes(run_dir)
+    main_episodes = len(eps["episode_return"])
+    steps, wall = last_progress(run_dir)
+    polish_dir = run_dir / "polish"
+    if (polish_dir / "episodes.csv").is_file():
+        more = read_episodes(polish_dir)
+        eps = {k: np.concatenate((eps[k], more[k])) for k in eps}
+        steps, wall = (a + b for a, b in zip((steps, wall), last_progress(polish_dir)))
     n = len(eps["episode_return"])
     window = window or max(10, min(500, n // 50))
     x = np.arange(1, n + 1)
-    with open(run_dir / "progress.csv") as f:
-        last = list(csv.DictReader(f))[-1]
     fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     step = max(1, n // 5000)  # thin the raw scatter; the smoothed line uses every episode
     ax_r.plot(x[::step], eps["episode_return"][::step], ".", ms=1.5, color="0.75", label="episode return", rasterized=True)
     ax_r.plot(x, rolling_mean(eps["episode_return"], window), color="tab:blue", lw=1.5, label=f"mean of last {window}")
     ax_r.set_ylabel("cumulative reward per episode")
     ax_r.legend(loc="lower right", fontsize=8)
-    ax_r.set_title(f"PPO training, 1H-1T ({run_dir.name}): {int(float(last['env_steps'])):.3g} env steps, {float(last['wall_s']) / 60:.0f} min", fontsize=10)
+    ax_r.set_title(f"PPO training, 1H-1T ({run_dir.name}): {steps:.3g} env steps, {wall / 60:.0f} min", fontsize=10)
+    if n > main_episodes:
+        for ax in (ax_r, ax_s):
+            ax.axvline(main_episodes + 0.5, color="tab:red", ls="--", lw=1.0, label="polish phase" if ax is ax_s else None)
     ax_s.plot(x, rolling_mean(eps["success"], window), color="tab:green", lw=1.5)
     ax_s.axhline(0.99, color="0.4", ls=":", lw=1.0, label="99%")
     ax_s.set_ylim(0, 1.02)

@@ -18,14 +18,15 @@ import torch
 from shepherd_core.params import Params, TrainingConfig, load_params
 
 from shepherd_core.controllers.policy import export_policy
-from shepherd_core.learn.ppo import ActorCritic, training_command
+from shepherd_core.learn.ppo import POLISH_DIR, ActorCritic, training_command
 from shepherd_core.paths import default_model_path
 
 DEFAULT_MODEL = default_model_path()
 
 
 def latest_agent(run_dir: Path) -> Path:
-    snapshots = sorted(run_dir.glob("agent_*.pt"))
+    """The run's last snapshot: its polish phase's last if it has one (``run_dir/polish``)."""
+    snapshots = sorted((run_dir / POLISH_DIR).glob("agent_*.pt")) or sorted(run_dir.glob("agent_*.pt"))
     if not snapshots:
         raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
     return snapshots[-1]
@@ -38,17 +39,29 @@ def run_training_settings(config: dict) -> dict:
     return {f.name: config["params"][f.name] for f in dataclasses.fields(TrainingConfig) if f.name in config["params"]}
 
 
+def _wall_at(run_dir: Path, steps: int) -> float | None:
+    """Training wall time [s] at ``steps`` env steps (progress.csv), None if not logged."""
+    with open(run_dir / "progress.csv") as f:
+        return next((float(r["wall_s"]) for r in csv.DictReader(f) if int(r["env_steps"]) == steps), None)
+
+
 def training_record(run_dir: Path, agent_path: Path) -> dict:
-    """What the sidecar says about training: the command, PPO config, training settings, env steps and wall time at the snapshot."""
+    """What the sidecar says about training: the command, PPO config, training settings, env steps and wall time at the snapshot.
+
+    A snapshot of the polish phase (``run_dir/polish``) counts the main run's steps and wall
+    time too; ``polish`` then records the phase's own config and steps.
+    """
     config = json.loads((run_dir / "config.json").read_text())
     steps = int(agent_path.stem.split("_")[1])
-    wall = None
-    with open(run_dir / "progress.csv") as f:
-        for row in csv.DictReader(f):
-            if int(row["env_steps"]) == steps:
-                wall = float(row["wall_s"])
     ppo = config["ppo"]
-    return {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": wall, "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
+    record = {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": _wall_at(run_dir, steps), "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
+    if agent_path.parent.resolve() == (run_dir / POLISH_DIR).resolve():
+        polish = json.loads((run_dir / POLISH_DIR / "config.json").read_text())
+        main_steps = int(Path(polish["ppo"]["init_from"]).stem.split("_")[1])
+        walls = (_wall_at(run_dir, main_steps), _wall_at(run_dir / POLISH_DIR, steps))
+        record.update(env_steps=main_steps + steps, train_wall_s=None if None in walls else round(sum(walls), 1), snapshot=f"{POLISH_DIR}/{agent_path.name}",
+                      polish={"env_steps": steps, "main_env_steps": main_steps, "ppo": polish["ppo"], "training": polish["training"]})
+    return record
 
 
 def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> ActorCritic:

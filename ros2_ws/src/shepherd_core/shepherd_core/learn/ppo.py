@@ -64,6 +64,13 @@ class PPOConfig:
     anneal_ent: bool = False  # entropy coefficient linearly from ent_coef to 0 over the run (the deployed actor is the mean: less noise late in training)
     checkpoint_every: int = 10  # updates between checkpoints
     init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
+    # > 0: the exploration std (units of v_H) held at this value instead of learned (the
+    # polish phase below; no entropy bonus then).
+    fixed_std: float = 0.0
+    # Departure: a second, low-noise phase of this many env steps from the last snapshot,
+    # with the settings of PRESETS["polish"] and training.yaml's polish_p_obs (0 = none). The
+    # deployed actor is the mean: this phase trains on the states that mean visits.
+    polish_steps: int = 6_000_000
     torch_threads: int = 1
 
     @property
@@ -87,6 +94,20 @@ PRESETS: dict[str, dict[str, Any]] = {
     # entropy bonus annealed to 0 (2 torch threads measured no faster). README "Training in minutes".
     "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, anneal_lr=True, anneal_ent=True, total_steps=20_000_000),
 }
+for _settings in PRESETS.values():
+    _settings["polish_steps"] = 0  # as measured: neither preset has the polish phase
+
+POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3)
+"""The polish phase's settings over the main run's (README "Training the driving policy"): the fast
+layout, a learning rate annealed from 2e-4 to 0, the exploration std fixed at 0.3 v_H (the main
+phase ends near 0.7); its targets start in the cone with training.yaml's polish_p_obs."""
+POLISH_DIR = "polish"
+"""Sub-folder of a run directory that holds its polish phase (a run directory of its own)."""
+
+
+def polish_config(config: PPOConfig, snapshot: Path) -> PPOConfig:
+    """The polish phase of ``config``: :data:`POLISH` over it, ``polish_steps`` long, starting from ``snapshot``."""
+    return dataclasses.replace(config, **POLISH, total_steps=config.polish_steps, polish_steps=0, init_from=str(snapshot))
 
 
 def preset(name: str) -> PPOConfig:
@@ -352,6 +373,9 @@ def training_command(run_config: dict[str, Any], run_dir: Path) -> str:
 def train(config: PPOConfig, run_dir: Path, params: Params | None = None, training: TrainingConfig | None = None, resume: bool = False, progress: bool = True, argv: Sequence[str] | None = None) -> ActorCritic:
     """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked.
 
+    With ``config.polish_steps`` > 0 the polish phase follows in ``run_dir/polish``
+    (:func:`polish_config`; resumed from its own checkpoint) and its agent is returned.
+
     ``params`` and ``training`` default to the packaged shepherd.yaml and training.yaml.
     ``argv`` (the trainer's command-line arguments, if it was started from one) is recorded
     in ``config.json`` so that the export can write the command that made the run.
@@ -382,6 +406,10 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
         if config.init_from:
             agent.load_state_dict(torch.load(config.init_from, weights_only=True))
         envs.reset()
+    if config.fixed_std > 0:
+        with torch.no_grad():
+            agent.log_std.fill_(math.log(config.fixed_std))
+        agent.log_std.requires_grad_(False)
     write_run_config(run_dir / "config.json", config, params, training, argv, resuming)
     log = Logger(run_dir, resuming)
 
@@ -394,7 +422,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
     val_buf = torch.zeros((T, B))
     ep_return = np.zeros(B)
     recent: list[tuple[float, int, bool]] = []
-    actor_params = list(agent.actor.parameters()) + [agent.log_std]
+    actor_params = list(agent.actor.parameters()) + ([agent.log_std] if agent.log_std.requires_grad else [])
     critic_params = list(agent.critic.parameters())
 
     bar = None
@@ -479,6 +507,9 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
             torch.save(agent.state_dict(), run_dir / f"agent_{global_step:011d}.pt")
     if bar is not None:
         bar.close()
+    if config.polish_steps > 0:
+        polish = polish_config(config, run_dir / f"agent_{global_step:011d}.pt")
+        return train(polish, run_dir / POLISH_DIR, params, training.replace(p_obs=training.polish_p_obs), resume, progress)
     return agent
 
 
