@@ -18,7 +18,6 @@ steps and training wall time at which the success rate first reaches 99%.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import shlex
@@ -40,7 +39,7 @@ from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
 from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize
-from shepherd_core.learn.export import load_agent
+from shepherd_core.learn.export import load_agent, progress_wall, snapshot_steps
 from shepherd_core.controllers.policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.paths import default_model_path
@@ -256,12 +255,6 @@ def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> TorchS
     return TorchScriptPolicy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
 
 
-def progress_wall(run_dir: Path) -> dict[int, float]:
-    """Training wall time [s] at each logged env-step count (progress.csv)."""
-    with open(run_dir / "progress.csv") as f:
-        return {int(r["env_steps"]): float(r["wall_s"]) for r in csv.DictReader(f)}
-
-
 def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, episodes: int = 200, every: int = 5, threshold: float = 0.99, base_seed: int = SNAPSHOT_SEED_BASE, refine: bool = True, stop_at_first: bool = False, progress: bool = True) -> dict[str, Any]:
     """Success rate of every ``every``-th snapshot (and the last) on fixed episodes; the first to reach ``threshold``.
 
@@ -278,7 +271,7 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
     rows: dict[int, dict[str, Any]] = {}
 
     def evaluate(i: int) -> bool:
-        steps = int(snaps[i].stem.split("_")[1])
+        steps = snapshot_steps(snaps[i])
         ctrl = snapshot_controller(run_dir, snaps[i], params)
         wins = success_count(ctrl, params, training, seeds)
         rows[i] = {"snapshot": snaps[i].name, "env_steps": steps, "train_wall_s": walls.get(steps), "successes": wins, "episodes": episodes, "success_rate": wins / episodes}

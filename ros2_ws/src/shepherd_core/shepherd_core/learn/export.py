@@ -39,10 +39,15 @@ def run_training_settings(config: dict) -> dict:
     return {f.name: config["params"][f.name] for f in dataclasses.fields(TrainingConfig) if f.name in config["params"]}
 
 
-def _wall_at(run_dir: Path, steps: int) -> float | None:
-    """Training wall time [s] at ``steps`` env steps (progress.csv), None if not logged."""
+def progress_wall(run_dir: Path) -> dict[int, float]:
+    """Training wall time [s] at each logged env-step count (progress.csv)."""
     with open(run_dir / "progress.csv") as f:
-        return next((float(r["wall_s"]) for r in csv.DictReader(f) if int(r["env_steps"]) == steps), None)
+        return {int(r["env_steps"]): float(r["wall_s"]) for r in csv.DictReader(f)}
+
+
+def snapshot_steps(snapshot: Path | str) -> int:
+    """Env steps of an ``agent_<steps>.pt`` snapshot, from its name."""
+    return int(Path(snapshot).stem.split("_")[1])
 
 
 def training_record(run_dir: Path, agent_path: Path) -> dict:
@@ -52,13 +57,13 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
     time too; ``polish`` then records the phase's own config and steps.
     """
     config = json.loads((run_dir / "config.json").read_text())
-    steps = int(agent_path.stem.split("_")[1])
+    steps = snapshot_steps(agent_path)
     ppo = config["ppo"]
-    record = {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": _wall_at(run_dir, steps), "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
+    record = {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": progress_wall(run_dir).get(steps), "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
     if agent_path.parent.resolve() == (run_dir / POLISH_DIR).resolve():
         polish = json.loads((run_dir / POLISH_DIR / "config.json").read_text())
-        main_steps = int(Path(polish["ppo"]["init_from"]).stem.split("_")[1])
-        walls = (_wall_at(run_dir, main_steps), _wall_at(run_dir / POLISH_DIR, steps))
+        main_steps = snapshot_steps(polish["ppo"]["init_from"])
+        walls = (progress_wall(run_dir).get(main_steps), progress_wall(run_dir / POLISH_DIR).get(steps))
         record.update(env_steps=main_steps + steps, train_wall_s=None if None in walls else round(sum(walls), 1), snapshot=f"{POLISH_DIR}/{agent_path.name}",
                       polish={"env_steps": steps, "main_env_steps": main_steps, "ppo": polish["ppo"], "training": polish["training"]})
     return record

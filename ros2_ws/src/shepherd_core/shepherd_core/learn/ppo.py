@@ -68,7 +68,7 @@ class PPOConfig:
     # polish phase below; no entropy bonus then).
     fixed_std: float = 0.0
     # Departure: a second, low-noise phase of this many env steps from the last snapshot,
-    # with the settings of PRESETS["polish"] and training.yaml's polish_p_obs (0 = none). The
+    # with the settings of POLISH below and training.yaml's polish_p_obs (0 = none). The
     # deployed actor is the mean: this phase trains on the states that mean visits.
     polish_steps: int = 6_000_000
     torch_threads: int = 1
@@ -82,20 +82,18 @@ class PPOConfig:
         return self.batch_size // self.num_minibatches
 
 
-PRESETS: dict[str, dict[str, Any]] = {
+PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measured)
     # The paper's Table II, its S/R input and its 1.2e8 training steps (the reward gains k_a,
     # k_s, k_c of Table II are training.yaml's; effort_scale and the episode limit are there too).
     "table2": dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
                    num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64,
-                   obs_features="scaled", total_steps=120_000_000),
+                   obs_features="scaled", total_steps=120_000_000, polish_steps=0),
     # Minutes to 99%: the recipe with 10x fewer gradient steps and 2.5x fewer row passes per sample (4 epochs of 8
     # minibatches of 4096 rows over 256 envs x 128 steps; an update costs ~3.6 us per row and
     # epoch here, so 10 epochs cap throughput near 2.5e4 env steps/s), learning rate and
     # entropy bonus annealed to 0 (2 torch threads measured no faster). README "Training in minutes".
-    "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, anneal_lr=True, anneal_ent=True, total_steps=20_000_000),
+    "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, anneal_lr=True, anneal_ent=True, total_steps=20_000_000, polish_steps=0),
 }
-for _settings in PRESETS.values():
-    _settings["polish_steps"] = 0  # as measured: neither preset has the polish phase
 
 POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3)
 """The polish phase's settings over the main run's (README "Training the driving policy"): the fast
