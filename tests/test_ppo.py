@@ -171,8 +171,8 @@ def test_table_two_is_one_flag_away():
 def test_fast_preset_changes_only_batching_and_annealing(tmp_path):
     config, _ = parse_args(["--preset", "fast"])
     changed = {f.name for f in dataclasses.fields(PPOConfig) if getattr(config, f.name) != getattr(PPOConfig(), f.name)}
-    assert changed == {"num_envs", "num_steps", "update_epochs", "num_minibatches", "anneal_lr", "anneal_ent", "total_steps", "polish_steps"}
-    assert config.batch_size == PPOConfig().batch_size and config.minibatch_size == 4096
+    assert changed == {"num_envs", "num_steps", "update_epochs", "anneal_lr", "anneal_ent", "total_steps", "polish_steps"}
+    assert (config.batch_size, config.minibatch_size) == (PPOConfig().batch_size, PPOConfig().minibatch_size)
     # an annealed run trains end to end (its last update has lr and entropy bonus near 0)
     short = dataclasses.replace(config, num_envs=4, num_steps=16, num_minibatches=2, update_epochs=1, total_steps=128, hidden_layers=1, hidden_units=8)
     train(short, tmp_path / "run", progress=False)

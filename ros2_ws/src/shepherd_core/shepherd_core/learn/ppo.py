@@ -88,11 +88,12 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
     "table2": dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
                    num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64,
                    obs_features="scaled", total_steps=120_000_000, polish_steps=0),
-    # Minutes to 99%: the recipe with 10x fewer gradient steps and 2.5x fewer row passes per sample (4 epochs of 8
-    # minibatches of 4096 rows over 256 envs x 128 steps; an update costs ~3.6 us per row and
-    # epoch here, so 10 epochs cap throughput near 2.5e4 env steps/s), learning rate and
-    # entropy bonus annealed to 0 (2 torch threads measured no faster). README "Training in minutes".
-    "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, anneal_lr=True, anneal_ent=True, total_steps=20_000_000, polish_steps=0),
+    # Minutes to 99%: the recipe's 1024-row minibatches in 4 epochs instead of 10 over 256 envs x
+    # 128 steps, learning rate and entropy bonus annealed to 0. An update costs ~3.6 us per row and
+    # epoch here (a 1024-row minibatch slightly less per row than a 4096-row one), so the cost is
+    # the epochs; 4096-row minibatches (8 per epoch, 4x fewer gradient steps) ran as fast but needed
+    # 6.2e6 to over 9e6 steps to 99% where these need 4.3-5.6e6. README "Training in minutes".
+    "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=32, anneal_lr=True, anneal_ent=True, total_steps=20_000_000, polish_steps=0),
 }
 
 POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3)
