@@ -6,7 +6,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from shepherd_core.driving_env import DrivingBatch, DrivingEnv, driving_reward
-from shepherd_core.scenario import in_cone
+from shepherd_core.geometry import signed_distance
+from shepherd_core.scenario import FACE_GAP, FACE_SPREAD, in_cone
 
 
 def test_env_checker_passes(params):
@@ -64,6 +65,26 @@ def test_curriculum_extremes(params, training, p_obs, expected):
     batch.reset()
     geometric = [in_cone(batch.target[i : i + 1], batch.center[i], params, training.cone_scale)[0] for i in range(200)]
     assert all(g == expected for g in geometric)
+
+
+def test_face_start_puts_the_herder_off_the_goal_side_face(params, training):
+    # p_obs = p_face = 1: every herder starts FACE_GAP a.u. off the face that looks at the goal,
+    # within +-FACE_SPREAD L of its middle, with the target still in the cone behind.
+    n = 300
+    batch = DrivingBatch(n, params, training.replace(p_obs=1.0, p_face=1.0), np.random.default_rng(7))
+    batch.reset()
+    sd, _ = signed_distance(batch.herder[:, None], batch.obstacles, params)
+    assert (sd[:, 0, 0] >= FACE_GAP[0] - 1e-9).all() and (sd[:, 0, 0] <= FACE_GAP[1] + 1e-9).all()
+    assert (np.hypot(*batch.herder.T) < np.hypot(*batch.center.T)).all()  # between goal and obstacle
+    toward_goal = -batch.center / np.hypot(*batch.center.T)[:, None]
+    offset = batch.herder - batch.center
+    along = np.abs(toward_goal[:, 0] * offset[:, 1] - toward_goal[:, 1] * offset[:, 0])
+    assert (along <= FACE_SPREAD * params.obstacle_length + 1e-9).all()
+    assert batch.in_cone.all()
+    # p_face = 0 (the main phase) leaves the herder uniform: almost never that close to a face
+    plain = DrivingBatch(n, params, training.replace(p_obs=1.0, p_face=0.0), np.random.default_rng(7))
+    plain.reset()
+    assert (signed_distance(plain.herder[:, None], plain.obstacles, params)[0][:, 0, 0] > FACE_GAP[1]).mean() > 0.9
 
 
 def test_truncation_at_the_step_limit(params):

@@ -155,7 +155,7 @@ def test_defaults_are_the_committed_models_recipe():
     # ... with the packaged training settings, and the polish phase's p_obs from them.
     run_config = json.loads((repo_root() / "results" / "training" / "recipe2" / "config.json").read_text())
     assert SIDECAR["training"] == run_training_settings(run_config) == load_training().as_dict()
-    assert polish["training"] == load_training().replace(p_obs=load_training().polish_p_obs).as_dict()
+    assert polish["training"] == load_training().replace(p_obs=load_training().polish_p_obs, p_face=load_training().polish_p_face).as_dict()
 
 
 def test_table_two_is_one_flag_away():

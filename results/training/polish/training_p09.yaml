@@ -35,3 +35,5 @@ k_c: 0.02   # control effort penalty
 # (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target, and our
 # run with that reading plateaued at ~25% success (results/training/ablation_effort_literal).
 effort_scale: 8.0
+p_face: 0.0
+polish_p_face: 0.0

@@ -16,7 +16,7 @@ import numpy as np
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.params import Params, TrainingConfig, load_params, load_training
-from shepherd_core.scenario import sample_scenario_1h1t
+from shepherd_core.scenario import sample_face_start, sample_scenario_1h1t
 
 
 def driving_reward(herder: np.ndarray, target: np.ndarray, action: np.ndarray, params: Params, training: TrainingConfig) -> np.ndarray:
@@ -40,7 +40,8 @@ class DrivingBatch:
 
     positions: herder (B, 2), target (B, 2), obstacle centre (B, 2). One generator drives
     every episode's sampling and noise. Episodes end at ``training.episode_steps_1h1t`` steps
-    and start in the cone with probability ``training.p_obs``.
+    and start in the cone with probability ``training.p_obs``; such an episode starts with the
+    herder at the obstacle's goal-side face with probability ``training.p_face``.
     """
 
     def __init__(self, num_envs: int, params: Params, training: TrainingConfig, rng: np.random.Generator) -> None:
@@ -65,6 +66,8 @@ class DrivingBatch:
             self.center[i] = scenario.obstacle_centers[0]
             self.in_cone[i] = cone
             self.steps[i] = 0
+            if cone and self.training.p_face > 0 and self.rng.random() < self.training.p_face:
+                self.herder[i] = sample_face_start(self.rng, self.center[i], self.params)
 
     def observations(self) -> np.ndarray:
         """S = [H, T, P] for every episode, (B, 6)."""

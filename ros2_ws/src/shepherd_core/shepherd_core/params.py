@@ -147,7 +147,9 @@ class TrainingConfig(_Validated):
     cone_scale: the cone's half-angle in units of the obstacle's angular half-width;
     episode_steps_1h1t: 1H-1T step limit (training and validation); k_a, k_s, k_c: reward
     gains of eq. 9; effort_scale: the effort term is k_c |u| / effort_scale (a.u./s);
-    polish_p_obs: p_obs of the trainer's low-noise polish phase.
+    p_face: probability that an episode with the target in the cone starts with the herder at
+    the obstacle's goal-side face (scenario.sample_face_start); polish_p_obs, polish_p_face: p_obs
+    and p_face of the trainer's low-noise polish phase.
     """
 
     p_obs: float
@@ -157,11 +159,15 @@ class TrainingConfig(_Validated):
     k_s: float
     k_c: float
     effort_scale: float
+    p_face: float
     polish_p_obs: float
+    polish_p_face: float
 
     RANGES = {
         "p_obs": (0.0, 1.0, True),
+        "p_face": (0.0, 1.0, True),
         "polish_p_obs": (0.0, 1.0, True),
+        "polish_p_face": (0.0, 1.0, True),
         "cone_scale": (0.0, 10.0, False),
         "episode_steps_1h1t": (1, 100_000_000, True),
         "k_a": (0.0, math.inf, True),

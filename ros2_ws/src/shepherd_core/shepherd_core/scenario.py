@@ -219,3 +219,23 @@ def sample_scenario_1h1t(rng: np.random.Generator, params: Params, training: Tra
         target = outside_cone(1, goal=True)
         herder = outside_cone(1, goal=False)
     return Scenario(centers, herder, target), use_cone
+
+
+FACE_GAP = (0.2, 2.0)
+"""a.u. between the obstacle's goal-side face and a herder started at it (:func:`sample_face_start`)."""
+FACE_SPREAD = 0.3
+"""Half-width of the face start along the face, in units of the obstacle length L."""
+
+
+def sample_face_start(rng: np.random.Generator, center: np.ndarray, params: Params) -> np.ndarray:
+    """A herder position (2,) a.u. just off the goal-side face of the obstacle at ``center`` (2,).
+
+    Uniform FACE_GAP a.u. from the face and within +-FACE_SPREAD L of its middle: where a
+    deterministic actor that goes round by the nearer side meets the line on which both sides
+    are equally near, and can stall against the obstacle's repulsion (README, the polish phase).
+    """
+    toward_goal = -center / np.hypot(*center)
+    along = np.array([toward_goal[1], -toward_goal[0]])
+    gap = rng.uniform(*FACE_GAP)
+    offset = rng.uniform(-FACE_SPREAD, FACE_SPREAD) * params.obstacle_length
+    return center + toward_goal * (0.5 * params.obstacle_width + gap) + along * offset

@@ -15,6 +15,13 @@ cone_scale: 1.0
 # Polishing the main run's last snapshot with 0.5 / 0.7 / 0.9: 4988 / 4996 / 4993 of 5000
 # selection episodes, 4975 / 4984 / 4980 within 1200 steps (results/training/polish.md).
 polish_p_obs: 0.7
+# Probability that an episode with its target in the cone starts with the herder 0.2-2 a.u. off
+# the obstacle's goal-side face, within +-0.3 L of its middle (scenario.sample_face_start): the
+# state where a deterministic actor that goes round by the nearer side can stall, held by the
+# obstacle's repulsion (README, "Where the remaining failures are"). None in the main phase
+# (exploration noise leaves that state); the polish phase trains on it.
+p_face: 0.0
+polish_p_face: 0.3
 
 # --- Episode limit -----------------------------------------------------------
 # 1H-1T training/validation episodes: 2000 steps (20 s). The paper's 1.2e8 steps over 1e5

@@ -96,7 +96,7 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
     "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=32, anneal_lr=True, anneal_ent=True, total_steps=20_000_000, polish_steps=0),
 }
 
-POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3)
+POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3, gamma=0.998)
 """The polish phase's settings over the main run's (README "Training the driving policy"): the fast
 layout, a learning rate annealed from 2e-4 to 0, the exploration std fixed at 0.3 v_H (the main
 phase ends near 0.7); its targets start in the cone with training.yaml's polish_p_obs."""
@@ -508,7 +508,7 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
         bar.close()
     if config.polish_steps > 0:
         polish = polish_config(config, run_dir / f"agent_{global_step:011d}.pt")
-        return train(polish, run_dir / POLISH_DIR, params, training.replace(p_obs=training.polish_p_obs), resume, progress)
+        return train(polish, run_dir / POLISH_DIR, params, training.replace(p_obs=training.polish_p_obs, p_face=training.polish_p_face), resume, progress)
     return agent
 
 

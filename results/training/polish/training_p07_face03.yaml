@@ -1,0 +1,35 @@
+# shepherd: the settings of the 1H-1T driving task that only training and 1H-1T validation
+# use: curriculum, episode limit and reward (Sec. IV.A, eq. 9, Table II). The physics is in
+# shepherd.yaml next to this file. The same loader (shepherd_core/params.py) rejects unknown
+# keys, wrong types and out-of-range values.
+
+# --- Curriculum ------------------------------------------------------------
+# Probability that the target starts in the cone Omega_0* behind the obstacle (Sec. IV.A).
+# The cone's apex is the goal centre and its half-angle is the obstacle's angular half-width
+# seen from there, atan((L/2)/|P|) times cone_scale: the region the obstacle shadows from the
+# goal.
+p_obs: 0.7
+cone_scale: 1.0
+polish_p_obs: 0.7
+
+# --- Episode limit -----------------------------------------------------------
+# 1H-1T training/validation episodes: 2000 steps (20 s). The paper's 1.2e8 steps over 1e5
+# episodes is an *average* of 1200 steps per episode; with episodes ending on success, the
+# limit must lie above it. At 1200 the paper's own baseline, the vortex herder, solves only
+# 88.4% of our 1000 validation episodes (targets far behind an obstacle need ~15 s); its
+# success saturates by 2000 (98.4%; 98.6% at 3000; results/1h1t_3000/summary.md).
+episode_steps_1h1t: 2000
+
+# --- Reward (Table II) -----------------------------------------------------
+k_a: 0.05   # herder-target distance penalty (while the target is outside the goal)
+k_s: 0.1    # target-goal distance penalty (while the target is outside the goal)
+k_c: 0.02   # control effort penalty
+# The effort term is k_c |u| / effort_scale. With effort_scale = v_H it penalises the command
+# in units of v_H (the policy's own action range, |u|/v_H <= sqrt 2). With effort_scale = 1
+# (|u| in a.u./s) the effort of driving at full speed, k_c v_H sqrt 2 = 0.23 per step, equals
+# what pushing a target at ~4 a.u./s saves over the gamma = 0.98 horizon
+# (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target, and our
+# run with that reading plateaued at ~25% success (results/training/ablation_effort_literal).
+effort_scale: 8.0
+p_face: 0.3
+polish_p_face: 0.0
