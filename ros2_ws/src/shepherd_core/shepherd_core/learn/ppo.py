@@ -68,7 +68,7 @@ class PPOConfig:
     # polish phase below; no entropy bonus then).
     fixed_std: float = 0.0
     # Departure: a second, low-noise phase of this many env steps from the last snapshot,
-    # with the settings of POLISH below and training.yaml's polish_p_obs (0 = none). The
+    # with the settings of POLISH below and training.yaml's polish_p_obs, polish_p_face (0 = none). The
     # deployed actor is the mean: this phase trains on the states that mean visits.
     polish_steps: int = 6_000_000
     torch_threads: int = 1
@@ -97,9 +97,11 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
 }
 
 POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3, gamma=0.998)
-"""The polish phase's settings over the main run's (README "Training the driving policy"): the fast
-layout, a learning rate annealed from 2e-4 to 0, the exploration std fixed at 0.3 v_H (the main
-phase ends near 0.7); its targets start in the cone with training.yaml's polish_p_obs."""
+"""The polish phase's settings over the main run's (README "Training the driving policy"): 256 envs
+x 128 steps in 4 epochs of 8 minibatches, a learning rate annealed from 2e-4 to 0, the exploration
+std fixed at 0.3 v_H (the main phase ends near 0.7), gamma 0.998 (a 5 s horizon: the slow detours
+count); its episodes start in the cone with training.yaml's polish_p_obs and, of those, at the
+obstacle's face with its polish_p_face (results/training/polish.md)."""
 POLISH_DIR = "polish"
 """Sub-folder of a run directory that holds its polish phase (a run directory of its own)."""
 
