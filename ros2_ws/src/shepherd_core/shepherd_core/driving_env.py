@@ -66,6 +66,7 @@ class DrivingBatch:
             self.center[i] = scenario.obstacle_centers[0]
             self.in_cone[i] = cone
             self.steps[i] = 0
+            # p_face = 0 draws nothing: runs without face starts keep their random stream
             if cone and self.training.p_face > 0 and self.rng.random() < self.training.p_face:
                 self.herder[i] = sample_face_start(self.rng, self.center[i], self.params)
 

@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 
+from shepherd_core.learn.export import progress_wall
+from shepherd_core.learn.ppo import POLISH_DIR
 from shepherd_core.params import Params
 from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, pyplot, save_figure
 
@@ -36,9 +38,9 @@ def read_episodes(run_dir: Path) -> dict[str, np.ndarray]:
 
 def last_progress(run_dir: Path) -> tuple[float, float]:
     """Env steps and wall time [s] of a run's last progress.csv row."""
-    with open(run_dir / "progress.csv") as f:
-        last = list(csv.DictReader(f))[-1]
-    return float(last["env_steps"]), float(last["wall_s"])
+    walls = progress_wall(run_dir)
+    steps = max(walls)
+    return float(steps), walls[steps]
 
 
 def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path:
@@ -47,7 +49,7 @@ def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path
     eps = read_episodes(run_dir)
     main_episodes = len(eps["episode_return"])
     steps, wall = last_progress(run_dir)
-    polish_dir = run_dir / "polish"
+    polish_dir = run_dir / POLISH_DIR
     if (polish_dir / "episodes.csv").is_file():
         more = read_episodes(polish_dir)
         eps = {k: np.concatenate((eps[k], more[k])) for k in eps}

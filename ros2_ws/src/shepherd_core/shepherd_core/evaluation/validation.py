@@ -39,7 +39,7 @@ from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
 from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize
-from shepherd_core.learn.export import load_agent, progress_wall, snapshot_steps
+from shepherd_core.learn.export import load_agent, progress_wall, run_snapshots, snapshot_steps
 from shepherd_core.controllers.policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.paths import default_model_path
@@ -261,9 +261,7 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
     With ``refine`` the snapshots skipped just before the first coarse hit are evaluated too,
     so the reported snapshot is the first one at or above the threshold in run order.
     """
-    snaps = sorted(run_dir.glob("agent_*.pt"))
-    if not snaps:
-        raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    snaps = run_snapshots(run_dir)
     machine = machine_info()  # with the code's provenance
     walls = progress_wall(run_dir)
     seeds = list(range(base_seed, base_seed + episodes))
@@ -304,9 +302,7 @@ def snapshot_scores(run_dir: Path, params: Params, training: TrainingConfig, epi
 
     Selection uses its own seeds, so a run's validation figures stay an unbiased estimate.
     """
-    snaps = sorted(run_dir.glob("agent_*.pt"))[-last:]
-    if not snaps:
-        raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
+    snaps = run_snapshots(run_dir)[-last:]
     seeds = list(range(base_seed, base_seed + episodes))
     rows = []
     for snap in snaps:

@@ -24,12 +24,17 @@ from shepherd_core.paths import default_model_path
 DEFAULT_MODEL = default_model_path()
 
 
-def latest_agent(run_dir: Path) -> Path:
-    """The run's last snapshot: its polish phase's last if it has one (``run_dir/polish``)."""
-    snapshots = sorted((run_dir / POLISH_DIR).glob("agent_*.pt")) or sorted(run_dir.glob("agent_*.pt"))
+def run_snapshots(run_dir: Path) -> list[Path]:
+    """The run's ``agent_<env steps>.pt`` snapshots in training order; FileNotFoundError if none."""
+    snapshots = sorted(run_dir.glob("agent_*.pt"))
     if not snapshots:
         raise FileNotFoundError(f"no agent_*.pt snapshot in {run_dir}")
-    return snapshots[-1]
+    return snapshots
+
+
+def latest_agent(run_dir: Path) -> Path:
+    """The run's last snapshot: its polish phase's last if it has one (``run_dir/polish``)."""
+    return (sorted((run_dir / POLISH_DIR).glob("agent_*.pt")) or run_snapshots(run_dir))[-1]
 
 
 def run_training_settings(config: dict) -> dict:
@@ -59,11 +64,12 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
     config = json.loads((run_dir / "config.json").read_text())
     steps = snapshot_steps(agent_path)
     ppo = config["ppo"]
-    record = {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": progress_wall(run_dir).get(steps), "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
+    main_walls = progress_wall(run_dir)
+    record = {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": main_walls.get(steps), "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
     if agent_path.parent.resolve() == (run_dir / POLISH_DIR).resolve():
         polish = json.loads((run_dir / POLISH_DIR / "config.json").read_text())
         main_steps = snapshot_steps(polish["ppo"]["init_from"])
-        walls = (progress_wall(run_dir).get(main_steps), progress_wall(run_dir / POLISH_DIR).get(steps))
+        walls = (main_walls.get(main_steps), progress_wall(run_dir / POLISH_DIR).get(steps))
         record.update(env_steps=main_steps + steps, train_wall_s=None if None in walls else round(sum(walls), 1), snapshot=f"{POLISH_DIR}/{agent_path.name}",
                       polish={"env_steps": steps, "main_env_steps": main_steps, "ppo": polish["ppo"], "training": polish["training"]})
     return record
