@@ -118,27 +118,20 @@ def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
 def make_controller(kind: str, model_path: str, params):
     """The driving controller (K, 6) -> (K, 2) and a description for the log.
 
-    torch is imported only for the policy, so a vortex herder and a bad-parameter error do not
-    pay its import time.
+    torch is imported only for the policy (to read its weights), so a vortex herder and a
+    bad-parameter error do not pay its import time.
     """
     if kind == "vortex":
         return VortexController(params), "vortex heuristic"
     if kind != "policy":
         raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(CONTROLLERS)}, got {kind!r}")
-    import torch
-
     from shepherd_core.controllers.policy import PolicyError, load_policy
 
-    from shepherd_herder.fast_policy import fast_policy
-
-    torch.set_num_threads(1)  # one row per call: threads only add overhead
     try:
         policy = load_policy(model_path)
     except PolicyError as exc:
         raise NodeConfigError(str(exc)) from None
-    fast = fast_policy(policy)  # None unless equal to the TorchScript module bit for bit
-    how = "numba kernel, equal to TorchScript on the probe set" if fast is not None else "TorchScript"
-    return fast or policy, f"policy {model_path} (sha256 {policy.sha256[:12]}, {how})"
+    return policy, f"policy {model_path} (sha256 {policy.sha256[:12]}, inference kernel {policy.net.architecture})"
 
 
 def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:

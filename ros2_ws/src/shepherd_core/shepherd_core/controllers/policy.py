@@ -4,6 +4,10 @@ The scripted module maps the raw observation S = [H, T, P] (K, 6) in a.u. to the
 deterministic action (K, 2) in a.u./s: observation scaling and the action bound live
 inside it, so a deployment cannot mismatch them. The sidecar JSON records how the file
 was made and its sha256; :func:`load_policy` refuses a file whose hash or shapes differ.
+
+The file is the exchange format only: the loader reads its weights into the project's own
+inference kernel (:mod:`~shepherd_core.controllers.policy_kernel`), whose actions are the same
+bits on every x86-64 CPU, and checks the kernel against the module on a probe set.
 """
 from __future__ import annotations
 
@@ -16,9 +20,7 @@ import numpy as np
 import torch
 from torch import nn
 
-
-MIN_BATCH_ROWS = 16
-"""Smallest batch the scripted module is called with (see TorchScriptPolicy.__call__)."""
+from shepherd_core.controllers.policy_kernel import NetworkWeights, network_weights, run_kernel
 
 
 class PolicyError(RuntimeError):
@@ -69,10 +71,29 @@ def export_policy(actor: nn.Module, action_scale: float, model_path: Path, metad
     return sidecar
 
 
-class TorchScriptPolicy:
-    """A loaded driving policy: ``policy(obs)`` maps (K, 6) float arrays to (K, 2) commands."""
+PROBE_ROWS = 4096
+"""Random observations on which the loader compares the kernel with the TorchScript module."""
+PROBE_TOLERANCE = 1e-4
+"""Largest |kernel - TorchScript| action difference (a.u./s, on an 8 a.u./s scale) the loader
+accepts on the probe set: float32 sums in another order differ by ~1e-6 relative; a wrong
+weight or feature differs by far more."""
 
-    def __init__(self, module: torch.jit.ScriptModule, sidecar: dict[str, Any], path: Path) -> None:
+
+def probe_observations(rows: int = PROBE_ROWS, seed: int = 0) -> np.ndarray:
+    """(rows, 6) observations spanning the domain (herder, target, obstacle up to ~60 a.u. from the goal)."""
+    return np.random.default_rng(seed).normal(scale=20.0, size=(rows, 6))
+
+
+class Policy:
+    """A loaded driving policy: ``policy(obs)`` maps (K, 6) a.u. to (K, 2) a.u./s (float64).
+
+    The actions come from the project's own kernel (:mod:`~shepherd_core.controllers.policy_kernel`)
+    on the module's weights, the same bits on every x86-64 CPU and for every batch size;
+    ``module`` is the torch module they were read from (kept as the reference, never called here).
+    """
+
+    def __init__(self, net: NetworkWeights, module: torch.nn.Module, sidecar: dict[str, Any], path: Path) -> None:
+        self.net = net
         self.module = module
         self.sidecar = sidecar
         self.path = path
@@ -82,20 +103,37 @@ class TorchScriptPolicy:
         return self.sidecar["sha256"]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        obs = np.asarray(obs, dtype=np.float32)
-        k = len(obs)
-        if 0 < k < MIN_BATCH_ROWS:
-            # CPU torch uses other GEMM kernels below ~16 rows, whose results differ in the
-            # last bits: padding makes a row's action independent of the batch it came in,
-            # so a herder node (1 row) and the batch evaluator (many) act identically.
-            obs = np.concatenate((obs, np.repeat(obs[:1], MIN_BATCH_ROWS - k, axis=0)))
+        return run_kernel(self.net, obs)
+
+    def torch_actions(self, obs: np.ndarray) -> np.ndarray:
+        """The torch module's actions (K, 2) on obs (K, 6): the reference, CPU-dependent in the last bits."""
         with torch.no_grad():
-            out = self.module(torch.from_numpy(obs))
-        return out.numpy()[:k].astype(float)
+            return self.module(torch.from_numpy(np.asarray(obs, dtype=np.float32))).numpy().astype(np.float64)
+
+    def probe_error(self, rows: int = PROBE_ROWS) -> float:
+        """max |kernel - torch| (a.u./s) over the probe set."""
+        obs = probe_observations(rows)
+        return float(np.max(np.abs(self(obs) - self.torch_actions(obs))))
 
 
-def load_policy(model_path: str | Path, check_sha256: bool = True) -> TorchScriptPolicy:
-    """Load a scripted policy after checking its sidecar's sha256 and its input/output shapes."""
+def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) -> Policy:
+    """The kernel policy of a DeterministicActor ``module`` (scripted or eager), checked on the probe set.
+
+    PolicyError (one line) if the module's structure is not one the kernel computes, or if the
+    kernel and torch disagree by more than PROBE_TOLERANCE.
+    """
+    net = network_weights(module)
+    if net is None:
+        raise PolicyError(f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it")
+    policy = Policy(net, module, sidecar, Path(path))
+    err = policy.probe_error()
+    if not err <= PROBE_TOLERANCE:
+        raise PolicyError(f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {PROBE_TOLERANCE:g})")
+    return policy
+
+
+def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
+    """Load a scripted policy after checking its sidecar's sha256, its shapes, its structure and the kernel against it."""
     model_path = Path(model_path)
     if not model_path.is_file():
         raise PolicyError(f"policy file not found: {model_path}")
@@ -122,4 +160,4 @@ def load_policy(model_path: str | Path, check_sha256: bool = True) -> TorchScrip
         raise PolicyError(f"policy {model_path} does not accept a (K, 6) observation: {type(exc).__name__}") from None
     if tuple(probe.shape) != (3, 2):
         raise PolicyError(f"policy {model_path} maps (3, 6) to {tuple(probe.shape)}, expected (3, 2)")
-    return TorchScriptPolicy(module, sidecar, model_path)
+    return kernel_policy(module, sidecar, model_path)

@@ -40,7 +40,7 @@ from shepherd_core.sim import BatchSim
 
 from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize
 from shepherd_core.learn.export import load_agent, progress_wall, run_snapshots, snapshot_steps
-from shepherd_core.controllers.policy import DeterministicActor, PolicyError, TorchScriptPolicy, load_policy, sidecar_path
+from shepherd_core.controllers.policy import DeterministicActor, Policy, PolicyError, kernel_policy, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.paths import default_model_path
 
@@ -121,7 +121,7 @@ def paired_t_g(policy: list[dict[str, Any]], vortex: list[dict[str, Any]]) -> di
 # --- validation ------------------------------------------------------------------------------
 
 
-def validate(policy: TorchScriptPolicy, params: Params, training: TrainingConfig, episodes: int, base_seed: int = 0, chunk: int = 250, progress: bool = True) -> dict[str, Any]:
+def validate(policy: Policy, params: Params, training: TrainingConfig, episodes: int, base_seed: int = 0, chunk: int = 250, progress: bool = True) -> dict[str, Any]:
     """Both controllers on seeds base_seed..base_seed+episodes-1; the JSON-ready report."""
     seeds = list(range(base_seed, base_seed + episodes))
     report: dict[str, Any] = {
@@ -217,7 +217,7 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
     return "\n".join(lines) + "\n"
 
 
-def update_sidecar(policy: TorchScriptPolicy, report: dict[str, Any], regression: dict[str, Any], command: str) -> Path:
+def update_sidecar(policy: Policy, report: dict[str, Any], regression: dict[str, Any], command: str) -> Path:
     """Write ``validation`` and ``regression_50`` into the policy's sidecar JSON (atomically)."""
     path = sidecar_path(policy.path)
     sidecar = json.loads(path.read_text())
@@ -248,11 +248,11 @@ def regression_record(policy: Controller, params: Params, training: TrainingConf
 # --- snapshots: time to 99% ------------------------------------------------------------------
 
 
-def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> TorchScriptPolicy:
-    """The deterministic actor of a training snapshot, as the exported module computes it (not scripted)."""
+def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> Policy:
+    """The deterministic actor of a training snapshot in the inference kernel, as its export would compute it."""
     agent = load_agent(run_dir, snapshot, params)
     module = DeterministicActor(agent.actor, agent.action_scale).eval()
-    return TorchScriptPolicy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
+    return kernel_policy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
 
 
 def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, episodes: int = 200, every: int = 5, threshold: float = 0.99, base_seed: int = SNAPSHOT_SEED_BASE, refine: bool = True, stop_at_first: bool = False, progress: bool = True) -> dict[str, Any]:

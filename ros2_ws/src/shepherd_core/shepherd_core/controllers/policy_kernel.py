@@ -1,0 +1,271 @@
+"""The project's own inference arithmetic for the driving policy: one numba kernel, the same bits on every x86-64 CPU.
+
+torch's CPU ``Linear`` calls a library GEMM that picks its kernels by CPU (vector width, block
+sizes, summation order), so the last bits of an action, and with them a chaotic closed loop,
+differ between machines. Here the arithmetic is fixed by this file alone:
+
+* float32 throughout (the trained weights' precision), the observation rounded to float32 first;
+* each Linear layer as ``y_j = ((b_j + x_0 w_0j) + x_1 w_1j) + ...``: a sequential sum from the
+  bias over the inputs in index order, a separate IEEE multiply and add (never a fused
+  multiply-add: the IR carries no fast-math or contraction flags), then ReLU as max(y, 0);
+* |P| by the correctly rounded IEEE sqrt, divisions and the clip as IEEE operations.
+
+The sums are written as explicit LLVM vector code (:func:`_unit_tile`): 8-lane float32 vectors
+across output units, one lane per unit, so a lane does exactly one unit's sequence of
+operations whatever the CPU splits the vector into (2 SSE registers, 1 AVX2, half an AVX-512).
+The result depends neither on the CPU's vector width nor on the batch size or a row's position
+in it, since every row runs alone through the same code.
+``tests/test_policy_kernel.py`` compiles the kernel for the baseline x86-64 target and for
+the host CPU and asserts bit-identical actions (a committed golden hash pins them).
+
+Shapes: obs (K, 6) a.u. -> actions (K, 2) a.u./s. The network (``NetworkWeights``) is read
+from a torch module by :func:`network_weights`: the exported ``DeterministicActor`` of a
+``FrameActor`` (obstacle-frame features) or of ``Sequential(ObsFeatures, MLP)``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
+
+FRAME, LINEAR = 0, 1
+"""Input stages: the obstacle frame (``ObstacleFrame``, 9 features, output rotated back) or a
+fixed linear map of S (``ObsFeatures``, 6 features), applied before the MLP."""
+LANES = 8
+"""float32 lanes of one vector of output units (the packed widths are multiples of it)."""
+
+
+@dataclass(frozen=True)
+class NetworkWeights:
+    """A ReLU MLP on fixed observation features, packed for the kernel (all float32).
+
+    ``weights`` (L, W, W): layer l's weight transposed (inputs x outputs), zero-padded to a width
+    W that is a multiple of LANES; ``biases`` (L, W); ``dims`` (L + 1,) int64: the layer widths, dims[0] the feature count;
+    ``stage``: FRAME or LINEAR; ``feature_map`` (6, 6): the LINEAR stage's matrix (y = W S);
+    ``consts`` (4,): goal radius, domain radius, obstacle length (the frame's scales), action scale.
+    """
+
+    weights: np.ndarray
+    biases: np.ndarray
+    dims: np.ndarray
+    stage: int
+    feature_map: np.ndarray
+    consts: np.ndarray
+
+    @staticmethod
+    def pack(layers: list[tuple[np.ndarray, np.ndarray]], stage: int, feature_map: np.ndarray | None, consts: tuple[float, float, float, float]) -> "NetworkWeights":
+        """From ``layers`` [(weight (J, I), bias (J,)), ...] in torch's layout."""
+        widths = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
+        for (w, b), (i, j) in zip(layers, zip(widths, widths[1:])):
+            if w.shape != (j, i) or b.shape != (j,):
+                raise ValueError(f"layer shapes {w.shape}, {b.shape} do not chain from {i} inputs")
+        big = -(-max(widths) // LANES) * LANES
+        weights = np.zeros((len(layers), big, big), dtype=np.float32)
+        biases = np.zeros((len(layers), big), dtype=np.float32)
+        for l, (w, b) in enumerate(layers):
+            weights[l, : w.shape[1], : w.shape[0]] = w.T
+            biases[l, : b.shape[0]] = b
+        fmap = np.eye(6, dtype=np.float32) if feature_map is None else np.ascontiguousarray(feature_map, dtype=np.float32)
+        return NetworkWeights(weights, biases, np.asarray(widths, dtype=np.int64), int(stage), fmap, np.asarray(consts, dtype=np.float32))
+
+    @property
+    def architecture(self) -> str:
+        """E.g. 'frame 9-64-64-64-64-64-2'."""
+        return f"{'frame' if self.stage == FRAME else 'linear'} " + "-".join(str(int(d)) for d in self.dims)
+
+
+def _unit_tile(vectors: int):
+    """An intrinsic ``tile(y_addr, x_addr, w_addr, b_addr, n_in, w_stride, relu)``: ``vectors`` x LANES units at once.
+
+    For unit u < vectors * LANES: y[u] = b[u] + the sum over i < n_in, in order from 0, of
+    x[i] * w[i * w_stride + u] (float32, each product and sum rounded: fmul and fadd without
+    fast-math flags), then, if ``relu`` is nonzero, y[u] = 0 where y[u] < 0 (NaN passes). The
+    accumulators stay in registers over the loop, which LLVM's auto-vectoriser will not arrange
+    without reordering sums; addresses are raw data pointers of C-contiguous float32 arrays.
+    """
+
+    @intrinsic
+    def tile(typingctx, y_addr, x_addr, w_addr, b_addr, n_in, w_stride, relu):
+        sig = types.void(types.intp, types.intp, types.intp, types.intp, types.intp, types.intp, types.intp)
+
+        def codegen(context, builder, signature, args):
+            y_addr, x_addr, w_addr, b_addr, n_in, stride, relu = args
+            f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
+            vec = ir.VectorType(f32, LANES)
+            x, w, y, b = (builder.inttoptr(a, f32.as_pointer()) for a in (x_addr, w_addr, y_addr, b_addr))
+
+            def vector_at(ptr, v):
+                return builder.bitcast(builder.gep(ptr, [ir.Constant(i64, v * LANES)]), vec.as_pointer())
+
+            zero = ir.Constant(vec, [0.0] * LANES)
+            starts = [builder.load(vector_at(b, v), align=4) for v in range(vectors)]
+            entry = builder.basic_block
+            loop, done = builder.append_basic_block("tile.loop"), builder.append_basic_block("tile.done")
+            builder.cbranch(builder.icmp_signed(">", n_in, ir.Constant(i64, 0)), loop, done)
+
+            builder.position_at_end(loop)
+            i = builder.phi(i64)
+            i.add_incoming(ir.Constant(i64, 0), entry)
+            accs = [builder.phi(vec) for _ in range(vectors)]
+            xi = builder.load(builder.gep(x, [i]), align=4)
+            lane0 = builder.insert_element(ir.Constant(vec, ir.Undefined), xi, ir.Constant(i32, 0))
+            splat = builder.shuffle_vector(lane0, ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(i32, LANES), [0] * LANES))
+            row = builder.gep(w, [builder.mul(i, stride)])
+            sums = []
+            for v, acc in enumerate(accs):
+                sums.append(builder.fadd(acc, builder.fmul(splat, builder.load(vector_at(row, v), align=4))))
+            nxt = builder.add(i, ir.Constant(i64, 1))
+            i.add_incoming(nxt, loop)
+            for acc, start, total in zip(accs, starts, sums):
+                acc.add_incoming(start, entry)
+                acc.add_incoming(total, loop)
+            builder.cbranch(builder.icmp_signed("<", nxt, n_in), loop, done)
+
+            builder.position_at_end(done)
+            outs = [builder.phi(vec) for _ in range(vectors)]
+            for out, start, total in zip(outs, starts, sums):
+                out.add_incoming(start, entry)
+                out.add_incoming(total, loop)
+            floor = builder.select(builder.icmp_signed("!=", relu, ir.Constant(i64, 0)), zero, ir.Constant(vec, [float("-inf")] * LANES))
+            for v, out in enumerate(outs):
+                clipped = builder.select(builder.fcmp_ordered("<", out, floor), floor, out)  # NaN is unordered: kept
+                builder.store(clipped, vector_at(y, v), align=4)
+            return context.get_dummy_value()
+
+        return sig, codegen
+
+    return tile
+
+
+_tile64 = _unit_tile(8)  # a hidden layer of 64 units in one pass: 8 independent accumulators
+_tile8 = _unit_tile(1)
+
+
+@njit(cache=True)
+def _mlp_row(x, weights, biases, dims, h, y):
+    """The MLP on one feature row x (>= dims[0],) float32; returns the output (a view of h or y, padded width)."""
+    layers = len(dims) - 1
+    stride = weights.shape[2]
+    src = x
+    for l in range(layers):
+        n_in, n_out = dims[l], (dims[l + 1] + LANES - 1) // LANES * LANES
+        dst = y if l % 2 == 0 else h
+        relu = 1 if l < layers - 1 else 0
+        w, b, x_addr, y_addr = weights[l].ctypes.data, biases[l].ctypes.data, src.ctypes.data, dst.ctypes.data
+        j = 0  # 4-byte float32 offsets below
+        while j + 8 * LANES <= n_out:
+            _tile64(y_addr + 4 * j, x_addr, w + 4 * j, b + 4 * j, n_in, stride, relu)
+            j += 8 * LANES
+        while j < n_out:
+            _tile8(y_addr + 4 * j, x_addr, w + 4 * j, b + 4 * j, n_in, stride, relu)
+            j += LANES
+        src = dst
+    return src
+
+
+@njit(cache=True)
+def _frame_features(s, x, consts):
+    """ObstacleFrame features of S = s (6,) float32 into x (9,); returns (cos, sin) of P's bearing."""
+    hx, hy, tx, ty, px, py = s[0], s[1], s[2], s[3], s[4], s[5]
+    goal, domain, length = consts[0], consts[1], consts[2]
+    r = np.sqrt(px * px + py * py)
+    safe = r if r > np.float32(1e-6) or r != r else np.float32(1e-6)
+    c, sn = px / safe, py / safe
+    vx, vy = tx - hx, ty - hy
+    x[0], x[1] = (c * vx + sn * vy) / goal, (-sn * vx + c * vy) / goal
+    x[2], x[3] = (c * tx + sn * ty) / domain, (-sn * tx + c * ty) / domain
+    vx, vy = px - tx, py - ty
+    x[4], x[5] = (c * vx + sn * vy) / length, (-sn * vx + c * vy) / length
+    vx, vy = hx - px, hy - py
+    x[6], x[7] = (c * vx + sn * vy) / length, (-sn * vx + c * vy) / length
+    x[8] = r / domain
+    return c, sn
+
+
+@njit(cache=True)
+def _clip_unit(v):
+    if v > np.float32(1.0):
+        return np.float32(1.0)
+    if v < np.float32(-1.0):
+        return np.float32(-1.0)
+    return v  # NaN passes through
+
+
+@njit(cache=True)
+def policy_actions(obs, weights, biases, dims, stage, feature_map, consts):
+    """Deterministic actions (K, 2) float32 of obs (K, 6) float32: clip(actor(S), -1, 1) * scale."""
+    k = obs.shape[0]
+    big = weights.shape[2]
+    out = np.empty((k, 2), dtype=np.float32)
+    x = np.zeros(max(big, 9), dtype=np.float32)
+    h = np.zeros(big, dtype=np.float32)
+    y = np.zeros(big, dtype=np.float32)
+    scale = consts[3]
+    for r in range(k):
+        s = obs[r]
+        c, sn = np.float32(1.0), np.float32(0.0)
+        if stage == FRAME:
+            c, sn = _frame_features(s, x, consts)
+        else:
+            for i in range(6):
+                acc = np.float32(0.0)
+                for m in range(6):
+                    acc = acc + feature_map[i, m] * s[m]
+                x[i] = acc
+        a = _mlp_row(x, weights, biases, dims, h, y)
+        ax, ay = a[0], a[1]
+        if stage == FRAME:
+            ax, ay = c * a[0] - sn * a[1], sn * a[0] + c * a[1]  # rotate back to the world frame
+        out[r, 0] = _clip_unit(ax) * scale
+        out[r, 1] = _clip_unit(ay) * scale
+    return out
+
+
+def run_kernel(net: NetworkWeights, obs: np.ndarray) -> np.ndarray:
+    """Actions (K, 2) float64 a.u./s of obs (K, 6) a.u. under ``net``."""
+    obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, 6)
+    return policy_actions(obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts).astype(np.float64)
+
+
+def _name(module) -> str:
+    """A module's class name, scripted (``original_name``) or eager."""
+    return getattr(module, "original_name", None) or type(module).__name__
+
+
+def _mlp_layers(seq) -> list[tuple[np.ndarray, np.ndarray]] | None:
+    """[(weight, bias), ...] of a Sequential of Linear, ReLU, ..., Linear; None for any other structure."""
+    mods = list(seq.children())
+    kinds = [_name(m) for m in mods]
+    if len(kinds) < 1 or kinds != ["Linear", "ReLU"] * (len(kinds) // 2) + ["Linear"]:
+        return None
+    return [(m.weight.detach().cpu().numpy().astype(np.float32), m.bias.detach().cpu().numpy().astype(np.float32)) for m in mods[::2]]
+
+
+def network_weights(module) -> NetworkWeights | None:
+    """The packed network of a ``DeterministicActor`` (scripted or eager), or None if its structure is another."""
+    try:
+        if _name(module) != "DeterministicActor":
+            return None
+        actor, scale = module.actor, float(module.action_scale)
+        if _name(actor) == "FrameActor" and _name(actor.features) == "ObstacleFrame":
+            layers = _mlp_layers(actor.net)
+            f = actor.features
+            consts = (float(f.goal_radius), float(f.domain_radius), float(f.length), scale)
+            return None if layers is None or layers[0][0].shape[1] != 9 else NetworkWeights.pack(layers, FRAME, None, consts)
+        parts = list(actor.children())
+        if _name(actor) == "Sequential" and len(parts) == 2 and _name(parts[0]) == "ObsFeatures":
+            layers = _mlp_layers(parts[1])
+            fmap = parts[0].weight.detach().cpu().numpy()
+            return None if layers is None or layers[0][0].shape[1] != 6 else NetworkWeights.pack(layers, LINEAR, fmap, (1.0, 1.0, 1.0, scale))
+    except (AttributeError, RuntimeError, ValueError):
+        return None
+    return None
+
+
+def warm() -> None:
+    """Compile (or load from numba's cache) the kernel for both input stages."""
+    layers = [(np.ones((4, 9), np.float32), np.zeros(4, np.float32)), (np.ones((2, 4), np.float32), np.zeros(2, np.float32))]
+    run_kernel(NetworkWeights.pack(layers, FRAME, None, (1.0, 1.0, 1.0, 1.0)), np.ones((1, 6)))
