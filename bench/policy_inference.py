@@ -1,11 +1,13 @@
 """Driving-policy inference cost per herder step (the paper: 0.451 +- 0.321 ms per herder).
 
 Times, with ``torch.set_num_threads(1)`` (one herder node, one core):
-  single      ``policy(obs)`` on one (1, 6) numpy row: the loader's call as the herder node
-              makes it (numpy -> tensor -> TorchScript -> numpy), per call;
-  module      the scripted module alone on a (1, 6) tensor (no numpy conversion);
-  batch K     ``policy(obs)`` on (K, 6) rows, per row (K herders of a batched evaluation);
-  vortex      the heuristic baseline on one row, for scale.
+  single        ``policy(obs)`` on one (1, 6) numpy row: the inference kernel as the herder node
+                calls it (numpy in, numpy out), per call;
+  module        the scripted TorchScript module alone on a (1, 6) tensor (the reference the
+                kernel replaced; no numpy conversion);
+  batch K       ``policy(obs)`` on (K, 6) rows, per row (K herders of a batched evaluation);
+  torch batch K the TorchScript module on the same (K, 6) rows, per row;
+  vortex        the heuristic baseline on one row, for scale.
 Observations are real 1H-1T initial states (seeded), cycled. Reports median, mean +- std and
 p95 over ``--calls`` timed calls after a warm-up. Writes results/policy_inference.md (+ .json).
 
@@ -28,7 +30,7 @@ from shepherd_core.machine import machine_info
 from shepherd_core.params import load_params, load_training
 from shepherd_core.sim import BatchSim
 
-BATCHES = (10, 100, 1000)
+BATCHES = (10, 100, 1000, 10000)
 
 
 def observations(count: int, seed: int = 0) -> np.ndarray:
@@ -82,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
 
     results = {"single": stats_ms(time_calls(policy, rows, args.calls)), "module": stats_ms(time_calls(module, tensors, args.calls)), "vortex": stats_ms(time_calls(VortexController(params), rows, args.calls))}
     for k in BATCHES:
-        results[f"batch_{k}"] = stats_ms(time_calls(policy, [np.resize(obs, (k, 6))], max(20, args.calls // k), warmup=10), per=k)
+        batch = np.resize(obs, (k, 6))
+        results[f"batch_{k}"] = stats_ms(time_calls(policy, [batch], max(20, args.calls // k), warmup=10), per=k)
+        results[f"torch_batch_{k}"] = stats_ms(time_calls(module, [torch.as_tensor(batch, dtype=torch.float32)], max(20, args.calls // k), warmup=10), per=k)
     record = {"command": "nice -n 10 python bench/policy_inference.py " + " ".join(sys.argv[1:] if argv is None else argv), "model": str(args.model), "sha256": policy.sha256, "torch_threads": torch.get_num_threads(), "machine": machine_info(), "results": results}
     out: Path = args.out
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -96,8 +100,9 @@ def main(argv: list[str] | None = None) -> int:
 
 def markdown(record: dict) -> str:
     m = record["machine"]
-    labels = {"single": "policy(obs), 1 row (herder node path)", "module": "scripted module alone, 1 row", "vortex": "vortex heuristic, 1 row"}
-    labels.update({f"batch_{k}": f"policy(obs), {k} rows, per row" for k in BATCHES})
+    labels = {"single": "policy(obs), 1 row (inference kernel, herder node path)", "module": "TorchScript module alone, 1 row", "vortex": "vortex heuristic, 1 row"}
+    labels.update({f"batch_{k}": f"policy(obs), {k} rows, per row (inference kernel)" for k in BATCHES})
+    labels.update({f"torch_batch_{k}": f"TorchScript module, {k} rows, per row" for k in BATCHES})
     lines = [
         "# Driving-policy inference cost per herder step",
         "",

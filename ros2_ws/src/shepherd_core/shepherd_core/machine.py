@@ -50,6 +50,8 @@ def machine_info() -> dict[str, Any]:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "torch": _version("torch"),
+        "numba": _version("numba"),
+        "llvmlite": _version("llvmlite"),
         "platform": platform.platform(),
         "provenance": provenance(),
     }

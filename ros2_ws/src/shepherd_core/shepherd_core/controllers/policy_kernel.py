@@ -77,31 +77,39 @@ class NetworkWeights:
         return f"{'frame' if self.stage == FRAME else 'linear'} " + "-".join(str(int(d)) for d in self.dims)
 
 
-def _unit_tile(vectors: int):
-    """An intrinsic ``tile(y_addr, x_addr, w_addr, b_addr, n_in, w_stride, relu)``: ``vectors`` x LANES units at once.
+def _unit_tile(rows: int, vectors: int):
+    """An intrinsic ``tile(y_addr, x_addr, row_stride, w_addr, b_addr, n_in, w_stride, relu)``:
+    ``rows`` rows times ``vectors`` x LANES units at once.
 
-    For unit u < vectors * LANES: y[u] = b[u] + the sum over i < n_in, in order from 0, of
-    x[i] * w[i * w_stride + u] (float32, each product and sum rounded: fmul and fadd without
-    fast-math flags), then, if ``relu`` is nonzero, y[u] = 0 where y[u] < 0 (NaN passes). The
-    accumulators stay in registers over the loop, which LLVM's auto-vectoriser will not arrange
-    without reordering sums; addresses are raw data pointers of C-contiguous float32 arrays.
+    For row q < rows and unit u < vectors * LANES, with x_q = x + q * row_stride and
+    y_q = y + q * row_stride: y_q[u] = b[u] + the sum over i < n_in, in order from 0, of
+    x_q[i] * w[i * w_stride + u] (float32, each product and sum rounded: fmul and fadd without
+    fast-math flags), then, if ``relu`` is nonzero, y_q[u] = 0 where y_q[u] < 0 (NaN passes).
+    The rows x vectors accumulators stay in registers over the loop (LLVM's auto-vectoriser
+    will not arrange that without reordering sums) and the rows share each weight load; a row's
+    bits are the same in any tile. Addresses are raw data pointers of float32 arrays, strides
+    in elements.
     """
 
     @intrinsic
-    def tile(typingctx, y_addr, x_addr, w_addr, b_addr, n_in, w_stride, relu):
-        sig = types.void(types.intp, types.intp, types.intp, types.intp, types.intp, types.intp, types.intp)
+    def tile(typingctx, y_addr, x_addr, row_stride, w_addr, b_addr, n_in, w_stride, relu):
+        sig = types.void(*([types.intp] * 8))
 
         def codegen(context, builder, signature, args):
-            y_addr, x_addr, w_addr, b_addr, n_in, stride, relu = args
+            y_addr, x_addr, row_stride, w_addr, b_addr, n_in, w_stride, relu = args
             f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
             vec = ir.VectorType(f32, LANES)
             x, w, y, b = (builder.inttoptr(a, f32.as_pointer()) for a in (x_addr, w_addr, y_addr, b_addr))
 
-            def vector_at(ptr, v):
-                return builder.bitcast(builder.gep(ptr, [ir.Constant(i64, v * LANES)]), vec.as_pointer())
+            def vector_at(ptr, offset):
+                return builder.bitcast(builder.gep(ptr, [offset]), vec.as_pointer())
 
+            def unit(v):
+                return ir.Constant(i64, v * LANES)
+
+            row_offsets = [builder.mul(row_stride, ir.Constant(i64, q)) for q in range(rows)]
             zero = ir.Constant(vec, [0.0] * LANES)
-            starts = [builder.load(vector_at(b, v), align=4) for v in range(vectors)]
+            starts = [builder.load(vector_at(b, unit(v)), align=4) for v in range(vectors)]
             entry = builder.basic_block
             loop, done = builder.append_basic_block("tile.loop"), builder.append_basic_block("tile.done")
             builder.cbranch(builder.icmp_signed(">", n_in, ir.Constant(i64, 0)), loop, done)
@@ -109,30 +117,34 @@ def _unit_tile(vectors: int):
             builder.position_at_end(loop)
             i = builder.phi(i64)
             i.add_incoming(ir.Constant(i64, 0), entry)
-            accs = [builder.phi(vec) for _ in range(vectors)]
-            xi = builder.load(builder.gep(x, [i]), align=4)
-            lane0 = builder.insert_element(ir.Constant(vec, ir.Undefined), xi, ir.Constant(i32, 0))
-            splat = builder.shuffle_vector(lane0, ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(i32, LANES), [0] * LANES))
-            row = builder.gep(w, [builder.mul(i, stride)])
+            accs = [[builder.phi(vec) for _ in range(vectors)] for _ in range(rows)]
+            w_row = builder.gep(w, [builder.mul(i, w_stride)])
+            weights = [builder.load(vector_at(w_row, unit(v)), align=4) for v in range(vectors)]
             sums = []
-            for v, acc in enumerate(accs):
-                sums.append(builder.fadd(acc, builder.fmul(splat, builder.load(vector_at(row, v), align=4))))
+            for q in range(rows):
+                xi = builder.load(builder.gep(x, [builder.add(row_offsets[q], i)]), align=4)
+                lane0 = builder.insert_element(ir.Constant(vec, ir.Undefined), xi, ir.Constant(i32, 0))
+                splat = builder.shuffle_vector(lane0, ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(i32, LANES), [0] * LANES))
+                sums.append([builder.fadd(acc, builder.fmul(splat, wv)) for acc, wv in zip(accs[q], weights)])
             nxt = builder.add(i, ir.Constant(i64, 1))
             i.add_incoming(nxt, loop)
-            for acc, start, total in zip(accs, starts, sums):
-                acc.add_incoming(start, entry)
-                acc.add_incoming(total, loop)
+            for q in range(rows):
+                for acc, start, total in zip(accs[q], starts, sums[q]):
+                    acc.add_incoming(start, entry)
+                    acc.add_incoming(total, loop)
             builder.cbranch(builder.icmp_signed("<", nxt, n_in), loop, done)
 
             builder.position_at_end(done)
-            outs = [builder.phi(vec) for _ in range(vectors)]
-            for out, start, total in zip(outs, starts, sums):
-                out.add_incoming(start, entry)
-                out.add_incoming(total, loop)
+            outs = [[builder.phi(vec) for _ in range(vectors)] for _ in range(rows)]
+            for q in range(rows):
+                for out, start, total in zip(outs[q], starts, sums[q]):
+                    out.add_incoming(start, entry)
+                    out.add_incoming(total, loop)
             floor = builder.select(builder.icmp_signed("!=", relu, ir.Constant(i64, 0)), zero, ir.Constant(vec, [float("-inf")] * LANES))
-            for v, out in enumerate(outs):
-                clipped = builder.select(builder.fcmp_ordered("<", out, floor), floor, out)  # NaN is unordered: kept
-                builder.store(clipped, vector_at(y, v), align=4)
+            for q in range(rows):
+                for v, out in enumerate(outs[q]):
+                    clipped = builder.select(builder.fcmp_ordered("<", out, floor), floor, out)  # NaN is unordered: kept
+                    builder.store(clipped, vector_at(y, builder.add(row_offsets[q], unit(v))), align=4)
             return context.get_dummy_value()
 
         return sig, codegen
@@ -140,13 +152,15 @@ def _unit_tile(vectors: int):
     return tile
 
 
-_tile64 = _unit_tile(8)  # a hidden layer of 64 units in one pass: 8 independent accumulators
-_tile8 = _unit_tile(1)
+# Wide tiles keep 8 accumulators busy: 64 units of one row, or 32 units of two rows.
+_tile_1x64, _tile_1x8 = _unit_tile(1, 8), _unit_tile(1, 1)
+_tile_2x32, _tile_2x8 = _unit_tile(2, 4), _unit_tile(2, 1)
 
 
 @njit(cache=True)
-def _mlp_row(x, weights, biases, dims, h, y):
-    """The MLP on one feature row x (>= dims[0],) float32; returns the output (a view of h or y, padded width)."""
+def _mlp_rows(x, rows, weights, biases, dims, h, y):
+    """The MLP on ``rows`` (1 or 2) feature rows x[:rows] of the (2, W) float32 buffers; returns
+    the buffer holding the outputs (h or y, padded width)."""
     layers = len(dims) - 1
     stride = weights.shape[2]
     src = x
@@ -155,13 +169,21 @@ def _mlp_row(x, weights, biases, dims, h, y):
         dst = y if l % 2 == 0 else h
         relu = 1 if l < layers - 1 else 0
         w, b, x_addr, y_addr = weights[l].ctypes.data, biases[l].ctypes.data, src.ctypes.data, dst.ctypes.data
-        j = 0  # 4-byte float32 offsets below
-        while j + 8 * LANES <= n_out:
-            _tile64(y_addr + 4 * j, x_addr, w + 4 * j, b + 4 * j, n_in, stride, relu)
-            j += 8 * LANES
+        wide = 4 * LANES if rows == 2 else 8 * LANES
+        j = 0  # units; 4-byte float32 offsets below
         while j < n_out:
-            _tile8(y_addr + 4 * j, x_addr, w + 4 * j, b + 4 * j, n_in, stride, relu)
-            j += LANES
+            if j + wide <= n_out:
+                if rows == 2:
+                    _tile_2x32(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
+                else:
+                    _tile_1x64(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
+                j += wide
+            else:
+                if rows == 2:
+                    _tile_2x8(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
+                else:
+                    _tile_1x8(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
+                j += LANES
         src = dst
     return src
 
@@ -195,32 +217,42 @@ def _clip_unit(v):
 
 
 @njit(cache=True)
+def _features(s, x, stage, feature_map, consts):
+    """The input stage's features of S = s (6,) float32 into x; returns (cos, sin) of the frame (1, 0 for LINEAR)."""
+    if stage == FRAME:
+        return _frame_features(s, x, consts)
+    for i in range(6):
+        acc = np.float32(0.0)
+        for m in range(6):
+            acc = acc + feature_map[i, m] * s[m]
+        x[i] = acc
+    return np.float32(1.0), np.float32(0.0)
+
+
+@njit(cache=True)
 def policy_actions(obs, weights, biases, dims, stage, feature_map, consts):
-    """Deterministic actions (K, 2) float32 of obs (K, 6) float32: clip(actor(S), -1, 1) * scale."""
+    """Deterministic actions (K, 2) float32 of obs (K, 6) float32: clip(actor(S), -1, 1) * scale.
+
+    Rows go through the MLP in pairs (the last one alone when K is odd): a row's bits do not
+    depend on its partner.
+    """
     k = obs.shape[0]
-    big = weights.shape[2]
+    width = weights.shape[2]  # >= 9, the frame's features
     out = np.empty((k, 2), dtype=np.float32)
-    x = np.zeros(max(big, 9), dtype=np.float32)
-    h = np.zeros(big, dtype=np.float32)
-    y = np.zeros(big, dtype=np.float32)
+    x, h, y = np.zeros((2, width), np.float32), np.zeros((2, width), np.float32), np.zeros((2, width), np.float32)
+    cos, sin = np.empty(2, np.float32), np.empty(2, np.float32)
     scale = consts[3]
-    for r in range(k):
-        s = obs[r]
-        c, sn = np.float32(1.0), np.float32(0.0)
-        if stage == FRAME:
-            c, sn = _frame_features(s, x, consts)
-        else:
-            for i in range(6):
-                acc = np.float32(0.0)
-                for m in range(6):
-                    acc = acc + feature_map[i, m] * s[m]
-                x[i] = acc
-        a = _mlp_row(x, weights, biases, dims, h, y)
-        ax, ay = a[0], a[1]
-        if stage == FRAME:
-            ax, ay = c * a[0] - sn * a[1], sn * a[0] + c * a[1]  # rotate back to the world frame
-        out[r, 0] = _clip_unit(ax) * scale
-        out[r, 1] = _clip_unit(ay) * scale
+    for r0 in range(0, k, 2):
+        rows = min(2, k - r0)
+        for q in range(rows):
+            cos[q], sin[q] = _features(obs[r0 + q], x[q], stage, feature_map, consts)
+        a = _mlp_rows(x, rows, weights, biases, dims, h, y)
+        for q in range(rows):
+            ax, ay = a[q, 0], a[q, 1]
+            if stage == FRAME:
+                ax, ay = cos[q] * a[q, 0] - sin[q] * a[q, 1], sin[q] * a[q, 0] + cos[q] * a[q, 1]  # back to the world frame
+            out[r0 + q, 0] = _clip_unit(ax) * scale
+            out[r0 + q, 1] = _clip_unit(ay) * scale
     return out
 
 
