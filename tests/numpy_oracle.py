@@ -12,6 +12,7 @@ from typing import Callable
 
 import numpy as np
 
+from shepherd_core import portable_math as pm
 from shepherd_core import metrics
 from shepherd_core.geometry import Obstacles, norm
 from shepherd_core.params import Params
@@ -28,8 +29,8 @@ def _local(points: np.ndarray, obstacles: Obstacles, params: Params):
     """Points in every obstacle's frame, and their offsets from the shrunk inner rectangle."""
     half_l = 0.5 * params.obstacle_length - params.corner_radius
     half_s = 0.5 * params.obstacle_width - params.corner_radius
-    cos = np.cos(obstacles.yaw)[:, None, :]  # (B, 1, C)
-    sin = np.sin(obstacles.yaw)[:, None, :]
+    cos = pm.cos(obstacles.yaw)[:, None, :]  # (B, 1, C); the core's portable cos/sin (Obstacles.arrays)
+    sin = pm.sin(obstacles.yaw)[:, None, :]
     rel = points[:, :, None, :] - obstacles.centers[:, None, :, :]  # (B, P, C, 2)
     lx = cos * rel[..., 0] + sin * rel[..., 1]
     ly = -sin * rel[..., 0] + cos * rel[..., 1]

@@ -65,10 +65,10 @@ def test_sidecar_regression_record_agrees_with_the_validation_records(sidecar):
 
 
 def test_main_job_episode_equals_the_committed_evaluation(policy):
-    """10H-100T C=3 seed 0 (the main job's episode): t_g = 2928 steps in the committed evaluation."""
+    """10H-100T C=3 seed 0 (the main job's episode): t_g = 2943 steps in the committed evaluation."""
     committed_report = read_results(committed(MULTI))
     assert committed_report["controllers"]["policy"]["model"]["sha256"] == policy.sha256
     record = committed_report["controllers"]["policy"]["episodes"][0]
-    assert record["seed"] == 0 and record["t_g_steps"] == 2928
+    assert record["seed"] == 0 and record["t_g_steps"] == 2943
     cfg = EvalConfig(herders=10, targets=100, obstacles=3, episodes=1, seed=0, controllers=("policy",), model=str(MODEL), max_steps=committed_report["setup"]["max_steps"], idle_behavior="goal_rim")
     assert run_evaluation(cfg, load_params(), progress=False)["controllers"]["policy"]["episodes"] == [record]

@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from shepherd_core import kernels
+from shepherd_core import portable_math as pm
 from shepherd_core.params import Params
 
 
@@ -35,9 +36,10 @@ class Obstacles:
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """What the kernels take: centers (B, C, 2) float64 C-contiguous, cos and sin of the yaw (B, C).
 
-        cos/sin are numpy's, computed once per obstacle set (see shepherd_core.kernels)."""
+        cos/sin from :mod:`shepherd_core.portable_math` (glibc's on every CPU), computed once per
+        obstacle set: the kernels never evaluate trigonometric functions (see shepherd_core.kernels)."""
         yaw = np.ascontiguousarray(self.yaw, dtype=float)
-        return np.ascontiguousarray(self.centers, dtype=float), np.cos(yaw), np.sin(yaw)
+        return np.ascontiguousarray(self.centers, dtype=float), pm.cos(yaw), pm.sin(yaw)
 
     def take(self, episodes: np.ndarray) -> "Obstacles":
         """The obstacles of the episodes with indices ``episodes`` (K,), as a batch of K."""
@@ -55,7 +57,7 @@ def facing_yaw(centers: np.ndarray) -> np.ndarray:
 
     centers: (..., 2) -> (...,) rad.
     """
-    return np.arctan2(centers[..., 1], centers[..., 0]) + 0.5 * np.pi
+    return pm.arctan2(centers[..., 1], centers[..., 0]) + 0.5 * np.pi
 
 
 def obstacles_facing_goal(centers: np.ndarray) -> Obstacles:
@@ -76,11 +78,11 @@ def obstacle_outline(centers: np.ndarray, yaw: np.ndarray | float, params: Param
     arcs = []
     for (cx, cy), start in (((hx, hy), 0.0), ((-hx, hy), 0.5 * np.pi), ((-hx, -hy), np.pi), ((hx, -hy), 1.5 * np.pi)):
         a = np.linspace(start, start + 0.5 * np.pi, points_per_corner)
-        arcs.append(np.stack((cx + r * np.cos(a), cy + r * np.sin(a)), axis=-1))
+        arcs.append(np.stack((cx + r * pm.cos(a), cy + r * pm.sin(a)), axis=-1))
     local = np.concatenate(arcs + [arcs[0][:1]])  # (K, 2)
     centers = np.asarray(centers, dtype=float)
     yaw = np.asarray(yaw, dtype=float)[..., None]  # (..., 1)
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = pm.cos(yaw), pm.sin(yaw)
     x = c * local[:, 0] - s * local[:, 1]  # (..., K)
     y = s * local[:, 0] + c * local[:, 1]
     return np.stack((x, y), axis=-1) + centers[..., None, :]

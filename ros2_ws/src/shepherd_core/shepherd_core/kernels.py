@@ -8,9 +8,9 @@ the two equal bit for bit.
 
 Shapes: B episodes, N herders, M targets, C obstacles, P query points; units a.u., s.
   herders (B, N, 2), targets (B, M, 2), commands (B, N, 2) a.u./s, noise (B, M, 2) standard
-  normal, centers (B, C, 2), ocos / osin (B, C) = np.cos / np.sin of the obstacle yaw, computed
-  by numpy (Obstacles.cos / .sin): numpy's SIMD cos/sin need not equal libm's in the last bit,
-  so the kernels never evaluate trigonometric functions.
+  normal, centers (B, C, 2), ocos / osin (B, C) = cos / sin of the obstacle yaw, computed once
+  per obstacle set by shepherd_core.portable_math (Obstacles.arrays), so the kernels never
+  evaluate trigonometric functions.
   ep_mask (B,) bool: episodes to compute; active (B, N) bool: herders taking part in target
   selection (inactive ones are no competitors and get no target).
 
@@ -977,7 +977,10 @@ def warm() -> list[str]:
     metrics_start(t, steps, path, chi_, gstep, pag, 5.0, 0.9)
     metrics_update(h, h.copy(), t, ep, steps, path, chi_, gstep, pag, 5.0, 0.9)
     step_measure(h, t, u, cen, oc, os, noise, ep, np.empty_like(h), np.empty_like(t), steps, path, chi_, gstep, pag, 1.0, 0.05, 2.5, *forces, 5.0, 1.0, 0.01, *shape, 5.0, 0.9)
-    return ["surface_distance", "signed_distance", "obstacle_force", "project_outside", "closest_obstacle", "select_targets", "admissible_targets", "observe", "idle_command", "follow_idle", "step", "chi", "metrics_start", "metrics_update", "step_measure"]
+    from shepherd_core.controllers import policy_kernel  # the policy's inference kernel
+
+    policy_kernel.warm()
+    return ["surface_distance", "signed_distance", "obstacle_force", "project_outside", "closest_obstacle", "select_targets", "admissible_targets", "observe", "idle_command", "follow_idle", "step", "chi", "metrics_start", "metrics_update", "step_measure", "policy_actions"]
 
 
 def main(argv: list[str] | None = None) -> int:

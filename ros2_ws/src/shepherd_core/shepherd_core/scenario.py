@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shepherd_core import portable_math as pm
 from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
 from shepherd_core.params import Params, TrainingConfig
 
@@ -70,7 +71,7 @@ def uniform_disc(rng: np.random.Generator, n: int, radius: float) -> np.ndarray:
     """``n`` points uniform in the disc of ``radius`` about the origin, (n, 2)."""
     r = radius * np.sqrt(rng.random(n))
     theta = rng.uniform(-np.pi, np.pi, n)
-    return np.stack((r * np.cos(theta), r * np.sin(theta)), axis=-1)
+    return np.stack((r * pm.cos(theta), r * pm.sin(theta)), axis=-1)
 
 
 def _layout_ok(candidate: np.ndarray, placed: list[np.ndarray], params: Params) -> bool:
@@ -146,7 +147,7 @@ def cone_half_angle(center: np.ndarray, params: Params, cone_scale: float) -> fl
 
     ``cone_scale`` (``TrainingConfig.cone_scale``) multiplies the obstacle's angular half-width seen from the goal.
     """
-    return cone_scale * float(np.arctan2(0.5 * params.obstacle_length, np.hypot(*center)))
+    return cone_scale * float(pm.arctan2(0.5 * params.obstacle_length, np.hypot(*center)))
 
 
 def in_cone(points: np.ndarray, center: np.ndarray, params: Params, cone_scale: float) -> np.ndarray:
@@ -154,7 +155,7 @@ def in_cone(points: np.ndarray, center: np.ndarray, params: Params, cone_scale: 
     dist = np.hypot(points[:, 0], points[:, 1])
     c_dist = np.hypot(*center)
     cos_angle = (points @ center) / np.maximum(dist * c_dist, 1e-12)
-    angle = np.arccos(np.clip(cos_angle, -1.0, 1.0))
+    angle = pm.arccos(np.clip(cos_angle, -1.0, 1.0))
     return (dist > c_dist) & (angle <= cone_half_angle(center, params, cone_scale)) & (dist <= params.domain_radius)
 
 
@@ -166,13 +167,13 @@ def sample_cone(rng: np.random.Generator, n: int, obstacles: Obstacles, params: 
     if r_min >= r_max:
         raise ScenarioError(f"no cone behind an obstacle at distance {c_dist:.2f} >= R={r_max:g}")
     half = cone_half_angle(center, params, cone_scale)
-    phi = np.arctan2(center[1], center[0])
+    phi = pm.arctan2(center[1], center[0])
 
     def draw(k: int) -> np.ndarray:
         # Uniform in area of the annular sector: r^2 uniform on [r_min^2, r_max^2].
         r = np.sqrt(rng.uniform(r_min**2, r_max**2, k))
         theta = phi + rng.uniform(-half, half, k)
-        return np.stack((r * np.cos(theta), r * np.sin(theta)), axis=-1)
+        return np.stack((r * pm.cos(theta), r * pm.sin(theta)), axis=-1)
 
     return _rejection(rng, n, draw, lambda p: _free(p, obstacles, params), "points in the cone Omega_0*")
 

@@ -75,8 +75,9 @@ PROBE_ROWS = 4096
 """Random observations on which the loader compares the kernel with the TorchScript module."""
 PROBE_TOLERANCE = 1e-4
 """Largest |kernel - TorchScript| action difference (a.u./s, on an 8 a.u./s scale) the loader
-accepts on the probe set: float32 sums in another order differ by ~1e-6 relative; a wrong
-weight or feature differs by far more."""
+accepts on the probe set, per unit of the actor's largest pre-clip output there (at least 1):
+float32 sums in another order differ by ~1e-6 relative; a wrong weight or feature differs by
+far more."""
 
 
 def probe_observations(rows: int = PROBE_ROWS, seed: int = 0) -> np.ndarray:
@@ -110,10 +111,12 @@ class Policy:
         with torch.no_grad():
             return self.module(torch.from_numpy(np.asarray(obs, dtype=np.float32))).numpy().astype(np.float64)
 
-    def probe_error(self, rows: int = PROBE_ROWS) -> float:
-        """max |kernel - torch| (a.u./s) over the probe set."""
+    def probe_error(self, rows: int = PROBE_ROWS) -> tuple[float, float]:
+        """(max |kernel - torch| in a.u./s, the limit PROBE_TOLERANCE allows) over the probe set."""
         obs = probe_observations(rows)
-        return float(np.max(np.abs(self(obs) - self.torch_actions(obs))))
+        with torch.no_grad():
+            pre_clip = float(self.module.actor(torch.from_numpy(obs.astype(np.float32))).abs().max())
+        return float(np.max(np.abs(self(obs) - self.torch_actions(obs)))), PROBE_TOLERANCE * max(1.0, pre_clip)
 
 
 def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) -> Policy:
@@ -126,9 +129,9 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     if net is None:
         raise PolicyError(f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it")
     policy = Policy(net, module, sidecar, Path(path))
-    err = policy.probe_error()
-    if not err <= PROBE_TOLERANCE:
-        raise PolicyError(f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {PROBE_TOLERANCE:g})")
+    err, limit = policy.probe_error()
+    if not err <= limit:
+        raise PolicyError(f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {limit:.3g})")
     return policy
 
 

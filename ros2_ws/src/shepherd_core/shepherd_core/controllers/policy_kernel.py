@@ -298,6 +298,6 @@ def network_weights(module) -> NetworkWeights | None:
 
 
 def warm() -> None:
-    """Compile (or load from numba's cache) the kernel for both input stages."""
+    """Compile (or load from numba's cache) the kernel (one compiled function serves every stage and batch)."""
     layers = [(np.ones((4, 9), np.float32), np.zeros(4, np.float32)), (np.ones((2, 4), np.float32), np.zeros(2, np.float32))]
-    run_kernel(NetworkWeights.pack(layers, FRAME, None, (1.0, 1.0, 1.0, 1.0)), np.ones((1, 6)))
+    run_kernel(NetworkWeights.pack(layers, FRAME, None, (1.0, 1.0, 1.0, 1.0)), np.ones((3, 6)))

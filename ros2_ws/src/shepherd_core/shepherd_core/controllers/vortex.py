@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shepherd_core import portable_math as pm
 from shepherd_core.geometry import obstacles_facing_goal
 from shepherd_core.params import Params
 
@@ -58,7 +59,7 @@ class VortexController:
         """Unit direction (K, 2) in which the target should move."""
         g = _unit(-target)
         yaw = obstacles_facing_goal(center[:, None, :]).yaw[:, 0]
-        axis = np.stack((np.cos(yaw), np.sin(yaw)), axis=-1)  # long side
+        axis = np.stack((pm.cos(yaw), pm.sin(yaw)), axis=-1)  # long side
         out = _unit(center)  # from the goal through the obstacle
         rel = target - center
         along, across = (rel * axis).sum(-1), (rel * out).sum(-1)
@@ -71,7 +72,7 @@ class VortexController:
     def _frame(self, point: np.ndarray, center: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Obstacle frame: long axis a (K, 2), and the point's coordinates x along a, y along P/|P|."""
         yaw = obstacles_facing_goal(center[:, None, :]).yaw[:, 0]
-        axis = np.stack((np.cos(yaw), np.sin(yaw)), axis=-1)
+        axis = np.stack((pm.cos(yaw), pm.sin(yaw)), axis=-1)
         rel = point - center
         return axis, (rel * axis).sum(-1), (rel * _unit(center)).sum(-1)
 
@@ -96,7 +97,7 @@ class VortexController:
         rho = np.hypot(e[:, 0], e[:, 1])
         e_hat = _unit(e)
         back = -p
-        alpha = np.arctan2(back[:, 0] * e_hat[:, 1] - back[:, 1] * e_hat[:, 0], (back * e_hat).sum(-1))
+        alpha = pm.arctan2(back[:, 0] * e_hat[:, 1] - back[:, 1] * e_hat[:, 0], (back * e_hat).sum(-1))
         circle = (rho < self.vortex_radius) & (np.abs(alpha) > self.vortex_angle)
         # Rotating e toward the back means turning by -sign(alpha).
         swirl = -np.sign(alpha)[:, None] * _perp(e_hat) + self.radial_gain * (self.vortex_radius - rho)[:, None] * e_hat

@@ -1,0 +1,85 @@
+"""Committed episode records of a git revision against the working tree's, file by file.
+
+``python -m shepherd_core.evaluation.compare REV [--root results]`` reads every evaluator or
+validation results file (``results.json``, ``episodes.json``) under ``--root`` in the working
+tree and the same file at ``REV``, and prints one Markdown row per file and controller: how many
+per-episode records are identical bit for bit, and success and mean t_g (steps) old -> new with
+the successes' 95% Wilson interval. Exit 0; files missing at ``REV`` are listed as new.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from shepherd_core.paths import repo_root
+
+RESULT_NAMES = ("results.json", "episodes.json")
+
+
+def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95% Wilson score interval of a success rate."""
+    if n == 0:
+        return math.nan, math.nan
+    p = successes / n
+    centre, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
+
+
+def episodes_of(report: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
+    """{controller: per-episode records} of a results file ("ppo" read as "policy")."""
+    return {("policy" if name == "ppo" else name): c["episodes"] for name, c in report.get("controllers", {}).items() if "episodes" in c}
+
+
+def summary(records: list[dict[str, Any]]) -> tuple[int, int, float]:
+    """(successes, episodes, mean t_g in steps over the successes)."""
+    steps = [r["gathering_step"] for r in records if r["success"]]
+    return len(steps), len(records), (sum(steps) / len(steps) if steps else math.nan)
+
+
+def rate(s: int, n: int) -> str:
+    lo, hi = wilson(s, n)
+    return f"{100 * s / n:.1f}% ({s}/{n}; {100 * lo:.1f}-{100 * hi:.1f})" if n else "-"
+
+
+def at_revision(rev: str, path: Path) -> dict[str, Any] | None:
+    """The JSON at ``rev`` of a repository file, None where it did not exist."""
+    run = subprocess.run(["git", "show", f"{rev}:{path.as_posix()}"], cwd=repo_root(), capture_output=True, text=True)
+    return json.loads(run.stdout) if run.returncode == 0 else None
+
+
+def compare(rev: str, root: Path) -> list[str]:
+    """Markdown table rows (header first) comparing every results file under ``root``."""
+    rows = ["| file | controller | identical records | success old -> new (95% CI) | mean t_g [steps] old -> new |", "|---|---|---|---|---|"]
+    base = repo_root()
+    for path in sorted(p for name in RESULT_NAMES for p in (base / root).rglob(name)):
+        rel = path.relative_to(base)
+        new = episodes_of(json.loads(path.read_text()))
+        old_report = at_revision(rev, rel)
+        old = episodes_of(old_report) if old_report is not None else {}
+        for name, records in new.items():
+            before = old.get(name)
+            if before is None:
+                rows.append(f"| {rel.parent} | {name} | new file | {rate(*summary(records)[:2])} | {summary(records)[2]:.0f} |")
+                continue
+            same = sum(a == b for a, b in zip(before, records))
+            (s0, n0, t0), (s1, n1, t1) = summary(before), summary(records)
+            rows.append(f"| {rel.parent} | {name} | {same}/{len(records)} | {rate(s0, n0)} -> {rate(s1, n1)} | {t0:.0f} -> {t1:.0f} |")
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.compare", description=__doc__.splitlines()[0])
+    parser.add_argument("rev", help="git revision holding the old records (e.g. 822f2d1)")
+    parser.add_argument("--root", type=Path, default=Path("results"), help="folder to search (default results)")
+    args = parser.parse_args(argv)
+    print("\n".join(compare(args.rev, args.root)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
