@@ -21,7 +21,8 @@ import sys
 import time
 from pathlib import Path
 
-from shepherd_core.evaluation.evaluate import CONTROLLERS, DEFAULT_MODEL, EvalConfig, make_controller, run_chunk
+from shepherd_core import registry
+from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, EvalConfig, make_controller, run_chunk
 from shepherd_core.machine import machine_info
 from shepherd_core.params import load_params
 
@@ -47,7 +48,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=32)
     parser.add_argument("--steps", type=int, default=2000)
-    parser.add_argument("--controller", choices=CONTROLLERS, default="policy")
+    parser.add_argument("--controller", choices=registry.controller_names(), default="policy")
     parser.add_argument("--model", default=str(DEFAULT_MODEL))
     parser.add_argument("--chunks", default="8,16,32,64", help="chunk sizes to time without the profiler")
     parser.add_argument("--timing-steps", type=int, default=300)

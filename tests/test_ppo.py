@@ -13,7 +13,7 @@ import torch
 
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.export import export_run, run_training_settings
-from shepherd_core.controllers.policy import PolicyError, export_policy, load_policy, sha256_of
+from shepherd_core.controllers.policy import PROBE_TOLERANCE, PolicyError, export_policy, load_policy, sha256_of
 from shepherd_core.learn.ppo import POLISH, ActorCritic, PPOConfig, build_parser, polish_config, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
 from shepherd_core.params import load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
@@ -254,7 +254,7 @@ def test_exported_action_bound_is_inside_the_module(tmp_path, short_params):
     obs = np.random.default_rng(1).uniform(-25, 25, (64, 6))
     out = load_policy(model)(obs)
     assert np.abs(out).max() == pytest.approx(short_params.herder_speed)
-    assert out == pytest.approx(in_memory_action(agent, obs), abs=1e-5)
+    assert out == pytest.approx(in_memory_action(agent, obs), abs=PROBE_TOLERANCE)  # float32 sums in the kernel's order
 
 
 @pytest.fixture

@@ -16,6 +16,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from shepherd_core import registry
 from shepherd_core.paths import repo_root
 
 PATH_RTOL = 1e-9
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--max-steps", type=int, default=30000)
-    ap.add_argument("--controller", choices=("policy", "vortex"), default="policy")
+    ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
     ap.add_argument("--out", type=Path, default=repo_root() / "results" / "agreement", help="report directory (default <repo>/results/agreement)")
     args = ap.parse_args(argv)

@@ -40,7 +40,8 @@ from rclpy.signals import SignalHandlerOptions
 from shepherd_msgs.msg import EpisodeStatus
 
 from shepherd_bag.recorder_node import run_info_arg
-from shepherd_core.params import IDLE_BEHAVIORS, ParamsError, load_params
+from shepherd_core import registry
+from shepherd_core.params import ParamsError, load_params
 from shepherd_core.paths import default_model_path, repo_root
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_sim import topics
@@ -72,13 +73,13 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--seed", type=int, default=0, help="seed of episode 0; episode e uses seed+e (default 0)")
     ap.add_argument("--episodes", type=int, default=1, help="number of episodes (default 1)")
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    ap.add_argument("--controller", choices=("policy", "vortex"), default="policy", help="herder controller (default: the trained policy)")
+    ap.add_argument("--controller", choices=registry.controller_names(), default="policy", help="herder controller (default: the trained policy)")
     ap.add_argument("--model", default=None, help="TorchScript policy (default <repo>/models/driving_policy.pt)")
     ap.add_argument("--max-steps", type=int, default=None, help="episode step limit (default: episode_steps_multi of the params file)")
     ap.add_argument("--params-file", default=None, help="shepherd.yaml to use (default: the packaged one)")
     ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
-    ap.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
     ap.add_argument("--no-animate", action="store_true", help="skip the episode animations (episode_<e>.gif/.mp4) of the analysis")

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from shepherd_core import kernels
-from shepherd_core.geometry import Obstacles, as_points, force_args, shape_args
+from shepherd_core.geometry import Obstacles, as_points
+from shepherd_core.kernels.records import force_of, gathering_of, motion_of, shape_of
 from shepherd_core.metrics import MetricsTracker
 from shepherd_core.params import Params
 
@@ -17,12 +18,6 @@ from shepherd_core.params import Params
 def saturate(v: np.ndarray, limit: float) -> np.ndarray:
     """Element-wise saturation {v}_a: each component clipped to [-a, a] (infinity norm <= a)."""
     return np.clip(v, -limit, limit)
-
-
-def physics_args(params: Params) -> tuple[float, ...]:
-    """The scalars of the step kernel: beta, D, lambda, d*, k_o, s_min, v_H, v_T, dt, L, S, r."""
-    p = params
-    return (float(p.beta), float(p.diffusion), float(p.interaction_radius), *force_args(p), float(p.herder_speed), float(p.target_speed), float(p.dt), *shape_args(p))
 
 
 def step(
@@ -41,7 +36,7 @@ def step(
     An agent that would end the step inside an obstacle (possible through the noise term,
     which the bounded repulsion cannot always cancel) is projected onto the boundary.
     """
-    return kernels.step(as_points(herders), as_points(targets), as_points(commands), *obstacles.arrays, as_points(noise), *physics_args(params))
+    return kernels.step(as_points(herders), as_points(targets), as_points(commands), *obstacles.arrays, as_points(noise), motion_of(params), force_of(params), shape_of(params))
 
 
 def step_and_measure(
@@ -65,6 +60,5 @@ def step_and_measure(
     m = metrics
     kernels.step_measure(
         herders, targets, as_points(commands), *obstacles.arrays, noise, episodes, out_herders, out_targets,
-        m.steps, m.path, m.chi, m.gathering_step, m.path_at_gathering,
-        *physics_args(params), float(params.goal_radius), float(params.chi_star),
+        m.state, motion_of(params), force_of(params), shape_of(params), gathering_of(params),
     )

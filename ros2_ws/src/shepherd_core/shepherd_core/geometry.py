@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from shepherd_core import kernels
+from shepherd_core.kernels.records import force_of, shape_of
 from shepherd_core.params import Params
 
 
@@ -86,16 +87,6 @@ def obstacle_outline(centers: np.ndarray, yaw: np.ndarray | float, params: Param
     return np.stack((x, y), axis=-1) + centers[..., None, :]
 
 
-def shape_args(params: Params) -> tuple[float, float, float]:
-    """(L, S, r) in a.u.: the obstacle shape as the kernels take it."""
-    return float(params.obstacle_length), float(params.obstacle_width), float(params.corner_radius)
-
-
-def force_args(params: Params) -> tuple[float, float, float]:
-    """(d*, k_o, minimum surface distance): the repulsion of eq. 5 as the kernels take it."""
-    return float(params.obstacle_activation), float(params.obstacle_gain), float(params.min_surface_distance)
-
-
 def as_points(points: np.ndarray) -> np.ndarray:
     """(B, P, 2) float64 C-contiguous (a copy only where needed)."""
     return np.ascontiguousarray(points, dtype=float)
@@ -103,7 +94,7 @@ def as_points(points: np.ndarray) -> np.ndarray:
 
 def surface_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
     """Signed distance (B, P, C) from points (B, P, 2) to every obstacle's boundary, a.u. (negative inside)."""
-    return kernels.surface_distance(as_points(points), *obstacles.arrays, *shape_args(params))
+    return kernels.surface_distance(as_points(points), *obstacles.arrays, shape_of(params))
 
 
 def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> tuple[np.ndarray, np.ndarray]:
@@ -114,7 +105,7 @@ def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) ->
     inner (shrunk) rectangle the gradient points along the clipped offset; inside it, toward
     the nearer pair of sides.
     """
-    return kernels.signed_distance(as_points(points), *obstacles.arrays, *shape_args(params))
+    return kernels.signed_distance(as_points(points), *obstacles.arrays, shape_of(params))
 
 
 def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
@@ -124,7 +115,7 @@ def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> 
     boundary. Distances below ``min_surface_distance`` (including points inside, s < 0) are
     clamped there, so the force stays finite and always points out of the obstacle.
     """
-    return kernels.obstacle_force(as_points(points), *obstacles.arrays, *shape_args(params), *force_args(params))
+    return kernels.obstacle_force(as_points(points), *obstacles.arrays, shape_of(params), force_of(params))
 
 
 def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
@@ -133,7 +124,7 @@ def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) ->
 
     points: (B, P, 2) -> new (B, P, 2). Points outside every obstacle keep their coordinates.
     """
-    return kernels.project_outside(as_points(points), *obstacles.arrays, *shape_args(params))
+    return kernels.project_outside(as_points(points), *obstacles.arrays, shape_of(params))
 
 
 def break_ties(best: np.ndarray, ntied: np.ndarray, points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None) -> np.ndarray:
@@ -155,5 +146,5 @@ def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, r
     Exact ties are broken uniformly at random with ``rng`` (first index if ``rng`` is None).
     """
     points = as_points(points)
-    best, ntied = kernels.closest_obstacle(points, *obstacles.arrays, *shape_args(params))
+    best, ntied = kernels.closest_obstacle(points, *obstacles.arrays, shape_of(params))
     return break_ties(best, ntied, points, obstacles, params, rng)

@@ -11,6 +11,7 @@ import numpy as np
 
 from shepherd_core import kernels
 from shepherd_core.geometry import as_points as _points
+from shepherd_core.kernels.records import gathering_of
 from shepherd_core.params import Params
 
 
@@ -47,18 +48,20 @@ class MetricsTracker:
         self.gathering_step = np.full(num_episodes, -1, dtype=np.int64)
         self.path_at_gathering = np.full(num_episodes, np.nan)
 
-    def _state(self) -> tuple[np.ndarray, ...]:
+    @property
+    def state(self) -> tuple[np.ndarray, ...]:
+        """(steps, path, chi, gathering_step, path_at_gathering): the arrays the kernels update in place."""
         return self.steps, self.path, self.chi, self.gathering_step, self.path_at_gathering
 
     def start(self, targets: np.ndarray) -> None:
         """Record the initial state (step 0): chi, and t_g = 0 where chi >= chi* already."""
-        kernels.metrics_start(_points(targets), *self._state(), float(self.params.goal_radius), float(self.params.chi_star))
+        kernels.metrics_start(_points(targets), self.state, gathering_of(self.params))
 
     def update(self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None) -> None:
         """Account one step of the episodes in ``active`` (B,) bool (default: all): path += |H' - H|,
         steps += 1, chi, and t_g (with the mean path at t_g) the first time chi >= chi* - 1e-12."""
         active = np.ones(len(self.steps), dtype=bool) if active is None else np.ascontiguousarray(active, dtype=bool)
-        kernels.metrics_update(_points(old_herders), _points(new_herders), _points(targets), active, *self._state(), float(self.params.goal_radius), float(self.params.chi_star))
+        kernels.metrics_update(_points(old_herders), _points(new_herders), _points(targets), active, self.state, gathering_of(self.params))
 
     @property
     def gathered(self) -> np.ndarray:

@@ -177,35 +177,75 @@ class TrainingConfig(_Validated):
     }
 
 
-IDLE_BEHAVIORS = ("follow", "goal_rim")
-
-
 @dataclass(frozen=True)
-class HerdingConfig(_Validated):
+class HerdingConfig:
     """The herders' decision rule beyond the paper's selection: ``herding.yaml``.
 
-    idle_behavior: what a herder without an admissible target does: ``follow`` (default: wait
-    behind the nearest visible target outside the goal, sweep outward when none is visible) or
-    ``goal_rim`` (the paper: go to the goal boundary); follow_standoff: distance in a.u. behind
-    the followed target (each herder adds its own 0..25% and a bearing within +-45 deg);
-    sweep_period: s, period of the sweep's breathing radius (used only with a sensing radius).
+    idle_behavior: what a herder without an admissible target does, one of the idle rules of
+    :mod:`shepherd_core.registry` (``follow``, the default, or ``goal_rim``, the paper's);
+    ``settings``: the other keys, each a setting that some registered rule declares (with its
+    range), read as attributes (``herding.follow_standoff``). The file must hold every setting of
+    the selected rule. follow_standoff: distance in a.u. behind the followed target (each herder
+    adds its own 0..25% and a bearing within +-45 deg); sweep_period: s, period of the sweep's
+    breathing radius (used only with a sensing radius).
     """
 
     idle_behavior: str
-    follow_standoff: float
-    sweep_period: float
+    settings: tuple[tuple[str, float], ...] = ()
 
-    RANGES = {"follow_standoff": (0.0, math.inf, True), "sweep_period": (0.0, math.inf, False)}
-    CHOICES = {"idle_behavior": IDLE_BEHAVIORS}
+    @classmethod
+    def from_mapping(cls, raw: Mapping[str, Any]) -> "HerdingConfig":
+        """Validate the mapping against the registered idle rules and build the config."""
+        from shepherd_core import registry  # the rule table (names and settings; imports nothing heavy)
+
+        if not isinstance(raw, Mapping):
+            raise ParamsError(f"parameter file must hold a mapping of key: value, got {type(raw).__name__}")
+        declared = {key: spec for spec in registry.IDLE_RULES.values() for key in spec.settings}
+        for key in raw:
+            if key != "idle_behavior" and key not in declared:
+                raise ParamsError(f"unknown parameter '{key}'{_elsewhere(key, cls)}")
+        if "idle_behavior" not in raw:
+            raise ParamsError("missing parameter 'idle_behavior'")
+        rule = registry.IDLE_RULES.get(raw["idle_behavior"]) if isinstance(raw["idle_behavior"], str) else None
+        if rule is None:
+            raise ParamsError(f"parameter 'idle_behavior' must be one of {', '.join(registry.IDLE_RULES)}, got {raw['idle_behavior']!r}")
+        for key in rule.settings:
+            if key not in raw:
+                raise ParamsError(f"missing parameter '{key}' (idle rule {rule.name})")
+        settings = tuple((key, _check_value(key, raw[key], float, declared[key].settings[key])) for key in raw if key != "idle_behavior")
+        return cls(rule.name, settings)
+
+    def __getattr__(self, name: str) -> float:
+        for key, value in object.__getattribute__(self, "settings"):
+            if key == name:
+                return value
+        raise AttributeError(f"herding settings have no {name!r}")
+
+    def replace(self, **changes: Any) -> "HerdingConfig":
+        """A validated copy with some keys changed."""
+        return HerdingConfig.from_mapping({**self.as_dict(), **changes})
+
+    def as_dict(self) -> dict[str, Any]:
+        """{"idle_behavior": ..., setting: value, ...}: the file's keys."""
+        return {"idle_behavior": self.idle_behavior, **dict(self.settings)}
 
 
 _FILES: dict[type, str] = {Params: DEFAULT_PARAMS_FILE.name, TrainingConfig: DEFAULT_TRAINING_FILE.name, HerdingConfig: DEFAULT_HERDING_FILE.name}
 
 
+def _keys(cls: type) -> set[str]:
+    """The keys of one settings file: its dataclass fields (herding: the idle rules' settings too)."""
+    if cls is HerdingConfig:
+        from shepherd_core import registry
+
+        return {"idle_behavior", *(key for spec in registry.IDLE_RULES.values() for key in spec.settings)}
+    return {f.name for f in dataclasses.fields(cls)}
+
+
 def _elsewhere(key: str, cls: type) -> str:
     """A hint when ``key`` belongs to the other file (e.g. a reward gain in shepherd.yaml)."""
     for other, name in _FILES.items():
-        if other is not cls and key in {f.name for f in dataclasses.fields(other)}:
+        if other is not cls and key in _keys(other):
             return f" (it is a setting of {name})"
     return ""
 

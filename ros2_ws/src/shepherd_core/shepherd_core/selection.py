@@ -11,8 +11,9 @@ from typing import Callable
 
 import numpy as np
 
-from shepherd_core import kernels
-from shepherd_core.geometry import Obstacles, as_points, break_ties, closest_obstacle, shape_args
+from shepherd_core import kernels, registry
+from shepherd_core.geometry import Obstacles, as_points, break_ties, closest_obstacle
+from shepherd_core.kernels.records import motion_of, sensing_of, shape_of
 from shepherd_core.params import HerdingConfig, Params
 
 Controller = Callable[[np.ndarray], np.ndarray]
@@ -28,10 +29,6 @@ def _active(active: np.ndarray | None, herders: np.ndarray) -> np.ndarray:
     return active
 
 
-def _sensing(sensing_radius: float | None) -> tuple[float, bool]:
-    return (np.inf, False) if sensing_radius is None else (float(sensing_radius), True)
-
-
 def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> np.ndarray:
     """Mask (B, N, M): target i is admissible for herder j.
 
@@ -41,7 +38,7 @@ def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params,
     admissible target.
     """
     herders = as_points(herders)
-    return kernels.admissible_targets(herders, as_points(targets), _active(active, herders), float(params.goal_radius), *_sensing(sensing_radius))
+    return kernels.admissible_targets(herders, as_points(targets), _active(active, herders), sensing_of(params, sensing_radius))
 
 
 def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -51,7 +48,7 @@ def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sen
     ``has_target`` (B, N) bool.
     """
     herders = as_points(herders)
-    return kernels.select_targets(herders, as_points(targets), _active(active, herders), float(params.goal_radius), *_sensing(sensing_radius))
+    return kernels.select_targets(herders, as_points(targets), _active(active, herders), sensing_of(params, sensing_radius))
 
 
 def driving_observations(herders: np.ndarray, targets: np.ndarray, chosen: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
@@ -89,22 +86,17 @@ def apply_idle_rule(
 ) -> None:
     """Overwrite the commands (B, N, 2) of the ``idle`` (B, N) herders with ``herding``'s idle rule.
 
-    ``goal_rim`` (or ``herding`` None, the paper's rule) keeps :func:`idle_command`; ``follow``
-    waits behind the nearest visible target outside the goal and sweeps when none is visible
-    (:func:`shepherd_core.kernels.follow_idle`). ``t``: each episode's time in s ((B,) or scalar).
-    Every herder decides from its own view: its position, the targets it sees, its own index.
+    The rule is looked up in :mod:`shepherd_core.registry` (``goal_rim``, the paper's rule, or
+    ``herding`` None keeps :func:`idle_command`; ``follow``: :func:`shepherd_core.idle_rules.follow`).
+    ``t``: each episode's time in s ((B,) or scalar). Every herder decides from its own view: its
+    position, the targets it sees, its own index.
     """
-    if herding is None or herding.idle_behavior == "goal_rim" or not idle.any():
+    rule = registry.idle_rule_apply(herding.idle_behavior) if herding is not None else None
+    if rule is None or not idle.any():
         return
     herders, targets = as_points(herders), as_points(targets)
-    xi, use = _sensing(sensing_radius)
     times = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), herders.shape[:1]))
-    sweep_min = params.goal_radius + (xi / 2 if use else 0.0)
-    sweep_max = params.domain_radius + (xi if use else 0.0)
-    kernels.follow_idle(
-        herders, targets, np.ascontiguousarray(idle, dtype=bool), times, commands, float(params.goal_radius), xi, use,
-        float(herding.follow_standoff), float(herding.sweep_period), float(sweep_min), float(sweep_max), float(params.herder_speed), float(params.dt),
-    )
+    rule(commands, herders, targets, np.ascontiguousarray(idle, dtype=bool), times, params, herding, sensing_radius)
 
 
 def observe(
@@ -129,8 +121,7 @@ def observe(
     p = params
     centers, cos, sin = obstacles.arrays
     obs, _, has, nearest, ntied, idle = kernels.observe(
-        herders, targets, centers, cos, sin, _active(active, herders), episodes, float(p.goal_radius), *_sensing(sensing_radius),
-        *shape_args(p), float(p.herder_speed), float(p.dt),
+        herders, targets, centers, cos, sin, _active(active, herders), episodes, sensing_of(p, sensing_radius), shape_of(p), motion_of(p),
     )
     if rng is not None and (ntied > 1).any():
         idx = np.flatnonzero(episodes)

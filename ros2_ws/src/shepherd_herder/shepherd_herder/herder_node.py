@@ -35,7 +35,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 from shepherd_msgs.msg import ObstacleSet, SwarmState
 
-from shepherd_core.controllers.vortex import VortexController
+from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, ParamsError, load_herding, load_params
 from shepherd_core.paths import default_model_path
@@ -45,14 +45,13 @@ from shepherd_sim.command_link import CommandLink
 from shepherd_sim.ros_common import NodeConfigError, coerce, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock
 
 PROG = "herder"
-CONTROLLERS = ("policy", "vortex")
 
 
 def parse_cli(argv: list[str]) -> argparse.Namespace:
     """The non-ROS arguments (argv without argv[0], ROS args already removed)."""
     parser = argparse.ArgumentParser(prog=PROG, description="One decentralized shepherding herder node.")
     parser.add_argument("--id", type=int, default=None, help="herder id: default of the 'id' parameter and of the namespace /herder_<id>")
-    parser.add_argument("--controller", choices=CONTROLLERS, default=None, help="default of the 'controller' parameter (policy)")
+    parser.add_argument("--controller", choices=registry.controller_names(), default=None, help="default of the 'controller' parameter (policy)")
     return parser.parse_args(argv)
 
 
@@ -116,22 +115,23 @@ def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
 
 
 def make_controller(kind: str, model_path: str, params):
-    """The driving controller (K, 6) -> (K, 2) and a description for the log.
+    """The driving controller (K, 6) -> (K, 2) of the registry (:mod:`shepherd_core.registry`) and
+    a description for the log. NodeConfigError (one line) for an unknown name or a bad model.
 
-    torch is imported only for the policy (to read its weights), so a vortex herder and a
-    bad-parameter error do not pay its import time.
+    Factories import what they need (torch only for the policy, to read its weights), so a
+    vortex herder and a bad-parameter error do not pay torch's import time.
     """
-    if kind == "vortex":
-        return VortexController(params), "vortex heuristic"
-    if kind != "policy":
-        raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(CONTROLLERS)}, got {kind!r}")
-    from shepherd_core.controllers.policy import PolicyError, load_policy
-
+    if kind not in registry.CONTROLLERS:
+        raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(registry.CONTROLLERS)}, got {kind!r}")
     try:
-        policy = load_policy(model_path)
-    except PolicyError as exc:
+        controller, record = registry.make_controller(kind, params, model_path)
+    except registry.ControllerError as exc:
         raise NodeConfigError(str(exc)) from None
-    return policy, f"policy {model_path} (sha256 {policy.sha256[:12]}, inference kernel {policy.net.architecture})"
+    what = registry.CONTROLLERS[kind].label
+    if record is not None:
+        net = getattr(controller, "net", None)
+        what += f" {record['path']} (sha256 {record['sha256'][:12]}" + (f", inference kernel {net.architecture})" if net is not None else ")")
+    return controller, what
 
 
 def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:

@@ -22,8 +22,9 @@ import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 
+from shepherd_core import registry
 from shepherd_core.params import ParamsError, load_params
-from shepherd_herder.herder_node import CONTROLLERS, Herder, check_herder_config, declare_herder_params, load_herding_config, make_controller, start_ros
+from shepherd_herder.herder_node import Herder, check_herder_config, declare_herder_params, load_herding_config, make_controller, start_ros
 from shepherd_herder.herder_node import PROG as NODE_NAME
 from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, fail, first_line, make_executor, spin_while
@@ -51,7 +52,7 @@ def parse_cli(argv: list[str]) -> argparse.Namespace:
     """The non-ROS arguments (argv without argv[0], ROS args already removed)."""
     ap = argparse.ArgumentParser(prog=PROG, description="Many decentralized herder nodes in one process (one node per herder).")
     ap.add_argument("--ids", required=True, help="herder ids: ranges and lists, e.g. 0-99 or 0,2,5-7")
-    ap.add_argument("--controller", choices=CONTROLLERS, default=None, help="default of every node's 'controller' parameter (policy)")
+    ap.add_argument("--controller", choices=registry.controller_names(), default=None, help="default of every node's 'controller' parameter (policy)")
     args = ap.parse_args(argv)
     try:
         args.ids = parse_ids(args.ids)

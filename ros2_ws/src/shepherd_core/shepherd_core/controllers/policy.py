@@ -21,9 +21,11 @@ import torch
 from torch import nn
 
 from shepherd_core.controllers.policy_kernel import NetworkWeights, network_weights, run_kernel
+from shepherd_core.network import Architecture
+from shepherd_core.registry import ControllerError
 
 
-class PolicyError(RuntimeError):
+class PolicyError(ControllerError):
     """The policy file is missing, corrupt or does not match its sidecar (one-line message)."""
 
 
@@ -75,8 +77,9 @@ PROBE_ROWS = 4096
 """Random observations on which the loader compares the kernel with the TorchScript module."""
 PROBE_TOLERANCE = 1e-4
 """Largest |kernel - TorchScript| action difference (a.u./s, on an 8 a.u./s scale) the loader
-accepts on the probe set: float32 sums in another order differ by ~1e-6 relative; a wrong
-weight or feature differs by far more."""
+accepts on the probe set, per unit of the actor's largest pre-clip output there (at least 1):
+float32 sums in another order differ by ~1e-6 relative; a wrong weight or feature differs by
+far more."""
 
 
 def probe_observations(rows: int = PROBE_ROWS, seed: int = 0) -> np.ndarray:
@@ -110,10 +113,12 @@ class Policy:
         with torch.no_grad():
             return self.module(torch.from_numpy(np.asarray(obs, dtype=np.float32))).numpy().astype(np.float64)
 
-    def probe_error(self, rows: int = PROBE_ROWS) -> float:
-        """max |kernel - torch| (a.u./s) over the probe set."""
+    def probe_error(self, rows: int = PROBE_ROWS) -> tuple[float, float]:
+        """(max |kernel - torch| in a.u./s, the limit PROBE_TOLERANCE allows) over the probe set."""
         obs = probe_observations(rows)
-        return float(np.max(np.abs(self(obs) - self.torch_actions(obs))))
+        with torch.no_grad():
+            pre_clip = float(self.module.actor(torch.from_numpy(obs.astype(np.float32))).abs().max())
+        return float(np.max(np.abs(self(obs) - self.torch_actions(obs)))), PROBE_TOLERANCE * max(1.0, pre_clip)
 
 
 def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) -> Policy:
@@ -125,10 +130,14 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     net = network_weights(module)
     if net is None:
         raise PolicyError(f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it")
+    if "ppo" in sidecar:  # the exported run's architecture (shepherd_core.network): the layers must be it
+        arch = Architecture.of(sidecar["ppo"])
+        if net.architecture != arch.describe():
+            raise PolicyError(f"policy {path} has layers {net.architecture}, its sidecar's run says {arch.describe()}")
     policy = Policy(net, module, sidecar, Path(path))
-    err = policy.probe_error()
-    if not err <= PROBE_TOLERANCE:
-        raise PolicyError(f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {PROBE_TOLERANCE:g})")
+    err, limit = policy.probe_error()
+    if not err <= limit:
+        raise PolicyError(f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {limit:.3g})")
     return policy
 
 
@@ -161,3 +170,10 @@ def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
     if tuple(probe.shape) != (3, 2):
         raise PolicyError(f"policy {model_path} maps (3, 6) to {tuple(probe.shape)}, expected (3, 2)")
     return kernel_policy(module, sidecar, model_path)
+
+
+def controller_from_file(params: Any, model_path: str | Path) -> tuple[Policy, dict[str, Any]]:
+    """The registry's factory of the ``policy`` controller: the loaded policy and its record
+    (path, sha256, sidecar); ``params`` is unused (the module carries its own scales)."""
+    policy = load_policy(model_path)
+    return policy, {"path": str(model_path), "sha256": policy.sha256, "sidecar": policy.sidecar}

@@ -25,6 +25,7 @@ Formula, for target T, herder H, closest obstacle centre P:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -104,3 +105,8 @@ class VortexController:
         u_drive = self.position_gain * (drive_point - herder)
         u = np.where(circle[:, None], u_circle, u_drive)
         return np.clip(u, -self.params.herder_speed, self.params.herder_speed)
+
+
+def controller(params: Params, model_path: Any = None) -> tuple[VortexController, None]:
+    """The registry's factory of the ``vortex`` controller (no model file)."""
+    return VortexController(params), None

@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 
 from shepherd_core.animation import EpisodeFrames, add_animation_arguments, animation_options, chosen_targets, write_animation
-from shepherd_core.params import IDLE_BEHAVIORS, HerdingConfig, Params, ParamsError, load_herding, load_params
+from shepherd_core import registry
+from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
 from shepherd_core.provenance import provenance
 from shepherd_core.rollout import Record, run_batch
@@ -29,7 +30,7 @@ from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import CONTROLLERS, DEFAULT_MODEL, episode_record, make_controller, parse_radius, read_results
+from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, make_controller, parse_radius, read_results
 from shepherd_core.controllers.policy import PolicyError
 
 
@@ -96,11 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--targets", type=int, default=100)
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--controller", choices=CONTROLLERS, default="policy")
+    parser.add_argument("--controller", choices=registry.controller_names(), default="policy")
     parser.add_argument("--model", default=str(DEFAULT_MODEL))
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)")
     parser.add_argument("--sensing-radius", type=parse_radius, default=None)
-    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    parser.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
     parser.add_argument("--animate", action="store_true", help="also write an animation of the episode: <out>.gif and <out>.mp4 (options below)")
     add_animation_arguments(parser)

@@ -22,25 +22,24 @@ import os
 import shlex
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
 from shepherd_core.machine import machine_info
-from shepherd_core.params import IDLE_BEHAVIORS, HerdingConfig, Params, ParamsError, load_herding, load_params
+from shepherd_core import registry
+from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.provenance import describe
 from shepherd_core.rollout import HerderLoss, Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.controllers.policy import PolicyError, load_policy
-from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 
-CONTROLLERS = ("policy", "vortex")  # the learned TorchScript policy and the vortex heuristic
 LEGACY_NAMES = {"ppo": "policy"}  # results files written before the rename say "ppo"
 DEFAULT_MODEL = default_model_path()
 PROGRESS_EVERY = 50  # steps between progress-bar refreshes
@@ -56,7 +55,7 @@ class EvalConfig:
     obstacles: int
     episodes: int
     seed: int = 0
-    controllers: tuple[str, ...] = CONTROLLERS
+    controllers: tuple[str, ...] = field(default_factory=registry.controller_names)  # every registered controller
     model: str = str(DEFAULT_MODEL)
     max_steps: int | None = None  # None: params.episode_steps_multi
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
@@ -94,11 +93,11 @@ class EvalConfig:
             raise ValueError(f"--kill must be in 0..{self.herders} (the herders), got {self.kill}")
         if self.revive_at is not None and not self.revive_at > self.kill_at:
             raise ValueError(f"--revive-at must be after --kill-at ({self.kill_at} s), got {self.revive_at}")
-        if self.idle_behavior is not None and self.idle_behavior not in IDLE_BEHAVIORS:
-            raise ValueError(f"unknown idle behavior {self.idle_behavior!r}: choose from {', '.join(IDLE_BEHAVIORS)}")
-        bad = [c for c in self.controllers if c not in CONTROLLERS]
+        if self.idle_behavior is not None and self.idle_behavior not in registry.IDLE_RULES:
+            raise ValueError(f"unknown idle behavior {self.idle_behavior!r}: choose from {', '.join(registry.IDLE_RULES)}")
+        bad = [c for c in self.controllers if c not in registry.CONTROLLERS]
         if bad or not self.controllers:
-            raise ValueError(f"unknown controller {bad}: choose from {CONTROLLERS}")
+            raise ValueError(f"unknown controller {bad}: choose from {registry.controller_names()}")
 
 
 def read_results(path: Path) -> dict[str, Any]:
@@ -114,13 +113,9 @@ def read_results(path: Path) -> dict[str, Any]:
 
 
 def make_controller(name: str, params: Params, model: str | Path) -> tuple[Controller, dict[str, Any] | None]:
-    """The controller ``name`` and, for the policy, a record of its file (path, sha256, sidecar)."""
-    if name not in CONTROLLERS:
-        raise ValueError(f"unknown controller {name!r}: choose from {', '.join(CONTROLLERS)}")
-    if name == "vortex":
-        return VortexController(params), None
-    policy = load_policy(model)
-    return policy, {"path": str(model), "sha256": policy.sha256, "sidecar": policy.sidecar}
+    """The controller ``name`` (:func:`shepherd_core.registry.make_controller`) and, for one with
+    a model file, its record (path, sha256, sidecar)."""
+    return registry.make_controller(name, params, model)
 
 
 def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[BatchSim | None, list[dict[str, Any]]]:
@@ -352,17 +347,17 @@ def default_out(cfg: EvalConfig) -> Path:
 def add_common_args(parser: argparse.ArgumentParser) -> None:
     """Flags shared by the evaluator and the studies."""
     parser.add_argument("--seed", type=int, default=0, help="first seed; episodes use seeds S..S+E-1 (default 0)")
-    parser.add_argument("--controller", choices=(*CONTROLLERS, "both"), default="both")
+    parser.add_argument("--controller", choices=(*registry.controller_names(), "both"), default="both", help="one controller or both (every registered one)")
     parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript file of the policy controller (default models/driving_policy.pt)")
     parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
     parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
     parser.add_argument("--workers", type=int, default=DEFAULT_WORKERS, help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)")
-    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    parser.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def controllers_of(choice: str) -> tuple[str, ...]:
-    return CONTROLLERS if choice == "both" else (choice,)
+    return registry.controller_names() if choice == "both" else (choice,)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,13 +10,13 @@ from typing import Any
 
 import numpy as np
 
+from shepherd_core import registry
 from shepherd_core.learn.export import progress_wall
 from shepherd_core.learn.ppo import POLISH_DIR
 from shepherd_core.params import Params
 from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, pyplot, save_figure
 
 COLORS = {"policy": "tab:blue", "vortex": "tab:orange"}
-LABELS = {"policy": "learned policy", "vortex": "vortex heuristic"}
 
 
 def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:
@@ -84,7 +84,7 @@ def metric_comparison(report: dict[str, Any], path: Path) -> Path:
     for ax, key, label in zip(axes, ("gathering_time", "path_length_at_gathering"), ("gathering time $t_g$ [s]", "herder path length [a.u.]")):
         data = [[e[key] for e in report["controllers"][n]["episodes"] if e["success"]] for n in names]
         box = ax.boxplot(data, showmeans=True, patch_artist=True, widths=0.55, flierprops={"markersize": 2}, medianprops={"color": "k"})
-        ax.set_xticks(range(1, len(names) + 1), [f"{LABELS[n]}\n(n = {len(d)})" for n, d in zip(names, data)])
+        ax.set_xticks(range(1, len(names) + 1), [f"{registry.CONTROLLERS[n].label}\n(n = {len(d)})" for n, d in zip(names, data)])
         for patch, n in zip(box["boxes"], names):
             patch.set_facecolor(COLORS[n])
             patch.set_alpha(0.5)
@@ -114,7 +114,7 @@ def trajectory_pair(trajs: dict[str, dict[str, Any]], params: Params, seed: int,
         ax.plot(*t["target"][0], "o", color="m", ms=6)
         s = t["summary"]
         outcome = f"$t_g$ = {s.gathering_time:.2f} s, path {s.path_length_at_gathering:.1f}" if s.success else "not gathered"
-        ax.set_title(f"({letter}) {LABELS[name]}: {outcome}", fontsize=9)
+        ax.set_title(f"({letter}) {registry.CONTROLLERS[name].label}: {outcome}", fontsize=9)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
         ax.set_aspect("equal")

@@ -21,14 +21,15 @@ from typing import Any
 import numpy as np
 
 from shepherd_core.geometry import norm
-from shepherd_core.params import IDLE_BEHAVIORS, HerdingConfig, ParamsError, load_herding, load_params
+from shepherd_core import registry
+from shepherd_core.params import HerdingConfig, ParamsError, load_herding, load_params
 from shepherd_core.provenance import provenance
 from shepherd_core.rollout import StepHook, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller, select_targets
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import CONTROLLERS, make_controller
+from shepherd_core.evaluation.evaluate import make_controller
 from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 
@@ -83,10 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=8000, help="episode limit (default 8000)")
     parser.add_argument("--last", type=int, default=2, help="count steps with at most this many targets outside (default 2)")
-    parser.add_argument("--controller", choices=CONTROLLERS, default="policy")
+    parser.add_argument("--controller", choices=registry.controller_names(), default="policy")
     parser.add_argument("--model", default=str(default_model_path()))
     parser.add_argument("--sensing-radius", type=float, default=None, help="xi in a.u. (default: unlimited)")
-    parser.add_argument("--idle-behavior", choices=IDLE_BEHAVIORS, default=None, help="idle rule (default: herding.yaml's)")
+    parser.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: herding.yaml's)")
     args = parser.parse_args(argv)
     try:
         params = load_params()

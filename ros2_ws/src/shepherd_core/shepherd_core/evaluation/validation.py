@@ -29,6 +29,7 @@ from typing import Any, Sequence
 import numpy as np
 import torch
 
+from shepherd_core import registry
 from shepherd_core.machine import machine_info
 from shepherd_core.provenance import describe
 from shepherd_core.metrics import EpisodeSummary
@@ -47,7 +48,7 @@ from shepherd_core.paths import default_model_path
 DEFAULT_MODEL = default_model_path()
 DEFAULT_OUT = Path("results/1h1t")
 PAPER_SUCCESS = {"policy": 0.993, "vortex": 0.965}
-LABELS = {"policy": "learned policy", "vortex": "vortex heuristic"}
+COMPARED = ("policy", "vortex")  # the paper's comparison (Sec. VI.A): the learned policy against the vortex baseline
 REGRESSION_SEEDS = list(range(50))  # the committed-model regression guard (tests/test_committed_model.py)
 SNAPSHOT_SEED_BASE = 1_000_000  # snapshot episodes: disjoint from the validation seeds 0..E-1
 P_OBS = 0.5
@@ -195,7 +196,8 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
         "| controller | success rate | paper | t_g [s], successes | path length [a.u.], successes | success in cone / outside | wall [s] |",
         "|---|---|---|---|---|---|---|",
     ]
-    for name, label in LABELS.items():
+    for name in COMPARED:
+        label = registry.CONTROLLERS[name].label
         c = ctrl[name]
         sm = c["summary"]
         lines.append(f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | {format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |")
@@ -206,10 +208,10 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
     by_limit = success_by_limit(report)
     if len(by_limit["policy"]) > 1:
         lines += ["", "Success had the episode limit been shorter (same episodes, from the gathering steps):", "", "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["policy"]) + " |", "|---|" + "---:|" * len(by_limit["policy"])]
-        for name in LABELS:
+        for name in COMPARED:
             lines.append(f"| {name} | " + " | ".join(f"{100 * r:.1f}%" for _, r in by_limit[name]) + " |")
         lines.append("")
-    for name in LABELS:
+    for name in COMPARED:
         failed = ctrl[name]["summary"]["failed_seeds"]
         lines.append(f"- {name} failed seeds ({len(failed)}): {failed[:40]}{' ...' if len(failed) > 40 else ''}")
     if figures:
@@ -230,7 +232,7 @@ def update_sidecar(policy: Policy, report: dict[str, Any], regression: dict[str,
         "machine": report["machine"]["cpu"],
         "provenance": report["machine"]["provenance"],
         **report["setup"],
-        **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in LABELS},
+        **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in COMPARED},
         "paper_success_rate": PAPER_SUCCESS,
     }
     sidecar["regression_50"] = regression
@@ -369,7 +371,7 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
     if args.update_sidecar:
         path = update_sidecar(policy, report, regression_record(policy, params, training), command)
         print(f"updated {path}")
-    for name in LABELS:
+    for name in COMPARED:
         sm = report["controllers"][name]["summary"]
         print(f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path {format_stat(sm['path_length_at_t_g'])} a.u.")
     print(f"wrote {out / 'summary.md'}, {out / 'episodes.json'}" + "".join(f", {f}" for f in figures))

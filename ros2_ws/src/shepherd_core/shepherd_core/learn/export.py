@@ -18,6 +18,7 @@ import torch
 from shepherd_core.params import Params, TrainingConfig, load_params
 
 from shepherd_core.controllers.policy import export_policy
+from shepherd_core.network import Architecture
 from shepherd_core.learn.ppo import POLISH_DIR, ActorCritic, training_command
 from shepherd_core.paths import default_model_path
 
@@ -78,8 +79,8 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
 def load_agent(run_dir: Path, snapshot: Path, params: Params | None = None) -> ActorCritic:
     """The ActorCritic of a training run (architecture from run_dir/config.json) with the weights of ``snapshot``."""
     params = load_params() if params is None else params
-    ppo = json.loads((run_dir / "config.json").read_text())["ppo"]
-    agent = ActorCritic(params, ppo["hidden_layers"], ppo["hidden_units"], ppo["obs_features"])
+    arch = Architecture.of(json.loads((run_dir / "config.json").read_text())["ppo"])
+    agent = ActorCritic(params, arch.hidden_layers, arch.hidden_units, arch.features)
     agent.load_state_dict(torch.load(snapshot, weights_only=True))
     return agent
 

@@ -27,6 +27,7 @@ import torch
 from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
+from shepherd_core.network import FEATURES, PAPER, Architecture
 from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
 
 
@@ -51,9 +52,9 @@ class PPOConfig:
     num_steps: int = 256
     update_epochs: int = 10
     num_minibatches: int = 32
-    hidden_layers: int = 5
-    hidden_units: int = 64
-    obs_features: str = "frame"  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
+    hidden_layers: int = PAPER.hidden_layers
+    hidden_units: int = PAPER.hidden_units
+    obs_features: str = PAPER.features  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
     # 310 updates of 32,768 steps: the committed snapshot agent_00010158080.pt is the run's last.
     # (That run was started with --total-steps 60000000 and stopped after this snapshot;
     # total_steps only sets the number of updates, so the updates up to it are the same.)
@@ -116,25 +117,16 @@ def preset(name: str) -> PPOConfig:
     return PPOConfig(**PRESETS[name])
 
 
-def mlp(inputs: int, outputs: int, layers: int, units: int, out_gain: float) -> nn.Sequential:
-    """``layers`` hidden ReLU layers of ``units``; orthogonal init as in CleanRL."""
+def mlp(widths: tuple[int, ...], out_gain: float) -> nn.Sequential:
+    """Linear layers of ``widths`` (:meth:`Architecture.widths`) with ReLU between them; orthogonal init as in CleanRL."""
     mods: list[nn.Module] = []
-    width = inputs
-    for _ in range(layers):
-        lin = nn.Linear(width, units)
-        nn.init.orthogonal_(lin.weight, np.sqrt(2))
+    for i, (n_in, n_out) in enumerate(zip(widths, widths[1:])):
+        lin = nn.Linear(n_in, n_out)
+        last = i == len(widths) - 2
+        nn.init.orthogonal_(lin.weight, out_gain if last else np.sqrt(2))
         nn.init.zeros_(lin.bias)
-        mods += [lin, nn.ReLU()]
-        width = units
-    head = nn.Linear(width, outputs)
-    nn.init.orthogonal_(head.weight, out_gain)
-    nn.init.zeros_(head.bias)
-    mods.append(head)
+        mods += [lin] if last else [lin, nn.ReLU()]
     return nn.Sequential(*mods)
-
-
-FEATURES = ("frame", "relative", "scaled")
-"""The observation features an actor and critic can be built on (see make_actor)."""
 
 
 class ObsFeatures(nn.Module):
@@ -174,7 +166,7 @@ class ObstacleFrame(nn.Module):
     policy's output is clipped to the box after rotating back.)
     """
 
-    size = 9
+    size = FEATURES["frame"]
 
     def __init__(self, params: Params) -> None:
         super().__init__()
@@ -208,28 +200,27 @@ class ObstacleFrame(nn.Module):
 class FrameActor(nn.Module):
     """Equivariant actor: the MLP acts in the obstacle frame and its output is rotated back to the world."""
 
-    def __init__(self, params: Params, layers: int, units: int) -> None:
+    def __init__(self, params: Params, arch: Architecture) -> None:
         super().__init__()
         self.features = ObstacleFrame(params)
-        self.net = mlp(ObstacleFrame.size, 2, layers, units, 0.01)
+        self.net = mlp(arch.widths(2), 0.01)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         c, s, r = ObstacleFrame.basis(obs)  # once per call: the features and the rotation back share it
         return ObstacleFrame.rotate(self.net(self.features.embed(obs, c, s, r)), c, -s)
 
 
-def make_actor(params: Params, layers: int, units: int, features: str) -> nn.Module:
+def make_actor(params: Params, arch: Architecture) -> nn.Module:
     """Raw S (K, 6) -> action mean (K, 2) in units of v_H."""
-    if features == "frame":
-        return FrameActor(params, layers, units)
-    return nn.Sequential(ObsFeatures(features, params), mlp(6, 2, layers, units, 0.01))
+    if arch.features == "frame":
+        return FrameActor(params, arch)
+    return nn.Sequential(ObsFeatures(arch.features, params), mlp(arch.widths(2), 0.01))
 
 
-def make_critic(params: Params, layers: int, units: int, features: str) -> nn.Module:
+def make_critic(params: Params, arch: Architecture) -> nn.Module:
     """Raw S (K, 6) -> value (K, 1)."""
-    if features == "frame":
-        return nn.Sequential(ObstacleFrame(params), mlp(ObstacleFrame.size, 1, layers, units, 1.0))
-    return nn.Sequential(ObsFeatures(features, params), mlp(6, 1, layers, units, 1.0))
+    first = ObstacleFrame(params) if arch.features == "frame" else ObsFeatures(arch.features, params)
+    return nn.Sequential(first, mlp(arch.widths(1), 1.0))
 
 
 class ActorCritic(nn.Module):
@@ -239,11 +230,12 @@ class ActorCritic(nn.Module):
     clip(a, -1, 1) * v_H.
     """
 
-    def __init__(self, params: Params, layers: int = 5, units: int = 64, features: str = "frame") -> None:
+    def __init__(self, params: Params, layers: int = PAPER.hidden_layers, units: int = PAPER.hidden_units, features: str = PAPER.features) -> None:
         super().__init__()
+        arch = Architecture(features, layers, units)
         self.action_scale = float(params.herder_speed)
-        self.actor = make_actor(params, layers, units, features)
-        self.critic = make_critic(params, layers, units, features)
+        self.actor = make_actor(params, arch)
+        self.critic = make_critic(params, arch)
         self.log_std = nn.Parameter(torch.zeros(2))
 
     def value(self, obs: torch.Tensor) -> torch.Tensor:
@@ -531,7 +523,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
     for field in dataclasses.fields(PPOConfig):
         value = getattr(defaults, field.name)
         flag = "--" + field.name.replace("_", "-")
-        parser.add_argument(flag, type=_boolean if isinstance(value, bool) else type(value), default=value, choices=FEATURES if field.name == "obs_features" else None, help=f"(default {value})")
+        parser.add_argument(flag, type=_boolean if isinstance(value, bool) else type(value), default=value, choices=tuple(FEATURES) if field.name == "obs_features" else None, help=f"(default {value})")
     parser.add_argument("--run-dir", type=Path, default=Path("runs/ppo"), help="where logs and checkpoints go")
     parser.add_argument("--params", type=Path, default=None, help="physics YAML (default: the packaged shepherd.yaml)")
     parser.add_argument("--training", type=Path, default=None, help="reward/curriculum YAML (default: the packaged training.yaml)")

@@ -1,0 +1,117 @@
+"""Compiled (numba) kernels: the one physics of the core, by domain.
+
+  numeric      numpy ufunc semantics for scalars, numpy's pairwise summation
+  geometry     rounded-rectangle obstacles: distance, force F_o, projection, closest obstacle
+  selection    target selection (eq. 10) and the fused observation of every herder
+  idle         the idle rules' kernels (goal rim, follow)
+  dynamics     one step of herders and targets
+  metrics      chi, path length, t_g, and the fused closed-loop step
+  records      the named-tuple parameter records every kernel takes (no long scalar lists)
+
+Array API (float64 C-contiguous arrays, bool masks, int64 indices) plus parameter records;
+the modules shepherd_core.geometry / selection / dynamics / metrics map
+:class:`~shepherd_core.params.Params` and :class:`~shepherd_core.geometry.Obstacles` onto them. The plain numpy version of
+the same physics is the test oracle ``tests/numpy_oracle.py``; ``tests/test_kernels.py`` holds
+the two equal bit for bit.
+
+Shapes: B episodes, N herders, M targets, C obstacles, P query points; units a.u., s.
+  herders (B, N, 2), targets (B, M, 2), commands (B, N, 2) a.u./s, noise (B, M, 2) standard
+  normal, centers (B, C, 2), ocos / osin (B, C) = np.cos / np.sin of the obstacle yaw, computed
+  by numpy (Obstacles.cos / .sin): numpy's SIMD cos/sin need not equal libm's in the last bit,
+  so the kernels never evaluate trigonometric functions.
+  ep_mask (B,) bool: episodes to compute; active (B, N) bool: herders taking part in target
+  selection (inactive ones are no competitors and get no target).
+
+Bit-identity rules (each held by tests/test_kernels.py):
+  * the same operation order as the numpy expression, no FMA contraction (numba's default),
+    |v| as sqrt(x*x + y*y) (geometry.norm) and hypot only where numpy uses np.hypot;
+  * np.maximum / np.minimum semantics: NaN propagates, equal operands give the second one;
+    np.clip as min(max(x, lo), hi) with NaN passing through;
+  * sums over herders (repulsion) and obstacles (forces, projection) are numpy's sequential
+    reductions: 0.0 + x0 + x1 + ..., every term included (zeros too, for the sign of zero);
+  * mean over herders (path length at gathering) is numpy's pairwise summation;
+  * error_model="numpy": x / 0 gives inf/NaN as in numpy (and lets LLVM vectorise);
+  * the numpy projection's batch-wide side effect on signed zeros is replicated
+    (_signed_zero_fixup).
+Selection compares squared distances and takes the sqrt only of the two smallest (exact:
+see _select_unlimited).
+
+Compilation is lazy (each kernel on its first call, per argument types) and cached on disk
+(``cache=True``: ``__pycache__`` next to these files, or NUMBA_CACHE_DIR where that is not
+writable). ``python -m shepherd_core.kernels --warm`` compiles every kernel with the argument
+types the core uses (scripts/setup runs it). The episode loops use ``prange``, which is a plain
+range in these serial kernels; ``njit(parallel=True)(kernel.py_func)`` gives a threaded variant
+(bench/evaluator_parallelism.py, bench/core_steps.py measure it against worker processes).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from shepherd_core.kernels.dynamics import step
+from shepherd_core.kernels.geometry import closest_obstacle, obstacle_force, project_outside, signed_distance, surface_distance
+from shepherd_core.kernels.idle import follow_idle, idle_command
+from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
+from shepherd_core.kernels.records import Force, Gathering, Motion, Sensing, Shape
+from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
+
+__all__ = [
+    "admissible_targets", "chi", "closest_obstacle", "follow_idle", "idle_command", "metrics_start", "metrics_update", "observe",
+    "obstacle_force", "project_outside", "select_targets", "signed_distance", "step", "step_measure", "surface_distance", "warm",
+]
+
+
+def warm() -> list[str]:
+    """Compile (or load from the cache) every kernel with the argument types the core passes;
+    returns the names. Idempotent; seconds on a warm cache."""
+    b, n, m, c = 2, 3, 5, 2
+    rng = np.random.default_rng(0)
+    h = rng.uniform(-20.0, 20.0, (b, n, 2))
+    t = rng.uniform(-20.0, 20.0, (b, m, 2))
+    cen = rng.uniform(-10.0, 10.0, (b, c, 2))
+    yaw = rng.uniform(0.0, 3.0, (b, c))
+    oc, os = np.cos(yaw), np.sin(yaw)
+    u = np.zeros((b, n, 2))
+    noise = rng.standard_normal((b, m, 2))
+    act = np.ones((b, n), dtype=np.bool_)
+    ep = np.ones(b, dtype=np.bool_)
+    shape, force = Shape(3.5, 0.5, 0.5), Force(3.0, 10.0, 0.05)
+    motion, gathering = Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01), Gathering(5.0, 0.9)
+    state = (np.zeros(b, dtype=np.int64), np.zeros((b, n)), np.zeros(b), np.full(b, -1, dtype=np.int64), np.full(b, np.nan))
+    surface_distance(h, cen, oc, os, shape)
+    signed_distance(h, cen, oc, os, shape)
+    obstacle_force(h, cen, oc, os, shape, force)
+    project_outside(h, cen, oc, os, shape)
+    closest_obstacle(h, cen, oc, os, shape)
+    for sensing in (Sensing(5.0, np.inf, False), Sensing(5.0, 6.0, True)):
+        select_targets(h, t, act, sensing)
+        admissible_targets(h, t, act, sensing)
+        observe(h, t, cen, oc, os, act, ep, sensing, shape, motion)
+    idle_command(h, 5.0, 5.0, 0.01)
+    step(h, t, u, cen, oc, os, noise, motion, force, shape)
+    chi(t, 5.0)
+    metrics_start(t, state, gathering)
+    metrics_update(h, h.copy(), t, ep, state, gathering)
+    step_measure(h, t, u, cen, oc, os, noise, ep, np.empty_like(h), np.empty_like(t), state, motion, force, shape, gathering)
+    from shepherd_core import registry  # the idle rules' kernels (follow_idle, ...) and the policy's
+    from shepherd_core.controllers import policy_kernel
+
+    rules = registry.warm_idle_rules()
+    policy_kernel.warm()
+    return [*(name for name in __all__ if name not in ("warm", "follow_idle")), *(f"idle rule {r}" for r in rules), "policy_actions"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m shepherd_core.kernels --warm``: fill the compile cache, report the time."""
+    import argparse
+    import time
+
+    parser = argparse.ArgumentParser(prog="python -m shepherd_core.kernels", description="Compile the core's numba kernels into the on-disk cache.")
+    parser.add_argument("--warm", action="store_true", help="compile (or load) every kernel now")
+    args = parser.parse_args(argv)
+    if not args.warm:
+        parser.print_help()
+        return 0
+    start = time.perf_counter()
+    names = warm()
+    print(f"kernels: {len(names)} kernels ready in {time.perf_counter() - start:.1f} s (cache: {surface_distance.stats.cache_path})")
+    return 0

@@ -1,0 +1,6 @@
+"""``python -m shepherd_core.kernels --warm``."""
+import sys
+
+from shepherd_core.kernels import main
+
+sys.exit(main())

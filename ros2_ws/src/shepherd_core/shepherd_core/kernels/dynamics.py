@@ -1,0 +1,99 @@
+"""One Euler-Maruyama step of herders and targets (eqs. 3, 6) with the obstacle force and projection.
+
+``motion`` a :class:`~.records.Motion`, ``force`` a :class:`~.records.Force`, ``shape`` a
+:class:`~.records.Shape`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from shepherd_core.kernels.geometry import _force_soa, _project_soa, _signed_zero_fixup
+from shepherd_core.kernels.numeric import _clip
+
+
+@njit(cache=True, error_model="numpy")
+def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work):
+    """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
+    loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
+    flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected."""
+    beta, diffusion, lam, vh, vt, dt = motion
+    n = h.shape[0]
+    m = t.shape[0]
+    ncen = cen.shape[0]
+    # scratch rows (work is (10, max(N, M)), reused across episodes: no allocation per episode)
+    tx, ty, ax, ay, fx, fy = work[0, :m], work[1, :m], work[2, :m], work[3, :m], work[4, :m], work[5, :m]
+    hx, hy, gx, gy = work[6, :n], work[7, :n], work[8, :n], work[9, :n]
+    for i in range(m):
+        tx[i] = t[i, 0]
+        ty[i] = t[i, 1]
+        ax[i] = 0.0
+        ay[i] = 0.0
+    # herder_repulsion: 0.0 + sum over herders j of gain * (T - H_j)
+    for j in range(n):
+        hjx = h[j, 0]
+        hjy = h[j, 1]
+        for i in range(m):
+            dx = tx[i] - hjx
+            dy = ty[i] - hjy
+            dist = math.sqrt(dx * dx + dy * dy)
+            ok = (dist <= lam) & (dist > 0.0)
+            g = (lam - dist) / (dist if dist > 0.0 else 1.0)
+            g = g if ok else 0.0
+            ax[i] += g * dx
+            ay[i] += g * dy
+    if ncen > 0:
+        _force_soa(tx, ty, cen, oc, os, shape, force, fx, fy)
+    else:
+        fx[:] = 0.0
+        fy[:] = 0.0
+    c_noise = math.sqrt(2.0 * diffusion * dt)
+    for i in range(m):
+        tx[i] = tx[i] + c_noise * noise[i, 0] + _clip(beta * ax[i] + fx[i], vt) * dt
+        ty[i] = ty[i] + c_noise * noise[i, 1] + _clip(beta * ay[i] + fy[i], vt) * dt
+    found_t = False
+    found_h = False
+    if ncen > 0:
+        found_t = _project_soa(tx, ty, cen, oc, os, shape, flag_t)
+    for i in range(m):
+        out_t[i, 0] = tx[i]
+        out_t[i, 1] = ty[i]
+    # herders: {u + F_o(H)}_{v_H}
+    for j in range(n):
+        hx[j] = h[j, 0]
+        hy[j] = h[j, 1]
+    if ncen > 0:
+        _force_soa(hx, hy, cen, oc, os, shape, force, gx, gy)
+    else:
+        gx[:] = 0.0
+        gy[:] = 0.0
+    for j in range(n):
+        hx[j] = hx[j] + _clip(_clip(u[j, 0], vh) + gx[j], vh) * dt
+        hy[j] = hy[j] + _clip(_clip(u[j, 1], vh) + gy[j], vh) * dt
+    if ncen > 0:
+        found_h = _project_soa(hx, hy, cen, oc, os, shape, flag_h)
+    for j in range(n):
+        out_h[j, 0] = hx[j]
+        out_h[j, 1] = hy[j]
+    return found_h, found_t
+
+
+@njit(cache=True, error_model="numpy")
+def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape):
+    """numpy_oracle.step: returns new herders (B, N, 2) and new targets (B, M, 2)."""
+    nb = herders.shape[0]
+    out_h = np.empty(herders.shape)
+    out_t = np.empty(targets.shape)
+    flag_h = np.zeros(herders.shape[:2], dtype=np.bool_)
+    flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
+    found_h = np.zeros(nb, dtype=np.bool_)
+    found_t = np.zeros(nb, dtype=np.bool_)
+    work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))
+    for b in range(nb):
+        found_h[b], found_t[b] = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], motion, force, shape, out_h[b], out_t[b], flag_h[b], flag_t[b], work[b])
+    all_eps = np.ones(nb, dtype=np.bool_)
+    _signed_zero_fixup(out_h, flag_h, all_eps, found_h)
+    _signed_zero_fixup(out_t, flag_t, all_eps, found_t)
+    return out_h, out_t

@@ -1,0 +1,128 @@
+"""Idle rules' kernels: what a herder without an admissible target does.
+
+``goal_rim`` (the paper): toward the goal boundary (:func:`idle_command`); ``follow``: behind
+the nearest visible target outside the goal, sweeping when none is visible (:func:`follow_idle`).
+The rules themselves (names, settings) are registered in :mod:`shepherd_core.idle_rules`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from shepherd_core.kernels.numeric import _npmin
+
+
+GOLDEN = 0.6180339887498949  # herder j's own offset fraction is frac(j * GOLDEN): well spread for any N
+CIRCLE_UNTIL = 0.1  # rad: a follower circles its target until its bearing is this close to the wanted one
+
+
+@njit(cache=True, error_model="numpy")
+def _toward(hx, hy, gx, gy, herder_speed, dt):
+    """Command toward (gx, gy) at v_H, slowing to arrive exactly instead of overshooting."""
+    ox = gx - hx
+    oy = gy - hy
+    dist = math.sqrt(ox * ox + oy * oy)
+    if not dist > 0:
+        return 0.0, 0.0
+    speed = min(herder_speed, dist / dt)
+    return ox / dist * speed, oy / dist * speed
+
+
+@njit(cache=True, error_model="numpy")
+def follow_idle(herders, targets, idle, t, out, sensing, motion, follow):
+    """The ``follow`` idle rule (config/herding.yaml), written into ``out`` (B, N, 2) a.u./s for
+    the herders marked in ``idle`` (B, N) bool; other rows are left as they are.
+
+    An idle herder j heads for a point behind the nearest target it sees outside the goal: at
+    ``standoff * (1 + f/4)`` from it, on the side away from the goal, turned by (f - 1/2) * 90 deg,
+    f = frac(j * GOLDEN), so that followers neither coincide nor tie for the target; it gets there
+    by circling the target at that distance (until its bearing is within CIRCLE_UNTIL rad of the
+    wanted one), never through it. Seeing
+    none (only with ``use_sensing``), it sweeps: counter-clockwise about the goal at v_H, toward
+    a radius that breathes between ``sweep_min`` and ``sweep_max`` with period ``sweep_period``
+    s at its own phase f; t (B,) is each episode's time in s. ``follow`` = (standoff,
+    sweep_period, sweep_min, sweep_max): a :class:`FollowSettings`.
+    """
+    goal_radius, sensing_radius, use_sensing = sensing
+    herder_speed, dt = motion.herder_speed, motion.dt
+    standoff, sweep_period, sweep_min, sweep_max = follow
+    n_ep, n = herders.shape[0], herders.shape[1]
+    m = targets.shape[1]
+    r_goal2 = goal_radius * goal_radius
+    for b in range(n_ep):
+        for j in range(n):
+            if not idle[b, j]:
+                continue
+            hx, hy = herders[b, j, 0], herders[b, j, 1]
+            f = (j * GOLDEN) % 1.0
+            best, best_d = -1, np.inf
+            for i in range(m):
+                tx, ty = targets[b, i, 0], targets[b, i, 1]
+                if not tx * tx + ty * ty > r_goal2:
+                    continue
+                dx, dy = tx - hx, ty - hy
+                d = math.sqrt(dx * dx + dy * dy)
+                if (use_sensing and d > sensing_radius) or not d < best_d:
+                    continue
+                best, best_d = i, d
+            if best >= 0:
+                tx, ty = targets[b, best, 0], targets[b, best, 1]
+                dist = standoff * (1.0 + 0.25 * f)
+                # The herder's bearing around the target now, and the one it wants (away from the
+                # goal, turned by its own offset). Far from the wanted bearing it circles the target
+                # (tangential motion plus a radial pull toward ``dist``), so it never cuts through
+                # the target's lambda zone and pushes it outward on its way behind it.
+                ox, oy = hx - tx, hy - ty
+                dn = math.sqrt(ox * ox + oy * oy)
+                want = math.atan2(ty, tx) + (f - 0.5) * (0.5 * math.pi)
+                turn = (want - math.atan2(oy, ox) + math.pi) % (2.0 * math.pi) - math.pi
+                if abs(turn) < CIRCLE_UNTIL or not dn > 0:
+                    gx, gy = tx + dist * math.cos(want), ty + dist * math.sin(want)
+                    out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)
+                else:
+                    rx, ry = ox / dn, oy / dn
+                    side = 1.0 if turn > 0 else -1.0
+                    vx, vy = -ry * side + (dist - dn) * rx, rx * side + (dist - dn) * ry
+                    norm = math.sqrt(vx * vx + vy * vy)
+                    out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
+            elif use_sensing:
+                r = math.sqrt(hx * hx + hy * hy)
+                ex, ey = (hx / r, hy / r) if r > 0 else (1.0, 0.0)
+                phase = 0.5 - 0.5 * math.cos(2.0 * math.pi * (t[b] / sweep_period + f))
+                k = (sweep_min + (sweep_max - sweep_min) * phase - r) / max(sensing_radius, 1.0)
+                vx, vy = -ey + k * ex, ex + k * ey
+                norm = math.sqrt(vx * vx + vy * vy)
+                out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
+
+
+@njit(cache=True, error_model="numpy")
+def _idle_point(hx, hy, goal_radius, herder_speed, dt):
+    """numpy_oracle.idle_command for one herder (np.hypot as C hypot)."""
+    r = math.hypot(hx, hy)
+    if r > 0:
+        dirx = hx / r
+        diry = hy / r
+    else:
+        dirx = 1.0
+        diry = 0.0
+    ox = goal_radius * dirx - hx
+    oy = goal_radius * diry - hy
+    dist = math.hypot(ox, oy)
+    speed = _npmin(herder_speed, dist / dt)
+    if dist > 0:
+        return ox / dist * speed, oy / dist * speed
+    return 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def idle_command(herders, goal_radius, herder_speed, dt):
+    """numpy_oracle.idle_command: (B, N, 2)."""
+    out = np.empty(herders.shape)
+    for b in range(herders.shape[0]):
+        for j in range(herders.shape[1]):
+            ux, uy = _idle_point(herders[b, j, 0], herders[b, j, 1], goal_radius, herder_speed, dt)
+            out[b, j, 0] = ux
+            out[b, j, 1] = uy
+    return out

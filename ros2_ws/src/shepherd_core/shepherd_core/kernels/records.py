@@ -1,0 +1,91 @@
+"""Parameter records of the kernels: named tuples of floats, built once from the settings.
+
+A kernel takes its scalar parameters as these records, never as long positional lists, so a
+swapped argument is a type error, not a silently different run. numba passes a named tuple by
+value (no cost in the compiled loops) and caches on its type.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from shepherd_core.params import Params
+
+
+class Shape(NamedTuple):
+    """A rounded-rectangle obstacle: half sides of its inner rectangle and the corner radius, a.u."""
+
+    half_l: float
+    half_s: float
+    radius: float
+
+
+class Force(NamedTuple):
+    """The obstacle force F_o: activation distance d*, gain k_o, floor of the surface distance (a.u.)."""
+
+    activation: float
+    gain: float
+    min_distance: float
+
+
+class Motion(NamedTuple):
+    """Agent dynamics: repulsion gain beta, target diffusion D, interaction radius lambda (a.u.),
+    herder and target speed limits v_H, v_T (a.u./s), step dt (s)."""
+
+    beta: float
+    diffusion: float
+    interaction_radius: float
+    herder_speed: float
+    target_speed: float
+    dt: float
+
+
+class Sensing(NamedTuple):
+    """What a herder sees: the goal radius rho_G, its sensing radius xi (a.u.) and whether xi applies."""
+
+    goal_radius: float
+    radius: float
+    limited: bool
+
+
+class Gathering(NamedTuple):
+    """When an episode is gathered: goal radius rho_G (a.u.) and the fraction chi* of targets inside."""
+
+    goal_radius: float
+    chi_star: float
+
+
+def shape_of(params: Params) -> Shape:
+    r = float(params.corner_radius)
+    return Shape(0.5 * float(params.obstacle_length) - r, 0.5 * float(params.obstacle_width) - r, r)
+
+
+def force_of(params: Params) -> Force:
+    return Force(float(params.obstacle_activation), float(params.obstacle_gain), float(params.min_surface_distance))
+
+
+def motion_of(params: Params) -> Motion:
+    p = params
+    return Motion(float(p.beta), float(p.diffusion), float(p.interaction_radius), float(p.herder_speed), float(p.target_speed), float(p.dt))
+
+
+def sensing_of(params: Params, sensing_radius: float | None) -> Sensing:
+    """None: unlimited sensing (xi = inf, not applied)."""
+    if sensing_radius is None:
+        return Sensing(float(params.goal_radius), np.inf, False)
+    return Sensing(float(params.goal_radius), float(sensing_radius), True)
+
+
+def gathering_of(params: Params) -> Gathering:
+    return Gathering(float(params.goal_radius), float(params.chi_star))
+
+
+class FollowSettings(NamedTuple):
+    """The ``follow`` idle rule: standoff behind the followed target (a.u.), the sweep's period (s)
+    and the radii its breathing orbit moves between (a.u.)."""
+
+    standoff: float
+    sweep_period: float
+    sweep_min: float
+    sweep_max: float
