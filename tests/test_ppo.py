@@ -153,7 +153,7 @@ def test_defaults_are_the_committed_models_recipe():
     assert SIDECAR["snapshot"] == f"polish/agent_{polish['env_steps']:011d}.pt"
     assert SIDECAR["env_steps"] == polish["main_env_steps"] + polish["env_steps"]
     # ... with the packaged training settings, and the polish phase's p_obs from them.
-    run_config = json.loads((repo_root() / "results" / "training" / "recipe2" / "config.json").read_text())
+    run_config = json.loads((repo_root() / "tests" / "data" / "recipe2_config.json").read_text())  # results/training/recipe2 (tests/make_fixtures.py)
     assert SIDECAR["training"] == run_training_settings(run_config) == load_training().as_dict()
     assert polish["training"] == load_training().replace(p_obs=load_training().polish_p_obs, p_face=load_training().polish_p_face).as_dict()
 

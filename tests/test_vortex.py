@@ -1,10 +1,12 @@
 """The vortex baseline: it routes a target around an obstacle in its way, and replays the committed validation records."""
+import json
+
 import numpy as np
 import pytest
 
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.evaluation import validation
-from shepherd_core.evaluation.evaluate import episode_record, read_results
+from shepherd_core.evaluation.evaluate import episode_record
 from shepherd_core.geometry import signed_distance
 from shepherd_core.paths import repo_root
 from shepherd_core.rollout import run_batch, trajectory
@@ -53,10 +55,10 @@ def test_vortex_routes_the_target_around_the_obstacle(params, training, noise_se
 
 
 def test_vortex_reproduces_the_committed_validation_records(params, training):
-    """Seeds 0..19 and two failures of the committed 1H-1T validation (results/1h1t, its own run), record for record."""
-    committed = read_results(repo_root() / "results" / "1h1t" / "episodes.json")
-    setup, records = committed["setup"], {r["seed"]: r for r in committed["controllers"]["vortex"]["episodes"]}
-    seeds = list(range(20)) + committed["controllers"]["vortex"]["summary"]["failed_seeds"][:2]
-    got = validation.run_episodes(VortexController(params), params, training, seeds, p_obs=setup["p_obs"], max_steps=setup["max_steps"], progress=False)
-    assert [episode_record(s) for s in got] == [records[s] for s in seeds]
+    """Seeds 0..19 and two failures of the committed 1H-1T validation (its own run; fixture made by tests/make_fixtures.py), record for record."""
+    committed = json.loads((repo_root() / "tests" / "data" / "committed_records.json").read_text())["validation_1h1t"]
+    records = committed["vortex"]
+    seeds = [r["seed"] for r in records]
+    got = validation.run_episodes(VortexController(params), params, training, seeds, p_obs=committed["p_obs"], max_steps=committed["max_steps"], progress=False)
+    assert [episode_record(s) for s in got] == records
     assert [s.success for s in got].count(False) == 2
