@@ -21,9 +21,11 @@ import torch
 from torch import nn
 
 from shepherd_core.controllers.policy_kernel import NetworkWeights, network_weights, run_kernel
+from shepherd_core.network import Architecture
+from shepherd_core.registry import ControllerError
 
 
-class PolicyError(RuntimeError):
+class PolicyError(ControllerError):
     """The policy file is missing, corrupt or does not match its sidecar (one-line message)."""
 
 
@@ -128,6 +130,10 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     net = network_weights(module)
     if net is None:
         raise PolicyError(f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it")
+    if "ppo" in sidecar:  # the exported run's architecture (shepherd_core.network): the layers must be it
+        arch = Architecture.of(sidecar["ppo"])
+        if net.architecture != arch.describe():
+            raise PolicyError(f"policy {path} has layers {net.architecture}, its sidecar's run says {arch.describe()}")
     policy = Policy(net, module, sidecar, Path(path))
     err, limit = policy.probe_error()
     if not err <= limit:
@@ -164,3 +170,10 @@ def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
     if tuple(probe.shape) != (3, 2):
         raise PolicyError(f"policy {model_path} maps (3, 6) to {tuple(probe.shape)}, expected (3, 2)")
     return kernel_policy(module, sidecar, model_path)
+
+
+def controller_from_file(params: Any, model_path: str | Path) -> tuple[Policy, dict[str, Any]]:
+    """The registry's factory of the ``policy`` controller: the loaded policy and its record
+    (path, sha256, sidecar); ``params`` is unused (the module carries its own scales)."""
+    policy = load_policy(model_path)
+    return policy, {"path": str(model_path), "sha256": policy.sha256, "sidecar": policy.sidecar}
