@@ -42,7 +42,7 @@ def synthetic_policy(path: Path) -> Path:
     import torch
 
     from shepherd_core.controllers.policy import export_policy
-    from shepherd_core.learn.ppo import ActorCritic
+    from shepherd_core.learn.networks import ActorCritic
     from shepherd_core.params import load_params
 
     torch.manual_seed(0)

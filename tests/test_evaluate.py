@@ -9,7 +9,7 @@ import pytest
 
 from shepherd_core.evaluation.evaluate import EvalConfig, main, run_evaluation
 from shepherd_core.controllers.policy import export_policy
-from shepherd_core.learn.ppo import ActorCritic
+from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.params import load_params
 from shepherd_core.provenance import source_sha256
 

@@ -20,7 +20,7 @@ import torch
 
 from shepherd_core.controllers import policy_kernel
 from shepherd_core.controllers.policy import PROBE_TOLERANCE, PolicyError, export_policy, kernel_policy, load_policy, probe_observations
-from shepherd_core.learn.ppo import ActorCritic
+from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.params import load_params
 from shepherd_core.paths import default_model_path, repo_root
 

@@ -14,7 +14,8 @@ import torch
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.export import export_run, run_training_settings
 from shepherd_core.controllers.policy import PROBE_TOLERANCE, PolicyError, export_policy, load_policy, sha256_of
-from shepherd_core.learn.ppo import POLISH, ActorCritic, PPOConfig, build_parser, polish_config, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
+from shepherd_core.learn.networks import ActorCritic
+from shepherd_core.learn.ppo import POLISH, PPOConfig, build_parser, polish_config, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
 from shepherd_core.params import load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
 

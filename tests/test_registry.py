@@ -68,6 +68,7 @@ def test_toy_controller_and_idle_rule_run_through_the_evaluator_cli(toys, monkey
 @pytest.mark.ros
 def test_toy_controller_and_idle_rule_run_through_the_herder_node(toys):
     import rclpy
+    from rclpy.serialization import serialize_message
 
     from shepherd_core.sim import BatchSim
     from shepherd_herder.herder_node import Herder, make_controller
@@ -83,16 +84,18 @@ def test_toy_controller_and_idle_rule_run_through_the_herder_node(toys):
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
-        node = rclpy.create_node("toy_herder", context=context)
-        answers = {}
+        answers, nodes = {}, []
         for hid in (0, 1):
+            node = rclpy.create_node(f"toy_herder_{hid}", context=context)
+            nodes.append(node)
             herder = Herder(node, hid, controller, params, None, herding)
             herder.link.publish = lambda pub, data, hid=hid: answers.__setitem__(hid, conversions.command_of_cdr(data)[1])
             centers, yaw = sim.obstacles.centers[0], sim.obstacles.yaw[0]
             herder.on_obstacles(conversions.obstacle_set_msg(0, centers, yaw, params))
             state = conversions.SwarmArrays(0, 0, 0, 0.0, np.array([0, 1]), np.array([True, True]), herders, targets, 0.0)
-            herder.on_state(rclpy.serialization.serialize_message(conversions.swarm_state_msg(state)))
-        node.destroy_node()
+            herder.on_state(serialize_message(conversions.swarm_state_msg(state)))
+        for node in nodes:
+            node.destroy_node()
     finally:
         rclpy.shutdown(context=context)
     from shepherd_core.selection import select_targets

@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 import torch
 
-from shepherd_core.evaluation import validation
+from shepherd_core.evaluation import snapshots, validation
 from shepherd_core.evaluation.evaluate import episode_record
 from shepherd_core.controllers.policy import export_policy, load_policy
-from shepherd_core.learn.ppo import ActorCritic, PPOConfig, train
+from shepherd_core.learn.networks import ActorCritic
+from shepherd_core.learn.ppo import PPOConfig, train
 from shepherd_core.controllers.vortex import VortexController
 
 
@@ -77,7 +78,7 @@ def test_snapshot_controller_equals_the_exported_policy(tmp_path, params, traini
     cfg = PPOConfig(num_envs=2, num_steps=16, num_minibatches=1, update_epochs=1, total_steps=32, seed=2, checkpoint_every=1, polish_steps=0)
     run = tmp_path / "run"
     agent = train(cfg, run, params, training.replace(episode_steps_1h1t=50), progress=False)
-    snap = validation.snapshot_controller(run, run / "agent_00000000032.pt", params)
+    snap = snapshots.snapshot_controller(run, run / "agent_00000000032.pt", params)
     exported = tmp_path / "p.pt"
     export_policy(agent.actor, agent.action_scale, exported, {})
     obs = np.random.default_rng(0).uniform(-25, 25, (32, 6))
@@ -92,10 +93,10 @@ def test_select_scores_the_last_snapshots_on_their_own_seeds(tmp_path, params, t
     assert validation.main(["select", "--run-dir", str(run), "--last", "2", "--episodes", "3", "--out", str(out), "--no-progress"]) == 0
     result = json.loads((out / "selection.json").read_text())
     assert [r["snapshot"] for r in result["snapshots"]] == ["agent_00000000064.pt", "agent_00000000096.pt"]
-    assert result["seeds"] == [validation.SELECTION_SEED_BASE, validation.SELECTION_SEED_BASE + 2]
+    assert result["seeds"] == [snapshots.SELECTION_SEED_BASE, snapshots.SELECTION_SEED_BASE + 2]
     assert result["best"] in result["snapshots"]
     for row in result["snapshots"]:  # the counts are those of the snapshot's own episodes
-        ctrl = validation.snapshot_controller(run, run / row["snapshot"], params)
-        wins = validation.run_episodes(ctrl, params, training, range(validation.SELECTION_SEED_BASE, validation.SELECTION_SEED_BASE + 3), progress=False)
+        ctrl = snapshots.snapshot_controller(run, run / row["snapshot"], params)
+        wins = validation.run_episodes(ctrl, params, training, range(snapshots.SELECTION_SEED_BASE, snapshots.SELECTION_SEED_BASE + 3), progress=False)
         assert row["successes"] == sum(s.success for s in wins)
         assert row["successes_by_1200"] == sum(s.success and s.gathering_step < 1200 for s in wins)

@@ -8,14 +8,12 @@ text with its dependencies appended as rosbag2 does), channels with message enco
 the ``offered_qos_profiles`` metadata (rosbag2's YAML), a ``rosbag2`` metadata record and any
 number of named metadata records (the run parameters: ``shepherd_run``).
 
-Writer choice, measured with ``nice -n 10 python bench/bag_writer.py`` (20,000 raw 1,900-byte
-10H-100T SwarmStates, median of 3, this 2-core VM under load ~7 from a training job; two runs):
-plain ``mcap`` Writer 31-35k msg/s uncompressed, 23-29k lz4, 16k zstd (16.9 MB instead of 39 MB);
-``rosbags`` rosbag2 Writer (MCAP, uncompressed) 34-45k msg/s. Both are 10-100x what a recording
-needs (one state per step, lockstep runs at a few hundred steps/s), so the deciding points are
-that the plain ``mcap`` Writer is already a pinned dependency and writes the named MCAP metadata
-records the run information needs (``rosbags`` writes only its own ``rosbag2`` record). Default
-chunk compression zstd (2.3x smaller files). Times are int nanoseconds.
+Writer choice: the plain ``mcap`` Writer and ``rosbags``' rosbag2 Writer both write far more
+messages per second than a recording needs (one state per step; ``bench/bag_writer.py``,
+``results/bag_writer.json``), so the deciding points are that the plain ``mcap`` Writer is
+already a pinned dependency and writes the named MCAP metadata records the run information
+needs (``rosbags`` writes only its own ``rosbag2`` record). Default chunk compression zstd
+(smaller files at a writing speed still well above need). Times are int nanoseconds.
 
 Durability: the writer ends a chunk and flushes the file at least every ``flush_interval_s``
 (default 1 s), so a recorder killed with SIGKILL loses at most that last second. Such a file has

@@ -233,7 +233,7 @@ def sample_face_start(rng: np.random.Generator, center: np.ndarray, params: Para
 
     Uniform FACE_GAP a.u. from the face and within +-FACE_SPREAD L of its middle: where a
     deterministic actor that goes round by the nearer side meets the line on which both sides
-    are equally near, and can stall against the obstacle's repulsion (README, the polish phase).
+    are equally near, and can stall against the obstacle's repulsion (docs/training.md, the polish phase).
     """
     toward_goal = -center / np.hypot(*center)
     along = np.array([toward_goal[1], -toward_goal[0]])

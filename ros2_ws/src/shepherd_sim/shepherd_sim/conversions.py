@@ -160,8 +160,8 @@ def episode_status_msg(stamp_ns: int, episode: int, seed: int, step: int, dt: fl
 
 # --- serialized (CDR) forms of the per-step messages --------------------------------------------
 # The lockstep loop's hot path reads and writes the two per-step messages as bytes (rclpy
-# subscriptions with raw=True, publish(bytes)) instead of building Python message objects:
-# ~35 us -> ~3 us per command in the world, ~45 us -> ~6 us per state in a herder. The layout is
+# subscriptions with raw=True, publish(bytes)) instead of building Python message objects, an
+# order of magnitude cheaper per message (results/reliability.md, "lockstep rate"). The layout is
 # ROS 2's XCDR1 little endian: a 4-byte encapsulation header, then fields aligned to their size
 # relative to the byte after it. tests/test_conversions_cdr.py holds both directions equal to
 # rclpy's serialization.

@@ -2,11 +2,11 @@
 # evaluator; the world node does not read it). Loaded by shepherd_core/params.py like the others.
 
 # What a herder without an admissible target does (Sec. IV.B leaves it to "wait on the goal
-# boundary"). Measured on the same seeds (results/robust/, README "Idle herders"):
+# boundary"); the idle rules are registered in shepherd_core/registry.py. The two compared on
+# the same seeds: results/robust.md (idle rule), results/multi/scaling.md, docs/results.md.
 #   goal_rim: the paper's rule: move to the nearest point of the goal circle and wait there.
-#     With 20+ herders the waiting herders line the rim closer than lambda and repel the last
-#     targets outward (20H-200T 50-62%, 50H-500T 0%); with a sensing radius they never see
-#     targets beyond rho_G + xi.
+#     With many herders the waiting herders line the rim closer than lambda and repel the last
+#     targets outward; with a sensing radius they never see targets beyond rho_G + xi.
 #   follow: wait behind the nearest visible target outside the goal, at follow_standoff
 #     (> lambda, so the waiting herder does not push it) on the side away from the goal, out of
 #     its path; each herder offsets its point by its own index (bearing within +-45 deg,

@@ -18,7 +18,7 @@ polish_p_obs: 0.7
 # Probability that an episode with its target in the cone starts with the herder 0.2-2 a.u. off
 # the obstacle's goal-side face, within +-0.3 L of its middle (scenario.sample_face_start): the
 # state where a deterministic actor that goes round by the nearer side can stall, held by the
-# obstacle's repulsion (README, "Where the remaining failures are"). None in the main phase
+# obstacle's repulsion (docs/training.md, the polish phase). None in the main phase
 # (exploration noise leaves that state); the polish phase trains on it.
 p_face: 0.0
 polish_p_face: 0.3
@@ -26,9 +26,9 @@ polish_p_face: 0.3
 # --- Episode limit -----------------------------------------------------------
 # 1H-1T training/validation episodes: 2000 steps (20 s). The paper's 1.2e8 steps over 1e5
 # episodes is an *average* of 1200 steps per episode; with episodes ending on success, the
-# limit must lie above it. At 1200 the paper's own baseline, the vortex herder, solves only
-# 88.4% of our 1000 validation episodes (targets far behind an obstacle need ~15 s); its
-# success saturates by 2000 (98.4%; 98.6% at 3000; results/1h1t_3000/summary.md).
+# limit must lie above it: at 1200 the paper's own baseline, the vortex herder, misses many
+# episodes whose target starts far behind an obstacle, and its success saturates by 2000
+# (success by limit: results/1h1t/summary.md, results/1h1t_3000/summary.md).
 episode_steps_1h1t: 2000
 
 # --- Reward (Table II) -----------------------------------------------------
@@ -39,6 +39,6 @@ k_c: 0.02   # control effort penalty
 # in units of v_H (the policy's own action range, |u|/v_H <= sqrt 2). With effort_scale = 1
 # (|u| in a.u./s) the effort of driving at full speed, k_c v_H sqrt 2 = 0.23 per step, equals
 # what pushing a target at ~4 a.u./s saves over the gamma = 0.98 horizon
-# (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target, and our
-# run with that reading plateaued at ~25% success (results/training/ablation_effort_literal).
+# (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target instead
+# of pushing it (docs/training.md, "departures from Table II").
 effort_scale: 8.0

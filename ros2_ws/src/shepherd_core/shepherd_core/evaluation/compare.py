@@ -16,18 +16,10 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+from shepherd_core.evaluation.validation import wilson_interval
 from shepherd_core.paths import repo_root
 
 RESULT_NAMES = ("results.json", "episodes.json")
-
-
-def wilson(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95% Wilson score interval of a success rate."""
-    if n == 0:
-        return math.nan, math.nan
-    p = successes / n
-    centre, half = p + z * z / (2 * n), z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return (centre - half) / (1 + z * z / n), (centre + half) / (1 + z * z / n)
 
 
 def episodes_of(report: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
@@ -42,7 +34,7 @@ def summary(records: list[dict[str, Any]]) -> tuple[int, int, float]:
 
 
 def rate(s: int, n: int) -> str:
-    lo, hi = wilson(s, n)
+    lo, hi = wilson_interval(s, n)
     return f"{100 * s / n:.1f}% ({s}/{n}; {100 * lo:.1f}-{100 * hi:.1f})" if n else "-"
 
 

@@ -11,7 +11,7 @@ Episodes end at chi >= chi* or after ``--max-steps`` (default ``episode_steps_mu
 30000 steps = 300 s at dt = 0.01). Closest-obstacle ties are broken by first index (no
 shared generator), so every episode depends on its own seed only: the records do not depend
 on ``--workers`` or ``--chunk``. By default one worker process per core runs the chunks
-(bench/core_steps.py measured processes faster than kernel threads on 2 cores).
+(faster than numba threads on 2 cores: bench/core_steps.py, results/core_benchmark.md).
 """
 from __future__ import annotations
 

@@ -19,7 +19,8 @@ from shepherd_core.params import Params, TrainingConfig, load_params
 
 from shepherd_core.controllers.policy import export_policy
 from shepherd_core.network import Architecture
-from shepherd_core.learn.ppo import POLISH_DIR, ActorCritic, training_command
+from shepherd_core.learn.networks import ActorCritic
+from shepherd_core.learn.ppo import POLISH_DIR, training_command
 from shepherd_core.paths import default_model_path
 
 DEFAULT_MODEL = default_model_path()

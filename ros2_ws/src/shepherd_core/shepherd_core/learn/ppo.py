@@ -27,7 +27,8 @@ import torch
 from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
-from shepherd_core.network import FEATURES, PAPER, Architecture
+from shepherd_core.learn.networks import ActorCritic
+from shepherd_core.network import FEATURES, PAPER
 from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
 
 
@@ -35,7 +36,7 @@ from shepherd_core.params import Params, ParamsError, TrainingConfig, load_param
 class PPOConfig:
     """Hyperparameters. The defaults are the committed model's recipe (models/driving_policy.json).
 
-    They equal Table II (see :data:`PRESETS`) except where marked as a departure; the README's
+    They equal Table II (see :data:`PRESETS`) except where marked as a departure; docs/training.md's
     "departures from Table II" table gives each one's reason.
     """
 
@@ -90,15 +91,15 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
                    num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64,
                    obs_features="scaled", total_steps=120_000_000, polish_steps=0),
     # Minutes to 99%: the recipe's 1024-row minibatches in 4 epochs instead of 10 over 256 envs x
-    # 128 steps, learning rate and entropy bonus annealed to 0. An update costs ~3.6 us per row and
-    # epoch here (a 1024-row minibatch slightly less per row than a 4096-row one), so the cost is
-    # the epochs; 4096-row minibatches (8 per epoch, 4x fewer gradient steps) ran as fast but needed
-    # 6.2e6 to over 9e6 steps to 99% where these need 4.3-5.6e6. README "Training in minutes".
+    # 128 steps, learning rate and entropy bonus annealed to 0. An update's cost is per row and
+    # epoch, nearly independent of the minibatch size, so fewer epochs are what saves time; small
+    # minibatches give 4x the gradient steps of 4096-row ones for the same cost, which reach 99%
+    # in fewer env steps (results/training/fast_preset.md, docs/training.md).
     "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=32, anneal_lr=True, anneal_ent=True, total_steps=20_000_000, polish_steps=0),
 }
 
 POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3, gamma=0.998)
-"""The polish phase's settings over the main run's (README "Training the driving policy"): 256 envs
+"""The polish phase's settings over the main run's (docs/training.md): 256 envs
 x 128 steps in 4 epochs of 8 minibatches, a learning rate annealed from 2e-4 to 0, the exploration
 std fixed at 0.3 v_H (the main phase ends near 0.7), gamma 0.998 (a 5 s horizon: the slow detours
 count); its episodes start in the cone with training.yaml's polish_p_obs and, of those, at the
@@ -115,146 +116,6 @@ def polish_config(config: PPOConfig, snapshot: Path) -> PPOConfig:
 def preset(name: str) -> PPOConfig:
     """The defaults with a named preset applied (``"table2"``: the paper's Table II)."""
     return PPOConfig(**PRESETS[name])
-
-
-def mlp(widths: tuple[int, ...], out_gain: float) -> nn.Sequential:
-    """Linear layers of ``widths`` (:meth:`Architecture.widths`) with ReLU between them; orthogonal init as in CleanRL."""
-    mods: list[nn.Module] = []
-    for i, (n_in, n_out) in enumerate(zip(widths, widths[1:])):
-        lin = nn.Linear(n_in, n_out)
-        last = i == len(widths) - 2
-        nn.init.orthogonal_(lin.weight, out_gain if last else np.sqrt(2))
-        nn.init.zeros_(lin.bias)
-        mods += [lin] if last else [lin, nn.ReLU()]
-    return nn.Sequential(*mods)
-
-
-class ObsFeatures(nn.Module):
-    """Fixed, invertible linear map of the raw observation S = [H, T, P] (K, 6).
-
-    ``scaled``: S / R (the paper's input, only rescaled). ``relative``: [(T - H)/rho_G,
-    T/R, (P - T)/L]: the same information, but the herder-target offset that decides the
-    push is an input instead of a difference the network must learn to take at 1/25 scale.
-    """
-
-    def __init__(self, kind: str, params: Params) -> None:
-        super().__init__()
-        w = torch.zeros(6, 6)
-        if kind == "scaled":
-            w = torch.eye(6) / params.domain_radius
-        elif kind == "relative":
-            for axis in range(2):
-                w[axis, axis], w[axis, 2 + axis] = -1.0 / params.goal_radius, 1.0 / params.goal_radius
-                w[2 + axis, 2 + axis] = 1.0 / params.domain_radius
-                w[4 + axis, 2 + axis], w[4 + axis, 4 + axis] = -1.0 / params.obstacle_length, 1.0 / params.obstacle_length
-        else:
-            raise ValueError(f"unknown observation features '{kind}' (use 'scaled', 'relative' or 'frame')")
-        self.register_buffer("weight", w)
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs @ self.weight.T
-
-
-class ObstacleFrame(nn.Module):
-    """Rotation-invariant features of S = [H, T, P] (K, 6): the relative features in the obstacle's frame.
-
-    The task is symmetric under rotations about the goal: the obstacle's orientation is a
-    function of P alone (long side orthogonal to P), so a policy need not learn the same
-    detour once for every bearing of P. The frame's x axis points from the goal to P;
-    features (K, 9): [R(T - H)/rho_G, R T/R, R(P - T)/L, R(H - P)/L, |P|/R] with R the
-    rotation into that frame. (The per-axis saturations break the symmetry slightly; the
-    policy's output is clipped to the box after rotating back.)
-    """
-
-    size = FEATURES["frame"]
-
-    def __init__(self, params: Params) -> None:
-        super().__init__()
-        self.goal_radius = float(params.goal_radius)
-        self.domain_radius = float(params.domain_radius)
-        self.length = float(params.obstacle_length)
-
-    @staticmethod
-    def basis(obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """cos, sin and |P| (K,) of the bearing of P (never at the origin: obstacles avoid the goal)."""
-        p = obs[:, 4:6]
-        r = torch.sqrt((p * p).sum(-1))
-        safe = r.clamp_min(1e-6)
-        return p[:, 0] / safe, p[:, 1] / safe, r
-
-    @staticmethod
-    def rotate(v: torch.Tensor, c: torch.Tensor, s: torch.Tensor) -> torch.Tensor:
-        """World -> frame: R(-phi) v for v (K, 2); (c, -s) rotates back, frame -> world."""
-        return torch.stack((c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]), -1)
-
-    def embed(self, obs: torch.Tensor, c: torch.Tensor, s: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
-        """The features (K, 9) given the frame ``basis(obs)``."""
-        h, t, p = obs[:, 0:2], obs[:, 2:4], obs[:, 4:6]
-        return torch.cat((self.rotate(t - h, c, s) / self.goal_radius, self.rotate(t, c, s) / self.domain_radius, self.rotate(p - t, c, s) / self.length, self.rotate(h - p, c, s) / self.length, r[:, None] / self.domain_radius), -1)
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        c, s, r = self.basis(obs)
-        return self.embed(obs, c, s, r)
-
-
-class FrameActor(nn.Module):
-    """Equivariant actor: the MLP acts in the obstacle frame and its output is rotated back to the world."""
-
-    def __init__(self, params: Params, arch: Architecture) -> None:
-        super().__init__()
-        self.features = ObstacleFrame(params)
-        self.net = mlp(arch.widths(2), 0.01)
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        c, s, r = ObstacleFrame.basis(obs)  # once per call: the features and the rotation back share it
-        return ObstacleFrame.rotate(self.net(self.features.embed(obs, c, s, r)), c, -s)
-
-
-def make_actor(params: Params, arch: Architecture) -> nn.Module:
-    """Raw S (K, 6) -> action mean (K, 2) in units of v_H."""
-    if arch.features == "frame":
-        return FrameActor(params, arch)
-    return nn.Sequential(ObsFeatures(arch.features, params), mlp(arch.widths(2), 0.01))
-
-
-def make_critic(params: Params, arch: Architecture) -> nn.Module:
-    """Raw S (K, 6) -> value (K, 1)."""
-    first = ObstacleFrame(params) if arch.features == "frame" else ObsFeatures(arch.features, params)
-    return nn.Sequential(first, mlp(arch.widths(1), 1.0))
-
-
-class ActorCritic(nn.Module):
-    """Separate actor and critic MLPs (on fixed observation features); Gaussian actor with state-independent log-std.
-
-    ``actor`` maps the raw S (K, 6) to the action mean in units of v_H; the env action is
-    clip(a, -1, 1) * v_H.
-    """
-
-    def __init__(self, params: Params, layers: int = PAPER.hidden_layers, units: int = PAPER.hidden_units, features: str = PAPER.features) -> None:
-        super().__init__()
-        arch = Architecture(features, layers, units)
-        self.action_scale = float(params.herder_speed)
-        self.actor = make_actor(params, arch)
-        self.critic = make_critic(params, arch)
-        self.log_std = nn.Parameter(torch.zeros(2))
-
-    def value(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.critic(obs).squeeze(-1)
-
-    def dist(self, obs: torch.Tensor) -> torch.distributions.Normal:
-        mean = self.actor(obs)
-        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
-
-    def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Action (K, 2) and its log-probability (K,), without building a distribution (rollout hot path)."""
-        mean = self.actor(obs)
-        std = self.log_std.exp()
-        noise = torch.randn_like(mean)
-        logp = (-0.5 * noise**2 - self.log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
-        return mean + std * noise, logp
-
-    def to_env_action(self, a: torch.Tensor) -> torch.Tensor:
-        return a.clamp(-1.0, 1.0) * self.action_scale
 
 
 class Logger:
