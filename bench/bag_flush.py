@@ -5,6 +5,7 @@ Payload: bench/bag_writer.py's serialized 10H-100T SwarmStates (1.9 kB). zstd, 1
 median of ``--repeats`` runs of ``--count`` messages including close().
 Usage: nice -n 10 python bench/bag_flush.py [--count 20000] [--repeats 3]
 """
+
 from __future__ import annotations
 
 import argparse

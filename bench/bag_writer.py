@@ -9,6 +9,7 @@ environment (rclpy for serialization, the ament index for the schemas).
 
 Usage: nice -n 10 python bench/bag_writer.py [--count 20000] [--repeats 3] [--out results/bag_writer]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -61,7 +62,11 @@ def time_rosbags(data: list[bytes], count: int, root: Path) -> float:
     from shepherd_bag.bag import message_definition
 
     store = get_typestore(Stores.ROS2_JAZZY)
-    store.register(get_types_from_msg(message_definition("shepherd_msgs/msg/SwarmState").split("\n" + "=" * 80)[0], "shepherd_msgs/msg/SwarmState"))
+    store.register(
+        get_types_from_msg(
+            message_definition("shepherd_msgs/msg/SwarmState").split("\n" + "=" * 80)[0], "shepherd_msgs/msg/SwarmState"
+        )
+    )
     t0 = time.perf_counter()
     with Writer(root / "rosbags", version=9, storage_plugin=StoragePlugin.MCAP) as bag:
         conn = bag.add_connection("/swarm/state", "shepherd_msgs/msg/SwarmState", typestore=store)
@@ -78,9 +83,12 @@ def main() -> None:
     args = ap.parse_args()
     machine = machine_info()
     data = state_pool()
-    cases = {f"mcap_{c}": (lambda root, c=c: time_bag_writer(data, args.count, c, root)) for c in ("zstd", "lz4", "none")}
+    cases = {
+        f"mcap_{c}": (lambda root, c=c: time_bag_writer(data, args.count, c, root)) for c in ("zstd", "lz4", "none")
+    }
     try:
         import rosbags  # noqa: F401
+
         cases["rosbags_mcap"] = lambda root: time_rosbags(data, args.count, root)
     except ImportError:
         print("rosbags not importable: skipping it")
@@ -93,9 +101,14 @@ def main() -> None:
                 size = sum(p.stat().st_size for p in Path(tmp).rglob("*.mcap"))
         results[name] = {"msgs_per_s": args.count / statistics.median(secs), "mcap_bytes": size}
         print(f"{name:14s} {results[name]['msgs_per_s']:9.0f} msg/s  {size / 1e6:7.2f} MB for {args.count} msgs")
-    out = {"message_bytes": len(data[0]), "count": args.count, "repeats": args.repeats,
-           "machine": machine,
-           "loadavg_1min_after": os.getloadavg()[0], "results": results}
+    out = {
+        "message_bytes": len(data[0]),
+        "count": args.count,
+        "repeats": args.repeats,
+        "machine": machine,
+        "loadavg_1min_after": os.getloadavg()[0],
+        "results": results,
+    }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out + ".json").write_text(json.dumps(out, indent=2) + "\n")
     print(f"message size {len(data[0])} B; wrote {args.out}.json")

@@ -15,6 +15,7 @@ Old = tests/numpy_oracle.py (the pre-kernel numpy core). Writes results/core_ben
 Usage (repository root, after source scripts/env.sh):
   nice -n 10 python bench/core_steps.py [--repeats 5] [--seconds 0.5] [--out results/core_benchmark]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -84,7 +85,9 @@ def new_loop(params, controller, n: int, m: int, c: int, batch: int):
     sim = BatchSim.sample(params, n, m, c, list(range(batch)), max_steps=ENDLESS)
 
     def step() -> None:
-        sim.step(selection.herder_commands(controller, sim.herders, sim.targets, sim.obstacles, params, episodes=~sim.done))
+        sim.step(
+            selection.herder_commands(controller, sim.herders, sim.targets, sim.obstacles, params, episodes=~sim.done)
+        )
 
     return step
 
@@ -95,7 +98,9 @@ def old_loop(params, controller, n: int, m: int, c: int, batch: int):
 
 
 def closed_loop_row(params, policy, n, m, c, batch, seconds, repeats) -> dict:
-    old, new = paired(old_loop(params, policy, n, m, c, batch), new_loop(params, policy, n, m, c, batch), seconds, repeats)
+    old, new = paired(
+        old_loop(params, policy, n, m, c, batch), new_loop(params, policy, n, m, c, batch), seconds, repeats
+    )
     old, new = old / batch, new / batch
     return {"old_us": 1e6 * old, "new_us": 1e6 * new, "ratio": old / new, "batch": batch}
 
@@ -140,7 +145,10 @@ def threaded_kernels() -> dict:
     """Parallel variants (prange over episodes on numba threads) of the fused kernels; not cached."""
     from numba import njit
 
-    return {name: njit(parallel=True, error_model="numpy")(getattr(kernels, name).py_func) for name in ("observe", "step_measure")}
+    return {
+        name: njit(parallel=True, error_model="numpy")(getattr(kernels, name).py_func)
+        for name in ("observe", "step_measure")
+    }
 
 
 def two_cores_row(params, policy, seconds, repeats, serial_us: float) -> dict:
@@ -161,8 +169,11 @@ def two_cores_row(params, policy, seconds, repeats, serial_us: float) -> dict:
         for k, fn in saved.items():
             setattr(kernels, k, fn)
     return {
-        "processes_us": procs, "threads_us": 1e6 * threads, "serial_chunk64_us": 1e6 * serial64,
-        "old_processes_us": old_procs, "ratio": old_procs / min(procs, 1e6 * threads),
+        "processes_us": procs,
+        "threads_us": 1e6 * threads,
+        "serial_chunk64_us": 1e6 * serial64,
+        "old_processes_us": old_procs,
+        "ratio": old_procs / min(procs, 1e6 * threads),
         "faster": "processes" if procs <= 1e6 * threads else "threads",
     }
 
@@ -225,6 +236,7 @@ START = (
 
 def start_row() -> dict:
     """Wall time of a fresh process's first closed-loop step, cold cache vs warm cache (median of 3)."""
+
     def run(env: dict) -> float:
         t0 = time.perf_counter()
         subprocess.run([sys.executable, "-c", START], env=env, check=True, capture_output=True)
@@ -286,12 +298,19 @@ def main(argv: list[str] | None = None) -> int:
     policy = load_policy(default_model_path())
     record = {
         "command": " ".join(["nice -n 10 python bench/core_steps.py", *(argv if argv is not None else sys.argv[1:])]),
-        "machine": machine_info(), "numba": numba.__version__, "repeats": args.repeats, "seconds_per_repeat": args.seconds, "results": {},
+        "machine": machine_info(),
+        "numba": numba.__version__,
+        "repeats": args.repeats,
+        "seconds_per_repeat": args.seconds,
+        "results": {},
     }
     res = record["results"]
     steps = [
         ("closed_loop_10h100t", lambda: closed_loop_row(params, policy, 10, 100, 3, 32, args.seconds, args.repeats)),
-        ("two_cores", lambda: two_cores_row(params, policy, args.seconds, args.repeats, res["closed_loop_10h100t"]["new_us"])),
+        (
+            "two_cores",
+            lambda: two_cores_row(params, policy, args.seconds, args.repeats, res["closed_loop_10h100t"]["new_us"]),
+        ),
         ("closed_loop_50h500t", lambda: closed_loop_row(params, policy, 50, 500, 5, 8, args.seconds, args.repeats)),
         ("world_step", lambda: world_step_row(params, args.seconds, args.repeats)),
         ("driving_batch", lambda: driving_batch_row(params, args.seconds, args.repeats)),

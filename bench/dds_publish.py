@@ -10,6 +10,7 @@ launcher uses. Runs on its own ROS_DOMAIN_ID (default 77).
 Usage (repository root, after source scripts/env.sh):
   nice -n 10 python bench/dds_publish.py [--count 3000] [--out results/dds_publish]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,7 +38,11 @@ def message(kind: str):
     from shepherd_sim import conversions
 
     rng = np.random.default_rng(0)
-    return conversions.swarm_state_msg(conversions.SwarmArrays(0, 0, 0, 0.0, np.arange(10), np.ones(10, bool), rng.normal(size=(10, 2)), rng.normal(size=(100, 2)), 0.5))
+    return conversions.swarm_state_msg(
+        conversions.SwarmArrays(
+            0, 0, 0, 0.0, np.arange(10), np.ones(10, bool), rng.normal(size=(10, 2)), rng.normal(size=(100, 2)), 0.5
+        )
+    )
 
 
 def msg_type(kind: str):
@@ -97,7 +102,13 @@ def publish_times(kind: str, reliability: str, readers: int, count: int) -> dict
     if proc is not None:
         proc.terminate()
         proc.wait()
-    return {"message": kind, "reliability": reliability, "readers": readers, "median_us": float(np.median(times) * 1e6), "p90_us": float(np.percentile(times, 90) * 1e6)}
+    return {
+        "message": kind,
+        "reliability": reliability,
+        "readers": readers,
+        "median_us": float(np.median(times) * 1e6),
+        "p90_us": float(np.percentile(times, 90) * 1e6),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,12 +137,25 @@ def main(argv: list[str] | None = None) -> int:
                 print(rows[-1], flush=True)
     rclpy.try_shutdown()
     out = Path(args.out)
-    out.with_suffix(".json").write_text(json.dumps({"command": "python bench/dds_publish.py " + " ".join(argv), "machine": machine, "rows": rows}, indent=1) + "\n")
-    lines = ["# One rclpy publish: no reader vs a reader in another process", "",
-             f"Command: `nice -n 10 python bench/dds_publish.py {' '.join(argv)}`  ",
-             f"Machine: {machine['cpu']}, {machine['usable_cores']} cores, load average at start {machine['load_avg_at_start']}; fleet DDS profile (UDPv4 loopback).", "",
-             "| message | reliability | reader processes | publish median [us] | p90 [us] |", "|---|---|---:|---:|---:|"]
-    lines += [f"| {r['message']} | {r['reliability'].lower()} | {r['readers']} | {r['median_us']:.0f} | {r['p90_us']:.0f} |" for r in rows]
+    out.with_suffix(".json").write_text(
+        json.dumps(
+            {"command": "python bench/dds_publish.py " + " ".join(argv), "machine": machine, "rows": rows}, indent=1
+        )
+        + "\n"
+    )
+    lines = [
+        "# One rclpy publish: no reader vs a reader in another process",
+        "",
+        f"Command: `nice -n 10 python bench/dds_publish.py {' '.join(argv)}`  ",
+        f"Machine: {machine['cpu']}, {machine['usable_cores']} cores, load average at start {machine['load_avg_at_start']}; fleet DDS profile (UDPv4 loopback).",
+        "",
+        "| message | reliability | reader processes | publish median [us] | p90 [us] |",
+        "|---|---|---:|---:|---:|",
+    ]
+    lines += [
+        f"| {r['message']} | {r['reliability'].lower()} | {r['readers']} | {r['median_us']:.0f} | {r['p90_us']:.0f} |"
+        for r in rows
+    ]
     out.with_suffix(".md").write_text("\n".join(lines) + "\n")
     print(f"wrote {out.with_suffix('.md')} and .json")
     return 0

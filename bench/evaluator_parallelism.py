@@ -8,6 +8,7 @@ runs it alone (prints, writes nothing).
 
 Usage: nice -n 10 python bench/evaluator_parallelism.py [--repeats 5] [--seconds 0.5]
 """
+
 from __future__ import annotations
 
 import argparse

@@ -6,10 +6,10 @@ herder processes, world, recorder, not the analysis). Writes OUT.json: the launc
 wall time, peak total RSS (MB), the RSS of each process at its first and its last sample (MB), the
 number of processes, the RSS of each when the first episode's record appeared, `uptime` before and after, and the metrics records. Linux only (/proc).
 """
+
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import time
@@ -62,7 +62,7 @@ def name(pid: int) -> str:
 
 def main() -> int:
     out = Path(sys.argv[1])
-    args = sys.argv[sys.argv.index("--") + 1:]
+    args = sys.argv[sys.argv.index("--") + 1 :]
     uptime0 = Path("/proc/loadavg").read_text().split()[:3]
     t0 = time.monotonic()
     proc = subprocess.Popen([sys.executable, "-m", "shepherd_bringup.launcher", *args])
@@ -84,16 +84,51 @@ def main() -> int:
             last[key] = mb
             total += mb
         peak = max(peak, total)
-        if not after_first_episode and run_out and (run_out / "metrics.jsonl").is_file() and (run_out / "metrics.jsonl").read_text().strip():
+        if (
+            not after_first_episode
+            and run_out
+            and (run_out / "metrics.jsonl").is_file()
+            and (run_out / "metrics.jsonl").read_text().strip()
+        ):
             after_first_episode = dict(last)
         time.sleep(1.0)
     wall = time.monotonic() - t0
-    records = [json.loads(x) for x in (run_out / "metrics.jsonl").read_text().splitlines()] if run_out and (run_out / "metrics.jsonl").is_file() else []
-    result = {"command": "python -m shepherd_bringup.launcher " + " ".join(args), "rc": proc.returncode, "wall_s": wall,
-              "peak_total_rss_mb": peak, "processes": len(first), "rss_first_mb": first, "rss_after_episode_0_mb": after_first_episode, "rss_last_mb": last,
-              "loadavg_before": uptime0, "loadavg_after": Path("/proc/loadavg").read_text().split()[:3],
-              "records": [{k: r.get(k) for k in ("episode", "seed", "steps", "success", "gathering_step", "steps_per_s", "never_joined",
-                                                 "inactive_events", "duplicate_ids", "latency_ms_p50", "latency_ms_p99")} for r in records]}
+    records = (
+        [json.loads(x) for x in (run_out / "metrics.jsonl").read_text().splitlines()]
+        if run_out and (run_out / "metrics.jsonl").is_file()
+        else []
+    )
+    result = {
+        "command": "python -m shepherd_bringup.launcher " + " ".join(args),
+        "rc": proc.returncode,
+        "wall_s": wall,
+        "peak_total_rss_mb": peak,
+        "processes": len(first),
+        "rss_first_mb": first,
+        "rss_after_episode_0_mb": after_first_episode,
+        "rss_last_mb": last,
+        "loadavg_before": uptime0,
+        "loadavg_after": Path("/proc/loadavg").read_text().split()[:3],
+        "records": [
+            {
+                k: r.get(k)
+                for k in (
+                    "episode",
+                    "seed",
+                    "steps",
+                    "success",
+                    "gathering_step",
+                    "steps_per_s",
+                    "never_joined",
+                    "inactive_events",
+                    "duplicate_ids",
+                    "latency_ms_p50",
+                    "latency_ms_p99",
+                )
+            }
+            for r in records
+        ],
+    }
     out.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps({k: v for k, v in result.items() if k not in ("rss_first_mb", "rss_last_mb")}, indent=1))
     return proc.returncode

@@ -7,6 +7,7 @@ steps/s> steps/s, latency p99 <median> ms`` over the 3 episodes. Exits with the 
 
 Usage: python bench/lockstep_launch.py LABEL OUT [launcher args ...]
 """
+
 from __future__ import annotations
 
 import json
@@ -18,8 +19,23 @@ from pathlib import Path
 
 def main(argv: list[str]) -> int:
     label, out, extra = argv[0], Path(argv[1]), argv[2:]
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--episodes", "3", "--max-steps", "300", "--no-record", "--no-analyze",
-           "--no-animate", "--progress-every", "1e9", "--out", str(out), *extra]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--episodes",
+        "3",
+        "--max-steps",
+        "300",
+        "--no-record",
+        "--no-analyze",
+        "--no-animate",
+        "--progress-every",
+        "1e9",
+        "--out",
+        str(out),
+        *extra,
+    ]
     with open(f"{out}.log", "wb") as log:
         rc = subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT)
     if rc != 0:

@@ -13,6 +13,7 @@ p95 over ``--calls`` timed calls after a warm-up. Writes results/policy_inferenc
 
 Usage: nice -n 10 python bench/policy_inference.py [--model models/driving_policy.pt] [--calls 20000]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,14 +56,22 @@ def time_calls(fn, inputs: list, calls: int, warmup: int = 200) -> np.ndarray:
 
 def stats_ms(seconds: np.ndarray, per: int = 1) -> dict[str, float]:
     ms = seconds * 1e3 / per
-    return {"median_ms": float(np.median(ms)), "mean_ms": float(ms.mean()), "std_ms": float(ms.std()), "p95_ms": float(np.percentile(ms, 95)), "calls": int(ms.size)}
+    return {
+        "median_ms": float(np.median(ms)),
+        "mean_ms": float(ms.mean()),
+        "std_ms": float(ms.std()),
+        "p95_ms": float(np.percentile(ms, 95)),
+        "calls": int(ms.size),
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, default=Path("models/driving_policy.pt"))
     parser.add_argument("--calls", type=int, default=20000, help="timed single-row calls (default 20000)")
-    parser.add_argument("--out", type=Path, default=Path("results/policy_inference"), help="output path without extension")
+    parser.add_argument(
+        "--out", type=Path, default=Path("results/policy_inference"), help="output path without extension"
+    )
     args = parser.parse_args(argv)
     if args.calls < 10:
         print("error: --calls must be >= 10", file=sys.stderr)
@@ -82,12 +91,26 @@ def main(argv: list[str] | None = None) -> int:
         with torch.no_grad():
             policy.module(x)
 
-    results = {"single": stats_ms(time_calls(policy, rows, args.calls)), "module": stats_ms(time_calls(module, tensors, args.calls)), "vortex": stats_ms(time_calls(VortexController(params), rows, args.calls))}
+    results = {
+        "single": stats_ms(time_calls(policy, rows, args.calls)),
+        "module": stats_ms(time_calls(module, tensors, args.calls)),
+        "vortex": stats_ms(time_calls(VortexController(params), rows, args.calls)),
+    }
     for k in BATCHES:
         batch = np.resize(obs, (k, 6))
         results[f"batch_{k}"] = stats_ms(time_calls(policy, [batch], max(20, args.calls // k), warmup=10), per=k)
-        results[f"torch_batch_{k}"] = stats_ms(time_calls(module, [torch.as_tensor(batch, dtype=torch.float32)], max(20, args.calls // k), warmup=10), per=k)
-    record = {"command": "nice -n 10 python bench/policy_inference.py " + " ".join(sys.argv[1:] if argv is None else argv), "model": str(args.model), "sha256": policy.sha256, "torch_threads": torch.get_num_threads(), "machine": machine_info(), "results": results}
+        results[f"torch_batch_{k}"] = stats_ms(
+            time_calls(module, [torch.as_tensor(batch, dtype=torch.float32)], max(20, args.calls // k), warmup=10),
+            per=k,
+        )
+    record = {
+        "command": "nice -n 10 python bench/policy_inference.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "model": str(args.model),
+        "sha256": policy.sha256,
+        "torch_threads": torch.get_num_threads(),
+        "machine": machine_info(),
+        "results": results,
+    }
     out: Path = args.out
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")
@@ -100,7 +123,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def markdown(record: dict) -> str:
     m = record["machine"]
-    labels = {"single": "policy(obs), 1 row (inference kernel, herder node path)", "module": "TorchScript module alone, 1 row", "vortex": "vortex heuristic, 1 row"}
+    labels = {
+        "single": "policy(obs), 1 row (inference kernel, herder node path)",
+        "module": "TorchScript module alone, 1 row",
+        "vortex": "vortex heuristic, 1 row",
+    }
     labels.update({f"batch_{k}": f"policy(obs), {k} rows, per row (inference kernel)" for k in BATCHES})
     labels.update({f"torch_batch_{k}": f"TorchScript module, {k} rows, per row" for k in BATCHES})
     lines = [
@@ -114,7 +141,9 @@ def markdown(record: dict) -> str:
         "|---|---:|---:|---:|---:|",
     ]
     for name, r in record["results"].items():
-        lines.append(f"| {labels[name]} | {r['median_ms']:.4f} | {r['mean_ms']:.4f} ± {r['std_ms']:.4f} | {r['p95_ms']:.4f} | {r['calls']} |")
+        lines.append(
+            f"| {labels[name]} | {r['median_ms']:.4f} | {r['mean_ms']:.4f} ± {r['std_ms']:.4f} | {r['p95_ms']:.4f} | {r['calls']} |"
+        )
     lines += ["", "The paper reports 0.451 ± 0.321 ms per herder for single-step inference (MacBook Air M3)."]
     return "\n".join(lines) + "\n"
 

@@ -12,6 +12,7 @@ Writes results/policy_kernel_ab.json and .md; every row names the CPU model.
 Usage (repository root, after source scripts/env.sh):
   nice -n 10 python bench/policy_kernel_ab.py [--repeats 7] [--seconds 0.5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -73,8 +74,20 @@ def main(argv: list[str] | None = None) -> int:
         old, new = paired(lambda: torch_ref(obs[:k]), lambda: kernel(obs[:k]), args.seconds, args.repeats)
         rows.append(row(f"batch of {k} rows", "us per row", 1e6 * old / k, 1e6 * new / k))
     for n, m, c, chunk in LOOPS:
-        old, new = paired(new_loop(params, torch_ref, n, m, c, chunk), new_loop(params, kernel, n, m, c, chunk), args.seconds, args.repeats)
-        rows.append(row(f"closed loop {n}H-{m}T C={c}, chunk {chunk}", "us per episode step", 1e6 * old / chunk, 1e6 * new / chunk))
+        old, new = paired(
+            new_loop(params, torch_ref, n, m, c, chunk),
+            new_loop(params, kernel, n, m, c, chunk),
+            args.seconds,
+            args.repeats,
+        )
+        rows.append(
+            row(
+                f"closed loop {n}H-{m}T C={c}, chunk {chunk}",
+                "us per episode step",
+                1e6 * old / chunk,
+                1e6 * new / chunk,
+            )
+        )
     command = "nice -n 10 python bench/policy_kernel_ab.py " + " ".join(sys.argv[1:] if argv is None else argv)
     record = {"command": command, "machine": machine, "repeats": args.repeats, "rows": rows}
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -97,7 +110,9 @@ def markdown(record: dict) -> str:
         "|---|---|---|---:|---:|---:|",
     ]
     for r in record["rows"]:
-        lines.append(f"| {m['cpu']} | {r['what']} | {r['unit']} | {r['old']:.3g} | {r['new']:.3g} | {r['ratio']:.2f}x |")
+        lines.append(
+            f"| {m['cpu']} | {r['what']} | {r['unit']} | {r['old']:.3g} | {r['new']:.3g} | {r['ratio']:.2f}x |"
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -9,6 +9,7 @@ and per episode step, the functions that dominate, and for each chunk size in ``
 unprofiled timing of ``--timing-steps`` steps. Extrapolation: E x mean episode length x cost per
 episode step (``--mean-steps`` default: the paper's mean t_g, 9.49e3 steps).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,7 +53,9 @@ def main() -> int:
     parser.add_argument("--model", default=str(DEFAULT_MODEL))
     parser.add_argument("--chunks", default="8,16,32,64", help="chunk sizes to time without the profiler")
     parser.add_argument("--timing-steps", type=int, default=300)
-    parser.add_argument("--mean-steps", type=float, default=9490.0, help="mean episode length used to extrapolate (steps)")
+    parser.add_argument(
+        "--mean-steps", type=float, default=9490.0, help="mean episode length used to extrapolate (steps)"
+    )
     parser.add_argument("--target-episodes", type=int, default=1000)
     parser.add_argument("--out", type=Path, default=Path("results/multi/profile.md"))
     args = parser.parse_args()
@@ -61,7 +64,15 @@ def main() -> int:
     torch.set_num_threads(1)
     params = load_params()
     controller, _ = make_controller(args.controller, params, args.model)
-    cfg = EvalConfig(herders=10, targets=100, obstacles=3, episodes=args.episodes, controllers=(args.controller,), model=args.model, max_steps=args.steps)
+    cfg = EvalConfig(
+        herders=10,
+        targets=100,
+        obstacles=3,
+        episodes=args.episodes,
+        controllers=(args.controller,),
+        model=args.model,
+        max_steps=args.steps,
+    )
     machine = machine_info()
     wall, cpu, ep_steps, stats = timed_chunk(params, cfg, controller, profile=True)
     per_ep = wall / ep_steps

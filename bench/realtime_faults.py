@@ -8,6 +8,7 @@ Starts the world (``mode:=realtime``) and one ``ros2 run shepherd_herder herder`
 Usage: python bench/realtime_faults.py [--herders 10] [--targets 100] [--episodes 3] [--drops 0,0.1,0.3]
        [--delay 0] [--max-steps 3000] [--controller policy] [--out results/realtime_faults.json]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,19 +24,65 @@ from pathlib import Path
 
 
 def run_rate(args, drop: float, did: int, tmp: Path) -> list[dict]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(did), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", FASTDDS_BUILTIN_TRANSPORTS="UDPv4",
-               PYTHONUNBUFFERED="1")
+    env = dict(
+        os.environ,
+        ROS_DOMAIN_ID=str(did),
+        ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+        FASTDDS_BUILTIN_TRANSPORTS="UDPv4",
+        PYTHONUNBUFFERED="1",
+    )
     metrics = tmp / f"metrics_{drop:g}.jsonl"
     herders = []
     for i in range(args.herders):
         log = open(tmp / f"herder_{i}_{drop:g}.log", "wb")
-        herders.append(subprocess.Popen(
-            ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", args.controller, "--ros-args",
-             "-p", "realtime:=true", "-p", f"fault_drop_rate:={drop}", "-p", f"fault_delay_s:={args.delay}"],
-            env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True))
-    world_cmd = ["ros2", "run", "shepherd_sim", "world", "--ros-args", "-p", "mode:=realtime", "-p", f"num_herders:={args.herders}",
-                 "-p", f"num_targets:={args.targets}", "-p", f"num_obstacles:={args.obstacles}", "-p", f"seed:={args.seed}",
-                 "-p", f"episodes:={args.episodes}", "-p", f"max_steps:={args.max_steps}", "-p", f"metrics_path:={metrics}"]
+        herders.append(
+            subprocess.Popen(
+                [
+                    "ros2",
+                    "run",
+                    "shepherd_herder",
+                    "herder",
+                    "--id",
+                    str(i),
+                    "--controller",
+                    args.controller,
+                    "--ros-args",
+                    "-p",
+                    "realtime:=true",
+                    "-p",
+                    f"fault_drop_rate:={drop}",
+                    "-p",
+                    f"fault_delay_s:={args.delay}",
+                ],
+                env=env,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
+        )
+    world_cmd = [
+        "ros2",
+        "run",
+        "shepherd_sim",
+        "world",
+        "--ros-args",
+        "-p",
+        "mode:=realtime",
+        "-p",
+        f"num_herders:={args.herders}",
+        "-p",
+        f"num_targets:={args.targets}",
+        "-p",
+        f"num_obstacles:={args.obstacles}",
+        "-p",
+        f"seed:={args.seed}",
+        "-p",
+        f"episodes:={args.episodes}",
+        "-p",
+        f"max_steps:={args.max_steps}",
+        "-p",
+        f"metrics_path:={metrics}",
+    ]
     with open(tmp / f"world_{drop:g}.log", "wb") as log:
         world = subprocess.run(world_cmd, env=env, stdout=log, stderr=subprocess.STDOUT, timeout=args.timeout)
     for p in herders:
@@ -62,8 +109,10 @@ def row(drop: float, records: list[dict]) -> dict:
         "missed_fraction": sum(r["missed_periods"] for r in records) / periods,
         "latency_ms_p50_median": statistics.median(r["latency_ms_p50"] for r in records),
         "latency_ms_p99_max": max(r["latency_ms_p99"] for r in records),
-        "unanswered_fraction": sum(sum(r["unanswered_states"]) for r in records) / (published * len(records[0]["unanswered_states"])),
-        "stale_fraction": sum(sum(r["stale_commands"]) for r in records) / (sum(r["steps"] for r in records) * len(records[0]["stale_commands"])),
+        "unanswered_fraction": sum(sum(r["unanswered_states"]) for r in records)
+        / (published * len(records[0]["unanswered_states"])),
+        "stale_fraction": sum(sum(r["stale_commands"]) for r in records)
+        / (sum(r["steps"] for r in records) * len(records[0]["stale_commands"])),
         "late_commands": sum(sum(r["late_commands"]) for r in records),
     }
 

@@ -12,6 +12,7 @@ shepherd environment; run on its own ROS_DOMAIN_ID.
 
 Usage: nice -n 10 python bench/recorder_executor.py [--count 20000] [--out results/recorder_executor]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -59,19 +60,24 @@ def run_case(kind: str, count: int) -> dict:
         bag = BagWriter(Path(tmp) / "bag")
         cid = bag.add_topic(topics.STATE, "shepherd_msgs/msg/SwarmState", [qos_profile(depth=1000)])
         if kind == "single+info":
+
             def cb(data, info):
                 bag.write(cid, info["received_timestamp"], data, info["source_timestamp"])
                 times.append(time.perf_counter())
         else:
+
             def cb(data):
                 bag.write(cid, time.time_ns(), data)
                 times.append(time.perf_counter())
+
         node.create_subscription(SwarmState, topics.STATE, cb, topics.stream_qos(), raw=True)
         if kind == "events":
             from rclpy.experimental import EventsExecutor
+
             ex = EventsExecutor()
         else:
             from rclpy.executors import SingleThreadedExecutor
+
             ex = SingleThreadedExecutor()
         ex.add_node(node)
         child = subprocess.Popen([sys.executable, "-c", PUBLISHER, str(count), str(Path(__file__).parent)])
@@ -97,9 +103,17 @@ def main() -> None:
     for kind in args.cases.split(","):
         results[kind] = run_case(kind, args.count)
         r = results[kind]
-        print(f"{kind:12s} {r['msgs_per_s']:8.0f} msg/s received, {r['received']}/{args.count} ({100 * r['fraction']:.1f} %)")
+        print(
+            f"{kind:12s} {r['msgs_per_s']:8.0f} msg/s received, {r['received']}/{args.count} ({100 * r['fraction']:.1f} %)"
+        )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.out + ".json").write_text(json.dumps({"count": args.count, "machine": machine, "loadavg_1min_after": os.getloadavg()[0], "results": results}, indent=2) + "\n")
+    Path(args.out + ".json").write_text(
+        json.dumps(
+            {"count": args.count, "machine": machine, "loadavg_1min_after": os.getloadavg()[0], "results": results},
+            indent=2,
+        )
+        + "\n"
+    )
 
 
 if __name__ == "__main__":

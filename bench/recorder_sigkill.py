@@ -6,6 +6,7 @@ finish, and prints the kill time (time.time_ns()) and the launcher's exit code. 
 scripts/analyze OUT/run/bag --no-plots; scripts/recover OUT/run/bag.
 Usage: python bench/recorder_sigkill.py [--out /tmp/fkill] [--kill-at-bytes 3000000]
 """
+
 import argparse
 import os
 import signal
@@ -27,17 +28,42 @@ def main() -> int:
     bag = out / "run" / "bag"
     with domain_id() as did:
         t0 = time.monotonic()
-        launcher = subprocess.Popen([sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "10", "--targets", "100", "--seed", "0",
-                                     "--controller", "policy", "--out", str(out / "run"), "--domain-id", str(did), "--no-animate"],
-                                    stdout=open(out / "launcher.log", "w"), stderr=subprocess.STDOUT)
-        while time.monotonic() - t0 < 300 and not any(f.stat().st_size > args.kill_at_bytes for f in bag.glob("*.mcap")):
+        launcher = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "shepherd_bringup.launcher",
+                "--herders",
+                "10",
+                "--targets",
+                "100",
+                "--seed",
+                "0",
+                "--controller",
+                "policy",
+                "--out",
+                str(out / "run"),
+                "--domain-id",
+                str(did),
+                "--no-animate",
+            ],
+            stdout=open(out / "launcher.log", "w"),
+            stderr=subprocess.STDOUT,
+        )
+        while time.monotonic() - t0 < 300 and not any(
+            f.stat().st_size > args.kill_at_bytes for f in bag.glob("*.mcap")
+        ):
             time.sleep(0.2)
-        pids = subprocess.run(["pgrep", "-f", f"lib/shepherd_bag/recorder .*output_dir:={bag}"], capture_output=True, text=True).stdout.split()
+        pids = subprocess.run(
+            ["pgrep", "-f", f"lib/shepherd_bag/recorder .*output_dir:={bag}"], capture_output=True, text=True
+        ).stdout.split()
         if not pids:
             print("no recorder process found", file=sys.stderr)
             return 1
         os.kill(int(pids[0]), signal.SIGKILL)
-        print(f"killed recorder pid {pids[0]} at time_ns {time.time_ns()} after {time.monotonic() - t0:.1f} s", flush=True)
+        print(
+            f"killed recorder pid {pids[0]} at time_ns {time.time_ns()} after {time.monotonic() - t0:.1f} s", flush=True
+        )
         launcher.wait(600)
         print(f"launcher exit {launcher.returncode}")
     return 0

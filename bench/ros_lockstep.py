@@ -13,6 +13,7 @@ Reports medians over the episodes; writes results/ros_benchmark.md and .json wit
 
 Usage: nice -n 10 python bench/ros_lockstep.py [--model models/driving_policy.pt] [--episodes 3] [--steps 300]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,8 +37,28 @@ CONFIGS = {
 
 
 def run(name: str, extra: list[str], args: argparse.Namespace, out: Path) -> list[dict]:
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", "3",
-           "--seed", str(args.seed), "--episodes", str(args.episodes), "--max-steps", str(args.steps), "--out", str(out), "--progress-every", "1e9", *extra]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--herders",
+        str(args.herders),
+        "--targets",
+        str(args.targets),
+        "--obstacles",
+        "3",
+        "--seed",
+        str(args.seed),
+        "--episodes",
+        str(args.episodes),
+        "--max-steps",
+        str(args.steps),
+        "--out",
+        str(out),
+        "--progress-every",
+        "1e9",
+        *extra,
+    ]
     if args.model:
         cmd += ["--model", args.model]
     t0 = time.monotonic()
@@ -56,7 +77,11 @@ def median(records: list[dict], key: str) -> float | None:
 
 def summarize(records: list[dict]) -> dict:
     keys = ("steps_per_s", "realtime_factor", "latency_ms_p50", "latency_ms_p99", "missed_fraction")
-    return {"episodes": len(records), **{k: median(records, k) for k in keys}, "per_episode_steps_per_s": [r["steps_per_s"] for r in records]}
+    return {
+        "episodes": len(records),
+        **{k: median(records, k) for k in keys},
+        "per_episode_steps_per_s": [r["steps_per_s"] for r in records],
+    }
 
 
 def fmt(v, spec: str) -> str:
@@ -64,7 +89,9 @@ def fmt(v, spec: str) -> str:
 
 
 def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path) -> None:
-    path.with_suffix(".json").write_text(json.dumps({"machine": info, "args": vars(args), "results": results}, indent=2) + "\n")
+    path.with_suffix(".json").write_text(
+        json.dumps({"machine": info, "args": vars(args), "results": results}, indent=2) + "\n"
+    )
     lines = [
         "# ROS 2 stack benchmark (world + herder processes)",
         "",
@@ -80,8 +107,10 @@ def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path
         "|---|---|---|---|---|---|",
     ]
     for name, r in results.items():
-        lines.append(f"| {name} | {fmt(r['steps_per_s'], '.0f')} | {fmt(r['realtime_factor'], '.2f')} | {fmt(r['latency_ms_p50'], '.1f')} | "
-                     f"{fmt(r['latency_ms_p99'], '.1f')} | {fmt(r['missed_fraction'], '.1%') if name.startswith('realtime') else '-'} |")
+        lines.append(
+            f"| {name} | {fmt(r['steps_per_s'], '.0f')} | {fmt(r['realtime_factor'], '.2f')} | {fmt(r['latency_ms_p50'], '.1f')} | "
+            f"{fmt(r['latency_ms_p99'], '.1f')} | {fmt(r['missed_fraction'], '.1%') if name.startswith('realtime') else '-'} |"
+        )
     lines += [
         "",
         "Latency: wall time from the world publishing a SwarmState to receiving a herder's command stamped with it (all herders pooled). "

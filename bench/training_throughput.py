@@ -18,6 +18,7 @@ Writes results/training_throughput.md (+ .json).
 
 Usage: nice -n 10 python bench/training_throughput.py [--updates 2] [--repeats 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -72,10 +73,25 @@ def run_sb3(updates: int, seed: int) -> float:
     params = load_params()
     env = make_vec_env(lambda: DrivingEnv(params), n_envs=cfg.num_envs, seed=seed)
     model = PPO(
-        "MlpPolicy", env, learning_rate=cfg.learning_rate, n_steps=cfg.num_steps, batch_size=cfg.minibatch_size,
-        n_epochs=cfg.update_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda, clip_range=cfg.clip_coef,
-        ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef, max_grad_norm=cfg.max_grad_norm, seed=seed, device="cpu", verbose=0,
-        policy_kwargs={"net_arch": {"pi": [cfg.hidden_units] * cfg.hidden_layers, "vf": [cfg.hidden_units] * cfg.hidden_layers}, "activation_fn": torch.nn.ReLU},
+        "MlpPolicy",
+        env,
+        learning_rate=cfg.learning_rate,
+        n_steps=cfg.num_steps,
+        batch_size=cfg.minibatch_size,
+        n_epochs=cfg.update_epochs,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda,
+        clip_range=cfg.clip_coef,
+        ent_coef=cfg.ent_coef,
+        vf_coef=cfg.vf_coef,
+        max_grad_norm=cfg.max_grad_norm,
+        seed=seed,
+        device="cpu",
+        verbose=0,
+        policy_kwargs={
+            "net_arch": {"pi": [cfg.hidden_units] * cfg.hidden_layers, "vf": [cfg.hidden_units] * cfg.hidden_layers},
+            "activation_fn": torch.nn.ReLU,
+        },
     )
     steps = updates * cfg.batch_size
     t0 = time.perf_counter()
@@ -85,9 +101,13 @@ def run_sb3(updates: int, seed: int) -> float:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--updates", type=int, default=2, help="PPO updates per measurement (32768 env steps each; default 2)")
+    parser.add_argument(
+        "--updates", type=int, default=2, help="PPO updates per measurement (32768 env steps each; default 2)"
+    )
     parser.add_argument("--repeats", type=int, default=3, help="rounds; each runs every trainer once (default 3)")
-    parser.add_argument("--out", type=Path, default=Path("results/training_throughput"), help="output path without extension")
+    parser.add_argument(
+        "--out", type=Path, default=Path("results/training_throughput"), help="output path without extension"
+    )
     args = parser.parse_args(argv)
     if args.updates < 1 or args.repeats < 1:
         print("error: --updates and --repeats must be >= 1", file=sys.stderr)
@@ -95,7 +115,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import stable_baselines3
     except ImportError:
-        print("training_throughput: error: stable-baselines3 is not installed (pip install stable-baselines3 -c <(echo torch==2.13.0))", file=sys.stderr)
+        print(
+            "training_throughput: error: stable-baselines3 is not installed (pip install stable-baselines3 -c <(echo torch==2.13.0))",
+            file=sys.stderr,
+        )
         return 2
     torch.set_num_threads(1)
     machine = machine_info()
@@ -107,9 +130,27 @@ def main(argv: list[str] | None = None) -> int:
     rounds: list[dict[str, float]] = []
     for r in range(args.repeats):
         rounds.append({name: fn(r) for name, fn in trainers.items()})
-        print(f"round {r + 1}/{args.repeats}: " + ", ".join(f"{k} {v:.0f} steps/s" for k, v in rounds[-1].items()), flush=True)
-    summary = {name: {"median_steps_per_s": float(np.median([x[name] for x in rounds])), "median_ratio_to_sb3": float(np.median([x[name] / x["sb3_table_ii"] for x in rounds]))} for name in trainers}
-    record = {"command": "nice -n 10 python bench/training_throughput.py " + " ".join(sys.argv[1:] if argv is None else argv), "updates": args.updates, "env_steps_per_measurement": args.updates * table_ii().batch_size, "torch_threads": 1, "sb3": stable_baselines3.__version__, "machine": machine, "rounds": rounds, "summary": summary}
+        print(
+            f"round {r + 1}/{args.repeats}: " + ", ".join(f"{k} {v:.0f} steps/s" for k, v in rounds[-1].items()),
+            flush=True,
+        )
+    summary = {
+        name: {
+            "median_steps_per_s": float(np.median([x[name] for x in rounds])),
+            "median_ratio_to_sb3": float(np.median([x[name] / x["sb3_table_ii"] for x in rounds])),
+        }
+        for name in trainers
+    }
+    record = {
+        "command": "nice -n 10 python bench/training_throughput.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "updates": args.updates,
+        "env_steps_per_measurement": args.updates * table_ii().batch_size,
+        "torch_threads": 1,
+        "sb3": stable_baselines3.__version__,
+        "machine": machine,
+        "rounds": rounds,
+        "summary": summary,
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")
     args.out.with_suffix(".md").write_text(markdown(record))
@@ -119,7 +160,11 @@ def main(argv: list[str] | None = None) -> int:
 
 def markdown(record: dict) -> str:
     m = record["machine"]
-    labels = {"ours_table_ii": "ours (shepherd_core.learn.ppo), Table II: 8 envs x 4096, 128 minibatches", "ours_as_trained": "ours, as trained (models/driving_policy.json): 128 envs x 256, 32 minibatches", "sb3_table_ii": f"Stable-Baselines3 {record['sb3']} PPO, Table II, DummyVecEnv of 8 DrivingEnv"}
+    labels = {
+        "ours_table_ii": "ours (shepherd_core.learn.ppo), Table II: 8 envs x 4096, 128 minibatches",
+        "ours_as_trained": "ours, as trained (models/driving_policy.json): 128 envs x 256, 32 minibatches",
+        "sb3_table_ii": f"Stable-Baselines3 {record['sb3']} PPO, Table II, DummyVecEnv of 8 DrivingEnv",
+    }
     lines = [
         "# PPO training throughput (env steps/s including updates)",
         "",
@@ -131,7 +176,9 @@ def markdown(record: dict) -> str:
         "|---|---:|---:|---:|",
     ]
     for name, s in record["summary"].items():
-        lines.append(f"| {labels[name]} | {s['median_steps_per_s']:.0f} | {s['median_ratio_to_sb3']:.2f} | {s['median_steps_per_s'] / PAPER_STEPS_PER_S:.2f} |")
+        lines.append(
+            f"| {labels[name]} | {s['median_steps_per_s']:.0f} | {s['median_ratio_to_sb3']:.2f} | {s['median_steps_per_s'] / PAPER_STEPS_PER_S:.2f} |"
+        )
     lines += ["", "The paper: ~1.11e4 steps/s per PPO update on a MacBook Air M3 (its own implementation, not stated)."]
     return "\n".join(lines) + "\n"
 

@@ -13,16 +13,16 @@ import sysconfig
 
 import numpy
 
-OLD_PY_INCLUDE = '/opt/python/cp311-cp311/include/python3.11'
-OLD_NUMPY_INCLUDE = '/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include'
+OLD_PY_INCLUDE = "/opt/python/cp311-cp311/include/python3.11"
+OLD_NUMPY_INCLUDE = "/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include"
 
 
 def main() -> int:
     prefix = pathlib.Path(sys.prefix)
-    new_py_include = sysconfig.get_paths()['include']
+    new_py_include = sysconfig.get_paths()["include"]
     new_numpy_include = numpy.get_include()
     changed = 0
-    for path in sorted((prefix / 'share').glob('*/cmake/*.cmake')):
+    for path in sorted((prefix / "share").glob("*/cmake/*.cmake")):
         try:
             text = path.read_text()
         except (UnicodeDecodeError, OSError):
@@ -35,9 +35,9 @@ def main() -> int:
         if new != text:
             path.write_text(new)
             changed += 1
-    print(f'fix_cmake_exports: {changed} file(s) rewritten under {prefix}/share')
+    print(f"fix_cmake_exports: {changed} file(s) rewritten under {prefix}/share")
     return 0
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

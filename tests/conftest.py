@@ -27,9 +27,9 @@ import pytest
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
 
 DDS_ENV = {
-    'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-    'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4',
-    'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
+    "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+    "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
+    "RMW_IMPLEMENTATION": "rmw_fastrtps_cpp",
 }
 
 _session_domain = contextlib.ExitStack()
@@ -37,7 +37,7 @@ _session_domain = contextlib.ExitStack()
 
 def ros_available() -> bool:
     """True inside the shepherd ROS environment (scripts/env.sh sourced, rclpy importable)."""
-    if not os.environ.get('SHEPHERD_ENV'):
+    if not os.environ.get("SHEPHERD_ENV"):
         return False
     try:
         import domain_coordinator  # noqa: F401
@@ -49,22 +49,26 @@ def ros_available() -> bool:
 
 def pytest_configure(config):
     if not ros_available():
-        if 'not ros' not in (config.option.markexpr or ''):
-            pytest.exit('the ROS 2 shepherd environment is not set up: run scripts/test (or scripts/setup, then '
-                        'source scripts/env.sh), or run only the core tests with -m "not ros"', returncode=4)
+        if "not ros" not in (config.option.markexpr or ""):
+            pytest.exit(
+                "the ROS 2 shepherd environment is not set up: run scripts/test (or scripts/setup, then "
+                'source scripts/env.sh), or run only the core tests with -m "not ros"',
+                returncode=4,
+            )
         return
     from domain_coordinator import domain_id as reserve_domain_id
+
     for key, value in DDS_ENV.items():
         os.environ[key] = value
-    os.environ.pop('ROS_LOCALHOST_ONLY', None)  # deprecated in Jazzy; conflicts with the range
-    os.environ['ROS_DOMAIN_ID'] = str(_session_domain.enter_context(reserve_domain_id()))
+    os.environ.pop("ROS_LOCALHOST_ONLY", None)  # deprecated in Jazzy; conflicts with the range
+    os.environ["ROS_DOMAIN_ID"] = str(_session_domain.enter_context(reserve_domain_id()))
 
 
 def pytest_ignore_collect(collection_path, config):
     """Without ROS (and with -m "not ros"), modules marked ``ros`` are not even imported."""
-    if collection_path.suffix != '.py' or ros_available():
+    if collection_path.suffix != ".py" or ros_available():
         return None
-    marked = re.search(r'^pytestmark = .*pytest\.mark\.ros\b', collection_path.read_text(), re.M)
+    marked = re.search(r"^pytestmark = .*pytest\.mark\.ros\b", collection_path.read_text(), re.M)
     return True if marked else None
 
 
@@ -76,6 +80,7 @@ def pytest_unconfigure(config):
 def domain_id():
     """A ROS_DOMAIN_ID (1..100) reserved for this test only."""
     from domain_coordinator import domain_id as reserve_domain_id
+
     with reserve_domain_id() as did:
         yield did
 
@@ -85,23 +90,25 @@ def ros_env(domain_id):
     """Environment dict for ROS subprocesses of this test: own domain, localhost-only, UDPv4."""
     env = dict(os.environ)
     env.update(DDS_ENV)
-    env.pop('ROS_LOCALHOST_ONLY', None)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['PYTHONUNBUFFERED'] = '1'
+    env.pop("ROS_LOCALHOST_ONLY", None)
+    env["ROS_DOMAIN_ID"] = str(domain_id)
+    env["PYTHONUNBUFFERED"] = "1"
     return env
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope="session")
 def params():
     """The packaged physics parameters (shepherd.yaml); frozen, so one instance serves every test."""
     from shepherd_core.params import load_params
+
     return load_params()
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope="session")
 def training():
     """The packaged training settings (training.yaml): curriculum, 1H-1T limit, reward."""
     from shepherd_core.params import load_training
+
     return load_training()
 
 

@@ -6,6 +6,7 @@
                            setup, and the 10H-100T C=3 seed-0 record of the paper-rule evaluation;
   recipe2_config.json      the committed model's training run configuration (its config.json).
 """
+
 from __future__ import annotations
 
 import json
@@ -21,7 +22,12 @@ REPLAYED = {"policy": 50, "vortex": 20}  # first seeds replayed per controller (
 
 def validation_records() -> dict:
     report = json.loads(VALIDATION.read_text())
-    out = {"model_sha256": report["model"]["sha256"], "p_obs": report["setup"]["p_obs"], "max_steps": report["setup"]["max_steps"], "source": str(VALIDATION.relative_to(ROOT))}
+    out = {
+        "model_sha256": report["model"]["sha256"],
+        "p_obs": report["setup"]["p_obs"],
+        "max_steps": report["setup"]["max_steps"],
+        "source": str(VALIDATION.relative_to(ROOT)),
+    }
     for name, first in REPLAYED.items():
         ctrl = report["controllers"][name]
         seeds = list(range(first)) + ctrl["summary"]["failed_seeds"][:2]
@@ -35,8 +41,13 @@ def main() -> None:
     policy = multi["controllers"]["policy"]
     fixture = {
         "validation_1h1t": validation_records(),
-        "paper_10h100t_seed0": {"model_sha256": policy["model"]["sha256"], "max_steps": multi["setup"]["max_steps"], "idle_behavior": multi["setup"]["herding"]["idle_behavior"],
-                                "record": policy["episodes"][0], "source": str(MULTI.relative_to(ROOT))},
+        "paper_10h100t_seed0": {
+            "model_sha256": policy["model"]["sha256"],
+            "max_steps": multi["setup"]["max_steps"],
+            "idle_behavior": multi["setup"]["herding"]["idle_behavior"],
+            "record": policy["episodes"][0],
+            "source": str(MULTI.relative_to(ROOT)),
+        },
     }
     DATA.mkdir(exist_ok=True)
     (DATA / "committed_records.json").write_text(json.dumps(fixture, indent=1) + "\n")

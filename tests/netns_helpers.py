@@ -16,6 +16,7 @@ Also usable by hand (root): ``python tests/netns_helpers.py up [--no-multicast] 
 the names and addresses and waits for Ctrl-C (or SIGTERM/SIGHUP), then tears everything down
 (scripts/netns_demo uses it).
 """
+
 from __future__ import annotations
 
 import os
@@ -98,8 +99,13 @@ class Lan:
     def counters(self, host: str) -> dict[str, int]:
         """Bytes and packets ``host``'s eth0 has sent and received so far."""
         base = "/sys/class/net/eth0/statistics"
-        out = subprocess.run(self.exec(host, ["sh", "-c", f"cat {base}/rx_bytes {base}/tx_bytes {base}/rx_packets {base}/tx_packets"]),
-                             capture_output=True, text=True, timeout=20, check=True).stdout.split()
+        out = subprocess.run(
+            self.exec(host, ["sh", "-c", f"cat {base}/rx_bytes {base}/tx_bytes {base}/rx_packets {base}/tx_packets"]),
+            capture_output=True,
+            text=True,
+            timeout=20,
+            check=True,
+        ).stdout.split()
         return dict(zip(("rx_bytes", "tx_bytes", "rx_packets", "tx_packets"), map(int, out)))
 
     def close(self) -> None:
@@ -118,12 +124,16 @@ def main(argv: list[str]) -> int:
     multicast = "--no-multicast" not in argv
     argv = [a for a in argv if a != "--no-multicast"]
     if len(argv) < 2 or argv[0] != "up":
-        print("usage: netns_helpers.py up [--no-multicast] HOST [HOST...]  (root; Ctrl-C or SIGTERM tears down)", file=sys.stderr)
+        print(
+            "usage: netns_helpers.py up [--no-multicast] HOST [HOST...]  (root; Ctrl-C or SIGTERM tears down)",
+            file=sys.stderr,
+        )
         return 2
     reason = netns_unavailable_reason()
     if reason:
         print(f"netns_helpers: error: {reason}", file=sys.stderr)
         return 2
+
     def stop(signum, _frame):
         raise KeyboardInterrupt
 
@@ -131,7 +141,10 @@ def main(argv: list[str]) -> int:
         signal.signal(sig, stop)  # SIGINT too: a background job may start with it ignored
     with Lan(argv[1:], multicast=multicast) as lan:
         for host in argv[1:]:
-            print(f"{host}: namespace {lan.ns[host]}, eth0 {lan.addr[host]}/24  (run: ip netns exec {lan.ns[host]} CMD)", flush=True)
+            print(
+                f"{host}: namespace {lan.ns[host]}, eth0 {lan.addr[host]}/24  (run: ip netns exec {lan.ns[host]} CMD)",
+                flush=True,
+            )
         try:
             while True:
                 time.sleep(3600)

@@ -6,6 +6,7 @@ the numpy BatchSim.step and rollout loop. tests/test_kernels.py holds the core e
 bit for bit; bench/core_steps.py times them as "old". Not part of the installed package.
 Shapes and units as in the core modules: herders (B, N, 2), targets (B, M, 2), a.u. and s.
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -105,7 +106,9 @@ def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) ->
     return points + push.sum(axis=2)
 
 
-def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
+def closest_obstacle(
+    points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None
+) -> np.ndarray:
     """Index (B, P) of the obstacle whose boundary is nearest to each point.
 
     Exact ties are broken uniformly at random with ``rng`` (first index if ``rng`` is None).
@@ -159,7 +162,9 @@ def step(
     which the bounded repulsion cannot always cancel) is projected onto the boundary.
     """
     dt = params.dt
-    new_targets = targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(herders, targets, obstacles, params) * dt
+    new_targets = (
+        targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(herders, targets, obstacles, params) * dt
+    )
     new_herders = herders + herder_velocity(herders, commands, obstacles, params) * dt
     return project_outside(new_herders, obstacles, params), project_outside(new_targets, obstacles, params)
 
@@ -169,7 +174,9 @@ def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return norm(a[:, :, None, :] - b[:, None, :, :])
 
 
-def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> np.ndarray:
+def admissible_targets(
+    herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None
+) -> np.ndarray:
     """Mask (B, N, M): target i is admissible for herder j.
 
     Admissible means outside the goal and strictly closer to herder j than to any other
@@ -192,7 +199,9 @@ def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params,
     return (d_ht < competitor) & (d_ht <= sensing_radius) & outside[:, None, :]
 
 
-def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+def select_targets(
+    herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Each herder's target T*: the admissible target farthest from the goal.
 
     Returns ``chosen`` (B, N) target indices (-1 where none is admissible) and
@@ -206,7 +215,14 @@ def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sen
     return np.where(has_target, chosen, -1), has_target
 
 
-def driving_observations(herders: np.ndarray, targets: np.ndarray, chosen: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
+def driving_observations(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    chosen: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    rng: np.random.Generator | None = None,
+) -> np.ndarray:
     """Observation S = [H, T*, P] (B, N, 6) of every herder: itself, its target, its closest obstacle centre.
 
     Where a herder has no target (``chosen`` = -1) the target slot holds the herder's own
@@ -265,7 +281,9 @@ class MetricsTracker(metrics.MetricsTracker):
         self.chi = chi(targets, self.params.goal_radius)
         self._mark_gathered(np.ones(len(self.steps), dtype=bool))
 
-    def update(self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None) -> None:
+    def update(
+        self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None
+    ) -> None:
         """Account one step of the episodes in ``active`` (B,) bool (default: all)."""
         if active is None:
             active = np.ones(len(self.steps), dtype=bool)
@@ -302,22 +320,30 @@ class OracleSim(BatchSim):
         noise = np.stack([self.rngs[b].standard_normal(self.targets.shape[1:]) for b in idx])
         obstacles = Obstacles(self.obstacles.centers[idx], self.obstacles.yaw[idx])
         old = self.herders.copy()
-        self.herders[idx], self.targets[idx] = step(self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params)
+        self.herders[idx], self.targets[idx] = step(
+            self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params
+        )
         active = np.zeros(self.size, dtype=bool)
         active[idx] = True
         self.metrics.update(old, self.herders, self.targets, active)
 
-    def step_closed_loop(self, controller: Controller, rng: np.random.Generator | None = None, sensing_radius: float | None = None) -> bool:
+    def step_closed_loop(
+        self, controller: Controller, rng: np.random.Generator | None = None, sensing_radius: float | None = None
+    ) -> bool:
         """One iteration of the pre-kernel rollout.run_batch loop; False once every episode is done."""
         idx = self.active_indices()
         if idx.size == 0:
             return False
-        commands = herder_commands(controller, self.herders[idx], self.targets[idx], self.obstacles.take(idx), self.params, rng, sensing_radius)
+        commands = herder_commands(
+            controller, self.herders[idx], self.targets[idx], self.obstacles.take(idx), self.params, rng, sensing_radius
+        )
         self.step(commands, idx)
         return True
 
 
-def run_batch(sim: OracleSim, controller: Controller, rng: np.random.Generator | None = None, sensing_radius: float | None = None) -> None:
+def run_batch(
+    sim: OracleSim, controller: Controller, rng: np.random.Generator | None = None, sensing_radius: float | None = None
+) -> None:
     """The pre-kernel rollout.run_batch (without hooks and summaries): step until every episode is done."""
     while sim.step_closed_loop(controller, rng, sensing_radius):
         pass

@@ -3,6 +3,7 @@
 Not a test module (no test_ prefix). Each test passes its own ROS_DOMAIN_ID (conftest's
 domain_id / ros_env fixtures); the listener uses its own rclpy context on that domain.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -18,7 +19,14 @@ import numpy as np
 def ros2_run(package: str, executable: str, args: list[str], env: dict, log: Path) -> subprocess.Popen:
     """`ros2 run package executable args...` in its own session, stdout+stderr to ``log``."""
     with open(log, "wb") as f:
-        return subprocess.Popen(["ros2", "run", package, executable, *args], env=env, stdout=f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True)
+        return subprocess.Popen(
+            ["ros2", "run", package, executable, *args],
+            env=env,
+            stdout=f,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
 
 
 def stop(procs: list[subprocess.Popen], grace: float = 10.0) -> None:
@@ -102,4 +110,8 @@ def state_arrays(states: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from shepherd_sim.conversions import swarm_arrays
 
     arrays = [swarm_arrays(m) for m in states]
-    return np.array([a.step for a in arrays]), np.stack([a.herders for a in arrays]), np.stack([a.targets for a in arrays])
+    return (
+        np.array([a.step for a in arrays]),
+        np.stack([a.herders for a in arrays]),
+        np.stack([a.targets for a in arrays]),
+    )

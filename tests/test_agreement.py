@@ -6,6 +6,7 @@ paper's (episode_steps_multi) through the launcher (world + 3 herder processes) 
 batch evaluator; both must gather, at the same step, with the same final chi and mean path
 length. Run from a scratch working directory: nothing depends on the cwd.
 """
+
 import json
 
 import pytest
@@ -22,8 +23,24 @@ def test_ros_stack_and_batch_evaluator_agree_on_a_gathered_episode(tmp_path, ros
         monkeypatch.setenv(key, value)
     monkeypatch.chdir(tmp_path)
     max_steps = load_params().episode_steps_multi
-    argv = ["--herders", "3", "--targets", "6", "--obstacles", "1", "--episodes", "1", "--seed", "3", "--max-steps", str(max_steps),
-            "--controller", controller, "--out", "agreement"]
+    argv = [
+        "--herders",
+        "3",
+        "--targets",
+        "6",
+        "--obstacles",
+        "1",
+        "--episodes",
+        "1",
+        "--seed",
+        "3",
+        "--max-steps",
+        str(max_steps),
+        "--controller",
+        controller,
+        "--out",
+        "agreement",
+    ]
     rc = agreement.main(argv)
     report = (tmp_path / "agreement" / "agreement.md").read_text()
     assert rc == 0, report

@@ -11,8 +11,15 @@ from shepherd_core import animation
 from shepherd_core.animation import AnimationOptions, EpisodeFrames, FrameRenderer, frame_steps, write_animation
 from shepherd_core.plotting import COLORS
 
-RGB = {name: np.array([round(255 * c) for c in to_rgb(color)]) for name, color in
-       (("herder", COLORS["herders"]), ("target", COLORS["targets"]), ("inactive", animation.INACTIVE), ("background", animation.BACKGROUND))}
+RGB = {
+    name: np.array([round(255 * c) for c in to_rgb(color)])
+    for name, color in (
+        ("herder", COLORS["herders"]),
+        ("target", COLORS["targets"]),
+        ("inactive", animation.INACTIVE),
+        ("background", animation.BACKGROUND),
+    )
+}
 
 
 def nearest_color(pixel) -> str:
@@ -28,9 +35,19 @@ def synthetic_episode(steps=40, dt=0.01):
     herders = np.stack([np.stack((x, np.full(steps, 15.0)), -1), np.tile([0.0, -15.0], (steps, 1))], axis=1)
     targets = np.tile(np.array([[-15.0, -8.0], [15.0, 8.0]]), (steps, 1, 1))
     active = np.ones((steps, 2), dtype=bool)
-    active[steps // 2:, 1] = False
+    active[steps // 2 :, 1] = False
     chosen = np.tile([0, 1], (steps, 1))
-    return EpisodeFrames(t, herders, targets, np.linspace(0, 0.5, steps), np.array([[0.0, 22.0]]), np.array([0.0]), active, chosen, "synthetic")
+    return EpisodeFrames(
+        t,
+        herders,
+        targets,
+        np.linspace(0, 0.5, steps),
+        np.array([[0.0, 22.0]]),
+        np.array([0.0]),
+        active,
+        chosen,
+        "synthetic",
+    )
 
 
 def gif_frames(path):
@@ -118,7 +135,23 @@ def test_plot_episode_animates_a_30s_episode_in_a_few_mb(tmp_path, capsys):
     from shepherd_core.evaluation.episode_figure import main as plot
 
     out = tmp_path / "ep.png"
-    args = ["--herders", "10", "--targets", "100", "--obstacles", "3", "--seed", "3", "--max-steps", "3000", "--controller", "vortex", "--animate", "--out", str(out)]
+    args = [
+        "--herders",
+        "10",
+        "--targets",
+        "100",
+        "--obstacles",
+        "3",
+        "--seed",
+        "3",
+        "--max-steps",
+        "3000",
+        "--controller",
+        "vortex",
+        "--animate",
+        "--out",
+        str(out),
+    ]
     assert plot(args) == 0
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["episode"]["steps"] >= 1500  # a long episode, so the frames are subsampled
@@ -146,16 +179,40 @@ def write_bag(path, params, seed=5):
     ns = lambda k: 10**9 + k * int(round(params.dt * 1e9))  # noqa: E731
     with bag.BagWriter(path) as w:
         state = w.add_topic(topics.STATE, "shepherd_msgs/msg/SwarmState", [bag.qos_profile(depth=1000)])
-        obstacles = w.add_topic(topics.OBSTACLES, "shepherd_msgs/msg/ObstacleSet", [bag.qos_profile(depth=1, durability="transient_local")])
+        obstacles = w.add_topic(
+            topics.OBSTACLES, "shepherd_msgs/msg/ObstacleSet", [bag.qos_profile(depth=1, durability="transient_local")]
+        )
         status = w.add_topic(topics.STATUS, "shepherd_msgs/msg/EpisodeStatus", [bag.qos_profile(depth=1000)])
-        w.write(obstacles, ns(0), serialize_message(conversions.obstacle_set_msg(ns(0), sim.obstacles.centers[0], sim.obstacles.yaw[0], params)))
+        w.write(
+            obstacles,
+            ns(0),
+            serialize_message(
+                conversions.obstacle_set_msg(ns(0), sim.obstacles.centers[0], sim.obstacles.yaw[0], params)
+            ),
+        )
         for k, (h, t) in enumerate(traj.values):
-            arrays = conversions.SwarmArrays(ns(k), 0, k, k * params.dt, np.arange(2), np.array([True, k < 30]), h, t, float(chi(t[None], params.goal_radius)[0]))
+            arrays = conversions.SwarmArrays(
+                ns(k),
+                0,
+                k,
+                k * params.dt,
+                np.arange(2),
+                np.array([True, k < 30]),
+                h,
+                t,
+                float(chi(t[None], params.goal_radius)[0]),
+            )
             msg = conversions.swarm_state_msg(arrays)
             w.write(state, ns(k), serialize_message(msg))
         last = len(traj.values) - 1
-        w.write(status, ns(last), serialize_message(conversions.episode_status_msg(ns(last), 0, seed, last, params.dt, sim.metrics, 0, True)))
-        w.add_metadata("shepherd_run", {"seed": str(seed), "run_info_json": json.dumps({"seed": seed, "params": params.as_dict()})})
+        w.write(
+            status,
+            ns(last),
+            serialize_message(conversions.episode_status_msg(ns(last), 0, seed, last, params.dt, sim.metrics, 0, True)),
+        )
+        w.add_metadata(
+            "shepherd_run", {"seed": str(seed), "run_info_json": json.dumps({"seed": seed, "params": params.as_dict()})}
+        )
     return traj
 
 
@@ -166,7 +223,21 @@ def test_analyze_animate_draws_the_recorded_episode(tmp_path, params, capsys):
 
     write_bag(tmp_path / "bag", params)
     out = tmp_path / "out"
-    rc = analyze.main([str(tmp_path / "bag"), "--out", str(out), "--no-plots", "--animate", "--max-frames", "10", "--size", "320", "--trail", "0"])
+    rc = analyze.main(
+        [
+            str(tmp_path / "bag"),
+            "--out",
+            str(out),
+            "--no-plots",
+            "--animate",
+            "--max-frames",
+            "10",
+            "--size",
+            "320",
+            "--trail",
+            "0",
+        ]
+    )
     printed = capsys.readouterr().out
     assert rc == 0, printed
     assert f"wrote {out / 'episode_0.gif'}" in printed and (out / "episode_0.mp4").stat().st_size > 0

@@ -7,6 +7,7 @@ a fixture copied from ``results/1h1t/episodes.json`` (``scripts/validate_1h1t va
 with their own batching, by ``python tests/make_fixtures.py``. A missing model or fixture is a
 failure, not a skip.
 """
+
 import json
 
 import pytest
@@ -56,7 +57,15 @@ def test_1h1t_episodes_equal_the_committed_validation_records(policy, records):
     assert committed_1h1t["model_sha256"] == policy.sha256  # the records are this model's
     expected = committed_1h1t["policy"]  # seeds 0..49 and two full-length failures
     seeds = [r["seed"] for r in expected]
-    got = validation.run_episodes(policy, load_params(), load_training(), seeds, p_obs=committed_1h1t["p_obs"], max_steps=committed_1h1t["max_steps"], progress=False)
+    got = validation.run_episodes(
+        policy,
+        load_params(),
+        load_training(),
+        seeds,
+        p_obs=committed_1h1t["p_obs"],
+        max_steps=committed_1h1t["max_steps"],
+        progress=False,
+    )
     assert [episode_record(s) for s in got] == expected
 
 
@@ -74,5 +83,15 @@ def test_main_job_episode_equals_the_committed_evaluation(policy, records):
     assert seed0["model_sha256"] == policy.sha256
     record = seed0["record"]
     assert record["seed"] == 0 and record["t_g_steps"] == 2943
-    cfg = EvalConfig(herders=10, targets=100, obstacles=3, episodes=1, seed=0, controllers=("policy",), model=str(MODEL), max_steps=seed0["max_steps"], idle_behavior=seed0["idle_behavior"])
+    cfg = EvalConfig(
+        herders=10,
+        targets=100,
+        obstacles=3,
+        episodes=1,
+        seed=0,
+        controllers=("policy",),
+        model=str(MODEL),
+        max_steps=seed0["max_steps"],
+        idle_behavior=seed0["idle_behavior"],
+    )
     assert run_evaluation(cfg, load_params(), progress=False)["controllers"]["policy"]["episodes"] == [record]

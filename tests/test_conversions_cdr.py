@@ -1,4 +1,5 @@
 """The CDR forms of the per-step messages equal rclpy's serialization both ways."""
+
 import numpy as np
 import pytest
 
@@ -11,8 +12,16 @@ from shepherd_sim import conversions  # noqa: E402
 
 def random_state(rng, n, m, frame="world"):
     return conversions.SwarmArrays(
-        stamp_ns=int(rng.integers(0, 10**12)), episode=int(rng.integers(0, 9)), step=int(rng.integers(0, 10**6)), t=float(rng.uniform(0, 300)),
-        herder_ids=rng.permutation(n), herder_active=rng.random(n) < 0.7, herders=rng.normal(scale=20, size=(n, 2)), targets=rng.normal(scale=20, size=(m, 2)), chi=float(rng.random()))
+        stamp_ns=int(rng.integers(0, 10**12)),
+        episode=int(rng.integers(0, 9)),
+        step=int(rng.integers(0, 10**6)),
+        t=float(rng.uniform(0, 300)),
+        herder_ids=rng.permutation(n),
+        herder_active=rng.random(n) < 0.7,
+        herders=rng.normal(scale=20, size=(n, 2)),
+        targets=rng.normal(scale=20, size=(m, 2)),
+        chi=float(rng.random()),
+    )
 
 
 @pytest.mark.parametrize("n, m, frame", [(10, 100, "world"), (1, 1, "w"), (3, 0, "a_longer_frame_id"), (0, 5, "")])
@@ -40,7 +49,11 @@ def test_command_bytes_both_ways(frame):
         ns, u = int(rng.integers(0, 10**13)), rng.normal(scale=8, size=2)
         data = conversions.command_cdr(ns, u, frame)
         msg = deserialize_message(data, TwistStamped)
-        assert conversions.command_of(msg)[0] == ns and np.array_equal(conversions.command_of(msg)[1], u) and msg.header.frame_id == frame
+        assert (
+            conversions.command_of(msg)[0] == ns
+            and np.array_equal(conversions.command_of(msg)[1], u)
+            and msg.header.frame_id == frame
+        )
         ref = serialize_message(conversions.command_msg(conversions.ns_to_stamp(ns), u, frame))
         got_ns, got_u = conversions.command_of_cdr(ref)
         assert got_ns == ns and np.array_equal(got_u, u)

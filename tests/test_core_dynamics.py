@@ -1,4 +1,5 @@
 """Dynamics: element-wise saturation, herder repulsion, noise statistics, no obstacle penetration."""
+
 import numpy as np
 import pytest
 
@@ -33,6 +34,7 @@ def test_herder_repulsion_hand_value(params):
     # a second herder 3 away is out of range; a coincident herder has no direction and adds nothing.
     herders = np.array([[[0.0, 0.0], [10.0, 3.0], [10.0, 0.0]]])
     targets = np.array([[[0.0, 1.0], [10.0, 0.0]]])
+
     def drift(h: np.ndarray, t: np.ndarray) -> np.ndarray:
         """Target velocity of one noise-free step without obstacles."""
         _, new = dynamics.step(h, t, np.zeros_like(h), no_obstacles(1), np.zeros_like(t), params)
@@ -83,7 +85,9 @@ def test_noise_is_not_saturated(params):
     # The saturation {.}_vT applies to the deterministic drift only (eq. 3): a huge noise sample
     # moves the target by sqrt(2 D dt) xi, however large.
     noise = np.array([[[1e3, -1e3]]])
-    _, t = dynamics.step(np.array([[[50.0, 50.0]]]), np.zeros((1, 1, 2)), np.zeros((1, 1, 2)), no_obstacles(1), noise, params)
+    _, t = dynamics.step(
+        np.array([[[50.0, 50.0]]]), np.zeros((1, 1, 2)), np.zeros((1, 1, 2)), no_obstacles(1), noise, params
+    )
     np.testing.assert_allclose(t, np.sqrt(2 * params.diffusion * params.dt) * noise, rtol=1e-12)
 
 
@@ -94,7 +98,13 @@ def _spawn_near_boundary(rng, n, obstacles, params):
     centre = np.take_along_axis(obstacles.centers, k[..., None], axis=1)
     yaw = np.take_along_axis(obstacles.yaw, k, axis=1)
     local = rng.uniform(-1.0, 1.0, (b, n, 2)) * [0.5 * params.obstacle_length + 0.3, 0.5 * params.obstacle_width + 0.3]
-    rot = np.stack((np.cos(yaw) * local[..., 0] - np.sin(yaw) * local[..., 1], np.sin(yaw) * local[..., 0] + np.cos(yaw) * local[..., 1]), -1)
+    rot = np.stack(
+        (
+            np.cos(yaw) * local[..., 0] - np.sin(yaw) * local[..., 1],
+            np.sin(yaw) * local[..., 0] + np.cos(yaw) * local[..., 1],
+        ),
+        -1,
+    )
     points = centre + rot
     sd, grad = signed_distance(points, obstacles, params)
     idx = np.argmin(sd, axis=-1)[..., None]
@@ -115,8 +125,12 @@ def test_agents_never_end_a_step_inside_an_obstacle(params, diffusion):
     b, n, m, steps = 64, 6, 20, 150
     centers = np.stack([sample_layout(rng, 3, p) for _ in range(b)])
     obstacles = obstacles_facing_goal(centers)
-    herders = np.concatenate([_spawn_near_boundary(rng, n // 2, obstacles, p), rng.uniform(-25, 25, (b, n - n // 2, 2))], axis=1)
-    targets = np.concatenate([_spawn_near_boundary(rng, m // 2, obstacles, p), rng.uniform(-25, 25, (b, m - m // 2, 2))], axis=1)
+    herders = np.concatenate(
+        [_spawn_near_boundary(rng, n // 2, obstacles, p), rng.uniform(-25, 25, (b, n - n // 2, 2))], axis=1
+    )
+    targets = np.concatenate(
+        [_spawn_near_boundary(rng, m // 2, obstacles, p), rng.uniform(-25, 25, (b, m - m // 2, 2))], axis=1
+    )
     herders = project_outside(herders, obstacles, p)
     targets = project_outside(targets, obstacles, p)
     for _ in range(steps):
@@ -192,11 +206,16 @@ def _check_batch_equals_singles(make, seeds):
 
 
 def test_batch_equals_single_runs_multi_agent(params):
-    _check_batch_equals_singles(lambda seeds: BatchSim.sample(params, 3, 10, 2, seeds=seeds, max_steps=80), [0, 1, 2, 3, 4, 5])
+    _check_batch_equals_singles(
+        lambda seeds: BatchSim.sample(params, 3, 10, 2, seeds=seeds, max_steps=80), [0, 1, 2, 3, 4, 5]
+    )
 
 
 def test_batch_equals_single_runs_1h1t(params, training):
-    _check_batch_equals_singles(lambda seeds: BatchSim.sample_1h1t(params, training, seeds=seeds, max_steps=150), [10, 11, 12, 13, 14, 15, 16, 17])
+    _check_batch_equals_singles(
+        lambda seeds: BatchSim.sample_1h1t(params, training, seeds=seeds, max_steps=150),
+        [10, 11, 12, 13, 14, 15, 16, 17],
+    )
 
 
 def test_batch_with_early_finishers_equals_single_runs(params):

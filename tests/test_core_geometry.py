@@ -4,6 +4,7 @@ Hand-computed points use the default parameters: L = 10, S = 1, corner radius r 
 d_o* = 3, k_o = 3. For an obstacle at the origin with yaw 0 the flat sides are x = +-5,
 y = +-0.5 and the upper-right corner arc is centred at (4.75, 0.25).
 """
+
 import numpy as np
 import pytest
 
@@ -86,14 +87,19 @@ def test_gradient_matches_finite_differences(params):
     half = np.array([0.5 * params.obstacle_length, 0.5 * params.obstacle_width]) - params.corner_radius
     cos, sin = np.cos(obstacles.yaw)[:, None, :], np.sin(obstacles.yaw)[:, None, :]
     rel = points[:, :, None, :] - obstacles.centers[:, None, :, :]
-    q = np.stack((np.abs(cos * rel[..., 0] + sin * rel[..., 1]), np.abs(-sin * rel[..., 0] + cos * rel[..., 1])), -1) - half
+    q = (
+        np.stack((np.abs(cos * rel[..., 0] + sin * rel[..., 1]), np.abs(-sin * rel[..., 0] + cos * rel[..., 1])), -1)
+        - half
+    )
     smooth = (sd > 1e-3) | (np.abs(q[..., 0] - q[..., 1]) > 1e-3)
     h = 1e-6
     fd = np.empty_like(grad)
     for axis in range(2):
         e = np.zeros(2)
         e[axis] = h
-        fd[..., axis] = (signed_distance(points + e, obstacles, params)[0] - signed_distance(points - e, obstacles, params)[0]) / (2 * h)
+        fd[..., axis] = (
+            signed_distance(points + e, obstacles, params)[0] - signed_distance(points - e, obstacles, params)[0]
+        ) / (2 * h)
     assert smooth.mean() > 0.99
     np.testing.assert_allclose(grad[smooth], fd[smooth], atol=1e-6)
     # Points inside are rare in this box; check a dense set of interior points too.
@@ -102,7 +108,13 @@ def test_gradient_matches_finite_differences(params):
     sd_in, grad_in = signed_distance(inner, ob0, params)
     qi = np.abs(inner[..., None, :]) - half
     keep = np.abs(qi[..., 0] - qi[..., 1]) > 1e-3
-    fd_in = np.stack([(signed_distance(inner + e, ob0, params)[0] - signed_distance(inner - e, ob0, params)[0]) / (2 * h) for e in (np.array([h, 0]), np.array([0, h]))], -1)
+    fd_in = np.stack(
+        [
+            (signed_distance(inner + e, ob0, params)[0] - signed_distance(inner - e, ob0, params)[0]) / (2 * h)
+            for e in (np.array([h, 0]), np.array([0, h]))
+        ],
+        -1,
+    )
     assert (sd_in < 0).all()
     np.testing.assert_allclose(grad_in[keep], fd_in[keep], atol=1e-6)
 
@@ -131,7 +143,13 @@ def test_force_is_minus_gradient_of_potential(params):
     points = points[:, (sd[0, :, 0] > 0.2) & (sd[0, :, 0] < 2.9)][:, :500]
     force = obstacle_force(points, obstacles, params)
     h = 1e-6
-    fd = np.stack([-(potential(points + e, obstacles, params) - potential(points - e, obstacles, params)) / (2 * h) for e in (np.array([h, 0]), np.array([0, h]))], -1)
+    fd = np.stack(
+        [
+            -(potential(points + e, obstacles, params) - potential(points - e, obstacles, params)) / (2 * h)
+            for e in (np.array([h, 0]), np.array([0, h]))
+        ],
+        -1,
+    )
     assert points.shape[1] == 500
     np.testing.assert_allclose(force, fd, rtol=1e-5, atol=1e-6)
 
@@ -187,7 +205,9 @@ def test_no_obstacles_gives_zero_force(params):
 def test_project_outside_moves_inside_points_onto_boundary_only(params):
     rng = np.random.default_rng(8)
     obstacles = Obstacles(np.array([[[0.0, 0.0], [-15.0, 10.0]]]), np.array([[0.2, -0.8]]))
-    points = np.concatenate([rng.uniform(-5.5, 5.5, (1, 3000, 2)) * [1.0, 0.2], rng.uniform(-20, 20, (1, 3000, 2))], axis=1)
+    points = np.concatenate(
+        [rng.uniform(-5.5, 5.5, (1, 3000, 2)) * [1.0, 0.2], rng.uniform(-20, 20, (1, 3000, 2))], axis=1
+    )
     sd_before, _ = signed_distance(points, obstacles, params)
     projected = project_outside(points, obstacles, params)
     sd_after, _ = signed_distance(projected, obstacles, params)

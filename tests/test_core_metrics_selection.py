@@ -1,4 +1,5 @@
 """Metrics (chi, t_g, path length) on hand-made trajectories; target selection on hand-made configurations."""
+
 import math
 
 import numpy as np
@@ -25,7 +26,9 @@ def params():
 
 
 def test_chi_counts_closed_goal_disc():
-    targets = np.array([[[0.0, 0.0], [5.0, 0.0], [5.0001, 0.0], [10.0, 10.0]], [[1.0, 1.0], [0.0, -4.9], [3.0, 4.0], [-2.0, 0.0]]])
+    targets = np.array(
+        [[[0.0, 0.0], [5.0, 0.0], [5.0001, 0.0], [10.0, 10.0]], [[1.0, 1.0], [0.0, -4.9], [3.0, 4.0], [-2.0, 0.0]]]
+    )
     np.testing.assert_array_equal(chi(targets, 5.0), [0.5, 1.0])
 
 
@@ -56,8 +59,16 @@ def test_tracker_gathering_time_and_path_length(params):
     assert not s1.success and s1.gathering_step == -1
     assert math.isnan(s1.gathering_time) and math.isnan(s1.path_length_at_gathering)
     assert s1.mean_path_length == pytest.approx(5.0) and s1.final_chi == 0.5
-    assert set(s0.as_dict()) == {"seed", "success", "gathering_time", "gathering_step", "mean_path_length",
-                                 "path_length_at_gathering", "steps", "final_chi"}
+    assert set(s0.as_dict()) == {
+        "seed",
+        "success",
+        "gathering_time",
+        "gathering_step",
+        "mean_path_length",
+        "path_length_at_gathering",
+        "steps",
+        "final_chi",
+    }
 
 
 def test_tracker_first_step_counts_and_inactive_episodes_freeze(params):
@@ -95,14 +106,18 @@ def test_chi_star_below_one(params):
 
 def test_selection_excludes_targets_closer_to_another_herder(params):
     herders = np.array([[[10.0, 0.0], [-10.0, 0.0]]])
-    targets = np.array([[
-        [12.0, 0.0],  # 0: closest to H0
-        [16.0, 0.0],  # 1: closest to H0, farthest from the goal among H0's
-        [-11.0, 0.0],  # 2: closest to H1
-        [-20.0, 2.0],  # 3: closest to H1, farthest from the goal overall
-        [0.0, 12.0],  # 4: equidistant from both: admissible for neither
-        [2.0, 0.0],  # 5: in the goal: never admissible
-    ]])
+    targets = np.array(
+        [
+            [
+                [12.0, 0.0],  # 0: closest to H0
+                [16.0, 0.0],  # 1: closest to H0, farthest from the goal among H0's
+                [-11.0, 0.0],  # 2: closest to H1
+                [-20.0, 2.0],  # 3: closest to H1, farthest from the goal overall
+                [0.0, 12.0],  # 4: equidistant from both: admissible for neither
+                [2.0, 0.0],  # 5: in the goal: never admissible
+            ]
+        ]
+    )
     mask = admissible_targets(herders, targets, params)
     assert mask[0, 0].tolist() == [True, True, False, False, False, False]
     assert mask[0, 1].tolist() == [False, False, True, True, False, False]

@@ -1,13 +1,25 @@
 """Settings loader: Table I and Table II defaults in two files, and one-line ParamsError naming the key or file on bad input."""
+
 import dataclasses
 
 import pytest
 import yaml
 
-from shepherd_core.params import DEFAULT_PARAMS_FILE, DEFAULT_TRAINING_FILE, Params, ParamsError, TrainingConfig, load_params, load_training
+from shepherd_core.params import (
+    DEFAULT_PARAMS_FILE,
+    DEFAULT_TRAINING_FILE,
+    Params,
+    ParamsError,
+    TrainingConfig,
+    load_params,
+    load_training,
+)
 
 # (loader, packaged file, dataclass) of each settings file
-FILES = {"physics": (load_params, DEFAULT_PARAMS_FILE, Params), "training": (load_training, DEFAULT_TRAINING_FILE, TrainingConfig)}
+FILES = {
+    "physics": (load_params, DEFAULT_PARAMS_FILE, Params),
+    "training": (load_training, DEFAULT_TRAINING_FILE, TrainingConfig),
+}
 
 
 def _writer(tmp_path, default_file):
@@ -47,8 +59,19 @@ def one_line_error(*args, loader=load_params, **kwargs) -> str:
 
 def test_defaults_hold_table_one():
     p = load_params()
-    table_one = dict(goal_radius=5.0, domain_radius=25.0, obstacle_length=10.0, obstacle_width=1.0, beta=3.0, diffusion=0.1,
-                     interaction_radius=2.5, obstacle_activation=3.0, herder_speed=8.0, target_speed=7.5, dt=0.01)
+    table_one = dict(
+        goal_radius=5.0,
+        domain_radius=25.0,
+        obstacle_length=10.0,
+        obstacle_width=1.0,
+        beta=3.0,
+        diffusion=0.1,
+        interaction_radius=2.5,
+        obstacle_activation=3.0,
+        herder_speed=8.0,
+        target_speed=7.5,
+        dt=0.01,
+    )
     for key, value in table_one.items():
         assert getattr(p, key) == value, key
     assert isinstance(p.layout_max_tries, int) and isinstance(p.episode_steps_multi, int)
@@ -135,7 +158,11 @@ def test_wrong_type(write_params, key, value, words):
 
 @pytest.mark.parametrize(
     "key, value, words",
-    [("k_a", "big", "must be a number"), ("episode_steps_1h1t", 12.5, "must be an integer"), ("k_c", float("inf"), "must be finite")],
+    [
+        ("k_a", "big", "must be a number"),
+        ("episode_steps_1h1t", 12.5, "must be an integer"),
+        ("k_c", float("inf"), "must be finite"),
+    ],
 )
 def test_wrong_type_in_the_training_file(write_training, key, value, words):
     path = write_training(**{key: value})
@@ -152,7 +179,17 @@ def test_out_of_range(write_params, key, value):
     assert f"'{key}'" in message and "out of range" in message
 
 
-@pytest.mark.parametrize("key, value", [("p_obs", 1.5), ("p_obs", -0.1), ("cone_scale", 0.0), ("episode_steps_1h1t", 0), ("k_s", -1.0), ("effort_scale", 0.0)])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("p_obs", 1.5),
+        ("p_obs", -0.1),
+        ("cone_scale", 0.0),
+        ("episode_steps_1h1t", 0),
+        ("k_s", -1.0),
+        ("effort_scale", 0.0),
+    ],
+)
 def test_out_of_range_in_the_training_file(write_training, key, value):
     message = one_line_error(write_training(**{key: value}), loader=load_training)
     assert f"'{key}'" in message and "out of range" in message

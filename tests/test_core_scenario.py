@@ -1,4 +1,5 @@
 """Scenario sampling: layout spacing and orientation, goal clearance, infeasible requests, Omega_0, the cone."""
+
 import numpy as np
 import pytest
 

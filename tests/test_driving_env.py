@@ -1,4 +1,5 @@
 """The 1H-1T driving env: Gymnasium API, the reward of eq. 9, the curriculum, episode ends."""
+
 import math
 
 import numpy as np
@@ -27,7 +28,10 @@ def test_reward_outside_goal_has_all_three_terms(params, training):
 
 
 def test_reward_inside_goal_is_only_the_effort_term(params, training):
-    herder, target = np.array([[20.0, -3.0], [0.0, 0.0]]), np.array([[1.0, 2.0], [0.0, -5.0]])  # second: on the boundary
+    herder, target = (
+        np.array([[20.0, -3.0], [0.0, 0.0]]),
+        np.array([[1.0, 2.0], [0.0, -5.0]]),
+    )  # second: on the boundary
     action = np.array([[-6.0, 8.0], [0.0, 0.0]])
     assert driving_reward(herder, target, action, params, training) == pytest.approx([-0.02 * 10.0 / 8.0, 0.0])
 
@@ -35,7 +39,9 @@ def test_reward_inside_goal_is_only_the_effort_term(params, training):
 def test_reward_effort_scale_one_is_the_literal_formula(params, training):
     literal = training.replace(effort_scale=1.0)
     herder, target, action = np.array([[9.0, 12.0]]), np.array([[6.0, 8.0]]), np.array([[3.0, 4.0]])
-    assert driving_reward(herder, target, action, params, literal) == pytest.approx([-(0.05 * 5.0 + 0.1 * 5.0) - 0.02 * 5.0])
+    assert driving_reward(herder, target, action, params, literal) == pytest.approx(
+        [-(0.05 * 5.0 + 0.1 * 5.0) - 0.02 * 5.0]
+    )
 
 
 def test_reward_is_batched_row_by_row(params, training):
@@ -51,7 +57,9 @@ def test_curriculum_puts_the_target_in_the_cone_with_probability_p_obs(params, t
     n = 1500
     batch = DrivingBatch(n, params, training, np.random.default_rng(11))
     batch.reset()
-    geometric = np.array([in_cone(batch.target[i : i + 1], batch.center[i], params, training.cone_scale)[0] for i in range(n)])
+    geometric = np.array(
+        [in_cone(batch.target[i : i + 1], batch.center[i], params, training.cone_scale)[0] for i in range(n)]
+    )
     assert np.array_equal(geometric, batch.in_cone)  # the flag tells the truth about the geometry
     assert abs(geometric.mean() - 0.5) < 4 * math.sqrt(0.25 / n)
     # No target starts in the goal, and all positions are within R.

@@ -3,6 +3,7 @@
 The policy controller is a tiny untrained ActorCritic exported to a temp path, so these tests never
 depend on training.
 """
+
 import json
 
 import pytest
@@ -44,7 +45,10 @@ def records(report, name):
 
 def test_cli_writes_json_and_summary(tmp_path, policy):
     out = tmp_path / "run"
-    assert main([*TINY, "--episodes", "2", "--seed", "5", "--controller", "both", "--model", policy, "--out", str(out)]) == 0
+    assert (
+        main([*TINY, "--episodes", "2", "--seed", "5", "--controller", "both", "--model", policy, "--out", str(out)])
+        == 0
+    )
     report = json.loads((out / "results.json").read_text())
     for key in ("command", "machine", "setup", "params", "controllers"):
         assert key in report
@@ -57,7 +61,9 @@ def test_cli_writes_json_and_summary(tmp_path, policy):
     for res in report["controllers"].values():
         assert [r["seed"] for r in res["episodes"]] == [5, 6]
         for rec in res["episodes"]:
-            assert {"seed", "success", "gathering_time", "t_g_steps", "mean_path_length", "steps", "final_chi"} <= set(rec)
+            assert {"seed", "success", "gathering_time", "t_g_steps", "mean_path_length", "steps", "final_chi"} <= set(
+                rec
+            )
             assert rec["steps"] <= 300 and 0.0 <= rec["final_chi"] <= 1.0
         s = res["summary"]
         assert s["episodes"] == 2 and 0.0 <= s["success_rate"] <= 1.0 and res["wall_s"] > 0
@@ -112,11 +118,31 @@ def test_bad_input_is_one_line(bad, says, tmp_path, capsys):
 def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys, monkeypatch):
     from shepherd_core.evaluation import studies
 
-    argv = ["scaling", "--cells", "3x10:2", "--obstacle-counts", "1,2", "--episodes", "5", "--max-steps", "100", "--model", policy, "--controller", "both", "--out", str(tmp_path), "--no-progress"]
+    argv = [
+        "scaling",
+        "--cells",
+        "3x10:2",
+        "--obstacle-counts",
+        "1,2",
+        "--episodes",
+        "5",
+        "--max-steps",
+        "100",
+        "--model",
+        policy,
+        "--controller",
+        "both",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+    ]
     assert studies.main(argv) == 0
     table = json.loads((tmp_path / "scaling.json").read_text())
     assert table["provenance"]["source_sha256"] == source_sha256()
-    assert [(c["setup"]["herders"], c["setup"]["targets"], c["setup"]["obstacles"], c["setup"]["episodes"]) for c in table["cells"]] == [(3, 10, 1, 2), (3, 10, 2, 2)]
+    assert [
+        (c["setup"]["herders"], c["setup"]["targets"], c["setup"]["obstacles"], c["setup"]["episodes"])
+        for c in table["cells"]
+    ] == [(3, 10, 1, 2), (3, 10, 2, 2)]
     md = (tmp_path / "scaling.md").read_text()
     for cell in table["cells"]:
         c = cell["setup"]["obstacles"]
@@ -125,7 +151,10 @@ def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys
             assert cell["controllers"][name]["success_rate"] == report["controllers"][name]["summary"]["success_rate"]
             assert [r["seed"] for r in report["controllers"][name]["episodes"]] == [0, 1]
         vortex = report["controllers"]["vortex"]["summary"]
-        assert f"| 3 | 10 | {c} | 2 | " in md and md.count(f"{100 * vortex['success_rate']:.1f}% ({vortex['successes']}/2)") >= 1
+        assert (
+            f"| 3 | 10 | {c} | 2 | " in md
+            and md.count(f"{100 * vortex['success_rate']:.1f}% ({vortex['successes']}/2)") >= 1
+        )
     for png in ("scaling_success.png", "scaling_tg.png"):
         assert (tmp_path / png).stat().st_size > 0
     capsys.readouterr()
@@ -140,7 +169,26 @@ def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys
 def test_sensing_study_rows_follow_xi(tmp_path, policy):
     from shepherd_core.evaluation.studies import main as study
 
-    argv = ["sensing", "--radii", "2.5,inf", "--herders", "3", "--targets", "10", "--obstacles", "1", "--episodes", "2", "--max-steps", "100", "--controller", "vortex", "--out", str(tmp_path), "--no-progress"]
+    argv = [
+        "sensing",
+        "--radii",
+        "2.5,inf",
+        "--herders",
+        "3",
+        "--targets",
+        "10",
+        "--obstacles",
+        "1",
+        "--episodes",
+        "2",
+        "--max-steps",
+        "100",
+        "--controller",
+        "vortex",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+    ]
     assert study(argv) == 0
     rows = json.loads((tmp_path / "sensing.json").read_text())["cells"]
     assert [r["setup"]["sensing_radius"] for r in rows] == [2.5, None]
@@ -154,15 +202,44 @@ def test_episode_figure_replays_the_evaluated_episode(tmp_path, policy, params):
     from shepherd_core.evaluation.episode_figure import main as plot
 
     out = tmp_path / "fig4.png"
-    assert plot(["--herders", "3", "--targets", "10", "--obstacles", "1", "--seed", "4", "--max-steps", "120", "--model", policy, "--out", str(out)]) == 0
+    assert (
+        plot(
+            [
+                "--herders",
+                "3",
+                "--targets",
+                "10",
+                "--obstacles",
+                "1",
+                "--seed",
+                "4",
+                "--max-steps",
+                "120",
+                "--model",
+                policy,
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     meta = json.loads(out.with_suffix(".json").read_text())
     assert out.stat().st_size > 0 and meta["seed"] == 4 and meta["controller"] == "policy"
     assert meta["provenance"]["source_sha256"] == source_sha256()
-    evaluated = run_evaluation(tiny_config(policy, seed=4, episodes=1, max_steps=120, controllers=("policy",)), params, progress=False)
+    evaluated = run_evaluation(
+        tiny_config(policy, seed=4, episodes=1, max_steps=120, controllers=("policy",)), params, progress=False
+    )
     assert meta["episode"] == evaluated["controllers"]["policy"]["episodes"][0]
 
 
-@pytest.mark.parametrize("bad, says", [(["--targets", "0"], "targets M must be >= 1"), (["--obstacles", "13"], "C=13 obstacles cannot be placed"), (["--max-steps", "0"], "--max-steps")])
+@pytest.mark.parametrize(
+    "bad, says",
+    [
+        (["--targets", "0"], "targets M must be >= 1"),
+        (["--obstacles", "13"], "C=13 obstacles cannot be placed"),
+        (["--max-steps", "0"], "--max-steps"),
+    ],
+)
 def test_episode_figure_bad_input_is_one_line(bad, says, tmp_path, capsys):
     from shepherd_core.evaluation.episode_figure import main as plot
 
@@ -175,7 +252,10 @@ def test_episode_figure_bad_input_is_one_line(bad, says, tmp_path, capsys):
 def test_representative_episode_is_median_success(tmp_path):
     from shepherd_core.evaluation.episode_figure import representative
 
-    eps = [{"seed": s, "success": ok, "gathering_step": g} for s, ok, g in ((0, True, 100), (1, False, -1), (2, True, 300), (3, True, 210))]
+    eps = [
+        {"seed": s, "success": ok, "gathering_step": g}
+        for s, ok, g in ((0, True, 100), (1, False, -1), (2, True, 300), (3, True, 210))
+    ]
     path = tmp_path / "results.json"
     path.write_text(json.dumps({"setup": {"herders": 3}, "controllers": {"policy": {"episodes": eps}}}))
     setup, seed = representative(path, "policy")
@@ -183,14 +263,26 @@ def test_representative_episode_is_median_success(tmp_path):
     with pytest.raises(ValueError):
         representative(path, "vortex")
     # A results file written before the controller was renamed from "ppo" reads the same.
-    path.write_text(json.dumps({"setup": {"herders": 3, "controllers": ["ppo"]}, "controllers": {"ppo": {"episodes": eps}}}))
+    path.write_text(
+        json.dumps({"setup": {"herders": 3, "controllers": ["ppo"]}, "controllers": {"ppo": {"episodes": eps}}})
+    )
     assert representative(path, "policy") == ({"herders": 3, "controllers": ["policy"]}, 3)
 
 
 def test_robust_study_run_by_parts_keeps_the_other_parts(tmp_path):
     from shepherd_core.evaluation.studies import main as study
 
-    common = ["--fraction", "0.001", "--max-steps", "40", "--controller", "vortex", "--out", str(tmp_path), "--no-progress"]
+    common = [
+        "--fraction",
+        "0.001",
+        "--max-steps",
+        "40",
+        "--controller",
+        "vortex",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+    ]
     assert study(["robust", "--parts", "sensing", *common]) == 0
     assert study(["robust", "--parts", "loss", *common]) == 0
     report = json.loads((tmp_path / "robust.json").read_text())

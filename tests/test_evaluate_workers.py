@@ -1,4 +1,5 @@
 """The evaluator's records depend on the seeds only: not on the worker count or the chunk size."""
+
 import json
 import os
 

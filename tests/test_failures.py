@@ -1,4 +1,5 @@
 """The 1H-1T failure classifier: a herder held still next to the obstacle is 'pinned'."""
+
 import json
 
 import numpy as np
@@ -31,7 +32,9 @@ def test_still_far_from_the_obstacle_is_stalled_and_a_moving_herder_is_moving(pa
     center = np.array([12.0, 0.0])
     far = failures.classify(path_to(np.array([20.0, 5.0])), center, params, window=200, still=0.5, touch=1.0)
     assert far["kind"] == "stalled" and not far["goal_side"]
-    moving = failures.classify(np.linspace([0.0, 0.0], [30.0, 0.0], 301), center, params, window=200, still=0.5, touch=1.0)
+    moving = failures.classify(
+        np.linspace([0.0, 0.0], [30.0, 0.0], 301), center, params, window=200, still=0.5, touch=1.0
+    )
     assert moving["kind"] == "moving"
 
 
@@ -42,7 +45,12 @@ def test_cli_bad_model_is_one_line(tmp_path, capsys):
 
 
 def test_failed_seeds_read_from_a_validation_report(tmp_path):
-    report = {"controllers": {"ppo": {"episodes": [{"seed": 3, "success": True}, {"seed": 4, "success": False}]}, "vortex": {"episodes": [{"seed": 3, "success": False}]}}}
+    report = {
+        "controllers": {
+            "ppo": {"episodes": [{"seed": 3, "success": True}, {"seed": 4, "success": False}]},
+            "vortex": {"episodes": [{"seed": 3, "success": False}]},
+        }
+    }
     path = tmp_path / "episodes.json"
     path.write_text(json.dumps(report))
     assert failures.failed_seeds(path, "policy") == [4]

@@ -5,6 +5,7 @@ Every process runs with the launcher's DDS settings (``launcher.dds_env``: the f
 SYSTEM_DEFAULT range) on its own reserved domain. The 100-herder figures are measurements in
 results/reliability.md (section "Fleet"); here a 34-herder run proves discovery past 32.
 """
+
 from __future__ import annotations
 
 import json
@@ -34,13 +35,27 @@ def fleet_env(domain_id):
 
 
 def world_args(metrics: Path, herders: int, steps: int, **extra) -> list[str]:
-    kv = {"num_herders": herders, "num_targets": 10, "num_obstacles": 3, "seed": 3, "max_steps": steps, "metrics_path": metrics,
-          "startup_timeout_s": 60.0, **extra}
+    kv = {
+        "num_herders": herders,
+        "num_targets": 10,
+        "num_obstacles": 3,
+        "seed": 3,
+        "max_steps": steps,
+        "metrics_path": metrics,
+        "startup_timeout_s": 60.0,
+        **extra,
+    }
     return ["--ros-args", *[a for k, v in kv.items() for a in ("-p", f"{k}:={v}")]]
 
 
 def herder(i: int, env: dict, log: Path, *ros_args: str) -> subprocess.Popen:
-    return ros2_run("shepherd_herder", "herder", ["--id", str(i), "--controller", "vortex", "--ros-args", "-p", "world_timeout_s:=1.0", *ros_args], env, log)
+    return ros2_run(
+        "shepherd_herder",
+        "herder",
+        ["--id", str(i), "--controller", "vortex", "--ros-args", "-p", "world_timeout_s:=1.0", *ros_args],
+        env,
+        log,
+    )
 
 
 def wait_for(predicate, timeout: float, period: float = 0.1) -> bool:
@@ -53,7 +68,16 @@ def wait_for(predicate, timeout: float, period: float = 0.1) -> bool:
 
 
 def launcher(args: list[str], domain: int, timeout: float = 240) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--domain-id", str(domain), "--progress-every", "0.5", *args]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--domain-id",
+        str(domain),
+        "--progress-every",
+        "0.5",
+        *args,
+    ]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
@@ -62,8 +86,27 @@ def test_34_herder_processes_all_join(tmp_path, domain_id):
     """34 herder processes + world + launcher = 36 DDS participants: with LOCALHOST discovery the
     ones past index 31 were never found; with the fleet profile every herder joins."""
     out = tmp_path / "run"
-    proc = launcher(["--herders", "34", "--targets", "40", "--max-steps", "30", "--controller", "vortex", "--herders-per-process", "1",
-                     "--no-record", "--out", str(out), "--startup-timeout", "150"], domain_id, timeout=400)
+    proc = launcher(
+        [
+            "--herders",
+            "34",
+            "--targets",
+            "40",
+            "--max-steps",
+            "30",
+            "--controller",
+            "vortex",
+            "--herders-per-process",
+            "1",
+            "--no-record",
+            "--out",
+            str(out),
+            "--startup-timeout",
+            "150",
+        ],
+        domain_id,
+        timeout=400,
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
     assert record["never_joined"] == [] and record["inactive_events"] == 0 and record["steps"] == 30
@@ -73,8 +116,24 @@ def test_34_herder_processes_all_join(tmp_path, domain_id):
 def test_composed_herders_one_process_each_own_namespace(tmp_path, domain_id):
     """--herders-per-process 3: one `shepherd_herder.herders` process holds herders 0..2, each its own node."""
     out = tmp_path / "run"
-    proc = launcher(["--herders", "3", "--targets", "10", "--max-steps", "100", "--controller", "vortex", "--herders-per-process", "3",
-                     "--no-record", "--out", str(out)], domain_id)
+    proc = launcher(
+        [
+            "--herders",
+            "3",
+            "--targets",
+            "10",
+            "--max-steps",
+            "100",
+            "--controller",
+            "vortex",
+            "--herders-per-process",
+            "3",
+            "--no-record",
+            "--out",
+            str(out),
+        ],
+        domain_id,
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert [p.name for p in (out / "logs").glob("herder*.log")] == ["herders_0-2.log"]
     text = log_text(out / "logs" / "herders_0-2.log")
@@ -86,8 +145,28 @@ def test_composed_herders_one_process_each_own_namespace(tmp_path, domain_id):
 def test_herder_killed_fails_the_launcher(tmp_path, domain_id):
     """SIGKILL of a herder mid-episode: the world goes on without it, the launcher exits 1 naming it."""
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--domain-id", str(domain_id), "--herders", "2", "--targets", "10",
-           "--max-steps", "4000", "--controller", "vortex", "--herders-per-process", "1", "--no-record", "--out", str(out), "--progress-every", "0.2"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--domain-id",
+        str(domain_id),
+        "--herders",
+        "2",
+        "--targets",
+        "10",
+        "--max-steps",
+        "4000",
+        "--controller",
+        "vortex",
+        "--herders-per-process",
+        "1",
+        "--no-record",
+        "--out",
+        str(out),
+        "--progress-every",
+        "0.2",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         for line in proc.stdout:
@@ -100,7 +179,10 @@ def test_herder_killed_fails_the_launcher(tmp_path, domain_id):
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 1, stderr[-3000:]
-    assert "herder_1 exited with code" in stderr and "herder processes exited before the world was done: herder_1" in stderr
+    assert (
+        "herder_1 exited with code" in stderr
+        and "herder processes exited before the world was done: herder_1" in stderr
+    )
 
 
 def cmdline(pid: int) -> list[str]:
@@ -131,7 +213,9 @@ def herder_pids(domain: int) -> list[int]:
 def test_herder_that_never_joins_is_named_and_counted(tmp_path, fleet_env):
     metrics = tmp_path / "metrics.jsonl"
     h0 = herder(0, fleet_env, tmp_path / "h0.log")
-    world = ros2_run("shepherd_sim", "world", world_args(metrics, 2, 20, startup_timeout_s=8.0), fleet_env, tmp_path / "world.log")
+    world = ros2_run(
+        "shepherd_sim", "world", world_args(metrics, 2, 20, startup_timeout_s=8.0), fleet_env, tmp_path / "world.log"
+    )
     try:
         world.wait(120)
     finally:
@@ -140,13 +224,18 @@ def test_herder_that_never_joins_is_named_and_counted(tmp_path, fleet_env):
     assert record["never_joined"] == [1]
     assert "herders never joined within 8 s (inactive; the run fails): [1]" in log_text(tmp_path / "world.log")
     from shepherd_bringup.launcher import fleet_failures
+
     assert fleet_failures([record], "lockstep") == ["herders never joined the world: [1]"]
 
 
 def test_duplicate_herder_id_fails_lockstep(tmp_path, fleet_env):
     """Two herders started with --id 1: the world names the id, records it and exits 1."""
     metrics = tmp_path / "metrics.jsonl"
-    herders = [herder(0, fleet_env, tmp_path / "h0.log"), herder(1, fleet_env, tmp_path / "h1a.log"), herder(1, fleet_env, tmp_path / "h1b.log")]
+    herders = [
+        herder(0, fleet_env, tmp_path / "h0.log"),
+        herder(1, fleet_env, tmp_path / "h1a.log"),
+        herder(1, fleet_env, tmp_path / "h1b.log"),
+    ]
     # Make sure both copies are up before the world starts, so the duplicate exists from step 0.
     assert wait_for(lambda: all("herder 1 in /herder_1" in log_text(tmp_path / f) for f in ("h1a.log", "h1b.log")), 60)
     world = ros2_run("shepherd_sim", "world", world_args(metrics, 2, 20000), fleet_env, tmp_path / "world.log")
@@ -166,10 +255,14 @@ def test_herder_with_other_obstacle_sizes_exits_2(tmp_path, fleet_env):
     from shepherd_core.paths import repo_root
 
     other = tmp_path / "other.yaml"
-    other.write_text((repo_root() / "config" / "shepherd.yaml").read_text().replace("obstacle_length: 10.0", "obstacle_length: 4.0"))
+    other.write_text(
+        (repo_root() / "config" / "shepherd.yaml").read_text().replace("obstacle_length: 10.0", "obstacle_length: 4.0")
+    )
     metrics = tmp_path / "metrics.jsonl"
     h0 = herder(0, fleet_env, tmp_path / "h0.log", "-p", f"params_file:={other}")
-    world = ros2_run("shepherd_sim", "world", world_args(metrics, 1, 20000, herder_timeout_s=1.0), fleet_env, tmp_path / "world.log")
+    world = ros2_run(
+        "shepherd_sim", "world", world_args(metrics, 1, 20000, herder_timeout_s=1.0), fleet_env, tmp_path / "world.log"
+    )
     try:
         h0.wait(120)
     finally:
@@ -177,7 +270,9 @@ def test_herder_with_other_obstacle_sizes_exits_2(tmp_path, fleet_env):
     text = log_text(tmp_path / "h0.log")
     errors = [line for line in text.splitlines() if "error" in line]
     assert h0.returncode == 2, text
-    assert errors == ["herder: error: this herder's parameters disagree with the world's obstacles: obstacle_length 4 (world 10): use the world's params_file"]
+    assert errors == [
+        "herder: error: this herder's parameters disagree with the world's obstacles: obstacle_length 4 (world 10): use the world's params_file"
+    ]
 
 
 def test_herder_logs_world_silence_and_a_new_world(tmp_path, fleet_env):
@@ -185,23 +280,41 @@ def test_herder_logs_world_silence_and_a_new_world(tmp_path, fleet_env):
     h0 = herder(0, fleet_env, log)
     try:
         for n in (1, 2):
-            world = ros2_run("shepherd_sim", "world", world_args(tmp_path / f"m{n}.jsonl", 1, 30), fleet_env, tmp_path / f"world{n}.log")
+            world = ros2_run(
+                "shepherd_sim",
+                "world",
+                world_args(tmp_path / f"m{n}.jsonl", 1, 30),
+                fleet_env,
+                tmp_path / f"world{n}.log",
+            )
             assert world.wait(120) == 0, log_text(tmp_path / f"world{n}.log")
             assert wait_for(lambda: log_text(log).count("the world went silent") == n, 20), log_text(log)
         text = log_text(log)
-        assert text.count("a new world: state stamps restarted at t = 0.000 s (world #2 seen by this herder)") == 1, text
+        assert text.count("a new world: state stamps restarted at t = 0.000 s (world #2 seen by this herder)") == 1, (
+            text
+        )
         assert text.index("the world went silent") < text.index("a new world")
     finally:
         stop([h0])
     assert h0.returncode == 0
 
 
-@pytest.mark.parametrize("bad, says", [(["--obstacles", "50"], "C=50 obstacles cannot be placed"),
-                                       (["--domain-id", "150"], "--domain-id must be in 0..101"),
-                                       (["--herders-per-process", "-1"], "--herders-per-process must be >= 0")])
+@pytest.mark.parametrize(
+    "bad, says",
+    [
+        (["--obstacles", "50"], "C=50 obstacles cannot be placed"),
+        (["--domain-id", "150"], "--domain-id must be in 0..101"),
+        (["--herders-per-process", "-1"], "--herders-per-process must be >= 0"),
+    ],
+)
 def test_launcher_rejects_bad_arguments_before_starting_anything(tmp_path, bad, says):
     out = tmp_path / "run"
     t0 = time.monotonic()
-    proc = subprocess.run([sys.executable, "-m", "shepherd_bringup.launcher", "--out", str(out), *bad], capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "shepherd_bringup.launcher", "--out", str(out), *bad],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2 and says in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
     assert not (out / "logs").exists() and time.monotonic() - t0 < 20  # nothing was started

@@ -1,6 +1,7 @@
 """Herder loss over ROS: a herder process killed mid-episode (SIGKILL) becomes inactive in the
 world's state, the others stop treating it as a competitor and the episode still gathers; a
 herder restarted under the same id rejoins (active again) and the episode gathers."""
+
 from __future__ import annotations
 
 import json
@@ -59,17 +60,27 @@ def run_with_loss(tmp_path, env, M: int, restart: bool) -> tuple[dict, np.ndarra
     herders = [start_herder(i, env, tmp_path) for i in range(N)]
     procs = list(herders)
     try:
-        assert listener.spin_until(lambda: all(listener.node.count_publishers(topics.herder_cmd_topic(i)) >= 1 for i in range(N)), 120), "herders never advertised cmd_vel"
-        world = ros2_run("shepherd_sim", "world", ["--ros-args", "--params-file", str(yaml_path)], env, tmp_path / "world.log")
+        assert listener.spin_until(
+            lambda: all(listener.node.count_publishers(topics.herder_cmd_topic(i)) >= 1 for i in range(N)), 120
+        ), "herders never advertised cmd_vel"
+        world = ros2_run(
+            "shepherd_sim", "world", ["--ros-args", "--params-file", str(yaml_path)], env, tmp_path / "world.log"
+        )
         procs.append(world)
-        assert listener.spin_until(lambda: len(states) >= KILL_STEP or world.poll() is not None, 180), "the episode never reached the kill step"
+        assert listener.spin_until(lambda: len(states) >= KILL_STEP or world.poll() is not None, 180), (
+            "the episode never reached the kill step"
+        )
         assert world.poll() is None, "the episode ended before the herder was lost"
         os.killpg(herders[VICTIM].pid, signal.SIGKILL)
         herders[VICTIM].wait()
-        assert listener.spin_until(lambda: len(states) and not active_flags(listener)[-1][VICTIM], 60), "the world never marked the killed herder inactive"
+        assert listener.spin_until(lambda: len(states) and not active_flags(listener)[-1][VICTIM], 60), (
+            "the world never marked the killed herder inactive"
+        )
         if restart:
             procs.append(start_herder(VICTIM, env, tmp_path, "_restarted"))
-            assert listener.spin_until(lambda: world.poll() is not None or active_flags(listener)[-1][VICTIM], 120), "the restarted herder never rejoined"
+            assert listener.spin_until(lambda: world.poll() is not None or active_flags(listener)[-1][VICTIM], 120), (
+                "the restarted herder never rejoined"
+            )
         assert listener.spin_until(lambda: world.poll() is not None, 600), "world did not finish"
         listener.spin_until(lambda: False, 1.0)
         assert world.returncode == 0, (tmp_path / "world.log").read_text()[-2000:]
@@ -83,7 +94,7 @@ def test_episode_gathers_after_a_herder_is_killed(tmp_path, ros_env):
     record, active = run_with_loss(tmp_path, ros_env, 10, restart=False)
     assert record["success"], record
     lost = np.flatnonzero(~active[:, VICTIM])
-    assert lost.size and active[lost[0]:, VICTIM].sum() == 0, "the killed herder came back"
+    assert lost.size and active[lost[0] :, VICTIM].sum() == 0, "the killed herder came back"
     assert active[:, [i for i in range(N) if i != VICTIM]].all(), "a live herder was marked inactive"
 
 
@@ -92,4 +103,6 @@ def test_a_restarted_herder_rejoins_and_the_episode_gathers(tmp_path, ros_env):
     assert record["success"], record
     lost = np.flatnonzero(~active[:, VICTIM])
     assert lost.size, "the herder was never marked inactive"
-    assert active[lost[-1] + 1:, VICTIM].all() and lost[-1] + 1 < len(active), "the restarted herder did not rejoin for the rest of the episode"
+    assert active[lost[-1] + 1 :, VICTIM].all() and lost[-1] + 1 < len(active), (
+        "the restarted herder did not rejoin for the rest of the episode"
+    )

@@ -1,4 +1,5 @@
 """The herders' idle rule (config/herding.yaml) and herder loss in the closed loop."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -80,7 +81,9 @@ def test_inactive_herders_are_no_competitors_and_stand_still(params):
     active = np.array([[False, True]])
     _, has = select_targets(herders, targets, params, active=active)
     assert has[0].tolist() == [False, True]
-    cmd = herder_commands(VortexController(params), herders, targets, far_obstacles(), params, active=active, herding=load_herding())
+    cmd = herder_commands(
+        VortexController(params), herders, targets, far_obstacles(), params, active=active, herding=load_herding()
+    )
     assert np.all(cmd[0, 0] == 0) and np.hypot(*cmd[0, 1]) > 0
 
 

@@ -4,6 +4,7 @@ equals the numpy oracle (tests/numpy_oracle.py, the pre-kernel core) bit for bit
 "Equal" means the same bits for every float (NaN == NaN, signed zeros distinguished), the same
 ints and bools, and the same draws from every generator.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,7 +18,7 @@ from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.metrics import MetricsTracker
 from shepherd_core.paths import default_model_path
 from shepherd_core.rollout import run_batch
-from shepherd_core.scenario import Scenario, sample_layout
+from shepherd_core.scenario import sample_layout
 from shepherd_core.sim import BatchSim
 
 # (episodes B, herders N, targets M, obstacles C)
@@ -72,7 +73,11 @@ def test_geometry_equals_oracle(params):
             z = pts.copy()
             z[:, -3:] = -0.0
             same(geometry.project_outside(z, obs, params), O.project_outside(z, obs, params), "project_outside -0.0")
-            same(geometry.project_outside(z[:, -3:], obs, params), O.project_outside(z[:, -3:], obs, params), "project_outside -0.0, none inside")
+            same(
+                geometry.project_outside(z[:, -3:], obs, params),
+                O.project_outside(z[:, -3:], obs, params),
+                "project_outside -0.0, none inside",
+            )
         same(geometry.obstacle_force(pts, obs, params), O.obstacle_force(pts, obs, params), "obstacle_force")
         same(geometry.project_outside(pts, obs, params), O.project_outside(pts, obs, params), "project_outside")
     assert n_inside > 20, f"projection barely exercised ({n_inside} points inside)"
@@ -101,7 +106,9 @@ def test_closest_obstacle_ties_draw_as_oracle(params):
         r1, r2 = np.random.default_rng(seed), np.random.default_rng(seed)
         same(geometry.closest_obstacle(pts, obs, params, r1), O.closest_obstacle(pts, obs, params, r2), "ties")
         assert r1.bit_generator.state == r2.bit_generator.state, "rng draws differ"
-    assert len(set(geometry.closest_obstacle(pts, obs, params, np.random.default_rng(0))[0, 1::3])) == 2, "tie-break not exercised"
+    assert len(set(geometry.closest_obstacle(pts, obs, params, np.random.default_rng(0))[0, 1::3])) == 2, (
+        "tie-break not exercised"
+    )
 
 
 def test_commands_with_ties_and_episode_mask_equal_oracle(params):
@@ -135,7 +142,11 @@ def test_selection_equals_oracle(params):
         if n > 1:
             h[0, 1] = h[0, 0]  # coincident herders: no target is strictly closest to either
         for xi in (None, 6.0, 15.0, np.inf):
-            same(selection.admissible_targets(h, t, params, xi), O.admissible_targets(h, t, params, xi), f"admissible xi={xi}")
+            same(
+                selection.admissible_targets(h, t, params, xi),
+                O.admissible_targets(h, t, params, xi),
+                f"admissible xi={xi}",
+            )
             for k, o in zip(selection.select_targets(h, t, params, xi), O.select_targets(h, t, params, xi)):
                 same(k, o, f"select_targets xi={xi}")
         same(selection.idle_command(h, params), O.idle_command(h, params), "idle_command")
@@ -146,8 +157,14 @@ def test_selection_equals_oracle(params):
     t[2, 3] = np.nan
     h[2, 0] = 0.0
     for xi in (None, 6.0):
-        same(selection.admissible_targets(h, t, params, xi), O.admissible_targets(h, t, params, xi), f"admissible nan xi={xi}")
-        same(selection.select_targets(h, t, params, xi)[0], O.select_targets(h, t, params, xi)[0], f"chosen nan xi={xi}")
+        same(
+            selection.admissible_targets(h, t, params, xi),
+            O.admissible_targets(h, t, params, xi),
+            f"admissible nan xi={xi}",
+        )
+        same(
+            selection.select_targets(h, t, params, xi)[0], O.select_targets(h, t, params, xi)[0], f"chosen nan xi={xi}"
+        )
     same(selection.idle_command(h, params), O.idle_command(h, params), "idle_command nan/0")
 
 
@@ -250,7 +267,11 @@ def closed_loop(controller, params, nb, n, m, c, steps, rng_seed=None, sensing_r
     k = 0
     while oracle.step_closed_loop(controller, r_o, sensing_radius):
         episodes = ~sim.done
-        sim.step(selection.herder_commands(controller, sim.herders, sim.targets, sim.obstacles, params, r_k, sensing_radius, episodes=episodes))
+        sim.step(
+            selection.herder_commands(
+                controller, sim.herders, sim.targets, sim.obstacles, params, r_k, sensing_radius, episodes=episodes
+            )
+        )
         k += 1
         same(sim.herders, oracle.herders, f"herders step {k}")
         same(sim.targets, oracle.targets, f"targets step {k}")

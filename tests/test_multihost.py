@@ -20,6 +20,7 @@ world's namespace discovers none of the herders' publishers within 15 s.
 All runs equal the core exactly, hence each other. Needs root for the namespaces: those tests
 are skipped elsewhere, with the reason; the single-host one runs everywhere.
 """
+
 from __future__ import annotations
 
 import json
@@ -54,8 +55,22 @@ def core_episode():
     herders, targets = [sim.herders[0].copy()], [sim.targets[0].copy()]
     active = np.ones((1, N), dtype=bool)
     for k in range(STEPS):
-        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params, active=active, herding=herding, t=k * params.dt)
-                      for j in range(N)])
+        u = np.stack(
+            [
+                single_herder_command(
+                    j,
+                    controller,
+                    sim.herders,
+                    sim.targets,
+                    sim.obstacles,
+                    params,
+                    active=active,
+                    herding=herding,
+                    t=k * params.dt,
+                )
+                for j in range(N)
+            ]
+        )
         sim.step(u[None])
         herders.append(sim.herders[0].copy())
         targets.append(sim.targets[0].copy())
@@ -90,24 +105,73 @@ def lan_env(ros_env: dict) -> dict:
 def popen_in(lan: Lan | None, host: str, cmd: list[str], env: dict, log) -> subprocess.Popen:
     """``cmd`` in ``host``'s namespace of ``lan`` (``lan`` None: in this namespace), output to ``log``."""
     with open(log, "wb") as f:
-        return subprocess.Popen(lan.exec(host, cmd) if lan else cmd, env=env, stdout=f, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True)
+        return subprocess.Popen(
+            lan.exec(host, cmd) if lan else cmd,
+            env=env,
+            stdout=f,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
 
 
 def run_episode(tmp_path, lan: Lan | None, env: dict) -> tuple[float, dict]:
     """Recorder and world on host ``world``, herders on ``HOST_OF``; wall s to the world's exit, metrics record.
     Asserts both exit 0."""
     metrics, bag = tmp_path / "metrics.jsonl", tmp_path / "bag"
-    world_params = {"num_herders": N, "num_targets": M, "num_obstacles": C, "seed": SEED, "max_steps": STEPS, "episodes": 1,
-                    "startup_timeout_s": 120.0, "herder_timeout_s": 30.0, "extra_state_subscribers": 1, "metrics_path": metrics}
+    world_params = {
+        "num_herders": N,
+        "num_targets": M,
+        "num_obstacles": C,
+        "seed": SEED,
+        "max_steps": STEPS,
+        "episodes": 1,
+        "startup_timeout_s": 120.0,
+        "herder_timeout_s": 30.0,
+        "extra_state_subscribers": 1,
+        "metrics_path": metrics,
+    }
     procs: list[subprocess.Popen] = []
     t0 = time.monotonic()
     try:
-        recorder = popen_in(lan, "world", ["ros2", "run", "shepherd_bag", "recorder", "--ros-args", "-p", f"output_dir:={bag}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], env, tmp_path / "recorder.log")
+        recorder = popen_in(
+            lan,
+            "world",
+            [
+                "ros2",
+                "run",
+                "shepherd_bag",
+                "recorder",
+                "--ros-args",
+                "-p",
+                f"output_dir:={bag}",
+                "-p",
+                f"num_herders:={N}",
+                "-p",
+                "episodes:=1",
+            ],
+            env,
+            tmp_path / "recorder.log",
+        )
         procs.append(recorder)
         for i, host in HOST_OF.items():
-            procs.append(popen_in(lan, host, ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", "vortex"], env, tmp_path / f"herder_{i}.log"))
+            procs.append(
+                popen_in(
+                    lan,
+                    host,
+                    ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", "vortex"],
+                    env,
+                    tmp_path / f"herder_{i}.log",
+                )
+            )
         world_args = [a for k, v in world_params.items() for a in ("-p", f"{k}:={v}")]
-        world = popen_in(lan, "world", ["ros2", "run", "shepherd_sim", "world", "--ros-args", *world_args], env, tmp_path / "world.log")
+        world = popen_in(
+            lan,
+            "world",
+            ["ros2", "run", "shepherd_sim", "world", "--ros-args", *world_args],
+            env,
+            tmp_path / "world.log",
+        )
         procs.append(world)
         try:
             world_rc = world.wait(170)
@@ -115,7 +179,8 @@ def run_episode(tmp_path, lan: Lan | None, env: dict) -> tuple[float, dict]:
             world_rc = None
         wall = time.monotonic() - t0
         assert world_rc == 0, f"world exit {world_rc}:\n{log_text(tmp_path / 'world.log')[-3000:]}\n" + "\n".join(
-            f"herder_{i}: {log_text(tmp_path / f'herder_{i}.log')[-500:]}" for i in HOST_OF)
+            f"herder_{i}: {log_text(tmp_path / f'herder_{i}.log')[-500:]}" for i in HOST_OF
+        )
         assert recorder.wait(60) == 0, log_text(tmp_path / "recorder.log")[-3000:]
     finally:
         stop(procs)
@@ -143,8 +208,10 @@ def test_single_host_episode_equals_the_core(tmp_path, ros_env, core_episode):
     """The reference: every process on this host (localhost discovery, the project's default)."""
     wall, logged = run_episode(tmp_path, None, ros_env)
     assert_equals_core(tmp_path, logged, core_episode)
-    print(f"test_multihost[single_host]: world exit 0 after {wall:.1f} s, {logged.get('steps_per_s') or 0:.0f} steps/s, "
-          f"final chi {logged['final_chi']!r}, mean path {logged['mean_path_length']!r}")
+    print(
+        f"test_multihost[single_host]: world exit 0 after {wall:.1f} s, {logged.get('steps_per_s') or 0:.0f} steps/s, "
+        f"final chi {logged['final_chi']!r}, mean path {logged['mean_path_length']!r}"
+    )
 
 
 @pytest.mark.parametrize("discovery", ["multicast", "discovery_server"])
@@ -156,7 +223,15 @@ def test_episode_across_namespaces_equals_the_core(tmp_path, ros_env, core_episo
     server = None
     if discovery == "discovery_server":
         env["ROS_DISCOVERY_SERVER"] = f"{lan.addr['world']}:{SERVER_PORT}"
-        cmd = [str(repo_root() / "scripts" / "discovery_server"), "-i", "0", "-l", lan.addr["world"], "-p", str(SERVER_PORT)]
+        cmd = [
+            str(repo_root() / "scripts" / "discovery_server"),
+            "-i",
+            "0",
+            "-l",
+            lan.addr["world"],
+            "-p",
+            str(SERVER_PORT),
+        ]
         server = popen_in(lan, "world", cmd, env, tmp_path / "server.log")
     before = {h: lan.counters(h) for h in ("a", "b")}
     try:
@@ -169,9 +244,12 @@ def test_episode_across_namespaces_equals_the_core(tmp_path, ros_env, core_episo
     traffic = {h: {k: after[h][k] - before[h][k] for k in after[h]} for h in after}
     for h, d in traffic.items():
         assert d["rx_bytes"] > 100 * STEPS and d["tx_bytes"] > 100 * STEPS, (h, d)
-    print(f"test_multihost[{discovery}]: world exit 0 after {wall:.1f} s (start to end, discovery included), "
-          f"{logged.get('steps_per_s') or 0:.0f} steps/s, final chi {logged['final_chi']!r}, mean path {logged['mean_path_length']!r}; "
-          f"traffic {json.dumps(traffic)}")
+    print(
+        f"test_multihost[{discovery}]: world exit 0 after {wall:.1f} s (start to end, discovery included), "
+        f"{logged.get('steps_per_s') or 0:.0f} steps/s, final chi {logged['final_chi']!r}, mean path {logged['mean_path_length']!r}; "
+        f"traffic {json.dumps(traffic)}"
+    )
+
 
 PROBE = """
 import sys, time, rclpy
@@ -189,16 +267,29 @@ def test_without_a_server_a_multicast_free_lan_discovers_nothing(tmp_path, ros_e
 
     lan = lan_factory(multicast=False)
     env = lan_env(ros_env)
-    herders = [popen_in(lan, host, ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", "vortex"], env, tmp_path / f"herder_{i}.log")
-               for i, host in HOST_OF.items()]
+    herders = [
+        popen_in(
+            lan,
+            host,
+            ["ros2", "run", "shepherd_herder", "herder", "--id", str(i), "--controller", "vortex"],
+            env,
+            tmp_path / f"herder_{i}.log",
+        )
+        for i, host in HOST_OF.items()
+    ]
     try:
         end = time.monotonic() + 60
         started = lambda: all(f"herder {i} in /herder_{i}" in log_text(tmp_path / f"herder_{i}.log") for i in HOST_OF)  # noqa: E731
         while time.monotonic() < end and not started():
             time.sleep(0.2)  # each logs its start line once its publisher exists
         assert started(), {i: log_text(tmp_path / f"herder_{i}.log")[-500:] for i in HOST_OF}
-        probe = subprocess.run(lan.exec("world", [python_exe, "-c", PROBE, *(topics.herder_cmd_topic(i) for i in HOST_OF)]),
-                               env=env, capture_output=True, text=True, timeout=90)
+        probe = subprocess.run(
+            lan.exec("world", [python_exe, "-c", PROBE, *(topics.herder_cmd_topic(i) for i in HOST_OF)]),
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=90,
+        )
     finally:
         stop(herders)
     assert probe.returncode == 0, probe.stderr[-2000:]

@@ -2,6 +2,7 @@
 
 Before, ``ros2 param set /world beta 4`` reported success and changed nothing.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -31,7 +32,9 @@ def test_world_parameters_are_read_only(node):
     from shepherd_sim.world_node import RunConfig, declare_params
 
     params, _ = declare_params(node)
-    names = [f.name for f in dataclasses.fields(Params)] + [f.name for f in dataclasses.fields(RunConfig)] + ["params_file"]
+    names = (
+        [f.name for f in dataclasses.fields(Params)] + [f.name for f in dataclasses.fields(RunConfig)] + ["params_file"]
+    )
     for name in names:
         assert node.describe_parameter(name).read_only, name
     result = node.set_parameters([Parameter("beta", Parameter.Type.DOUBLE, params.beta + 1.0)])[0]

@@ -7,6 +7,7 @@ must be the same bits everywhere and equal the committed golden file
 (``tests/data/policy_kernel_golden.json``; ``python -m shepherd_core.controllers.fingerprint --golden``
 writes it). Those bits depend only on the kernel, the model and the pinned numba/llvmlite/numpy.
 """
+
 from __future__ import annotations
 
 import json
@@ -19,7 +20,14 @@ import pytest
 import torch
 
 from shepherd_core.controllers import policy_kernel
-from shepherd_core.controllers.policy import PROBE_TOLERANCE, PolicyError, export_policy, kernel_policy, load_policy, probe_observations
+from shepherd_core.controllers.policy import (
+    PROBE_TOLERANCE,
+    PolicyError,
+    export_policy,
+    kernel_policy,
+    load_policy,
+    probe_observations,
+)
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.params import load_params
 from shepherd_core.paths import default_model_path, repo_root
@@ -119,7 +127,10 @@ def fingerprint_in_subprocess(env_extra: dict[str, str], cache_dir, episode: boo
 def test_baseline_x86_64_and_host_builds_give_the_golden_bits(tmp_path):
     golden = json.loads(GOLDEN.read_text())
     builds = {
-        "baseline x86-64 (SSE2, no FMA)": ({"NUMBA_CPU_NAME": "x86-64", "NUMBA_CPU_FEATURES": ""}, tmp_path / "baseline"),
+        "baseline x86-64 (SSE2, no FMA)": (
+            {"NUMBA_CPU_NAME": "x86-64", "NUMBA_CPU_FEATURES": ""},
+            tmp_path / "baseline",
+        ),
         "host CPU": ({}, tmp_path / "host"),
     }
     results = {name: fingerprint_in_subprocess(env, cache) for name, (env, cache) in builds.items()}

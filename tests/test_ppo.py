@@ -1,5 +1,6 @@
 """PPO trainer: GAE with truncation bootstrap, a short run learns, a resumed run equals an uninterrupted one,
 the defaults are the committed model's recipe, the sidecar's command runs as written, export/load round trip."""
+
 import csv
 import dataclasses
 import json
@@ -15,7 +16,19 @@ from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.export import export_run, run_training_settings
 from shepherd_core.controllers.policy import PROBE_TOLERANCE, PolicyError, export_policy, load_policy, sha256_of
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.learn.ppo import POLISH, PPOConfig, build_parser, polish_config, explained_variance, gae, main, parse_args, preset, step_and_bootstrap, train
+from shepherd_core.learn.ppo import (
+    POLISH,
+    PPOConfig,
+    build_parser,
+    polish_config,
+    explained_variance,
+    gae,
+    main,
+    parse_args,
+    preset,
+    step_and_bootstrap,
+    train,
+)
 from shepherd_core.params import load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
 
@@ -43,7 +56,14 @@ def test_gae_bootstraps_a_truncated_episode_and_not_a_terminated_one():
     final_value = {0: 4.0}
     rewards = np.ones((3, 2))
     rewards[1] = np.array([1.0 + gamma * final_value[0], 1.0])
-    adv, ret = gae(torch.tensor(rewards, dtype=torch.float32), torch.full((3, 2), 2.0), torch.tensor([[0.0, 0.0], [1.0, 1.0], [0.0, 0.0]]), torch.full((2,), 2.0), gamma, lam)
+    adv, ret = gae(
+        torch.tensor(rewards, dtype=torch.float32),
+        torch.full((3, 2), 2.0),
+        torch.tensor([[0.0, 0.0], [1.0, 1.0], [0.0, 0.0]]),
+        torch.full((2,), 2.0),
+        gamma,
+        lam,
+    )
     assert adv.tolist() == [[0.25, -0.25], [1.0, -1.0], [0.0, 0.0]]
     assert ret.tolist() == [[2.25, 1.75], [3.0, 1.0], [2.0, 2.0]]
 
@@ -95,11 +115,25 @@ def deterministic_return(agent: ActorCritic, params, training, episodes: int = 1
 def test_short_training_improves_the_return(tmp_path, short_params, short_training):
     # 32 updates of 1024 steps, 5 epochs, lr 1e-3: on seeds 1-3 this gains 7-10% over the
     # untrained actor (which barely moves: head gain 0.01); the assertion asks for 3%.
-    config = PPOConfig(num_envs=16, num_steps=64, num_minibatches=4, update_epochs=5, total_steps=32 * 1024, learning_rate=1e-3, seed=1, checkpoint_every=1000, gamma=0.98, polish_steps=0)
+    config = PPOConfig(
+        num_envs=16,
+        num_steps=64,
+        num_minibatches=4,
+        update_epochs=5,
+        total_steps=32 * 1024,
+        learning_rate=1e-3,
+        seed=1,
+        checkpoint_every=1000,
+        gamma=0.98,
+        polish_steps=0,
+    )
     torch.manual_seed(config.seed)  # the same initial weights train() starts from
     untrained = ActorCritic(short_params, config.hidden_layers, config.hidden_units, config.obs_features)
     trained = train(config, tmp_path / "run", short_params, short_training, progress=False)
-    before, after = deterministic_return(untrained, short_params, short_training), deterministic_return(trained, short_params, short_training)
+    before, after = (
+        deterministic_return(untrained, short_params, short_training),
+        deterministic_return(trained, short_params, short_training),
+    )
     assert after > before + 0.03 * abs(before), (before, after)
     with open(tmp_path / "run" / "progress.csv") as f:
         rows = list(csv.DictReader(f))
@@ -115,16 +149,27 @@ TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3
 
 
 def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training):
-    straight = train(PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "a", short_params, short_training, progress=False)
+    straight = train(
+        PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "a", short_params, short_training, progress=False
+    )
     train(PPOConfig(total_steps=2 * 128, **TINY), tmp_path / "b", short_params, short_training, progress=False)
-    resumed = train(PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "b", short_params, short_training, resume=True, progress=False)
+    resumed = train(
+        PPOConfig(total_steps=3 * 128, **TINY),
+        tmp_path / "b",
+        short_params,
+        short_training,
+        resume=True,
+        progress=False,
+    )
     for (name, a), (_, b) in zip(straight.state_dict().items(), resumed.state_dict().items()):
         assert torch.equal(a, b), name
     with open(tmp_path / "b" / "progress.csv") as f:
         rows = list(csv.DictReader(f))
     assert [int(r["update"]) for r in rows] == [1, 2, 3]
     assert [int(r["env_steps"]) for r in rows] == [128, 256, 384]
-    assert sorted(p.name for p in (tmp_path / "b").glob("agent_*.pt")) == [f"agent_{s:011d}.pt" for s in (128, 256, 384)]
+    assert sorted(p.name for p in (tmp_path / "b").glob("agent_*.pt")) == [
+        f"agent_{s:011d}.pt" for s in (128, 256, 384)
+    ]
 
 
 @pytest.fixture(scope="module")
@@ -148,22 +193,43 @@ def test_defaults_are_the_committed_models_recipe():
     batch = PPOConfig().batch_size
     assert PPOConfig().total_steps % batch == 0
     polish = SIDECAR["polish"]
-    assert polish["main_env_steps"] == PPOConfig().total_steps and polish["env_steps"] == PPOConfig().polish_steps // batch * batch
+    assert (
+        polish["main_env_steps"] == PPOConfig().total_steps
+        and polish["env_steps"] == PPOConfig().polish_steps // batch * batch
+    )
     assert Path(polish["ppo"]["init_from"]).name == f"agent_{PPOConfig().total_steps:011d}.pt"
     assert PPOConfig(**polish["ppo"]) == polish_config(PPOConfig(), Path(polish["ppo"]["init_from"]))
     assert SIDECAR["snapshot"] == f"polish/agent_{polish['env_steps']:011d}.pt"
     assert SIDECAR["env_steps"] == polish["main_env_steps"] + polish["env_steps"]
     # ... with the packaged training settings, and the polish phase's p_obs from them.
-    run_config = json.loads((repo_root() / "tests" / "data" / "recipe2_config.json").read_text())  # results/training/recipe2 (tests/make_fixtures.py)
+    run_config = json.loads(
+        (repo_root() / "tests" / "data" / "recipe2_config.json").read_text()
+    )  # results/training/recipe2 (tests/make_fixtures.py)
     assert SIDECAR["training"] == run_training_settings(run_config) == load_training().as_dict()
-    assert polish["training"] == load_training().replace(p_obs=load_training().polish_p_obs, p_face=load_training().polish_p_face).as_dict()
+    assert (
+        polish["training"]
+        == load_training().replace(p_obs=load_training().polish_p_obs, p_face=load_training().polish_p_face).as_dict()
+    )
 
 
 def test_table_two_is_one_flag_away():
     config, _ = parse_args(["--preset", "table2"])
     assert config == preset("table2")
-    table2 = dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
-                  num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64)
+    table2 = dict(
+        learning_rate=5e-4,
+        gamma=0.98,
+        gae_lambda=0.95,
+        clip_coef=0.2,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        num_envs=8,
+        num_steps=4096,
+        update_epochs=10,
+        num_minibatches=128,
+        hidden_layers=5,
+        hidden_units=64,
+    )
     assert {k: getattr(config, k) for k in table2} == table2
     assert (config.obs_features, config.total_steps) == ("scaled", 120_000_000)
     assert parse_args(["--preset", "table2", "--gamma", "0.99"])[0].gamma == 0.99  # flags override the preset
@@ -172,15 +238,34 @@ def test_table_two_is_one_flag_away():
 def test_fast_preset_changes_only_batching_and_annealing(tmp_path):
     config, _ = parse_args(["--preset", "fast"])
     changed = {f.name for f in dataclasses.fields(PPOConfig) if getattr(config, f.name) != getattr(PPOConfig(), f.name)}
-    assert changed == {"num_envs", "num_steps", "update_epochs", "anneal_lr", "anneal_ent", "total_steps", "polish_steps"}
+    assert changed == {
+        "num_envs",
+        "num_steps",
+        "update_epochs",
+        "anneal_lr",
+        "anneal_ent",
+        "total_steps",
+        "polish_steps",
+    }
     assert (config.batch_size, config.minibatch_size) == (PPOConfig().batch_size, PPOConfig().minibatch_size)
     # an annealed run trains end to end (its last update has lr and entropy bonus near 0)
-    short = dataclasses.replace(config, num_envs=4, num_steps=16, num_minibatches=2, update_epochs=1, total_steps=128, hidden_layers=1, hidden_units=8)
+    short = dataclasses.replace(
+        config,
+        num_envs=4,
+        num_steps=16,
+        num_minibatches=2,
+        update_epochs=1,
+        total_steps=128,
+        hidden_layers=1,
+        hidden_units=8,
+    )
     train(short, tmp_path / "run", progress=False)
     assert len((tmp_path / "run" / "progress.csv").read_text().splitlines()) == 1 + 2
 
 
-def test_polish_phase_starts_from_the_main_runs_last_snapshot_and_exports_both(tmp_path, short_params, short_training, monkeypatch):
+def test_polish_phase_starts_from_the_main_runs_last_snapshot_and_exports_both(
+    tmp_path, short_params, short_training, monkeypatch
+):
     monkeypatch.setitem(POLISH, "num_envs", 4)  # the phase's own layout, small
     monkeypatch.setitem(POLISH, "num_steps", 16)
     config = PPOConfig(total_steps=2 * 128, **{**TINY, "polish_steps": 3 * 64})
@@ -189,16 +274,32 @@ def test_polish_phase_starts_from_the_main_runs_last_snapshot_and_exports_both(t
     polish = json.loads((run / "polish" / "config.json").read_text())
     assert polish["ppo"]["init_from"] == str(run / "agent_00000000256.pt")
     assert polish["training"]["p_obs"] == 1.0 and polish["ppo"]["fixed_std"] == POLISH["fixed_std"]
-    assert [r.split(",")[1] for r in (run / "polish" / "progress.csv").read_text().splitlines()[1:]] == ["64", "128", "192"]
+    assert [r.split(",")[1] for r in (run / "polish" / "progress.csv").read_text().splitlines()[1:]] == [
+        "64",
+        "128",
+        "192",
+    ]
     assert agent.log_std.exp().tolist() == pytest.approx([POLISH["fixed_std"]] * 2)  # held, not learned
     sidecar = export_run(run, None, tmp_path / "m.pt")  # the polish phase's last snapshot, counting both phases
     assert sidecar["snapshot"] == "polish/agent_00000000192.pt" and sidecar["env_steps"] == 256 + 192
-    assert sidecar["polish"]["main_env_steps"] == 256 and sidecar["ppo"] == json.loads((run / "config.json").read_text())["ppo"]
+    assert (
+        sidecar["polish"]["main_env_steps"] == 256
+        and sidecar["ppo"] == json.loads((run / "config.json").read_text())["ppo"]
+    )
     obs = np.random.default_rng(2).uniform(-30, 30, (64, 6))
     assert load_policy(tmp_path / "m.pt")(obs) == pytest.approx(in_memory_action(agent, obs), abs=1e-6)
     # a resumed run whose main phase is complete goes on with the polish phase only
-    resumed = train(dataclasses.replace(config, polish_steps=4 * 64), run, short_params, short_training.replace(polish_p_obs=1.0), resume=True, progress=False)
-    assert (run / "polish" / "agent_00000000256.pt").is_file() and len((run / "progress.csv").read_text().splitlines()) == 1 + 2
+    resumed = train(
+        dataclasses.replace(config, polish_steps=4 * 64),
+        run,
+        short_params,
+        short_training.replace(polish_p_obs=1.0),
+        resume=True,
+        progress=False,
+    )
+    assert (run / "polish" / "agent_00000000256.pt").is_file() and len(
+        (run / "progress.csv").read_text().splitlines()
+    ) == 1 + 2
     assert resumed.log_std.exp().tolist() == pytest.approx([POLISH["fixed_std"]] * 2)
 
 
@@ -213,7 +314,25 @@ def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_
     # A run started from the command line: the sidecar's command is that command line, quoted.
     monkeypatch.setattr("shepherd_core.learn.ppo.load_training", lambda path=None: short_training)
     run_dir = tmp_path / "cli run"
-    argv = ["--run-dir", str(run_dir), "--total-steps", "128", "--num-envs", "4", "--num-steps", "32", "--num-minibatches", "2", "--update-epochs", "1", "--init-from", "", "--polish-steps", "0", "--no-progress"]
+    argv = [
+        "--run-dir",
+        str(run_dir),
+        "--total-steps",
+        "128",
+        "--num-envs",
+        "4",
+        "--num-steps",
+        "32",
+        "--num-minibatches",
+        "2",
+        "--update-epochs",
+        "1",
+        "--init-from",
+        "",
+        "--polish-steps",
+        "0",
+        "--no-progress",
+    ]
     assert main(argv) == 0
     sidecar = export_run(run_dir, None, tmp_path / "m.pt")
     assert sidecar["training_command"] == shlex.join(["scripts/train", *argv])

@@ -1,5 +1,6 @@
 """Realtime bookkeeping (stale, late and unanswered commands) and the herders' test-only command
 faults, with made-up wall times (shepherd_sim.scheduling, no ROS needed)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,7 +27,12 @@ def test_stale_late_and_unanswered_commands_are_counted_per_herder():
     # herder 1 had no command at any of the 4 ticks: stale (zero used) each time; herder 0 was always fresh
     assert c["stale_commands"] == [0, 4]
     s.new_episode()
-    assert s.counters() == {"stale_commands": [0, 0], "late_commands": [0, 0], "unanswered_states": [0, 0], "published_states": 0}
+    assert s.counters() == {
+        "stale_commands": [0, 0],
+        "late_commands": [0, 0],
+        "unanswered_states": [0, 0],
+        "published_states": 0,
+    }
 
 
 def test_a_command_older_than_max_age_is_stale_at_the_tick():
@@ -39,6 +45,7 @@ def test_a_command_older_than_max_age_is_stale_at_the_tick():
 
 def test_lockstep_has_no_realtime_counters():
     from test_scheduling import lockstep
+
     assert lockstep(2).counters() == {}
 
 

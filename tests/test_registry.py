@@ -1,6 +1,7 @@
 """A controller or idle rule is one module plus one registry line: a toy of each, registered here,
 runs through the batch evaluator and through the herder node's code path (its Herder answering a
 SwarmState), with no other edit."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,8 +32,16 @@ def toy_stop(commands, herders, targets, idle, times, params, herding, sensing_r
 
 @pytest.fixture
 def toys(monkeypatch):
-    monkeypatch.setitem(registry.CONTROLLERS, "toy", ControllerSpec("toy", "toy controller", f"{__name__}:toy_controller", needs_model=False))
-    monkeypatch.setitem(registry.IDLE_RULES, "toy_stop", IdleRuleSpec("toy_stop", "stand still", f"{__name__}:toy_stop", {"toy_drift": (0.0, 1.0, True)}))
+    monkeypatch.setitem(
+        registry.CONTROLLERS,
+        "toy",
+        ControllerSpec("toy", "toy controller", f"{__name__}:toy_controller", needs_model=False),
+    )
+    monkeypatch.setitem(
+        registry.IDLE_RULES,
+        "toy_stop",
+        IdleRuleSpec("toy_stop", "stand still", f"{__name__}:toy_stop", {"toy_drift": (0.0, 1.0, True)}),
+    )
 
 
 def test_an_idle_rule_declares_its_settings(toys):
@@ -45,7 +54,17 @@ def test_an_idle_rule_declares_its_settings(toys):
 
 
 def test_toy_rule_needs_its_setting_in_the_evaluator(toys):
-    cfg = EvalConfig(herders=3, targets=10, obstacles=1, episodes=2, seed=3, controllers=("toy",), max_steps=60, workers=1, idle_behavior="toy_stop")
+    cfg = EvalConfig(
+        herders=3,
+        targets=10,
+        obstacles=1,
+        episodes=2,
+        seed=3,
+        controllers=("toy",),
+        max_steps=60,
+        workers=1,
+        idle_behavior="toy_stop",
+    )
     with pytest.raises(ParamsError, match="toy_drift"):
         run_evaluation(cfg, load_params(), progress=False)  # the packaged herding.yaml lacks the toy rule's setting
 
@@ -57,8 +76,29 @@ def test_toy_controller_and_idle_rule_run_through_the_evaluator_cli(toys, monkey
     herding_file.write_text("idle_behavior: follow\nfollow_standoff: 3.0\nsweep_period: 20.0\ntoy_drift: 0.0\n")
     monkeypatch.setattr("shepherd_core.params.DEFAULT_HERDING_FILE", herding_file)
     out = tmp_path / "eval"
-    argv = ["--herders", "3", "--targets", "10", "--obstacles", "1", "--episodes", "2", "--seed", "3", "--max-steps", "60", "--workers", "1",
-            "--controller", "toy", "--idle-behavior", "toy_stop", "--out", str(out), "--no-progress"]
+    argv = [
+        "--herders",
+        "3",
+        "--targets",
+        "10",
+        "--obstacles",
+        "1",
+        "--episodes",
+        "2",
+        "--seed",
+        "3",
+        "--max-steps",
+        "60",
+        "--workers",
+        "1",
+        "--controller",
+        "toy",
+        "--idle-behavior",
+        "toy_stop",
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     assert evaluate.main(argv) == 0
     report = evaluate.read_results(out / "results.json")
     assert [r["steps"] for r in report["controllers"]["toy"]["episodes"]] == [60, 60]
@@ -80,7 +120,9 @@ def test_toy_controller_and_idle_rule_run_through_the_herder_node(toys):
     herding = load_herding(idle_behavior="toy_stop", toy_drift=0.25)
     sim = BatchSim.sample(params, 2, 1, 1, [3], max_steps=10)
     herders = sim.herders[0].copy()
-    targets = np.array([[40.0, 0.0]]) if herders[0, 0] < 0 else np.array([[-40.0, 0.0]])  # herder 0 may have it: herder 1 is idle or not
+    targets = (
+        np.array([[40.0, 0.0]]) if herders[0, 0] < 0 else np.array([[-40.0, 0.0]])
+    )  # herder 0 may have it: herder 1 is idle or not
     context = rclpy.Context()
     rclpy.init(context=context)
     try:
@@ -89,10 +131,14 @@ def test_toy_controller_and_idle_rule_run_through_the_herder_node(toys):
             node = rclpy.create_node(f"toy_herder_{hid}", context=context)
             nodes.append(node)
             herder = Herder(node, hid, controller, params, None, herding)
-            herder.link.publish = lambda pub, data, hid=hid: answers.__setitem__(hid, conversions.command_of_cdr(data)[1])
+            herder.link.publish = lambda pub, data, hid=hid: answers.__setitem__(
+                hid, conversions.command_of_cdr(data)[1]
+            )
             centers, yaw = sim.obstacles.centers[0], sim.obstacles.yaw[0]
             herder.on_obstacles(conversions.obstacle_set_msg(0, centers, yaw, params))
-            state = conversions.SwarmArrays(0, 0, 0, 0.0, np.array([0, 1]), np.array([True, True]), herders, targets, 0.0)
+            state = conversions.SwarmArrays(
+                0, 0, 0, 0.0, np.array([0, 1]), np.array([True, True]), herders, targets, 0.0
+            )
             herder.on_state(serialize_message(conversions.swarm_state_msg(state)))
         for node in nodes:
             node.destroy_node()
@@ -102,6 +148,10 @@ def test_toy_controller_and_idle_rule_run_through_the_herder_node(toys):
 
     _, has = select_targets(herders[None], targets[None], params)
     for hid in (0, 1):
-        expected = controller(np.concatenate((herders[hid], targets[0], centers[0]))[None])[0] if has[0, hid] else np.array([0.25, 0.0])
+        expected = (
+            controller(np.concatenate((herders[hid], targets[0], centers[0]))[None])[0]
+            if has[0, hid]
+            else np.array([0.25, 0.0])
+        )
         assert np.allclose(answers[hid], expected), (hid, answers)
     assert not has[0].all()  # one of the two is idle: the toy rule answered for it

@@ -5,6 +5,7 @@
 - A missing or corrupt model file, a malformed parameter file, a bad parameter value and an
   infeasible layout: one clear line on stderr, non-zero exit, no traceback.
 """
+
 from __future__ import annotations
 
 import json
@@ -16,6 +17,7 @@ import numpy as np
 from ros_nodes_helpers import Listener, log_text, ros2_run, state_arrays, stop
 
 import pytest
+
 pytestmark = pytest.mark.ros
 
 STEPS = 60
@@ -36,8 +38,25 @@ def test_nan_command_rejected_and_counted(tmp_path, domain_id, ros_env):
         pub.publish(conversions.command_msg(state.header.stamp, [value, 0.0]))
 
     listener.subscribe(topics.STATE, SwarmState, topics.stream_qos(), answer)
-    args = ["--ros-args", "-p", "num_herders:=1", "-p", "num_targets:=5", "-p", f"max_steps:={STEPS}", "-p", "seed:=2",
-            "-p", "extra_state_subscribers:=0", "-p", f"metrics_path:={metrics}", "-p", "startup_timeout_s:=60.0", "-p", "herder_timeout_s:=20.0"]
+    args = [
+        "--ros-args",
+        "-p",
+        "num_herders:=1",
+        "-p",
+        "num_targets:=5",
+        "-p",
+        f"max_steps:={STEPS}",
+        "-p",
+        "seed:=2",
+        "-p",
+        "extra_state_subscribers:=0",
+        "-p",
+        f"metrics_path:={metrics}",
+        "-p",
+        "startup_timeout_s:=60.0",
+        "-p",
+        "herder_timeout_s:=20.0",
+    ]
     world = ros2_run("shepherd_sim", "world", args, ros_env, tmp_path / "world.log")
     try:
         assert listener.spin_until(lambda: world.poll() is not None, 120), "world did not finish"
@@ -73,10 +92,23 @@ def test_missing_and_corrupt_model(tmp_path, ros_env):
     bad.write_bytes(b"not a torchscript file")
     bad.with_suffix(".json").write_text(json.dumps({"sha256": "0" * 64}))
     cmds = {
-        "not found": ["ros2", "run", "shepherd_herder", "herder", "--id", "0", "--ros-args", "-p", f"model_path:={tmp_path / 'missing.pt'}"],
+        "not found": [
+            "ros2",
+            "run",
+            "shepherd_herder",
+            "herder",
+            "--id",
+            "0",
+            "--ros-args",
+            "-p",
+            f"model_path:={tmp_path / 'missing.pt'}",
+        ],
         "sha256": ["ros2", "run", "shepherd_herder", "herder", "--id", "1", "--ros-args", "-p", f"model_path:={bad}"],
     }
-    procs = {k: subprocess.Popen(c, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k, c in cmds.items()}
+    procs = {
+        k: subprocess.Popen(c, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for k, c in cmds.items()
+    }
     for needle, p in procs.items():
         out, err = p.communicate(timeout=90)
         assert_clear_error(subprocess.CompletedProcess(p.args, p.returncode, out, err), needle)
@@ -96,8 +128,13 @@ def test_malformed_parameter_files_and_values(tmp_path, ros_env):
         "obstacles": world + ["-p", "num_obstacles:=40"],
         "'mode'": world + ["-p", "mode:=fast"],
     }
-    procs = {k: subprocess.Popen(c, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k, c in cases.items()}
-    herder = run_fail(["ros2", "run", "shepherd_herder", "herder", "--id", "0", "--ros-args", "--params-file", str(broken)], ros_env)
+    procs = {
+        k: subprocess.Popen(c, env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        for k, c in cases.items()
+    }
+    herder = run_fail(
+        ["ros2", "run", "shepherd_herder", "herder", "--id", "0", "--ros-args", "--params-file", str(broken)], ros_env
+    )
     assert_clear_error(herder, "params file")
     for needle, p in procs.items():
         out, err = p.communicate(timeout=90)

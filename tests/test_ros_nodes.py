@@ -11,6 +11,7 @@
 - The main job (launcher) end to end: exit 0, metrics, bag, analysis; and Ctrl-C mid-episode:
   world and herders stop first, the recorder last, and the bag is readable.
 """
+
 from __future__ import annotations
 
 import json
@@ -52,7 +53,14 @@ def core_trajectory(policy_path, steps: int):
     herders, targets = [sim.herders[0].copy()], [sim.targets[0].copy()]
     for _ in range(steps - 1):
         t_s = int(sim.metrics.steps[0]) * params.dt  # the state's t, as the herder node reads it
-        u = np.stack([single_herder_command(j, controller, sim.herders, sim.targets, sim.obstacles, params, herding=herding, t=t_s) for j in range(N)])
+        u = np.stack(
+            [
+                single_herder_command(
+                    j, controller, sim.herders, sim.targets, sim.obstacles, params, herding=herding, t=t_s
+                )
+                for j in range(N)
+            ]
+        )
         sim.step(u[None])
         herders.append(sim.herders[0].copy())
         targets.append(sim.targets[0].copy())
@@ -77,7 +85,14 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
     )
     listener = Listener(domain_id)
     stream, latched = topics.stream_qos(), topics.latched_qos()
-    types = {topics.STATE: SwarmState, topics.STATUS: EpisodeStatus, topics.HERDER_POSES: PoseArray, topics.TARGET_POSES: PoseArray, topics.MARKERS: MarkerArray, topics.CLOCK: Clock}
+    types = {
+        topics.STATE: SwarmState,
+        topics.STATUS: EpisodeStatus,
+        topics.HERDER_POSES: PoseArray,
+        topics.TARGET_POSES: PoseArray,
+        topics.MARKERS: MarkerArray,
+        topics.CLOCK: Clock,
+    }
     for topic, msg_type in types.items():
         listener.subscribe(topic, msg_type, stream)
     listener.subscribe(topics.OBSTACLES, ObstacleSet, latched)
@@ -85,18 +100,38 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
         listener.subscribe(topics.herder_cmd_topic(i), TwistStamped, stream)
     procs = []
     try:
-        recorder = ros2_run("shepherd_bag", "recorder", ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"], ros_env, tmp_path / "recorder.log")
+        recorder = ros2_run(
+            "shepherd_bag",
+            "recorder",
+            ["--ros-args", "-p", f"output_dir:={tmp_path / 'bag'}", "-p", f"num_herders:={N}", "-p", "episodes:=1"],
+            ros_env,
+            tmp_path / "recorder.log",
+        )
         procs.append(recorder)
-        herders = [ros2_run("shepherd_herder", "herder", ["--id", str(i), "--ros-args", "-p", f"model_path:={policy}"], ros_env, tmp_path / f"herder_{i}.log") for i in range(N)]
+        herders = [
+            ros2_run(
+                "shepherd_herder",
+                "herder",
+                ["--id", str(i), "--ros-args", "-p", f"model_path:={policy}"],
+                ros_env,
+                tmp_path / f"herder_{i}.log",
+            )
+            for i in range(N)
+        ]
         procs += herders
         # The world waits for the herders, not for this listener: let it discover every
         # herder's publisher first, or a loaded machine can run the short episode before.
         herder_topics = [topics.herder_cmd_topic(i) for i in range(N)]
-        assert listener.spin_until(lambda: all(listener.node.count_publishers(t) >= 1 for t in herder_topics), 120), "herders never advertised cmd_vel"
-        world = ros2_run("shepherd_sim", "world", ["--ros-args", "--params-file", str(world_yaml)], ros_env, tmp_path / "world.log")
+        assert listener.spin_until(lambda: all(listener.node.count_publishers(t) >= 1 for t in herder_topics), 120), (
+            "herders never advertised cmd_vel"
+        )
+        world = ros2_run(
+            "shepherd_sim", "world", ["--ros-args", "--params-file", str(world_yaml)], ros_env, tmp_path / "world.log"
+        )
         procs.append(world)
         states = listener.messages[topics.STATE]
         assert listener.spin_until(lambda: len(states) > 0 or world.poll() is not None, 150), "no state published"
+
         # Graph introspection while the herders run: each subscribes to the world's topics only.
         # The world has heard every herder, but this listener may still be discovering them.
         def herders_discovered() -> bool:
@@ -106,10 +141,18 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
         assert listener.spin_until(herders_discovered, 30), "the listener never discovered every herder"
         graph = {}
         for i in range(N):
-            graph[i] = {name for name, _ in listener.node.get_subscriber_names_and_types_by_node("herder", f"/herder_{i}")}
+            graph[i] = {
+                name for name, _ in listener.node.get_subscriber_names_and_types_by_node("herder", f"/herder_{i}")
+            }
         assert listener.spin_until(lambda: world.poll() is not None, 150), "world did not finish"
         # The world waits for every reader's acknowledgement before it exits; take what is queued here.
-        listener.spin_until(lambda: len(states) > STEPS and all(len(listener.messages[topics.herder_cmd_topic(i)]) >= STEPS for i in range(N)), 30.0)
+        listener.spin_until(
+            lambda: (
+                len(states) > STEPS
+                and all(len(listener.messages[topics.herder_cmd_topic(i)]) >= STEPS for i in range(N))
+            ),
+            30.0,
+        )
         assert world.returncode == 0, log_text(tmp_path / "world.log")
         assert recorder.wait(30) == 0, log_text(tmp_path / "recorder.log")
     finally:
@@ -138,16 +181,25 @@ def test_world_and_herders_episode(tmp_path, domain_id, ros_env, policy):
 
 def test_herder_identity_ros_way(tmp_path, ros_env):
     shared = tmp_path / "robots.yaml"
-    shared.write_text("/**:\n  ros__parameters:\n    controller: vortex\n/robot6/herder:\n  ros__parameters:\n    id: 6\n")
+    shared.write_text(
+        "/**:\n  ros__parameters:\n    controller: vortex\n/robot6/herder:\n  ros__parameters:\n    id: 6\n"
+    )
     cases = {
         "param": (["--ros-args", "-p", "id:=3", "-p", "controller:=vortex"], "herder 3 in /herder_3 with vortex"),
         "cli": (["--id", "5", "--controller", "vortex"], "herder 5 in /herder_5 with vortex"),
-        "ns_file": (["--ros-args", "-r", "__ns:=/robot6", "--params-file", str(shared)], "herder 6 in /robot6 with vortex"),
+        "ns_file": (
+            ["--ros-args", "-r", "__ns:=/robot6", "--params-file", str(shared)],
+            "herder 6 in /robot6 with vortex",
+        ),
     }
-    procs = {k: ros2_run("shepherd_herder", "herder", args, ros_env, tmp_path / f"{k}.log") for k, (args, _) in cases.items()}
+    procs = {
+        k: ros2_run("shepherd_herder", "herder", args, ros_env, tmp_path / f"{k}.log") for k, (args, _) in cases.items()
+    }
     try:
         end = time.monotonic() + 90
-        while time.monotonic() < end and not all(cases[k][1] in log_text(tmp_path / f"{k}.log") or p.poll() is not None for k, p in procs.items()):
+        while time.monotonic() < end and not all(
+            cases[k][1] in log_text(tmp_path / f"{k}.log") or p.poll() is not None for k, p in procs.items()
+        ):
             time.sleep(0.2)
         for k, p in procs.items():
             assert cases[k][1] in log_text(tmp_path / f"{k}.log"), f"{k}: {log_text(tmp_path / f'{k}.log')}"
@@ -158,8 +210,29 @@ def test_herder_identity_ros_way(tmp_path, ros_env):
 
 def test_main_job_launcher(tmp_path, domain_id):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "2", "--targets", "10", "--obstacles", "3", "--seed", "3",
-           "--max-steps", "200", "--controller", "vortex", "--out", str(out), "--domain-id", str(domain_id), "--progress-every", "0.5"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--herders",
+        "2",
+        "--targets",
+        "10",
+        "--obstacles",
+        "3",
+        "--seed",
+        "3",
+        "--max-steps",
+        "200",
+        "--controller",
+        "vortex",
+        "--out",
+        str(out),
+        "--domain-id",
+        str(domain_id),
+        "--progress-every",
+        "0.5",
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=170)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert "chi =" in proc.stdout and "final metrics" in proc.stdout
@@ -167,7 +240,9 @@ def test_main_job_launcher(tmp_path, domain_id):
     assert record["seed"] == 3 and record["steps"] == 200
     assert (out / "bag" / "metadata.yaml").is_file()
     assert json.loads((out / "analysis.json").read_text())["match"] and list(out.glob("*.png"))
-    assert (out / "episode_0.gif").stat().st_size > 0 and f"animation: {out / 'episode_0.gif'}" in proc.stdout  # written by default
+    assert (
+        out / "episode_0.gif"
+    ).stat().st_size > 0 and f"animation: {out / 'episode_0.gif'}" in proc.stdout  # written by default
 
 
 def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env):
@@ -186,8 +261,19 @@ def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env)
     herders, targets = np.array([[20.0, 0.0]]), np.array([[15.0, 0.0], [20.0, 30.0]])
     centers, yaw = np.array([[-30.0, -30.0]]), np.array([0.7])
     xi = 10.0
-    state = conversions.swarm_state_msg(conversions.SwarmArrays(
-        stamp_ns=0, episode=0, step=0, t=0.0, herder_ids=np.array([0]), herder_active=np.array([True]), herders=herders, targets=targets, chi=0.0))
+    state = conversions.swarm_state_msg(
+        conversions.SwarmArrays(
+            stamp_ns=0,
+            episode=0,
+            step=0,
+            t=0.0,
+            herder_ids=np.array([0]),
+            herder_active=np.array([True]),
+            herders=herders,
+            targets=targets,
+            chi=0.0,
+        )
+    )
     listener = Listener(domain_id)
     pub_state = listener.node.create_publisher(SwarmState, topics.STATE, topics.stream_qos())
     pub_obstacles = listener.node.create_publisher(ObstacleSet, topics.OBSTACLES, topics.latched_qos())
@@ -195,16 +281,27 @@ def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env)
     for ns in ("/unlimited", "/sensing"):
         listener.subscribe(f"{ns}/{topics.CMD_VEL}", TwistStamped, topics.stream_qos())
     args = ["--controller", "vortex", "--ros-args", "-p", "id:=0"]
-    procs = [ros2_run("shepherd_herder", "herder", args + ["-r", "__ns:=/unlimited"], ros_env, tmp_path / "unlimited.log"),
-             ros2_run("shepherd_herder", "herder", args + ["-r", "__ns:=/sensing", "-p", f"sensing_radius:={xi}"], ros_env, tmp_path / "sensing.log")]
+    procs = [
+        ros2_run("shepherd_herder", "herder", args + ["-r", "__ns:=/unlimited"], ros_env, tmp_path / "unlimited.log"),
+        ros2_run(
+            "shepherd_herder",
+            "herder",
+            args + ["-r", "__ns:=/sensing", "-p", f"sensing_radius:={xi}"],
+            ros_env,
+            tmp_path / "sensing.log",
+        ),
+    ]
     answers = {ns: listener.messages[f"{ns}/{topics.CMD_VEL}"] for ns in ("/unlimited", "/sensing")}
     try:
+
         def answered() -> bool:
             if pub_state.get_subscription_count() >= 2:
                 pub_state.publish(state)  # each herder answers every copy; latecomers get a later one
             return all(answers.values())
 
-        assert listener.spin_until(answered, 90), {p.args[-1]: log_text(tmp_path / f"{n}.log") for p, n in zip(procs, ("unlimited", "sensing"))}
+        assert listener.spin_until(answered, 90), {
+            p.args[-1]: log_text(tmp_path / f"{n}.log") for p, n in zip(procs, ("unlimited", "sensing"))
+        }
     finally:
         stop(procs)
         listener.close()
@@ -212,8 +309,12 @@ def test_herder_sensing_radius_changes_its_command(tmp_path, domain_id, ros_env)
     obstacles = Obstacles(centers[None], yaw[None])
     controller = VortexController(params)
     herding = load_herding()
-    expected_unlimited = single_herder_command(0, controller, herders[None], targets[None], obstacles, params, herding=herding)
-    expected_sensing = single_herder_command(0, controller, herders[None], targets[None], obstacles, params, sensing_radius=xi, herding=herding)
+    expected_unlimited = single_herder_command(
+        0, controller, herders[None], targets[None], obstacles, params, herding=herding
+    )
+    expected_sensing = single_herder_command(
+        0, controller, herders[None], targets[None], obstacles, params, sensing_radius=xi, herding=herding
+    )
     np.testing.assert_array_equal(got["/unlimited"], expected_unlimited)
     np.testing.assert_array_equal(got["/sensing"], expected_sensing)
     assert np.abs(expected_sensing - expected_unlimited).max() > 0.1  # the radius does change the command
@@ -226,10 +327,32 @@ def test_main_job_ctrl_c_stops_world_and_herders_first_and_leaves_a_readable_bag
 
     out = tmp_path / "run"
     stdout = tmp_path / "launcher.out"
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "2", "--targets", "10", "--obstacles", "3", "--seed", "3",
-           "--max-steps", "100000", "--controller", "vortex", "--out", str(out), "--domain-id", str(domain_id), "--progress-every", "0.2"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--herders",
+        "2",
+        "--targets",
+        "10",
+        "--obstacles",
+        "3",
+        "--seed",
+        "3",
+        "--max-steps",
+        "100000",
+        "--controller",
+        "vortex",
+        "--out",
+        str(out),
+        "--domain-id",
+        str(domain_id),
+        "--progress-every",
+        "0.2",
+    ]
     with open(stdout, "w") as f:
         proc = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, text=True)
+
     def steps_done() -> int:  # from the launcher's progress lines "[episode 0] step     40  t = ..."
         return max([int(m) for m in re.findall(r"\] step +(\d+) ", stdout.read_text())], default=-1)
 
@@ -257,8 +380,30 @@ def test_main_job_ctrl_c_stops_world_and_herders_first_and_leaves_a_readable_bag
 def test_main_job_realtime_mode(tmp_path, domain_id):
     """Realtime: one step per dt of wall time with the herders' last commands; periods are counted."""
     out = tmp_path / "run"
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", "2", "--targets", "10", "--obstacles", "1", "--seed", "3",
-           "--max-steps", "150", "--mode", "realtime", "--controller", "vortex", "--no-record", "--out", str(out), "--domain-id", str(domain_id)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--herders",
+        "2",
+        "--targets",
+        "10",
+        "--obstacles",
+        "1",
+        "--seed",
+        "3",
+        "--max-steps",
+        "150",
+        "--mode",
+        "realtime",
+        "--controller",
+        "vortex",
+        "--no-record",
+        "--out",
+        str(out),
+        "--domain-id",
+        str(domain_id),
+    ]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=170)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])

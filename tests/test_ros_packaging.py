@@ -3,6 +3,7 @@
 Reads the sources as text (ast), so it needs no ROS environment: shepherd_sim may use only the core;
 shepherd_herder and shepherd_bag may use shepherd_sim and the core; shepherd_bringup may use them all.
 """
+
 from __future__ import annotations
 
 import ast
@@ -23,9 +24,15 @@ ALLOWED = {
 }
 # Python module -> rosdep key of the packages that are not ROS packages of the same name.
 ROSDEP_KEYS = {
-    "numpy": "python3-numpy", "yaml": "python3-yaml", "torch": "python3-torch", "matplotlib": "python3-matplotlib",
-    "numba": "python3-numba", "llvmlite": "python3-llvmlite",
-    "mcap": "python3-mcap-pip", "mcap_ros2": "python3-mcap-ros2-support-pip", "domain_coordinator": "python3-domain-coordinator",
+    "numpy": "python3-numpy",
+    "yaml": "python3-yaml",
+    "torch": "python3-torch",
+    "matplotlib": "python3-matplotlib",
+    "numba": "python3-numba",
+    "llvmlite": "python3-llvmlite",
+    "mcap": "python3-mcap-pip",
+    "mcap_ros2": "python3-mcap-ros2-support-pip",
+    "domain_coordinator": "python3-domain-coordinator",
 }
 MESSAGE_TYPE = re.compile(r"[\"']([a-z_]+_msgs)/msg/")
 
@@ -60,4 +67,6 @@ def test_dependencies_run_forward(package):
     ours = {m for m in imported(package) if m.startswith("shepherd_")}
     assert ours <= ALLOWED[package], f"{package} imports {sorted(ours - ALLOWED[package])}"
     declared_ours = {d for d in declared(package) if d.startswith("shepherd_")}
-    assert declared_ours <= ALLOWED[package], f"{package}/package.xml depends on {sorted(declared_ours - ALLOWED[package])}"
+    assert declared_ours <= ALLOWED[package], (
+        f"{package}/package.xml depends on {sorted(declared_ours - ALLOWED[package])}"
+    )

@@ -1,4 +1,5 @@
 """The world's stepping rules (shepherd_sim.scheduling) with made-up wall times, no ROS needed."""
+
 from __future__ import annotations
 
 import sys
@@ -33,6 +34,7 @@ def realtime(n: int = 3, found=None) -> "scheduling.Realtime":
 
 # --- startup --------------------------------------------------------------------------------
 
+
 def test_startup_ends_when_all_found_or_after_the_timeout():
     s = scheduling.Lockstep(2, HERDER_TIMEOUT, STARTUP_TIMEOUT, now=100.0)
     assert not s.startup_over(False, 100.0 + STARTUP_TIMEOUT - 0.01)
@@ -64,6 +66,7 @@ def test_never_heard_herder_gets_the_startup_timeout_not_the_herder_timeout():
 
 
 # --- lockstep -------------------------------------------------------------------------------
+
 
 def test_lockstep_steps_once_every_active_herder_answered_the_current_state():
     s = lockstep()
@@ -118,6 +121,7 @@ def test_lockstep_with_no_active_herder_is_always_ready():
 
 
 # --- realtime -------------------------------------------------------------------------------
+
 
 def test_realtime_uses_each_herders_last_fresh_command():
     s = realtime(3)

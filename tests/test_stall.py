@@ -1,4 +1,5 @@
 """The stall diagnostic counts herders near the last targets outside the goal."""
+
 import json
 
 import pytest
@@ -31,7 +32,24 @@ def test_counts_idle_herders_on_the_goal_boundary(params):
 
 
 def test_cli_prints_the_stats_of_the_episode(params, capsys):
-    argv = ["--herders", "3", "--targets", "6", "--obstacles", "1", "--seed", "5", "--steps", "3000", "--last", "1", "--controller", "vortex", "--idle-behavior", "goal_rim"]
+    argv = [
+        "--herders",
+        "3",
+        "--targets",
+        "6",
+        "--obstacles",
+        "1",
+        "--seed",
+        "5",
+        "--steps",
+        "3000",
+        "--last",
+        "1",
+        "--controller",
+        "vortex",
+        "--idle-behavior",
+        "goal_rim",
+    ]
     assert stall.main(argv) == 0
     out = json.loads(capsys.readouterr().out)
     direct = stall.stall_stats(BatchSim.sample(params, 3, 6, 1, [5], 3000), VortexController(params), last=1)
@@ -42,7 +60,9 @@ def test_cli_prints_the_stats_of_the_episode(params, capsys):
 def test_counts_targets_no_herder_sees(params):
     episode = (3, 6, 1, [5], 3000)
     herding = load_herding(idle_behavior="follow")
-    blind = stall.stall_stats(BatchSim.sample(params, *episode), VortexController(params), last=6, sensing_radius=2.0, herding=herding)
+    blind = stall.stall_stats(
+        BatchSim.sample(params, *episode), VortexController(params), last=6, sensing_radius=2.0, herding=herding
+    )
     full = stall.stall_stats(BatchSim.sample(params, *episode), VortexController(params), last=6, herding=herding)
     assert full["unseen_fraction"] == 0.0 and full["herders_seeing_it"] == 3.0
     assert 0.0 < blind["unseen_fraction"] <= 1.0 and blind["herders_seeing_it"] < 3.0
@@ -54,7 +74,14 @@ def test_cli_bad_model_is_one_line(capsys, tmp_path):
     assert err.count("\n") == 1 and err.startswith("stall: error:") and "missing.pt" in err
 
 
-@pytest.mark.parametrize("bad, says", [(["--herders", "0"], "herders N must be >= 1"), (["--obstacles", "50"], "C=50 obstacles cannot be placed"), (["--steps", "0"], "--steps")])
+@pytest.mark.parametrize(
+    "bad, says",
+    [
+        (["--herders", "0"], "herders N must be >= 1"),
+        (["--obstacles", "50"], "C=50 obstacles cannot be placed"),
+        (["--steps", "0"], "--steps"),
+    ],
+)
 def test_cli_bad_scenario_is_one_line(bad, says, capsys):
     assert stall.main([*bad, "--controller", "vortex"]) == 2
     err = capsys.readouterr().err

@@ -1,4 +1,5 @@
 """1H-1T validation tooling: identical episodes for both controllers, the CLI outputs, the sidecar update."""
+
 import json
 
 import numpy as np
@@ -47,11 +48,34 @@ def test_wilson_interval():
 def test_validate_cli_writes_results_and_updates_the_sidecar(tmp_path, model):
     out = tmp_path / "out"
     before = load_policy(model).sha256
-    assert validation.main(["validate", "--model", str(model), "--episodes", "6", "--max-steps", "150", "--chunk", "4", "--out", str(out), "--update-sidecar", "--no-progress"]) == 0
+    assert (
+        validation.main(
+            [
+                "validate",
+                "--model",
+                str(model),
+                "--episodes",
+                "6",
+                "--max-steps",
+                "150",
+                "--chunk",
+                "4",
+                "--out",
+                str(out),
+                "--update-sidecar",
+                "--no-progress",
+            ]
+        )
+        == 0
+    )
     report = json.loads((out / "episodes.json").read_text())
     assert [e["seed"] for e in report["controllers"]["policy"]["episodes"]] == list(range(6))
     assert [e["seed"] for e in report["controllers"]["vortex"]["episodes"]] == list(range(6))
-    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]] for line in (out / "summary.md").read_text().splitlines() if line.startswith("| learned policy |") or line.startswith("| vortex heuristic |")}
+    rows = {
+        line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]]
+        for line in (out / "summary.md").read_text().splitlines()
+        if line.startswith("| learned policy |") or line.startswith("| vortex heuristic |")
+    }
     for name, label, paper in (("policy", "learned policy", "99.3%"), ("vortex", "vortex heuristic", "96.5%")):
         eps = report["controllers"][name]["episodes"]
         wins = sum(e["success"] for e in eps)
@@ -75,7 +99,16 @@ def test_validate_cli_bad_model_is_one_line(tmp_path, capsys):
 
 
 def test_snapshot_controller_equals_the_exported_policy(tmp_path, params, training):
-    cfg = PPOConfig(num_envs=2, num_steps=16, num_minibatches=1, update_epochs=1, total_steps=32, seed=2, checkpoint_every=1, polish_steps=0)
+    cfg = PPOConfig(
+        num_envs=2,
+        num_steps=16,
+        num_minibatches=1,
+        update_epochs=1,
+        total_steps=32,
+        seed=2,
+        checkpoint_every=1,
+        polish_steps=0,
+    )
     run = tmp_path / "run"
     agent = train(cfg, run, params, training.replace(episode_steps_1h1t=50), progress=False)
     snap = snapshots.snapshot_controller(run, run / "agent_00000000032.pt", params)
@@ -86,17 +119,37 @@ def test_snapshot_controller_equals_the_exported_policy(tmp_path, params, traini
 
 
 def test_select_scores_the_last_snapshots_on_their_own_seeds(tmp_path, params, training):
-    cfg = PPOConfig(num_envs=2, num_steps=16, num_minibatches=1, update_epochs=1, total_steps=96, seed=2, checkpoint_every=1, polish_steps=0)
+    cfg = PPOConfig(
+        num_envs=2,
+        num_steps=16,
+        num_minibatches=1,
+        update_epochs=1,
+        total_steps=96,
+        seed=2,
+        checkpoint_every=1,
+        polish_steps=0,
+    )
     run = tmp_path / "run"
     train(cfg, run, params, training, progress=False)
     out = tmp_path / "sel"
-    assert validation.main(["select", "--run-dir", str(run), "--last", "2", "--episodes", "3", "--out", str(out), "--no-progress"]) == 0
+    assert (
+        validation.main(
+            ["select", "--run-dir", str(run), "--last", "2", "--episodes", "3", "--out", str(out), "--no-progress"]
+        )
+        == 0
+    )
     result = json.loads((out / "selection.json").read_text())
     assert [r["snapshot"] for r in result["snapshots"]] == ["agent_00000000064.pt", "agent_00000000096.pt"]
     assert result["seeds"] == [snapshots.SELECTION_SEED_BASE, snapshots.SELECTION_SEED_BASE + 2]
     assert result["best"] in result["snapshots"]
     for row in result["snapshots"]:  # the counts are those of the snapshot's own episodes
         ctrl = snapshots.snapshot_controller(run, run / row["snapshot"], params)
-        wins = validation.run_episodes(ctrl, params, training, range(snapshots.SELECTION_SEED_BASE, snapshots.SELECTION_SEED_BASE + 3), progress=False)
+        wins = validation.run_episodes(
+            ctrl,
+            params,
+            training,
+            range(snapshots.SELECTION_SEED_BASE, snapshots.SELECTION_SEED_BASE + 3),
+            progress=False,
+        )
         assert row["successes"] == sum(s.success for s in wins)
         assert row["successes_by_1200"] == sum(s.success and s.gathering_step < 1200 for s in wins)

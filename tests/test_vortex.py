@@ -1,4 +1,5 @@
 """The vortex baseline: it routes a target around an obstacle in its way, and replays the committed validation records."""
+
 import json
 
 import numpy as np
@@ -33,7 +34,9 @@ def test_cases_are_what_they_claim(params, training):
 
 def run_case(params, training, case: str, noise_seed: int):
     """One episode of ``case`` with noise seed ``noise_seed``: its summary and the target's path (K+1, 2)."""
-    sim = BatchSim(params, [CASES[case]], [np.random.default_rng(noise_seed)], [noise_seed], training.episode_steps_1h1t)
+    sim = BatchSim(
+        params, [CASES[case]], [np.random.default_rng(noise_seed)], [noise_seed], training.episode_steps_1h1t
+    )
     path = trajectory()
     summary = run_batch(sim, VortexController(params), on_step=path)[0]
     return summary, np.array([targets[0] for _, targets in path.values])
@@ -59,6 +62,14 @@ def test_vortex_reproduces_the_committed_validation_records(params, training):
     committed = json.loads((repo_root() / "tests" / "data" / "committed_records.json").read_text())["validation_1h1t"]
     records = committed["vortex"]
     seeds = [r["seed"] for r in records]
-    got = validation.run_episodes(VortexController(params), params, training, seeds, p_obs=committed["p_obs"], max_steps=committed["max_steps"], progress=False)
+    got = validation.run_episodes(
+        VortexController(params),
+        params,
+        training,
+        seeds,
+        p_obs=committed["p_obs"],
+        max_steps=committed["max_steps"],
+        progress=False,
+    )
     assert [episode_record(s) for s in got] == records
     assert [s.success for s in got].count(False) == 2

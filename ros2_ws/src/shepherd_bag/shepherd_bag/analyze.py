@@ -18,6 +18,7 @@ sequentially up to its last complete chunk (how many states were recovered and w
 stops; ``scripts/recover BAG`` rewrites it as a well-formed bag), and a recorder stopped by a signal
 left its ``shepherd_recording`` record with the signal and the episodes it saw finish.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,15 +32,40 @@ from typing import Any
 import numpy as np
 
 from shepherd_sim import conversions, topics
-from shepherd_bag.bag import RECORDING_METADATA, RECOVERY_METADATA, RUN_METADATA, BagError, iter_decoded, mcap_path, read_metadata, truncation
+from shepherd_bag.bag import (
+    RECORDING_METADATA,
+    RECOVERY_METADATA,
+    RUN_METADATA,
+    BagError,
+    iter_decoded,
+    mcap_path,
+    read_metadata,
+    truncation,
+)
 from shepherd_bag.animate import animate_episodes
 from shepherd_core.animation import add_animation_arguments, animation_options
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, draw_radial, pyplot, radial_profile, save_figure
+from shepherd_core.plotting import (
+    draw_domain,
+    draw_goal,
+    draw_obstacles,
+    draw_radial,
+    pyplot,
+    radial_profile,
+    save_figure,
+)
 
 PROG = "analyze"
-COMPARED = ("gathering_time", "gathering_step", "mean_path_length", "path_length_at_gathering", "steps", "final_chi", "success")
+COMPARED = (
+    "gathering_time",
+    "gathering_step",
+    "mean_path_length",
+    "path_length_at_gathering",
+    "steps",
+    "final_chi",
+    "success",
+)
 REL_TOL = 1e-12  # "equal": identical up to float printing; in practice the values are bit-identical
 
 
@@ -94,13 +120,21 @@ def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
         obs = next((o for o in obstacles if conversions.stamp_to_ns(o.header.stamp) == recorded[0].stamp_ns), None)
         if obs is None and len(obstacles) == len(states):
             obs = obstacles[sorted(states).index(e)]
-        episodes.append(EpisodeRecording(
-            episode=e, steps=steps, t=np.array([m.t for m in recorded]),
-            herders=np.stack([m.herders for m in recorded]), targets=np.stack([m.targets for m in recorded]),
-            chi=np.array([m.chi for m in recorded]), obstacles=obs, status=done.get(e),
-            duplicates=duplicates.get(e, 0), missing=sorted(set(range(int(steps[-1]) + 1)) - set(steps.tolist())),
-            active=np.stack([m.herder_active for m in recorded]),
-        ))
+        episodes.append(
+            EpisodeRecording(
+                episode=e,
+                steps=steps,
+                t=np.array([m.t for m in recorded]),
+                herders=np.stack([m.herders for m in recorded]),
+                targets=np.stack([m.targets for m in recorded]),
+                chi=np.array([m.chi for m in recorded]),
+                obstacles=obs,
+                status=done.get(e),
+                duplicates=duplicates.get(e, 0),
+                missing=sorted(set(range(int(steps[-1]) + 1)) - set(steps.tolist())),
+                active=np.stack([m.herder_active for m in recorded]),
+            )
+        )
     return episodes
 
 
@@ -109,7 +143,7 @@ def recompute(rec: EpisodeRecording, params: Params, seed: int) -> tuple[Episode
     tracker = MetricsTracker(1, rec.herders.shape[1], params)
     tracker.start(rec.targets[:1])
     for k in range(1, len(rec.steps)):
-        tracker.update(rec.herders[k - 1:k], rec.herders[k:k + 1], rec.targets[k:k + 1])
+        tracker.update(rec.herders[k - 1 : k], rec.herders[k : k + 1], rec.targets[k : k + 1])
     return tracker.summary(0, seed), chi(rec.targets, params.goal_radius)
 
 
@@ -124,13 +158,20 @@ def _same(a: Any, b: Any) -> bool:
 
 def compare(ours: dict, theirs: dict, keys: tuple[str, ...]) -> dict[str, dict]:
     """Per key present in ``theirs``: both values and whether they match."""
-    return {k: {"analyze": ours[k], "recorded": theirs[k], "match": _same(ours[k], theirs[k])} for k in keys if k in theirs}
+    return {
+        k: {"analyze": ours[k], "recorded": theirs[k], "match": _same(ours[k], theirs[k])} for k in keys if k in theirs
+    }
 
 
 def status_values(status) -> dict:
     """The comparable fields of a done=true EpisodeStatus, named like EpisodeSummary."""
-    return {"gathering_time": status.gathering_time, "mean_path_length": status.mean_path_length, "steps": int(status.step),
-            "final_chi": status.chi, "success": bool(status.success)}
+    return {
+        "gathering_time": status.gathering_time,
+        "mean_path_length": status.mean_path_length,
+        "steps": int(status.step),
+        "final_chi": status.chi,
+        "success": bool(status.success),
+    }
 
 
 def read_metrics(path: str | Path) -> dict[int, dict]:
@@ -154,26 +195,47 @@ def recording_state(bag: str | Path, episodes: list[EpisodeRecording]) -> dict:
     requested = int(run.get("recorder_episodes", "0") or 0)
     finished = sum(e.status is not None for e in episodes)
     last = episodes[-1] if episodes else None
-    stops_at = {"episode": last.episode, "step": int(last.steps[-1]), "t": float(last.t[-1])} if last is not None else None
-    where = f"; the recording stops at episode {last.episode} step {int(last.steps[-1])} (t = {last.t[-1]:.2f} s)" if last else ""
+    stops_at = (
+        {"episode": last.episode, "step": int(last.steps[-1]), "t": float(last.t[-1])} if last is not None else None
+    )
+    where = (
+        f"; the recording stops at episode {last.episode} step {int(last.steps[-1])} (t = {last.t[-1]:.2f} s)"
+        if last
+        else ""
+    )
     why = ""
     if trunc is not None:
         states = sum(len(e.steps) for e in episodes)
         why = f"recording cut short (file never closed): {states} states recovered, {trunc.describe()}{where}"
     elif recovered:
-        why = (f"recording cut short: rewritten by scripts/recover from {recovered.get('source')}, which was never closed "
-               f"({recovered.get('messages')} messages recovered; the read stopped at {recovered.get('reason')}){where}")
+        why = (
+            f"recording cut short: rewritten by scripts/recover from {recovered.get('source')}, which was never closed "
+            f"({recovered.get('messages')} messages recovered; the read stopped at {recovered.get('reason')}){where}"
+        )
     elif rec.get("ended_by") == "new world":
-        why = (f"recording cut short: world {run.get('world', '1')} was replaced by a new world (recorded into the next "
-               f"<bag>_world<n> bag): {finished} episode(s) finished{where}")
+        why = (
+            f"recording cut short: world {run.get('world', '1')} was replaced by a new world (recorded into the next "
+            f"<bag>_world<n> bag): {finished} episode(s) finished{where}"
+        )
     elif rec.get("interrupted"):
-        why = (f"recording cut short by {rec['interrupted']}: {finished} episode(s) finished"
-               + (f" of the {requested} requested" if requested else "") + where)
+        why = (
+            f"recording cut short by {rec['interrupted']}: {finished} episode(s) finished"
+            + (f" of the {requested} requested" if requested else "")
+            + where
+        )
     elif requested and finished < requested:
         why = f"recording incomplete: {finished} of {requested} requested episodes finished{where}"
-    return {"cut_short": bool(why), "why": why, "interrupted": rec.get("interrupted", ""), "requested_episodes": requested,
-            "finished_episodes": finished, "stops_at": stops_at,
-            "truncation": None if trunc is None else {k: str(v) if isinstance(v, Path) else v for k, v in vars(trunc).items()}}
+    return {
+        "cut_short": bool(why),
+        "why": why,
+        "interrupted": rec.get("interrupted", ""),
+        "requested_episodes": requested,
+        "finished_episodes": finished,
+        "stops_at": stops_at,
+        "truncation": None
+        if trunc is None
+        else {k: str(v) if isinstance(v, Path) else v for k, v in vars(trunc).items()},
+    }
 
 
 def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
@@ -186,12 +248,20 @@ def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
         seed = int(rec.status.seed) if rec.status is not None else int(info.get("seed", 0)) + rec.episode
         summary, chi_t = recompute(rec, params, seed)
         ours = summary.as_dict()
-        ep = {"episode": rec.episode, "seed": seed, "recorded_states": len(rec.steps), "missing_steps": rec.missing,
-              "duplicate_states": rec.duplicates, "summary": ours,
-              "chi_matches_recorded": bool(np.array_equal(chi_t, rec.chi)),
-              "status": compare(ours, status_values(rec.status), COMPARED) if rec.status is not None else None}
+        ep = {
+            "episode": rec.episode,
+            "seed": seed,
+            "recorded_states": len(rec.steps),
+            "missing_steps": rec.missing,
+            "duplicate_states": rec.duplicates,
+            "summary": ours,
+            "chi_matches_recorded": bool(np.array_equal(chi_t, rec.chi)),
+            "status": compare(ours, status_values(rec.status), COMPARED) if rec.status is not None else None,
+        }
         if metrics is not None:
-            ep["world_metrics"] = compare(ours, metrics.get(rec.episode, {}), COMPARED) if rec.episode in metrics else None
+            ep["world_metrics"] = (
+                compare(ours, metrics.get(rec.episode, {}), COMPARED) if rec.episode in metrics else None
+            )
         checks = [not rec.missing, rec.duplicates == 0, ep["chi_matches_recorded"], rec.status is not None]
         checks += [v["match"] for v in (ep["status"] or {}).values()]
         if metrics is not None:
@@ -244,31 +314,53 @@ def print_report(report: dict) -> None:
     for ep, rec, chi_t in report["episodes"]:
         s = ep["summary"]
         tg = f"{s['gathering_time']:.2f} s (step {s['gathering_step']})" if s["success"] else "not gathered"
-        print(f"episode {ep['episode']} (seed {ep['seed']}): {ep['recorded_states']} states, steps 0..{int(rec.steps[-1])}, "
-              f"missing {len(ep['missing_steps'])}, duplicates {ep['duplicate_states']}")
+        print(
+            f"episode {ep['episode']} (seed {ep['seed']}): {ep['recorded_states']} states, steps 0..{int(rec.steps[-1])}, "
+            f"missing {len(ep['missing_steps'])}, duplicates {ep['duplicate_states']}"
+        )
         marks = np.linspace(0, len(chi_t) - 1, min(len(chi_t), 6)).round().astype(int)
         print("  chi(t): " + ", ".join(f"{rec.t[i]:.2f}s:{chi_t[i]:.3f}" for i in marks))
-        print(f"  t_g = {tg}; mean path length = {s['mean_path_length']:.6g} a.u.; path length at t_g = {_fmt(s['path_length_at_gathering'])}; final chi = {s['final_chi']:.4f}")
+        print(
+            f"  t_g = {tg}; mean path length = {s['mean_path_length']:.6g} a.u.; path length at t_g = {_fmt(s['path_length_at_gathering'])}; final chi = {s['final_chi']:.4f}"
+        )
         for label, key in (("recorded EpisodeStatus (done)", "status"), ("world metrics", "world_metrics")):
             if key not in ep:
                 continue
             cmp = ep[key]
             if cmp is None:
-                print(f"  {label}: MISSING" + (" (the recording stops before the episode's end)" if cut and ep is report["episodes"][-1][0] else ""))
+                print(
+                    f"  {label}: MISSING"
+                    + (
+                        " (the recording stops before the episode's end)"
+                        if cut and ep is report["episodes"][-1][0]
+                        else ""
+                    )
+                )
                 continue
-            bad = [f"{k}: analyze {_fmt(v['analyze'])} vs {_fmt(v['recorded'])}" for k, v in cmp.items() if not v["match"]]
+            bad = [
+                f"{k}: analyze {_fmt(v['analyze'])} vs {_fmt(v['recorded'])}" for k, v in cmp.items() if not v["match"]
+            ]
             print(f"  {label}: " + ("match (" + ", ".join(cmp) + ")" if not bad else "MISMATCH " + "; ".join(bad)))
         print(f"  chi recomputed == chi recorded at every step: {ep['chi_matches_recorded']}")
-    print("analysis: " + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)") + ("; the recording was cut short (first line)" if cut else ""))
+    print(
+        "analysis: "
+        + ("all numbers match the recording" if report["match"] else "MISMATCH (see above)")
+        + ("; the recording was cut short (first line)" if cut else "")
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=PROG, description="Recompute chi(t), t_g and path lengths from a recorded shepherd bag; plot Fig. 4 and trajectories.")
+    ap = argparse.ArgumentParser(
+        prog=PROG,
+        description="Recompute chi(t), t_g and path lengths from a recorded shepherd bag; plot Fig. 4 and trajectories.",
+    )
     ap.add_argument("bag", help="bag directory (with metadata.yaml) or .mcap file")
     ap.add_argument("--out", help="directory for the PNGs and analysis.json (default: the bag's directory)")
     ap.add_argument("--metrics", help="the world's metrics JSONL (metrics_path) to compare with")
     ap.add_argument("--no-plots", action="store_true", help="skip the figures")
-    ap.add_argument("--animate", action="store_true", help="also write episode_<e>.gif (and .mp4) per episode (options below)")
+    ap.add_argument(
+        "--animate", action="store_true", help="also write episode_<e>.gif (and .mp4) per episode (options below)"
+    )
     add_animation_arguments(ap)
     args = ap.parse_args(argv)
     try:
@@ -293,8 +385,13 @@ def main(argv: list[str] | None = None) -> int:
     if anim is not None:
         animate_episodes(report, params, out, anim, PROG)
     episodes = [{**ep, "chi_t": chi_t.tolist(), "t": rec.t.tolist()} for ep, rec, chi_t in report["episodes"]]
-    (out / "analysis.json").write_text(json.dumps({**report, "episodes": episodes}, indent=1, default=_json_default) + "\n")
-    print(f"{PROG}: wrote {out}/analysis.json" + ("" if args.no_plots else f" and episode_<e>_radial.png / _trajectories.png"))
+    (out / "analysis.json").write_text(
+        json.dumps({**report, "episodes": episodes}, indent=1, default=_json_default) + "\n"
+    )
+    print(
+        f"{PROG}: wrote {out}/analysis.json"
+        + ("" if args.no_plots else " and episode_<e>_radial.png / _trajectories.png")
+    )
     return 0 if report["match"] else 1
 
 

@@ -7,6 +7,7 @@ as the herder node calls it: every herder of the state a competitor, the run's s
 from the run info's ``sensing_radius`` when it is > 0, else unlimited, as the main job runs).
 Drawing and writing: :mod:`shepherd_core.animation`.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -28,15 +29,21 @@ def run_sensing_radius(info: dict) -> float | None:
     return float(xi) if xi is not None and float(xi) > 0 else None
 
 
-def recording_frames(rec: "EpisodeRecording", params: Params, sensing_radius: float | None, title: str) -> EpisodeFrames:
+def recording_frames(
+    rec: "EpisodeRecording", params: Params, sensing_radius: float | None, title: str
+) -> EpisodeFrames:
     """One recorded episode as :class:`EpisodeFrames` (active flags as recorded where every state has them)."""
-    centers, yaw = conversions.obstacle_arrays(rec.obstacles) if rec.obstacles is not None else (np.zeros((0, 2)), np.zeros(0))
+    centers, yaw = (
+        conversions.obstacle_arrays(rec.obstacles) if rec.obstacles is not None else (np.zeros((0, 2)), np.zeros(0))
+    )
     active = rec.active if rec.active is not None and rec.active.shape == rec.herders.shape[:2] else None
     chosen = chosen_targets(rec.herders, rec.targets, params, sensing_radius)
     return EpisodeFrames(rec.t, rec.herders, rec.targets, rec.chi, centers, yaw, active, chosen, title)
 
 
-def animate_episodes(report: dict, params: Params, out: Path, options: AnimationOptions, prog: str = "analyze") -> list[Path]:
+def animate_episodes(
+    report: dict, params: Params, out: Path, options: AnimationOptions, prog: str = "analyze"
+) -> list[Path]:
     """Write ``<out>/episode_<e>.gif`` (and ``.mp4``) for every episode of an analysis report; print each path."""
     info = report.get("run_info", {})
     xi = run_sensing_radius(info)
@@ -44,7 +51,9 @@ def animate_episodes(report: dict, params: Params, out: Path, options: Animation
     for ep, rec, _ in report["episodes"]:
         n, m = rec.herders.shape[1], rec.targets.shape[1]
         title = f"episode {rec.episode} (seed {ep['seed']}) {n}H-{m}T, recorded"
-        paths, notes = write_animation(recording_frames(rec, params, xi, title), params, Path(out) / f"episode_{rec.episode}", options)
+        paths, notes = write_animation(
+            recording_frames(rec, params, xi, title), params, Path(out) / f"episode_{rec.episode}", options
+        )
         for path in paths:
             print(f"{prog}: wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         for note in notes:

@@ -21,6 +21,7 @@ no summary or footer; every reader here then falls back to a sequential read (``
 StreamReader) that stops at the first incomplete record, and :func:`truncation` says how much was
 recovered. :func:`recover` rewrites a truncated bag as a well-formed one (summary, metadata.yaml).
 """
+
 from __future__ import annotations
 
 import collections
@@ -40,8 +41,23 @@ RECORDING_METADATA = "shepherd_recording"  # written at close: states, expected_
 RECOVERY_METADATA = "shepherd_recovery"  # written by recover(): what was read from a truncated file
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE as rosbag2 writes it
-_PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16",
-               "int32", "uint32", "int64", "uint64", "string", "wstring"}
+_PRIMITIVES = {
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
+}
 _FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:<=\d+)?(?:\[[^\]]*\])?\s+")
 
 
@@ -50,6 +66,7 @@ class BagError(Exception):
 
 
 # --- message definitions --------------------------------------------------------------------
+
 
 def split_type(type_name: str) -> tuple[str, str]:
     """``'pkg/msg/Type'`` or ``'pkg/Type'`` -> ``('pkg', 'Type')``."""
@@ -73,7 +90,9 @@ def _msg_file(pkg: str, name: str) -> pathlib.Path:
     try:
         path = pathlib.Path(get_package_share_directory(pkg)) / "msg" / f"{name}.msg"
     except PackageNotFoundError:
-        raise BagError(f"package {pkg!r} not found on AMENT_PREFIX_PATH (needed for the {pkg}/msg/{name} schema)") from None
+        raise BagError(
+            f"package {pkg!r} not found on AMENT_PREFIX_PATH (needed for the {pkg}/msg/{name} schema)"
+        ) from None
     if not path.is_file():
         raise BagError(f"no message definition {path}")
     return path
@@ -113,21 +132,38 @@ def message_definition(type_name: str) -> str:
 
 # --- QoS ------------------------------------------------------------------------------------
 
-def qos_profile(history: str = "keep_last", depth: int = 10, reliability: str = "reliable", durability: str = "volatile",
-                liveliness: str = "automatic", deadline_ns: int | None = None, lifespan_ns: int | None = None,
-                lease_ns: int | None = None) -> dict:
+
+def qos_profile(
+    history: str = "keep_last",
+    depth: int = 10,
+    reliability: str = "reliable",
+    durability: str = "volatile",
+    liveliness: str = "automatic",
+    deadline_ns: int | None = None,
+    lifespan_ns: int | None = None,
+    lease_ns: int | None = None,
+) -> dict:
     """One offered QoS profile in rosbag2's v9 form (policy names as in ``rmw_qos_*_to_str``).
 
     Durations in ns; ``None`` (or 0, rclpy's "default") means infinite.
     """
+
     def duration(ns: int | None) -> dict:
         if not ns or ns >= INFINITE_SEC * 10**9 + INFINITE_NSEC:
             return {"sec": INFINITE_SEC, "nsec": INFINITE_NSEC}
         return {"sec": int(ns // 10**9), "nsec": int(ns % 10**9)}
 
-    return {"history": history, "depth": int(depth), "reliability": reliability, "durability": durability,
-            "deadline": duration(deadline_ns), "lifespan": duration(lifespan_ns), "liveliness": liveliness,
-            "liveliness_lease_duration": duration(lease_ns), "avoid_ros_namespace_conventions": False}
+    return {
+        "history": history,
+        "depth": int(depth),
+        "reliability": reliability,
+        "durability": durability,
+        "deadline": duration(deadline_ns),
+        "lifespan": duration(lifespan_ns),
+        "liveliness": liveliness,
+        "liveliness_lease_duration": duration(lease_ns),
+        "avoid_ros_namespace_conventions": False,
+    }
 
 
 def qos_yaml(profiles: Sequence[dict]) -> str:
@@ -136,6 +172,7 @@ def qos_yaml(profiles: Sequence[dict]) -> str:
 
 
 # --- writing --------------------------------------------------------------------------------
+
 
 class BagWriter:
     """Writes raw CDR messages into a new rosbag2 bag directory with MCAP storage.
@@ -149,8 +186,14 @@ class BagWriter:
     (default ``<dir name>_0.mcap``, as rosbag2 names it).
     """
 
-    def __init__(self, bag_dir: str | os.PathLike, compression: str = "zstd", chunk_size: int = 1 << 20,
-                 flush_interval_s: float = 1.0, file_name: str | None = None) -> None:
+    def __init__(
+        self,
+        bag_dir: str | os.PathLike,
+        compression: str = "zstd",
+        chunk_size: int = 1 << 20,
+        flush_interval_s: float = 1.0,
+        file_name: str | None = None,
+    ) -> None:
         from mcap.writer import CompressionType, Writer
 
         self.bag_dir = pathlib.Path(bag_dir)
@@ -173,8 +216,14 @@ class BagWriter:
         self.end_ns = 0
         self.closed = False
 
-    def add_topic(self, topic: str, type_name: str, qos_profiles: Sequence[dict] = (), type_hash: str = "",
-                  schema_text: bytes | None = None) -> int:
+    def add_topic(
+        self,
+        topic: str,
+        type_name: str,
+        qos_profiles: Sequence[dict] = (),
+        type_hash: str = "",
+        schema_text: bytes | None = None,
+    ) -> int:
         """Register a topic; returns its channel id for :meth:`write`. ``schema_text``: the ros2msg
         definition (default: built from the ament index by :func:`message_definition`)."""
         type_name = full_type_name(type_name)
@@ -185,14 +234,22 @@ class BagWriter:
         if type_hash:
             meta["topic_type_hash"] = type_hash
         cid = self._mcap.register_channel(topic, "cdr", self._schemas[type_name], meta)
-        self.topics[cid] = {"name": topic, "type": type_name, "serialization_format": "cdr",
-                            "offered_qos_profiles": list(qos_profiles), "type_description_hash": type_hash, "count": 0}
+        self.topics[cid] = {
+            "name": topic,
+            "type": type_name,
+            "serialization_format": "cdr",
+            "offered_qos_profiles": list(qos_profiles),
+            "type_description_hash": type_hash,
+            "count": 0,
+        }
         return cid
 
     def write(self, channel_id: int, log_time_ns: int, data: bytes, publish_time_ns: int | None = None) -> None:
         """Append one serialized message (``data``: CDR bytes as received) to a registered topic."""
         info = self.topics[channel_id]
-        self._mcap.add_message(channel_id, log_time_ns, data, log_time_ns if publish_time_ns is None else publish_time_ns, info["count"])
+        self._mcap.add_message(
+            channel_id, log_time_ns, data, log_time_ns if publish_time_ns is None else publish_time_ns, info["count"]
+        )
         info["count"] += 1
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
@@ -232,8 +289,14 @@ class BagWriter:
             "compression_format": "",
             "compression_mode": "",
             "relative_file_paths": [self.path.name],
-            "files": [{"path": self.path.name, "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": duration}, "message_count": count}],
+            "files": [
+                {
+                    "path": self.path.name,
+                    "starting_time": {"nanoseconds_since_epoch": start},
+                    "duration": {"nanoseconds": duration},
+                    "message_count": count,
+                }
+            ],
             "custom_data": dict(self.custom_data),
             "ros_distro": os.environ.get("ROS_DISTRO", "jazzy"),
         }
@@ -259,6 +322,7 @@ class BagWriter:
 
 
 # --- reading --------------------------------------------------------------------------------
+
 
 def mcap_path(bag: str | os.PathLike) -> pathlib.Path:
     """The MCAP file of a bag directory (via metadata.yaml, else the only ``*.mcap``), or ``bag`` itself."""
@@ -302,8 +366,10 @@ class Truncation:
 
     def describe(self) -> str:
         """One line: what was recovered and where the file stops."""
-        return (f"{self.path.name} was not closed (no MCAP summary: the recorder was killed?): recovered {self.messages} messages "
-                f"from the complete chunks, {self.readable_bytes} of {self.file_bytes} bytes readable; stops at: {self.reason}")
+        return (
+            f"{self.path.name} was not closed (no MCAP summary: the recorder was killed?): recovered {self.messages} messages "
+            f"from the complete chunks, {self.readable_bytes} of {self.file_bytes} bytes readable; stops at: {self.reason}"
+        )
 
 
 @dataclasses.dataclass
@@ -349,7 +415,9 @@ def _read_sequential(path: str, size: int, mtime_ns: int) -> SequentialRead:
                     metadata.append((record.name, dict(record.metadata)))
                 readable = f.tell()
             readable = size
-        except Exception as exc:  # any record that cannot be read ends the readable part (EOF, garbage length, bad chunk)
+        except (
+            Exception
+        ) as exc:  # any record that cannot be read ends the readable part (EOF, garbage length, bad chunk)
             if readable == size:
                 reason = "the end of the file, right after a complete chunk (no summary, no footer)"
             else:
@@ -357,8 +425,15 @@ def _read_sequential(path: str, size: int, mtime_ns: int) -> SequentialRead:
     truncation = None
     if reason or not is_complete(path):
         times = [m.log_time for m in messages]
-        truncation = Truncation(pathlib.Path(path), len(messages), readable, size, min(times, default=None), max(times, default=None),
-                                reason or "the file ends without its footer")
+        truncation = Truncation(
+            pathlib.Path(path),
+            len(messages),
+            readable,
+            size,
+            min(times, default=None),
+            max(times, default=None),
+            reason or "the file ends without its footer",
+        )
     return SequentialRead(schemas, chans, messages, metadata, truncation)
 
 
@@ -442,7 +517,8 @@ def iter_decoded(bag: str | os.PathLike, topics: Sequence[str] | None = None) ->
     with open(mcap_path(bag), "rb") as f:
         try:
             for _, channel, message, decoded in _reader(f, [DecoderFactory()]).iter_decoded_messages(
-                    topics=topics, log_time_order=True):
+                topics=topics, log_time_order=True
+            ):
                 yield channel.topic, message.log_time, decoded
         except McapError as exc:
             raise BagError(f"{bag}: unreadable MCAP ({exc})") from None
@@ -464,12 +540,21 @@ def channels(bag: str | os.PathLike) -> list[dict]:
     out = []
     for cid, ch in sorted(chans.items()):
         schema = schemas.get(ch.schema_id)
-        out.append({"topic": ch.topic, "type": schema.name if schema else "", "schema_encoding": schema.encoding if schema else "",
-                    "message_encoding": ch.message_encoding, "metadata": dict(ch.metadata), "count": counts.get(cid, 0)})
+        out.append(
+            {
+                "topic": ch.topic,
+                "type": schema.name if schema else "",
+                "schema_encoding": schema.encoding if schema else "",
+                "message_encoding": ch.message_encoding,
+                "metadata": dict(ch.metadata),
+                "count": counts.get(cid, 0),
+            }
+        )
     return out
 
 
 # --- recovery -------------------------------------------------------------------------------
+
 
 def _copy_records(seq: SequentialRead, writer: BagWriter, source: Truncation | None, source_name: str) -> None:
     """Channels (with their schemas and QoS), metadata records and messages of ``seq`` into ``writer``."""
@@ -479,20 +564,31 @@ def _copy_records(seq: SequentialRead, writer: BagWriter, source: Truncation | N
         if schema is None:
             raise BagError(f"{source_name}: channel {ch.topic} has no schema record")
         qos = yaml.safe_load(ch.metadata.get("offered_qos_profiles") or "[]") or []
-        new_id[cid] = writer.add_topic(ch.topic, schema.name, qos, ch.metadata.get("topic_type_hash", ""), schema_text=schema.data)
+        new_id[cid] = writer.add_topic(
+            ch.topic, schema.name, qos, ch.metadata.get("topic_type_hash", ""), schema_text=schema.data
+        )
     for name, data in seq.metadata:
         if name not in ("rosbag2", RECOVERY_METADATA):  # rosbag2's record is rewritten at close
             writer.add_metadata(name, data)
     if source is not None:
-        writer.add_metadata(RECOVERY_METADATA, {
-            "source": source_name, "messages": source.messages, "readable_bytes": source.readable_bytes,
-            "file_bytes": source.file_bytes, "last_log_time_ns": source.last_log_time_ns if source.last_log_time_ns is not None else "",
-            "reason": source.reason})
+        writer.add_metadata(
+            RECOVERY_METADATA,
+            {
+                "source": source_name,
+                "messages": source.messages,
+                "readable_bytes": source.readable_bytes,
+                "file_bytes": source.file_bytes,
+                "last_log_time_ns": source.last_log_time_ns if source.last_log_time_ns is not None else "",
+                "reason": source.reason,
+            },
+        )
     for m in seq.messages:
         writer.write(new_id[m.channel_id], m.log_time, m.data, m.publish_time)
 
 
-def recover(bag: str | os.PathLike, out: str | os.PathLike | None = None) -> tuple[pathlib.Path, Truncation | None] | None:
+def recover(
+    bag: str | os.PathLike, out: str | os.PathLike | None = None
+) -> tuple[pathlib.Path, Truncation | None] | None:
     """Rewrite a bag whose MCAP file was not closed (or that lacks metadata.yaml) as a well-formed bag.
 
     Every message of the complete chunks is kept, in file order, with its channel, schema and QoS,

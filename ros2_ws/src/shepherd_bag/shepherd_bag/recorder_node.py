@@ -37,6 +37,7 @@ of final step + 1, from the done statuses), 1 if states are missing (the reader 
 the QoS depth behind) or an earlier world was replaced mid-run, 128+signal on SIGINT/SIGTERM; the
 bag is closed properly in every case (MCAP summary, metadata.yaml). 2 on bad parameters.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -101,9 +102,13 @@ def message_class(type_name: str):
 def offered_profile(qos) -> dict:
     """An rclpy QoSProfile (as the graph reports a publisher's) in the bag's v9 form."""
     return qos_profile(
-        history=qos.history.name.lower(), depth=qos.depth, reliability=qos.reliability.name.lower(),
-        durability=qos.durability.name.lower(), liveliness=qos.liveliness.name.lower(),
-        deadline_ns=qos.deadline.nanoseconds, lifespan_ns=qos.lifespan.nanoseconds,
+        history=qos.history.name.lower(),
+        depth=qos.depth,
+        reliability=qos.reliability.name.lower(),
+        durability=qos.durability.name.lower(),
+        liveliness=qos.liveliness.name.lower(),
+        deadline_ns=qos.deadline.nanoseconds,
+        lifespan_ns=qos.lifespan.nanoseconds,
         lease_ns=qos.liveliness_lease_duration.nanoseconds,
     ) | {"avoid_ros_namespace_conventions": bool(qos.avoid_ros_namespace_conventions)}
 
@@ -130,13 +135,15 @@ def run_metadata(cfg: RecorderConfig, info: dict) -> dict[str, str]:
     if "params" not in info:
         info = {**info, "params": load_params(cfg.params_file or None).as_dict()}
     record = {k: str(v) for k, v in info.items() if isinstance(v, (str, int, float, bool))}
-    record.update({
-        "run_info_json": json.dumps(info, sort_keys=True),
-        "params_json": json.dumps(info["params"], sort_keys=True),
-        "recorder_num_herders": str(cfg.num_herders),
-        "recorder_episodes": str(cfg.episodes),
-        "recorded_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    })
+    record.update(
+        {
+            "run_info_json": json.dumps(info, sort_keys=True),
+            "params_json": json.dumps(info["params"], sort_keys=True),
+            "recorder_num_herders": str(cfg.num_herders),
+            "recorder_episodes": str(cfg.episodes),
+            "recorded_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+        }
+    )
     return record
 
 
@@ -165,9 +172,15 @@ class WorldBag:
     last_state: tuple[int, int] | None = None  # (episode, step) of the newest state, from its status
 
     def summary(self, interrupted: str, ended_by: str) -> dict[str, str]:
-        return {"states": str(self.states), "expected_states": str(self.expected_states),
-                "episodes_done": str(self.episodes_done), "interrupted": interrupted, "ended_by": ended_by,
-                "world": str(self.index), "messages": str(self.writer.message_count())}
+        return {
+            "states": str(self.states),
+            "expected_states": str(self.expected_states),
+            "episodes_done": str(self.episodes_done),
+            "interrupted": interrupted,
+            "ended_by": ended_by,
+            "world": str(self.index),
+            "messages": str(self.writer.message_count()),
+        }
 
 
 def world_bag_dir(output_dir: str, index: int) -> str:
@@ -196,7 +209,11 @@ class Recorder:
         self.subs = []
         for topic, type_name, latched in contract_topics(cfg.num_herders):
             qos = topics.latched_qos() if latched else topics.stream_qos()
-            self.subs.append(node.create_subscription(message_class(type_name), topic, self._callback(topic, type_name, qos), qos, raw=True))
+            self.subs.append(
+                node.create_subscription(
+                    message_class(type_name), topic, self._callback(topic, type_name, qos), qos, raw=True
+                )
+            )
 
     @property
     def writer(self) -> BagWriter:
@@ -233,7 +250,8 @@ class Recorder:
         self.node.get_logger().warning(
             f"a new world started ({topic} stamp went back to {stamp_of(data) / 1e9:.2f} s): closing {old.writer.bag_dir} "
             f"({old.states} states, {old.episodes_done} episodes done{where}) and recording the new world into "
-            f"{world_bag_dir(self.cfg.output_dir, old.index + 1)}")
+            f"{world_bag_dir(self.cfg.output_dir, old.index + 1)}"
+        )
         old.writer.add_metadata(RECORDING_METADATA, old.summary("", "new world"))
         old.writer.close()
         self.closed.append(old)
@@ -268,7 +286,9 @@ class Recorder:
             return
         self.bag.episodes_done += 1
         self.bag.expected_states += int(msg.step) + 1
-        self.node.get_logger().info(f"episode {msg.episode} done at step {msg.step} (chi={msg.chi:.3f}); recorded {self.states} states")
+        self.node.get_logger().info(
+            f"episode {msg.episode} done at step {msg.step} (chi={msg.chi:.3f}); recorded {self.states} states"
+        )
         if self.cfg.episodes and self.bag.episodes_done >= self.cfg.episodes and self.all_done_at is None:
             self.all_done_at = time.monotonic()
 
@@ -286,16 +306,27 @@ class Recorder:
     def problems(self) -> list[str]:
         """What makes the recording incomplete (one line each): states missing in the current world's
         finished episodes, and every earlier world that was replaced before all its episodes ended."""
-        out = [f"world {b.index} ({b.writer.bag_dir}) was replaced by a new world after {b.states} states and "
-               f"{b.episodes_done} finished episode(s): its last episode is incomplete" for b in self.closed]
+        out = [
+            f"world {b.index} ({b.writer.bag_dir}) was replaced by a new world after {b.states} states and "
+            f"{b.episodes_done} finished episode(s): its last episode is incomplete"
+            for b in self.closed
+        ]
         if self.states != self.expected_states:
-            out.append(f"recorded {self.states} SwarmStates, the world published {self.expected_states} in its finished episodes: "
-                       + ("steps are missing" if self.states < self.expected_states else "states of an unfinished episode are extra"))
+            out.append(
+                f"recorded {self.states} SwarmStates, the world published {self.expected_states} in its finished episodes: "
+                + (
+                    "steps are missing"
+                    if self.states < self.expected_states
+                    else "states of an unfinished episode are extra"
+                )
+            )
         return out
 
 
 def declare_config(node) -> RecorderConfig:
-    values = {f.name: declare(node, f.name, f.default, f"recorder: {f.name}") for f in dataclasses.fields(RecorderConfig)}
+    values = {
+        f.name: declare(node, f.name, f.default, f"recorder: {f.name}") for f in dataclasses.fields(RecorderConfig)
+    }
     cfg = RecorderConfig(**values)
     if cfg.num_herders < 0 or cfg.episodes < 0:
         raise NodeConfigError("parameters 'num_herders' and 'episodes' must be >= 0")
@@ -308,8 +339,11 @@ def declare_config(node) -> RecorderConfig:
 
 def bag_opener(cfg: RecorderConfig, meta: dict[str, str]):
     """``open_bag(index)`` for :class:`Recorder`: a new BagWriter for the index-th world with the run record."""
+
     def open_bag(index: int) -> BagWriter:
-        writer = BagWriter(world_bag_dir(cfg.output_dir, index), compression=cfg.compression, flush_interval_s=cfg.flush_interval_s)
+        writer = BagWriter(
+            world_bag_dir(cfg.output_dir, index), compression=cfg.compression, flush_interval_s=cfg.flush_interval_s
+        )
         writer.add_metadata(RUN_METADATA, {**meta, "world": str(index)})
         return writer
 
@@ -321,8 +355,11 @@ def close_bag(bag: WorldBag, interrupted: str) -> None:
     if not bag.writer.closed:
         bag.writer.add_metadata(RECORDING_METADATA, bag.summary(interrupted, interrupted))
         bag.writer.close()
-    print(f"{PROG}: wrote {bag.writer.bag_dir} ({bag.writer.message_count()} messages, "
-          f"{bag.writer.message_count(topics.STATE)} states)", flush=True)
+    print(
+        f"{PROG}: wrote {bag.writer.bag_dir} ({bag.writer.message_count()} messages, "
+        f"{bag.writer.message_count(topics.STATE)} states)",
+        flush=True,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -341,7 +378,9 @@ def main(argv: list[str] | None = None) -> int:
         recorder = Recorder(node, bag_opener(cfg, run_metadata(cfg, info)), cfg)
         executor = make_executor(cfg.executor)
         executor.add_node(node)
-        node.get_logger().info(f"recording {len(recorder.subs)} topics to {recorder.writer.bag_dir} (episodes={cfg.episodes or 'until signal'})")
+        node.get_logger().info(
+            f"recording {len(recorder.subs)} topics to {recorder.writer.bag_dir} (episodes={cfg.episodes or 'until signal'})"
+        )
         while not received and not recorder.finished():
             executor.spin_once(timeout_sec=0.05)
         code = 128 + received[0] if received else 0

@@ -8,6 +8,7 @@ MCAP file and metadata.yaml (:func:`shepherd_bag.bag.recover`). In place by defa
 is kept as ``<file>.mcap.truncated``), or into a new bag directory ``--out``.
 Exit 0 (also when there is nothing to recover), 2 on unreadable input.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,9 @@ PROG = "recover"
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=PROG, description="Rewrite a truncated shepherd bag (recorder killed) as a well-formed bag.")
+    ap = argparse.ArgumentParser(
+        prog=PROG, description="Rewrite a truncated shepherd bag (recorder killed) as a well-formed bag."
+    )
     ap.add_argument("bag", help="bag directory or .mcap file")
     ap.add_argument("--out", help="write the recovered bag into this new directory instead of in place")
     args = ap.parse_args(argv)

@@ -8,6 +8,7 @@ transient local). Pacing: ``--timing log`` (default) keeps the recorded receive 
 both divided by ``--rate`` (2 = twice as fast). ``--wait-subscribers S`` first waits up to S
 seconds until every topic has a subscriber (e.g. a recorder). Exit 0 when done, 130 on Ctrl-C, 2 on a bad bag.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,17 +43,28 @@ def qos_from_recorded(metadata: dict[str, str], latched_default: bool):
     reliable = p.get("reliability") != "best_effort"
     latched = p.get("durability") == "transient_local"
     depth = int(p.get("depth") or 0) or (1 if latched else DEFAULT_DEPTH)
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog=PROG, description="Republish a recorded shepherd bag on its topics.")
     ap.add_argument("bag", help="bag directory (with metadata.yaml) or .mcap file")
     ap.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1: as recorded)")
-    ap.add_argument("--timing", choices=("log", "sim"), default="log", help="pace by the recorded receive time or by /clock")
-    ap.add_argument("--wait-subscribers", type=float, default=0.0, metavar="S", help="first wait up to S s until every topic has a subscriber")
+    ap.add_argument(
+        "--timing", choices=("log", "sim"), default="log", help="pace by the recorded receive time or by /clock"
+    )
+    ap.add_argument(
+        "--wait-subscribers",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="first wait up to S s until every topic has a subscriber",
+    )
     args = ap.parse_args(argv)
     if not args.rate > 0:
         ap.error("--rate must be > 0")
@@ -70,13 +82,19 @@ def main(argv: list[str] | None = None) -> int:
     try:
         chans = channels(args.bag)
         node = rclpy.create_node(PROG)
-        pubs = {c["topic"]: node.create_publisher(message_class(c["type"]), c["topic"], qos_from_recorded(c["metadata"], c["topic"] == topics.OBSTACLES))
-                for c in chans}
+        pubs = {
+            c["topic"]: node.create_publisher(
+                message_class(c["type"]), c["topic"], qos_from_recorded(c["metadata"], c["topic"] == topics.OBSTACLES)
+            )
+            for c in chans
+        }
         deadline = time.monotonic() + args.wait_subscribers
         while any(p.get_subscription_count() < 1 for p in pubs.values()) and time.monotonic() < deadline and not stop:
             time.sleep(0.05)
-        node.get_logger().info(f"replaying {sum(c['count'] for c in chans)} messages on {len(pubs)} topics from {args.bag} "
-                               f"(timing {args.timing}, rate {args.rate:g})")
+        node.get_logger().info(
+            f"replaying {sum(c['count'] for c in chans)} messages on {len(pubs)} topics from {args.bag} "
+            f"(timing {args.timing}, rate {args.rate:g})"
+        )
         t0_wall = time.monotonic()
         t0_bag = sim_ns = None
         count = 0
@@ -97,7 +115,9 @@ def main(argv: list[str] | None = None) -> int:
             count += 1
         unacked = wait_for_all_acked(pubs.values(), ACK_TIMEOUT_S)
         if unacked is not None:
-            node.get_logger().warning(f"a reader of {unacked} did not acknowledge every message within {ACK_TIMEOUT_S:g} s")
+            node.get_logger().warning(
+                f"a reader of {unacked} did not acknowledge every message within {ACK_TIMEOUT_S:g} s"
+            )
         print(f"{PROG}: published {count} messages", flush=True)
         return 128 + stop[0] if stop else 0
     except BagError as exc:

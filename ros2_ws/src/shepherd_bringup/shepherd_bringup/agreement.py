@@ -7,6 +7,7 @@ length per seed. Tolerance: identical success and gathering step, |chi differenc
 relative path-length difference below 1e-9 (both paths run the same core on the same floats;
 the policy pads single rows so a herder's action does not depend on batch size).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -23,7 +24,28 @@ PATH_RTOL = 1e-9
 
 
 def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
-    cmd = [sys.executable, "-m", "shepherd_bringup.launcher", "--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", str(args.obstacles), "--seed", str(args.seed), "--episodes", str(args.episodes), "--max-steps", str(args.max_steps), "--controller", args.controller, "--no-record", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_bringup.launcher",
+        "--herders",
+        str(args.herders),
+        "--targets",
+        str(args.targets),
+        "--obstacles",
+        str(args.obstacles),
+        "--seed",
+        str(args.seed),
+        "--episodes",
+        str(args.episodes),
+        "--max-steps",
+        str(args.max_steps),
+        "--controller",
+        args.controller,
+        "--no-record",
+        "--out",
+        str(out),
+    ]
     if args.model:
         cmd += ["--model", args.model]
     subprocess.run(cmd, check=True)
@@ -32,7 +54,28 @@ def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
 
 def run_batch(args: argparse.Namespace, out: Path) -> list[dict]:
     controller = args.controller  # the evaluator and the ROS nodes name the controllers alike
-    cmd = [sys.executable, "-m", "shepherd_core.evaluation.evaluate", "--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", str(args.obstacles), "--seed", str(args.seed), "--episodes", str(args.episodes), "--max-steps", str(args.max_steps), "--controller", controller, "--out", str(out), "--no-progress"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "shepherd_core.evaluation.evaluate",
+        "--herders",
+        str(args.herders),
+        "--targets",
+        str(args.targets),
+        "--obstacles",
+        str(args.obstacles),
+        "--seed",
+        str(args.seed),
+        "--episodes",
+        str(args.episodes),
+        "--max-steps",
+        str(args.max_steps),
+        "--controller",
+        controller,
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     if args.model:
         cmd += ["--model", args.model]
     subprocess.run(cmd, check=True)
@@ -46,22 +89,52 @@ def compare(ros: list[dict], batch: list[dict]) -> list[dict]:
     for r in ros:
         b = by_seed[r["seed"]]
         path_rel = abs(r["mean_path_length"] - b["mean_path_length"]) / max(abs(b["mean_path_length"]), 1e-12)
-        agree = r["success"] == b["success"] and r["gathering_step"] == b["gathering_step"] and r["final_chi"] == b["final_chi"] and path_rel < PATH_RTOL
-        rows.append({"seed": r["seed"], "ros_success": r["success"], "batch_success": b["success"], "ros_gathering_step": r["gathering_step"], "batch_gathering_step": b["gathering_step"], "ros_final_chi": r["final_chi"], "batch_final_chi": b["final_chi"], "path_rel_diff": path_rel, "agree": agree})
+        agree = (
+            r["success"] == b["success"]
+            and r["gathering_step"] == b["gathering_step"]
+            and r["final_chi"] == b["final_chi"]
+            and path_rel < PATH_RTOL
+        )
+        rows.append(
+            {
+                "seed": r["seed"],
+                "ros_success": r["success"],
+                "batch_success": b["success"],
+                "ros_gathering_step": r["gathering_step"],
+                "batch_gathering_step": b["gathering_step"],
+                "ros_final_chi": r["final_chi"],
+                "batch_final_chi": b["final_chi"],
+                "path_rel_diff": path_rel,
+                "agree": agree,
+            }
+        )
     return rows
 
 
 def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
     ok = sum(r["agree"] for r in rows)
-    lines = [f"# ROS lockstep vs batch evaluator: {ok}/{len(rows)} episodes agree", "", f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`", f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, limit {args.max_steps} steps, controller {args.controller}", f"- tolerance: same success, gathering step and final chi; path length relative difference < {PATH_RTOL:g}", "", "| seed | success (ros/batch) | t_g step (ros/batch) | final chi (ros/batch) | path rel. diff | agree |", "|---|---|---|---|---|---|"]
+    lines = [
+        f"# ROS lockstep vs batch evaluator: {ok}/{len(rows)} episodes agree",
+        "",
+        f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`",
+        f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, limit {args.max_steps} steps, controller {args.controller}",
+        f"- tolerance: same success, gathering step and final chi; path length relative difference < {PATH_RTOL:g}",
+        "",
+        "| seed | success (ros/batch) | t_g step (ros/batch) | final chi (ros/batch) | path rel. diff | agree |",
+        "|---|---|---|---|---|---|",
+    ]
     for r in rows:
-        lines.append(f"| {r['seed']} | {r['ros_success']}/{r['batch_success']} | {r['ros_gathering_step']}/{r['batch_gathering_step']} | {r['ros_final_chi']:.3f}/{r['batch_final_chi']:.3f} | {r['path_rel_diff']:.1e} | {r['agree']} |")
+        lines.append(
+            f"| {r['seed']} | {r['ros_success']}/{r['batch_success']} | {r['ros_gathering_step']}/{r['batch_gathering_step']} | {r['ros_final_chi']:.3f}/{r['batch_final_chi']:.3f} | {r['path_rel_diff']:.1e} | {r['agree']} |"
+        )
     (out / "agreement.md").write_text("\n".join(lines) + "\n")
     (out / "agreement.json").write_text(json.dumps(rows, indent=2) + "\n")
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description="Compare the ROS lockstep stack with the batch evaluator on seeded episodes.")
+    ap = argparse.ArgumentParser(
+        description="Compare the ROS lockstep stack with the batch evaluator on seeded episodes."
+    )
     ap.add_argument("--herders", type=int, default=10)
     ap.add_argument("--targets", type=int, default=100)
     ap.add_argument("--obstacles", type=int, default=3)
@@ -70,7 +143,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-steps", type=int, default=30000)
     ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
-    ap.add_argument("--out", type=Path, default=repo_root() / "results" / "agreement", help="report directory (default <repo>/results/agreement)")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=repo_root() / "results" / "agreement",
+        help="report directory (default <repo>/results/agreement)",
+    )
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     rows = compare(run_ros(args, args.out / "ros"), run_batch(args, args.out / "batch"))

@@ -19,6 +19,7 @@ Exit: 0 when every episode ran and the recording and analysis succeeded, 1 when 
 failed, a herder process exited early, a herder never joined or two herders shared an id
 (lockstep), 2 on bad arguments, 130/143 when interrupted.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,8 +55,12 @@ MAX_DOMAIN_ID = 101  # the profile's 120 participant indices stay below the ephe
 def dds_env(root: Path) -> dict[str, str]:
     """Environment of every process: discovery on this host with the fleet profile (up to 120
     participants per domain; LOCALHOST would stop at 32, see the profile's comment), UDPv4 only."""
-    return {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT", "FASTRTPS_DEFAULT_PROFILES_FILE": str(root / DDS_PROFILE),
-            "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4", "PYTHONUNBUFFERED": "1"}
+    return {
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT",
+        "FASTRTPS_DEFAULT_PROFILES_FILE": str(root / DDS_PROFILE),
+        "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
+        "PYTHONUNBUFFERED": "1",
+    }
 
 
 def herder_groups(num_herders: int, per_process: int) -> list[range]:
@@ -66,37 +71,74 @@ def herder_groups(num_herders: int, per_process: int) -> list[range]:
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
-    ap = argparse.ArgumentParser(prog=PROG, description="Run a shepherding episode over ROS 2: world, N herders, recording, analysis.")
+    ap = argparse.ArgumentParser(
+        prog=PROG, description="Run a shepherding episode over ROS 2: world, N herders, recording, analysis."
+    )
     ap.add_argument("--herders", type=int, default=10, help="number of herders N (default 10)")
     ap.add_argument("--targets", type=int, default=100, help="number of targets M (default 100)")
     ap.add_argument("--obstacles", type=int, default=3, help="number of obstacles C (default 3)")
     ap.add_argument("--seed", type=int, default=0, help="seed of episode 0; episode e uses seed+e (default 0)")
     ap.add_argument("--episodes", type=int, default=1, help="number of episodes (default 1)")
     ap.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    ap.add_argument("--controller", choices=registry.controller_names(), default="policy", help="herder controller (default: the trained policy)")
+    ap.add_argument(
+        "--controller",
+        choices=registry.controller_names(),
+        default="policy",
+        help="herder controller (default: the trained policy)",
+    )
     ap.add_argument("--model", default=None, help="TorchScript policy (default <repo>/models/driving_policy.pt)")
-    ap.add_argument("--max-steps", type=int, default=None, help="episode step limit (default: episode_steps_multi of the params file)")
+    ap.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        help="episode step limit (default: episode_steps_multi of the params file)",
+    )
     ap.add_argument("--params-file", default=None, help="shepherd.yaml to use (default: the packaged one)")
     ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
-    ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    ap.add_argument(
+        "--idle-behavior",
+        choices=registry.idle_rule_names(),
+        default=None,
+        help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+    )
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
-    ap.add_argument("--no-animate", action="store_true", help="skip the episode animations (episode_<e>.gif/.mp4) of the analysis")
-    ap.add_argument("--executor", choices=("events", "single"), default="events", help="rclpy executor of the world and herders (default events)")
-    ap.add_argument("--startup-timeout", type=float, default=120.0, help="s to wait for the herders to come up (default 120)")
-    ap.add_argument("--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)")
-    ap.add_argument("--progress-every", type=float, default=2.0, help="s of wall time between progress lines (default 2)")
-    ap.add_argument("--herders-per-process", type=int, default=0, metavar="K",
-                    help="herder nodes per process: 1 = one `ros2 run shepherd_herder herder` per herder (deployment form), "
-                         "K > 1 = `python -m shepherd_herder.herders` processes of K nodes each; 0 (default) = N / CPU cores, one process per core")
+    ap.add_argument(
+        "--no-animate", action="store_true", help="skip the episode animations (episode_<e>.gif/.mp4) of the analysis"
+    )
+    ap.add_argument(
+        "--executor",
+        choices=("events", "single"),
+        default="events",
+        help="rclpy executor of the world and herders (default events)",
+    )
+    ap.add_argument(
+        "--startup-timeout", type=float, default=120.0, help="s to wait for the herders to come up (default 120)"
+    )
+    ap.add_argument(
+        "--grace", type=float, default=5.0, help="s between SIGINT, SIGTERM and SIGKILL when stopping (default 5)"
+    )
+    ap.add_argument(
+        "--progress-every", type=float, default=2.0, help="s of wall time between progress lines (default 2)"
+    )
+    ap.add_argument(
+        "--herders-per-process",
+        type=int,
+        default=0,
+        metavar="K",
+        help="herder nodes per process: 1 = one `ros2 run shepherd_herder herder` per herder (deployment form), "
+        "K > 1 = `python -m shepherd_herder.herders` processes of K nodes each; 0 (default) = N / CPU cores, one process per core",
+    )
     args = ap.parse_args(argv)
     if args.max_steps is not None and args.max_steps < 1:
         ap.error("--max-steps must be >= 1")
     if args.herders_per_process < 0:
         ap.error("--herders-per-process must be >= 0")
     if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
-        ap.error(f"--domain-id must be in 0..{MAX_DOMAIN_ID} (the discovery ports of higher ids reach the ephemeral port range)")
+        ap.error(
+            f"--domain-id must be in 0..{MAX_DOMAIN_ID} (the discovery ports of higher ids reach the ephemeral port range)"
+        )
     return args
 
 
@@ -105,7 +147,9 @@ def model_sha256(model: Path) -> str:
     try:
         return json.loads(model.with_suffix(".json").read_text())["sha256"]
     except (OSError, ValueError, KeyError):
-        raise LaunchError(f"policy sidecar {model.with_suffix('.json')} missing or unreadable (export writes it next to {model.name})") from None
+        raise LaunchError(
+            f"policy sidecar {model.with_suffix('.json')} missing or unreadable (export writes it next to {model.name})"
+        ) from None
 
 
 class LaunchError(RuntimeError):
@@ -120,7 +164,9 @@ class Proc:
         self.log_path = log_dir / f"{name}.log"
         self.log = open(self.log_path, "wb")
         # Own session: a terminal Ctrl-C reaches only the launcher, which stops children in order.
-        self.popen = subprocess.Popen(cmd, env=env, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True)
+        self.popen = subprocess.Popen(
+            cmd, env=env, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True
+        )
 
     def poll(self) -> int | None:
         return self.popen.poll()
@@ -162,9 +208,15 @@ def ros_params(**kv) -> list[str]:
 
 def format_metrics(record: dict) -> str:
     if record.get("aborted"):
-        return f"episode {record['episode']} seed {record['seed']}: aborted at step {record['steps']}: {record['aborted']}"
+        return (
+            f"episode {record['episode']} seed {record['seed']}: aborted at step {record['steps']}: {record['aborted']}"
+        )
     tg = record.get("gathering_time")
-    tg_text = f"t_g = {tg:.2f} s ({record['gathering_step']} steps)" if tg is not None and math.isfinite(tg) else "not gathered"
+    tg_text = (
+        f"t_g = {tg:.2f} s ({record['gathering_step']} steps)"
+        if tg is not None and math.isfinite(tg)
+        else "not gathered"
+    )
     return (
         f"episode {record['episode']} seed {record['seed']}: success={record['success']} {tg_text}, final chi={record['final_chi']:.3f}, "
         f"mean path length={record['mean_path_length']:.1f} a.u., steps={record['steps']}, "
@@ -186,7 +238,10 @@ class Progress:
         if msg.done:
             self.done += 1
             tg = f"gathered at t_g = {msg.gathering_time:.2f} s" if msg.success else "time limit reached"
-            print(f"[episode {msg.episode} seed {msg.seed}] done at step {msg.step}: chi = {msg.chi:.3f}, {tg}, mean path length {msg.mean_path_length:.1f} a.u.", flush=True)
+            print(
+                f"[episode {msg.episode} seed {msg.seed}] done at step {msg.step}: chi = {msg.chi:.3f}, {tg}, mean path length {msg.mean_path_length:.1f} a.u.",
+                flush=True,
+            )
         elif now - self.last >= self.every:
             print(f"[episode {msg.episode}] step {msg.step:6d}  t = {msg.t:7.2f} s  chi = {msg.chi:.3f}", flush=True)
         else:
@@ -197,16 +252,24 @@ class Progress:
 def launch(args: argparse.Namespace, domain: int) -> int:
     root = repo_root()
     params = load_params(args.params_file)  # ParamsError -> caller
-    check_scenario_args(args.herders, args.targets, args.obstacles, params, args.seed, args.episodes)  # ScenarioError -> caller
+    check_scenario_args(
+        args.herders, args.targets, args.obstacles, params, args.seed, args.episodes
+    )  # ScenarioError -> caller
     max_steps = args.max_steps or params.episode_steps_multi
     model = Path(args.model) if args.model else None
     if args.controller == "policy":
         if model is None:
             model = default_model_path()
         if not model.is_file():
-            raise LaunchError(f"policy file not found: {model} (export one with scripts/export_policy, pass --model, or use --controller vortex)")
+            raise LaunchError(
+                f"policy file not found: {model} (export one with scripts/export_policy, pass --model, or use --controller vortex)"
+            )
     stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    out = Path(args.out) if args.out else root / "recordings" / f"{stamp}_{args.herders}h{args.targets}t_c{args.obstacles}_s{args.seed}"
+    out = (
+        Path(args.out)
+        if args.out
+        else root / "recordings" / f"{stamp}_{args.herders}h{args.targets}t_c{args.obstacles}_s{args.seed}"
+    )
     bag_dir, metrics_path, log_dir = out / "bag", out / "metrics.jsonl", out / "logs"
     if bag_dir.exists() and any(bag_dir.iterdir()):
         raise LaunchError(f"output {bag_dir} already holds a recording: pass another --out")
@@ -220,17 +283,31 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     record = not args.no_record
     sha = model_sha256(model) if model else None
     run_info = {
-        "seed": args.seed, "episodes": args.episodes, "num_herders": args.herders, "num_targets": args.targets,
-        "num_obstacles": args.obstacles, "mode": args.mode, "max_steps": max_steps, "controller": args.controller,
-        "model_path": str(model) if model else None, "model_sha256": sha, "params": params.as_dict(), "started_utc": stamp,
+        "seed": args.seed,
+        "episodes": args.episodes,
+        "num_herders": args.herders,
+        "num_targets": args.targets,
+        "num_obstacles": args.obstacles,
+        "mode": args.mode,
+        "max_steps": max_steps,
+        "controller": args.controller,
+        "model_path": str(model) if model else None,
+        "model_sha256": sha,
+        "params": params.as_dict(),
+        "started_utc": stamp,
     }
     (out / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
-    print(f"{PROG}: {args.herders} herders ({args.controller}{', sha256 ' + sha[:12] if sha else ''}), {args.targets} targets, {args.obstacles} obstacles, "
-          f"{args.mode}, {args.episodes} episode(s) from seed {args.seed}, max {max_steps} steps; ROS_DOMAIN_ID={domain}; output {out}", flush=True)
+    print(
+        f"{PROG}: {args.herders} herders ({args.controller}{', sha256 ' + sha[:12] if sha else ''}), {args.targets} targets, {args.obstacles} obstacles, "
+        f"{args.mode}, {args.episodes} episode(s) from seed {args.seed}, max {max_steps} steps; ROS_DOMAIN_ID={domain}; output {out}",
+        flush=True,
+    )
 
     stop_signal: list[int] = []
     rclpy.init(args=["launcher"], signal_handler_options=SignalHandlerOptions.NO)
-    previous = {s: signal.signal(s, lambda signum, _f: stop_signal.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)}
+    previous = {
+        s: signal.signal(s, lambda signum, _f: stop_signal.append(signum)) for s in (signal.SIGINT, signal.SIGTERM)
+    }
     node = None
     recorder = world = None
     herders: list[Proc] = []
@@ -246,33 +323,88 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                 rclpy.spin_once(node, timeout_sec=0.05)
 
         if record:
-            recorder = Proc("recorder", ["ros2", "run", "shepherd_bag", "recorder", "--ros-args", *ros_params(output_dir=bag_dir, num_herders=args.herders, episodes=args.episodes), "-p", run_info_arg(run_info), *pfile], env, log_dir)
-            spin_for(args.startup_timeout, lambda: node.count_subscribers(topics.STATE) > 0 or recorder.poll() is not None)
+            recorder = Proc(
+                "recorder",
+                [
+                    "ros2",
+                    "run",
+                    "shepherd_bag",
+                    "recorder",
+                    "--ros-args",
+                    *ros_params(output_dir=bag_dir, num_herders=args.herders, episodes=args.episodes),
+                    "-p",
+                    run_info_arg(run_info),
+                    *pfile,
+                ],
+                env,
+                log_dir,
+            )
+            spin_for(
+                args.startup_timeout, lambda: node.count_subscribers(topics.STATE) > 0 or recorder.poll() is not None
+            )
             if recorder.poll() is not None or node.count_subscribers(topics.STATE) == 0:
                 raise LaunchError(f"the recorder did not start (log {recorder.log_path}):\n{recorder.tail()}")
-        herder_params = ros_params(model_path=model, executor=args.executor, realtime=args.mode == "realtime", **({} if args.params_file is None else {"params_file": args.params_file}),
-                                   **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}))
+        herder_params = ros_params(
+            model_path=model,
+            executor=args.executor,
+            realtime=args.mode == "realtime",
+            **({} if args.params_file is None else {"params_file": args.params_file}),
+            **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}),
+        )
         for ids in herder_groups(args.herders, args.herders_per_process):
             if len(ids) == 1:
                 name, cmd = f"herder_{ids[0]}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(ids[0])]
             else:
-                name, cmd = f"herders_{ids[0]}-{ids[-1]}", [sys.executable, "-m", "shepherd_herder.herders", "--ids", f"{ids[0]}-{ids[-1]}"]
-            herders.append(Proc(name, [*cmd, "--controller", args.controller, "--ros-args", *herder_params], env, log_dir))
-        world = Proc("world", ["ros2", "run", "shepherd_sim", "world", "--ros-args", *ros_params(
-            num_herders=args.herders, num_targets=args.targets, num_obstacles=args.obstacles, seed=args.seed, episodes=args.episodes,
-            mode=args.mode, max_steps=max_steps, startup_timeout_s=args.startup_timeout, extra_state_subscribers=int(record),
-            metrics_path=metrics_path, executor=args.executor), *pfile], env, log_dir)
+                name, cmd = (
+                    f"herders_{ids[0]}-{ids[-1]}",
+                    [sys.executable, "-m", "shepherd_herder.herders", "--ids", f"{ids[0]}-{ids[-1]}"],
+                )
+            herders.append(
+                Proc(name, [*cmd, "--controller", args.controller, "--ros-args", *herder_params], env, log_dir)
+            )
+        world = Proc(
+            "world",
+            [
+                "ros2",
+                "run",
+                "shepherd_sim",
+                "world",
+                "--ros-args",
+                *ros_params(
+                    num_herders=args.herders,
+                    num_targets=args.targets,
+                    num_obstacles=args.obstacles,
+                    seed=args.seed,
+                    episodes=args.episodes,
+                    mode=args.mode,
+                    max_steps=max_steps,
+                    startup_timeout_s=args.startup_timeout,
+                    extra_state_subscribers=int(record),
+                    metrics_path=metrics_path,
+                    executor=args.executor,
+                ),
+                *pfile,
+            ],
+            env,
+            log_dir,
+        )
         reported_dead: set[str] = set()
         while not stop_signal and world.poll() is None:
             spin_for(0.5)
             for h in herders:
                 if h.poll() is not None and h.name not in reported_dead:
                     reported_dead.add(h.name)
-                    print(f"{PROG}: warning: {h.name} exited with code {h.poll()} (the world marks it inactive):\n{h.tail(3)}", file=sys.stderr, flush=True)
+                    print(
+                        f"{PROG}: warning: {h.name} exited with code {h.poll()} (the world marks it inactive):\n{h.tail(3)}",
+                        file=sys.stderr,
+                        flush=True,
+                    )
             if len(reported_dead) == len(herders) and herders:
                 break
         if reported_dead and not stop_signal:
-            failed.append(f"herder processes exited before the world was done: {', '.join(sorted(reported_dead))} (logs in {log_dir})")
+            failed.append(
+                f"herder processes exited before the world was done: {', '.join(sorted(reported_dead))} (logs in {log_dir})"
+            )
         if stop_signal:
             print(f"{PROG}: {signal.Signals(stop_signal[0]).name}: stopping the world and the herders", flush=True)
         elif world.poll() not in (0, None):
@@ -280,7 +412,10 @@ def launch(args: argparse.Namespace, domain: int) -> int:
         stop([world, *herders] if (stop_signal or failed) else [world], args.grace)
         if stop_signal:
             codes = " ".join(str(h.poll()) for h in herders)
-            print(f"{PROG}: world and herders stopped (exit codes: world {world.poll()}, herders {codes}); stopping the recorder last", flush=True)
+            print(
+                f"{PROG}: world and herders stopped (exit codes: world {world.poll()}, herders {codes}); stopping the recorder last",
+                flush=True,
+            )
         if recorder is not None:
             if not stop_signal and not failed:
                 spin_for(30.0, lambda: recorder.poll() is not None)  # it exits after the last done status
@@ -317,7 +452,11 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             print(f"{PROG}: error: {f}", file=sys.stderr, flush=True)
         return 1
     if len(records) != args.episodes:
-        print(f"{PROG}: error: the world logged {len(records)} of {args.episodes} episodes (log {world.log_path})", file=sys.stderr, flush=True)
+        print(
+            f"{PROG}: error: the world logged {len(records)} of {args.episodes} episodes (log {world.log_path})",
+            file=sys.stderr,
+            flush=True,
+        )
         return 1
     if record and not args.no_analyze:
         return analyze(bag_dir, out, metrics_path, not args.no_animate)
@@ -335,7 +474,11 @@ def fleet_failures(records: list[dict], mode: str) -> list[str]:
     if dup and mode == "lockstep":
         out.append(f"duplicate herder ids (two publishers on one cmd_vel topic): {dup}")
     elif dup:
-        print(f"{PROG}: warning: duplicate herder ids (two publishers on one cmd_vel topic): {dup}", file=sys.stderr, flush=True)
+        print(
+            f"{PROG}: warning: duplicate herder ids (two publishers on one cmd_vel topic): {dup}",
+            file=sys.stderr,
+            flush=True,
+        )
     out += [f"episode {r['episode']} aborted: {r['aborted']}" for r in records if r.get("aborted")]
     return out
 

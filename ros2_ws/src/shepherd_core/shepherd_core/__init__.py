@@ -3,6 +3,7 @@
 Importing the package registers the Gymnasium env :data:`DRIVING_ENV_ID`, so
 ``gymnasium.make("shepherd_core:shepherd/Driving-v0")`` works from a fresh interpreter.
 """
+
 from __future__ import annotations
 
 DRIVING_ENV_ID = "shepherd/Driving-v0"

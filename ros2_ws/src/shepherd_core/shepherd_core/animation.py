@@ -14,6 +14,7 @@ and the agents' colours exact; matplotlib's PillowWriter offers no control over 
 is piped to the ffmpeg binary of the pinned ``imageio-ffmpeg`` wheel, or an ``ffmpeg`` on PATH;
 without either it is skipped with a note. Units: positions in a.u., times in s.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -87,15 +88,30 @@ class EpisodeFrames:
 
     def __post_init__(self) -> None:
         T = len(self.t)
-        if T < 1 or self.herders.ndim != 3 or self.targets.ndim != 3 or self.herders.shape[0] != T or self.targets.shape[0] != T or len(self.chi) != T:
-            raise ValueError(f"episode arrays disagree: t {np.shape(self.t)}, herders {np.shape(self.herders)}, targets {np.shape(self.targets)}, chi {np.shape(self.chi)}")
+        if (
+            T < 1
+            or self.herders.ndim != 3
+            or self.targets.ndim != 3
+            or self.herders.shape[0] != T
+            or self.targets.shape[0] != T
+            or len(self.chi) != T
+        ):
+            raise ValueError(
+                f"episode arrays disagree: t {np.shape(self.t)}, herders {np.shape(self.herders)}, targets {np.shape(self.targets)}, chi {np.shape(self.chi)}"
+            )
         for name in ("active", "chosen"):
             v = getattr(self, name)
             if v is not None and np.shape(v) != self.herders.shape[:2]:
                 raise ValueError(f"{name} has shape {np.shape(v)}, expected {self.herders.shape[:2]} (steps, herders)")
 
 
-def chosen_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> np.ndarray:
+def chosen_targets(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    params: Params,
+    sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+) -> np.ndarray:
     """Each herder's chosen target at every step, (T, N) indices (-1: none), by the herders' own rule.
 
     herders (T, N, 2), targets (T, M, 2) a.u.: :func:`shepherd_core.selection.select_targets`
@@ -141,21 +157,44 @@ class FrameRenderer:
         draw_obstacles(ax, ep.centers, ep.yaw, params)
         # Lines are not antialiased: the GIF gets a third smaller (fewer blended colours to encode).
         lines = {"antialiaseds": False}
-        self.target_trails = ax.add_collection(LineCollection([], colors=COLORS["targets"], linewidths=0.5, alpha=0.35, zorder=3, **lines))
-        self.herder_trails = ax.add_collection(LineCollection([], colors=COLORS["herders"], linewidths=1.0, alpha=0.5, zorder=4, **lines))
+        self.target_trails = ax.add_collection(
+            LineCollection([], colors=COLORS["targets"], linewidths=0.5, alpha=0.35, zorder=3, **lines)
+        )
+        self.herder_trails = ax.add_collection(
+            LineCollection([], colors=COLORS["herders"], linewidths=1.0, alpha=0.5, zorder=4, **lines)
+        )
         self.links = ax.add_collection(LineCollection([], colors=LINK, linewidths=0.7, zorder=5, **lines))
         (self.targets,) = ax.plot([], [], "o", ms=2.6, mew=0, color=COLORS["targets"], zorder=6)
         (self.active,) = ax.plot([], [], "o", ms=5.5, mew=0.6, mec="black", color=COLORS["herders"], zorder=7)
         (self.inactive,) = ax.plot([], [], "X", ms=6.5, mew=0.6, mec="black", color=INACTIVE, zorder=7)
-        self.text = ax.text(0.02, 0.98, "", transform=ax.transAxes, ha="left", va="top", fontsize=7, family="monospace", zorder=8,
-                            bbox={"facecolor": BACKGROUND, "edgecolor": "0.7", "alpha": 0.85, "boxstyle": "round,pad=0.3"})
-        handles = [Line2D([], [], ls="", marker="o", ms=3, color=COLORS["targets"], label="target"),
-                   Line2D([], [], ls="", marker="o", ms=5, mec="black", mew=0.6, color=COLORS["herders"], label="herder (active)")]
+        self.text = ax.text(
+            0.02,
+            0.98,
+            "",
+            transform=ax.transAxes,
+            ha="left",
+            va="top",
+            fontsize=7,
+            family="monospace",
+            zorder=8,
+            bbox={"facecolor": BACKGROUND, "edgecolor": "0.7", "alpha": 0.85, "boxstyle": "round,pad=0.3"},
+        )
+        handles = [
+            Line2D([], [], ls="", marker="o", ms=3, color=COLORS["targets"], label="target"),
+            Line2D(
+                [], [], ls="", marker="o", ms=5, mec="black", mew=0.6, color=COLORS["herders"], label="herder (active)"
+            ),
+        ]
         if ep.active is not None:
-            handles.append(Line2D([], [], ls="", marker="X", ms=6, mec="black", mew=0.6, color=INACTIVE, label="herder (inactive)"))
+            handles.append(
+                Line2D([], [], ls="", marker="X", ms=6, mec="black", mew=0.6, color=INACTIVE, label="herder (inactive)")
+            )
         if ep.chosen is not None:
             handles.append(Line2D([], [], color=LINK, lw=0.8, label="herder - chosen target"))
-        handles += [Patch(facecolor=(0.2, 0.7, 0.3, 0.25), edgecolor="tab:green", label="goal"), Patch(facecolor="0.55", edgecolor="0.2", label="obstacle")]
+        handles += [
+            Patch(facecolor=(0.2, 0.7, 0.3, 0.25), edgecolor="tab:green", label="goal"),
+            Patch(facecolor="0.55", edgecolor="0.2", label="obstacle"),
+        ]
         ax.legend(handles=handles, loc="lower right", fontsize=6, framealpha=0.85, borderpad=0.4, handlelength=1.4)
 
     def _trail(self, points: np.ndarray, k: int) -> np.ndarray:
@@ -203,7 +242,18 @@ def scene_colors() -> list[tuple[int, int, int]]:
     """The RGB colours the scene is drawn in (fills, markers, text), kept exact in the GIF palette."""
     from matplotlib.colors import to_rgb
 
-    names = [BACKGROUND, "black", "0.2", LINK, "0.55", "0.7", COLORS["targets"], COLORS["herders"], INACTIVE, "tab:green"]
+    names = [
+        BACKGROUND,
+        "black",
+        "0.2",
+        LINK,
+        "0.55",
+        "0.7",
+        COLORS["targets"],
+        COLORS["herders"],
+        INACTIVE,
+        "tab:green",
+    ]
     out = [tuple(int(round(255 * c)) for c in to_rgb(n)) for n in names]
     goal_fill = np.array([0.2, 0.7, 0.3]) * 0.25 + 0.75  # the goal's 25 % fill over white
     return out + [tuple(int(round(255 * c)) for c in goal_fill)]
@@ -262,11 +312,38 @@ def ffmpeg_exe() -> str | None:
 def write_mp4(frames: list[np.ndarray], path: Path, options: AnimationOptions, exe: str) -> Path:
     """Frames (H, W, 3) uint8 -> H.264 MP4 (yuv420p, CRF 28) at ``options.fps``, piped to ffmpeg ``exe``."""
     h, w = frames[0].shape[:2]
-    cmd = [exe, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{w}x{h}", "-r", f"{options.fps:g}", "-i", "-",
-           "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "28", "-preset", "medium", "-movflags", "+faststart", str(path)]
+    cmd = [
+        exe,
+        "-y",
+        "-loglevel",
+        "error",
+        "-f",
+        "rawvideo",
+        "-pix_fmt",
+        "rgb24",
+        "-s",
+        f"{w}x{h}",
+        "-r",
+        f"{options.fps:g}",
+        "-i",
+        "-",
+        "-c:v",
+        "libx264",
+        "-pix_fmt",
+        "yuv420p",
+        "-crf",
+        "28",
+        "-preset",
+        "medium",
+        "-movflags",
+        "+faststart",
+        str(path),
+    ]
     res = subprocess.run(cmd, input=b"".join(np.ascontiguousarray(f).tobytes() for f in frames), capture_output=True)
     if res.returncode != 0:
-        raise OSError(f"ffmpeg failed on {path} (exit {res.returncode}): {res.stderr.decode(errors='replace').strip()[-300:]}")
+        raise OSError(
+            f"ffmpeg failed on {path} (exit {res.returncode}): {res.stderr.decode(errors='replace').strip()[-300:]}"
+        )
     return path
 
 
@@ -279,7 +356,13 @@ def render_frames(ep: EpisodeFrames, params: Params, options: AnimationOptions) 
         renderer.close()
 
 
-def write_animation(ep: EpisodeFrames, params: Params, stem: Path, options: AnimationOptions = AnimationOptions(), formats: tuple[str, ...] = ("gif", "mp4")) -> tuple[list[Path], list[str]]:
+def write_animation(
+    ep: EpisodeFrames,
+    params: Params,
+    stem: Path,
+    options: AnimationOptions = AnimationOptions(),
+    formats: tuple[str, ...] = ("gif", "mp4"),
+) -> tuple[list[Path], list[str]]:
     """Write ``<stem>.gif`` and/or ``<stem>.mp4``; returns (paths written, notes on what was skipped)."""
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)
@@ -301,12 +384,23 @@ def add_animation_arguments(parser: argparse.ArgumentParser) -> None:
     d = AnimationOptions()
     g = parser.add_argument_group("animation")
     g.add_argument("--fps", type=float, default=d.fps, help=f"animation frames per second (default {d.fps:g})")
-    g.add_argument("--max-frames", type=int, default=d.max_frames, help=f"at most this many frames, spread evenly over the episode (default {d.max_frames})")
-    g.add_argument("--trail", type=float, default=d.trail, help=f"trail length, s of simulated time (default {d.trail:g})")
-    g.add_argument("--size", type=int, default=d.size, help=f"frame width = height, px, multiple of 16 (default {d.size})")
+    g.add_argument(
+        "--max-frames",
+        type=int,
+        default=d.max_frames,
+        help=f"at most this many frames, spread evenly over the episode (default {d.max_frames})",
+    )
+    g.add_argument(
+        "--trail", type=float, default=d.trail, help=f"trail length, s of simulated time (default {d.trail:g})"
+    )
+    g.add_argument(
+        "--size", type=int, default=d.size, help=f"frame width = height, px, multiple of 16 (default {d.size})"
+    )
     g.add_argument("--gif-colors", type=int, default=d.colors, help=f"GIF palette size (default {d.colors})")
 
 
 def animation_options(args: argparse.Namespace) -> AnimationOptions:
     """:class:`AnimationOptions` from the arguments of :func:`add_animation_arguments` (ValueError if out of range)."""
-    return AnimationOptions(fps=args.fps, max_frames=args.max_frames, trail=args.trail, size=args.size, colors=args.gif_colors)
+    return AnimationOptions(
+        fps=args.fps, max_frames=args.max_frames, trail=args.trail, size=args.size, colors=args.gif_colors
+    )

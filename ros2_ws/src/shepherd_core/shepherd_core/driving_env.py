@@ -6,6 +6,7 @@ Gymnasium env on top of a batch of one. Observation S = [H, T, P] (6,) in a.u., 
 the origin; action u in [-v_H, v_H]^2 a.u./s. The physics comes from :class:`Params`, the
 reward gains, curriculum and episode limit from :class:`TrainingConfig`.
 """
+
 from __future__ import annotations
 
 from typing import Any
@@ -19,7 +20,9 @@ from shepherd_core.params import Params, TrainingConfig, load_params, load_train
 from shepherd_core.scenario import sample_face_start, sample_scenario_1h1t
 
 
-def driving_reward(herder: np.ndarray, target: np.ndarray, action: np.ndarray, params: Params, training: TrainingConfig) -> np.ndarray:
+def driving_reward(
+    herder: np.ndarray, target: np.ndarray, action: np.ndarray, params: Params, training: TrainingConfig
+) -> np.ndarray:
     """r_D of eq. 9, (B,), from herder (B, 2), target (B, 2) and the applied action (B, 2).
 
     The approach and goal terms apply only while the target is outside the goal disc. The
@@ -88,7 +91,9 @@ class DrivingBatch:
         u = dynamics.saturate(np.asarray(actions, dtype=float), self.params.herder_speed)
         if noise is None:
             noise = self.rng.standard_normal((self.num_envs, 1, 2))
-        herders, targets = dynamics.step(self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params)
+        herders, targets = dynamics.step(
+            self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params
+        )
         self.herder, self.target = herders[:, 0], targets[:, 0]
         self.steps += 1
         reward = driving_reward(self.herder, self.target, u, self.params, self.training)
@@ -107,7 +112,13 @@ class DrivingEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, params: Params | None = None, training: TrainingConfig | None = None, max_steps: int | None = None, p_obs: float | None = None) -> None:
+    def __init__(
+        self,
+        params: Params | None = None,
+        training: TrainingConfig | None = None,
+        max_steps: int | None = None,
+        p_obs: float | None = None,
+    ) -> None:
         self.params = params if params is not None else load_params()
         training = training if training is not None else load_training()
         overrides = {k: v for k, v in (("episode_steps_1h1t", max_steps), ("p_obs", p_obs)) if v is not None}

@@ -4,6 +4,7 @@ Shapes: herders (B, N, 2), targets (B, M, 2), commands (B, N, 2), noise (B, M, 2
 normal. Units: a.u. and seconds. The step is a pure function: the caller draws the noise,
 which keeps the physics independent of how random numbers are managed.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,7 +37,16 @@ def step(
     An agent that would end the step inside an obstacle (possible through the noise term,
     which the bounded repulsion cannot always cancel) is projected onto the boundary.
     """
-    return kernels.step(as_points(herders), as_points(targets), as_points(commands), *obstacles.arrays, as_points(noise), motion_of(params), force_of(params), shape_of(params))
+    return kernels.step(
+        as_points(herders),
+        as_points(targets),
+        as_points(commands),
+        *obstacles.arrays,
+        as_points(noise),
+        motion_of(params),
+        force_of(params),
+        shape_of(params),
+    )
 
 
 def step_and_measure(
@@ -59,6 +69,17 @@ def step_and_measure(
     """
     m = metrics
     kernels.step_measure(
-        herders, targets, as_points(commands), *obstacles.arrays, noise, episodes, out_herders, out_targets,
-        m.state, motion_of(params), force_of(params), shape_of(params), gathering_of(params),
+        herders,
+        targets,
+        as_points(commands),
+        *obstacles.arrays,
+        noise,
+        episodes,
+        out_herders,
+        out_targets,
+        m.state,
+        motion_of(params),
+        force_of(params),
+        shape_of(params),
+        gathering_of(params),
     )

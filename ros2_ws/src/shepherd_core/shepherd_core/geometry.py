@@ -6,6 +6,7 @@ Obstacle ``k`` of episode ``b`` is a rectangle of length ``L`` (local x) and wid
 ``yaw[b, k]`` (rad, angle of the long side). The signed distance is negative inside.
 The computations are the compiled kernels of :mod:`shepherd_core.kernels`.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -67,7 +68,9 @@ def obstacles_facing_goal(centers: np.ndarray) -> Obstacles:
     return Obstacles(centers, facing_yaw(centers))
 
 
-def obstacle_outline(centers: np.ndarray, yaw: np.ndarray | float, params: Params, points_per_corner: int = 12) -> np.ndarray:
+def obstacle_outline(
+    centers: np.ndarray, yaw: np.ndarray | float, params: Params, points_per_corner: int = 12
+) -> np.ndarray:
     """Closed outline of each obstacle: the boundary ``signed_distance`` = 0, in a.u.
 
     centers: (..., 2); yaw: (...) rad (angle of the long side, broadcast against the centres).
@@ -129,7 +132,14 @@ def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) ->
     return kernels.project_outside(as_points(points), *obstacles.arrays, shape_of(params))
 
 
-def break_ties(best: np.ndarray, ntied: np.ndarray, points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None) -> np.ndarray:
+def break_ties(
+    best: np.ndarray,
+    ntied: np.ndarray,
+    points: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    rng: np.random.Generator | None,
+) -> np.ndarray:
     """Resolve exact closest-obstacle ties in ``best`` (B, P) in place: for every (b, p) with
     ``ntied`` > 1, row-major, ``rng.choice`` among the tied obstacle indices. No draw without ties."""
     tied = ntied > 1
@@ -142,7 +152,9 @@ def break_ties(best: np.ndarray, ntied: np.ndarray, points: np.ndarray, obstacle
     return best
 
 
-def closest_obstacle(points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
+def closest_obstacle(
+    points: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None
+) -> np.ndarray:
     """Index (B, P) of the obstacle whose boundary is nearest to each point.
 
     Exact ties are broken uniformly at random with ``rng`` (first index if ``rng`` is None).

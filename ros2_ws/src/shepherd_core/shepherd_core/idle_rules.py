@@ -6,6 +6,7 @@ overwrites the commands (B, N, 2) a.u./s of the herders marked in ``idle`` (B, N
 each herder sees alone (its position, the targets within its sensing radius, its own index);
 ``times`` (B,) is each episode's time in s. The arrays are float64 C-contiguous.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -15,7 +16,16 @@ from shepherd_core.kernels.records import FollowSettings, Motion, Sensing, motio
 from shepherd_core.params import HerdingConfig, Params
 
 
-def follow(commands: np.ndarray, herders: np.ndarray, targets: np.ndarray, idle: np.ndarray, times: np.ndarray, params: Params, herding: HerdingConfig, sensing_radius: float | None) -> None:
+def follow(
+    commands: np.ndarray,
+    herders: np.ndarray,
+    targets: np.ndarray,
+    idle: np.ndarray,
+    times: np.ndarray,
+    params: Params,
+    herding: HerdingConfig,
+    sensing_radius: float | None,
+) -> None:
     """``follow``: wait behind the nearest visible target outside the goal (at ``follow_standoff``,
     each herder at its own offset); with a sensing radius xi and nothing visible, sweep about the
     goal on an orbit breathing between rho_G + xi/2 and R + xi (period ``sweep_period``)."""
@@ -23,7 +33,9 @@ def follow(commands: np.ndarray, herders: np.ndarray, targets: np.ndarray, idle:
     limited = sensing.limited
     sweep_min = params.goal_radius + (sensing.radius / 2 if limited else 0.0)
     sweep_max = params.domain_radius + (sensing.radius if limited else 0.0)
-    settings = FollowSettings(float(herding.follow_standoff), float(herding.sweep_period), float(sweep_min), float(sweep_max))
+    settings = FollowSettings(
+        float(herding.follow_standoff), float(herding.sweep_period), float(sweep_min), float(sweep_max)
+    )
     kernels.follow_idle(herders, targets, idle, times, commands, sensing, motion_of(params), settings)
 
 
@@ -31,4 +43,13 @@ def warm_follow() -> None:
     """Compile the follow kernel for unlimited and limited sensing."""
     h, t = np.zeros((1, 2, 2)), np.ones((1, 3, 2)) * 9.0
     for sensing in (Sensing(5.0, np.inf, False), Sensing(5.0, 6.0, True)):
-        kernels.follow_idle(h, t, np.ones((1, 2), dtype=np.bool_), np.zeros(1), np.zeros((1, 2, 2)), sensing, Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01), FollowSettings(3.0, 20.0, 8.0, 31.0))
+        kernels.follow_idle(
+            h,
+            t,
+            np.ones((1, 2), dtype=np.bool_),
+            np.zeros(1),
+            np.zeros((1, 2, 2)),
+            sensing,
+            Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01),
+            FollowSettings(3.0, 20.0, 8.0, 31.0),
+        )

@@ -1,4 +1,5 @@
 """Where a measured number comes from: a description of the machine and the code, for result files (ROS-free)."""
+
 from __future__ import annotations
 
 import os

@@ -3,6 +3,7 @@
 Batched over episodes: targets (B, M, 2), herders (B, N, 2). The updates are kernels of
 :mod:`shepherd_core.kernels`, in place on the tracker's arrays.
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
@@ -57,11 +58,15 @@ class MetricsTracker:
         """Record the initial state (step 0): chi, and t_g = 0 where chi >= chi* already."""
         kernels.metrics_start(_points(targets), self.state, gathering_of(self.params))
 
-    def update(self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None) -> None:
+    def update(
+        self, old_herders: np.ndarray, new_herders: np.ndarray, targets: np.ndarray, active: np.ndarray | None = None
+    ) -> None:
         """Account one step of the episodes in ``active`` (B,) bool (default: all): path += |H' - H|,
         steps += 1, chi, and t_g (with the mean path at t_g) the first time chi >= chi* - 1e-12."""
         active = np.ones(len(self.steps), dtype=bool) if active is None else np.ascontiguousarray(active, dtype=bool)
-        kernels.metrics_update(_points(old_herders), _points(new_herders), _points(targets), active, self.state, gathering_of(self.params))
+        kernels.metrics_update(
+            _points(old_herders), _points(new_herders), _points(targets), active, self.state, gathering_of(self.params)
+        )
 
     @property
     def gathered(self) -> np.ndarray:

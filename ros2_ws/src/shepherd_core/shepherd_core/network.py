@@ -6,6 +6,7 @@ kernel's layers against it (``controllers/policy.py``). The paper's network (Tab
 hidden ReLU layers of 64 units; the input stage is a fixed map of the observation S = [H, T, P]
 (K, 6): the obstacle frame (9 features, the committed model's) or a linear map (6 features).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -11,6 +11,7 @@ node and the evaluator. All live in
 missing keys, wrong types and out-of-range values with a :class:`ParamsError` whose message
 is one line naming the key.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -59,7 +60,9 @@ class _Validated:
         if missing:
             raise ParamsError(f"missing parameter '{missing[0]}'")
         values = {
-            k: _check_choice(k, raw[k], cls.CHOICES[k]) if k in cls.CHOICES else _check_value(k, raw[k], int if fields[k].type in ("int", int) else float, cls.RANGES[k])
+            k: _check_choice(k, raw[k], cls.CHOICES[k])
+            if k in cls.CHOICES
+            else _check_value(k, raw[k], int if fields[k].type in ("int", int) else float, cls.RANGES[k])
             for k in fields
         }
         config = cls(**values)
@@ -134,9 +137,13 @@ class Params(_Validated):
 
     def _check(self) -> None:
         if self.corner_radius > 0.5 * min(self.obstacle_length, self.obstacle_width):
-            raise ParamsError(f"parameter 'corner_radius' = {self.corner_radius} exceeds half the obstacle width {0.5 * self.obstacle_width}")
+            raise ParamsError(
+                f"parameter 'corner_radius' = {self.corner_radius} exceeds half the obstacle width {0.5 * self.obstacle_width}"
+            )
         if self.goal_radius >= self.domain_radius:
-            raise ParamsError(f"parameter 'goal_radius' = {self.goal_radius} must be below domain_radius {self.domain_radius}")
+            raise ParamsError(
+                f"parameter 'goal_radius' = {self.goal_radius} must be below domain_radius {self.domain_radius}"
+            )
 
 
 @dataclass(frozen=True)
@@ -208,11 +215,17 @@ class HerdingConfig:
             raise ParamsError("missing parameter 'idle_behavior'")
         rule = registry.IDLE_RULES.get(raw["idle_behavior"]) if isinstance(raw["idle_behavior"], str) else None
         if rule is None:
-            raise ParamsError(f"parameter 'idle_behavior' must be one of {', '.join(registry.IDLE_RULES)}, got {raw['idle_behavior']!r}")
+            raise ParamsError(
+                f"parameter 'idle_behavior' must be one of {', '.join(registry.IDLE_RULES)}, got {raw['idle_behavior']!r}"
+            )
         for key in rule.settings:
             if key not in raw:
                 raise ParamsError(f"missing parameter '{key}' (idle rule {rule.name})")
-        settings = tuple((key, _check_value(key, raw[key], float, declared[key].settings[key])) for key in raw if key != "idle_behavior")
+        settings = tuple(
+            (key, _check_value(key, raw[key], float, declared[key].settings[key]))
+            for key in raw
+            if key != "idle_behavior"
+        )
         return cls(rule.name, settings)
 
     def __getattr__(self, name: str) -> float:
@@ -230,7 +243,11 @@ class HerdingConfig:
         return {"idle_behavior": self.idle_behavior, **dict(self.settings)}
 
 
-_FILES: dict[type, str] = {Params: DEFAULT_PARAMS_FILE.name, TrainingConfig: DEFAULT_TRAINING_FILE.name, HerdingConfig: DEFAULT_HERDING_FILE.name}
+_FILES: dict[type, str] = {
+    Params: DEFAULT_PARAMS_FILE.name,
+    TrainingConfig: DEFAULT_TRAINING_FILE.name,
+    HerdingConfig: DEFAULT_HERDING_FILE.name,
+}
 
 
 def _keys(cls: type) -> set[str]:

@@ -4,6 +4,7 @@ The core is installed in development mode (colcon ``--symlink-install`` or ``pip
 so its source file lies in ``<repo>/ros2_ws/src/shepherd_core/shepherd_core/``. ``$SHEPHERD_ROOT``
 (set by ``scripts/env.sh``) names the repository explicitly and wins.
 """
+
 from __future__ import annotations
 
 import os

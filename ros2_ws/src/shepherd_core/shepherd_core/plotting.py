@@ -4,6 +4,7 @@ The outline is ``geometry.obstacle_outline`` (the zero set of ``geometry.signed_
 matplotlib is imported only inside the functions, so importing this module costs nothing on a
 headless robot.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -48,7 +49,14 @@ def radial_profile(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return r.mean(axis=-1), r.std(axis=-1)
 
 
-def draw_radial(ax, t: np.ndarray, targets: tuple[np.ndarray, np.ndarray], herders: tuple[np.ndarray, np.ndarray], params: Params, t_g: float | None = None) -> None:
+def draw_radial(
+    ax,
+    t: np.ndarray,
+    targets: tuple[np.ndarray, np.ndarray],
+    herders: tuple[np.ndarray, np.ndarray],
+    params: Params,
+    t_g: float | None = None,
+) -> None:
     """The paper's Fig. 4 on ``ax``: mean ± std radius of targets and herders over time, goal radius.
 
     t: (K,) s; ``targets`` and ``herders``: (mean (K,), std (K,)) in a.u., e.g. from

@@ -7,6 +7,7 @@ moves a trajectory, so the simulation (scenario sampling, obstacle orientation, 
 controller) calls these instead: numba ufuncs that call glibc's scalar functions on every CPU
 (equal to numpy's results wherever numpy does not use AVX-512). Shapes and broadcasting as numpy's.
 """
+
 from __future__ import annotations
 
 import math

@@ -4,6 +4,7 @@ Every results file of the evaluation tools records :func:`provenance` (through
 ``machine.machine_info`` or directly); study caches compare :func:`source_sha256`, which also
 changes with uncommitted edits and works where the core is installed without git.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -43,7 +44,14 @@ def git_dirty() -> bool | None:
 def source_sha256() -> str:
     """sha256 over the relative path and bytes of every core source file (SOURCE_PATTERNS), in path order."""
     digest = hashlib.sha256()
-    files = sorted({p for pattern in SOURCE_PATTERNS for p in PACKAGE_DIR.glob(pattern) if p.is_file() and "__pycache__" not in p.parts})
+    files = sorted(
+        {
+            p
+            for pattern in SOURCE_PATTERNS
+            for p in PACKAGE_DIR.glob(pattern)
+            if p.is_file() and "__pycache__" not in p.parts
+        }
+    )
     for path in files:
         digest.update(path.relative_to(PACKAGE_DIR).as_posix().encode() + b"\0")
         digest.update(path.read_bytes() + b"\0")

@@ -13,6 +13,7 @@ called as ``apply(commands, herders, targets, idle, times, params, herding, sens
 and overwrites, in place, the commands (B, N, 2) of the herders marked in ``idle`` (B, N);
 ``apply`` None keeps the goal-rim command every herder gets from the observation kernel.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -106,10 +107,22 @@ def warm_idle_rules() -> list[str]:
 
 
 # --- the registered controllers and idle rules ------------------------------------------------
-register_controller(ControllerSpec("policy", "learned policy", "shepherd_core.controllers.policy:controller_from_file", needs_model=True))
-register_controller(ControllerSpec("vortex", "vortex heuristic", "shepherd_core.controllers.vortex:controller", needs_model=False))
+register_controller(
+    ControllerSpec(
+        "policy", "learned policy", "shepherd_core.controllers.policy:controller_from_file", needs_model=True
+    )
+)
+register_controller(
+    ControllerSpec("vortex", "vortex heuristic", "shepherd_core.controllers.vortex:controller", needs_model=False)
+)
 
-register_idle_rule(IdleRuleSpec("follow", "wait behind the nearest visible target outside the goal; sweep when none is visible",
-                                "shepherd_core.idle_rules:follow", {"follow_standoff": (0.0, float("inf"), True), "sweep_period": (0.0, float("inf"), False)},
-                                warm="shepherd_core.idle_rules:warm_follow"))
+register_idle_rule(
+    IdleRuleSpec(
+        "follow",
+        "wait behind the nearest visible target outside the goal; sweep when none is visible",
+        "shepherd_core.idle_rules:follow",
+        {"follow_standoff": (0.0, float("inf"), True), "sweep_period": (0.0, float("inf"), False)},
+        warm="shepherd_core.idle_rules:warm_follow",
+    )
+)
 register_idle_rule(IdleRuleSpec("goal_rim", "the paper's rule: go to the goal boundary and wait there", None, {}))

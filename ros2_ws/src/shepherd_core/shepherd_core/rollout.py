@@ -5,6 +5,7 @@ turns states into commands: one controller call per step for every herder of eve
 unfinished episode. :func:`run_batch` is the one loop of every evaluation tool; what a tool
 records per step is a :class:`StepHook` (:class:`Record`, :func:`trajectory`, :class:`Progress`).
 """
+
 from __future__ import annotations
 
 from typing import Any, Callable
@@ -151,7 +152,19 @@ def run_batch(
             break
         active = loss.active(sim) if loss is not None else None
         t = sim.metrics.steps * sim.params.dt
-        commands = herder_commands(controller, sim.herders, sim.targets, sim.obstacles, sim.params, rng, sensing_radius, active, episodes, herding, t)
+        commands = herder_commands(
+            controller,
+            sim.herders,
+            sim.targets,
+            sim.obstacles,
+            sim.params,
+            rng,
+            sensing_radius,
+            active,
+            episodes,
+            herding,
+            t,
+        )
         sim.step(commands)
         hook.step(sim)
     hook.end(sim)

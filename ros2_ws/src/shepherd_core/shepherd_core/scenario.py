@@ -3,6 +3,7 @@
 All samplers take a ``numpy.random.Generator`` and work on one episode; positions are
 (K, 2) arrays in a.u., goal at the origin.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -32,18 +33,27 @@ def max_obstacles(params: Params) -> int:
     return int(np.floor(bound))
 
 
-def check_scenario_args(num_herders: int, num_targets: int, num_obstacles: int, params: Params, seed: int = 0, episodes: int = 1) -> None:
+def check_scenario_args(
+    num_herders: int, num_targets: int, num_obstacles: int, params: Params, seed: int = 0, episodes: int = 1
+) -> None:
     """Refuse a request that no seed can satisfy; raise ScenarioError with a one-line message.
 
     N herders >= 1, M targets >= 1, 1 <= C obstacles <= ``max_obstacles(params)`` (the driving
     observation needs a closest obstacle), first seed >= 0 (numpy seeds are non-negative),
     episodes >= 1 (episode e uses seed + e).
     """
-    for what, value, low in (("number of herders N", num_herders, 1), ("number of targets M", num_targets, 1), ("number of episodes", episodes, 1), ("seed", seed, 0)):
+    for what, value, low in (
+        ("number of herders N", num_herders, 1),
+        ("number of targets M", num_targets, 1),
+        ("number of episodes", episodes, 1),
+        ("seed", seed, 0),
+    ):
         if value < low:
             raise ScenarioError(f"{what} must be >= {low}, got {value}")
     if num_obstacles < 1:
-        raise ScenarioError(f"number of obstacles C must be >= 1 (the driving observation needs a closest obstacle), got {num_obstacles}")
+        raise ScenarioError(
+            f"number of obstacles C must be >= 1 (the driving observation needs a closest obstacle), got {num_obstacles}"
+        )
     most = max_obstacles(params)
     if num_obstacles > most:
         raise ScenarioError(
@@ -127,7 +137,9 @@ def _rejection(rng: np.random.Generator, n: int, draw, accept, what: str, max_ro
     return np.concatenate(out)[:n]
 
 
-def sample_free(rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params, outside_goal: bool = False) -> np.ndarray:
+def sample_free(
+    rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params, outside_goal: bool = False
+) -> np.ndarray:
     """``n`` points uniform in Omega_0 (disc of radius R minus obstacles), (n, 2).
 
     With ``outside_goal`` the goal disc is excluded as well.
@@ -159,7 +171,9 @@ def in_cone(points: np.ndarray, center: np.ndarray, params: Params, cone_scale: 
     return (dist > c_dist) & (angle <= cone_half_angle(center, params, cone_scale)) & (dist <= params.domain_radius)
 
 
-def sample_cone(rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params, cone_scale: float) -> np.ndarray:
+def sample_cone(
+    rng: np.random.Generator, n: int, obstacles: Obstacles, params: Params, cone_scale: float
+) -> np.ndarray:
     """``n`` points uniform in Omega_0* behind obstacle 0 (as seen from the goal), (n, 2)."""
     center = obstacles.centers[0, 0]
     c_dist = float(np.hypot(*center))
@@ -178,7 +192,9 @@ def sample_cone(rng: np.random.Generator, n: int, obstacles: Obstacles, params: 
     return _rejection(rng, n, draw, lambda p: _free(p, obstacles, params), "points in the cone Omega_0*")
 
 
-def sample_scenario(rng: np.random.Generator, num_herders: int, num_targets: int, num_obstacles: int, params: Params) -> Scenario:
+def sample_scenario(
+    rng: np.random.Generator, num_herders: int, num_targets: int, num_obstacles: int, params: Params
+) -> Scenario:
     """A multi-agent initial condition: layout first, then herders and targets uniform in Omega_0."""
     centers = sample_layout(rng, num_obstacles, params)
     obstacles = Obstacles(centers[None], facing_yaw(centers[None]))
@@ -187,7 +203,9 @@ def sample_scenario(rng: np.random.Generator, num_herders: int, num_targets: int
     return Scenario(centers, herders, targets)
 
 
-def sample_scenario_1h1t(rng: np.random.Generator, params: Params, training: TrainingConfig, p_obs: float | None = None) -> tuple[Scenario, bool]:
+def sample_scenario_1h1t(
+    rng: np.random.Generator, params: Params, training: TrainingConfig, p_obs: float | None = None
+) -> tuple[Scenario, bool]:
     """The training/validation initial condition: one herder, one target, one obstacle.
 
     With probability ``p_obs`` (default ``training.p_obs``) the target is uniform in the cone
@@ -211,7 +229,9 @@ def sample_scenario_1h1t(rng: np.random.Generator, params: Params, training: Tra
                 ok &= np.hypot(p[:, 0], p[:, 1]) > params.goal_radius
             return ok
 
-        return _rejection(rng, k, lambda n: uniform_disc(rng, n, params.domain_radius), accept, "points in Omega_0 outside the cone")
+        return _rejection(
+            rng, k, lambda n: uniform_disc(rng, n, params.domain_radius), accept, "points in Omega_0 outside the cone"
+        )
 
     if use_cone:
         target = sample_cone(rng, 1, obstacles, params, training.cone_scale)

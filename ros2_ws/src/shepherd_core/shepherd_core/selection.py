@@ -5,6 +5,7 @@ Shapes: herders (B, N, 2), targets (B, M, 2); goal at the origin. ``active`` (B,
 (default: all) marks the herders taking part: an inactive herder is no competitor of the others
 and gets no target. The computations are the kernels of :mod:`shepherd_core.kernels`.
 """
+
 from __future__ import annotations
 
 from typing import Callable
@@ -29,7 +30,13 @@ def _active(active: np.ndarray | None, herders: np.ndarray) -> np.ndarray:
     return active
 
 
-def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> np.ndarray:
+def admissible_targets(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    params: Params,
+    sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+) -> np.ndarray:
     """Mask (B, N, M): target i is admissible for herder j.
 
     Admissible means outside the goal and strictly closer to herder j than to any other
@@ -38,20 +45,37 @@ def admissible_targets(herders: np.ndarray, targets: np.ndarray, params: Params,
     admissible target.
     """
     herders = as_points(herders)
-    return kernels.admissible_targets(herders, as_points(targets), _active(active, herders), sensing_of(params, sensing_radius))
+    return kernels.admissible_targets(
+        herders, as_points(targets), _active(active, herders), sensing_of(params, sensing_radius)
+    )
 
 
-def select_targets(herders: np.ndarray, targets: np.ndarray, params: Params, sensing_radius: float | None = None, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def select_targets(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    params: Params,
+    sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
     """Each herder's target T*: the admissible target farthest from the goal.
 
     Returns ``chosen`` (B, N) target indices (-1 where none is admissible) and
     ``has_target`` (B, N) bool.
     """
     herders = as_points(herders)
-    return kernels.select_targets(herders, as_points(targets), _active(active, herders), sensing_of(params, sensing_radius))
+    return kernels.select_targets(
+        herders, as_points(targets), _active(active, herders), sensing_of(params, sensing_radius)
+    )
 
 
-def driving_observations(herders: np.ndarray, targets: np.ndarray, chosen: np.ndarray, obstacles: Obstacles, params: Params, rng: np.random.Generator | None = None) -> np.ndarray:
+def driving_observations(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    chosen: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    rng: np.random.Generator | None = None,
+) -> np.ndarray:
     """Observation S = [H, T*, P] (B, N, 6) of every herder: itself, its target, its closest obstacle centre.
 
     Where a herder has no target (``chosen`` = -1) the target slot holds the herder's own
@@ -71,7 +95,9 @@ def idle_command(herders: np.ndarray, params: Params) -> np.ndarray:
     The speed drops to reach the boundary exactly instead of overshooting it in one step; a
     herder exactly at the centre heads along +x.
     """
-    return kernels.idle_command(as_points(herders), float(params.goal_radius), float(params.herder_speed), float(params.dt))
+    return kernels.idle_command(
+        as_points(herders), float(params.goal_radius), float(params.herder_speed), float(params.dt)
+    )
 
 
 def apply_idle_rule(
@@ -121,7 +147,16 @@ def observe(
     p = params
     centers, cos, sin = obstacles.arrays
     obs, _, has, nearest, ntied, idle = kernels.observe(
-        herders, targets, centers, cos, sin, _active(active, herders), episodes, sensing_of(p, sensing_radius), shape_of(p), motion_of(p),
+        herders,
+        targets,
+        centers,
+        cos,
+        sin,
+        _active(active, herders),
+        episodes,
+        sensing_of(p, sensing_radius),
+        shape_of(p),
+        motion_of(p),
     )
     if rng is not None and (ntied > 1).any():
         idx = np.flatnonzero(episodes)
@@ -177,7 +212,9 @@ def single_herder_command(
     A herder without a target takes its idle command and draws nothing from ``rng``.
     """
     herders = as_points(herders)
-    obs, has_target, command = observe(herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active)  # the evaluator's kernel
+    obs, has_target, command = observe(
+        herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active
+    )  # the evaluator's kernel
     if not has_target[0, herder]:
         idle = np.zeros(has_target.shape, dtype=bool)
         idle[0, herder] = True

@@ -4,6 +4,7 @@ Episode ``b`` owns ``numpy.random.default_rng(seeds[b])``: it samples the episod
 scenario and then its noise, one draw per step, so a batch of B episodes reproduces B
 single-episode runs bit for bit. Shapes: herders (B, N, 2), targets (B, M, 2).
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -20,7 +21,14 @@ from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h
 class BatchSim:
     """B independent episodes stepped together; finished episodes freeze."""
 
-    def __init__(self, params: Params, scenarios: Sequence[Scenario], rngs: Sequence[np.random.Generator], seeds: Sequence[int], max_steps: int) -> None:
+    def __init__(
+        self,
+        params: Params,
+        scenarios: Sequence[Scenario],
+        rngs: Sequence[np.random.Generator],
+        seeds: Sequence[int],
+        max_steps: int,
+    ) -> None:
         self.params = params
         self.seeds = list(seeds)
         self.rngs = list(rngs)
@@ -36,14 +44,29 @@ class BatchSim:
         self._next = (np.empty_like(self.herders), np.empty_like(self.targets))
 
     @classmethod
-    def sample(cls, params: Params, num_herders: int, num_targets: int, num_obstacles: int, seeds: Sequence[int], max_steps: int | None = None) -> "BatchSim":
+    def sample(
+        cls,
+        params: Params,
+        num_herders: int,
+        num_targets: int,
+        num_obstacles: int,
+        seeds: Sequence[int],
+        max_steps: int | None = None,
+    ) -> "BatchSim":
         """Episodes with N herders, M targets and C obstacles sampled as in Sec. VI."""
         rngs = [np.random.default_rng(s) for s in seeds]
         scenarios = [sample_scenario(r, num_herders, num_targets, num_obstacles, params) for r in rngs]
         return cls(params, scenarios, rngs, seeds, params.episode_steps_multi if max_steps is None else max_steps)
 
     @classmethod
-    def sample_1h1t(cls, params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float | None = None, max_steps: int | None = None) -> "BatchSim":
+    def sample_1h1t(
+        cls,
+        params: Params,
+        training: TrainingConfig,
+        seeds: Sequence[int],
+        p_obs: float | None = None,
+        max_steps: int | None = None,
+    ) -> "BatchSim":
         """1H-1T validation episodes with the training curriculum: target in the cone w.p. ``p_obs``
         (default ``training.p_obs``), ``max_steps`` steps at most (default ``training.episode_steps_1h1t``)."""
         rngs = [np.random.default_rng(s) for s in seeds]
@@ -86,7 +109,18 @@ class BatchSim:
         for b in idx:
             self.rngs[b].standard_normal(out=self._noise[b])
         herders, targets = self._next
-        dynamics.step_and_measure(self.herders, self.targets, commands, self.obstacles, self._noise, episodes, herders, targets, self.metrics, self.params)
+        dynamics.step_and_measure(
+            self.herders,
+            self.targets,
+            commands,
+            self.obstacles,
+            self._noise,
+            episodes,
+            herders,
+            targets,
+            self.metrics,
+            self.params,
+        )
         self.herders[...] = herders
         self.targets[...] = targets
 

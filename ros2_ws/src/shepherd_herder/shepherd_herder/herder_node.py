@@ -18,6 +18,7 @@ executor (events|single), realtime and the TEST-ONLY fault_drop_rate / fault_del
 (:mod:`shepherd_sim.command_link`); all read-only (read once at start). Message fields to and from
 arrays: :mod:`shepherd_sim.conversions`. Missing/corrupt model or bad parameter: one line, exit code 2.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,7 +43,17 @@ from shepherd_core.paths import default_model_path
 from shepherd_core.selection import single_herder_command
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
-from shepherd_sim.ros_common import NodeConfigError, coerce, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock
+from shepherd_sim.ros_common import (
+    NodeConfigError,
+    coerce,
+    declare,
+    fail,
+    first_line,
+    make_executor,
+    shutdown,
+    spin_while,
+    steady_clock,
+)
 
 PROG = "herder"
 
@@ -50,14 +61,26 @@ PROG = "herder"
 def parse_cli(argv: list[str]) -> argparse.Namespace:
     """The non-ROS arguments (argv without argv[0], ROS args already removed)."""
     parser = argparse.ArgumentParser(prog=PROG, description="One decentralized shepherding herder node.")
-    parser.add_argument("--id", type=int, default=None, help="herder id: default of the 'id' parameter and of the namespace /herder_<id>")
-    parser.add_argument("--controller", choices=registry.controller_names(), default=None, help="default of the 'controller' parameter (policy)")
+    parser.add_argument(
+        "--id",
+        type=int,
+        default=None,
+        help="herder id: default of the 'id' parameter and of the namespace /herder_<id>",
+    )
+    parser.add_argument(
+        "--controller",
+        choices=registry.controller_names(),
+        default=None,
+        help="default of the 'controller' parameter (policy)",
+    )
     return parser.parse_args(argv)
 
 
 def create_herder_node(cli_id: int | None):
     """Create the node in the right namespace and return (node, herder id)."""
-    read_only = ParameterDescriptor(description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True)
+    read_only = ParameterDescriptor(
+        description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True
+    )
     if cli_id is not None:
         node = rclpy.create_node(PROG, namespace=topics.herder_namespace(cli_id))
         return node, coerce("id", node.declare_parameter("id", cli_id, read_only).value, int)
@@ -91,21 +114,49 @@ class HerderConfig:
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
     """Declare the herder's parameters on ``node`` (``cli_controller``: the --controller default) and return them."""
     return HerderConfig(
-        controller=declare(node, "controller", cli_controller or "policy", "driving controller: policy | vortex", read_only=True),
-        model_path=declare(node, "model_path", str(default_model_path()), "TorchScript driving policy (sidecar .json next to it)", read_only=True),
-        params_file=declare(node, "params_file", "", "physics parameters (empty: packaged shepherd.yaml); must match the world's", read_only=True),
-        sensing_radius=declare(node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True),
-        herding_file=declare(node, "herding_file", "", "idle-rule settings (empty: packaged herding.yaml)", read_only=True),
-        idle_behavior=declare(node, "idle_behavior", "", "idle rule: follow | goal_rim (empty: herding_file's)", read_only=True),
+        controller=declare(
+            node, "controller", cli_controller or "policy", "driving controller: policy | vortex", read_only=True
+        ),
+        model_path=declare(
+            node,
+            "model_path",
+            str(default_model_path()),
+            "TorchScript driving policy (sidecar .json next to it)",
+            read_only=True,
+        ),
+        params_file=declare(
+            node,
+            "params_file",
+            "",
+            "physics parameters (empty: packaged shepherd.yaml); must match the world's",
+            read_only=True,
+        ),
+        sensing_radius=declare(
+            node, "sensing_radius", 0.0, "target sensing radius, a.u. (<= 0: unlimited)", read_only=True
+        ),
+        herding_file=declare(
+            node, "herding_file", "", "idle-rule settings (empty: packaged herding.yaml)", read_only=True
+        ),
+        idle_behavior=declare(
+            node, "idle_behavior", "", "idle rule: follow | goal_rim (empty: herding_file's)", read_only=True
+        ),
         executor=declare(node, "executor", "events", "events | single", read_only=True),
-        world_timeout_s=declare(node, "world_timeout_s", 3.0, "s without a state before the herder logs that the world went silent", read_only=True),
+        world_timeout_s=declare(
+            node,
+            "world_timeout_s",
+            3.0,
+            "s without a state before the herder logs that the world went silent",
+            read_only=True,
+        ),
     )
 
 
 def check_herder_config(cfg: HerderConfig) -> None:
     """NodeConfigError on an out-of-range herder parameter."""
     if not (math.isfinite(cfg.world_timeout_s) and cfg.world_timeout_s > 0):
-        raise NodeConfigError(f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}")
+        raise NodeConfigError(
+            f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}"
+        )
 
 
 def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
@@ -130,7 +181,9 @@ def make_controller(kind: str, model_path: str, params):
     what = registry.CONTROLLERS[kind].label
     if record is not None:
         net = getattr(controller, "net", None)
-        what += f" {record['path']} (sha256 {record['sha256'][:12]}" + (f", inference kernel {net.architecture})" if net is not None else ")")
+        what += f" {record['path']} (sha256 {record['sha256'][:12]}" + (
+            f", inference kernel {net.architecture})" if net is not None else ")"
+        )
     return controller, what
 
 
@@ -138,10 +191,16 @@ def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:
     """One line naming the obstacle sizes (L, S, corner radius) where the world's ObstacleSet and
     this herder's params differ, or None when they agree."""
     pairs = (("obstacle_length", msg.length), ("obstacle_width", msg.width), ("corner_radius", msg.corner_radius))
-    diff = [f"{name} {getattr(params, name):g} (world {value:g})" for name, value in pairs if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)]
+    diff = [
+        f"{name} {getattr(params, name):g} (world {value:g})"
+        for name, value in pairs
+        if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)
+    ]
     if not diff:
         return None
-    return f"this herder's parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
+    return (
+        f"this herder's parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
+    )
 
 
 class WorldWatch:
@@ -160,7 +219,9 @@ class WorldWatch:
         if self.last_wall is None or stamp_ns < self.last_stamp_ns:
             self.worlds += 1
             if self.worlds > 1:
-                self.log.warning(f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world #{self.worlds} seen by this herder)")
+                self.log.warning(
+                    f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world #{self.worlds} seen by this herder)"
+                )
         elif self.silent:
             self.log.info(f"the world is back after {now - self.last_wall:.1f} s of silence")
         self.silent = False
@@ -170,19 +231,32 @@ class WorldWatch:
         """Periodic check: warn once per silence."""
         if self.last_wall is not None and not self.silent and now - self.last_wall > self.timeout_s:
             self.silent = True
-            self.log.warning(f"the world went silent: no state for {now - self.last_wall:.1f} s (waiting for it or a new one)")
+            self.log.warning(
+                f"the world went silent: no state for {now - self.last_wall:.1f} s (waiting for it or a new one)"
+            )
 
 
 class Herder:
     """Answers each SwarmState with this herder's command."""
 
-    def __init__(self, node, herder_id: int, controller, params, sensing_radius: float | None, herding: HerdingConfig, world_timeout_s: float = 3.0) -> None:
+    def __init__(
+        self,
+        node,
+        herder_id: int,
+        controller,
+        params,
+        sensing_radius: float | None,
+        herding: HerdingConfig,
+        world_timeout_s: float = 3.0,
+    ) -> None:
         self.node, self.id, self.controller, self.params = node, herder_id, controller, params
         self.sensing_radius, self.herding = sensing_radius, herding
         self.log = node.get_logger()
         self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
         self.watch = WorldWatch(self.log, world_timeout_s)
-        node.create_timer(min(1.0, world_timeout_s / 2), lambda: self.watch.check(time.monotonic()), clock=steady_clock())
+        node.create_timer(
+            min(1.0, world_timeout_s / 2), lambda: self.watch.check(time.monotonic()), clock=steady_clock()
+        )
         self.obstacles = None
         self.obstacles_ns = None
         self.pending = None  # a state that arrived before its episode's obstacles
@@ -220,12 +294,24 @@ class Herder:
         row = np.flatnonzero(ids == self.id)
         if row.size == 0:
             if not self.warned_missing:
-                self.log.warning(f"herder id {self.id} is not in the world's state (ids {ids.min()}..{ids.max()}): not answering")
+                self.log.warning(
+                    f"herder id {self.id} is not in the world's state (ids {ids.min()}..{ids.max()}): not answering"
+                )
                 self.warned_missing = True
             return
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
-        u = single_herder_command(int(row[0]), self.controller, state.herders[None], state.targets[None], self.obstacles, self.params,
-                                  sensing_radius=self.sensing_radius, active=state.herder_active[None], herding=self.herding, t=state.t)
+        u = single_herder_command(
+            int(row[0]),
+            self.controller,
+            state.herders[None],
+            state.targets[None],
+            self.obstacles,
+            self.params,
+            sensing_radius=self.sensing_radius,
+            active=state.herder_active[None],
+            herding=self.herding,
+            t=state.t,
+        )
         self.link.publish(self.pub, conversions.command_cdr(state.stamp_ns, u))
 
 
@@ -268,8 +354,18 @@ def _main(argv: list[str] | None) -> int:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
-        herder = Herder(node, herder_id, controller, params, cfg.sensing_radius if cfg.sensing_radius > 0 else None, herding, cfg.world_timeout_s)
-        node.get_logger().info(f"herder {herder_id} in {node.get_namespace()} with {what}, idle rule {herding.idle_behavior}")
+        herder = Herder(
+            node,
+            herder_id,
+            controller,
+            params,
+            cfg.sensing_radius if cfg.sensing_radius > 0 else None,
+            herding,
+            cfg.world_timeout_s,
+        )
+        node.get_logger().info(
+            f"herder {herder_id} in {node.get_namespace()} with {what}, idle rule {herding.idle_behavior}"
+        )
         executor.add_node(node)
         spin_while(executor, lambda: herder.error is None)
         return 0 if herder.error is None else fail(PROG, herder.error)

@@ -13,6 +13,7 @@ sensing_radius, executor, world_timeout_s; not ``id``, which each node gets from
 Exit 0 when stopped, 2 on a bad argument or model, or when a node's parameters disagree with
 the world's obstacles (one line naming the herder and the sizes).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,7 +25,14 @@ from rclpy.executors import ExternalShutdownException
 
 from shepherd_core import registry
 from shepherd_core.params import ParamsError, load_params
-from shepherd_herder.herder_node import Herder, check_herder_config, declare_herder_params, load_herding_config, make_controller, start_ros
+from shepherd_herder.herder_node import (
+    Herder,
+    check_herder_config,
+    declare_herder_params,
+    load_herding_config,
+    make_controller,
+    start_ros,
+)
 from shepherd_herder.herder_node import PROG as NODE_NAME
 from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, fail, first_line, make_executor, spin_while
@@ -50,9 +58,16 @@ def parse_ids(text: str) -> list[int]:
 
 def parse_cli(argv: list[str]) -> argparse.Namespace:
     """The non-ROS arguments (argv without argv[0], ROS args already removed)."""
-    ap = argparse.ArgumentParser(prog=PROG, description="Many decentralized herder nodes in one process (one node per herder).")
+    ap = argparse.ArgumentParser(
+        prog=PROG, description="Many decentralized herder nodes in one process (one node per herder)."
+    )
     ap.add_argument("--ids", required=True, help="herder ids: ranges and lists, e.g. 0-99 or 0,2,5-7")
-    ap.add_argument("--controller", choices=registry.controller_names(), default=None, help="default of every node's 'controller' parameter (policy)")
+    ap.add_argument(
+        "--controller",
+        choices=registry.controller_names(),
+        default=None,
+        help="default of every node's 'controller' parameter (policy)",
+    )
     args = ap.parse_args(argv)
     try:
         args.ids = parse_ids(args.ids)
@@ -66,7 +81,13 @@ def create_nodes(ids: list[int]) -> list:
     nodes = []
     for i in ids:
         node = rclpy.create_node(NODE_NAME, namespace=topics.herder_namespace(i))
-        node.declare_parameter("id", i, ParameterDescriptor(description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True))
+        node.declare_parameter(
+            "id",
+            i,
+            ParameterDescriptor(
+                description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True
+            ),
+        )
         nodes.append(node)
     return nodes
 
@@ -93,14 +114,18 @@ def _main(argv: list[str]) -> int:
                 raise NodeConfigError("per-node herder parameters differ: run such herders in their own processes")
             params = load_params(cfg.params_file or None)
             herding = load_herding_config(cfg)
-            controller, what = make_controller(cfg.controller, cfg.model_path, params)  # loaded once: the shared weights
+            controller, what = make_controller(
+                cfg.controller, cfg.model_path, params
+            )  # loaded once: the shared weights
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
         radius = cfg.sensing_radius if cfg.sensing_radius > 0 else None
-        herders = [Herder(node, i, controller, params, radius, herding, cfg.world_timeout_s) for node, i in zip(nodes, cli.ids)]
+        herders = [
+            Herder(node, i, controller, params, radius, herding, cfg.world_timeout_s) for node, i in zip(nodes, cli.ids)
+        ]
         for node in nodes:
             executor.add_node(node)
         nodes[0].get_logger().info(f"{len(herders)} herders {cli.ids[0]}..{cli.ids[-1]} in one process with {what}")

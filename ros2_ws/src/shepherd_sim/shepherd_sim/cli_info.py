@@ -16,7 +16,7 @@ from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from shepherd_core.params import DEFAULT_PARAMS_FILE
 
-PACKAGE = 'shepherd_sim'
+PACKAGE = "shepherd_sim"
 
 
 def split_ros_args(argv):
@@ -27,9 +27,9 @@ def split_ros_args(argv):
     user, ros = [], []
     in_ros = False
     for tok in argv:
-        if tok == '--ros-args':
+        if tok == "--ros-args":
             in_ros = True
-        elif in_ros and tok == '--':
+        elif in_ros and tok == "--":
             in_ros = False
         elif in_ros:
             ros.append(tok)
@@ -42,7 +42,7 @@ def _version():
     try:
         return metadata.version(PACKAGE)
     except metadata.PackageNotFoundError:
-        return 'unknown (not installed as a distribution)'
+        return "unknown (not installed as a distribution)"
 
 
 def _ament_locations():
@@ -57,16 +57,16 @@ def collect(params=None, ros_args=()):
     chosen = Path(params).expanduser().resolve() if params else DEFAULT_PARAMS_FILE
     prefix, share = _ament_locations()
     return {
-        'package': PACKAGE,
-        'version': _version(),
-        'module_dir': str(Path(__file__).resolve().parent),
-        'prefix': prefix,
-        'share_dir': share,
-        'params_file': str(chosen),
-        'params_file_source': '--params' if params else 'packaged default',
-        'params_file_exists': chosen.is_file(),
-        'ros_args': list(ros_args),
-        'python': sys.executable,
+        "package": PACKAGE,
+        "version": _version(),
+        "module_dir": str(Path(__file__).resolve().parent),
+        "prefix": prefix,
+        "share_dir": share,
+        "params_file": str(chosen),
+        "params_file_source": "--params" if params else "packaged default",
+        "params_file_exists": chosen.is_file(),
+        "ros_args": list(ros_args),
+        "python": sys.executable,
     }
 
 
@@ -74,13 +74,15 @@ def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     user, ros = split_ros_args(argv)
     parser = argparse.ArgumentParser(
-        prog='info', description=__doc__.splitlines()[0],
-        epilog='Any --ros-args ... [--] block is accepted and reported.')
-    parser.add_argument('--params', metavar='PATH', help='parameter file to resolve instead of '
-                        'the packaged default')
-    parser.add_argument('--json', action='store_true', help='print one JSON object')
-    parser.add_argument('--exit-code', type=int, default=0, metavar='N',
-                        help='exit with status N after printing (default 0)')
+        prog="info",
+        description=__doc__.splitlines()[0],
+        epilog="Any --ros-args ... [--] block is accepted and reported.",
+    )
+    parser.add_argument("--params", metavar="PATH", help="parameter file to resolve instead of the packaged default")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--exit-code", type=int, default=0, metavar="N", help="exit with status N after printing (default 0)"
+    )
     args = parser.parse_args(user)
     report = collect(args.params, ros)
     if args.json:
@@ -88,9 +90,9 @@ def main(argv=None):
     else:
         width = max(len(k) for k in report)
         for key, value in report.items():
-            print(f'{key:<{width}}  {value}')
+            print(f"{key:<{width}}  {value}")
     return args.exit_code
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

@@ -11,6 +11,7 @@ ROS parameters (declared on the herder's node, read-only):
 The fault parameters exist to measure how the realtime world copes with lost and late commands
 (bench/realtime_faults.py, tests/test_realtime_faults.py); a herder with either set says so in its log.
 """
+
 from __future__ import annotations
 
 import time
@@ -34,10 +35,20 @@ class CommandLink:
         self.error: str | None = None
         self.faults = CommandFaults()
         try:
-            self.realtime = declare(node, "realtime", False, "read the freshest state only (best effort; for a realtime world)", read_only=True)
-            drop = declare(node, "fault_drop_rate", 0.0, "TEST ONLY: probability of dropping each command", read_only=True)
+            self.realtime = declare(
+                node,
+                "realtime",
+                False,
+                "read the freshest state only (best effort; for a realtime world)",
+                read_only=True,
+            )
+            drop = declare(
+                node, "fault_drop_rate", 0.0, "TEST ONLY: probability of dropping each command", read_only=True
+            )
             delay = declare(node, "fault_delay_s", 0.0, "TEST ONLY: seconds each command is held back", read_only=True)
-            seed = declare(node, "fault_seed", -1, "TEST ONLY: seed of the command drops (-1: the herder id)", read_only=True)
+            seed = declare(
+                node, "fault_seed", -1, "TEST ONLY: seed of the command drops (-1: the herder id)", read_only=True
+            )
             self.faults = CommandFaults(drop, delay, herder_id if seed < 0 else seed)
         except NodeConfigError as exc:
             self.error, self.realtime = str(exc), False
@@ -48,8 +59,10 @@ class CommandLink:
         if self.faults.delay_s > 0:
             node.create_timer(RELEASE_PERIOD_S, self._release, clock=steady_clock())
         if self.faults.active:
-            node.get_logger().warning(f"TEST-ONLY fault injection: dropping {self.faults.drop_rate:.0%} of the commands, "
-                                      f"delaying the others by {self.faults.delay_s:g} s")
+            node.get_logger().warning(
+                f"TEST-ONLY fault injection: dropping {self.faults.drop_rate:.0%} of the commands, "
+                f"delaying the others by {self.faults.delay_s:g} s"
+            )
 
     def publish(self, pub, msg) -> None:
         """Send ``msg`` on ``pub`` now, or drop or delay it as the fault injection says."""

@@ -8,6 +8,7 @@ functions, so importing this module needs neither rclpy nor the generated messag
 Units: positions in a.u., velocities in a.u./s, times as integer nanoseconds of simulation time
 (``header.stamp``). Shapes: N herders, M targets, C obstacles.
 """
+
 from __future__ import annotations
 
 import struct
@@ -21,6 +22,7 @@ FRAME = "world"  # frame_id of every message the world publishes
 
 
 # --- time -----------------------------------------------------------------------------------
+
 
 def stamp_to_ns(stamp: Any) -> int:
     """builtin_interfaces/Time (or anything with ``sec``/``nanosec``) -> integer nanoseconds."""
@@ -43,6 +45,7 @@ def clock_msg(ns: int):
 
 # --- points ---------------------------------------------------------------------------------
 
+
 def xy_to_points(x: Any, y: Any) -> np.ndarray:
     """Two coordinate sequences of length K -> float (K, 2) array."""
     return np.stack((np.asarray(x, dtype=float), np.asarray(y, dtype=float)), axis=-1).reshape(-1, 2)
@@ -54,6 +57,7 @@ def points_to_xy(points: np.ndarray) -> tuple[list[float], list[float]]:
 
 
 # --- SwarmState -----------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class SwarmArrays:
@@ -73,9 +77,15 @@ class SwarmArrays:
 def swarm_arrays(msg: Any) -> SwarmArrays:
     """A SwarmState (rclpy or decoded from a bag) as :class:`SwarmArrays`."""
     return SwarmArrays(
-        stamp_ns=stamp_to_ns(msg.header.stamp), episode=int(msg.episode), step=int(msg.step), t=float(msg.t),
-        herder_ids=np.asarray(msg.herder_ids, dtype=np.int64), herder_active=np.asarray(msg.herder_active, dtype=bool),
-        herders=herder_points(msg), targets=target_points(msg), chi=float(msg.chi),
+        stamp_ns=stamp_to_ns(msg.header.stamp),
+        episode=int(msg.episode),
+        step=int(msg.step),
+        t=float(msg.t),
+        herder_ids=np.asarray(msg.herder_ids, dtype=np.int64),
+        herder_active=np.asarray(msg.herder_active, dtype=bool),
+        herders=herder_points(msg),
+        targets=target_points(msg),
+        chi=float(msg.chi),
     )
 
 
@@ -106,6 +116,7 @@ def swarm_state_msg(state: SwarmArrays, frame_id: str = FRAME):
 
 # --- ObstacleSet ----------------------------------------------------------------------------
 
+
 def obstacle_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray]:
     """An ObstacleSet's centres (C, 2) a.u. and yaws (C,) rad."""
     return xy_to_points(msg.center_x, msg.center_y), np.asarray(msg.yaw, dtype=float).reshape(-1)
@@ -125,6 +136,7 @@ def obstacle_set_msg(stamp_ns: int, centers: np.ndarray, yaw: np.ndarray, params
 
 # --- TwistStamped commands ------------------------------------------------------------------
 
+
 def command_of(msg: Any) -> tuple[int, np.ndarray]:
     """A herder's TwistStamped as (stamp ns of the state it answers, velocity (2,) a.u./s)."""
     return stamp_to_ns(msg.header.stamp), np.array([msg.twist.linear.x, msg.twist.linear.y], dtype=float)
@@ -143,7 +155,10 @@ def command_msg(stamp: Any, velocity: np.ndarray, frame_id: str = FRAME):
 
 # --- EpisodeStatus --------------------------------------------------------------------------
 
-def episode_status_msg(stamp_ns: int, episode: int, seed: int, step: int, dt: float, metrics, b: int, done: bool, frame_id: str = FRAME):
+
+def episode_status_msg(
+    stamp_ns: int, episode: int, seed: int, step: int, dt: float, metrics, b: int, done: bool, frame_id: str = FRAME
+):
     """shepherd_msgs/EpisodeStatus of episode ``b`` of a MetricsTracker at ``step`` (t = step * dt s)."""
     from shepherd_msgs.msg import EpisodeStatus
 
@@ -212,8 +227,17 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
     active = r.array("u1", 1).astype(bool)
     hx, hy, tx, ty = (r.array("<f8", 8) for _ in range(4))
     chi = r.scalar("d")
-    return SwarmArrays(stamp_ns=sec * NS_PER_S + nanosec, episode=episode, step=step, t=t, herder_ids=ids, herder_active=active,
-                       herders=xy_to_points(hx, hy), targets=xy_to_points(tx, ty), chi=chi)
+    return SwarmArrays(
+        stamp_ns=sec * NS_PER_S + nanosec,
+        episode=episode,
+        step=step,
+        t=t,
+        herder_ids=ids,
+        herder_active=active,
+        herders=xy_to_points(hx, hy),
+        targets=xy_to_points(tx, ty),
+        chi=chi,
+    )
 
 
 def command_of_cdr(data: bytes) -> tuple[int, np.ndarray]:
@@ -230,4 +254,3 @@ def command_cdr(stamp_ns: int, velocity: np.ndarray, frame_id: str = FRAME) -> b
     head = struct.pack("<iII", stamp_ns // NS_PER_S, stamp_ns % NS_PER_S, len(text)) + text
     pad = b"\x00" * (-len(head) % 8)
     return _CDR_LE + head + pad + struct.pack("<6d", float(velocity[0]), float(velocity[1]), 0.0, 0.0, 0.0, 0.0)
-

@@ -2,6 +2,7 @@
 
 Message/array conversions (stamps included) are in :mod:`shepherd_sim.conversions`.
 """
+
 from __future__ import annotations
 
 import sys

@@ -16,6 +16,7 @@ the world does not wait for it); any command from it makes it active again.
 
 :class:`CommandFaults` is the herders' test-only fault injection (dropped and delayed commands).
 """
+
 from __future__ import annotations
 
 import collections
@@ -135,8 +136,15 @@ class Lockstep(HerderRoster):
 class Realtime(HerderRoster):
     """One step per period of ``period_s`` with each active herder's last command, if fresh."""
 
-    def __init__(self, num_herders: int, herder_timeout_s: float, startup_timeout_s: float, max_command_age_s: float,
-                 period_s: float, now: float) -> None:
+    def __init__(
+        self,
+        num_herders: int,
+        herder_timeout_s: float,
+        startup_timeout_s: float,
+        max_command_age_s: float,
+        period_s: float,
+        now: float,
+    ) -> None:
         super().__init__(num_herders, herder_timeout_s, startup_timeout_s, now)
         self.max_command_age_s = max_command_age_s
         self.period_s = period_s
@@ -178,8 +186,12 @@ class Realtime(HerderRoster):
         """stale_commands, late_commands, unanswered_states (states published in the episode that a
         herder never answered: commands dropped on the way or states it skipped), each a list over herders."""
         unanswered = np.maximum(0, self.published_states - self.answered)
-        return {"stale_commands": self.stale.tolist(), "late_commands": self.late.tolist(),
-                "unanswered_states": unanswered.tolist(), "published_states": self.published_states}
+        return {
+            "stale_commands": self.stale.tolist(),
+            "late_commands": self.late.tolist(),
+            "unanswered_states": unanswered.tolist(),
+            "published_states": self.published_states,
+        }
 
     def tick(self, now: float) -> tuple[np.ndarray, np.ndarray]:
         """The timer fired at ``now``: (commands (N, 2) of this step, ids of herders just marked inactive).
@@ -197,8 +209,15 @@ class Realtime(HerderRoster):
         return np.where(fresh[:, None], self.commands, 0.0), silent
 
 
-def make_schedule(mode: str, num_herders: int, herder_timeout_s: float, startup_timeout_s: float, max_command_age_s: float,
-                  period_s: float, now: float) -> HerderRoster:
+def make_schedule(
+    mode: str,
+    num_herders: int,
+    herder_timeout_s: float,
+    startup_timeout_s: float,
+    max_command_age_s: float,
+    period_s: float,
+    now: float,
+) -> HerderRoster:
     """The schedule of ``mode`` (one of :data:`MODES`); ValueError on another."""
     if mode == "lockstep":
         return Lockstep(num_herders, herder_timeout_s, startup_timeout_s, now)

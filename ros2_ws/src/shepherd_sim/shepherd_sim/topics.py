@@ -4,6 +4,7 @@ Names are absolute for the world's topics and relative for a herder's own (``cmd
 resolves to ``/herder_<id>/cmd_vel`` in the herder's namespace). The QoS profiles import
 rclpy lazily so this module stays importable without ROS.
 """
+
 from __future__ import annotations
 
 STATE = "/swarm/state"  # shepherd_msgs/SwarmState, every step
@@ -55,4 +56,9 @@ def latched_qos():
     """Reliable, transient local, depth 1: static data that late joiners must still get (obstacles)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )

@@ -2,6 +2,7 @@
 
 Frame "world" (z = 0 plane); lengths in a.u. Points are (K, 2) arrays.
 """
+
 from __future__ import annotations
 
 import numpy as np

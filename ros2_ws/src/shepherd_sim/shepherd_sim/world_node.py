@@ -37,6 +37,7 @@ packaged file), validated by Params.replace; N, M, C, seed and episodes by the c
 Exit 0 when all episodes are done, 1 when the run failed (duplicate herder id in lockstep),
 130 when interrupted.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -59,8 +60,17 @@ from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.sim import BatchSim
 from shepherd_sim import conversions, topics, views
-from shepherd_sim.ros_common import (NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while, steady_clock,
-                                     wait_for_all_acked)
+from shepherd_sim.ros_common import (
+    NodeConfigError,
+    declare,
+    fail,
+    first_line,
+    make_executor,
+    shutdown,
+    spin_while,
+    steady_clock,
+    wait_for_all_acked,
+)
 from shepherd_sim.scheduling import MODES, Lockstep, make_schedule
 
 PROG = "world"
@@ -113,12 +123,20 @@ def declare_params(node) -> tuple[Params, RunConfig]:
     All are read-only: the world reads them once at start, so ``ros2 param set`` is refused
     instead of reporting a change that would have no effect.
     """
-    params_file = declare(node, "params_file", "", "YAML file with the physics/scenario defaults (empty: packaged shepherd.yaml)", read_only=True)
+    params_file = declare(
+        node,
+        "params_file",
+        "",
+        "YAML file with the physics/scenario defaults (empty: packaged shepherd.yaml)",
+        read_only=True,
+    )
     base = load_params(params_file or None)
     physics = {}
     for field in dataclasses.fields(Params):
         # Types are checked by Params.replace (its errors name the key), so no coercion here.
-        descriptor = ParameterDescriptor(description=f"shepherd.yaml: {field.name}", read_only=True, dynamic_typing=True)
+        descriptor = ParameterDescriptor(
+            description=f"shepherd.yaml: {field.name}", read_only=True, dynamic_typing=True
+        )
         physics[field.name] = node.declare_parameter(field.name, getattr(base, field.name), descriptor).value
     params = base.replace(**physics)
     values = {}
@@ -168,7 +186,9 @@ class World:
         self.dt_ns = round(params.dt * 1e9)
         n = cfg.num_herders
         self.check = CommandCheck(n, params.herder_speed, self.log)
-        self.schedule = make_schedule(cfg.mode, n, cfg.herder_timeout_s, cfg.startup_timeout_s, cfg.max_command_age_s, params.dt, time.monotonic())
+        self.schedule = make_schedule(
+            cfg.mode, n, cfg.herder_timeout_s, cfg.startup_timeout_s, cfg.max_command_age_s, params.dt, time.monotonic()
+        )
         self.episode = 0
         self.global_index = 0  # index of the current state in the run, its stamp is this * dt
         self.finished = False
@@ -188,7 +208,16 @@ class World:
         self.pub_markers = node.create_publisher(MarkerArray, topics.MARKERS, stream)
         self.pub_clock = node.create_publisher(Clock, topics.CLOCK, stream)
         # raw: commands arrive as CDR bytes, read with conversions.command_of_cdr (no message objects per command)
-        self.subs = [node.create_subscription(TwistStamped, topics.herder_cmd_topic(i), self._command_callback(i), topics.reader_qos(cfg.mode), raw=True) for i in range(n)]
+        self.subs = [
+            node.create_subscription(
+                TwistStamped,
+                topics.herder_cmd_topic(i),
+                self._command_callback(i),
+                topics.reader_qos(cfg.mode),
+                raw=True,
+            )
+            for i in range(n)
+        ]
 
         self.clock = steady_clock()
         self.wait_timer = node.create_timer(0.05, self._wait_for_herders, clock=self.clock)
@@ -204,7 +233,9 @@ class World:
     # --- episodes ------------------------------------------------------------------------------
     def _sample(self, episode: int) -> BatchSim:
         c = self.cfg
-        return BatchSim.sample(self.params, c.num_herders, c.num_targets, c.num_obstacles, [c.seed + episode], max_steps=c.max_steps)
+        return BatchSim.sample(
+            self.params, c.num_herders, c.num_targets, c.num_obstacles, [c.seed + episode], max_steps=c.max_steps
+        )
 
     def _wait_for_herders(self) -> None:
         found = np.array([s.get_publisher_count() > 0 for s in self.subs])
@@ -218,7 +249,9 @@ class World:
         missing = self.schedule.start(found, now)
         if missing.size:
             self.never_joined = missing.tolist()
-            self.log.error(f"herders never joined within {self.cfg.startup_timeout_s:g} s (inactive; the run fails): {self.never_joined}")
+            self.log.error(
+                f"herders never joined within {self.cfg.startup_timeout_s:g} s (inactive; the run fails): {self.never_joined}"
+            )
         self.identity_timer = self.node.create_timer(0.5, self._check_identities, clock=self.clock)
         if isinstance(self.schedule, Lockstep):
             self.watch_timer = self.node.create_timer(0.02, self._watch_lockstep, clock=self.clock)
@@ -325,8 +358,16 @@ class World:
         k = self.global_index - self.ep_start_index
         h, t = self.sim.herders[0], self.sim.targets[0]
         state = conversions.SwarmArrays(
-            stamp_ns=ns, episode=self.episode, step=k, t=k * self.params.dt, herder_ids=np.arange(self.cfg.num_herders),
-            herder_active=self.schedule.active, herders=h, targets=t, chi=float(self.sim.chi[0]))
+            stamp_ns=ns,
+            episode=self.episode,
+            step=k,
+            t=k * self.params.dt,
+            herder_ids=np.arange(self.cfg.num_herders),
+            herder_active=self.schedule.active,
+            herders=h,
+            targets=t,
+            chi=float(self.sim.chi[0]),
+        )
         msg = conversions.swarm_state_msg(state)
         now = time.monotonic()
         self.schedule.published(ns, now)
@@ -346,13 +387,31 @@ class World:
 
     def _publish_status(self, done: bool) -> None:
         k = self.global_index - self.ep_start_index
-        self.pub_status.publish(conversions.episode_status_msg(
-            self.global_index * self.dt_ns, self.episode, self.cfg.seed + self.episode, k, self.params.dt, self.sim.metrics, 0, done))
+        self.pub_status.publish(
+            conversions.episode_status_msg(
+                self.global_index * self.dt_ns,
+                self.episode,
+                self.cfg.seed + self.episode,
+                k,
+                self.params.dt,
+                self.sim.metrics,
+                0,
+                done,
+            )
+        )
 
     def wait_for_readers(self, timeout_s: float) -> None:
         """Block until every reliable reader acknowledged every message (or ``timeout_s``), so a slow
         reader (a recorder, a test) gets the last states before this process and its DDS queues exit."""
-        pubs = (self.pub_state, self.pub_status, self.pub_clock, self.pub_herders, self.pub_targets, self.pub_markers, self.pub_obstacles)
+        pubs = (
+            self.pub_state,
+            self.pub_status,
+            self.pub_clock,
+            self.pub_herders,
+            self.pub_targets,
+            self.pub_markers,
+            self.pub_obstacles,
+        )
         unacked = wait_for_all_acked(pubs, timeout_s)
         if unacked is not None:
             self.log.warning(f"a reader of {unacked} did not acknowledge every message within {timeout_s:g} s")

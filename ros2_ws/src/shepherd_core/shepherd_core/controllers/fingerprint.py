@@ -8,6 +8,7 @@ the baseline x86-64 target and for the host in subprocesses: ``tests/test_policy
 Regenerate the golden file after a deliberate change of the kernel or the model with
 ``python -m shepherd_core.controllers.fingerprint --golden > tests/data/policy_kernel_golden.json``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,16 +42,26 @@ def fingerprint(episode: bool = True) -> dict[str, Any]:
     from shepherd_core.paths import default_model_path
 
     policy = load_policy(default_model_path())
-    out: dict[str, Any] = {"model_sha256": policy.sha256, "probe_sha256": actions_sha256(policy(probe_observations())), "episode": None}
+    out: dict[str, Any] = {
+        "model_sha256": policy.sha256,
+        "probe_sha256": actions_sha256(policy(probe_observations())),
+        "episode": None,
+    }
     if episode:
         cfg = EvalConfig(**EPISODE, episodes=1, controllers=("policy",), workers=1)
         out["episode"] = run_evaluation(cfg, load_params(), progress=False)["controllers"]["policy"]["episodes"][0]
-    out["machine"] = {"numba_cpu": numba.config.CPU_NAME or "host", "numba_features": numba.config.CPU_FEATURES, "torch_probe_sha256": actions_sha256(policy.torch_actions(probe_observations()))}
+    out["machine"] = {
+        "numba_cpu": numba.config.CPU_NAME or "host",
+        "numba_features": numba.config.CPU_FEATURES,
+        "torch_probe_sha256": actions_sha256(policy.torch_actions(probe_observations())),
+    }
     return out
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m shepherd_core.controllers.fingerprint", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m shepherd_core.controllers.fingerprint", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("--no-episode", action="store_true", help="only the probe set (seconds)")
     parser.add_argument("--golden", action="store_true", help="leave out the machine-specific entry")
     args = parser.parse_args(argv)

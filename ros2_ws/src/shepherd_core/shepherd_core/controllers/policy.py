@@ -9,6 +9,7 @@ The file is the exchange format only: the loader reads its weights into the proj
 inference kernel (:mod:`~shepherd_core.controllers.policy_kernel`), whose actions are the same
 bits on every x86-64 CPU, and checks the kernel against the module on a probe set.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -68,7 +69,14 @@ def export_policy(actor: nn.Module, action_scale: float, model_path: Path, metad
         warnings.simplefilter("ignore")  # torch 2.13 deprecates jit.script but saves/loads fine
         scripted = torch.jit.script(module)
         scripted.save(str(model_path))
-    sidecar = {**metadata, "file": model_path.name, "sha256": sha256_of(model_path), "input_shape": [-1, 6], "output_shape": [-1, 2], "action_scale": action_scale}
+    sidecar = {
+        **metadata,
+        "file": model_path.name,
+        "sha256": sha256_of(model_path),
+        "input_shape": [-1, 6],
+        "output_shape": [-1, 2],
+        "action_scale": action_scale,
+    }
     sidecar_path(model_path).write_text(json.dumps(sidecar, indent=2) + "\n")
     return sidecar
 
@@ -129,7 +137,9 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     """
     net = network_weights(module)
     if net is None:
-        raise PolicyError(f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it")
+        raise PolicyError(
+            f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it"
+        )
     if "ppo" in sidecar:  # the exported run's architecture (shepherd_core.network): the layers must be it
         arch = Architecture.of(sidecar["ppo"])
         if net.architecture != arch.describe():
@@ -137,7 +147,9 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     policy = Policy(net, module, sidecar, Path(path))
     err, limit = policy.probe_error()
     if not err <= limit:
-        raise PolicyError(f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {limit:.3g})")
+        raise PolicyError(
+            f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {limit:.3g})"
+        )
     return policy
 
 
@@ -156,11 +168,15 @@ def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
     if check_sha256:
         actual = sha256_of(model_path)
         if actual != sidecar.get("sha256"):
-            raise PolicyError(f"policy file {model_path} has sha256 {actual[:12]}..., its sidecar says {str(sidecar.get('sha256'))[:12]}...: the file is corrupt or replaced")
+            raise PolicyError(
+                f"policy file {model_path} has sha256 {actual[:12]}..., its sidecar says {str(sidecar.get('sha256'))[:12]}...: the file is corrupt or replaced"
+            )
     try:
         module = torch.jit.load(str(model_path), map_location="cpu")
     except Exception as exc:  # torch raises several types for a bad archive
-        raise PolicyError(f"policy file {model_path} is not a loadable TorchScript module: {type(exc).__name__}") from None
+        raise PolicyError(
+            f"policy file {model_path} is not a loadable TorchScript module: {type(exc).__name__}"
+        ) from None
     module.eval()
     try:
         with torch.no_grad():

@@ -22,6 +22,7 @@ Shapes: obs (K, 6) a.u. -> actions (K, 2) a.u./s. The network (``NetworkWeights`
 from a torch module by :func:`network_weights`: the exported ``DeterministicActor`` of a
 ``FrameActor`` (obstacle-frame features) or of ``Sequential(ObsFeatures, MLP)``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -56,7 +57,12 @@ class NetworkWeights:
     consts: np.ndarray
 
     @staticmethod
-    def pack(layers: list[tuple[np.ndarray, np.ndarray]], stage: int, feature_map: np.ndarray | None, consts: tuple[float, float, float, float]) -> "NetworkWeights":
+    def pack(
+        layers: list[tuple[np.ndarray, np.ndarray]],
+        stage: int,
+        feature_map: np.ndarray | None,
+        consts: tuple[float, float, float, float],
+    ) -> "NetworkWeights":
         """From ``layers`` [(weight (J, I), bias (J,)), ...] in torch's layout."""
         widths = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         for (w, b), (i, j) in zip(layers, zip(widths, widths[1:])):
@@ -68,8 +74,12 @@ class NetworkWeights:
         for l, (w, b) in enumerate(layers):
             weights[l, : w.shape[1], : w.shape[0]] = w.T
             biases[l, : b.shape[0]] = b
-        fmap = np.eye(6, dtype=np.float32) if feature_map is None else np.ascontiguousarray(feature_map, dtype=np.float32)
-        return NetworkWeights(weights, biases, np.asarray(widths, dtype=np.int64), int(stage), fmap, np.asarray(consts, dtype=np.float32))
+        fmap = (
+            np.eye(6, dtype=np.float32) if feature_map is None else np.ascontiguousarray(feature_map, dtype=np.float32)
+        )
+        return NetworkWeights(
+            weights, biases, np.asarray(widths, dtype=np.int64), int(stage), fmap, np.asarray(consts, dtype=np.float32)
+        )
 
     @property
     def architecture(self) -> str:
@@ -124,7 +134,9 @@ def _unit_tile(rows: int, vectors: int):
             for q in range(rows):
                 xi = builder.load(builder.gep(x, [builder.add(row_offsets[q], i)]), align=4)
                 lane0 = builder.insert_element(ir.Constant(vec, ir.Undefined), xi, ir.Constant(i32, 0))
-                splat = builder.shuffle_vector(lane0, ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(i32, LANES), [0] * LANES))
+                splat = builder.shuffle_vector(
+                    lane0, ir.Constant(vec, ir.Undefined), ir.Constant(ir.VectorType(i32, LANES), [0] * LANES)
+                )
                 sums.append([builder.fadd(acc, builder.fmul(splat, wv)) for acc, wv in zip(accs[q], weights)])
             nxt = builder.add(i, ir.Constant(i64, 1))
             i.add_incoming(nxt, loop)
@@ -140,10 +152,14 @@ def _unit_tile(rows: int, vectors: int):
                 for out, start, total in zip(outs[q], starts, sums[q]):
                     out.add_incoming(start, entry)
                     out.add_incoming(total, loop)
-            floor = builder.select(builder.icmp_signed("!=", relu, ir.Constant(i64, 0)), zero, ir.Constant(vec, [float("-inf")] * LANES))
+            floor = builder.select(
+                builder.icmp_signed("!=", relu, ir.Constant(i64, 0)), zero, ir.Constant(vec, [float("-inf")] * LANES)
+            )
             for q in range(rows):
                 for v, out in enumerate(outs[q]):
-                    clipped = builder.select(builder.fcmp_ordered("<", out, floor), floor, out)  # NaN is unordered: kept
+                    clipped = builder.select(
+                        builder.fcmp_ordered("<", out, floor), floor, out
+                    )  # NaN is unordered: kept
                     builder.store(clipped, vector_at(y, builder.add(row_offsets[q], unit(v))), align=4)
             return context.get_dummy_value()
 
@@ -250,7 +266,10 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts):
         for q in range(rows):
             ax, ay = a[q, 0], a[q, 1]
             if stage == FRAME:
-                ax, ay = cos[q] * a[q, 0] - sin[q] * a[q, 1], sin[q] * a[q, 0] + cos[q] * a[q, 1]  # back to the world frame
+                ax, ay = (
+                    cos[q] * a[q, 0] - sin[q] * a[q, 1],
+                    sin[q] * a[q, 0] + cos[q] * a[q, 1],
+                )  # back to the world frame
             out[r0 + q, 0] = _clip_unit(ax) * scale
             out[r0 + q, 1] = _clip_unit(ay) * scale
     return out
@@ -259,7 +278,9 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts):
 def run_kernel(net: NetworkWeights, obs: np.ndarray) -> np.ndarray:
     """Actions (K, 2) float64 a.u./s of obs (K, 6) a.u. under ``net``."""
     obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, 6)
-    return policy_actions(obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts).astype(np.float64)
+    return policy_actions(obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts).astype(
+        np.float64
+    )
 
 
 def _name(module) -> str:
@@ -273,7 +294,10 @@ def _mlp_layers(seq) -> list[tuple[np.ndarray, np.ndarray]] | None:
     kinds = [_name(m) for m in mods]
     if len(kinds) < 1 or kinds != ["Linear", "ReLU"] * (len(kinds) // 2) + ["Linear"]:
         return None
-    return [(m.weight.detach().cpu().numpy().astype(np.float32), m.bias.detach().cpu().numpy().astype(np.float32)) for m in mods[::2]]
+    return [
+        (m.weight.detach().cpu().numpy().astype(np.float32), m.bias.detach().cpu().numpy().astype(np.float32))
+        for m in mods[::2]
+    ]
 
 
 def network_weights(module) -> NetworkWeights | None:
@@ -286,12 +310,20 @@ def network_weights(module) -> NetworkWeights | None:
             layers = _mlp_layers(actor.net)
             f = actor.features
             consts = (float(f.goal_radius), float(f.domain_radius), float(f.length), scale)
-            return None if layers is None or layers[0][0].shape[1] != 9 else NetworkWeights.pack(layers, FRAME, None, consts)
+            return (
+                None
+                if layers is None or layers[0][0].shape[1] != 9
+                else NetworkWeights.pack(layers, FRAME, None, consts)
+            )
         parts = list(actor.children())
         if _name(actor) == "Sequential" and len(parts) == 2 and _name(parts[0]) == "ObsFeatures":
             layers = _mlp_layers(parts[1])
             fmap = parts[0].weight.detach().cpu().numpy()
-            return None if layers is None or layers[0][0].shape[1] != 6 else NetworkWeights.pack(layers, LINEAR, fmap, (1.0, 1.0, 1.0, scale))
+            return (
+                None
+                if layers is None or layers[0][0].shape[1] != 6
+                else NetworkWeights.pack(layers, LINEAR, fmap, (1.0, 1.0, 1.0, scale))
+            )
     except (AttributeError, RuntimeError, ValueError):
         return None
     return None
@@ -299,5 +331,8 @@ def network_weights(module) -> NetworkWeights | None:
 
 def warm() -> None:
     """Compile (or load from numba's cache) the kernel (one compiled function serves every stage and batch)."""
-    layers = [(np.ones((4, 9), np.float32), np.zeros(4, np.float32)), (np.ones((2, 4), np.float32), np.zeros(2, np.float32))]
+    layers = [
+        (np.ones((4, 9), np.float32), np.zeros(4, np.float32)),
+        (np.ones((2, 4), np.float32), np.zeros(2, np.float32)),
+    ]
     run_kernel(NetworkWeights.pack(layers, FRAME, None, (1.0, 1.0, 1.0, 1.0)), np.ones((3, 6)))

@@ -22,6 +22,7 @@ Formula, for target T, herder H, closest obstacle centre P:
    P + sign(x_H) (L/2 + m) a + sign(y_D) (S/2 + m/2) o, so the
    herder walks around the obstacle instead of pressing against its flat side.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -6,6 +6,7 @@ tree and the same file at ``REV``, and prints one Markdown row per file and cont
 per-episode records are identical bit for bit, and success and mean t_g (steps) old -> new with
 the successes' 95% Wilson interval. Exit 0; files missing at ``REV`` are listed as new.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,7 +25,11 @@ RESULT_NAMES = ("results.json", "episodes.json")
 
 def episodes_of(report: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
     """{controller: per-episode records} of a results file ("ppo" read as "policy")."""
-    return {("policy" if name == "ppo" else name): c["episodes"] for name, c in report.get("controllers", {}).items() if "episodes" in c}
+    return {
+        ("policy" if name == "ppo" else name): c["episodes"]
+        for name, c in report.get("controllers", {}).items()
+        if "episodes" in c
+    }
 
 
 def summary(records: list[dict[str, Any]]) -> tuple[int, int, float]:
@@ -46,7 +51,10 @@ def at_revision(rev: str, path: Path) -> dict[str, Any] | None:
 
 def compare(rev: str, root: Path) -> list[str]:
     """Markdown table rows (header first) comparing every results file under ``root``."""
-    rows = ["| file | controller | identical records | success old -> new (95% CI) | mean t_g [steps] old -> new |", "|---|---|---|---|---|"]
+    rows = [
+        "| file | controller | identical records | success old -> new (95% CI) | mean t_g [steps] old -> new |",
+        "|---|---|---|---|---|",
+    ]
     base = repo_root()
     for path in sorted(p for name in RESULT_NAMES for p in (base / root).rglob(name)):
         rel = path.relative_to(base)
@@ -56,16 +64,22 @@ def compare(rev: str, root: Path) -> list[str]:
         for name, records in new.items():
             before = old.get(name)
             if before is None:
-                rows.append(f"| {rel.parent} | {name} | new file | {rate(*summary(records)[:2])} | {summary(records)[2]:.0f} |")
+                rows.append(
+                    f"| {rel.parent} | {name} | new file | {rate(*summary(records)[:2])} | {summary(records)[2]:.0f} |"
+                )
                 continue
             same = sum(a == b for a, b in zip(before, records))
             (s0, n0, t0), (s1, n1, t1) = summary(before), summary(records)
-            rows.append(f"| {rel.parent} | {name} | {same}/{len(records)} | {rate(s0, n0)} -> {rate(s1, n1)} | {t0:.0f} -> {t1:.0f} |")
+            rows.append(
+                f"| {rel.parent} | {name} | {same}/{len(records)} | {rate(s0, n0)} -> {rate(s1, n1)} | {t0:.0f} -> {t1:.0f} |"
+            )
     return rows
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.compare", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m shepherd_core.evaluation.compare", description=__doc__.splitlines()[0]
+    )
     parser.add_argument("rev", help="git revision holding the old records (e.g. 822f2d1)")
     parser.add_argument("--root", type=Path, default=Path("results"), help="folder to search (default results)")
     args = parser.parse_args(argv)

@@ -9,6 +9,7 @@ also writes an animation of the episode next to the PNG (``<out>.gif``, and ``<o
 an ffmpeg is installed; :mod:`shepherd_core.animation`), each herder's chosen target recomputed
 from the recorded states with the herders' selection rule (same sensing radius).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,7 +21,13 @@ from typing import Any
 
 import numpy as np
 
-from shepherd_core.animation import EpisodeFrames, add_animation_arguments, animation_options, chosen_targets, write_animation
+from shepherd_core.animation import (
+    EpisodeFrames,
+    add_animation_arguments,
+    animation_options,
+    chosen_targets,
+    write_animation,
+)
 from shepherd_core import registry
 from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
@@ -34,17 +41,41 @@ from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, mak
 from shepherd_core.controllers.policy import PolicyError
 
 
-def record_episode(params: Params, herders: int, targets: int, obstacles: int, seed: int, controller: Controller, max_steps: int | None = None, sensing_radius: float | None = None, herding: HerdingConfig | None = None) -> dict[str, Any]:
+def record_episode(
+    params: Params,
+    herders: int,
+    targets: int,
+    obstacles: int,
+    seed: int,
+    controller: Controller,
+    max_steps: int | None = None,
+    sensing_radius: float | None = None,
+    herding: HerdingConfig | None = None,
+) -> dict[str, Any]:
     """Run one episode (idle rule ``herding``, None: the paper's goal rim): positions ``herders`` (K+1, N, 2), ``targets`` (K+1, M, 2) and ``chi`` (K+1,)
     from step 0, their radial statistics (K+1,), initial scene, summary record."""
     sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
-    initial = {"herders": sim.herders[0].copy(), "targets": sim.targets[0].copy(), "centers": sim.obstacles.centers[0].copy(), "yaw": sim.obstacles.yaw[0].copy()}
+    initial = {
+        "herders": sim.herders[0].copy(),
+        "targets": sim.targets[0].copy(),
+        "centers": sim.obstacles.centers[0].copy(),
+        "yaw": sim.obstacles.yaw[0].copy(),
+    }
     states = Record(lambda s: (s.herders[0].copy(), s.targets[0].copy(), float(s.chi[0])))
     summary = run_batch(sim, controller, None, sensing_radius, states, herding)[0]
     h, t = (np.stack([v[i] for v in states.values]) for i in (0, 1))
     (t_mean, t_std), (h_mean, h_std) = radial_profile(t), radial_profile(h)
-    return {"summary": episode_record(summary), "initial": initial, "target_mean": t_mean, "target_std": t_std, "herder_mean": h_mean, "herder_std": h_std,
-            "herders": h, "targets": t, "chi": np.array([v[2] for v in states.values])}
+    return {
+        "summary": episode_record(summary),
+        "initial": initial,
+        "target_mean": t_mean,
+        "target_std": t_std,
+        "herder_mean": h_mean,
+        "herder_std": h_std,
+        "herders": h,
+        "targets": t,
+        "chi": np.array([v[2] for v in states.values]),
+    }
 
 
 def episode_frames(rec: dict[str, Any], params: Params, sensing_radius: float | None, title: str) -> EpisodeFrames:
@@ -53,7 +84,9 @@ def episode_frames(rec: dict[str, Any], params: Params, sensing_radius: float | 
     init = rec["initial"]
     t = np.arange(len(rec["chi"])) * params.dt
     chosen = chosen_targets(rec["herders"], rec["targets"], params, sensing_radius)
-    return EpisodeFrames(t, rec["herders"], rec["targets"], rec["chi"], init["centers"], init["yaw"], None, chosen, title)
+    return EpisodeFrames(
+        t, rec["herders"], rec["targets"], rec["chi"], init["centers"], init["yaw"], None, chosen, title
+    )
 
 
 def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) -> None:
@@ -62,7 +95,14 @@ def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) ->
     t = np.arange(len(rec["target_mean"])) * params.dt
     fig, (ax, scene) = plt.subplots(1, 2, figsize=(9.5, 4.0), gridspec_kw={"width_ratios": (2.2, 1.0)})
     s = rec["summary"]
-    draw_radial(ax, t, (rec["target_mean"], rec["target_std"]), (rec["herder_mean"], rec["herder_std"]), params, s["gathering_time"] if s["success"] else None)
+    draw_radial(
+        ax,
+        t,
+        (rec["target_mean"], rec["target_std"]),
+        (rec["herder_mean"], rec["herder_std"]),
+        params,
+        s["gathering_time"] if s["success"] else None,
+    )
     fig.suptitle(title, fontsize=10)
 
     init = rec["initial"]
@@ -91,28 +131,60 @@ def representative(results_path: Path, controller: str) -> tuple[dict[str, Any],
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="scripts/plot_episode", description="Fig. 4: radial distances of targets and herders in one episode.")
-    parser.add_argument("--representative", type=Path, default=None, help="results.json of an evaluation: replay its median-t_g successful episode")
+    parser = argparse.ArgumentParser(
+        prog="scripts/plot_episode", description="Fig. 4: radial distances of targets and herders in one episode."
+    )
+    parser.add_argument(
+        "--representative",
+        type=Path,
+        default=None,
+        help="results.json of an evaluation: replay its median-t_g successful episode",
+    )
     parser.add_argument("--herders", type=int, default=10)
     parser.add_argument("--targets", type=int, default=100)
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--controller", choices=registry.controller_names(), default="policy")
     parser.add_argument("--model", default=str(DEFAULT_MODEL))
-    parser.add_argument("--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)")
+    parser.add_argument(
+        "--max-steps", type=int, default=None, help="episode limit (default params.episode_steps_multi)"
+    )
     parser.add_argument("--sensing-radius", type=parse_radius, default=None)
-    parser.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    parser.add_argument(
+        "--idle-behavior",
+        choices=registry.idle_rule_names(),
+        default=None,
+        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+    )
     parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
-    parser.add_argument("--animate", action="store_true", help="also write an animation of the episode: <out>.gif and <out>.mp4 (options below)")
+    parser.add_argument(
+        "--animate",
+        action="store_true",
+        help="also write an animation of the episode: <out>.gif and <out>.mp4 (options below)",
+    )
     add_animation_arguments(parser)
     args = parser.parse_args(argv)
     command = "scripts/plot_episode " + shlex.join(sys.argv[1:] if argv is None else argv)
     try:
         params = load_params()
-        n, m, c, seed, max_steps, xi, idle = args.herders, args.targets, args.obstacles, args.seed, args.max_steps, args.sensing_radius, args.idle_behavior
+        n, m, c, seed, max_steps, xi, idle = (
+            args.herders,
+            args.targets,
+            args.obstacles,
+            args.seed,
+            args.max_steps,
+            args.sensing_radius,
+            args.idle_behavior,
+        )
         if args.representative is not None:
             setup, seed = representative(args.representative, args.controller)
-            n, m, c, max_steps, xi = setup["herders"], setup["targets"], setup["obstacles"], setup["max_steps"], setup["sensing_radius"]
+            n, m, c, max_steps, xi = (
+                setup["herders"],
+                setup["targets"],
+                setup["obstacles"],
+                setup["max_steps"],
+                setup["sensing_radius"],
+            )
             # results written before the idle rule existed used the paper's goal rim
             idle = idle or setup.get("herding", {}).get("idle_behavior", "goal_rim")
         check_scenario_args(n, m, c, params, seed)
@@ -126,9 +198,24 @@ def main(argv: list[str] | None = None) -> int:
         print(f"plot_episode: error: {exc}", file=sys.stderr)
         return 2
     s = rec["summary"]
-    outcome = f"t_g = {s['gathering_step']} steps" if s["success"] else f"not gathered, final chi = {s['final_chi']:.2f}"
+    outcome = (
+        f"t_g = {s['gathering_step']} steps" if s["success"] else f"not gathered, final chi = {s['final_chi']:.2f}"
+    )
     plot_episode(rec, params, args.out, f"{args.controller}, {n}H-{m}T, C={c}, seed {seed}: {outcome}")
-    meta = {"command": command, "provenance": provenance(), "controller": args.controller, "model_sha256": model["sha256"] if model else None, "herders": n, "targets": m, "obstacles": c, "seed": seed, "max_steps": max_steps, "sensing_radius": xi, "idle_behavior": herding.idle_behavior, "episode": s}
+    meta = {
+        "command": command,
+        "provenance": provenance(),
+        "controller": args.controller,
+        "model_sha256": model["sha256"] if model else None,
+        "herders": n,
+        "targets": m,
+        "obstacles": c,
+        "seed": seed,
+        "max_steps": max_steps,
+        "sensing_radius": xi,
+        "idle_behavior": herding.idle_behavior,
+        "episode": s,
+    }
     args.out.with_suffix(".json").write_text(json.dumps(meta, indent=1) + "\n")
     print(f"wrote {args.out} ({outcome})")
     if anim is not None:

@@ -13,6 +13,7 @@ shared generator), so every episode depends on its own seed only: the records do
 on ``--workers`` or ``--chunk``. By default one worker process per core runs the chunks
 (faster than numba threads on 2 cores: bench/core_steps.py, results/core_benchmark.md).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -94,7 +95,9 @@ class EvalConfig:
         if self.revive_at is not None and not self.revive_at > self.kill_at:
             raise ValueError(f"--revive-at must be after --kill-at ({self.kill_at} s), got {self.revive_at}")
         if self.idle_behavior is not None and self.idle_behavior not in registry.IDLE_RULES:
-            raise ValueError(f"unknown idle behavior {self.idle_behavior!r}: choose from {', '.join(registry.IDLE_RULES)}")
+            raise ValueError(
+                f"unknown idle behavior {self.idle_behavior!r}: choose from {', '.join(registry.IDLE_RULES)}"
+            )
         bad = [c for c in self.controllers if c not in registry.CONTROLLERS]
         if bad or not self.controllers:
             raise ValueError(f"unknown controller {bad}: choose from {registry.controller_names()}")
@@ -134,7 +137,9 @@ def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[Bat
             feasible.append(s)
         except ScenarioError as exc:
             infeasible.append({"seed": s, "error": str(exc)})
-    sim = BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, feasible, cfg.max_steps) if feasible else None
+    sim = (
+        BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, feasible, cfg.max_steps) if feasible else None
+    )
     return sim, infeasible
 
 
@@ -192,7 +197,13 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     # Smaller chunks where there are fewer than one per worker (the records do not depend on it).
     size = min(cfg.chunk, -(-len(seeds) // cfg.workers))
     chunks = [seeds[i : i + size] for i in range(0, len(seeds), size)]
-    bar = tqdm(total=len(seeds), desc=f"{name} {cfg.herders}H-{cfg.targets}T C={cfg.obstacles}", unit="ep", disable=not progress, dynamic_ncols=True)
+    bar = tqdm(
+        total=len(seeds),
+        desc=f"{name} {cfg.herders}H-{cfg.targets}T C={cfg.obstacles}",
+        unit="ep",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
 
     def report(n: int, chi: float) -> None:
         bar.set_postfix(chi=f"{chi:.2f}")
@@ -208,17 +219,27 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     bar.close()
     records = sorted((r for rec, _ in results for r in rec), key=lambda r: r["seed"])
     infeasible = sorted((r for _, inf in results for r in inf), key=lambda r: r["seed"])
-    return {"wall_s": wall, "model": model_info, "summary": summarize(records, len(infeasible), params), "infeasible": infeasible, "episodes": records}
+    return {
+        "wall_s": wall,
+        "model": model_info,
+        "summary": summarize(records, len(infeasible), params),
+        "infeasible": infeasible,
+        "episodes": records,
+    }
 
 
-def _run_parallel(params: Params, cfg: EvalConfig, name: str, chunks: list[list[int]], report: Callable[[int, float], None]) -> list:
+def _run_parallel(
+    params: Params, cfg: EvalConfig, name: str, chunks: list[list[int]], report: Callable[[int, float], None]
+) -> list:
     import multiprocessing as mp
     import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = mp.get_context("spawn")  # no fork after torch has started its thread pool
     q = ctx.Queue()
-    with ProcessPoolExecutor(cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q)) as pool:
+    with ProcessPoolExecutor(
+        cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q)
+    ) as pool:
         futures = [pool.submit(_worker_chunk, cfg, c) for c in chunks]
         while not all(f.done() for f in futures):
             try:
@@ -255,7 +276,9 @@ def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) ->
     }
 
 
-def run_evaluation(cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None) -> dict[str, Any]:
+def run_evaluation(
+    cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None
+) -> dict[str, Any]:
     """Evaluate every controller of ``cfg`` on the same seeds; the full report as a JSON-ready dict."""
     params = load_params() if params is None else params
     cfg.check(params)
@@ -300,14 +323,29 @@ def summary_markdown(report: dict[str, Any]) -> str:
         f"chunk {s['chunk']} episodes, {s['workers']} worker(s); {describe(report['machine']['provenance'])}",
     ]
     if "herding" in s:
-        lines.append(f"- idle rule: {s['herding']['idle_behavior']}" + (f"; {s['kill']} herders lost at {s['kill_at']:g} s" + (f", back at {s['revive_at']:g} s" if s.get('revive_at') else "") if s.get("kill") else ""))
+        lines.append(
+            f"- idle rule: {s['herding']['idle_behavior']}"
+            + (
+                f"; {s['kill']} herders lost at {s['kill_at']:g} s"
+                + (f", back at {s['revive_at']:g} s" if s.get("revive_at") else "")
+                if s.get("kill")
+                else ""
+            )
+        )
     for n in names:
         if ctrl[n]["model"]:
             lines.append(f"- {n} model: `{ctrl[n]['model']['path']}` sha256 {ctrl[n]['model']['sha256'][:16]}")
     rows = [
         ("episodes (feasible)", lambda c: str(c["summary"]["episodes"])),
         ("infeasible layouts", lambda c: str(c["summary"]["infeasible"])),
-        ("success rate", lambda c: "n/a" if c["summary"]["success_rate"] is None else f"{100 * c['summary']['success_rate']:.1f}% ({c['summary']['successes']})"),
+        (
+            "success rate",
+            lambda c: (
+                "n/a"
+                if c["summary"]["success_rate"] is None
+                else f"{100 * c['summary']['success_rate']:.1f}% ({c['summary']['successes']})"
+            ),
+        ),
         ("t_g [steps], successes", lambda c: format_stat(c["summary"]["t_g_steps"], 1, 0)),
         ("t_g [s], successes", lambda c: format_stat(c["summary"]["t_g_s"], 1, 2)),
         ("path length per herder at t_g [a.u.]", lambda c: format_stat(c["summary"]["path_length_at_t_g"])),
@@ -317,7 +355,10 @@ def summary_markdown(report: dict[str, Any]) -> str:
     ]
     lines += ["", "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     lines += [f"| {label} | " + " | ".join(f(ctrl[n]) for n in names) + " |" for label, f in rows]
-    lines += ["", "Mean ± std (population std) over successful episodes unless stated; t_g = first step with chi >= chi*."]
+    lines += [
+        "",
+        "Mean ± std (population std) over successful episodes unless stated; t_g = first step with chi >= chi*.",
+    ]
     for n in names:
         failed = ctrl[n]["summary"]["failed_seeds"]
         if failed:
@@ -347,12 +388,41 @@ def default_out(cfg: EvalConfig) -> Path:
 def add_common_args(parser: argparse.ArgumentParser) -> None:
     """Flags shared by the evaluator and the studies."""
     parser.add_argument("--seed", type=int, default=0, help="first seed; episodes use seeds S..S+E-1 (default 0)")
-    parser.add_argument("--controller", choices=(*registry.controller_names(), "both"), default="both", help="one controller or both (every registered one)")
-    parser.add_argument("--model", default=str(DEFAULT_MODEL), help="TorchScript file of the policy controller (default models/driving_policy.pt)")
-    parser.add_argument("--max-steps", type=int, default=None, help="episode limit in steps (default params.episode_steps_multi = 30000)")
-    parser.add_argument("--chunk", type=int, default=32, help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)")
-    parser.add_argument("--workers", type=int, default=DEFAULT_WORKERS, help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)")
-    parser.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)")
+    parser.add_argument(
+        "--controller",
+        choices=(*registry.controller_names(), "both"),
+        default="both",
+        help="one controller or both (every registered one)",
+    )
+    parser.add_argument(
+        "--model",
+        default=str(DEFAULT_MODEL),
+        help="TorchScript file of the policy controller (default models/driving_policy.pt)",
+    )
+    parser.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        help="episode limit in steps (default params.episode_steps_multi = 30000)",
+    )
+    parser.add_argument(
+        "--chunk",
+        type=int,
+        default=32,
+        help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULT_WORKERS,
+        help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)",
+    )
+    parser.add_argument(
+        "--idle-behavior",
+        choices=registry.idle_rule_names(),
+        default=None,
+        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -361,23 +431,41 @@ def controllers_of(choice: str) -> tuple[str, ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="scripts/evaluate", description="Batch evaluation of the policy / vortex herders on multi-agent episodes (ROS-free core).")
+    parser = argparse.ArgumentParser(
+        prog="scripts/evaluate",
+        description="Batch evaluation of the policy / vortex herders on multi-agent episodes (ROS-free core).",
+    )
     parser.add_argument("--herders", type=int, required=True)
     parser.add_argument("--targets", type=int, required=True)
     parser.add_argument("--obstacles", type=int, required=True)
     parser.add_argument("--episodes", type=int, required=True)
-    parser.add_argument("--sensing-radius", type=parse_radius, default=None, help="xi in a.u. (default inf: herders see everything)")
+    parser.add_argument(
+        "--sensing-radius", type=parse_radius, default=None, help="xi in a.u. (default inf: herders see everything)"
+    )
     parser.add_argument("--kill", type=int, default=0, help="herders lost per episode, drawn from its seed (default 0)")
     parser.add_argument("--kill-at", type=float, default=10.0, help="s of simulated time when they stop (default 10)")
     parser.add_argument("--revive-at", type=float, default=None, help="s when they come back (default: never)")
-    parser.add_argument("--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)"
+    )
     add_common_args(parser)
     args = parser.parse_args(argv)
     cfg = EvalConfig(
-        herders=args.herders, targets=args.targets, obstacles=args.obstacles, episodes=args.episodes, seed=args.seed,
-        controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps,
-        sensing_radius=args.sensing_radius, chunk=args.chunk, workers=args.workers,
-        idle_behavior=args.idle_behavior, kill=args.kill, kill_at=args.kill_at, revive_at=args.revive_at,
+        herders=args.herders,
+        targets=args.targets,
+        obstacles=args.obstacles,
+        episodes=args.episodes,
+        seed=args.seed,
+        controllers=controllers_of(args.controller),
+        model=args.model,
+        max_steps=args.max_steps,
+        sensing_radius=args.sensing_radius,
+        chunk=args.chunk,
+        workers=args.workers,
+        idle_behavior=args.idle_behavior,
+        kill=args.kill,
+        kill_at=args.kill_at,
+        revive_at=args.revive_at,
     )
     out = args.out if args.out is not None else default_out(cfg)
     command = "scripts/evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)
@@ -390,7 +478,9 @@ def main(argv: list[str] | None = None) -> int:
     for name, res in report["controllers"].items():
         s = res["summary"]
         rate = "n/a" if s["success_rate"] is None else f"{100 * s['success_rate']:.1f}%"
-        print(f"{name}: success {rate} of {s['episodes']}, t_g {format_stat(s['t_g_steps'], 1, 0)} steps, wall {res['wall_s']:.1f} s")
+        print(
+            f"{name}: success {rate} of {s['episodes']}, t_g {format_stat(s['t_g_steps'], 1, 0)} steps, wall {res['wall_s']:.1f} s"
+        )
     print(f"wrote {out / 'results.json'} and {out / 'summary.md'}")
     return 0
 

@@ -11,6 +11,7 @@ and whether the target started in the cone behind the obstacle.
 Usage: python -m shepherd_core.evaluation.failures --model models/driving_policy.pt --seeds 359,368
        python -m shepherd_core.evaluation.failures --model M --from results/1h1t/episodes.json
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,7 +32,9 @@ from shepherd_core.selection import Controller
 from shepherd_core.evaluation.validation import initial_conditions, record_trajectory
 
 
-def classify(herder: np.ndarray, center: np.ndarray, params: Params, window: int, still: float, touch: float) -> dict[str, Any]:
+def classify(
+    herder: np.ndarray, center: np.ndarray, params: Params, window: int, still: float, touch: float
+) -> dict[str, Any]:
     """How an episode with herder path ``herder`` (K+1, 2) around the obstacle at ``center`` (2,) ends."""
     c = np.asarray(center, dtype=float)[None, None]
     obstacles = Obstacles(c, facing_yaw(c))
@@ -43,7 +46,15 @@ def classify(herder: np.ndarray, center: np.ndarray, params: Params, window: int
     return {"kind": kind, "moved_last_window": moved, "surface_distance": gap, "goal_side": goal_side}
 
 
-def failure_modes(controller: Controller, params: Params, training: TrainingConfig, seeds: Sequence[int], window: int = 200, still: float = 0.5, touch: float = 1.0) -> list[dict[str, Any]]:
+def failure_modes(
+    controller: Controller,
+    params: Params,
+    training: TrainingConfig,
+    seeds: Sequence[int],
+    window: int = 200,
+    still: float = 0.5,
+    touch: float = 1.0,
+) -> list[dict[str, Any]]:
     """One record per seed that fails under ``controller`` (seeds that succeed are left out)."""
     starts = {r["seed"]: r for r in initial_conditions(params, training, seeds)}
     out = []
@@ -51,7 +62,13 @@ def failure_modes(controller: Controller, params: Params, training: TrainingConf
         rec = record_trajectory(controller, params, training, int(seed))
         if rec["summary"].success:
             continue
-        out.append({"seed": int(seed), "in_cone": starts[seed]["in_cone"], **classify(rec["herder"], rec["center"], params, window, still, touch)})
+        out.append(
+            {
+                "seed": int(seed),
+                "in_cone": starts[seed]["in_cone"],
+                **classify(rec["herder"], rec["center"], params, window, still, touch),
+            }
+        )
     return out
 
 
@@ -64,14 +81,28 @@ def failed_seeds(episodes_json: Path, controller: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.failures", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m shepherd_core.evaluation.failures", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--model", required=True, help="TorchScript policy")
     group = ap.add_mutually_exclusive_group(required=True)
     group.add_argument("--seeds", help="comma-separated 1H-1T seeds")
-    group.add_argument("--from", dest="from_json", type=Path, help="a validation episodes.json: its policy's failed seeds")
-    ap.add_argument("--window", type=int, default=200, help="steps at the end over which a still herder moves < --still (default 200)")
+    group.add_argument(
+        "--from", dest="from_json", type=Path, help="a validation episodes.json: its policy's failed seeds"
+    )
+    ap.add_argument(
+        "--window",
+        type=int,
+        default=200,
+        help="steps at the end over which a still herder moves < --still (default 200)",
+    )
     ap.add_argument("--still", type=float, default=0.5, help="a.u. (default 0.5)")
-    ap.add_argument("--touch", type=float, default=1.0, help="surface distance in a.u. below which the herder is next to the obstacle (default 1.0)")
+    ap.add_argument(
+        "--touch",
+        type=float,
+        default=1.0,
+        help="surface distance in a.u. below which the herder is next to the obstacle (default 1.0)",
+    )
     args = ap.parse_args(argv)
     try:
         params, training = load_params(), load_training()
@@ -82,8 +113,20 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     records = failure_modes(policy, params, training, seeds, args.window, args.still, args.touch)
     counts = Counter(r["kind"] for r in records)
-    print(json.dumps({"model": args.model, "sha256": policy.sha256, "seeds": seeds, "provenance": provenance(), "counts": dict(counts),
-                      "pinned_on_goal_side": sum(r["kind"] == "pinned" and r["goal_side"] for r in records), "failures": records}, indent=1))
+    print(
+        json.dumps(
+            {
+                "model": args.model,
+                "sha256": policy.sha256,
+                "seeds": seeds,
+                "provenance": provenance(),
+                "counts": dict(counts),
+                "pinned_on_goal_side": sum(r["kind"] == "pinned" and r["goal_side"] for r in records),
+                "failures": records,
+            },
+            indent=1,
+        )
+    )
     return 0
 
 

@@ -2,6 +2,7 @@
 
 Every function takes the data it draws and the output path, and returns the path.
 """
+
 from __future__ import annotations
 
 import csv
@@ -59,14 +60,18 @@ def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path
     x = np.arange(1, n + 1)
     fig, (ax_r, ax_s) = plt.subplots(2, 1, figsize=(7.0, 5.2), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
     step = max(1, n // 5000)  # thin the raw scatter; the smoothed line uses every episode
-    ax_r.plot(x[::step], eps["episode_return"][::step], ".", ms=1.5, color="0.75", label="episode return", rasterized=True)
+    ax_r.plot(
+        x[::step], eps["episode_return"][::step], ".", ms=1.5, color="0.75", label="episode return", rasterized=True
+    )
     ax_r.plot(x, rolling_mean(eps["episode_return"], window), color="tab:blue", lw=1.5, label=f"mean of last {window}")
     ax_r.set_ylabel("cumulative reward per episode")
     ax_r.legend(loc="lower right", fontsize=8)
     ax_r.set_title(f"PPO training, 1H-1T ({run_dir.name}): {steps:.3g} env steps, {wall / 60:.0f} min", fontsize=10)
     if n > main_episodes:
         for ax in (ax_r, ax_s):
-            ax.axvline(main_episodes + 0.5, color="tab:red", ls="--", lw=1.0, label="polish phase" if ax is ax_s else None)
+            ax.axvline(
+                main_episodes + 0.5, color="tab:red", ls="--", lw=1.0, label="polish phase" if ax is ax_s else None
+            )
     ax_s.plot(x, rolling_mean(eps["success"], window), color="tab:green", lw=1.5)
     ax_s.axhline(0.99, color="0.4", ls=":", lw=1.0, label="99%")
     ax_s.set_ylim(0, 1.02)
@@ -81,10 +86,21 @@ def metric_comparison(report: dict[str, Any], path: Path) -> Path:
     plt = pyplot()
     names = [n for n in ("vortex", "policy") if n in report["controllers"]]
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.4))
-    for ax, key, label in zip(axes, ("gathering_time", "path_length_at_gathering"), ("gathering time $t_g$ [s]", "herder path length [a.u.]")):
+    for ax, key, label in zip(
+        axes, ("gathering_time", "path_length_at_gathering"), ("gathering time $t_g$ [s]", "herder path length [a.u.]")
+    ):
         data = [[e[key] for e in report["controllers"][n]["episodes"] if e["success"]] for n in names]
-        box = ax.boxplot(data, showmeans=True, patch_artist=True, widths=0.55, flierprops={"markersize": 2}, medianprops={"color": "k"})
-        ax.set_xticks(range(1, len(names) + 1), [f"{registry.CONTROLLERS[n].label}\n(n = {len(d)})" for n, d in zip(names, data)])
+        box = ax.boxplot(
+            data,
+            showmeans=True,
+            patch_artist=True,
+            widths=0.55,
+            flierprops={"markersize": 2},
+            medianprops={"color": "k"},
+        )
+        ax.set_xticks(
+            range(1, len(names) + 1), [f"{registry.CONTROLLERS[n].label}\n(n = {len(d)})" for n, d in zip(names, data)]
+        )
         for patch, n in zip(box["boxes"], names):
             patch.set_facecolor(COLORS[n])
             patch.set_alpha(0.5)
@@ -113,7 +129,9 @@ def trajectory_pair(trajs: dict[str, dict[str, Any]], params: Params, seed: int,
         ax.plot(*t["herder"][0], "s", color=COLORS[name], ms=6)
         ax.plot(*t["target"][0], "o", color="m", ms=6)
         s = t["summary"]
-        outcome = f"$t_g$ = {s.gathering_time:.2f} s, path {s.path_length_at_gathering:.1f}" if s.success else "not gathered"
+        outcome = (
+            f"$t_g$ = {s.gathering_time:.2f} s, path {s.path_length_at_gathering:.1f}" if s.success else "not gathered"
+        )
         ax.set_title(f"({letter}) {registry.CONTROLLERS[name].label}: {outcome}", fontsize=9)
         ax.set_xlim(lo[0], hi[0])
         ax.set_ylim(lo[1], hi[1])
@@ -131,7 +149,13 @@ def snapshot_success(result: dict[str, Any], path: Path) -> Path:
     ax.plot([r["env_steps"] for r in rows], [r["success_rate"] for r in rows], "o-", ms=3, color="tab:blue")
     ax.axhline(result["threshold"], color="0.4", ls=":", lw=1.0, label=f"{100 * result['threshold']:.0f}%")
     if result["first"] is not None:
-        ax.axvline(result["first"]["env_steps"], color="tab:green", ls="--", lw=1.0, label=f"first: {result['first']['env_steps']:.3g} steps")
+        ax.axvline(
+            result["first"]["env_steps"],
+            color="tab:green",
+            ls="--",
+            lw=1.0,
+            label=f"first: {result['first']['env_steps']:.3g} steps",
+        )
     ax.set_xlabel("training env steps")
     ax.set_ylabel(f"success ({result['episodes']} episodes)")
     ax.set_ylim(0, 1.02)

@@ -6,6 +6,7 @@ episodes) and reports the env steps and training wall time at which the success 
 reaches 99%; ``scripts/validate_1h1t select --run-dir RUN`` scores the run's last snapshots on
 their own seeds and names the best.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,7 +37,18 @@ def snapshot_controller(run_dir: Path, snapshot: Path, params: Params) -> Policy
     return kernel_policy(module, {"sha256": None, "snapshot": snapshot.name}, snapshot)
 
 
-def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, episodes: int = 200, every: int = 5, threshold: float = 0.99, base_seed: int = SNAPSHOT_SEED_BASE, refine: bool = True, stop_at_first: bool = False, progress: bool = True) -> dict[str, Any]:
+def time_to_success(
+    run_dir: Path,
+    params: Params,
+    training: TrainingConfig,
+    episodes: int = 200,
+    every: int = 5,
+    threshold: float = 0.99,
+    base_seed: int = SNAPSHOT_SEED_BASE,
+    refine: bool = True,
+    stop_at_first: bool = False,
+    progress: bool = True,
+) -> dict[str, Any]:
     """Success rate of every ``every``-th snapshot (and the last) on fixed episodes; the first to reach ``threshold``.
 
     With ``refine`` the snapshots skipped just before the first coarse hit are evaluated too,
@@ -53,7 +65,14 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
         steps = snapshot_steps(snaps[i])
         ctrl = snapshot_controller(run_dir, snaps[i], params)
         wins = success_count(ctrl, params, training, seeds)
-        rows[i] = {"snapshot": snaps[i].name, "env_steps": steps, "train_wall_s": walls.get(steps), "successes": wins, "episodes": episodes, "success_rate": wins / episodes}
+        rows[i] = {
+            "snapshot": snaps[i].name,
+            "env_steps": steps,
+            "train_wall_s": walls.get(steps),
+            "successes": wins,
+            "episodes": episodes,
+            "success_rate": wins / episodes,
+        }
         if progress:
             print(f"{snaps[i].name}: {wins}/{episodes}", file=sys.stderr, flush=True)
         return wins / episodes >= threshold
@@ -71,14 +90,33 @@ def time_to_success(run_dir: Path, params: Params, training: TrainingConfig, epi
                 break
         prev = i
     table = [rows[i] for i in sorted(rows)]
-    return {"machine": machine, "run_dir": str(run_dir), "threshold": threshold, "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "every": every, "snapshots": table, "first": rows[first] if first is not None else None}
+    return {
+        "machine": machine,
+        "run_dir": str(run_dir),
+        "threshold": threshold,
+        "episodes": episodes,
+        "seeds": [seeds[0], seeds[-1]],
+        "p_obs": P_OBS,
+        "every": every,
+        "snapshots": table,
+        "first": rows[first] if first is not None else None,
+    }
 
 
 SELECTION_SEED_BASE = 4_000_000
 """Seeds of snapshot selection (``select``): disjoint from validation (0..), time to 99% (1000000..) and held-out (2000000..)."""
 
 
-def snapshot_scores(run_dir: Path, params: Params, training: TrainingConfig, episodes: int = 2000, last: int = 10, base_seed: int = SELECTION_SEED_BASE, early_limit: int = 1200, progress: bool = True) -> dict[str, Any]:
+def snapshot_scores(
+    run_dir: Path,
+    params: Params,
+    training: TrainingConfig,
+    episodes: int = 2000,
+    last: int = 10,
+    base_seed: int = SELECTION_SEED_BASE,
+    early_limit: int = 1200,
+    progress: bool = True,
+) -> dict[str, Any]:
     """Score the ``last`` snapshots of a run on selection episodes; the best by successes, then successes by ``early_limit``, then mean t_g.
 
     Selection uses its own seeds, so a run's validation figures stay an unbiased estimate.
@@ -89,24 +127,56 @@ def snapshot_scores(run_dir: Path, params: Params, training: TrainingConfig, epi
     for snap in snaps:
         summaries = run_episodes(snapshot_controller(run_dir, snap, params), params, training, seeds, progress=False)
         t_g = [s.gathering_time for s in summaries if s.success]
-        row = {"snapshot": snap.name, "successes": sum(s.success for s in summaries), f"successes_by_{early_limit}": sum(s.success and s.gathering_step < early_limit for s in summaries), "mean_t_g_s": float(np.mean(t_g)) if t_g else math.nan}
+        row = {
+            "snapshot": snap.name,
+            "successes": sum(s.success for s in summaries),
+            f"successes_by_{early_limit}": sum(s.success and s.gathering_step < early_limit for s in summaries),
+            "mean_t_g_s": float(np.mean(t_g)) if t_g else math.nan,
+        }
         rows.append(row)
         if progress:
-            print(f"{snap.name}: {row['successes']}/{episodes}, by {early_limit}: {row[f'successes_by_{early_limit}']}, t_g {row['mean_t_g_s']:.3f} s", file=sys.stderr, flush=True)
+            print(
+                f"{snap.name}: {row['successes']}/{episodes}, by {early_limit}: {row[f'successes_by_{early_limit}']}, t_g {row['mean_t_g_s']:.3f} s",
+                file=sys.stderr,
+                flush=True,
+            )
     best = max(rows, key=lambda r: (r["successes"], r[f"successes_by_{early_limit}"], -r["mean_t_g_s"]))
-    return {"machine": machine_info(), "run_dir": str(run_dir), "episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "early_limit": early_limit, "snapshots": rows, "best": best}
+    return {
+        "machine": machine_info(),
+        "run_dir": str(run_dir),
+        "episodes": episodes,
+        "seeds": [seeds[0], seeds[-1]],
+        "p_obs": P_OBS,
+        "max_steps": training.episode_steps_1h1t,
+        "early_limit": early_limit,
+        "snapshots": rows,
+        "best": best,
+    }
 
 
 def time_to_success_markdown(result: dict[str, Any], command: str) -> str:
     first = result["first"]
-    lines = [f"# Time to {100 * result['threshold']:.0f}% 1H-1T success: `{result['run_dir']}`", "", f"- command: `{command}`",
-             f"- each evaluated snapshot: deterministic actor on {result['episodes']} episodes, seeds {result['seeds'][0]}..{result['seeds'][1]}, p_obs = {result['p_obs']}; every {result['every']} snapshot(s) in run order (and the last), then the skipped ones before the first hit",
-             f"- machine: {result['machine']['cpu']}; {describe(result['machine']['provenance'])}", ""]
+    lines = [
+        f"# Time to {100 * result['threshold']:.0f}% 1H-1T success: `{result['run_dir']}`",
+        "",
+        f"- command: `{command}`",
+        f"- each evaluated snapshot: deterministic actor on {result['episodes']} episodes, seeds {result['seeds'][0]}..{result['seeds'][1]}, p_obs = {result['p_obs']}; every {result['every']} snapshot(s) in run order (and the last), then the skipped ones before the first hit",
+        f"- machine: {result['machine']['cpu']}; {describe(result['machine']['provenance'])}",
+        "",
+    ]
     if first is None:
-        lines.append(f"**Not reached** by any evaluated snapshot (best {max(r['success_rate'] for r in result['snapshots']):.3f}).")
+        lines.append(
+            f"**Not reached** by any evaluated snapshot (best {max(r['success_rate'] for r in result['snapshots']):.3f})."
+        )
     else:
-        wall = "n/a" if first["train_wall_s"] is None else f"{first['train_wall_s']:.0f} s ({first['train_wall_s'] / 60:.1f} min)"
-        lines.append(f"**First reached** at `{first['snapshot']}`: {first['env_steps']:.3e} env steps, training wall time {wall} (from progress.csv), {first['successes']}/{first['episodes']} successes.")
+        wall = (
+            "n/a"
+            if first["train_wall_s"] is None
+            else f"{first['train_wall_s']:.0f} s ({first['train_wall_s'] / 60:.1f} min)"
+        )
+        lines.append(
+            f"**First reached** at `{first['snapshot']}`: {first['env_steps']:.3e} env steps, training wall time {wall} (from progress.csv), {first['successes']}/{first['episodes']} successes."
+        )
     lines += ["", "| snapshot | env steps | train wall [s] | success |", "|---|---|---|---|"]
     for r in result["snapshots"]:
         wall = "" if r["train_wall_s"] is None else f"{r['train_wall_s']:.0f}"
@@ -119,7 +189,18 @@ def main_time_to_success(args: argparse.Namespace, command: str) -> int:
 
     params, training = load_params(args.params), load_training(args.training)
     torch.set_num_threads(args.threads)
-    result = time_to_success(args.run_dir, params, training, args.episodes, args.every, args.threshold, args.base_seed, not args.no_refine, args.stop_at_first, not args.no_progress)
+    result = time_to_success(
+        args.run_dir,
+        params,
+        training,
+        args.episodes,
+        args.every,
+        args.threshold,
+        args.base_seed,
+        not args.no_refine,
+        args.stop_at_first,
+        not args.no_progress,
+    )
     result["command"] = command
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -127,7 +208,11 @@ def main_time_to_success(args: argparse.Namespace, command: str) -> int:
     (out / "time_to_99.md").write_text(time_to_success_markdown(result, command))
     fig = plots.snapshot_success(result, out / "fig_snapshot_success.png")
     first = result["first"]
-    print("not reached" if first is None else f"first >= {args.threshold:g}: {first['snapshot']} at {first['env_steps']} env steps, train wall {first['train_wall_s']} s")
+    print(
+        "not reached"
+        if first is None
+        else f"first >= {args.threshold:g}: {first['snapshot']} at {first['env_steps']} env steps, train wall {first['train_wall_s']} s"
+    )
     print(f"wrote {out / 'time_to_99.md'}, {fig}")
     return 0
 
@@ -135,10 +220,14 @@ def main_time_to_success(args: argparse.Namespace, command: str) -> int:
 def main_select(args: argparse.Namespace, command: str) -> int:
     params, training = load_params(args.params), load_training(args.training)
     torch.set_num_threads(args.threads)
-    result = snapshot_scores(args.run_dir, params, training, args.episodes, args.last, args.base_seed, progress=not args.no_progress)
+    result = snapshot_scores(
+        args.run_dir, params, training, args.episodes, args.last, args.base_seed, progress=not args.no_progress
+    )
     result["command"] = command
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "selection.json").write_text(json.dumps(result, indent=1) + "\n")
     best = result["best"]
-    print(f"best: {best['snapshot']} ({best['successes']}/{result['episodes']}, t_g {best['mean_t_g_s']:.3f} s); wrote {args.out / 'selection.json'}")
+    print(
+        f"best: {best['snapshot']} ({best['successes']}/{result['episodes']}, t_g {best['mean_t_g_s']:.3f} s); wrote {args.out / 'selection.json'}"
+    )
     return 0

@@ -11,6 +11,7 @@ centre.
 Usage: python -m shepherd_core.evaluation.stall --herders 20 --targets 200 --obstacles 1 --seed 0 [--steps 8000]
        [--sensing-radius XI] [--idle-behavior goal_rim|follow]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -63,16 +64,27 @@ class StallCounter(StepHook):
             self.idle_radius.append(float(norm(sim.herders[0][~has[0]]).mean()))
 
 
-def stall_stats(sim: BatchSim, controller: Controller, last: int, sensing_radius: float | None = None, herding: HerdingConfig | None = None) -> dict[str, Any]:
+def stall_stats(
+    sim: BatchSim,
+    controller: Controller,
+    last: int,
+    sensing_radius: float | None = None,
+    herding: HerdingConfig | None = None,
+) -> dict[str, Any]:
     """Run ``sim`` (one episode) to its end with xi = ``sensing_radius`` and the idle rule
     ``herding`` (None: the paper's goal rim); the averages described in the module docstring."""
     counter = StallCounter(last, sensing_radius)
     summary = run_batch(sim, controller, sensing_radius=sensing_radius, on_step=counter, herding=herding)[0]
     mean = lambda v: float(np.mean(v)) if v else None  # noqa: E731
     return {
-        "success": bool(summary.success), "final_chi": float(summary.final_chi), "steps_with_few_outside": counter.steps,
-        "herders_within_lambda": mean(counter.near), "idle_herders_within_lambda": mean(counter.idle), "herders_seeing_it": mean(counter.seen_by),
-        "unseen_fraction": mean([float(n == 0) for n in counter.seen_by]), "idle_herder_radius": mean(counter.idle_radius),
+        "success": bool(summary.success),
+        "final_chi": float(summary.final_chi),
+        "steps_with_few_outside": counter.steps,
+        "herders_within_lambda": mean(counter.near),
+        "idle_herders_within_lambda": mean(counter.idle),
+        "herders_seeing_it": mean(counter.seen_by),
+        "unseen_fraction": mean([float(n == 0) for n in counter.seen_by]),
+        "idle_herder_radius": mean(counter.idle_radius),
     }
 
 
@@ -83,11 +95,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--obstacles", type=int, default=1)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, default=8000, help="episode limit (default 8000)")
-    parser.add_argument("--last", type=int, default=2, help="count steps with at most this many targets outside (default 2)")
+    parser.add_argument(
+        "--last", type=int, default=2, help="count steps with at most this many targets outside (default 2)"
+    )
     parser.add_argument("--controller", choices=registry.controller_names(), default="policy")
     parser.add_argument("--model", default=str(default_model_path()))
     parser.add_argument("--sensing-radius", type=float, default=None, help="xi in a.u. (default: unlimited)")
-    parser.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: herding.yaml's)")
+    parser.add_argument(
+        "--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: herding.yaml's)"
+    )
     args = parser.parse_args(argv)
     try:
         params = load_params()
@@ -102,7 +118,17 @@ def main(argv: list[str] | None = None) -> int:
     except (PolicyError, ParamsError, ScenarioError, ValueError) as exc:
         print(f"stall: error: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps({"setup": vars(args), "provenance": provenance(), "idle_behavior": herding.idle_behavior, **stall_stats(sim, controller, args.last, args.sensing_radius, herding)}, indent=1))
+    print(
+        json.dumps(
+            {
+                "setup": vars(args),
+                "provenance": provenance(),
+                "idle_behavior": herding.idle_behavior,
+                **stall_stats(sim, controller, args.last, args.sensing_radius, herding),
+            },
+            indent=1,
+        )
+    )
     return 0
 
 

@@ -8,6 +8,7 @@ sensing radius xi. Each cell is one evaluator run, written to ``OUT/<study>/<cel
 and model (``--force`` recomputes), so a long study can be resumed. The study writes ``OUT/<study>.md``,
 ``OUT/<study>.json`` (the per-cell summaries) and PNG plots.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,12 +23,33 @@ from shepherd_core.plotting import pyplot, save_figure
 from shepherd_core.provenance import provenance, source_sha256
 from shepherd_core.scenario import ScenarioError
 
-from shepherd_core.evaluation.evaluate import EvalConfig, format_stat, add_common_args, controllers_of, parse_radius, run_evaluation, write_report
+from shepherd_core.evaluation.evaluate import (
+    EvalConfig,
+    format_stat,
+    add_common_args,
+    controllers_of,
+    parse_radius,
+    run_evaluation,
+    write_report,
+)
 from shepherd_core.controllers.policy import PolicyError, sha256_of
 
 PAPER_CELLS = "5x50,10x100,20x200,50x500"
 SENSING_RADII = "2.5,5,10,20,50,inf"
-_SETUP_KEYS = ("herders", "targets", "obstacles", "episodes", "seed", "controllers", "max_steps", "sensing_radius", "idle_behavior", "kill", "kill_at", "revive_at")
+_SETUP_KEYS = (
+    "herders",
+    "targets",
+    "obstacles",
+    "episodes",
+    "seed",
+    "controllers",
+    "max_steps",
+    "sensing_radius",
+    "idle_behavior",
+    "kill",
+    "kill_at",
+    "revive_at",
+)
 
 
 def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, Any] | None:
@@ -41,19 +63,29 @@ def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, 
         report = json.loads(path.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    want = {"controllers": list(cfg.controllers), "max_steps": params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps}
+    want = {
+        "controllers": list(cfg.controllers),
+        "max_steps": params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps,
+    }
     setup = report.get("setup", {})
-    if any(setup.get(k) != want.get(k, getattr(cfg, k)) for k in _SETUP_KEYS) or report.get("params") != params.as_dict():
+    if (
+        any(setup.get(k) != want.get(k, getattr(cfg, k)) for k in _SETUP_KEYS)
+        or report.get("params") != params.as_dict()
+    ):
         return None
     if report.get("machine", {}).get("provenance", {}).get("source_sha256") != source_sha256():
         return None
     policy = report.get("controllers", {}).get("policy")
-    if policy is not None and (not Path(cfg.model).is_file() or policy["model"]["sha256"] != sha256_of(Path(cfg.model))):
+    if policy is not None and (
+        not Path(cfg.model).is_file() or policy["model"]["sha256"] != sha256_of(Path(cfg.model))
+    ):
         return None
     return report
 
 
-def run_cells(cells: list[tuple[str, EvalConfig]], study_dir: Path, params: Params, command: str, force: bool, progress: bool) -> list[dict[str, Any]]:
+def run_cells(
+    cells: list[tuple[str, EvalConfig]], study_dir: Path, params: Params, command: str, force: bool, progress: bool
+) -> list[dict[str, Any]]:
     """Evaluate (or reuse) every cell; returns their reports in order."""
     reports = []
     for label, cfg in cells:
@@ -70,7 +102,10 @@ def run_cells(cells: list[tuple[str, EvalConfig]], study_dir: Path, params: Para
 
 def cell_row(report: dict[str, Any]) -> dict[str, Any]:
     """The per-controller summaries of one cell, with its setup."""
-    return {"setup": report["setup"], "controllers": {n: {"wall_s": c["wall_s"], **c["summary"]} for n, c in report["controllers"].items()}}
+    return {
+        "setup": report["setup"],
+        "controllers": {n: {"wall_s": c["wall_s"], **c["summary"]} for n, c in report["controllers"].items()},
+    }
 
 
 def _success(s: dict[str, Any]) -> str:
@@ -79,14 +114,24 @@ def _success(s: dict[str, Any]) -> str:
     return f"{100 * s['success_rate']:.1f}% ({s['successes']}/{s['episodes']})"
 
 
-def study_markdown(title: str, rows: list[dict[str, Any]], key_cols: list[tuple[str, Any]], command: str, notes: list[str]) -> str:
+def study_markdown(
+    title: str, rows: list[dict[str, Any]], key_cols: list[tuple[str, Any]], command: str, notes: list[str]
+) -> str:
     """One table: key columns, then success / t_g / infeasible per controller."""
     names = list(rows[0]["controllers"])
     head = [k for k, _ in key_cols] + ["E"]
     for n in names:
         head += [f"{n} success", f"{n} t_g [steps]", f"{n} path/herder at t_g"]
     head += ["infeasible layouts", "wall [s]"]
-    lines = [f"# {title}", "", f"- command: `{command}`", *[f"- {n}" for n in notes], "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines = [
+        f"# {title}",
+        "",
+        f"- command: `{command}`",
+        *[f"- {n}" for n in notes],
+        "",
+        "| " + " | ".join(head) + " |",
+        "|" + "---|" * len(head),
+    ]
     for row in rows:
         cells = [fmt(row["setup"]) for _, fmt in key_cols] + [str(row["setup"]["episodes"])]
         for n in names:
@@ -95,7 +140,10 @@ def study_markdown(title: str, rows: list[dict[str, Any]], key_cols: list[tuple[
         first = row["controllers"][names[0]]
         cells += [str(first["infeasible"]), " + ".join(f"{row['controllers'][n]['wall_s']:.0f}" for n in names)]
         lines.append("| " + " | ".join(cells) + " |")
-    lines += ["", "t_g and path length: mean ± std over successful episodes. Per-episode records: the cell folders' results.json."]
+    lines += [
+        "",
+        "t_g and path length: mean ± std over successful episodes. Per-episode records: the cell folders' results.json.",
+    ]
     return "\n".join(lines) + "\n"
 
 
@@ -130,7 +178,16 @@ def plot_scaling(rows: list[dict[str, Any]], out_dir: Path) -> list[Path]:
         for name in names:
             keys = [(n, m) for n, m in sizes if (n, m, c) in at]
             stats = [at[(n, m, c)][name]["t_g_steps"] for n, m in keys]
-            ax.errorbar([n for n, _ in keys], [_nan(s["mean"]) for s in stats], yerr=[_nan(s["std"]) for s in stats], fmt=styles.get(name, ":"), marker="o", capsize=3, color=f"C{i}", label=f"{name} C={c}")
+            ax.errorbar(
+                [n for n, _ in keys],
+                [_nan(s["mean"]) for s in stats],
+                yerr=[_nan(s["std"]) for s in stats],
+                fmt=styles.get(name, ":"),
+                marker="o",
+                capsize=3,
+                color=f"C{i}",
+                label=f"{name} C={c}",
+            )
     ax.set_xscale("log")
     ax.set_xticks([n for n, _ in sizes], [f"{n}H-{m}T" for n, m in sizes])
     ax.set_xlabel("herders N (targets M = 10 N)")
@@ -153,7 +210,9 @@ def plot_sensing(rows: list[dict[str, Any]], out_dir: Path) -> Path:
     for name in names:
         a1.plot(xs, [100 * _nan(r["controllers"][name]["success_rate"]) for r in rows], marker="o", label=name)
         st = [r["controllers"][name]["t_g_steps"] for r in rows]
-        a2.errorbar(xs, [_nan(s["mean"]) for s in st], yerr=[_nan(s["std"]) for s in st], marker="o", capsize=3, label=name)
+        a2.errorbar(
+            xs, [_nan(s["mean"]) for s in st], yerr=[_nan(s["std"]) for s in st], marker="o", capsize=3, label=name
+        )
     for ax in (a1, a2):
         ax.set_xscale("log")
         ax.set_xticks(xs, ["inf" if x is None else f"{x:g}" for x in radii])
@@ -181,40 +240,88 @@ def _sizes(text: str) -> list[tuple[int, int, int | None]]:
             n, m = size.split("x")
             out.append((int(n), int(m), int(episodes) if episodes else None))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--cells wants NxM[:E] items like {PAPER_CELLS},50x500:20, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"--cells wants NxM[:E] items like {PAPER_CELLS},50x500:20, got {text!r}"
+        ) from None
     return out
 
 
 def _base(args: argparse.Namespace, **kw: Any) -> EvalConfig:
     kw.setdefault("episodes", args.episodes)
     kw.setdefault("idle_behavior", args.idle_behavior)
-    return EvalConfig(seed=args.seed, controllers=controllers_of(args.controller), model=args.model, max_steps=args.max_steps, chunk=args.chunk, workers=args.workers, **kw)
+    return EvalConfig(
+        seed=args.seed,
+        controllers=controllers_of(args.controller),
+        model=args.model,
+        max_steps=args.max_steps,
+        chunk=args.chunk,
+        workers=args.workers,
+        **kw,
+    )
 
 
 def scaling(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
-    cells = [(f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e or args.episodes)) for n, m, e in args.cells for c in args.obstacle_counts]
+    cells = [
+        (f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e or args.episodes))
+        for n, m, e in args.cells
+        for c in args.obstacle_counts
+    ]
     reports = run_cells(cells, args.out / "scaling", params, command, args.force, not args.no_progress)
     rows = [cell_row(r) for r in reports]
     per_cell = sorted({r["setup"]["episodes"] for r in rows})
-    notes = [f"{'/'.join(map(str, per_cell))} episodes per cell (see the table), seeds {args.seed}..{args.seed}+E-1 in every cell; episode limit {rows[0]['setup']['max_steps']} steps",
-             "infeasible: no obstacle layout met the spacing rule within layout_max_tries for that seed"]
+    notes = [
+        f"{'/'.join(map(str, per_cell))} episodes per cell (see the table), seeds {args.seed}..{args.seed}+E-1 in every cell; episode limit {rows[0]['setup']['max_steps']} steps",
+        "infeasible: no obstacle layout met the spacing rule within layout_max_tries for that seed",
+    ]
     md = args.out / "scaling.md"
-    md.write_text(study_markdown("Scaling: success and t_g vs (N, M) and C", rows, [("N", lambda s: str(s["herders"])), ("M", lambda s: str(s["targets"])), ("C", lambda s: str(s["obstacles"]))], command, notes))
-    (args.out / "scaling.json").write_text(json.dumps({"command": command, "provenance": provenance(), "cells": rows}, indent=1) + "\n")
+    md.write_text(
+        study_markdown(
+            "Scaling: success and t_g vs (N, M) and C",
+            rows,
+            [
+                ("N", lambda s: str(s["herders"])),
+                ("M", lambda s: str(s["targets"])),
+                ("C", lambda s: str(s["obstacles"])),
+            ],
+            command,
+            notes,
+        )
+    )
+    (args.out / "scaling.json").write_text(
+        json.dumps({"command": command, "provenance": provenance(), "cells": rows}, indent=1) + "\n"
+    )
     return [md, *plot_scaling(rows, args.out)]
 
 
 def sensing(args: argparse.Namespace, params: Params, command: str) -> list[Path]:
     radii = [parse_radius(v) for v in args.radii.split(",") if v.strip()]
     label = lambda xi: "xi_inf" if xi is None else f"xi_{xi:g}"  # noqa: E731
-    cells = [(label(xi), _base(args, herders=args.herders, targets=args.targets, obstacles=args.obstacles, sensing_radius=xi)) for xi in radii]
+    cells = [
+        (
+            label(xi),
+            _base(args, herders=args.herders, targets=args.targets, obstacles=args.obstacles, sensing_radius=xi),
+        )
+        for xi in radii
+    ]
     reports = run_cells(cells, args.out / "sensing", params, command, args.force, not args.no_progress)
     rows = [cell_row(r) for r in reports]
-    notes = [f"{args.episodes} episodes per xi, seeds {args.seed}..{args.seed + args.episodes - 1} for every xi; episode limit {rows[0]['setup']['max_steps']} steps",
-             "xi: herders see targets and other herders only within xi (selection.admissible_targets); obstacle sensing unchanged (closest obstacle)"]
+    notes = [
+        f"{args.episodes} episodes per xi, seeds {args.seed}..{args.seed + args.episodes - 1} for every xi; episode limit {rows[0]['setup']['max_steps']} steps",
+        "xi: herders see targets and other herders only within xi (selection.admissible_targets); obstacle sensing unchanged (closest obstacle)",
+    ]
     md = args.out / "sensing.md"
-    md.write_text(study_markdown(f"Limited sensing: {args.herders}H-{args.targets}T, C={args.obstacles}", rows, [("xi", lambda s: "inf" if s["sensing_radius"] is None else f"{s['sensing_radius']:g}")], command, notes))
-    (args.out / "sensing.json").write_text(json.dumps({"command": command, "provenance": provenance(), "cells": rows}, indent=1) + "\n")
+    md.write_text(
+        study_markdown(
+            f"Limited sensing: {args.herders}H-{args.targets}T, C={args.obstacles}",
+            rows,
+            [("xi", lambda s: "inf" if s["sensing_radius"] is None else f"{s['sensing_radius']:g}")],
+            command,
+            notes,
+        )
+    )
+    (args.out / "sensing.json").write_text(
+        json.dumps({"command": command, "provenance": provenance(), "cells": rows}, indent=1) + "\n"
+    )
     return [md, plot_sensing(rows, args.out)]
 
 
@@ -227,9 +334,18 @@ def robust_cells(args: argparse.Namespace) -> dict[str, list[tuple[str, EvalConf
     base = dict(herders=10, targets=100, obstacles=3)
     return {
         "loss": [(f"10h100t_c3_k{k}", _base(args, **base, episodes=e(200), kill=k, kill_at=10.0)) for k in (1, 2, 5)],
-        "scale": [(f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e(ep))) for n, m, cs, ep in ((20, 200, (1, 3, 5), 200), (50, 500, (1, 3, 5), 100), (100, 1000, (3,), 50)) for c in cs],
-        "sensing": [(f"10h100t_c3_xi{xi:g}", _base(args, **base, episodes=e(200), sensing_radius=xi)) for xi in (5.0, 2.5)],
-        "ablation": [(f"10h100t_c3_{rule}", _base(args, **base, episodes=e(1000), idle_behavior=rule)) for rule in ("goal_rim", "follow")],
+        "scale": [
+            (f"{n}h{m}t_c{c}", _base(args, herders=n, targets=m, obstacles=c, episodes=e(ep)))
+            for n, m, cs, ep in ((20, 200, (1, 3, 5), 200), (50, 500, (1, 3, 5), 100), (100, 1000, (3,), 50))
+            for c in cs
+        ],
+        "sensing": [
+            (f"10h100t_c3_xi{xi:g}", _base(args, **base, episodes=e(200), sensing_radius=xi)) for xi in (5.0, 2.5)
+        ],
+        "ablation": [
+            (f"10h100t_c3_{rule}", _base(args, **base, episodes=e(1000), idle_behavior=rule))
+            for rule in ("goal_rim", "follow")
+        ],
     }
 
 
@@ -253,9 +369,25 @@ def plot_robust(rows: dict[str, list[dict[str, Any]]], out_dir: Path) -> list[Pa
             for name in names:
                 style = "-" if name == "policy" else "--"
                 label = f"{name} {g}".strip()
-                a1.plot(xs, [100 * _nan(r["controllers"][name]["success_rate"]) for r in sel], style, marker="o", color=f"C{gi}", label=label)
+                a1.plot(
+                    xs,
+                    [100 * _nan(r["controllers"][name]["success_rate"]) for r in sel],
+                    style,
+                    marker="o",
+                    color=f"C{gi}",
+                    label=label,
+                )
                 st = [r["controllers"][name]["t_g_steps"] for r in sel]
-                a2.errorbar(xs, [_nan(s["mean"]) for s in st], yerr=[_nan(s["std"]) for s in st], fmt=style, marker="o", capsize=3, color=f"C{gi}", label=label)
+                a2.errorbar(
+                    xs,
+                    [_nan(s["mean"]) for s in st],
+                    yerr=[_nan(s["std"]) for s in st],
+                    fmt=style,
+                    marker="o",
+                    capsize=3,
+                    color=f"C{gi}",
+                    label=label,
+                )
         for ax in (a1, a2):
             ax.set_xlabel(xlabel)
             ax.grid(alpha=0.3)
@@ -287,47 +419,108 @@ def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]
         raise ValueError(f"unknown --parts {bad}: choose from {', '.join(ROBUST_PARTS)}")
     cells = robust_cells(args)
     keys = {
-        "loss": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("lost k at 10 s", lambda s: str(s["kill"]))],
-        "scale": [("N", lambda s: str(s["herders"])), ("M", lambda s: str(s["targets"])), ("C", lambda s: str(s["obstacles"]))],
-        "sensing": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("xi", lambda s: f"{s['sensing_radius']:g}")],
-        "ablation": [("N-M", lambda s: f"{s['herders']}-{s['targets']}"), ("C", lambda s: str(s["obstacles"])), ("idle rule", lambda s: s["herding"]["idle_behavior"])],
+        "loss": [
+            ("N-M", lambda s: f"{s['herders']}-{s['targets']}"),
+            ("C", lambda s: str(s["obstacles"])),
+            ("lost k at 10 s", lambda s: str(s["kill"])),
+        ],
+        "scale": [
+            ("N", lambda s: str(s["herders"])),
+            ("M", lambda s: str(s["targets"])),
+            ("C", lambda s: str(s["obstacles"])),
+        ],
+        "sensing": [
+            ("N-M", lambda s: f"{s['herders']}-{s['targets']}"),
+            ("C", lambda s: str(s["obstacles"])),
+            ("xi", lambda s: f"{s['sensing_radius']:g}"),
+        ],
+        "ablation": [
+            ("N-M", lambda s: f"{s['herders']}-{s['targets']}"),
+            ("C", lambda s: str(s["obstacles"])),
+            ("idle rule", lambda s: s["herding"]["idle_behavior"]),
+        ],
     }
-    titles = {"loss": "Herder loss", "scale": "Scale", "sensing": "Limited sensing", "ablation": "Idle rule: the paper's goal rim vs follow"}
+    titles = {
+        "loss": "Herder loss",
+        "scale": "Scale",
+        "sensing": "Limited sensing",
+        "ablation": "Idle rule: the paper's goal rim vs follow",
+    }
     rows, commands = earlier_robust_parts(args.out / "robust.json")
     for part in parts:
-        rows[part] = [cell_row(r) for r in run_cells(cells[part], args.out / "robust" / part, params, command, args.force, not args.no_progress)]
+        rows[part] = [
+            cell_row(r)
+            for r in run_cells(
+                cells[part], args.out / "robust" / part, params, command, args.force, not args.no_progress
+            )
+        ]
         commands[part] = command
     sections = []
     for part in (p for p in ROBUST_PARTS if p in rows):
-        notes = [f"seeds {rows[part][0]['setup']['seed']}..+E-1 in every cell; limit {rows[part][0]['setup']['max_steps']} steps; idle rule {rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"]
-        sections.append(study_markdown(titles[part], rows[part], keys[part], commands[part], notes).replace("# ", "## ", 1))
+        notes = [
+            f"seeds {rows[part][0]['setup']['seed']}..+E-1 in every cell; limit {rows[part][0]['setup']['max_steps']} steps; idle rule {rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"
+        ]
+        sections.append(
+            study_markdown(titles[part], rows[part], keys[part], commands[part], notes).replace("# ", "## ", 1)
+        )
     md = args.out / "robust.md"
     md.write_text("# Robust herding: herder loss, scale, limited sensing, idle rule\n\n" + "\n".join(sections))
-    (args.out / "robust.json").write_text(json.dumps({"command": command, "commands": commands, "provenance": provenance(), "parts": rows}, indent=1) + "\n")
+    (args.out / "robust.json").write_text(
+        json.dumps({"command": command, "commands": commands, "provenance": provenance(), "parts": rows}, indent=1)
+        + "\n"
+    )
     return [md, *plot_robust(rows, args.out)]
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.studies", description="Scaling and limited-sensing studies with the batch evaluator.")
+    parser = argparse.ArgumentParser(
+        prog="python -m shepherd_core.evaluation.studies",
+        description="Scaling and limited-sensing studies with the batch evaluator.",
+    )
     sub = parser.add_subparsers(dest="study", required=True)
     p_scale = sub.add_parser("scaling", prog="scripts/scaling_study", help="success and t_g for (N, M) x C")
-    p_scale.add_argument("--cells", type=_sizes, default=_sizes(PAPER_CELLS), help=f"NxM[:E] items, E overriding --episodes for that size (default {PAPER_CELLS})")
+    p_scale.add_argument(
+        "--cells",
+        type=_sizes,
+        default=_sizes(PAPER_CELLS),
+        help=f"NxM[:E] items, E overriding --episodes for that size (default {PAPER_CELLS})",
+    )
     p_scale.add_argument("--obstacle-counts", type=_ints, default=[1, 3, 5], help="C values (default 1,3,5)")
     p_sense = sub.add_parser("sensing", prog="scripts/sensing_study", help="success vs sensing radius xi")
     p_sense.add_argument("--radii", default=SENSING_RADII, help=f"xi values, inf = unlimited (default {SENSING_RADII})")
     p_sense.add_argument("--herders", type=int, default=10)
     p_sense.add_argument("--targets", type=int, default=100)
     p_sense.add_argument("--obstacles", type=int, default=3)
-    p_robust = sub.add_parser("robust", prog="scripts/robust_study", help="herder loss, scale to 100H-1000T, limited sensing, idle-rule ablation")
-    p_robust.add_argument("--parts", default=",".join(ROBUST_PARTS), help=f"which parts (default {','.join(ROBUST_PARTS)})")
-    p_robust.add_argument("--fraction", type=float, default=1.0, help="scale every cell's episode count (default 1: E = 200/100/50/1000 as in the issue)")
+    p_robust = sub.add_parser(
+        "robust",
+        prog="scripts/robust_study",
+        help="herder loss, scale to 100H-1000T, limited sensing, idle-rule ablation",
+    )
+    p_robust.add_argument(
+        "--parts", default=",".join(ROBUST_PARTS), help=f"which parts (default {','.join(ROBUST_PARTS)})"
+    )
+    p_robust.add_argument(
+        "--fraction",
+        type=float,
+        default=1.0,
+        help="scale every cell's episode count (default 1: E = 200/100/50/1000 as in the issue)",
+    )
     for p in (p_scale, p_sense, p_robust):
-        p.add_argument("--episodes", type=int, default=20, help="episodes per cell (default 20; robust: see --fraction)")
-        p.add_argument("--out", type=Path, default=Path("results/multi"), help="folder for <study>.md/.json/.png and the cell folders (default results/multi)")
+        p.add_argument(
+            "--episodes", type=int, default=20, help="episodes per cell (default 20; robust: see --fraction)"
+        )
+        p.add_argument(
+            "--out",
+            type=Path,
+            default=Path("results/multi"),
+            help="folder for <study>.md/.json/.png and the cell folders (default results/multi)",
+        )
         p.add_argument("--force", action="store_true", help="recompute cells that have results with the same setup")
         add_common_args(p)
     args = parser.parse_args(argv)
-    script = {"scaling": "scripts/scaling_study", "sensing": "scripts/sensing_study", "robust": "scripts/robust_study"}[args.study]
+    script = {"scaling": "scripts/scaling_study", "sensing": "scripts/sensing_study", "robust": "scripts/robust_study"}[
+        args.study
+    ]
     command = f"{script} " + shlex.join((sys.argv[2:] if argv is None else argv[1:]))
     try:
         params = load_params()

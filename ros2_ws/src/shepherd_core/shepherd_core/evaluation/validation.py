@@ -14,6 +14,7 @@ to the model's sidecar JSON (the sha256 is of the .pt file, so it stays valid).
 ``time-to-99 --run-dir RUN`` and ``select --run-dir RUN`` evaluate a run's snapshots
 (:mod:`shepherd_core.evaluation.snapshots`).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,7 +56,17 @@ LIMITS = (1200, 1500, 2000, 2500, 3000)  # episode limits [steps] of the summary
 # --- running episodes ------------------------------------------------------------------------
 
 
-def run_episodes(controller: Controller, params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, chunk: int = 250, desc: str | None = None, progress: bool = True) -> list[EpisodeSummary]:
+def run_episodes(
+    controller: Controller,
+    params: Params,
+    training: TrainingConfig,
+    seeds: Sequence[int],
+    p_obs: float = P_OBS,
+    max_steps: int | None = None,
+    chunk: int = 250,
+    desc: str | None = None,
+    progress: bool = True,
+) -> list[EpisodeSummary]:
     """1H-1T episodes with ``seeds`` under ``controller``, ``chunk`` per BatchSim; one summary per seed, in order."""
     from tqdm import tqdm
 
@@ -69,29 +80,62 @@ def run_episodes(controller: Controller, params: Params, training: TrainingConfi
     return out
 
 
-def initial_conditions(params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS) -> list[dict[str, Any]]:
+def initial_conditions(
+    params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS
+) -> list[dict[str, Any]]:
     """Per seed: herder, target and obstacle centre at t = 0 (a.u.) and whether the target starts in the cone."""
     sim = BatchSim.sample_1h1t(params, training, list(seeds), p_obs)
     records = []
     for b, seed in enumerate(sim.seeds):
         center = sim.obstacles.centers[b, 0]
         target = sim.targets[b, 0]
-        records.append({"seed": int(seed), "herder": sim.herders[b, 0].tolist(), "target": target.tolist(), "obstacle": center.tolist(), "in_cone": bool(in_cone(target[None], center, params, training.cone_scale)[0])})
+        records.append(
+            {
+                "seed": int(seed),
+                "herder": sim.herders[b, 0].tolist(),
+                "target": target.tolist(),
+                "obstacle": center.tolist(),
+                "in_cone": bool(in_cone(target[None], center, params, training.cone_scale)[0]),
+            }
+        )
     return records
 
 
-def record_trajectory(controller: Controller, params: Params, training: TrainingConfig, seed: int, p_obs: float = P_OBS, max_steps: int | None = None) -> dict[str, Any]:
+def record_trajectory(
+    controller: Controller,
+    params: Params,
+    training: TrainingConfig,
+    seed: int,
+    p_obs: float = P_OBS,
+    max_steps: int | None = None,
+) -> dict[str, Any]:
     """Herder and target paths (K+1, 2) of one episode (the same episode as in a batch, bit for bit)."""
     sim = BatchSim.sample_1h1t(params, training, [seed], p_obs, max_steps)
     path = trajectory()
     summary = run_batch(sim, controller, on_step=path)[0]
     herders, targets = (np.array(v) for v in zip(*path.values))  # (K+1, 1, 2) each
-    return {"herder": herders[:, 0], "target": targets[:, 0], "center": sim.obstacles.centers[0, 0], "yaw": float(sim.obstacles.yaw[0, 0]), "summary": summary}
+    return {
+        "herder": herders[:, 0],
+        "target": targets[:, 0],
+        "center": sim.obstacles.centers[0, 0],
+        "yaw": float(sim.obstacles.yaw[0, 0]),
+        "summary": summary,
+    }
 
 
-def success_count(controller: Controller, params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS, max_steps: int | None = None, progress: bool = False) -> int:
+def success_count(
+    controller: Controller,
+    params: Params,
+    training: TrainingConfig,
+    seeds: Sequence[int],
+    p_obs: float = P_OBS,
+    max_steps: int | None = None,
+    progress: bool = False,
+) -> int:
     """Number of successful episodes among ``seeds``."""
-    return sum(s.success for s in run_episodes(controller, params, training, seeds, p_obs, max_steps, progress=progress))
+    return sum(
+        s.success for s in run_episodes(controller, params, training, seeds, p_obs, max_steps, progress=progress)
+    )
 
 
 # --- statistics ------------------------------------------------------------------------------
@@ -113,18 +157,42 @@ def paired_t_g(policy: list[dict[str, Any]], vortex: list[dict[str, Any]]) -> di
     if not both:
         return {"n": 0}
     a = np.asarray(both)
-    return {"n": len(both), "policy_mean": float(a[:, 0].mean()), "vortex_mean": float(a[:, 1].mean()), "policy_faster_fraction": float((a[:, 0] < a[:, 1]).mean())}
+    return {
+        "n": len(both),
+        "policy_mean": float(a[:, 0].mean()),
+        "vortex_mean": float(a[:, 1].mean()),
+        "policy_faster_fraction": float((a[:, 0] < a[:, 1]).mean()),
+    }
 
 
 # --- validation ------------------------------------------------------------------------------
 
 
-def validate(policy: Policy, params: Params, training: TrainingConfig, episodes: int, base_seed: int = 0, chunk: int = 250, progress: bool = True) -> dict[str, Any]:
+def validate(
+    policy: Policy,
+    params: Params,
+    training: TrainingConfig,
+    episodes: int,
+    base_seed: int = 0,
+    chunk: int = 250,
+    progress: bool = True,
+) -> dict[str, Any]:
     """Both controllers on seeds base_seed..base_seed+episodes-1; the JSON-ready report."""
     seeds = list(range(base_seed, base_seed + episodes))
     report: dict[str, Any] = {
-        "setup": {"episodes": episodes, "seeds": [seeds[0], seeds[-1]], "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "chunk": chunk},
-        "model": {"path": str(policy.path), "sha256": policy.sha256, "env_steps": policy.sidecar.get("env_steps"), "training_command": policy.sidecar.get("training_command")},
+        "setup": {
+            "episodes": episodes,
+            "seeds": [seeds[0], seeds[-1]],
+            "p_obs": P_OBS,
+            "max_steps": training.episode_steps_1h1t,
+            "chunk": chunk,
+        },
+        "model": {
+            "path": str(policy.path),
+            "sha256": policy.sha256,
+            "env_steps": policy.sidecar.get("env_steps"),
+            "training_command": policy.sidecar.get("training_command"),
+        },
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "machine": machine_info(),  # with the code's provenance
         "initial": initial_conditions(params, training, seeds),
@@ -134,8 +202,14 @@ def validate(policy: Policy, params: Params, training: TrainingConfig, episodes:
         start = time.perf_counter()
         summaries = run_episodes(controller, params, training, seeds, chunk=chunk, desc=name, progress=progress)
         records = [episode_record(s) for s in summaries]
-        report["controllers"][name] = {"wall_s": time.perf_counter() - start, "summary": summarize(records, 0, params), "episodes": records}
-    report["paired"] = paired_t_g(report["controllers"]["policy"]["episodes"], report["controllers"]["vortex"]["episodes"])
+        report["controllers"][name] = {
+            "wall_s": time.perf_counter() - start,
+            "summary": summarize(records, 0, params),
+            "episodes": records,
+        }
+    report["paired"] = paired_t_g(
+        report["controllers"]["policy"]["episodes"], report["controllers"]["vortex"]["episodes"]
+    )
     return report
 
 
@@ -174,7 +248,9 @@ def success_by_limit(report: dict[str, Any], limits: Sequence[int] = LIMITS) -> 
     for name, c in report["controllers"].items():
         steps = [e["gathering_step"] for e in c["episodes"] if e["success"]]
         n = len(c["episodes"])
-        out[name] = [(limit, sum(k <= limit for k in steps) / n) for limit in limits if limit <= report["setup"]["max_steps"]]
+        out[name] = [
+            (limit, sum(k <= limit for k in steps) / n) for limit in limits if limit <= report["setup"]["max_steps"]
+        ]
     return out
 
 
@@ -197,14 +273,27 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
         label = registry.CONTROLLERS[name].label
         c = ctrl[name]
         sm = c["summary"]
-        lines.append(f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | {format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |")
+        lines.append(
+            f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | {format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |"
+        )
     pr = report["paired"]
-    lines += ["", "Mean ± std (population) over each controller's successful episodes; t_g = first step with the target in the goal, times dt."]
+    lines += [
+        "",
+        "Mean ± std (population) over each controller's successful episodes; t_g = first step with the target in the goal, times dt.",
+    ]
     if pr["n"]:
-        lines.append(f"On the {pr['n']} episodes both solve: mean t_g {pr['policy_mean']:.2f} s (policy) vs {pr['vortex_mean']:.2f} s (vortex); the policy faster in {100 * pr['policy_faster_fraction']:.1f}% of them.")
+        lines.append(
+            f"On the {pr['n']} episodes both solve: mean t_g {pr['policy_mean']:.2f} s (policy) vs {pr['vortex_mean']:.2f} s (vortex); the policy faster in {100 * pr['policy_faster_fraction']:.1f}% of them."
+        )
     by_limit = success_by_limit(report)
     if len(by_limit["policy"]) > 1:
-        lines += ["", "Success had the episode limit been shorter (same episodes, from the gathering steps):", "", "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["policy"]) + " |", "|---|" + "---:|" * len(by_limit["policy"])]
+        lines += [
+            "",
+            "Success had the episode limit been shorter (same episodes, from the gathering steps):",
+            "",
+            "| limit [steps] | " + " | ".join(str(k) for k, _ in by_limit["policy"]) + " |",
+            "|---|" + "---:|" * len(by_limit["policy"]),
+        ]
         for name in COMPARED:
             lines.append(f"| {name} | " + " | ".join(f"{100 * r:.1f}%" for _, r in by_limit[name]) + " |")
         lines.append("")
@@ -229,7 +318,13 @@ def update_sidecar(policy: Policy, report: dict[str, Any], regression: dict[str,
         "machine": report["machine"]["cpu"],
         "provenance": report["machine"]["provenance"],
         **report["setup"],
-        **{name: {k: ctrl[name]["summary"][k] for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")} for name in COMPARED},
+        **{
+            name: {
+                k: ctrl[name]["summary"][k]
+                for k in ("episodes", "successes", "success_rate", "t_g_s", "path_length_at_t_g")
+            }
+            for name in COMPARED
+        },
         "paper_success_rate": PAPER_SUCCESS,
     }
     sidecar["regression_50"] = regression
@@ -241,7 +336,12 @@ def update_sidecar(policy: Policy, report: dict[str, Any], regression: dict[str,
 
 def regression_record(policy: Controller, params: Params, training: TrainingConfig) -> dict[str, Any]:
     """Successes of ``policy`` on the fixed regression episodes (what the committed-model test re-checks)."""
-    return {"seeds": REGRESSION_SEEDS, "p_obs": P_OBS, "max_steps": training.episode_steps_1h1t, "successes": success_count(policy, params, training, REGRESSION_SEEDS)}
+    return {
+        "seeds": REGRESSION_SEEDS,
+        "p_obs": P_OBS,
+        "max_steps": training.episode_steps_1h1t,
+        "successes": success_count(policy, params, training, REGRESSION_SEEDS),
+    }
 
 
 # --- command line ----------------------------------------------------------------------------
@@ -259,7 +359,9 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
         training = training.replace(episode_steps_1h1t=args.max_steps)
     policy = load_policy(args.model)
     torch.set_num_threads(args.threads)
-    report = validate(policy, params, training, args.episodes, args.base_seed, args.chunk, progress=not args.no_progress)
+    report = validate(
+        policy, params, training, args.episodes, args.base_seed, args.chunk, progress=not args.no_progress
+    )
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     figures = []
@@ -271,7 +373,10 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
         if seed is None:
             print("validate_1h1t: no in-cone episode solved by both controllers; no trajectory figure", file=sys.stderr)
         else:
-            trajs = {"vortex": record_trajectory(VortexController(params), params, training, seed), "policy": record_trajectory(policy, params, training, seed)}
+            trajs = {
+                "vortex": record_trajectory(VortexController(params), params, training, seed),
+                "policy": record_trajectory(policy, params, training, seed),
+            }
             figures.append(plots.trajectory_pair(trajs, params, seed, out / "fig3cd_trajectories.png"))
             report["trajectory_seed"] = seed
     report["command"] = command
@@ -282,7 +387,9 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
         print(f"updated {path}")
     for name in COMPARED:
         sm = report["controllers"][name]["summary"]
-        print(f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path {format_stat(sm['path_length_at_t_g'])} a.u.")
+        print(
+            f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path {format_stat(sm['path_length_at_t_g'])} a.u."
+        )
     print(f"wrote {out / 'summary.md'}, {out / 'episodes.json'}" + "".join(f", {f}" for f in figures))
     return 0
 
@@ -290,11 +397,18 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     from shepherd_core.evaluation.snapshots import SELECTION_SEED_BASE, SNAPSHOT_SEED_BASE
 
-    parser = argparse.ArgumentParser(prog="scripts/validate_1h1t", description="1H-1T validation of the driving policy against the vortex baseline.")
+    parser = argparse.ArgumentParser(
+        prog="scripts/validate_1h1t", description="1H-1T validation of the driving policy against the vortex baseline."
+    )
     sub = parser.add_subparsers(dest="cmd", required=True)
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--params", type=Path, default=None, help="physics YAML (default: the packaged shepherd.yaml)")
-    common.add_argument("--training", type=Path, default=None, help="curriculum/episode-limit YAML (default: the packaged training.yaml)")
+    common.add_argument(
+        "--training",
+        type=Path,
+        default=None,
+        help="curriculum/episode-limit YAML (default: the packaged training.yaml)",
+    )
     common.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     common.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
     common.add_argument("--no-progress", action="store_true")
@@ -302,24 +416,46 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     v.add_argument("--model", type=Path, default=DEFAULT_MODEL)
     v.add_argument("--episodes", type=int, default=1000, help="E (default 1000)")
     v.add_argument("--base-seed", type=int, default=0, help="episodes use seeds S..S+E-1 (default 0)")
-    v.add_argument("--max-steps", type=int, default=None, help="episode limit (default training.yaml's episode_steps_1h1t)")
+    v.add_argument(
+        "--max-steps", type=int, default=None, help="episode limit (default training.yaml's episode_steps_1h1t)"
+    )
     v.add_argument("--chunk", type=int, default=250, help="episodes per BatchSim (default 250)")
     v.add_argument("--run-dir", type=Path, default=None, help="training run for Fig. 2 (episodes.csv, progress.csv)")
-    v.add_argument("--trajectory-seed", type=int, default=None, help="episode for Fig. 3c-d (default: picked from the results)")
+    v.add_argument(
+        "--trajectory-seed", type=int, default=None, help="episode for Fig. 3c-d (default: picked from the results)"
+    )
     v.add_argument("--no-figures", action="store_true")
-    v.add_argument("--update-sidecar", action="store_true", help="record the result (and regression_50) in the model's sidecar JSON")
+    v.add_argument(
+        "--update-sidecar",
+        action="store_true",
+        help="record the result (and regression_50) in the model's sidecar JSON",
+    )
     t = sub.add_parser("time-to-99", parents=[common], help="evaluate training snapshots; first to reach the threshold")
     t.add_argument("--run-dir", type=Path, required=True)
     t.add_argument("--episodes", type=int, default=200, help="episodes per snapshot (default 200)")
-    t.add_argument("--base-seed", type=int, default=SNAPSHOT_SEED_BASE, help=f"snapshot episodes use seeds S..S+E-1 (default {SNAPSHOT_SEED_BASE})")
+    t.add_argument(
+        "--base-seed",
+        type=int,
+        default=SNAPSHOT_SEED_BASE,
+        help=f"snapshot episodes use seeds S..S+E-1 (default {SNAPSHOT_SEED_BASE})",
+    )
     t.add_argument("--every", type=int, default=5, help="evaluate every k-th snapshot (default 5)")
     t.add_argument("--threshold", type=float, default=0.99)
-    t.add_argument("--no-refine", action="store_true", help="do not evaluate the snapshots skipped before the first hit")
-    t.add_argument("--stop-at-first", action="store_true", help="stop after the first snapshot that reaches the threshold")
+    t.add_argument(
+        "--no-refine", action="store_true", help="do not evaluate the snapshots skipped before the first hit"
+    )
+    t.add_argument(
+        "--stop-at-first", action="store_true", help="stop after the first snapshot that reaches the threshold"
+    )
     c = sub.add_parser("select", parents=[common], help="score a run's last snapshots on selection seeds; the best")
     c.add_argument("--run-dir", type=Path, required=True)
     c.add_argument("--episodes", type=int, default=2000, help="episodes per snapshot (default 2000)")
-    c.add_argument("--base-seed", type=int, default=SELECTION_SEED_BASE, help=f"selection episodes use seeds S..S+E-1 (default {SELECTION_SEED_BASE})")
+    c.add_argument(
+        "--base-seed",
+        type=int,
+        default=SELECTION_SEED_BASE,
+        help=f"selection episodes use seeds S..S+E-1 (default {SELECTION_SEED_BASE})",
+    )
     c.add_argument("--last", type=int, default=10, help="score the last N snapshots (default 10)")
     args = parser.parse_args(argv)
     for name in ("episodes", "last", "chunk", "every", "threads", "max_steps"):

@@ -43,20 +43,41 @@ types the core uses (scripts/setup runs it). The episode loops use ``prange``, w
 range in these serial kernels; ``njit(parallel=True)(kernel.py_func)`` gives a threaded variant
 (bench/evaluator_parallelism.py, bench/core_steps.py measure it against worker processes).
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 from shepherd_core.kernels.dynamics import step
-from shepherd_core.kernels.geometry import closest_obstacle, obstacle_force, project_outside, signed_distance, surface_distance
+from shepherd_core.kernels.geometry import (
+    closest_obstacle,
+    obstacle_force,
+    project_outside,
+    signed_distance,
+    surface_distance,
+)
 from shepherd_core.kernels.idle import follow_idle, idle_command
 from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
 from shepherd_core.kernels.records import Force, Gathering, Motion, Sensing, Shape
 from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
 
 __all__ = [
-    "admissible_targets", "chi", "closest_obstacle", "follow_idle", "idle_command", "metrics_start", "metrics_update", "observe",
-    "obstacle_force", "project_outside", "select_targets", "signed_distance", "step", "step_measure", "surface_distance", "warm",
+    "admissible_targets",
+    "chi",
+    "closest_obstacle",
+    "follow_idle",
+    "idle_command",
+    "metrics_start",
+    "metrics_update",
+    "observe",
+    "obstacle_force",
+    "project_outside",
+    "select_targets",
+    "signed_distance",
+    "step",
+    "step_measure",
+    "surface_distance",
+    "warm",
 ]
 
 
@@ -76,7 +97,13 @@ def warm() -> list[str]:
     ep = np.ones(b, dtype=np.bool_)
     shape, force = Shape(3.5, 0.5, 0.5), Force(3.0, 10.0, 0.05)
     motion, gathering = Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01), Gathering(5.0, 0.9)
-    state = (np.zeros(b, dtype=np.int64), np.zeros((b, n)), np.zeros(b), np.full(b, -1, dtype=np.int64), np.full(b, np.nan))
+    state = (
+        np.zeros(b, dtype=np.int64),
+        np.zeros((b, n)),
+        np.zeros(b),
+        np.full(b, -1, dtype=np.int64),
+        np.full(b, np.nan),
+    )
     surface_distance(h, cen, oc, os, shape)
     signed_distance(h, cen, oc, os, shape)
     obstacle_force(h, cen, oc, os, shape, force)
@@ -91,13 +118,19 @@ def warm() -> list[str]:
     chi(t, 5.0)
     metrics_start(t, state, gathering)
     metrics_update(h, h.copy(), t, ep, state, gathering)
-    step_measure(h, t, u, cen, oc, os, noise, ep, np.empty_like(h), np.empty_like(t), state, motion, force, shape, gathering)
+    step_measure(
+        h, t, u, cen, oc, os, noise, ep, np.empty_like(h), np.empty_like(t), state, motion, force, shape, gathering
+    )
     from shepherd_core import registry  # the idle rules' kernels (follow_idle, ...) and the policy's
     from shepherd_core.controllers import policy_kernel
 
     rules = registry.warm_idle_rules()
     policy_kernel.warm()
-    return [*(name for name in __all__ if name not in ("warm", "follow_idle")), *(f"idle rule {r}" for r in rules), "policy_actions"]
+    return [
+        *(name for name in __all__ if name not in ("warm", "follow_idle")),
+        *(f"idle rule {r}" for r in rules),
+        "policy_actions",
+    ]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,7 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     import argparse
     import time
 
-    parser = argparse.ArgumentParser(prog="python -m shepherd_core.kernels", description="Compile the core's numba kernels into the on-disk cache.")
+    parser = argparse.ArgumentParser(
+        prog="python -m shepherd_core.kernels", description="Compile the core's numba kernels into the on-disk cache."
+    )
     parser.add_argument("--warm", action="store_true", help="compile (or load) every kernel now")
     args = parser.parse_args(argv)
     if not args.warm:
@@ -113,5 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     start = time.perf_counter()
     names = warm()
-    print(f"kernels: {len(names)} kernels ready in {time.perf_counter() - start:.1f} s (cache: {surface_distance.stats.cache_path})")
+    print(
+        f"kernels: {len(names)} kernels ready in {time.perf_counter() - start:.1f} s (cache: {surface_distance.stats.cache_path})"
+    )
     return 0

@@ -3,6 +3,7 @@
 ``motion`` a :class:`~.records.Motion`, ``force`` a :class:`~.records.Force`, ``shape`` a
 :class:`~.records.Shape`.
 """
+
 from __future__ import annotations
 
 import math
@@ -92,7 +93,23 @@ def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, 
     found_t = np.zeros(nb, dtype=np.bool_)
     work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))
     for b in range(nb):
-        found_h[b], found_t[b] = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], motion, force, shape, out_h[b], out_t[b], flag_h[b], flag_t[b], work[b])
+        found_h[b], found_t[b] = _step_episode(
+            herders[b],
+            targets[b],
+            commands[b],
+            centers[b],
+            ocos[b],
+            osin[b],
+            noise[b],
+            motion,
+            force,
+            shape,
+            out_h[b],
+            out_t[b],
+            flag_h[b],
+            flag_t[b],
+            work[b],
+        )
     all_eps = np.ones(nb, dtype=np.bool_)
     _signed_zero_fixup(out_h, flag_h, all_eps, found_h)
     _signed_zero_fixup(out_t, flag_t, all_eps, found_t)

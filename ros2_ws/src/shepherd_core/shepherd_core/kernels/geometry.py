@@ -3,6 +3,7 @@
 Points (B, P, 2), centers (B, C, 2), ocos / osin (B, C); ``shape`` a :class:`~.records.Shape`,
 ``force`` a :class:`~.records.Force`.
 """
+
 from __future__ import annotations
 
 import math
@@ -178,7 +179,9 @@ def surface_distance(points, centers, ocos, osin, shape):
     for b in range(nb):
         for p in range(npt):
             for k in range(ncen):
-                out[b, p, k] = _frame(points[b, p, 0], points[b, p, 1], centers[b, k, 0], centers[b, k, 1], ocos[b, k], osin[b, k], shape)[7]
+                out[b, p, k] = _frame(
+                    points[b, p, 0], points[b, p, 1], centers[b, k, 0], centers[b, k, 1], ocos[b, k], osin[b, k], shape
+                )[7]
     return out
 
 
@@ -193,7 +196,9 @@ def signed_distance(points, centers, ocos, osin, shape):
             for k in range(ncen):
                 c = ocos[b, k]
                 s = osin[b, k]
-                lx, ly, qx, qy, ox, oy, outer, sd = _frame(points[b, p, 0], points[b, p, 1], centers[b, k, 0], centers[b, k, 1], c, s, shape)
+                lx, ly, qx, qy, ox, oy, outer, sd = _frame(
+                    points[b, p, 0], points[b, p, 1], centers[b, k, 0], centers[b, k, 1], c, s, shape
+                )
                 gx, gy = _gradient(lx, ly, qx, qy, ox, oy, outer, c, s)
                 sd_out[b, p, k] = sd
                 grad[b, p, k, 0] = gx

@@ -4,6 +4,7 @@
 the nearest visible target outside the goal, sweeping when none is visible (:func:`follow_idle`).
 The rules themselves (names, settings) are registered in :mod:`shepherd_core.idle_rules`.
 """
+
 from __future__ import annotations
 
 import math

@@ -2,6 +2,7 @@
 
 ``gathering`` a :class:`~.records.Gathering`.
 """
+
 from __future__ import annotations
 
 import math
@@ -73,7 +74,23 @@ def metrics_update(old_herders, new_herders, targets, ep_mask, state, gathering)
             _metrics_episode(b, old_herders[b], new_herders[b], targets[b], state, gathering)
 
 
-def _step_measure(herders, targets, commands, centers, ocos, osin, noise, ep_mask, out_h, out_t, state, motion, force, shape, gathering):
+def _step_measure(
+    herders,
+    targets,
+    commands,
+    centers,
+    ocos,
+    osin,
+    noise,
+    ep_mask,
+    out_h,
+    out_t,
+    state,
+    motion,
+    force,
+    shape,
+    gathering,
+):
     """numpy_oracle.BatchSim.step (dynamics + metrics): episodes in ep_mask advance into out_h/out_t (others are
     copied unchanged) and their metrics are updated in place (``state``, see metrics_start).
     out_* must not alias inputs."""
@@ -85,7 +102,23 @@ def _step_measure(herders, targets, commands, centers, ocos, osin, noise, ep_mas
     work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))  # per episode: prange-safe
     for b in prange(nb):
         if ep_mask[b]:
-            fh, ft = _step_episode(herders[b], targets[b], commands[b], centers[b], ocos[b], osin[b], noise[b], motion, force, shape, out_h[b], out_t[b], flag_h[b], flag_t[b], work[b])
+            fh, ft = _step_episode(
+                herders[b],
+                targets[b],
+                commands[b],
+                centers[b],
+                ocos[b],
+                osin[b],
+                noise[b],
+                motion,
+                force,
+                shape,
+                out_h[b],
+                out_t[b],
+                flag_h[b],
+                flag_t[b],
+                work[b],
+            )
             found_h[b] = fh
             found_t[b] = ft
             _metrics_episode(b, herders[b], out_h[b], out_t[b], state, gathering)

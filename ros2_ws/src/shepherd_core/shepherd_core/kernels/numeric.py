@@ -1,4 +1,5 @@
 """Scalar helpers with numpy's ufunc semantics, and numpy's pairwise summation, for the kernels."""
+
 from __future__ import annotations
 
 import numpy as np

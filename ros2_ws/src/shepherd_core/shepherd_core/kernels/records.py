@@ -4,6 +4,7 @@ A kernel takes its scalar parameters as these records, never as long positional 
 swapped argument is a type error, not a silently different run. numba passes a named tuple by
 value (no cost in the compiled loops) and caches on its type.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -67,7 +68,14 @@ def force_of(params: Params) -> Force:
 
 def motion_of(params: Params) -> Motion:
     p = params
-    return Motion(float(p.beta), float(p.diffusion), float(p.interaction_radius), float(p.herder_speed), float(p.target_speed), float(p.dt))
+    return Motion(
+        float(p.beta),
+        float(p.diffusion),
+        float(p.interaction_radius),
+        float(p.herder_speed),
+        float(p.target_speed),
+        float(p.dt),
+    )
 
 
 def sensing_of(params: Params, sensing_radius: float | None) -> Sensing:

@@ -2,6 +2,7 @@
 
 herders (B, N, 2), targets (B, M, 2), active (B, N) bool; ``sensing`` a :class:`~.records.Sensing`.
 """
+
 from __future__ import annotations
 
 import math
@@ -218,7 +219,23 @@ def _observe(herders, targets, centers, ocos, osin, active, ep_mask, sensing, sh
     idle = np.zeros((nb, n, 2))
     for b in prange(nb):
         if ep_mask[b]:
-            _observe_episode(herders[b], targets[b], centers[b], ocos[b], osin[b], active[b], sensing, shape, motion, chosen[b], has[b], nearest[b], ntied[b], obs[b], idle[b])
+            _observe_episode(
+                herders[b],
+                targets[b],
+                centers[b],
+                ocos[b],
+                osin[b],
+                active[b],
+                sensing,
+                shape,
+                motion,
+                chosen[b],
+                has[b],
+                nearest[b],
+                ntied[b],
+                obs[b],
+                idle[b],
+            )
     return obs, chosen, has, nearest, ntied, idle
 
 

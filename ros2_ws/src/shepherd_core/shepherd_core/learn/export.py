@@ -4,6 +4,7 @@
 ``python -m shepherd_core.learn.export``) takes the latest (or the named) agent snapshot of
 a training run; the sidecar records the command that trained the run, runnable as written.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -67,13 +68,30 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
     steps = snapshot_steps(agent_path)
     ppo = config["ppo"]
     main_walls = progress_wall(run_dir)
-    record = {"training_command": training_command(config, run_dir), "seed": ppo["seed"], "env_steps": steps, "train_wall_s": main_walls.get(steps), "ppo": ppo, "training": run_training_settings(config), "snapshot": agent_path.name}
+    record = {
+        "training_command": training_command(config, run_dir),
+        "seed": ppo["seed"],
+        "env_steps": steps,
+        "train_wall_s": main_walls.get(steps),
+        "ppo": ppo,
+        "training": run_training_settings(config),
+        "snapshot": agent_path.name,
+    }
     if agent_path.parent.resolve() == (run_dir / POLISH_DIR).resolve():
         polish = json.loads((run_dir / POLISH_DIR / "config.json").read_text())
         main_steps = snapshot_steps(polish["ppo"]["init_from"])
         walls = (main_walls.get(main_steps), progress_wall(run_dir / POLISH_DIR).get(steps))
-        record.update(env_steps=main_steps + steps, train_wall_s=None if None in walls else round(sum(walls), 1), snapshot=f"{POLISH_DIR}/{agent_path.name}",
-                      polish={"env_steps": steps, "main_env_steps": main_steps, "ppo": polish["ppo"], "training": polish["training"]})
+        record.update(
+            env_steps=main_steps + steps,
+            train_wall_s=None if None in walls else round(sum(walls), 1),
+            snapshot=f"{POLISH_DIR}/{agent_path.name}",
+            polish={
+                "env_steps": steps,
+                "main_env_steps": main_steps,
+                "ppo": polish["ppo"],
+                "training": polish["training"],
+            },
+        )
     return record
 
 
@@ -99,7 +117,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--agent", type=Path, default=None, help="snapshot file (default: latest in run-dir)")
     parser.add_argument("--out", type=Path, default=DEFAULT_MODEL)
     args = parser.parse_args(argv)
-    agent = args.agent if args.agent is None or args.agent.is_absolute() or args.agent.exists() else args.run_dir / args.agent
+    agent = (
+        args.agent
+        if args.agent is None or args.agent.is_absolute() or args.agent.exists()
+        else args.run_dir / args.agent
+    )
     sidecar = export_run(args.run_dir, agent, args.out)
     print(f"exported {args.out} (sha256 {sidecar['sha256'][:12]}..., {sidecar['env_steps']} env steps)")
     return 0

@@ -4,6 +4,7 @@ Their architecture is :class:`shepherd_core.network.Architecture` (the paper's 5
 the export scripts the actor (``controllers/policy.py``) and the inference kernel reads its
 layers from that file. Observations S = [H, T, P] (K, 6) in a.u.; actions in units of v_H.
 """
+
 from __future__ import annotations
 
 import math
@@ -45,7 +46,10 @@ class ObsFeatures(nn.Module):
             for axis in range(2):
                 w[axis, axis], w[axis, 2 + axis] = -1.0 / params.goal_radius, 1.0 / params.goal_radius
                 w[2 + axis, 2 + axis] = 1.0 / params.domain_radius
-                w[4 + axis, 2 + axis], w[4 + axis, 4 + axis] = -1.0 / params.obstacle_length, 1.0 / params.obstacle_length
+                w[4 + axis, 2 + axis], w[4 + axis, 4 + axis] = (
+                    -1.0 / params.obstacle_length,
+                    1.0 / params.obstacle_length,
+                )
         else:
             raise ValueError(f"unknown observation features '{kind}' (use 'scaled', 'relative' or 'frame')")
         self.register_buffer("weight", w)
@@ -89,7 +93,16 @@ class ObstacleFrame(nn.Module):
     def embed(self, obs: torch.Tensor, c: torch.Tensor, s: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
         """The features (K, 9) given the frame ``basis(obs)``."""
         h, t, p = obs[:, 0:2], obs[:, 2:4], obs[:, 4:6]
-        return torch.cat((self.rotate(t - h, c, s) / self.goal_radius, self.rotate(t, c, s) / self.domain_radius, self.rotate(p - t, c, s) / self.length, self.rotate(h - p, c, s) / self.length, r[:, None] / self.domain_radius), -1)
+        return torch.cat(
+            (
+                self.rotate(t - h, c, s) / self.goal_radius,
+                self.rotate(t, c, s) / self.domain_radius,
+                self.rotate(p - t, c, s) / self.length,
+                self.rotate(h - p, c, s) / self.length,
+                r[:, None] / self.domain_radius,
+            ),
+            -1,
+        )
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         c, s, r = self.basis(obs)
@@ -129,7 +142,13 @@ class ActorCritic(nn.Module):
     clip(a, -1, 1) * v_H.
     """
 
-    def __init__(self, params: Params, layers: int = PAPER.hidden_layers, units: int = PAPER.hidden_units, features: str = PAPER.features) -> None:
+    def __init__(
+        self,
+        params: Params,
+        layers: int = PAPER.hidden_layers,
+        units: int = PAPER.hidden_units,
+        features: str = PAPER.features,
+    ) -> None:
         super().__init__()
         arch = Architecture(features, layers, units)
         self.action_scale = float(params.herder_speed)

@@ -8,6 +8,7 @@ row per update), ``episodes.csv`` (one row per finished episode), ``checkpoint.p
 (resumable state) and ``agent_<env steps>.pt`` snapshots; ``scripts/export_policy`` turns a
 snapshot into the deployed TorchScript module.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,7 +56,9 @@ class PPOConfig:
     num_minibatches: int = 32
     hidden_layers: int = PAPER.hidden_layers
     hidden_units: int = PAPER.hidden_units
-    obs_features: str = PAPER.features  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
+    obs_features: str = (
+        PAPER.features
+    )  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
     # 310 updates of 32,768 steps: the committed snapshot agent_00010158080.pt is the run's last.
     # (That run was started with --total-steps 60000000 and stopped after this snapshot;
     # total_steps only sets the number of updates, so the updates up to it are the same.)
@@ -87,18 +90,53 @@ class PPOConfig:
 PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measured)
     # The paper's Table II, its S/R input and its 1.2e8 training steps (the reward gains k_a,
     # k_s, k_c of Table II are training.yaml's; effort_scale and the episode limit are there too).
-    "table2": dict(learning_rate=5e-4, gamma=0.98, gae_lambda=0.95, clip_coef=0.2, ent_coef=0.01, vf_coef=0.5, max_grad_norm=0.5,
-                   num_envs=8, num_steps=4096, update_epochs=10, num_minibatches=128, hidden_layers=5, hidden_units=64,
-                   obs_features="scaled", total_steps=120_000_000, polish_steps=0),
+    "table2": dict(
+        learning_rate=5e-4,
+        gamma=0.98,
+        gae_lambda=0.95,
+        clip_coef=0.2,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        num_envs=8,
+        num_steps=4096,
+        update_epochs=10,
+        num_minibatches=128,
+        hidden_layers=5,
+        hidden_units=64,
+        obs_features="scaled",
+        total_steps=120_000_000,
+        polish_steps=0,
+    ),
     # Minutes to 99%: the recipe's 1024-row minibatches in 4 epochs instead of 10 over 256 envs x
     # 128 steps, learning rate and entropy bonus annealed to 0. An update's cost is per row and
     # epoch, nearly independent of the minibatch size, so fewer epochs are what saves time; small
     # minibatches give 4x the gradient steps of 4096-row ones for the same cost, which reach 99%
     # in fewer env steps (results/training/fast_preset.md, docs/training.md).
-    "fast": dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=32, anneal_lr=True, anneal_ent=True, total_steps=20_000_000, polish_steps=0),
+    "fast": dict(
+        num_envs=256,
+        num_steps=128,
+        update_epochs=4,
+        num_minibatches=32,
+        anneal_lr=True,
+        anneal_ent=True,
+        total_steps=20_000_000,
+        polish_steps=0,
+    ),
 }
 
-POLISH: dict[str, Any] = dict(num_envs=256, num_steps=128, update_epochs=4, num_minibatches=8, learning_rate=2e-4, anneal_lr=True, anneal_ent=False, ent_coef=0.0, fixed_std=0.3, gamma=0.998)
+POLISH: dict[str, Any] = dict(
+    num_envs=256,
+    num_steps=128,
+    update_epochs=4,
+    num_minibatches=8,
+    learning_rate=2e-4,
+    anneal_lr=True,
+    anneal_ent=False,
+    ent_coef=0.0,
+    fixed_std=0.3,
+    gamma=0.998,
+)
 """The polish phase's settings over the main run's (docs/training.md): 256 envs
 x 128 steps in 4 epochs of 8 minibatches, a learning rate annealed from 2e-4 to 0, the exploration
 std fixed at 0.3 v_H (the main phase ends near 0.7), gamma 0.998 (a 5 s horizon: the slow detours
@@ -110,7 +148,9 @@ POLISH_DIR = "polish"
 
 def polish_config(config: PPOConfig, snapshot: Path) -> PPOConfig:
     """The polish phase of ``config``: :data:`POLISH` over it, ``polish_steps`` long, starting from ``snapshot``."""
-    return dataclasses.replace(config, **POLISH, total_steps=config.polish_steps, polish_steps=0, init_from=str(snapshot))
+    return dataclasses.replace(
+        config, **POLISH, total_steps=config.polish_steps, polish_steps=0, init_from=str(snapshot)
+    )
 
 
 def preset(name: str) -> PPOConfig:
@@ -128,7 +168,25 @@ class Logger:
         self.updates = csv.writer(self._upd)
         self.episodes = csv.writer(self._eps)
         if not resume:
-            self.updates.writerow(["update", "env_steps", "wall_s", "steps_per_s", "episodes", "success_rate_recent", "return_recent", "length_recent", "policy_loss", "value_loss", "entropy", "approx_kl", "std", "clip_fraction", "explained_variance"])
+            self.updates.writerow(
+                [
+                    "update",
+                    "env_steps",
+                    "wall_s",
+                    "steps_per_s",
+                    "episodes",
+                    "success_rate_recent",
+                    "return_recent",
+                    "length_recent",
+                    "policy_loss",
+                    "value_loss",
+                    "entropy",
+                    "approx_kl",
+                    "std",
+                    "clip_fraction",
+                    "explained_variance",
+                ]
+            )
             self.episodes.writerow(["env_steps", "episode_return", "length", "success"])
 
     def flush(self) -> None:
@@ -136,7 +194,9 @@ class Logger:
         self._eps.flush()
 
 
-def step_and_bootstrap(envs: DrivingBatch, actions: np.ndarray, value: Callable[[torch.Tensor], torch.Tensor], gamma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def step_and_bootstrap(
+    envs: DrivingBatch, actions: np.ndarray, value: Callable[[torch.Tensor], torch.Tensor], gamma: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Step every episode with ``actions`` (B, 2) a.u./s; returns reward, training reward, terminated, truncated (B,).
 
     A time-limit end is not a terminal state: a truncated (not terminated) episode's
@@ -153,7 +213,9 @@ def step_and_bootstrap(envs: DrivingBatch, actions: np.ndarray, value: Callable[
     return reward, train_reward, terminated, truncated
 
 
-def gae(rewards: torch.Tensor, values: torch.Tensor, dones: torch.Tensor, next_value: torch.Tensor, gamma: float, lam: float) -> tuple[torch.Tensor, torch.Tensor]:
+def gae(
+    rewards: torch.Tensor, values: torch.Tensor, dones: torch.Tensor, next_value: torch.Tensor, gamma: float, lam: float
+) -> tuple[torch.Tensor, torch.Tensor]:
     """Advantages and returns (T, B) by GAE(lambda) over a rollout of T steps of B episodes.
 
     rewards (T, B): training rewards (truncations already bootstrapped, see
@@ -189,12 +251,19 @@ def save_checkpoint(path: Path, agent: ActorCritic, optimizer: torch.optim.Optim
 TRAIN_SCRIPT = "scripts/train"
 
 
-def write_run_config(path: Path, config: PPOConfig, params: Params, training: TrainingConfig, argv: Sequence[str] | None, resuming: bool) -> None:
+def write_run_config(
+    path: Path, config: PPOConfig, params: Params, training: TrainingConfig, argv: Sequence[str] | None, resuming: bool
+) -> None:
     """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null).
 
     A resumed run with the same PPO config keeps the argv that started it.
     """
-    record = {"ppo": dataclasses.asdict(config), "params": params.as_dict(), "training": training.as_dict(), "argv": None if argv is None else list(argv)}
+    record = {
+        "ppo": dataclasses.asdict(config),
+        "params": params.as_dict(),
+        "training": training.as_dict(),
+        "argv": None if argv is None else list(argv),
+    }
     if resuming and path.exists():
         before = json.loads(path.read_text())
         if before.get("ppo") == record["ppo"] and before.get("argv") is not None:
@@ -224,7 +293,15 @@ def training_command(run_config: dict[str, Any], run_dir: Path) -> str:
     return shlex.join([TRAIN_SCRIPT, *argv])
 
 
-def train(config: PPOConfig, run_dir: Path, params: Params | None = None, training: TrainingConfig | None = None, resume: bool = False, progress: bool = True, argv: Sequence[str] | None = None) -> ActorCritic:
+def train(
+    config: PPOConfig,
+    run_dir: Path,
+    params: Params | None = None,
+    training: TrainingConfig | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    argv: Sequence[str] | None = None,
+) -> ActorCritic:
     """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked.
 
     With ``config.polish_steps`` > 0 the polish phase follows in ``run_dir/polish``
@@ -251,7 +328,12 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
         ck = torch.load(ckpt_path, weights_only=False)
         agent.load_state_dict(ck["agent"])
         optimizer.load_state_dict(ck["optimizer"])
-        start_update, global_step, wall_before, episodes_done = ck["update"] + 1, ck["global_step"], ck["wall_s"], ck["episodes"]
+        start_update, global_step, wall_before, episodes_done = (
+            ck["update"] + 1,
+            ck["global_step"],
+            ck["wall_s"],
+            ck["episodes"],
+        )
         rng.bit_generator.state = ck["rng"]
         torch.set_rng_state(ck["torch_rng"])
         for name in ("herder", "target", "center", "in_cone", "steps"):
@@ -283,7 +365,9 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=num_updates * config.batch_size, initial=global_step, unit="step", unit_scale=True, dynamic_ncols=True)
+        bar = tqdm(
+            total=num_updates * config.batch_size, initial=global_step, unit="step", unit_scale=True, dynamic_ncols=True
+        )
     t0 = time.time()
     next_obs = torch.as_tensor(envs.observations(), dtype=torch.float32)
     for update in range(start_update, num_updates + 1):
@@ -297,7 +381,9 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
                 action, logp_buf[t] = agent.sample(next_obs)
                 val_buf[t] = agent.value(next_obs)
             act_buf[t] = action
-            reward, train_reward, terminated, truncated = step_and_bootstrap(envs, agent.to_env_action(action).numpy().astype(float), agent.value, config.gamma)
+            reward, train_reward, terminated, truncated = step_and_bootstrap(
+                envs, agent.to_env_action(action).numpy().astype(float), agent.value, config.gamma
+            )
             ep_return += reward
             done = terminated | truncated
             rew_buf[t] = torch.as_tensor(train_reward, dtype=torch.float32)
@@ -306,7 +392,9 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
                 idx = np.flatnonzero(done)
                 for i in idx:
                     recent.append((ep_return[i], int(envs.steps[i]), bool(terminated[i])))
-                    log.episodes.writerow([global_step + (t + 1) * B, f"{ep_return[i]:.4f}", int(envs.steps[i]), int(terminated[i])])
+                    log.episodes.writerow(
+                        [global_step + (t + 1) * B, f"{ep_return[i]:.4f}", int(envs.steps[i]), int(terminated[i])]
+                    )
                 ep_return[idx] = 0.0
                 episodes_done += len(idx)
                 envs.reset(idx)
@@ -333,7 +421,9 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
                 mb_adv = b_adv[mb]
                 if config.norm_adv:
                     mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
-                pg_loss = torch.max(-mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)).mean()
+                pg_loss = torch.max(
+                    -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
+                ).mean()
                 v_loss = 0.5 * ((agent.value(b_obs[mb]) - b_ret[mb]) ** 2).mean()
                 loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
                 optimizer.zero_grad()
@@ -349,7 +439,25 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
         succ = float(np.mean([w[2] for w in window])) if window else float("nan")
         ret = float(np.mean([w[0] for w in window])) if window else float("nan")
         length = float(np.mean([w[1] for w in window])) if window else float("nan")
-        log.updates.writerow([update, global_step, f"{wall:.1f}", f"{global_step / max(wall, 1e-9):.0f}", episodes_done, f"{succ:.4f}", f"{ret:.3f}", f"{length:.1f}", f"{pg_loss.item():.5f}", f"{v_loss.item():.4f}", f"{entropy.item():.4f}", f"{np.mean(kls):.5f}", f"{agent.log_std.exp().mean().item():.4f}", f"{np.mean(clip_fracs):.4f}", f"{explained_variance(b_val, b_ret):.4f}"])
+        log.updates.writerow(
+            [
+                update,
+                global_step,
+                f"{wall:.1f}",
+                f"{global_step / max(wall, 1e-9):.0f}",
+                episodes_done,
+                f"{succ:.4f}",
+                f"{ret:.3f}",
+                f"{length:.1f}",
+                f"{pg_loss.item():.5f}",
+                f"{v_loss.item():.4f}",
+                f"{entropy.item():.4f}",
+                f"{np.mean(kls):.5f}",
+                f"{agent.log_std.exp().mean().item():.4f}",
+                f"{np.mean(clip_fracs):.4f}",
+                f"{explained_variance(b_val, b_ret):.4f}",
+            ]
+        )
         log.flush()
         if bar is not None:
             bar.update(T * B)
@@ -357,13 +465,33 @@ def train(config: PPOConfig, run_dir: Path, params: Params | None = None, traini
         if update % config.checkpoint_every == 0 or update == num_updates:
             envs_state = {n: getattr(envs, n).copy() for n in ("herder", "target", "center", "in_cone", "steps")}
             # Unfinished episodes' returns are not saved: after a resume they restart at 0.
-            save_checkpoint(ckpt_path, agent, optimizer, {"update": update, "global_step": global_step, "wall_s": wall, "episodes": episodes_done, "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(), "envs": envs_state})
+            save_checkpoint(
+                ckpt_path,
+                agent,
+                optimizer,
+                {
+                    "update": update,
+                    "global_step": global_step,
+                    "wall_s": wall,
+                    "episodes": episodes_done,
+                    "rng": rng.bit_generator.state,
+                    "torch_rng": torch.get_rng_state(),
+                    "envs": envs_state,
+                },
+            )
             torch.save(agent.state_dict(), run_dir / f"agent_{global_step:011d}.pt")
     if bar is not None:
         bar.close()
     if config.polish_steps > 0:
         polish = polish_config(config, run_dir / f"agent_{global_step:011d}.pt")
-        return train(polish, run_dir / POLISH_DIR, params, training.replace(p_obs=training.polish_p_obs, p_face=training.polish_p_face), resume, progress)
+        return train(
+            polish,
+            run_dir / POLISH_DIR,
+            params,
+            training.replace(p_obs=training.polish_p_obs, p_face=training.polish_p_face),
+            resume,
+            progress,
+        )
     return agent
 
 
@@ -379,15 +507,31 @@ def _boolean(text: str) -> bool:
 def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
     """The trainer's command line: one flag per :class:`PPOConfig` field (default from ``defaults``), and the run options."""
     defaults = PPOConfig() if defaults is None else defaults
-    parser = argparse.ArgumentParser(prog=TRAIN_SCRIPT, description="Train the 1H-1T driving policy with PPO (defaults: the committed model's recipe).")
-    parser.add_argument("--preset", choices=sorted(PRESETS), default=None, help="start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%); other flags override it")
+    parser = argparse.ArgumentParser(
+        prog=TRAIN_SCRIPT,
+        description="Train the 1H-1T driving policy with PPO (defaults: the committed model's recipe).",
+    )
+    parser.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        default=None,
+        help="start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%); other flags override it",
+    )
     for field in dataclasses.fields(PPOConfig):
         value = getattr(defaults, field.name)
         flag = "--" + field.name.replace("_", "-")
-        parser.add_argument(flag, type=_boolean if isinstance(value, bool) else type(value), default=value, choices=tuple(FEATURES) if field.name == "obs_features" else None, help=f"(default {value})")
+        parser.add_argument(
+            flag,
+            type=_boolean if isinstance(value, bool) else type(value),
+            default=value,
+            choices=tuple(FEATURES) if field.name == "obs_features" else None,
+            help=f"(default {value})",
+        )
     parser.add_argument("--run-dir", type=Path, default=Path("runs/ppo"), help="where logs and checkpoints go")
     parser.add_argument("--params", type=Path, default=None, help="physics YAML (default: the packaged shepherd.yaml)")
-    parser.add_argument("--training", type=Path, default=None, help="reward/curriculum YAML (default: the packaged training.yaml)")
+    parser.add_argument(
+        "--training", type=Path, default=None, help="reward/curriculum YAML (default: the packaged training.yaml)"
+    )
     parser.add_argument("--resume", action="store_true", help="continue from run-dir/checkpoint.pt")
     parser.add_argument("--no-progress", action="store_true")
     return parser

@@ -6,6 +6,7 @@ keeps each phase's rows up to its cut (the env-step count of the snapshot the ne
 started from; none for the last) and offsets env steps, wall time and episode counts so the
 result reads as one run (``progress.csv``, ``episodes.csv``, ``phases.json``).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,7 +44,17 @@ def merge(phases: list[tuple[Path, int | None]], out: Path) -> dict:
         episodes_out += episodes
         last = progress[-1]
         config = json.loads((run_dir / "config.json").read_text())
-        record.append({"run": run_dir.name, "cut_env_steps": cut, "ends_at_env_steps": int(last["env_steps"]), "ends_at_wall_s": float(last["wall_s"]), "gamma": config["ppo"]["gamma"], "seed": config["ppo"]["seed"], "init_from": config["ppo"].get("init_from", "")})
+        record.append(
+            {
+                "run": run_dir.name,
+                "cut_env_steps": cut,
+                "ends_at_env_steps": int(last["env_steps"]),
+                "ends_at_wall_s": float(last["wall_s"]),
+                "gamma": config["ppo"]["gamma"],
+                "seed": config["ppo"]["seed"],
+                "init_from": config["ppo"].get("init_from", ""),
+            }
+        )
         step0, wall0, eps0 = float(last["env_steps"]), float(last["wall_s"]), float(last["episodes"])
         shutil.copy(run_dir / "config.json", out / f"config_{len(record)}_{run_dir.name}.json")
     for name, fields, rows in (("progress.csv", fields_p, progress_out), ("episodes.csv", fields_e, episodes_out)):
