@@ -54,17 +54,8 @@ def test_an_idle_rule_declares_its_settings(toys):
 
 
 def test_toy_rule_needs_its_setting_in_the_evaluator(toys):
-    cfg = EvalConfig(
-        herders=3,
-        targets=10,
-        obstacles=1,
-        episodes=2,
-        seed=3,
-        controllers=("toy",),
-        max_steps=60,
-        workers=1,
-        idle_behavior="toy_stop",
-    )
+    toy = dict(controllers=("toy",), max_steps=60, workers=1, idle_behavior="toy_stop")
+    cfg = EvalConfig(herders=3, targets=10, obstacles=1, episodes=2, seed=3, **toy)
     with pytest.raises(ParamsError, match="toy_drift"):
         run_evaluation(cfg, load_params(), progress=False)  # the packaged herding.yaml lacks the toy rule's setting
 
@@ -76,29 +67,8 @@ def test_toy_controller_and_idle_rule_run_through_the_evaluator_cli(toys, monkey
     herding_file.write_text("idle_behavior: follow\nfollow_standoff: 3.0\nsweep_period: 20.0\ntoy_drift: 0.0\n")
     monkeypatch.setattr("shepherd_core.params.DEFAULT_HERDING_FILE", herding_file)
     out = tmp_path / "eval"
-    argv = [
-        "--herders",
-        "3",
-        "--targets",
-        "10",
-        "--obstacles",
-        "1",
-        "--episodes",
-        "2",
-        "--seed",
-        "3",
-        "--max-steps",
-        "60",
-        "--workers",
-        "1",
-        "--controller",
-        "toy",
-        "--idle-behavior",
-        "toy_stop",
-        "--out",
-        str(out),
-        "--no-progress",
-    ]
+    argv = "--herders 3 --targets 10 --obstacles 1 --episodes 2 --seed 3 --max-steps 60 --workers 1".split()
+    argv += ["--controller", "toy", "--idle-behavior", "toy_stop", "--out", str(out), "--no-progress"]
     assert evaluate.main(argv) == 0
     report = evaluate.read_results(out / "results.json")
     assert [r["steps"] for r in report["controllers"]["toy"]["episodes"]] == [60, 60]
