@@ -28,7 +28,11 @@ ROOT = Path(__file__).resolve().parent.parent
 def warm_seconds(tree: Path, cache: Path) -> float:
     """Wall time (s) of one ``python -m shepherd_core.kernels --warm`` with ``tree``'s core and ``cache``."""
     core = tree / "ros2_ws" / "src" / "shepherd_core"
-    env = {**os.environ, "PYTHONPATH": f"{core}{os.pathsep}{os.environ.get('PYTHONPATH', '')}", "NUMBA_CACHE_DIR": str(cache)}
+    env = {
+        **os.environ,
+        "PYTHONPATH": f"{core}{os.pathsep}{os.environ.get('PYTHONPATH', '')}",
+        "NUMBA_CACHE_DIR": str(cache),
+    }
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "shepherd_core.kernels", "--warm"], env=env, check=True, capture_output=True)
     return time.perf_counter() - start
@@ -50,7 +54,14 @@ def main(argv: list[str] | None = None) -> int:
                 times[name]["warm"].append(warm_seconds(tree, Path(cache)))
     medians = {n: {k: statistics.median(v) for k, v in t.items()} for n, t in times.items()}
     command = "python bench/compile_cost.py " + " ".join(sys.argv[1:] if argv is None else argv)
-    record = {"command": command, "machine": machine, "old": str(args.old), "new": str(args.new), "times_s": times, "median_s": medians}
+    record = {
+        "command": command,
+        "machine": machine,
+        "old": str(args.old),
+        "new": str(args.new),
+        "times_s": times,
+        "median_s": medians,
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.with_suffix(".json").write_text(json.dumps(record, indent=1) + "\n")
     lines = [

@@ -259,22 +259,33 @@ def write_markdown(path: Path, record: dict) -> None:
         "",
         f"Command: `{record['command']}`  ",
         f"Machine: {m['cpu']}, {m['usable_cores']} usable / {m['cpu_count']} logical cores, load average at start "
-        f"{m['load_avg_at_start']} (shared with other jobs), nice {m['nice']}; Python {m['python']}, NumPy {m['numpy']}, numba {record['numba']}.  ",
-        f"Medians of {record['repeats']} repeats of ~{record['seconds_per_repeat']} s after a warm-up; old and new in the same run; "
+        f"{m['load_avg_at_start']} (shared with other jobs), nice {m['nice']}; Python {m['python']}, NumPy "
+        f"{m['numpy']}, numba {record['numba']}.  ",
+        f"Medians of {record['repeats']} repeats of ~{record['seconds_per_repeat']} s after a "
+        "warm-up; old and new in the same run; "
         "episodes never finish while timed. The policy is the committed TorchScript model, 1 torch thread.",
         "",
         "| what | old (numpy) | new (kernels) | old / new | target |",
         "|---|---:|---:|---:|---|",
-        f"| closed loop 10H-100T C=3, policy, 1 process (chunk {c1['batch']}), us per episode step | {c1['old_us']:.1f} | {c1['new_us']:.1f} | {c1['ratio']:.1f}x | |",
-        f"| closed loop 10H-100T C=3, policy, 2 cores ({c2['faster']}), us per episode step | {c2['old_processes_us']:.1f} | {min(c2['processes_us'], c2['threads_us']):.1f} | {c2['ratio']:.1f}x | <= 30 |",
-        f"| closed loop 50H-500T C=5, policy, 1 process (chunk {c5['batch']}), us per episode step | {c5['old_us']:.0f} | {c5['new_us']:.0f} | {c5['ratio']:.1f}x | <= 300 |",
-        f"| world node step, one 10H-100T C=3 episode (BatchSim.step + selection), us | {w['old_us']:.0f} | {w['new_us']:.1f} | {w['ratio']:.0f}x | <= 50 |",
-        f"| 1H-1T training env, DrivingBatch.step of {d['envs']} envs, env steps/s | {d['old_steps_per_s']:.3g} | {d['new_steps_per_s']:.3g} | {d['ratio']:.1f}x | >= 1e6 |",
+        f"| closed loop 10H-100T C=3, policy, 1 process (chunk {c1['batch']}), us per episode step | "
+        f"{c1['old_us']:.1f} | {c1['new_us']:.1f} | {c1['ratio']:.1f}x | |",
+        f"| closed loop 10H-100T C=3, policy, 2 cores ({c2['faster']}), us per episode step | "
+        f"{c2['old_processes_us']:.1f} | {min(c2['processes_us'], c2['threads_us']):.1f} "
+        f"| {c2['ratio']:.1f}x | <= 30 |",
+        f"| closed loop 50H-500T C=5, policy, 1 process (chunk {c5['batch']}), us per episode step | "
+        f"{c5['old_us']:.0f} | {c5['new_us']:.0f} | {c5['ratio']:.1f}x | <= 300 |",
+        f"| world node step, one 10H-100T C=3 episode (BatchSim.step + selection), us | {w['old_us']:.0f} | "
+        f"{w['new_us']:.1f} | {w['ratio']:.0f}x | <= 50 |",
+        f"| 1H-1T training env, DrivingBatch.step of {d['envs']} envs, env steps/s | {d['old_steps_per_s']:.3g} | "
+        f"{d['new_steps_per_s']:.3g} | {d['ratio']:.1f}x | >= 1e6 |",
         "",
-        f"2 cores, new: 2 worker processes x chunk 32 {c2['processes_us']:.1f} us per episode step; 2 numba threads on chunk 64 "
-        f"{c2['threads_us']:.1f} us (1 thread on chunk 64: {c2['serial_chunk64_us']:.1f} us). Old on 2 cores: 2 worker processes x chunk 32.",
+        f"2 cores, new: 2 worker processes x chunk 32 {c2['processes_us']:.1f} us per episode "
+        "step; 2 numba threads on chunk 64 "
+        f"{c2['threads_us']:.1f} us (1 thread on chunk 64: {c2['serial_chunk64_us']:.1f} us). Old on 2 cores: "
+        "2 worker processes x chunk 32.",
         "",
-        f"First start of a process (imports, policy load, one closed-loop step of 10H-100T): {s['cold_s']:.1f} s on a cold kernel cache "
+        "First start of a process (imports, policy load, one closed-loop step of 10H-100T): "
+        f"{s['cold_s']:.1f} s on a cold kernel cache "
         f"(empty NUMBA_CACHE_DIR: only the kernels that process uses are compiled), {s['warm_s']:.1f} s on a warm one.",
         "",
     ]

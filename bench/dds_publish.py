@@ -147,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
         "# One rclpy publish: no reader vs a reader in another process",
         "",
         f"Command: `nice -n 10 python bench/dds_publish.py {' '.join(argv)}`  ",
-        f"Machine: {machine['cpu']}, {machine['usable_cores']} cores, load average at start {machine['load_avg_at_start']}; fleet DDS profile (UDPv4 loopback).",
+        f"Machine: {machine['cpu']}, {machine['usable_cores']} cores, load average at start "
+        f"{machine['load_avg_at_start']}; fleet DDS profile (UDPv4 loopback).",
         "",
         "| message | reliability | reader processes | publish median [us] | p90 [us] |",
         "|---|---|---:|---:|---:|",

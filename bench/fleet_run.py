@@ -4,7 +4,8 @@
 <launcher args>`` and, every second, the RSS (VmRSS) of each descendant process (the ros2 wrappers,
 herder processes, world, recorder, not the analysis). Writes OUT.json: the launcher's exit code and
 wall time, peak total RSS (MB), the RSS of each process at its first and its last sample (MB), the
-number of processes, the RSS of each when the first episode's record appeared, `uptime` before and after, and the metrics records. Linux only (/proc).
+number of processes, the RSS of each when the first episode's record appeared, `uptime` before and after,
+and the metrics records. Linux only (/proc).
 """
 
 from __future__ import annotations
@@ -53,7 +54,10 @@ def name(pid: int) -> str:
     text = " ".join(args)
     for key in ("--ids", "--id"):
         if key in args:
-            return f"{'herders' if key == '--ids' else 'herder'} {args[args.index(key) + 1]}{' (ros2 run)' if 'ros2 run' in text else ''}"
+            return (
+                f"{'herders' if key == '--ids' else 'herder'} "
+                f"{args[args.index(key) + 1]}{' (ros2 run)' if 'ros2 run' in text else ''}"
+            )
     for key in ("world", "recorder", "analyze"):
         if key in text:
             return key + (" (ros2 run)" if "ros2 run" in text else "")

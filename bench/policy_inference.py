@@ -135,14 +135,16 @@ def markdown(record: dict) -> str:
         "",
         f"- command: `{record['command']}`",
         f"- model: `{record['model']}` sha256 {record['sha256'][:16]}; torch threads {record['torch_threads']}",
-        f"- machine: {m['cpu']} ({m['cpu_count']} cores, load at start {m['load_avg_at_start'][0]:.2f}, shared with other jobs), torch {m['torch']}, numpy {m['numpy']}",
+        f"- machine: {m['cpu']} ({m['cpu_count']} cores, load at start {m['load_avg_at_start'][0]:.2f}, shared with "
+        f"other jobs), torch {m['torch']}, numpy {m['numpy']}",
         "",
         "| call | median [ms] | mean ± std [ms] | p95 [ms] | timed calls |",
         "|---|---:|---:|---:|---:|",
     ]
     for name, r in record["results"].items():
         lines.append(
-            f"| {labels[name]} | {r['median_ms']:.4f} | {r['mean_ms']:.4f} ± {r['std_ms']:.4f} | {r['p95_ms']:.4f} | {r['calls']} |"
+            f"| {labels[name]} | {r['median_ms']:.4f} | {r['mean_ms']:.4f} ± {r['std_ms']:.4f} | "
+            f"{r['p95_ms']:.4f} | {r['calls']} |"
         )
     lines += ["", "The paper reports 0.451 ± 0.321 ms per herder for single-step inference (MacBook Air M3)."]
     return "\n".join(lines) + "\n"

@@ -103,7 +103,8 @@ def markdown(record: dict) -> str:
         "# Policy inference: the kernel (new) against TorchScript (old)",
         "",
         f"Command: `{record['command']}`  ",
-        f"CPU: **{m['cpu']}**, {m['usable_cores']} usable cores, load average at start {m['load_avg_at_start']}; torch {m['torch']} (1 thread), numba {m['numba']}, numpy {m['numpy']}.  ",
+        f"CPU: **{m['cpu']}**, {m['usable_cores']} usable cores, load average at start {m['load_avg_at_start']}; "
+        f"torch {m['torch']} (1 thread), numba {m['numba']}, numpy {m['numpy']}.  ",
         f"Medians of {record['repeats']} repeats, old and new alternating in the same run.",
         "",
         "| CPU | what | unit | old (TorchScript) | new (kernel) | old / new |",

@@ -98,10 +98,13 @@ def main() -> int:
         "# Evaluator hot-loop profile (10H-100T, C=3)",
         "",
         f"- command: `nice -n 10 python bench/profile_evaluate.py {shlex.join(sys.argv[1:])}`",
-        f"- machine: {machine['cpu']}, {machine['cpu_count']} cores, load at start {machine['load_avg_at_start'][0]:.2f}, nice {os.nice(0)}; torch threads 1; "
+        f"- machine: {machine['cpu']}, {machine['cpu_count']} cores, load at start "
+        f"{machine['load_avg_at_start'][0]:.2f}, nice {os.nice(0)}; torch threads 1; "
         f"numpy {machine['numpy']}, torch {machine['torch']}",
-        f"- controller {args.controller}; profiled run: {args.episodes} episodes x <= {args.steps} steps = {ep_steps} episode steps in {wall:.1f} s (under cProfile)",
-        f"- cost: {wall / args.steps * 1e3:.2f} ms per batch step, {per_ep * 1e6:.0f} us wall / {cpu / ep_steps * 1e6:.0f} us CPU per episode step (profiled)",
+        f"- controller {args.controller}; profiled run: {args.episodes} episodes x <= {args.steps} steps = "
+        f"{ep_steps} episode steps in {wall:.1f} s (under cProfile)",
+        f"- cost: {wall / args.steps * 1e3:.2f} ms per batch step, {per_ep * 1e6:.0f} us wall / "
+        f"{cpu / ep_steps * 1e6:.0f} us CPU per episode step (profiled)",
         "",
         f"Unprofiled, {args.timing_steps} steps per chunk:",
         "",
@@ -109,8 +112,10 @@ def main() -> int:
         "|---:|---:|---:|---:|",
         *[f"| {b} | {ms:.2f} | {us:.0f} | {cu:.0f} |" for b, ms, us, cu in timings],
         "",
-        f"Extrapolated time for E = {args.target_episodes} episodes of mean length {args.mean_steps:.0f} steps, one process on a free core, chunk {best[0]} "
-        f"(CPU time per episode step x episode steps): {extrap:.0f} s = {extrap / 60:.1f} min per controller. It ignores the slower tail of each chunk; "
+        f"Extrapolated time for E = {args.target_episodes} episodes of mean length {args.mean_steps:.0f} steps, one "
+        f"process on a free core, chunk {best[0]} "
+        f"(CPU time per episode step x episode steps): {extrap:.0f} s = {extrap / 60:.1f} min per controller. It "
+        "ignores the slower tail of each chunk; "
         "`--workers W` divides it by up to W on W free cores; on a shared machine multiply by wall/CPU.",
         "",
         "Profiled time by source file (tottime):",

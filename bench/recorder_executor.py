@@ -104,7 +104,8 @@ def main() -> None:
         results[kind] = run_case(kind, args.count)
         r = results[kind]
         print(
-            f"{kind:12s} {r['msgs_per_s']:8.0f} msg/s received, {r['received']}/{args.count} ({100 * r['fraction']:.1f} %)"
+            f"{kind:12s} {r['msgs_per_s']:8.0f} msg/s received, "
+            f"{r['received']}/{args.count} ({100 * r['fraction']:.1f} %)"
         )
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out + ".json").write_text(

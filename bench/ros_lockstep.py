@@ -95,12 +95,17 @@ def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path
     lines = [
         "# ROS 2 stack benchmark (world + herder processes)",
         "",
-        f"Command: `nice -n 10 python bench/ros_lockstep.py --episodes {args.episodes} --steps {args.steps}{' --model ' + args.model if args.model else ''}` "
-        f"({args.herders}H-{args.targets}T, 3 obstacles, seeds {args.seed}..{args.seed + args.episodes - 1}, dt = 0.01 s, "
+        f"Command: `nice -n 10 python bench/ros_lockstep.py --episodes {args.episodes} --steps "
+        f"{args.steps}{' --model ' + args.model if args.model else ''}` "
+        f"({args.herders}H-{args.targets}T, 3 obstacles, seeds "
+        f"{args.seed}..{args.seed + args.episodes - 1}, dt = 0.01 s, "
         f"policy {args.model or 'models/driving_policy.pt'}).",
-        f"Machine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}; 1-min load average at start {info['load_avg_at_start'][0]:.1f} "
-        "(shared: a PPO training job and other engineers' processes ran at the same time, so absolute numbers are pessimistic and noisy).",
-        f"Each configuration is one launch of the world and {args.herders} herders (the launcher's default: one herder process per core); the figures are medians over its "
+        f"Machine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}; 1-min load average at start "
+        f"{info['load_avg_at_start'][0]:.1f} "
+        "(shared: a PPO training job and other engineers' processes ran at the same time, so absolute "
+        "numbers are pessimistic and noisy).",
+        f"Each configuration is one launch of the world and {args.herders} herders (the launcher's default: one "
+        "herder process per core); the figures are medians over its "
         f"{args.episodes} episodes of {args.steps} steps (each episode is one repeat).",
         "",
         "| configuration | steps/s | x real time | latency p50 [ms] | latency p99 [ms] | missed periods |",
@@ -108,12 +113,15 @@ def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path
     ]
     for name, r in results.items():
         lines.append(
-            f"| {name} | {fmt(r['steps_per_s'], '.0f')} | {fmt(r['realtime_factor'], '.2f')} | {fmt(r['latency_ms_p50'], '.1f')} | "
-            f"{fmt(r['latency_ms_p99'], '.1f')} | {fmt(r['missed_fraction'], '.1%') if name.startswith('realtime') else '-'} |"
+            f"| {name} | {fmt(r['steps_per_s'], '.0f')} | {fmt(r['realtime_factor'], '.2f')} | "
+            f"{fmt(r['latency_ms_p50'], '.1f')} | "
+            f"{fmt(r['latency_ms_p99'], '.1f')} | "
+            f"{fmt(r['missed_fraction'], '.1%') if name.startswith('realtime') else '-'} |"
         )
     lines += [
         "",
-        "Latency: wall time from the world publishing a SwarmState to receiving a herder's command stamped with it (all herders pooled). "
+        "Latency: wall time from the world publishing a SwarmState to receiving a herder's command stamped "
+        "with it (all herders pooled). "
         "Missed periods: 1/dt timer periods that passed without a step, over all periods (realtime mode).",
         "",
     ]

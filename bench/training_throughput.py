@@ -43,7 +43,8 @@ SIDECAR = Path("models/driving_policy.json")
 
 
 def table_ii() -> PPOConfig:
-    """The paper's Table II (the trainer's ``--preset table2``), with the obstacle-frame features measured in results/training_throughput.md."""
+    """The paper's Table II (the trainer's ``--preset table2``), with the obstacle-frame features measured in
+    results/training_throughput.md."""
     return dataclasses.replace(preset("table2"), obs_features="frame")
 
 
@@ -116,7 +117,8 @@ def main(argv: list[str] | None = None) -> int:
         import stable_baselines3
     except ImportError:
         print(
-            "training_throughput: error: stable-baselines3 is not installed (pip install stable-baselines3 -c <(echo torch==2.13.0))",
+            "training_throughput: error: stable-baselines3 is not installed (pip install "
+            "stable-baselines3 -c <(echo torch==2.13.0))",
             file=sys.stderr,
         )
         return 2
@@ -169,15 +171,18 @@ def markdown(record: dict) -> str:
         "# PPO training throughput (env steps/s including updates)",
         "",
         f"- command: `{record['command']}`",
-        f"- {record['env_steps_per_measurement']} env steps per measurement ({record['updates']} updates), {len(record['rounds'])} rounds, trainers alternating within each round; 1 torch thread",
-        f"- machine: {m['cpu']} ({m['cpu_count']} cores, load at start {m['load_avg_at_start'][0]:.2f}, shared), torch {m['torch']}",
+        f"- {record['env_steps_per_measurement']} env steps per measurement ({record['updates']} updates), "
+        f"{len(record['rounds'])} rounds, trainers alternating within each round; 1 torch thread",
+        f"- machine: {m['cpu']} ({m['cpu_count']} cores, load at start "
+        f"{m['load_avg_at_start'][0]:.2f}, shared), torch {m['torch']}",
         "",
         "| trainer | median steps/s | ratio to SB3 (median of rounds) | vs the paper's 1.11e4 |",
         "|---|---:|---:|---:|",
     ]
     for name, s in record["summary"].items():
         lines.append(
-            f"| {labels[name]} | {s['median_steps_per_s']:.0f} | {s['median_ratio_to_sb3']:.2f} | {s['median_steps_per_s'] / PAPER_STEPS_PER_S:.2f} |"
+            f"| {labels[name]} | {s['median_steps_per_s']:.0f} | {s['median_ratio_to_sb3']:.2f} | "
+            f"{s['median_steps_per_s'] / PAPER_STEPS_PER_S:.2f} |"
         )
     lines += ["", "The paper: ~1.11e4 steps/s per PPO update on a MacBook Air M3 (its own implementation, not stated)."]
     return "\n".join(lines) + "\n"

@@ -4,9 +4,9 @@
 
 Runs BatchSim (B = 1, N = 2 herders, M = 6 targets, C = 1 obstacle; vortex herders) for each
 episode (seed + e, at most --steps steps; sampled as in Sec. VI, or with --near a fixed layout
-with the targets just outside the goal, which the herders gather in ~50-100 steps) and publishes what the world would, on the contract's
-topics and QoS: ObstacleSet (latched) at each episode start; per step SwarmState, /clock and one
-TwistStamped per herder; EpisodeStatus every 10 steps and done=true at the end; PoseArray and
+with the targets just outside the goal, which the herders gather in ~50-100 steps) and publishes what the world
+would, on the contract's topics and QoS: ObstacleSet (latched) at each episode start; per step SwarmState, /clock
+and one TwistStamped per herder; EpisodeStatus every 10 steps and done=true at the end; PoseArray and
 MarkerArray every 10 steps. Header stamps follow the world's global sim time. Waits for one
 subscriber on /swarm/state first, publishes one step per --period s, writes the episode
 summaries (MetricsTracker, one JSON line per episode) to --metrics, then lingers 1 s.

@@ -184,8 +184,8 @@ def test_sigint_bag_says_it_was_cut_short(tmp_path, domain_id, ros_env):
     assert res.returncode == 1 and "Traceback" not in res.stderr, res.stdout + res.stderr
     n = len(state_steps(tmp_path / "bag"))
     assert (
-        f"recording cut short by SIGINT: 0 episode(s) finished of the 1 requested; the recording stops at episode 0 step {n - 1}"
-        in res.stdout
+        "recording cut short by SIGINT: 0 episode(s) finished of the 1 requested; the recording "
+        f"stops at episode 0 step {n - 1}" in res.stdout
     )
 
 

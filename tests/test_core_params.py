@@ -1,4 +1,5 @@
-"""Settings loader: Table I and Table II defaults in two files, and one-line ParamsError naming the key or file on bad input."""
+"""Settings loader: Table I and Table II defaults in two files, and one-line ParamsError naming the key or file on
+bad input."""
 
 import dataclasses
 

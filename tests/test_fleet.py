@@ -271,7 +271,8 @@ def test_herder_with_other_obstacle_sizes_exits_2(tmp_path, fleet_env):
     errors = [line for line in text.splitlines() if "error" in line]
     assert h0.returncode == 2, text
     assert errors == [
-        "herder: error: this herder's parameters disagree with the world's obstacles: obstacle_length 4 (world 10): use the world's params_file"
+        "herder: error: this herder's parameters disagree with the world's obstacles: obstacle_length 4 (world "
+        "10): use the world's params_file"
     ]
 
 

@@ -246,7 +246,8 @@ def test_episode_across_namespaces_equals_the_core(tmp_path, ros_env, core_episo
         assert d["rx_bytes"] > 100 * STEPS and d["tx_bytes"] > 100 * STEPS, (h, d)
     print(
         f"test_multihost[{discovery}]: world exit 0 after {wall:.1f} s (start to end, discovery included), "
-        f"{logged.get('steps_per_s') or 0:.0f} steps/s, final chi {logged['final_chi']!r}, mean path {logged['mean_path_length']!r}; "
+        f"{logged.get('steps_per_s') or 0:.0f} steps/s, final chi {logged['final_chi']!r}, mean path "
+        f"{logged['mean_path_length']!r}; "
         f"traffic {json.dumps(traffic)}"
     )
 

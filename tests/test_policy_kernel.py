@@ -1,4 +1,5 @@
-"""The policy's inference kernel: close to TorchScript, independent of batch and row, and the same bits on any x86-64 CPU.
+"""The policy's inference kernel: close to TorchScript, independent of batch and row, and the same bits on any
+x86-64 CPU.
 
 The portability test compiles the kernel (and the whole core) for the baseline x86-64 target
 (SSE2, no FMA) and for the host CPU in subprocesses, each with its own numba cache, and runs

@@ -1,4 +1,5 @@
-"""The vortex baseline: it routes a target around an obstacle in its way, and replays the committed validation records."""
+"""The vortex baseline: it routes a target around an obstacle in its way, and replays the committed validation
+records."""
 
 import json
 
@@ -58,7 +59,8 @@ def test_vortex_routes_the_target_around_the_obstacle(params, training, noise_se
 
 
 def test_vortex_reproduces_the_committed_validation_records(params, training):
-    """Seeds 0..19 and two failures of the committed 1H-1T validation (its own run; fixture made by tests/make_fixtures.py), record for record."""
+    """Seeds 0..19 and two failures of the committed 1H-1T validation (its own run; fixture made by
+    tests/make_fixtures.py), record for record."""
     committed = json.loads((repo_root() / "tests" / "data" / "committed_records.json").read_text())["validation_1h1t"]
     records = committed["vortex"]
     seeds = [r["seed"] for r in records]

@@ -22,7 +22,9 @@ setup(
     zip_safe=False,
     maintainer="shepherd maintainers",
     maintainer_email="shepherd@example.com",
-    description="ROS-free core of shepherd: physics, target selection, controllers, Gymnasium env, training and evaluation.",
+    description=(
+        "ROS-free core of shepherd: physics, target selection, controllers, Gymnasium env, training and evaluation."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -14,7 +14,10 @@ setup(
     zip_safe=False,
     maintainer="shepherd maintainers",
     maintainer_email="shepherd@example.com",
-    description="ROS 2 side of the simulation: the world node, its lockstep/realtime scheduling, the topic contract, message/array conversions and views.",
+    description=(
+        "ROS 2 side of the simulation: the world node, its lockstep/realtime scheduling, the topic contract, "
+        "message/array conversions and views."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

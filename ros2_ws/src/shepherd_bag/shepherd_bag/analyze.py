@@ -315,13 +315,15 @@ def print_report(report: dict) -> None:
         s = ep["summary"]
         tg = f"{s['gathering_time']:.2f} s (step {s['gathering_step']})" if s["success"] else "not gathered"
         print(
-            f"episode {ep['episode']} (seed {ep['seed']}): {ep['recorded_states']} states, steps 0..{int(rec.steps[-1])}, "
+            f"episode {ep['episode']} (seed {ep['seed']}): {ep['recorded_states']} states, "
+            f"steps 0..{int(rec.steps[-1])}, "
             f"missing {len(ep['missing_steps'])}, duplicates {ep['duplicate_states']}"
         )
         marks = np.linspace(0, len(chi_t) - 1, min(len(chi_t), 6)).round().astype(int)
         print("  chi(t): " + ", ".join(f"{rec.t[i]:.2f}s:{chi_t[i]:.3f}" for i in marks))
         print(
-            f"  t_g = {tg}; mean path length = {s['mean_path_length']:.6g} a.u.; path length at t_g = {_fmt(s['path_length_at_gathering'])}; final chi = {s['final_chi']:.4f}"
+            f"  t_g = {tg}; mean path length = {s['mean_path_length']:.6g} a.u.; path length at t_g = "
+            f"{_fmt(s['path_length_at_gathering'])}; final chi = {s['final_chi']:.4f}"
         )
         for label, key in (("recorded EpisodeStatus (done)", "status"), ("world metrics", "world_metrics")):
             if key not in ep:
@@ -352,7 +354,9 @@ def print_report(report: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog=PROG,
-        description="Recompute chi(t), t_g and path lengths from a recorded shepherd bag; plot Fig. 4 and trajectories.",
+        description=(
+            "Recompute chi(t), t_g and path lengths from a recorded shepherd bag; plot Fig. 4 and trajectories."
+        ),
     )
     ap.add_argument("bag", help="bag directory (with metadata.yaml) or .mcap file")
     ap.add_argument("--out", help="directory for the PNGs and analysis.json (default: the bag's directory)")

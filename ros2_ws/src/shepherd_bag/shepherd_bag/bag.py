@@ -367,8 +367,10 @@ class Truncation:
     def describe(self) -> str:
         """One line: what was recovered and where the file stops."""
         return (
-            f"{self.path.name} was not closed (no MCAP summary: the recorder was killed?): recovered {self.messages} messages "
-            f"from the complete chunks, {self.readable_bytes} of {self.file_bytes} bytes readable; stops at: {self.reason}"
+            f"{self.path.name} was not closed (no MCAP summary: the recorder was killed?): "
+            f"recovered {self.messages} messages "
+            f"from the complete chunks, {self.readable_bytes} of {self.file_bytes} bytes "
+            f"readable; stops at: {self.reason}"
         )
 
 
@@ -421,7 +423,10 @@ def _read_sequential(path: str, size: int, mtime_ns: int) -> SequentialRead:
             if readable == size:
                 reason = "the end of the file, right after a complete chunk (no summary, no footer)"
             else:
-                reason = f"an incomplete record at byte {readable} ({type(exc).__module__}.{type(exc).__name__}: {first_line(exc)})"
+                reason = (
+                    f"an incomplete record at byte {readable} "
+                    f"({type(exc).__module__}.{type(exc).__name__}: {first_line(exc)})"
+                )
     truncation = None
     if reason or not is_complete(path):
         times = [m.log_time for m in messages]

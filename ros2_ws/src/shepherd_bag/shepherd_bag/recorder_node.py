@@ -248,7 +248,8 @@ class Recorder:
         old = self.bag
         where = f", last status at episode {old.last_state[0]} step {old.last_state[1]}" if old.last_state else ""
         self.node.get_logger().warning(
-            f"a new world started ({topic} stamp went back to {stamp_of(data) / 1e9:.2f} s): closing {old.writer.bag_dir} "
+            f"a new world started ({topic} stamp went back to {stamp_of(data) / 1e9:.2f} "
+            f"s): closing {old.writer.bag_dir} "
             f"({old.states} states, {old.episodes_done} episodes done{where}) and recording the new world into "
             f"{world_bag_dir(self.cfg.output_dir, old.index + 1)}"
         )
@@ -313,7 +314,8 @@ class Recorder:
         ]
         if self.states != self.expected_states:
             out.append(
-                f"recorded {self.states} SwarmStates, the world published {self.expected_states} in its finished episodes: "
+                f"recorded {self.states} SwarmStates, the world published "
+                f"{self.expected_states} in its finished episodes: "
                 + (
                     "steps are missing"
                     if self.states < self.expected_states
@@ -379,7 +381,8 @@ def main(argv: list[str] | None = None) -> int:
         executor = make_executor(cfg.executor)
         executor.add_node(node)
         node.get_logger().info(
-            f"recording {len(recorder.subs)} topics to {recorder.writer.bag_dir} (episodes={cfg.episodes or 'until signal'})"
+            f"recording {len(recorder.subs)} topics to {recorder.writer.bag_dir} "
+            f"(episodes={cfg.episodes or 'until signal'})"
         )
         while not received and not recorder.finished():
             executor.spin_once(timeout_sec=0.05)

@@ -117,7 +117,8 @@ def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
         f"# ROS lockstep vs batch evaluator: {ok}/{len(rows)} episodes agree",
         "",
         f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`",
-        f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, limit {args.max_steps} steps, controller {args.controller}",
+        f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, "
+        f"limit {args.max_steps} steps, controller {args.controller}",
         f"- tolerance: same success, gathering step and final chi; path length relative difference < {PATH_RTOL:g}",
         "",
         "| seed | success (ros/batch) | t_g step (ros/batch) | final chi (ros/batch) | path rel. diff | agree |",
@@ -125,7 +126,9 @@ def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
     ]
     for r in rows:
         lines.append(
-            f"| {r['seed']} | {r['ros_success']}/{r['batch_success']} | {r['ros_gathering_step']}/{r['batch_gathering_step']} | {r['ros_final_chi']:.3f}/{r['batch_final_chi']:.3f} | {r['path_rel_diff']:.1e} | {r['agree']} |"
+            f"| {r['seed']} | {r['ros_success']}/{r['batch_success']} | "
+            f"{r['ros_gathering_step']}/{r['batch_gathering_step']} | "
+            f"{r['ros_final_chi']:.3f}/{r['batch_final_chi']:.3f} | {r['path_rel_diff']:.1e} | {r['agree']} |"
         )
     (out / "agreement.md").write_text("\n".join(lines) + "\n")
     (out / "agreement.json").write_text(json.dumps(rows, indent=2) + "\n")

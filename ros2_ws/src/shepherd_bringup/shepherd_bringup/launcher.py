@@ -128,7 +128,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         default=0,
         metavar="K",
         help="herder nodes per process: 1 = one `ros2 run shepherd_herder herder` per herder (deployment form), "
-        "K > 1 = `python -m shepherd_herder.herders` processes of K nodes each; 0 (default) = N / CPU cores, one process per core",
+        "K > 1 = `python -m shepherd_herder.herders` processes of K nodes each; 0 (default) = N / "
+        "CPU cores, one process per core",
     )
     args = ap.parse_args(argv)
     if args.max_steps is not None and args.max_steps < 1:
@@ -137,7 +138,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         ap.error("--herders-per-process must be >= 0")
     if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
         ap.error(
-            f"--domain-id must be in 0..{MAX_DOMAIN_ID} (the discovery ports of higher ids reach the ephemeral port range)"
+            f"--domain-id must be in 0..{MAX_DOMAIN_ID} (the discovery ports of higher ids "
+            "reach the ephemeral port range)"
         )
     return args
 
@@ -218,7 +220,8 @@ def format_metrics(record: dict) -> str:
         else "not gathered"
     )
     return (
-        f"episode {record['episode']} seed {record['seed']}: success={record['success']} {tg_text}, final chi={record['final_chi']:.3f}, "
+        f"episode {record['episode']} seed {record['seed']}: success={record['success']} {tg_text}, final "
+        f"chi={record['final_chi']:.3f}, "
         f"mean path length={record['mean_path_length']:.1f} a.u., steps={record['steps']}, "
         f"{record.get('steps_per_s') or 0:.0f} steps/s ({record.get('realtime_factor') or 0:.2f}x real time)"
     )
@@ -239,7 +242,8 @@ class Progress:
             self.done += 1
             tg = f"gathered at t_g = {msg.gathering_time:.2f} s" if msg.success else "time limit reached"
             print(
-                f"[episode {msg.episode} seed {msg.seed}] done at step {msg.step}: chi = {msg.chi:.3f}, {tg}, mean path length {msg.mean_path_length:.1f} a.u.",
+                f"[episode {msg.episode} seed {msg.seed}] done at step {msg.step}: chi = {msg.chi:.3f}, {tg}, mean "
+                f"path length {msg.mean_path_length:.1f} a.u.",
                 flush=True,
             )
         elif now - self.last >= self.every:
@@ -262,7 +266,8 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             model = default_model_path()
         if not model.is_file():
             raise LaunchError(
-                f"policy file not found: {model} (export one with scripts/export_policy, pass --model, or use --controller vortex)"
+                f"policy file not found: {model} (export one with scripts/export_policy, pass "
+                "--model, or use --controller vortex)"
             )
     stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     out = (
@@ -298,8 +303,10 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     }
     (out / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
     print(
-        f"{PROG}: {args.herders} herders ({args.controller}{', sha256 ' + sha[:12] if sha else ''}), {args.targets} targets, {args.obstacles} obstacles, "
-        f"{args.mode}, {args.episodes} episode(s) from seed {args.seed}, max {max_steps} steps; ROS_DOMAIN_ID={domain}; output {out}",
+        f"{PROG}: {args.herders} herders ({args.controller}{', sha256 ' + sha[:12] if sha else ''}), {args.targets} "
+        f"targets, {args.obstacles} obstacles, "
+        f"{args.mode}, {args.episodes} episode(s) from seed {args.seed}, max {max_steps} steps; "
+        f"ROS_DOMAIN_ID={domain}; output {out}",
         flush=True,
     )
 
@@ -314,7 +321,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     failed: list[str] = []
     try:
         node = rclpy.create_node("run_main")
-        progress = Progress(node, args.progress_every)
+        _ = Progress(node, args.progress_every)
         pfile = ros_params(params_file=args.params_file)
 
         def spin_for(seconds: float, until=lambda: False) -> None:
@@ -395,7 +402,8 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                 if h.poll() is not None and h.name not in reported_dead:
                     reported_dead.add(h.name)
                     print(
-                        f"{PROG}: warning: {h.name} exited with code {h.poll()} (the world marks it inactive):\n{h.tail(3)}",
+                        f"{PROG}: warning: {h.name} exited with code {h.poll()} (the world "
+                        f"marks it inactive):\n{h.tail(3)}",
                         file=sys.stderr,
                         flush=True,
                     )
@@ -403,7 +411,8 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                 break
         if reported_dead and not stop_signal:
             failed.append(
-                f"herder processes exited before the world was done: {', '.join(sorted(reported_dead))} (logs in {log_dir})"
+                "herder processes exited before the world was done: "
+                f"{', '.join(sorted(reported_dead))} (logs in {log_dir})"
             )
         if stop_signal:
             print(f"{PROG}: {signal.Signals(stop_signal[0]).name}: stopping the world and the herders", flush=True)
@@ -413,7 +422,8 @@ def launch(args: argparse.Namespace, domain: int) -> int:
         if stop_signal:
             codes = " ".join(str(h.poll()) for h in herders)
             print(
-                f"{PROG}: world and herders stopped (exit codes: world {world.poll()}, herders {codes}); stopping the recorder last",
+                f"{PROG}: world and herders stopped (exit codes: world {world.poll()}, herders "
+                f"{codes}); stopping the recorder last",
                 flush=True,
             )
         if recorder is not None:
@@ -484,7 +494,8 @@ def fleet_failures(records: list[dict], mode: str) -> list[str]:
 
 
 def analyze(bag_dir: Path, out: Path, metrics_path: Path, animate: bool = True) -> int:
-    """Run the offline analysis (plots, analysis.json, with ``animate`` the episode animations) on the bag; its exit code."""
+    """Run the offline analysis (plots, analysis.json, with ``animate`` the episode animations) on the bag; its exit
+    code."""
     cmd = [str(bag_dir), "--out", str(out), "--metrics", str(metrics_path)] + (["--animate"] if animate else [])
     print(f"{PROG}: analysis: python -m shepherd_bag.analyze {' '.join(cmd)}", flush=True)
     rc = subprocess.call([sys.executable, "-m", "shepherd_bag.analyze", *cmd])

@@ -97,7 +97,8 @@ class EpisodeFrames:
             or len(self.chi) != T
         ):
             raise ValueError(
-                f"episode arrays disagree: t {np.shape(self.t)}, herders {np.shape(self.herders)}, targets {np.shape(self.targets)}, chi {np.shape(self.chi)}"
+                f"episode arrays disagree: t {np.shape(self.t)}, herders {np.shape(self.herders)}, targets "
+                f"{np.shape(self.targets)}, chi {np.shape(self.chi)}"
             )
         for name in ("active", "chosen"):
             v = getattr(self, name)
@@ -260,7 +261,8 @@ def scene_colors() -> list[tuple[int, int, int]]:
 
 
 def gif_palette(samples: list[np.ndarray], colors: int) -> np.ndarray:
-    """Palette (colors, 3) uint8: :func:`scene_colors` plus a median cut (Pillow) of ``samples`` (frames (H, W, 3) uint8)."""
+    """Palette (colors, 3) uint8: :func:`scene_colors` plus a median cut (Pillow) of ``samples`` (frames (H, W, 3)
+    uint8)."""
     from PIL import Image
 
     fixed = np.array(scene_colors(), dtype=np.uint8)

@@ -27,7 +27,8 @@ def driving_reward(
 
     The approach and goal terms apply only while the target is outside the goal disc. The
     paper writes the indicator of Omega_0 minus Omega_G; read literally, a target pushed
-    beyond R would stop costing anything, so we use "outside the goal" (docs/training.md, choices where the paper is silent).
+    beyond R would stop costing anything, so we use "outside the goal" (docs/training.md, choices where the paper
+    is silent).
     The effort term is k_c |u| / effort_scale (see training.yaml for why).
     """
     t_norm = np.hypot(target[:, 0], target[:, 1])

@@ -138,7 +138,8 @@ class Params(_Validated):
     def _check(self) -> None:
         if self.corner_radius > 0.5 * min(self.obstacle_length, self.obstacle_width):
             raise ParamsError(
-                f"parameter 'corner_radius' = {self.corner_radius} exceeds half the obstacle width {0.5 * self.obstacle_width}"
+                f"parameter 'corner_radius' = {self.corner_radius} exceeds half the obstacle "
+                f"width {0.5 * self.obstacle_width}"
             )
         if self.goal_radius >= self.domain_radius:
             raise ParamsError(
@@ -216,7 +217,8 @@ class HerdingConfig:
         rule = registry.IDLE_RULES.get(raw["idle_behavior"]) if isinstance(raw["idle_behavior"], str) else None
         if rule is None:
             raise ParamsError(
-                f"parameter 'idle_behavior' must be one of {', '.join(registry.IDLE_RULES)}, got {raw['idle_behavior']!r}"
+                "parameter 'idle_behavior' must be one of "
+                f"{', '.join(registry.IDLE_RULES)}, got {raw['idle_behavior']!r}"
             )
         for key in rule.settings:
             if key not in raw:
@@ -318,10 +320,12 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> Params:
 
 
 def load_training(path: str | Path | None = None, **overrides: Any) -> TrainingConfig:
-    """Load and validate the training file (default: the packaged ``training.yaml``); overrides as in :func:`load_params`."""
+    """Load and validate the training file (default: the packaged ``training.yaml``); overrides as in
+    :func:`load_params`."""
     return _load(TrainingConfig, Path(path) if path is not None else DEFAULT_TRAINING_FILE, overrides)
 
 
 def load_herding(path: str | Path | None = None, **overrides: Any) -> HerdingConfig:
-    """Load and validate the herding file (default: the packaged ``herding.yaml``); overrides as in :func:`load_params`."""
+    """Load and validate the herding file (default: the packaged ``herding.yaml``); overrides as in
+    :func:`load_params`."""
     return _load(HerdingConfig, Path(path) if path is not None else DEFAULT_HERDING_FILE, overrides)

@@ -52,12 +52,14 @@ def check_scenario_args(
             raise ScenarioError(f"{what} must be >= {low}, got {value}")
     if num_obstacles < 1:
         raise ScenarioError(
-            f"number of obstacles C must be >= 1 (the driving observation needs a closest obstacle), got {num_obstacles}"
+            "number of obstacles C must be >= 1 (the driving observation needs a closest "
+            f"obstacle), got {num_obstacles}"
         )
     most = max_obstacles(params)
     if num_obstacles > most:
         raise ScenarioError(
-            f"C={num_obstacles} obstacles cannot be placed: at most {most} centres with spacing > {params.obstacle_spacing:.2f} "
+            f"C={num_obstacles} obstacles cannot be placed: at most {most} centres with spacing > "
+            f"{params.obstacle_spacing:.2f} "
             f"fit in the disc R={params.domain_radius:g} (packing bound): lower C or d_o*, or raise R"
         )
 

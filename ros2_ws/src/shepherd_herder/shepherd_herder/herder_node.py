@@ -160,7 +160,8 @@ def check_herder_config(cfg: HerderConfig) -> None:
 
 
 def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
-    """The idle rule of this herder: ``herding_file`` with ``idle_behavior`` overriding it where set (ParamsError if bad)."""
+    """The idle rule of this herder: ``herding_file`` with ``idle_behavior`` overriding it where set (ParamsError if
+    bad)."""
     overrides = {"idle_behavior": cfg.idle_behavior} if cfg.idle_behavior else {}
     return load_herding(cfg.herding_file or None, **overrides)
 
@@ -220,7 +221,8 @@ class WorldWatch:
             self.worlds += 1
             if self.worlds > 1:
                 self.log.warning(
-                    f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world #{self.worlds} seen by this herder)"
+                    f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world "
+                    f"#{self.worlds} seen by this herder)"
                 )
         elif self.silent:
             self.log.info(f"the world is back after {now - self.last_wall:.1f} s of silence")

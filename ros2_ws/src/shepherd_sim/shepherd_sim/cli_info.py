@@ -2,8 +2,9 @@
 
 Prints the package version, its install prefix and share directory, the parameter file that
 would be used (``--params PATH`` if given, else the core's packaged
-``shepherd_core/config/shepherd.yaml``) and whether it exists, and the ROS arguments it was given. ``--json`` prints the same as one JSON object; ``--exit-code N`` exits with
-status N afterwards (useful to check that wrappers such as ``ros2 run`` pass exit codes through).
+``shepherd_core/config/shepherd.yaml``) and whether it exists, and the ROS arguments it was given. ``--json``
+prints the same as one JSON object; ``--exit-code N`` exits with status N afterwards (useful to check that
+wrappers such as ``ros2 run`` pass exit codes through).
 """
 
 import argparse

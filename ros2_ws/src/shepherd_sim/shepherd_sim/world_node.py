@@ -250,7 +250,8 @@ class World:
         if missing.size:
             self.never_joined = missing.tolist()
             self.log.error(
-                f"herders never joined within {self.cfg.startup_timeout_s:g} s (inactive; the run fails): {self.never_joined}"
+                f"herders never joined within {self.cfg.startup_timeout_s:g} s (inactive; the "
+                f"run fails): {self.never_joined}"
             )
         self.identity_timer = self.node.create_timer(0.5, self._check_identities, clock=self.clock)
         if isinstance(self.schedule, Lockstep):
@@ -313,8 +314,10 @@ class World:
         record = self._episode_record()
         tg = f"{s.gathering_time:.2f} s ({s.gathering_step} steps)" if s.success else "not gathered"
         self.log.info(
-            f"episode {self.episode} seed {s.seed}: chi={s.final_chi:.3f} t_g={tg} mean path length={s.mean_path_length:.1f} a.u. "
-            f"steps={s.steps} ({record['steps_per_s'] or 0:.0f} steps/s, {record['realtime_factor'] or 0:.2f}x real time)"
+            f"episode {self.episode} seed {s.seed}: chi={s.final_chi:.3f} t_g={tg} mean path "
+            f"length={s.mean_path_length:.1f} a.u. "
+            f"steps={s.steps} ({record['steps_per_s'] or 0:.0f} steps/s, "
+            f"{record['realtime_factor'] or 0:.2f}x real time)"
         )
         self._write_record(record)
         self.global_index += 1

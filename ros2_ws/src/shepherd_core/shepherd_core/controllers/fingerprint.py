@@ -2,8 +2,8 @@
 
 ``python -m shepherd_core.controllers.fingerprint`` prints one JSON object: the sha256 of the
 inference kernel's actions on the loader's probe set, the 10H-100T C=3 seed-0 episode record of
-the batch evaluator, and what may differ between machines (the numba target, torch's own bits). On any x86-64 CPU with the pinned
-numba/llvmlite/numpy it equals ``tests/data/policy_kernel_golden.json`` (the test compiles it for
+the batch evaluator, and what may differ between machines (the numba target, torch's own bits). On any x86-64 CPU
+with the pinned numba/llvmlite/numpy it equals ``tests/data/policy_kernel_golden.json`` (the test compiles it for
 the baseline x86-64 target and for the host in subprocesses: ``tests/test_policy_kernel.py``).
 Regenerate the golden file after a deliberate change of the kernel or the model with
 ``python -m shepherd_core.controllers.fingerprint --golden > tests/data/policy_kernel_golden.json``.

@@ -138,7 +138,8 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     net = network_weights(module)
     if net is None:
         raise PolicyError(
-            f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the inference kernel cannot compute it"
+            f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the "
+            "inference kernel cannot compute it"
         )
     if "ppo" in sidecar:  # the exported run's architecture (shepherd_core.network): the layers must be it
         arch = Architecture.of(sidecar["ppo"])
@@ -148,13 +149,15 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     err, limit = policy.probe_error()
     if not err <= limit:
         raise PolicyError(
-            f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on the probe set (limit {limit:.3g})"
+            f"policy {path}: the inference kernel differs from the TorchScript module by {err:.3g} a.u./s on "
+            f"the probe set (limit {limit:.3g})"
         )
     return policy
 
 
 def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
-    """Load a scripted policy after checking its sidecar's sha256, its shapes, its structure and the kernel against it."""
+    """Load a scripted policy after checking its sidecar's sha256, its shapes, its structure and the kernel against
+    it."""
     model_path = Path(model_path)
     if not model_path.is_file():
         raise PolicyError(f"policy file not found: {model_path}")
@@ -169,7 +172,8 @@ def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
         actual = sha256_of(model_path)
         if actual != sidecar.get("sha256"):
             raise PolicyError(
-                f"policy file {model_path} has sha256 {actual[:12]}..., its sidecar says {str(sidecar.get('sha256'))[:12]}...: the file is corrupt or replaced"
+                f"policy file {model_path} has sha256 {actual[:12]}..., its sidecar says "
+                f"{str(sidecar.get('sha256'))[:12]}...: the file is corrupt or replaced"
             )
     try:
         module = torch.jit.load(str(model_path), map_location="cpu")

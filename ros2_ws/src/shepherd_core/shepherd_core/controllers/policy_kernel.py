@@ -44,7 +44,8 @@ class NetworkWeights:
     """A ReLU MLP on fixed observation features, packed for the kernel (all float32).
 
     ``weights`` (L, W, W): layer l's weight transposed (inputs x outputs), zero-padded to a width
-    W that is a multiple of LANES; ``biases`` (L, W); ``dims`` (L + 1,) int64: the layer widths, dims[0] the feature count;
+    W that is a multiple of LANES; ``biases`` (L, W); ``dims`` (L + 1,) int64: the layer widths,
+    dims[0] the feature count;
     ``stage``: FRAME or LINEAR; ``feature_map`` (6, 6): the LINEAR stage's matrix (y = W S);
     ``consts`` (4,): goal radius, domain radius, obstacle length (the frame's scales), action scale.
     """
@@ -71,9 +72,9 @@ class NetworkWeights:
         big = -(-max(widths) // LANES) * LANES
         weights = np.zeros((len(layers), big, big), dtype=np.float32)
         biases = np.zeros((len(layers), big), dtype=np.float32)
-        for l, (w, b) in enumerate(layers):
-            weights[l, : w.shape[1], : w.shape[0]] = w.T
-            biases[l, : b.shape[0]] = b
+        for layer, (w, b) in enumerate(layers):
+            weights[layer, : w.shape[1], : w.shape[0]] = w.T
+            biases[layer, : b.shape[0]] = b
         fmap = (
             np.eye(6, dtype=np.float32) if feature_map is None else np.ascontiguousarray(feature_map, dtype=np.float32)
         )
@@ -180,11 +181,11 @@ def _mlp_rows(x, rows, weights, biases, dims, h, y):
     layers = len(dims) - 1
     stride = weights.shape[2]
     src = x
-    for l in range(layers):
-        n_in, n_out = dims[l], (dims[l + 1] + LANES - 1) // LANES * LANES
-        dst = y if l % 2 == 0 else h
-        relu = 1 if l < layers - 1 else 0
-        w, b, x_addr, y_addr = weights[l].ctypes.data, biases[l].ctypes.data, src.ctypes.data, dst.ctypes.data
+    for layer in range(layers):
+        n_in, n_out = dims[layer], (dims[layer + 1] + LANES - 1) // LANES * LANES
+        dst = y if layer % 2 == 0 else h
+        relu = 1 if layer < layers - 1 else 0
+        w, b, x_addr, y_addr = weights[layer].ctypes.data, biases[layer].ctypes.data, src.ctypes.data, dst.ctypes.data
         wide = 4 * LANES if rows == 2 else 8 * LANES
         j = 0  # units; 4-byte float32 offsets below
         while j < n_out:

@@ -71,7 +71,8 @@ def compare(rev: str, root: Path) -> list[str]:
             same = sum(a == b for a, b in zip(before, records))
             (s0, n0, t0), (s1, n1, t1) = summary(before), summary(records)
             rows.append(
-                f"| {rel.parent} | {name} | {same}/{len(records)} | {rate(s0, n0)} -> {rate(s1, n1)} | {t0:.0f} -> {t1:.0f} |"
+                f"| {rel.parent} | {name} | {same}/{len(records)} | {rate(s0, n0)} -> "
+                f"{rate(s1, n1)} | {t0:.0f} -> {t1:.0f} |"
             )
     return rows
 

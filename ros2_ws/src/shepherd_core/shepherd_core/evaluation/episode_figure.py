@@ -52,8 +52,9 @@ def record_episode(
     sensing_radius: float | None = None,
     herding: HerdingConfig | None = None,
 ) -> dict[str, Any]:
-    """Run one episode (idle rule ``herding``, None: the paper's goal rim): positions ``herders`` (K+1, N, 2), ``targets`` (K+1, M, 2) and ``chi`` (K+1,)
-    from step 0, their radial statistics (K+1,), initial scene, summary record."""
+    """Run one episode (idle rule ``herding``, None: the paper's goal rim): positions ``herders`` (K+1, N, 2),
+    ``targets`` (K+1, M, 2) and ``chi`` (K+1,) from step 0, their radial statistics (K+1,), initial scene, summary
+    record."""
     sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
     initial = {
         "herders": sim.herders[0].copy(),

@@ -317,9 +317,12 @@ def summary_markdown(report: dict[str, Any]) -> str:
         f"# {s['herders']}H-{s['targets']}T, C={s['obstacles']}: {s['episodes']} episodes",
         "",
         f"- command: `{report['command']}`",
-        f"- seeds {s['seeds'][0]}..{s['seeds'][1]} (identical episodes for every controller); episode limit {s['max_steps']} steps "
-        f"({s['max_steps'] * report['params']['dt']:g} s at dt = {report['params']['dt']:g} s); sensing radius xi: {xi}",
-        f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start {report['machine']['load_avg_at_start'][0]:.2f}); "
+        f"- seeds {s['seeds'][0]}..{s['seeds'][1]} (identical episodes for every controller); "
+        f"episode limit {s['max_steps']} steps "
+        f"({s['max_steps'] * report['params']['dt']:g} s at dt = "
+        f"{report['params']['dt']:g} s); sensing radius xi: {xi}",
+        f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start "
+        f"{report['machine']['load_avg_at_start'][0]:.2f}); "
         f"chunk {s['chunk']} episodes, {s['workers']} worker(s); {describe(report['machine']['provenance'])}",
     ]
     if "herding" in s:
@@ -479,7 +482,8 @@ def main(argv: list[str] | None = None) -> int:
         s = res["summary"]
         rate = "n/a" if s["success_rate"] is None else f"{100 * s['success_rate']:.1f}%"
         print(
-            f"{name}: success {rate} of {s['episodes']}, t_g {format_stat(s['t_g_steps'], 1, 0)} steps, wall {res['wall_s']:.1f} s"
+            f"{name}: success {rate} of {s['episodes']}, t_g {format_stat(s['t_g_steps'], 1, 0)} "
+            f"steps, wall {res['wall_s']:.1f} s"
         )
     print(f"wrote {out / 'results.json'} and {out / 'summary.md'}")
     return 0

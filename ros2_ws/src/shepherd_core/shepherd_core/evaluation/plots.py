@@ -45,7 +45,8 @@ def last_progress(run_dir: Path) -> tuple[float, float]:
 
 
 def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path:
-    """Fig. 2: episode return (cumulative reward) and success rate vs training episodes, smoothed; a polish phase (run_dir/polish) follows the main run's episodes."""
+    """Fig. 2: episode return (cumulative reward) and success rate vs training episodes, smoothed; a polish phase
+    (run_dir/polish) follows the main run's episodes."""
     plt = pyplot()
     eps = read_episodes(run_dir)
     main_episodes = len(eps["episode_return"])

@@ -104,7 +104,8 @@ def time_to_success(
 
 
 SELECTION_SEED_BASE = 4_000_000
-"""Seeds of snapshot selection (``select``): disjoint from validation (0..), time to 99% (1000000..) and held-out (2000000..)."""
+"""Seeds of snapshot selection (``select``): disjoint from validation (0..), time to 99% (1000000..) and held-out
+(2000000..)."""
 
 
 def snapshot_scores(
@@ -117,7 +118,8 @@ def snapshot_scores(
     early_limit: int = 1200,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """Score the ``last`` snapshots of a run on selection episodes; the best by successes, then successes by ``early_limit``, then mean t_g.
+    """Score the ``last`` snapshots of a run on selection episodes; the best by successes, then successes by
+    ``early_limit``, then mean t_g.
 
     Selection uses its own seeds, so a run's validation figures stay an unbiased estimate.
     """
@@ -136,7 +138,8 @@ def snapshot_scores(
         rows.append(row)
         if progress:
             print(
-                f"{snap.name}: {row['successes']}/{episodes}, by {early_limit}: {row[f'successes_by_{early_limit}']}, t_g {row['mean_t_g_s']:.3f} s",
+                f"{snap.name}: {row['successes']}/{episodes}, by {early_limit}: "
+                f"{row[f'successes_by_{early_limit}']}, t_g {row['mean_t_g_s']:.3f} s",
                 file=sys.stderr,
                 flush=True,
             )
@@ -160,13 +163,16 @@ def time_to_success_markdown(result: dict[str, Any], command: str) -> str:
         f"# Time to {100 * result['threshold']:.0f}% 1H-1T success: `{result['run_dir']}`",
         "",
         f"- command: `{command}`",
-        f"- each evaluated snapshot: deterministic actor on {result['episodes']} episodes, seeds {result['seeds'][0]}..{result['seeds'][1]}, p_obs = {result['p_obs']}; every {result['every']} snapshot(s) in run order (and the last), then the skipped ones before the first hit",
+        f"- each evaluated snapshot: deterministic actor on {result['episodes']} episodes, seeds "
+        f"{result['seeds'][0]}..{result['seeds'][1]}, p_obs = {result['p_obs']}; every {result['every']} snapshot(s) "
+        "in run order (and the last), then the skipped ones before the first hit",
         f"- machine: {result['machine']['cpu']}; {describe(result['machine']['provenance'])}",
         "",
     ]
     if first is None:
         lines.append(
-            f"**Not reached** by any evaluated snapshot (best {max(r['success_rate'] for r in result['snapshots']):.3f})."
+            "**Not reached** by any evaluated snapshot (best "
+            f"{max(r['success_rate'] for r in result['snapshots']):.3f})."
         )
     else:
         wall = (
@@ -175,7 +181,8 @@ def time_to_success_markdown(result: dict[str, Any], command: str) -> str:
             else f"{first['train_wall_s']:.0f} s ({first['train_wall_s'] / 60:.1f} min)"
         )
         lines.append(
-            f"**First reached** at `{first['snapshot']}`: {first['env_steps']:.3e} env steps, training wall time {wall} (from progress.csv), {first['successes']}/{first['episodes']} successes."
+            f"**First reached** at `{first['snapshot']}`: {first['env_steps']:.3e} env steps, training wall time "
+            f"{wall} (from progress.csv), {first['successes']}/{first['episodes']} successes."
         )
     lines += ["", "| snapshot | env steps | train wall [s] | success |", "|---|---|---|---|"]
     for r in result["snapshots"]:
@@ -211,7 +218,10 @@ def main_time_to_success(args: argparse.Namespace, command: str) -> int:
     print(
         "not reached"
         if first is None
-        else f"first >= {args.threshold:g}: {first['snapshot']} at {first['env_steps']} env steps, train wall {first['train_wall_s']} s"
+        else (
+            f"first >= {args.threshold:g}: {first['snapshot']} at {first['env_steps']} env steps, train "
+            f"wall {first['train_wall_s']} s"
+        )
     )
     print(f"wrote {out / 'time_to_99.md'}, {fig}")
     return 0
@@ -228,6 +238,7 @@ def main_select(args: argparse.Namespace, command: str) -> int:
     (args.out / "selection.json").write_text(json.dumps(result, indent=1) + "\n")
     best = result["best"]
     print(
-        f"best: {best['snapshot']} ({best['successes']}/{result['episodes']}, t_g {best['mean_t_g_s']:.3f} s); wrote {args.out / 'selection.json'}"
+        f"best: {best['snapshot']} ({best['successes']}/{result['episodes']}, t_g {best['mean_t_g_s']:.3f} s); "
+        f"wrote {args.out / 'selection.json'}"
     )
     return 0

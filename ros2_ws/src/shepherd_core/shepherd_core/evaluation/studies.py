@@ -142,7 +142,8 @@ def study_markdown(
         lines.append("| " + " | ".join(cells) + " |")
     lines += [
         "",
-        "t_g and path length: mean ± std over successful episodes. Per-episode records: the cell folders' results.json.",
+        "t_g and path length: mean ± std over successful episodes. Per-episode records: "
+        "the cell folders' results.json.",
     ]
     return "\n".join(lines) + "\n"
 
@@ -270,7 +271,8 @@ def scaling(args: argparse.Namespace, params: Params, command: str) -> list[Path
     rows = [cell_row(r) for r in reports]
     per_cell = sorted({r["setup"]["episodes"] for r in rows})
     notes = [
-        f"{'/'.join(map(str, per_cell))} episodes per cell (see the table), seeds {args.seed}..{args.seed}+E-1 in every cell; episode limit {rows[0]['setup']['max_steps']} steps",
+        f"{'/'.join(map(str, per_cell))} episodes per cell (see the table), seeds {args.seed}..{args.seed}+E-1 in "
+        f"every cell; episode limit {rows[0]['setup']['max_steps']} steps",
         "infeasible: no obstacle layout met the spacing rule within layout_max_tries for that seed",
     ]
     md = args.out / "scaling.md"
@@ -306,8 +308,10 @@ def sensing(args: argparse.Namespace, params: Params, command: str) -> list[Path
     reports = run_cells(cells, args.out / "sensing", params, command, args.force, not args.no_progress)
     rows = [cell_row(r) for r in reports]
     notes = [
-        f"{args.episodes} episodes per xi, seeds {args.seed}..{args.seed + args.episodes - 1} for every xi; episode limit {rows[0]['setup']['max_steps']} steps",
-        "xi: herders see targets and other herders only within xi (selection.admissible_targets); obstacle sensing unchanged (closest obstacle)",
+        f"{args.episodes} episodes per xi, seeds {args.seed}..{args.seed + args.episodes - 1} for every xi; episode "
+        f"limit {rows[0]['setup']['max_steps']} steps",
+        "xi: herders see targets and other herders only within xi (selection.admissible_targets); obstacle "
+        "sensing unchanged (closest obstacle)",
     ]
     md = args.out / "sensing.md"
     md.write_text(
@@ -458,7 +462,9 @@ def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]
     sections = []
     for part in (p for p in ROBUST_PARTS if p in rows):
         notes = [
-            f"seeds {rows[part][0]['setup']['seed']}..+E-1 in every cell; limit {rows[part][0]['setup']['max_steps']} steps; idle rule {rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"
+            f"seeds {rows[part][0]['setup']['seed']}..+E-1 in every cell; limit "
+            f"{rows[part][0]['setup']['max_steps']} steps; idle rule "
+            f"{rows[part][0]['setup']['herding']['idle_behavior']} unless the table says otherwise"
         ]
         sections.append(
             study_markdown(titles[part], rows[part], keys[part], commands[part], notes).replace("# ", "## ", 1)

@@ -230,7 +230,10 @@ def trajectory_seed(report: dict[str, Any], params: Params, training: TrainingCo
 
 def _rate(summary: dict[str, Any]) -> str:
     lo, hi = wilson_interval(summary["successes"], summary["episodes"])
-    return f"{100 * summary['success_rate']:.1f}% ({summary['successes']}/{summary['episodes']}; 95% CI {100 * lo:.1f}-{100 * hi:.1f}%)"
+    return (
+        f"{100 * summary['success_rate']:.1f}% ({summary['successes']}/{summary['episodes']}; 95% CI "
+        f"{100 * lo:.1f}-{100 * hi:.1f}%)"
+    )
 
 
 def _cone_split(report: dict[str, Any], name: str) -> str:
@@ -243,7 +246,8 @@ def _cone_split(report: dict[str, Any], name: str) -> str:
 
 
 def success_by_limit(report: dict[str, Any], limits: Sequence[int] = LIMITS) -> dict[str, list[tuple[int, float]]]:
-    """Per controller: the success rate each shorter episode limit (steps) would have given, from the gathering steps."""
+    """Per controller: the success rate each shorter episode limit (steps) would have given, from the gathering
+    steps."""
     out = {}
     for name, c in report["controllers"].items():
         steps = [e["gathering_step"] for e in c["episodes"] if e["success"]]
@@ -262,11 +266,14 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
         f"# 1H-1T validation: learned policy vs vortex heuristic, {s['episodes']} episodes",
         "",
         f"- command: `{command}`",
-        f"- seeds {s['seeds'][0]}..{s['seeds'][1]}, p_obs = {s['p_obs']}, limit {s['max_steps']} steps; both controllers on identical initial conditions and noise",
+        f"- seeds {s['seeds'][0]}..{s['seeds'][1]}, p_obs = {s['p_obs']}, limit {s['max_steps']} steps; both "
+        "controllers on identical initial conditions and noise",
         f"- model: `{m['path']}` sha256 {m['sha256'][:16]}, {m['env_steps']} training env steps",
-        f"- machine: {mach['cpu']} ({mach['cpu_count']} cores, load at start {mach['load_avg_at_start'][0]:.2f}), torch {mach['torch']}; {describe(mach['provenance'])}; {report['created']}",
+        f"- machine: {mach['cpu']} ({mach['cpu_count']} cores, load at start {mach['load_avg_at_start'][0]:.2f}), "
+        f"torch {mach['torch']}; {describe(mach['provenance'])}; {report['created']}",
         "",
-        "| controller | success rate | paper | t_g [s], successes | path length [a.u.], successes | success in cone / outside | wall [s] |",
+        "| controller | success rate | paper | t_g [s], successes | path length [a.u.], successes | success "
+        "in cone / outside | wall [s] |",
         "|---|---|---|---|---|---|---|",
     ]
     for name in COMPARED:
@@ -274,16 +281,20 @@ def summary_markdown(report: dict[str, Any], command: str, figures: list[str]) -
         c = ctrl[name]
         sm = c["summary"]
         lines.append(
-            f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | {format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |"
+            f"| {label} | {_rate(sm)} | {100 * PAPER_SUCCESS[name]:.1f}% | {format_stat(sm['t_g_s'], 1, 2)} | "
+            f"{format_stat(sm['path_length_at_t_g'], 1, 1)} | {_cone_split(report, name)} | {c['wall_s']:.1f} |"
         )
     pr = report["paired"]
     lines += [
         "",
-        "Mean ± std (population) over each controller's successful episodes; t_g = first step with the target in the goal, times dt.",
+        "Mean ± std (population) over each controller's successful episodes; t_g = first step with "
+        "the target in the goal, times dt.",
     ]
     if pr["n"]:
         lines.append(
-            f"On the {pr['n']} episodes both solve: mean t_g {pr['policy_mean']:.2f} s (policy) vs {pr['vortex_mean']:.2f} s (vortex); the policy faster in {100 * pr['policy_faster_fraction']:.1f}% of them."
+            f"On the {pr['n']} episodes both solve: mean t_g {pr['policy_mean']:.2f} s (policy) vs "
+            f"{pr['vortex_mean']:.2f} s (vortex); the policy faster in "
+            f"{100 * pr['policy_faster_fraction']:.1f}% of them."
         )
     by_limit = success_by_limit(report)
     if len(by_limit["policy"]) > 1:
@@ -388,7 +399,8 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
     for name in COMPARED:
         sm = report["controllers"][name]["summary"]
         print(
-            f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path {format_stat(sm['path_length_at_t_g'])} a.u."
+            f"{name}: success {_rate(sm)}, t_g {format_stat(sm['t_g_s'], 1, 2)} s, path "
+            f"{format_stat(sm['path_length_at_t_g'])} a.u."
         )
     print(f"wrote {out / 'summary.md'}, {out / 'episodes.json'}" + "".join(f", {f}" for f in figures))
     return 0

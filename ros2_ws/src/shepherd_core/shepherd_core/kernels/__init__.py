@@ -10,8 +10,8 @@
 
 Array API (float64 C-contiguous arrays, bool masks, int64 indices) plus parameter records;
 the modules shepherd_core.geometry / selection / dynamics / metrics map
-:class:`~shepherd_core.params.Params` and :class:`~shepherd_core.geometry.Obstacles` onto them. The plain numpy version of
-the same physics is the test oracle ``tests/numpy_oracle.py``; ``tests/test_kernels.py`` holds
+:class:`~shepherd_core.params.Params` and :class:`~shepherd_core.geometry.Obstacles` onto them. The plain numpy version
+of the same physics is the test oracle ``tests/numpy_oracle.py``; ``tests/test_kernels.py`` holds
 the two equal bit for bit.
 
 Shapes: B episodes, N herders, M targets, C obstacles, P query points; units a.u., s.
@@ -149,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     names = warm()
     print(
-        f"kernels: {len(names)} kernels ready in {time.perf_counter() - start:.1f} s (cache: {surface_distance.stats.cache_path})"
+        f"kernels: {len(names)} kernels ready in {time.perf_counter() - start:.1f} s (cache: "
+        f"{surface_distance.stats.cache_path})"
     )
     return 0

@@ -68,7 +68,8 @@ def metrics_start(targets, state, gathering):
 
 @njit(cache=True, error_model="numpy")
 def metrics_update(old_herders, new_herders, targets, ep_mask, state, gathering):
-    """numpy_oracle.MetricsTracker.update(old, new, targets, active=ep_mask), in place on ``state`` (see metrics_start)."""
+    """numpy_oracle.MetricsTracker.update(old, new, targets, active=ep_mask), in place on ``state`` (see
+    metrics_start)."""
     for b in range(targets.shape[0]):
         if ep_mask[b]:
             _metrics_episode(b, old_herders[b], new_herders[b], targets[b], state, gathering)

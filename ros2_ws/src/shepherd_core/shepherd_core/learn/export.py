@@ -59,7 +59,8 @@ def snapshot_steps(snapshot: Path | str) -> int:
 
 
 def training_record(run_dir: Path, agent_path: Path) -> dict:
-    """What the sidecar says about training: the command, PPO config, training settings, env steps and wall time at the snapshot.
+    """What the sidecar says about training: the command, PPO config, training settings, env steps and wall time at
+    the snapshot.
 
     A snapshot of the polish phase (``run_dir/polish``) counts the main run's steps and wall
     time too; ``polish`` then records the phase's own config and steps.

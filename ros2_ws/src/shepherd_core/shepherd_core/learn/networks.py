@@ -18,7 +18,8 @@ from shepherd_core.params import Params
 
 
 def mlp(widths: tuple[int, ...], out_gain: float) -> nn.Sequential:
-    """Linear layers of ``widths`` (:meth:`Architecture.widths`) with ReLU between them; orthogonal init as in CleanRL."""
+    """Linear layers of ``widths`` (:meth:`Architecture.widths`) with ReLU between them; orthogonal init as in
+    CleanRL."""
     mods: list[nn.Module] = []
     for i, (n_in, n_out) in enumerate(zip(widths, widths[1:])):
         lin = nn.Linear(n_in, n_out)

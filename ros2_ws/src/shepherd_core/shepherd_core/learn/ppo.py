@@ -66,7 +66,9 @@ class PPOConfig:
     seed: int = 3
     norm_adv: bool = True  # departure: per-minibatch advantage normalisation (CleanRL default)
     anneal_lr: bool = False
-    anneal_ent: bool = False  # entropy coefficient linearly from ent_coef to 0 over the run (the deployed actor is the mean: less noise late in training)
+    # Entropy coefficient linearly from ent_coef to 0 over the run (the deployed actor is the mean: less noise
+    # late in training).
+    anneal_ent: bool = False
     checkpoint_every: int = 10  # updates between checkpoints
     init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
     # > 0: the exploration std (units of v_H) held at this value instead of learned (the
@@ -505,7 +507,8 @@ def _boolean(text: str) -> bool:
 
 
 def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
-    """The trainer's command line: one flag per :class:`PPOConfig` field (default from ``defaults``), and the run options."""
+    """The trainer's command line: one flag per :class:`PPOConfig` field (default from ``defaults``), and the run
+    options."""
     defaults = PPOConfig() if defaults is None else defaults
     parser = argparse.ArgumentParser(
         prog=TRAIN_SCRIPT,
@@ -515,7 +518,10 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
         "--preset",
         choices=sorted(PRESETS),
         default=None,
-        help="start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%); other flags override it",
+        help=(
+            "start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%); "
+            "other flags override it"
+        ),
     )
     for field in dataclasses.fields(PPOConfig):
         value = getattr(defaults, field.name)
