@@ -1,6 +1,6 @@
 """ROS 2 stack speed for 10H-100T with 3 obstacles: lockstep steps/s by executor, realtime misses and latency.
 
-Runs the main job's launcher (world + N herder processes, the TorchScript policy, no recording
+Runs the main job's launcher (world + N herder processes, the learned policy, no recording
 unless --record) on its own ROS_DOMAIN_ID, once per configuration, with E short episodes of K
 steps each (one process start per configuration; each episode is one repeat) and reads the
 world's per-episode metrics:

@@ -4,7 +4,7 @@ Subscribes only to the world's /swarm/state and /swarm/obstacles and answers eve
 a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u./s, header.stamp copied
 from the state it answers). The command is the core's
 :func:`shepherd_core.selection.single_herder_command` (decentralized target selection, closest
-obstacle, observation [H, T*, P]) driven by the TorchScript policy (parameter ``model_path``,
+obstacle, observation [H, T*, P]) driven by the learned policy (parameter ``model_path``,
 sha256-checked) or by the vortex heuristic (``controller: vortex``).
 
 Identity, the ROS 2 way: a read-only ``id`` parameter and the namespace ``/herder_<id>``.

@@ -3,7 +3,8 @@
 ``python -m shepherd_core.evaluation.validation validate --episodes 1000 --run-dir RUN``
 (or ``scripts/validate_1h1t validate ...``; RUN is a training run folder, e.g.
 results/training/recipe2) runs E episodes seeded S..S+E-1 with the training curriculum
-(p_obs = 0.5, the 1H-1T episode limit ``episode_steps_1h1t`` of training.yaml) for the TorchScript policy and for
+(p_obs = 0.5, the 1H-1T episode limit ``episode_steps_1h1t`` of training.yaml) for the learned
+policy (the inference kernel) and for
 :class:`~shepherd_core.controllers.vortex.VortexController`. Each episode owns its generator and the
 herder never draws from it, so both controllers see identical initial conditions and noise.
 Writes under ``--out`` (default results/1h1t): ``episodes.json`` (per-episode records),
