@@ -263,7 +263,7 @@ def write_markdown(path: Path, record: dict) -> None:
         f"{m['numpy']}, numba {record['numba']}.  ",
         f"Medians of {record['repeats']} repeats of ~{record['seconds_per_repeat']} s after a "
         "warm-up; old and new in the same run; "
-        "episodes never finish while timed. The policy is the committed TorchScript model, 1 torch thread.",
+        "episodes never finish while timed. The policy is the committed model in the inference kernel.",
         "",
         "| what | old (numpy) | new (kernels) | old / new | target |",
         "|---|---:|---:|---:|---|",

@@ -102,8 +102,7 @@ def write_report(results: dict, info: dict, args: argparse.Namespace, path: Path
         f"policy {args.model or 'models/driving_policy.pt'}).",
         f"Machine: {info['cpu']}, {info['cpu_count']} cores, Python {info['python']}; 1-min load average at start "
         f"{info['load_avg_at_start'][0]:.1f} "
-        "(shared: a PPO training job and other engineers' processes ran at the same time, so absolute "
-        "numbers are pessimistic and noisy).",
+        "(a shared machine: absolute numbers are noisy; compare runs made on the same machine).",
         f"Each configuration is one launch of the world and {args.herders} herders (the launcher's default: one "
         "herder process per core); the figures are medians over its "
         f"{args.episodes} episodes of {args.steps} steps (each episode is one repeat).",

@@ -12,12 +12,15 @@ from typing import Any
 import numpy as np
 
 from shepherd_core import registry
+from shepherd_core.evaluation.validation import COMPARED
 from shepherd_core.learn.export import progress_wall
 from shepherd_core.learn.ppo import POLISH_DIR
 from shepherd_core.params import Params
 from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, pyplot, save_figure
 
 COLORS = {"policy": "tab:blue", "vortex": "tab:orange"}
+
+FIG3_ORDER = COMPARED[::-1]  # the paper's Fig. 3: the vortex baseline first, then the learned policy
 
 
 def rolling_mean(x: np.ndarray, window: int) -> np.ndarray:
@@ -85,7 +88,7 @@ def training_curve(run_dir: Path, path: Path, window: int | None = None) -> Path
 def metric_comparison(report: dict[str, Any], path: Path) -> Path:
     """Fig. 3a-b: box plots of t_g [s] and path length [a.u.] over each controller's successful episodes."""
     plt = pyplot()
-    names = [n for n in ("vortex", "policy") if n in report["controllers"]]
+    names = [n for n in FIG3_ORDER if n in report["controllers"]]
     fig, axes = plt.subplots(1, 2, figsize=(7.0, 3.4))
     for ax, key, label in zip(
         axes, ("gathering_time", "path_length_at_gathering"), ("gathering time $t_g$ [s]", "herder path length [a.u.]")
@@ -120,7 +123,7 @@ def trajectory_pair(trajs: dict[str, dict[str, Any]], params: Params, seed: int,
     pts = np.concatenate([np.concatenate((t["herder"], t["target"])) for t in trajs.values()])
     lo, hi = pts.min(axis=0) - 3.0, pts.max(axis=0) + 3.0
     lo, hi = np.minimum(lo, -params.goal_radius - 1.0), np.maximum(hi, params.goal_radius + 1.0)
-    for ax, name, letter in zip(axes, ("vortex", "policy"), ("c", "d")):
+    for ax, name, letter in zip(axes, FIG3_ORDER, ("c", "d")):
         t = trajs[name]
         draw_domain(ax, params)
         draw_goal(ax, params)
