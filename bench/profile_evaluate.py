@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from shepherd_core import registry
-from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, EvalConfig, make_controller, run_chunk
+from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, EvalConfig, run_chunk
 from shepherd_core.machine import machine_info
 from shepherd_core.params import load_params
 
@@ -63,7 +63,7 @@ def main() -> int:
 
     torch.set_num_threads(1)
     params = load_params()
-    controller, _ = make_controller(args.controller, params, args.model)
+    controller, _ = registry.make_controller(args.controller, params, args.model)
     cfg = EvalConfig(
         herders=10,
         targets=100,

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any, Callable
 
 Range = tuple[float, float, bool]
@@ -64,8 +65,9 @@ def register_idle_rule(spec: IdleRuleSpec) -> IdleRuleSpec:
     return spec
 
 
+@lru_cache(maxsize=None)
 def resolve(ref: str) -> Callable[..., Any]:
-    """The function named by ``"module:function"``."""
+    """The function named by ``"module:function"`` (looked up once: the closed loop asks every step)."""
     module, _, name = ref.partition(":")
     return getattr(importlib.import_module(module), name)
 

@@ -63,13 +63,12 @@ def compare(rev: str, root: Path) -> list[str]:
         old = episodes_of(old_report) if old_report is not None else {}
         for name, records in new.items():
             before = old.get(name)
+            s1, n1, t1 = summary(records)
             if before is None:
-                rows.append(
-                    f"| {rel.parent} | {name} | new file | {rate(*summary(records)[:2])} | {summary(records)[2]:.0f} |"
-                )
+                rows.append(f"| {rel.parent} | {name} | new file | {rate(s1, n1)} | {t1:.0f} |")
                 continue
             same = sum(a == b for a, b in zip(before, records))
-            (s0, n0, t0), (s1, n1, t1) = summary(before), summary(records)
+            s0, n0, t0 = summary(before)
             rows.append(
                 f"| {rel.parent} | {name} | {same}/{len(records)} | {rate(s0, n0)} -> "
                 f"{rate(s1, n1)} | {t0:.0f} -> {t1:.0f} |"

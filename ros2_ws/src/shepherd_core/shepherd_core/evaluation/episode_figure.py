@@ -37,7 +37,7 @@ from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, make_controller, parse_radius, read_results
+from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, parse_radius, read_results
 from shepherd_core.controllers.policy import PolicyError
 
 
@@ -192,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         if max_steps is not None and max_steps < 1:
             raise ValueError(f"--max-steps must be >= 1, got {max_steps}")
         anim = animation_options(args) if args.animate else None
-        controller, model = make_controller(args.controller, params, args.model)
+        controller, model = registry.make_controller(args.controller, params, args.model)
         herding = load_herding() if idle is None else load_herding(idle_behavior=idle)
         rec = record_episode(params, n, m, c, seed, controller, max_steps, xi, herding)
     except (ValueError, OSError, ParamsError, PolicyError, ScenarioError) as exc:

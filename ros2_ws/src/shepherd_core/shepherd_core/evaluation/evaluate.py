@@ -115,12 +115,6 @@ def read_results(path: Path) -> dict[str, Any]:
     return report
 
 
-def make_controller(name: str, params: Params, model: str | Path) -> tuple[Controller, dict[str, Any] | None]:
-    """The controller ``name`` (:func:`shepherd_core.registry.make_controller`) and, for one with
-    a model file, its record (path, sha256, sidecar)."""
-    return registry.make_controller(name, params, model)
-
-
 def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[BatchSim | None, list[dict[str, Any]]]:
     """BatchSim of the feasible seeds, and the infeasible ones as {seed, error} records.
 
@@ -178,7 +172,7 @@ def _worker_init(params: Params, name: str, model: str, queue: Any) -> None:
     import torch
 
     torch.set_num_threads(1)
-    _WORKER.update(params=params, controller=make_controller(name, params, model)[0], queue=queue)
+    _WORKER.update(params=params, controller=registry.make_controller(name, params, model)[0], queue=queue)
 
 
 def _worker_chunk(cfg: EvalConfig, seeds: list[int]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
@@ -192,7 +186,7 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     from tqdm import tqdm
 
     torch.set_num_threads(1)  # parallelism comes from --workers, not intra-op threads
-    controller, model_info = make_controller(name, params, cfg.model)
+    controller, model_info = registry.make_controller(name, params, cfg.model)
     seeds = cfg.seeds
     # Smaller chunks where there are fewer than one per worker (the records do not depend on it).
     size = min(cfg.chunk, -(-len(seeds) // cfg.workers))

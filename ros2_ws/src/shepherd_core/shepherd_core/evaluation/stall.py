@@ -30,7 +30,6 @@ from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller, select_targets
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import make_controller
 from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 
@@ -113,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
         check_scenario_args(args.herders, args.targets, args.obstacles, params, args.seed)
         if args.steps < 1 or args.last < 1:
             raise ValueError(f"--steps and --last must be >= 1, got {args.steps} and {args.last}")
-        controller, _ = make_controller(args.controller, params, args.model)
+        controller, _ = registry.make_controller(args.controller, params, args.model)
         sim = BatchSim.sample(params, args.herders, args.targets, args.obstacles, [args.seed], args.steps)
     except (PolicyError, ParamsError, ScenarioError, ValueError) as exc:
         print(f"stall: error: {exc}", file=sys.stderr)

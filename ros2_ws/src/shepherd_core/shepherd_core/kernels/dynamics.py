@@ -82,16 +82,24 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
 
 
 @njit(cache=True, error_model="numpy")
+def step_scratch(herders, targets):
+    """Scratch of a batch step: projected-point flags (B, N), (B, M), per-episode found flags (B,)
+    for herders and targets, and the per-episode work rows (B, 10, max(N, M)) (prange-safe)."""
+    nb = herders.shape[0]
+    flag_h = np.zeros(herders.shape[:2], dtype=np.bool_)
+    flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
+    found_h = np.zeros(nb, dtype=np.bool_)
+    found_t = np.zeros(nb, dtype=np.bool_)
+    return flag_h, flag_t, found_h, found_t, np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))
+
+
+@njit(cache=True, error_model="numpy")
 def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape):
     """numpy_oracle.step: returns new herders (B, N, 2) and new targets (B, M, 2)."""
     nb = herders.shape[0]
     out_h = np.empty(herders.shape)
     out_t = np.empty(targets.shape)
-    flag_h = np.zeros(herders.shape[:2], dtype=np.bool_)
-    flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
-    found_h = np.zeros(nb, dtype=np.bool_)
-    found_t = np.zeros(nb, dtype=np.bool_)
-    work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))
+    flag_h, flag_t, found_h, found_t, work = step_scratch(herders, targets)
     for b in range(nb):
         found_h[b], found_t[b] = _step_episode(
             herders[b],

@@ -10,7 +10,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from shepherd_core.kernels.dynamics import _step_episode
+from shepherd_core.kernels.dynamics import _step_episode, step_scratch
 from shepherd_core.kernels.geometry import _signed_zero_fixup
 from shepherd_core.kernels.numeric import _pairwise_sum
 
@@ -96,11 +96,7 @@ def _step_measure(
     copied unchanged) and their metrics are updated in place (``state``, see metrics_start).
     out_* must not alias inputs."""
     nb = herders.shape[0]
-    flag_h = np.zeros(herders.shape[:2], dtype=np.bool_)
-    flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
-    found_h = np.zeros(nb, dtype=np.bool_)
-    found_t = np.zeros(nb, dtype=np.bool_)
-    work = np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))  # per episode: prange-safe
+    flag_h, flag_t, found_h, found_t, work = step_scratch(herders, targets)
     for b in prange(nb):
         if ep_mask[b]:
             fh, ft = _step_episode(
