@@ -14,7 +14,15 @@ import torch
 
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.export import export_run, run_training_settings
-from shepherd_core.controllers.policy import PROBE_TOLERANCE, PolicyError, export_policy, load_policy, sha256_of
+from shepherd_core.controllers.policy import (
+    PROBE_TOLERANCE,
+    DeterministicActor,
+    PolicyError,
+    export_policy,
+    kernel_policy,
+    load_policy,
+    sha256_of,
+)
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo import (
     POLISH,
@@ -287,7 +295,9 @@ def test_polish_phase_starts_from_the_main_runs_last_snapshot_and_exports_both(
         and sidecar["ppo"] == json.loads((run / "config.json").read_text())["ppo"]
     )
     obs = np.random.default_rng(2).uniform(-30, 30, (64, 6))
-    assert load_policy(tmp_path / "m.pt")(obs) == pytest.approx(in_memory_action(agent, obs), abs=1e-6)
+    exported = load_policy(tmp_path / "m.pt")(obs)
+    assert np.array_equal(exported, in_memory_kernel_action(agent, obs))  # the file holds the agent's weights
+    assert exported == pytest.approx(in_memory_action(agent, obs), abs=PROBE_TOLERANCE)  # torch: CPU-dependent bits
     # a resumed run whose main phase is complete goes on with the polish phase only
     resumed = train(
         dataclasses.replace(config, polish_steps=4 * 64),
@@ -349,8 +359,16 @@ def test_training_command_of_a_run_from_python_names_every_flag(tmp_path, tiny_r
 
 
 def in_memory_action(agent: ActorCritic, obs: np.ndarray) -> np.ndarray:
+    """torch's actions of the in-memory actor: the last bits depend on the CPU's GEMM path."""
     with torch.no_grad():
         return agent.to_env_action(agent.actor(torch.as_tensor(obs, dtype=torch.float32))).numpy()
+
+
+def in_memory_kernel_action(agent: ActorCritic, obs: np.ndarray) -> np.ndarray:
+    """The inference kernel's actions of the in-memory actor: equal to its exported file's bit for bit."""
+    return kernel_policy(
+        DeterministicActor(agent.actor, agent.action_scale).eval(), {"sha256": None}, Path("in-memory")
+    )(obs)
 
 
 def test_export_load_round_trip_matches_the_in_memory_actor(tmp_path, tiny_run):
@@ -362,7 +380,8 @@ def test_export_load_round_trip_matches_the_in_memory_actor(tmp_path, tiny_run):
     assert sidecar["env_steps"] == 256 and sidecar["seed"] == TINY["seed"]
     assert sidecar["training"]["episode_steps_1h1t"] == SHORT_LIMIT
     obs = np.random.default_rng(0).uniform(-30, 30, (256, 6))
-    assert policy(obs) == pytest.approx(in_memory_action(agent, obs), abs=1e-6)
+    assert np.array_equal(policy(obs), in_memory_kernel_action(agent, obs))  # the file holds the agent's weights
+    assert policy(obs) == pytest.approx(in_memory_action(agent, obs), abs=PROBE_TOLERANCE)  # torch: CPU-dependent bits
 
 
 def test_exported_action_bound_is_inside_the_module(tmp_path, short_params):
