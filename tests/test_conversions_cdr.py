@@ -21,6 +21,7 @@ def random_state(rng, n, m, frame="world"):
         herders=rng.normal(scale=20, size=(n, 2)),
         targets=rng.normal(scale=20, size=(m, 2)),
         chi=float(rng.random()),
+        herder_yaw=rng.uniform(-3.2, 3.2, size=n) if rng.random() < 0.5 else None,
     )
 
 
@@ -38,6 +39,20 @@ def test_swarm_state_bytes_read_like_the_message(n, m, frame):
     for field in ("herder_ids", "herder_active", "herders", "targets"):
         a, b = getattr(got, field), getattr(want, field)
         assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
+    assert np.array_equal(got.yaw(), want.yaw()) and np.array_equal(got.yaw(), state.yaw())
+
+
+@pytest.mark.parametrize("n, m, frame", [(10, 100, "world"), (1, 1, "w"), (3, 0, "a_longer_frame_id"), (0, 5, "")])
+def test_swarm_state_built_as_bytes_deserializes_to_the_message(n, m, frame):
+    """Byte equality with rclpy's serialization would be wrong: rclpy leaves alignment padding uninitialised
+    and, with empty sequences, appends bytes after the message."""
+    from shepherd_msgs.msg import SwarmState
+
+    rng = np.random.default_rng(n * 7 + m)
+    for _ in range(5):
+        state = random_state(rng, n, m)
+        data = conversions.swarm_state_cdr(state, frame)
+        assert deserialize_message(data, SwarmState) == conversions.swarm_state_msg(state, frame)
 
 
 @pytest.mark.parametrize("frame", ["world", "", "odd", "seven77"])

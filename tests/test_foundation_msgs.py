@@ -15,7 +15,7 @@ HELPER = str(Path(pubsub.__file__).resolve())
 
 
 def test_messages_import_with_documented_fields():
-    from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
+    from shepherd_msgs.msg import EpisodeStatus, HerderCommands, ObstacleSet, SwarmState
 
     assert SwarmState.get_fields_and_field_types() == {
         "header": "std_msgs/Header",
@@ -26,6 +26,7 @@ def test_messages_import_with_documented_fields():
         "herder_active": "sequence<boolean>",
         "herder_x": "sequence<double>",
         "herder_y": "sequence<double>",
+        "herder_yaw": "sequence<double>",
         "target_x": "sequence<double>",
         "target_y": "sequence<double>",
         "chi": "double",
@@ -50,6 +51,13 @@ def test_messages_import_with_documented_fields():
         "success": "boolean",
         "gathering_time": "double",
         "mean_path_length": "double",
+    }
+    assert HerderCommands.get_fields_and_field_types() == {
+        "header": "std_msgs/Header",
+        "herder_ids": "sequence<uint32>",
+        "linear_x": "sequence<double>",
+        "linear_y": "sequence<double>",
+        "angular_z": "sequence<double>",
     }
 
 

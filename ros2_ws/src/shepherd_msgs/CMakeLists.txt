@@ -9,6 +9,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SwarmState.msg"
   "msg/ObstacleSet.msg"
   "msg/EpisodeStatus.msg"
+  "msg/HerderCommands.msg"
   DEPENDENCIES std_msgs
 )
 

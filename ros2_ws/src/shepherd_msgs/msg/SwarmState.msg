@@ -12,6 +12,7 @@ uint32[] herder_ids       # herder ids (the <id> of /herder_<id>/cmd_vel), lengt
 bool[] herder_active      # true if herder i is active (moving) in this step, length N_H
 float64[] herder_x        # herder x positions, a.u., frame world, length N_H
 float64[] herder_y        # herder y positions, a.u., frame world, length N_H
+float64[] herder_yaw      # herder headings, rad from the world x axis (CCW), length N_H (holonomic herders: 0)
 
 float64[] target_x        # target x positions, a.u., frame world, length N_T
 float64[] target_y        # target y positions, a.u., frame world, length N_T

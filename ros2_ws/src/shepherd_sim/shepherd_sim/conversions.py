@@ -61,7 +61,8 @@ def points_to_xy(points: np.ndarray) -> tuple[list[float], list[float]]:
 
 @dataclass(frozen=True)
 class SwarmArrays:
-    """One SwarmState as arrays: herders (N, 2), targets (M, 2), herder_ids (N,) int, herder_active (N,) bool."""
+    """One SwarmState as arrays: herders (N, 2), targets (M, 2), herder_ids (N,) int, herder_active (N,) bool,
+    herder_yaw (N,) rad (None when built: zeros, the holonomic herders' heading)."""
 
     stamp_ns: int
     episode: int
@@ -72,6 +73,11 @@ class SwarmArrays:
     herders: np.ndarray
     targets: np.ndarray
     chi: float
+    herder_yaw: np.ndarray | None = None
+
+    def yaw(self) -> np.ndarray:
+        """herder_yaw (N,) rad, zeros where it was not set."""
+        return np.zeros(len(self.herders)) if self.herder_yaw is None else np.asarray(self.herder_yaw, dtype=float)
 
 
 def swarm_arrays(msg: Any) -> SwarmArrays:
@@ -86,7 +92,15 @@ def swarm_arrays(msg: Any) -> SwarmArrays:
         herders=herder_points(msg),
         targets=target_points(msg),
         chi=float(msg.chi),
+        herder_yaw=_optional_array(msg, "herder_yaw"),
     )
+
+
+def _optional_array(msg: Any, name: str) -> np.ndarray | None:
+    """Field ``name`` of ``msg`` as a float array, None where it is absent or empty (bags recorded
+    before the field existed decode without it)."""
+    values = getattr(msg, name, None)
+    return np.asarray(values, dtype=float).reshape(-1) if values is not None and len(values) else None
 
 
 def herder_points(msg: Any) -> np.ndarray:
@@ -109,6 +123,7 @@ def swarm_state_msg(state: SwarmArrays, frame_id: str = FRAME):
     msg.herder_ids = np.asarray(state.herder_ids).tolist()
     msg.herder_active = np.asarray(state.herder_active, dtype=bool).tolist()
     msg.herder_x, msg.herder_y = points_to_xy(state.herders)
+    msg.herder_yaw = state.yaw().tolist()
     msg.target_x, msg.target_y = points_to_xy(state.targets)
     msg.chi = float(state.chi)
     return msg
@@ -225,7 +240,7 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
     episode, step, t = r.scalar("I"), r.scalar("Q"), r.scalar("d")
     ids = r.array("<u4", 4).astype(np.int64)
     active = r.array("u1", 1).astype(bool)
-    hx, hy, tx, ty = (r.array("<f8", 8) for _ in range(4))
+    hx, hy, yaw, tx, ty = (r.array("<f8", 8) for _ in range(5))
     chi = r.scalar("d")
     return SwarmArrays(
         stamp_ns=sec * NS_PER_S + nanosec,
@@ -237,7 +252,44 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
         herders=xy_to_points(hx, hy),
         targets=xy_to_points(tx, ty),
         chi=chi,
+        herder_yaw=yaw.copy(),
     )
+
+
+def _cdr_array(out: bytearray, values: np.ndarray, dtype: str) -> None:
+    """Append a CDR sequence (uint32 length, aligned elements) of ``values`` as ``dtype`` to ``out``."""
+    arr = np.ascontiguousarray(values, dtype=dtype).reshape(-1)
+    _cdr_align(out, 4)
+    out += struct.pack("<I", arr.size)
+    if arr.size:
+        _cdr_align(out, arr.itemsize)
+        out += arr.tobytes()
+
+
+def _cdr_align(out: bytearray, size: int) -> None:
+    out += b"\x00" * (-(len(out) - 4) % size)
+
+
+def _cdr_header(stamp_ns: int, frame_id: str) -> bytearray:
+    """The encapsulation and a std_msgs/Header (stamp, frame_id)."""
+    text = frame_id.encode() + b"\x00"
+    return bytearray(_CDR_LE + struct.pack("<iII", stamp_ns // NS_PER_S, stamp_ns % NS_PER_S, len(text)) + text)
+
+
+def swarm_state_cdr(state: SwarmArrays, frame_id: str = FRAME) -> bytes:
+    """:func:`swarm_state_msg` serialized (CDR bytes), built from the arrays without a message object."""
+    out = _cdr_header(state.stamp_ns, frame_id)
+    _cdr_align(out, 4)
+    out += struct.pack("<I", state.episode)
+    _cdr_align(out, 8)
+    out += struct.pack("<Qd", state.step, state.t)
+    _cdr_array(out, state.herder_ids, "<u4")
+    _cdr_array(out, state.herder_active, "u1")
+    for values in (state.herders[:, 0], state.herders[:, 1], state.yaw(), state.targets[:, 0], state.targets[:, 1]):
+        _cdr_array(out, values, "<f8")
+    _cdr_align(out, 8)
+    out += struct.pack("<d", state.chi)
+    return bytes(out)
 
 
 def command_of_cdr(data: bytes) -> tuple[int, np.ndarray]:
