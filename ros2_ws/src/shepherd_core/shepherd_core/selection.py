@@ -192,6 +192,38 @@ def herder_commands(
     return commands
 
 
+def group_commands(
+    rows: np.ndarray,
+    controller: Controller,
+    herders: np.ndarray,
+    targets: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+    herding: HerdingConfig | None = None,
+    t: float = 0.0,
+) -> np.ndarray:
+    """Commands (K, 2) a.u./s of the herders at indices ``rows`` (K,) of one episode (herders (1, N, 2),
+    targets (1, M, 2)): what K herder nodes compute, each from the shared state and its own index.
+
+    One selection for the episode, one controller call on the rows that have a target and one idle
+    rule call on the others. Every herder's command equals :func:`single_herder_command` of its
+    row alone: the selection is per herder, the inference kernel row-independent, the idle rules
+    per herder (tests/test_group_commands.py).
+    """
+    herders = as_points(herders)
+    rows = np.asarray(rows, dtype=np.int64).reshape(-1)
+    obs, has_target, command = observe(herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active)
+    mine = np.zeros(has_target.shape, dtype=bool)
+    mine[0, rows] = True
+    drive = mine & has_target
+    if drive.any():
+        command[drive] = np.asarray(controller(obs[drive]), dtype=float)
+    apply_idle_rule(command, herders, targets, mine & ~has_target, t, params, herding, sensing_radius)
+    return command[0, rows]
+
+
 def single_herder_command(
     herder: int,
     controller: Controller,
@@ -211,16 +243,18 @@ def single_herder_command(
     idle rule as :func:`herder_commands`, with the controller called on this herder's row only.
     A herder without a target takes its idle command and draws nothing from ``rng``.
     """
+    if rng is None:
+        return group_commands(
+            np.array([herder]), controller, herders, targets, obstacles, params, sensing_radius, active, herding, t
+        )[0]
     herders = as_points(herders)
-    obs, has_target, command = observe(
-        herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active
-    )  # the evaluator's kernel
+    obs, has_target, command = observe(herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active)
     if not has_target[0, herder]:
         idle = np.zeros(has_target.shape, dtype=bool)
         idle[0, herder] = True
         apply_idle_rule(command, herders, targets, idle, t, params, herding, sensing_radius)
         return command[0, herder]
-    if rng is not None:  # closest-obstacle ties drawn as before: one draw per tied herder, row-major
-        nearest = closest_obstacle(herders, obstacles, params, rng)
-        obs[..., 4:6] = np.take_along_axis(obstacles.centers, nearest[..., None], axis=1)
+    # closest-obstacle ties drawn as before: one draw per tied herder, row-major
+    nearest = closest_obstacle(herders, obstacles, params, rng)
+    obs[..., 4:6] = np.take_along_axis(obstacles.centers, nearest[..., None], axis=1)
     return np.asarray(controller(obs[0, herder : herder + 1]), dtype=float)[0]
