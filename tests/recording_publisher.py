@@ -46,7 +46,7 @@ def main():
     from geometry_msgs.msg import PoseArray, TwistStamped
     from rosgraph_msgs.msg import Clock
     from shepherd_core.controllers.vortex import VortexController
-    from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
+    from shepherd_msgs.msg import EpisodeStatus, HerderCommands, HerderGroup, ObstacleSet, SwarmState
     from shepherd_sim import conversions, topics
     from shepherd_sim.views import pose_array
     from shepherd_core.params import load_params
@@ -65,7 +65,10 @@ def main():
         "targets": node.create_publisher(PoseArray, topics.TARGET_POSES, stream),
         "markers": node.create_publisher(MarkerArray, topics.MARKERS, stream),
         "clock": node.create_publisher(Clock, topics.CLOCK, stream),
+        "commands": node.create_publisher(HerderCommands, topics.COMMANDS, stream),
+        "groups": node.create_publisher(HerderGroup, topics.HERDER_GROUPS, topics.roster_qos()),
     }
+    pub["groups"].publish(HerderGroup(name="/recording_test_publisher", herder_ids=list(range(N_HERDERS))))
     cmd = [node.create_publisher(TwistStamped, topics.herder_cmd_topic(i), stream) for i in range(N_HERDERS)]
     deadline = time.monotonic() + 30.0
     while pub["state"].get_subscription_count() < 1 or any(p.get_subscription_count() < 1 for p in cmd):
@@ -124,6 +127,7 @@ def main():
                 u = herder_commands(controller, sim.herders, sim.targets, sim.obstacles, params)
                 for i in range(N_HERDERS):
                     cmd[i].publish(conversions.command_msg(st, u[0, i]))
+                pub["commands"].publish(conversions.herder_commands_cdr(ns, np.arange(N_HERDERS), u[0]))
                 sim.step(u)
                 index += 1
                 k += 1

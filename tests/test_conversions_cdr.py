@@ -77,3 +77,26 @@ def test_command_bytes_both_ways(frame):
 def test_not_cdr_is_a_value_error():
     with pytest.raises(ValueError):
         conversions.command_of_cdr(b"\x00\x00\x00\x00")
+
+
+@pytest.mark.parametrize("k, frame", [(0, "world"), (1, ""), (5, "odd"), (50, "world")])
+def test_herder_commands_bytes_both_ways(k, frame):
+    from shepherd_msgs.msg import HerderCommands
+
+    rng = np.random.default_rng(k)
+    ns, ids = int(rng.integers(0, 10**13)), rng.permutation(100)[:k]
+    linear, angular = rng.normal(scale=8, size=(k, 2)), rng.normal(size=k)
+    data = conversions.herder_commands_cdr(ns, ids, linear, angular, frame)
+    msg = deserialize_message(data, HerderCommands)
+    assert conversions.stamp_to_ns(msg.header.stamp) == ns and msg.header.frame_id == frame
+    assert list(msg.herder_ids) == ids.tolist() and list(msg.angular_z) == angular.tolist()
+    assert list(msg.linear_x) == linear[:, 0].tolist() and list(msg.linear_y) == linear[:, 1].tolist()
+    got_ns, got_ids, got_linear, got_angular = conversions.herder_commands_of_cdr(serialize_message(msg))
+    assert got_ns == ns and np.array_equal(got_ids, ids) and np.array_equal(got_linear, linear.reshape(-1, 2))
+    assert np.array_equal(got_angular, angular)
+
+
+def test_clock_bytes():
+    from rosgraph_msgs.msg import Clock
+
+    assert deserialize_message(conversions.clock_cdr(12_345_678_901), Clock) == conversions.clock_msg(12_345_678_901)

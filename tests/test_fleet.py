@@ -113,8 +113,8 @@ def test_34_herder_processes_all_join(tmp_path, domain_id):
     assert len(list((out / "logs").glob("herder_*.log"))) == 34
 
 
-def test_composed_herders_one_process_each_own_namespace(tmp_path, domain_id):
-    """--herders-per-process 3: one `shepherd_herder.herders` process holds herders 0..2, each its own node."""
+def test_composed_herders_one_process(tmp_path, domain_id):
+    """--herders-per-process 3: one `shepherd_herder.herders` process answers for herders 0..2 on /swarm/commands."""
     out = tmp_path / "run"
     proc = launcher(
         [
@@ -137,7 +137,7 @@ def test_composed_herders_one_process_each_own_namespace(tmp_path, domain_id):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     assert [p.name for p in (out / "logs").glob("herder*.log")] == ["herders_0-2.log"]
     text = log_text(out / "logs" / "herders_0-2.log")
-    assert "3 herders 0..2 in one process with vortex heuristic" in text
+    assert "3 herders 0..2 in one process with vortex heuristic" in text and "answering on /swarm/commands" in text
     record = json.loads((out / "metrics.jsonl").read_text().splitlines()[0])
     assert record["steps"] == 100 and record["never_joined"] == [] and record["inactive_events"] == 0
 
@@ -249,6 +249,45 @@ def test_duplicate_herder_id_fails_lockstep(tmp_path, fleet_env):
     record = json.loads(metrics.read_text().splitlines()[0])
     assert record["duplicate_ids"] == {"1": 2} and "duplicate herder ids [1]" in record["aborted"]
     assert record["steps"] < 20000
+
+
+def herder_process(ids: str, env: dict, log: Path, *ros_args: str) -> subprocess.Popen:
+    """``python -m shepherd_herder.herders --ids IDS --controller vortex`` with its output in ``log``."""
+    cmd = [sys.executable, "-m", "shepherd_herder.herders", "--ids", ids, "--controller", "vortex"]
+    with open(log, "wb") as f:
+        return subprocess.Popen(
+            [*cmd, "--ros-args", "-p", "world_timeout_s:=1.0", *ros_args], env=env, stdout=f, stderr=f
+        )
+
+
+def test_herder_processes_sharing_an_id_fail_lockstep(tmp_path, fleet_env):
+    """Two herder processes both announcing herder 1: the world names both, records the id and exits 1."""
+    metrics = tmp_path / "metrics.jsonl"
+    procs = [herder_process("0-1", fleet_env, tmp_path / "a.log"), herder_process("1-2", fleet_env, tmp_path / "b.log")]
+    world = ros2_run("shepherd_sim", "world", world_args(metrics, 3, 20000), fleet_env, tmp_path / "world.log")
+    try:
+        world.wait(120)
+    finally:
+        stop([world, *procs])
+    text = log_text(tmp_path / "world.log")
+    assert world.returncode == 1, text
+    assert "duplicate herder id 1: announced by 2 herder processes ['/herders_" in text
+    record = json.loads(metrics.read_text().splitlines()[0])
+    assert record["duplicate_ids"] == {"1": 2} and "duplicate herder ids [1]" in record["aborted"]
+
+
+def test_herder_process_on_per_herder_topics(tmp_path, fleet_env):
+    """group_commands:=false: the process answers on each /herder_<id>/cmd_vel; the episode runs with every herder."""
+    metrics = tmp_path / "metrics.jsonl"
+    proc = herder_process("0-2", fleet_env, tmp_path / "h.log", "-p", "group_commands:=false")
+    world = ros2_run("shepherd_sim", "world", world_args(metrics, 3, 80), fleet_env, tmp_path / "world.log")
+    try:
+        assert world.wait(120) == 0, log_text(tmp_path / "world.log")
+    finally:
+        stop([world, proc])
+    assert "answering on each /herder_<id>/cmd_vel" in log_text(tmp_path / "h.log")
+    record = json.loads(metrics.read_text().splitlines()[0])
+    assert record["steps"] == 80 and record["never_joined"] == [] and record["inactive_events"] == 0
 
 
 def test_herder_with_other_obstacle_sizes_exits_2(tmp_path, fleet_env):

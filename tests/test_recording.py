@@ -125,7 +125,8 @@ def test_every_topic_recorded_with_rosbag2_layout(recorded):
         assert c["count"] > 0, topic
         qos = yaml.safe_load(c["metadata"]["offered_qos_profiles"])
         assert qos[0]["reliability"] == "reliable"
-        assert qos[0]["durability"] == ("transient_local" if topic == topics.OBSTACLES else "volatile")
+        latched = topic in (topics.OBSTACLES, topics.HERDER_GROUPS)
+        assert qos[0]["durability"] == ("transient_local" if latched else "volatile")
     decoded = {}
     for topic, _, msg in bag.iter_decoded(recorded["bag"]):
         decoded.setdefault(topic, msg)

@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ObstacleSet.msg"
   "msg/EpisodeStatus.msg"
   "msg/HerderCommands.msg"
+  "msg/HerderGroup.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -1,8 +1,9 @@
 """`ros2 run shepherd_bag recorder`: record every topic of the shepherd stack into a rosbag2 MCAP bag.
 
 Topics (shepherd_sim.topics): /swarm/state, /swarm/obstacles (latched), /swarm/status,
-/swarm/herders, /swarm/targets, /swarm/markers, /clock and /herder_<i>/cmd_vel for
-i < num_herders. Every subscription is raw (``raw=True``): the CDR bytes go to the bag as
+/swarm/herders, /swarm/targets, /swarm/markers, /clock, /swarm/commands (the herder processes'
+answers, one message per process and state), /swarm/herder_groups (latched) and /herder_<i>/cmd_vel
+for i < num_herders. Every subscription is raw (``raw=True``): the CDR bytes go to the bag as
 received, with no decode/re-encode; only the small EpisodeStatus messages are also decoded, to
 know when the run is over. Subscriptions use the contract's QoS (reliable, depth 1000; latched
 for obstacles), created before the world starts so no step is missed. A topic's channel is
@@ -88,6 +89,8 @@ def contract_topics(num_herders: int) -> list[tuple[str, str, bool]]:
         (topics.TARGET_POSES, "geometry_msgs/msg/PoseArray", False),
         (topics.MARKERS, "visualization_msgs/msg/MarkerArray", False),
         (topics.CLOCK, "rosgraph_msgs/msg/Clock", False),
+        (topics.COMMANDS, "shepherd_msgs/msg/HerderCommands", False),
+        (topics.HERDER_GROUPS, "shepherd_msgs/msg/HerderGroup", True),
     ]
     out += [(topics.herder_cmd_topic(i), "geometry_msgs/msg/TwistStamped", False) for i in range(num_herders)]
     return out
@@ -208,7 +211,11 @@ class Recorder:
         self._drained_at: float | None = None
         self.subs = []
         for topic, type_name, latched in contract_topics(cfg.num_herders):
-            qos = topics.latched_qos() if latched else topics.stream_qos()
+            qos = (
+                (topics.roster_qos() if topic == topics.HERDER_GROUPS else topics.latched_qos())
+                if latched
+                else topics.stream_qos()
+            )
             self.subs.append(
                 node.create_subscription(
                     message_class(type_name), topic, self._callback(topic, type_name, qos), qos, raw=True

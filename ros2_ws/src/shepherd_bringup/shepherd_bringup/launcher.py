@@ -11,9 +11,9 @@ and an animation of each episode (episode_<e>.gif, .mp4 where ffmpeg is installe
 
 Ctrl-C / SIGTERM: the world and herders get SIGINT, then SIGTERM and SIGKILL after --grace
 seconds; the recorder is stopped last with SIGINT, so the bag is closed and readable.
-Herders: ``--herders-per-process K`` nodes per process (``python -m shepherd_herder.herders``,
-one executor, one node per herder), 1 for one ``ros2 run shepherd_herder herder`` per herder;
-default one process per CPU core. DDS: the fleet profile ``ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml``
+Herders: ``--herders-per-process K`` herders per process (``python -m shepherd_herder.herders``:
+one node, one state subscription, one batched decision, one /swarm/commands message per state),
+1 for one ``ros2 run shepherd_herder herder`` per herder; default one process per CPU core. DDS: the fleet profile ``ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml``
 (localhost, up to 120 participants per domain).
 Exit: 0 when every episode ran and the recording and analysis succeeded, 1 when a process
 failed, a herder process exited early, a herder never joined or two herders shared an id
@@ -127,9 +127,10 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         type=int,
         default=0,
         metavar="K",
-        help="herder nodes per process: 1 = one `ros2 run shepherd_herder herder` per herder (deployment form), "
-        "K > 1 = `python -m shepherd_herder.herders` processes of K nodes each; 0 (default) = N / "
-        "CPU cores, one process per core",
+        help="herders per process: 1 = one `ros2 run shepherd_herder herder` per herder (deployment form, "
+        "each answering on its cmd_vel), K > 1 = `python -m shepherd_herder.herders` processes of K herders "
+        "each (one parse and one batched decision per state, all answers in one /swarm/commands message); "
+        "0 (default) = N / CPU cores, one process per core",
     )
     args = ap.parse_args(argv)
     if args.max_steps is not None and args.max_steps < 1:

@@ -2,10 +2,11 @@
 
 Subscribes only to the world's /swarm/state and /swarm/obstacles and answers every state with
 a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u./s, header.stamp copied
-from the state it answers). The command is the core's
-:func:`shepherd_core.selection.single_herder_command` (decentralized target selection, closest
-obstacle, observation [H, T*, P]) driven by the learned policy (parameter ``model_path``,
-sha256-checked) or by the vortex heuristic (``controller: vortex``).
+from the state it answers); announces itself once on the latched /swarm/herder_groups. The
+answering loop is :class:`shepherd_herder.answering.Herders` with this one id: the core's
+:func:`shepherd_core.selection.group_commands` (decentralized target selection, closest obstacle,
+observation [H, T*, P]) driven by the learned policy (parameter ``model_path``, sha256-checked)
+or by the vortex heuristic (``controller: vortex``).
 
 Identity, the ROS 2 way: a read-only ``id`` parameter and the namespace ``/herder_<id>``.
 ``--id`` and ``--controller`` (read from the argv that ``remove_ros_args`` leaves) only set the
@@ -25,24 +26,18 @@ import argparse
 import dataclasses
 import math
 import sys
-import time
 from typing import Callable
 
-import numpy as np
 import rclpy
-from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
-from shepherd_msgs.msg import ObstacleSet, SwarmState
 
 from shepherd_core import registry
-from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, ParamsError, load_herding, load_params
 from shepherd_core.paths import default_model_path
-from shepherd_core.selection import single_herder_command
-from shepherd_sim import conversions, topics
-from shepherd_sim.command_link import CommandLink
+from shepherd_herder.answering import Herders
+from shepherd_sim import topics
 from shepherd_sim.ros_common import (
     NodeConfigError,
     coerce,
@@ -52,7 +47,6 @@ from shepherd_sim.ros_common import (
     make_executor,
     shutdown,
     spin_while,
-    steady_clock,
 )
 
 PROG = "herder"
@@ -188,58 +182,8 @@ def make_controller(kind: str, model_path: str, params):
     return controller, what
 
 
-def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:
-    """One line naming the obstacle sizes (L, S, corner radius) where the world's ObstacleSet and
-    this herder's params differ, or None when they agree."""
-    pairs = (("obstacle_length", msg.length), ("obstacle_width", msg.width), ("corner_radius", msg.corner_radius))
-    diff = [
-        f"{name} {getattr(params, name):g} (world {value:g})"
-        for name, value in pairs
-        if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)
-    ]
-    if not diff:
-        return None
-    return (
-        f"this herder's parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
-    )
-
-
-class WorldWatch:
-    """Logs when the world goes silent (no state for ``timeout_s`` s of wall time) and when a
-    world appears again or a new one starts (state stamps restart: they only grow within a run)."""
-
-    def __init__(self, log, timeout_s: float) -> None:
-        self.log, self.timeout_s = log, timeout_s
-        self.last_wall: float | None = None  # monotonic s of the last state
-        self.last_stamp_ns = -1
-        self.silent = False
-        self.worlds = 0  # worlds seen so far
-
-    def on_state(self, stamp_ns: int, now: float) -> None:
-        """A state with ``stamp_ns`` arrived at ``now``."""
-        if self.last_wall is None or stamp_ns < self.last_stamp_ns:
-            self.worlds += 1
-            if self.worlds > 1:
-                self.log.warning(
-                    f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world "
-                    f"#{self.worlds} seen by this herder)"
-                )
-        elif self.silent:
-            self.log.info(f"the world is back after {now - self.last_wall:.1f} s of silence")
-        self.silent = False
-        self.last_wall, self.last_stamp_ns = now, stamp_ns
-
-    def check(self, now: float) -> None:
-        """Periodic check: warn once per silence."""
-        if self.last_wall is not None and not self.silent and now - self.last_wall > self.timeout_s:
-            self.silent = True
-            self.log.warning(
-                f"the world went silent: no state for {now - self.last_wall:.1f} s (waiting for it or a new one)"
-            )
-
-
-class Herder:
-    """Answers each SwarmState with this herder's command."""
+class Herder(Herders):
+    """One herder: answers each SwarmState with its command on ``cmd_vel`` (relative to the node's namespace)."""
 
     def __init__(
         self,
@@ -251,70 +195,10 @@ class Herder:
         herding: HerdingConfig,
         world_timeout_s: float = 3.0,
     ) -> None:
-        self.node, self.id, self.controller, self.params = node, herder_id, controller, params
-        self.sensing_radius, self.herding = sensing_radius, herding
-        self.log = node.get_logger()
-        self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
-        self.watch = WorldWatch(self.log, world_timeout_s)
-        node.create_timer(
-            min(1.0, world_timeout_s / 2), lambda: self.watch.check(time.monotonic()), clock=steady_clock()
+        super().__init__(
+            node, [herder_id], controller, params, sensing_radius, herding, world_timeout_s, [topics.CMD_VEL]
         )
-        self.obstacles = None
-        self.obstacles_ns = None
-        self.pending = None  # a state that arrived before its episode's obstacles
-        self.warned_missing = False
-        self.link = CommandLink(node, herder_id)  # state QoS (realtime: freshest only) and test-only command faults
-        self.error = self.error or self.link.error
-        self.pub = node.create_publisher(TwistStamped, topics.CMD_VEL, topics.stream_qos())
-        node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
-        # raw: the state arrives as CDR bytes and is read straight into arrays (conversions.swarm_arrays_cdr)
-        node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos, raw=True)
-
-    def on_obstacles(self, msg: ObstacleSet) -> None:
-        mismatch = obstacle_mismatch(msg, self.params)
-        if mismatch is not None:
-            self.error = mismatch
-            return
-        centers, yaw = conversions.obstacle_arrays(msg)
-        self.obstacles = Obstacles(centers[None], yaw[None])
-        self.obstacles_ns = conversions.stamp_to_ns(msg.header.stamp)
-        if self.pending is not None:
-            state, self.pending = self.pending, None
-            self.on_state(state)
-
-    def on_state(self, data: bytes) -> None:
-        """One serialized SwarmState: answer it with this herder's command (serialized too)."""
-        if self.error is not None:
-            return
-        state = conversions.swarm_arrays_cdr(data)
-        self.watch.on_state(state.stamp_ns, time.monotonic())
-        # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
-        if self.obstacles is None or (state.step == 0 and self.obstacles_ns != state.stamp_ns):
-            self.pending = data
-            return
-        ids = state.herder_ids
-        row = np.flatnonzero(ids == self.id)
-        if row.size == 0:
-            if not self.warned_missing:
-                self.log.warning(
-                    f"herder id {self.id} is not in the world's state (ids {ids.min()}..{ids.max()}): not answering"
-                )
-                self.warned_missing = True
-            return
-        # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
-        u = single_herder_command(
-            int(row[0]),
-            self.controller,
-            state.herders[None],
-            state.targets[None],
-            self.obstacles,
-            self.params,
-            sensing_radius=self.sensing_radius,
-            active=state.herder_active[None],
-            herding=self.herding,
-            t=state.t,
-        )
-        self.link.publish(self.pub, conversions.command_cdr(state.stamp_ns, u))
+        self.id = herder_id
 
 
 def main(argv: list[str] | None = None) -> int:

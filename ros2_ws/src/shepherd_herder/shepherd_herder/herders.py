@@ -1,17 +1,21 @@
-"""`python -m shepherd_herder.herders --ids 0-99`: many herder nodes in one process (composition).
+"""`python -m shepherd_herder.herders --ids 0-49`: many herders in one process, for simulated fleets.
 
-The ROS composition pattern for simulating a large fleet on one host: one process, one rclpy
-context (one DDS participant), one executor, and one node per herder, each in its own namespace
-``/herder_<id>`` with its own subscriptions, publisher and decision (a :class:`Herder`, exactly
-as in a one-herder process). Nothing is shared between the nodes but the loaded controller (the
-policy's weights) and the physics parameters, both read-only. A herder process per robot stays
-the deployment form (`ros2 run shepherd_herder herder --id N`).
+One process, one node (``/herders_<first id>``), one state subscription and one parse per state,
+fanned out to the process's herders: :class:`shepherd_herder.answering.Herders` computes all their
+commands in one call (:func:`shepherd_core.selection.group_commands`: one selection, one inference
+kernel call on the rows with a target, one idle-rule call), each exactly the command that herder
+alone would send. Nothing passes between the herders; they share the loaded controller (the
+policy's weights) and the physics parameters, both read-only. The answers go out as one
+shepherd_msgs/HerderCommands per state on /swarm/commands (parameter ``group_commands``, default
+true), or, with ``group_commands:=false``, each on its herder's /herder_<id>/cmd_vel as a
+``ros2 run shepherd_herder herder`` would send it. A herder process per robot stays the
+deployment form (`ros2 run shepherd_herder herder --id N`).
 
 Arguments: ``--ids`` (ranges and lists: ``0-9``, ``0,2,5-7``), ``--controller policy|vortex``;
-``--ros-args -p name:=value`` sets the herder parameters of every node (model_path, params_file,
-sensing_radius, executor, world_timeout_s; not ``id``, which each node gets from ``--ids``).
-Exit 0 when stopped, 2 on a bad argument or model, or when a node's parameters disagree with
-the world's obstacles (one line naming the herder and the sizes).
+``--ros-args -p name:=value`` sets the herder parameters, shared by every herder of the process
+(model_path, params_file, sensing_radius, executor, world_timeout_s, realtime, ...: see
+:mod:`shepherd_herder.herder_node`) and ``group_commands``. Exit 0 when stopped, 2 on a bad
+argument or model, or when the parameters disagree with the world's obstacles (one line).
 """
 
 from __future__ import annotations
@@ -20,22 +24,20 @@ import argparse
 import sys
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 
 from shepherd_core import registry
 from shepherd_core.params import ParamsError, load_params
+from shepherd_herder.answering import Herders
 from shepherd_herder.herder_node import (
-    Herder,
     check_herder_config,
     declare_herder_params,
     load_herding_config,
     make_controller,
     start_ros,
 )
-from shepherd_herder.herder_node import PROG as NODE_NAME
 from shepherd_sim import topics
-from shepherd_sim.ros_common import NodeConfigError, fail, first_line, make_executor, spin_while
+from shepherd_sim.ros_common import NodeConfigError, declare, fail, first_line, make_executor, shutdown, spin_while
 
 PROG = "herders"
 
@@ -76,22 +78,6 @@ def parse_cli(argv: list[str]) -> argparse.Namespace:
     return args
 
 
-def create_nodes(ids: list[int]) -> list:
-    """One node named 'herder' per id, in /herder_<id>, with its read-only 'id' parameter."""
-    nodes = []
-    for i in ids:
-        node = rclpy.create_node(NODE_NAME, namespace=topics.herder_namespace(i))
-        node.declare_parameter(
-            "id",
-            i,
-            ParameterDescriptor(
-                description="herder id (the <id> of /herder_<id>/cmd_vel)", read_only=True, dynamic_typing=True
-            ),
-        )
-        nodes.append(node)
-    return nodes
-
-
 def main(argv: list[str] | None = None) -> int:
     try:
         return _main(sys.argv if argv is None else argv)
@@ -103,41 +89,41 @@ def _main(argv: list[str]) -> int:
     cli = start_ros(PROG, argv, parse_cli)
     if isinstance(cli, int):
         return cli
-    nodes: list = []
+    node = None
     try:
         try:
-            nodes = create_nodes(cli.ids)
-            configs = [declare_herder_params(node, cli.controller) for node in nodes]
-            cfg = configs[0]
+            node = rclpy.create_node(f"herders_{cli.ids[0]}")
+            cfg = declare_herder_params(node, cli.controller)
+            group = declare(
+                node,
+                "group_commands",
+                True,
+                "true: all answers in one HerderCommands on /swarm/commands; false: each on /herder_<id>/cmd_vel",
+                read_only=True,
+            )
             check_herder_config(cfg)
-            if any(c != cfg for c in configs):
-                raise NodeConfigError("per-node herder parameters differ: run such herders in their own processes")
             params = load_params(cfg.params_file or None)
             herding = load_herding_config(cfg)
-            controller, what = make_controller(
-                cfg.controller, cfg.model_path, params
-            )  # loaded once: the shared weights
+            controller, what = make_controller(cfg.controller, cfg.model_path, params)  # loaded once: shared weights
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))
         except Exception as exc:  # rclpy parameter exceptions
             return fail(PROG, first_line(exc))
         radius = cfg.sensing_radius if cfg.sensing_radius > 0 else None
-        herders = [
-            Herder(node, i, controller, params, radius, herding, cfg.world_timeout_s) for node, i in zip(nodes, cli.ids)
-        ]
-        for node in nodes:
-            executor.add_node(node)
-        nodes[0].get_logger().info(f"{len(herders)} herders {cli.ids[0]}..{cli.ids[-1]} in one process with {what}")
-        spin_while(executor, lambda: all(h.error is None for h in herders))
-        errors = [f"herder {h.id}: {h.error}" for h in herders if h.error is not None]
-        return fail(PROG, errors[0]) if errors else 0
+        cmd_topics = None if group else [topics.herder_cmd_topic(i) for i in cli.ids]
+        herders = Herders(node, cli.ids, controller, params, radius, herding, cfg.world_timeout_s, cmd_topics)
+        executor.add_node(node)
+        node.get_logger().info(
+            f"{len(cli.ids)} herders {cli.ids[0]}..{cli.ids[-1]} in one process with {what}, idle rule "
+            f"{herding.idle_behavior}, answering on {topics.COMMANDS if group else 'each /herder_<id>/cmd_vel'}"
+        )
+        spin_while(executor, lambda: herders.error is None)
+        return fail(PROG, herders.error) if herders.error is not None else 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown(node)
 
 
 if __name__ == "__main__":

@@ -224,7 +224,9 @@ class _CdrReader:
         return text
 
     def array(self, dtype: str, itemsize: int) -> np.ndarray:
-        n = self.scalar("I")
+        self._align(4)
+        (n,) = _U32.unpack_from(self.data, self.pos)
+        self.pos += 4
         if n:  # an empty sequence is its length only (no alignment for its elements)
             self._align(itemsize)
         out = np.frombuffer(self.data, dtype=dtype, count=n, offset=self.pos)
@@ -233,15 +235,24 @@ class _CdrReader:
 
 
 def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
-    """A serialized SwarmState (CDR bytes, e.g. from a raw subscription) as :class:`SwarmArrays`."""
+    """A serialized SwarmState (CDR bytes, e.g. from a raw subscription) as :class:`SwarmArrays`.
+
+    The herder processes' per-state parse: offsets computed in place, one ``np.frombuffer`` per
+    sequence (the generic :class:`_CdrReader` costs several times more at 100 herders)."""
     r = _CdrReader(data)
-    sec, nanosec = r.scalar("i"), r.scalar("I")
-    r.string()  # frame_id
-    episode, step, t = r.scalar("I"), r.scalar("Q"), r.scalar("d")
+    sec, nanosec, nframe = _HEADER.unpack_from(data, 4)
+    pos = 16 + nframe
+    pos += -(pos - 4) % 4
+    (episode,) = _U32.unpack_from(data, pos)
+    pos += 4
+    pos += -(pos - 4) % 8
+    step, t = _U64_F64.unpack_from(data, pos)
+    r.pos = pos + 16
     ids = r.array("<u4", 4).astype(np.int64)
     active = r.array("u1", 1).astype(bool)
     hx, hy, yaw, tx, ty = (r.array("<f8", 8) for _ in range(5))
-    chi = r.scalar("d")
+    r._align(8)
+    (chi,) = _F64.unpack_from(data, r.pos)
     return SwarmArrays(
         stamp_ns=sec * NS_PER_S + nanosec,
         episode=episode,
@@ -249,11 +260,25 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
         t=t,
         herder_ids=ids,
         herder_active=active,
-        herders=xy_to_points(hx, hy),
-        targets=xy_to_points(tx, ty),
+        herders=_points(hx, hy),
+        targets=_points(tx, ty),
         chi=chi,
         herder_yaw=yaw.copy(),
     )
+
+
+_HEADER = struct.Struct("<iII")
+_U32 = struct.Struct("<I")
+_F64 = struct.Struct("<d")
+_U64_F64 = struct.Struct("<Qd")
+
+
+def _points(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """(K, 2) float array of two (K,) coordinate arrays (a copy: the message buffer is not kept)."""
+    out = np.empty((len(x), 2))
+    out[:, 0] = x
+    out[:, 1] = y
+    return out
 
 
 def _cdr_array(out: bytearray, values: np.ndarray, dtype: str) -> None:
@@ -290,6 +315,38 @@ def swarm_state_cdr(state: SwarmArrays, frame_id: str = FRAME) -> bytes:
     _cdr_align(out, 8)
     out += struct.pack("<d", state.chi)
     return bytes(out)
+
+
+def clock_cdr(ns: int) -> bytes:
+    """:func:`clock_msg` serialized (CDR bytes)."""
+    return _CDR_LE + struct.pack("<iI", ns // NS_PER_S, ns % NS_PER_S)
+
+
+def herder_commands_cdr(
+    stamp_ns: int, herder_ids: np.ndarray, linear: np.ndarray, angular: np.ndarray | None = None, frame_id: str = FRAME
+) -> bytes:
+    """shepherd_msgs/HerderCommands serialized: ``herder_ids`` (K,), ``linear`` (K, 2) (linear_x, linear_y),
+    ``angular`` (K,) angular_z (None: zeros), answering the state stamped ``stamp_ns``."""
+    linear = np.asarray(linear, dtype=float).reshape(-1, 2)
+    out = _cdr_header(stamp_ns, frame_id)
+    _cdr_array(out, herder_ids, "<u4")
+    _cdr_array(out, linear[:, 0], "<f8")
+    _cdr_array(out, linear[:, 1], "<f8")
+    _cdr_array(out, np.zeros(len(linear)) if angular is None else angular, "<f8")
+    return bytes(out)
+
+
+def herder_commands_of_cdr(data: bytes) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """A serialized HerderCommands as (stamp ns, herder_ids (K,) int64, linear (K, 2), angular_z (K,)).
+    ValueError if the arrays' lengths differ."""
+    r = _CdrReader(data)
+    sec, nanosec = r.scalar("i"), r.scalar("I")
+    r.string()
+    ids = r.array("<u4", 4).astype(np.int64)
+    lx, ly, az = (r.array("<f8", 8) for _ in range(3))
+    if not (len(ids) == len(lx) == len(ly) == len(az)):
+        raise ValueError(f"HerderCommands arrays of lengths {len(ids)}, {len(lx)}, {len(ly)}, {len(az)}")
+    return sec * NS_PER_S + nanosec, ids, np.stack((lx, ly), axis=-1), az.copy()
 
 
 def command_of_cdr(data: bytes) -> tuple[int, np.ndarray]:

@@ -78,12 +78,21 @@ class HerderRoster:
         """(N,) s of silence after which each herder is inactive (startup timeout until first heard)."""
         return np.where(self.heard, self.herder_timeout_s, self.startup_timeout_s)
 
-    def _heard_from(self, i: int) -> bool:
-        """Herder ``i`` sent something: it is active; True if it was inactive."""
-        self.heard[i] = True
-        was_inactive = not self.active[i]
-        self.active[i] = True
-        return was_inactive
+    def _heard_from(self, ids: np.ndarray) -> np.ndarray:
+        """Herders ``ids`` (K,) sent something: they are active; returns those of them that were inactive."""
+        self.heard[ids] = True
+        back = ids[~self.active[ids]]
+        self.active[ids] = True
+        return back
+
+    def on_command(self, i: int, stamp_ns: int, velocity: np.ndarray, now: float) -> bool:
+        """:meth:`on_commands` of one herder ``i``; True if it was inactive and is active again."""
+        return self.on_commands(np.array([i]), stamp_ns, np.asarray(velocity, dtype=float).reshape(1, 2), now).size > 0
+
+    def on_commands(self, ids: np.ndarray, stamp_ns: int, velocities: np.ndarray, now: float) -> np.ndarray:
+        """Herders ``ids`` (K,) distinct answered the state ``stamp_ns`` with ``velocities`` (K, 2); returns
+        the ids that were inactive and are active again."""
+        raise NotImplementedError
 
     def deactivate(self, mask: np.ndarray) -> np.ndarray:
         """Mark the (N,) ``mask`` herders inactive; returns their ids."""
@@ -106,18 +115,20 @@ class Lockstep(HerderRoster):
         self.stamp_ns, self.published_at = stamp_ns, now
         self.answered[:] = False
 
-    def on_command(self, i: int, stamp_ns: int, velocity: np.ndarray, now: float) -> bool:
-        """Herder ``i`` answered the state ``stamp_ns`` with ``velocity`` (2,); True if it was
-        inactive and is active again.
+    def on_commands(self, ids: np.ndarray, stamp_ns: int, velocities: np.ndarray, now: float) -> np.ndarray:
+        """Herders ``ids`` (K,) distinct answered the state ``stamp_ns`` with ``velocities`` (K, 2); returns
+        the ids that were inactive and are active again.
 
         Only the first answer to the current state counts; an answer to an older state only
         shows that the herder is alive.
         """
-        was_inactive = self._heard_from(i)
-        if stamp_ns == self.stamp_ns and not self.answered[i]:
-            self.commands[i], self.command_time[i] = velocity, now
-            self.answered[i] = True
-        return was_inactive
+        back = self._heard_from(ids)
+        if stamp_ns == self.stamp_ns:
+            first = ~self.answered[ids]
+            take = ids[first]
+            self.commands[take], self.command_time[take] = velocities[first], now
+            self.answered[take] = True
+        return back
 
     def ready(self) -> bool:
         """True when every active herder has answered the current state."""
@@ -170,17 +181,17 @@ class Realtime(HerderRoster):
         self.published_states += 1
         self.latest_stamp_ns = stamp_ns
 
-    def on_command(self, i: int, stamp_ns: int, velocity: np.ndarray, now: float) -> bool:
-        """Herder ``i`` sent ``velocity`` (2,) (any stamp): its command from now on; True if it
-        was inactive and is active again."""
-        was_inactive = self._heard_from(i)
-        self.commands[i], self.command_time[i] = velocity, now
-        if stamp_ns > self.answered_stamp[i]:
-            self.answered[i] += 1
-            self.answered_stamp[i] = stamp_ns
+    def on_commands(self, ids: np.ndarray, stamp_ns: int, velocities: np.ndarray, now: float) -> np.ndarray:
+        """Herders ``ids`` (K,) distinct sent ``velocities`` (K, 2) (any stamp): their commands from now on;
+        returns the ids that were inactive and are active again."""
+        back = self._heard_from(ids)
+        self.commands[ids], self.command_time[ids] = velocities, now
+        newer = ids[stamp_ns > self.answered_stamp[ids]]
+        self.answered[newer] += 1
+        self.answered_stamp[newer] = stamp_ns
         if stamp_ns < self.latest_stamp_ns:
-            self.late[i] += 1
-        return was_inactive
+            self.late[ids] += 1
+        return back
 
     def counters(self) -> dict[str, Any]:
         """stale_commands, late_commands, unanswered_states (states published in the episode that a

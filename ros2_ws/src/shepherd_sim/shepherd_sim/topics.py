@@ -15,6 +15,8 @@ TARGET_POSES = "/swarm/targets"  # geometry_msgs/PoseArray, every view_every ste
 MARKERS = "/swarm/markers"  # visualization_msgs/MarkerArray, every view_every steps
 CLOCK = "/clock"  # rosgraph_msgs/Clock, every step
 CMD_VEL = "cmd_vel"  # geometry_msgs/TwistStamped, relative to the herder's namespace
+COMMANDS = "/swarm/commands"  # shepherd_msgs/HerderCommands: a herder process's answers to one state, in one message
+HERDER_GROUPS = "/swarm/herder_groups"  # shepherd_msgs/HerderGroup, latched: which herders a process runs
 
 
 def herder_namespace(herder_id: int) -> str:
@@ -50,6 +52,29 @@ def fresh_qos():
 def reader_qos(mode: str):
     """QoS of the per-step readers in ``mode``: lockstep needs every message, realtime the freshest."""
     return fresh_qos() if mode == "realtime" else stream_qos()
+
+
+def roster_qos():
+    """Reliable, transient local, deep: every herder process's one announcement, for late joiners too."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1000,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+
+
+def group_reader_qos(mode: str):
+    """QoS of the world's /swarm/commands reader: every message in lockstep; in realtime the freshest
+    ones, best effort, but a history deep enough for one message of each herder process (the topic
+    has one writer per process and a keep-last-1 reader would drop one process's answer for another's)."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    if mode != "realtime":
+        return stream_qos()
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def latched_qos():

@@ -16,13 +16,20 @@ Modes (the rules are :mod:`shepherd_sim.scheduling`, ROS-free and unit-tested):
   keep last 1: the newest command matters, not every one); herders started with ``realtime:=true``
   read the states the same way.
 
+Commands arrive on each herder's ``/herder_<id>/cmd_vel`` (TwistStamped: one herder per process,
+a robot) and on ``/swarm/commands`` (HerderCommands: all the answers of a process that runs many
+herders, one message per state; :mod:`shepherd_herder.herders`), read raw and alike. Herder
+processes announce their ids on the latched ``/swarm/herder_groups``: a herder is discovered when
+its cmd_vel has a publisher or an announcing process answers for it on /swarm/commands, and the
+world starts once the state reaches one reader per process (plus ``extra_state_subscribers``).
+
 Herders: a herder silent for ``herder_timeout_s`` while the world waits (or not discovered
 within ``startup_timeout_s``) is inactive (zero command, herder_active false); it is active
 again once it answers. Herders never discovered are named in the log and in every metrics
-record (``never_joined``). Identity: every 0.5 s each herder's cmd_vel topic must have one
-publisher; a second one (two herders with the same id) is logged and counted
-(``duplicate_ids``: id -> publishers); in lockstep it stops the run (record with ``aborted``,
-exit 1). Commands with NaN/inf are rejected (zero), out-of-range ones are
+record (``never_joined``). Identity: every 0.5 s each herder id must have one source: two
+answers to one state for one id, or one id announced by two processes (two herders with the same
+id) is logged and counted (``duplicate_ids``: id -> sources); in lockstep it stops the run (record
+with ``aborted``, exit 1). Commands with NaN/inf are rejected (zero), out-of-range ones are
 clamped to v_H per axis; both are counted and logged once per herder.
 
 Global time: header.stamp of state k of episode e is (sum over earlier episodes of their
@@ -52,9 +59,9 @@ import rclpy
 from geometry_msgs.msg import PoseArray, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
-from shepherd_msgs.msg import EpisodeStatus, ObstacleSet, SwarmState
-from visualization_msgs.msg import MarkerArray
+from shepherd_msgs.msg import EpisodeStatus, HerderCommands, HerderGroup, ObstacleSet, SwarmState
 from rosgraph_msgs.msg import Clock
+from visualization_msgs.msg import MarkerArray
 
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.scenario import ScenarioError, check_scenario_args
@@ -161,19 +168,22 @@ class CommandCheck:
         self.rejected = np.zeros(num_herders, dtype=np.int64)
         self.clamped = np.zeros(num_herders, dtype=np.int64)
 
-    def __call__(self, i: int, ux: float, uy: float) -> np.ndarray:
-        ux, uy = float(ux), float(uy)  # scalar math: this runs once per command
-        if not (math.isfinite(ux) and math.isfinite(uy)):
+    def __call__(self, ids: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The commands (K, 2) a.u./s to use for herders ``ids`` (K,) distinct that sent ``u`` (K, 2)."""
+        bad = ~np.isfinite(u).all(axis=1)
+        out = np.clip(np.where(bad[:, None], 0.0, u), -self.limit, self.limit)
+        clamped = ~bad & (out != u).any(axis=1)
+        for i, v in zip(ids[bad], u[bad]):
             if self.rejected[i] == 0:
-                self.logger.warning(f"herder {i}: non-finite command {[ux, uy]} rejected (counts as zero; logged once)")
-            self.rejected[i] += 1
-            return np.zeros(2)
-        cx, cy = min(max(ux, -self.limit), self.limit), min(max(uy, -self.limit), self.limit)
-        if cx != ux or cy != uy:
+                self.logger.warning(
+                    f"herder {i}: non-finite command {v.tolist()} rejected (counts as zero; logged once)"
+                )
+        for i, v in zip(ids[clamped], u[clamped]):
             if self.clamped[i] == 0:
-                self.logger.warning(f"herder {i}: command {[ux, uy]} beyond v_H={self.limit} clamped (logged once)")
-            self.clamped[i] += 1
-        return np.array([cx, cy])
+                self.logger.warning(f"herder {i}: command {v.tolist()} beyond v_H={self.limit} clamped (logged once)")
+        self.rejected[ids[bad]] += 1
+        self.clamped[ids[clamped]] += 1
+        return out
 
 
 class World:
@@ -196,7 +206,11 @@ class World:
         self.never_joined: list[int] = []  # herders not discovered within startup_timeout_s
         self.duplicates: dict[int, int] = {}  # herder id -> most publishers seen on its cmd_vel topic (> 1)
         self.answered_twice: set[int] = set()  # herder ids with two commands for one state
-        self.last_answer_ns: dict[int, int] = {}  # herder id -> stamp of the state it answered last
+        self.last_answer_ns = np.full(n, -1, dtype=np.int64)  # stamp of the state each herder answered last
+        self.groups: dict[
+            str, tuple[np.ndarray, bool]
+        ] = {}  # announced herder processes: name -> (ids, group_commands)
+        self.warned_ids: set[int] = set()  # out-of-range ids in commands or announcements, logged once
         self.sim = self._sample(0)  # infeasible layouts fail here, before any waiting
 
         stream, latched = topics.stream_qos(), topics.latched_qos()
@@ -218,6 +232,11 @@ class World:
             )
             for i in range(n)
         ]
+        # herder processes answering for many herders in one message, and their announcements
+        self.sub_commands = node.create_subscription(
+            HerderCommands, topics.COMMANDS, self._on_group_commands, topics.group_reader_qos(cfg.mode), raw=True
+        )
+        node.create_subscription(HerderGroup, topics.HERDER_GROUPS, self._on_group, topics.roster_qos())
 
         self.clock = steady_clock()
         self.wait_timer = node.create_timer(0.05, self._wait_for_herders, clock=self.clock)
@@ -237,10 +256,28 @@ class World:
             self.params, c.num_herders, c.num_targets, c.num_obstacles, [c.seed + episode], max_steps=c.max_steps
         )
 
+    def _found_herders(self) -> tuple[np.ndarray, bool]:
+        """(found (N,): herders whose answers can reach the world, True when every state reader is matched too).
+
+        A herder is found when its cmd_vel topic has a publisher, or when a process that answers on
+        /swarm/commands announced it and every such process's command writer is matched. The state
+        must reach one reader per announced process, one per other found herder (a process
+        that did not announce itself) and the extra readers (a recorder)."""
+        n = self.cfg.num_herders
+        found = np.array([s.get_publisher_count() > 0 for s in self.subs], dtype=bool)
+        announced = np.zeros(n, dtype=bool)
+        for ids, _ in self.groups.values():
+            announced[ids] = True
+        group_writers = sum(group for _, group in self.groups.values())
+        if self.sub_commands.get_publisher_count() >= group_writers:
+            for ids, group in self.groups.values():
+                found[ids] |= group
+        readers_needed = self.cfg.extra_state_subscribers + len(self.groups) + int((found & ~announced).sum())
+        return found, self.pub_state.get_subscription_count() >= readers_needed
+
     def _wait_for_herders(self) -> None:
-        found = np.array([s.get_publisher_count() > 0 for s in self.subs])
-        readers = self.pub_state.get_subscription_count()
-        all_found = found.all() and readers >= self.cfg.num_herders + self.cfg.extra_state_subscribers
+        found, readers_matched = self._found_herders()
+        all_found = found.all() and readers_matched
         now = time.monotonic()
         if not self.schedule.startup_over(all_found, now):
             return
@@ -341,6 +378,14 @@ class World:
         expires, and a herder restarted under its id meanwhile must be able to rejoin."""
         if self.finished:
             return
+        announced = np.zeros(self.cfg.num_herders, dtype=np.int64)
+        for ids, _ in self.groups.values():
+            announced[ids] += 1
+        for i in np.flatnonzero(announced > 1):
+            if announced[i] > self.duplicates.get(int(i), 1):
+                self.duplicates[int(i)] = int(announced[i])
+                names = [name for name, (ids, _) in self.groups.items() if i in ids]
+                self.log.error(f"duplicate herder id {i}: announced by {len(names)} herder processes {names}")
         for i in sorted(self.answered_twice):
             n = max(2, self.subs[i].get_publisher_count())
             if n > self.duplicates.get(i, 1):
@@ -371,19 +416,19 @@ class World:
             targets=t,
             chi=float(self.sim.chi[0]),
         )
-        msg = conversions.swarm_state_msg(state)
+        data = conversions.swarm_state_cdr(state)
         now = time.monotonic()
         self.schedule.published(ns, now)
         self.pub_times[ns] = now
         if len(self.pub_times) > LATENCY_KEEP:
             self.pub_times.pop(next(iter(self.pub_times)))
-        self.pub_state.publish(msg)
-        self.pub_clock.publish(Clock(clock=msg.header.stamp))
+        self.pub_state.publish(data)
+        self.pub_clock.publish(conversions.clock_cdr(ns))
         done = bool(self.sim.done[0])
         if k % self.cfg.status_every == 0 and not done:
             self._publish_status(done=False)
         if k % self.cfg.view_every == 0 or done:
-            stamp = msg.header.stamp
+            stamp = conversions.ns_to_stamp(ns)
             self.pub_herders.publish(views.pose_array(h, stamp))
             self.pub_targets.publish(views.pose_array(t, stamp))
             self.pub_markers.publish(views.marker_array(self.static_markers + views.agent_markers(h, t, stamp)))
@@ -429,22 +474,55 @@ class World:
 
     def _command_callback(self, i: int):
         def callback(data: bytes) -> None:
-            if self.finished:
-                return
-            now = time.monotonic()
             ns, velocity = conversions.command_of_cdr(data)
-            if self.last_answer_ns.get(i) == ns:
-                self.answered_twice.add(i)
-            self.last_answer_ns[i] = ns
-            u = self.check(i, velocity[0], velocity[1])
-            if ns in self.pub_times:
-                self.latencies.append(now - self.pub_times[ns])
-            if self.schedule.on_command(i, ns, u, now):
-                self.log.info(f"herder {i} answered: active again")
-            if isinstance(self.schedule, Lockstep):
-                self._maybe_step()
+            self._on_commands(np.array([i]), ns, velocity.reshape(1, 2))
 
         return callback
+
+    def _on_group_commands(self, data: bytes) -> None:
+        """One HerderCommands: the answers of a herder process's herders to one state."""
+        try:
+            ns, ids, linear, _ = conversions.herder_commands_of_cdr(data)
+        except ValueError as exc:
+            self.log.warning(f"malformed HerderCommands ignored: {exc}", once=True)
+            return
+        keep = self._known_ids(ids, "HerderCommands")
+        _, first = np.unique(ids[keep], return_index=True)
+        if first.size < keep.sum():
+            self.answered_twice.update(int(i) for i in np.delete(ids[keep], first))
+        self._on_commands(ids[keep][first], ns, linear[keep][first])
+
+    def _known_ids(self, ids: np.ndarray, what: str) -> np.ndarray:
+        """Mask of ``ids`` that are herders of this world (0..N-1); the others are logged once each."""
+        known = (ids >= 0) & (ids < self.cfg.num_herders)
+        for i in ids[~known]:
+            if int(i) not in self.warned_ids:
+                self.warned_ids.add(int(i))
+                self.log.warning(
+                    f"{what} for herder id {i} ignored: this world has herders 0..{self.cfg.num_herders - 1}"
+                )
+        return known
+
+    def _on_group(self, msg: HerderGroup) -> None:
+        """A herder process announced the herders it runs."""
+        ids = np.asarray(msg.herder_ids, dtype=np.int64)
+        self.groups[msg.name] = (ids[self._known_ids(ids, f"announcement of {msg.name}")], bool(msg.group_commands))
+
+    def _on_commands(self, ids: np.ndarray, ns: int, linear: np.ndarray) -> None:
+        """Herders ``ids`` (K,) distinct answered the state stamped ``ns`` with ``linear`` (K, 2) a.u./s."""
+        if self.finished or ids.size == 0:
+            return
+        now = time.monotonic()
+        self.answered_twice.update(int(i) for i in ids[self.last_answer_ns[ids] == ns])
+        self.last_answer_ns[ids] = ns
+        u = self.check(ids, linear)
+        if ns in self.pub_times:
+            self.latencies.extend([now - self.pub_times[ns]] * ids.size)
+        back = self.schedule.on_commands(ids, ns, u, now)
+        if back.size:
+            self.log.info(f"herders {back.tolist()} answered: active again")
+        if isinstance(self.schedule, Lockstep):
+            self._maybe_step()
 
     def _maybe_step(self) -> None:
         if not self.finished and self.schedule.ready():

@@ -1,0 +1,197 @@
+"""A herder process's answering loop, ROS-thin: one state subscription, one parse, one decision for all its herders.
+
+:class:`Herders` answers every SwarmState with the commands of the herder ids it runs. Whether a
+process runs one herder (``ros2 run shepherd_herder herder``, a robot) or fifty
+(``python -m shepherd_herder.herders``), it reads the state once, computes every herder's command
+with :func:`shepherd_core.selection.group_commands` (each exactly what that herder alone would
+send: decentralized, no messages between herders) and sends them either
+
+- each on its herder's ``cmd_vel`` (geometry_msgs/TwistStamped; the robot-facing form), or
+- all in one shepherd_msgs/HerderCommands on ``/swarm/commands`` (``group_commands``: one
+  publish per state instead of K, for simulated fleets).
+
+It announces the ids it runs once on the latched ``/swarm/herder_groups`` (shepherd_msgs/HerderGroup),
+so the world knows that one state reader serves them. Message fields to and from arrays:
+:mod:`shepherd_sim.conversions`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from geometry_msgs.msg import TwistStamped
+from shepherd_msgs.msg import HerderCommands, HerderGroup, ObstacleSet, SwarmState
+
+from shepherd_core.geometry import Obstacles
+from shepherd_core.params import HerdingConfig
+from shepherd_core.selection import group_commands
+from shepherd_sim import conversions, topics
+from shepherd_sim.command_link import CommandLink
+from shepherd_sim.ros_common import steady_clock
+
+
+def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:
+    """One line naming the obstacle sizes (L, S, corner radius) where the world's ObstacleSet and
+    this herder's params differ, or None when they agree."""
+    pairs = (("obstacle_length", msg.length), ("obstacle_width", msg.width), ("corner_radius", msg.corner_radius))
+    diff = [
+        f"{name} {getattr(params, name):g} (world {value:g})"
+        for name, value in pairs
+        if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)
+    ]
+    if not diff:
+        return None
+    return (
+        f"this herder's parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
+    )
+
+
+class WorldWatch:
+    """Logs when the world goes silent (no state for ``timeout_s`` s of wall time) and when a
+    world appears again or a new one starts (state stamps restart: they only grow within a run)."""
+
+    def __init__(self, log, timeout_s: float) -> None:
+        self.log, self.timeout_s = log, timeout_s
+        self.last_wall: float | None = None  # monotonic s of the last state
+        self.last_stamp_ns = -1
+        self.silent = False
+        self.worlds = 0  # worlds seen so far
+
+    def on_state(self, stamp_ns: int, now: float) -> None:
+        """A state with ``stamp_ns`` arrived at ``now``."""
+        if self.last_wall is None or stamp_ns < self.last_stamp_ns:
+            self.worlds += 1
+            if self.worlds > 1:
+                self.log.warning(
+                    f"a new world: state stamps restarted at t = {stamp_ns * 1e-9:.3f} s (world "
+                    f"#{self.worlds} seen by this herder)"
+                )
+        elif self.silent:
+            self.log.info(f"the world is back after {now - self.last_wall:.1f} s of silence")
+        self.silent = False
+        self.last_wall, self.last_stamp_ns = now, stamp_ns
+
+    def check(self, now: float) -> None:
+        """Periodic check: warn once per silence."""
+        if self.last_wall is not None and not self.silent and now - self.last_wall > self.timeout_s:
+            self.silent = True
+            self.log.warning(
+                f"the world went silent: no state for {now - self.last_wall:.1f} s (waiting for it or a new one)"
+            )
+
+
+class Herders:
+    """Answers each SwarmState with the commands of herders ``ids`` (K,), computed in one call.
+
+    ``cmd_topics``: one TwistStamped topic per herder (relative names resolve in ``node``'s
+    namespace), or None to send every answer in one HerderCommands on /swarm/commands.
+    """
+
+    def __init__(
+        self,
+        node,
+        ids: list[int],
+        controller,
+        params,
+        sensing_radius: float | None,
+        herding: HerdingConfig,
+        world_timeout_s: float = 3.0,
+        cmd_topics: list[str] | None = None,
+    ) -> None:
+        self.node, self.ids, self.controller, self.params = node, np.asarray(ids, dtype=np.int64), controller, params
+        self.sensing_radius, self.herding = sensing_radius, herding
+        self.log = node.get_logger()
+        self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
+        self.watch = WorldWatch(self.log, world_timeout_s)
+        node.create_timer(
+            min(1.0, world_timeout_s / 2), lambda: self.watch.check(time.monotonic()), clock=steady_clock()
+        )
+        self.obstacles = None
+        self.obstacles_ns = None
+        self.pending = None  # a state that arrived before its episode's obstacles
+        self.warned_missing: set[int] = set()
+        # state QoS (realtime: freshest only) and test-only command faults
+        self.link = CommandLink(node, int(self.ids[0]))
+        self.error = self.error or self.link.error
+        stream = topics.stream_qos()
+        if cmd_topics is None:
+            self.group_pub = node.create_publisher(HerderCommands, topics.COMMANDS, stream)
+            self.cmd_pubs = []
+        else:
+            self.group_pub = None
+            self.cmd_pubs = [node.create_publisher(TwistStamped, name, stream) for name in cmd_topics]
+        self._announce(cmd_topics is None)
+        node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
+        # raw: the state arrives as CDR bytes and is read straight into arrays (conversions.swarm_arrays_cdr)
+        node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos, raw=True)
+
+    def _announce(self, group_commands: bool) -> None:
+        self.roster_pub = self.node.create_publisher(HerderGroup, topics.HERDER_GROUPS, topics.roster_qos())
+        msg = HerderGroup(
+            name=self.node.get_fully_qualified_name(),
+            herder_ids=self.ids.tolist(),
+            group_commands=group_commands,
+        )
+        msg.header.stamp, msg.header.frame_id = self.node.get_clock().now().to_msg(), conversions.FRAME
+        self.roster_pub.publish(msg)
+
+    def on_obstacles(self, msg: ObstacleSet) -> None:
+        mismatch = obstacle_mismatch(msg, self.params)
+        if mismatch is not None:
+            self.error = mismatch
+            return
+        centers, yaw = conversions.obstacle_arrays(msg)
+        self.obstacles = Obstacles(centers[None], yaw[None])
+        self.obstacles_ns = conversions.stamp_to_ns(msg.header.stamp)
+        if self.pending is not None:
+            state, self.pending = self.pending, None
+            self.on_state(state)
+
+    def _rows(self, state_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(rows in the state of this process's herders that it has, their positions in ``ids``); warns
+        once per id the state lacks."""
+        order = np.argsort(state_ids, kind="stable")
+        pos = np.searchsorted(state_ids, self.ids, sorter=order)
+        pos = np.minimum(pos, max(len(state_ids) - 1, 0))
+        found = order[pos] if len(state_ids) else np.zeros(0, dtype=np.int64)
+        present = (state_ids[found] == self.ids) if len(state_ids) else np.zeros(len(self.ids), dtype=bool)
+        for i in self.ids[~present]:
+            if int(i) not in self.warned_missing:
+                span = f"ids {state_ids.min()}..{state_ids.max()}" if len(state_ids) else "no herders"
+                self.log.warning(f"herder id {i} is not in the world's state ({span}): not answering")
+                self.warned_missing.add(int(i))
+        return found[present], np.flatnonzero(present)
+
+    def on_state(self, data: bytes) -> None:
+        """One serialized SwarmState: answer it with every herder's command (serialized too)."""
+        if self.error is not None:
+            return
+        state = conversions.swarm_arrays_cdr(data)
+        self.watch.on_state(state.stamp_ns, time.monotonic())
+        # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).
+        if self.obstacles is None or (state.step == 0 and self.obstacles_ns != state.stamp_ns):
+            self.pending = data
+            return
+        rows, mine = self._rows(state.herder_ids)
+        if rows.size == 0:
+            return
+        # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
+        u = group_commands(
+            rows,
+            self.controller,
+            state.herders[None],
+            state.targets[None],
+            self.obstacles,
+            self.params,
+            self.sensing_radius,
+            state.herder_active[None],
+            self.herding,
+            state.t,
+        )
+        if self.group_pub is not None:
+            self.link.publish(self.group_pub, conversions.herder_commands_cdr(state.stamp_ns, self.ids[mine], u))
+            return
+        for k, command in zip(mine, u):
+            self.link.publish(self.cmd_pubs[k], conversions.command_cdr(state.stamp_ns, command))
