@@ -49,3 +49,19 @@ def test_ros_stack_and_batch_evaluator_agree_on_a_gathered_episode(tmp_path, ros
     assert 0 < row["ros_gathering_step"] == row["batch_gathering_step"] < max_steps
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] < agreement.PATH_RTOL
     assert "1/1 episodes agree" in report
+
+
+def test_100_herders_1000_targets_lockstep_smoke_agrees_bit_for_bit(tmp_path, ros_env, monkeypatch):
+    """100H-1000T C=3 for 50 lockstep steps through the default layout (2 herder processes of 50, one
+    parse and one batched decision per state each): the same final chi and the same path length, to
+    the last bit, as the batch evaluator."""
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    monkeypatch.chdir(tmp_path)
+    argv = "--herders 100 --targets 1000 --obstacles 3 --episodes 1 --seed 0 --max-steps 50 --out agreement".split()
+    rc = agreement.main(argv)
+    assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
+    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
+    [record] = [json.loads(x) for x in (tmp_path / "agreement" / "ros" / "metrics.jsonl").read_text().splitlines()]
+    assert record["steps"] == 50 and record["never_joined"] == [] and record["inactive_events"] == 0
