@@ -100,3 +100,16 @@ def test_clock_bytes():
     from rosgraph_msgs.msg import Clock
 
     assert deserialize_message(conversions.clock_cdr(12_345_678_901), Clock) == conversions.clock_msg(12_345_678_901)
+
+
+@pytest.mark.parametrize("k, frame", [(0, "world"), (1, ""), (1000, "world")])
+def test_pose_array_bytes_equal_the_view(k, frame):
+    from geometry_msgs.msg import PoseArray
+
+    from shepherd_sim import views
+
+    points = np.random.default_rng(k).normal(scale=20, size=(k, 2))
+    msg = deserialize_message(conversions.pose_array_cdr(123_456_789_012, points, frame), PoseArray)
+    want = views.pose_array(points, conversions.ns_to_stamp(123_456_789_012))
+    want.header.frame_id = frame
+    assert msg == want

@@ -317,6 +317,22 @@ def swarm_state_cdr(state: SwarmArrays, frame_id: str = FRAME) -> bytes:
     return bytes(out)
 
 
+def pose_array_cdr(stamp_ns: int, points: np.ndarray, frame_id: str = FRAME) -> bytes:
+    """geometry_msgs/PoseArray of (K, 2) positions (z = 0, identity orientation) serialized: the
+    world's views at 1000 agents without 1000 Pose objects (:func:`shepherd_sim.views.pose_array`)."""
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    poses = np.zeros((len(points), 7))
+    poses[:, :2] = points
+    poses[:, 6] = 1.0  # quaternion w
+    out = _cdr_header(stamp_ns, frame_id)
+    _cdr_align(out, 4)
+    out += struct.pack("<I", len(points))
+    if len(points):
+        _cdr_align(out, 8)
+        out += poses.tobytes()
+    return bytes(out)
+
+
 def clock_cdr(ns: int) -> bytes:
     """:func:`clock_msg` serialized (CDR bytes)."""
     return _CDR_LE + struct.pack("<iI", ns // NS_PER_S, ns % NS_PER_S)

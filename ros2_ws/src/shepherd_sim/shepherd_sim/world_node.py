@@ -427,11 +427,14 @@ class World:
         done = bool(self.sim.done[0])
         if k % self.cfg.status_every == 0 and not done:
             self._publish_status(done=False)
-        if k % self.cfg.view_every == 0 or done:
-            stamp = conversions.ns_to_stamp(ns)
-            self.pub_herders.publish(views.pose_array(h, stamp))
-            self.pub_targets.publish(views.pose_array(t, stamp))
-            self.pub_markers.publish(views.marker_array(self.static_markers + views.agent_markers(h, t, stamp)))
+        if k % self.cfg.view_every == 0 or done:  # views are built only for topics someone reads
+            if self.pub_herders.get_subscription_count():
+                self.pub_herders.publish(conversions.pose_array_cdr(ns, h))
+            if self.pub_targets.get_subscription_count():
+                self.pub_targets.publish(conversions.pose_array_cdr(ns, t))
+            if self.pub_markers.get_subscription_count():
+                stamp = conversions.ns_to_stamp(ns)
+                self.pub_markers.publish(views.marker_array(self.static_markers + views.agent_markers(h, t, stamp)))
 
     def _publish_status(self, done: bool) -> None:
         k = self.global_index - self.ep_start_index
