@@ -54,10 +54,11 @@ MAX_DOMAIN_ID = 101  # the profile's 120 participant indices stay below the ephe
 
 def dds_env(root: Path) -> dict[str, str]:
     """Environment of every process: discovery on this host with the fleet profile (up to 120
-    participants per domain; LOCALHOST would stop at 32, see the profile's comment), UDPv4 only."""
+    participants per domain; LOCALHOST would stop at 32, see the profile's comment), UDPv4 only.
+    ``SHEPHERD_DDS_PROFILE`` in the environment names another Fast DDS profile file to use instead."""
     return {
         "ROS_AUTOMATIC_DISCOVERY_RANGE": "SYSTEM_DEFAULT",
-        "FASTRTPS_DEFAULT_PROFILES_FILE": str(root / DDS_PROFILE),
+        "FASTRTPS_DEFAULT_PROFILES_FILE": os.environ.get("SHEPHERD_DDS_PROFILE") or str(root / DDS_PROFILE),
         "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4",
         "PYTHONUNBUFFERED": "1",
     }
