@@ -5,7 +5,9 @@ only file the world node, the herder node and the evaluator read. ``config/train
 holds the reward gains, the curriculum and the 1H-1T episode limit (:class:`TrainingConfig`),
 read by the driving env, the PPO trainer, the export and the 1H-1T validation.
 ``config/herding.yaml`` holds the herders' idle rule (:class:`HerdingConfig`), read by the herder
-node and the evaluator. All live in
+node and the evaluator. ``config/unicycle.yaml`` holds how a unicycle herder converts its
+holonomic command into (v, omega) (:class:`TrackingConfig`), read by the herder side where
+``herder_model`` is ``unicycle``. All live in
 ``shepherd_core/config/`` (installed with the package, linked from the repository's
 ``config/``). Every key is a field of its dataclass; the loader rejects unknown keys,
 missing keys, wrong types and out-of-range values with a :class:`ParamsError` whose message
@@ -26,6 +28,7 @@ CONFIG_DIR = Path(__file__).resolve().parent / "config"
 DEFAULT_PARAMS_FILE = CONFIG_DIR / "shepherd.yaml"
 DEFAULT_TRAINING_FILE = CONFIG_DIR / "training.yaml"
 DEFAULT_HERDING_FILE = CONFIG_DIR / "herding.yaml"
+DEFAULT_TRACKING_FILE = CONFIG_DIR / "unicycle.yaml"
 
 Range = tuple[float, float, bool]
 """Allowed values of one key: (low, high, low_inclusive); high is always inclusive."""
@@ -62,6 +65,8 @@ class _Validated:
         values = {
             k: _check_choice(k, raw[k], cls.CHOICES[k])
             if k in cls.CHOICES
+            else _check_bool(k, raw[k])
+            if fields[k].type in ("bool", bool)
             else _check_value(k, raw[k], int if fields[k].type in ("int", int) else float, cls.RANGES[k])
             for k in fields
         }
@@ -107,6 +112,9 @@ class Params(_Validated):
     goal_clearance: float
     layout_max_tries: int
     episode_steps_multi: int
+    herder_model: str
+    omega_max: float
+    unicycle_speed: float
 
     @property
     def obstacle_spacing(self) -> float:
@@ -133,7 +141,20 @@ class Params(_Validated):
         "goal_clearance": (0.0, math.inf, True),
         "layout_max_tries": (1, 10_000_000, True),
         "episode_steps_multi": (1, 100_000_000, True),
+        "omega_max": (0.0, math.inf, False),
+        "unicycle_speed": (0.0, math.inf, True),
     }
+    CHOICES = {"herder_model": ("holonomic", "unicycle")}
+
+    @property
+    def unicycle(self) -> bool:
+        """Whether herders are unicycles (x, y, theta) driven by (v, omega), not holonomic points."""
+        return self.herder_model == "unicycle"
+
+    @property
+    def unicycle_v_max(self) -> float:
+        """v_max of a unicycle herder, a.u./s: ``unicycle_speed``, or v_H where that is 0."""
+        return self.unicycle_speed if self.unicycle_speed > 0 else self.herder_speed
 
     def _check(self) -> None:
         if self.corner_radius > 0.5 * min(self.obstacle_length, self.obstacle_width):
@@ -183,6 +204,32 @@ class TrainingConfig(_Validated):
         "k_c": (0.0, math.inf, True),
         "effort_scale": (0.0, math.inf, False),
     }
+
+
+@dataclass(frozen=True)
+class TrackingConfig(_Validated):
+    """How a unicycle herder turns its holonomic command into (v, omega): ``unicycle.yaml``.
+
+    Read by the herder side (evaluator, herder node) only where ``Params.herder_model`` is
+    ``unicycle``; the law itself is :func:`shepherd_core.unicycle.track`. law: ``point_offset``
+    (track the point ``offset`` a.u. ahead of the axle: v = u.e, omega = u.n / offset) or
+    ``heading`` (omega = heading_gain * heading error, v = |u| cos(error)); reverse: drive
+    backwards when the command points behind the axle, so the robot never turns more than 90 deg;
+    slow_on_turn: where omega saturates, scale v by omega_max / |omega| (the commanded curvature is
+    kept, the robot slows down to turn); heading_gain: 1/s, the ``heading`` law's gain; observe:
+    the position the policy and the selection see, ``axle`` (the robot's centre) or ``offset``
+    (the tracked point).
+    """
+
+    law: str
+    offset: float
+    reverse: bool
+    slow_on_turn: bool
+    heading_gain: float
+    observe: str
+
+    RANGES = {"offset": (0.0, math.inf, False), "heading_gain": (0.0, math.inf, False)}
+    CHOICES = {"law": ("point_offset", "heading"), "observe": ("axle", "offset")}
 
 
 @dataclass(frozen=True)
@@ -249,6 +296,7 @@ _FILES: dict[type, str] = {
     Params: DEFAULT_PARAMS_FILE.name,
     TrainingConfig: DEFAULT_TRAINING_FILE.name,
     HerdingConfig: DEFAULT_HERDING_FILE.name,
+    TrackingConfig: DEFAULT_TRACKING_FILE.name,
 }
 
 
@@ -272,6 +320,12 @@ def _elsewhere(key: str, cls: type) -> str:
 def _check_choice(key: str, value: Any, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise ParamsError(f"parameter '{key}' must be one of {', '.join(choices)}, got {value!r}")
+    return value
+
+
+def _check_bool(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ParamsError(f"parameter '{key}' must be true or false, got {type(value).__name__} {value!r}")
     return value
 
 
@@ -329,3 +383,9 @@ def load_herding(path: str | Path | None = None, **overrides: Any) -> HerdingCon
     """Load and validate the herding file (default: the packaged ``herding.yaml``); overrides as in
     :func:`load_params`."""
     return _load(HerdingConfig, Path(path) if path is not None else DEFAULT_HERDING_FILE, overrides)
+
+
+def load_tracking(path: str | Path | None = None, **overrides: Any) -> TrackingConfig:
+    """Load and validate the unicycle tracking-law file (default: the packaged ``unicycle.yaml``);
+    overrides as in :func:`load_params`."""
+    return _load(TrackingConfig, Path(path) if path is not None else DEFAULT_TRACKING_FILE, overrides)

@@ -16,9 +16,10 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from shepherd_core.metrics import EpisodeSummary
-from shepherd_core.params import HerdingConfig
+from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
+from shepherd_core.unicycle import drive_commands, observed_positions
 
 
 class StepHook:
@@ -136,14 +137,21 @@ def run_batch(
     on_step: StepHook | Callable[[BatchSim], None] | None = None,
     herding: HerdingConfig | None = None,
     loss: HerderLoss | None = None,
+    tracking: TrackingConfig | None = None,
 ) -> list[EpisodeSummary]:
     """Step ``sim`` until every episode is done; returns one summary per episode.
 
     The one closed loop of the evaluation tools. ``rng`` breaks exact closest-obstacle ties
     (None: first index); ``sensing_radius`` is xi in a.u. (None: unlimited); ``on_step`` is a
     :class:`StepHook` or a plain callable run after every step (progress bars, recording);
-    ``herding`` the idle rule (None: the paper's goal rim); ``loss`` herders lost mid-episode.
+    ``herding`` the idle rule (None: the paper's goal rim); ``loss`` herders lost mid-episode;
+    ``tracking`` how unicycle herders (``sim.params.herder_model``) turn the holonomic commands
+    into (v, omega) and which position they observe (None: ``config/unicycle.yaml``; unused for
+    holonomic herders).
     """
+    unicycle = sim.params.unicycle
+    if unicycle and tracking is None:
+        tracking = load_tracking()
     hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
     hook.start(sim)
     while True:
@@ -154,7 +162,7 @@ def run_batch(
         t = sim.metrics.steps * sim.params.dt
         commands = herder_commands(
             controller,
-            sim.herders,
+            observed_positions(sim.herders, sim.yaw, tracking) if unicycle else sim.herders,
             sim.targets,
             sim.obstacles,
             sim.params,
@@ -165,6 +173,8 @@ def run_batch(
             herding,
             t,
         )
+        if unicycle:
+            commands = drive_commands(commands, sim.yaw, sim.params, tracking)
         sim.step(commands)
         hook.step(sim)
     hook.end(sim)

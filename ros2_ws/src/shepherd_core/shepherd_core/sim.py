@@ -2,7 +2,9 @@
 
 Episode ``b`` owns ``numpy.random.default_rng(seeds[b])``: it samples the episode's
 scenario and then its noise, one draw per step, so a batch of B episodes reproduces B
-single-episode runs bit for bit. Shapes: herders (B, N, 2), targets (B, M, 2).
+single-episode runs bit for bit. Shapes: herders (B, N, 2), targets (B, M, 2), herder headings
+``yaw`` (B, N) rad (unicycle herders, ``Params.herder_model``; zeros for holonomic ones), drawn
+from a stream of their own (:func:`initial_headings`).
 """
 
 from __future__ import annotations
@@ -18,6 +20,18 @@ from shepherd_core.params import Params, TrainingConfig
 from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h1t
 
 
+HEADING_SALT = 0x7E4D1A6
+
+
+def initial_headings(seeds: Sequence[int], num_herders: int) -> np.ndarray:
+    """(B, N) initial headings of unicycle herders, rad, uniform in [-pi, pi): episode b's from
+    ``numpy.random.default_rng([seeds[b], HEADING_SALT])``, a stream of their own, so the
+    positions and the noise stay those of the holonomic episode of the same seed."""
+    return np.array(
+        [np.random.default_rng([s, HEADING_SALT]).uniform(-np.pi, np.pi, num_herders) for s in seeds], dtype=float
+    ).reshape(len(seeds), num_herders)
+
+
 class BatchSim:
     """B independent episodes stepped together; finished episodes freeze."""
 
@@ -28,6 +42,7 @@ class BatchSim:
         rngs: Sequence[np.random.Generator],
         seeds: Sequence[int],
         max_steps: int,
+        headings: np.ndarray | None = None,
     ) -> None:
         self.params = params
         self.seeds = list(seeds)
@@ -35,13 +50,18 @@ class BatchSim:
         self.max_steps = max_steps
         self.herders = np.stack([s.herders for s in scenarios]).astype(float)
         self.targets = np.stack([s.targets for s in scenarios]).astype(float)
+        if headings is None:
+            n = self.herders.shape[1]
+            headings = initial_headings(self.seeds, n) if params.unicycle else np.zeros((len(self.seeds), n))
+        self.yaw = np.array(headings, dtype=float).reshape(self.herders.shape[:2])
+        """(B, N) the herders' headings, rad in [-pi, pi] (0 for holonomic herders)."""
         centers = np.stack([s.obstacle_centers for s in scenarios]).astype(float)
         self.obstacles = Obstacles(centers, facing_yaw(centers))
         self.metrics = MetricsTracker(len(scenarios), self.herders.shape[1], params)
         self.metrics.start(self.targets)
         # scratch of step(): the noise and the kernel's outputs (copied back into herders/targets)
         self._noise = np.zeros_like(self.targets)
-        self._next = (np.empty_like(self.herders), np.empty_like(self.targets))
+        self._next = (np.empty_like(self.herders), np.empty_like(self.targets), np.empty_like(self.yaw))
 
     @classmethod
     def sample(
@@ -93,9 +113,11 @@ class BatchSim:
     def step(self, commands: np.ndarray, indices: np.ndarray | None = None) -> None:
         """Advance unfinished episodes by dt.
 
-        commands: (B, N, 2) a.u./s for every episode, or (len(indices), N, 2) when
-        ``indices`` (the active episodes, from :meth:`active_indices`) is given. Only
-        unfinished episodes are computed and each draws noise from its own generator.
+        commands: (B, N, 2) for every episode, or (len(indices), N, 2) when ``indices`` (the
+        active episodes, from :meth:`active_indices`) is given: velocities in a.u./s for
+        holonomic herders, (v a.u./s, omega rad/s) for unicycles (``params.herder_model``; see
+        :func:`shepherd_core.unicycle.track` for the conversion). Only unfinished episodes are
+        computed and each draws noise from its own generator.
         """
         idx = self.active_indices() if indices is None else np.asarray(indices)
         if idx.size == 0:
@@ -108,7 +130,7 @@ class BatchSim:
         episodes[idx] = True
         for b in idx:
             self.rngs[b].standard_normal(out=self._noise[b])
-        herders, targets = self._next
+        herders, targets, yaw = self._next
         dynamics.step_and_measure(
             self.herders,
             self.targets,
@@ -120,9 +142,12 @@ class BatchSim:
             targets,
             self.metrics,
             self.params,
+            self.yaw,
+            yaw,
         )
         self.herders[...] = herders
         self.targets[...] = targets
+        self.yaw[...] = yaw
 
     def summaries(self) -> list[EpisodeSummary]:
         return [self.metrics.summary(b, s) for b, s in enumerate(self.seeds)]

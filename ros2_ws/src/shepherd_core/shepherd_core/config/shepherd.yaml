@@ -44,3 +44,17 @@ layout_max_tries: 2000
 # the limit must sit well above mean + 3 std.
 episode_steps_multi: 30000
 
+
+# --- Herder kinematics (issue 22: herders that drive real robots) --------------
+# holonomic: the paper's velocity-saturated point, H += {{u}_vH + F_o(H)}_vH dt.
+# unicycle: a differential-drive robot with state (x, y, theta) and inputs v in
+#   [-v_max, v_max] (a.u./s, along its heading) and omega in [-omega_max, omega_max] (rad/s),
+#   integrated exactly over each step (constant inputs: an arc). A robot feels no virtual
+#   obstacle potential: F_o does not act on it; one that ends a step inside an obstacle is
+#   projected onto the surface (contact), as every agent is. Initial headings: uniform in
+#   [-pi, pi) from a stream of their own (sim.initial_headings), so the positions and the noise
+#   are those of the holonomic episode of the same seed. How the herder turns its holonomic
+#   command into (v, omega): unicycle.yaml next to this file.
+herder_model: holonomic
+omega_max: 2.84           # rad/s, a TurtleBot3 Burger's top turn rate
+unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0.22 m/s at 1 a.u. = 0.22/8 m

@@ -31,7 +31,15 @@ import numpy as np
 
 from shepherd_core.machine import machine_info
 from shepherd_core import registry
-from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
+from shepherd_core.params import (
+    HerdingConfig,
+    Params,
+    ParamsError,
+    TrackingConfig,
+    load_herding,
+    load_params,
+    load_tracking,
+)
 from shepherd_core.provenance import describe
 from shepherd_core.rollout import HerderLoss, Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
@@ -66,6 +74,9 @@ class EvalConfig:
     kill: int = 0  # herders lost per episode (HerderLoss), drawn from the episode's seed
     kill_at: float = 10.0  # s
     revive_at: float | None = None  # s; None: lost for good
+    herder_model: str | None = None  # None: shepherd.yaml's (holonomic); "unicycle"
+    omega_max: float | None = None  # rad/s; None: shepherd.yaml's (2.84)
+    tracking: tuple[tuple[str, Any], ...] = ()  # unicycle.yaml keys overridden, (key, value) pairs
 
     @property
     def seeds(self) -> list[int]:
@@ -75,6 +86,16 @@ class EvalConfig:
     def herding(self) -> HerdingConfig:
         """herding.yaml with ``idle_behavior`` overridden where set."""
         return load_herding() if self.idle_behavior is None else load_herding(idle_behavior=self.idle_behavior)
+
+    @property
+    def tracking_config(self) -> TrackingConfig:
+        """unicycle.yaml with the ``tracking`` overrides (used where herders are unicycles)."""
+        return load_tracking(**dict(self.tracking))
+
+    def physics(self, params: Params) -> Params:
+        """``params`` with ``herder_model`` and ``omega_max`` overridden where set."""
+        changes = {k: getattr(self, k) for k in ("herder_model", "omega_max") if getattr(self, k) is not None}
+        return params.replace(**changes) if changes else params
 
     @property
     def loss(self) -> HerderLoss | None:
@@ -159,7 +180,8 @@ def run_chunk(
     if sim is None:
         return [], infeasible
     hook = Progress(report, PROGRESS_EVERY) if report is not None else None
-    summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook, cfg.herding, cfg.loss)
+    tracking = cfg.tracking_config if params.unicycle else None
+    summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook, cfg.herding, cfg.loss, tracking)
     return [episode_record(s) for s in summaries], infeasible
 
 
@@ -274,9 +296,11 @@ def run_evaluation(
     cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None
 ) -> dict[str, Any]:
     """Evaluate every controller of ``cfg`` on the same seeds; the full report as a JSON-ready dict."""
-    params = load_params() if params is None else params
+    params = cfg.physics(load_params() if params is None else params)
     cfg.check(params)
     setup = asdict(cfg)
+    setup["herder_model"] = params.herder_model
+    setup["tracking"] = cfg.tracking_config.as_dict() if params.unicycle else None
     setup["controllers"] = list(cfg.controllers)
     setup["max_steps"] = params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps
     setup["seeds"] = [cfg.seed, cfg.seed + cfg.episodes - 1]
@@ -328,6 +352,13 @@ def summary_markdown(report: dict[str, Any]) -> str:
                 if s.get("kill")
                 else ""
             )
+        )
+    if s.get("tracking"):
+        prm = report["params"]
+        lines.append(
+            f"- herders: unicycle, omega_max {prm['omega_max']:g} rad/s, v_max "
+            f"{prm['unicycle_speed'] or prm['herder_speed']:g} a.u./s; tracking: "
+            + ", ".join(f"{k} {v}" for k, v in s["tracking"].items())
         )
     for n in names:
         if ctrl[n]["model"]:
@@ -423,6 +454,26 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+TRACKING_FLAGS = ("law", "offset", "reverse", "slow_on_turn", "heading_gain", "observe")
+
+
+def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
+    """--herder-model, --omega-max and the tracking law's knobs (default: the files')."""
+    parser.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None, help="(shepherd.yaml)")
+    parser.add_argument("--omega-max", type=float, default=None, help="unicycle turn rate limit, rad/s (default 2.84)")
+    parser.add_argument("--law", choices=("point_offset", "heading"), default=None, help="tracking law (unicycle.yaml)")
+    parser.add_argument("--offset", type=float, default=None, help="point-offset l, a.u. (unicycle.yaml)")
+    parser.add_argument("--reverse", action=argparse.BooleanOptionalAction, default=None, help="drive backwards")
+    parser.add_argument("--slow-on-turn", action=argparse.BooleanOptionalAction, default=None, help="keep curvature")
+    parser.add_argument("--heading-gain", type=float, default=None, help="heading law's gain, 1/s")
+    parser.add_argument("--observe", choices=("axle", "offset"), default=None, help="position the policy sees")
+
+
+def tracking_overrides(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:
+    """The tracking flags given on the command line, as EvalConfig.tracking pairs."""
+    return tuple((k, getattr(args, k)) for k in TRACKING_FLAGS if getattr(args, k) is not None)
+
+
 def controllers_of(choice: str) -> tuple[str, ...]:
     return registry.controller_names() if choice == "both" else (choice,)
 
@@ -446,6 +497,7 @@ def main(argv: list[str] | None = None) -> int:
         "--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)"
     )
     add_common_args(parser)
+    add_unicycle_args(parser)
     args = parser.parse_args(argv)
     cfg = EvalConfig(
         herders=args.herders,
@@ -463,6 +515,9 @@ def main(argv: list[str] | None = None) -> int:
         kill=args.kill,
         kill_at=args.kill_at,
         revive_at=args.revive_at,
+        herder_model=args.herder_model,
+        omega_max=args.omega_max,
+        tracking=tracking_overrides(args),
     )
     out = args.out if args.out is not None else default_out(cfg)
     command = "scripts/evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)

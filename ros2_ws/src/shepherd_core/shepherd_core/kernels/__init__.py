@@ -5,6 +5,7 @@
   selection    target selection (eq. 10) and the fused observation of every herder
   idle         the idle rules' kernels (goal rim, follow)
   dynamics     one step of herders and targets
+  unicycle     the exact (arc) step of unicycle herders (x, y, theta) under (v, omega)
   metrics      chi, path length, t_g, and the fused closed-loop step
   records      the named-tuple parameter records every kernel takes (no long scalar lists)
 
@@ -58,8 +59,9 @@ from shepherd_core.kernels.geometry import (
 )
 from shepherd_core.kernels.idle import follow_idle, idle_command
 from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
-from shepherd_core.kernels.records import Force, Gathering, Motion, Sensing, Shape
+from shepherd_core.kernels.records import Drive, Force, Gathering, Motion, Sensing, Shape
 from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
+from shepherd_core.kernels.unicycle import unicycle_step
 
 __all__ = [
     "admissible_targets",
@@ -77,6 +79,7 @@ __all__ = [
     "step",
     "step_measure",
     "surface_distance",
+    "unicycle_step",
     "warm",
 ]
 
@@ -114,12 +117,31 @@ def warm() -> list[str]:
         admissible_targets(h, t, act, sensing)
         observe(h, t, cen, oc, os, act, ep, sensing, shape, motion)
     idle_command(h, 5.0, 5.0, 0.01)
-    step(h, t, u, cen, oc, os, noise, motion, force, shape)
+    yaw_h, drive = np.zeros((b, n)), Drive(True, 5.0, 2.0, 0.01)
+    step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive)
+    unicycle_step(np.zeros((n, 3)), u[0], drive)
     chi(t, 5.0)
     metrics_start(t, state, gathering)
     metrics_update(h, h.copy(), t, ep, state, gathering)
     step_measure(
-        h, t, u, cen, oc, os, noise, ep, np.empty_like(h), np.empty_like(t), state, motion, force, shape, gathering
+        h,
+        t,
+        u,
+        cen,
+        oc,
+        os,
+        noise,
+        ep,
+        np.empty_like(h),
+        np.empty_like(t),
+        state,
+        motion,
+        force,
+        shape,
+        gathering,
+        yaw_h,
+        np.empty_like(yaw_h),
+        drive,
     )
     from shepherd_core import registry  # the idle rules' kernels (follow_idle, ...) and the policy's
     from shepherd_core.controllers import policy_kernel

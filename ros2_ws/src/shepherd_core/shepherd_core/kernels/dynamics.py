@@ -1,7 +1,8 @@
 """One Euler-Maruyama step of herders and targets (eqs. 3, 6) with the obstacle force and projection.
 
 ``motion`` a :class:`~.records.Motion`, ``force`` a :class:`~.records.Force`, ``shape`` a
-:class:`~.records.Shape`.
+:class:`~.records.Shape`, ``drive`` a :class:`~.records.Drive` (holonomic or unicycle herders);
+``yaw`` (B, N) the herders' headings, rad.
 """
 
 from __future__ import annotations
@@ -13,13 +14,16 @@ from numba import njit
 
 from shepherd_core.kernels.geometry import _force_soa, _project_soa, _signed_zero_fixup
 from shepherd_core.kernels.numeric import _clip
+from shepherd_core.kernels.unicycle import _drive_soa
 
 
 @njit(cache=True, error_model="numpy")
-def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work):
+def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
-    flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected."""
+    flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected.
+    pose = (yaw (N,), out_yaw (N,), drive): holonomic herders (drive.unicycle False) keep their
+    yaw; unicycles take u = (v, omega) and step exactly (kernels.unicycle), with no F_o."""
     beta, diffusion, lam, vh, vt, dt = motion
     n = h.shape[0]
     m = t.shape[0]
@@ -61,18 +65,23 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
     for i in range(m):
         out_t[i, 0] = tx[i]
         out_t[i, 1] = ty[i]
-    # herders: {u + F_o(H)}_{v_H}
     for j in range(n):
         hx[j] = h[j, 0]
         hy[j] = h[j, 1]
-    if ncen > 0:
-        _force_soa(hx, hy, cen, oc, os, shape, force, gx, gy)
+    yaw, out_yaw, drive = pose
+    if drive.unicycle:
+        _drive_soa(hx, hy, yaw, u, drive, out_yaw)
     else:
-        gx[:] = 0.0
-        gy[:] = 0.0
-    for j in range(n):
-        hx[j] = hx[j] + _clip(_clip(u[j, 0], vh) + gx[j], vh) * dt
-        hy[j] = hy[j] + _clip(_clip(u[j, 1], vh) + gy[j], vh) * dt
+        # herders: {u + F_o(H)}_{v_H}
+        out_yaw[:] = yaw
+        if ncen > 0:
+            _force_soa(hx, hy, cen, oc, os, shape, force, gx, gy)
+        else:
+            gx[:] = 0.0
+            gy[:] = 0.0
+        for j in range(n):
+            hx[j] = hx[j] + _clip(_clip(u[j, 0], vh) + gx[j], vh) * dt
+            hy[j] = hy[j] + _clip(_clip(u[j, 1], vh) + gy[j], vh) * dt
     if ncen > 0:
         found_h = _project_soa(hx, hy, cen, oc, os, shape, flag_h)
     for j in range(n):
@@ -94,11 +103,13 @@ def step_scratch(herders, targets):
 
 
 @njit(cache=True, error_model="numpy")
-def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape):
-    """numpy_oracle.step: returns new herders (B, N, 2) and new targets (B, M, 2)."""
+def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive):
+    """numpy_oracle.step: returns new herders (B, N, 2), new targets (B, M, 2) and the herders'
+    new headings (B, N) (``yaw`` unchanged for holonomic herders; see _step_episode)."""
     nb = herders.shape[0]
     out_h = np.empty(herders.shape)
     out_t = np.empty(targets.shape)
+    out_yaw = np.empty(yaw.shape)
     flag_h, flag_t, found_h, found_t, work = step_scratch(herders, targets)
     for b in range(nb):
         found_h[b], found_t[b] = _step_episode(
@@ -117,8 +128,9 @@ def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, 
             flag_h[b],
             flag_t[b],
             work[b],
+            (yaw[b], out_yaw[b], drive),
         )
     all_eps = np.ones(nb, dtype=np.bool_)
     _signed_zero_fixup(out_h, flag_h, all_eps, found_h)
     _signed_zero_fixup(out_t, flag_t, all_eps, found_t)
-    return out_h, out_t
+    return out_h, out_t, out_yaw

@@ -91,10 +91,14 @@ def _step_measure(
     force,
     shape,
     gathering,
+    yaw,
+    out_yaw,
+    drive,
 ):
     """numpy_oracle.BatchSim.step (dynamics + metrics): episodes in ep_mask advance into out_h/out_t (others are
     copied unchanged) and their metrics are updated in place (``state``, see metrics_start).
-    out_* must not alias inputs."""
+    yaw (B, N) rad -> out_yaw (B, N): the herders' headings (``drive`` a Drive: holonomic herders
+    keep theirs). out_* must not alias inputs."""
     nb = herders.shape[0]
     flag_h, flag_t, found_h, found_t, work = step_scratch(herders, targets)
     for b in prange(nb):
@@ -115,6 +119,7 @@ def _step_measure(
                 flag_h[b],
                 flag_t[b],
                 work[b],
+                (yaw[b], out_yaw[b], drive),
             )
             found_h[b] = fh
             found_t[b] = ft
@@ -122,6 +127,7 @@ def _step_measure(
         else:
             out_h[b] = herders[b]
             out_t[b] = targets[b]
+            out_yaw[b] = yaw[b]
     # the metrics above only use norms, which the sign of a zero does not change
     _signed_zero_fixup(out_h, flag_h, ep_mask, found_h)
     _signed_zero_fixup(out_t, flag_t, ep_mask, found_t)

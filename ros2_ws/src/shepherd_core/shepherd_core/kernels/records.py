@@ -42,6 +42,16 @@ class Motion(NamedTuple):
     dt: float
 
 
+class Drive(NamedTuple):
+    """Herder kinematics: ``unicycle`` (False: the paper's holonomic point), the unicycle's limits
+    v_max (a.u./s) and omega_max (rad/s), and the step dt (s)."""
+
+    unicycle: bool
+    v_max: float
+    omega_max: float
+    dt: float
+
+
 class Sensing(NamedTuple):
     """What a herder sees: the goal radius rho_G, its sensing radius xi (a.u.) and whether xi applies."""
 
@@ -76,6 +86,10 @@ def motion_of(params: Params) -> Motion:
         float(p.target_speed),
         float(p.dt),
     )
+
+
+def drive_of(params: Params) -> Drive:
+    return Drive(bool(params.unicycle), float(params.unicycle_v_max), float(params.omega_max), float(params.dt))
 
 
 def sensing_of(params: Params, sensing_radius: float | None) -> Sensing:

@@ -1,0 +1,20 @@
+# shepherd: how a unicycle herder (shepherd.yaml: herder_model: unicycle) turns the holonomic
+# velocity u (a.u./s) that its driving policy, the vortex heuristic or an idle rule commands into
+# (v, omega): shepherd_core/unicycle.py (track). Read by the herder side only (evaluator, herder
+# node); the world integrates (v, omega). Measured: results/unicycle/README.md, docs/real-robots.md.
+#   law: point_offset: track the point P = (x, y) + offset * (cos theta, sin theta) ahead of the
+#          axle (near-identity / feedback linearisation): v = u . e, omega = (u . n) / offset,
+#          e = (cos theta, sin theta), n = (-sin theta, cos theta); then saturate.
+#        heading: turn towards u at omega = heading_gain * (heading error), v = |u| cos(error).
+#   reverse: true: drive backwards when u points behind the axle (u . e < 0), tracking the point
+#     behind it, so the robot never turns by more than 90 deg.
+#   slow_on_turn: true: where omega saturates, v is scaled by omega_max / |omega| so that the
+#     robot keeps the commanded curvature (it slows down to turn instead of overshooting).
+#   observe: the herder position the policy and the target selection see: axle (the robot's
+#     centre, what the world publishes) or offset (the tracked point P).
+law: point_offset
+offset: 0.5               # a.u.
+reverse: false
+slow_on_turn: false
+heading_gain: 10.0        # 1/s (heading law only)
+observe: axle
