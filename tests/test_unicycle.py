@@ -29,9 +29,9 @@ def textbook_arc(pose: np.ndarray, v: float, w: float, dt: float) -> np.ndarray:
     x, y, th = pose
     if w == 0.0:
         return np.array([x + v * dt * math.cos(th), y + v * dt * math.sin(th), th])
-    return np.array(
-        [x + v / w * (math.sin(th + w * dt) - math.sin(th)), y - v / w * (math.cos(th + w * dt) - math.cos(th)), th + w * dt]
-    )
+    r = v / w
+    x1, y1 = x + r * (math.sin(th + w * dt) - math.sin(th)), y - r * (math.cos(th + w * dt) - math.cos(th))
+    return np.array([x1, y1, th + w * dt])
 
 
 def wrapped(a: np.ndarray) -> np.ndarray:

@@ -215,8 +215,8 @@ class TrackingConfig(_Validated):
     (track the point ``offset`` a.u. ahead of the axle: v = u.e, omega = u.n / offset) or
     ``heading`` (omega = heading_gain * heading error, v = |u| cos(error)); reverse: drive
     backwards when the command points behind the axle, so the robot never turns more than 90 deg;
-    slow_on_turn: where omega saturates, scale v by omega_max / |omega| (the commanded curvature is
-    kept, the robot slows down to turn); heading_gain: 1/s, the ``heading`` law's gain; observe:
+    slow_on_turn: where a limit would clip v or omega, scale both by one factor (the commanded
+    curvature is kept, the robot slows down to turn); heading_gain: 1/s, the ``heading`` law's gain; observe:
     the position the policy and the selection see, ``axle`` (the robot's centre) or ``offset``
     (the tracked point).
     """

@@ -13,8 +13,9 @@ settings (``config/unicycle.yaml``, :class:`~shepherd_core.params.TrackingConfig
 * ``heading``: omega = k * phi with phi the angle from the heading to u, v = |u| cos(phi);
 * ``reverse``: where u points behind the axle (u . e < 0) the robot drives backwards, tracking
   the point behind it (e -> -e): it never turns by more than 90 deg;
-* ``slow_on_turn``: where omega saturates, v is scaled by omega_max / |omega|: the robot keeps the
-  commanded curvature omega / v and slows down to turn.
+* ``slow_on_turn``: where a limit would clip v or omega, both are scaled by one factor
+  k = min(1, v_max / |v|, omega_max / |omega|): the robot keeps the commanded curvature omega / v
+  and slows down to turn (with ``point_offset`` the tracked point moves along u, at k |u|).
 
 Then v is clipped to [-v_max, v_max] and omega to [-omega_max, omega_max] (the world saturates
 again: a command is never trusted). cos / sin / atan2 through :mod:`shepherd_core.portable_math`.
@@ -51,13 +52,19 @@ def track(
         phi = pm.arctan2(sign * across, sign * along)
         v = np.sqrt(along * along + across * across) * pm.cos(phi) * sign
         omega = tracking.heading_gain * phi
-    if tracking.slow_on_turn:
-        big = np.abs(omega) > omega_max
-        v = np.where(big, v * (omega_max / np.where(big, np.abs(omega), 1.0)), v)
+    if tracking.slow_on_turn:  # one factor k <= 1 for both, the largest that meets both limits
+        k = np.minimum(_headroom(omega, omega_max), _headroom(v, v_max))
+        v, omega = v * k, omega * k
     out = np.empty((u.shape[0], 2))
     out[:, 0] = np.clip(v, -v_max, v_max)
     out[:, 1] = np.clip(omega, -omega_max, omega_max)
     return out
+
+
+def _headroom(x: np.ndarray, limit: float) -> np.ndarray:
+    """min(1, limit / |x|) element-wise (1 where x = 0)."""
+    ax = np.abs(x)
+    return np.where(ax > limit, limit / np.where(ax > limit, ax, 1.0), 1.0)
 
 
 def drive_commands(commands: np.ndarray, yaw: np.ndarray, params: Params, tracking: TrackingConfig) -> np.ndarray:
@@ -66,12 +73,15 @@ def drive_commands(commands: np.ndarray, yaw: np.ndarray, params: Params, tracki
     return out.reshape(commands.shape)
 
 
+def offset_points(herders: np.ndarray, yaw: np.ndarray, offset: float) -> np.ndarray:
+    """P = H + l e: herders (..., 2) a.u., yaw (...,) rad -> (..., 2) a.u."""
+    out = np.array(herders, dtype=float)
+    out[..., 0] += offset * pm.cos(yaw)
+    out[..., 1] += offset * pm.sin(yaw)
+    return out
+
+
 def observed_positions(herders: np.ndarray, yaw: np.ndarray, tracking: TrackingConfig) -> np.ndarray:
     """What the herders' policy and selection see: herders (..., 2) a.u. with yaw (...,) rad ->
     the axle centres themselves (``observe: axle``) or the tracked points P = H + l e (``offset``)."""
-    if tracking.observe == "axle":
-        return herders
-    out = np.array(herders, dtype=float)
-    out[..., 0] += tracking.offset * pm.cos(yaw)
-    out[..., 1] += tracking.offset * pm.sin(yaw)
-    return out
+    return herders if tracking.observe == "axle" else offset_points(herders, yaw, tracking.offset)

@@ -8,8 +8,9 @@
 #        heading: turn towards u at omega = heading_gain * (heading error), v = |u| cos(error).
 #   reverse: true: drive backwards when u points behind the axle (u . e < 0), tracking the point
 #     behind it, so the robot never turns by more than 90 deg.
-#   slow_on_turn: true: where omega saturates, v is scaled by omega_max / |omega| so that the
-#     robot keeps the commanded curvature (it slows down to turn instead of overshooting).
+#   slow_on_turn: true: where a limit would clip v or omega, both are scaled by one factor
+#     k = min(1, v_max/|v|, omega_max/|omega|): the robot keeps the commanded curvature and slows
+#     down to turn instead of overshooting (point_offset: the tracked point moves along u).
 #   observe: the herder position the policy and the target selection see: axle (the robot's
 #     centre, what the world publishes) or offset (the tracked point P).
 law: point_offset
@@ -17,4 +18,4 @@ offset: 0.5               # a.u.
 reverse: false
 slow_on_turn: false
 heading_gain: 10.0        # 1/s (heading law only)
-observe: axle
+observe: offset           # measured best (results/unicycle/README.md)

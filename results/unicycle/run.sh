@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The committed commands of results/unicycle/README.md (issue 22, the core half): E = 200
+# episodes, seeds 0..199, the committed policy, the default idle rule (follow), each command
+# writing results/unicycle/<name>/{results.json,summary.md}. Every run: nice -n 19, and it waits
+# while /tmp/shepherd_quiet exists (someone is benchmarking on this shared 2-core machine).
+# Usage: results/unicycle/run.sh [name ...]   (default: all, in this order)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+E10=(--herders 10 --targets 100 --obstacles 3 --episodes 200 --controller policy --no-progress)
+E1=(--herders 1 --targets 1 --obstacles 1 --episodes 200 --controller policy --no-progress)
+PLAIN=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe axle)
+BEST=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe offset)
+declare -A RUNS=(
+  [holonomic_10h100t]="${E10[*]}"
+  [best_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]}"
+  [best_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${BEST[*]}"
+  [plain_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${PLAIN[*]}"
+  [holonomic_1h1t]="${E1[*]}"
+  [best_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]}"
+  [reverse_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${PLAIN[*]} --reverse"
+  [slow_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${PLAIN[*]} --slow-on-turn"
+  [offset035_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --offset 0.35"
+  [heading_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --law heading"
+  [plain_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${PLAIN[*]}"
+)
+ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t holonomic_1h1t best_w284_1h1t
+  reverse_w284_10h100t slow_w284_10h100t offset035_w284_10h100t heading_w284_10h100t plain_w1_10h100t)
+for name in "${@:-${ORDER[@]}}"; do
+  while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
+  echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"
+  # shellcheck disable=SC2086
+  nice -n 19 scripts/evaluate ${RUNS[$name]} --out "results/unicycle/$name"
+done
