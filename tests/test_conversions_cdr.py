@@ -113,3 +113,15 @@ def test_pose_array_bytes_equal_the_view(k, frame):
     want = views.pose_array(points, conversions.ns_to_stamp(123_456_789_012))
     want.header.frame_id = frame
     assert msg == want
+
+
+def test_twist_bytes_carry_angular_z():
+    from geometry_msgs.msg import Twist, TwistStamped
+
+    data = conversions.command_cdr(5 * 10**9 + 7, np.array([0.2, 0.0]), "world", angular_z=-1.5)
+    msg = deserialize_message(data, TwistStamped)
+    assert (msg.twist.linear.x, msg.twist.linear.y, msg.twist.angular.z) == (0.2, 0.0, -1.5)
+    ns, linear, az = conversions.twist_stamped_of_cdr(serialize_message(msg))
+    assert ns == 5 * 10**9 + 7 and linear.tolist() == [0.2, 0.0] and az == -1.5
+    plain = deserialize_message(conversions.twist_cdr(np.array([0.1, 0.0]), 2.0), Twist)
+    assert (plain.linear.x, plain.linear.y, plain.angular.z) == (0.1, 0.0, 2.0)

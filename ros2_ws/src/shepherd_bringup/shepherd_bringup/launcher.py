@@ -13,8 +13,9 @@ Ctrl-C / SIGTERM: the world and herders get SIGINT, then SIGTERM and SIGKILL aft
 seconds; the recorder is stopped last with SIGINT, so the bag is closed and readable.
 Herders: ``--herders-per-process K`` herders per process (``python -m shepherd_herder.herders``:
 one node, one state subscription, one batched decision, one /swarm/commands message per state),
-1 for one ``ros2 run shepherd_herder herder`` per herder; default one process per CPU core. DDS: the fleet profile ``ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml``
-(localhost, up to 120 participants per domain).
+1 for one ``ros2 run shepherd_herder herder`` per herder; default one process per CPU core.
+DDS: the fleet profile ``ros2_ws/src/shepherd_sim/dds/localhost_fleet.xml`` (localhost, up to 120
+participants per domain; ``SHEPHERD_DDS_PROFILE`` names another).
 Exit: 0 when every episode ran and the recording and analysis succeeded, 1 when a process
 failed, a herder process exited early, a herder never joined or two herders shared an id
 (lockstep), 2 on bad arguments, 130/143 when interrupted.
@@ -36,6 +37,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import rclpy
+import yaml
 from domain_coordinator import domain_id as reserve_domain_id
 from rclpy.signals import SignalHandlerOptions
 from shepherd_msgs.msg import EpisodeStatus
@@ -95,6 +97,14 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help="episode step limit (default: episode_steps_multi of the params file)",
     )
     ap.add_argument("--params-file", default=None, help="shepherd.yaml to use (default: the packaged one)")
+    ap.add_argument(
+        "--herder-model",
+        choices=("holonomic", "unicycle"),
+        default=None,
+        help="herder kinematics (default: the params file's, holonomic); unicycle: (v, omega) herders, "
+        "cmd_vel with linear.x and angular.z",
+    )
+    ap.add_argument("--omega-max", type=float, default=None, help="unicycle turn-rate limit, rad/s (default 2.84)")
     ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
     ap.add_argument(
@@ -255,9 +265,15 @@ class Progress:
         self.last = now
 
 
+def physics_overrides(args: argparse.Namespace) -> dict:
+    """The shepherd.yaml values the command line sets (--herder-model, --omega-max)."""
+    keys = {"herder_model": args.herder_model, "omega_max": args.omega_max}
+    return {k: v for k, v in keys.items() if v is not None}
+
+
 def launch(args: argparse.Namespace, domain: int) -> int:
     root = repo_root()
-    params = load_params(args.params_file)  # ParamsError -> caller
+    params = load_params(args.params_file, **physics_overrides(args))  # ParamsError -> caller
     check_scenario_args(
         args.herders, args.targets, args.obstacles, params, args.seed, args.episodes
     )  # ScenarioError -> caller
@@ -281,6 +297,9 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     if bag_dir.exists() and any(bag_dir.iterdir()):
         raise LaunchError(f"output {bag_dir} already holds a recording: pass another --out")
     log_dir.mkdir(parents=True, exist_ok=True)
+    if physics_overrides(args):  # every process reads one file: the overrides go into a copy of it
+        args.params_file = str(out / "params.yaml")
+        Path(args.params_file).write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
     metrics_path.unlink(missing_ok=True)
 
     dds = dds_env(root)
@@ -360,6 +379,9 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             **({} if args.params_file is None else {"params_file": args.params_file}),
             **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}),
         )
+        # unicycle herders stand for robots: each answers on its own cmd_vel (linear.x, angular.z), the form a
+        # diff-drive base takes, instead of one /swarm/commands message per process
+        group = ["-p", f"group_commands:={'false' if params.unicycle else 'true'}"]
         for ids in herder_groups(args.herders, args.herders_per_process):
             if len(ids) == 1:
                 name, cmd = f"herder_{ids[0]}", ["ros2", "run", "shepherd_herder", "herder", "--id", str(ids[0])]
@@ -368,8 +390,9 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                     f"herders_{ids[0]}-{ids[-1]}",
                     [sys.executable, "-m", "shepherd_herder.herders", "--ids", f"{ids[0]}-{ids[-1]}"],
                 )
+            extra = group if len(ids) > 1 else []
             herders.append(
-                Proc(name, [*cmd, "--controller", args.controller, "--ros-args", *herder_params], env, log_dir)
+                Proc(name, [*cmd, "--controller", args.controller, "--ros-args", *herder_params, *extra], env, log_dir)
             )
         world = Proc(
             "world",

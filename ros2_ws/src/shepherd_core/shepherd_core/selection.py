@@ -214,7 +214,9 @@ def group_commands(
     """
     herders = as_points(herders)
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)
-    obs, has_target, command = observe(herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active)
+    obs, has_target, command = observe(
+        herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active
+    )
     mine = np.zeros(has_target.shape, dtype=bool)
     mine[0, rows] = True
     drive = mine & has_target
@@ -248,7 +250,9 @@ def single_herder_command(
             np.array([herder]), controller, herders, targets, obstacles, params, sensing_radius, active, herding, t
         )[0]
     herders = as_points(herders)
-    obs, has_target, command = observe(herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active)
+    obs, has_target, command = observe(
+        herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active
+    )
     if not has_target[0, herder]:
         idle = np.zeros(has_target.shape, dtype=bool)
         idle[0, herder] = True

@@ -11,8 +11,15 @@ send: decentralized, no messages between herders) and sends them either
   publish per state instead of K, for simulated fleets).
 
 It announces the ids it runs once on the latched ``/swarm/herder_groups`` (shepherd_msgs/HerderGroup),
-so the world knows that one state reader serves them. Message fields to and from arrays:
-:mod:`shepherd_sim.conversions`.
+so the world knows that one state reader serves them.
+
+Unicycle herders (``Params.herder_model: unicycle``): the policy and the selection see the
+positions :func:`shepherd_core.unicycle.observed_positions` gives (from the state's herder_yaw),
+and the holonomic command is turned into (v, omega) by :func:`shepherd_core.unicycle.track`,
+sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). Robots get safety
+stops: a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
+every herder while ``/swarm/estop`` (std_msgs/Bool, latched) is true answers with zero. Message
+fields to and from arrays: :mod:`shepherd_sim.conversions`.
 """
 
 from __future__ import annotations
@@ -21,12 +28,14 @@ import math
 import time
 
 import numpy as np
-from geometry_msgs.msg import TwistStamped
+from geometry_msgs.msg import Twist, TwistStamped
 from shepherd_msgs.msg import HerderCommands, HerderGroup, ObstacleSet, SwarmState
+from std_msgs.msg import Bool
 
 from shepherd_core.geometry import Obstacles
-from shepherd_core.params import HerdingConfig
+from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
+from shepherd_core.unicycle import observed_positions, track
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
 from shepherd_sim.ros_common import steady_clock
@@ -86,7 +95,9 @@ class Herders:
     """Answers each SwarmState with the commands of herders ``ids`` (K,), computed in one call.
 
     ``cmd_topics``: one TwistStamped topic per herder (relative names resolve in ``node``'s
-    namespace), or None to send every answer in one HerderCommands on /swarm/commands.
+    namespace), or None to send every answer in one HerderCommands on /swarm/commands;
+    ``stamped`` False sends plain Twist on those topics (for a robot base; the world reads
+    TwistStamped). ``tracking``: the unicycle tracking law (None: the packaged unicycle.yaml).
     """
 
     def __init__(
@@ -99,9 +110,13 @@ class Herders:
         herding: HerdingConfig,
         world_timeout_s: float = 3.0,
         cmd_topics: list[str] | None = None,
+        stamped: bool = True,
+        tracking: TrackingConfig | None = None,
     ) -> None:
         self.node, self.ids, self.controller, self.params = node, np.asarray(ids, dtype=np.int64), controller, params
-        self.sensing_radius, self.herding = sensing_radius, herding
+        self.sensing_radius, self.herding, self.stamped = sensing_radius, herding, stamped
+        self.tracking = tracking if tracking is not None or not params.unicycle else load_tracking()
+        self.estop = False
         self.log = node.get_logger()
         self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
         self.watch = WorldWatch(self.log, world_timeout_s)
@@ -121,8 +136,9 @@ class Herders:
             self.cmd_pubs = []
         else:
             self.group_pub = None
-            self.cmd_pubs = [node.create_publisher(TwistStamped, name, stream) for name in cmd_topics]
+            self.cmd_pubs = [node.create_publisher(TwistStamped if stamped else Twist, n, stream) for n in cmd_topics]
         self._announce(cmd_topics is None)
+        node.create_subscription(Bool, topics.ESTOP, self.on_estop, topics.latched_qos())
         node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
         # raw: the state arrives as CDR bytes and is read straight into arrays (conversions.swarm_arrays_cdr)
         node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos, raw=True)
@@ -136,6 +152,11 @@ class Herders:
         )
         msg.header.stamp, msg.header.frame_id = self.node.get_clock().now().to_msg(), conversions.FRAME
         self.roster_pub.publish(msg)
+
+    def on_estop(self, msg: Bool) -> None:
+        if bool(msg.data) != self.estop:
+            self.estop = bool(msg.data)
+            self.log.warning("e-stop: every command is zero" if self.estop else "e-stop released")
 
     def on_obstacles(self, msg: ObstacleSet) -> None:
         mismatch = obstacle_mismatch(msg, self.params)
@@ -177,11 +198,31 @@ class Herders:
         rows, mine = self._rows(state.herder_ids)
         if rows.size == 0:
             return
+        linear, angular = self.decide(state, rows)
+        if self.group_pub is not None:
+            data = conversions.herder_commands_cdr(state.stamp_ns, self.ids[mine], linear, angular)
+            self.link.publish(self.group_pub, data)
+            return
+        for k, command, turn in zip(mine, linear, angular):
+            data = (
+                conversions.command_cdr(state.stamp_ns, command, angular_z=turn)
+                if self.stamped
+                else conversions.twist_cdr(command, turn)
+            )
+            self.link.publish(self.cmd_pubs[k], data)
+
+    def decide(self, state: conversions.SwarmArrays, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The commands of the herders at ``rows`` (K,) of ``state``: linear (K, 2) (holonomic: the
+        velocity a.u./s; unicycle: (v a.u./s, 0)) and angular (K,) (holonomic: 0; unicycle: omega rad/s)."""
+        herders = state.herders[None]
+        if self.params.unicycle:
+            yaw = state.yaw()
+            herders = observed_positions(herders, yaw[None], self.tracking)
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
         u = group_commands(
             rows,
             self.controller,
-            state.herders[None],
+            herders,
             state.targets[None],
             self.obstacles,
             self.params,
@@ -190,8 +231,11 @@ class Herders:
             self.herding,
             state.t,
         )
-        if self.group_pub is not None:
-            self.link.publish(self.group_pub, conversions.herder_commands_cdr(state.stamp_ns, self.ids[mine], u))
-            return
-        for k, command in zip(mine, u):
-            self.link.publish(self.cmd_pubs[k], conversions.command_cdr(state.stamp_ns, command))
+        angular = np.zeros(len(rows))
+        if self.params.unicycle:
+            vw = track(u, yaw[rows], self.tracking, self.params.unicycle_v_max, self.params.omega_max)
+            u = np.zeros_like(u)
+            u[:, 0], angular = vw[:, 0], vw[:, 1]
+        stop = ~state.herder_active[rows] | self.estop  # a robot the state calls inactive (stale) stands still
+        u[stop], angular[stop] = 0.0, 0.0
+        return u, angular

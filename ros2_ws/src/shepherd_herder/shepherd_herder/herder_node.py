@@ -34,7 +34,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from shepherd_core import registry
-from shepherd_core.params import HerdingConfig, ParamsError, load_herding, load_params
+from shepherd_core.params import HerdingConfig, ParamsError, TrackingConfig, load_herding, load_params, load_tracking
 from shepherd_core.paths import default_model_path
 from shepherd_herder.answering import Herders
 from shepherd_sim import topics
@@ -103,6 +103,8 @@ class HerderConfig:
     idle_behavior: str  # overrides the file's idle_behavior where set (follow | goal_rim)
     executor: str
     world_timeout_s: float  # s of wall time without a state before "the world went silent" is logged
+    tracking_file: str = ""  # unicycle tracking law (empty: packaged unicycle.yaml)
+    cmd_vel_stamped: bool = True  # False: plain Twist on cmd_vel (a robot base; the world reads TwistStamped)
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
@@ -142,6 +144,20 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             "s without a state before the herder logs that the world went silent",
             read_only=True,
         ),
+        tracking_file=declare(
+            node,
+            "tracking_file",
+            "",
+            "unicycle herders: how the holonomic command becomes (v, omega) (empty: packaged unicycle.yaml)",
+            read_only=True,
+        ),
+        cmd_vel_stamped=declare(
+            node,
+            "cmd_vel_stamped",
+            True,
+            "true: TwistStamped on cmd_vel (the world's form); false: plain Twist (for a robot base)",
+            read_only=True,
+        ),
     )
 
 
@@ -151,6 +167,11 @@ def check_herder_config(cfg: HerderConfig) -> None:
         raise NodeConfigError(
             f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}"
         )
+
+
+def load_tracking_config(cfg: HerderConfig) -> TrackingConfig:
+    """The unicycle tracking law of this herder: ``tracking_file`` or the packaged one (ParamsError if bad)."""
+    return load_tracking(cfg.tracking_file or None)
 
 
 def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
@@ -194,9 +215,20 @@ class Herder(Herders):
         sensing_radius: float | None,
         herding: HerdingConfig,
         world_timeout_s: float = 3.0,
+        stamped: bool = True,
+        tracking: TrackingConfig | None = None,
     ) -> None:
         super().__init__(
-            node, [herder_id], controller, params, sensing_radius, herding, world_timeout_s, [topics.CMD_VEL]
+            node,
+            [herder_id],
+            controller,
+            params,
+            sensing_radius,
+            herding,
+            world_timeout_s,
+            [topics.CMD_VEL],
+            stamped,
+            tracking,
         )
         self.id = herder_id
 
@@ -234,6 +266,7 @@ def _main(argv: list[str] | None) -> int:
             check_herder_config(cfg)
             params = load_params(cfg.params_file or None)
             herding = load_herding_config(cfg)
+            tracking = load_tracking_config(cfg)
             controller, what = make_controller(cfg.controller, cfg.model_path, params)
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
@@ -248,9 +281,12 @@ def _main(argv: list[str] | None) -> int:
             cfg.sensing_radius if cfg.sensing_radius > 0 else None,
             herding,
             cfg.world_timeout_s,
+            cfg.cmd_vel_stamped,
+            tracking,
         )
+        kind = f"unicycle ({tracking.law}, offset {tracking.offset:g} a.u.)" if params.unicycle else "holonomic"
         node.get_logger().info(
-            f"herder {herder_id} in {node.get_namespace()} with {what}, idle rule {herding.idle_behavior}"
+            f"herder {herder_id} in {node.get_namespace()} with {what}, idle rule {herding.idle_behavior}, {kind}"
         )
         executor.add_node(node)
         spin_while(executor, lambda: herder.error is None)

@@ -33,6 +33,7 @@ from shepherd_herder.herder_node import (
     check_herder_config,
     declare_herder_params,
     load_herding_config,
+    load_tracking_config,
     make_controller,
     start_ros,
 )
@@ -104,6 +105,7 @@ def _main(argv: list[str]) -> int:
             check_herder_config(cfg)
             params = load_params(cfg.params_file or None)
             herding = load_herding_config(cfg)
+            tracking = load_tracking_config(cfg)
             controller, what = make_controller(cfg.controller, cfg.model_path, params)  # loaded once: shared weights
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
@@ -112,7 +114,18 @@ def _main(argv: list[str]) -> int:
             return fail(PROG, first_line(exc))
         radius = cfg.sensing_radius if cfg.sensing_radius > 0 else None
         cmd_topics = None if group else [topics.herder_cmd_topic(i) for i in cli.ids]
-        herders = Herders(node, cli.ids, controller, params, radius, herding, cfg.world_timeout_s, cmd_topics)
+        herders = Herders(
+            node,
+            cli.ids,
+            controller,
+            params,
+            radius,
+            herding,
+            cfg.world_timeout_s,
+            cmd_topics,
+            cfg.cmd_vel_stamped,
+            tracking,
+        )
         executor.add_node(node)
         node.get_logger().info(
             f"{len(cli.ids)} herders {cli.ids[0]}..{cli.ids[-1]} in one process with {what}, idle rule "

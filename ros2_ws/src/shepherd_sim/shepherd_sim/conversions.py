@@ -367,15 +367,33 @@ def herder_commands_of_cdr(data: bytes) -> tuple[int, np.ndarray, np.ndarray, np
 
 def command_of_cdr(data: bytes) -> tuple[int, np.ndarray]:
     """:func:`command_of` of a serialized TwistStamped (CDR bytes)."""
+    ns, linear, _ = twist_stamped_of_cdr(data)
+    return ns, linear
+
+
+def twist_stamped_of_cdr(data: bytes) -> tuple[int, np.ndarray, float]:
+    """A serialized TwistStamped as (stamp ns, linear x/y (2,), angular z)."""
     r = _CdrReader(data)
     sec, nanosec = r.scalar("i"), r.scalar("I")
     r.string()
-    return sec * NS_PER_S + nanosec, np.array([r.scalar("d"), r.scalar("d")], dtype=float)
+    r._align(8)
+    lx, ly, _, _, _, az = _TWIST.unpack_from(data, r.pos)
+    return sec * NS_PER_S + nanosec, np.array([lx, ly], dtype=float), az
 
 
-def command_cdr(stamp_ns: int, velocity: np.ndarray, frame_id: str = FRAME) -> bytes:
-    """:func:`command_msg` serialized: a TwistStamped's CDR bytes, for ``publisher.publish(bytes)``."""
+_TWIST = struct.Struct("<6d")
+
+
+def command_cdr(stamp_ns: int, velocity: np.ndarray, frame_id: str = FRAME, angular_z: float = 0.0) -> bytes:
+    """:func:`command_msg` serialized: a TwistStamped's CDR bytes (linear.x/y = ``velocity`` (2,),
+    angular.z = ``angular_z``), for ``publisher.publish(bytes)``."""
     text = frame_id.encode() + b"\x00"
     head = struct.pack("<iII", stamp_ns // NS_PER_S, stamp_ns % NS_PER_S, len(text)) + text
     pad = b"\x00" * (-len(head) % 8)
-    return _CDR_LE + head + pad + struct.pack("<6d", float(velocity[0]), float(velocity[1]), 0.0, 0.0, 0.0, 0.0)
+    return _CDR_LE + head + pad + _TWIST.pack(float(velocity[0]), float(velocity[1]), 0.0, 0.0, 0.0, float(angular_z))
+
+
+def twist_cdr(velocity: np.ndarray, angular_z: float = 0.0) -> bytes:
+    """A plain geometry_msgs/Twist serialized (linear.x/y = ``velocity`` (2,), angular.z), for bases
+    that take Twist on cmd_vel (nav2's ``enable_stamped_cmd_vel: false``)."""
+    return _CDR_LE + _TWIST.pack(float(velocity[0]), float(velocity[1]), 0.0, 0.0, 0.0, float(angular_z))

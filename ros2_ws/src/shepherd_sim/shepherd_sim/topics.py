@@ -17,6 +17,7 @@ CLOCK = "/clock"  # rosgraph_msgs/Clock, every step
 CMD_VEL = "cmd_vel"  # geometry_msgs/TwistStamped, relative to the herder's namespace
 COMMANDS = "/swarm/commands"  # shepherd_msgs/HerderCommands: a herder process's answers to one state, in one message
 HERDER_GROUPS = "/swarm/herder_groups"  # shepherd_msgs/HerderGroup, latched: which herders a process runs
+ESTOP = "/swarm/estop"  # std_msgs/Bool, latched: true zeroes every herder's command until false
 
 
 def herder_namespace(herder_id: int) -> str:

@@ -30,7 +30,8 @@ record (``never_joined``). Identity: every 0.5 s each herder id must have one so
 answers to one state for one id, or one id announced by two processes (two herders with the same
 id) is logged and counted (``duplicate_ids``: id -> sources); in lockstep it stops the run (record
 with ``aborted``, exit 1). Commands with NaN/inf are rejected (zero), out-of-range ones are
-clamped to v_H per axis; both are counted and logged once per herder.
+clamped to v_H per axis (unicycles: |v| to v_max, |omega| to omega_max); both are counted and
+logged once per herder.
 
 Global time: header.stamp of state k of episode e is (sum over earlier episodes of their
 published states, steps + 1 each, plus k) * dt, equal to the /clock time; strictly increasing,
@@ -162,8 +163,8 @@ def percentile_ms(samples: list[float], q: float) -> float | None:
 class CommandCheck:
     """Validates herder commands: NaN/inf rejected (zero), out-of-range clamped; counted, logged once."""
 
-    def __init__(self, num_herders: int, limit: float, logger) -> None:
-        self.limit = limit
+    def __init__(self, num_herders: int, limit: np.ndarray, logger) -> None:
+        self.limit = np.asarray(limit, dtype=float)  # (2,): v_H per axis, or (v_max a.u./s, omega_max rad/s)
         self.logger = logger
         self.rejected = np.zeros(num_herders, dtype=np.int64)
         self.clamped = np.zeros(num_herders, dtype=np.int64)
@@ -180,7 +181,9 @@ class CommandCheck:
                 )
         for i, v in zip(ids[clamped], u[clamped]):
             if self.clamped[i] == 0:
-                self.logger.warning(f"herder {i}: command {v.tolist()} beyond v_H={self.limit} clamped (logged once)")
+                self.logger.warning(
+                    f"herder {i}: command {v.tolist()} beyond {self.limit.tolist()} clamped (logged once)"
+                )
         self.rejected[ids[bad]] += 1
         self.clamped[ids[clamped]] += 1
         return out
@@ -195,7 +198,8 @@ class World:
         self.log = node.get_logger()
         self.dt_ns = round(params.dt * 1e9)
         n = cfg.num_herders
-        self.check = CommandCheck(n, params.herder_speed, self.log)
+        limits = (params.unicycle_v_max, params.omega_max) if params.unicycle else (params.herder_speed,) * 2
+        self.check = CommandCheck(n, np.array(limits), self.log)
         self.schedule = make_schedule(
             cfg.mode, n, cfg.herder_timeout_s, cfg.startup_timeout_s, cfg.max_command_age_s, params.dt, time.monotonic()
         )
@@ -415,6 +419,7 @@ class World:
             herders=h,
             targets=t,
             chi=float(self.sim.chi[0]),
+            herder_yaw=self.sim.yaw[0],
         )
         data = conversions.swarm_state_cdr(state)
         now = time.monotonic()
@@ -477,15 +482,15 @@ class World:
 
     def _command_callback(self, i: int):
         def callback(data: bytes) -> None:
-            ns, velocity = conversions.command_of_cdr(data)
-            self._on_commands(np.array([i]), ns, velocity.reshape(1, 2))
+            ns, linear, angular = conversions.twist_stamped_of_cdr(data)
+            self._on_commands(np.array([i]), ns, linear.reshape(1, 2), np.array([angular]))
 
         return callback
 
     def _on_group_commands(self, data: bytes) -> None:
         """One HerderCommands: the answers of a herder process's herders to one state."""
         try:
-            ns, ids, linear, _ = conversions.herder_commands_of_cdr(data)
+            ns, ids, linear, angular = conversions.herder_commands_of_cdr(data)
         except ValueError as exc:
             self.log.warning(f"malformed HerderCommands ignored: {exc}", once=True)
             return
@@ -493,7 +498,7 @@ class World:
         _, first = np.unique(ids[keep], return_index=True)
         if first.size < keep.sum():
             self.answered_twice.update(int(i) for i in np.delete(ids[keep], first))
-        self._on_commands(ids[keep][first], ns, linear[keep][first])
+        self._on_commands(ids[keep][first], ns, linear[keep][first], angular[keep][first])
 
     def _known_ids(self, ids: np.ndarray, what: str) -> np.ndarray:
         """Mask of ``ids`` that are herders of this world (0..N-1); the others are logged once each."""
@@ -511,14 +516,15 @@ class World:
         ids = np.asarray(msg.herder_ids, dtype=np.int64)
         self.groups[msg.name] = (ids[self._known_ids(ids, f"announcement of {msg.name}")], bool(msg.group_commands))
 
-    def _on_commands(self, ids: np.ndarray, ns: int, linear: np.ndarray) -> None:
-        """Herders ``ids`` (K,) distinct answered the state stamped ``ns`` with ``linear`` (K, 2) a.u./s."""
+    def _on_commands(self, ids: np.ndarray, ns: int, linear: np.ndarray, angular: np.ndarray) -> None:
+        """Herders ``ids`` (K,) distinct answered the state stamped ``ns`` with ``linear`` (K, 2) a.u./s and
+        ``angular`` (K,) rad/s: holonomic herders step with linear, unicycles with (linear x, angular)."""
         if self.finished or ids.size == 0:
             return
         now = time.monotonic()
         self.answered_twice.update(int(i) for i in ids[self.last_answer_ns[ids] == ns])
         self.last_answer_ns[ids] = ns
-        u = self.check(ids, linear)
+        u = self.check(ids, np.stack((linear[:, 0], angular), axis=-1) if self.params.unicycle else linear)
         if ns in self.pub_times:
             self.latencies.extend([now - self.pub_times[ns]] * ids.size)
         back = self.schedule.on_commands(ids, ns, u, now)
