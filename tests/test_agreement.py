@@ -65,3 +65,16 @@ def test_100_herders_1000_targets_lockstep_smoke_agrees_bit_for_bit(tmp_path, ro
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
     [record] = [json.loads(x) for x in (tmp_path / "agreement" / "ros" / "metrics.jsonl").read_text().splitlines()]
     assert record["steps"] == 50 and record["never_joined"] == [] and record["inactive_events"] == 0
+
+
+def test_unicycle_herders_agree_bit_for_bit(tmp_path, ros_env, monkeypatch):
+    """Unicycle herders (each on its own cmd_vel: linear.x = v, angular.z = omega) through the ROS
+    lockstep stack: the same trajectory summary, to the last bit, as the batch evaluator."""
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    monkeypatch.chdir(tmp_path)
+    argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 400 --herder-model unicycle"
+    rc = agreement.main([*argv.split(), "--out", "agreement"])
+    assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
+    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row

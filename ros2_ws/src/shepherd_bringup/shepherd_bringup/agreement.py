@@ -48,6 +48,8 @@ def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
     ]
     if args.model:
         cmd += ["--model", args.model]
+    if args.herder_model:
+        cmd += ["--herder-model", args.herder_model]
     subprocess.run(cmd, check=True)
     return [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines() if line.strip()]
 
@@ -78,6 +80,8 @@ def run_batch(args: argparse.Namespace, out: Path) -> list[dict]:
     ]
     if args.model:
         cmd += ["--model", args.model]
+    if args.herder_model:
+        cmd += ["--herder-model", args.herder_model]
     subprocess.run(cmd, check=True)
     return json.loads((out / "results.json").read_text())["controllers"][controller]["episodes"]
 
@@ -118,7 +122,7 @@ def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
         "",
         f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`",
         f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, "
-        f"limit {args.max_steps} steps, controller {args.controller}",
+        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}",
         f"- tolerance: same success, gathering step and final chi; path length relative difference < {PATH_RTOL:g}",
         "",
         "| seed | success (ros/batch) | t_g step (ros/batch) | final chi (ros/batch) | path rel. diff | agree |",
@@ -146,6 +150,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-steps", type=int, default=30000)
     ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
+    ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None)
     ap.add_argument(
         "--out",
         type=Path,
