@@ -18,6 +18,8 @@
   <exec_depend>shepherd_core</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -23,6 +23,7 @@ setup(
         "console_scripts": [
             "info = shepherd_sim.cli_info:main",
             "world = shepherd_sim.world_node:main",
+            "pose_bridge = shepherd_sim.pose_bridge:main",
         ],
     },
 )

@@ -1,0 +1,303 @@
+"""`ros2 run shepherd_sim pose_bridge`: the SwarmState that herders read, built from a real lab's poses.
+
+In a lab the world node is replaced by the robots and a motion-capture system (or odometry). This
+node subscribes to one pose topic per agent of the lab layout (``layout_file``, see
+:mod:`shepherd_sim.lab_layout`), converts metres to a.u. at the boundary and publishes, at a fixed
+rate, what the world publishes: ``/swarm/state`` (shepherd_msgs/SwarmState, stream QoS) and the
+latched ``/swarm/obstacles`` (shepherd_msgs/ObstacleSet, stamped like the first state, as herders
+expect at step 0). Herders run unchanged against it (``realtime:=true``).
+
+Inputs: ``geometry_msgs/PoseStamped`` (``pose_type: pose``) or ``nav_msgs/Odometry`` (``odometry``)
+on ``herder_topic`` / ``target_topic`` with ``{id}`` replaced by each id (default ``/herder_{id}/pose``,
+``/target_{id}/pose``), read best effort, keep last 5 (ROS's sensor-data profile, the way mocap
+drivers publish; a best-effort reader also matches reliable writers). Poses must carry the layout's
+``frame``; others are rejected (counted, logged once per agent). herder_yaw is the pose's yaw.
+
+Staleness and startup (rules in :mod:`shepherd_sim.pose_tracking`): a pose older than
+``stale_after_s`` (header stamp against this node's ROS clock) makes its agent stale: a stale herder
+is ``herder_active`` false, a stale target keeps its last position (counted in chi). Nothing is
+published until every target was seen once; after ``startup_timeout_s`` without that: one line
+naming the missing targets, exit 2.
+
+Each state: stamp = the ROS clock (made strictly increasing), step = 0, 1, 2, ... (episode 0),
+t = seconds since the first state, chi from the core (:func:`shepherd_core.metrics.chi`). Parameters
+(all read-only): layout_file, params_file, pose_type, herder_topic, target_topic, stale_after_s,
+startup_timeout_s, rate_hz (default 1/dt), log_every_s, summary_path (JSON of the counts written at
+exit), executor. Bad parameter or layout: one line, exit 2. Stopped by SIGINT/SIGTERM: exit 0.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import sys
+import time
+
+import numpy as np
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import qos_profile_sensor_data
+from shepherd_msgs.msg import ObstacleSet, SwarmState
+
+from shepherd_core.metrics import chi as chi_of
+from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_sim import conversions, topics
+from shepherd_sim.lab_layout import LabLayout, LabLayoutError, load_lab_layout
+from shepherd_sim.pose_messages import POSE_TYPES, pose_reader
+from shepherd_sim.pose_tracking import PoseTracker
+from shepherd_sim.ros_common import (
+    NodeConfigError,
+    declare,
+    fail,
+    first_line,
+    make_executor,
+    shutdown,
+    spin_while,
+    steady_clock,
+)
+
+PROG = "pose_bridge"
+
+
+def pose_qos():
+    """Best effort, volatile, keep last 5: ROS's sensor-data profile, the mocap drivers' (per-agent poses)."""
+    return qos_profile_sensor_data
+
+
+@dataclasses.dataclass
+class BridgeConfig:
+    """The bridge's parameters (times in s)."""
+
+    layout_file: str = ""
+    params_file: str = ""
+    pose_type: str = "pose"
+    herder_topic: str = "/herder_{id}/pose"
+    target_topic: str = "/target_{id}/pose"
+    stale_after_s: float = 0.3
+    startup_timeout_s: float = 30.0
+    rate_hz: float = 0.0  # declared with default 1 / params.dt
+    log_every_s: float = 5.0
+    summary_path: str = ""
+    executor: str = "events"
+
+
+def validate_bridge(cfg: BridgeConfig) -> None:
+    """NodeConfigError (one line) on a bad parameter."""
+    if not cfg.layout_file:
+        raise NodeConfigError("parameter 'layout_file' is required: the lab layout YAML (see config/lab_example.yaml)")
+    if cfg.pose_type not in POSE_TYPES:
+        raise NodeConfigError(f"parameter 'pose_type' must be one of {', '.join(POSE_TYPES)}, got {cfg.pose_type!r}")
+    for name in ("herder_topic", "target_topic"):
+        pattern = getattr(cfg, name)
+        try:
+            ok = "{id}" in pattern and pattern.format(id=0) != pattern.format(id=1)
+        except (KeyError, IndexError, ValueError):
+            ok = False
+        if not ok:
+            raise NodeConfigError(f"parameter '{name}' must be a topic with '{{id}}' in it, got {pattern!r}")
+    for name in ("stale_after_s", "startup_timeout_s", "rate_hz", "log_every_s"):
+        v = getattr(cfg, name)
+        if not (math.isfinite(v) and v > 0):
+            raise NodeConfigError(f"parameter '{name}' must be a positive number, got {v}")
+
+
+def declare_bridge_params(node) -> tuple[Params, LabLayout, BridgeConfig]:
+    """Declare every parameter on ``node`` (read-only) and return the physics, the layout and the knobs."""
+    params_file = declare(node, "params_file", "", "physics (empty: packaged shepherd.yaml)", read_only=True)
+    params = load_params(params_file or None)
+    values = {"params_file": params_file}
+    for f in dataclasses.fields(BridgeConfig):
+        if f.name != "params_file":
+            default = 1.0 / params.dt if f.name == "rate_hz" else f.default
+            values[f.name] = declare(node, f.name, default, f"pose bridge: {f.name}", read_only=True)
+    cfg = BridgeConfig(**values)
+    validate_bridge(cfg)
+    return params, load_lab_layout(cfg.layout_file, params), cfg
+
+
+def message_type(pose_type: str):
+    """The ROS message class of ``pose_type``; NodeConfigError if its package is not installed."""
+    if pose_type == "pose":
+        return PoseStamped
+    try:
+        from nav_msgs.msg import Odometry
+    except ImportError:
+        raise NodeConfigError("pose_type 'odometry' needs nav_msgs (ros-jazzy-nav-msgs), which is not installed")
+    return Odometry
+
+
+class PoseBridge:
+    """Poses in, SwarmState and ObstacleSet out, at ``rate_hz``."""
+
+    def __init__(self, node, params: Params, layout: LabLayout, cfg: BridgeConfig) -> None:
+        self.node, self.params, self.layout, self.cfg = node, params, layout, cfg
+        self.log = node.get_logger()
+        self.tracker = PoseTracker(layout, cfg.stale_after_s)
+        self.read = pose_reader(cfg.pose_type)
+        self.error: str | None = None  # fatal (exit 2), e.g. the startup timeout
+        self.step = -1  # index of the last published state (-1: none yet)
+        self.first_ns = self.last_ns = 0
+        self.chi = float("nan")
+        self.inactive_steps = 0  # herder-states with herder_active false
+        self.pub_state = node.create_publisher(SwarmState, topics.STATE, topics.stream_qos())
+        self.pub_obstacles = node.create_publisher(ObstacleSet, topics.OBSTACLES, topics.latched_qos())
+        msg_type = message_type(cfg.pose_type)
+        self.subs = [
+            node.create_subscription(
+                msg_type, pattern.format(id=int(i)), self._pose_callback(kind, k), pose_qos(), raw=True
+            )
+            for kind, pattern, ids in (
+                ("herder", cfg.herder_topic, layout.herder_ids),
+                ("target", cfg.target_topic, layout.target_ids),
+            )
+            for k, i in enumerate(ids)
+        ]
+        self.clock = steady_clock()
+        self.started_wall = time.monotonic()
+        self.last_log = self.started_wall
+        node.create_timer(1.0 / cfg.rate_hz, self._tick, clock=self.clock)
+        self.log.info(layout.describe(params))
+        self.log.info(
+            f"reading {cfg.pose_type} on {cfg.herder_topic} / {cfg.target_topic}; publishing {topics.STATE} at "
+            f"{cfg.rate_hz:g} Hz once all {len(layout.target_ids)} targets are seen (waiting up to "
+            f"{cfg.startup_timeout_s:g} s); stale after {cfg.stale_after_s:g} s"
+        )
+
+    def _pose_callback(self, kind: str, index: int):
+        def callback(data: bytes) -> None:
+            try:
+                pose = self.read(data)
+            except (ValueError, IndexError) as exc:  # a truncated or foreign buffer: never fatal
+                warning = f"{kind} {index}: unreadable pose message ({first_line(exc)})"
+            else:
+                warning = self.tracker.on_pose(kind, index, pose, self.node.get_clock().now().nanoseconds)
+            if warning is not None:
+                self.log.warning(warning)
+
+        return callback
+
+    def _tick(self) -> None:
+        if self.error is not None:
+            return
+        now_ns = self.node.get_clock().now().nanoseconds
+        if self.step < 0 and not self._ready(now_ns):
+            return
+        stamp = max(now_ns, self.last_ns + 1)  # strictly increasing even if the ROS clock is not
+        snap = self.tracker.snapshot(stamp)
+        for kind, i in snap.became_stale:
+            what = "herder_active false" if kind == "herder" else "kept at its last position"
+            self.log.warning(f"{kind} {i}: no pose for {self.cfg.stale_after_s:g} s: stale, {what}")
+        for kind, i in snap.became_fresh:
+            if self.step >= 0:
+                self.log.info(f"{kind} {i}: poses fresh again" + (": active" if kind == "herder" else ""))
+        self.step += 1
+        if self.step == 0:
+            self.first_ns = stamp
+            centers, yaw = self.layout.obstacle_centers, self.layout.obstacle_yaw
+            self.pub_obstacles.publish(conversions.obstacle_set_msg(stamp, centers, yaw, self.params))
+        self.last_ns = stamp
+        self.chi = float(chi_of(snap.targets[None], self.params.goal_radius)[0])
+        self.inactive_steps += int((~snap.herder_active).sum())
+        state = conversions.SwarmArrays(
+            stamp_ns=stamp,
+            episode=0,
+            step=self.step,
+            t=(stamp - self.first_ns) * 1e-9,
+            herder_ids=self.layout.herder_ids,
+            herder_active=snap.herder_active,
+            herders=snap.herders,
+            targets=snap.targets,
+            chi=self.chi,
+            herder_yaw=snap.herder_yaw,
+        )
+        self.pub_state.publish(conversions.swarm_state_cdr(state))
+        wall = time.monotonic()
+        if wall - self.last_log >= self.cfg.log_every_s:
+            self.last_log = wall
+            active = int(snap.herder_active.sum())
+            stale_targets = int(self.tracker.agents["target"].stale.sum())
+            self.log.info(
+                f"step {self.step}: chi={self.chi:.3f}, {active}/{len(snap.herder_active)} herders active, "
+                f"{stale_targets} stale targets, pose age p50 {self.tracker.age_ms()['p50']:.1f} ms"
+            )
+
+    def _ready(self, now_ns: int) -> bool:
+        """Before the first state: True once every target was seen; logs who is missing, fails at the timeout."""
+        missing = self.tracker.missing_targets()
+        if not missing.size:
+            self.log.info(f"every target seen: publishing {topics.STATE}")
+            return True
+        wall = time.monotonic()
+        waited = wall - self.started_wall
+        if waited >= self.cfg.startup_timeout_s:
+            self.error = (
+                f"no pose within {self.cfg.startup_timeout_s:g} s from {missing.size} of "
+                f"{len(self.layout.target_ids)} targets {_ids_text(missing)} on {self.cfg.target_topic} "
+                f"({self.cfg.pose_type}, frame '{self.layout.frame}')"
+            )
+        elif wall - self.last_log >= min(2.0, self.cfg.log_every_s):
+            self.last_log = wall
+            self.log.info(f"waiting for the first pose of targets {_ids_text(missing)} ({waited:.0f} s)")
+        return False
+
+    def summary(self) -> dict:
+        """The run's counts (JSON-ready): states, chi, per-agent pose counts, pose ages."""
+        h, t = self.tracker.agents["herder"], self.tracker.agents["target"]
+        return {
+            "states": self.step + 1,
+            "first_stamp_ns": self.first_ns,
+            "last_stamp_ns": self.last_ns,
+            "chi": self.chi,
+            "inactive_herder_states": self.inactive_steps,
+            "herders": h.counts(),
+            "targets": t.counts(),
+            "never_seen": {"herders": h.ids[~h.seen].tolist(), "targets": t.ids[~t.seen].tolist()},
+            "pose_age_ms": self.tracker.age_ms(),
+        }
+
+    def write_summary(self) -> None:
+        if self.cfg.summary_path:
+            with open(self.cfg.summary_path, "w") as f:
+                json.dump(self.summary(), f, indent=1)
+
+
+def _ids_text(ids: np.ndarray, most: int = 20) -> str:
+    shown = ids[:most].tolist()
+    return str(shown) if ids.size <= most else f"{str(shown)[:-1]}, ... ({ids.size} in all)]"
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv if argv is None else argv
+    try:
+        rclpy.init(args=argv)
+    except Exception as exc:  # malformed --ros-args / --params-file
+        return fail(PROG, f"invalid ROS arguments: {first_line(exc)}")
+    node = bridge = None
+    try:
+        node = rclpy.create_node(PROG)
+        try:
+            params, layout, cfg = declare_bridge_params(node)
+            executor = make_executor(cfg.executor)
+            bridge = PoseBridge(node, params, layout, cfg)
+        except (ParamsError, LabLayoutError, NodeConfigError) as exc:
+            return fail(PROG, str(exc))
+        except Exception as exc:  # rclpy parameter exceptions (a read-only or badly typed override)
+            return fail(PROG, first_line(exc))
+        executor.add_node(node)
+        spin_while(executor, lambda: bridge.error is None)
+        if bridge.error is not None:
+            return fail(PROG, bridge.error)
+        return 0
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0
+    finally:
+        if bridge is not None:
+            bridge.write_summary()
+            node.get_logger().info(f"stopped after {bridge.step + 1} states, chi={bridge.chi:.3f}")
+        shutdown(node)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

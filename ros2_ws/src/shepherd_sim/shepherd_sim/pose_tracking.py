@@ -1,0 +1,160 @@
+"""The pose bridge's memory of every agent: last pose (a.u.), its stamp, staleness; ROS-free.
+
+The bridge feeds :class:`PoseTracker` each pose as it arrives (:meth:`PoseTracker.on_pose`) and asks
+it for a snapshot at each published state (:meth:`PoseTracker.snapshot`), with times as integer
+nanoseconds of the ROS clock. A pose's age is ``now - header.stamp`` (the arrival time where a
+driver leaves the stamp at zero): the clocks of the mocap host and the bridge must agree (chrony,
+PTP) to better than ``stale_after_s``.
+
+Rules:
+- a pose in another frame than the layout's is rejected (counted per agent; the caller logs the
+  first one of each agent);
+- a pose older than the newest one already held for that agent (reordered by the network) is
+  ignored and counted;
+- an agent whose newest pose is older than ``stale_after_s`` (or that was never seen) is stale:
+  a stale herder is inactive (``herder_active`` false) at its last position and heading (never
+  seen: (0, 0), yaw 0); a stale target keeps its last known position and still counts in chi;
+- states are published only once every target has been seen (:meth:`PoseTracker.missing_targets`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shepherd_sim.lab_layout import LabLayout
+from shepherd_sim.pose_messages import PlanarPose
+
+KINDS = ("herder", "target")
+AGE_SAMPLES = 1 << 16  # pose ages (at arrival) kept for the percentiles, the newest ones
+
+
+@dataclass
+class AgentPoses:
+    """The newest accepted pose of each of K agents of one kind.
+
+    ids: (K,) agent ids; position: (K, 2) a.u.; yaw: (K,) rad; stamp_ns: (K,) int (-1: never seen);
+    received, rejected_frame, out_of_order, stale_events: (K,) counts; stale: (K,) bool, as of the
+    last snapshot.
+    """
+
+    ids: np.ndarray
+    position: np.ndarray = field(init=False)
+    yaw: np.ndarray = field(init=False)
+    stamp_ns: np.ndarray = field(init=False)
+    received: np.ndarray = field(init=False)
+    rejected_frame: np.ndarray = field(init=False)
+    out_of_order: np.ndarray = field(init=False)
+    stale_events: np.ndarray = field(init=False)
+    stale: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        k = len(self.ids)
+        self.position = np.zeros((k, 2))
+        self.yaw = np.zeros(k)
+        self.stamp_ns = np.full(k, -1, dtype=np.int64)
+        for name in ("received", "rejected_frame", "out_of_order", "stale_events"):
+            setattr(self, name, np.zeros(k, dtype=np.int64))
+        self.stale = np.ones(k, dtype=bool)
+
+    @property
+    def seen(self) -> np.ndarray:
+        """(K,) bool: a pose was accepted at least once."""
+        return self.stamp_ns >= 0
+
+    def counts(self) -> dict:
+        """Per-agent counts keyed by id (JSON-ready)."""
+        ids = [str(int(i)) for i in self.ids]
+        return {
+            name: dict(zip(ids, getattr(self, name).tolist()))
+            for name in ("received", "rejected_frame", "out_of_order", "stale_events")
+        }
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What one SwarmState carries: herders (N, 2) a.u., herder_yaw (N,) rad, herder_active (N,) bool,
+    targets (M, 2) a.u.; became_stale / became_fresh: (kind, id) pairs that changed since the last one."""
+
+    herders: np.ndarray
+    herder_yaw: np.ndarray
+    herder_active: np.ndarray
+    targets: np.ndarray
+    became_stale: list[tuple[str, int]]
+    became_fresh: list[tuple[str, int]]
+
+
+class PoseTracker:
+    """Last poses of the layout's herders and targets, with the staleness rule of ``stale_after_s``."""
+
+    def __init__(self, layout: LabLayout, stale_after_s: float) -> None:
+        self.layout = layout
+        self.stale_after_ns = round(stale_after_s * 1e9)
+        self.agents = {"herder": AgentPoses(layout.herder_ids), "target": AgentPoses(layout.target_ids)}
+        self.ages_ns = np.zeros(AGE_SAMPLES, dtype=np.int64)
+        self.age_count = 0
+
+    def on_pose(self, kind: str, index: int, pose: PlanarPose, now_ns: int) -> str | None:
+        """Take agent ``index`` (its row in the layout's ids) of ``kind``'s pose, arrived at ``now_ns``.
+
+        Returns None if it was accepted or ignored as reordered, or the reason it was rejected (a wrong
+        frame) on that agent's first rejection, for a log-once warning.
+        """
+        a = self.agents[kind]
+        if pose.frame_id != self.layout.frame:
+            a.rejected_frame[index] += 1
+            if a.rejected_frame[index] == 1:
+                return (
+                    f"{kind} {a.ids[index]}: pose in frame '{pose.frame_id}', expected '{self.layout.frame}': rejected "
+                    "(counted; logged once per agent)"
+                )
+            return None
+        stamp = pose.stamp_ns if pose.stamp_ns > 0 else now_ns
+        if stamp < a.stamp_ns[index]:
+            a.out_of_order[index] += 1
+            return None
+        a.position[index] = self.layout.to_au((pose.x, pose.y))
+        a.yaw[index] = pose.yaw
+        a.stamp_ns[index] = stamp
+        a.received[index] += 1
+        self.ages_ns[self.age_count % AGE_SAMPLES] = now_ns - stamp
+        self.age_count += 1
+        return None
+
+    def missing_targets(self) -> np.ndarray:
+        """Ids of the targets never seen (the bridge publishes nothing until this is empty)."""
+        t = self.agents["target"]
+        return t.ids[~t.seen]
+
+    def fresh(self, kind: str, now_ns: int) -> np.ndarray:
+        """(K,) bool: seen, and the newest pose is at most ``stale_after_s`` old at ``now_ns``."""
+        a = self.agents[kind]
+        return a.seen & (now_ns - a.stamp_ns <= self.stale_after_ns)
+
+    def snapshot(self, now_ns: int) -> Snapshot:
+        """The state at ``now_ns``; updates the stale flags and counts the agents that just went stale."""
+        changed: dict[str, list[tuple[str, int]]] = {"stale": [], "fresh": []}
+        for kind, a in self.agents.items():
+            stale = ~self.fresh(kind, now_ns)
+            went_stale, went_fresh = stale & ~a.stale, ~stale & a.stale
+            a.stale_events += went_stale
+            changed["stale"] += [(kind, int(i)) for i in a.ids[went_stale]]
+            changed["fresh"] += [(kind, int(i)) for i in a.ids[went_fresh]]
+            a.stale = stale
+        h, t = self.agents["herder"], self.agents["target"]
+        return Snapshot(
+            h.position.copy(), h.yaw.copy(), ~h.stale, t.position.copy(), changed["stale"], changed["fresh"]
+        )
+
+    def age_ms(self) -> dict:
+        """Percentiles of the pose ages at arrival (now - stamp: latency, ms) over the newest poses."""
+        ages = self.ages_ns[: min(self.age_count, AGE_SAMPLES)] * 1e-6
+        if not ages.size:
+            return {"p50": None, "p99": None, "max": None, "samples": 0}
+        return {
+            "p50": float(np.percentile(ages, 50)),
+            "p99": float(np.percentile(ages, 99)),
+            "max": float(ages.max()),
+            "samples": int(self.age_count),
+        }
