@@ -39,6 +39,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from mocap_sim import write_world_layout  # noqa: E402  (tests/ helper, shared with the tests)
 from ros_nodes_helpers import ros2_run, stop  # noqa: E402
+from shepherd_core.machine import machine_info  # noqa: E402
 
 SETTINGS = ("herders", "targets", "obstacles", "drop_rate", "noise_m", "max_steps", "stale_after_s", "controller")
 
@@ -183,6 +184,12 @@ def write_markdown(path: Path, data: dict) -> None:
         "Success and t_g from the world's true state. Made by `python bench/mocap_realtime.py` "
         f"({' '.join(data.get('argv', []))}).",
         "",
+        "Machines (one per resumed run): "
+        + "; ".join(
+            f"{m['cpu']}, {m['usable_cores']} cores, load {m['load_avg_at_start']} at start" for m in data["machines"]
+        )
+        + ".",
+        "",
         "| pose latency | episodes | success | t_g, s (successful) | pose age p50 / p99, ms | dropped poses | "
         "missed periods |",
         "| --- | --- | --- | --- | --- | --- | --- |",
@@ -224,6 +231,7 @@ def main() -> None:
     if data["settings"] != settings:
         sys.exit(f"{args.out_json} holds a run with other settings {data['settings']}: pick another --out-json")
     data["argv"] = sys.argv[1:]
+    data.setdefault("machines", []).append(machine_info())  # one per (resumed) run, load at its start
     done = {(r["latency_ms"], r["seed"]) for r in data["episodes"]}
     with tempfile.TemporaryDirectory(prefix="mocap_realtime_") as tmp, domain_id() as domain:
         for latency in (float(x) for x in args.latencies_ms.split(",")):
