@@ -6,6 +6,7 @@ then the bridge's one-line errors. Own ROS_DOMAIN_ID per module run and per test
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -351,3 +352,30 @@ def test_pose_cdr_equals_rclpy_serialization():
     pose = pose_stamped_of_cdr(serialize_message(msg))
     assert (pose.stamp_ns, pose.frame_id, pose.x, pose.y) == (1_797_000_000_123_456_789, "mocap", 1.25, -0.75)
     assert math.isclose(pose.yaw, 2.5)
+
+
+def test_parameters_are_read_only_with_defaults_from_the_physics():
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from rclpy.qos import ReliabilityPolicy
+
+    from shepherd_sim.pose_bridge import BridgeConfig, declare_bridge_params, pose_qos
+
+    context = Context()
+    rclpy.init(context=context)
+    example = str(TESTS.parent / "config" / "lab_example.yaml")
+    node = rclpy.create_node(
+        "pose_bridge", context=context, parameter_overrides=[Parameter("layout_file", value=example)]
+    )
+    try:
+        params, layout, cfg = declare_bridge_params(node)
+        assert cfg.rate_hz == 1.0 / params.dt and cfg.pose_type == "pose" and layout.frame == "mocap"
+        for name in [f.name for f in dataclasses.fields(BridgeConfig)]:
+            assert node.describe_parameter(name).read_only, name
+        result = node.set_parameters([Parameter("stale_after_s", Parameter.Type.DOUBLE, 1.0)])[0]
+        assert not result.successful and node.get_parameter("stale_after_s").value == 0.3
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+    assert pose_qos().reliability == ReliabilityPolicy.BEST_EFFORT and pose_qos().depth == 5
