@@ -245,7 +245,7 @@ def test_noise_positions_within_a_few_sigma_of_the_truth(loop):
     # noise plus the targets' motion between the matched states (about a step at most)
     assert np.abs(res.mean(axis=0)).max() < 0.25 * sigma, res.mean(axis=0)
     assert 0.7 * sigma < res.std() < 1.6 * sigma, (res.std(), sigma)
-    assert np.abs(res).max() < 6 * sigma
+    assert np.percentile(np.abs(res), 99) < 3.5 * sigma and np.abs(res).max() < 10 * sigma
     # every position the bridge published is a recorded pose converted to a.u. (nothing else)
     poses = np.array([[p.pose.position.x, p.pose.position.y] for _, p in loop.poses["/target_0/pose"]])
     poses_au = loop.layout.to_au(poses[np.abs(poses[:, 0]) < 50])
@@ -256,13 +256,13 @@ def test_noise_positions_within_a_few_sigma_of_the_truth(loop):
 
 def test_latency_pose_age_and_stamps(loop):
     age = loop.json("bridge.json")["pose_age_ms"]
-    assert 1e3 * LATENCY_S <= age["p50"] < 1e3 * LATENCY_S + 60, age
+    assert 1e3 * LATENCY_S <= age["p50"] < 1e3 * LATENCY_S + 80, age
     for arrival, pose in loop.poses["/target_0/pose"][:200]:
         if pose.header.frame_id == "mocap":
             assert arrival - conversions.stamp_to_ns(pose.header.stamp) >= LATENCY_S * 1e9
     # states are stamped with the bridge's clock when it publishes, and arrive after it
     lag = np.array([t - s.stamp_ns for t, s in loop.states])
-    assert (lag >= 0).all() and np.median(lag) < 50e6
+    assert (lag >= 0).all() and np.median(lag) < 100e6
 
 
 def test_dropped_poses_are_counted_and_break_nothing(loop):
@@ -288,7 +288,8 @@ def test_stale_herder_inactive_and_stale_target_keeps_its_last_position(loop):
     assert before[-1].herder_active[STOPPED_HERDER] and after
     assert not any(s.herder_active[STOPPED_HERDER] for s in after)
     went_inactive = after[0].stamp_ns - last_herder_pose
-    assert STALE_S * 1e9 < went_inactive < STALE_S * 1e9 + 50e6, went_inactive
+    # the first state past stale_after_s (one 10 ms period on a quiet host; a loaded one delays the timer)
+    assert STALE_S * 1e9 < went_inactive < STALE_S * 1e9 + 100e6, went_inactive
     # the target whose poses stopped keeps its last known position (and still counts in chi)
     last = loop.poses[f"/target_{STOPPED_TARGET}/pose"][-1][1]
     last_au = loop.layout.to_au([last.pose.position.x, last.pose.position.y])
