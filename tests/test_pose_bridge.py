@@ -380,3 +380,18 @@ def test_parameters_are_read_only_with_defaults_from_the_physics():
         node.destroy_node()
         context.try_shutdown()
     assert pose_qos().reliability == ReliabilityPolicy.BEST_EFFORT and pose_qos().depth == 5
+
+
+def test_odometry_cdr_equals_rclpy_serialization():
+    odometry = pytest.importorskip("nav_msgs.msg", reason="nav_msgs (ros-jazzy-nav-msgs) is not installed").Odometry
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from shepherd_sim.pose_messages import odometry_cdr, odometry_of_cdr, quaternion_of_yaw
+
+    msg = odometry()
+    msg.header.stamp, msg.header.frame_id, msg.child_frame_id = conversions.ns_to_stamp(5_000_000_123), "odom", "base"
+    msg.pose.pose.position.x, msg.pose.pose.position.y = 0.5, -0.25
+    o = msg.pose.pose.orientation
+    o.x, o.y, o.z, o.w = quaternion_of_yaw(1.0)
+    assert odometry_of_cdr(serialize_message(msg)) == pytest.approx((5_000_000_123, "odom", 0.5, -0.25, 1.0))
+    assert deserialize_message(odometry_cdr(5_000_000_123, "odom", "base", 0.5, -0.25, 1.0), odometry) == msg

@@ -295,7 +295,11 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if bridge is not None:
             bridge.write_summary()
-            node.get_logger().info(f"stopped after {bridge.step + 1} states, chi={bridge.chi:.3f}")
+            line = f"stopped after {bridge.step + 1} states, chi={bridge.chi:.3f}"
+            if rclpy.ok():
+                node.get_logger().info(line)
+            else:  # a signal already shut the context down (rosout is gone)
+                print(f"{PROG}: {line}", flush=True)
         shutdown(node)
 
 
