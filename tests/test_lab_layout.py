@@ -208,3 +208,12 @@ def test_unstamped_poses_age_from_their_arrival(params):
     t = tracker(params, stale_s=0.1)
     t.on_pose("herder", 0, pose(0), 500 * MS)  # stamp 0: a driver that does not stamp
     assert t.fresh("herder", 600 * MS)[0] and not t.fresh("herder", 601 * MS)[0]
+
+
+def test_non_finite_poses_rejected_and_logged_once(params):
+    t = tracker(params)
+    first = t.on_pose("target", 3, pose(5, x=math.nan), 5 * MS)
+    assert first is not None and "target 3: non-finite pose" in first
+    assert t.on_pose("target", 3, pose(6, yaw=math.inf), 6 * MS) is None
+    assert t.agents["target"].rejected_nonfinite.tolist() == [0, 0, 0, 2, 0] and not t.agents["target"].seen[3]
+    assert t.agents["target"].counts()["rejected_nonfinite"]["3"] == 2

@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import struct
 import sys
 import time
 
@@ -169,7 +170,7 @@ class PoseBridge:
         def callback(data: bytes) -> None:
             try:
                 pose = self.read(data)
-            except (ValueError, IndexError) as exc:  # a truncated or foreign buffer: never fatal
+            except (ValueError, IndexError, struct.error) as exc:  # a truncated or foreign buffer: never fatal
                 warning = f"{kind} {index}: unreadable pose message ({first_line(exc)})"
             else:
                 warning = self.tracker.on_pose(kind, index, pose, self.node.get_clock().now().nanoseconds)
@@ -227,7 +228,9 @@ class PoseBridge:
         """Before the first state: True once every target was seen; logs who is missing, fails at the timeout."""
         missing = self.tracker.missing_targets()
         if not missing.size:
-            self.log.info(f"every target seen: publishing {topics.STATE}")
+            h = self.tracker.agents["herder"]
+            unseen = f"; herders without a pose yet (inactive): {_ids_text(h.ids[~h.seen])}" if not h.seen.all() else ""
+            self.log.info(f"every target seen: publishing {topics.STATE}{unseen}")
             return True
         wall = time.monotonic()
         waited = wall - self.started_wall

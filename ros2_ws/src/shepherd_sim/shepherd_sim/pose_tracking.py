@@ -7,8 +7,9 @@ driver leaves the stamp at zero): the clocks of the mocap host and the bridge mu
 PTP) to better than ``stale_after_s``.
 
 Rules:
-- a pose in another frame than the layout's is rejected (counted per agent; the caller logs the
-  first one of each agent);
+- a pose in another frame than the layout's, or with a NaN / infinite position or heading (a
+  driver that lost the rigid body), is rejected (counted per agent; the caller logs the first one
+  of each agent);
 - a pose older than the newest one already held for that agent (reordered by the network) is
   ignored and counted;
 - an agent whose newest pose is older than ``stale_after_s`` (or that was never seen) is stale:
@@ -19,6 +20,7 @@ Rules:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +30,7 @@ from shepherd_sim.pose_messages import PlanarPose
 
 KINDS = ("herder", "target")
 AGE_SAMPLES = 1 << 16  # pose ages (at arrival) kept for the percentiles, the newest ones
+COUNTS = ("received", "rejected_frame", "rejected_nonfinite", "out_of_order", "stale_events")  # per agent
 
 
 @dataclass
@@ -35,7 +38,7 @@ class AgentPoses:
     """The newest accepted pose of each of K agents of one kind.
 
     ids: (K,) agent ids; position: (K, 2) a.u.; yaw: (K,) rad; stamp_ns: (K,) int (-1: never seen);
-    received, rejected_frame, out_of_order, stale_events: (K,) counts; stale: (K,) bool, as of the
+    received, rejected_frame, rejected_nonfinite, out_of_order, stale_events: (K,) counts; stale: (K,) bool, as of the
     last snapshot.
     """
 
@@ -45,6 +48,7 @@ class AgentPoses:
     stamp_ns: np.ndarray = field(init=False)
     received: np.ndarray = field(init=False)
     rejected_frame: np.ndarray = field(init=False)
+    rejected_nonfinite: np.ndarray = field(init=False)
     out_of_order: np.ndarray = field(init=False)
     stale_events: np.ndarray = field(init=False)
     stale: np.ndarray = field(init=False)
@@ -54,7 +58,7 @@ class AgentPoses:
         self.position = np.zeros((k, 2))
         self.yaw = np.zeros(k)
         self.stamp_ns = np.full(k, -1, dtype=np.int64)
-        for name in ("received", "rejected_frame", "out_of_order", "stale_events"):
+        for name in COUNTS:
             setattr(self, name, np.zeros(k, dtype=np.int64))
         self.stale = np.ones(k, dtype=bool)
 
@@ -66,10 +70,7 @@ class AgentPoses:
     def counts(self) -> dict:
         """Per-agent counts keyed by id (JSON-ready)."""
         ids = [str(int(i)) for i in self.ids]
-        return {
-            name: dict(zip(ids, getattr(self, name).tolist()))
-            for name in ("received", "rejected_frame", "out_of_order", "stale_events")
-        }
+        return {name: dict(zip(ids, getattr(self, name).tolist())) for name in COUNTS}
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ class PoseTracker:
         """Take agent ``index`` (its row in the layout's ids) of ``kind``'s pose, arrived at ``now_ns``.
 
         Returns None if it was accepted or ignored as reordered, or the reason it was rejected (a wrong
-        frame) on that agent's first rejection, for a log-once warning.
+        frame, a non-finite pose) on that agent's first rejection of that kind, for a log-once warning.
         """
         a = self.agents[kind]
         if pose.frame_id != self.layout.frame:
@@ -109,6 +110,11 @@ class PoseTracker:
                     f"{kind} {a.ids[index]}: pose in frame '{pose.frame_id}', expected '{self.layout.frame}': rejected "
                     "(counted; logged once per agent)"
                 )
+            return None
+        if not (math.isfinite(pose.x) and math.isfinite(pose.y) and math.isfinite(pose.yaw)):
+            a.rejected_nonfinite[index] += 1
+            if a.rejected_nonfinite[index] == 1:
+                return f"{kind} {a.ids[index]}: non-finite pose {pose[2:]} rejected (counted; logged once per agent)"
             return None
         stamp = pose.stamp_ns if pose.stamp_ns > 0 else now_ns
         if stamp < a.stamp_ns[index]:
