@@ -13,7 +13,9 @@ noise (``noise_m``, m, per axis; ``noise_yaw``, rad) in the layout's frame on ``
 ``latency_s`` later; each pose is dropped with probability ``drop_rate`` (seeded by ``seed``). The
 poses of ``stop_herders`` / ``stop_targets`` stop ``stop_after_s`` after the first state (a robot that
 left the capture volume). QoS: best effort, keep last 5 (the sensor-data profile mocap drivers use).
-At exit (SIGINT) it writes ``summary_path``: published and dropped poses per agent.
+At exit (SIGINT) it writes ``summary_path``: published and dropped poses per agent, and the
+(stamp, true step) of every capture, so that a test can pair each pose with the truth it shows;
+with ``record_poses`` also every pose it sent ((stamp, x, y) per agent; small runs only).
 
 :func:`write_world_layout` writes the lab layout of a simulated episode (the world's obstacles for
 its seed, in metres), so that the bridge's obstacles are the world's.
@@ -98,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
                 ("stop_herders", [-1]),
                 ("stop_targets", [-1]),
                 ("summary_path", ""),
+                ("record_poses", False),
             )
         }
         layout = load_lab_layout(p["layout_file"], load_params())
@@ -118,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     dropped = {kind: np.zeros(len(ids), dtype=np.int64) for kind, _, ids in agents}
     queue: collections.deque = collections.deque()  # (due monotonic s, publisher, bytes, kind, index)
     state = {"first": None, "truth": 0}
+    captures: list[tuple[int, int]] = []  # (stamp ns of the poses, step of the true state they show)
+    sent: dict = {kind: [[] for _ in ids] for kind, _, ids in agents}  # record_poses: [stamp ns, x m, y m] per pose
 
     def send(item) -> None:
         _, pub, data, kind, k = item
@@ -134,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         now, stamp = time.monotonic(), node.get_clock().now().nanoseconds
         state["first"] = now if state["first"] is None else state["first"]
         state["truth"] += 1
+        captures.append((stamp, truth.step))
         stopping = p["stop_after_s"] >= 0 and now - state["first"] >= p["stop_after_s"]
         for kind, points, yaw in (("herder", truth.herders, truth.yaw()), ("target", truth.targets, None)):
             n = len(pubs[kind])
@@ -146,6 +152,8 @@ def main(argv: list[str] | None = None) -> int:
                 if drop[k]:
                     dropped[kind][k] += 1
                     continue
+                if p["record_poses"]:
+                    sent[kind][k].append((stamp, float(xy[k, 0]), float(xy[k, 1])))
                 item = (
                     now + p["latency_s"],
                     pubs[kind][k],
@@ -175,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
         if p["summary_path"]:
             summary = {
                 "truth_states": state["truth"],
+                "captures": captures,
+                **({"poses": sent} if p["record_poses"] else {}),
                 **{f"{kind}s_published": published[kind].tolist() for kind in pubs},
                 **{f"{kind}s_dropped": dropped[kind].tolist() for kind in pubs},
             }
