@@ -217,3 +217,12 @@ def test_non_finite_poses_rejected_and_logged_once(params):
     assert t.on_pose("target", 3, pose(6, yaw=math.inf), 6 * MS) is None
     assert t.agents["target"].rejected_nonfinite.tolist() == [0, 0, 0, 2, 0] and not t.agents["target"].seen[3]
     assert t.agents["target"].counts()["rejected_nonfinite"]["3"] == 2
+
+
+def test_publish_pacer_keeps_the_rate_and_counts_missed_periods():
+    pacer = pose_tracking.PublishPacer(0.01)
+    assert pacer.due(100.0) and not pacer.due(100.005)  # the first call publishes; the next is due at 100.01
+    assert pacer.due(100.008)  # a quarter period early is on time (timer jitter)
+    assert not pacer.due(100.0149) and pacer.due(100.02)
+    assert pacer.due(100.065) and pacer.missed == 3  # 100.03, .04, .05 passed without a call
+    assert not pacer.due(100.066) and pacer.due(100.07) and pacer.ticks == 5

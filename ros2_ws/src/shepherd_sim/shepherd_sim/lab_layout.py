@@ -77,6 +77,10 @@ class LabLayout:
         """Lab-frame points (..., 2) m -> a.u. with the goal at the origin."""
         return (np.asarray(points_m, dtype=float) - self.goal_m) / self.scale
 
+    def to_au_xy(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """:meth:`to_au` of one point as Python floats (the bridge's per-pose path: no array built)."""
+        return (x_m - self.goal_m[0].item()) / self.scale, (y_m - self.goal_m[1].item()) / self.scale
+
     def to_m(self, points_au: np.ndarray) -> np.ndarray:
         """a.u. points (..., 2) -> lab-frame metres."""
         return self.goal_m + self.scale * np.asarray(points_au, dtype=float)

@@ -47,7 +47,7 @@ from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_sim import conversions, topics
 from shepherd_sim.lab_layout import LabLayout, LabLayoutError, load_lab_layout
 from shepherd_sim.pose_messages import POSE_TYPES, pose_reader
-from shepherd_sim.pose_tracking import PoseTracker
+from shepherd_sim.pose_tracking import PoseTracker, PublishPacer
 from shepherd_sim.ros_common import (
     NodeConfigError,
     declare,
@@ -156,9 +156,12 @@ class PoseBridge:
             for k, i in enumerate(ids)
         ]
         self.clock = steady_clock()
+        self.ros_clock = node.get_clock()
+        self.sim_time = self.ros_clock.ros_time_is_active
         self.started_wall = time.monotonic()
         self.last_log = self.started_wall
-        node.create_timer(1.0 / cfg.rate_hz, self._tick, clock=self.clock)
+        self.pacer = PublishPacer(1.0 / cfg.rate_hz)
+        node.create_timer(1.0 / cfg.rate_hz, self._maybe_tick, clock=self.clock)
         self.log.info(layout.describe(params))
         self.log.info(
             f"reading {cfg.pose_type} on {cfg.herder_topic} / {cfg.target_topic}; publishing {topics.STATE} at "
@@ -173,16 +176,29 @@ class PoseBridge:
             except (ValueError, IndexError, struct.error) as exc:  # a truncated or foreign buffer: never fatal
                 warning = f"{kind} {index}: unreadable pose message ({first_line(exc)})"
             else:
-                warning = self.tracker.on_pose(kind, index, pose, self.node.get_clock().now().nanoseconds)
+                warning = self.tracker.on_pose(kind, index, pose, self._now_ns())
             if warning is not None:
                 self.log.warning(warning)
+            self._maybe_tick()
 
         return callback
+
+    def _now_ns(self) -> int:
+        """The node's ROS clock, ns: the system clock unless sim time is active (time.time_ns() is the
+        same reading as rcl's system time, at a tenth of the cost of clock.now() in the per-pose path;
+        whether sim time is active is looked up once per state)."""
+        return self.ros_clock.now().nanoseconds if self.sim_time else time.time_ns()
+
+    def _maybe_tick(self) -> None:
+        """Publish if a state is due (asked by the timer and by every pose: see PublishPacer)."""
+        if self.pacer.due(time.monotonic()):
+            self._tick()
 
     def _tick(self) -> None:
         if self.error is not None:
             return
-        now_ns = self.node.get_clock().now().nanoseconds
+        self.sim_time = self.ros_clock.ros_time_is_active
+        now_ns = self._now_ns()
         if self.step < 0 and not self._ready(now_ns):
             return
         stamp = max(now_ns, self.last_ns + 1)  # strictly increasing even if the ROS clock is not
@@ -254,6 +270,7 @@ class PoseBridge:
             "last_stamp_ns": self.last_ns,
             "chi": self.chi,
             "inactive_herder_states": self.inactive_steps,
+            "missed_periods": self.pacer.missed,
             "herders": h.counts(),
             "targets": t.counts(),
             "never_seen": {"herders": h.ids[~h.seen].tolist(), "targets": t.ids[~t.seen].tolist()},

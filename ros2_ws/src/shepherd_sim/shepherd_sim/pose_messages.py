@@ -3,9 +3,10 @@ written without message objects, and quaternion <-> yaw.
 
 The pose bridge reads every agent's pose with a raw subscription (one message per agent per
 mocap frame: 100 agents at 100 Hz is 10^4 messages a second) and keeps only the stamp, the frame
-and the planar pose; the layout is ROS 2's XCDR1 little endian, read with the reader of
-:mod:`shepherd_sim.conversions`. No rclpy import: unit-tested against rclpy's serialization in
-tests/test_pose_bridge.py. Units: positions in m (the lab frame), yaw in rad, stamps in ns.
+and the planar pose. The layout is ROS 2's XCDR1 little endian, written with the helpers of
+:mod:`shepherd_sim.conversions` and read with precompiled structs (about 5 us a pose). No rclpy
+import: tested against rclpy's serialization in tests/test_pose_bridge.py. Units: positions in m
+(the lab frame), yaw in rad, stamps in ns.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import math
 import struct
 from typing import NamedTuple
 
-from shepherd_sim.conversions import _cdr_align, _cdr_header, _CdrReader
+from shepherd_sim.conversions import _cdr_align, _cdr_header
 
 POSE_TYPES = ("pose", "odometry")  # geometry_msgs/PoseStamped, nav_msgs/Odometry
 
@@ -39,30 +40,44 @@ def quaternion_of_yaw(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
-def _pose_after_header(r: _CdrReader, stamp_ns: int, frame_id: str) -> PlanarPose:
-    x, y, _z, qx, qy, qz, qw = (r.scalar("d") for _ in range(7))
+_HEADER = struct.Struct("<iII")  # stamp sec, nanosec, frame_id length (with its NUL)
+_UINT = struct.Struct("<I")
+_POSE = struct.Struct("<7d")  # position x, y, z; orientation x, y, z, w
+
+
+def _after_string(data: bytes, pos: int) -> tuple[str, int]:
+    """The CDR string whose length field is at ``pos`` (4-aligned), and the offset after it."""
+    (n,) = _UINT.unpack_from(data, pos)
+    return data[pos + 4 : pos + 3 + n].decode(), pos + 4 + n
+
+
+def _planar(data: bytes, pos: int, stamp_ns: int, frame_id: str) -> PlanarPose:
+    pos += -(pos - 4) % 8  # doubles are 8-aligned relative to the byte after the encapsulation
+    x, y, _z, qx, qy, qz, qw = _POSE.unpack_from(data, pos)
     return PlanarPose(stamp_ns, frame_id, x, y, yaw_of_quaternion(qx, qy, qz, qw))
 
 
-def _header(r: _CdrReader) -> tuple[int, str]:
-    sec, nanosec = r.scalar("i"), r.scalar("I")
-    return sec * 1_000_000_000 + nanosec, r.string()
+def _header(data: bytes) -> tuple[int, str, int]:
+    """(stamp ns, frame_id, offset after the header) of a little-endian CDR message."""
+    if len(data) < 16 or data[1] != 1:
+        raise ValueError("not a little-endian CDR message")
+    sec, nanosec, n = _HEADER.unpack_from(data, 4)
+    return sec * 1_000_000_000 + nanosec, data[16 : 15 + n].decode(), 16 + n
 
 
 def pose_stamped_of_cdr(data: bytes) -> PlanarPose:
-    """A serialized geometry_msgs/PoseStamped (header, pose) as a :class:`PlanarPose`."""
-    r = _CdrReader(data)
-    stamp_ns, frame = _header(r)
-    return _pose_after_header(r, stamp_ns, frame)
+    """A serialized geometry_msgs/PoseStamped (header, pose) as a :class:`PlanarPose` (struct.error or
+    ValueError on a truncated or foreign buffer)."""
+    stamp_ns, frame, pos = _header(data)
+    return _planar(data, pos, stamp_ns, frame)
 
 
 def odometry_of_cdr(data: bytes) -> PlanarPose:
     """A serialized nav_msgs/Odometry (header, child_frame_id, pose.pose, ...) as a :class:`PlanarPose`
     (the header's frame: the frame the pose is given in)."""
-    r = _CdrReader(data)
-    stamp_ns, frame = _header(r)
-    r.string()  # child_frame_id
-    return _pose_after_header(r, stamp_ns, frame)
+    stamp_ns, frame, pos = _header(data)
+    _, pos = _after_string(data, pos + (-(pos - 4) % 4))  # child_frame_id
+    return _planar(data, pos, stamp_ns, frame)
 
 
 def pose_reader(pose_type: str):

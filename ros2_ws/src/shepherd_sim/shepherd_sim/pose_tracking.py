@@ -120,7 +120,7 @@ class PoseTracker:
         if stamp < a.stamp_ns[index]:
             a.out_of_order[index] += 1
             return None
-        a.position[index] = self.layout.to_au((pose.x, pose.y))
+        a.position[index] = self.layout.to_au_xy(pose.x, pose.y)
         a.yaw[index] = pose.yaw
         a.stamp_ns[index] = stamp
         a.received[index] += 1
@@ -164,3 +164,31 @@ class PoseTracker:
             "max": float(ages.max()),
             "samples": int(self.age_count),
         }
+
+
+class PublishPacer:
+    """When the bridge publishes its next state: every ``period_s`` s of the steady clock.
+
+    Asked by the bridge's timer and by every arriving pose: rclpy's EventsExecutor runs a backlog of
+    subscription events before a timer's, so under a flood of poses (100 agents at 100 Hz) the timer
+    alone would fall far behind. A call up to a quarter period early counts as on time (timer jitter);
+    periods that passed without a call are skipped and counted in ``missed``.
+    """
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self.next_s: float | None = None  # steady time the next state is due
+        self.ticks = 0
+        self.missed = 0
+
+    def due(self, now_s: float) -> bool:
+        """True (and the schedule advances) if a state is due at ``now_s``."""
+        if self.next_s is None:
+            self.next_s = now_s
+        if now_s < self.next_s - 0.25 * self.period_s:
+            return False
+        late = max(0, int((now_s - self.next_s) // self.period_s))
+        self.missed += late
+        self.next_s += (late + 1) * self.period_s
+        self.ticks += 1
+        return True
