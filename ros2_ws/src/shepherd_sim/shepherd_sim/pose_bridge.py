@@ -125,7 +125,9 @@ def message_type(pose_type: str):
     try:
         from nav_msgs.msg import Odometry
     except ImportError:
-        raise NodeConfigError("pose_type 'odometry' needs nav_msgs (ros-jazzy-nav-msgs), which is not installed")
+        raise NodeConfigError(
+            "pose_type 'odometry' needs nav_msgs (ros-jazzy-nav-msgs), which is not installed"
+        ) from None
     return Odometry
 
 
@@ -136,6 +138,7 @@ class PoseBridge:
         self.node, self.params, self.layout, self.cfg = node, params, layout, cfg
         self.log = node.get_logger()
         self.tracker = PoseTracker(layout, cfg.stale_after_s)
+        self.unreadable = {kind: np.zeros(len(a.ids), dtype=np.int64) for kind, a in self.tracker.agents.items()}
         self.read = pose_reader(cfg.pose_type)
         self.error: str | None = None  # fatal (exit 2), e.g. the startup timeout
         self.step = -1  # index of the last published state (-1: none yet)
@@ -174,7 +177,7 @@ class PoseBridge:
             try:
                 pose = self.read(data)
             except (ValueError, IndexError, struct.error) as exc:  # a truncated or foreign buffer: never fatal
-                warning = f"{kind} {index}: unreadable pose message ({first_line(exc)})"
+                warning = self._unreadable(kind, index, exc)
             else:
                 warning = self.tracker.on_pose(kind, index, pose, self._now_ns())
             if warning is not None:
@@ -182,6 +185,15 @@ class PoseBridge:
             self._maybe_tick()
 
         return callback
+
+    def _unreadable(self, kind: str, index: int, exc: Exception) -> str | None:
+        """Count an unreadable pose message; the warning for the first one of each agent."""
+        counts = self.unreadable[kind]
+        counts[index] += 1
+        if counts[index] > 1:
+            return None
+        agent = self.tracker.agents[kind].ids[index]
+        return f"{kind} {agent}: unreadable pose message dropped ({first_line(exc)}; counted, logged once per agent)"
 
     def _now_ns(self) -> int:
         """The node's ROS clock, ns: the system clock unless sim time is active (time.time_ns() is the
@@ -273,6 +285,7 @@ class PoseBridge:
             "missed_periods": self.pacer.missed,
             "herders": h.counts(),
             "targets": t.counts(),
+            "unreadable": {kind: int(c.sum()) for kind, c in self.unreadable.items()},
             "never_seen": {"herders": h.ids[~h.seen].tolist(), "targets": t.ids[~t.seen].tolist()},
             "pose_age_ms": self.tracker.age_ms(),
         }
