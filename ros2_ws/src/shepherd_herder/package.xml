@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>shepherd_msgs</exec_depend>
   <exec_depend>shepherd_sim</exec_depend>
   <exec_depend>shepherd_core</exec_depend>

@@ -98,6 +98,8 @@ class Herders:
     namespace), or None to send every answer in one HerderCommands on /swarm/commands;
     ``stamped`` False sends plain Twist on those topics (for a robot base; the world reads
     TwistStamped). ``tracking``: the unicycle tracking law (None: the packaged unicycle.yaml).
+    ``metres_per_au`` > 0: linear velocities go out in m/s (a.u./s times it), for robots; 0: a.u./s,
+    the simulated world's unit. Angular rates are rad/s either way.
     """
 
     def __init__(
@@ -112,9 +114,11 @@ class Herders:
         cmd_topics: list[str] | None = None,
         stamped: bool = True,
         tracking: TrackingConfig | None = None,
+        metres_per_au: float = 0.0,
     ) -> None:
         self.node, self.ids, self.controller, self.params = node, np.asarray(ids, dtype=np.int64), controller, params
         self.sensing_radius, self.herding, self.stamped = sensing_radius, herding, stamped
+        self.linear_scale = metres_per_au if metres_per_au > 0 else 1.0
         self.tracking = tracking if tracking is not None or not params.unicycle else load_tracking()
         self.estop = False
         self.log = node.get_logger()
@@ -199,6 +203,7 @@ class Herders:
         if rows.size == 0:
             return
         linear, angular = self.decide(state, rows)
+        linear = linear * self.linear_scale
         if self.group_pub is not None:
             data = conversions.herder_commands_cdr(state.stamp_ns, self.ids[mine], linear, angular)
             self.link.publish(self.group_pub, data)

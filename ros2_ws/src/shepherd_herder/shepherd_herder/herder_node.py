@@ -105,6 +105,7 @@ class HerderConfig:
     world_timeout_s: float  # s of wall time without a state before "the world went silent" is logged
     tracking_file: str = ""  # unicycle tracking law (empty: packaged unicycle.yaml)
     cmd_vel_stamped: bool = True  # False: plain Twist on cmd_vel (a robot base; the world reads TwistStamped)
+    metres_per_au: float = 0.0  # > 0: cmd_vel linear in m/s (robots); 0: a.u./s (the simulated world)
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
@@ -158,11 +159,20 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             "true: TwistStamped on cmd_vel (the world's form); false: plain Twist (for a robot base)",
             read_only=True,
         ),
+        metres_per_au=declare(
+            node,
+            "metres_per_au",
+            0.0,
+            "> 0: cmd_vel linear velocities in m/s (robots; e.g. v_max / v_H = 0.22 / 8); 0: a.u./s (the world)",
+            read_only=True,
+        ),
     )
 
 
 def check_herder_config(cfg: HerderConfig) -> None:
     """NodeConfigError on an out-of-range herder parameter."""
+    if not (math.isfinite(cfg.metres_per_au) and cfg.metres_per_au >= 0):
+        raise NodeConfigError(f"parameter 'metres_per_au' must be >= 0 (0: a.u./s), got {cfg.metres_per_au}")
     if not (math.isfinite(cfg.world_timeout_s) and cfg.world_timeout_s > 0):
         raise NodeConfigError(
             f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}"
@@ -217,6 +227,7 @@ class Herder(Herders):
         world_timeout_s: float = 3.0,
         stamped: bool = True,
         tracking: TrackingConfig | None = None,
+        metres_per_au: float = 0.0,
     ) -> None:
         super().__init__(
             node,
@@ -229,6 +240,7 @@ class Herder(Herders):
             [topics.CMD_VEL],
             stamped,
             tracking,
+            metres_per_au,
         )
         self.id = herder_id
 
@@ -283,6 +295,7 @@ def _main(argv: list[str] | None) -> int:
             cfg.world_timeout_s,
             cfg.cmd_vel_stamped,
             tracking,
+            cfg.metres_per_au,
         )
         kind = f"unicycle ({tracking.law}, offset {tracking.offset:g} a.u.)" if params.unicycle else "holonomic"
         node.get_logger().info(

@@ -125,6 +125,7 @@ def _main(argv: list[str]) -> int:
             cmd_topics,
             cfg.cmd_vel_stamped,
             tracking,
+            cfg.metres_per_au,
         )
         executor.add_node(node)
         node.get_logger().info(
