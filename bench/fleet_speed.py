@@ -41,76 +41,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fleet_run import descendants, name, rss_mb  # noqa: E402
 
 BASE = ["--obstacles", "3", "--progress-every", "1", "--no-animate"]
-CONFIGS = {
-    "10h_lockstep": (
-        ["--herders", "10", "--targets", "100", "--episodes", "3", "--max-steps", "300", "--no-record"],
-        0,
-    ),
-    "10h_main_job": (["--herders", "10", "--targets", "100", "--episodes", "1"], 0),
-    "10h_realtime": (
-        [
-            "--herders",
-            "10",
-            "--targets",
-            "100",
-            "--episodes",
-            "3",
-            "--max-steps",
-            "300",
-            "--mode",
-            "realtime",
-            "--no-record",
-        ],
-        0,
-    ),
-    "10h_realtime_burners": (
-        [
-            "--herders",
-            "10",
-            "--targets",
-            "100",
-            "--episodes",
-            "3",
-            "--max-steps",
-            "300",
-            "--mode",
-            "realtime",
-            "--no-record",
-        ],
-        2,
-    ),
-    "100h_lockstep": (
-        [
-            "--herders",
-            "100",
-            "--targets",
-            "1000",
-            "--episodes",
-            "1",
-            "--max-steps",
-            "300",
-            "--no-record",
-            "--startup-timeout",
-            "300",
-        ],
-        0,
-    ),
-    "100h_realtime": (
-        [
-            "--herders",
-            "100",
-            "--targets",
-            "1000",
-            "--episodes",
-            "3",
-            "--mode",
-            "realtime",
-            "--no-record",
-            "--startup-timeout",
-            "300",
-        ],
-        0,
-    ),
+TEN = ["--herders", "10", "--targets", "100"]
+SHORT = ["--episodes", "3", "--max-steps", "300"]
+HUNDRED = ["--herders", "100", "--targets", "1000", "--startup-timeout", "300"]
+CONFIGS = {  # name: (launcher arguments, CPU burners)
+    "10h_lockstep": ([*TEN, *SHORT, "--no-record"], 0),
+    "10h_main_job": ([*TEN, "--episodes", "1"], 0),
+    "10h_realtime": ([*TEN, *SHORT, "--mode", "realtime", "--no-record"], 0),
+    "10h_realtime_burners": ([*TEN, *SHORT, "--mode", "realtime", "--no-record"], 2),
+    "100h_lockstep": ([*HUNDRED, "--episodes", "1", "--max-steps", "300", "--no-record"], 0),
+    "100h_realtime": ([*HUNDRED, "--episodes", "3", "--mode", "realtime", "--no-record"], 0),
     "50h_recorder": (
         ["--herders", "50", "--targets", "1000", "--episodes", "10", "--max-steps", "1000", "--startup-timeout", "300"],
         0,

@@ -57,14 +57,7 @@ def reader_qos(mode: str):
 
 def roster_qos():
     """Reliable, transient local, deep: every herder process's one announcement, for late joiners too."""
-    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST,
-        depth=1000,
-        reliability=ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL,
-    )
+    return latched_qos(depth=1000)
 
 
 def group_reader_qos(mode: str):
@@ -78,13 +71,13 @@ def group_reader_qos(mode: str):
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
-def latched_qos():
+def latched_qos(depth: int = 1):
     """Reliable, transient local, depth 1: static data that late joiners must still get (obstacles)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
-        depth=1,
+        depth=depth,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
