@@ -63,23 +63,38 @@ LABELS = {
     "10h_realtime_burners": "10H-100T realtime with 2 CPU burners: missed, p99",
     "100h_lockstep": "100H-1000T lockstep [steps/s]",
     "100h_realtime": "100H-1000T realtime 100 Hz: missed, gathered",
-    "50h_recorder": "50H-1000T with recorder, 10 episodes [steps/s], RSS first -> last",
+    "50h_recorder": "50H-1000T with recorder, 10 episodes of 1000 steps",
     "startup": "startup to first step, 100 herders, 2 processes [s]",
+}
+
+TARGETS = {  # the issue's targets (2-core machine, default layout)
+    "10h_lockstep": ">= 500 steps/s",
+    "10h_main_job": ">= 400 steps/s",
+    "10h_realtime": "missed < 0.1 %, p99 <= 2 ms",
+    "10h_realtime_burners": "missed < 0.1 %, p99 <= 5 ms",
+    "100h_lockstep": ">= 100 steps/s",
+    "100h_realtime": "missed < 1 %, 3 episodes gather",
+    "50h_recorder": ">= 100 steps/s, RSS flat, every state recorded (old: 35-41 steps/s at 822f2d1)",
+    "startup": "<= 10 s",
 }
 
 
 class RssSampler(threading.Thread):
-    """Samples the RSS (MB) of every descendant of ``pid`` each second: {name: [first, last, peak]}."""
+    """Samples the RSS (MB) of every descendant of ``pid`` each second; ``mark()`` notes the moment
+    (the first episode's end) from which growth counts. ``samples``: {name: [at mark, last, peak]}."""
 
     def __init__(self, pid: int) -> None:
         super().__init__(daemon=True)
-        self.pid, self.samples, self.done = pid, {}, threading.Event()
+        self.pid, self.samples, self.done, self.marked = pid, {}, threading.Event(), False
+
+    def mark(self) -> None:
+        self.marked = True
 
     def run(self) -> None:
         while not self.done.wait(1.0):
             for p in descendants(self.pid):
                 mb, label = rss_mb(p), name(p)
-                if mb is None or not label.startswith(("world", "herder", "recorder")):
+                if mb is None or not label.startswith(("world", "herder", "recorder")) or not self.marked:
                     continue
                 first, _, peak = self.samples.get(label, (mb, mb, mb))
                 self.samples[label] = (first, mb, max(peak, mb))
@@ -106,6 +121,8 @@ def launch(tree: Path, args: list[str], burners: int, domain: int, out: Path) ->
             tail = (tail + [line])[-40:]
             if startup is None and "[episode 0]" in line and " step " in line:
                 startup = time.monotonic() - t0
+            if "[episode 0 seed" in line and "done at step" in line:
+                sampler.mark()
         rc = proc.wait()
         sampler.done.set()
     finally:
@@ -189,8 +206,10 @@ def cell(key: str, s: dict | None) -> str:
     if key == "100h_realtime":
         return f"{missed}, {p99}, {s['gathered']}/{s['episodes']} gathered"
     if key == "50h_recorder":
-        rss = ", ".join(f"{n} {a:.0f}->{b:.0f} MB" for n, (a, b, _) in sorted(s["rss_mb"].items()))
-        return f"{rate}; {rss}"
+        rss = ", ".join(
+            f"{n} {a:.0f}->{b:.0f} MB" for n, (a, b, _) in sorted(s["rss_mb"].items()) if "ros2 run" not in n
+        )
+        return f"{rate}; RSS after episode 0 -> at the end: {rss}; exit {s['rc']} (0: every state recorded)"
     return rate
 
 
@@ -207,13 +226,15 @@ def report(old_path: str, new_path: str, out: str) -> int:
         "process per core), the committed policy, seeds from 0. 1-min load average at each run's start in "
         "the JSON files (a shared machine).",
         "",
-        "| what | old | new |",
-        "|---|---|---|",
+        "| what | old | new | target |",
+        "|---|---|---|---|",
     ]
     for key in CONFIGS:
-        lines.append(f"| {LABELS[key]} | {cell(key, old['runs'].get(key))} | {cell(key, new['runs'].get(key))} |")
+        cells = f"{cell(key, old['runs'].get(key))} | {cell(key, new['runs'].get(key))}"
+        lines.append(f"| {LABELS[key]} | {cells} | {TARGETS[key]} |")
     st = [d["runs"].get("100h_lockstep", {}).get("startup_s") for d in (old, new)]
-    lines.append(f"| {LABELS['startup']} | {st[0] or '-'} | {st[1] or '-'} |")
+    starts = " | ".join(f"{x:.1f} s" if x else "-" for x in st)
+    lines.append(f"| {LABELS['startup']} | {starts} | {TARGETS['startup']} |")
     Path(out).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0
