@@ -215,3 +215,25 @@ def test_evaluator_runs_unicycle_herders(tmp_path):
     assert "unicycle, omega_max 2 rad/s" in (tmp_path / "summary.md").read_text()
     holonomic = run_evaluation(EvalConfig(2, 3, 1, 1, controllers=("vortex",), workers=1, max_steps=50), progress=False)
     assert holonomic["setup"]["herder_model"] == "holonomic" and holonomic["setup"]["tracking"] is None
+
+
+def test_training_env_takes_the_herder_model():
+    from shepherd_core.driving_env import DrivingBatch
+    from shepherd_core.params import load_training
+
+    training = load_training()
+    holo = DrivingBatch(4, load_params(), training, np.random.default_rng(5))
+    holo.reset()
+    uni = DrivingBatch(4, load_params(herder_model="unicycle"), training, np.random.default_rng(5))
+    uni.reset()
+    assert np.all(holo.yaw == 0.0) and np.all(uni.yaw != 0.0)
+    np.testing.assert_array_equal(holo.herder[0], uni.herder[0])  # the first episode's draws come first
+    tr = uni.tracking
+    np.testing.assert_allclose(uni.observations()[:, :2], observed_positions(uni.herder, uni.yaw, tr))
+    yaw0, herder0 = uni.yaw.copy(), uni.herder.copy()
+    action = np.tile([[0.0, 8.0]], (4, 1))
+    reward, terminated, truncated = uni.step(action, noise=np.zeros((4, 1, 2)))
+    vw = track(action, yaw0, tr, 8.0, 2.84)
+    moved = np.hypot(*(uni.herder - herder0).T)
+    np.testing.assert_allclose(moved, np.abs(vw[:, 0]) * 0.01, rtol=1e-3)
+    assert reward.shape == (4,) and not terminated.any() and not truncated.any()

@@ -16,8 +16,9 @@ import numpy as np
 
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
-from shepherd_core.params import Params, TrainingConfig, load_params, load_training
+from shepherd_core.params import Params, TrackingConfig, TrainingConfig, load_params, load_tracking, load_training
 from shepherd_core.scenario import sample_face_start, sample_scenario_1h1t
+from shepherd_core.unicycle import observed_positions, track
 
 
 def driving_reward(
@@ -46,10 +47,26 @@ class DrivingBatch:
     every episode's sampling and noise. Episodes end at ``training.episode_steps_1h1t`` steps
     and start in the cone with probability ``training.p_obs``; such an episode starts with the
     herder at the obstacle's goal-side face with probability ``training.p_face``.
+
+    Unicycle herders (``params.herder_model``): the heading ``yaw`` (B,) rad is drawn at reset
+    (uniform, after the positions, from the same generator: holonomic runs draw nothing more),
+    the action u is converted by ``tracking`` (default ``config/unicycle.yaml``) with
+    :func:`shepherd_core.unicycle.track` and the observation's H is the position ``tracking``
+    says the herder sees (:func:`shepherd_core.unicycle.observed_positions`); the reward's
+    approach term uses the axle centre and the effort term the holonomic action.
     """
 
-    def __init__(self, num_envs: int, params: Params, training: TrainingConfig, rng: np.random.Generator) -> None:
+    def __init__(
+        self,
+        num_envs: int,
+        params: Params,
+        training: TrainingConfig,
+        rng: np.random.Generator,
+        tracking: TrackingConfig | None = None,
+    ) -> None:
         self.params = params
+        self.tracking = (tracking if tracking is not None else load_tracking()) if params.unicycle else None
+        self.yaw = np.zeros(num_envs)
         self.training = training
         self.rng = rng
         self.num_envs = num_envs
@@ -73,10 +90,13 @@ class DrivingBatch:
             # p_face = 0 draws nothing: runs without face starts keep their random stream
             if cone and self.training.p_face > 0 and self.rng.random() < self.training.p_face:
                 self.herder[i] = sample_face_start(self.rng, self.center[i], self.params)
+            if self.tracking is not None:
+                self.yaw[i] = self.rng.uniform(-np.pi, np.pi)
 
     def observations(self) -> np.ndarray:
         """S = [H, T, P] for every episode, (B, 6)."""
-        return np.concatenate((self.herder, self.target, self.center), axis=1)
+        seen = self.herder if self.tracking is None else observed_positions(self.herder, self.yaw, self.tracking)
+        return np.concatenate((seen, self.target, self.center), axis=1)
 
     @property
     def obstacles(self) -> Obstacles:
@@ -92,9 +112,16 @@ class DrivingBatch:
         u = dynamics.saturate(np.asarray(actions, dtype=float), self.params.herder_speed)
         if noise is None:
             noise = self.rng.standard_normal((self.num_envs, 1, 2))
-        herders, targets = dynamics.step(
-            self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params
-        )
+        if self.tracking is None:
+            herders, targets = dynamics.step(
+                self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params
+            )
+        else:
+            vw = track(u, self.yaw, self.tracking, self.params.unicycle_v_max, self.params.omega_max)
+            herders, targets, yaw = dynamics.step_unicycle(
+                self.herder[:, None], self.target[:, None], vw[:, None], self.obstacles, noise, self.params, self.yaw
+            )
+            self.yaw = yaw[:, 0]
         self.herder, self.target = herders[:, 0], targets[:, 0]
         self.steps += 1
         reward = driving_reward(self.herder, self.target, u, self.params, self.training)
