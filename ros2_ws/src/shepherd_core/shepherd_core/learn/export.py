@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch
 
-from shepherd_core.params import Params, TrainingConfig, load_params
+from shepherd_core.params import Params, TrainingConfig, load_params, load_tracking
 
 from shepherd_core.controllers.policy import export_policy
 from shepherd_core.network import Architecture
@@ -77,7 +77,11 @@ def training_record(run_dir: Path, agent_path: Path) -> dict:
         "ppo": ppo,
         "training": run_training_settings(config),
         "snapshot": agent_path.name,
+        "herder_model": config["params"].get("herder_model", "holonomic"),
     }
+    if record["herder_model"] == "unicycle":  # runs from before config.json kept it: the packaged file
+        record["omega_max"] = config["params"]["omega_max"]
+        record["tracking"] = config.get("tracking") or load_tracking().as_dict()
     if agent_path.parent.resolve() == (run_dir / POLISH_DIR).resolve():
         polish = json.loads((run_dir / POLISH_DIR / "config.json").read_text())
         main_steps = snapshot_steps(polish["ppo"]["init_from"])

@@ -30,7 +30,7 @@ from torch import nn
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.network import FEATURES, PAPER
-from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
+from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_tracking, load_training
 
 
 @dataclass
@@ -256,7 +256,8 @@ TRAIN_SCRIPT = "scripts/train"
 def write_run_config(
     path: Path, config: PPOConfig, params: Params, training: TrainingConfig, argv: Sequence[str] | None, resuming: bool
 ) -> None:
-    """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null).
+    """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null);
+    for unicycle herders also the tracking law's settings (``config/unicycle.yaml``).
 
     A resumed run with the same PPO config keeps the argv that started it.
     """
@@ -266,6 +267,8 @@ def write_run_config(
         "training": training.as_dict(),
         "argv": None if argv is None else list(argv),
     }
+    if params.unicycle:  # the tracking law the env drove the unicycle with (DrivingBatch's default)
+        record["tracking"] = load_tracking().as_dict()
     if resuming and path.exists():
         before = json.loads(path.read_text())
         if before.get("ppo") == record["ppo"] and before.get("argv") is not None:

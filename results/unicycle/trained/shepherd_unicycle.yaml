@@ -1,0 +1,60 @@
+# shepherd: every physical and scenario parameter, in one place (what the world node, the
+# herder node and the evaluator read). Reward gains, the training curriculum and the 1H-1T
+# episode limit are in training.yaml next to this file.
+# Units are the paper's arbitrary units (a.u.) for length and seconds of simulated time.
+# Values marked "Table I" are the paper's (Punzo et al., Table I); the rest are our choices
+# where the paper is silent, each with its reason. The loader (shepherd_core/params.py)
+# rejects unknown keys, wrong types and out-of-range values.
+
+# --- Table I ---------------------------------------------------------------
+goal_radius: 5.0          # rho_G, radius of the goal disc centred at the origin (Table I)
+domain_radius: 25.0       # R, initial positions and obstacle centres lie in this disc (Table I)
+obstacle_length: 10.0     # L, long side of each rectangular obstacle (Table I)
+obstacle_width: 1.0       # S, short side (Table I)
+beta: 3.0                 # herder->target repulsion gain (Table I)
+diffusion: 0.1            # D, target diffusion coefficient (Table I)
+interaction_radius: 2.5   # lambda, herder->target interaction radius (Table I)
+obstacle_activation: 3.0  # d_o*, obstacle potential activation distance / safety distance (Table I)
+herder_speed: 8.0         # v_H, max herder velocity per axis (Table I)
+target_speed: 7.5         # v_T, max deterministic target velocity per axis (Table I)
+dt: 0.01                  # Euler-Maruyama time step, s (Table I caption)
+chi_star: 1.0             # success when the fraction of targets in the goal reaches this (Sec. III)
+
+# --- Choices where the paper is silent -------------------------------------
+# Obstacle gain k_o of U_k = 0.5 k_o (1/s - 1/d_o*)^2. The authors' related code uses 3;
+# with 3 the repulsion exceeds v_T within ~0.5 of the surface, so it only prevents contact.
+obstacle_gain: 3.0
+# Radius of the rounded ("smoothed") corners; must be <= S/2. 0.25 keeps the shape close
+# to the paper's rectangle while making the signed distance C^1 at the corners.
+corner_radius: 0.25
+# The potential is singular at the surface; distances below this are clamped so the force
+# stays finite (and an agent numerically inside an obstacle is pushed out along the
+# signed-distance gradient, then projected onto the surface at the end of the step).
+min_surface_distance: 0.05
+# Extra clearance between an obstacle's boundary and the goal disc. 0: obstacles may come
+# right up to the goal but never overlap it (the paper samples centres in the disc of
+# radius R and says nothing about the goal; an obstacle inside the goal would make chi*=1
+# unreachable).
+goal_clearance: 0.0
+# Rejection sampling budget for obstacle layouts; beyond it the request is infeasible.
+layout_max_tries: 2000
+
+# --- Episode limit -----------------------------------------------------------
+# Multi-agent episodes: the paper reports t_g = 9.49e3 +- 3.38e3 steps for 10H-100T, so
+# the limit must sit well above mean + 3 std.
+episode_steps_multi: 30000
+
+
+# --- Herder kinematics (issue 22: herders that drive real robots) --------------
+# holonomic: the paper's velocity-saturated point, H += {{u}_vH + F_o(H)}_vH dt.
+# unicycle: a differential-drive robot with state (x, y, theta) and inputs v in
+#   [-v_max, v_max] (a.u./s, along its heading) and omega in [-omega_max, omega_max] (rad/s),
+#   integrated exactly over each step (constant inputs: an arc). A robot feels no virtual
+#   obstacle potential: F_o does not act on it; one that ends a step inside an obstacle is
+#   projected onto the surface (contact), as every agent is. Initial headings: uniform in
+#   [-pi, pi) from a stream of their own (sim.initial_headings), so the positions and the noise
+#   are those of the holonomic episode of the same seed. How the herder turns its holonomic
+#   command into (v, omega): unicycle.yaml next to this file.
+herder_model: unicycle
+omega_max: 2.84           # rad/s, a TurtleBot3 Burger's top turn rate
+unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0.22 m/s at 1 a.u. = 0.22/8 m
