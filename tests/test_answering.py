@@ -114,3 +114,13 @@ def test_inactive_herder_and_estop_answer_zero(answering, params):
     herders.on_estop(Bool(data=False))
     feed(herders, sim, params, step=2)
     assert answers[-1][2][0].any()
+
+
+def test_ids_missing_from_the_state_are_not_answered(answering, params):
+    from shepherd_core.sim import BatchSim
+
+    sim = BatchSim.sample(params, 4, 10, 1, [5])
+    herders, answers = answering(params, [7, 2])
+    feed(herders, sim, params)
+    [(_, ids, linear, _)] = answers
+    assert ids.tolist() == [2] and linear.shape == (1, 2) and herders.warned_missing == {7}

@@ -343,18 +343,24 @@ def _check_value(key: str, value: Any, kind: type, allowed: Range) -> float | in
     return kind(value)
 
 
-def _load(cls: type[C], path: Path, overrides: Mapping[str, Any]) -> C:
-    """Read, parse and validate one settings file; ``overrides`` replace single keys first."""
+def read_yaml(path: Path, error: type[Exception] = ValueError, what: str = "parameter file") -> Any:
+    """The parsed YAML of ``path``; ``error`` with one line naming ``what`` and the path (and the
+    line of a syntax error) when it cannot be read or parsed."""
     try:
         text = path.read_text()
     except OSError as exc:
-        raise ParamsError(f"cannot read parameter file {path}: {exc.strerror}") from None
+        raise error(f"cannot read {what} {path}: {exc.strerror}") from None
     try:
-        raw = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise ParamsError(f"parameter file {path} is not valid YAML{where}") from None
+        raise error(f"{what} {path} is not valid YAML{where}") from None
+
+
+def _load(cls: type[C], path: Path, overrides: Mapping[str, Any]) -> C:
+    """Read, parse and validate one settings file; ``overrides`` replace single keys first."""
+    raw = read_yaml(path, ParamsError)
     if raw is None:
         raise ParamsError(f"parameter file {path} is empty")
     if isinstance(raw, Mapping):

@@ -177,17 +177,14 @@ class Herders:
     def _rows(self, state_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(rows in the state of this process's herders that it has, their positions in ``ids``); warns
         once per id the state lacks."""
-        order = np.argsort(state_ids, kind="stable")
-        pos = np.searchsorted(state_ids, self.ids, sorter=order)
-        pos = np.minimum(pos, max(len(state_ids) - 1, 0))
-        found = order[pos] if len(state_ids) else np.zeros(0, dtype=np.int64)
-        present = (state_ids[found] == self.ids) if len(state_ids) else np.zeros(len(self.ids), dtype=bool)
+        match = self.ids[:, None] == state_ids[None, :]  # (K, N)
+        present = match.any(axis=1)
         for i in self.ids[~present]:
             if int(i) not in self.warned_missing:
                 span = f"ids {state_ids.min()}..{state_ids.max()}" if len(state_ids) else "no herders"
                 self.log.warning(f"herder id {i} is not in the world's state ({span}): not answering")
                 self.warned_missing.add(int(i))
-        return found[present], np.flatnonzero(present)
+        return match.argmax(axis=1)[present], np.flatnonzero(present)
 
     def on_state(self, data: bytes) -> None:
         """One serialized SwarmState: answer it with every herder's command (serialized too)."""

@@ -31,10 +31,9 @@ from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from shepherd_core.geometry import Obstacles, surface_distance
-from shepherd_core.params import Params
+from shepherd_core.params import Params, read_yaml
 
 TURTLEBOT3_BURGER_MAX_SPEED = 0.22  # m/s: the default robot_max_speed
 SIZE_RTOL = 0.01  # obstacle length/width in the file may differ from L, S (scaled) by this fraction
@@ -104,17 +103,7 @@ class LabLayout:
 def load_lab_layout(path: str | Path, params: Params) -> LabLayout:
     """Read and validate the lab layout YAML at ``path`` against ``params`` (LabLayoutError, one line)."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise LabLayoutError(f"cannot read lab layout {path}: {exc.strerror}") from None
-    try:
-        raw = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise LabLayoutError(f"lab layout {path} is not valid YAML{where}") from None
-    return parse_lab_layout(raw, params, str(path))
+    return parse_lab_layout(read_yaml(path, LabLayoutError, "lab layout"), params, str(path))
 
 
 def parse_lab_layout(raw: Any, params: Params, source: str = "<layout>") -> LabLayout:
