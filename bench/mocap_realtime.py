@@ -18,6 +18,7 @@ with the run's settings; a rerun with the same settings skips what is there), an
 
 Usage: python bench/mocap_realtime.py [--episodes 10] [--latencies-ms 0,20,50] [--drop-rate 0.01]
        [--herders 10] [--targets 100] [--obstacles 3] [--max-steps 30000] [--noise-m 0]
+       [--herder-model holonomic|unicycle] [--omega-max 2.84]
        [--out-json results/mocap_realtime.json] [--out-md results/mocap_realtime.md]
 """
 
@@ -41,7 +42,18 @@ from mocap_sim import write_world_layout  # noqa: E402  (tests/ helper, shared w
 from ros_nodes_helpers import ros2_run, stop  # noqa: E402
 from shepherd_core.machine import machine_info  # noqa: E402
 
-SETTINGS = ("herders", "targets", "obstacles", "drop_rate", "noise_m", "max_steps", "stale_after_s", "controller")
+SETTINGS = (
+    "herders",
+    "targets",
+    "obstacles",
+    "drop_rate",
+    "noise_m",
+    "max_steps",
+    "stale_after_s",
+    "controller",
+    "herder_model",
+    "omega_max",
+)
 
 
 def env_for(domain: int) -> dict:
@@ -56,12 +68,33 @@ def env_for(domain: int) -> dict:
 
 def herder_commands(args) -> list[tuple[str, list[str]]]:
     """(executable, arguments) of each herder process."""
-    common = ["--controller", args.controller, "--ros-args", "-p", "realtime:=true"]
+    common = ["--controller", args.controller, "--ros-args", "-p", "realtime:=true", *params_args(args)]
+    if args.herder_model == "unicycle":  # robots: each herder on its own cmd_vel, as run_main does
+        common += ["-p", "group_commands:=false"]
     if args.herder_processes == 0:
         return [("herder", ["--id", str(i), *common]) for i in range(args.herders)]
     k = min(args.herder_processes, args.herders)
     groups = [list(range(args.herders))[g::k] for g in range(k)]
     return [("herders", ["--ids", ",".join(map(str, ids)), *common]) for ids in groups]
+
+
+def params_args(args) -> list[str]:
+    """``-p params_file:=...`` for every process when the physics differs from shepherd.yaml's."""
+    return ["-p", f"params_file:={args.params_file}"] if args.params_file else []
+
+
+def write_params(args, tmp: Path) -> str | None:
+    """A copy of shepherd.yaml with --herder-model and --omega-max (None: the packaged file is used)."""
+    import yaml
+
+    from shepherd_core.params import load_params
+
+    if args.herder_model == "holonomic":
+        return None
+    params = load_params(herder_model=args.herder_model, omega_max=args.omega_max)
+    path = tmp / "params.yaml"
+    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
+    return str(path)
 
 
 def wait_for(paths: list[Path], text: str, timeout: float) -> bool:
@@ -92,7 +125,7 @@ def run_episode(args, latency_ms: float, seed: int, domain: int, tmp: Path) -> d
             ros2_run(
                 "shepherd_sim",
                 "pose_bridge",
-                ["--ros-args", *sum((["-p", p] for p in bridge_args), [])],
+                ["--ros-args", *sum((["-p", p] for p in bridge_args), []), *params_args(args)],
                 env,
                 tmp / f"bridge_{tag}.log",
             )
@@ -120,7 +153,7 @@ def run_episode(args, latency_ms: float, seed: int, domain: int, tmp: Path) -> d
         for k, (exe, hargs) in enumerate(herder_commands(args)):
             logs.append(tmp / f"herders_{tag}_{k}.log")
             procs.append(ros2_run("shepherd_herder", exe, hargs, env, logs[-1]))
-        if not wait_for(logs, "] [herder_", args.timeout):
+        if not wait_for(logs, "] [herder", args.timeout):  # [herder_<id>] or [herders_<first>]
             sys.exit(f"herders did not start: see {tmp}")
         world_args = [
             "mode:=realtime",
@@ -136,7 +169,7 @@ def run_episode(args, latency_ms: float, seed: int, domain: int, tmp: Path) -> d
         world = ros2_run(
             "shepherd_sim",
             "world",
-            ["--ros-args", *remap, *sum((["-p", p] for p in world_args), [])],
+            ["--ros-args", *remap, *sum((["-p", p] for p in world_args), []), *params_args(args)],
             env,
             tmp / f"world_{tag}.log",
         )
@@ -178,7 +211,9 @@ def write_markdown(path: Path, data: dict) -> None:
     lines = [
         "# Herding through simulated motion capture and the pose bridge, realtime over ROS",
         "",
-        f"{s['herders']}H-{s['targets']}T, C = {s['obstacles']}, unchanged herders ({s['controller']}, realtime), "
+        f"{s['herders']}H-{s['targets']}T, C = {s['obstacles']}, unchanged herders ({s['controller']}, realtime, "
+        + (f"unicycle, omega_max {s['omega_max']:g} rad/s" if s["herder_model"] == "unicycle" else "holonomic")
+        + "), "
         f"world in realtime mode; poses in metres at 0.0275 m/a.u., {s['drop_rate']:.0%} dropped, "
         f"noise {s['noise_m']:g} m, stale after {s['stale_after_s']:g} s; episode limit {s['max_steps']} steps. "
         "Success and t_g from the world's true state. Made by `python bench/mocap_realtime.py` "
@@ -219,6 +254,8 @@ def main() -> None:
     ap.add_argument("--obstacles", type=int, default=3)
     ap.add_argument("--max-steps", type=int, default=30000)
     ap.add_argument("--controller", default="policy")
+    ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default="holonomic")
+    ap.add_argument("--omega-max", type=float, default=2.84, help="unicycle turn-rate limit, rad/s")
     ap.add_argument("--herder-processes", type=int, default=2, help="0: one process per herder")
     ap.add_argument("--timeout", type=float, default=900.0, help="s per episode")
     ap.add_argument("--out-json", type=Path, default=ROOT / "results" / "mocap_realtime.json")
@@ -234,6 +271,7 @@ def main() -> None:
     data.setdefault("machines", []).append(machine_info())  # one per (resumed) run, load at its start
     done = {(r["latency_ms"], r["seed"]) for r in data["episodes"]}
     with tempfile.TemporaryDirectory(prefix="mocap_realtime_") as tmp, domain_id() as domain:
+        args.params_file = write_params(args, Path(tmp))
         for latency in (float(x) for x in args.latencies_ms.split(",")):
             for seed in range(args.episodes):
                 if (latency, seed) in done:

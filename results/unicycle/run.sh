@@ -22,9 +22,11 @@ declare -A RUNS=(
   [offset035_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --offset 0.35"
   [heading_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --law heading"
   [plain_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${PLAIN[*]}"
+  [speed113_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --unicycle-speed 11.3137"
 )
 ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t holonomic_1h1t best_w284_1h1t
-  reverse_w284_10h100t slow_w284_10h100t offset035_w284_10h100t heading_w284_10h100t plain_w1_10h100t)
+  reverse_w284_10h100t slow_w284_10h100t offset035_w284_10h100t heading_w284_10h100t plain_w1_10h100t
+  speed113_w284_10h100t)
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
   echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"

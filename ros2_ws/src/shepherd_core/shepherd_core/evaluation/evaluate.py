@@ -76,6 +76,7 @@ class EvalConfig:
     revive_at: float | None = None  # s; None: lost for good
     herder_model: str | None = None  # None: shepherd.yaml's (holonomic); "unicycle"
     omega_max: float | None = None  # rad/s; None: shepherd.yaml's (2.84)
+    unicycle_speed: float | None = None  # v_max, a.u./s; None: shepherd.yaml's (0: v_H)
     tracking: tuple[tuple[str, Any], ...] = ()  # unicycle.yaml keys overridden, (key, value) pairs
 
     @property
@@ -93,8 +94,9 @@ class EvalConfig:
         return load_tracking(**dict(self.tracking))
 
     def physics(self, params: Params) -> Params:
-        """``params`` with ``herder_model`` and ``omega_max`` overridden where set."""
-        changes = {k: getattr(self, k) for k in ("herder_model", "omega_max") if getattr(self, k) is not None}
+        """``params`` with ``herder_model``, ``omega_max`` and ``unicycle_speed`` overridden where set."""
+        keys = ("herder_model", "omega_max", "unicycle_speed")
+        changes = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
         return params.replace(**changes) if changes else params
 
     @property
@@ -458,9 +460,12 @@ TRACKING_FLAGS = ("law", "offset", "reverse", "slow_on_turn", "heading_gain", "o
 
 
 def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
-    """--herder-model, --omega-max and the tracking law's knobs (default: the files')."""
+    """--herder-model, --omega-max, --unicycle-speed and the tracking law's knobs (default: the files')."""
     parser.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None, help="(shepherd.yaml)")
     parser.add_argument("--omega-max", type=float, default=None, help="unicycle turn rate limit, rad/s (default 2.84)")
+    parser.add_argument(
+        "--unicycle-speed", type=float, default=None, help="unicycle v_max, a.u./s (default 0: v_H, shepherd.yaml)"
+    )
     parser.add_argument("--law", choices=("point_offset", "heading"), default=None, help="tracking law (unicycle.yaml)")
     parser.add_argument("--offset", type=float, default=None, help="point-offset l, a.u. (unicycle.yaml)")
     parser.add_argument("--reverse", action=argparse.BooleanOptionalAction, default=None, help="drive backwards")
@@ -517,6 +522,7 @@ def main(argv: list[str] | None = None) -> int:
         revive_at=args.revive_at,
         herder_model=args.herder_model,
         omega_max=args.omega_max,
+        unicycle_speed=args.unicycle_speed,
         tracking=tracking_overrides(args),
     )
     out = args.out if args.out is not None else default_out(cfg)
