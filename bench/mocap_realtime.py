@@ -119,6 +119,7 @@ def run_episode(args, latency_ms: float, seed: int, domain: int, tmp: Path) -> d
         bridge_args = [
             f"layout_file:={lab}",
             f"stale_after_s:={args.stale_after_s}",
+            f"startup_timeout_s:={args.timeout}",  # the first poses wait for the herders' and the world's startup
             f"summary_path:={files['bridge']}",
         ]
         procs.append(
@@ -180,6 +181,8 @@ def run_episode(args, latency_ms: float, seed: int, domain: int, tmp: Path) -> d
             sys.exit(f"episode {tag} ran past {args.timeout:g} s: see {tmp}")
         if world.returncode != 0:
             sys.exit(f"world exited {world.returncode}: see {tmp}/world_{tag}.log")
+        if procs[0].poll() not in (None, 0):  # a bridge that died leaves the herders blind: no record
+            sys.exit(f"the pose bridge exited {procs[0].returncode} during episode {tag}: see {tmp}/bridge_{tag}.log")
     finally:
         stop(procs)
     record = json.loads(metrics.read_text().splitlines()[-1])
