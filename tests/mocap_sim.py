@@ -6,8 +6,8 @@ Run as a node (not a test module)::
     python tests/mocap_sim.py --ros-args -p layout_file:=lab.yaml -p noise_m:=0.002 -p latency_s:=0.02 \\
         -p drop_rate:=0.01 -p seed:=1
 
-It reads the true SwarmState on ``truth_topic`` (a world started with ``-r /swarm/state:=/truth/state``),
-and for each state and each agent of the lab layout publishes ``layout.to_m(position)`` plus Gaussian
+It reads the true SwarmState on ``truth_topic`` (a world started with ``-r /swarm/state:=/truth/state``;
+keep last 1, so a slow capture skips states rather than lagging), and for each state and each agent of the lab layout publishes ``layout.to_m(position)`` plus Gaussian
 noise (``noise_m``, m, per axis; ``noise_yaw``, rad) in the layout's frame on ``/herder_<i>/pose`` /
 ``/target_<j>/pose``, stamped with the ROS clock when the state arrived (the capture time) and sent
 ``latency_s`` later; each pose is dropped with probability ``drop_rate`` (seeded by ``seed``). The
@@ -166,7 +166,9 @@ def main(argv: list[str] | None = None) -> int:
                 else:
                     send(item)
 
-    node.create_subscription(SwarmState, p["truth_topic"], on_truth, topics.stream_qos(), raw=True)
+    # A camera captures the newest state: keep last 1, so a mocap sim that falls behind (25+ agents, Python,
+    # a loaded host) skips frames instead of replaying a backlog (a deep queue once held poses 10 s old).
+    node.create_subscription(SwarmState, p["truth_topic"], on_truth, topics.fresh_qos(), raw=True)
     if p["latency_s"] > 0:
         node.create_timer(0.001, release, clock=steady_clock())
     node.get_logger().info(
