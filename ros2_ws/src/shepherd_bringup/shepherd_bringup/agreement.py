@@ -3,7 +3,8 @@
 ``python -m shepherd_bringup.agreement --episodes 20 --out results/agreement`` runs the episodes
 through the launcher (world + N herder processes, lockstep, no recording) and through
 ``scripts/evaluate``, then compares success, gathering step, final chi and mean herder path
-length per seed. Tolerance: identical success and gathering step, |chi difference| = 0 and a
+length per seed; with ``--hold-s`` (the hold phase, :mod:`shepherd_core.hold`) also the hold
+metrics. Tolerance: identical success, gathering step, steps, final chi and hold metrics, and a
 relative path-length difference below 1e-9 (both paths run the same core on the same floats;
 the policy pads single rows so a herder's action does not depend on batch size).
 """
@@ -18,9 +19,17 @@ import sys
 from pathlib import Path
 
 from shepherd_core import registry
+from shepherd_core.hold import HOLD_KEYS
 from shepherd_core.paths import repo_root
 
 PATH_RTOL = 1e-9
+
+
+def extra_args(args: argparse.Namespace) -> list[str]:
+    """The flags both runs take alike: herder model, idle rule, hold phase."""
+    cmd = ["--herder-model", args.herder_model] if args.herder_model else []
+    cmd += ["--idle-behavior", args.idle_behavior] if args.idle_behavior else []
+    return cmd + (["--hold-s", repr(args.hold_s)] if args.hold_s else [])
 
 
 def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
@@ -48,8 +57,7 @@ def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
     ]
     if args.model:
         cmd += ["--model", args.model]
-    if args.herder_model:
-        cmd += ["--herder-model", args.herder_model]
+    cmd += extra_args(args)
     subprocess.run(cmd, check=True)
     return [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines() if line.strip()]
 
@@ -80,10 +88,18 @@ def run_batch(args: argparse.Namespace, out: Path) -> list[dict]:
     ]
     if args.model:
         cmd += ["--model", args.model]
-    if args.herder_model:
-        cmd += ["--herder-model", args.herder_model]
+    cmd += extra_args(args)
     subprocess.run(cmd, check=True)
     return json.loads((out / "results.json").read_text())["controllers"][controller]["episodes"]
+
+
+def same(a: object, b: object) -> bool:
+    """Equal values, NaN (metrics.jsonl) equal to null (results.json) and to NaN."""
+
+    def norm(v: object) -> object:
+        return None if isinstance(v, float) and math.isnan(v) else v
+
+    return norm(a) == norm(b)
 
 
 def compare(ros: list[dict], batch: list[dict]) -> list[dict]:
@@ -93,11 +109,13 @@ def compare(ros: list[dict], batch: list[dict]) -> list[dict]:
     for r in ros:
         b = by_seed[r["seed"]]
         path_rel = abs(r["mean_path_length"] - b["mean_path_length"]) / max(abs(b["mean_path_length"]), 1e-12)
+        hold = {k: (r.get(k), b.get(k)) for k in ("steps", *HOLD_KEYS)}
         agree = (
             r["success"] == b["success"]
             and r["gathering_step"] == b["gathering_step"]
             and r["final_chi"] == b["final_chi"]
             and path_rel < PATH_RTOL
+            and all(same(x, y) for x, y in hold.values())
         )
         rows.append(
             {
@@ -109,6 +127,8 @@ def compare(ros: list[dict], batch: list[dict]) -> list[dict]:
                 "ros_final_chi": r["final_chi"],
                 "batch_final_chi": b["final_chi"],
                 "path_rel_diff": path_rel,
+                **{f"ros_{k}": v[0] for k, v in hold.items() if k != "steps"},
+                **{f"batch_{k}": v[1] for k, v in hold.items() if k != "steps"},
                 "agree": agree,
             }
         )
@@ -122,8 +142,10 @@ def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
         "",
         f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`",
         f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, "
-        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}",
-        f"- tolerance: same success, gathering step and final chi; path length relative difference < {PATH_RTOL:g}",
+        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}, "
+        f"idle rule {args.idle_behavior or 'herding.yaml'}, hold {args.hold_s:g} s",
+        f"- tolerance: same success, gathering step, final chi, steps and hold metrics; path length relative "
+        f"difference < {PATH_RTOL:g}",
         "",
         "| seed | success (ros/batch) | t_g step (ros/batch) | final chi (ros/batch) | path rel. diff | agree |",
         "|---|---|---|---|---|---|",
@@ -151,6 +173,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
     ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None)
+    ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None)
+    ap.add_argument("--hold-s", type=float, default=0.0, help="s past t_g (the hold metrics are compared too)")
     ap.add_argument(
         "--out",
         type=Path,

@@ -96,6 +96,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         default=None,
         help="episode step limit (default: episode_steps_multi of the params file)",
     )
+    ap.add_argument(
+        "--hold-s",
+        type=float,
+        default=0.0,
+        help="s of simulated time each episode runs past t_g, with the hold metrics (default 0: ends at t_g)",
+    )
     ap.add_argument("--params-file", default=None, help="shepherd.yaml to use (default: the packaged one)")
     ap.add_argument(
         "--herder-model",
@@ -146,6 +152,8 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if args.max_steps is not None and args.max_steps < 1:
         ap.error("--max-steps must be >= 1")
+    if not (math.isfinite(args.hold_s) and args.hold_s >= 0):
+        ap.error("--hold-s must be a finite number of seconds >= 0")
     if args.herders_per_process < 0:
         ap.error("--herders-per-process must be >= 0")
     if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
@@ -236,6 +244,13 @@ def format_metrics(record: dict) -> str:
         f"chi={record['final_chi']:.3f}, "
         f"mean path length={record['mean_path_length']:.1f} a.u., steps={record['steps']}, "
         f"{record.get('steps_per_s') or 0:.0f} steps/s ({record.get('realtime_factor') or 0:.2f}x real time)"
+        + (
+            f"; hold {record['hold_s']:g} s: min chi {record['hold_min_chi']:.3f}, mean chi "
+            f"{record['hold_mean_chi']:.4f}, chi >= 0.99 on {100 * record['hold_fraction_ge_0_99']:.1f}% of its "
+            f"steps, {record['escaped']} escaped"
+            if record.get("hold_steps")
+            else ""
+        )
     )
 
 
@@ -316,6 +331,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
         "num_obstacles": args.obstacles,
         "mode": args.mode,
         "max_steps": max_steps,
+        "hold_s": args.hold_s,
         "controller": args.controller,
         "model_path": str(model) if model else None,
         "model_sha256": sha,
@@ -410,6 +426,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
                     episodes=args.episodes,
                     mode=args.mode,
                     max_steps=max_steps,
+                    hold_s=float(args.hold_s),
                     startup_timeout_s=args.startup_timeout,
                     extra_state_subscribers=int(record),
                     metrics_path=metrics_path,

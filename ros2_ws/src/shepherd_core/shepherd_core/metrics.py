@@ -6,7 +6,8 @@ Batched over episodes: targets (B, M, 2), herders (B, N, 2). The updates are ker
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -33,9 +34,13 @@ class EpisodeSummary:
     path_length_at_gathering: float  # d(t_g), NaN when never reached
     steps: int
     final_chi: float
+    hold: dict[str, Any] | None = field(default=None, compare=False)  # hold metrics (shepherd_core.hold), if held
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        """The record: the fields above, then the hold metrics where the episode had a hold phase."""
+        out = asdict(self)
+        hold = out.pop("hold")
+        return {**out, **hold} if hold else out
 
 
 class MetricsTracker:

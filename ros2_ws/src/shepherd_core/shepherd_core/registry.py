@@ -128,3 +128,18 @@ register_idle_rule(
     )
 )
 register_idle_rule(IdleRuleSpec("goal_rim", "the paper's rule: go to the goal boundary and wait there", None, {}))
+register_idle_rule(
+    IdleRuleSpec(
+        "contain",
+        "follow while targets are far out; else fence just outside the goal rim at an own slot (holds the swarm)",
+        "shepherd_core.contain:contain",
+        {
+            "follow_standoff": (0.0, float("inf"), True),
+            "sweep_period": (0.0, float("inf"), False),
+            "fence_gap": (0.0, float("inf"), False),
+            "contain_radius": (0.0, float("inf"), True),
+            "gate_clearance": (0.0, float("inf"), True),
+        },
+        warm="shepherd_core.contain:warm_contain",
+    )
+)

@@ -15,6 +15,7 @@ import numpy as np
 
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
+from shepherd_core.hold import HoldTracker
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker
 from shepherd_core.params import Params, TrainingConfig
 from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h1t
@@ -43,6 +44,7 @@ class BatchSim:
         seeds: Sequence[int],
         max_steps: int,
         headings: np.ndarray | None = None,
+        hold_steps: int = 0,
     ) -> None:
         self.params = params
         self.seeds = list(seeds)
@@ -59,6 +61,9 @@ class BatchSim:
         self.obstacles = Obstacles(centers, facing_yaw(centers))
         self.metrics = MetricsTracker(len(scenarios), self.herders.shape[1], params)
         self.metrics.start(self.targets)
+        self.hold = HoldTracker(len(scenarios), self.targets.shape[1], hold_steps, params.goal_radius)
+        """The hold phase (:mod:`shepherd_core.hold`): episodes run ``hold_steps`` steps past t_g."""
+        self.hold.start(self.targets, self.metrics)
         # scratch of step(): the noise and the kernel's outputs (copied back into herders/targets)
         self._noise = np.zeros_like(self.targets)
         self._next = (np.empty_like(self.herders), np.empty_like(self.targets), np.empty_like(self.yaw))
@@ -72,11 +77,14 @@ class BatchSim:
         num_obstacles: int,
         seeds: Sequence[int],
         max_steps: int | None = None,
+        hold_steps: int = 0,
     ) -> "BatchSim":
-        """Episodes with N herders, M targets and C obstacles sampled as in Sec. VI."""
+        """Episodes with N herders, M targets and C obstacles sampled as in Sec. VI; ``hold_steps``
+        steps past t_g (:mod:`shepherd_core.hold`)."""
         rngs = [np.random.default_rng(s) for s in seeds]
         scenarios = [sample_scenario(r, num_herders, num_targets, num_obstacles, params) for r in rngs]
-        return cls(params, scenarios, rngs, seeds, params.episode_steps_multi if max_steps is None else max_steps)
+        limit = params.episode_steps_multi if max_steps is None else max_steps
+        return cls(params, scenarios, rngs, seeds, limit, hold_steps=hold_steps)
 
     @classmethod
     def sample_1h1t(
@@ -99,8 +107,11 @@ class BatchSim:
 
     @property
     def done(self) -> np.ndarray:
-        """(B,) episodes that reached chi* or the step limit."""
-        return self.metrics.gathered | (self.metrics.steps >= self.max_steps)
+        """(B,) episodes that reached chi* (and held it ``hold_steps`` steps) or, not gathered, the step limit."""
+        gathered = self.metrics.gathered
+        if not self.hold.hold_steps:
+            return gathered | (self.metrics.steps >= self.max_steps)
+        return np.where(gathered, self.hold.done(self.metrics), self.metrics.steps >= self.max_steps)
 
     @property
     def chi(self) -> np.ndarray:
@@ -148,6 +159,11 @@ class BatchSim:
         self.herders[...] = herders
         self.targets[...] = targets
         self.yaw[...] = yaw
+        self.hold.update(self.targets, self.metrics, episodes)
 
     def summaries(self) -> list[EpisodeSummary]:
-        return [self.metrics.summary(b, s) for b, s in enumerate(self.seeds)]
+        out = [self.metrics.summary(b, s) for b, s in enumerate(self.seeds)]
+        if self.hold.hold_steps:
+            for b, s in enumerate(out):
+                s.hold = self.hold.record(b, self.targets[b], self.params.dt, s.success)
+        return out

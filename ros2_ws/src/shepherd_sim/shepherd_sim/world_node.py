@@ -64,6 +64,7 @@ from shepherd_msgs.msg import EpisodeStatus, HerderCommands, HerderGroup, Obstac
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
 
+from shepherd_core.hold import hold_steps_of
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.sim import BatchSim
@@ -106,6 +107,7 @@ class RunConfig:
     extra_state_subscribers: int = 0  # wait for these besides the herders (e.g. 1 recorder)
     metrics_path: str = ""
     executor: str = "events"
+    hold_s: float = 0.0  # s of simulated time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
 
 
 def validate_run(cfg: RunConfig, params: Params) -> None:
@@ -117,6 +119,8 @@ def validate_run(cfg: RunConfig, params: Params) -> None:
             raise NodeConfigError(f"parameter '{name}' must be >= 1, got {getattr(cfg, name)}")
     if cfg.extra_state_subscribers < 0:
         raise NodeConfigError(f"parameter 'extra_state_subscribers' must be >= 0, got {cfg.extra_state_subscribers}")
+    if not (math.isfinite(cfg.hold_s) and cfg.hold_s >= 0):
+        raise NodeConfigError(f"parameter 'hold_s' must be a finite number of seconds >= 0, got {cfg.hold_s}")
     for name in ("herder_timeout_s", "startup_timeout_s", "max_command_age_s"):
         v = getattr(cfg, name)
         if not (math.isfinite(v) and v > 0):
@@ -257,7 +261,13 @@ class World:
     def _sample(self, episode: int) -> BatchSim:
         c = self.cfg
         return BatchSim.sample(
-            self.params, c.num_herders, c.num_targets, c.num_obstacles, [c.seed + episode], max_steps=c.max_steps
+            self.params,
+            c.num_herders,
+            c.num_targets,
+            c.num_obstacles,
+            [c.seed + episode],
+            max_steps=c.max_steps,
+            hold_steps=hold_steps_of(c.hold_s, self.params.dt),
         )
 
     def _found_herders(self) -> tuple[np.ndarray, bool]:
@@ -359,6 +369,12 @@ class World:
             f"length={s.mean_path_length:.1f} a.u. "
             f"steps={s.steps} ({record['steps_per_s'] or 0:.0f} steps/s, "
             f"{record['realtime_factor'] or 0:.2f}x real time)"
+            + (
+                f"; hold {s.hold['hold_s']:g} s: min chi {s.hold['hold_min_chi']:.3f}, chi >= 0.99 on "
+                f"{100 * s.hold['hold_fraction_ge_0_99']:.1f}% of its steps, {s.hold['escaped']} escaped"
+                if s.hold and s.hold["hold_steps"]
+                else ""
+            )
         )
         self._write_record(record)
         self.global_index += 1

@@ -17,3 +17,16 @@
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
+# contain: hold the swarm once gathered (issue 24; shepherd_core/kernels/contain.py has the
+#   physics). An idle herder that sees a target outside the goal farther than contain_radius
+#   from its centre, or with a sensing radius nothing at all, does what follow does (so
+#   gathering away from the goal is follow's); otherwise it fences: it parks at its own slot,
+#   angle 2 pi j / N, on the circle of radius rho_G + fence_gap, inside rho_G + lambda so that
+#   its repulsion reaches over the rim and pushes diffusing targets back in (a passive ring
+#   beyond rho_G + lambda cannot: a lone target leaves the goal after ~31 s on average). A
+#   target beyond the fence (which the fence would push outward) opens a gate: the herders whose
+#   slots are within lambda + gate_clearance of it move along the circle to that distance, and
+#   its driver brings it in.
+fence_gap: 1.0            # a.u.; fence radius rho_G + 1 = 6 (10 herders: >= 1.5 a.u./s inward at the rim)
+contain_radius: 10.0      # a.u. from the goal centre; = rho_G + 2 lambda
+gate_clearance: 0.5       # a.u.; gate at lambda + 0.5 = 3 from the target

@@ -29,6 +29,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from shepherd_core.hold import hold_steps_of, hold_summary
 from shepherd_core.machine import machine_info
 from shepherd_core import registry
 from shepherd_core.params import (
@@ -77,6 +78,7 @@ class EvalConfig:
     herder_model: str | None = None  # None: shepherd.yaml's (holonomic); "unicycle"
     omega_max: float | None = None  # rad/s; None: shepherd.yaml's (2.84)
     tracking: tuple[tuple[str, Any], ...] = ()  # unicycle.yaml keys overridden, (key, value) pairs
+    hold_s: float = 0.0  # s of simulated time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
 
     @property
     def seeds(self) -> list[int]:
@@ -107,6 +109,8 @@ class EvalConfig:
         for name in ("chunk", "workers"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name} must be >= 1, got {getattr(self, name)}")
+        if not (math.isfinite(self.hold_s) and self.hold_s >= 0):
+            raise ValueError(f"--hold-s must be a finite number of seconds >= 0, got {self.hold_s}")
         if self.max_steps is not None and self.max_steps < 1:
             raise ValueError(f"--max-steps must be >= 1, got {self.max_steps}")
         if self.sensing_radius is not None and not self.sensing_radius > 0:
@@ -141,8 +145,9 @@ def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[Bat
 
     A seed is infeasible when its obstacle layout cannot be sampled (ScenarioError).
     """
+    hold = hold_steps_of(cfg.hold_s, params.dt)
     try:
-        return BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, seeds, cfg.max_steps), []
+        return BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, seeds, cfg.max_steps, hold), []
     except ScenarioError:
         pass
     feasible, infeasible = [], []
@@ -153,7 +158,9 @@ def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[Bat
         except ScenarioError as exc:
             infeasible.append({"seed": s, "error": str(exc)})
     sim = (
-        BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, feasible, cfg.max_steps) if feasible else None
+        BatchSim.sample(params, cfg.herders, cfg.targets, cfg.obstacles, feasible, cfg.max_steps, hold)
+        if feasible
+        else None
     )
     return sim, infeasible
 
@@ -278,6 +285,7 @@ def _mean_std(values: list[float]) -> dict[str, float | None]:
 def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) -> dict[str, Any]:
     """Success rate; t_g (steps and s) and path length per herder, mean/std (population) over successes."""
     wins = [r for r in records if r["success"]]
+    hold = hold_summary(records)
     return {
         "episodes": len(records),
         "infeasible": infeasible,
@@ -289,6 +297,7 @@ def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) ->
         "path_length_all": _mean_std([r["mean_path_length"] for r in records]),
         "final_chi": _mean_std([r["final_chi"] for r in records]),
         "failed_seeds": [r["seed"] for r in records if not r["success"]],
+        **({"hold": hold} if hold is not None else {}),
     }
 
 
@@ -381,6 +390,12 @@ def summary_markdown(report: dict[str, Any]) -> str:
         ("final chi, all episodes", lambda c: format_stat(c["summary"]["final_chi"], 1, 3)),
         ("wall time [s]", lambda c: f"{c['wall_s']:.1f}"),
     ]
+    if all("hold" in ctrl[n]["summary"] for n in names):
+        lines.append(
+            f"- hold phase: {s['hold_s']:g} s past t_g; held = chi >= 0.99 on >= 99% of the hold's steps "
+            "(shepherd_core/hold.py)"
+        )
+        rows[-1:-1] = hold_rows()
     lines += ["", "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     lines += [f"| {label} | " + " | ".join(f(ctrl[n]) for n in names) + " |" for label, f in rows]
     lines += [
@@ -393,6 +408,29 @@ def summary_markdown(report: dict[str, Any]) -> str:
             shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
             lines.append(f"- {n} failed seeds ({len(failed)}): {shown}")
     return "\n".join(lines) + "\n"
+
+
+def hold_rows() -> list[tuple[str, Callable[[dict[str, Any]], str]]]:
+    """summary.md rows of the hold metrics (over the gathered episodes; held: of all episodes)."""
+
+    def held(c: dict[str, Any]) -> str:
+        h, n = c["summary"]["hold"], c["summary"]["episodes"]
+        return f"{100 * h['held_rate']:.1f}% ({h['episodes_held']}/{n})"
+
+    def stat(key: str, digits: int) -> Callable[[dict[str, Any]], str]:
+        def fmt(c: dict[str, Any]) -> str:
+            v = c["summary"]["hold"][key]
+            return "n/a" if v["mean"] is None else f"{format_stat(v, 1, digits)} (min {v['min']:.{digits}f})"
+
+        return fmt
+
+    return [
+        ("held: chi >= 0.99 on >= 99% of the hold", held),
+        ("hold min chi", stat("hold_min_chi", 3)),
+        ("hold mean chi", stat("hold_mean_chi", 4)),
+        ("hold fraction of steps with chi >= 0.99", stat("hold_fraction_ge_0_99", 4)),
+        ("escaped targets at the hold's end", stat("escaped", 2)),
+    ]
 
 
 def write_report(report: dict[str, Any], out: Path) -> None:
@@ -494,6 +532,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--kill-at", type=float, default=10.0, help="s of simulated time when they stop (default 10)")
     parser.add_argument("--revive-at", type=float, default=None, help="s when they come back (default: never)")
     parser.add_argument(
+        "--hold-s",
+        type=float,
+        default=0.0,
+        help="s of simulated time each episode runs past t_g, with the hold metrics (default 0: ends at t_g)",
+    )
+    parser.add_argument(
         "--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)"
     )
     add_common_args(parser)
@@ -518,6 +562,7 @@ def main(argv: list[str] | None = None) -> int:
         herder_model=args.herder_model,
         omega_max=args.omega_max,
         tracking=tracking_overrides(args),
+        hold_s=args.hold_s,
     )
     out = args.out if args.out is not None else default_out(cfg)
     command = "scripts/evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)

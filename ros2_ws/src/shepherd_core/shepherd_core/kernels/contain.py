@@ -1,0 +1,121 @@
+"""The ``contain`` idle rule's kernels: a fence of idle herders just outside the goal rim.
+
+Why a fence and not a ring beyond rho_G + lambda: targets diffuse (D = 0.1 a.u.^2/s), and a
+target left alone inside the goal disc of radius rho_G = 5 leaves it after rho_G^2 / (8 D) = 31 s
+on average (mean exit time of a uniform start), so a hold of 60 s with chi >= 0.99 needs a
+drift that keeps them in, and the only drift is the herders' repulsion, beta (lambda - d) within
+lambda. Herders parked at radius r_f = rho_G + fence_gap (< rho_G + lambda) reach into the
+goal: a target at the rim between two of N herders is pushed inward at beta (lambda - d) with
+d the distance to the nearer herder (10 herders, fence_gap 1: d <= 2.0, >= 1.5 a.u./s, 30 times
+the diffusion's sqrt(2 D / dt) per-step spread taken over the drift's 0.07 a.u. decay length
+D / v), while the targets inside r_f - lambda are not touched.
+
+Each idle herder j decides alone, from its own index and what it sees (no messages):
+- its slot: angle 2 pi j / N on the circle of radius r_f (N: the team size, the rows of its
+  commands; each herder knows its own index, as the ``follow`` rule uses it);
+- a gate: a visible target outside the goal *beyond* the fence (|T| > r_f) would be pushed
+  outward by a fence herder within lambda of it; the herder whose slot is within
+  lambda + gate_clearance of the nearest such target moves along the circle, away from it, to
+  that distance, so that the target's driver (the herder that selected it) brings it in;
+- it gets to its slot along the circle (tangentially at v_H with a radial pull to r_f), never
+  across the goal.
+Which idle herders fence and which follow (:func:`fence_mask`): a herder fences unless it sees
+a target outside the goal farther than ``contain_radius`` from the goal centre (then the
+``follow`` rule applies, as during gathering) or, with a sensing radius, sees no target at all
+(``follow`` sweeps).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from shepherd_core.kernels.idle import _toward
+
+ARRIVE = 0.5  # a.u. of arc: closer than this to its slot a herder heads straight for it (slowing to stop)
+
+
+@njit(cache=True, error_model="numpy")
+def fence_mask(herders, targets, idle, sensing, contain_radius):
+    """(B, N) bool: the ``idle`` (B, N) herders that fence (see the module docstring).
+
+    sensing = (rho_G, xi, limited); contain_radius in a.u. from the goal centre."""
+    goal_radius, sensing_radius, limited = sensing
+    n_ep, n = herders.shape[0], herders.shape[1]
+    m = targets.shape[1]
+    out = np.zeros((n_ep, n), dtype=np.bool_)
+    r_goal2, r_far2, xi2 = goal_radius * goal_radius, contain_radius * contain_radius, sensing_radius * sensing_radius
+    for b in range(n_ep):
+        for j in range(n):
+            if not idle[b, j]:
+                continue
+            hx, hy = herders[b, j, 0], herders[b, j, 1]
+            seen, far = False, False
+            for i in range(m):
+                tx, ty = targets[b, i, 0], targets[b, i, 1]
+                dx, dy = tx - hx, ty - hy
+                if limited and dx * dx + dy * dy > xi2:
+                    continue
+                seen = True
+                r2 = tx * tx + ty * ty
+                if r2 > r_goal2 and r2 > r_far2:
+                    far = True
+                    break
+            out[b, j] = seen and not far
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def fence_command(herders, targets, fence, out, sensing, motion, fence_radius, gate_distance):
+    """Commands (a.u./s) into ``out`` (B, N, 2) of the herders marked in ``fence`` (B, N): to their
+    slot on the circle of radius ``fence_radius`` (a.u.), gated at ``gate_distance`` (a.u.) from
+    the nearest visible target beyond the fence; other rows untouched."""
+    goal_radius, sensing_radius, limited = sensing
+    herder_speed, dt = motion.herder_speed, motion.dt
+    n_ep, n = herders.shape[0], herders.shape[1]
+    m = targets.shape[1]
+    rf2, xi2 = fence_radius * fence_radius, sensing_radius * sensing_radius
+    two_pi = 2.0 * math.pi
+    for b in range(n_ep):
+        for j in range(n):
+            if not fence[b, j]:
+                continue
+            hx, hy = herders[b, j, 0], herders[b, j, 1]
+            slot = two_pi * j / n
+            sx, sy = fence_radius * math.cos(slot), fence_radius * math.sin(slot)
+            # the nearest visible target beyond the fence, measured from the slot
+            best, best_d = -1, np.inf
+            for i in range(m):
+                tx, ty = targets[b, i, 0], targets[b, i, 1]
+                if not tx * tx + ty * ty > rf2:
+                    continue
+                if limited and (tx - hx) * (tx - hx) + (ty - hy) * (ty - hy) > xi2:
+                    continue
+                d = math.sqrt((tx - sx) * (tx - sx) + (ty - sy) * (ty - sy))
+                if d < best_d:
+                    best, best_d = i, d
+            if best >= 0 and best_d < gate_distance:
+                tx, ty = targets[b, best, 0], targets[b, best, 1]
+                rt = math.sqrt(tx * tx + ty * ty)
+                c = (rf2 + rt * rt - gate_distance * gate_distance) / (2.0 * fence_radius * rt)
+                if c < 1.0:
+                    alpha = math.acos(max(c, -1.0))
+                    phi = math.atan2(ty, tx)
+                    side = (slot - phi + math.pi) % two_pi - math.pi
+                    slot = phi + (alpha if side >= 0 else -alpha)
+            # along the circle to the slot: tangential at v_H plus a pull to the radius; near it, straight
+            r = math.sqrt(hx * hx + hy * hy)
+            here = math.atan2(hy, hx)
+            turn = (slot - here + math.pi) % two_pi - math.pi
+            if abs(turn) * fence_radius < ARRIVE or not r > 0:
+                gx, gy = fence_radius * math.cos(slot), fence_radius * math.sin(slot)
+                out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)
+            else:
+                ex, ey = hx / r, hy / r
+                side = 1.0 if turn > 0 else -1.0
+                k = fence_radius - r
+                vx, vy = -ey * side + k * ex, ex * side + k * ey
+                norm = math.sqrt(vx * vx + vy * vy)
+                out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
