@@ -78,3 +78,21 @@ def test_unicycle_herders_agree_bit_for_bit(tmp_path, ros_env, monkeypatch):
     assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
     [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
+
+
+def test_a_hold_phase_agrees_bit_for_bit_including_the_hold_metrics(tmp_path, ros_env, monkeypatch):
+    """3H-6T C=1 seed 3 with the contain idle rule and a 2 s hold (world ``hold_s``, launcher
+    ``--hold-s``) in lockstep: the episode runs 200 steps past t_g, and ROS and the evaluator agree
+    on t_g, the steps and every hold metric (hold_min_chi, hold_mean_chi, hold_fraction_ge_0_99,
+    escaped) to the last bit."""
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    monkeypatch.chdir(tmp_path)
+    argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --idle-behavior contain --hold-s 2"
+    rc = agreement.main([*argv.split(), "--out", "agreement"])
+    assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
+    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    assert row["ros_success"] and row["ros_hold_min_chi"] == row["batch_hold_min_chi"] is not None, row
+    assert row["ros_hold_fraction_ge_0_99"] == row["batch_hold_fraction_ge_0_99"], row
+    [record] = [json.loads(x) for x in (tmp_path / "agreement" / "ros" / "metrics.jsonl").read_text().splitlines()]
+    assert record["hold_steps"] == 200 and record["steps"] == record["gathering_step"] + 200
