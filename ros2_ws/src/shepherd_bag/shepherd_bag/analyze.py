@@ -42,8 +42,9 @@ from shepherd_bag.bag import (
     read_metadata,
     truncation,
 )
-from shepherd_bag.animate import animate_episodes
+from shepherd_bag.animate import animate_episodes, hold_start
 from shepherd_core.animation import add_animation_arguments, animation_options
+from shepherd_core.hold import HOLD_KEYS, HoldTracker, hold_steps_of
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError, load_params
 from shepherd_core.plotting import (
@@ -65,6 +66,7 @@ COMPARED = (
     "steps",
     "final_chi",
     "success",
+    *HOLD_KEYS,  # compared where the other side has them (the world's metrics of a run with hold_s > 0)
 )
 REL_TOL = 1e-12  # "equal": identical up to float printing; in practice the values are bit-identical
 
@@ -138,13 +140,23 @@ def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
     return episodes
 
 
-def recompute(rec: EpisodeRecording, params: Params, seed: int) -> tuple[EpisodeSummary, np.ndarray]:
-    """MetricsTracker fed by the recorded states: the episode summary and chi(t) (K+1,)."""
+def recompute(
+    rec: EpisodeRecording, params: Params, seed: int, hold_s: float = 0.0
+) -> tuple[EpisodeSummary, np.ndarray]:
+    """MetricsTracker (and, for a run with ``hold_s`` > 0, the HoldTracker: the hold metrics) fed
+    by the recorded states: the episode summary and chi(t) (K+1,)."""
     tracker = MetricsTracker(1, rec.herders.shape[1], params)
+    hold = HoldTracker(1, rec.targets.shape[1], hold_steps_of(hold_s, params.dt), params.goal_radius)
     tracker.start(rec.targets[:1])
+    hold.start(rec.targets[:1], tracker)
+    one = np.ones(1, dtype=bool)
     for k in range(1, len(rec.steps)):
         tracker.update(rec.herders[k - 1 : k], rec.herders[k : k + 1], rec.targets[k : k + 1])
-    return tracker.summary(0, seed), chi(rec.targets, params.goal_radius)
+        hold.update(rec.targets[k : k + 1], tracker, one)
+    summary = tracker.summary(0, seed)
+    if hold.hold_steps:
+        summary.hold = hold.record(0, rec.targets[-1], params.dt, summary.success)
+    return summary, chi(rec.targets, params.goal_radius)
 
 
 def _same(a: Any, b: Any) -> bool:
@@ -246,7 +258,7 @@ def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
     report["recording"] = recording_state(bag, recordings)
     for rec in recordings:
         seed = int(rec.status.seed) if rec.status is not None else int(info.get("seed", 0)) + rec.episode
-        summary, chi_t = recompute(rec, params, seed)
+        summary, chi_t = recompute(rec, params, seed, float(info.get("hold_s") or 0.0))
         ours = summary.as_dict()
         ep = {
             "episode": rec.episode,
@@ -275,8 +287,13 @@ def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
 def plot_radial(rec: EpisodeRecording, params: Params, path: Path) -> None:
     """Fig. 4: mean +- std of |T_i| and |H_j| over time, with the goal radius."""
     fig, ax = pyplot().subplots(figsize=(7.0, 3.6))
-    t_g = rec.status.gathering_time if rec.status is not None and rec.status.success else None
-    draw_radial(ax, rec.t, radial_profile(rec.targets), radial_profile(rec.herders), params, t_g)
+    t_g = hold_start(rec)  # in the run's global time, as rec.t; None without a hold phase
+    if t_g is None:
+        t_g = rec.status.gathering_time if rec.status is not None and rec.status.success else None
+        chi_t = None
+    else:
+        chi_t = rec.chi
+    draw_radial(ax, rec.t, radial_profile(rec.targets), radial_profile(rec.herders), params, t_g, chi_t)
     ax.set_title(f"episode {rec.episode}: radial distance (recorded)")
     save_figure(fig, path)
 

@@ -38,7 +38,16 @@ def recording_frames(
     )
     active = rec.active if rec.active is not None and rec.active.shape == rec.herders.shape[:2] else None
     chosen = chosen_targets(rec.herders, rec.targets, params, sensing_radius)
-    return EpisodeFrames(rec.t, rec.herders, rec.targets, rec.chi, centers, yaw, active, chosen, title)
+    t_g = hold_start(rec)
+    return EpisodeFrames(rec.t, rec.herders, rec.targets, rec.chi, centers, yaw, active, chosen, title, t_g)
+
+
+def hold_start(rec: "EpisodeRecording") -> float | None:
+    """t_g in s of an episode recorded past its gathering (a hold phase), else None."""
+    s = rec.status
+    if s is None or not s.success or not len(rec.t) or rec.t[-1] <= rec.t[0] + s.gathering_time:
+        return None
+    return float(rec.t[0] + s.gathering_time)
 
 
 def animate_episodes(

@@ -85,6 +85,7 @@ class EpisodeFrames:
     active: np.ndarray | None = None
     chosen: np.ndarray | None = None
     title: str = ""
+    t_g: float | None = None  # s; an episode run past t_g (a hold) says so in its corner text
 
     def __post_init__(self) -> None:
         T = len(self.t)
@@ -221,6 +222,9 @@ class FrameRenderer:
             self.links.set_segments([np.stack((h[j], tg[chosen[j]])) for j in np.flatnonzero(show)])
         lines = [ep.title] if ep.title else []
         lines.append(f"t = {ep.t[k]:7.2f} s   chi = {ep.chi[k]:.2f}")
+        if ep.t_g is not None and ep.t[k] > ep.t_g:
+            held = ep.chi[(ep.t > ep.t_g) & (ep.t <= ep.t[k])]
+            lines.append(f"hold: {ep.t[k] - ep.t_g:5.1f} s past t_g, min chi {held.min():.2f}")
         self.text.set_text("\n".join(lines))
 
     def render(self, k: int) -> np.ndarray:

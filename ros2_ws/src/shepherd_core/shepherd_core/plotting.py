@@ -56,11 +56,14 @@ def draw_radial(
     herders: tuple[np.ndarray, np.ndarray],
     params: Params,
     t_g: float | None = None,
+    chi: np.ndarray | None = None,
 ) -> None:
     """The paper's Fig. 4 on ``ax``: mean ± std radius of targets and herders over time, goal radius.
 
     t: (K,) s; ``targets`` and ``herders``: (mean (K,), std (K,)) in a.u., e.g. from
-    :func:`radial_profile`; ``t_g``: gathering time in s (a dotted line), None if not gathered.
+    :func:`radial_profile`; ``t_g``: gathering time in s (a dotted line), None if not gathered;
+    ``chi`` (K,): with an episode that ran past t_g (a hold phase, :mod:`shepherd_core.hold`),
+    chi(t) on a right-hand axis and the hold shaded.
     """
     for (mean, std), key in ((targets, "targets"), (herders, "herders")):
         ax.plot(t, mean, color=COLORS[key], lw=1.2, label=f"{key}: mean radius")
@@ -74,6 +77,21 @@ def draw_radial(
         ax.set_xlim(t[0], t[-1])
     ax.set_ylim(bottom=0)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.9)
+    if chi is not None:
+        draw_hold_chi(ax, t, chi, t_g)
+
+
+def draw_hold_chi(ax, t: np.ndarray, chi: np.ndarray, t_g: float | None) -> None:
+    """chi(t) (K,) on a right-hand axis of ``ax`` over t (K,) s, the hold (t > t_g) shaded, chi = 0.99 dotted."""
+    right = ax.twinx()
+    right.plot(t, chi, color="k", lw=0.9, label=r"$\chi(t)$")
+    right.axhline(0.99, color="k", ls=":", lw=0.7)
+    if t_g is not None and len(t) and t[-1] > t_g:
+        ax.axvspan(t_g, t[-1], color="0.85", alpha=0.5, lw=0, zorder=0)
+        right.text(t_g, 0.02, " hold", fontsize=7, va="bottom")
+    right.set_ylim(0.0, 1.02)
+    right.set_ylabel(r"$\chi$ (fraction in the goal)")
+    right.legend(loc="lower right", fontsize=7, framealpha=0.9)
 
 
 def obstacle_patch(center: np.ndarray, yaw: float, params: Params, **style: Any):

@@ -27,6 +27,6 @@ sweep_period: 20.0        # s
 #   target beyond the fence (which the fence would push outward) opens a gate: the herders whose
 #   slots are within lambda + gate_clearance of it move along the circle to that distance, and
 #   its driver brings it in.
-fence_gap: 1.0            # a.u.; fence radius rho_G + 1 = 6 (10 herders: >= 1.5 a.u./s inward at the rim)
+fence_gap: 0.5            # a.u.; fence radius rho_G + 0.5 = 5.5 (10 herders: >= 2.3 a.u./s inward at the rim)
 contain_radius: 10.0      # a.u. from the goal centre; = rho_G + 2 lambda
 gate_clearance: 0.5       # a.u.; gate at lambda + 0.5 = 3 from the target

@@ -29,6 +29,7 @@ from shepherd_core.animation import (
     write_animation,
 )
 from shepherd_core import registry
+from shepherd_core.hold import hold_steps_of
 from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.plotting import COLORS, draw_environment, draw_radial, pyplot, radial_profile, save_figure
 from shepherd_core.provenance import provenance
@@ -51,11 +52,12 @@ def record_episode(
     max_steps: int | None = None,
     sensing_radius: float | None = None,
     herding: HerdingConfig | None = None,
+    hold_steps: int = 0,
 ) -> dict[str, Any]:
     """Run one episode (idle rule ``herding``, None: the paper's goal rim): positions ``herders`` (K+1, N, 2),
     ``targets`` (K+1, M, 2) and ``chi`` (K+1,) from step 0, their radial statistics (K+1,), initial scene, summary
-    record."""
-    sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps)
+    record. ``hold_steps``: steps run past t_g (:mod:`shepherd_core.hold`)."""
+    sim = BatchSim.sample(params, herders, targets, obstacles, [seed], max_steps, hold_steps)
     initial = {
         "herders": sim.herders[0].copy(),
         "targets": sim.targets[0].copy(),
@@ -85,8 +87,10 @@ def episode_frames(rec: dict[str, Any], params: Params, sensing_radius: float | 
     init = rec["initial"]
     t = np.arange(len(rec["chi"])) * params.dt
     chosen = chosen_targets(rec["herders"], rec["targets"], params, sensing_radius)
+    s = rec["summary"]
+    t_g = s["gathering_time"] if s.get("hold_steps") else None
     return EpisodeFrames(
-        t, rec["herders"], rec["targets"], rec["chi"], init["centers"], init["yaw"], None, chosen, title
+        t, rec["herders"], rec["targets"], rec["chi"], init["centers"], init["yaw"], None, chosen, title, t_g
     )
 
 
@@ -103,6 +107,7 @@ def plot_episode(rec: dict[str, Any], params: Params, path: Path, title: str) ->
         (rec["herder_mean"], rec["herder_std"]),
         params,
         s["gathering_time"] if s["success"] else None,
+        rec["chi"] if s.get("hold_steps") else None,
     )
     fig.suptitle(title, fontsize=10)
 
@@ -157,6 +162,9 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
     )
+    parser.add_argument(
+        "--hold-s", type=float, default=0.0, help="s past t_g: Fig. 4 then shows chi(t) over the hold (default 0)"
+    )
     parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
     parser.add_argument(
         "--animate",
@@ -194,7 +202,8 @@ def main(argv: list[str] | None = None) -> int:
         anim = animation_options(args) if args.animate else None
         controller, model = registry.make_controller(args.controller, params, args.model)
         herding = load_herding() if idle is None else load_herding(idle_behavior=idle)
-        rec = record_episode(params, n, m, c, seed, controller, max_steps, xi, herding)
+        hold = hold_steps_of(args.hold_s, params.dt)
+        rec = record_episode(params, n, m, c, seed, controller, max_steps, xi, herding, hold)
     except (ValueError, OSError, ParamsError, PolicyError, ScenarioError) as exc:
         print(f"plot_episode: error: {exc}", file=sys.stderr)
         return 2
@@ -202,6 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     outcome = (
         f"t_g = {s['gathering_step']} steps" if s["success"] else f"not gathered, final chi = {s['final_chi']:.2f}"
     )
+    if s.get("hold_steps"):
+        outcome += f"; hold {s['hold_s']:g} s: min chi {s['hold_min_chi']:.2f}, {s['escaped']} escaped"
     plot_episode(rec, params, args.out, f"{args.controller}, {n}H-{m}T, C={c}, seed {seed}: {outcome}")
     meta = {
         "command": command,

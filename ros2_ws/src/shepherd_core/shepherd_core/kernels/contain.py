@@ -4,11 +4,15 @@ Why a fence and not a ring beyond rho_G + lambda: targets diffuse (D = 0.1 a.u.^
 target left alone inside the goal disc of radius rho_G = 5 leaves it after rho_G^2 / (8 D) = 31 s
 on average (mean exit time of a uniform start), so a hold of 60 s with chi >= 0.99 needs a
 drift that keeps them in, and the only drift is the herders' repulsion, beta (lambda - d) within
-lambda. Herders parked at radius r_f = rho_G + fence_gap (< rho_G + lambda) reach into the
-goal: a target at the rim between two of N herders is pushed inward at beta (lambda - d) with
-d the distance to the nearer herder (10 herders, fence_gap 1: d <= 2.0, >= 1.5 a.u./s, 30 times
-the diffusion's sqrt(2 D / dt) per-step spread taken over the drift's 0.07 a.u. decay length
-D / v), while the targets inside r_f - lambda are not touched.
+lambda. Herders parked at radius r_f = rho_G + fence_gap (< rho_G + lambda) reach into the goal.
+Between two neighbours j, j+1 (angle 2 pi / N apart) the line that separates inward from outward
+pushes is their chord, at r_f cos(pi / N) from the centre: it must lie outside the rim, and the
+drift at the rim must beat the diffusion. With N = 10 and fence_gap 0.5 (r_f = 5.5): the chord at
+5.23 > rho_G; at the rim between two herders d = 1.71, an inward drift of 2.4 a.u./s, rising from
+0 at radius 3.4, a barrier U / D ~ 19 (e^-19: a target practically never crosses it by
+diffusion); with fence_gap 1 (r_f = 6) the barrier is ~7.5 and targets poke out of the rim often
+enough to cost some episodes their chi >= 0.99 (results/hold/hold.md). Fewer than ~8 herders
+leave gaps at the rim (the repulsion's reach there spans about 2 x 30 degrees per herder).
 
 Each idle herder j decides alone, from its own index and what it sees (no messages):
 - its slot: angle 2 pi j / N on the circle of radius r_f (N: the team size, the rows of its

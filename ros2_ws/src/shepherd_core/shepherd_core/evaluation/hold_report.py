@@ -1,0 +1,161 @@
+"""The hold study's report: ``python -m shepherd_core.evaluation.hold_report results/hold``.
+
+Reads every ``<root>/<cell>/s<first>/results.json`` (blocks of seeds written by
+``results/hold/run.sh``, one evaluator run each, controller ``policy``), merges each cell's
+records by seed and writes ``<root>/hold.md`` (one row per cell: episodes held, hold min / mean
+chi, escaped targets, t_g), ``<root>/hold.json`` and ``<root>/hold_quality.png`` (the
+distributions of hold_min_chi and of hold_fraction_ge_0_99 per cell). With ``--follow-records``
+(default: the committed E = 1000 follow records, results/robust/ablation/10h100t_c3_follow) it
+also compares each cell's t_g with those records on the same seeds, and says whether the
+follow cell's t_g records are those records unchanged (the hold does not touch t_g).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shepherd_core.hold import HELD_CHI, HELD_FRACTION, held
+from shepherd_core.plotting import pyplot, save_figure
+
+FOLLOW_RECORDS = Path("results/robust/ablation/10h100t_c3_follow/results.json")
+TG_KEYS = ("success", "gathering_step", "path_length_at_gathering")
+
+
+def load_cell(cell: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """(setup of the first block, records of every block sorted by seed) of one cell folder."""
+    setup, records = None, []
+    for block in sorted(cell.glob("s*/results.json")):
+        report = json.loads(block.read_text())
+        setup = setup or report["setup"]
+        records += report["controllers"]["policy"]["episodes"]
+    if setup is None:
+        raise ValueError(f"{cell}: no s*/results.json")
+    return setup, sorted(records, key=lambda r: r["seed"])
+
+
+def _mean_std(values: list[float]) -> str:
+    a = np.asarray(values, dtype=float)
+    return f"{a.mean():.4g} ± {a.std():.3g}" if a.size else "n/a"
+
+
+def cell_row(name: str, setup: dict[str, Any], records: list[dict[str, Any]], follow: dict[int, dict]) -> dict:
+    """The summary of one cell: held episodes (of all), hold metrics over the gathered ones, t_g."""
+    wins = [r for r in records if r["success"]]
+    seeds = [r["seed"] for r in records]
+    tg = [r["gathering_step"] for r in wins]
+    row: dict[str, Any] = {
+        "cell": name,
+        "herders": setup["herders"],
+        "targets": setup["targets"],
+        "idle_rule": setup["herding"]["idle_behavior"],
+        "herding": setup["herding"],
+        "hold_s": setup["hold_s"],
+        "episodes": len(records),
+        "seeds": [min(seeds), max(seeds)] if seeds else None,
+        "contiguous_seeds": seeds == list(range(min(seeds), max(seeds) + 1)) if seeds else False,
+        "gathered": len(wins),
+        "held": sum(held(r) for r in records),
+        "held_rate": sum(held(r) for r in records) / len(records) if records else None,
+        "hold_min_chi_mean": float(np.mean([r["hold_min_chi"] for r in wins])) if wins else None,
+        "hold_min_chi_min": float(np.min([r["hold_min_chi"] for r in wins])) if wins else None,
+        "hold_mean_chi_mean": float(np.mean([r["hold_mean_chi"] for r in wins])) if wins else None,
+        "hold_fraction_mean": float(np.mean([r["hold_fraction_ge_0_99"] for r in wins])) if wins else None,
+        "escaped_mean": float(np.mean([r["escaped"] for r in wins])) if wins else None,
+        "escaped_max": int(np.max([r["escaped"] for r in wins])) if wins else None,
+        "t_g_steps": _mean_std(tg),
+        "t_g_mean": float(np.mean(tg)) if tg else None,
+    }
+    paired = [(r["gathering_step"], follow[r["seed"]]["gathering_step"]) for r in wins if r["seed"] in follow]
+    if setup["herders"] == 10 and setup["targets"] == 100 and paired:
+        a, b = np.array(paired, dtype=float).T
+        row["t_g_vs_follow"] = {"episodes": len(paired), "ratio_of_means": float(a.mean() / b.mean())}
+        same = [all(r[k] == follow[r["seed"]][k] for k in TG_KEYS) for r in records if r["seed"] in follow]
+        row["t_g_records_equal_follow"] = f"{sum(same)}/{len(same)}"
+    return row
+
+
+def markdown(rows: list[dict], follow_path: Path, command: str) -> str:
+    holds = ", ".join(sorted({f"{r['hold_s']:g}" for r in rows}))
+    lines = [
+        f"# Hold phase: {holds} s past t_g",
+        "",
+        f"- command: `{command}` (the blocks: `results/hold/run.sh`)",
+        f"- held: chi >= {HELD_CHI} on >= {100 * HELD_FRACTION:g}% of the hold's steps (shepherd_core/hold.py);"
+        " the hold metrics are means over the gathered episodes; held: of all episodes",
+        f"- t_g vs follow: the mean t_g of the cell over the mean of the committed follow records "
+        f"({follow_path}, E = 1000, hold 0) on the same seeds; t_g records = follow: success, t_g step and "
+        "path at t_g identical",
+        "",
+        "| cell | idle rule | E (seeds) | gathered | held | mean hold_min_chi (worst) | mean hold_mean_chi "
+        "| mean fraction >= 0.99 | escaped (mean, max) | t_g [steps] | t_g vs follow | t_g records = follow |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        vs = r.get("t_g_vs_follow")
+        lines.append(
+            f"| {r['herders']}H-{r['targets']}T | {r['idle_rule']} | {r['episodes']} "
+            f"({r['seeds'][0]}..{r['seeds'][1]}) | {r['gathered']} | "
+            f"{100 * r['held_rate']:.1f}% ({r['held']}/{r['episodes']}) | "
+            f"{r['hold_min_chi_mean']:.4f} ({r['hold_min_chi_min']:.2f}) | {r['hold_mean_chi_mean']:.5f} | "
+            f"{r['hold_fraction_mean']:.4f} | {r['escaped_mean']:.2f}, {r['escaped_max']} | {r['t_g_steps']} | "
+            + (f"{100 * (vs['ratio_of_means'] - 1):+.1f}% ({vs['episodes']} seeds)" if vs else "-")
+            + f" | {r.get('t_g_records_equal_follow', '-')} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot_quality(cells: dict[str, list[dict]], path: Path) -> None:
+    """ECDFs of hold_min_chi and hold_fraction_ge_0_99 over each cell's gathered episodes."""
+    fig, axes = pyplot().subplots(1, 2, figsize=(10.0, 3.8))
+    for name, records in cells.items():
+        wins = [r for r in records if r["success"]]
+        for ax, key in zip(axes, ("hold_min_chi", "hold_fraction_ge_0_99")):
+            v = np.sort([r[key] for r in wins])
+            ax.step(v, np.arange(1, v.size + 1) / v.size, where="post", label=f"{name} (E={len(records)})")
+    axes[0].set_xlabel("hold_min_chi: min chi over the 60 s hold")
+    axes[1].set_xlabel("hold_fraction_ge_0_99: fraction of hold steps with chi >= 0.99")
+    axes[1].axvline(HELD_FRACTION, color="0.4", ls=":", lw=1.0, label="held: >= 0.99")
+    for ax in axes:
+        ax.set_ylabel("fraction of episodes <= x")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle("hold quality: empirical CDFs (left of the dotted line: not held)", fontsize=10)
+    save_figure(fig, path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog="python -m shepherd_core.evaluation.hold_report", description=__doc__.splitlines()[0]
+    )
+    ap.add_argument("root", type=Path, help="folder of the cells (results/hold)")
+    ap.add_argument("--follow-records", type=Path, default=FOLLOW_RECORDS, help="follow records to compare t_g with")
+    args = ap.parse_args(argv)
+    command = "python -m shepherd_core.evaluation.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
+    try:
+        follow_report = json.loads(args.follow_records.read_text()) if args.follow_records.is_file() else None
+        follow = {r["seed"]: r for r in follow_report["controllers"]["policy"]["episodes"]} if follow_report else {}
+        cells = {
+            c.name: load_cell(c) for c in sorted(args.root.iterdir()) if c.is_dir() and any(c.glob("s*/results.json"))
+        }
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"hold_report: error: {exc}", file=sys.stderr)
+        return 2
+    if not cells:
+        print(f"hold_report: error: no cells with s*/results.json under {args.root}", file=sys.stderr)
+        return 2
+    rows = [cell_row(name, setup, recs, follow) for name, (setup, recs) in cells.items()]
+    (args.root / "hold.md").write_text(markdown(rows, args.follow_records, command))
+    (args.root / "hold.json").write_text(json.dumps({"command": command, "cells": rows}, indent=1) + "\n")
+    plot_quality({name: recs for name, (_, recs) in cells.items()}, args.root / "hold_quality.png")
+    print(f"hold_report: wrote {args.root / 'hold.md'}, hold.json and hold_quality.png ({len(rows)} cells)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
