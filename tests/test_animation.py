@@ -161,9 +161,11 @@ def test_plot_episode_animates_a_30s_episode_in_a_few_mb(tmp_path, capsys):
     assert f"wrote {gif}" in capsys.readouterr().out
 
 
-def write_bag(path, params, seed=5):
+def write_bag(path, params, seed=5, size=(2, 6, 1), max_steps=80, hold_s=0.0, herding=None):
     """A bag as the recorder writes it, without DDS: 2 vortex herders, 6 targets, 1 obstacle, herder 1
-    marked inactive from step 30 on; the states, the episode's obstacles and its done status."""
+    marked inactive from step 30 on; the states, the episode's obstacles and its done status.
+    ``size`` (N, M, C), ``hold_s`` (a hold phase, in the run info too) and ``herding`` (idle rule)
+    make other episodes; returns the trajectory hook and the episode's summary."""
     from rclpy.serialization import serialize_message
 
     from shepherd_bag import bag
@@ -173,9 +175,11 @@ def write_bag(path, params, seed=5):
     from shepherd_core.sim import BatchSim
     from shepherd_sim import conversions, topics
 
-    sim = BatchSim.sample(params, 2, 6, 1, [seed], max_steps=80)
+    from shepherd_core.hold import hold_steps_of
+
+    sim = BatchSim.sample(params, *size, [seed], max_steps=max_steps, hold_steps=hold_steps_of(hold_s, params.dt))
     traj = trajectory(0)
-    run_batch(sim, VortexController(params), None, None, traj)
+    [summary] = run_batch(sim, VortexController(params), None, None, traj, herding)
     ns = lambda k: 10**9 + k * int(round(params.dt * 1e9))  # noqa: E731
     with bag.BagWriter(path) as w:
         state = w.add_topic(topics.STATE, "shepherd_msgs/msg/SwarmState", [bag.qos_profile(depth=1000)])
@@ -196,8 +200,8 @@ def write_bag(path, params, seed=5):
                 0,
                 k,
                 k * params.dt,
-                np.arange(2),
-                np.array([True, k < 30]),
+                np.arange(size[0]),
+                np.arange(size[0]) != 1 if k >= 30 else np.ones(size[0], dtype=bool),
                 h,
                 t,
                 float(chi(t[None], params.goal_radius)[0]),
@@ -211,9 +215,13 @@ def write_bag(path, params, seed=5):
             serialize_message(conversions.episode_status_msg(ns(last), 0, seed, last, params.dt, sim.metrics, 0, True)),
         )
         w.add_metadata(
-            "shepherd_run", {"seed": str(seed), "run_info_json": json.dumps({"seed": seed, "params": params.as_dict()})}
+            "shepherd_run",
+            {
+                "seed": str(seed),
+                "run_info_json": json.dumps({"seed": seed, "params": params.as_dict(), "hold_s": hold_s}),
+            },
         )
-    return traj
+    return traj, summary
 
 
 @pytest.mark.ros
@@ -255,3 +263,29 @@ def test_analyze_animate_draws_the_recorded_episode(tmp_path, params, capsys):
             assert nearest_color(frame[r1, c1]) == ("herder" if k < 30 else "inactive")
     finally:
         projector.close()
+
+
+@pytest.mark.ros
+def test_analyze_recomputes_the_hold_metrics_and_draws_chi_past_t_g(tmp_path, params, capsys):
+    """A 3H-6T episode (seed 3, contain) recorded with a 2 s hold: analyze recomputes the hold
+    metrics from the states alone, equal to the world's (its metrics.jsonl record), and Fig. 4 and
+    the animation show the hold."""
+    from shepherd_bag import analyze
+    from shepherd_bag.animate import recording_frames
+    from shepherd_core.params import load_herding
+
+    _, summary = write_bag(tmp_path / "bag", params, 3, (3, 6, 1), None, 2.0, load_herding(idle_behavior="contain"))
+    assert summary.success and summary.hold["hold_steps"] == 200
+    metrics = tmp_path / "metrics.jsonl"
+    metrics.write_text(json.dumps({"episode": 0, **summary.as_dict()}) + "\n")
+    out = tmp_path / "out"
+    rc = analyze.main([str(tmp_path / "bag"), "--metrics", str(metrics), "--out", str(out)])
+    printed = capsys.readouterr().out
+    assert rc == 0, printed
+    [ep] = json.loads((out / "analysis.json").read_text())["episodes"]
+    assert {k: ep["summary"][k] for k in summary.hold} == summary.hold
+    assert {"hold_min_chi", "hold_fraction_ge_0_99", "escaped"} <= set(ep["world_metrics"])
+    assert (out / "episode_0_radial.png").stat().st_size > 0
+    rec = analyze.load_episodes(tmp_path / "bag")[0]
+    frames = recording_frames(rec, params, None, "")
+    assert frames.t_g == pytest.approx(rec.t[0] + summary.gathering_time)
