@@ -41,7 +41,7 @@ def load_cell(cell: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
 
 def _mean_std(values: list[float]) -> str:
     a = np.asarray(values, dtype=float)
-    return f"{a.mean():.4g} ± {a.std():.3g}" if a.size else "n/a"
+    return f"{a.mean():.0f} ± {a.std():.0f}" if a.size else "n/a"
 
 
 def cell_row(name: str, setup: dict[str, Any], records: list[dict[str, Any]], follow: dict[int, dict]) -> dict:
