@@ -20,6 +20,6 @@ c10() { block 10h100t_contain 10 100 contain "$1" 25; }
 f10() { block 10h100t_follow 10 100 follow "$1" 25; }
 c20() { block 20h200t_contain 20 200 contain "$1" 10; }
 c50() { block 50h500t_contain 50 500 contain "$1" 2; }
-f10 0; c10 0; c20 0; c10 25; c50 0; c10 50; c10 75; f10 25; c10 100; c10 125; c20 10; c10 150; c10 175
-c50 2; c20 20; f10 50; f10 75; c20 30; c50 4; f10 100; f10 125; f10 150; f10 175
+f10 0; c10 0; c20 0; c10 25; f10 25; c10 50; c50 0; c10 75; c20 10; c10 100; c10 125; c20 20; c10 150
+c10 175; c50 2; c20 30; f10 50; c20 40; f10 75; c50 4; f10 100; f10 125; f10 150; f10 175
 python -m shepherd_core.evaluation.hold_report results/hold

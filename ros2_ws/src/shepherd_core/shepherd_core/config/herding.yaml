@@ -28,5 +28,5 @@ sweep_period: 20.0        # s
 #   slots are within lambda + gate_clearance of it move along the circle to that distance, and
 #   its driver brings it in.
 fence_gap: 0.5            # a.u.; fence radius rho_G + 0.5 = 5.5 (10 herders: >= 2.3 a.u./s inward at the rim)
-contain_radius: 10.0      # a.u. from the goal centre; = rho_G + 2 lambda
+contain_radius: 8.0       # a.u. from the goal centre; = rho_G + fence_gap + lambda, the fence's reach (10 slowed t_g by 7.6% on seeds 0..49)
 gate_clearance: 0.5       # a.u.; gate at lambda + 0.5 = 3 from the target
