@@ -4,10 +4,10 @@ Reads every ``<root>/<cell>/s<first>/results.json`` (blocks of seeds written by
 ``results/hold/run.sh``, one evaluator run each, controller ``policy``), merges each cell's
 records by seed and writes ``<root>/hold.md`` (one row per cell: episodes held, hold min / mean
 chi, escaped targets, t_g), ``<root>/hold.json`` and ``<root>/hold_quality.png`` (the
-distributions of hold_min_chi and of hold_fraction_ge_0_99 per cell). With ``--follow-records``
-(default: the committed E = 1000 follow records, results/robust/ablation/10h100t_c3_follow) it
-also compares each cell's t_g with those records on the same seeds, and says whether the
-follow cell's t_g records are those records unchanged (the hold does not touch t_g).
+distributions of hold_min_chi and of hold_fraction_ge_0_99 per cell). It compares each cell's t_g
+with the committed follow records of its size (hold 0: :data:`FOLLOW_RECORDS`) on the same seeds,
+and says whether a cell's t_g records are those records unchanged (the follow cells: the hold
+does not touch t_g).
 """
 
 from __future__ import annotations
@@ -23,7 +23,11 @@ import numpy as np
 from shepherd_core.hold import HELD_CHI, HELD_FRACTION, held
 from shepherd_core.plotting import pyplot, save_figure
 
-FOLLOW_RECORDS = Path("results/robust/ablation/10h100t_c3_follow/results.json")
+FOLLOW_RECORDS = {  # (N, M) -> the committed follow records (C = 3, no hold) to compare t_g with
+    (10, 100): Path("results/robust/ablation/10h100t_c3_follow/results.json"),  # E = 1000
+    (20, 200): Path("results/robust/scale/20h200t_c3/results.json"),  # E = 200
+    (50, 500): Path("results/robust/scale/50h500t_c3/results.json"),  # E = 100
+}
 TG_KEYS = ("success", "gathering_step", "path_length_at_gathering")
 
 
@@ -44,8 +48,20 @@ def _mean_std(values: list[float]) -> str:
     return f"{a.mean():.0f} ± {a.std():.0f}" if a.size else "n/a"
 
 
-def cell_row(name: str, setup: dict[str, Any], records: list[dict[str, Any]], follow: dict[int, dict]) -> dict:
+def follow_records(herders: int, targets: int) -> dict[int, dict]:
+    """{seed: record} of the committed follow records of N herders and M targets ({} where none)."""
+    path = FOLLOW_RECORDS.get((herders, targets))
+    if path is None or not path.is_file():
+        return {}
+    report = json.loads(path.read_text())
+    if report["setup"]["herding"]["idle_behavior"] != "follow" or report["setup"]["obstacles"] != 3:
+        raise ValueError(f"{path}: not follow records with C = 3")
+    return {r["seed"]: r for r in report["controllers"]["policy"]["episodes"]}
+
+
+def cell_row(name: str, setup: dict[str, Any], records: list[dict[str, Any]]) -> dict:
     """The summary of one cell: held episodes (of all), hold metrics over the gathered ones, t_g."""
+    follow = follow_records(setup["herders"], setup["targets"])
     wins = [r for r in records if r["success"]]
     seeds = [r["seed"] for r in records]
     tg = [r["gathering_step"] for r in wins]
@@ -72,7 +88,7 @@ def cell_row(name: str, setup: dict[str, Any], records: list[dict[str, Any]], fo
         "t_g_mean": float(np.mean(tg)) if tg else None,
     }
     paired = [(r["gathering_step"], follow[r["seed"]]["gathering_step"]) for r in wins if r["seed"] in follow]
-    if setup["herders"] == 10 and setup["targets"] == 100 and paired:
+    if paired:
         a, b = np.array(paired, dtype=float).T
         row["t_g_vs_follow"] = {"episodes": len(paired), "ratio_of_means": float(a.mean() / b.mean())}
         same = [all(r[k] == follow[r["seed"]][k] for k in TG_KEYS) for r in records if r["seed"] in follow]
@@ -80,7 +96,7 @@ def cell_row(name: str, setup: dict[str, Any], records: list[dict[str, Any]], fo
     return row
 
 
-def markdown(rows: list[dict], follow_path: Path, command: str) -> str:
+def markdown(rows: list[dict], command: str) -> str:
     holds = ", ".join(sorted({f"{r['hold_s']:g}" for r in rows}))
     lines = [
         f"# Hold phase: {holds} s past t_g",
@@ -88,9 +104,9 @@ def markdown(rows: list[dict], follow_path: Path, command: str) -> str:
         f"- command: `{command}` (the blocks: `results/hold/run.sh`)",
         f"- held: chi >= {HELD_CHI} on >= {100 * HELD_FRACTION:g}% of the hold's steps (shepherd_core/hold.py);"
         " the hold metrics are means over the gathered episodes; held: of all episodes",
-        f"- t_g vs follow: the mean t_g of the cell over the mean of the committed follow records "
-        f"({follow_path}, E = 1000, hold 0) on the same seeds; t_g records = follow: success, t_g step and "
-        "path at t_g identical",
+        "- t_g vs follow: the mean t_g of the cell over the mean of the committed follow records of its size "
+        "(hold 0; " + ", ".join(f"{n}H-{m}T: {p}" for (n, m), p in FOLLOW_RECORDS.items()) + ") on the same seeds; "
+        "t_g records = follow: success, t_g step and path at t_g identical",
         "",
         "| cell | idle rule | E (seeds) | gathered | held | mean hold_min_chi (worst) | mean hold_mean_chi "
         "| mean fraction >= 0.99 | escaped (mean, max) | t_g [steps] | t_g vs follow | t_g records = follow |",
@@ -134,12 +150,9 @@ def main(argv: list[str] | None = None) -> int:
         prog="python -m shepherd_core.evaluation.hold_report", description=__doc__.splitlines()[0]
     )
     ap.add_argument("root", type=Path, help="folder of the cells (results/hold)")
-    ap.add_argument("--follow-records", type=Path, default=FOLLOW_RECORDS, help="follow records to compare t_g with")
     args = ap.parse_args(argv)
     command = "python -m shepherd_core.evaluation.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
     try:
-        follow_report = json.loads(args.follow_records.read_text()) if args.follow_records.is_file() else None
-        follow = {r["seed"]: r for r in follow_report["controllers"]["policy"]["episodes"]} if follow_report else {}
         cells = {
             c.name: load_cell(c) for c in sorted(args.root.iterdir()) if c.is_dir() and any(c.glob("s*/results.json"))
         }
@@ -149,8 +162,8 @@ def main(argv: list[str] | None = None) -> int:
     if not cells:
         print(f"hold_report: error: no cells with s*/results.json under {args.root}", file=sys.stderr)
         return 2
-    rows = [cell_row(name, setup, recs, follow) for name, (setup, recs) in cells.items()]
-    (args.root / "hold.md").write_text(markdown(rows, args.follow_records, command))
+    rows = [cell_row(name, setup, recs) for name, (setup, recs) in cells.items()]
+    (args.root / "hold.md").write_text(markdown(rows, command))
     (args.root / "hold.json").write_text(json.dumps({"command": command, "cells": rows}, indent=1) + "\n")
     plot_quality({name: recs for name, (_, recs) in cells.items()}, args.root / "hold_quality.png")
     print(f"hold_report: wrote {args.root / 'hold.md'}, hold.json and hold_quality.png ({len(rows)} cells)")
