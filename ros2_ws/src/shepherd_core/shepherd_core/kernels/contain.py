@@ -11,7 +11,7 @@ drift at the rim must beat the diffusion. With N = 10 and fence_gap 0.5 (r_f = 5
 5.23 > rho_G; at the rim between two herders d = 1.71, an inward drift of 2.4 a.u./s, rising from
 0 at radius 3.4, a barrier U / D ~ 19 (e^-19: a target practically never crosses it by
 diffusion); with fence_gap 1 (r_f = 6) the barrier is ~7.5 and targets poke out of the rim often
-enough to cost some episodes their chi >= 0.99 (results/hold/hold.md). Fewer than ~8 herders
+enough to cost some episodes their chi >= 0.99 (docs/hold.md). Fewer than ~8 herders
 leave gaps at the rim (the repulsion's reach there spans about 2 x 30 degrees per herder).
 
 Each idle herder j decides alone, from its own index and what it sees (no messages):
