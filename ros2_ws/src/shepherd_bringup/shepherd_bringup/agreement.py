@@ -23,6 +23,12 @@ from shepherd_core.paths import repo_root
 PATH_RTOL = 1e-9
 
 
+def sensing_args(args: argparse.Namespace) -> list[str]:
+    """The sensing radius and idle rule options, the same for the launcher and the evaluator."""
+    out = [] if args.sensing_radius is None else ["--sensing-radius", f"{args.sensing_radius!r}"]
+    return out + ([] if args.idle_behavior is None else ["--idle-behavior", args.idle_behavior])
+
+
 def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
     cmd = [
         sys.executable,
@@ -50,6 +56,7 @@ def run_ros(args: argparse.Namespace, out: Path) -> list[dict]:
         cmd += ["--model", args.model]
     if args.herder_model:
         cmd += ["--herder-model", args.herder_model]
+    cmd += sensing_args(args)
     subprocess.run(cmd, check=True)
     return [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines() if line.strip()]
 
@@ -82,6 +89,7 @@ def run_batch(args: argparse.Namespace, out: Path) -> list[dict]:
         cmd += ["--model", args.model]
     if args.herder_model:
         cmd += ["--herder-model", args.herder_model]
+    cmd += sensing_args(args)
     subprocess.run(cmd, check=True)
     return json.loads((out / "results.json").read_text())["controllers"][controller]["episodes"]
 
@@ -122,7 +130,9 @@ def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
         "",
         f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`",
         f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, "
-        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}",
+        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}"
+        + (f", sensing radius {args.sensing_radius:g}" if args.sensing_radius is not None else "")
+        + (f", idle rule {args.idle_behavior}" if args.idle_behavior is not None else ""),
         f"- tolerance: same success, gathering step and final chi; path length relative difference < {PATH_RTOL:g}",
         "",
         "| seed | success (ros/batch) | t_g step (ros/batch) | final chi (ros/batch) | path rel. diff | agree |",
@@ -151,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
     ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None)
+    ap.add_argument("--sensing-radius", type=float, default=None, help="xi, a.u. (default unlimited)")
+    ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None)
     ap.add_argument(
         "--out",
         type=Path,

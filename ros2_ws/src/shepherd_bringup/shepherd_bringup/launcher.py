@@ -113,6 +113,12 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         default=None,
         help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)",
     )
+    ap.add_argument(
+        "--sensing-radius",
+        type=float,
+        default=None,
+        help="the herders' target sensing radius xi, a.u. (default: unlimited); the herder parameter sensing_radius",
+    )
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
     ap.add_argument(
@@ -378,6 +384,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             realtime=args.mode == "realtime",
             **({} if args.params_file is None else {"params_file": args.params_file}),
             **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}),
+            **({} if args.sensing_radius is None else {"sensing_radius": float(args.sensing_radius)}),
         )
         # unicycle herders stand for robots: each answers on its own cmd_vel (linear.x, angular.z), the form a
         # diff-drive base takes, instead of one /swarm/commands message per process

@@ -9,9 +9,16 @@ costs no torch or numba import.
 A controller factory is called as ``factory(params, model_path)`` and returns a
 :data:`~shepherd_core.selection.Controller` ((K, 6) observations -> (K, 2) commands, a.u./s) and
 a record of what it loaded (None, or a dict for the results files). An idle rule's ``apply`` is
-called as ``apply(commands, herders, targets, idle, times, params, herding, sensing_radius)``
+called as ``apply(commands, herders, targets, idle, times, params, herding, sensing_radius, memory)``
 and overwrites, in place, the commands (B, N, 2) of the herders marked in ``idle`` (B, N);
 ``apply`` None keeps the goal-rim command every herder gets from the observation kernel.
+
+A rule with per-herder state that lives across steps (``search``'s coverage maps) names a
+``memory`` factory, called once per episode batch as ``factory((B, N), params, herding,
+sensing_radius)``; it returns None (no state needed) or an object with
+``see(herders, seeing, times)``, which the caller runs every step on the herders that observe
+(:func:`shepherd_core.selection.apply_idle_rule`) before ``apply`` reads it. Each row (b, j) of
+it belongs to herder j of episode b alone. Rules without a factory get ``memory`` None.
 """
 
 from __future__ import annotations
@@ -49,6 +56,7 @@ class IdleRuleSpec:
     apply: str | None
     settings: dict[str, Range]
     warm: str | None = None
+    memory: str | None = None
 
 
 CONTROLLERS: dict[str, ControllerSpec] = {}
@@ -100,6 +108,17 @@ def idle_rule_apply(name: str) -> Callable[..., None] | None:
     return resolve(ref) if ref else None
 
 
+def idle_memory(herding: Any, shape: tuple[int, int], params: Any, sensing_radius: float | None) -> Any:
+    """A fresh memory for (B, N) herders of ``herding``'s idle rule (None: the rule keeps none,
+    ``herding`` is None, or the rule needs none under this sensing)."""
+    if herding is None:
+        return None
+    if herding.idle_behavior not in IDLE_RULES:
+        raise ValueError(f"unknown idle rule {herding.idle_behavior!r}: choose from {', '.join(IDLE_RULES)}")
+    ref = IDLE_RULES[herding.idle_behavior].memory
+    return resolve(ref)(shape, params, herding, sensing_radius) if ref else None
+
+
 def warm_idle_rules() -> list[str]:
     """Compile every registered idle rule's kernels (their ``warm``); returns the rule names."""
     for spec in IDLE_RULES.values():
@@ -128,3 +147,22 @@ register_idle_rule(
     )
 )
 register_idle_rule(IdleRuleSpec("goal_rim", "the paper's rule: go to the goal boundary and wait there", None, {}))
+register_idle_rule(
+    IdleRuleSpec(
+        "search",
+        "follow; seeing nothing, visit the cells its own coverage map has not seen for search_stale s, else sweep",
+        "shepherd_core.idle_rules:search",
+        {
+            "follow_standoff": (0.0, float("inf"), True),
+            "sweep_period": (0.0, float("inf"), False),
+            "search_stale": (0.0, float("inf"), True),
+            "search_cell": (0.0, 1.0, False),
+            "search_margin": (0.0, float("inf"), True),
+            "search_distance_weight": (0.0, float("inf"), True),
+            "search_sector_weight": (0.0, float("inf"), True),
+            "search_rim_rate": (1.0, float("inf"), True),
+        },
+        warm="shepherd_core.idle_rules:warm_search",
+        memory="shepherd_core.search_memory:new_memory",
+    )
+)

@@ -15,6 +15,7 @@ import numpy as np
 from dataclasses import dataclass
 from functools import lru_cache
 
+from shepherd_core import registry
 from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import Controller, herder_commands
@@ -152,6 +153,8 @@ def run_batch(
     unicycle = sim.params.unicycle
     if unicycle and tracking is None:
         tracking = load_tracking()
+    # the idle rule's per-herder state (search: each herder's coverage map), for this batch's episodes
+    memory = registry.idle_memory(herding, sim.herders.shape[:2], sim.params, sensing_radius)
     hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
     hook.start(sim)
     while True:
@@ -172,6 +175,7 @@ def run_batch(
             episodes,
             herding,
             t,
+            memory,
         )
         if unicycle:
             commands = drive_commands(commands, sim.yaw, sim.params, tracking)

@@ -8,7 +8,7 @@ and gets no target. The computations are the kernels of :mod:`shepherd_core.kern
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -109,20 +109,27 @@ def apply_idle_rule(
     params: Params,
     herding: HerdingConfig | None,
     sensing_radius: float | None = None,
+    memory: Any = None,
+    seeing: np.ndarray | None = None,
 ) -> None:
     """Overwrite the commands (B, N, 2) of the ``idle`` (B, N) herders with ``herding``'s idle rule.
 
     The rule is looked up in :mod:`shepherd_core.registry` (``goal_rim``, the paper's rule, or
     ``herding`` None keeps :func:`idle_command`; ``follow``: :func:`shepherd_core.idle_rules.follow`).
     ``t``: each episode's time in s ((B,) or scalar). Every herder decides from its own view: its
-    position, the targets it sees, its own index.
+    position, the targets it sees, its own index, and (``search``) its own ``memory``
+    (:func:`shepherd_core.registry.idle_memory`), which first records what the herders marked in
+    ``seeing`` (B, N) bool see now (None: none).
     """
     rule = registry.idle_rule_apply(herding.idle_behavior) if herding is not None else None
-    if rule is None or not idle.any():
-        return
     herders, targets = as_points(herders), as_points(targets)
     times = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), herders.shape[:1]))
-    rule(commands, herders, targets, np.ascontiguousarray(idle, dtype=bool), times, params, herding, sensing_radius)
+    if memory is not None and seeing is not None:
+        memory.see(herders, seeing, times)
+    if rule is None or not idle.any():
+        return
+    idle = np.ascontiguousarray(idle, dtype=bool)
+    rule(commands, herders, targets, idle, times, params, herding, sensing_radius, memory)
 
 
 def observe(
@@ -177,17 +184,20 @@ def herder_commands(
     episodes: np.ndarray | None = None,
     herding: HerdingConfig | None = None,
     t: np.ndarray | float = 0.0,
+    memory: Any = None,
 ) -> np.ndarray:
     """Commands (B, N, 2) for every herder: select, observe, drive (one controller call on the
     rows with a target, in row-major order; the idle rule of ``herding`` elsewhere, the paper's
     goal rim when None; zero for inactive herders). With ``episodes`` (B,) bool only those
-    episodes are computed (the other rows are meaningless). ``t``: episode time(s) in s."""
+    episodes are computed (the other rows are meaningless). ``t``: episode time(s) in s.
+    ``memory``: the idle rule's per-herder state (B, N) (:func:`shepherd_core.registry.idle_memory`),
+    updated here from every computed active herder."""
     obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
     if has.any():
         commands[has] = controller(obs[has])
     working = _active(active, as_points(herders))
     live = working if episodes is None else working & np.asarray(episodes, dtype=bool)[:, None]
-    apply_idle_rule(commands, herders, targets, live & ~has, t, params, herding, sensing_radius)
+    apply_idle_rule(commands, herders, targets, live & ~has, t, params, herding, sensing_radius, memory, live)
     commands[~working] = 0.0
     return commands
 
@@ -203,9 +213,12 @@ def group_commands(
     active: np.ndarray | None = None,
     herding: HerdingConfig | None = None,
     t: float = 0.0,
+    memory: Any = None,
 ) -> np.ndarray:
     """Commands (K, 2) a.u./s of the herders at indices ``rows`` (K,) of one episode (herders (1, N, 2),
     targets (1, M, 2)): what K herder nodes compute, each from the shared state and its own index.
+    ``memory``: the idle rule's state of this episode's herders (1, N); only the ``rows`` (those
+    active) record what they see.
 
     One selection for the episode, one controller call on the rows that have a target and one idle
     rule call on the others. Every herder's command equals :func:`single_herder_command` of its
@@ -222,7 +235,8 @@ def group_commands(
     drive = mine & has_target
     if drive.any():
         command[drive] = np.asarray(controller(obs[drive]), dtype=float)
-    apply_idle_rule(command, herders, targets, mine & ~has_target, t, params, herding, sensing_radius)
+    seeing = mine & _active(active, herders)
+    apply_idle_rule(command, herders, targets, mine & ~has_target, t, params, herding, sensing_radius, memory, seeing)
     return command[0, rows]
 
 

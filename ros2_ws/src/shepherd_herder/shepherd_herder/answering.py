@@ -20,6 +20,12 @@ sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). 
 stops: a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
 every herder while ``/swarm/estop`` (std_msgs/Bool, latched) is true answers with zero. Message
 fields to and from arrays: :mod:`shepherd_sim.conversions`.
+
+An idle rule with memory (``search``: each herder's coverage map) keeps it here, one row per
+herder of the state, written only from this process's own herders' positions: a new episode (a
+state at step 0, or a step count that went back) or a changed herder count starts an empty one,
+and so does a restarted process (it has seen nothing yet; the evaluator's record then no longer
+applies to that episode).
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from shepherd_msgs.msg import HerderCommands, HerderGroup, ObstacleSet, SwarmState
 from std_msgs.msg import Bool
 
+from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
@@ -131,6 +138,8 @@ class Herders:
         self.obstacles_ns = None
         self.pending = None  # a state that arrived before its episode's obstacles
         self.warned_missing: set[int] = set()
+        self.memory = None  # the idle rule's per-herder state (registry.idle_memory), per episode
+        self.memory_step = -1  # the step of the last state it recorded
         # state QoS (realtime: freshest only) and test-only command faults
         self.link = CommandLink(node, int(self.ids[0]))
         self.error = self.error or self.link.error
@@ -221,6 +230,7 @@ class Herders:
             yaw = state.yaw()
             herders = observed_positions(herders, yaw[None], self.tracking)
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
+        memory = self._memory(state.step, len(state.herder_ids))
         u = group_commands(
             rows,
             self.controller,
@@ -232,6 +242,7 @@ class Herders:
             state.herder_active[None],
             self.herding,
             state.t,
+            memory,
         )
         angular = np.zeros(len(rows))
         if self.params.unicycle:
@@ -241,3 +252,11 @@ class Herders:
         stop = ~state.herder_active[rows] | self.estop  # a robot the state calls inactive (stale) stands still
         u[stop], angular[stop] = 0.0, 0.0
         return u, angular
+
+    def _memory(self, step: int, num_herders: int):
+        """The idle rule's memory (1, N) for a state at ``step`` with ``num_herders`` herders: kept
+        across the steps of an episode, new at step 0, when the step went back or N changed."""
+        if self.memory is None or step == 0 or step < self.memory_step or self.memory.shape != (1, num_herders):
+            self.memory = registry.idle_memory(self.herding, (1, num_herders), self.params, self.sensing_radius)
+        self.memory_step = step
+        return self.memory

@@ -14,6 +14,22 @@
 #     closest herder). With nothing visible (only possible with a sensing radius), sweep: orbit
 #     the goal counter-clockwise at v_H while the orbit radius breathes between rho_G + xi/2 and
 #     R + xi with period sweep_period, each herder at its own phase.
+#   search: follow, except with nothing visible (only with a sensing radius xi): each herder
+#     keeps its own coverage map (docs/core.md, "search with memory"; shepherd_core/search_memory.py),
+#     the time it last saw each cell whole, and heads for the cell minimising
+#     last_seen + search_distance_weight * travel time + search_sector_weight * |bearing - own|,
+#     its own bearing 2 pi frac(j * golden ratio) from its index. No map is shared; a herder
+#     process restarted mid-episode starts with an empty map. Same records as follow without xi.
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
+# search (used only with a sensing radius xi; follow_standoff and sweep_period as above):
+search_stale: 120.0       # s: a cell unseen this long (by this herder) is searched; until then the herder sweeps
+search_cell: 0.5          # cell side as a fraction of xi (a cell is seen when all of it is within xi: its
+                          # centre within xi - cell/sqrt 2 = 0.65 xi); smaller = finer map, more cells to scan
+search_margin: 5.0        # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R)
+search_distance_weight: 1.0   # s of staleness worth 1 s of travel at v_H
+search_sector_weight: 120.0   # s per rad: a cell 1 rad from the herder's own bearing turns stale 120 s later
+                              # than one on it; splits the search between herders without messages
+search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
+                          # counts this many times faster: targets diffuse out of the goal there

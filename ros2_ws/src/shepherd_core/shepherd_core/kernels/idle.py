@@ -32,6 +32,60 @@ def _toward(hx, hy, gx, gy, herder_speed, dt):
 
 
 @njit(cache=True, error_model="numpy")
+def nearest_visible_outside(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing):
+    """Index of the target of episode ``b`` nearest to the herder at (hx, hy) among those outside
+    the goal (|T|^2 > ``r_goal2``) and, with ``use_sensing``, within ``sensing_radius``; -1 if none."""
+    best, best_d = -1, np.inf
+    for i in range(targets.shape[1]):
+        tx, ty = targets[b, i, 0], targets[b, i, 1]
+        if not tx * tx + ty * ty > r_goal2:
+            continue
+        dx, dy = tx - hx, ty - hy
+        d = math.sqrt(dx * dx + dy * dy)
+        if (use_sensing and d > sensing_radius) or not d < best_d:
+            continue
+        best, best_d = i, d
+    return best
+
+
+@njit(cache=True, error_model="numpy")
+def follow_command(hx, hy, tx, ty, f, standoff, herder_speed, dt):
+    """Command (a.u./s) of a herder at (hx, hy) with offset fraction f following the target at (tx, ty)."""
+    dist = standoff * (1.0 + 0.25 * f)
+    # The herder's bearing around the target now, and the one it wants (away from the
+    # goal, turned by its own offset). Far from the wanted bearing it circles the target
+    # (tangential motion plus a radial pull toward ``dist``), so it never cuts through
+    # the target's lambda zone and pushes it outward on its way behind it.
+    ox, oy = hx - tx, hy - ty
+    dn = math.sqrt(ox * ox + oy * oy)
+    want = math.atan2(ty, tx) + (f - 0.5) * (0.5 * math.pi)
+    turn = (want - math.atan2(oy, ox) + math.pi) % (2.0 * math.pi) - math.pi
+    if abs(turn) < CIRCLE_UNTIL or not dn > 0:
+        gx, gy = tx + dist * math.cos(want), ty + dist * math.sin(want)
+        return _toward(hx, hy, gx, gy, herder_speed, dt)
+    rx, ry = ox / dn, oy / dn
+    side = 1.0 if turn > 0 else -1.0
+    vx, vy = -ry * side + (dist - dn) * rx, rx * side + (dist - dn) * ry
+    norm = math.sqrt(vx * vx + vy * vy)
+    return vx / norm * herder_speed, vy / norm * herder_speed
+
+
+@njit(cache=True, error_model="numpy")
+def sweep_command(hx, hy, t, f, follow, sensing_radius, herder_speed):
+    """``follow``'s sweep (a.u./s) at time t (s) of a herder at (hx, hy) with offset fraction f:
+    counter-clockwise about the goal at v_H, toward a radius breathing between sweep_min and
+    sweep_max (``follow``: a :class:`FollowSettings`) with period sweep_period at phase f."""
+    sweep_period, sweep_min, sweep_max = follow.sweep_period, follow.sweep_min, follow.sweep_max
+    r = math.sqrt(hx * hx + hy * hy)
+    ex, ey = (hx / r, hy / r) if r > 0 else (1.0, 0.0)
+    phase = 0.5 - 0.5 * math.cos(2.0 * math.pi * (t / sweep_period + f))
+    k = (sweep_min + (sweep_max - sweep_min) * phase - r) / max(sensing_radius, 1.0)
+    vx, vy = -ey + k * ex, ex + k * ey
+    norm = math.sqrt(vx * vx + vy * vy)
+    return vx / norm * herder_speed, vy / norm * herder_speed
+
+
+@njit(cache=True, error_model="numpy")
 def follow_idle(herders, targets, idle, t, out, sensing, motion, follow):
     """The ``follow`` idle rule (config/herding.yaml), written into ``out`` (B, N, 2) a.u./s for
     the herders marked in ``idle`` (B, N) bool; other rows are left as they are.
@@ -40,7 +94,7 @@ def follow_idle(herders, targets, idle, t, out, sensing, motion, follow):
     ``standoff * (1 + f/4)`` from it, on the side away from the goal, turned by (f - 1/2) * 90 deg,
     f = frac(j * GOLDEN), so that followers neither coincide nor tie for the target; it gets there
     by circling the target at that distance (until its bearing is within CIRCLE_UNTIL rad of the
-    wanted one), never through it. Seeing
+    wanted one), never through it (:func:`follow_command`). Seeing
     none (only with ``use_sensing``), it sweeps: counter-clockwise about the goal at v_H, toward
     a radius that breathes between ``sweep_min`` and ``sweep_max`` with period ``sweep_period``
     s at its own phase f; t (B,) is each episode's time in s. ``follow`` = (standoff,
@@ -48,9 +102,8 @@ def follow_idle(herders, targets, idle, t, out, sensing, motion, follow):
     """
     goal_radius, sensing_radius, use_sensing = sensing
     herder_speed, dt = motion.herder_speed, motion.dt
-    standoff, sweep_period, sweep_min, sweep_max = follow
+    standoff = follow.standoff
     n_ep, n = herders.shape[0], herders.shape[1]
-    m = targets.shape[1]
     r_goal2 = goal_radius * goal_radius
     for b in range(n_ep):
         for j in range(n):
@@ -58,44 +111,12 @@ def follow_idle(herders, targets, idle, t, out, sensing, motion, follow):
                 continue
             hx, hy = herders[b, j, 0], herders[b, j, 1]
             f = (j * GOLDEN) % 1.0
-            best, best_d = -1, np.inf
-            for i in range(m):
-                tx, ty = targets[b, i, 0], targets[b, i, 1]
-                if not tx * tx + ty * ty > r_goal2:
-                    continue
-                dx, dy = tx - hx, ty - hy
-                d = math.sqrt(dx * dx + dy * dy)
-                if (use_sensing and d > sensing_radius) or not d < best_d:
-                    continue
-                best, best_d = i, d
+            best = nearest_visible_outside(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing)
             if best >= 0:
                 tx, ty = targets[b, best, 0], targets[b, best, 1]
-                dist = standoff * (1.0 + 0.25 * f)
-                # The herder's bearing around the target now, and the one it wants (away from the
-                # goal, turned by its own offset). Far from the wanted bearing it circles the target
-                # (tangential motion plus a radial pull toward ``dist``), so it never cuts through
-                # the target's lambda zone and pushes it outward on its way behind it.
-                ox, oy = hx - tx, hy - ty
-                dn = math.sqrt(ox * ox + oy * oy)
-                want = math.atan2(ty, tx) + (f - 0.5) * (0.5 * math.pi)
-                turn = (want - math.atan2(oy, ox) + math.pi) % (2.0 * math.pi) - math.pi
-                if abs(turn) < CIRCLE_UNTIL or not dn > 0:
-                    gx, gy = tx + dist * math.cos(want), ty + dist * math.sin(want)
-                    out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)
-                else:
-                    rx, ry = ox / dn, oy / dn
-                    side = 1.0 if turn > 0 else -1.0
-                    vx, vy = -ry * side + (dist - dn) * rx, rx * side + (dist - dn) * ry
-                    norm = math.sqrt(vx * vx + vy * vy)
-                    out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
+                out[b, j, 0], out[b, j, 1] = follow_command(hx, hy, tx, ty, f, standoff, herder_speed, dt)
             elif use_sensing:
-                r = math.sqrt(hx * hx + hy * hy)
-                ex, ey = (hx / r, hy / r) if r > 0 else (1.0, 0.0)
-                phase = 0.5 - 0.5 * math.cos(2.0 * math.pi * (t[b] / sweep_period + f))
-                k = (sweep_min + (sweep_max - sweep_min) * phase - r) / max(sensing_radius, 1.0)
-                vx, vy = -ey + k * ex, ex + k * ey
-                norm = math.sqrt(vx * vx + vy * vy)
-                out[b, j, 0], out[b, j, 1] = vx / norm * herder_speed, vy / norm * herder_speed
+                out[b, j, 0], out[b, j, 1] = sweep_command(hx, hy, t[b], f, follow, sensing_radius, herder_speed)
 
 
 @njit(cache=True, error_model="numpy")

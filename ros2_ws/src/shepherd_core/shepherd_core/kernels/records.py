@@ -111,3 +111,24 @@ class FollowSettings(NamedTuple):
     sweep_period: float
     sweep_min: float
     sweep_max: float
+
+
+class SearchGrid(NamedTuple):
+    """A herder's coverage map (the ``search`` idle rule): the grid's lower-left corner x0 (both
+    axes, a.u.), the cell side (a.u.), the cells per side n, and the reach (a.u.): a cell whose
+    centre is within it of the herder is seen whole (xi - cell / sqrt(2))."""
+
+    x0: float
+    cell: float
+    n: int
+    reach: float
+
+
+class SearchSettings(NamedTuple):
+    """How a searching herder weighs a cell: ``distance_weight`` (s of staleness per s of travel at
+    v_H), ``sector_weight`` (s per rad of the cell's bearing away from the herder's own) and
+    ``stale`` (s: the age from which a cell is searched at all)."""
+
+    distance_weight: float
+    sector_weight: float
+    stale: float

@@ -1,0 +1,122 @@
+"""results/sensing_memory: success and t_g against the sensing radius xi, follow against search.
+
+Reads the evaluator's results.json files (10H-100T C=3, the policy, seeds 0..199): follow at
+xi = 2.5 and 5 from results/robust/sensing, full sensing (where search is follow bit for bit)
+from the first 200 episodes of results/robust/ablation/10h100t_c3_follow, search from this
+folder; the held-out seeds 1000..1099 where present. Writes summary.md and sensing_memory.png here.
+Usage: python results/sensing_memory/plot.py
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+XI = (2.5, 5.0, math.inf)
+
+
+def episodes(path: Path, controller: str = "policy", first: int | None = None) -> list[dict] | None:
+    if not path.exists():
+        return None
+    rows = json.loads(path.read_text())["controllers"][controller]["episodes"]
+    return rows[:first] if first else rows
+
+
+def stats(rows: list[dict] | None) -> dict | None:
+    if rows is None:
+        return None
+    t = np.array([r["t_g_steps"] for r in rows if r["success"]], dtype=float)
+    return {
+        "n": len(rows),
+        "ok": int(len(t)),
+        "success": 100.0 * len(t) / len(rows),
+        "tg": float(t.mean()) if len(t) else math.nan,
+        "tg_std": float(t.std()) if len(t) else math.nan,
+        "seeds": f"{rows[0]['seed']}..{rows[-1]['seed']}",
+    }
+
+
+def main() -> None:
+    full = episodes(RESULTS / "robust/ablation/10h100t_c3_follow/results.json", first=200)
+    follow = {
+        2.5: episodes(RESULTS / "robust/sensing/10h100t_c3_xi2.5/results.json"),
+        5.0: episodes(RESULTS / "robust/sensing/10h100t_c3_xi5/results.json"),
+        math.inf: full,
+    }
+    search = {
+        2.5: episodes(HERE / "search_xi2.5/results.json"),
+        5.0: episodes(HERE / "search_xi5/results.json"),
+        math.inf: full,  # no sensing radius: search is follow bit for bit (tests/test_search_memory.py)
+    }
+    rows = [("follow", xi, stats(follow[xi])) for xi in XI] + [("search", xi, stats(search[xi])) for xi in XI]
+    held = [
+        ("follow", 2.5, stats(episodes(HERE / "follow_xi2.5_s1000/results.json"))),
+        ("search", 2.5, stats(episodes(HERE / "search_xi2.5_s1000/results.json"))),
+    ]
+    vortex = [
+        ("follow", 2.5, stats(episodes(RESULTS / "vortex/robust/sensing/10h100t_c3_xi2.5/results.json", "vortex"))),
+        ("search", 2.5, stats(episodes(HERE / "vortex_search_xi2.5/results.json", "vortex"))),
+    ]
+    lines = [
+        "# Limited sensing: search with memory (`search`) against the memoryless sweep (`follow`)",
+        "",
+        "10H-100T, C = 3, limit 30000 steps. t_g: mean ± std over successful episodes, steps of 0.01 s.",
+        "Commands: results/sensing_memory/run.sh (search; follow at xi = 2.5 re-run there, bit-identical to",
+        "results/robust/sensing); full sensing: results/robust/ablation/10h100t_c3_follow, its first 200 episodes.",
+        "",
+        "| controller | idle rule | xi | seeds | success | t_g [steps] | t_g / full sensing |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    base = stats(full)["tg"]
+    for controller, group in (("policy", rows + held), ("vortex", vortex)):
+        for rule, xi, s in group:
+            if s is None:
+                lines.append(f"| {controller} | {rule} | {xi:g} | - | not run | | |")
+                continue
+            ratio = f"{s['tg'] / base:.2f}x" if controller == "policy" else ""
+            lines.append(
+                f"| {controller} | {rule} | {xi:g} | {s['seeds']} | {s['success']:.1f}% ({s['ok']}/{s['n']}) | "
+                f"{s['tg']:.0f} ± {s['tg_std']:.0f} | {ratio} |"
+            )
+    (HERE / "summary.md").write_text("\n".join(lines) + "\n")
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.6))
+    pos = np.arange(len(XI))
+    for k, (rule, data) in enumerate((("follow (no memory)", follow), ("search (own coverage map)", search))):
+        ss = [stats(data[xi]) for xi in XI]
+        x = pos + (k - 0.5) * 0.3
+        ax1.bar(x, [s["success"] if s else 0 for s in ss], width=0.3, label=rule)
+        ax2.bar(
+            x,
+            [s["tg"] if s else 0 for s in ss],
+            yerr=[s["tg_std"] if s else 0 for s in ss],
+            width=0.3,
+            capsize=3,
+            label=rule,
+        )
+    for ax in (ax1, ax2):
+        ax.set_xticks(pos, ["2.5", "5", "inf"])
+        ax.set_xlabel("sensing radius xi [a.u.]")
+    ax1.set_ylabel("success [%] (seeds 0..199)")
+    ax1.set_ylim(0, 105)
+    ax2.axhline(2 * base, color="k", ls=":", lw=1, label="2x full sensing")
+    ax2.set_ylabel("t_g [steps], successes")
+    ax1.legend(loc="lower right", fontsize=8)
+    ax2.legend(loc="upper right", fontsize=8)
+    fig.suptitle("10H-100T, C = 3, learned policy")
+    fig.tight_layout()
+    fig.savefig(HERE / "sensing_memory.png", dpi=120)
+    print(f"wrote {HERE / 'summary.md'} and {HERE / 'sensing_memory.png'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,169 @@
+"""The ``search`` idle rule: each herder's own coverage map (shepherd_core/search_memory.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shepherd_core import registry
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.kernels.search import UNSEEN
+from shepherd_core.params import load_herding
+from shepherd_core.rollout import run_batch
+from shepherd_core.search_memory import SearchMemory
+from shepherd_core.selection import apply_idle_rule, herder_commands
+from shepherd_core.sim import BatchSim
+
+XI = 2.5
+
+
+@pytest.fixture(scope="module")
+def herding():
+    return load_herding(idle_behavior="search")
+
+
+def cell_centres(memory: SearchMemory) -> tuple[np.ndarray, np.ndarray]:
+    g = memory.grid
+    c = g.x0 + (np.arange(g.n) + 0.5) * g.cell
+    return np.meshgrid(c, c)  # [iy, ix]
+
+
+def test_a_herder_stamps_the_cells_it_sees_whole_and_nothing_else(params, herding):
+    memory = SearchMemory((1, 2), params, herding, XI)
+    cx, cy = cell_centres(memory)
+    r = np.hypot(cx, cy)
+    before = memory.last_seen.copy()
+    assert np.all(before[np.isfinite(before)] == UNSEEN)
+    assert np.all(np.isinf(before[0, 0][r < params.goal_radius + XI / 2]))  # the goal and its rim: not searched
+    assert np.all(np.isinf(before[0, 0][r > params.domain_radius + herding.search_margin]))
+    herders = np.array([[[12.0, 3.0], [-15.0, 0.0]]])
+    memory.see(herders, np.array([[True, False]]), np.array([3.5]))
+    near = np.hypot(cx - 12.0, cy - 3.0) <= XI - memory.grid.cell / np.sqrt(2.0)
+    assert near.sum() >= 4
+    np.testing.assert_array_equal(memory.last_seen[0, 0][near], 3.5)
+    np.testing.assert_array_equal(memory.last_seen[0, 0][~near], before[0, 0][~near])
+    np.testing.assert_array_equal(memory.last_seen[0, 1], before[0, 1])  # herder 1 did not look
+    memory.see(herders, np.array([[True, False]]), np.array([3.5]))  # the same state again: no change
+    np.testing.assert_array_equal(memory.last_seen[0, 0][near], 3.5)
+
+
+def test_a_herder_that_sees_nothing_heads_for_what_it_saw_longest_ago(params, herding):
+    herding = herding.replace(search_stale=5.0, search_sector_weight=0.0)  # age alone, and distance
+    herders = np.array([[[15.0, 0.0]]])
+    targets = np.array([[[0.0, -20.0]]])  # out of sight
+    memory = SearchMemory((1, 1), params, herding, XI)
+    memory.last_seen[np.isfinite(memory.last_seen)] = 10.0  # everything seen at 10 s ...
+    cx, cy = cell_centres(memory)
+    stale = (np.abs(cx - 15.0) < 3) & (np.abs(cy - 8.0) < 1)
+    memory.last_seen[0, 0][stale] = 0.0  # ... except a patch above it, seen at 0 s
+    cmd = np.zeros_like(herders)
+    apply_idle_rule(cmd, herders, targets, np.ones((1, 1), bool), 11.0, params, herding, XI, memory)
+    assert cmd[0, 0, 1] > 0.9 * params.herder_speed  # toward the patch, at v_H
+    np.testing.assert_allclose(np.hypot(*cmd[0, 0]), params.herder_speed)
+
+
+def test_until_a_cell_is_stale_a_blind_herder_sweeps_as_follow_does(params, herding):
+    rng = np.random.default_rng(4)
+    herders = rng.uniform(-20, 20, (2, 5, 2))
+    targets = np.full((2, 3, 2), 40.0)  # no one sees them
+    memory = registry.idle_memory(herding, (2, 5), params, XI)
+    for t in (0.0, 0.5 * herding.search_stale):
+        a, b = np.zeros_like(herders), np.zeros_like(herders)
+        apply_idle_rule(a, herders, targets, np.ones((2, 5), bool), t, params, load_herding(), XI)
+        apply_idle_rule(
+            b, herders, targets, np.ones((2, 5), bool), t, params, herding, XI, memory, np.ones((2, 5), bool)
+        )
+        np.testing.assert_array_equal(a, b)
+    late = np.zeros_like(herders)
+    apply_idle_rule(
+        late, herders, targets, np.ones((2, 5), bool), 2 * herding.search_stale, params, herding, XI, memory
+    )
+    assert (memory.waypoint[..., 0] >= 0).all()  # everything it saw at the start is stale now
+
+
+def test_a_herder_never_reads_another_herders_map(params, herding):
+    rng = np.random.default_rng(3)
+    herders = rng.uniform(-20, 20, (1, 4, 2))
+    targets = np.array([[[40.0, 40.0]]])  # no one sees it
+    memory = SearchMemory((1, 4), params, herding, XI)
+    memory.see(herders, np.ones((1, 4), bool), np.zeros(1))
+    cmd = np.zeros_like(herders)
+    apply_idle_rule(cmd, herders, targets, np.ones((1, 4), bool), 1.0, params, herding, XI, memory)
+    finite = np.isfinite(memory.last_seen)
+    for j in range(4):
+        scrambled = SearchMemory((1, 4), params, herding, XI)
+        scrambled.last_seen[finite] = rng.uniform(-100, 100, finite.sum())
+        scrambled.last_seen[0, j] = memory.last_seen[0, j]  # only herder j's own map kept
+        other = np.zeros_like(herders)
+        apply_idle_rule(other, herders, targets, np.ones((1, 4), bool), 1.0, params, herding, XI, scrambled)
+        np.testing.assert_array_equal(other[0, j], cmd[0, j])
+
+
+def test_where_a_target_is_visible_search_is_follow(params, herding):
+    rng = np.random.default_rng(5)
+    herders, targets = rng.uniform(-20, 20, (3, 6, 2)), rng.uniform(-22, 22, (3, 30, 2))
+    idle = np.ones((3, 6), bool)
+    memory = registry.idle_memory(herding, (3, 6), params, XI)
+    for xi in (None, XI, 5.0):
+        a, b = np.zeros_like(herders), np.zeros_like(herders)
+        apply_idle_rule(a, herders, targets, idle, 2.0, params, load_herding(), xi)
+        apply_idle_rule(b, herders, targets, idle, 2.0, params, herding, xi, memory)
+        d = np.hypot(*(herders[:, :, None] - targets[:, None]).transpose(3, 0, 1, 2))
+        outside = np.hypot(*targets.transpose(2, 0, 1)) > params.goal_radius
+        sees = ((d <= (np.inf if xi is None else xi)) & outside[:, None]).any(axis=2)
+        np.testing.assert_array_equal(a[sees], b[sees])
+        assert xi is not None or sees.all()
+
+
+def test_search_keeps_its_memory_per_episode_whatever_the_batch(params, herding):
+    """The rows of each episode are the same bits alone or batched with others (kernel and closed loop)."""
+    seeds = [11, 12, 13]
+
+    def sim(s):
+        return BatchSim.sample(params, 3, 8, 1, s, max_steps=400)
+
+    batched = sim(seeds)
+    run_batch(batched, VortexController(params), sensing_radius=XI, herding=herding)
+    for b, seed in enumerate(seeds):
+        alone = sim([seed])
+        run_batch(alone, VortexController(params), sensing_radius=XI, herding=herding)
+        np.testing.assert_array_equal(alone.herders[0], batched.herders[b])
+        np.testing.assert_array_equal(alone.targets[0], batched.targets[b])
+
+
+def test_without_a_sensing_radius_search_is_follow_bit_for_bit(params, herding):
+    assert registry.idle_memory(herding, (2, 3), params, None) is None
+    runs = []
+    for h in (load_herding(), herding):
+        s = BatchSim.sample(params, 3, 8, 1, [21, 22], max_steps=300)
+        run_batch(s, VortexController(params), herding=h)
+        runs.append((s.herders.copy(), s.targets.copy()))
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    np.testing.assert_array_equal(runs[0][1], runs[1][1])
+
+
+def test_with_a_sensing_radius_the_rule_needs_its_memory(params, herding):
+    herders, targets = np.array([[[15.0, 0.0]]]), np.array([[[0.0, -20.0]]])
+    with pytest.raises(ValueError, match="needs its memory"):
+        apply_idle_rule(np.zeros_like(herders), herders, targets, np.ones((1, 1), bool), 0.0, params, herding, XI)
+
+
+def test_herder_commands_record_only_the_active_herders_views(params, herding):
+    herders = np.array([[[12.0, 0.0], [-12.0, 0.0]]])
+    targets = np.array([[[0.0, 24.0]]])
+    memory = registry.idle_memory(herding, (1, 2), params, XI)
+    before = memory.last_seen.copy()
+    herder_commands(
+        VortexController(params),
+        herders,
+        targets,
+        BatchSim.sample(params, 2, 1, 1, [0], max_steps=1).obstacles,
+        params,
+        sensing_radius=XI,
+        active=np.array([[True, False]]),
+        herding=herding,
+        t=0.5,
+        memory=memory,
+    )
+    assert (memory.last_seen[0, 0] == 0.5).any()
+    np.testing.assert_array_equal(memory.last_seen[0, 1], before[0, 1])

@@ -1,0 +1,47 @@
+"""The ``search`` idle rule over ROS: herder processes keep each herder's coverage map across the
+lockstep steps, so the ROS stack equals the batch evaluator with limited sensing (xi = 2.5).
+
+3H-6T, C=1, seed 3: the three herders see no target at first and search for all 300 steps; a map
+that did not survive from one state to the next would move them elsewhere (the evaluator's
+trajectory with a fresh map every step differs). Each herder's memory is its own row, written by
+the process that runs it.
+"""
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from shepherd_bringup import agreement
+from shepherd_core.params import load_herding, load_params
+
+pytestmark = [pytest.mark.ros]
+
+
+def test_ros_lockstep_with_search_memory_agrees_bit_for_bit(tmp_path, ros_env, monkeypatch):
+    for key, value in ros_env.items():
+        monkeypatch.setenv(key, value)
+    monkeypatch.chdir(tmp_path)
+    argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 300"
+    rc = agreement.main([*argv.split(), "--sensing-radius", "2.5", "--idle-behavior", "search", "--out", "agreement"])
+    report = (tmp_path / "agreement" / "agreement.md").read_text()
+    assert rc == 0, report
+    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
+    assert "idle rule search" in report and "sensing radius 2.5" in report
+
+
+def test_a_herder_process_keeps_its_memory_within_an_episode_and_starts_a_new_one_at_step_0():
+    from shepherd_herder.answering import Herders
+
+    me = SimpleNamespace(memory=None, memory_step=-1, herding=load_herding(idle_behavior="search"))
+    me.params, me.sensing_radius = load_params(), 2.5
+    first = Herders._memory(me, 0, 3)
+    first.last_seen[np.isfinite(first.last_seen)] = 1.0
+    assert Herders._memory(me, 1, 3) is first and Herders._memory(me, 2, 3) is first  # carried across steps
+    assert Herders._memory(me, 2, 3) is first  # the same state answered twice: the same map
+    assert Herders._memory(me, 0, 3) is not first  # a new episode: an empty map
+    assert Herders._memory(me, 5, 4).shape == (1, 4)  # another herder count: a new map
+    me.memory, me.sensing_radius = None, None
+    assert Herders._memory(me, 6, 4) is None  # unlimited sensing: nothing to remember
