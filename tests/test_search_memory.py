@@ -74,11 +74,17 @@ def test_until_a_cell_is_stale_a_blind_herder_sweeps_as_follow_does(params, herd
             b, herders, targets, np.ones((2, 5), bool), t, params, herding, XI, memory, np.ones((2, 5), bool)
         )
         np.testing.assert_array_equal(a, b)
-    late = np.zeros_like(herders)
-    apply_idle_rule(
-        late, herders, targets, np.ones((2, 5), bool), 2 * herding.search_stale, params, herding, XI, memory
-    )
-    assert (memory.waypoint[..., 0] >= 0).all()  # everything it saw at the start is stale now
+    late_t = 2 * herding.search_stale
+    late, sweep = np.zeros_like(herders), np.zeros_like(herders)
+    apply_idle_rule(late, herders, targets, np.ones((2, 5), bool), late_t, params, herding, XI, memory)
+    apply_idle_rule(sweep, herders, targets, np.ones((2, 5), bool), late_t, params, load_herding(), XI)
+    # everything it saw at the start is stale now: it searches in the outer half of its sweep cycle,
+    # and sweeps the rim as follow does in the inner half
+    f = (np.arange(5) * 0.6180339887498949) % 1.0
+    outer = np.cos(2 * np.pi * (late_t / herding.sweep_period + f)) < 0
+    assert outer.any() and not outer.all()
+    assert (memory.waypoint[:, outer, 0] >= 0).all() and (memory.waypoint[:, ~outer, 0] < 0).all()
+    np.testing.assert_array_equal(late[:, ~outer], sweep[:, ~outer])
 
 
 def test_a_herder_never_reads_another_herders_map(params, herding):

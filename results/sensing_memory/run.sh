@@ -8,15 +8,21 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 E=(--herders 10 --targets 100 --obstacles 3 --no-progress)
-declare -A RUNS=(
-  [search_xi2.5]="${E[*]} --episodes 200 --controller policy --sensing-radius 2.5 --idle-behavior search"
-  [search_xi5]="${E[*]} --episodes 200 --controller policy --sensing-radius 5 --idle-behavior search"
-  [search_xi2.5_s1000]="${E[*]} --episodes 100 --seed 1000 --controller policy --sensing-radius 2.5 --idle-behavior search"
-  [follow_xi2.5_s1000]="${E[*]} --episodes 100 --seed 1000 --controller policy --sensing-radius 2.5 --idle-behavior follow"
-  [follow_xi2.5]="${E[*]} --episodes 200 --controller policy --sensing-radius 2.5 --idle-behavior follow"
-  [vortex_search_xi2.5]="${E[*]} --episodes 200 --controller vortex --sensing-radius 2.5 --idle-behavior search"
-)
-ORDER=(search_xi2.5 search_xi5 search_xi2.5_s1000 follow_xi2.5_s1000 follow_xi2.5 vortex_search_xi2.5)
+# 50 or 100 seeds per part, so that a part that has finished is kept (plot.py joins the parts)
+declare -A RUNS=()
+for k in 0 1 2 3; do
+  RUNS[search_xi2.5_p$k]="${E[*]} --episodes 50 --seed $((50 * k)) --controller policy --sensing-radius 2.5 --idle-behavior search"
+  RUNS[search_xi5_p$k]="${E[*]} --episodes 50 --seed $((50 * k)) --controller policy --sensing-radius 5 --idle-behavior search"
+  RUNS[vortex_search_xi2.5_p$k]="${E[*]} --episodes 50 --seed $((50 * k)) --controller vortex --sensing-radius 2.5 --idle-behavior search"
+done
+for k in 0 1; do
+  RUNS[search_xi2.5_s1000_p$k]="${E[*]} --episodes 50 --seed $((1000 + 50 * k)) --controller policy --sensing-radius 2.5 --idle-behavior search"
+  RUNS[follow_xi2.5_s1000_p$k]="${E[*]} --episodes 50 --seed $((1000 + 50 * k)) --controller policy --sensing-radius 2.5 --idle-behavior follow"
+done
+# follow at xi = 2.5, seeds 0..199, re-run on this branch: must equal results/robust/sensing/10h100t_c3_xi2.5 record for record
+RUNS[follow_xi2.5]="${E[*]} --episodes 200 --controller policy --sensing-radius 2.5 --idle-behavior follow"
+ORDER=(search_xi2.5_p{0..3} search_xi2.5_s1000_p{0,1} search_xi5_p{0..3} follow_xi2.5_s1000_p{0,1} follow_xi2.5
+  vortex_search_xi2.5_p{0..3})
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
   echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/sensing_memory/$name"

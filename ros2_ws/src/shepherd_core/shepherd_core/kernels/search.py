@@ -122,7 +122,10 @@ def search_idle(herders, targets, idle, t, out, sensing, motion, follow, keep, m
     does (:func:`shepherd_core.kernels.idle.follow_command`; ``follow``: a :class:`FollowSettings`);
     one that sees none (only with a sensing radius) goes at v_H to the centre of the stale cell
     :func:`search_waypoint` picks in its own map, around the disc of radius ``keep`` a.u. about
-    the goal (:func:`around_goal`), and sweeps as ``follow`` does while none is stale.
+    the goal (:func:`around_goal`), and sweeps as ``follow`` does while none is stale. It goes
+    only in the outer half of its sweep's breathing cycle (its phase f as in ``follow``): in the
+    inner half it sweeps the goal's rim, where the gathered targets diffuse out, whatever its map
+    says (without that rim sweep the gathered swarm leaks out within seconds).
     ``maps`` = (last_seen (B, N, n, n) s, angle (n, n) rad, rate (n, n), next_stale (B, N) s when a
     cell turns stale next (no scan before), waypoint (B, N, 2) int64 cell (iy, ix) or -1, chosen
     (B, N) s when it was chosen, searched (B, N) s of the herder's last search step,
@@ -149,12 +152,20 @@ def search_idle(herders, targets, idle, t, out, sensing, motion, follow, keep, m
                 tx, ty = targets[b, best, 0], targets[b, best, 1]
                 out[b, j, 0], out[b, j, 1] = follow_command(hx, hy, tx, ty, f, follow.standoff, herder_speed, dt)
             elif use_sensing:
+                f = (j * GOLDEN) % 1.0
+                # the sweep's own phase: in its inner half the herder is back on the goal's rim
+                outer = math.cos(2.0 * math.pi * (t[b] / follow.sweep_period + f)) < 0.0
                 iy, ix = waypoint[b, j, 0], waypoint[b, j, 1]
                 if iy >= 0 and t[b] - improved[b, j] > GIVE_UP_AFTER:
                     last_seen[b, j, iy, ix] = t[b]  # out of reach from here: as good as seen
-                if iy < 0 or not t[b] - searched[b, j] < 1.5 * dt or not last_seen[b, j, iy, ix] < chosen[b, j]:
+                if (
+                    iy < 0
+                    or not outer
+                    or not t[b] - searched[b, j] < 1.5 * dt
+                    or not last_seen[b, j, iy, ix] < chosen[b, j]
+                ):
                     iy, ix = -1, -1
-                    if t[b] >= next_stale[b, j]:
+                    if outer and t[b] >= next_stale[b, j]:
                         iy, ix, next_stale[b, j] = search_waypoint(
                             last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
                         )
@@ -162,7 +173,6 @@ def search_idle(herders, targets, idle, t, out, sensing, motion, follow, keep, m
                     best_d[b, j], improved[b, j] = np.inf, t[b]
                 searched[b, j] = t[b]
                 if iy < 0:
-                    f = (j * GOLDEN) % 1.0
                     out[b, j, 0], out[b, j, 1] = sweep_command(hx, hy, t[b], f, follow, sensing_radius, herder_speed)
                 else:
                     gx, gy = x0 + (ix + 0.5) * cell, x0 + (iy + 0.5) * cell
