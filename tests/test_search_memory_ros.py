@@ -1,10 +1,11 @@
 """The ``search`` idle rule over ROS: herder processes keep each herder's coverage map across the
 lockstep steps, so the ROS stack equals the batch evaluator with limited sensing (xi = 2.5).
 
-3H-6T, C=1, seed 3: the three herders see no target at first and search for all 300 steps; a map
-that did not survive from one state to the next would move them elsewhere (the evaluator's
-trajectory with a fresh map every step differs). Each herder's memory is its own row, written by
-the process that runs it.
+3H-6T, C=1, seed 3, with a herding file that lets the map act within the 300 steps (cells stale
+after 0.5 s instead of 120 s, no bearing preference): the three herders see no target at first
+and search; a map that did not survive from one state to the next would send them elsewhere (the
+evaluator's trajectory with a fresh map every step differs). Each herder's memory is its own
+row, written by the process that runs it.
 """
 
 import json
@@ -19,17 +20,24 @@ from shepherd_core.params import load_herding, load_params
 pytestmark = [pytest.mark.ros]
 
 
+QUICK = {"search_stale": 0.5, "search_sector_weight": 0.0}
+
+
 def test_ros_lockstep_with_search_memory_agrees_bit_for_bit(tmp_path, ros_env, monkeypatch):
     for key, value in ros_env.items():
         monkeypatch.setenv(key, value)
     monkeypatch.chdir(tmp_path)
-    argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 300"
-    rc = agreement.main([*argv.split(), "--sensing-radius", "2.5", "--idle-behavior", "search", "--out", "agreement"])
+    herding = load_herding(idle_behavior="search").replace(**QUICK)
+    (tmp_path / "herding.yaml").write_text("".join(f"{k}: {v}\n" for k, v in herding.as_dict().items()))
+    argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 300 --sensing-radius 2.5"
+    rc = agreement.main([*argv.split(), "--herding-file", "herding.yaml", "--out", "agreement"])
     report = (tmp_path / "agreement" / "agreement.md").read_text()
     assert rc == 0, report
     [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
-    assert "idle rule search" in report and "sensing radius 2.5" in report
+    assert "sensing radius 2.5" in report
+    setup = json.loads((tmp_path / "agreement" / "batch" / "results.json").read_text())["setup"]
+    assert setup["herding"]["idle_behavior"] == "search" and setup["herding"]["search_stale"] == 0.5
 
 
 def test_a_herder_process_keeps_its_memory_within_an_episode_and_starts_a_new_one_at_step_0():

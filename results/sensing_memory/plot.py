@@ -25,8 +25,14 @@ XI = (2.5, 5.0, math.inf)
 
 
 def episodes(path: Path, controller: str = "policy", first: int | None = None) -> list[dict] | None:
+    """The per-episode records of a results.json; for ``<name>/results.json`` missing here, those of
+    its finished parts ``<name>_p0``, ``<name>_p1``, ... joined in seed order (None: none ran)."""
     if not path.exists():
-        return None
+        parts = sorted(path.parent.parent.glob(f"{path.parent.name}_p*/results.json"))
+        if not parts:
+            return None
+        rows = [r for p in parts for r in json.loads(p.read_text())["controllers"][controller]["episodes"]]
+        return sorted(rows, key=lambda r: r["seed"])
     rows = json.loads(path.read_text())["controllers"][controller]["episodes"]
     return rows[:first] if first else rows
 
@@ -41,8 +47,18 @@ def stats(rows: list[dict] | None) -> dict | None:
         "success": 100.0 * len(t) / len(rows),
         "tg": float(t.mean()) if len(t) else math.nan,
         "tg_std": float(t.std()) if len(t) else math.nan,
-        "seeds": f"{rows[0]['seed']}..{rows[-1]['seed']}",
+        "seeds": seed_ranges([r["seed"] for r in rows]),
     }
+
+
+def seed_ranges(seeds: list[int]) -> str:
+    """ "0..49, 100..149": the runs of consecutive seeds."""
+    out, start = [], seeds[0]
+    for a, b in zip(seeds, seeds[1:] + [None]):
+        if b != a + 1:
+            out.append(f"{start}..{a}")
+            start = b
+    return ", ".join(out)
 
 
 def main() -> None:
@@ -70,8 +86,9 @@ def main() -> None:
         "# Limited sensing: search with memory (`search`) against the memoryless sweep (`follow`)",
         "",
         "10H-100T, C = 3, limit 30000 steps. t_g: mean ± std over successful episodes, steps of 0.01 s.",
-        "Commands: results/sensing_memory/run.sh (search; follow at xi = 2.5 re-run there, bit-identical to",
-        "results/robust/sensing); full sensing: results/robust/ablation/10h100t_c3_follow, its first 200 episodes.",
+        "Commands: results/sensing_memory/run.sh (search, in parts of 50 seeds; follow on the held-out seeds);",
+        "follow at xi = 2.5 and 5: results/robust/sensing (re-run at xi = 2.5 here: follow_xi2.5, the same records);",
+        "full sensing: results/robust/ablation/10h100t_c3_follow, its first 200 episodes (search = follow there).",
         "",
         "| controller | idle rule | xi | seeds | success | t_g [steps] | t_g / full sensing |",
         "|---|---|---|---|---|---|---|",

@@ -26,6 +26,7 @@ PATH_RTOL = 1e-9
 def sensing_args(args: argparse.Namespace) -> list[str]:
     """The sensing radius and idle rule options, the same for the launcher and the evaluator."""
     out = [] if args.sensing_radius is None else ["--sensing-radius", f"{args.sensing_radius!r}"]
+    out += [] if args.herding_file is None else ["--herding-file", str(Path(args.herding_file).resolve())]
     return out + ([] if args.idle_behavior is None else ["--idle-behavior", args.idle_behavior])
 
 
@@ -163,6 +164,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None)
     ap.add_argument("--sensing-radius", type=float, default=None, help="xi, a.u. (default unlimited)")
     ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None)
+    ap.add_argument("--herding-file", default=None, help="idle-rule settings (default: herding.yaml)")
     ap.add_argument(
         "--out",
         type=Path,

@@ -119,6 +119,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         default=None,
         help="the herders' target sensing radius xi, a.u. (default: unlimited); the herder parameter sensing_radius",
     )
+    ap.add_argument("--herding-file", default=None, help="the herders' idle-rule settings (default: herding.yaml)")
     ap.add_argument("--no-record", action="store_true", help="do not record a bag (and skip the analysis)")
     ap.add_argument("--no-analyze", action="store_true", help="skip the offline analysis and plots")
     ap.add_argument(
@@ -385,6 +386,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             **({} if args.params_file is None else {"params_file": args.params_file}),
             **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}),
             **({} if args.sensing_radius is None else {"sensing_radius": float(args.sensing_radius)}),
+            **({} if args.herding_file is None else {"herding_file": str(Path(args.herding_file).resolve())}),
         )
         # unicycle herders stand for robots: each answers on its own cmd_vel (linear.x, angular.z), the form a
         # diff-drive base takes, instead of one /swarm/commands message per process

@@ -1,11 +1,11 @@
 """The idle rules beyond the paper's goal rim (registered in :mod:`shepherd_core.registry`).
 
 An idle rule tells a herder without an admissible target what to do. Each is a function
-``rule(commands, herders, targets, idle, times, params, herding, sensing_radius, memory)`` that
+``rule(commands, herders, targets, idle, times, params, herding, sensing_radius[, memory])`` that
 overwrites the commands (B, N, 2) a.u./s of the herders marked in ``idle`` (B, N) bool, from what
 each herder sees alone (its position, the targets within its sensing radius, its own index) and,
 for a rule with a memory (``search``), what that herder has seen before (``memory``: the object
-its spec's ``memory`` factory made, updated by the caller every step; None for the others);
+its spec's ``memory`` factory made, updated by the caller every step, passed only when there is one);
 ``times`` (B,) is each episode's time in s. The arrays are float64 C-contiguous.
 """
 
@@ -46,7 +46,6 @@ def follow(
     params: Params,
     herding: HerdingConfig,
     sensing_radius: float | None,
-    memory: None = None,
 ) -> None:
     """``follow``: wait behind the nearest visible target outside the goal (at ``follow_standoff``,
     each herder at its own offset); with a sensing radius xi and nothing visible, sweep about the

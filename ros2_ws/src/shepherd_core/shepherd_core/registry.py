@@ -9,7 +9,7 @@ costs no torch or numba import.
 A controller factory is called as ``factory(params, model_path)`` and returns a
 :data:`~shepherd_core.selection.Controller` ((K, 6) observations -> (K, 2) commands, a.u./s) and
 a record of what it loaded (None, or a dict for the results files). An idle rule's ``apply`` is
-called as ``apply(commands, herders, targets, idle, times, params, herding, sensing_radius, memory)``
+called as ``apply(commands, herders, targets, idle, times, params, herding, sensing_radius[, memory])``
 and overwrites, in place, the commands (B, N, 2) of the herders marked in ``idle`` (B, N);
 ``apply`` None keeps the goal-rim command every herder gets from the observation kernel.
 
@@ -18,7 +18,8 @@ A rule with per-herder state that lives across steps (``search``'s coverage maps
 sensing_radius)``; it returns None (no state needed) or an object with
 ``see(herders, seeing, times)``, which the caller runs every step on the herders that observe
 (:func:`shepherd_core.selection.apply_idle_rule`) before ``apply`` reads it. Each row (b, j) of
-it belongs to herder j of episode b alone. Rules without a factory get ``memory`` None.
+it belongs to herder j of episode b alone; ``apply`` gets it as a ninth argument. Rules without a
+factory (or whose factory returned None) are called with the first eight only, as before.
 """
 
 from __future__ import annotations

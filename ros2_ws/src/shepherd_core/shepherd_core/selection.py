@@ -129,7 +129,11 @@ def apply_idle_rule(
     if rule is None or not idle.any():
         return
     idle = np.ascontiguousarray(idle, dtype=bool)
-    rule(commands, herders, targets, idle, times, params, herding, sensing_radius, memory)
+    args = (commands, herders, targets, idle, times, params, herding, sensing_radius)
+    if memory is None:
+        rule(*args)
+    else:  # only a rule with a memory factory takes one
+        rule(*args, memory)
 
 
 def observe(

@@ -16,10 +16,12 @@
 #     R + xi with period sweep_period, each herder at its own phase.
 #   search: follow, except with nothing visible (only with a sensing radius xi): each herder
 #     keeps its own coverage map (docs/core.md, "search with memory"; shepherd_core/search_memory.py),
-#     the time it last saw each cell whole, and heads for the cell minimising
-#     last_seen + search_distance_weight * travel time + search_sector_weight * |bearing - own|,
-#     its own bearing 2 pi frac(j * golden ratio) from its index. No map is shared; a herder
-#     process restarted mid-episode starts with an empty map. Same records as follow without xi.
+#     the time it last saw each cell whole. It sweeps as follow does until a cell turns stale
+#     (unseen for search_stale s plus search_sector_weight s per rad from its own bearing
+#     2 pi frac(j * golden ratio)); then, in the outer half of its sweep cycle only (the inner half
+#     keeps sweeping the goal's rim, where gathered targets leak out), it goes to the stale cell with
+#     the least -age + search_distance_weight * travel time. No map is shared; a herder process
+#     restarted mid-episode starts with an empty map. Same records as follow without xi.
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s

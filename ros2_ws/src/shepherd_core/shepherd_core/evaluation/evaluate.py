@@ -71,6 +71,7 @@ class EvalConfig:
     chunk: int = 32
     workers: int = DEFAULT_WORKERS
     idle_behavior: str | None = None  # None: herding.yaml's (follow); "goal_rim": the paper's rule
+    herding_file: str | None = None  # the idle rules' settings file; None: the packaged herding.yaml
     kill: int = 0  # herders lost per episode (HerderLoss), drawn from the episode's seed
     kill_at: float = 10.0  # s
     revive_at: float | None = None  # s; None: lost for good
@@ -84,8 +85,9 @@ class EvalConfig:
 
     @property
     def herding(self) -> HerdingConfig:
-        """herding.yaml with ``idle_behavior`` overridden where set."""
-        return load_herding() if self.idle_behavior is None else load_herding(idle_behavior=self.idle_behavior)
+        """herding.yaml (or ``herding_file``) with ``idle_behavior`` overridden where set."""
+        overrides = {} if self.idle_behavior is None else {"idle_behavior": self.idle_behavior}
+        return load_herding(self.herding_file, **overrides)
 
     @property
     def tracking_config(self) -> TrackingConfig:
@@ -451,6 +453,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
     )
+    parser.add_argument("--herding-file", default=None, help="idle rules' settings (default: config/herding.yaml)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -512,6 +515,7 @@ def main(argv: list[str] | None = None) -> int:
         chunk=args.chunk,
         workers=args.workers,
         idle_behavior=args.idle_behavior,
+        herding_file=args.herding_file,
         kill=args.kill,
         kill_at=args.kill_at,
         revive_at=args.revive_at,
