@@ -104,6 +104,22 @@ def main() -> None:
                 f"| {controller} | {rule} | {xi:g} | {s['seeds']} | {s['success']:.1f}% ({s['ok']}/{s['n']}) | "
                 f"{s['tg']:.0f} ± {s['tg_std']:.0f} | {ratio} |"
             )
+    lines += [
+        "",
+        "On the same seeds (where search ran on fewer than follow):",
+        "",
+        "| xi | seeds | follow success | follow t_g | search success | search t_g |",
+        "|---|---|---|---|---|---|",
+    ]
+    for xi in (2.5, 5.0):
+        if search[xi] is None or follow[xi] is None:
+            continue
+        seeds = {r["seed"] for r in search[xi]}
+        f, g = stats([r for r in follow[xi] if r["seed"] in seeds]), stats(search[xi])
+        lines.append(
+            f"| {xi:g} | {g['seeds']} | {f['success']:.1f}% ({f['ok']}/{f['n']}) | {f['tg']:.0f} ± {f['tg_std']:.0f} | "
+            f"{g['success']:.1f}% ({g['ok']}/{g['n']}) | {g['tg']:.0f} ± {g['tg_std']:.0f} |"
+        )
     (HERE / "summary.md").write_text("\n".join(lines) + "\n")
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.6))
@@ -123,13 +139,13 @@ def main() -> None:
     for ax in (ax1, ax2):
         ax.set_xticks(pos, ["2.5", "5", "inf"])
         ax.set_xlabel("sensing radius xi [a.u.]")
-    ax1.set_ylabel("success [%] (seeds 0..199)")
+    ax1.set_ylabel("success [%]")
     ax1.set_ylim(0, 105)
     ax2.axhline(2 * base, color="k", ls=":", lw=1, label="2x full sensing")
     ax2.set_ylabel("t_g [steps], successes")
     ax1.legend(loc="lower right", fontsize=8)
     ax2.legend(loc="upper right", fontsize=8)
-    fig.suptitle("10H-100T, C = 3, learned policy")
+    fig.suptitle("10H-100T, C = 3, learned policy (seeds: summary.md)")
     fig.tight_layout()
     fig.savefig(HERE / "sensing_memory.png", dpi=120)
     print(f"wrote {HERE / 'summary.md'} and {HERE / 'sensing_memory.png'}")
