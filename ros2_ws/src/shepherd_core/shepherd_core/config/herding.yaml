@@ -22,8 +22,8 @@
 #     keeps sweeping the goal's rim, where gathered targets leak out), it goes to the stale cell with
 #     the least -age + search_distance_weight * travel time. No map is shared; a herder process
 #     restarted mid-episode starts with an empty map. Same records as follow without xi.
-#     Not the default: at xi = 2.5 it gathers 95% against follow's 91% on seeds 0..99 with the same
-#     t_g (results/sensing_memory), short of issue 24's targets; follow keeps every committed record.
+#     Not the default: at xi = 2.5 it gathers 89.0% against follow's 84.5% (seeds 0..199) with about
+#     the same t_g (results/sensing_memory), short of issue 24's targets; follow keeps every record.
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
