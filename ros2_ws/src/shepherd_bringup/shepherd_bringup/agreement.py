@@ -26,8 +26,10 @@ PATH_RTOL = 1e-9
 
 
 def extra_args(args: argparse.Namespace) -> list[str]:
-    """The flags both runs take alike: herder model, idle rule, hold phase."""
+    """The flags both runs take alike: herder model, sensing radius, idle rule and its settings, hold phase."""
     cmd = ["--herder-model", args.herder_model] if args.herder_model else []
+    cmd += [] if args.sensing_radius is None else ["--sensing-radius", f"{args.sensing_radius!r}"]
+    cmd += [] if args.herding_file is None else ["--herding-file", str(Path(args.herding_file).resolve())]
     cmd += ["--idle-behavior", args.idle_behavior] if args.idle_behavior else []
     return cmd + (["--hold-s", repr(args.hold_s)] if args.hold_s else [])
 
@@ -142,8 +144,9 @@ def write_report(rows: list[dict], args: argparse.Namespace, out: Path) -> None:
         "",
         f"- command: `python -m shepherd_bringup.agreement {' '.join(sys.argv[1:])}`",
         f"- {args.herders}H-{args.targets}T, C={args.obstacles}, seeds {args.seed}..{args.seed + args.episodes - 1}, "
-        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}, "
-        f"idle rule {args.idle_behavior or 'herding.yaml'}, hold {args.hold_s:g} s",
+        f"limit {args.max_steps} steps, controller {args.controller}, herders {args.herder_model or 'holonomic'}"
+        + (f", sensing radius {args.sensing_radius:g}" if args.sensing_radius is not None else "")
+        + f", idle rule {args.idle_behavior or 'herding.yaml'}, hold {args.hold_s:g} s",
         f"- tolerance: same success, gathering step, final chi, steps and hold metrics; path length relative "
         f"difference < {PATH_RTOL:g}",
         "",
@@ -173,7 +176,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
     ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None)
+    ap.add_argument("--sensing-radius", type=float, default=None, help="xi, a.u. (default unlimited)")
     ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None)
+    ap.add_argument("--herding-file", default=None, help="idle-rule settings (default: herding.yaml)")
     ap.add_argument("--hold-s", type=float, default=0.0, help="s past t_g (the hold metrics are compared too)")
     ap.add_argument(
         "--out",
