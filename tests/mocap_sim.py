@@ -7,15 +7,16 @@ Run as a node (not a test module)::
         -p drop_rate:=0.01 -p seed:=1
 
 It reads the true SwarmState on ``truth_topic`` (a world started with ``-r /swarm/state:=/truth/state``;
-keep last 1, so a slow capture skips states rather than lagging), and for each state and each agent
-of the lab layout publishes ``layout.to_m(position)`` plus Gaussian noise (``noise_m``, m, per axis;
-``noise_yaw``, rad) in the layout's frame on ``/herder_<i>/pose`` / ``/target_<j>/pose``, stamped with the ROS clock when the state arrived (the capture time) and sent
-``latency_s`` later; each pose is dropped with probability ``drop_rate`` (seeded by ``seed``). The
-poses of ``stop_herders`` / ``stop_targets`` stop ``stop_after_s`` after the first state (a robot that
-left the capture volume). QoS: best effort, keep last 5 (the sensor-data profile mocap drivers use).
-At exit (SIGINT) it writes ``summary_path``: published and dropped poses per agent, and the
-(stamp, true step) of every capture, so that a test can pair each pose with the truth it shows;
-with ``record_poses`` also every pose it sent ((stamp, x, y) per agent; small runs only).
+keep last 1, so a slow capture skips states rather than lagging), and for each state and each agent of
+the lab layout publishes ``layout.to_m(position)`` plus Gaussian noise (``noise_m``, m, per axis;
+``noise_yaw``, rad) in the layout's frame on ``/herder_<i>/pose`` / ``/target_<j>/pose``, stamped with
+the ROS clock when the state arrived (the capture time) and sent ``latency_s`` later; each pose is
+dropped with probability ``drop_rate`` (seeded by ``seed``). The poses of ``stop_herders`` /
+``stop_targets`` stop ``stop_after_s`` after the first state (a robot that left the capture volume).
+QoS: best effort, keep last 5 (the sensor-data profile mocap drivers use). At exit (SIGINT) it writes
+``summary_path``: published and dropped poses per agent, and the (stamp, true step) of every capture, so
+that a test can pair each pose with the truth it shows; with ``record_poses`` also every pose it sent
+((stamp, x, y) per agent; small runs only).
 
 :func:`write_world_layout` writes the lab layout of a simulated episode (the world's obstacles for
 its seed, in metres), so that the bridge's obstacles are the world's.
