@@ -87,8 +87,7 @@ def test_packing_bound_is_sound_and_refuses_impossible_counts(params):
     [
         ((0, 100, 3, 0, 1), "herders N must be >= 1, got 0"),
         ((10, 0, 3, 0, 1), "targets M must be >= 1, got 0"),
-        ((10, 100, 0, 0, 1), "obstacles C must be >= 1"),
-        ((10, 100, -1, 0, 1), "obstacles C must be >= 1"),
+        ((10, 100, -1, 0, 1), "obstacles C must be >= 0"),
         ((10, 100, 3, -1, 1), "seed must be >= 0, got -1"),
         ((10, 100, 3, 0, 0), "episodes must be >= 1, got 0"),
     ],

@@ -102,7 +102,7 @@ def test_limited_sensing_changes_the_episodes(policy, params):
     "bad, says",
     [
         (["--episodes", "0"], "episodes must be >= 1"),
-        (["--episodes", "1", "--obstacles", "0"], "obstacles C must be >= 1"),
+        (["--episodes", "1", "--obstacles", "-1"], "obstacles C must be >= 0"),
         (["--episodes", "1", "--obstacles", "50"], "C=50 obstacles cannot be placed"),
         (["--episodes", "1", "--seed", "-1"], "seed must be >= 0"),
         (["--episodes", "1", "--model", "/nonexistent/p.pt"], "/nonexistent/p.pt"),

@@ -67,6 +67,14 @@ def test_layout_written_from_au_loads_back(tmp_path, params):
     assert layout.herder_ids.tolist() == [4, 7]
 
 
+def test_open_field_layout_has_no_obstacles(tmp_path, params):
+    raw = base()
+    raw["obstacles"] = []
+    layout = load(tmp_path, raw, params)
+    assert layout.obstacle_centers.shape == (0, 2) and layout.obstacle_yaw.shape == (0,)
+    assert layout.obstacles().count == 0
+
+
 DELETE = object()
 
 
@@ -95,7 +103,7 @@ def _mutate(raw: dict, where: tuple, value) -> dict:
         (("scale",), 0.03, "give 'scale' (m per a.u.) or 'robot_max_speed' (m/s), not both"),
         (("robot_max_speed",), -1, "'robot_max_speed' must be > 0"),
         (("goal", "x"), "one", "'goal.x' must be a finite number"),
-        (("obstacles",), [], "'obstacles' must be a non-empty list"),
+        (("obstacles",), {"x": 1.0}, "'obstacles' must be a list"),
         (("obstacles", 0, "length"), 0.3, "'obstacles[0].length' = 0.3 m disagrees with shepherd.yaml's L = 10"),
         (("obstacles", 1, "width"), 0.05, "'obstacles[1].width' = 0.05 m disagrees with shepherd.yaml's S = 1"),
         (("obstacles", 0, "y"), 0.88, "obstacle 0 at (1.5, 0.88) m overlaps the goal disc"),

@@ -38,9 +38,9 @@ def check_scenario_args(
 ) -> None:
     """Refuse a request that no seed can satisfy; raise ScenarioError with a one-line message.
 
-    N herders >= 1, M targets >= 1, 1 <= C obstacles <= ``max_obstacles(params)`` (the driving
-    observation needs a closest obstacle), first seed >= 0 (numpy seeds are non-negative),
-    episodes >= 1 (episode e uses seed + e).
+    N herders >= 1, M targets >= 1, 0 <= C obstacles <= ``max_obstacles(params)`` (C = 0: an open
+    field, the driving observation's virtual obstacle of :mod:`shepherd_core.open_field`), first
+    seed >= 0 (numpy seeds are non-negative), episodes >= 1 (episode e uses seed + e).
     """
     for what, value, low in (
         ("number of herders N", num_herders, 1),
@@ -50,11 +50,8 @@ def check_scenario_args(
     ):
         if value < low:
             raise ScenarioError(f"{what} must be >= {low}, got {value}")
-    if num_obstacles < 1:
-        raise ScenarioError(
-            "number of obstacles C must be >= 1 (the driving observation needs a closest "
-            f"obstacle), got {num_obstacles}"
-        )
+    if num_obstacles < 0:
+        raise ScenarioError(f"number of obstacles C must be >= 0 (0: an open field), got {num_obstacles}")
     most = max_obstacles(params)
     if num_obstacles > most:
         raise ScenarioError(

@@ -15,6 +15,7 @@ import numpy as np
 from shepherd_core import kernels, registry
 from shepherd_core.geometry import Obstacles, as_points, break_ties, closest_obstacle
 from shepherd_core.kernels.records import motion_of, sensing_of, shape_of
+from shepherd_core.open_field import fill_open_field
 from shepherd_core.params import HerdingConfig, Params
 
 Controller = Callable[[np.ndarray], np.ndarray]
@@ -79,11 +80,14 @@ def driving_observations(
     """Observation S = [H, T*, P] (B, N, 6) of every herder: itself, its target, its closest obstacle centre.
 
     Where a herder has no target (``chosen`` = -1) the target slot holds the herder's own
-    position; such rows are not used for driving.
+    position; such rows are not used for driving. With no obstacle (C = 0) P is the virtual
+    obstacle of :mod:`shepherd_core.open_field`.
     """
     idx = np.maximum(chosen, 0)
     t_star = np.take_along_axis(targets, idx[..., None], axis=1)  # (B, N, 2)
     t_star = np.where((chosen >= 0)[..., None], t_star, herders)
+    if obstacles.count == 0:
+        return fill_open_field(np.concatenate((herders, t_star, np.zeros_like(herders)), axis=-1), params)
     nearest = closest_obstacle(herders, obstacles, params, rng)  # (B, N)
     p = np.take_along_axis(obstacles.centers, nearest[..., None], axis=1)
     return np.concatenate((herders, t_star, p), axis=-1)
@@ -140,7 +144,8 @@ def observe(
     Returns ``obs`` (B, N, 6) = [H, T*, P] (see :func:`driving_observations`), ``has_target``
     (B, N) (False outside ``episodes``) and ``idle`` (B, N, 2), every herder's
     :func:`idle_command`. Closest-obstacle ties are broken with ``rng`` over the computed
-    episodes, row-major, as :func:`closest_obstacle` on their sub-batch would.
+    episodes, row-major, as :func:`closest_obstacle` on their sub-batch would. With no obstacle
+    (C = 0) P is the virtual obstacle of :mod:`shepherd_core.open_field`.
     """
     herders, targets = as_points(herders), as_points(targets)
     episodes = np.ones(herders.shape[0], dtype=bool) if episodes is None else np.ascontiguousarray(episodes, dtype=bool)
@@ -158,7 +163,9 @@ def observe(
         shape_of(p),
         motion_of(p),
     )
-    if rng is not None and (ntied > 1).any():
+    if obstacles.count == 0:
+        fill_open_field(obs, p)
+    elif rng is not None and (ntied > 1).any():
         idx = np.flatnonzero(episodes)
         sub = break_ties(nearest[idx], ntied[idx], herders[idx], obstacles.take(idx), p, rng)
         obs[idx, :, 4:6] = np.take_along_axis(centers[idx], sub[..., None], axis=1)
@@ -258,6 +265,8 @@ def single_herder_command(
         idle[0, herder] = True
         apply_idle_rule(command, herders, targets, idle, t, params, herding, sensing_radius)
         return command[0, herder]
+    if obstacles.count == 0:
+        return np.asarray(controller(obs[0, herder : herder + 1]), dtype=float)[0]
     # closest-obstacle ties drawn as before: one draw per tied herder, row-major
     nearest = closest_obstacle(herders, obstacles, params, rng)
     obs[..., 4:6] = np.take_along_axis(obstacles.centers, nearest[..., None], axis=1)

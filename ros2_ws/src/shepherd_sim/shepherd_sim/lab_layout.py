@@ -15,7 +15,7 @@ Keys (unknown keys are refused; every error is one line naming the file and the 
   default that maps the robot's top speed to v_H, so seconds and rad/s keep their meaning); at most
   one of them; neither: robot_max_speed = 0.22 m/s (a TurtleBot3 Burger), scale = 0.0275 m/a.u.
 - ``goal``: ``{x, y}``, the goal disc's centre, m.
-- ``obstacles``: a list (>= 1, the driving observation needs a closest obstacle) of
+- ``obstacles``: a list (``[]``: an open field, see shepherd_core.open_field) of
   ``{x, y, yaw}`` (centre in m, long side's angle in rad) with optional ``length`` and ``width`` (m),
   which must equal shepherd.yaml's L and S times the scale (within 1%: the herders plan with L and S).
   No obstacle may overlap the goal disc (rho_G + goal_clearance, scaled).
@@ -138,8 +138,8 @@ def parse_lab_layout(raw: Any, params: Params, source: str = "<layout>") -> LabL
 
 def _obstacles(items: Any, scale: float, goal_m: np.ndarray, params: Params, error) -> tuple[np.ndarray, np.ndarray]:
     """Obstacle centres (C, 2) a.u. and yaws (C,) rad of the file's list, checked against ``params``."""
-    if not isinstance(items, list) or not items:
-        raise error("'obstacles' must be a non-empty list of {x, y, yaw} (m, m, rad): the herders need >= 1")
+    if not isinstance(items, list):
+        raise error("'obstacles' must be a list of {x, y, yaw} (m, m, rad); [] for an open field")
     sizes = (("length", params.obstacle_length, "L"), ("width", params.obstacle_width, "S"))
     centers, yaws = [], []
     for i, item in enumerate(items):
@@ -158,7 +158,9 @@ def _obstacles(items: Any, scale: float, goal_m: np.ndarray, params: Params, err
                         f"'{where}.{key}' = {given:g} m disagrees with shepherd.yaml's {symbol} = {au:g} a.u. x "
                         f"scale {scale:g} m/a.u. = {expected:g} m (herders plan with {symbol}; tolerance 1%)"
                     )
-    c, yaw = np.array(centers).reshape(-1, 2), np.array(yaws)
+    c, yaw = np.array(centers, dtype=float).reshape(-1, 2), np.array(yaws, dtype=float)
+    if not len(c):
+        return c, yaw
     clearance = surface_distance(np.zeros((1, 1, 2)), Obstacles(c[None], yaw[None]), params)[0, 0]
     limit = params.goal_radius + params.goal_clearance
     for i in np.flatnonzero(clearance <= limit):

@@ -209,7 +209,8 @@ def _observe(herders, targets, centers, ocos, osin, active, ep_mask, sensing, sh
     Returns obs (B, N, 6) = [H, T*, P], chosen (B, N), has_target (B, N) (False outside
     ep_mask), nearest (B, N) obstacle index (first minimum), ntied (B, N) (caller breaks ties
     with its rng), idle (B, N, 2) idle commands. ``obs[has_target]`` are the controller rows
-    in numpy's order. C must be >= 1 (the observation needs an obstacle)."""
+    in numpy's order. With C = 0 the P slot is left 0 (selection.observe writes the virtual
+    obstacle of shepherd_core.open_field)."""
     nb, n = herders.shape[0], herders.shape[1]
     obs = np.zeros((nb, n, 6))
     chosen = np.full((nb, n), -1, dtype=np.int64)

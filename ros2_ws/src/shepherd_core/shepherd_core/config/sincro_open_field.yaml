@@ -1,0 +1,73 @@
+# The SINCRO group's open-field setting (stefanocovone/shepherding, herdability.py with its
+# Shepherding-v0 env, shepherding/envs/shepherding.py) as far as shepherd.yaml can express it:
+# a copy of shepherd.yaml with the values below changed, for the herdability map
+# (results/open_field/, docs/results.md "Open fields"). Theirs -> here:
+#   noise_strength 1 (noise sqrt(2 * 1 * dt))  -> diffusion 1.0 (ours: 0.1)
+#   dt 0.05                                     -> dt 0.05 (ours: 0.01)
+#   k_T 3, lambda 2.5, rho_g 5, herder_max_vel 8 -> beta, interaction_radius, goal_radius, herder_speed: unchanged
+#   no cap on the targets' drift                -> target_speed 1000000 (ours: 7.5 per axis)
+#   initial radius uniform in [rho_g + 1, 0.9 * 25] -> domain_radius 22.5 (ours: 25): uniform in AREA
+#     in the disc of radius 22.5, the goal included (their density is uniform in radius, without the goal)
+# Not expressible: their 50 x 50 square with walls (positions clipped to +-25 every step; ours is
+# the unbounded plane), and their episode cap of 100000 steps (5000 s; we cap at
+# episode_steps_multi = 6000 steps = 300 s, the same 300 s as our default).
+# shepherd: every physical and scenario parameter, in one place (what the world node, the
+# herder node and the evaluator read). Reward gains, the training curriculum and the 1H-1T
+# episode limit are in training.yaml next to this file.
+# Units are the paper's arbitrary units (a.u.) for length and seconds of simulated time.
+# Values marked "Table I" are the paper's (Punzo et al., Table I); the rest are our choices
+# where the paper is silent, each with its reason. The loader (shepherd_core/params.py)
+# rejects unknown keys, wrong types and out-of-range values.
+
+# --- Table I ---------------------------------------------------------------
+goal_radius: 5.0          # rho_G, radius of the goal disc centred at the origin (Table I)
+domain_radius: 22.5       # SINCRO: initial radius <= 0.9 * 25 (shepherd.yaml: 25)
+obstacle_length: 10.0     # L, long side of each rectangular obstacle (Table I)
+obstacle_width: 1.0       # S, short side (Table I)
+beta: 3.0                 # herder->target repulsion gain (Table I)
+diffusion: 1.0            # SINCRO noise_strength 1 (shepherd.yaml: 0.1, Table I)
+interaction_radius: 2.5   # lambda, herder->target interaction radius (Table I)
+obstacle_activation: 3.0  # d_o*, obstacle potential activation distance / safety distance (Table I)
+herder_speed: 8.0         # v_H, max herder velocity per axis (Table I)
+target_speed: 1000000.0   # SINCRO: no cap on the targets' drift (shepherd.yaml: 7.5)
+dt: 0.05                  # SINCRO dt (shepherd.yaml: 0.01)
+chi_star: 1.0             # success when the fraction of targets in the goal reaches this (Sec. III)
+
+# --- Choices where the paper is silent -------------------------------------
+# Obstacle gain k_o of U_k = 0.5 k_o (1/s - 1/d_o*)^2. The authors' related code uses 3;
+# with 3 the repulsion exceeds v_T within ~0.5 of the surface, so it only prevents contact.
+obstacle_gain: 3.0
+# Radius of the rounded ("smoothed") corners; must be <= S/2. 0.25 keeps the shape close
+# to the paper's rectangle while making the signed distance C^1 at the corners.
+corner_radius: 0.25
+# The potential is singular at the surface; distances below this are clamped so the force
+# stays finite (and an agent numerically inside an obstacle is pushed out along the
+# signed-distance gradient, then projected onto the surface at the end of the step).
+min_surface_distance: 0.05
+# Extra clearance between an obstacle's boundary and the goal disc. 0: obstacles may come
+# right up to the goal but never overlap it (the paper samples centres in the disc of
+# radius R and says nothing about the goal; an obstacle inside the goal would make chi*=1
+# unreachable).
+goal_clearance: 0.0
+# Rejection sampling budget for obstacle layouts; beyond it the request is infeasible.
+layout_max_tries: 2000
+
+# --- Episode limit -----------------------------------------------------------
+# Multi-agent episodes: the paper reports t_g = 9.49e3 +- 3.38e3 steps for 10H-100T, so
+# the limit must sit well above mean + 3 std.
+episode_steps_multi: 6000 # 300 s at dt = 0.05 (SINCRO: 100000 steps = 5000 s)
+
+
+# --- Herder kinematics (issue 22: herders that drive real robots) --------------
+# holonomic: the paper's velocity-saturated point, H += {{u}_vH + F_o(H)}_vH dt.
+# unicycle: a differential-drive robot with state (x, y, theta) and inputs v in
+#   [-v_max, v_max] (a.u./s, along its heading) and omega in [-omega_max, omega_max] (rad/s),
+#   integrated exactly over each step (constant inputs: an arc). A robot feels no virtual
+#   obstacle potential: F_o does not act on it; one that ends a step inside an obstacle is
+#   projected onto the surface (contact), as every agent is. Initial headings: uniform in
+#   [-pi, pi) from a stream of their own (sim.initial_headings), so the positions and the noise
+#   are those of the holonomic episode of the same seed. How the herder turns its holonomic
+#   command into (v, omega): unicycle.yaml next to this file.
+herder_model: holonomic
+omega_max: 2.84           # rad/s, a TurtleBot3 Burger's top turn rate
+unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0.22 m/s at 1 a.u. = 0.22/8 m

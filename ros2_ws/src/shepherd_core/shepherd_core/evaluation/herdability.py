@@ -1,0 +1,225 @@
+"""Herdability map in open fields (C = 0): the smallest team N that gathers M targets, per sqrt(M).
+
+``python -m shepherd_core.evaluation.herdability --controller policy --roots 2,3,5 --out DIR``
+probes, for each sqrt(M) in ``--roots`` and one controller, team sizes N until it finds the
+smallest N whose ``--episodes`` E episodes (seeds S..S+E-1) all gather (mean chi = 1 at the end:
+every episode reached chi* = 1 within ``--max-steps``; the SINCRO group's herdability.py counts
+max_t chi, the same test). It is designed to be cheap:
+
+* **monotone in N and M.** A team that gathers M targets is assumed to gather them with one more
+  herder, and the smallest N for M is assumed not to fall as M grows; so each sqrt(M) starts at
+  the previous one's answer and steps N down (while it gathers) or up (until it gathers). A cell
+  (N, M) is one *probe*; most sqrt(M) need two: the answer and the N below it that fails.
+* **early stop.** An episode ends once chi = 1 (the evaluator's rule); a probe runs its episodes
+  in batches of ``--batch`` and stops at the first batch with an episode that did not gather
+  (a failing cell costs one batch, not E episodes).
+* **capped episodes.** ``--max-steps`` (default: the params file's episode_steps_multi) bounds
+  each episode; the map is "gathers within max_steps x dt seconds".
+* **resumable.** Every finished probe is appended to ``DIR/herdability_<controller>.json``; a rerun
+  with the same setup skips the probes it holds (a different setup is refused).
+
+``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
+is the SINCRO group's setting as far as shepherd.yaml can express it (docs/results.md, "Open fields").
+``python -m shepherd_core.evaluation.herdability_plot DIR`` draws the heatmap and the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from shepherd_core import registry
+from shepherd_core.params import Params, ParamsError, load_herding, load_params
+from shepherd_core.paths import default_model_path
+from shepherd_core.rollout import run_batch
+from shepherd_core.sim import BatchSim
+
+FORMAT = 1
+
+
+@dataclass(frozen=True)
+class MapSetup:
+    """What a map depends on: a results file holds probes of one setup only."""
+
+    controller: str
+    params_file: str
+    params: dict[str, Any]
+    episodes: int
+    seed: int
+    max_steps: int
+    batch: int
+    herders_min: int
+    herders_max: int
+    model: str
+
+
+def probe(params: Params, setup: MapSetup, controller: Any, herders: int, targets: int) -> dict[str, Any]:
+    """One cell: run E episodes of N herders, M targets, C = 0 in batches, stopping at the first failure.
+
+    Returns {herders, targets, gathered (bool: all E gathered), episodes (run), successes,
+    mean_final_chi, t_g_steps (of the successes), wall_s}."""
+    herding = load_herding()
+    start = time.perf_counter()
+    records = []
+    for first in range(setup.seed, setup.seed + setup.episodes, setup.batch):
+        seeds = list(range(first, min(first + setup.batch, setup.seed + setup.episodes)))
+        sim = BatchSim.sample(params, herders, targets, 0, seeds, setup.max_steps)
+        records += run_batch(sim, controller, None, None, None, herding)
+        if not all(r.success for r in records):
+            break
+    successes = [r for r in records if r.success]
+    return {
+        "herders": herders,
+        "targets": targets,
+        "gathered": len(successes) == setup.episodes,
+        "episodes": len(records),
+        "successes": len(successes),
+        "mean_final_chi": sum(r.final_chi for r in records) / len(records),
+        "t_g_steps": [r.gathering_step for r in successes],
+        "wall_s": round(time.perf_counter() - start, 2),
+    }
+
+
+def smallest_team(
+    cells: dict[tuple[int, int], dict[str, Any]], run, root: int, start: int, low: int, high: int
+) -> int | None:
+    """The smallest N in [low, high] whose cell (N, root^2) gathers, stepping from ``start``;
+    ``run(N)`` probes a cell not in ``cells`` (keyed (N, M)) and stores it. None: even ``high`` fails."""
+    m = root * root
+
+    def gathers(n: int) -> bool:
+        if (n, m) not in cells:
+            run(n)
+        return cells[(n, m)]["gathered"]
+
+    n = min(max(start, low), high)
+    if gathers(n):
+        while n > low and gathers(n - 1):
+            n -= 1
+        return n
+    while n < high:
+        n += 1
+        if gathers(n):
+            return n
+    return None
+
+
+def load_results(path: Path, setup: MapSetup) -> list[dict[str, Any]]:
+    """The probes already in ``path`` (none when it does not exist); refuses another setup's file."""
+    if not path.exists():
+        return []
+    report = json.loads(path.read_text())
+    if report.get("setup") != json.loads(json.dumps(asdict(setup))):
+        raise ValueError(f"{path} holds a map of another setup: use another --out or delete it")
+    return report["probes"]
+
+
+def write_results(
+    path: Path, setup: MapSetup, probes: list[dict[str, Any]], answers: dict[int, int | None], argv: list[str]
+) -> None:
+    """Write the map (setup, smallest team per sqrt(M), every probe) atomically."""
+    report = {
+        "format": FORMAT,
+        "command": "python -m shepherd_core.evaluation.herdability " + " ".join(argv),
+        "setup": asdict(setup),
+        "smallest_team": {str(k): v for k, v in sorted(answers.items())},
+        "probes": probes,
+    }
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(report, indent=1) + "\n")
+    tmp.replace(path)
+
+
+def _roots(text: str) -> list[int]:
+    roots = sorted({int(x) for x in text.split(",") if x.strip()})
+    if not roots or roots[0] < 1:
+        raise ValueError(f"--roots must be integers >= 1, got {text!r}")
+    return roots
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--controller", choices=registry.controller_names(), required=True)
+    ap.add_argument("--roots", default="2,3,4,5,7,10,13,16,20,25", help="sqrt(M) values, comma-separated")
+    ap.add_argument("--episodes", type=int, default=20, help="episodes per cell (default 20)")
+    ap.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    ap.add_argument("--max-steps", type=int, default=None, help="episode cap (default: episode_steps_multi)")
+    ap.add_argument("--batch", type=int, default=4, help="episodes per batch; a cell stops at the first failing batch")
+    ap.add_argument("--herders-min", type=int, default=1)
+    ap.add_argument("--herders-max", type=int, default=25)
+    ap.add_argument("--params", default=None, help="physics file (default: the packaged shepherd.yaml)")
+    ap.add_argument("--model", default=str(default_model_path()), help="policy file (default models/driving_policy.pt)")
+    ap.add_argument("--out", required=True, help="directory of herdability_<controller>.json")
+    args = ap.parse_args(argv)
+    try:
+        roots = _roots(args.roots)
+        params = load_params(args.params)
+        for name in ("episodes", "batch", "herders_min"):
+            if getattr(args, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+        if args.herders_max < args.herders_min:
+            raise ValueError(f"--herders-max must be >= --herders-min ({args.herders_min}), got {args.herders_max}")
+        if args.max_steps is not None and args.max_steps < 1:
+            raise ValueError(f"--max-steps must be >= 1, got {args.max_steps}")
+    except (ValueError, ParamsError) as exc:
+        print(f"herdability: {exc}", file=sys.stderr)
+        return 2
+    import torch
+
+    torch.set_num_threads(1)
+    setup = MapSetup(
+        args.controller,
+        args.params or "shepherd.yaml (packaged)",
+        {k: v for k, v in asdict(params).items()},
+        args.episodes,
+        args.seed,
+        args.max_steps or params.episode_steps_multi,
+        args.batch,
+        args.herders_min,
+        args.herders_max,
+        Path(args.model).name,
+    )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"herdability_{args.controller}.json"
+    try:
+        probes = load_results(path, setup)
+    except ValueError as exc:
+        print(f"herdability: {exc}", file=sys.stderr)
+        return 2
+    cells = {(p["herders"], p["targets"]): p for p in probes}
+    controller, _ = registry.make_controller(args.controller, params, args.model)
+    answers: dict[int, int | None] = {}
+    start = args.herders_min
+    for root in roots:
+
+        def run(n: int, root: int = root) -> None:
+            cell = probe(params, setup, controller, n, root * root)
+            cells[(n, root * root)] = cell
+            probes.append(cell)
+            write_results(path, setup, probes, answers, argv)
+            verdict = "gathers" if cell["gathered"] else "fails"
+            print(
+                f"sqrt(M)={root} N={n}: {verdict} ({cell['successes']}/{cell['episodes']}, "
+                f"mean chi {cell['mean_final_chi']:.3f}, {cell['wall_s']:.0f} s)",
+                flush=True,
+            )
+
+        answer = smallest_team(cells, run, root, start, args.herders_min, args.herders_max)
+        answers[root] = answer
+        write_results(path, setup, probes, answers, argv)
+        print(f"sqrt(M)={root}: smallest N = {answer if answer is not None else f'> {args.herders_max}'}", flush=True)
+        if answer is None:
+            break  # monotone: every larger M fails too
+        start = answer
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
