@@ -8,8 +8,9 @@ max_t chi, the same test). It is designed to be cheap:
 
 * **monotone in N and M.** A team that gathers M targets is assumed to gather them with one more
   herder, and the smallest N for M is assumed not to fall as M grows; so each sqrt(M) starts at
-  the previous one's answer and steps N down (while it gathers) or up (until it gathers). A cell
-  (N, M) is one *probe*; most sqrt(M) need two: the answer and the N below it that fails.
+  the previous answer scaled by the ratio of the sqrt(M) values (the boundary is near-linear in
+  sqrt(M)), never below the previous answer, and steps N down (while it gathers) or up (until it
+  gathers). A cell (N, M) is one *probe*; most sqrt(M) need two: the answer and the N below it.
 * **early stop.** An episode ends once chi = 1 (the evaluator's rule); a probe runs its episodes
   in batches of ``--batch`` and stops at the first batch with an episode that did not gather
   (a failing cell costs one batch, not E episodes).
@@ -196,8 +197,9 @@ def main(argv: list[str] | None = None) -> int:
     cells = {(p["herders"], p["targets"]): p for p in probes}
     controller, _ = registry.make_controller(args.controller, params, args.model)
     answers: dict[int, int | None] = {}
-    start = args.herders_min
+    previous: tuple[int, int] | None = None  # (sqrt(M), smallest N) of the last sqrt(M)
     for root in roots:
+        start = args.herders_min if previous is None else max(previous[1], round(previous[1] * root / previous[0]))
 
         def run(n: int, root: int = root) -> None:
             cell = probe(params, setup, controller, n, root * root)
@@ -217,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sqrt(M)={root}: smallest N = {answer if answer is not None else f'> {args.herders_max}'}", flush=True)
         if answer is None:
             break  # monotone: every larger M fails too
-        start = answer
+        previous = (root, answer)
     return 0
 
 

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# results/open_field: open fields (C = 0 obstacles), issue 24 item 4 (docs/results.md, "Open fields").
+#   results/open_field/run.sh [evaluate|map_sincro|map_ours|plot]...   (default: all four, in order)
+# evaluate:   2H-5T, 5H-50T, 10H-100T at C = 0, E = 200 (seeds 0..199), both controllers, default
+#             idle rule (follow), episode cap episode_steps_multi = 30000 steps.
+# map_sincro: the herdability map in the SINCRO group's setting (config/sincro_open_field.yaml),
+# map_ours:   and in our physics (config/shepherd.yaml); E = 20 per cell, both controllers; the
+#             sqrt(M) subset and the caps are set below (the full 2..25 grid did not fit the budget).
+# plot:       heatmaps (PNG) and tables (Markdown) of both maps.
+# Resumable: the maps skip the cells they hold; the evaluations rerun. CONTROLLERS="policy" (or
+# "vortex") runs one controller's map: two shells run both at once.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+OUT=results/open_field
+ROOTS_SINCRO=${ROOTS_SINCRO:-2,4,7,10,13,16,20,25}
+ROOTS_OURS=${ROOTS_OURS:-2,4,7,10,13,16,20,25}
+stages=("$@")
+[ ${#stages[@]} -gt 0 ] || stages=(evaluate map_sincro map_ours plot)
+for stage in "${stages[@]}"; do
+  case "$stage" in
+    evaluate)
+      for cell in 2:5 5:50 10:100; do
+        n=${cell%%:*} m=${cell##*:}
+        scripts/evaluate --herders "$n" --targets "$m" --obstacles 0 --episodes 200 --seed 0 --controller both \
+          --no-progress --out "$OUT/${n}h${m}t_c0"
+      done ;;
+    map_sincro|map_ours)
+      if [ "$stage" = map_sincro ]; then args=(--params config/sincro_open_field.yaml --roots "$ROOTS_SINCRO")
+      else args=(--roots "$ROOTS_OURS" --max-steps 30000); fi
+      for controller in ${CONTROLLERS:-policy vortex}; do
+        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" "${args[@]}" \
+          --episodes 20 --batch 4 --out "$OUT/${stage#map_}"
+      done ;;
+    plot)
+      scripts/_module shepherd_core.evaluation.herdability_plot "$OUT/sincro" "$OUT/ours" --out "$OUT" ;;
+    *) echo "run.sh: unknown stage '$stage' (evaluate, map_sincro, map_ours, plot)" >&2; exit 2 ;;
+  esac
+done

@@ -1,0 +1,139 @@
+"""Heatmaps and tables of herdability maps (``shepherd_core.evaluation.herdability``).
+
+``python -m shepherd_core.evaluation.herdability_plot DIR [DIR...] --out OUT`` reads every
+``DIR/herdability_<controller>.json`` and writes, per DIR, ``OUT/herdability_<DIR name>.png`` (one
+panel per controller: sqrt(M) across, N up; each probed cell coloured by its mean final chi over
+the episodes it ran, unprobed cells left blank; the boundary, smallest N per sqrt(M), as a line with
+its least-squares fit N = a sqrt(M) + b; the SINCRO group's fits N = 0.84 sqrt(M) - 0.18 (rule)
+and 0.70 sqrt(M) - 0.46 (PPO), read off their comparison_plot.png, dashed) and
+``OUT/herdability_<DIR name>.md`` (the smallest N per sqrt(M) for each controller, the fit).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+SINCRO_FITS = {"SINCRO rule": (0.84, -0.18), "SINCRO PPO": (0.70, -0.46)}
+"""(slope, intercept) of N against sqrt(M) in stefanocovone/shepherding's comparison_plot.png."""
+
+
+def read_maps(directory: Path) -> dict[str, dict[str, Any]]:
+    """{controller: results} of the herdability files in ``directory``."""
+    maps = {}
+    for path in sorted(directory.glob("herdability_*.json")):
+        report = json.loads(path.read_text())
+        maps[report["setup"]["controller"]] = report
+    return maps
+
+
+def boundary(report: dict[str, Any]) -> list[tuple[int, int | None]]:
+    """[(sqrt(M), smallest N or None when even --herders-max fails)] in sqrt(M) order."""
+    return sorted((int(k), v) for k, v in report["smallest_team"].items())
+
+
+def fit(points: list[tuple[int, int | None]]) -> tuple[float, float] | None:
+    """Least-squares (slope, intercept) of N against sqrt(M) over the found boundary points (>= 2)."""
+    found = [(r, n) for r, n in points if n is not None]
+    if len(found) < 2:
+        return None
+    x, y = np.array(found, dtype=float).T
+    slope, intercept = np.polyfit(x, y, 1)
+    return float(slope), float(intercept)
+
+
+def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
+    """One panel per controller: probed cells (mean final chi), the boundary and the fits."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(maps), figsize=(5.2 * len(maps), 4.6), squeeze=False)
+    image = None
+    for ax, (name, report) in zip(axes[0], sorted(maps.items())):
+        setup = report["setup"]
+        grid = np.full((setup["herders_max"] + 1, 26), np.nan)
+        for p in report["probes"]:
+            root = int(round(np.sqrt(p["targets"])))
+            if root < grid.shape[1]:
+                grid[p["herders"], root] = p["mean_final_chi"]
+        image = ax.imshow(grid, origin="lower", cmap="jet", vmin=0.0, vmax=1.0, aspect="auto", interpolation="nearest")
+        points = boundary(report)
+        found = [(r, n) for r, n in points if n is not None]
+        if found:
+            ax.plot(*zip(*found), "w-o", lw=2, ms=4, label="smallest N (mean chi = 1)")
+        line = fit(points)
+        xs = np.array([2.0, 25.0])
+        if line is not None:
+            ax.plot(xs, line[0] * xs + line[1], "w:", lw=1.5, label=f"fit N = {line[0]:.2f} sqrt(M) {line[1]:+.2f}")
+        for (label, (a, b)), style in zip(SINCRO_FITS.items(), ("k--", "m--")):
+            ax.plot(xs, a * xs + b, style, lw=1.2, label=f"{label}: {a:.2f} sqrt(M) {b:+.2f}")
+        ax.set_facecolor("0.8")  # cells not probed
+        ax.set_xlim(1.5, 25.5)
+        ax.set_ylim(0.5, setup["herders_max"] + 0.5)
+        ax.set_xlabel("sqrt(M)")
+        ax.set_ylabel("N")
+        ax.set_title(f"{name}: E = {setup['episodes']}, cap {setup['max_steps']} steps")
+        ax.legend(fontsize=7, loc="upper left")
+    fig.suptitle(title, fontsize=10)
+    if image is not None:
+        fig.colorbar(image, ax=axes[0].tolist(), label="mean final chi (probed cells)")
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def table(maps: dict[str, dict[str, Any]], title: str) -> str:
+    """Markdown: smallest N per sqrt(M) for each controller, with the SINCRO fits' N for comparison."""
+    names = sorted(maps)
+    roots = sorted({r for m in maps.values() for r, _ in boundary(m)})
+    lines = [f"# {title}", ""]
+    for name in names:
+        lines.append(f"- {name}: `{maps[name]['command']}`")
+    lines += ["", "| sqrt(M) | M | " + " | ".join(f"N {n}" for n in names) + " | SINCRO rule fit | SINCRO PPO fit |"]
+    lines.append("|" + "---|" * (4 + len(names)))
+    for r in roots:
+        cells = []
+        for name in names:
+            n = dict(boundary(maps[name])).get(r, "")
+            cells.append(f"> {maps[name]['setup']['herders_max']}" if n is None else str(n))
+        sincro = [f"{a * r + b:.1f}" for a, b in SINCRO_FITS.values()]
+        lines.append(f"| {r} | {r * r} | " + " | ".join(cells) + f" | {' | '.join(sincro)} |")
+    lines.append("")
+    for name in names:
+        line = fit(boundary(maps[name]))
+        probes = maps[name]["probes"]
+        wall = sum(p["wall_s"] for p in probes)
+        text = f"N = {line[0]:.2f} sqrt(M) {line[1]:+.2f}" if line else "too few points"
+        lines.append(f"- {name}: least-squares fit {text}; {len(probes)} cells probed, {wall:.0f} s of wall time")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("dirs", nargs="+", help="directories of herdability_<controller>.json")
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for d in map(Path, args.dirs):
+        maps = read_maps(d)
+        if not maps:
+            print(f"herdability_plot: no herdability_*.json in {d}", file=sys.stderr)
+            return 2
+        setup = next(iter(maps.values()))["setup"]
+        physics = setup["params"]
+        title = f"herdability, C = 0, {d.name}: {setup['params_file']} (dt {physics['dt']}, D {physics['diffusion']})"
+        plot_map(maps, title, out / f"herdability_{d.name}.png")
+        (out / f"herdability_{d.name}.md").write_text(table(maps, title))
+        print(f"wrote {out / f'herdability_{d.name}.png'} and .md")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

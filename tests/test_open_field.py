@@ -1,0 +1,108 @@
+"""Open fields (C = 0): the virtual obstacle of the driving observation, a gathered C = 0 closed loop
+with the committed policy and the vortex heuristic, the evaluator CLI at C = 0, and the herdability
+map's search (smallest N per sqrt(M), resumable file)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from shepherd_core import registry
+from shepherd_core.controllers.vortex import VortexController
+from shepherd_core.evaluation import herdability
+from shepherd_core.evaluation.evaluate import main as evaluate_main
+from shepherd_core.geometry import Obstacles
+from shepherd_core.open_field import virtual_obstacle
+from shepherd_core.params import load_herding
+from shepherd_core.paths import default_model_path
+from shepherd_core.rollout import run_batch
+from shepherd_core.scenario import check_scenario_args
+from shepherd_core.selection import driving_observations, herder_commands, observe, select_targets
+from shepherd_core.sim import BatchSim
+
+NO_OBSTACLES = Obstacles(np.zeros((1, 0, 2)), np.zeros((1, 0)))
+
+
+def test_virtual_obstacle_is_behind_the_goal_at_the_domain_radius(params):
+    r = params.domain_radius
+    t_star = np.array([[3.0, 4.0], [0.0, -12.0], [0.0, 0.0], [0.0, 0.0]])
+    herders = np.array([[9.0, 9.0], [1.0, 1.0], [0.0, 2.0], [0.0, 0.0]])
+    p = virtual_obstacle(herders, t_star, params)
+    np.testing.assert_allclose(p[0], [-0.6 * r, -0.8 * r])
+    np.testing.assert_allclose(p[1], [0.0, r])
+    np.testing.assert_allclose(p[2], [0.0, -r])  # no target at the centre: the herder's own bearing
+    np.testing.assert_allclose(p[3], [r, 0.0])  # both at the centre: still finite
+    assert np.isfinite(p).all()
+
+
+def test_observation_with_no_obstacle(params):
+    rng = np.random.default_rng(3)
+    herders, targets = rng.uniform(-20, 20, (1, 4, 2)), rng.uniform(-20, 20, (1, 30, 2))
+    obs, has, _ = observe(herders, targets, NO_OBSTACLES, params)
+    assert has.any()
+    t_star = obs[..., 2:4]
+    np.testing.assert_array_equal(obs[..., 4:6], virtual_obstacle(herders, t_star, params))
+    chosen, _ = select_targets(herders, targets, params)
+    np.testing.assert_array_equal(driving_observations(herders, targets, chosen, NO_OBSTACLES, params), obs)
+    # The vortex heuristic sees no shadow: it pushes every target straight at the goal.
+    rows = obs[has]
+    push = VortexController(params).push_direction(rows[:, 2:4], rows[:, 4:6])
+    np.testing.assert_allclose(push, -rows[:, 2:4] / np.linalg.norm(rows[:, 2:4], axis=1, keepdims=True))
+    # Every herder gets a finite command; the rng path (closest-obstacle ties) needs no obstacle.
+    for name in registry.controller_names():
+        controller, _ = registry.make_controller(name, params, str(default_model_path()))
+        u = herder_commands(controller, herders, targets, NO_OBSTACLES, params, np.random.default_rng(0))
+        assert np.isfinite(u).all() and (np.abs(u) <= params.herder_speed).all()
+
+
+@pytest.mark.parametrize("name", ["policy", "vortex"])
+def test_open_field_episodes_gather(params, name):
+    """2H-5T, C = 0, seeds 0..3 with the committed model and the vortex heuristic: every episode gathers."""
+    check_scenario_args(2, 5, 0, params)
+    controller, _ = registry.make_controller(name, params, str(default_model_path()))
+    sim = BatchSim.sample(params, 2, 5, 0, [0, 1, 2, 3], max_steps=8000)
+    assert sim.obstacles.count == 0
+    summaries = run_batch(sim, controller, None, None, None, load_herding())
+    assert all(s.success for s in summaries), [s.final_chi for s in summaries]
+
+
+def test_evaluator_cli_accepts_no_obstacles(tmp_path):
+    out = tmp_path / "c0"
+    argv = "--herders 2 --targets 5 --obstacles 0 --episodes 2 --max-steps 200 --workers 1 --no-progress"
+    assert evaluate_main([*argv.split(), "--controller", "vortex", "--out", str(out)]) == 0
+    report = json.loads((out / "results.json").read_text())
+    assert report["setup"]["obstacles"] == 0 and len(report["controllers"]["vortex"]["episodes"]) == 2
+
+
+def test_smallest_team_steps_from_the_previous_answer():
+    """A threshold N >= ceil(sqrt(M) / 2): the search finds it, probing the answer and the N below."""
+    cells: dict = {}
+    probed = []
+
+    def runner(root):
+        def run(n):
+            probed.append((n, root))
+            cells[(n, root * root)] = {"gathered": n >= -(-root // 2)}
+
+        return run
+
+    answers, start = {}, 1
+    for root in (2, 5, 9):
+        answers[root] = start = herdability.smallest_team(cells, runner(root), root, start, 1, 25)
+    assert answers == {2: 1, 5: 3, 9: 5}
+    assert probed == [(1, 2), (1, 5), (2, 5), (3, 5), (3, 9), (4, 9), (5, 9)]
+    assert herdability.smallest_team(cells, runner(30), 30, 5, 1, 12) is None  # needs 15 > herders_max
+
+
+def test_map_is_resumable_and_refuses_another_setup(tmp_path, capsys):
+    argv = "--controller vortex --roots 1 --episodes 1 --max-steps 50 --herders-max 2 --out".split() + [str(tmp_path)]
+    assert herdability.main(argv) == 0
+    path = tmp_path / "herdability_vortex.json"
+    first = json.loads(path.read_text())
+    assert first["probes"] and set(first["smallest_team"]) == {"1"}
+    assert herdability.main(argv) == 0  # every cell is reused
+    assert json.loads(path.read_text())["probes"] == first["probes"]
+    assert herdability.main([*argv, "--batch", "2"]) == 2
+    assert "another setup" in capsys.readouterr().err
