@@ -8,7 +8,8 @@
 #             sqrt(M) subset and the caps are set below (the full 2..25 grid did not fit the budget).
 # plot:       heatmaps (PNG) and tables (Markdown) of both maps.
 # Resumable: the maps skip the cells they hold; the evaluations rerun. CONTROLLERS="policy" (or
-# "vortex") runs one controller's map: two shells run both at once.
+# "vortex") runs one controller's map, CELLS="10:100" (N:M) some of the evaluations: several shells
+# run parts at once.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 OUT=results/open_field
@@ -19,7 +20,7 @@ stages=("$@")
 for stage in "${stages[@]}"; do
   case "$stage" in
     evaluate)
-      for cell in 2:5 5:50 10:100; do
+      for cell in ${CELLS:-2:5 5:50 10:100}; do
         n=${cell%%:*} m=${cell##*:}
         scripts/evaluate --herders "$n" --targets "$m" --obstacles 0 --episodes 200 --seed 0 --controller both \
           --no-progress --out "$OUT/${n}h${m}t_c0"
