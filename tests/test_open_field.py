@@ -77,7 +77,7 @@ def test_evaluator_cli_accepts_no_obstacles(tmp_path):
 
 
 def test_smallest_team_steps_from_the_previous_answer():
-    """A threshold N >= ceil(sqrt(M) / 2): the search finds it, probing the answer and the N below."""
+    """A threshold N >= ceil(sqrt(M) / 2): the search finds it from any start, and the cap decides "none"."""
     cells: dict = {}
     probed = []
 
@@ -92,8 +92,17 @@ def test_smallest_team_steps_from_the_previous_answer():
     for root in (2, 5, 9):
         answers[root] = start = herdability.smallest_team(cells, runner(root), root, start, 1, 25)
     assert answers == {2: 1, 5: 3, 9: 5}
-    assert probed == [(1, 2), (1, 5), (2, 5), (3, 5), (3, 9), (4, 9), (5, 9)]
+    assert probed == [
+        (1, 2),  # sqrt(M) = 2: 1 gathers, the least allowed
+        *[(1, 5), (2, 5), (25, 5), (13, 5), (7, 5), (4, 5), (3, 5)],  # two up fail: the cap, then bisection
+        *[(3, 9), (4, 9), (25, 9), (14, 9), (9, 9), (6, 9), (5, 9)],
+    ]
+    probed.clear()
     assert herdability.smallest_team(cells, runner(30), 30, 5, 1, 12) is None  # needs 15 > herders_max
+    assert probed == [(5, 30), (6, 30), (12, 30)]  # one step up, then the cap decides
+    probed.clear()
+    assert herdability.smallest_team(cells, runner(21), 21, 3, 1, 25) == 11  # bisected in (4, 25]
+    assert probed == [(3, 21), (4, 21), (25, 21), (14, 21), (9, 21), (11, 21), (10, 21)]
 
 
 def test_map_is_resumable_and_refuses_another_setup(tmp_path, capsys):

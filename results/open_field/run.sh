@@ -2,7 +2,9 @@
 # results/open_field: open fields (C = 0 obstacles), issue 24 item 4 (docs/results.md, "Open fields").
 #   results/open_field/run.sh [evaluate|map_sincro|map_ours|plot]...   (default: all four, in order)
 # evaluate:   2H-5T, 5H-50T, 10H-100T at C = 0, E = 200 (seeds 0..199), both controllers, default
-#             idle rule (follow), episode cap episode_steps_multi = 30000 steps.
+#             idle rule (follow), episode cap episode_steps_multi = 30000 steps. (2h5t_c0/results.json
+#             holds both controllers: written by this stage's first version, --controller both; the
+#             records do not depend on it.) WORKERS: --workers (default 2).
 # map_sincro: the herdability map in the SINCRO group's setting (config/sincro_open_field.yaml),
 # map_ours:   and in our physics (config/shepherd.yaml); E = 20 per cell, both controllers; the
 #             sqrt(M) subset and the caps are set below (the full 2..25 grid did not fit the budget).
@@ -22,8 +24,10 @@ for stage in "${stages[@]}"; do
     evaluate)
       for cell in ${CELLS:-2:5 5:50 10:100}; do
         n=${cell%%:*} m=${cell##*:}
-        scripts/evaluate --herders "$n" --targets "$m" --obstacles 0 --episodes 200 --seed 0 --controller both \
-          --no-progress --out "$OUT/${n}h${m}t_c0"
+        for controller in ${CONTROLLERS:-policy vortex}; do
+          scripts/evaluate --herders "$n" --targets "$m" --obstacles 0 --episodes 200 --seed 0 --controller "$controller" \
+            --workers "${WORKERS:-2}" --no-progress --out "$OUT/${n}h${m}t_c0/$controller"
+        done
       done ;;
     map_sincro|map_ours)
       if [ "$stage" = map_sincro ]; then args=(--params config/sincro_open_field.yaml --roots "$ROOTS_SINCRO")

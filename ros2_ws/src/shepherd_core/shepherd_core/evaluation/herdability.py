@@ -10,7 +10,8 @@ max_t chi, the same test). It is designed to be cheap:
   herder, and the smallest N for M is assumed not to fall as M grows; so each sqrt(M) starts at
   the previous answer scaled by the ratio of the sqrt(M) values (the boundary is near-linear in
   sqrt(M)), never below the previous answer, and steps N down (while it gathers) or up (until it
-  gathers). A cell (N, M) is one *probe*; most sqrt(M) need two: the answer and the N below it.
+  gathers: one step up, then the cap ``--herders-max``, then bisection). A cell (N, M) is one
+  *probe*; most sqrt(M) need two: the answer and the N below it.
 * **early stop.** An episode ends once chi = 1 (the evaluator's rule); a probe runs its episodes
   in batches of ``--batch`` and stops at the first batch with an episode that did not gather
   (a failing cell costs one batch, not E episodes).
@@ -103,11 +104,16 @@ def smallest_team(
         while n > low and gathers(n - 1):
             n -= 1
         return n
-    while n < high:
-        n += 1
-        if gathers(n):
-            return n
-    return None
+    if n < high and gathers(n + 1):
+        return n + 1
+    # Far from the start: the cap first (one probe decides "none"), then bisect (fails, gathers].
+    lo, hi = n + 1, high
+    if lo >= hi or not gathers(hi):
+        return None
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        lo, hi = (lo, mid) if gathers(mid) else (mid, hi)
+    return hi
 
 
 def load_results(path: Path, setup: MapSetup) -> list[dict[str, Any]]:
