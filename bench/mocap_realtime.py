@@ -85,16 +85,11 @@ def params_args(args) -> list[str]:
 
 def write_params(args, tmp: Path) -> str | None:
     """A copy of shepherd.yaml with --herder-model and --omega-max (None: the packaged file is used)."""
-    import yaml
-
-    from shepherd_core.params import load_params
+    from shepherd_core.params import load_params, write_params
 
     if args.herder_model == "holonomic":
         return None
-    params = load_params(herder_model=args.herder_model, omega_max=args.omega_max)
-    path = tmp / "params.yaml"
-    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
-    return str(path)
+    return str(write_params(load_params(herder_model=args.herder_model, omega_max=args.omega_max), tmp / "params.yaml"))
 
 
 def wait_for(paths: list[Path], text: str, timeout: float) -> bool:

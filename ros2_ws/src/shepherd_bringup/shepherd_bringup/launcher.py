@@ -37,14 +37,13 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 import rclpy
-import yaml
 from domain_coordinator import domain_id as reserve_domain_id
 from rclpy.signals import SignalHandlerOptions
 from shepherd_msgs.msg import EpisodeStatus
 
 from shepherd_bag.recorder_node import run_info_arg
 from shepherd_core import registry
-from shepherd_core.params import ParamsError, load_params
+from shepherd_core.params import ParamsError, load_params, write_params
 from shepherd_core.paths import default_model_path, repo_root
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_sim import topics
@@ -321,7 +320,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     log_dir.mkdir(parents=True, exist_ok=True)
     if physics_overrides(args):  # every process reads one file: the overrides go into a copy of it
         args.params_file = str(out / "params.yaml")
-        Path(args.params_file).write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
+        write_params(params, args.params_file)
     metrics_path.unlink(missing_ok=True)
 
     dds = dds_env(root)

@@ -379,6 +379,14 @@ def load_params(path: str | Path | None = None, **overrides: Any) -> Params:
     return _load(Params, Path(path) if path is not None else DEFAULT_PARAMS_FILE, overrides)
 
 
+def write_params(params: Params, path: str | Path) -> Path:
+    """Write ``params`` as a physics file that :func:`load_params` reads back to the same values (the
+    copy every process of a run reads when the command line overrides keys); returns the path."""
+    path = Path(path)
+    path.write_text(yaml.safe_dump(params.as_dict(), sort_keys=False))
+    return path
+
+
 def load_training(path: str | Path | None = None, **overrides: Any) -> TrainingConfig:
     """Load and validate the training file (default: the packaged ``training.yaml``); overrides as in
     :func:`load_params`."""
