@@ -4,9 +4,10 @@
 # Resumable: each block of seeds is one scripts/evaluate run into <cell>/s<first>/, skipped when its
 # results.json exists or another runner holds its .running mark. Two lists that two runners can
 # work through side by side: `main` (10H-100T contain, seeds 0..199) and `side` (20H-200T and
-# 50H-500T contain, the follow baseline); with no argument both in turn. Then
+# 50H-500T contain, the follow baseline), and `big` (20H-200T to 200 seeds, then 50H-500T); with no
+# argument all in turn. Then
 # python -m shepherd_core.evaluation.hold_report merges the blocks (hold.md, hold.json, PNGs).
-# Usage: results/hold/run.sh [main|side]   (from anywhere; nice 19; waits while /tmp/shepherd_quiet exists)
+# Usage: results/hold/run.sh [main|side|big]   (from anywhere; nice 19; waits while /tmp/shepherd_quiet exists)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 HOLD=60
@@ -29,10 +30,15 @@ side() {
   c20 0; c50 0; f10 0; f10 25; c20 10; c20 20; c50 2; c20 30; f10 50; c20 40; f10 75; c50 4
   for s in 100 125 150 175; do f10 $s; done
 }
+big() {  # 20H-200T to E = 200, then 50H-500T as far as it gets (both resumable)
+  for s in $(seq 20 10 190); do c20 $s; done
+  for s in $(seq 2 2 198); do c50 $s; done
+}
 case "${1:-all}" in
   main) main ;;
   side) side ;;
-  all) main && side ;;
-  *) echo "usage: results/hold/run.sh [main|side]" >&2 && exit 2 ;;
+  big) big ;;
+  all) main && side && big ;;
+  *) echo "usage: results/hold/run.sh [main|side|big]" >&2 && exit 2 ;;
 esac
-python -m shepherd_core.evaluation.hold_report results/hold
+scripts/_module shepherd_core.evaluation.hold_report results/hold
