@@ -7,7 +7,8 @@ import pytest
 
 from shepherd_core import registry
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.kernels.search import UNSEEN
+from shepherd_core.contain import fence
+from shepherd_core.kernels.records import sensing_of
 from shepherd_core.params import load_herding
 from shepherd_core.rollout import run_batch
 from shepherd_core.search_memory import SearchMemory
@@ -33,7 +34,7 @@ def test_a_herder_stamps_the_cells_it_sees_whole_and_nothing_else(params, herdin
     cx, cy = cell_centres(memory)
     r = np.hypot(cx, cy)
     before = memory.last_seen.copy()
-    assert np.all(before[np.isfinite(before)] == UNSEEN)
+    assert np.all(before[np.isfinite(before)] == -herding.search_stale)  # never seen: stale from the start
     assert np.all(np.isinf(before[0, 0][r < params.goal_radius + XI / 2]))  # the goal and its rim: not searched
     assert np.all(np.isinf(before[0, 0][r > params.domain_radius + herding.search_margin]))
     herders = np.array([[[12.0, 3.0], [-15.0, 0.0]]])
@@ -62,29 +63,29 @@ def test_a_herder_that_sees_nothing_heads_for_what_it_saw_longest_ago(params, he
     np.testing.assert_allclose(np.hypot(*cmd[0, 0]), params.herder_speed)
 
 
-def test_until_a_cell_is_stale_a_blind_herder_sweeps_as_follow_does(params, herding):
+def test_a_blind_herder_fences_until_a_cell_is_stale_and_in_its_cycles_inner_half(params, herding):
     rng = np.random.default_rng(4)
     herders = rng.uniform(-20, 20, (2, 5, 2))
     targets = np.full((2, 3, 2), 40.0)  # no one sees them
+    idle = np.ones((2, 5), bool)
     memory = registry.idle_memory(herding, (2, 5), params, XI)
-    for t in (0.0, 0.5 * herding.search_stale):
-        a, b = np.zeros_like(herders), np.zeros_like(herders)
-        apply_idle_rule(a, herders, targets, np.ones((2, 5), bool), t, params, load_herding(), XI)
-        apply_idle_rule(
-            b, herders, targets, np.ones((2, 5), bool), t, params, herding, XI, memory, np.ones((2, 5), bool)
-        )
-        np.testing.assert_array_equal(a, b)
+    memory.last_seen[np.isfinite(memory.last_seen)] = 0.0  # everything seen at 0 s
+    fenced = np.zeros_like(herders)
+    fence(fenced, herders, targets, idle, params, herding, sensing_of(params, XI))
+    for t in (1.0, 0.5 * herding.search_stale):  # nothing stale yet: all at the fence
+        cmd = np.zeros_like(herders)
+        apply_idle_rule(cmd, herders, targets, idle, t, params, herding, XI, memory)
+        np.testing.assert_array_equal(cmd, fenced)
     late_t = 2 * herding.search_stale
-    late, sweep = np.zeros_like(herders), np.zeros_like(herders)
-    apply_idle_rule(late, herders, targets, np.ones((2, 5), bool), late_t, params, herding, XI, memory)
-    apply_idle_rule(sweep, herders, targets, np.ones((2, 5), bool), late_t, params, load_herding(), XI)
-    # everything it saw at the start is stale now: it searches in the outer half of its sweep cycle,
-    # and sweeps the rim as follow does in the inner half
+    late = np.zeros_like(herders)
+    apply_idle_rule(late, herders, targets, idle, late_t, params, herding, XI, memory)
+    # everything is stale now: it searches in the outer half of its sweep cycle, and keeps to the
+    # fence in the inner half
     f = (np.arange(5) * 0.6180339887498949) % 1.0
     outer = np.cos(2 * np.pi * (late_t / herding.sweep_period + f)) < 0
     assert outer.any() and not outer.all()
     assert (memory.waypoint[:, outer, 0] >= 0).all() and (memory.waypoint[:, ~outer, 0] < 0).all()
-    np.testing.assert_array_equal(late[:, ~outer], sweep[:, ~outer])
+    np.testing.assert_array_equal(late[:, ~outer], fenced[:, ~outer])
 
 
 def test_a_herder_never_reads_another_herders_map(params, herding):
@@ -105,20 +106,20 @@ def test_a_herder_never_reads_another_herders_map(params, herding):
         np.testing.assert_array_equal(other[0, j], cmd[0, j])
 
 
-def test_where_a_target_is_visible_search_is_follow(params, herding):
+def test_where_a_target_far_out_is_visible_search_is_follow(params, herding):
     rng = np.random.default_rng(5)
     herders, targets = rng.uniform(-20, 20, (3, 6, 2)), rng.uniform(-22, 22, (3, 30, 2))
     idle = np.ones((3, 6), bool)
     memory = registry.idle_memory(herding, (3, 6), params, XI)
-    for xi in (None, XI, 5.0):
+    for xi in (XI, 5.0):
         a, b = np.zeros_like(herders), np.zeros_like(herders)
         apply_idle_rule(a, herders, targets, idle, 2.0, params, load_herding(), xi)
         apply_idle_rule(b, herders, targets, idle, 2.0, params, herding, xi, memory)
         d = np.hypot(*(herders[:, :, None] - targets[:, None]).transpose(3, 0, 1, 2))
-        outside = np.hypot(*targets.transpose(2, 0, 1)) > params.goal_radius
-        sees = ((d <= (np.inf if xi is None else xi)) & outside[:, None]).any(axis=2)
+        far = np.hypot(*targets.transpose(2, 0, 1)) > herding.contain_radius
+        sees = ((d <= xi) & far[:, None]).any(axis=2)
+        assert sees.any() and not sees.all()
         np.testing.assert_array_equal(a[sees], b[sees])
-        assert xi is not None or sees.all()
 
 
 def test_search_keeps_its_memory_per_episode_whatever_the_batch(params, herding):
@@ -137,10 +138,10 @@ def test_search_keeps_its_memory_per_episode_whatever_the_batch(params, herding)
         np.testing.assert_array_equal(alone.targets[0], batched.targets[b])
 
 
-def test_without_a_sensing_radius_search_is_follow_bit_for_bit(params, herding):
+def test_without_a_sensing_radius_search_is_contain_bit_for_bit(params, herding):
     assert registry.idle_memory(herding, (2, 3), params, None) is None
     runs = []
-    for h in (load_herding(), herding):
+    for h in (load_herding(idle_behavior="contain"), herding):
         s = BatchSim.sample(params, 3, 8, 1, [21, 22], max_steps=300)
         run_batch(s, VortexController(params), herding=h)
         runs.append((s.herders.copy(), s.targets.copy()))

@@ -32,15 +32,29 @@ def contain(
     ``gate_clearance`` from a target beyond the fence); ``follow`` for the herders that see a
     target beyond ``contain_radius`` or, with a sensing radius, nothing."""
     sensing = sensing_of(params, sensing_radius)
-    fence = fence_mask(herders, targets, idle, sensing, float(herding.contain_radius))
-    others = idle & ~fence
+    fencing = fence_mask(herders, targets, idle, sensing, float(herding.contain_radius))
+    others = idle & ~fencing
     if others.any():
         follow(commands, herders, targets, np.ascontiguousarray(others), times, params, herding, sensing_radius)
-    if fence.any():
+    fence(commands, herders, targets, fencing, params, herding, sensing)
+
+
+def fence(
+    commands: np.ndarray,
+    herders: np.ndarray,
+    targets: np.ndarray,
+    fencing: np.ndarray,
+    params: Params,
+    herding: HerdingConfig,
+    sensing: Sensing,
+) -> None:
+    """Commands (B, N, 2) a.u./s of the herders marked in ``fencing`` (B, N) bool: to their slot
+    on the fence at rho_G + ``fence_gap``, gated at lambda + ``gate_clearance`` from a target beyond it."""
+    if fencing.any():
         fence_command(
             herders,
             targets,
-            fence,
+            fencing,
             commands,
             sensing,
             motion_of(params),

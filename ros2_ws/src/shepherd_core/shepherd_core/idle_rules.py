@@ -23,6 +23,7 @@ from shepherd_core.kernels.records import (
     motion_of,
     sensing_of,
 )
+from shepherd_core.kernels.contain import outside_view
 from shepherd_core.kernels.search import search_idle
 from shepherd_core.params import HerdingConfig, Params
 
@@ -71,14 +72,6 @@ def warm_follow() -> None:
         )
 
 
-# A map with no searchable cell, for the search kernel's arguments under unlimited sensing
-# (where a herder always sees every target and never searches).
-_NO_MAP = (
-    (np.full((1, 1, 1, 1), np.inf), *np.zeros((3, 1, 1)), np.full((1, 1, 2), -1), *np.zeros((4, 1, 1))),
-    SearchGrid(0.0, 1.0, 1, 0.0),
-)
-
-
 def search(
     commands: np.ndarray,
     herders: np.ndarray,
@@ -90,56 +83,68 @@ def search(
     sensing_radius: float | None,
     memory=None,
 ) -> None:
-    """``search``: ``follow`` while a target outside the goal is visible; seeing none (only with a
-    sensing radius), go to a cell of the herder's own coverage map (``memory``, a
-    :class:`~shepherd_core.search_memory.SearchMemory` of the same (B, N)) that it has not seen
-    for ``search_stale`` s, weighed by age, distance and bearing from its own
-    (:func:`shepherd_core.kernels.search.search_waypoint`); with no such cell, ``follow``'s sweep."""
+    """``search``: ``contain`` that, under limited sensing, looks for what it cannot see.
+
+    Unlimited sensing: exactly ``contain`` (:func:`shepherd_core.contain.contain`). With a
+    sensing radius xi, an idle herder that sees a target outside the goal farther than
+    ``contain_radius`` follows it (``follow``); one that sees targets outside the goal only
+    nearer than that fences (``contain``'s slot and gate); one that sees none goes to a cell of
+    its own coverage map (``memory``, a :class:`~shepherd_core.search_memory.SearchMemory` of the
+    same (B, N)) that it has not seen for ``search_stale`` s, weighed by age, distance and
+    bearing from its own (:func:`shepherd_core.kernels.search.search_waypoint`), and fences
+    when no cell is stale: the fence keeps the gathered targets in while the searchers are out."""
+    from shepherd_core.contain import contain, fence
+
     sensing = sensing_of(params, sensing_radius)
-    if sensing.limited:
-        if memory is None:
-            raise ValueError("the search idle rule needs its memory (registry.idle_memory) with a sensing radius")
-        if memory.shape != herders.shape[:2]:
-            raise ValueError(f"search memory holds {memory.shape} herders, the state {herders.shape[:2]}")
-        maps, grid, settings, keep = memory.maps, memory.grid, memory.settings, memory.keep
-    else:
-        (maps, grid), settings, keep = _NO_MAP, SearchSettings(1.0, 0.0, 0.0), 0.0
+    if not sensing.limited:
+        contain(commands, herders, targets, idle, times, params, herding, sensing_radius)
+        return
+    if memory is None:
+        raise ValueError("the search idle rule needs its memory (registry.idle_memory) with a sensing radius")
+    if memory.shape != herders.shape[:2]:
+        raise ValueError(f"search memory holds {memory.shape} herders, the state {herders.shape[:2]}")
+    view = outside_view(herders, targets, idle, sensing, float(herding.contain_radius))
+    following = np.ascontiguousarray(idle & (view == 2))
+    if following.any():
+        follow(commands, herders, targets, following, times, params, herding, sensing_radius)
+    searching = np.ascontiguousarray(idle & (view != 2))
+    fencing = np.zeros_like(searching)
     search_idle(
         herders,
-        targets,
-        idle,
+        searching,
         times,
         commands,
-        sensing,
+        fencing,
         motion_of(params),
         follow_settings(params, herding, sensing),
-        keep,
-        maps,
-        grid,
-        settings,
+        memory.keep,
+        memory.maps,
+        memory.grid,
+        memory.settings,
     )
+    fence(commands, herders, targets, fencing, params, herding, sensing)
 
 
 def warm_search() -> None:
-    """Compile the search kernels for unlimited and limited sensing."""
+    """Compile the search kernels (the rest are follow's and contain's)."""
     from shepherd_core.kernels.search import search_see
 
     h, t = np.zeros((1, 2, 2)), np.ones((1, 3, 2)) * 9.0
+    idle = np.ones((1, 2), dtype=np.bool_)
     last_seen = np.zeros((1, 2, 4, 4))
     grid = SearchGrid(-4.0, 2.0, 4, 1.0)
-    search_see(h, np.ones((1, 2), dtype=np.bool_), np.zeros(1), last_seen, grid)
-    for sensing in (Sensing(5.0, np.inf, False), Sensing(5.0, 6.0, True)):
-        search_idle(
-            h,
-            t,
-            np.ones((1, 2), dtype=np.bool_),
-            np.zeros(1),
-            np.zeros((1, 2, 2)),
-            sensing,
-            Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01),
-            FollowSettings(3.0, 20.0, 8.0, 31.0),
-            7.5,
-            (last_seen, *np.zeros((2, 4, 4)), np.zeros((1, 2)), np.full((1, 2, 2), -1), *np.zeros((4, 1, 2))),
-            grid,
-            SearchSettings(1.0, 10.0, 60.0),
-        )
+    search_see(h, idle, np.zeros(1), last_seen, grid)
+    outside_view(h, t, idle, Sensing(5.0, 6.0, True), 8.0)
+    search_idle(
+        h,
+        idle,
+        np.zeros(1),
+        np.zeros((1, 2, 2)),
+        np.zeros((1, 2), dtype=np.bool_),
+        Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01),
+        FollowSettings(3.0, 20.0, 8.0, 31.0),
+        7.5,
+        (last_seen, *np.zeros((2, 4, 4)), np.zeros((1, 2)), np.full((1, 2, 2), -1), *np.zeros((4, 1, 2))),
+        grid,
+        SearchSettings(1.0, 10.0, 60.0),
+    )

@@ -166,11 +166,14 @@ register_idle_rule(
 register_idle_rule(
     IdleRuleSpec(
         "search",
-        "follow; seeing nothing, visit the cells its own coverage map has not seen for search_stale s, else sweep",
+        "contain; seeing nothing, visit the cells its own coverage map has not seen for search_stale s, else fence",
         "shepherd_core.idle_rules:search",
         {
             "follow_standoff": (0.0, float("inf"), True),
             "sweep_period": (0.0, float("inf"), False),
+            "fence_gap": (0.0, float("inf"), False),
+            "contain_radius": (0.0, float("inf"), True),
+            "gate_clearance": (0.0, float("inf"), True),
             "search_stale": (0.0, float("inf"), True),
             "search_cell": (0.0, 1.0, False),
             "search_margin": (0.0, float("inf"), True),

@@ -19,7 +19,7 @@ import numpy as np
 
 from shepherd_core import portable_math
 from shepherd_core.kernels.records import SearchGrid, SearchSettings
-from shepherd_core.kernels.search import UNSEEN, search_see
+from shepherd_core.kernels.search import search_see
 from shepherd_core.params import HerdingConfig, Params
 
 
@@ -49,14 +49,17 @@ class SearchMemory:
         searchable = (r <= extent) & (r >= self.keep)
         self.grid = SearchGrid(float(x0), cell, n, xi - half_diag)
         self.settings = SearchSettings(
-            float(herding.search_distance_weight), float(herding.search_sector_weight), float(herding.search_stale)
+            float(herding.search_distance_weight),
+            float(herding.search_sector_weight),
+            float(herding.search_stale),
         )
         self.angle = np.ascontiguousarray(portable_math.arctan2(cy, cx))
         # Targets leak out of the goal by diffusion: the rim band (cells from which the herder sees
         # into rho_G..rho_G + xi) gets new targets without any herder, the outer cells only from
         # their neighbours; so the rim's age counts search_rim_rate times faster.
         self.rate = np.where(r < self.keep + xi, float(herding.search_rim_rate), 1.0)
-        template = np.where(searchable, UNSEEN, np.inf)
+        # a cell never seen is stale from the start: as if seen search_stale s before it
+        template = np.where(searchable, -float(herding.search_stale), np.inf)
         self.last_seen = np.empty((*shape, n, n))
         self.last_seen[...] = template
         self.next_stale = np.full(shape, -np.inf)  # s: no cell of the map turns stale before

@@ -14,16 +14,17 @@
 #     closest herder). With nothing visible (only possible with a sensing radius), sweep: orbit
 #     the goal counter-clockwise at v_H while the orbit radius breathes between rho_G + xi/2 and
 #     R + xi with period sweep_period, each herder at its own phase.
-#   search: follow, except with nothing visible (only with a sensing radius xi): each herder
-#     keeps its own coverage map (docs/core.md, "search with memory"; shepherd_core/search_memory.py),
-#     the time it last saw each cell whole. It sweeps as follow does until a cell turns stale
-#     (unseen for search_stale s plus search_sector_weight s per rad from its own bearing
-#     2 pi frac(j * golden ratio)); then, in the outer half of its sweep cycle only (the inner half
-#     keeps sweeping the goal's rim, where gathered targets leak out), it goes to the stale cell with
-#     the least -age + search_distance_weight * travel time. No map is shared; a herder process
-#     restarted mid-episode starts with an empty map. Same records as follow without xi.
-#     Not the default: at xi = 2.5 it gathers 89.0% against follow's 84.5% (seeds 0..199) with about
-#     the same t_g (results/sensing_memory), short of issue 24's targets; follow keeps every record.
+#   search: contain, and with a sensing radius xi a search for what it cannot see: an idle herder
+#     that sees a target outside the goal beyond contain_radius follows it (follow); one that sees
+#     none goes to a cell of its own coverage map (docs/core.md, "search with memory";
+#     shepherd_core/search_memory.py: the time it last saw each cell whole) unseen for
+#     search_stale s (plus search_sector_weight s per rad from its own bearing 2 pi frac(j * golden
+#     ratio); a cell never seen is stale from the start), the one with the least -age +
+#     search_distance_weight * travel time, in the outer half of its sweep cycle only; in the inner
+#     half, with no stale cell, or seeing targets outside only near the goal, it fences as contain
+#     does (without the fence the gathered targets leak out within seconds). No map is shared; a
+#     herder process restarted mid-episode starts with an empty map. Without xi it is contain.
+#     Not the default: at xi = 2.5 it gathers more than follow but slower (results/sensing_memory).
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
@@ -41,12 +42,13 @@ fence_gap: 0.5            # a.u.; fence radius rho_G + 0.5 = 5.5 (10 herders: >=
 contain_radius: 8.0       # a.u. from the goal centre; = rho_G + fence_gap + lambda, the fence's reach (10 slowed t_g by 7.6% on seeds 0..49)
 gate_clearance: 0.5       # a.u.; gate at lambda + 0.5 = 3 from the target
 # search (used only with a sensing radius xi; follow_standoff and sweep_period as above):
-search_stale: 120.0       # s: a cell unseen this long (by this herder) is searched; until then the herder sweeps
+search_stale: 120.0       # s: a cell unseen this long (by this herder) is searched again; until then the herder fences
 search_cell: 0.5          # cell side as a fraction of xi (a cell is seen when all of it is within xi: its
                           # centre within xi - cell/sqrt 2 = 0.65 xi); smaller = finer map, more cells to scan
-search_margin: 5.0        # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R)
+search_margin: 15.0       # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R;
+                          # with 5, seed 35 at xi = 2.5 lost a target that had gone out to r = 31..46)
 search_distance_weight: 1.0   # s of staleness worth 1 s of travel at v_H
-search_sector_weight: 120.0   # s per rad: a cell 1 rad from the herder's own bearing turns stale 120 s later
-                              # than one on it; splits the search between herders without messages
+search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own bearing turns stale 3 s later than
+                              # one on it (spreads the herders' first searches without messages; 0, 10, 120: slower)
 search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
                           # counts this many times faster: targets diffuse out of the goal there

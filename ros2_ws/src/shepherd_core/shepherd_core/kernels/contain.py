@@ -72,6 +72,36 @@ def fence_mask(herders, targets, idle, sensing, contain_radius):
 
 
 @njit(cache=True, error_model="numpy")
+def outside_view(herders, targets, idle, sensing, contain_radius):
+    """(B, N) int8 for the ``idle`` (B, N) herders: 2 if the herder sees a target outside the goal
+    farther than ``contain_radius`` (a.u.) from the goal centre, else 1 if it sees one outside the
+    goal, else 0 (other rows 0). sensing = (rho_G, xi, limited)."""
+    goal_radius, sensing_radius, limited = sensing
+    n_ep, n = herders.shape[0], herders.shape[1]
+    m = targets.shape[1]
+    out = np.zeros((n_ep, n), dtype=np.int8)
+    r_goal2, r_far2, xi2 = goal_radius * goal_radius, contain_radius * contain_radius, sensing_radius * sensing_radius
+    for b in range(n_ep):
+        for j in range(n):
+            if not idle[b, j]:
+                continue
+            hx, hy = herders[b, j, 0], herders[b, j, 1]
+            for i in range(m):
+                tx, ty = targets[b, i, 0], targets[b, i, 1]
+                r2 = tx * tx + ty * ty
+                if not r2 > r_goal2:
+                    continue
+                dx, dy = tx - hx, ty - hy
+                if limited and dx * dx + dy * dy > xi2:
+                    continue
+                out[b, j] = 1
+                if r2 > r_far2:
+                    out[b, j] = 2
+                    break
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def fence_command(herders, targets, fence, out, sensing, motion, fence_radius, gate_distance):
     """Commands (a.u./s) into ``out`` (B, N, 2) of the herders marked in ``fence`` (B, N): to their
     slot on the circle of radius ``fence_radius`` (a.u.), gated at ``gate_distance`` (a.u.) from

@@ -22,9 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
-from shepherd_core.kernels.idle import GOLDEN, _toward, follow_command, nearest_visible_outside, sweep_command
+from shepherd_core.kernels.idle import GOLDEN, _toward
 
-UNSEEN = 0.0  # s: last_seen of a cell never seen: as if seen at the start (it becomes stale like the others)
 # The idle rule does not see obstacles: a searching herder that stops getting closer to its
 # waypoint (an obstacle's potential holds it) slides sideways, and then gives the cell up.
 SLIDE_AFTER = 0.25  # s without progress (2 a.u. of travel at v_H): slide at right angles to the way
@@ -114,18 +113,15 @@ def around_goal(hx, hy, gx, gy, keep, herder_speed, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def search_idle(herders, targets, idle, t, out, sensing, motion, follow, keep, maps, grid, search):
-    """The ``search`` idle rule, written into ``out`` (B, N, 2) a.u./s for the herders marked in
-    ``idle`` (B, N) bool (other rows are left as they are).
-
-    A herder that sees a target outside the goal follows the nearest one exactly as ``follow``
-    does (:func:`shepherd_core.kernels.idle.follow_command`; ``follow``: a :class:`FollowSettings`);
-    one that sees none (only with a sensing radius) goes at v_H to the centre of the stale cell
-    :func:`search_waypoint` picks in its own map, around the disc of radius ``keep`` a.u. about
-    the goal (:func:`around_goal`), and sweeps as ``follow`` does while none is stale. It goes
-    only in the outer half of its sweep's breathing cycle (its phase f as in ``follow``): in the
-    inner half it sweeps the goal's rim, where the gathered targets diffuse out, whatever its map
-    says (without that rim sweep the gathered swarm leaks out within seconds).
+def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, search):
+    """The ``search`` idle rule's search, for the herders marked in ``idle`` (B, N) bool (those
+    that see no target outside the goal beyond ``contain_radius``; limited sensing only): each goes
+    at v_H to the centre of the stale cell :func:`search_waypoint` picks in its own map, around the
+    disc of radius ``keep`` a.u. about the goal (:func:`around_goal`); with no stale cell, or in
+    the inner half of its sweep's breathing cycle (phase f as in ``follow``; ``follow``: a
+    :class:`FollowSettings`), it is marked in ``fence`` (B, N) bool instead (the caller sends
+    it to its fence slot: without that the gathered targets leak out of the goal within seconds).
+    Commands into ``out`` (B, N, 2) a.u./s.
     ``maps`` = (last_seen (B, N, n, n) s, angle (n, n) rad, rate (n, n), next_stale (B, N) s when a
     cell turns stale next (no scan before), waypoint (B, N, 2) int64 cell (iy, ix) or -1, chosen
     (B, N) s when it was chosen, searched (B, N) s of the herder's last search step,
@@ -137,50 +133,38 @@ def search_idle(herders, targets, idle, t, out, sensing, motion, follow, keep, m
     to its way (to its left), after GIVE_UP_AFTER s it stamps the cell as seen and chooses again.
     """
     last_seen, angle, rate, next_stale, waypoint, chosen, searched, best_d, improved = maps
-    goal_radius, sensing_radius, use_sensing = sensing
     herder_speed, dt = motion.herder_speed, motion.dt
-    r_goal2 = goal_radius * goal_radius
     x0, cell = grid.x0, grid.cell
     for b in range(herders.shape[0]):
         for j in range(herders.shape[1]):
             if not idle[b, j]:
                 continue
             hx, hy = herders[b, j, 0], herders[b, j, 1]
-            best = nearest_visible_outside(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing)
-            if best >= 0:
-                f = (j * GOLDEN) % 1.0
-                tx, ty = targets[b, best, 0], targets[b, best, 1]
-                out[b, j, 0], out[b, j, 1] = follow_command(hx, hy, tx, ty, f, follow.standoff, herder_speed, dt)
-            elif use_sensing:
-                f = (j * GOLDEN) % 1.0
-                # the sweep's own phase: in its inner half the herder is back on the goal's rim
-                outer = math.cos(2.0 * math.pi * (t[b] / follow.sweep_period + f)) < 0.0
-                iy, ix = waypoint[b, j, 0], waypoint[b, j, 1]
-                if iy >= 0 and t[b] - improved[b, j] > GIVE_UP_AFTER:
-                    last_seen[b, j, iy, ix] = t[b]  # out of reach from here: as good as seen
-                if (
-                    iy < 0
-                    or not outer
-                    or not t[b] - searched[b, j] < 1.5 * dt
-                    or not last_seen[b, j, iy, ix] < chosen[b, j]
-                ):
-                    iy, ix = -1, -1
-                    if outer and t[b] >= next_stale[b, j]:
-                        iy, ix, next_stale[b, j] = search_waypoint(
-                            last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
-                        )
-                    waypoint[b, j, 0], waypoint[b, j, 1], chosen[b, j] = iy, ix, t[b]
-                    best_d[b, j], improved[b, j] = np.inf, t[b]
-                searched[b, j] = t[b]
-                if iy < 0:
-                    out[b, j, 0], out[b, j, 1] = sweep_command(hx, hy, t[b], f, follow, sensing_radius, herder_speed)
-                else:
-                    gx, gy = x0 + (ix + 0.5) * cell, x0 + (iy + 0.5) * cell
-                    ux, uy = around_goal(hx, hy, gx, gy, keep, herder_speed, dt)
-                    ox, oy = gx - hx, gy - hy
-                    d = math.sqrt(ox * ox + oy * oy)
-                    if d < best_d[b, j] - PROGRESS * herder_speed * dt:
-                        best_d[b, j], improved[b, j] = d, t[b]
-                    elif t[b] - improved[b, j] > SLIDE_AFTER:
-                        ux, uy = -uy, ux
-                    out[b, j, 0], out[b, j, 1] = ux, uy
+            f = (j * GOLDEN) % 1.0
+            # the sweep's own phase: in its inner half the herder keeps to the fence
+            outer = math.cos(2.0 * math.pi * (t[b] / follow.sweep_period + f)) < 0.0
+            iy, ix = waypoint[b, j, 0], waypoint[b, j, 1]
+            if iy >= 0 and t[b] - improved[b, j] > GIVE_UP_AFTER:
+                last_seen[b, j, iy, ix] = t[b]  # out of reach from here: as good as seen
+            kept = iy >= 0 and outer and t[b] - searched[b, j] < 1.5 * dt and last_seen[b, j, iy, ix] < chosen[b, j]
+            if not kept:
+                iy, ix = -1, -1
+                if outer and t[b] >= next_stale[b, j]:
+                    iy, ix, next_stale[b, j] = search_waypoint(
+                        last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
+                    )
+                waypoint[b, j, 0], waypoint[b, j, 1], chosen[b, j] = iy, ix, t[b]
+                best_d[b, j], improved[b, j] = np.inf, t[b]
+            searched[b, j] = t[b]
+            if iy < 0:
+                fence[b, j] = True
+                continue
+            gx, gy = x0 + (ix + 0.5) * cell, x0 + (iy + 0.5) * cell
+            ux, uy = around_goal(hx, hy, gx, gy, keep, herder_speed, dt)
+            ox, oy = gx - hx, gy - hy
+            d = math.sqrt(ox * ox + oy * oy)
+            if d < best_d[b, j] - PROGRESS * herder_speed * dt:
+                best_d[b, j], improved[b, j] = d, t[b]
+            elif t[b] - improved[b, j] > SLIDE_AFTER:
+                ux, uy = -uy, ux
+            out[b, j, 0], out[b, j, 1] = ux, uy
