@@ -113,5 +113,13 @@ def test_map_is_resumable_and_refuses_another_setup(tmp_path, capsys):
     assert first["probes"] and set(first["smallest_team"]) == {"1"}
     assert herdability.main(argv) == 0  # every cell is reused
     assert json.loads(path.read_text())["probes"] == first["probes"]
+    assert first["setup"]["idle_behavior"] == "follow"  # herding.yaml's
     assert herdability.main([*argv, "--batch", "2"]) == 2
     assert "another setup" in capsys.readouterr().err
+    assert herdability.main([*argv, "--idle-behavior", "contain"]) == 2  # another idle rule: another map
+
+
+def test_map_runs_with_another_idle_rule(tmp_path):
+    argv = "--controller vortex --roots 1 --episodes 1 --max-steps 50 --herders-max 1 --idle-behavior contain --out"
+    assert herdability.main([*argv.split(), str(tmp_path)]) == 0
+    assert json.loads((tmp_path / "herdability_vortex.json").read_text())["setup"]["idle_behavior"] == "contain"

@@ -20,6 +20,8 @@ max_t chi, the same test). It is designed to be cheap:
 * **resumable.** Every finished probe is appended to ``DIR/herdability_<controller>.json``; a rerun
   with the same setup skips the probes it holds (a different setup is refused).
 
+``--idle-behavior`` picks the herders' idle rule (default: herding.yaml's, ``follow``); ``contain``
+holds the gathered targets in, which the SINCRO setting's strong noise (D = 1) needs.
 ``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
 is the SINCRO group's setting as far as shepherd.yaml can express it (docs/results.md, "Open fields").
 ``python -m shepherd_core.evaluation.herdability_plot DIR`` draws the heatmap and the table.
@@ -58,6 +60,7 @@ class MapSetup:
     herders_min: int
     herders_max: int
     model: str
+    idle_behavior: str
 
 
 def probe(params: Params, setup: MapSetup, controller: Any, herders: int, targets: int) -> dict[str, Any]:
@@ -65,7 +68,7 @@ def probe(params: Params, setup: MapSetup, controller: Any, herders: int, target
 
     Returns {herders, targets, gathered (bool: all E gathered), episodes (run), successes,
     mean_final_chi, t_g_steps (of the successes), wall_s}."""
-    herding = load_herding()
+    herding = load_herding(idle_behavior=setup.idle_behavior)
     start = time.perf_counter()
     records = []
     for first in range(setup.seed, setup.seed + setup.episodes, setup.batch):
@@ -162,6 +165,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--herders-max", type=int, default=25)
     ap.add_argument("--params", default=None, help="physics file (default: the packaged shepherd.yaml)")
     ap.add_argument("--model", default=str(default_model_path()), help="policy file (default models/driving_policy.pt)")
+    ap.add_argument(
+        "--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: herding.yaml's)"
+    )
     ap.add_argument("--out", required=True, help="directory of herdability_<controller>.json")
     args = ap.parse_args(argv)
     try:
@@ -191,6 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         args.herders_min,
         args.herders_max,
         Path(args.model).name,
+        args.idle_behavior or load_herding().idle_behavior,
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
