@@ -1,9 +1,11 @@
 """results/sensing_memory: success and t_g against the sensing radius xi, follow against search.
 
 Reads the evaluator's results.json files (10H-100T C=3, the policy, seeds 0..199): follow at
-xi = 2.5 and 5 from results/robust/sensing, full sensing (where search is follow bit for bit)
-from the first 200 episodes of results/robust/ablation/10h100t_c3_follow, search from this
-folder; the held-out seeds 1000..1099 where present. Writes summary.md and sensing_memory.png here.
+xi = 2.5 and 5 from results/robust/sensing, follow at full sensing from the first 200 episodes of
+results/robust/ablation/10h100t_c3_follow, search at full sensing (where it is contain bit for
+bit) from contain's blocks in results/hold (t_g is the gathering's; the hold after it changes
+nothing before), search from this folder; the held-out seeds 1000..1099 where present.
+Writes summary.md and sensing_memory.png here.
 Usage: python results/sensing_memory/plot.py
 """
 
@@ -61,6 +63,13 @@ def seed_ranges(seeds: list[int]) -> str:
     return ", ".join(out)
 
 
+def contain_full_sensing() -> list[dict] | None:
+    """contain's 10H-100T C=3 records at full sensing, seeds 0..199 (results/hold/10h100t_contain/s*)."""
+    parts = sorted((RESULTS / "hold/10h100t_contain").glob("s*/results.json"))
+    rows = [r for p in parts for r in json.loads(p.read_text())["controllers"]["policy"]["episodes"]]
+    return sorted(rows, key=lambda r: r["seed"]) or None
+
+
 def main() -> None:
     full = episodes(RESULTS / "robust/ablation/10h100t_c3_follow/results.json", first=200)
     follow = {
@@ -71,7 +80,7 @@ def main() -> None:
     search = {
         2.5: episodes(HERE / "search_xi2.5/results.json"),
         5.0: episodes(HERE / "search_xi5/results.json"),
-        math.inf: full,  # no sensing radius: search is follow bit for bit (tests/test_search_memory.py)
+        math.inf: contain_full_sensing(),  # no sensing radius: search is contain bit for bit (tests)
     }
     rows = [("follow", xi, stats(follow[xi])) for xi in XI] + [("search", xi, stats(search[xi])) for xi in XI]
     held = [
@@ -88,7 +97,8 @@ def main() -> None:
         "10H-100T, C = 3, limit 30000 steps. t_g: mean ± std over successful episodes, steps of 0.01 s.",
         "Commands: results/sensing_memory/run.sh (search, in parts of 50 seeds; follow on the held-out seeds);",
         "follow at xi = 2.5 and 5: results/robust/sensing (re-run at xi = 2.5 here: follow_xi2.5, the same records);",
-        "full sensing: results/robust/ablation/10h100t_c3_follow, its first 200 episodes (search = follow there).",
+        "full sensing: results/robust/ablation/10h100t_c3_follow, its first 200 episodes (follow), and",
+        "results/hold/10h100t_contain (search = contain there). t_g / full sensing: over follow's full-sensing t_g.",
         "",
         "| controller | idle rule | xi | seeds | success | t_g [steps] | t_g / full sensing |",
         "|---|---|---|---|---|---|---|",
