@@ -88,6 +88,27 @@ def test_a_blind_herder_fences_until_a_cell_is_stale_and_in_its_cycles_inner_hal
     np.testing.assert_array_equal(late[:, ~outer], fenced[:, ~outer])
 
 
+def test_a_blind_herder_first_explores_its_own_sector_in_either_half_of_its_cycle(params, herding):
+    herders = np.array([[[-15.0, 0.0], [0.0, 15.0], [15.0, 0.0], [0.0, -15.0]]])
+    targets = np.full((1, 1, 2), 60.0)  # no one sees it
+    memory = registry.idle_memory(herding, (1, 4), params, XI)
+    cmd = np.zeros_like(herders)
+    apply_idle_rule(cmd, herders, targets, np.ones((1, 4), bool), 0.0, params, herding, XI, memory)
+    # at t = 0 herder 0 is in the inner half of its cycle (it would fence), but its sector, bearings
+    # within pi/4 of its slot at 0 rad, has never been seen: it heads there, into +x, at v_H
+    iy, ix = memory.waypoint[0, 0]
+    assert iy >= 0 and abs(memory.angle[iy, ix]) <= np.pi / 4
+    assert cmd[0, 0, 0] > 0 and np.hypot(*cmd[0, 0]) == pytest.approx(params.herder_speed)
+    explored = herding.replace(search_explore=0.0)  # without exploration: the fence
+    other = registry.idle_memory(explored, (1, 4), params, XI)
+    fenced = np.zeros_like(herders)
+    apply_idle_rule(fenced, herders, targets, np.ones((1, 4), bool), 0.0, params, explored, XI, other)
+    assert other.waypoint[0, 0, 0] < 0
+    expected = np.zeros_like(herders)
+    fence(expected, herders, targets, np.array([[True, False, False, False]]), params, explored, sensing_of(params, XI))
+    np.testing.assert_array_equal(fenced[0, 0], expected[0, 0])
+
+
 def test_a_herder_never_reads_another_herders_map(params, herding):
     rng = np.random.default_rng(3)
     herders = rng.uniform(-20, 20, (1, 4, 2))

@@ -146,5 +146,5 @@ def warm_search() -> None:
         7.5,
         (last_seen, *np.zeros((2, 4, 4)), np.zeros((1, 2)), np.full((1, 2, 2), -1), *np.zeros((4, 1, 2))),
         grid,
-        SearchSettings(1.0, 10.0, 60.0),
+        SearchSettings(1.0, 10.0, 60.0, 1.0),
     )

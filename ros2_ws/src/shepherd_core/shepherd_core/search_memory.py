@@ -52,6 +52,7 @@ class SearchMemory:
             float(herding.search_distance_weight),
             float(herding.search_sector_weight),
             float(herding.search_stale),
+            float(herding.search_explore),
         )
         self.angle = np.ascontiguousarray(portable_math.arctan2(cy, cx))
         # Targets leak out of the goal by diffusion: the rim band (cells from which the herder sees

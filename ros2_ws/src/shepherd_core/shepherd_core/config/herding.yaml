@@ -16,15 +16,16 @@
 #     R + xi with period sweep_period, each herder at its own phase.
 #   search: contain, and with a sensing radius xi a search for what it cannot see: an idle herder
 #     that sees a target outside the goal beyond contain_radius follows it (follow); one that sees
-#     none goes to a cell of its own coverage map (docs/core.md, "search with memory";
-#     shepherd_core/search_memory.py: the time it last saw each cell whole) unseen for
-#     search_stale s (plus search_sector_weight s per rad from its own bearing 2 pi frac(j * golden
-#     ratio); a cell never seen is stale from the start), the one with the least -age +
-#     search_distance_weight * travel time, in the outer half of its sweep cycle only; in the inner
-#     half, with no stale cell, or seeing targets outside only near the goal, it fences as contain
-#     does (without the fence the gathered targets leak out within seconds). No map is shared; a
-#     herder process restarted mid-episode starts with an empty map. Without xi it is contain.
-#     Not the default: at xi = 2.5 it gathers more than follow but slower (results/sensing_memory).
+#     none first explores its own sector (bearings within pi/N of its fence slot 2 pi j/N): it goes
+#     to the nearest cell of its own coverage map (docs/core.md, "search with memory";
+#     shepherd_core/search_memory.py: the time it last saw each cell whole) there that it has never
+#     seen; then, in the outer half of its sweep cycle only, to a stale cell: one never seen, or
+#     unseen for search_stale s, plus search_sector_weight s per rad from its own bearing
+#     2 pi frac(j * golden ratio), the one with the least -age + search_distance_weight * travel
+#     time; in the inner half, with no stale cell, or seeing targets outside only near the goal, it
+#     fences as contain does (without the fence the gathered targets leak out within seconds). No
+#     map is shared; a herder process restarted mid-episode starts with an empty map. Without xi it
+#     is contain. Not the default: follow keeps every committed record (results/sensing_memory).
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
@@ -42,13 +43,15 @@ fence_gap: 0.5            # a.u.; fence radius rho_G + 0.5 = 5.5 (10 herders: >=
 contain_radius: 8.0       # a.u. from the goal centre; = rho_G + fence_gap + lambda, the fence's reach (10 slowed t_g by 7.6% on seeds 0..49)
 gate_clearance: 0.5       # a.u.; gate at lambda + 0.5 = 3 from the target
 # search (used only with a sensing radius xi; follow_standoff and sweep_period as above):
-search_stale: 120.0       # s: a cell unseen this long (by this herder) is searched again; until then the herder fences
+search_stale: 120.0       # s: a cell this herder saw this long ago is stale again (one it never saw is stale from the start)
 search_cell: 0.5          # cell side as a fraction of xi (a cell is seen when all of it is within xi: its
                           # centre within xi - cell/sqrt 2 = 0.65 xi); smaller = finer map, more cells to scan
-search_margin: 15.0       # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R;
-                          # with 5, seed 35 at xi = 2.5 lost a target that had gone out to r = 31..46)
+search_margin: 5.0        # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R); screened
+                          # at xi = 2.5 on 36 seeds (results/sensing_memory/screen.py): 0 and 2.5 lose episodes, 5 is
+                          # the fastest, 8 and 15 gather as often but slower (a larger map to explore)
 search_distance_weight: 1.0   # s of staleness worth 1 s of travel at v_H
 search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own bearing turns stale 3 s later than
-                              # one on it (spreads the herders' first searches without messages; 0, 10, 120: slower)
+                              # one on it (spreads the herders' later searches without messages; 0, 10, 120: slower)
+search_explore: 1.0       # 1: explore the own sector first (in either half of the cycle); 0: no (t_g +50% on the screen)
 search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
                           # counts this many times faster: targets diffuse out of the goal there

@@ -132,3 +132,4 @@ class SearchSettings(NamedTuple):
     distance_weight: float
     sector_weight: float
     stale: float
+    explore: float

@@ -88,6 +88,28 @@ def search_waypoint(last_seen, angle, rate, b, j, t, hx, hy, grid, search, herde
 
 
 @njit(cache=True, error_model="numpy")
+def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid):
+    """The nearest cell (iy, ix) that herder (b, j) at (hx, hy) has never seen (last_seen < 0) in
+    its own sector (bearing within pi / n_herders of its fence slot 2 pi j / n_herders); (-1, -1)
+    when it has seen all of it."""
+    x0, cell, n = grid.x0, grid.cell, grid.n
+    own, half = 2.0 * math.pi * j / n_herders, math.pi / n_herders
+    best_y, best_x, best = -1, -1, np.inf
+    for iy in range(n):
+        cy = x0 + (iy + 0.5) * cell - hy
+        for ix in range(n):
+            if not last_seen[b, j, iy, ix] < 0.0:
+                continue
+            if abs((angle[iy, ix] - own + math.pi) % (2.0 * math.pi) - math.pi) > half:
+                continue
+            cx = x0 + (ix + 0.5) * cell - hx
+            d2 = cx * cx + cy * cy
+            if d2 < best:
+                best_y, best_x, best = iy, ix, d2
+    return best_y, best_x
+
+
+@njit(cache=True, error_model="numpy")
 def around_goal(hx, hy, gx, gy, keep, herder_speed, dt):
     """Command (a.u./s) from (hx, hy) to (gx, gy) that never crosses the disc of radius ``keep``
     about the goal centre (rho_G + xi/2: a herder inside the goal would push gathered targets out):
@@ -146,10 +168,18 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
             iy, ix = waypoint[b, j, 0], waypoint[b, j, 1]
             if iy >= 0 and t[b] - improved[b, j] > GIVE_UP_AFTER:
                 last_seen[b, j, iy, ix] = t[b]  # out of reach from here: as good as seen
-            kept = iy >= 0 and outer and t[b] - searched[b, j] < 1.5 * dt and last_seen[b, j, iy, ix] < chosen[b, j]
+            exploring = iy >= 0 and last_seen[b, j, iy, ix] < 0.0 and search.explore > 0.0
+            kept = (
+                iy >= 0
+                and (outer or exploring)
+                and t[b] - searched[b, j] < 1.5 * dt
+                and last_seen[b, j, iy, ix] < chosen[b, j]
+            )
             if not kept:
                 iy, ix = -1, -1
-                if outer and t[b] >= next_stale[b, j]:
+                if search.explore > 0.0:
+                    iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid)
+                if iy < 0 and outer and t[b] >= next_stale[b, j]:
                     iy, ix, next_stale[b, j] = search_waypoint(
                         last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
                     )
