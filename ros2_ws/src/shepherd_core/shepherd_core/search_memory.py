@@ -52,7 +52,9 @@ class SearchMemory:
             float(herding.search_distance_weight),
             float(herding.search_sector_weight),
             float(herding.search_stale),
-            float(herding.search_explore),
+            # the own sector is explored out to R + 2 xi; the map's margin beyond it (targets that
+            # diffused or were pushed far out) is searched as the other stale cells are
+            float(params.domain_radius) + 2.0 * xi if herding.search_explore else 0.0,
         )
         self.angle = np.ascontiguousarray(portable_math.arctan2(cy, cx))
         # Targets leak out of the goal by diffusion: the rim band (cells from which the herder sees

@@ -16,8 +16,8 @@
 #     R + xi with period sweep_period, each herder at its own phase.
 #   search: contain, and with a sensing radius xi a search for what it cannot see: an idle herder
 #     that sees a target outside the goal beyond contain_radius follows it (follow); one that sees
-#     none first explores its own sector (bearings within pi/N of its fence slot 2 pi j/N): it goes
-#     to the nearest cell of its own coverage map (docs/core.md, "search with memory";
+#     none first explores its own sector (bearings within pi/N of its fence slot 2 pi j/N, out to
+#     R + 2 xi): it goes to the nearest cell of its own coverage map (docs/core.md, "search with memory";
 #     shepherd_core/search_memory.py: the time it last saw each cell whole) there that it has never
 #     seen; then, in the outer half of its sweep cycle only, to a stale cell: one never seen, or
 #     unseen for search_stale s, plus search_sector_weight s per rad from its own bearing
@@ -46,9 +46,9 @@ gate_clearance: 0.5       # a.u.; gate at lambda + 0.5 = 3 from the target
 search_stale: 120.0       # s: a cell this herder saw this long ago is stale again (one it never saw is stale from the start)
 search_cell: 0.5          # cell side as a fraction of xi (a cell is seen when all of it is within xi: its
                           # centre within xi - cell/sqrt 2 = 0.65 xi); smaller = finer map, more cells to scan
-search_margin: 5.0        # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R); screened
-                          # at xi = 2.5 on 36 seeds (results/sensing_memory/screen.py): 0 and 2.5 lose episodes, 5 is
-                          # the fastest, 8 and 15 gather as often but slower (a larger map to explore)
+search_margin: 15.0       # a.u.; the map covers rho_G + xi/2 <= r <= R + margin (targets pushed beyond R); the own
+                          # sector is explored out to R + 2 xi only. Screened at xi = 2.5 (results/sensing_memory/
+                          # screen.py, 42 seeds): margin 5 lost 6 episodes whose last target had gone to r = 33..40
 search_distance_weight: 1.0   # s of staleness worth 1 s of travel at v_H
 search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own bearing turns stale 3 s later than
                               # one on it (spreads the herders' later searches without messages; 0, 10, 120: slower)

@@ -126,8 +126,9 @@ class SearchGrid(NamedTuple):
 
 class SearchSettings(NamedTuple):
     """How a searching herder weighs a cell: ``distance_weight`` (s of staleness per s of travel at
-    v_H), ``sector_weight`` (s per rad of the cell's bearing away from the herder's own) and
-    ``stale`` (s: the age from which a cell is searched at all)."""
+    v_H), ``sector_weight`` (s per rad of the cell's bearing away from the herder's own),
+    ``stale`` (s: the age from which a cell is searched at all) and ``explore`` (a.u.: the radius
+    out to which it first explores its own sector; 0: it does not)."""
 
     distance_weight: float
     sector_weight: float

@@ -88,17 +88,21 @@ def search_waypoint(last_seen, angle, rate, b, j, t, hx, hy, grid, search, herde
 
 
 @njit(cache=True, error_model="numpy")
-def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid):
+def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
     """The nearest cell (iy, ix) that herder (b, j) at (hx, hy) has never seen (last_seen < 0) in
-    its own sector (bearing within pi / n_herders of its fence slot 2 pi j / n_herders); (-1, -1)
-    when it has seen all of it."""
+    its own sector (bearing within pi / n_herders of its fence slot 2 pi j / n_herders) within
+    ``reach`` a.u. of the goal centre; (-1, -1) when it has seen all of it."""
     x0, cell, n = grid.x0, grid.cell, grid.n
     own, half = 2.0 * math.pi * j / n_herders, math.pi / n_herders
     best_y, best_x, best = -1, -1, np.inf
     for iy in range(n):
-        cy = x0 + (iy + 0.5) * cell - hy
+        py = x0 + (iy + 0.5) * cell
+        cy = py - hy
         for ix in range(n):
             if not last_seen[b, j, iy, ix] < 0.0:
+                continue
+            px = x0 + (ix + 0.5) * cell
+            if px * px + py * py > reach * reach:
                 continue
             if abs((angle[iy, ix] - own + math.pi) % (2.0 * math.pi) - math.pi) > half:
                 continue
@@ -178,7 +182,7 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
             if not kept:
                 iy, ix = -1, -1
                 if search.explore > 0.0:
-                    iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid)
+                    iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid, search.explore)
                 if iy < 0 and outer and t[b] >= next_stale[b, j]:
                     iy, ix, next_stale[b, j] = search_waypoint(
                         last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
