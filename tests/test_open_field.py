@@ -123,3 +123,12 @@ def test_map_runs_with_another_idle_rule(tmp_path):
     argv = "--controller vortex --roots 1 --episodes 1 --max-steps 50 --herders-max 1 --idle-behavior contain --out"
     assert herdability.main([*argv.split(), str(tmp_path)]) == 0
     assert json.loads((tmp_path / "herdability_vortex.json").read_text())["setup"]["idle_behavior"] == "contain"
+
+
+def test_map_takes_a_herding_file(tmp_path, capsys):
+    argv = "--controller vortex --roots 1 --episodes 1 --max-steps 50 --herders-max 1 --herding".split()
+    assert herdability.main([*argv, "config/sincro_herding.yaml", "--out", str(tmp_path)]) == 0
+    setup = json.loads((tmp_path / "herdability_vortex.json").read_text())["setup"]
+    assert setup["herding_file"] == "config/sincro_herding.yaml" and setup["idle_behavior"] == "contain"
+    assert herdability.main([*argv, str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "b")]) == 2
+    assert "missing.yaml" in capsys.readouterr().err

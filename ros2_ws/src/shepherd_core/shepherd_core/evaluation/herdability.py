@@ -20,8 +20,10 @@ max_t chi, the same test). It is designed to be cheap:
 * **resumable.** Every finished probe is appended to ``DIR/herdability_<controller>.json``; a rerun
   with the same setup skips the probes it holds (a different setup is refused).
 
-``--idle-behavior`` picks the herders' idle rule (default: herding.yaml's, ``follow``); ``contain``
-holds the gathered targets in, which the SINCRO setting's strong noise (D = 1) needs.
+``--idle-behavior`` picks the herders' idle rule (default: the herding file's; the packaged
+herding.yaml's is ``follow``); ``contain`` holds the gathered targets in, which the SINCRO
+setting's strong noise (D = 1) needs. ``--herding`` takes another herding file
+(config/sincro_herding.yaml: contain with its fence tuned to D = 1).
 ``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
 is the SINCRO group's setting as far as shepherd.yaml can express it (docs/results.md, "Open fields").
 ``python -m shepherd_core.evaluation.herdability_plot DIR`` draws the heatmap and the table.
@@ -61,6 +63,7 @@ class MapSetup:
     herders_max: int
     model: str
     idle_behavior: str
+    herding_file: str
 
 
 def probe(params: Params, setup: MapSetup, controller: Any, herders: int, targets: int) -> dict[str, Any]:
@@ -68,7 +71,8 @@ def probe(params: Params, setup: MapSetup, controller: Any, herders: int, target
 
     Returns {herders, targets, gathered (bool: all E gathered), episodes (run), successes,
     mean_final_chi, t_g_steps (of the successes), wall_s}."""
-    herding = load_herding(idle_behavior=setup.idle_behavior)
+    herding = load_herding(None if setup.herding_file == "herding.yaml (packaged)" else setup.herding_file)
+    herding = herding.replace(idle_behavior=setup.idle_behavior)
     start = time.perf_counter()
     records = []
     for first in range(setup.seed, setup.seed + setup.episodes, setup.batch):
@@ -166,13 +170,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--params", default=None, help="physics file (default: the packaged shepherd.yaml)")
     ap.add_argument("--model", default=str(default_model_path()), help="policy file (default models/driving_policy.pt)")
     ap.add_argument(
-        "--idle-behavior", choices=registry.idle_rule_names(), default=None, help="idle rule (default: herding.yaml's)"
+        "--idle-behavior",
+        choices=registry.idle_rule_names(),
+        default=None,
+        help="idle rule (default: the herding file's)",
     )
+    ap.add_argument("--herding", default=None, help="herding file (default: the packaged herding.yaml)")
     ap.add_argument("--out", required=True, help="directory of herdability_<controller>.json")
     args = ap.parse_args(argv)
     try:
         roots = _roots(args.roots)
         params = load_params(args.params)
+        herding = load_herding(args.herding)
         for name in ("episodes", "batch", "herders_min"):
             if getattr(args, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -180,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--herders-max must be >= --herders-min ({args.herders_min}), got {args.herders_max}")
         if args.max_steps is not None and args.max_steps < 1:
             raise ValueError(f"--max-steps must be >= 1, got {args.max_steps}")
-    except (ValueError, ParamsError) as exc:
+    except (ValueError, ParamsError, OSError) as exc:
         print(f"herdability: {exc}", file=sys.stderr)
         return 2
     import torch
@@ -197,7 +206,8 @@ def main(argv: list[str] | None = None) -> int:
         args.herders_min,
         args.herders_max,
         Path(args.model).name,
-        args.idle_behavior or load_herding().idle_behavior,
+        args.idle_behavior or herding.idle_behavior,
+        args.herding or "herding.yaml (packaged)",
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
