@@ -25,6 +25,7 @@ Usage: python bench/mocap_realtime.py [--episodes 10] [--latencies-ms 0,20,50] [
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -243,6 +244,8 @@ def write_markdown(path: Path, data: dict) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=10, help="seeds 0..E-1 per latency")
+    ap.add_argument("--seeds", default=None, help="comma-separated seeds instead of 0..E-1 (e.g. to rerun one)")
+    ap.add_argument("--keep-logs", type=Path, default=None, help="keep every process's log in this folder")
     ap.add_argument("--latencies-ms", default="0,20,50")
     ap.add_argument("--drop-rate", type=float, default=0.01)
     ap.add_argument("--noise-m", type=float, default=0.0, help="Gaussian pose noise per axis, m")
@@ -268,10 +271,16 @@ def main() -> None:
     data["argv"] = sys.argv[1:]
     data.setdefault("machines", []).append(machine_info())  # one per (resumed) run, load at its start
     done = {(r["latency_ms"], r["seed"]) for r in data["episodes"]}
-    with tempfile.TemporaryDirectory(prefix="mocap_realtime_") as tmp, domain_id() as domain:
+    seeds = [int(s) for s in args.seeds.split(",")] if args.seeds else list(range(args.episodes))
+    if args.keep_logs is not None:
+        args.keep_logs.mkdir(parents=True, exist_ok=True)
+        logs = contextlib.nullcontext(str(args.keep_logs))
+    else:
+        logs = tempfile.TemporaryDirectory(prefix="mocap_realtime_")
+    with logs as tmp, domain_id() as domain:
         args.params_file = write_params(args, Path(tmp))
         for latency in (float(x) for x in args.latencies_ms.split(",")):
-            for seed in range(args.episodes):
+            for seed in seeds:
                 if (latency, seed) in done:
                     continue
                 record = run_episode(args, latency, seed, domain, Path(tmp))
