@@ -6,7 +6,9 @@
 # at nice -10 because this 2-core machine was shared with evaluation jobs at nice 19 (the load is in the
 # markdown). Not 10H-100T: simulated mocap publishes one PoseStamped per agent per 10 ms, 11000 rclpy
 # messages/s in and out at 110 agents, more than this 2-core machine carries (pose age p50 352 ms,
-# 28197 stale events in the one episode tried). Usage: results/mocap_realtime/run.sh [unicycle|holonomic ...]   (default: both)
+# 28197 stale events in the one episode tried). Usage: results/mocap_realtime/run.sh [unicycle|holonomic|rerun9 ...]
+# (default: unicycle holonomic). rerun9: the one episode that did not gather (holonomic, seed 9, 0 ms),
+# five times more with every process's log kept (holonomic_seed9_rerun<k>.json/.md; logs in /tmp/seed9_rerun<k>).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 # the same seeds in the evaluator (no ROS, no mocap): the reference t_g
@@ -14,6 +16,14 @@ for m in unicycle holonomic; do
   scripts/evaluate --herders 3 --targets 6 --obstacles 1 --episodes 10 --controller policy --no-progress \
     --herder-model "$m" --out "results/mocap_realtime/evaluator_$m"
 done
+if [ "${1:-}" = rerun9 ]; then
+  for k in 1 2 3 4 5; do
+    nice -n -10 python bench/mocap_realtime.py --seeds 9 --latencies-ms 0 --drop-rate 0.01 --herders 3 --targets 6 \
+      --obstacles 1 --herder-model holonomic --timeout 400 --keep-logs "/tmp/seed9_rerun$k" \
+      --out-json "results/mocap_realtime/holonomic_seed9_rerun$k.json" --out-md "results/mocap_realtime/holonomic_seed9_rerun$k.md"
+  done
+  exit 0
+fi
 for model in "${@:-unicycle holonomic}"; do
   for m in $model; do
     nice -n -10 python bench/mocap_realtime.py --episodes 10 --latencies-ms 0,20,50 --drop-rate 0.01 \
