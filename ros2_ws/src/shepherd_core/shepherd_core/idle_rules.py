@@ -23,7 +23,7 @@ from shepherd_core.kernels.records import (
     motion_of,
     sensing_of,
 )
-from shepherd_core.kernels.contain import outside_view
+from shepherd_core.kernels.contain import FAR, sight
 from shepherd_core.kernels.search import search_idle
 from shepherd_core.params import HerdingConfig, Params
 
@@ -87,12 +87,13 @@ def search(
 
     Unlimited sensing: exactly ``contain`` (:func:`shepherd_core.contain.contain`). With a
     sensing radius xi, an idle herder that sees a target outside the goal farther than
-    ``contain_radius`` follows it (``follow``); one that sees targets outside the goal only
-    nearer than that fences (``contain``'s slot and gate); one that sees none goes to a cell of
-    its own coverage map (``memory``, a :class:`~shepherd_core.search_memory.SearchMemory` of the
-    same (B, N)) that it has not seen for ``search_stale`` s, weighed by age, distance and
-    bearing from its own (:func:`shepherd_core.kernels.search.search_waypoint`), and fences
-    when no cell is stale: the fence keeps the gathered targets in while the searchers are out."""
+    ``contain_radius`` follows it (``follow``); any other (it sees no target outside the goal,
+    or only nearer ones, which their drivers bring in) first explores its own sector, then
+    visits the stale cells of its own coverage map (``memory``, a
+    :class:`~shepherd_core.search_memory.SearchMemory` of the same (B, N)) in the outer half of
+    its cycle (:func:`shepherd_core.kernels.search.search_idle`), and otherwise fences
+    (``contain``'s slot and gate): the fence keeps the gathered targets in while the searchers
+    are out."""
     from shepherd_core.contain import contain, fence
 
     sensing = sensing_of(params, sensing_radius)
@@ -103,11 +104,11 @@ def search(
         raise ValueError("the search idle rule needs its memory (registry.idle_memory) with a sensing radius")
     if memory.shape != herders.shape[:2]:
         raise ValueError(f"search memory holds {memory.shape} herders, the state {herders.shape[:2]}")
-    view = outside_view(herders, targets, idle, sensing, float(herding.contain_radius))
-    following = np.ascontiguousarray(idle & (view == 2))
+    seen = sight(herders, targets, idle, sensing, float(herding.contain_radius))
+    following = np.ascontiguousarray(idle & (seen & FAR != 0))
     if following.any():
         follow(commands, herders, targets, following, times, params, herding, sensing_radius)
-    searching = np.ascontiguousarray(idle & (view != 2))
+    searching = np.ascontiguousarray(idle & ~following)  # targets outside, if any, all near the goal
     fencing = np.zeros_like(searching)
     search_idle(
         herders,
@@ -134,7 +135,7 @@ def warm_search() -> None:
     last_seen = np.zeros((1, 2, 4, 4))
     grid = SearchGrid(-4.0, 2.0, 4, 1.0)
     search_see(h, idle, np.zeros(1), last_seen, grid)
-    outside_view(h, t, idle, Sensing(5.0, 6.0, True), 8.0)
+    sight(h, t, idle, Sensing(5.0, 6.0, True), 8.0)
     search_idle(
         h,
         idle,

@@ -16,16 +16,17 @@
 #     R + xi with period sweep_period, each herder at its own phase.
 #   search: contain, and with a sensing radius xi a search for what it cannot see: an idle herder
 #     that sees a target outside the goal beyond contain_radius follows it (follow); one that sees
-#     none first explores its own sector (bearings within pi/N of its fence slot 2 pi j/N, out to
-#     R + 2 xi): it goes to the nearest cell of its own coverage map (docs/core.md, "search with memory";
-#     shepherd_core/search_memory.py: the time it last saw each cell whole) there that it has never
+#     none (or only some near the goal, which their drivers bring in) first explores its own sector
+#     (bearings within pi/N of its fence slot 2 pi j/N, out to R + 2 xi): it goes to the nearest
+#     cell there of its own coverage map (docs/core.md, "search with memory";
+#     shepherd_core/search_memory.py: the time it last saw each cell whole) that it has never
 #     seen; then, in the outer half of its sweep cycle only, to a stale cell: one never seen, or
 #     unseen for search_stale s, plus search_sector_weight s per rad from its own bearing
 #     2 pi frac(j * golden ratio), the one with the least -age + search_distance_weight * travel
-#     time; in the inner half, with no stale cell, or seeing targets outside only near the goal, it
-#     fences as contain does (without the fence the gathered targets leak out within seconds). No
-#     map is shared; a herder process restarted mid-episode starts with an empty map. Without xi it
-#     is contain. Not the default: follow keeps every committed record (results/sensing_memory).
+#     time; in the inner half, or with no stale cell, it fences as contain does (without the fence
+#     the gathered targets leak out within seconds). No map is shared; a herder process restarted
+#     mid-episode starts with an empty map. Without xi it is contain. Not the default: follow keeps
+#     every committed record (results/sensing_memory).
 idle_behavior: follow
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s

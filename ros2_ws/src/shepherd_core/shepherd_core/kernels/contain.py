@@ -23,7 +23,7 @@ Each idle herder j decides alone, from its own index and what it sees (no messag
   that distance, so that the target's driver (the herder that selected it) brings it in;
 - it gets to its slot along the circle (tangentially at v_H with a radial pull to r_f), never
   across the goal.
-Which idle herders fence and which follow (:func:`fence_mask`): a herder fences unless it sees
+Which idle herders fence and which follow (:func:`fence_mask`, from :func:`sight`): a herder fences unless it sees
 a target outside the goal farther than ``contain_radius`` from the goal centre (then the
 ``follow`` rule applies, as during gathering) or, with a sensing radius, sees no target at all
 (``follow`` sweeps).
@@ -41,41 +41,15 @@ from shepherd_core.kernels.idle import _toward
 ARRIVE = 0.5  # a.u. of arc: closer than this to its slot a herder heads straight for it (slowing to stop)
 
 
-@njit(cache=True, error_model="numpy")
-def fence_mask(herders, targets, idle, sensing, contain_radius):
-    """(B, N) bool: the ``idle`` (B, N) herders that fence (see the module docstring).
-
-    sensing = (rho_G, xi, limited); contain_radius in a.u. from the goal centre."""
-    goal_radius, sensing_radius, limited = sensing
-    n_ep, n = herders.shape[0], herders.shape[1]
-    m = targets.shape[1]
-    out = np.zeros((n_ep, n), dtype=np.bool_)
-    r_goal2, r_far2, xi2 = goal_radius * goal_radius, contain_radius * contain_radius, sensing_radius * sensing_radius
-    for b in range(n_ep):
-        for j in range(n):
-            if not idle[b, j]:
-                continue
-            hx, hy = herders[b, j, 0], herders[b, j, 1]
-            seen, far = False, False
-            for i in range(m):
-                tx, ty = targets[b, i, 0], targets[b, i, 1]
-                dx, dy = tx - hx, ty - hy
-                if limited and dx * dx + dy * dy > xi2:
-                    continue
-                seen = True
-                r2 = tx * tx + ty * ty
-                if r2 > r_goal2 and r2 > r_far2:
-                    far = True
-                    break
-            out[b, j] = seen and not far
-    return out
+SEES, OUTSIDE, FAR = 1, 2, 4
+"""Bits of :func:`sight`: the herder sees a target; one outside the goal; one outside beyond ``contain_radius``."""
 
 
 @njit(cache=True, error_model="numpy")
-def outside_view(herders, targets, idle, sensing, contain_radius):
-    """(B, N) int8 for the ``idle`` (B, N) herders: 2 if the herder sees a target outside the goal
-    farther than ``contain_radius`` (a.u.) from the goal centre, else 1 if it sees one outside the
-    goal, else 0 (other rows 0). sensing = (rho_G, xi, limited)."""
+def sight(herders, targets, idle, sensing, contain_radius):
+    """(B, N) int8 for the ``idle`` (B, N) herders (other rows 0): the bits SEES (it sees a
+    target), OUTSIDE (one outside the goal) and FAR (one outside the goal farther than
+    ``contain_radius`` a.u. from the goal centre). sensing = (rho_G, xi, limited)."""
     goal_radius, sensing_radius, limited = sensing
     n_ep, n = herders.shape[0], herders.shape[1]
     m = targets.shape[1]
@@ -88,17 +62,24 @@ def outside_view(herders, targets, idle, sensing, contain_radius):
             hx, hy = herders[b, j, 0], herders[b, j, 1]
             for i in range(m):
                 tx, ty = targets[b, i, 0], targets[b, i, 1]
-                r2 = tx * tx + ty * ty
-                if not r2 > r_goal2:
-                    continue
                 dx, dy = tx - hx, ty - hy
                 if limited and dx * dx + dy * dy > xi2:
                     continue
-                out[b, j] = 1
-                if r2 > r_far2:
-                    out[b, j] = 2
-                    break
+                out[b, j] |= SEES
+                r2 = tx * tx + ty * ty
+                if r2 > r_goal2:
+                    out[b, j] |= OUTSIDE
+                    if r2 > r_far2:
+                        out[b, j] |= FAR
+                        break
     return out
+
+
+def fence_mask(herders, targets, idle, sensing, contain_radius):
+    """(B, N) bool: the ``idle`` (B, N) herders that fence under ``contain``: they see a target and
+    none outside the goal beyond ``contain_radius`` (see the module docstring)."""
+    seen = sight(herders, targets, idle, sensing, contain_radius)
+    return np.ascontiguousarray(idle & (seen & SEES != 0) & (seen & FAR == 0))
 
 
 @njit(cache=True, error_model="numpy")

@@ -142,8 +142,10 @@ def around_goal(hx, hy, gx, gy, keep, herder_speed, dt):
 def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, search):
     """The ``search`` idle rule's search, for the herders marked in ``idle`` (B, N) bool (those
     that see no target outside the goal beyond ``contain_radius``; limited sensing only): each goes
-    at v_H to the centre of the stale cell :func:`search_waypoint` picks in its own map, around the
-    disc of radius ``keep`` a.u. about the goal (:func:`around_goal`); with no stale cell, or in
+    at v_H to the centre of the cell it picks in its own map, around the disc of radius ``keep``
+    a.u. about the goal (:func:`around_goal`): first the nearest never-seen cell of its own sector
+    within ``search.explore`` a.u. of the centre (:func:`explore_waypoint`; kept in either half of
+    its cycle), then the stale cell :func:`search_waypoint` picks; with no such cell, or in
     the inner half of its sweep's breathing cycle (phase f as in ``follow``; ``follow``: a
     :class:`FollowSettings`), it is marked in ``fence`` (B, N) bool instead (the caller sends
     it to its fence slot: without that the gathered targets leak out of the goal within seconds).
