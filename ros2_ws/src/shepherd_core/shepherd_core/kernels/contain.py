@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from shepherd_core.kernels.idle import _toward
+from shepherd_core.kernels.numeric import wrap_pi
 
 ARRIVE = 0.5  # a.u. of arc: closer than this to its slot a herder heads straight for it (slowing to stop)
 
@@ -118,12 +119,12 @@ def fence_command(herders, targets, fence, out, sensing, motion, fence_radius, g
                 if c < 1.0:
                     alpha = math.acos(max(c, -1.0))
                     phi = math.atan2(ty, tx)
-                    side = (slot - phi + math.pi) % two_pi - math.pi
+                    side = wrap_pi(slot - phi)
                     slot = phi + (alpha if side >= 0 else -alpha)
             # along the circle to the slot: tangential at v_H plus a pull to the radius; near it, straight
             r = math.sqrt(hx * hx + hy * hy)
             here = math.atan2(hy, hx)
-            turn = (slot - here + math.pi) % two_pi - math.pi
+            turn = wrap_pi(slot - here)
             if abs(turn) * fence_radius < ARRIVE or not r > 0:
                 gx, gy = fence_radius * math.cos(slot), fence_radius * math.sin(slot)
                 out[b, j, 0], out[b, j, 1] = _toward(hx, hy, gx, gy, herder_speed, dt)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from shepherd_core.kernels.numeric import _npmin
+from shepherd_core.kernels.numeric import _npmin, wrap_pi
 
 
 GOLDEN = 0.6180339887498949  # herder j's own offset fraction is frac(j * GOLDEN): well spread for any N
@@ -59,7 +59,7 @@ def follow_command(hx, hy, tx, ty, f, standoff, herder_speed, dt):
     ox, oy = hx - tx, hy - ty
     dn = math.sqrt(ox * ox + oy * oy)
     want = math.atan2(ty, tx) + (f - 0.5) * (0.5 * math.pi)
-    turn = (want - math.atan2(oy, ox) + math.pi) % (2.0 * math.pi) - math.pi
+    turn = wrap_pi(want - math.atan2(oy, ox))
     if abs(turn) < CIRCLE_UNTIL or not dn > 0:
         gx, gy = tx + dist * math.cos(want), ty + dist * math.sin(want)
         return _toward(hx, hy, gx, gy, herder_speed, dt)

@@ -2,8 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def wrap_pi(a):
+    """The angle a (rad) wrapped into [-pi, pi): (a + pi) mod 2 pi - pi."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True, error_model="numpy")

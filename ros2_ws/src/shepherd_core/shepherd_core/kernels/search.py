@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from shepherd_core.kernels.idle import GOLDEN, _toward
+from shepherd_core.kernels.numeric import wrap_pi
 
 # The idle rule does not see obstacles: a searching herder that stops getting closer to its
 # waypoint (an obstacle's potential holds it) slides sideways, and then gives the cell up.
@@ -75,7 +76,7 @@ def search_waypoint(last_seen, angle, rate, b, j, t, hx, hy, grid, search, herde
             seen = last_seen[b, j, iy, ix]
             if not seen < np.inf:
                 continue
-            off = abs((angle[iy, ix] - own + math.pi) % (2.0 * math.pi) - math.pi)
+            off = abs(wrap_pi(angle[iy, ix] - own))
             age = (t - seen) * rate[iy, ix] - sector * off
             if age < stale:
                 next_stale = min(next_stale, seen + (stale + sector * off) / rate[iy, ix])
@@ -104,7 +105,7 @@ def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
             px = x0 + (ix + 0.5) * cell
             if px * px + py * py > reach * reach:
                 continue
-            if abs((angle[iy, ix] - own + math.pi) % (2.0 * math.pi) - math.pi) > half:
+            if abs(wrap_pi(angle[iy, ix] - own)) > half:
                 continue
             cx = x0 + (ix + 0.5) * cell - hx
             d2 = cx * cx + cy * cy
