@@ -145,7 +145,14 @@ def warm_search() -> None:
         Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01),
         FollowSettings(3.0, 20.0, 8.0, 31.0),
         7.5,
-        (last_seen, *np.zeros((2, 4, 4)), np.zeros((1, 2)), np.full((1, 2, 2), -1), *np.zeros((4, 1, 2))),
+        (
+            last_seen,
+            *np.zeros((2, 4, 4)),
+            np.zeros((1, 2)),
+            np.full((1, 2, 2), -1),
+            *np.zeros((4, 1, 2)),
+            np.zeros((1, 2), dtype=np.bool_),
+        ),
         grid,
         SearchSettings(1.0, 10.0, 60.0, 1.0),
     )

@@ -71,11 +71,12 @@ class SearchMemory:
         self.searched = np.full(shape, -np.inf)  # s: its last step searching
         self.best_d = np.full(shape, np.inf)  # a.u.: its least distance to the waypoint so far
         self.improved = np.full(shape, -np.inf)  # s: when that distance last fell
+        self.explored = np.zeros(shape, dtype=bool)  # its own sector holds no cell it has never seen
 
     @property
     def maps(self) -> tuple[np.ndarray, ...]:
         """The search kernel's state: (last_seen, angle, rate, next_stale, waypoint, chosen, searched,
-        best_d, improved)."""
+        best_d, improved, explored)."""
         return (
             self.last_seen,
             self.angle,
@@ -86,6 +87,7 @@ class SearchMemory:
             self.searched,
             self.best_d,
             self.improved,
+            self.explored,
         )
 
     @property

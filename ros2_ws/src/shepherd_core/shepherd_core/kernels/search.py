@@ -155,13 +155,14 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
     cell turns stale next (no scan before), waypoint (B, N, 2) int64 cell (iy, ix) or -1, chosen
     (B, N) s when it was chosen, searched (B, N) s of the herder's last search step,
     best_d (B, N) a.u. its least distance to the waypoint so far, improved (B, N) s when that
-    last fell), the last six written here; t (B,) s. The waypoint is kept while the herder
+    last fell, explored (B, N) bool: its sector holds no never-seen cell, so it is not scanned
+    again), the last seven written here; t (B,) s. The waypoint is kept while the herder
     searches step after step and has not seen it since choosing it (then a new choice would be
     the same cell, but for the detours around the goal), so the map is scanned once per
     waypoint, not per step. Without progress for SLIDE_AFTER s the herder moves at right angles
     to its way (to its left), after GIVE_UP_AFTER s it stamps the cell as seen and chooses again.
     """
-    last_seen, angle, rate, next_stale, waypoint, chosen, searched, best_d, improved = maps
+    last_seen, angle, rate, next_stale, waypoint, chosen, searched, best_d, improved, explored = maps
     herder_speed, dt = motion.herder_speed, motion.dt
     x0, cell = grid.x0, grid.cell
     for b in range(herders.shape[0]):
@@ -184,8 +185,9 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
             )
             if not kept:
                 iy, ix = -1, -1
-                if search.explore > 0.0:
+                if search.explore > 0.0 and not explored[b, j]:
                     iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid, search.explore)
+                    explored[b, j] = iy < 0  # for good: a cell once seen is never unseen again
                 if iy < 0 and outer and t[b] >= next_stale[b, j]:
                     iy, ix, next_stale[b, j] = search_waypoint(
                         last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
