@@ -40,7 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from shepherd_core import registry
-from shepherd_core.params import Params, ParamsError, load_herding, load_params
+from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
 from shepherd_core.paths import default_model_path
 from shepherd_core.rollout import run_batch
 from shepherd_core.sim import BatchSim
@@ -66,13 +66,14 @@ class MapSetup:
     herding_file: str
 
 
-def probe(params: Params, setup: MapSetup, controller: Any, herders: int, targets: int) -> dict[str, Any]:
-    """One cell: run E episodes of N herders, M targets, C = 0 in batches, stopping at the first failure.
+def probe(
+    params: Params, herding: HerdingConfig, setup: MapSetup, controller: Any, herders: int, targets: int
+) -> dict[str, Any]:
+    """One cell: run E episodes of N herders, M targets, C = 0 with the idle rule of ``herding``, in
+    batches, stopping at the first failure.
 
     Returns {herders, targets, gathered (bool: all E gathered), episodes (run), successes,
     mean_final_chi, t_g_steps (of the successes), wall_s}."""
-    herding = load_herding(None if setup.herding_file == "herding.yaml (packaged)" else setup.herding_file)
-    herding = herding.replace(idle_behavior=setup.idle_behavior)
     start = time.perf_counter()
     records = []
     for first in range(setup.seed, setup.seed + setup.episodes, setup.batch):
@@ -182,6 +183,8 @@ def main(argv: list[str] | None = None) -> int:
         roots = _roots(args.roots)
         params = load_params(args.params)
         herding = load_herding(args.herding)
+        if args.idle_behavior is not None:
+            herding = herding.replace(idle_behavior=args.idle_behavior)
         for name in ("episodes", "batch", "herders_min"):
             if getattr(args, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
@@ -206,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
         args.herders_min,
         args.herders_max,
         Path(args.model).name,
-        args.idle_behavior or herding.idle_behavior,
+        herding.idle_behavior,
         args.herding or "herding.yaml (packaged)",
     )
     out = Path(args.out)
@@ -225,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
         start = args.herders_min if previous is None else max(previous[1], round(previous[1] * root / previous[0]))
 
         def run(n: int, root: int = root) -> None:
-            cell = probe(params, setup, controller, n, root * root)
+            cell = probe(params, herding, setup, controller, n, root * root)
             cells[(n, root * root)] = cell
             probes.append(cell)
             write_results(path, setup, probes, answers, argv)
