@@ -138,12 +138,23 @@ register_controller(
     ControllerSpec("vortex", "vortex heuristic", "shepherd_core.controllers.vortex:controller", needs_model=False)
 )
 
+# Settings a rule shares with the rule it builds on (contain follows far targets; search fences).
+_FOLLOW_SETTINGS: dict[str, Range] = {
+    "follow_standoff": (0.0, float("inf"), True),
+    "sweep_period": (0.0, float("inf"), False),
+}
+_CONTAIN_SETTINGS: dict[str, Range] = {
+    **_FOLLOW_SETTINGS,
+    "fence_gap": (0.0, float("inf"), False),
+    "contain_radius": (0.0, float("inf"), True),
+    "gate_clearance": (0.0, float("inf"), True),
+}
 register_idle_rule(
     IdleRuleSpec(
         "follow",
         "wait behind the nearest visible target outside the goal; sweep when none is visible",
         "shepherd_core.idle_rules:follow",
-        {"follow_standoff": (0.0, float("inf"), True), "sweep_period": (0.0, float("inf"), False)},
+        _FOLLOW_SETTINGS,
         warm="shepherd_core.idle_rules:warm_follow",
     )
 )
@@ -153,13 +164,7 @@ register_idle_rule(
         "contain",
         "follow while targets are far out; else fence just outside the goal rim at an own slot (holds the swarm)",
         "shepherd_core.contain:contain",
-        {
-            "follow_standoff": (0.0, float("inf"), True),
-            "sweep_period": (0.0, float("inf"), False),
-            "fence_gap": (0.0, float("inf"), False),
-            "contain_radius": (0.0, float("inf"), True),
-            "gate_clearance": (0.0, float("inf"), True),
-        },
+        _CONTAIN_SETTINGS,
         warm="shepherd_core.contain:warm_contain",
     )
 )
@@ -169,11 +174,7 @@ register_idle_rule(
         "contain; seeing nothing, visit the cells its own coverage map has not seen for search_stale s, else fence",
         "shepherd_core.idle_rules:search",
         {
-            "follow_standoff": (0.0, float("inf"), True),
-            "sweep_period": (0.0, float("inf"), False),
-            "fence_gap": (0.0, float("inf"), False),
-            "contain_radius": (0.0, float("inf"), True),
-            "gate_clearance": (0.0, float("inf"), True),
+            **_CONTAIN_SETTINGS,
             "search_stale": (0.0, float("inf"), True),
             "search_cell": (0.0, 1.0, False),
             "search_margin": (0.0, float("inf"), True),
