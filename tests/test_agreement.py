@@ -17,11 +17,21 @@ from shepherd_core.params import load_params
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 
-@pytest.mark.parametrize("controller", ["policy", "vortex"])
-def test_ros_stack_and_batch_evaluator_agree_on_a_gathered_episode(tmp_path, ros_env, monkeypatch, controller):
+def run_agreement(tmp_path, ros_env, monkeypatch, argv: list[str]) -> tuple[dict, str]:
+    """``agreement.main(argv + --out agreement)`` from ``tmp_path`` with the ROS environment; asserts
+    it exits 0 and returns its one row (agreement.json) and its report (agreement.md)."""
     for key, value in ros_env.items():
         monkeypatch.setenv(key, value)
     monkeypatch.chdir(tmp_path)
+    rc = agreement.main([*argv, "--out", "agreement"])
+    report = (tmp_path / "agreement" / "agreement.md").read_text()
+    assert rc == 0, report
+    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    return row, report
+
+
+@pytest.mark.parametrize("controller", ["policy", "vortex"])
+def test_ros_stack_and_batch_evaluator_agree_on_a_gathered_episode(tmp_path, ros_env, monkeypatch, controller):
     max_steps = load_params().episode_steps_multi
     argv = [
         "--herders",
@@ -38,13 +48,8 @@ def test_ros_stack_and_batch_evaluator_agree_on_a_gathered_episode(tmp_path, ros
         str(max_steps),
         "--controller",
         controller,
-        "--out",
-        "agreement",
     ]
-    rc = agreement.main(argv)
-    report = (tmp_path / "agreement" / "agreement.md").read_text()
-    assert rc == 0, report
-    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    row, report = run_agreement(tmp_path, ros_env, monkeypatch, argv)
     assert row["ros_success"] and row["batch_success"], row  # gathered: t_g is compared, not -1 with -1
     assert 0 < row["ros_gathering_step"] == row["batch_gathering_step"] < max_steps
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] < agreement.PATH_RTOL
@@ -55,13 +60,8 @@ def test_100_herders_1000_targets_lockstep_smoke_agrees_bit_for_bit(tmp_path, ro
     """100H-1000T C=3 for 50 lockstep steps through the default layout (2 herder processes of 50, one
     parse and one batched decision per state each): the same final chi and the same path length, to
     the last bit, as the batch evaluator."""
-    for key, value in ros_env.items():
-        monkeypatch.setenv(key, value)
-    monkeypatch.chdir(tmp_path)
-    argv = "--herders 100 --targets 1000 --obstacles 3 --episodes 1 --seed 0 --max-steps 50 --out agreement".split()
-    rc = agreement.main(argv)
-    assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
-    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    argv = "--herders 100 --targets 1000 --obstacles 3 --episodes 1 --seed 0 --max-steps 50".split()
+    row, _ = run_agreement(tmp_path, ros_env, monkeypatch, argv)
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
     [record] = [json.loads(x) for x in (tmp_path / "agreement" / "ros" / "metrics.jsonl").read_text().splitlines()]
     assert record["steps"] == 50 and record["never_joined"] == [] and record["inactive_events"] == 0
@@ -70,13 +70,8 @@ def test_100_herders_1000_targets_lockstep_smoke_agrees_bit_for_bit(tmp_path, ro
 def test_unicycle_herders_agree_bit_for_bit(tmp_path, ros_env, monkeypatch):
     """Unicycle herders (each on its own cmd_vel: linear.x = v, angular.z = omega) through the ROS
     lockstep stack: the same trajectory summary, to the last bit, as the batch evaluator."""
-    for key, value in ros_env.items():
-        monkeypatch.setenv(key, value)
-    monkeypatch.chdir(tmp_path)
     argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 400 --herder-model unicycle"
-    rc = agreement.main([*argv.split(), "--out", "agreement"])
-    assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
-    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    row, _ = run_agreement(tmp_path, ros_env, monkeypatch, argv.split())
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
 
 
@@ -85,13 +80,8 @@ def test_a_hold_phase_agrees_bit_for_bit_including_the_hold_metrics(tmp_path, ro
     ``--hold-s``) in lockstep: the episode runs 200 steps past t_g, and ROS and the evaluator agree
     on t_g, the steps and every hold metric (hold_min_chi, hold_mean_chi, hold_fraction_ge_0_99,
     escaped) to the last bit."""
-    for key, value in ros_env.items():
-        monkeypatch.setenv(key, value)
-    monkeypatch.chdir(tmp_path)
     argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --idle-behavior contain --hold-s 2"
-    rc = agreement.main([*argv.split(), "--out", "agreement"])
-    assert rc == 0, (tmp_path / "agreement" / "agreement.md").read_text()
-    [row] = json.loads((tmp_path / "agreement" / "agreement.json").read_text())
+    row, _ = run_agreement(tmp_path, ros_env, monkeypatch, argv.split())
     assert row["ros_success"] and row["ros_hold_min_chi"] == row["batch_hold_min_chi"] is not None, row
     assert row["ros_hold_fraction_ge_0_99"] == row["batch_hold_fraction_ge_0_99"], row
     [record] = [json.loads(x) for x in (tmp_path / "agreement" / "ros" / "metrics.jsonl").read_text().splitlines()]
