@@ -159,14 +159,22 @@ def step(
     Targets: T += sqrt(2 D dt) xi + {beta sum(...) + F_o(T)}_{v_T} dt, xi = ``noise``.
     Herders: H += {u + F_o(H)}_{v_H} dt. Both use the positions at the start of the step.
     An agent that would end the step inside an obstacle (possible through the noise term,
-    which the bounded repulsion cannot always cancel) is projected onto the boundary.
+    which the bounded repulsion cannot always cancel) is projected onto the boundary; with walls
+    (arena_half_width a > 0) every agent is then clipped into [-a, a]^2.
     """
     dt = params.dt
     new_targets = (
         targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(herders, targets, obstacles, params) * dt
     )
     new_herders = herders + herder_velocity(herders, commands, obstacles, params) * dt
-    return project_outside(new_herders, obstacles, params), project_outside(new_targets, obstacles, params)
+    new_herders, new_targets = (
+        project_outside(new_herders, obstacles, params),
+        project_outside(new_targets, obstacles, params),
+    )
+    a = params.arena_half_width
+    if a > 0:  # the square arena's walls, after the projection
+        new_herders, new_targets = np.clip(new_herders, -a, a), np.clip(new_targets, -a, a)
+    return new_herders, new_targets
 
 
 def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -203,6 +203,8 @@ def test_missing_training_key(write_training):
 def test_cross_field_rules(write_params):
     assert "'corner_radius'" in one_line_error(write_params(corner_radius=0.6))
     assert "'goal_radius'" in one_line_error(write_params(goal_radius=30.0))
+    assert "'arena_half_width'" in one_line_error(write_params(arena_half_width=20.0))  # walls inside the start disc
+    assert load_params().arena_half_width == 0.0  # the paper's unbounded plane
 
 
 def test_integer_valued_float_is_accepted_for_int_fields(write_params):

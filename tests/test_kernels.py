@@ -235,6 +235,34 @@ def test_step_equals_oracle(params):
     assert projected > 20, f"projection in step barely exercised ({projected})"
 
 
+def test_step_with_walls_equals_oracle_and_keeps_agents_inside(params):
+    """arena_half_width a > 0: every agent ends the step in [-a, a]^2, the clipped ones on the wall,
+    bit for bit as the oracle (obstacles and unicycles included: the walls act after both)."""
+    walled = params.replace(arena_half_width=26.0)
+    rng = np.random.default_rng(13)
+    clipped = 0
+    for nb, n, m, c in CONFIGS[:4]:
+        h, t, obs = random_state(rng, walled, nb, n, m, c, spread=27.0)
+        u = rng.uniform(-15, 15, (nb, n, 2))
+        xi = rng.standard_normal((nb, m, 2)) * 30.0
+        hk, tk = dynamics.step(h, t, u, obs, xi, walled)
+        hn, tn = O.step(h, t, u, obs, xi, walled)
+        same(hk, hn, f"walled herders {nb, n, m, c}")
+        same(tk, tn, f"walled targets {nb, n, m, c}")
+        assert np.abs(hk).max() <= 26.0 and np.abs(tk).max() <= 26.0
+        clipped += int((np.abs(tk) == 26.0).sum() + (np.abs(hk) == 26.0).sum())
+        free_h, free_t = dynamics.step(h, t, u, obs, xi, params)
+        inside = (np.abs(free_t) < 26.0).all(-1)
+        same(tk[inside], free_t[inside], "walls change only the agents that reach them")
+    assert clipped > 20, f"walls barely exercised ({clipped})"
+    uni = walled.replace(herder_model="unicycle")
+    h, t, obs = random_state(rng, uni, 4, 6, 20, 2, spread=27.0)
+    yaw = rng.uniform(-np.pi, np.pi, (4, 6))
+    vw = np.stack([rng.uniform(-8, 8, (4, 6)), rng.uniform(-3, 3, (4, 6))], -1)
+    hu, _, _ = dynamics.step_unicycle(h, t, vw, obs, rng.standard_normal((4, 20, 2)), uni, yaw)
+    assert np.abs(hu).max() <= 26.0
+
+
 def test_metrics_equal_oracle(params):
     rng = np.random.default_rng(4)
     for n in (1, 7, 10, 50, 300, 1100):  # pairwise summation above 128 herders included

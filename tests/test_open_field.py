@@ -132,3 +132,33 @@ def test_map_takes_a_herding_file(tmp_path, capsys):
     assert setup["herding_file"] == "config/sincro_herding.yaml" and setup["idle_behavior"] == "contain"
     assert herdability.main([*argv, str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "b")]) == 2
     assert "missing.yaml" in capsys.readouterr().err
+
+
+def test_sincro_criterion_averages_the_peak_chi_and_stops_when_out_of_reach():
+    """--criterion sincro: a cell gathers when the mean over its E episodes of max_t chi is >= 0.99
+    (their herdability_plot.py's contour), even with episodes that never reach chi = 1; it stops
+    early once the shortfall sum(1 - peak) exceeds 0.01 E. ``all`` needs every episode to gather."""
+    from types import SimpleNamespace
+
+    def setup(criterion, episodes=10):
+        return herdability.MapSetup("vortex", "", {}, episodes, 0, 50, 4, 1, 25, "", "follow", "", criterion)
+
+    ok, missed = SimpleNamespace(success=True), SimpleNamespace(success=False)
+    sincro, strict = setup("sincro"), setup("all")
+    records, peaks = [ok] * 9 + [missed], [1.0] * 9 + [0.95]
+    assert herdability._gathers(sincro, records, peaks)  # mean peak 0.995
+    assert not herdability._gathers(strict, records, peaks)
+    assert not herdability._gathers(sincro, records[:4], peaks[:4])  # not every episode run yet
+    assert herdability._may_gather(sincro, [missed] * 4, [0.98] * 4)  # shortfall 0.08 <= 0.1
+    assert not herdability._may_gather(sincro, [missed] * 4, [0.97] * 4)  # 0.12 > 0.1: stop
+    assert not herdability._may_gather(strict, [ok, missed], [1.0, 0.999])
+
+
+def test_map_records_the_peak_chi_and_its_criterion(tmp_path):
+    argv = "--controller vortex --roots 2 --episodes 2 --max-steps 80 --herders-max 1 --criterion sincro --out"
+    assert herdability.main([*argv.split(), str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "herdability_vortex.json").read_text())
+    assert report["setup"]["criterion"] == "sincro"
+    (cell,) = report["probes"]
+    assert len(cell["peak_chi"]) == cell["episodes"] and cell["mean_peak_chi"] >= cell["mean_final_chi"]
+    assert cell["gathered"] == (cell["mean_peak_chi"] >= 0.99 and cell["episodes"] == 2)

@@ -69,4 +69,4 @@ def warm_contain() -> None:
     idle = np.ones((1, 2), dtype=np.bool_)
     for sensing in (Sensing(5.0, np.inf, False), Sensing(5.0, 6.0, True)):
         fence = fence_mask(h, t, idle, sensing, 10.0)
-        fence_command(h, t, fence, np.zeros((1, 2, 2)), sensing, Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01), 6.0, 3.0)
+        fence_command(h, t, fence, np.zeros((1, 2, 2)), sensing, Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01, 0.0), 6.0, 3.0)

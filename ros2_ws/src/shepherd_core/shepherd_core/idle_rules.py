@@ -67,7 +67,7 @@ def warm_follow() -> None:
             np.zeros(1),
             np.zeros((1, 2, 2)),
             sensing,
-            Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01),
+            Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01, 0.0),
             FollowSettings(3.0, 20.0, 8.0, 31.0),
         )
 
@@ -142,7 +142,7 @@ def warm_search() -> None:
         np.zeros(1),
         np.zeros((1, 2, 2)),
         np.zeros((1, 2), dtype=np.bool_),
-        Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01),
+        Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01, 0.0),
         FollowSettings(3.0, 20.0, 8.0, 31.0),
         7.5,
         (

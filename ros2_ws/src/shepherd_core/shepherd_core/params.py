@@ -115,6 +115,7 @@ class Params(_Validated):
     herder_model: str
     omega_max: float
     unicycle_speed: float
+    arena_half_width: float
 
     @property
     def obstacle_spacing(self) -> float:
@@ -143,6 +144,7 @@ class Params(_Validated):
         "episode_steps_multi": (1, 100_000_000, True),
         "omega_max": (0.0, math.inf, False),
         "unicycle_speed": (0.0, math.inf, True),
+        "arena_half_width": (0.0, math.inf, True),
     }
     CHOICES = {"herder_model": ("holonomic", "unicycle")}
 
@@ -165,6 +167,11 @@ class Params(_Validated):
         if self.goal_radius >= self.domain_radius:
             raise ParamsError(
                 f"parameter 'goal_radius' = {self.goal_radius} must be below domain_radius {self.domain_radius}"
+            )
+        if 0 < self.arena_half_width < self.domain_radius:
+            raise ParamsError(
+                f"parameter 'arena_half_width' = {self.arena_half_width} must be 0 (no walls) or at least "
+                f"domain_radius {self.domain_radius} (the agents start in the disc of that radius)"
             )
 
 

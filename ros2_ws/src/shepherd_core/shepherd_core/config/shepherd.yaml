@@ -58,3 +58,9 @@ episode_steps_multi: 30000
 herder_model: holonomic
 omega_max: 2.84           # rad/s, a TurtleBot3 Burger's top turn rate
 unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0.22 m/s at 1 a.u. = 0.22/8 m
+
+# --- Walls (the SINCRO group's open-field setting) ------------------------------
+# Half width a of a square arena [-a, a]^2 centred on the goal: every agent ends each step clipped
+# into it (after the obstacle projection), as in stefanocovone/shepherding's 50 x 50 region.
+# 0: no walls, the unbounded plane of the paper. Must be 0 or >= domain_radius.
+arena_half_width: 0.0

@@ -8,9 +8,12 @@
 #   no cap on the targets' drift                -> target_speed 1000000 (ours: 7.5 per axis)
 #   initial radius uniform in [rho_g + 1, 0.9 * 25] -> domain_radius 22.5 (ours: 25): uniform in AREA
 #     in the disc of radius 22.5, the goal included (their density is uniform in radius, without the goal)
-# Not expressible: their 50 x 50 square with walls (positions clipped to +-25 every step; ours is
-# the unbounded plane), and their episode cap of 100000 steps (5000 s; we cap at
-# episode_steps_multi = 6000 steps = 300 s, the same 300 s as our default).
+#   50 x 50 region, positions clipped to +-25 every step -> arena_half_width 25 (ours: 0, the unbounded plane)
+#   episode cap 5000 * 20 = 100000 steps (5000 s)  -> episode_steps_multi 100000 (ours: 6000)
+# Their criterion (mean over episodes of the peak chi >= 0.99) is the herdability map's
+# --criterion sincro. Not expressible: their initial radius distribution (uniform in radius, above),
+# their selection admitting targets inside the goal (ours, the paper's eq. 10, does not; our idle
+# rule decides what a herder with none outside does), and their 50 episodes per cell (we run 20).
 # shepherd: every physical and scenario parameter, in one place (what the world node, the
 # herder node and the evaluator read). Reward gains, the training curriculum and the 1H-1T
 # episode limit are in training.yaml next to this file.
@@ -55,7 +58,7 @@ layout_max_tries: 2000
 # --- Episode limit -----------------------------------------------------------
 # Multi-agent episodes: the paper reports t_g = 9.49e3 +- 3.38e3 steps for 10H-100T, so
 # the limit must sit well above mean + 3 std.
-episode_steps_multi: 6000 # 300 s at dt = 0.05 (SINCRO: 100000 steps = 5000 s)
+episode_steps_multi: 100000 # SINCRO: 5000 * 20 steps = 5000 s at dt = 0.05 (shepherd.yaml: 6000)
 
 
 # --- Herder kinematics (issue 22: herders that drive real robots) --------------
@@ -71,3 +74,6 @@ episode_steps_multi: 6000 # 300 s at dt = 0.05 (SINCRO: 100000 steps = 5000 s)
 herder_model: holonomic
 omega_max: 2.84           # rad/s, a TurtleBot3 Burger's top turn rate
 unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0.22 m/s at 1 a.u. = 0.22/8 m
+
+# --- Walls ---------------------------------------------------------------------
+arena_half_width: 25.0    # SINCRO: their 50 x 50 region, positions clipped to +-25 every step (shepherd.yaml: 0, no walls)

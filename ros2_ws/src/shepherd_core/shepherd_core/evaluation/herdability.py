@@ -2,9 +2,15 @@
 
 ``python -m shepherd_core.evaluation.herdability --controller policy --roots 2,3,5 --out DIR``
 probes, for each sqrt(M) in ``--roots`` and one controller, team sizes N until it finds the
-smallest N whose ``--episodes`` E episodes (seeds S..S+E-1) all gather (mean chi = 1 at the end:
-every episode reached chi* = 1 within ``--max-steps``; the SINCRO group's herdability.py counts
-max_t chi, the same test). It is designed to be cheap:
+smallest N whose ``--episodes`` E episodes (seeds S..S+E-1) gather, by ``--criterion``:
+
+* ``all`` (default): every episode reaches chi* = 1 within ``--max-steps``.
+* ``sincro``: the SINCRO group's test. Their herdability.py records each episode's peak chi,
+  max_t chi(t), and averages it over the episodes; their herdability_plot.py draws the boundary
+  at the 0.99 contour of that mean. A cell gathers when the mean peak chi over its E episodes is
+  >= 0.99 (a cell may hold episodes that never reach chi = 1).
+
+It is designed to be cheap:
 
 * **monotone in N and M.** A team that gathers M targets is assumed to gather them with one more
   herder, and the smallest N for M is assumed not to fall as M grows; so each sqrt(M) starts at
@@ -13,8 +19,9 @@ max_t chi, the same test). It is designed to be cheap:
   gathers: one step up, then the cap ``--herders-max``, then bisection). A cell (N, M) is one
   *probe*; most sqrt(M) need two: the answer and the N below it.
 * **early stop.** An episode ends once chi = 1 (the evaluator's rule); a probe runs its episodes
-  in batches of ``--batch`` and stops at the first batch with an episode that did not gather
-  (a failing cell costs one batch, not E episodes).
+  in batches of ``--batch`` and stops at the first batch after which the cell can no longer
+  gather (``all``: an episode that did not gather; ``sincro``: the peaks' shortfall
+  sum(1 - peak) already exceeds 0.01 E), so a failing cell costs about one batch, not E episodes.
 * **capped episodes.** ``--max-steps`` (default: the params file's episode_steps_multi) bounds
   each episode; the map is "gathers within max_steps x dt seconds".
 * **resumable.** Every finished probe is appended to ``DIR/herdability_<controller>.json``; a rerun
@@ -38,6 +45,8 @@ import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from shepherd_core import registry
 from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
@@ -64,6 +73,7 @@ class MapSetup:
     model: str
     idle_behavior: str
     herding_file: str
+    criterion: str = "all"
 
 
 def probe(
@@ -72,27 +82,56 @@ def probe(
     """One cell: run E episodes of N herders, M targets, C = 0 with the idle rule of ``herding``, in
     batches, stopping at the first failure.
 
-    Returns {herders, targets, gathered (bool: all E gathered), episodes (run), successes,
-    mean_final_chi, t_g_steps (of the successes), wall_s}."""
+    Returns {herders, targets, gathered (bool, by ``setup.criterion``), episodes (run), successes,
+    mean_final_chi, peak_chi (max_t chi of each episode run), mean_peak_chi, t_g_steps (of the
+    successes), wall_s}."""
     start = time.perf_counter()
-    records = []
+    records, peaks = [], []
     for first in range(setup.seed, setup.seed + setup.episodes, setup.batch):
         seeds = list(range(first, min(first + setup.batch, setup.seed + setup.episodes)))
         sim = BatchSim.sample(params, herders, targets, 0, seeds, setup.max_steps)
-        records += run_batch(sim, controller, None, None, None, herding)
-        if not all(r.success for r in records):
+        peak = np.zeros(len(seeds))
+
+        def track(s: BatchSim, peak: np.ndarray = peak) -> None:
+            np.maximum(peak, s.chi, out=peak)
+
+        records += run_batch(sim, controller, None, None, track, herding)
+        peaks += peak.tolist()
+        if not _may_gather(setup, records, peaks):
             break
     successes = [r for r in records if r.success]
     return {
         "herders": herders,
         "targets": targets,
-        "gathered": len(successes) == setup.episodes,
+        "gathered": _gathers(setup, records, peaks),
         "episodes": len(records),
         "successes": len(successes),
         "mean_final_chi": sum(r.final_chi for r in records) / len(records),
+        "peak_chi": [round(x, 4) for x in peaks],
+        "mean_peak_chi": sum(peaks) / len(peaks),
         "t_g_steps": [r.gathering_step for r in successes],
         "wall_s": round(time.perf_counter() - start, 2),
     }
+
+
+SINCRO_LEVEL = 0.99
+"""The ``sincro`` criterion's level: the contour of the mean peak chi their herdability_plot.py draws."""
+
+
+def _gathers(setup: MapSetup, records: list, peaks: list[float]) -> bool:
+    """Whether a cell whose E episodes all ran gathers, by ``setup.criterion``."""
+    if len(records) < setup.episodes:
+        return False
+    if setup.criterion == "sincro":
+        return sum(peaks) / len(peaks) >= SINCRO_LEVEL
+    return all(r.success for r in records)
+
+
+def _may_gather(setup: MapSetup, records: list, peaks: list[float]) -> bool:
+    """Whether the cell can still gather after the episodes run so far (early stop otherwise)."""
+    if setup.criterion == "sincro":
+        return sum(1.0 - p for p in peaks) <= (1.0 - SINCRO_LEVEL) * setup.episodes + 1e-9
+    return all(r.success for r in records)
 
 
 def smallest_team(
@@ -129,7 +168,8 @@ def load_results(path: Path, setup: MapSetup) -> list[dict[str, Any]]:
     if not path.exists():
         return []
     report = json.loads(path.read_text())
-    if report.get("setup") != json.loads(json.dumps(asdict(setup))):
+    stored = {"criterion": "all", **report.get("setup", {})}  # maps written before --criterion: "all"
+    if stored != json.loads(json.dumps(asdict(setup))):
         raise ValueError(f"{path} holds a map of another setup: use another --out or delete it")
     return report["probes"]
 
@@ -177,6 +217,12 @@ def main(argv: list[str] | None = None) -> int:
         help="idle rule (default: the herding file's)",
     )
     ap.add_argument("--herding", default=None, help="herding file (default: the packaged herding.yaml)")
+    ap.add_argument(
+        "--criterion",
+        choices=("all", "sincro"),
+        default="all",
+        help="when a cell gathers: all (every episode reaches chi = 1) or sincro (mean peak chi >= 0.99)",
+    )
     ap.add_argument("--out", required=True, help="directory of herdability_<controller>.json")
     args = ap.parse_args(argv)
     try:
@@ -211,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         Path(args.model).name,
         herding.idle_behavior,
         args.herding or "herding.yaml (packaged)",
+        args.criterion,
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -235,7 +282,8 @@ def main(argv: list[str] | None = None) -> int:
             verdict = "gathers" if cell["gathered"] else "fails"
             print(
                 f"sqrt(M)={root} N={n}: {verdict} ({cell['successes']}/{cell['episodes']}, "
-                f"mean chi {cell['mean_final_chi']:.3f}, {cell['wall_s']:.0f} s)",
+                f"mean chi {cell['mean_final_chi']:.3f}, mean peak chi {cell['mean_peak_chi']:.3f}, "
+                f"{cell['wall_s']:.0f} s)",
                 flush=True,
             )
 

@@ -99,7 +99,7 @@ def warm() -> list[str]:
     act = np.ones((b, n), dtype=np.bool_)
     ep = np.ones(b, dtype=np.bool_)
     shape, force = Shape(3.5, 0.5, 0.5), Force(3.0, 10.0, 0.05)
-    motion, gathering = Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01), Gathering(5.0, 0.9)
+    motion, gathering = Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01, 0.0), Gathering(5.0, 0.9)
     state = (
         np.zeros(b, dtype=np.int64),
         np.zeros((b, n)),

@@ -18,13 +18,23 @@ from shepherd_core.kernels.unicycle import _drive_soa
 
 
 @njit(cache=True, error_model="numpy")
+def _wall_soa(x, y, half_width):
+    """Clip points (x (K,), y (K,)) in place to the square [-half_width, half_width]^2: the arena's walls."""
+    for i in range(x.shape[0]):
+        x[i] = _clip(x[i], half_width)
+        y[i] = _clip(y[i], half_width)
+
+
+@njit(cache=True, error_model="numpy")
 def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
     flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected.
     pose = (yaw (N,), out_yaw (N,), drive): holonomic herders (drive.unicycle False) keep their
-    yaw; unicycles take u = (v, omega) and step exactly (kernels.unicycle), with no F_o."""
-    beta, diffusion, lam, vh, vt, dt = motion
+    yaw; unicycles take u = (v, omega) and step exactly (kernels.unicycle), with no F_o.
+    With walls (motion.arena_half_width a > 0) every agent ends the step clipped into the square
+    [-a, a]^2, after the obstacle projection."""
+    beta, diffusion, lam, vh, vt, dt, arena = motion
     n = h.shape[0]
     m = t.shape[0]
     ncen = cen.shape[0]
@@ -62,6 +72,8 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
     found_h = False
     if ncen > 0:
         found_t = _project_soa(tx, ty, cen, oc, os, shape, flag_t)
+    if arena > 0.0:
+        _wall_soa(tx, ty, arena)
     for i in range(m):
         out_t[i, 0] = tx[i]
         out_t[i, 1] = ty[i]
@@ -84,6 +96,8 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
             hy[j] = hy[j] + _clip(_clip(u[j, 1], vh) + gy[j], vh) * dt
     if ncen > 0:
         found_h = _project_soa(hx, hy, cen, oc, os, shape, flag_h)
+    if arena > 0.0:
+        _wall_soa(hx, hy, arena)
     for j in range(n):
         out_h[j, 0] = hx[j]
         out_h[j, 1] = hy[j]

@@ -32,7 +32,8 @@ class Force(NamedTuple):
 
 class Motion(NamedTuple):
     """Agent dynamics: repulsion gain beta, target diffusion D, interaction radius lambda (a.u.),
-    herder and target speed limits v_H, v_T (a.u./s), step dt (s)."""
+    herder and target speed limits v_H, v_T (a.u./s), step dt (s), and the half width of the
+    square arena's walls (a.u.; 0: the unbounded plane)."""
 
     beta: float
     diffusion: float
@@ -40,6 +41,7 @@ class Motion(NamedTuple):
     herder_speed: float
     target_speed: float
     dt: float
+    arena_half_width: float
 
 
 class Drive(NamedTuple):
@@ -85,6 +87,7 @@ def motion_of(params: Params) -> Motion:
         float(p.herder_speed),
         float(p.target_speed),
         float(p.dt),
+        float(p.arena_half_width),
     )
 
 
