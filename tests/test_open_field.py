@@ -129,7 +129,7 @@ def test_map_takes_a_herding_file(tmp_path, capsys):
     argv = "--controller vortex --roots 1 --episodes 1 --max-steps 50 --herders-max 1 --herding".split()
     assert herdability.main([*argv, "config/sincro_herding.yaml", "--out", str(tmp_path)]) == 0
     setup = json.loads((tmp_path / "herdability_vortex.json").read_text())["setup"]
-    assert setup["herding_file"] == "config/sincro_herding.yaml" and setup["idle_behavior"] == "contain"
+    assert setup["herding_file"] == "config/sincro_herding.yaml" and setup["idle_behavior"] == "press"
     assert herdability.main([*argv, str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "b")]) == 2
     assert "missing.yaml" in capsys.readouterr().err
 

@@ -170,6 +170,19 @@ register_idle_rule(
 )
 register_idle_rule(
     IdleRuleSpec(
+        "press",
+        "contain, and push the outermost target of the own cell inside the goal toward the centre (strong noise)",
+        "shepherd_core.press:press",
+        {
+            **_CONTAIN_SETTINGS,
+            "press_gap": (0.0, float("inf"), True),
+            "press_gain": (0.0, float("inf"), False),
+        },
+        warm="shepherd_core.press:warm_press",
+    )
+)
+register_idle_rule(
+    IdleRuleSpec(
         "search",
         "contain; seeing nothing, visit the cells its own coverage map has not seen for search_stale s, else fence",
         "shepherd_core.idle_rules:search",

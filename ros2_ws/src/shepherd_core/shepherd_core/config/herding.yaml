@@ -14,6 +14,12 @@
 #     closest herder). With nothing visible (only possible with a sensing radius), sweep: orbit
 #     the goal counter-clockwise at v_H while the orbit radius breathes between rho_G + xi/2 and
 #     R + xi with period sweep_period, each herder at its own phase.
+#   press: contain, for strong noise (the SINCRO group's D = 1; config/sincro_herding.yaml): an idle
+#     herder whose own nearest-herder cell holds visible targets (all inside the goal, or it would
+#     have an admissible one) goes press_gap beyond the one farthest from the goal centre, on its
+#     bearing (gain press_gain, saturated at v_H), and pushes it toward the centre: the SINCRO
+#     group's heuristic herder on the targets the paper's rule leaves alone. With an empty cell,
+#     contain. Measured in the SINCRO setting only (results/open_field, docs/results.md).
 #   search: contain, and with a sensing radius xi a search for what it cannot see: an idle herder
 #     that sees a target outside the goal beyond contain_radius follows it (follow); one that sees
 #     none (or only some near the goal, which their drivers bring in) first explores its own sector
@@ -56,3 +62,6 @@ search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own be
 search_explore: 1.0       # 1: explore the own sector first (in either half of the cycle); 0: no (t_g +50% on the screen)
 search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
                           # counts this many times faster: targets diffuse out of the goal there
+# press (used only by idle_behavior: press):
+press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
+press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha

@@ -1,9 +1,12 @@
 # shepherd: the herders' rule for the SINCRO group's open-field setting (config/sincro_open_field.yaml:
-# D = 1, dt = 0.05), used by its herdability map (results/open_field/run.sh map_sincro_herding). It is
-# config/herding.yaml with the contain idle rule and its fence retuned to their tenfold noise:
-# fence_gap 0.25 and contain_radius 10. An ad-hoc screen (seeds 0..7, the policy) chose them: N = 8,
-# M = 49: 8/8 episodes gathered, against 5/8 with herding.yaml's 0.5 and 8; N = 12, 15, 20, M = 100:
-# 8/8 each (the herding.yaml map: 2/4 at N = 15, 19/20 at N = 25). Everything else is herding.yaml's.
+# D = 1, dt = 0.05, walls at +-25), used by its herdability map (results/open_field/run.sh map_walls).
+# It is config/herding.yaml with the press idle rule (idle herders keep pushing the outermost target
+# of their own cell inside the goal; the SINCRO heuristic's gap lambda/2 and gain 5) and contain's
+# fence retuned to their tenfold noise: fence_gap 0.25 and contain_radius 10 (chosen with contain
+# before press existed, on an ad-hoc screen of seeds 0..7, the policy: N = 8, M = 49: 8/8 episodes
+# gathered, against 5/8 with herding.yaml's 0.5 and 8). press against contain, the D = 1 policy, walls,
+# seeds 0..3: N = 5, M = 49: 4/4 reach chi = 1 against 2/4 (mean peak chi 1.0 against 0.990);
+# N = 7, M = 100: 3/4 against 1/4. Everything else is herding.yaml's.
 # shepherd: the herders' decision rule beyond the paper's target selection (herder node and
 # evaluator; the world node does not read it). Loaded by shepherd_core/params.py like the others.
 
@@ -20,19 +23,26 @@
 #     closest herder). With nothing visible (only possible with a sensing radius), sweep: orbit
 #     the goal counter-clockwise at v_H while the orbit radius breathes between rho_G + xi/2 and
 #     R + xi with period sweep_period, each herder at its own phase.
+#   press: contain, for strong noise (the SINCRO group's D = 1; config/sincro_herding.yaml): an idle
+#     herder whose own nearest-herder cell holds visible targets (all inside the goal, or it would
+#     have an admissible one) goes press_gap beyond the one farthest from the goal centre, on its
+#     bearing (gain press_gain, saturated at v_H), and pushes it toward the centre: the SINCRO
+#     group's heuristic herder on the targets the paper's rule leaves alone. With an empty cell,
+#     contain. Measured in the SINCRO setting only (results/open_field, docs/results.md).
 #   search: contain, and with a sensing radius xi a search for what it cannot see: an idle herder
 #     that sees a target outside the goal beyond contain_radius follows it (follow); one that sees
-#     none first explores its own sector (bearings within pi/N of its fence slot 2 pi j/N, out to
-#     R + 2 xi): it goes to the nearest cell of its own coverage map (docs/core.md, "search with memory";
-#     shepherd_core/search_memory.py: the time it last saw each cell whole) there that it has never
+#     none (or only some near the goal, which their drivers bring in) first explores its own sector
+#     (bearings within pi/N of its fence slot 2 pi j/N, out to R + 2 xi): it goes to the nearest
+#     cell there of its own coverage map (docs/core.md, "search with memory";
+#     shepherd_core/search_memory.py: the time it last saw each cell whole) that it has never
 #     seen; then, in the outer half of its sweep cycle only, to a stale cell: one never seen, or
 #     unseen for search_stale s, plus search_sector_weight s per rad from its own bearing
 #     2 pi frac(j * golden ratio), the one with the least -age + search_distance_weight * travel
-#     time; in the inner half, with no stale cell, or seeing targets outside only near the goal, it
-#     fences as contain does (without the fence the gathered targets leak out within seconds). No
-#     map is shared; a herder process restarted mid-episode starts with an empty map. Without xi it
-#     is contain. Not the default: follow keeps every committed record (results/sensing_memory).
-idle_behavior: contain
+#     time; in the inner half, or with no stale cell, it fences as contain does (without the fence
+#     the gathered targets leak out within seconds). No map is shared; a herder process restarted
+#     mid-episode starts with an empty map. Without xi it is contain. Not the default: follow keeps
+#     every committed record (results/sensing_memory).
+idle_behavior: press
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
 # contain: hold the swarm once gathered (issue 24; shepherd_core/kernels/contain.py has the
@@ -61,3 +71,6 @@ search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own be
 search_explore: 1.0       # 1: explore the own sector first (in either half of the cycle); 0: no (t_g +50% on the screen)
 search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
                           # counts this many times faster: targets diffuse out of the goal there
+# press (used only by idle_behavior: press):
+press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
+press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha
