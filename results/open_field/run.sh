@@ -1,30 +1,35 @@
 #!/usr/bin/env bash
 # results/open_field: open fields (C = 0 obstacles), issue 24 item 4 (docs/results.md, "Open fields").
-#   results/open_field/run.sh [evaluate|summary|map_sincro|map_ours|map_sincro_contain|map_sincro_herding|plot]...   (default: all, in order)
+#   results/open_field/run.sh [evaluate|summary|map_ours|map_walls|map_walls_paper_model|reference|plot]...   (default: all, in order)
 # evaluate:   5H-50T, 10H-100T at C = 0, E = 200 (seeds 0..199) in pieces of 20 seeds, both
 #             controllers, default idle rule (follow), episode cap episode_steps_multi = 30000 steps.
 #             2H-5T (2h5t_c0/results.json, both controllers, one run) was made by this stage's first
 #             version: scripts/evaluate --herders 2 --targets 5 --obstacles 0 --episodes 200 --seed 0
 #             --controller both --no-progress --out results/open_field/2h5t_c0. WORKERS: --workers (default 1).
 # summary:    the pieces' records pooled per cell and controller (summary.md).
-# map_sincro: the herdability map in the SINCRO group's setting (config/sincro_open_field.yaml),
-# map_ours:   and in our physics (config/shepherd.yaml); E = 20 per cell, both controllers; the
-#             sqrt(M) subset and the caps are set below (the full 2..25 grid did not fit the budget).
-# map_sincro_contain: the SINCRO-setting map again with the contain idle rule (D = 1 empties an
-#             unfenced goal within seconds), roots ROOTS_CONTAIN.
-# map_sincro_herding: again with config/sincro_herding.yaml (contain, its fence retuned to D = 1).
-# plot:       heatmaps (PNG) and tables (Markdown) of both maps.
+# map_ours:   the herdability map in our physics (config/shepherd.yaml); E = 20 per cell, both
+#             controllers, cap 30000 steps.
+# map_walls:  the map in the SINCRO group's setting (config/sincro_open_field.yaml: D = 1, dt 0.05,
+#             walls at +-25, cap 100000 steps) with their criterion (--criterion sincro: mean peak
+#             chi >= 0.99) and config/sincro_herding.yaml (press); the policy is the one trained in
+#             that setting (models/driving_policy_sincro.pt), and the vortex heuristic; roots ROOTS_WALLS.
+# map_walls_paper_model: the same with the committed policy trained in the paper's physics
+#             (models/driving_policy.pt), policy only: what the training in their setting adds.
+# reference:  their own heuristic herder in their env's step (transcribed) and in our core with
+#             config/sincro_open_field.yaml, on the cells of its boundary (sincro_reference/).
+# plot:       heatmaps (PNG) and tables (Markdown) of the maps.
+# The maps made before the walls (map_sincro, map_sincro_contain, map_sincro_herding): before_walls/.
 # Resumable: the maps skip the cells they hold; the evaluations rerun. CONTROLLERS="policy" (or
 # "vortex") runs one controller's map, CELLS="10:100" (N:M) some of the evaluations: several shells
 # run parts at once.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 OUT=results/open_field
-ROOTS_SINCRO=${ROOTS_SINCRO:-2,4,7,10,13,16,20,25}
 ROOTS_OURS=${ROOTS_OURS:-2,4,7,10,13,16,20,25}
-ROOTS_CONTAIN=${ROOTS_CONTAIN:-2,4,7,10,13,16,20,25}
+ROOTS_WALLS=${ROOTS_WALLS:-2,4,7,10,13,16,20,25}
+WALLS=(--params config/sincro_open_field.yaml --herding config/sincro_herding.yaml --criterion sincro --roots "$ROOTS_WALLS")
 stages=("$@")
-[ ${#stages[@]} -gt 0 ] || stages=(evaluate summary map_sincro map_ours map_sincro_contain map_sincro_herding plot)
+[ ${#stages[@]} -gt 0 ] || stages=(evaluate summary map_ours map_walls map_walls_paper_model reference plot)
 for stage in "${stages[@]}"; do
   case "$stage" in
     evaluate)
@@ -42,23 +47,28 @@ for stage in "${stages[@]}"; do
       done ;;
     summary)
       scripts/_module shepherd_core.evaluation.pieces "$OUT" --out "$OUT/summary.md" ;;
-    map_sincro|map_ours|map_sincro_contain|map_sincro_herding)
-      case "$stage" in
-        map_sincro) args=(--params config/sincro_open_field.yaml --roots "$ROOTS_SINCRO") ;;
-        map_ours) args=(--roots "$ROOTS_OURS" --max-steps 30000) ;;
-        map_sincro_contain)
-          args=(--params config/sincro_open_field.yaml --roots "$ROOTS_CONTAIN" --idle-behavior contain) ;;
-        map_sincro_herding)
-          args=(--params config/sincro_open_field.yaml --roots "$ROOTS_CONTAIN" --herding config/sincro_herding.yaml) ;;
-      esac
+    map_ours)
       for controller in ${CONTROLLERS:-policy vortex}; do
-        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" "${args[@]}" \
-          --episodes 20 --batch 4 --out "$OUT/${stage#map_}"
+        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" --roots "$ROOTS_OURS" \
+          --max-steps 30000 --episodes 20 --batch 4 --out "$OUT/ours"
+      done ;;
+    map_walls)
+      for controller in ${CONTROLLERS:-policy vortex}; do
+        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" "${WALLS[@]}" \
+          --model models/driving_policy_sincro.pt --episodes 20 --batch 4 --out "$OUT/sincro_walls"
+      done ;;
+    map_walls_paper_model)
+      scripts/_module shepherd_core.evaluation.herdability --controller policy "${WALLS[@]}" \
+        --episodes 20 --batch 4 --out "$OUT/sincro_walls_paper_model" ;;
+    reference)
+      for cells in ${REFERENCE_CELLS:-8x100,9x100}; do
+        python results/open_field/sincro_reference/their_rule.py --cells "$cells" --seeds 0..3 \
+          | tee "$OUT/sincro_reference/results_${cells//,/_}.txt"
       done ;;
     plot)
-      dirs=("$OUT/sincro" "$OUT/ours")
-      for extra in sincro_contain sincro_herding; do [ -d "$OUT/$extra" ] && dirs+=("$OUT/$extra"); done
+      dirs=("$OUT/ours")
+      for extra in sincro_walls sincro_walls_paper_model; do [ -d "$OUT/$extra" ] && dirs+=("$OUT/$extra"); done
       scripts/_module shepherd_core.evaluation.herdability_plot "${dirs[@]}" --out "$OUT" ;;
-    *) echo "run.sh: unknown stage '$stage' (evaluate, summary, map_sincro, map_ours, map_sincro_contain, map_sincro_herding, plot)" >&2; exit 2 ;;
+    *) echo "run.sh: unknown stage '$stage' (evaluate, summary, map_ours, map_walls, map_walls_paper_model, reference, plot)" >&2; exit 2 ;;
   esac
 done

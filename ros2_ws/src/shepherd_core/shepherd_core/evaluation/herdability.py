@@ -168,7 +168,10 @@ def load_results(path: Path, setup: MapSetup) -> list[dict[str, Any]]:
     if not path.exists():
         return []
     report = json.loads(path.read_text())
-    stored = {"criterion": "all", **report.get("setup", {})}  # maps written before --criterion: "all"
+    # maps written before --criterion counted "all"; before arena_half_width existed, had no walls
+    stored = {"criterion": "all", **report.get("setup", {})}
+    if "params" in stored:
+        stored["params"] = {**stored["params"], "arena_half_width": stored["params"].get("arena_half_width", 0.0)}
     if stored != json.loads(json.dumps(asdict(setup))):
         raise ValueError(f"{path} holds a map of another setup: use another --out or delete it")
     return report["probes"]

@@ -3,7 +3,7 @@
 ``python -m shepherd_core.evaluation.herdability_plot DIR [DIR...] --out OUT`` reads every
 ``DIR/herdability_<controller>.json`` and writes, per DIR, ``OUT/herdability_<DIR name>.png`` (one
 panel per controller: sqrt(M) across, N up; each probed cell coloured by its mean final chi over
-the episodes it ran, unprobed cells left blank; the boundary, smallest N per sqrt(M), as a line with
+the episodes it ran (its mean peak chi under ``--criterion sincro``), unprobed cells left blank; the boundary, smallest N per sqrt(M), as a line with
 its least-squares fit N = a sqrt(M) + b; the SINCRO group's fits N = 0.84 sqrt(M) - 0.18 (rule)
 and 0.70 sqrt(M) - 0.46 (PPO), read off their comparison_plot.png, dashed) and
 ``OUT/herdability_<DIR name>.md`` (the smallest N per sqrt(M) for each controller, the fit).
@@ -47,6 +47,15 @@ def fit(points: list[tuple[int, int | None]]) -> tuple[float, float] | None:
     return float(slope), float(intercept)
 
 
+def _colour_key(setup: dict[str, Any]) -> str:
+    """What colours a cell: the mean peak chi under the sincro criterion, else the mean final chi."""
+    return "mean_peak_chi" if setup.get("criterion", "all") == "sincro" else "mean_final_chi"
+
+
+def _criterion_label(setup: dict[str, Any]) -> str:
+    return "mean peak chi >= 0.99" if setup.get("criterion", "all") == "sincro" else "every episode chi = 1"
+
+
 def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
     """One panel per controller: probed cells (mean final chi), the boundary and the fits."""
     import matplotlib
@@ -62,12 +71,12 @@ def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
         for p in report["probes"]:
             root = int(round(np.sqrt(p["targets"])))
             if root < grid.shape[1]:
-                grid[p["herders"], root] = p["mean_final_chi"]
+                grid[p["herders"], root] = p[_colour_key(setup)]
         image = ax.imshow(grid, origin="lower", cmap="jet", vmin=0.0, vmax=1.0, aspect="auto", interpolation="nearest")
         points = boundary(report)
         found = [(r, n) for r, n in points if n is not None]
         if found:
-            ax.plot(*zip(*found), "w-o", lw=2, ms=4, label="smallest N (mean chi = 1)")
+            ax.plot(*zip(*found), "w-o", lw=2, ms=4, label=f"smallest N ({_criterion_label(setup)})")
         line = fit(points)
         xs = np.array([2.0, 25.0])
         if line is not None:
@@ -79,11 +88,13 @@ def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
         ax.set_ylim(0.5, setup["herders_max"] + 0.5)
         ax.set_xlabel("sqrt(M)")
         ax.set_ylabel("N")
-        ax.set_title(f"{name}: E = {setup['episodes']}, cap {setup['max_steps']} steps")
+        model = f", {setup['model']}" if name == "policy" else ""
+        ax.set_title(f"{name}{model}: E = {setup['episodes']}, cap {setup['max_steps']} steps", fontsize=9)
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(title, fontsize=10)
     if image is not None:
-        fig.colorbar(image, ax=axes[0].tolist(), label="mean final chi (probed cells)")
+        key = _colour_key(next(iter(maps.values()))["setup"])
+        fig.colorbar(image, ax=axes[0].tolist(), label=f"{key.replace('_', ' ')} (probed cells)")
     fig.savefig(out, dpi=110)
     plt.close(fig)
 
