@@ -3,10 +3,11 @@
 ``python -m shepherd_core.evaluation.herdability_plot DIR [DIR...] --out OUT`` reads every
 ``DIR/herdability_<controller>.json`` and writes, per DIR, ``OUT/herdability_<DIR name>.png`` (one
 panel per controller: sqrt(M) across, N up; each probed cell coloured by its mean final chi over
-the episodes it ran (its mean peak chi under ``--criterion sincro``), unprobed cells left blank; the boundary, smallest N per sqrt(M), as a line with
-its least-squares fit N = a sqrt(M) + b; the SINCRO group's fits N = 0.84 sqrt(M) - 0.18 (rule)
-and 0.70 sqrt(M) - 0.46 (PPO), read off their comparison_plot.png, dashed) and
-``OUT/herdability_<DIR name>.md`` (the smallest N per sqrt(M) for each controller, the fit).
+the episodes it ran, or its mean peak chi under ``--criterion sincro``; unprobed cells left blank;
+the boundary, smallest N per sqrt(M), as a line with its least-squares fit N = a sqrt(M) + b; the
+SINCRO group's fits N = 0.84 sqrt(M) - 0.18 (rule) and 0.70 sqrt(M) - 0.46 (PPO), read off their
+comparison_plot.png, dashed) and ``OUT/herdability_<DIR name>.md`` (the smallest N per sqrt(M)
+for each controller, the fit).
 """
 
 from __future__ import annotations
