@@ -4,9 +4,11 @@
 # of their own cell inside the goal; the SINCRO heuristic's gap lambda/2 and gain 5) and contain's
 # fence retuned to their tenfold noise: fence_gap 0.25 and contain_radius 10 (chosen with contain
 # before press existed, on an ad-hoc screen of seeds 0..7, the policy: N = 8, M = 49: 8/8 episodes
-# gathered, against 5/8 with herding.yaml's 0.5 and 8). press against contain, the D = 1 policy, walls,
-# seeds 0..3: N = 5, M = 49: 4/4 reach chi = 1 against 2/4 (mean peak chi 1.0 against 0.990);
-# N = 7, M = 100: 3/4 against 1/4. Everything else is herding.yaml's.
+# gathered, against 5/8 with herding.yaml's 0.5 and 8). press against contain: an ad-hoc screen (not
+# kept) with an earlier, 1.2e7-step policy trained in this setting, walls, seeds 0..3: N = 5, M = 49:
+# 4/4 reach chi = 1 against 2/4 (mean peak chi 1.0 against 0.990); N = 7, M = 100: 3/4 against 1/4.
+# press_gap 0.75 and 1.75 did no better at N = 2, M = 16 (mean peak chi 0.89, 0.95 against 0.95).
+# Everything else is herding.yaml's.
 # shepherd: the herders' decision rule beyond the paper's target selection (herder node and
 # evaluator; the world node does not read it). Loaded by shepherd_core/params.py like the others.
 

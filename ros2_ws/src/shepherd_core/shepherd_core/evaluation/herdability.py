@@ -30,7 +30,7 @@ It is designed to be cheap:
 ``--idle-behavior`` picks the herders' idle rule (default: the herding file's; the packaged
 herding.yaml's is ``follow``); ``contain`` holds the gathered targets in, which the SINCRO
 setting's strong noise (D = 1) needs. ``--herding`` takes another herding file
-(config/sincro_herding.yaml: contain with its fence tuned to D = 1).
+(config/sincro_herding.yaml: press, with contain's fence tuned to D = 1).
 ``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
 is the SINCRO group's setting as far as shepherd.yaml can express it (docs/results.md, "Open fields").
 ``python -m shepherd_core.evaluation.herdability_plot DIR`` draws the heatmap and the table.
