@@ -7,7 +7,7 @@
 # gathered, against 5/8 with herding.yaml's 0.5 and 8). press against contain: an ad-hoc screen (not
 # kept) with an earlier, 1.2e7-step policy trained in this setting, walls, seeds 0..3: N = 5, M = 49:
 # 4/4 reach chi = 1 against 2/4 (mean peak chi 1.0 against 0.990); N = 7, M = 100: 3/4 against 1/4.
-# press_gap 0.75 and 1.75 did no better at N = 2, M = 16 (mean peak chi 0.89, 0.95 against 0.95).
+# press_gap 0.75 and 1.75 did no better at N = 2, M = 16 (a 2e7-step model: mean peak chi 0.89, 0.95 against 0.95).
 # Everything else is herding.yaml's.
 # shepherd: the herders' decision rule beyond the paper's target selection (herder node and
 # evaluator; the world node does not read it). Loaded by shepherd_core/params.py like the others.
