@@ -15,6 +15,7 @@ import numpy as np
 
 from shepherd_core.contain import contain
 from shepherd_core.kernels.press import press_command
+from shepherd_core.kernels.selection import select_targets
 from shepherd_core.kernels.records import Motion, Sensing, motion_of, sensing_of
 from shepherd_core.params import HerdingConfig, Params
 
@@ -32,14 +33,18 @@ def press(
     """``press``: ``press_gap`` a.u. beyond the outermost target of the own cell, gain
     ``press_gain`` 1/s; ``contain`` for the idle herders with an empty cell."""
     sensing = sensing_of(params, sensing_radius)
+    # eq. 10's cells with the goal radius set to 0: every target counts, the inside ones included
+    cells = Sensing(0.0, sensing.radius, sensing.limited)
+    chosen, has = select_targets(herders, targets, np.ones(idle.shape, dtype=np.bool_), cells)
     pressing = np.zeros_like(idle)
     press_command(
         herders,
         targets,
         idle,
+        chosen,
+        has,
         commands,
         pressing,
-        sensing,
         motion_of(params),
         float(herding.press_gap),
         float(herding.press_gain),
@@ -50,9 +55,9 @@ def press(
 
 
 def warm_press() -> None:
-    """Compile the press kernel for unlimited and limited sensing (contain's are warmed by contain)."""
+    """Compile the press kernel (the selection's are warmed with the other kernels)."""
     h, t = np.zeros((1, 2, 2)), np.ones((1, 3, 2)) * 4.0
     idle = np.ones((1, 2), dtype=np.bool_)
+    chosen, has = np.zeros((1, 2), dtype=np.int64), np.ones((1, 2), dtype=np.bool_)
     motion = Motion(1.0, 0.05, 2.5, 5.0, 1.0, 0.01, 0.0)
-    for sensing in (Sensing(5.0, np.inf, False), Sensing(5.0, 6.0, True)):
-        press_command(h, t, idle, np.zeros((1, 2, 2)), np.zeros_like(idle), sensing, motion, 1.25, 5.0)
+    press_command(h, t, idle, chosen, has, np.zeros((1, 2, 2)), np.zeros_like(idle), motion, 1.25, 5.0)

@@ -23,49 +23,24 @@ from shepherd_core.kernels.numeric import _clip
 
 
 @njit(cache=True, error_model="numpy")
-def press_command(herders, targets, idle, out, pressing, sensing, motion, gap, gain):
+def press_command(herders, targets, idle, chosen, has, out, pressing, motion, gap, gain):
     """Commands (a.u./s) into ``out`` (B, N, 2) of the ``idle`` (B, N) herders whose own cell holds
-    a visible target, and True into ``pressing`` (B, N) for them; other rows untouched.
+    a target, and True into ``pressing`` (B, N) for them; other rows untouched.
 
-    A target i is in herder j's cell when j sees it (within xi, where sensing applies) and every
-    other herder j sees is strictly farther from it. ``gap`` a.u. beyond the cell's target farthest
-    from the goal centre (the first of equal ones), gain ``gain`` 1/s, saturated at v_H per axis.
-    sensing = (rho_G, xi, limited); motion: a :class:`~.records.Motion`."""
-    goal_radius, sensing_radius, limited = sensing
+    ``chosen`` (B, N), ``has`` (B, N): each herder's cell target farthest from the goal centre,
+    from :func:`~.selection.select_targets` with a goal radius of 0 (eq. 10's nearest-herder
+    cells, the targets inside the goal included, under the same sensing). The herder goes ``gap``
+    a.u. beyond that target on its bearing, gain ``gain`` 1/s, saturated at v_H per axis
+    (motion: a :class:`~.records.Motion`)."""
     herder_speed = motion.herder_speed
     n_ep, n = herders.shape[0], herders.shape[1]
-    m = targets.shape[1]
-    xi2 = sensing_radius * sensing_radius
     for b in range(n_ep):
         for j in range(n):
-            if not idle[b, j]:
+            if not (idle[b, j] and has[b, j]):
                 continue
             hx, hy = herders[b, j, 0], herders[b, j, 1]
-            best, best_r2 = -1, -1.0
-            for i in range(m):
-                tx, ty = targets[b, i, 0], targets[b, i, 1]
-                r2 = tx * tx + ty * ty
-                if not r2 > best_r2:
-                    continue
-                d2 = (tx - hx) * (tx - hx) + (ty - hy) * (ty - hy)
-                if limited and d2 > xi2:
-                    continue
-                mine = True
-                for k in range(n):
-                    if k == j:
-                        continue
-                    kx, ky = herders[b, k, 0], herders[b, k, 1]
-                    if limited and (kx - hx) * (kx - hx) + (ky - hy) * (ky - hy) > xi2:
-                        continue
-                    if not (tx - kx) * (tx - kx) + (ty - ky) * (ty - ky) > d2:
-                        mine = False
-                        break
-                if mine:
-                    best, best_r2 = i, r2
-            if best < 0 or not best_r2 > 0.0:
-                continue
-            tx, ty = targets[b, best, 0], targets[b, best, 1]
-            k = 1.0 + gap / math.sqrt(best_r2)
+            tx, ty = targets[b, chosen[b, j], 0], targets[b, chosen[b, j], 1]
+            k = 1.0 + gap / math.sqrt(tx * tx + ty * ty)
             out[b, j, 0] = _clip(gain * (tx * k - hx), herder_speed)
             out[b, j, 1] = _clip(gain * (ty * k - hy), herder_speed)
             pressing[b, j] = True
