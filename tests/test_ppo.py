@@ -320,6 +320,16 @@ def test_boolean_flags_reject_a_typo(capsys):
     assert "expected true or false" in capsys.readouterr().err
 
 
+def test_init_from_a_model_export_or_missing_file_is_one_line_error(tmp_path, capsys):
+    # models/*.pt are TorchScript exports, not the agent snapshots a second phase starts from.
+    export = Path(__file__).resolve().parent.parent / "models" / "driving_policy.pt"
+    for path, says in ((export, "TorchScript export"), (tmp_path / "none.pt", "no such file")):
+        assert main(["--init-from", str(path), "--run-dir", str(tmp_path / "run"), "--no-progress"]) == 2
+        err = capsys.readouterr().err
+        assert says in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()
+
+
 def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_training):
     # A run started from the command line: the sidecar's command is that command line, quoted.
     monkeypatch.setattr("shepherd_core.learn.ppo.load_training", lambda path=None: short_training)

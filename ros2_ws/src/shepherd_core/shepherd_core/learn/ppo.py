@@ -244,6 +244,25 @@ def explained_variance(predicted: torch.Tensor, target: torch.Tensor) -> float:
     return float("nan") if var_y == 0 else float(1.0 - np.var(y_true - y_pred) / var_y)
 
 
+class SnapshotError(ValueError):
+    """An ``--init-from`` file that is not an agent snapshot the trainer can start from."""
+
+
+def load_snapshot(path: Path) -> dict[str, torch.Tensor]:
+    """The agent state dict in ``path`` (an ``agent_<steps>.pt`` of a run dir); SnapshotError if it
+    is missing, a TorchScript export (models/*.pt) or not a state dict."""
+    if not path.is_file():
+        raise SnapshotError(f"--init-from {path}: no such file")
+    try:
+        state = torch.load(path, weights_only=True)
+    except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ... by cause
+        hint = " (a TorchScript export; pass a run dir's agent_<steps>.pt)" if "TorchScript" in str(exc) else ""
+        raise SnapshotError(f"--init-from {path}: not an agent snapshot{hint}") from None
+    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
+        raise SnapshotError(f"--init-from {path}: not an agent state dict")
+    return state
+
+
 def save_checkpoint(path: Path, agent: ActorCritic, optimizer: torch.optim.Optimizer, state: dict) -> None:
     tmp = path.with_suffix(".tmp")
     torch.save({"agent": agent.state_dict(), "optimizer": optimizer.state_dict(), **state}, tmp)
@@ -345,7 +364,7 @@ def train(
             setattr(envs, name, ck["envs"][name])
     else:
         if config.init_from:
-            agent.load_state_dict(torch.load(config.init_from, weights_only=True))
+            agent.load_state_dict(load_snapshot(Path(config.init_from)))
         envs.reset()
     if config.fixed_std > 0:
         with torch.no_grad():
@@ -563,7 +582,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     config, args = parse_args(argv)
     try:
         params, training = load_params(args.params), load_training(args.training)
-    except ParamsError as exc:
+        if config.init_from and not args.resume:
+            load_snapshot(Path(config.init_from))
+    except (ParamsError, SnapshotError) as exc:
         print(f"{TRAIN_SCRIPT}: error: {exc}", file=sys.stderr)
         return 2
     train(config, args.run_dir, params, training, resume=args.resume, progress=not args.no_progress, argv=argv)
