@@ -10,6 +10,7 @@ E10=(--herders 10 --targets 100 --obstacles 3 --episodes 200 --controller policy
 E1=(--herders 1 --targets 1 --obstacles 1 --episodes 200 --controller policy --no-progress)
 PLAIN=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe axle)
 BEST=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe offset)
+UNICYCLE_MODEL=models/driving_policy_unicycle.pt
 declare -A RUNS=(
   [holonomic_10h100t]="${E10[*]}"
   [best_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]}"
@@ -23,10 +24,14 @@ declare -A RUNS=(
   [heading_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --law heading"
   [plain_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${PLAIN[*]}"
   [speed113_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --unicycle-speed 11.3137"
+  # the policy trained with unicycle kinematics (4e7 steps; README, "A policy trained with unicycle kinematics")
+  [trained40m_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --model $UNICYCLE_MODEL"
+  [trained40m_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${BEST[*]} --model $UNICYCLE_MODEL"
+  [trained40m_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --model $UNICYCLE_MODEL"
 )
 ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t holonomic_1h1t best_w284_1h1t
   reverse_w284_10h100t slow_w284_10h100t offset035_w284_10h100t heading_w284_10h100t plain_w1_10h100t
-  speed113_w284_10h100t)
+  speed113_w284_10h100t trained40m_w284_10h100t trained40m_w284_1h1t trained40m_w1_10h100t)
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
   echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"

@@ -1,0 +1,66 @@
+"""results/unicycle: a quick screen of unicycle-herder options on a few seeds, one process.
+
+Runs 10H-100T C=3 episodes with unicycle herders (omega_max 2.84 rad/s unless given, the tracking
+of config/unicycle.yaml) in one batch (BatchSim + run_batch, the evaluator's closed loop) and
+prints success and the mean t_g of the successes. ``--smooth-tau`` low-passes each herder's
+holonomic command (u <- u + dt / (tau + dt) (u_new - u)) before the tracking law, an option
+screened and not kept (so it lives here, not in the core). For choosing options, not for
+results tables (those come from scripts/evaluate through run.sh).
+
+Usage: python results/unicycle/screen.py --seeds 0..19 [--model M.pt] [--omega-max 2.84] [--smooth-tau 0.05]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from shepherd_core import registry, rollout
+from shepherd_core.params import load_herding, load_params, load_tracking
+from shepherd_core.paths import default_model_path
+from shepherd_core.sim import BatchSim
+from shepherd_core.unicycle import drive_commands
+
+
+def smoothed_drive(tau: float):
+    """drive_commands with each herder's command (B, N, 2) low-passed over time constant tau (s)."""
+    state: dict[str, np.ndarray] = {}
+
+    def drive(commands, yaw, params, tracking):
+        prev = state.get("u")
+        u = commands if prev is None else prev + params.dt / (tau + params.dt) * (commands - prev)
+        state["u"] = u.copy()
+        return drive_commands(u, yaw, params, tracking)
+
+    return drive
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", required=True, help="first..last or comma-separated")
+    ap.add_argument("--model", default=str(default_model_path()))
+    ap.add_argument("--omega-max", type=float, default=2.84, help="rad/s")
+    ap.add_argument("--smooth-tau", type=float, default=0.0, help="s; 0: the command as it is")
+    ap.add_argument("--steps", type=int, default=30000)
+    args = ap.parse_args()
+    first, _, last = args.seeds.partition("..")
+    seeds = list(range(int(first), int(last) + 1)) if last else [int(s) for s in args.seeds.split(",")]
+    params = load_params().replace(herder_model="unicycle", omega_max=args.omega_max)
+    if args.smooth_tau > 0:
+        rollout.drive_commands = smoothed_drive(args.smooth_tau)
+    controller, _ = registry.make_controller("policy", params, args.model)
+    start = time.perf_counter()
+    sim = BatchSim.sample(params, 10, 100, 3, seeds, args.steps)
+    res = rollout.run_batch(sim, controller, herding=load_herding(), tracking=load_tracking())
+    t_g = [r.gathering_step for r in res if r.success]
+    print(
+        f"{args.model} omega_max {args.omega_max:g} smooth_tau {args.smooth_tau:g}: "
+        f"{len(t_g)}/{len(res)} gathered, mean t_g {np.mean(t_g) if t_g else float('nan'):.0f} steps, "
+        f"{time.perf_counter() - start:.0f} s"
+    )
+
+
+if __name__ == "__main__":
+    main()
