@@ -19,6 +19,7 @@ import math
 import shlex
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -254,7 +255,9 @@ def load_snapshot(path: Path) -> dict[str, torch.Tensor]:
     if not path.is_file():
         raise SnapshotError(f"--init-from {path}: no such file")
     try:
-        state = torch.load(path, weights_only=True)
+        with warnings.catch_warnings():  # torch warns before refusing a TorchScript archive
+            warnings.simplefilter("ignore", UserWarning)
+            state = torch.load(path, weights_only=True)
     except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ... by cause
         hint = " (a TorchScript export; pass a run dir's agent_<steps>.pt)" if "TorchScript" in str(exc) else ""
         raise SnapshotError(f"--init-from {path}: not an agent snapshot{hint}") from None
