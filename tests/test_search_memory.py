@@ -16,6 +16,7 @@ from shepherd_core.selection import apply_idle_rule, herder_commands
 from shepherd_core.sim import BatchSim
 
 XI = 2.5
+NO_TARGETS = np.zeros((1, 0, 2))
 
 
 @pytest.fixture(scope="module")
@@ -38,14 +39,35 @@ def test_a_herder_stamps_the_cells_it_sees_whole_and_nothing_else(params, herdin
     assert np.all(np.isinf(before[0, 0][r < params.goal_radius + XI / 2]))  # the goal and its rim: not searched
     assert np.all(np.isinf(before[0, 0][r > params.domain_radius + herding.search_margin]))
     herders = np.array([[[12.0, 3.0], [-15.0, 0.0]]])
-    memory.see(herders, np.array([[True, False]]), np.array([3.5]))
+    memory.see(herders, np.array([[True, False]]), np.array([3.5]), NO_TARGETS)
     near = np.hypot(cx - 12.0, cy - 3.0) <= XI - memory.grid.cell / np.sqrt(2.0)
     assert near.sum() >= 4
     np.testing.assert_array_equal(memory.last_seen[0, 0][near], 3.5)
     np.testing.assert_array_equal(memory.last_seen[0, 0][~near], before[0, 0][~near])
     np.testing.assert_array_equal(memory.last_seen[0, 1], before[0, 1])  # herder 1 did not look
-    memory.see(herders, np.array([[True, False]]), np.array([3.5]))  # the same state again: no change
+    memory.see(herders, np.array([[True, False]]), np.array([3.5]), NO_TARGETS)  # the same state again: no change
     np.testing.assert_array_equal(memory.last_seen[0, 0][near], 3.5)
+
+
+def test_a_target_seen_and_left_beyond_contain_radius_marks_its_cell_never_seen(params, herding):
+    # herder 0 sees a target at r = 13.4 (beyond contain_radius 8), herder 1 one at r = 7.5 (inside it)
+    herders = np.array([[[12.0, 3.0], [-9.5, 0.0]]])
+    targets = np.array([[[13.0, 3.4], [-7.5, 0.0]]])
+    seeing = np.array([[True, True]])
+    recall = SearchMemory((1, 2), params, herding.replace(search_recall=1.0), XI)
+    plain = SearchMemory((1, 2), params, herding.replace(search_recall=0.0), XI)
+    for memory in (recall, plain):
+        memory.see(herders, seeing, np.array([3.5]), targets)
+    g = recall.grid
+    iy, ix = int((3.4 - g.x0) // g.cell), int((13.0 - g.x0) // g.cell)
+    assert plain.last_seen[0, 0, iy, ix] == 3.5  # seen whole: stamped
+    assert recall.last_seen[0, 0, iy, ix] == -herding.search_stale  # a target left there: as never seen
+    others = np.ones(recall.last_seen.shape[2:], bool)
+    others[iy, ix] = False
+    np.testing.assert_array_equal(recall.last_seen[0, 0][others], plain.last_seen[0, 0][others])
+    np.testing.assert_array_equal(recall.last_seen[0, 1], plain.last_seen[0, 1])  # near the goal: the fence's
+    recall.see(herders, seeing, np.array([4.0]), targets[:, 1:])  # the far one has gone: its cell seen empty
+    assert recall.last_seen[0, 0, iy, ix] == 4.0
 
 
 def test_a_herder_that_sees_nothing_heads_for_what_it_saw_longest_ago(params, herding):
@@ -114,7 +136,7 @@ def test_a_herder_never_reads_another_herders_map(params, herding):
     herders = rng.uniform(-20, 20, (1, 4, 2))
     targets = np.array([[[40.0, 40.0]]])  # no one sees it
     memory = SearchMemory((1, 4), params, herding, XI)
-    memory.see(herders, np.ones((1, 4), bool), np.zeros(1))
+    memory.see(herders, np.ones((1, 4), bool), np.zeros(1), NO_TARGETS)
     cmd = np.zeros_like(herders)
     apply_idle_rule(cmd, herders, targets, np.ones((1, 4), bool), 1.0, params, herding, XI, memory)
     finite = np.isfinite(memory.last_seen)

@@ -195,6 +195,7 @@ register_idle_rule(
             "search_sector_weight": (0.0, float("inf"), True),
             "search_rim_rate": (1.0, float("inf"), True),
             "search_explore": (0.0, 1.0, True),
+            "search_recall": (0.0, 1.0, True),
         },
         warm="shepherd_core.idle_rules:warm_search",
         memory="shepherd_core.search_memory:new_memory",

@@ -19,7 +19,7 @@ import numpy as np
 
 from shepherd_core import portable_math
 from shepherd_core.kernels.records import SearchGrid, SearchSettings
-from shepherd_core.kernels.search import search_see
+from shepherd_core.kernels.search import search_recall, search_see
 from shepherd_core.params import HerdingConfig, Params
 
 
@@ -62,7 +62,11 @@ class SearchMemory:
         # their neighbours; so the rim's age counts search_rim_rate times faster.
         self.rate = np.where(r < self.keep + xi, float(herding.search_rim_rate), 1.0)
         # a cell never seen is stale from the start: as if seen search_stale s before it
-        template = np.where(searchable, -float(herding.search_stale), np.inf)
+        self.unseen = -float(herding.search_stale)
+        template = np.where(searchable, self.unseen, np.inf)
+        self.sensing_radius = xi
+        # search_recall: the targets a herder saw and left beyond contain_radius mark their cells
+        self.recall_beyond = float(herding.contain_radius) if herding.search_recall else math.inf
         self.last_seen = np.empty((*shape, n, n))
         self.last_seen[...] = template
         self.next_stale = np.full(shape, -np.inf)  # s: no cell of the map turns stale before
@@ -95,18 +99,27 @@ class SearchMemory:
         """(B, N): the herder rows it holds."""
         return self.last_seen.shape[:2]
 
-    def see(self, herders: np.ndarray, seeing: np.ndarray, times: np.ndarray) -> None:
+    def see(self, herders: np.ndarray, seeing: np.ndarray, times: np.ndarray, targets: np.ndarray) -> None:
         """Record what the herders marked in ``seeing`` (B, N) bool see from ``herders`` (B, N, 2)
-        a.u. at ``times`` (B,) s. Idempotent for the same state (a re-answered state changes nothing)."""
+        a.u. at ``times`` (B,) s: the cells they see whole, and (``search_recall``) the cells of the
+        targets (B, M, 2) a.u. they see beyond ``contain_radius``, marked as never seen.
+        Idempotent for the same state (a re-answered state changes nothing)."""
         if herders.shape[:2] != self.shape:
             raise ValueError(f"search memory holds {self.shape} herders, got positions of {herders.shape[:2]}")
-        search_see(
-            np.ascontiguousarray(herders, dtype=float),
-            np.ascontiguousarray(seeing, dtype=bool),
-            np.ascontiguousarray(times, dtype=float),
-            self.last_seen,
-            self.grid,
-        )
+        herders = np.ascontiguousarray(herders, dtype=float)
+        seeing = np.ascontiguousarray(seeing, dtype=bool)
+        search_see(herders, seeing, np.ascontiguousarray(times, dtype=float), self.last_seen, self.grid)
+        if math.isfinite(self.recall_beyond):
+            search_recall(
+                herders,
+                np.ascontiguousarray(targets, dtype=float),
+                seeing,
+                self.sensing_radius,
+                self.recall_beyond,
+                self.unseen,
+                self.last_seen,
+                self.grid,
+            )
 
 
 def new_memory(

@@ -129,7 +129,7 @@ def apply_idle_rule(
     herders, targets = as_points(herders), as_points(targets)
     times = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), herders.shape[:1]))
     if memory is not None and seeing is not None:
-        memory.see(herders, seeing, times)
+        memory.see(herders, seeing, times, targets)
     if rule is None or not idle.any():
         return
     idle = np.ascontiguousarray(idle, dtype=bool)

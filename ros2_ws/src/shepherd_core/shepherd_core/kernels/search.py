@@ -57,6 +57,30 @@ def search_see(herders, seeing, t, last_seen, grid):
 
 
 @njit(cache=True, error_model="numpy")
+def search_recall(herders, targets, seeing, sensing_radius, far, unseen, last_seen, grid):
+    """Mark the cell of every target that herder (b, j) sees (within ``sensing_radius`` a.u.)
+    farther than ``far`` a.u. from the goal centre as never seen (``unseen`` s), for the (b, j)
+    marked in ``seeing`` (B, N) bool: a target it saw and left there (it was driving another) is
+    what it looks for first when it searches again. Run after :func:`search_see`; the mark is
+    cleared when the herder next sees that cell whole without a target there. In place."""
+    x0, cell, n = grid.x0, grid.cell, grid.n
+    xi2, far2 = sensing_radius * sensing_radius, far * far
+    for b in range(herders.shape[0]):
+        for j in range(herders.shape[1]):
+            if not seeing[b, j]:
+                continue
+            hx, hy = herders[b, j, 0], herders[b, j, 1]
+            for k in range(targets.shape[1]):
+                tx, ty = targets[b, k, 0], targets[b, k, 1]
+                dx, dy = tx - hx, ty - hy
+                if dx * dx + dy * dy > xi2 or tx * tx + ty * ty <= far2:
+                    continue
+                ix, iy = int(math.floor((tx - x0) / cell)), int(math.floor((ty - x0) / cell))
+                if 0 <= ix < n and 0 <= iy < n and last_seen[b, j, iy, ix] < np.inf:
+                    last_seen[b, j, iy, ix] = unseen
+
+
+@njit(cache=True, error_model="numpy")
 def search_waypoint(last_seen, angle, rate, b, j, t, hx, hy, grid, search, herder_speed):
     """The stale cell (iy, ix) herder (b, j) at (hx, hy) heads for at time t (s), and the time (s)
     at which the next of its other cells turns stale. A cell's age is (t - last_seen) * rate
