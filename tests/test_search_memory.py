@@ -61,7 +61,7 @@ def test_a_target_seen_and_left_beyond_contain_radius_marks_its_cell_never_seen(
     g = recall.grid
     iy, ix = int((3.4 - g.x0) // g.cell), int((13.0 - g.x0) // g.cell)
     assert plain.last_seen[0, 0, iy, ix] == 3.5  # seen whole: stamped
-    assert recall.last_seen[0, 0, iy, ix] == -herding.search_stale  # a target left there: as never seen
+    assert recall.last_seen[0, 0, iy, ix] == recall.recalled < -herding.search_stale  # left there: older than unseen
     others = np.ones(recall.last_seen.shape[2:], bool)
     others[iy, ix] = False
     np.testing.assert_array_equal(recall.last_seen[0, 0][others], plain.last_seen[0, 0][others])
@@ -108,6 +108,29 @@ def test_a_blind_herder_fences_until_a_cell_is_stale_and_in_its_cycles_inner_hal
     assert outer.any() and not outer.all()
     assert (memory.waypoint[:, outer, 0] >= 0).all() and (memory.waypoint[:, ~outer, 0] < 0).all()
     np.testing.assert_array_equal(late[:, ~outer], fenced[:, ~outer])
+
+
+def test_a_herder_goes_back_for_a_target_it_left_in_either_half_of_its_cycle(params, herding):
+    rng = np.random.default_rng(4)
+    herders = rng.uniform(-20, 20, (2, 5, 2))
+    targets = np.full((2, 3, 2), 40.0)  # no one sees them now
+    idle = np.ones((2, 5), bool)
+    fenced = np.zeros_like(herders)
+    fence(fenced, herders, targets, idle, params, herding, sensing_of(params, XI))
+    for recall, expect_fence in ((1.0, False), (0.0, True)):
+        rule = herding.replace(search_recall=recall)
+        memory = registry.idle_memory(rule, (2, 5), params, XI)
+        memory.last_seen[np.isfinite(memory.last_seen)] = 0.0  # everything seen at 0 s: nothing stale at 1 s
+        cx, cy = cell_centres(memory)
+        left = np.unravel_index(np.argmin(np.hypot(cx - 12.0, cy + 9.0)), cx.shape)
+        memory.last_seen[:, :, left[0], left[1]] = memory.recalled if recall else 0.0  # a target left there
+        cmd = np.zeros_like(herders)
+        apply_idle_rule(cmd, herders, targets, idle, 1.0, params, rule, XI, memory)
+        if expect_fence:
+            np.testing.assert_array_equal(cmd, fenced)
+        else:  # every herder, in the inner half of its cycle or not, heads for that cell
+            assert (memory.waypoint[..., 0] == left[0]).all() and (memory.waypoint[..., 1] == left[1]).all()
+            np.testing.assert_allclose(np.hypot(cmd[..., 0], cmd[..., 1]), params.herder_speed)
 
 
 def test_a_blind_herder_first_explores_its_own_sector_in_either_half_of_its_cycle(params, herding):

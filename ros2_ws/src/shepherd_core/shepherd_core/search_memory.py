@@ -23,6 +23,12 @@ from shepherd_core.kernels.search import search_recall, search_see
 from shepherd_core.params import HerdingConfig, Params
 
 
+RECALL_LEAD = 60.0
+"""s: a recalled cell (a target seen and left there) counts this much older than a never-seen one,
+so it ranks first (worth 60 s of travel at v_H). Screened against 0.001 s (ties with never seen):
+see docs/results.md, sensing with memory."""
+
+
 class SearchMemory:
     """The coverage maps of B x N herders: ``last_seen`` (B, N, n, n) s (see kernels.search).
 
@@ -48,6 +54,8 @@ class SearchMemory:
         self.keep = float(params.goal_radius) + 0.5 * xi
         searchable = (r <= extent) & (r >= self.keep)
         self.grid = SearchGrid(float(x0), cell, n, xi - half_diag)
+        self.unseen = -float(herding.search_stale)
+        self.recalled = self.unseen - RECALL_LEAD
         self.settings = SearchSettings(
             float(herding.search_distance_weight),
             float(herding.search_sector_weight),
@@ -55,6 +63,7 @@ class SearchMemory:
             # the own sector is explored out to R + 2 xi; the map's margin beyond it (targets that
             # diffused or were pushed far out) is searched as the other stale cells are
             float(params.domain_radius) + 2.0 * xi if herding.search_explore else 0.0,
+            self.recalled if herding.search_recall else -np.inf,
         )
         self.angle = np.ascontiguousarray(portable_math.arctan2(cy, cx))
         # Targets leak out of the goal by diffusion: the rim band (cells from which the herder sees
@@ -62,7 +71,6 @@ class SearchMemory:
         # their neighbours; so the rim's age counts search_rim_rate times faster.
         self.rate = np.where(r < self.keep + xi, float(herding.search_rim_rate), 1.0)
         # a cell never seen is stale from the start: as if seen search_stale s before it
-        self.unseen = -float(herding.search_stale)
         template = np.where(searchable, self.unseen, np.inf)
         self.sensing_radius = xi
         # search_recall: the targets a herder saw and left beyond contain_radius mark their cells
@@ -116,7 +124,7 @@ class SearchMemory:
                 seeing,
                 self.sensing_radius,
                 self.recall_beyond,
-                self.unseen,
+                self.recalled,
                 self.last_seen,
                 self.grid,
             )

@@ -62,9 +62,10 @@ search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own be
 search_explore: 1.0       # 1: explore the own sector first (in either half of the cycle); 0: no (t_g +50% on the screen)
 search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
                           # counts this many times faster: targets diffuse out of the goal there
-search_recall: 1.0        # 1: a target the herder sees beyond contain_radius marks its cell never seen (it was
-                          # left there, e.g. while driving another), so the herder's next search goes back to it
-                          # (xi = 2.5, seeds 0..199: t_g 9526 -> 8487 steps; docs/results.md, sensing with memory)
+search_recall: 1.0        # 1: a target the herder sees beyond contain_radius marks its cell recalled (it was
+                          # left there, e.g. while driving another): the herder's next search, in either half of
+                          # its cycle, goes back to it first (xi = 2.5, seeds 0..199: t_g 9526 -> 8190 steps;
+                          # docs/results.md, sensing with memory)
 # press (used only by idle_behavior: press):
 press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
 press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha

@@ -130,10 +130,13 @@ class SearchGrid(NamedTuple):
 class SearchSettings(NamedTuple):
     """How a searching herder weighs a cell: ``distance_weight`` (s of staleness per s of travel at
     v_H), ``sector_weight`` (s per rad of the cell's bearing away from the herder's own),
-    ``stale`` (s: the age from which a cell is searched at all) and ``explore`` (a.u.: the radius
-    out to which it first explores its own sector; 0: it does not)."""
+    ``stale`` (s: the age from which a cell is searched at all), ``explore`` (a.u.: the radius
+    out to which it first explores its own sector; 0: it does not) and ``recalled`` (s: the mark
+    of a cell where the herder saw a target and left it, ``last_seen <= recalled``; -inf: the
+    herder does not recall, ``search_recall: 0``)."""
 
     distance_weight: float
     sector_weight: float
     stale: float
     explore: float
+    recalled: float = -np.inf

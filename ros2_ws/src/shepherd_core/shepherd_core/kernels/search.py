@@ -57,12 +57,13 @@ def search_see(herders, seeing, t, last_seen, grid):
 
 
 @njit(cache=True, error_model="numpy")
-def search_recall(herders, targets, seeing, sensing_radius, far, unseen, last_seen, grid):
+def search_recall(herders, targets, seeing, sensing_radius, far, recalled, last_seen, grid):
     """Mark the cell of every target that herder (b, j) sees (within ``sensing_radius`` a.u.)
-    farther than ``far`` a.u. from the goal centre as never seen (``unseen`` s), for the (b, j)
-    marked in ``seeing`` (B, N) bool: a target it saw and left there (it was driving another) is
-    what it looks for first when it searches again. Run after :func:`search_see`; the mark is
-    cleared when the herder next sees that cell whole without a target there. In place."""
+    farther than ``far`` a.u. from the goal centre as recalled (``recalled`` s, older than never
+    seen), for the (b, j) marked in ``seeing`` (B, N) bool: a target it saw and left there (it was
+    driving another) is what it looks for first when it searches again. Run after
+    :func:`search_see`; the mark is cleared when the herder next sees that cell whole without a
+    target there. In place."""
     x0, cell, n = grid.x0, grid.cell, grid.n
     xi2, far2 = sensing_radius * sensing_radius, far * far
     for b in range(herders.shape[0]):
@@ -77,7 +78,7 @@ def search_recall(herders, targets, seeing, sensing_radius, far, unseen, last_se
                     continue
                 ix, iy = int(math.floor((tx - x0) / cell)), int(math.floor((ty - x0) / cell))
                 if 0 <= ix < n and 0 <= iy < n and last_seen[b, j, iy, ix] < np.inf:
-                    last_seen[b, j, iy, ix] = unseen
+                    last_seen[b, j, iy, ix] = recalled
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,6 +140,24 @@ def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
 
 
 @njit(cache=True, error_model="numpy")
+def recalled_waypoint(last_seen, b, j, hx, hy, grid, recalled):
+    """The nearest cell (iy, ix) of herder (b, j)'s map marked recalled (last_seen <= ``recalled``);
+    (-1, -1) when none is."""
+    x0, cell, n = grid.x0, grid.cell, grid.n
+    best_y, best_x, best = -1, -1, np.inf
+    for iy in range(n):
+        cy = x0 + (iy + 0.5) * cell - hy
+        for ix in range(n):
+            if not last_seen[b, j, iy, ix] <= recalled:
+                continue
+            cx = x0 + (ix + 0.5) * cell - hx
+            d2 = cx * cx + cy * cy
+            if d2 < best:
+                best_y, best_x, best = iy, ix, d2
+    return best_y, best_x
+
+
+@njit(cache=True, error_model="numpy")
 def around_goal(hx, hy, gx, gy, keep, herder_speed, dt):
     """Command (a.u./s) from (hx, hy) to (gx, gy) that never crosses the disc of radius ``keep``
     about the goal centre (rho_G + xi/2: a herder inside the goal would push gathered targets out):
@@ -170,7 +189,9 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
     at v_H to the centre of the cell it picks in its own map, around the disc of radius ``keep``
     a.u. about the goal (:func:`around_goal`): first the nearest never-seen cell of its own sector
     within ``search.explore`` a.u. of the centre (:func:`explore_waypoint`; kept in either half of
-    its cycle), then the stale cell :func:`search_waypoint` picks; with no such cell, or in
+    its cycle), then, in the inner half, the nearest cell where it saw a target and left it
+    (:func:`recalled_waypoint`, with ``search_recall``; kept in either half too), and in the outer
+    half the stale cell :func:`search_waypoint` picks (recalled cells rank first there); with no such cell, or in
     the inner half of its sweep's breathing cycle (phase f as in ``follow``; ``follow``: a
     :class:`FollowSettings`), it is marked in ``fence`` (B, N) bool instead (the caller sends
     it to its fence slot: without that the gathered targets leak out of the goal within seconds).
@@ -212,6 +233,8 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
                 if search.explore > 0.0 and not explored[b, j]:
                     iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid, search.explore)
                     explored[b, j] = iy < 0  # for good: a cell once seen is never unseen again
+                if iy < 0 and not outer and search.recalled > -np.inf:  # a target it left: in either half
+                    iy, ix = recalled_waypoint(last_seen, b, j, hx, hy, grid, search.recalled)
                 if iy < 0 and outer and t[b] >= next_stale[b, j]:
                     iy, ix, next_stale[b, j] = search_waypoint(
                         last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
