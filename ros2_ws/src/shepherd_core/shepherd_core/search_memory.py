@@ -110,7 +110,7 @@ class SearchMemory:
     def see(self, herders: np.ndarray, seeing: np.ndarray, times: np.ndarray, targets: np.ndarray) -> None:
         """Record what the herders marked in ``seeing`` (B, N) bool see from ``herders`` (B, N, 2)
         a.u. at ``times`` (B,) s: the cells they see whole, and (``search_recall``) the cells of the
-        targets (B, M, 2) a.u. they see beyond ``contain_radius``, marked as never seen.
+        targets (B, M, 2) a.u. they see beyond ``contain_radius``, marked recalled.
         Idempotent for the same state (a re-answered state changes nothing)."""
         if herders.shape[:2] != self.shape:
             raise ValueError(f"search memory holds {self.shape} herders, got positions of {herders.shape[:2]}")

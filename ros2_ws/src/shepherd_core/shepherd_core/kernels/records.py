@@ -132,8 +132,8 @@ class SearchSettings(NamedTuple):
     v_H), ``sector_weight`` (s per rad of the cell's bearing away from the herder's own),
     ``stale`` (s: the age from which a cell is searched at all), ``explore`` (a.u.: the radius
     out to which it first explores its own sector; 0: it does not) and ``recalled`` (s: the mark
-    of a cell where the herder saw a target and left it, ``last_seen <= recalled``; -inf: the
-    herder does not recall, ``search_recall: 0``)."""
+    a cell gets where the herder saw a target and left it, below the never-seen -``stale``; -inf:
+    the herder does not recall, ``search_recall: 0``)."""
 
     distance_weight: float
     sector_weight: float

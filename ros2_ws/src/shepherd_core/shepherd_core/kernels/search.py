@@ -114,18 +114,17 @@ def search_waypoint(last_seen, angle, rate, b, j, t, hx, hy, grid, search, herde
 
 
 @njit(cache=True, error_model="numpy")
-def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
-    """The nearest cell (iy, ix) that herder (b, j) at (hx, hy) has never seen (last_seen < 0) in
-    its own sector (bearing within pi / n_herders of its fence slot 2 pi j / n_herders) within
-    ``reach`` a.u. of the goal centre; (-1, -1) when it has seen all of it."""
+def nearest_cell(last_seen, angle, b, j, hx, hy, grid, below, reach, own, half):
+    """The cell (iy, ix) of herder (b, j)'s map nearest to (hx, hy) among those with
+    last_seen < ``below`` s, within ``reach`` a.u. of the goal centre and bearing within ``half`` rad
+    of ``own`` rad (the first in row-major order on a tie); (-1, -1) when there is none."""
     x0, cell, n = grid.x0, grid.cell, grid.n
-    own, half = 2.0 * math.pi * j / n_herders, math.pi / n_herders
     best_y, best_x, best = -1, -1, np.inf
     for iy in range(n):
         py = x0 + (iy + 0.5) * cell
         cy = py - hy
         for ix in range(n):
-            if not last_seen[b, j, iy, ix] < 0.0:
+            if not last_seen[b, j, iy, ix] < below:
                 continue
             px = x0 + (ix + 0.5) * cell
             if px * px + py * py > reach * reach:
@@ -140,21 +139,20 @@ def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
 
 
 @njit(cache=True, error_model="numpy")
-def recalled_waypoint(last_seen, b, j, hx, hy, grid, recalled):
-    """The nearest cell (iy, ix) of herder (b, j)'s map marked recalled (last_seen <= ``recalled``);
-    (-1, -1) when none is."""
-    x0, cell, n = grid.x0, grid.cell, grid.n
-    best_y, best_x, best = -1, -1, np.inf
-    for iy in range(n):
-        cy = x0 + (iy + 0.5) * cell - hy
-        for ix in range(n):
-            if not last_seen[b, j, iy, ix] <= recalled:
-                continue
-            cx = x0 + (ix + 0.5) * cell - hx
-            d2 = cx * cx + cy * cy
-            if d2 < best:
-                best_y, best_x, best = iy, ix, d2
-    return best_y, best_x
+def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
+    """The nearest cell (iy, ix) that herder (b, j) at (hx, hy) has never seen (last_seen < 0) in
+    its own sector (bearing within pi / n_herders of its fence slot 2 pi j / n_herders) within
+    ``reach`` a.u. of the goal centre; (-1, -1) when it has seen all of it."""
+    own, half = 2.0 * math.pi * j / n_herders, math.pi / n_herders
+    return nearest_cell(last_seen, angle, b, j, hx, hy, grid, 0.0, reach, own, half)
+
+
+@njit(cache=True, error_model="numpy")
+def recalled_waypoint(last_seen, angle, b, j, hx, hy, grid, stale):
+    """The nearest cell (iy, ix) of herder (b, j)'s map marked recalled, anywhere; (-1, -1) when none
+    is. Recalled cells are the ones below -``stale`` s: a never-seen cell holds -stale, a seen one
+    a time >= 0, and a recalled one less than -stale (:func:`search_recall`)."""
+    return nearest_cell(last_seen, angle, b, j, hx, hy, grid, -stale, np.inf, 0.0, np.pi)
 
 
 @njit(cache=True, error_model="numpy")
@@ -234,7 +232,7 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
                     iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid, search.explore)
                     explored[b, j] = iy < 0  # for good: a cell once seen is never unseen again
                 if iy < 0 and not outer and search.recalled > -np.inf:  # a target it left: in either half
-                    iy, ix = recalled_waypoint(last_seen, b, j, hx, hy, grid, search.recalled)
+                    iy, ix = recalled_waypoint(last_seen, angle, b, j, hx, hy, grid, search.stale)
                 if iy < 0 and outer and t[b] >= next_stale[b, j]:
                     iy, ix, next_stale[b, j] = search_waypoint(
                         last_seen, angle, rate, b, j, t[b], hx, hy, grid, search, herder_speed
