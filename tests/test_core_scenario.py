@@ -162,6 +162,24 @@ def test_1h1t_curriculum(params, training):
     assert 5 < sum(kinds) < 35
 
 
+def test_1h1t_redraws_a_layout_whose_cone_cannot_be_sampled(params, training, monkeypatch):
+    from shepherd_core import scenario as scenario_mod
+
+    real, calls = scenario_mod.sample_cone, []
+
+    def cone_once_empty(rng, n, obstacles, *args):
+        calls.append(obstacles.centers[0, 0].copy())
+        if len(calls) == 1:  # what the rejection sampler raised in training at 1.87e7 steps
+            raise scenario_mod.ScenarioError("cannot sample 1 points in the cone Omega_0*")
+        return real(rng, n, obstacles, *args)
+
+    monkeypatch.setattr(scenario_mod, "sample_cone", cone_once_empty)
+    scenario, used = sample_scenario_1h1t(np.random.default_rng(0), params, training, p_obs=1.0)
+    assert used and len(calls) == 2 and not np.array_equal(calls[0], calls[1])  # another layout
+    np.testing.assert_array_equal(scenario.obstacle_centers[0], calls[1])
+    assert in_cone(scenario.targets, scenario.obstacle_centers[0], params, training.cone_scale).all()
+
+
 def test_multi_agent_scenario_shapes_and_placement(params):
     scenario = sample_scenario(np.random.default_rng(2), 10, 100, 3, params)
     assert scenario.herders.shape == (10, 2) and scenario.targets.shape == (100, 2)

@@ -233,7 +233,10 @@ def sample_scenario_1h1t(
         )
 
     if use_cone:
-        target = sample_cone(rng, 1, obstacles, params, training.cone_scale)
+        try:
+            target = sample_cone(rng, 1, obstacles, params, training.cone_scale)
+        except ScenarioError:  # a free sliver of cone beside an obstacle near R (once in ~1e7 episodes): redraw
+            return sample_scenario_1h1t(rng, params, training, p_obs)
         herder = sample_free(rng, 1, obstacles, params)
     else:
         target = outside_cone(1, goal=True)
