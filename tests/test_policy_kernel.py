@@ -74,6 +74,28 @@ def test_actions_do_not_depend_on_batch_size_or_row_position(committed):
     assert np.array_equal(np.concatenate([committed(obs[i : i + 7]) for i in range(0, len(obs), 7)]), batch)
 
 
+def test_disc_limit_keeps_the_network_direction_and_limits_the_norm(committed):
+    obs = np.concatenate((probe_observations(2000, seed=9), closed_loop_observations(committed, 50)))
+    box, disc = committed(obs), committed.with_command_limit("disc")(obs)
+    with torch.no_grad():
+        raw = committed.module.actor(torch.from_numpy(obs.astype(np.float32))).numpy().astype(float)
+    speed = np.hypot(disc[:, 0], disc[:, 1])
+    assert np.all(speed <= 8.0 * (1 + 1e-6))
+    outside = np.hypot(raw[:, 0], raw[:, 1]) > 1.0 + 1e-4  # (the committed net's output almost always is)
+    np.testing.assert_allclose(speed[outside], 8.0, rtol=1e-5)
+    cos = (disc[outside] * raw[outside]).sum(1) / (speed[outside] * np.hypot(*raw[outside].T))
+    assert outside.mean() > 0.5 and np.all(cos > 1 - 1e-5)  # the network's direction; box snaps it to a diagonal
+    assert not np.allclose(disc, box)
+    assert committed.command_limit == "box" and committed.with_command_limit("disc").net is committed.net
+    # an output inside the unit disc passes both limits unchanged; one outside: clipped per axis or scaled
+    for bias, want_box, want_disc in (((0.3, -0.4), (0.3, -0.4), (0.3, -0.4)), ((3.0, -4.0), (1, -1), (0.6, -0.8))):
+        layers = [(np.zeros((2, 6), np.float32), np.asarray(bias, np.float32))]
+        net = policy_kernel.NetworkWeights.pack(layers, policy_kernel.LINEAR, None, (1.0, 1.0, 1.0, 8.0))
+        got_box, got_disc = policy_kernel.run_kernel(net, obs[:3]), policy_kernel.run_kernel(net, obs[:3], True)
+        np.testing.assert_allclose(got_box, np.tile(np.float32(want_box) * 8, (3, 1)), rtol=1e-6)
+        np.testing.assert_allclose(got_disc, np.tile(np.float32(want_disc) * 8, (3, 1)), rtol=1e-6)
+
+
 def test_nan_observation_gives_nan_action_only_in_its_row(committed):
     obs = probe_observations(3, seed=1)
     obs[1, 0] = np.nan

@@ -43,13 +43,19 @@ def test_ros_lockstep_with_search_memory_agrees_bit_for_bit(tmp_path, ros_env, m
 def test_a_herder_process_keeps_its_memory_within_an_episode_and_starts_a_new_one_at_step_0():
     from shepherd_herder.answering import Herders
 
-    me = SimpleNamespace(memory=None, memory_step=-1, herding=load_herding(idle_behavior="search"))
+    me = SimpleNamespace(memory=None, direction=np.ones(0), memory_step=-1)
+    me.herding = load_herding(idle_behavior="search")
     me.params, me.sensing_radius = load_params(), 2.5
-    first = Herders._memory(me, 0, 3)
+
+    def memory(step, n):
+        return Herders._episode_state(me, step, n)[0]
+
+    first = memory(0, 3)
     first.last_seen[np.isfinite(first.last_seen)] = 1.0
-    assert Herders._memory(me, 1, 3) is first and Herders._memory(me, 2, 3) is first  # carried across steps
-    assert Herders._memory(me, 2, 3) is first  # the same state answered twice: the same map
-    assert Herders._memory(me, 0, 3) is not first  # a new episode: an empty map
-    assert Herders._memory(me, 5, 4).shape == (1, 4)  # another herder count: a new map
+    me.direction[1] = -1.0  # herder 1 is reversing
+    assert memory(1, 3) is first and memory(2, 3) is first  # carried across steps
+    assert memory(2, 3) is first and me.direction[1] == -1.0  # the same state answered twice: the same map
+    assert memory(0, 3) is not first and (me.direction == 1.0).all()  # a new episode: an empty map, forwards
+    assert memory(5, 4).shape == (1, 4) and me.direction.shape == (4,)  # another herder count: a new map
     me.memory, me.sensing_radius = None, None
-    assert Herders._memory(me, 6, 4) is None  # unlimited sensing: nothing to remember
+    assert memory(6, 4) is None  # unlimited sensing: nothing to remember

@@ -19,7 +19,14 @@ from shepherd_core.geometry import Obstacles, facing_yaw, signed_distance
 from shepherd_core.kernels.records import Drive, drive_of
 from shepherd_core.params import ParamsError, load_params, load_tracking
 from shepherd_core.sim import BatchSim, initial_headings
-from shepherd_core.unicycle import drive_commands, observed_positions, track
+from shepherd_core.unicycle import (
+    command_limit,
+    drive_commands,
+    driving_direction,
+    driving_points,
+    observed_positions,
+    track,
+)
 
 DT = 0.01
 
@@ -163,6 +170,72 @@ def test_tracking_limits_reverse_and_row_independence():
         assert backward[0] < 0 and backward[1] < 0  # backs up, turning its rear towards u (18 deg away)
 
 
+def test_reverse_hysteresis_keeps_each_robots_driving_direction():
+    tr = load_tracking(law="point_offset", offset=0.5, reverse=True, reverse_hysteresis=0.5)
+    direction = np.ones(1)
+
+    def command_at(deg: float) -> np.ndarray:  # |u| = 8 at deg from the heading (0)
+        a = math.radians(deg)
+        return track(np.array([[8 * math.cos(a), 8 * math.sin(a)]]), np.zeros(1), tr, 8.0, 2.84, direction)[0]
+
+    vw = command_at(100.0)
+    assert direction[0] == 1.0 and vw[1] > 0  # 100 deg off: still forwards, turning its front left
+    vw = command_at(150.0)
+    assert direction[0] == -1.0 and vw[0] < 0  # beyond 120 deg (acos(-0.5)): backwards
+    vw = command_at(80.0)
+    assert direction[0] == -1.0 and vw[1] < 0  # 100 deg off its rear: still backwards, rear turning left
+    command_at(30.0)
+    assert direction[0] == 1.0
+    # h = 0: the stateless flip at 90 deg, whatever the previous direction
+    rng = np.random.default_rng(4)
+    u, heading = rng.uniform(-8, 8, (200, 2)), rng.uniform(-4, 4, 200)
+    stateless = tr.replace(reverse_hysteresis=0.0)
+    kept = -np.ones(200)
+    np.testing.assert_array_equal(
+        track(u, heading, stateless, 8.0, 2.84, kept), track(u, heading, stateless, 8.0, 2.84)
+    )
+    along = u[:, 0] * np.cos(heading) + u[:, 1] * np.sin(heading)
+    np.testing.assert_array_equal(kept, np.where(along < 0, -1.0, 1.0))
+    np.testing.assert_array_equal(
+        driving_direction(np.array([-1.0, 1.0]), np.array([4.0, 4.0]), stateless), [-1.0, 1.0]
+    )
+
+
+def test_a_reversing_herder_drives_the_point_behind_it_and_others_see_the_point_ahead():
+    tr = load_tracking(observe="offset", offset=0.5, reverse=True)
+    herders, yaw = np.zeros((1, 2, 2)), np.array([[0.0, np.pi / 2]])
+    direction = np.array([[1.0, -1.0]])
+    np.testing.assert_allclose(driving_points(herders, yaw, tr, direction)[0], [[0.5, 0.0], [0.0, -0.5]], atol=1e-15)
+    np.testing.assert_array_equal(driving_points(herders, yaw, tr, None), observed_positions(herders, yaw, tr))
+    np.testing.assert_array_equal(
+        driving_points(herders, yaw, tr, np.ones((1, 2))), observed_positions(herders, yaw, tr)
+    )
+    assert driving_points(herders, yaw, tr.replace(observe="axle"), direction) is herders
+    assert command_limit(load_params(herder_model="unicycle"), tr.replace(command_limit="disc")) == "disc"
+    assert command_limit(load_params(), tr.replace(command_limit="disc")) == "box"  # holonomic: the paper's
+
+
+def test_disc_limit_of_the_vortex_the_training_env_and_a_toy_controller():
+    from shepherd_core import registry
+
+    params = load_params(herder_model="unicycle")
+    v = np.array([[20.0, 0.0], [8.0, 8.0], [1.0, -2.0]])
+    np.testing.assert_allclose(dynamics.limit_command(v, 8.0, "disc"), [[8.0, 0.0], [8 / 2**0.5] * 2, [1.0, -2.0]])
+    np.testing.assert_array_equal(dynamics.limit_command(v, 8.0, "box"), dynamics.saturate(v, 8.0))
+    vortex, _ = registry.make_controller("vortex", params, None, "disc")
+    assert vortex.command_limit == "disc"
+    with pytest.raises(ValueError, match="no command limit 'disc'"):
+        registry.register_controller(registry.ControllerSpec("toy_box", "toy", f"{__name__}:toy", False))
+        try:
+            registry.make_controller("toy_box", params, None, "disc")
+        finally:
+            registry.CONTROLLERS.pop("toy_box")
+
+
+def toy(params, model_path=None):
+    return (lambda obs: np.zeros((len(obs), 2))), None
+
+
 def test_slow_on_turn_keeps_the_curvature():
     tr = load_tracking(law="point_offset", offset=0.5, reverse=False, slow_on_turn=True)
     vw = track(np.array([[4.0, 4.0]]), np.zeros(1), tr, 8.0, 2.84)[0]  # omega wanted 8 rad/s
@@ -237,3 +310,11 @@ def test_training_env_takes_the_herder_model():
     moved = np.hypot(*(uni.herder - herder0).T)
     np.testing.assert_allclose(moved, np.abs(vw[:, 0]) * 0.01, rtol=1e-3)
     assert reward.shape == (4,) and not terminated.any() and not truncated.any()
+    # the disc limit and the driving direction (the packaged unicycle.yaml: disc, reversing)
+    assert uni.command_limit == tr.command_limit == "disc" and tr.reverse
+    uni.yaw[:] = 0.0
+    uni.step(np.tile([[-16.0, 0.0]], (4, 1)), noise=np.zeros((4, 1, 2)))  # straight behind, twice v_H
+    assert np.all(uni.direction == -1.0)
+    np.testing.assert_allclose(uni.observations()[:, :2], driving_points(uni.herder, uni.yaw, tr, uni.direction))
+    uni.reset(np.array([1]))
+    assert uni.direction[1] == 1.0 and uni.direction[0] == -1.0

@@ -8,8 +8,10 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 E10=(--herders 10 --targets 100 --obstacles 3 --episodes 200 --controller policy --no-progress)
 E1=(--herders 1 --targets 1 --obstacles 1 --episodes 200 --controller policy --no-progress)
-PLAIN=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe axle)
-BEST=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe offset)
+PLAIN=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe axle --command-limit box --reverse-hysteresis 0)
+BEST=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe offset --command-limit box --reverse-hysteresis 0)
+# the default since the reversing commit: BEST, reversing with hysteresis, the policy's output limited in norm
+REV=(--law point_offset --offset 0.5 --reverse --reverse-hysteresis 0.5 --no-slow-on-turn --observe offset --command-limit disc)
 UNICYCLE_MODEL=models/driving_policy_unicycle.pt
 declare -A RUNS=(
   [holonomic_10h100t]="${E10[*]}"
@@ -28,10 +30,20 @@ declare -A RUNS=(
   [trained40m_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --model $UNICYCLE_MODEL"
   [trained40m_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${BEST[*]} --model $UNICYCLE_MODEL"
   [trained40m_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --model $UNICYCLE_MODEL"
+  # reversing with hysteresis and the disc limit (README, "Reversing with hysteresis"), the holonomic policy
+  [revdisc_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]}"
+  [revdisc_w1_10h100t]="${E10[*]} --herder-model unicycle --omega-max 1.0 ${REV[*]}"
+  [revdisc_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]}"
+  [disc_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]} --command-limit disc"
+  [revbox_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --command-limit box"
+  [revdisc_trained40m_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --model $UNICYCLE_MODEL"
+  [revdisc_trained40m_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --model $UNICYCLE_MODEL"
 )
 ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t holonomic_1h1t best_w284_1h1t
   reverse_w284_10h100t slow_w284_10h100t offset035_w284_10h100t heading_w284_10h100t plain_w1_10h100t
-  speed113_w284_10h100t trained40m_w284_10h100t trained40m_w284_1h1t trained40m_w1_10h100t)
+  speed113_w284_10h100t trained40m_w284_10h100t trained40m_w284_1h1t trained40m_w1_10h100t
+  revdisc_w284_10h100t revdisc_w284_1h1t revdisc_w1_10h100t disc_w284_10h100t revbox_w284_10h100t
+  revdisc_trained40m_w284_10h100t revdisc_trained40m_w284_1h1t)
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
   echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"

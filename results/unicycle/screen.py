@@ -8,6 +8,7 @@ screened and not kept (so it lives here, not in the core). For choosing options,
 results tables (those come from scripts/evaluate through run.sh).
 
 Usage: python results/unicycle/screen.py --seeds 0..19 [--model M.pt] [--omega-max 2.84] [--smooth-tau 0.05]
+           [key=value ...]   (config/unicycle.yaml keys, e.g. reverse_hysteresis=0.3 command_limit=box)
 """
 
 from __future__ import annotations
@@ -16,25 +17,32 @@ import argparse
 import time
 
 import numpy as np
+import yaml
 
 from shepherd_core import registry, rollout
 from shepherd_core.params import load_herding, load_params, load_tracking
 from shepherd_core.paths import default_model_path
 from shepherd_core.sim import BatchSim
-from shepherd_core.unicycle import drive_commands
+from shepherd_core.unicycle import command_limit, drive_commands
 
 
 def smoothed_drive(tau: float):
     """drive_commands with each herder's command (B, N, 2) low-passed over time constant tau (s)."""
     state: dict[str, np.ndarray] = {}
 
-    def drive(commands, yaw, params, tracking):
+    def drive(commands, yaw, params, tracking, direction=None):
         prev = state.get("u")
         u = commands if prev is None else prev + params.dt / (tau + params.dt) * (commands - prev)
         state["u"] = u.copy()
-        return drive_commands(u, yaw, params, tracking)
+        return drive_commands(u, yaw, params, tracking, direction)
 
     return drive
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """'key=value' -> (key, value as YAML reads it: true, 0.5, disc)."""
+    key, _, value = text.partition("=")
+    return key, yaml.safe_load(value)
 
 
 def main() -> None:
@@ -44,19 +52,21 @@ def main() -> None:
     ap.add_argument("--omega-max", type=float, default=2.84, help="rad/s")
     ap.add_argument("--smooth-tau", type=float, default=0.0, help="s; 0: the command as it is")
     ap.add_argument("--steps", type=int, default=30000)
+    ap.add_argument("tracking", nargs="*", help="unicycle.yaml keys overridden, key=value (e.g. reverse=false)")
     args = ap.parse_args()
     first, _, last = args.seeds.partition("..")
     seeds = list(range(int(first), int(last) + 1)) if last else [int(s) for s in args.seeds.split(",")]
     params = load_params().replace(herder_model="unicycle", omega_max=args.omega_max)
     if args.smooth_tau > 0:
         rollout.drive_commands = smoothed_drive(args.smooth_tau)
-    controller, _ = registry.make_controller("policy", params, args.model)
+    tracking = load_tracking(**dict(parse_override(kv) for kv in args.tracking))
+    controller, _ = registry.make_controller("policy", params, args.model, command_limit(params, tracking))
     start = time.perf_counter()
     sim = BatchSim.sample(params, 10, 100, 3, seeds, args.steps)
-    res = rollout.run_batch(sim, controller, herding=load_herding(), tracking=load_tracking())
+    res = rollout.run_batch(sim, controller, herding=load_herding(), tracking=tracking)
     t_g = [r.gathering_step for r in res if r.success]
     print(
-        f"{args.model} omega_max {args.omega_max:g} smooth_tau {args.smooth_tau:g}: "
+        f"{args.model} omega_max {args.omega_max:g} smooth_tau {args.smooth_tau:g} {' '.join(args.tracking)}: "
         f"{len(t_g)}/{len(res)} gathered, mean t_g {np.mean(t_g) if t_g else float('nan'):.0f} steps, "
         f"{time.perf_counter() - start:.0f} s"
     )

@@ -18,7 +18,7 @@ from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.params import Params, TrackingConfig, TrainingConfig, load_params, load_tracking, load_training
 from shepherd_core.scenario import sample_face_start, sample_scenario_1h1t
-from shepherd_core.unicycle import observed_positions, track
+from shepherd_core.unicycle import command_limit, driving_points, track
 
 
 def driving_reward(
@@ -50,9 +50,10 @@ class DrivingBatch:
 
     Unicycle herders (``params.herder_model``): the heading ``yaw`` (B,) rad is drawn at reset
     (uniform, after the positions, from the same generator: holonomic runs draw nothing more),
-    the action u is converted by ``tracking`` (default ``config/unicycle.yaml``) with
-    :func:`shepherd_core.unicycle.track` and the observation's H is the position ``tracking``
-    says the herder sees (:func:`shepherd_core.unicycle.observed_positions`); the reward's
+    the action u is limited as ``tracking.command_limit`` says and converted by ``tracking``
+    (default ``config/unicycle.yaml``) with :func:`shepherd_core.unicycle.track`, each episode
+    keeping its driving direction ``direction`` (B,) (+1 forwards); the observation's H is the
+    point the herder drives (:func:`shepherd_core.unicycle.driving_points`); the reward's
     approach term uses the axle centre and the effort term the holonomic action.
     """
 
@@ -67,6 +68,8 @@ class DrivingBatch:
         self.params = params
         self.tracking = (tracking if tracking is not None else load_tracking()) if params.unicycle else None
         self.yaw = np.zeros(num_envs)
+        self.direction = np.ones(num_envs)
+        self.command_limit = command_limit(params, self.tracking)
         self.training = training
         self.rng = rng
         self.num_envs = num_envs
@@ -92,10 +95,15 @@ class DrivingBatch:
                 self.herder[i] = sample_face_start(self.rng, self.center[i], self.params)
             if self.tracking is not None:
                 self.yaw[i] = self.rng.uniform(-np.pi, np.pi)
+                self.direction[i] = 1.0
 
     def observations(self) -> np.ndarray:
         """S = [H, T, P] for every episode, (B, 6)."""
-        seen = self.herder if self.tracking is None else observed_positions(self.herder, self.yaw, self.tracking)
+        seen = (
+            self.herder
+            if self.tracking is None
+            else driving_points(self.herder, self.yaw, self.tracking, self.direction)
+        )
         return np.concatenate((seen, self.target, self.center), axis=1)
 
     @property
@@ -109,7 +117,7 @@ class DrivingBatch:
         Returns reward (B,), terminated (B,) (target reached the goal) and truncated (B,)
         (episode limit). Finished episodes are not reset here.
         """
-        u = dynamics.saturate(np.asarray(actions, dtype=float), self.params.herder_speed)
+        u = dynamics.limit_command(np.asarray(actions, dtype=float), self.params.herder_speed, self.command_limit)
         if noise is None:
             noise = self.rng.standard_normal((self.num_envs, 1, 2))
         if self.tracking is None:
@@ -117,7 +125,7 @@ class DrivingBatch:
                 self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params
             )
         else:
-            vw = track(u, self.yaw, self.tracking, self.params.unicycle_v_max, self.params.omega_max)
+            vw = track(u, self.yaw, self.tracking, self.params.unicycle_v_max, self.params.omega_max, self.direction)
             herders, targets, yaw = dynamics.step_unicycle(
                 self.herder[:, None], self.target[:, None], vw[:, None], self.obstacles, noise, self.params, self.yaw
             )

@@ -22,6 +22,15 @@ def saturate(v: np.ndarray, limit: float) -> np.ndarray:
     return np.clip(v, -limit, limit)
 
 
+def limit_command(v: np.ndarray, limit: float, command_limit: str = "box") -> np.ndarray:
+    """Velocities v (..., 2) limited to ``limit``: ``box`` is :func:`saturate`; ``disc`` scales each
+    row whose norm exceeds ``limit`` down to it, keeping its direction (NaN passes)."""
+    if command_limit == "box":
+        return saturate(v, limit)
+    norm = np.hypot(v[..., 0], v[..., 1])[..., None]
+    return np.where(norm > limit, v * (limit / np.where(norm > limit, norm, 1.0)), v)
+
+
 def step(
     herders: np.ndarray,
     targets: np.ndarray,

@@ -222,21 +222,31 @@ class TrackingConfig(_Validated):
     (track the point ``offset`` a.u. ahead of the axle: v = u.e, omega = u.n / offset) or
     ``heading`` (omega = heading_gain * heading error, v = |u| cos(error)); reverse: drive
     backwards when the command points behind the axle, so the robot never turns more than 90 deg;
-    slow_on_turn: where a limit would clip v or omega, scale both by one factor (the commanded
-    curvature is kept, the robot slows down to turn); heading_gain: 1/s, the ``heading`` law's gain; observe:
+    reverse_hysteresis: in [0, 0.99], with reverse the driving direction flips only when the
+    command points clearly the other way (u . e beyond -hysteresis |u| going backwards, beyond
+    +hysteresis |u| going forwards; 0: at 90 deg, stateless); slow_on_turn: where a limit would
+    clip v or omega, scale both by one factor (the commanded curvature is kept, the robot slows
+    down to turn); heading_gain: 1/s, the ``heading`` law's gain; observe:
     the position the policy and the selection see, ``axle`` (the robot's centre) or ``offset``
-    (the tracked point).
+    (the tracked point); command_limit: how the driving policy's output is limited to v_H, ``box``
+    (each axis, the paper's) or ``disc`` (its norm, keeping its direction).
     """
 
     law: str
     offset: float
     reverse: bool
+    reverse_hysteresis: float
     slow_on_turn: bool
     heading_gain: float
     observe: str
+    command_limit: str
 
-    RANGES = {"offset": (0.0, math.inf, False), "heading_gain": (0.0, math.inf, False)}
-    CHOICES = {"law": ("point_offset", "heading"), "observe": ("axle", "offset")}
+    RANGES = {
+        "offset": (0.0, math.inf, False),
+        "heading_gain": (0.0, math.inf, False),
+        "reverse_hysteresis": (0.0, 0.99, True),
+    }
+    CHOICES = {"law": ("point_offset", "heading"), "observe": ("axle", "offset"), "command_limit": ("box", "disc")}
 
 
 @dataclass(frozen=True)

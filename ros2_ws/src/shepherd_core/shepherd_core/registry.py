@@ -96,9 +96,18 @@ def controller_spec(name: str) -> ControllerSpec:
     return CONTROLLERS[name]
 
 
-def make_controller(name: str, params: Any, model_path: Any = None) -> tuple[Callable, dict[str, Any] | None]:
-    """The controller ``name`` built by its factory, and its record (None for a model-free one)."""
-    return resolve(controller_spec(name).factory)(params, model_path)
+def make_controller(
+    name: str, params: Any, model_path: Any = None, command_limit: str = "box"
+) -> tuple[Callable, dict[str, Any] | None]:
+    """The controller ``name`` built by its factory, and its record (None for a model-free one).
+    ``command_limit``: ``box`` (each axis limited to v_H, the paper's) or ``disc`` (the norm; for
+    unicycle herders, :class:`~shepherd_core.params.TrackingConfig`)."""
+    controller, record = resolve(controller_spec(name).factory)(params, model_path)
+    if command_limit != "box":
+        if not hasattr(controller, "with_command_limit"):
+            raise ValueError(f"controller {name!r} has no command limit {command_limit!r}: it limits each axis only")
+        controller = controller.with_command_limit(command_limit)
+    return controller, record
 
 
 def idle_rule_apply(name: str) -> Callable[..., None] | None:

@@ -20,7 +20,7 @@ from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
-from shepherd_core.unicycle import drive_commands, observed_positions
+from shepherd_core.unicycle import drive_commands, driving_points, observed_positions
 
 
 class StepHook:
@@ -155,6 +155,7 @@ def run_batch(
         tracking = load_tracking()
     # the idle rule's per-herder state (search: each herder's coverage map), for this batch's episodes
     memory = registry.idle_memory(herding, sim.herders.shape[:2], sim.params, sensing_radius)
+    direction = np.ones(sim.herders.shape[:2]) if unicycle else None  # each unicycle's driving direction
     hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
     hook.start(sim)
     while True:
@@ -176,9 +177,10 @@ def run_batch(
             herding,
             t,
             memory,
+            driving_points(sim.herders, sim.yaw, tracking, direction) if unicycle else None,
         )
         if unicycle:
-            commands = drive_commands(commands, sim.yaw, sim.params, tracking)
+            commands = drive_commands(commands, sim.yaw, sim.params, tracking, direction)
         sim.step(commands)
         hook.step(sim)
     hook.end(sim)

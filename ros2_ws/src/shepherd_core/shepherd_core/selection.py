@@ -196,14 +196,19 @@ def herder_commands(
     herding: HerdingConfig | None = None,
     t: np.ndarray | float = 0.0,
     memory: Any = None,
+    own: np.ndarray | None = None,
 ) -> np.ndarray:
     """Commands (B, N, 2) for every herder: select, observe, drive (one controller call on the
     rows with a target, in row-major order; the idle rule of ``herding`` elsewhere, the paper's
     goal rim when None; zero for inactive herders). With ``episodes`` (B,) bool only those
     episodes are computed (the other rows are meaningless). ``t``: episode time(s) in s.
     ``memory``: the idle rule's per-herder state (B, N) (:func:`shepherd_core.registry.idle_memory`),
-    updated here from every computed active herder."""
+    updated here from every computed active herder. ``own`` (B, N, 2): where each herder's driving
+    observation puts itself, H (None: ``herders``; a reversing unicycle tracks a point behind it,
+    :func:`shepherd_core.unicycle.driving_points`)."""
     obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
+    if own is not None:
+        obs[..., 0:2] = own
     if has.any():
         commands[has] = controller(obs[has])
     working = _active(active, as_points(herders))
@@ -225,11 +230,13 @@ def group_commands(
     herding: HerdingConfig | None = None,
     t: float = 0.0,
     memory: Any = None,
+    own: np.ndarray | None = None,
 ) -> np.ndarray:
     """Commands (K, 2) a.u./s of the herders at indices ``rows`` (K,) of one episode (herders (1, N, 2),
     targets (1, M, 2)): what K herder nodes compute, each from the shared state and its own index.
     ``memory``: the idle rule's state of this episode's herders (1, N); only the ``rows`` (those
-    active) record what they see.
+    active) record what they see. ``own`` (1, N, 2): as in :func:`herder_commands` (only the
+    ``rows`` are read).
 
     One selection for the episode, one controller call on the rows that have a target and one idle
     rule call on the others. Every herder's command equals :func:`single_herder_command` of its
@@ -241,6 +248,8 @@ def group_commands(
     obs, has_target, command = observe(
         herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active
     )
+    if own is not None:
+        obs[0, rows, 0:2] = np.asarray(own, dtype=float).reshape(obs.shape[:2] + (2,))[0, rows]
     mine = np.zeros(has_target.shape, dtype=bool)
     mine[0, rows] = True
     drive = mine & has_target

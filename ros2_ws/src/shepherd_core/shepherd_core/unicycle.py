@@ -12,7 +12,10 @@ settings (``config/unicycle.yaml``, :class:`~shepherd_core.params.TrackingConfig
   until a limit saturates;
 * ``heading``: omega = k * phi with phi the angle from the heading to u, v = |u| cos(phi);
 * ``reverse``: where u points behind the axle (u . e < 0) the robot drives backwards, tracking
-  the point behind it (e -> -e): it never turns by more than 90 deg;
+  the point behind it (e -> -e): it never turns by more than 90 deg. With
+  ``reverse_hysteresis`` h > 0 each herder keeps its driving direction d = +-1 (``direction``,
+  its own state) and flips it only where u . (d e) < -h |u|, so a command that swings about the
+  robot's side does not make the tracked point jump between front and back;
 * ``slow_on_turn``: where a limit would clip v or omega, both are scaled by one factor
   k = min(1, v_max / |v|, omega_max / |omega|): the robot keeps the commanded curvature omega / v
   and slows down to turn (with ``point_offset`` the tracked point moves along u, at k |u|).
@@ -30,12 +33,19 @@ from shepherd_core.params import Params, TrackingConfig
 
 
 def track(
-    command: np.ndarray, heading: np.ndarray, tracking: TrackingConfig, v_max: float, omega_max: float
+    command: np.ndarray,
+    heading: np.ndarray,
+    tracking: TrackingConfig,
+    v_max: float,
+    omega_max: float,
+    direction: np.ndarray | None = None,
 ) -> np.ndarray:
     """(v, omega) of K unicycles given holonomic commands.
 
     command: (K, 2) a.u./s; heading: (K,) rad; tracking: the law and its settings; v_max a.u./s,
-    omega_max rad/s: the robot's limits (``Params.unicycle_v_max``, ``Params.omega_max``).
+    omega_max rad/s: the robot's limits (``Params.unicycle_v_max``, ``Params.omega_max``);
+    direction: (K,) float, each robot's driving direction (+1 forwards, -1 backwards), updated in
+    place by ``reverse`` (None: every robot starts this call going forwards).
     Returns (K, 2): column 0 v in [-v_max, v_max] a.u./s, column 1 omega in
     [-omega_max, omega_max] rad/s. Rows are independent; a zero command gives (0, 0).
     """
@@ -44,7 +54,9 @@ def track(
     c, s = pm.cos(theta), pm.sin(theta)
     along = u[:, 0] * c + u[:, 1] * s  # u . e
     across = u[:, 1] * c - u[:, 0] * s  # u . n
-    sign = np.where(along < 0.0, -1.0, 1.0) if tracking.reverse else np.ones_like(along)
+    sign = np.ones_like(along)
+    if tracking.reverse:
+        sign = driving_direction(along, np.sqrt(along * along + across * across), tracking, direction)
     if tracking.law == "point_offset":
         v = along
         omega = sign * across / tracking.offset
@@ -61,20 +73,51 @@ def track(
     return out
 
 
+def driving_direction(
+    along: np.ndarray, speed: np.ndarray, tracking: TrackingConfig, direction: np.ndarray | None = None
+) -> np.ndarray:
+    """The driving directions (K,) +-1 after commands with u . e = ``along`` (K,) and |u| = ``speed``
+    (K,): a robot going forwards turns backwards where along < -h speed, one going backwards
+    forwards where along > h speed (h = ``tracking.reverse_hysteresis``). ``direction`` (K,) is
+    the previous one, updated in place (None: all forwards); h = 0 flips wherever along changes sign."""
+    previous = np.ones_like(along) if direction is None else direction
+    margin = tracking.reverse_hysteresis * speed
+    new = np.where(previous > 0.0, np.where(along < -margin, -1.0, 1.0), np.where(along > margin, 1.0, -1.0))
+    if direction is not None:
+        direction[:] = new
+    return new
+
+
+def command_limit(params: Params, tracking: TrackingConfig | None) -> str:
+    """How the driving controller limits its command: ``tracking.command_limit`` for unicycle
+    herders, ``box`` (the paper's per-axis saturation) for holonomic ones."""
+    return tracking.command_limit if params.unicycle and tracking is not None else "box"
+
+
 def _headroom(x: np.ndarray, limit: float) -> np.ndarray:
     """min(1, limit / |x|) element-wise (1 where x = 0)."""
     ax = np.abs(x)
     return np.where(ax > limit, limit / np.where(ax > limit, ax, 1.0), 1.0)
 
 
-def drive_commands(commands: np.ndarray, yaw: np.ndarray, params: Params, tracking: TrackingConfig) -> np.ndarray:
-    """:func:`track` over a batch: commands (B, N, 2) a.u./s, yaw (B, N) rad -> (B, N, 2) (v, omega)."""
-    out = track(commands.reshape(-1, 2), yaw.reshape(-1), tracking, params.unicycle_v_max, params.omega_max)
+def drive_commands(
+    commands: np.ndarray,
+    yaw: np.ndarray,
+    params: Params,
+    tracking: TrackingConfig,
+    direction: np.ndarray | None = None,
+) -> np.ndarray:
+    """:func:`track` over a batch: commands (B, N, 2) a.u./s, yaw (B, N) rad -> (B, N, 2) (v, omega);
+    ``direction`` (B, N) the herders' driving directions, updated in place (see :func:`track`)."""
+    flat = None if direction is None else direction.reshape(-1)
+    out = track(commands.reshape(-1, 2), yaw.reshape(-1), tracking, params.unicycle_v_max, params.omega_max, flat)
+    if direction is not None and not np.shares_memory(flat, direction):
+        direction[...] = flat.reshape(direction.shape)
     return out.reshape(commands.shape)
 
 
-def offset_points(herders: np.ndarray, yaw: np.ndarray, offset: float) -> np.ndarray:
-    """P = H + l e: herders (..., 2) a.u., yaw (...,) rad -> (..., 2) a.u."""
+def offset_points(herders: np.ndarray, yaw: np.ndarray, offset: float | np.ndarray) -> np.ndarray:
+    """P = H + l e: herders (..., 2) a.u., yaw (...,) rad, l a.u. (scalar or (...,)) -> (..., 2) a.u."""
     out = np.array(herders, dtype=float)
     out[..., 0] += offset * pm.cos(yaw)
     out[..., 1] += offset * pm.sin(yaw)
@@ -82,6 +125,18 @@ def offset_points(herders: np.ndarray, yaw: np.ndarray, offset: float) -> np.nda
 
 
 def observed_positions(herders: np.ndarray, yaw: np.ndarray, tracking: TrackingConfig) -> np.ndarray:
-    """What the herders' policy and selection see: herders (..., 2) a.u. with yaw (...,) rad ->
-    the axle centres themselves (``observe: axle``) or the tracked points P = H + l e (``offset``)."""
+    """What the target selection (and a herder of every other) sees: herders (..., 2) a.u. with yaw
+    (...,) rad -> the axle centres themselves (``observe: axle``) or the points ahead P = H + l e
+    (``offset``): computable by anyone from the published poses."""
     return herders if tracking.observe == "axle" else offset_points(herders, yaw, tracking.offset)
+
+
+def driving_points(
+    herders: np.ndarray, yaw: np.ndarray, tracking: TrackingConfig, direction: np.ndarray | None
+) -> np.ndarray:
+    """Where each herder's driving policy sees itself, (..., 2) a.u.: :func:`observed_positions`,
+    except that with ``observe: offset`` a herder driving backwards (``direction`` (...,) -1) sees
+    the point it tracks, H - l e, behind the axle. ``direction`` None: all forwards."""
+    if tracking.observe == "axle" or direction is None:
+        return observed_positions(herders, yaw, tracking)
+    return offset_points(herders, yaw, tracking.offset * np.asarray(direction, dtype=float))

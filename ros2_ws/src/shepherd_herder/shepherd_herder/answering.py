@@ -42,7 +42,7 @@ from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
-from shepherd_core.unicycle import observed_positions, track
+from shepherd_core.unicycle import driving_points, observed_positions, track
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
 from shepherd_sim.ros_common import steady_clock
@@ -139,6 +139,7 @@ class Herders:
         self.pending = None  # a state that arrived before its episode's obstacles
         self.warned_missing: set[int] = set()
         self.memory = None  # the idle rule's per-herder state (registry.idle_memory), per episode
+        self.direction = np.ones(0)  # each unicycle's driving direction (+1 / -1), per episode
         self.memory_step = -1  # the step of the last state it recorded
         # state QoS (realtime: freshest only) and test-only command faults
         self.link = CommandLink(node, int(self.ids[0]))
@@ -225,12 +226,13 @@ class Herders:
     def decide(self, state: conversions.SwarmArrays, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The commands of the herders at ``rows`` (K,) of ``state``: linear (K, 2) (holonomic: the
         velocity a.u./s; unicycle: (v a.u./s, 0)) and angular (K,) (holonomic: 0; unicycle: omega rad/s)."""
-        herders = state.herders[None]
+        herders, own = state.herders[None], None
+        # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
+        memory, direction = self._episode_state(state.step, len(state.herder_ids))
         if self.params.unicycle:
             yaw = state.yaw()
+            own = driving_points(herders, yaw[None], self.tracking, direction[None])
             herders = observed_positions(herders, yaw[None], self.tracking)
-        # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
-        memory = self._memory(state.step, len(state.herder_ids))
         u = group_commands(
             rows,
             self.controller,
@@ -243,20 +245,25 @@ class Herders:
             self.herding,
             state.t,
             memory,
+            own,
         )
         angular = np.zeros(len(rows))
         if self.params.unicycle:
-            vw = track(u, yaw[rows], self.tracking, self.params.unicycle_v_max, self.params.omega_max)
+            mine = direction[rows]  # a copy: track updates it, then it is stored back
+            vw = track(u, yaw[rows], self.tracking, self.params.unicycle_v_max, self.params.omega_max, mine)
+            direction[rows] = mine
             u = np.zeros_like(u)
             u[:, 0], angular = vw[:, 0], vw[:, 1]
         stop = ~state.herder_active[rows] | self.estop  # a robot the state calls inactive (stale) stands still
         u[stop], angular[stop] = 0.0, 0.0
         return u, angular
 
-    def _memory(self, step: int, num_herders: int):
-        """The idle rule's memory (1, N) for a state at ``step`` with ``num_herders`` herders: kept
-        across the steps of an episode, new at step 0, when the step went back or N changed."""
-        if self.memory is None or step == 0 or step < self.memory_step or self.memory.shape != (1, num_herders):
+    def _episode_state(self, step: int, num_herders: int):
+        """The idle rule's memory (1, N) and the unicycles' driving directions (N,) for a state at
+        ``step`` with ``num_herders`` herders: kept across the steps of an episode, new at step 0,
+        when the step went back or N changed."""
+        if step == 0 or step < self.memory_step or self.direction.shape != (num_herders,):
             self.memory = registry.idle_memory(self.herding, (1, num_herders), self.params, self.sensing_radius)
+            self.direction = np.ones(num_herders)
         self.memory_step = step
-        return self.memory
+        return self.memory, self.direction

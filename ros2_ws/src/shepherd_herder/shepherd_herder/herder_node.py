@@ -36,6 +36,7 @@ from rclpy.utilities import remove_ros_args
 from shepherd_core import registry
 from shepherd_core.params import HerdingConfig, ParamsError, TrackingConfig, load_herding, load_params, load_tracking
 from shepherd_core.paths import default_model_path
+from shepherd_core.unicycle import command_limit
 from shepherd_herder.answering import Herders
 from shepherd_sim import topics
 from shepherd_sim.ros_common import (
@@ -191,8 +192,9 @@ def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
     return load_herding(cfg.herding_file or None, **overrides)
 
 
-def make_controller(kind: str, model_path: str, params):
-    """The driving controller (K, 6) -> (K, 2) of the registry (:mod:`shepherd_core.registry`) and
+def make_controller(kind: str, model_path: str, params, limit: str = "box"):
+    """The driving controller (K, 6) -> (K, 2) of the registry (:mod:`shepherd_core.registry`), its
+    command limited by ``limit`` (box or disc, :func:`shepherd_core.unicycle.command_limit`), and
     a description for the log. NodeConfigError (one line) for an unknown name or a bad model.
 
     Factories import what they need (torch only for the policy, to read its weights), so a
@@ -201,7 +203,7 @@ def make_controller(kind: str, model_path: str, params):
     if kind not in registry.CONTROLLERS:
         raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(registry.CONTROLLERS)}, got {kind!r}")
     try:
-        controller, record = registry.make_controller(kind, params, model_path)
+        controller, record = registry.make_controller(kind, params, model_path, limit)
     except registry.ControllerError as exc:
         raise NodeConfigError(str(exc)) from None
     what = registry.CONTROLLERS[kind].label
@@ -279,7 +281,7 @@ def _main(argv: list[str] | None) -> int:
             params = load_params(cfg.params_file or None)
             herding = load_herding_config(cfg)
             tracking = load_tracking_config(cfg)
-            controller, what = make_controller(cfg.controller, cfg.model_path, params)
+            controller, what = make_controller(cfg.controller, cfg.model_path, params, command_limit(params, tracking))
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))

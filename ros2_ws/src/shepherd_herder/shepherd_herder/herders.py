@@ -28,6 +28,7 @@ from rclpy.executors import ExternalShutdownException
 
 from shepherd_core import registry
 from shepherd_core.params import ParamsError, load_params
+from shepherd_core.unicycle import command_limit
 from shepherd_herder.answering import Herders
 from shepherd_herder.herder_node import (
     check_herder_config,
@@ -106,7 +107,10 @@ def _main(argv: list[str]) -> int:
             params = load_params(cfg.params_file or None)
             herding = load_herding_config(cfg)
             tracking = load_tracking_config(cfg)
-            controller, what = make_controller(cfg.controller, cfg.model_path, params)  # loaded once: shared weights
+            limit = command_limit(params, tracking)
+            controller, what = make_controller(
+                cfg.controller, cfg.model_path, params, limit
+            )  # loaded once: shared weights
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))

@@ -101,20 +101,37 @@ class Policy:
     The actions come from the project's own kernel (:mod:`~shepherd_core.controllers.policy_kernel`)
     on the module's weights, the same bits on every x86-64 CPU and for every batch size;
     ``module`` is the torch module they were read from (kept as the reference, never called here).
+    ``command_limit``: ``box`` (each axis clipped to v_H, as trained and exported) or ``disc`` (the
+    norm limited to v_H, the network's direction kept: for unicycle herders, see
+    :class:`~shepherd_core.params.TrackingConfig`).
     """
 
-    def __init__(self, net: NetworkWeights, module: torch.nn.Module, sidecar: dict[str, Any], path: Path) -> None:
+    def __init__(
+        self,
+        net: NetworkWeights,
+        module: torch.nn.Module,
+        sidecar: dict[str, Any],
+        path: Path,
+        command_limit: str = "box",
+    ) -> None:
+        if command_limit not in ("box", "disc"):
+            raise PolicyError(f"unknown command limit {command_limit!r}: use 'box' or 'disc'")
         self.net = net
         self.module = module
         self.sidecar = sidecar
         self.path = path
+        self.command_limit = command_limit
+
+    def with_command_limit(self, command_limit: str) -> "Policy":
+        """The same network with ``command_limit`` (the weights are shared, not copied)."""
+        return Policy(self.net, self.module, self.sidecar, self.path, command_limit)
 
     @property
     def sha256(self) -> str:
         return self.sidecar["sha256"]
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        return run_kernel(self.net, obs)
+        return run_kernel(self.net, obs, self.command_limit == "disc")
 
     def torch_actions(self, obs: np.ndarray) -> np.ndarray:
         """The torch module's actions (K, 2) on obs (K, 6): the reference, CPU-dependent in the last bits."""

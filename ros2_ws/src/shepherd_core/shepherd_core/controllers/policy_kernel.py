@@ -247,8 +247,19 @@ def _features(s, x, stage, feature_map, consts):
 
 
 @njit(cache=True)
-def policy_actions(obs, weights, biases, dims, stage, feature_map, consts):
-    """Deterministic actions (K, 2) float32 of obs (K, 6) float32: clip(actor(S), -1, 1) * scale.
+def _disc_unit(ax, ay):
+    """(ax, ay) scaled onto the unit disc where its norm exceeds 1 (IEEE sqrt and divisions; NaN passes)."""
+    n2 = ax * ax + ay * ay
+    if n2 > np.float32(1.0):
+        n = np.sqrt(n2)
+        return ax / n, ay / n
+    return ax, ay
+
+
+@njit(cache=True)
+def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=False):
+    """Deterministic actions (K, 2) float32 of obs (K, 6) float32: clip(actor(S), -1, 1) * scale,
+    or with ``disc`` the actor's output scaled onto the unit disc (its direction kept) * scale.
 
     Rows go through the MLP in pairs (the last one alone when K is odd): a row's bits do not
     depend on its partner.
@@ -271,17 +282,22 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts):
                     cos[q] * a[q, 0] - sin[q] * a[q, 1],
                     sin[q] * a[q, 0] + cos[q] * a[q, 1],
                 )  # back to the world frame
-            out[r0 + q, 0] = _clip_unit(ax) * scale
-            out[r0 + q, 1] = _clip_unit(ay) * scale
+            if disc:
+                ax, ay = _disc_unit(ax, ay)
+            else:
+                ax, ay = _clip_unit(ax), _clip_unit(ay)
+            out[r0 + q, 0] = ax * scale
+            out[r0 + q, 1] = ay * scale
     return out
 
 
-def run_kernel(net: NetworkWeights, obs: np.ndarray) -> np.ndarray:
-    """Actions (K, 2) float64 a.u./s of obs (K, 6) a.u. under ``net``."""
+def run_kernel(net: NetworkWeights, obs: np.ndarray, disc: bool = False) -> np.ndarray:
+    """Actions (K, 2) float64 a.u./s of obs (K, 6) a.u. under ``net``; ``disc``: limit each action's
+    norm instead of each axis (see :func:`policy_actions`)."""
     obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, 6)
-    return policy_actions(obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts).astype(
-        np.float64
-    )
+    return policy_actions(
+        obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts, disc
+    ).astype(np.float64)
 
 
 def _name(module) -> str:

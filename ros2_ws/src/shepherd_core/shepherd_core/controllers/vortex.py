@@ -25,12 +25,14 @@ Formula, for target T, herder H, closest obstacle centre P:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from shepherd_core import portable_math as pm
+from shepherd_core.dynamics import limit_command
 from shepherd_core.geometry import obstacles_facing_goal
 from shepherd_core.params import Params
 
@@ -56,6 +58,10 @@ class VortexController:
     radial_gain: float = 2.0  # k_r
     position_gain: float = 8.0  # k_p, 1/s
     end_margin: float = 2.0  # m: how far past the obstacle's end the target is routed
+    command_limit: str = "box"  # box: each axis clipped to v_H (the paper's); disc: the norm
+
+    def with_command_limit(self, command_limit: str) -> "VortexController":
+        return dataclasses.replace(self, command_limit=command_limit)
 
     def push_direction(self, target: np.ndarray, center: np.ndarray) -> np.ndarray:
         """Unit direction (K, 2) in which the target should move."""
@@ -106,7 +112,7 @@ class VortexController:
         u_circle = self.params.herder_speed * _unit(swirl)
         u_drive = self.position_gain * (drive_point - herder)
         u = np.where(circle[:, None], u_circle, u_drive)
-        return np.clip(u, -self.params.herder_speed, self.params.herder_speed)
+        return limit_command(u, self.params.herder_speed, self.command_limit)
 
 
 def controller(params: Params, model_path: Any = None) -> tuple[VortexController, None]:

@@ -46,6 +46,7 @@ from shepherd_core.rollout import HerderLoss, Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
+from shepherd_core.unicycle import command_limit
 
 from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
@@ -96,6 +97,10 @@ class EvalConfig:
     def tracking_config(self) -> TrackingConfig:
         """unicycle.yaml with the ``tracking`` overrides (used where herders are unicycles)."""
         return load_tracking(**dict(self.tracking))
+
+    def command_limit(self, params: Params) -> str:
+        """How the driving controller limits its command under ``params``: box, or the tracking's for unicycles."""
+        return command_limit(params, self.tracking_config if params.unicycle else None)
 
     def physics(self, params: Params) -> Params:
         """``params`` with ``herder_model``, ``omega_max`` and ``unicycle_speed`` overridden where set."""
@@ -201,11 +206,11 @@ def run_chunk(
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(params: Params, name: str, model: str, queue: Any) -> None:
+def _worker_init(params: Params, name: str, model: str, queue: Any, limit: str = "box") -> None:
     import torch
 
     torch.set_num_threads(1)
-    _WORKER.update(params=params, controller=registry.make_controller(name, params, model)[0], queue=queue)
+    _WORKER.update(params=params, controller=registry.make_controller(name, params, model, limit)[0], queue=queue)
 
 
 def _worker_chunk(cfg: EvalConfig, seeds: list[int]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
@@ -219,7 +224,8 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     from tqdm import tqdm
 
     torch.set_num_threads(1)  # parallelism comes from --workers, not intra-op threads
-    controller, model_info = registry.make_controller(name, params, cfg.model)
+    limit = cfg.command_limit(params)
+    controller, model_info = registry.make_controller(name, params, cfg.model, limit)
     seeds = cfg.seeds
     # Smaller chunks where there are fewer than one per worker (the records do not depend on it).
     size = min(cfg.chunk, -(-len(seeds) // cfg.workers))
@@ -264,8 +270,9 @@ def _run_parallel(
 
     ctx = mp.get_context("spawn")  # no fork after torch has started its thread pool
     q = ctx.Queue()
+    limit = cfg.command_limit(params)
     with ProcessPoolExecutor(
-        cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q)
+        cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q, limit)
     ) as pool:
         futures = [pool.submit(_worker_chunk, cfg, c) for c in chunks]
         while not all(f.done() for f in futures):
@@ -497,7 +504,16 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-TRACKING_FLAGS = ("law", "offset", "reverse", "slow_on_turn", "heading_gain", "observe")
+TRACKING_FLAGS = (
+    "law",
+    "offset",
+    "reverse",
+    "reverse_hysteresis",
+    "slow_on_turn",
+    "heading_gain",
+    "observe",
+    "command_limit",
+)
 
 
 def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
@@ -510,9 +526,15 @@ def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--law", choices=("point_offset", "heading"), default=None, help="tracking law (unicycle.yaml)")
     parser.add_argument("--offset", type=float, default=None, help="point-offset l, a.u. (unicycle.yaml)")
     parser.add_argument("--reverse", action=argparse.BooleanOptionalAction, default=None, help="drive backwards")
+    parser.add_argument(
+        "--reverse-hysteresis", type=float, default=None, help="flip direction beyond acos(-h) off it (unicycle.yaml)"
+    )
     parser.add_argument("--slow-on-turn", action=argparse.BooleanOptionalAction, default=None, help="keep curvature")
     parser.add_argument("--heading-gain", type=float, default=None, help="heading law's gain, 1/s")
     parser.add_argument("--observe", choices=("axle", "offset"), default=None, help="position the policy sees")
+    parser.add_argument(
+        "--command-limit", choices=("box", "disc"), default=None, help="limit each axis or the norm (unicycle.yaml)"
+    )
 
 
 def tracking_overrides(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:

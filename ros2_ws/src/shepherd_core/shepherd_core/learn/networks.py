@@ -172,5 +172,9 @@ class ActorCritic(nn.Module):
         logp = (-0.5 * noise**2 - self.log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
         return mean + std * noise, logp
 
-    def to_env_action(self, a: torch.Tensor) -> torch.Tensor:
-        return a.clamp(-1.0, 1.0) * self.action_scale
+    def to_env_action(self, a: torch.Tensor, command_limit: str = "box") -> torch.Tensor:
+        """The env's action (K, 2) a.u./s of the network's a (K, 2): each axis clamped to [-1, 1]
+        (``box``) or a scaled onto the unit disc (``disc``, unicycle herders), times v_H."""
+        if command_limit == "box":
+            return a.clamp(-1.0, 1.0) * self.action_scale
+        return a / a.norm(dim=-1, keepdim=True).clamp(min=1.0) * self.action_scale

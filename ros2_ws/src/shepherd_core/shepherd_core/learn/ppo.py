@@ -409,7 +409,7 @@ def train(
                 val_buf[t] = agent.value(next_obs)
             act_buf[t] = action
             reward, train_reward, terminated, truncated = step_and_bootstrap(
-                envs, agent.to_env_action(action).numpy().astype(float), agent.value, config.gamma
+                envs, agent.to_env_action(action, envs.command_limit).numpy().astype(float), agent.value, config.gamma
             )
             ep_return += reward
             done = terminated | truncated
