@@ -19,3 +19,4 @@ episode_steps_multi: 30000
 herder_model: unicycle
 omega_max: 2.84
 unicycle_speed: 0.0
+arena_half_width: 0.0
