@@ -38,12 +38,17 @@ declare -A RUNS=(
   [revbox_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --command-limit box"
   [revdisc_trained40m_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --model $UNICYCLE_MODEL"
   [revdisc_trained40m_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --model $UNICYCLE_MODEL"
+  # held-out seeds 1000..1199, both herder models
+  [holonomic_10h100t_heldout]="${E10[*]} --seed 1000"
+  [revdisc_w284_10h100t_heldout]="${E10[*]} --seed 1000 --herder-model unicycle --omega-max 2.84 ${REV[*]}"
+  [best_w284_10h100t_heldout]="${E10[*]} --seed 1000 --herder-model unicycle --omega-max 2.84 ${BEST[*]}"
 )
 ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t holonomic_1h1t best_w284_1h1t
   reverse_w284_10h100t slow_w284_10h100t offset035_w284_10h100t heading_w284_10h100t plain_w1_10h100t
   speed113_w284_10h100t trained40m_w284_10h100t trained40m_w284_1h1t trained40m_w1_10h100t
   revdisc_w284_10h100t revdisc_w284_1h1t revdisc_w1_10h100t disc_w284_10h100t revbox_w284_10h100t
-  revdisc_trained40m_w284_10h100t revdisc_trained40m_w284_1h1t)
+  revdisc_trained40m_w284_10h100t revdisc_trained40m_w284_1h1t holonomic_10h100t_heldout revdisc_w284_10h100t_heldout
+  best_w284_10h100t_heldout)
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
   echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"
