@@ -176,7 +176,7 @@ def loop(tmp_path_factory) -> Loop:
                         f"num_obstacles:={C}",
                         f"seed:={SEED}",
                         f"max_steps:={STEPS}",
-                        "startup_timeout_s:=3.0",
+                        "startup_timeout_s:=6.0",  # 3 s: one CI run saw the policy herder answer at 3.05 s
                         f"metrics_path:={out / 'metrics.jsonl'}",
                     ),
                 ],
