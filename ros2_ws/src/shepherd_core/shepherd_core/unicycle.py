@@ -23,7 +23,8 @@ settings (``config/unicycle.yaml``, :class:`~shepherd_core.params.TrackingConfig
 Then v is clipped to [-v_max, v_max] and omega to [-omega_max, omega_max] (the world saturates
 again: a command is never trusted). Before the law, ``command_limit`` (:func:`command_limit`)
 says how the driving controller limited u to v_H: per axis (``box``, the paper's) or in norm
-(``disc``, which keeps the direction the network gives; the policy kernel computes it). cos / sin / atan2 through :mod:`shepherd_core.portable_math`.
+(``disc``, which keeps the direction the network gives; the policy kernel computes it).
+cos / sin / atan2 through :mod:`shepherd_core.portable_math`.
 """
 
 from __future__ import annotations
