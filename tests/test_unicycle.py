@@ -25,6 +25,7 @@ from shepherd_core.unicycle import (
     driving_direction,
     driving_points,
     observed_positions,
+    reversing_points,
     track,
 )
 
@@ -211,6 +212,12 @@ def test_a_reversing_herder_drives_the_point_behind_it_and_others_see_the_point_
         driving_points(herders, yaw, tr, np.ones((1, 2))), observed_positions(herders, yaw, tr)
     )
     assert driving_points(herders, yaw, tr.replace(observe="axle"), direction) is herders
+    # the herder_commands ``own`` positions: only where a herder may reverse and sees an offset point
+    np.testing.assert_array_equal(
+        reversing_points(herders, yaw, tr, direction), driving_points(herders, yaw, tr, direction)
+    )
+    assert reversing_points(herders, yaw, tr.replace(reverse=False), direction) is None
+    assert reversing_points(herders, yaw, tr.replace(observe="axle"), direction) is None
     assert command_limit(load_params(herder_model="unicycle"), tr.replace(command_limit="disc")) == "disc"
     assert command_limit(load_params(), tr.replace(command_limit="disc")) == "box"  # holonomic: the paper's
 

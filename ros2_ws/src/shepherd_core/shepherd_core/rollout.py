@@ -20,7 +20,7 @@ from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
-from shepherd_core.unicycle import drive_commands, driving_points, observed_positions
+from shepherd_core.unicycle import drive_commands, observed_positions, reversing_points
 
 
 class StepHook:
@@ -177,7 +177,7 @@ def run_batch(
             herding,
             t,
             memory,
-            driving_points(sim.herders, sim.yaw, tracking, direction) if unicycle else None,
+            reversing_points(sim.herders, sim.yaw, tracking, direction) if unicycle else None,
         )
         if unicycle:
             commands = drive_commands(commands, sim.yaw, sim.params, tracking, direction)

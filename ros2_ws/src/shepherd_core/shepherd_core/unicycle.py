@@ -143,3 +143,14 @@ def driving_points(
     if tracking.observe == "axle" or direction is None:
         return observed_positions(herders, yaw, tracking)
     return offset_points(herders, yaw, tracking.offset * np.asarray(direction, dtype=float))
+
+
+def reversing_points(
+    herders: np.ndarray, yaw: np.ndarray, tracking: TrackingConfig, direction: np.ndarray
+) -> np.ndarray | None:
+    """:func:`driving_points` where they can differ from :func:`observed_positions` (``reverse`` with
+    ``observe: offset``), else None: the ``own`` positions of
+    :func:`shepherd_core.selection.herder_commands`, computed only where a herder may be reversing."""
+    if not tracking.reverse or tracking.observe == "axle":
+        return None
+    return driving_points(herders, yaw, tracking, direction)

@@ -42,7 +42,7 @@ from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
-from shepherd_core.unicycle import driving_points, observed_positions, track
+from shepherd_core.unicycle import observed_positions, reversing_points, track
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
 from shepherd_sim.ros_common import steady_clock
@@ -231,7 +231,7 @@ class Herders:
         memory, direction = self._episode_state(state.step, len(state.herder_ids))
         if self.params.unicycle:
             yaw = state.yaw()
-            own = driving_points(herders, yaw[None], self.tracking, direction[None])
+            own = reversing_points(herders, yaw[None], self.tracking, direction[None])
             herders = observed_positions(herders, yaw[None], self.tracking)
         u = group_commands(
             rows,

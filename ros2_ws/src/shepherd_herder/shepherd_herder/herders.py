@@ -108,9 +108,8 @@ def _main(argv: list[str]) -> int:
             herding = load_herding_config(cfg)
             tracking = load_tracking_config(cfg)
             limit = command_limit(params, tracking)
-            controller, what = make_controller(
-                cfg.controller, cfg.model_path, params, limit
-            )  # loaded once: shared weights
+            # loaded once: the process's herders share the weights
+            controller, what = make_controller(cfg.controller, cfg.model_path, params, limit)
             executor = make_executor(cfg.executor)
         except (NodeConfigError, ParamsError) as exc:
             return fail(PROG, str(exc))

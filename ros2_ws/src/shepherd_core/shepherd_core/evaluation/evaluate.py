@@ -247,7 +247,7 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     if cfg.workers == 1 or len(chunks) == 1:
         results = [run_chunk(params, cfg, c, controller, report) for c in chunks]
     else:
-        results = _run_parallel(params, cfg, name, chunks, report)
+        results = _run_parallel(params, cfg, name, limit, chunks, report)
     wall = time.perf_counter() - start
     bar.close()
     records = sorted((r for rec, _ in results for r in rec), key=lambda r: r["seed"])
@@ -262,7 +262,12 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
 
 
 def _run_parallel(
-    params: Params, cfg: EvalConfig, name: str, chunks: list[list[int]], report: Callable[[int, float], None]
+    params: Params,
+    cfg: EvalConfig,
+    name: str,
+    limit: str,
+    chunks: list[list[int]],
+    report: Callable[[int, float], None],
 ) -> list:
     import multiprocessing as mp
     import queue as queue_mod
@@ -270,7 +275,6 @@ def _run_parallel(
 
     ctx = mp.get_context("spawn")  # no fork after torch has started its thread pool
     q = ctx.Queue()
-    limit = cfg.command_limit(params)
     with ProcessPoolExecutor(
         cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q, limit)
     ) as pool:
