@@ -154,6 +154,28 @@ def test_a_blind_herder_first_explores_its_own_sector_in_either_half_of_its_cycl
     np.testing.assert_array_equal(fenced[0, 0], expected[0, 0])
 
 
+def test_search_outward_sends_an_exploring_herder_to_the_far_end_of_its_sector_first(params, herding):
+    # herder 0 at (8, 0) on its own slot's bearing: the nearest never-seen cell of its sector is next
+    # to it; with search_outward w it ranks cells by distance - w * (cell's radius), so w = 3 sends
+    # it out to the sector's far end (R + 2 xi), while w = 0 keeps the nearest cell
+    herders = np.array([[[8.0, 0.0], [0.0, 15.0], [-15.0, 0.0], [0.0, -15.0]]])
+    targets = np.full((1, 1, 2), 60.0)  # no one sees it
+    reach = params.domain_radius + 2 * XI
+    radius = {}
+    for w in (0.0, 3.0):
+        rule = herding.replace(search_outward=w)
+        memory = registry.idle_memory(rule, (1, 4), params, XI)
+        cmd = np.zeros_like(herders)
+        apply_idle_rule(cmd, herders, targets, np.ones((1, 4), bool), 0.0, params, rule, XI, memory)
+        iy, ix = memory.waypoint[0, 0]
+        cx, cy = cell_centres(memory)
+        radius[w] = np.hypot(cx[iy, ix], cy[iy, ix])
+        assert abs(memory.angle[iy, ix]) <= np.pi / 4  # its own sector either way
+    assert radius[0.0] < 8.0 + XI
+    assert reach - memory.grid.cell < radius[3.0] <= reach
+    assert cmd[0, 0, 0] > 0  # heading out, along +x
+
+
 def test_a_herder_never_reads_another_herders_map(params, herding):
     rng = np.random.default_rng(3)
     herders = rng.uniform(-20, 20, (1, 4, 2))

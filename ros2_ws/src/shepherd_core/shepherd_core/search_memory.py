@@ -64,6 +64,7 @@ class SearchMemory:
             # diffused or were pushed far out) is searched as the other stale cells are
             float(params.domain_radius) + 2.0 * xi if herding.search_explore else 0.0,
             self.recalled if herding.search_recall else -np.inf,
+            float(herding.search_outward),
         )
         self.angle = np.ascontiguousarray(portable_math.arctan2(cy, cx))
         # Targets leak out of the goal by diffusion: the rim band (cells from which the herder sees

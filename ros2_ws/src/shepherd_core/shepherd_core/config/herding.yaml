@@ -66,6 +66,11 @@ search_recall: 1.0        # 1: a target the herder sees beyond contain_radius ma
                           # left there, e.g. while driving another): the herder's next search, in either half of
                           # its cycle, goes back to it first (xi = 2.5, seeds 0..199: t_g 9526 -> 8190 steps;
                           # docs/results.md, sensing with memory)
+search_outward: 3.0       # a.u. of travel per a.u. of radius: the exploration ranks its sector's never-seen cells by
+                          # distance - 3 x the cell's radius, so a herder explores the far end of its sector first
+                          # (those targets take longest to bring in; it drives in what it meets on the way). xi = 2.5,
+                          # seeds 0..199: t_g 8190 -> 7673 steps; held-out 1000..1199 8228 -> 7799 (screen.py;
+                          # docs/results.md, sensing with memory); 0: the nearest never-seen cell first
 # press (used only by idle_behavior: press):
 press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
 press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha

@@ -133,10 +133,12 @@ class SearchSettings(NamedTuple):
     ``stale`` (s: the age from which a cell is searched at all), ``explore`` (a.u.: the radius
     out to which it first explores its own sector; 0: it does not) and ``recalled`` (s: the mark
     a cell gets where the herder saw a target and left it, below the never-seen -``stale``; -inf:
-    the herder does not recall, ``search_recall: 0``)."""
+    the herder does not recall, ``search_recall: 0``) and ``outward`` (a.u. of travel per a.u. of
+    radius: how much the exploration prefers its sector's far cells, ``search_outward``)."""
 
     distance_weight: float
     sector_weight: float
     stale: float
     explore: float
     recalled: float = -np.inf
+    outward: float = 0.0

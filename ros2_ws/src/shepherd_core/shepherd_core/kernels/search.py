@@ -114,10 +114,12 @@ def search_waypoint(last_seen, angle, rate, b, j, t, hx, hy, grid, search, herde
 
 
 @njit(cache=True, error_model="numpy")
-def nearest_cell(last_seen, angle, b, j, hx, hy, grid, below, reach, own, half):
+def nearest_cell(last_seen, angle, b, j, hx, hy, grid, below, reach, own, half, outward=0.0):
     """The cell (iy, ix) of herder (b, j)'s map nearest to (hx, hy) among those with
     last_seen < ``below`` s, within ``reach`` a.u. of the goal centre and bearing within ``half`` rad
-    of ``own`` rad (the first in row-major order on a tie); (-1, -1) when there is none."""
+    of ``own`` rad (the first in row-major order on a tie); (-1, -1) when there is none. With
+    ``outward`` w > 0 "nearest" is the least distance - w * (the cell's distance from the goal
+    centre), a.u.: a cell 1 a.u. farther out is worth w a.u. of travel."""
     x0, cell, n = grid.x0, grid.cell, grid.n
     best_y, best_x, best = -1, -1, np.inf
     for iy in range(n):
@@ -132,19 +134,20 @@ def nearest_cell(last_seen, angle, b, j, hx, hy, grid, below, reach, own, half):
             if abs(wrap_pi(angle[iy, ix] - own)) > half:
                 continue
             cx = x0 + (ix + 0.5) * cell - hx
-            d2 = cx * cx + cy * cy
-            if d2 < best:
-                best_y, best_x, best = iy, ix, d2
+            score = math.sqrt(cx * cx + cy * cy) - outward * math.sqrt(px * px + py * py)
+            if score < best:
+                best_y, best_x, best = iy, ix, score
     return best_y, best_x
 
 
 @njit(cache=True, error_model="numpy")
-def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach):
+def explore_waypoint(last_seen, angle, b, j, n_herders, hx, hy, grid, reach, outward=0.0):
     """The nearest cell (iy, ix) that herder (b, j) at (hx, hy) has never seen (last_seen < 0) in
     its own sector (bearing within pi / n_herders of its fence slot 2 pi j / n_herders) within
-    ``reach`` a.u. of the goal centre; (-1, -1) when it has seen all of it."""
+    ``reach`` a.u. of the goal centre, ranked with ``outward`` as :func:`nearest_cell` does (the
+    far end of the sector first); (-1, -1) when it has seen all of it."""
     own, half = 2.0 * math.pi * j / n_herders, math.pi / n_herders
-    return nearest_cell(last_seen, angle, b, j, hx, hy, grid, 0.0, reach, own, half)
+    return nearest_cell(last_seen, angle, b, j, hx, hy, grid, 0.0, reach, own, half, outward)
 
 
 @njit(cache=True, error_model="numpy")
@@ -185,9 +188,10 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
     """The ``search`` idle rule's search, for the herders marked in ``idle`` (B, N) bool (those
     that see no target outside the goal beyond ``contain_radius``; limited sensing only): each goes
     at v_H to the centre of the cell it picks in its own map, around the disc of radius ``keep``
-    a.u. about the goal (:func:`around_goal`): first the nearest never-seen cell of its own sector
-    within ``search.explore`` a.u. of the centre (:func:`explore_waypoint`; kept in either half of
-    its cycle), then, in the inner half, the nearest cell where it saw a target and left it
+    a.u. about the goal (:func:`around_goal`): first a never-seen cell of its own sector within
+    ``search.explore`` a.u. of the centre (:func:`explore_waypoint`, far cells first with
+    ``search.outward``; kept in either half of its cycle), then, in the inner half, the nearest
+    cell where it saw a target and left it
     (:func:`recalled_waypoint`, with ``search_recall``; kept in either half too), and in the outer
     half the stale cell :func:`search_waypoint` picks (recalled cells rank first there); with no such cell, or in
     the inner half of its sweep's breathing cycle (phase f as in ``follow``; ``follow``: a
@@ -229,7 +233,9 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
             if not kept:
                 iy, ix = -1, -1
                 if search.explore > 0.0 and not explored[b, j]:
-                    iy, ix = explore_waypoint(last_seen, angle, b, j, herders.shape[1], hx, hy, grid, search.explore)
+                    iy, ix = explore_waypoint(
+                        last_seen, angle, b, j, herders.shape[1], hx, hy, grid, search.explore, search.outward
+                    )
                     explored[b, j] = iy < 0  # for good: a cell once seen is never unseen again
                 if iy < 0 and not outer and search.recalled > -np.inf:  # a target it left: in either half
                     iy, ix = recalled_waypoint(last_seen, angle, b, j, hx, hy, grid, search.stale)
