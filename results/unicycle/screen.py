@@ -8,7 +8,8 @@ screened and not kept (so it lives here, not in the core). For choosing options,
 results tables (those come from scripts/evaluate through run.sh).
 
 Usage: python results/unicycle/screen.py --seeds 0..19 [--model M.pt] [--omega-max 2.84] [--smooth-tau 0.05]
-           [key=value ...]   (config/unicycle.yaml keys, e.g. reverse_hysteresis=0.3 command_limit=box)
+           [--holonomic] [key=value ...]   (config/unicycle.yaml keys, e.g. reverse_hysteresis=0.3 command_limit=box;
+           with --holonomic only command_limit applies)
 """
 
 from __future__ import annotations
@@ -52,21 +53,30 @@ def main() -> None:
     ap.add_argument("--omega-max", type=float, default=2.84, help="rad/s")
     ap.add_argument("--smooth-tau", type=float, default=0.0, help="s; 0: the command as it is")
     ap.add_argument("--steps", type=int, default=30000)
+    ap.add_argument(
+        "--holonomic",
+        action="store_true",
+        help="holonomic herders instead (the policy limited as command_limit=box|disc says): the baseline",
+    )
     ap.add_argument("tracking", nargs="*", help="unicycle.yaml keys overridden, key=value (e.g. reverse=false)")
     args = ap.parse_args()
     first, _, last = args.seeds.partition("..")
     seeds = list(range(int(first), int(last) + 1)) if last else [int(s) for s in args.seeds.split(",")]
-    params = load_params().replace(herder_model="unicycle", omega_max=args.omega_max)
+    params = load_params()
+    if not args.holonomic:
+        params = params.replace(herder_model="unicycle", omega_max=args.omega_max)
     if args.smooth_tau > 0:
         rollout.drive_commands = smoothed_drive(args.smooth_tau)
     tracking = load_tracking(**dict(parse_override(kv) for kv in args.tracking))
-    controller, _ = registry.make_controller("policy", params, args.model, command_limit(params, tracking))
+    limit = tracking.command_limit if args.holonomic else command_limit(params, tracking)
+    controller, _ = registry.make_controller("policy", params, args.model, limit)
     start = time.perf_counter()
     sim = BatchSim.sample(params, 10, 100, 3, seeds, args.steps)
     res = rollout.run_batch(sim, controller, herding=load_herding(), tracking=tracking)
     t_g = [r.gathering_step for r in res if r.success]
     print(
-        f"{args.model} omega_max {args.omega_max:g} smooth_tau {args.smooth_tau:g} {' '.join(args.tracking)}: "
+        f"{args.model} {'holonomic' if args.holonomic else f'omega_max {args.omega_max:g}'} "
+        f"smooth_tau {args.smooth_tau:g} {' '.join(args.tracking)}: "
         f"{len(t_g)}/{len(res)} gathered, mean t_g {np.mean(t_g) if t_g else float('nan'):.0f} steps, "
         f"{time.perf_counter() - start:.0f} s"
     )
