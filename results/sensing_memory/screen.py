@@ -8,9 +8,12 @@ for results tables (those come from scripts/evaluate through run.sh).
 ``--trace`` also prints where the time goes: the mean first step at which chi reaches 0.5, 0.8,
 0.9, 0.95, 0.99 and 1, and, at the first chi >= 0.95 of each episode, how many of the targets
 still outside some herder had seen (within xi) and how many had ever been in the goal.
+``--activity`` prints, per chi band, the fraction of herder-steps driving a target, idle at the
+fence and idle elsewhere.
 
 Usage: python results/sensing_memory/screen.py --seeds 35,41,76,81,104,144,0,1,2,3,4,5,6,7,8,9 \
-           [--xi 2.5 | --xi inf] [--steps 30000] [--trace] [idle_behavior=search] [search_sector_weight=3 ...]
+           [--xi 2.5 | --xi inf] [--steps 30000] [--trace] [--activity] [idle_behavior=search]
+           [search_sector_weight=3 ...]
 """
 
 from __future__ import annotations
@@ -25,10 +28,12 @@ from shepherd_core import registry
 from shepherd_core.params import load_herding, load_params
 from shepherd_core.paths import default_model_path
 from shepherd_core.rollout import run_batch
+from shepherd_core.selection import select_targets
 from shepherd_core.sim import BatchSim
 
 
 LEVELS = (0.5, 0.8, 0.9, 0.95, 0.99, 1.0)
+ACTIVITY_BANDS = (0.0, 0.5, 0.8, 0.9, 0.95, 0.99, 1.01)
 
 
 class Trace:
@@ -66,12 +71,44 @@ class Trace:
         )
 
 
+class Activity:
+    """on_step hook: what the herders do while chi is in each band of ACTIVITY_BANDS: the fraction of
+    herder-steps driving a target (eq. 10 under the sensing radius), idle at the fence (within
+    fence_gap + 1 a.u. of the goal's rim) and idle elsewhere (exploring, searching or following)."""
+
+    def __init__(self, sim: BatchSim, xi: float | None, herding) -> None:
+        self.xi, self.params = xi, sim.params
+        self.rim = sim.params.goal_radius + float(herding.fence_gap) + 1.0
+        self.counts = np.zeros((len(ACTIVITY_BANDS) - 1, 3))
+
+    def __call__(self, sim: BatchSim) -> None:
+        _, has = select_targets(sim.herders, sim.targets, self.params, self.xi)
+        live = np.broadcast_to(~sim.done[:, None], has.shape)
+        at_rim = np.hypot(sim.herders[..., 0], sim.herders[..., 1]) <= self.rim
+        chi = (np.hypot(sim.targets[..., 0], sim.targets[..., 1]) <= self.params.goal_radius).mean(axis=1)
+        band = np.clip(np.searchsorted(ACTIVITY_BANDS, chi, side="right") - 1, 0, len(ACTIVITY_BANDS) - 2)
+        for k, mask in enumerate((live & has, live & ~has & at_rim, live & ~has & ~at_rim)):
+            np.add.at(self.counts[:, k], band, mask.sum(axis=1))
+
+    def report(self) -> str:
+        rows = []
+        for i, c in enumerate(self.counts):
+            if c.sum():
+                lo, hi = ACTIVITY_BANDS[i], min(ACTIVITY_BANDS[i + 1], 1.0)
+                f = c / c.sum()
+                rows.append(
+                    f"chi {lo:g}..{hi:g}: driving {f[0]:.2f}, idle at the fence {f[1]:.2f}, idle away {f[2]:.2f}"
+                )
+        return "herder-steps: " + "; ".join(rows)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", required=True, help="comma-separated seeds")
     ap.add_argument("--xi", type=float, default=2.5, help="sensing radius, a.u. (inf: unlimited)")
     ap.add_argument("--steps", type=int, default=30000)
     ap.add_argument("--trace", action="store_true", help="also print where the time goes (see above)")
+    ap.add_argument("--activity", action="store_true", help="also print what the herders do by chi band (see above)")
     ap.add_argument("settings", nargs="*", help="herding.yaml overrides, key=value")
     args = ap.parse_args()
     overrides: dict[str, object] = {"idle_behavior": "search"}
@@ -84,8 +121,8 @@ def main() -> None:
     xi = None if math.isinf(args.xi) else args.xi
     start = time.perf_counter()
     sim = BatchSim.sample(params, 10, 100, 3, seeds, args.steps)
-    trace = Trace(sim, xi) if args.trace else None
-    res = run_batch(sim, controller, sensing_radius=xi, herding=herding, on_step=trace)
+    hooks = ([Trace(sim, xi)] if args.trace else []) + ([Activity(sim, xi, herding)] if args.activity else [])
+    res = run_batch(sim, controller, sensing_radius=xi, herding=herding, on_step=lambda s: [h(s) for h in hooks])
     t_g = [r.gathering_step for r in res if r.success]
     print(
         f"{overrides} xi {args.xi:g}: {sum(r.success for r in res)}/{len(res)} gathered, "
@@ -93,8 +130,8 @@ def main() -> None:
         f"failed (seed, final chi) {[(s, round(r.final_chi, 2)) for s, r in zip(seeds, res) if not r.success]}, "
         f"{time.perf_counter() - start:.0f} s"
     )
-    if trace is not None:
-        print(trace.report())
+    for hook in hooks:
+        print(hook.report())
 
 
 if __name__ == "__main__":
