@@ -129,12 +129,13 @@ def nearest_cell(last_seen, angle, b, j, hx, hy, grid, below, reach, own, half, 
             if not last_seen[b, j, iy, ix] < below:
                 continue
             px = x0 + (ix + 0.5) * cell
-            if px * px + py * py > reach * reach:
+            r2 = px * px + py * py
+            if r2 > reach * reach:
                 continue
             if abs(wrap_pi(angle[iy, ix] - own)) > half:
                 continue
-            cx = x0 + (ix + 0.5) * cell - hx
-            score = math.sqrt(cx * cx + cy * cy) - outward * math.sqrt(px * px + py * py)
+            cx = px - hx
+            score = math.sqrt(cx * cx + cy * cy) - outward * math.sqrt(r2)
             if score < best:
                 best_y, best_x, best = iy, ix, score
     return best_y, best_x
