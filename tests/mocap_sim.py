@@ -137,7 +137,10 @@ def main(argv: list[str] | None = None) -> int:
 
     def on_truth(data: bytes) -> None:
         truth = conversions.swarm_arrays_cdr(data)
-        now, stamp = time.monotonic(), node.get_clock().now().nanoseconds
+        # the stamp first: a pose is then never sent less than latency_s after its stamp, even where
+        # the process is preempted between the two clock reads (a loaded host: 19.78 ms in one CI run)
+        stamp = node.get_clock().now().nanoseconds
+        now = time.monotonic()
         state["first"] = now if state["first"] is None else state["first"]
         state["truth"] += 1
         captures.append((stamp, truth.step))
