@@ -18,7 +18,7 @@ from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.params import Params, TrackingConfig, TrainingConfig, load_params, load_tracking, load_training
 from shepherd_core.scenario import sample_face_start, sample_scenario_1h1t
-from shepherd_core.unicycle import command_limit, driving_points, track
+from shepherd_core.unicycle import command_limit, driving_headings, driving_points, track
 
 
 def driving_reward(
@@ -54,8 +54,13 @@ class DrivingBatch:
     (default ``config/unicycle.yaml``) with :func:`shepherd_core.unicycle.track`, each episode
     keeping its driving direction ``direction`` (B,) (+1 forwards); the observation's H is the
     point the herder drives (:func:`shepherd_core.unicycle.driving_points`); the reward's
-    approach term uses the axle centre and the effort term the holonomic action.
+    approach term uses the axle centre and the effort term the holonomic action. With
+    ``heading_obs`` the observation also carries the driving direction (``frame_heading``
+    policies): (B, 8) = [H, T, P, d] with d the unit vector ``direction`` (cos yaw, sin yaw).
     """
+
+    STATE = ("herder", "target", "center", "in_cone", "steps", "yaw", "direction")
+    """The attributes a training checkpoint saves and restores."""
 
     def __init__(
         self,
@@ -64,7 +69,11 @@ class DrivingBatch:
         training: TrainingConfig,
         rng: np.random.Generator,
         tracking: TrackingConfig | None = None,
+        heading_obs: bool = False,
     ) -> None:
+        if heading_obs and not params.unicycle:
+            raise ValueError("a heading observation needs unicycle herders (herder_model: unicycle)")
+        self.heading_obs = heading_obs
         self.params = params
         self.tracking = (tracking if tracking is not None else load_tracking()) if params.unicycle else None
         self.yaw = np.zeros(num_envs)
@@ -98,13 +107,16 @@ class DrivingBatch:
                 self.direction[i] = 1.0
 
     def observations(self) -> np.ndarray:
-        """S = [H, T, P] for every episode, (B, 6)."""
+        """S = [H, T, P] for every episode, (B, 6); (B, 8) with ``heading_obs``."""
         seen = (
             self.herder
             if self.tracking is None
             else driving_points(self.herder, self.yaw, self.tracking, self.direction)
         )
-        return np.concatenate((seen, self.target, self.center), axis=1)
+        parts = (seen, self.target, self.center)
+        if self.heading_obs:
+            parts += (driving_headings(self.yaw, self.direction),)
+        return np.concatenate(parts, axis=1)
 
     @property
     def obstacles(self) -> Obstacles:

@@ -5,6 +5,8 @@ export records it in the sidecar (its ``ppo`` section), and the loader checks th
 kernel's layers against it (``controllers/policy.py``). The paper's network (Table II): 5
 hidden ReLU layers of 64 units; the input stage is a fixed map of the observation S = [H, T, P]
 (K, 6): the obstacle frame (9 features, the committed model's) or a linear map (6 features).
+``frame_heading`` (unicycle herders) is the obstacle frame of S plus the herder's driving
+direction: its observation is [H, T, P, cos, sin] (K, 8), 11 features.
 """
 
 from __future__ import annotations
@@ -12,8 +14,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-FEATURES: dict[str, int] = {"frame": 9, "relative": 6, "scaled": 6}
-"""Input stages and the number of features each gives the first layer (see learn/ppo.py)."""
+FEATURES: dict[str, int] = {"frame": 9, "relative": 6, "scaled": 6, "frame_heading": 11}
+"""Input stages and the number of features each gives the first layer (see learn/networks.py)."""
+HEADING_FEATURES = ("frame_heading",)
+"""Input stages whose observation carries the herder's driving direction (K, 8) instead of S (K, 6)."""
+
+
+def observation_width(features: str) -> int:
+    """Columns of the raw observation an input stage reads: 8 with the driving direction, else 6."""
+    return 8 if features in HEADING_FEATURES else 6
 
 
 @dataclass(frozen=True)
@@ -27,6 +36,11 @@ class Architecture:
     def __post_init__(self) -> None:
         if self.features not in FEATURES:
             raise ValueError(f"unknown observation features {self.features!r} (use {', '.join(FEATURES)})")
+
+    @property
+    def inputs(self) -> int:
+        """Columns of the raw observation (:func:`observation_width`)."""
+        return observation_width(self.features)
 
     def widths(self, outputs: int) -> tuple[int, ...]:
         """Layer widths from the features to ``outputs`` (2: the action; 1: the critic's value)."""

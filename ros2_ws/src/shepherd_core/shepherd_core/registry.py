@@ -103,6 +103,11 @@ def make_controller(
     ``command_limit``: ``box`` (each axis limited to v_H, the paper's) or ``disc`` (the norm; for
     unicycle herders, :class:`~shepherd_core.params.TrackingConfig`)."""
     controller, record = resolve(controller_spec(name).factory)(params, model_path)
+    if getattr(controller, "inputs", 6) == 8 and not getattr(params, "unicycle", False):
+        raise ValueError(
+            f"controller {name!r} ({model_path}) observes its driving direction: it drives unicycle herders only "
+            "(herder_model: unicycle)"
+        )
     if command_limit != "box":
         if not hasattr(controller, "with_command_limit"):
             raise ValueError(f"controller {name!r} has no command limit {command_limit!r}: it limits each axis only")

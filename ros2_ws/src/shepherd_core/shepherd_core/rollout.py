@@ -20,7 +20,7 @@ from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
-from shepherd_core.unicycle import drive_commands, observed_positions, reversing_points
+from shepherd_core.unicycle import drive_commands, driving_headings, observed_positions, reversing_points
 
 
 class StepHook:
@@ -178,6 +178,7 @@ def run_batch(
             t,
             memory,
             reversing_points(sim.herders, sim.yaw, tracking, direction) if unicycle else None,
+            driving_headings(sim.yaw, direction) if unicycle else None,
         )
         if unicycle:
             commands = drive_commands(commands, sim.yaw, sim.params, tracking, direction)

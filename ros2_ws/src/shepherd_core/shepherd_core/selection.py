@@ -183,6 +183,17 @@ def observe(
     return obs, has, idle
 
 
+def with_heading(controller: Controller, obs: np.ndarray, heading: np.ndarray | None) -> np.ndarray:
+    """``obs`` (..., 6) as the controller reads it: with its driving directions ``heading`` (..., 2)
+    appended (..., 8) for a controller with 8 inputs (a unicycle policy), else unchanged.
+    ValueError if such a controller gets no heading (holonomic herders)."""
+    if getattr(controller, "inputs", 6) != 8:
+        return obs
+    if heading is None:
+        raise ValueError("this policy observes its driving direction: it drives unicycle herders only")
+    return np.concatenate((obs, np.asarray(heading, dtype=float).reshape(obs.shape[:-1] + (2,))), axis=-1)
+
+
 def herder_commands(
     controller: Controller,
     herders: np.ndarray,
@@ -197,6 +208,7 @@ def herder_commands(
     t: np.ndarray | float = 0.0,
     memory: Any = None,
     own: np.ndarray | None = None,
+    heading: np.ndarray | None = None,
 ) -> np.ndarray:
     """Commands (B, N, 2) for every herder: select, observe, drive (one controller call on the
     rows with a target, in row-major order; the idle rule of ``herding`` elsewhere, the paper's
@@ -205,12 +217,14 @@ def herder_commands(
     ``memory``: the idle rule's per-herder state (B, N) (:func:`shepherd_core.registry.idle_memory`),
     updated here from every computed active herder. ``own`` (B, N, 2): where each herder's driving
     observation puts itself, H (None: ``herders``; a reversing unicycle tracks a point behind it,
-    :func:`shepherd_core.unicycle.driving_points`)."""
+    :func:`shepherd_core.unicycle.driving_points`). ``heading`` (B, N, 2): each herder's driving
+    direction (:func:`shepherd_core.unicycle.driving_headings`), what a controller with 8 inputs
+    (a unicycle policy, ``frame_heading``) observes besides S."""
     obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
     if own is not None:
         obs[..., 0:2] = own
     if has.any():
-        commands[has] = controller(obs[has])
+        commands[has] = controller(with_heading(controller, obs, heading)[has])
     working = _active(active, as_points(herders))
     live = working if episodes is None else working & np.asarray(episodes, dtype=bool)[:, None]
     apply_idle_rule(commands, herders, targets, live & ~has, t, params, herding, sensing_radius, memory, live)
@@ -231,12 +245,13 @@ def group_commands(
     t: float = 0.0,
     memory: Any = None,
     own: np.ndarray | None = None,
+    heading: np.ndarray | None = None,
 ) -> np.ndarray:
     """Commands (K, 2) a.u./s of the herders at indices ``rows`` (K,) of one episode (herders (1, N, 2),
     targets (1, M, 2)): what K herder nodes compute, each from the shared state and its own index.
     ``memory``: the idle rule's state of this episode's herders (1, N); only the ``rows`` (those
-    active) record what they see. ``own`` (1, N, 2): as in :func:`herder_commands` (only the
-    ``rows`` are read).
+    active) record what they see. ``own`` (1, N, 2) and ``heading`` (1, N, 2): as in
+    :func:`herder_commands` (only the ``rows`` are read).
 
     One selection for the episode, one controller call on the rows that have a target and one idle
     rule call on the others. Every herder's command equals :func:`single_herder_command` of its
@@ -254,7 +269,7 @@ def group_commands(
     mine[0, rows] = True
     drive = mine & has_target
     if drive.any():
-        command[drive] = np.asarray(controller(obs[drive]), dtype=float)
+        command[drive] = np.asarray(controller(with_heading(controller, obs, heading)[drive]), dtype=float)
     seeing = mine & _active(active, herders)
     apply_idle_rule(command, herders, targets, mine & ~has_target, t, params, herding, sensing_radius, memory, seeing)
     return command[0, rows]

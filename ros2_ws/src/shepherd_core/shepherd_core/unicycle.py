@@ -145,6 +145,14 @@ def driving_points(
     return offset_points(herders, yaw, tracking.offset * np.asarray(direction, dtype=float))
 
 
+def driving_headings(yaw: np.ndarray, direction: np.ndarray | None) -> np.ndarray:
+    """The unit vectors d (..., 2) of the herders' driving directions: (cos yaw, sin yaw), reversed
+    where ``direction`` (...,) is -1 (None: all forwards); what a ``frame_heading`` policy observes."""
+    yaw = np.asarray(yaw, dtype=float)
+    sign = 1.0 if direction is None else np.asarray(direction, dtype=float)
+    return np.stack((sign * pm.cos(yaw), sign * pm.sin(yaw)), axis=-1)
+
+
 def reversing_points(
     herders: np.ndarray, yaw: np.ndarray, tracking: TrackingConfig, direction: np.ndarray
 ) -> np.ndarray | None:

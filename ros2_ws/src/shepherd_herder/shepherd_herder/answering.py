@@ -42,7 +42,7 @@ from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
-from shepherd_core.unicycle import observed_positions, reversing_points, track
+from shepherd_core.unicycle import driving_headings, observed_positions, reversing_points, track
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
 from shepherd_sim.ros_common import steady_clock
@@ -226,12 +226,13 @@ class Herders:
     def decide(self, state: conversions.SwarmArrays, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The commands of the herders at ``rows`` (K,) of ``state``: linear (K, 2) (holonomic: the
         velocity a.u./s; unicycle: (v a.u./s, 0)) and angular (K,) (holonomic: 0; unicycle: omega rad/s)."""
-        herders, own = state.herders[None], None
+        herders, own, heading = state.herders[None], None, None
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
         memory, direction = self._episode_state(state.step, len(state.herder_ids))
         if self.params.unicycle:
             yaw = state.yaw()
             own = reversing_points(herders, yaw[None], self.tracking, direction[None])
+            heading = driving_headings(yaw[None], direction[None])
             herders = observed_positions(herders, yaw[None], self.tracking)
         u = group_commands(
             rows,
@@ -246,6 +247,7 @@ class Herders:
             state.t,
             memory,
             own,
+            heading,
         )
         angular = np.zeros(len(rows))
         if self.params.unicycle:

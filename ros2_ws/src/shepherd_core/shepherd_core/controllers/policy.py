@@ -1,6 +1,7 @@
 """The deployed driving policy: TorchScript export with a checked sidecar, and its loader.
 
-The scripted module maps the raw observation S = [H, T, P] (K, 6) in a.u. to the
+The scripted module maps the raw observation S = [H, T, P] (K, 6) in a.u. (a unicycle policy
+that observes its driving direction d: [H, T, P, d] (K, 8), the sidecar's ``input_shape``) to the
 deterministic action (K, 2) in a.u./s: observation scaling and the action bound live
 inside it, so a deployment cannot mismatch them. The sidecar JSON records how the file
 was made and its sha256; :func:`load_policy` refuses a file whose hash or shapes differ.
@@ -69,11 +70,12 @@ def export_policy(actor: nn.Module, action_scale: float, model_path: Path, metad
         warnings.simplefilter("ignore")  # torch 2.13 deprecates jit.script but saves/loads fine
         scripted = torch.jit.script(module)
         scripted.save(str(model_path))
+    features = getattr(module.actor, "features", None)
     sidecar = {
         **metadata,
         "file": model_path.name,
         "sha256": sha256_of(model_path),
-        "input_shape": [-1, 6],
+        "input_shape": [-1, 8 if bool(getattr(features, "heading", False)) else 6],
         "output_shape": [-1, 2],
         "action_scale": action_scale,
     }
@@ -90,9 +92,15 @@ float32 sums in another order differ by ~1e-6 relative; a wrong weight or featur
 far more."""
 
 
-def probe_observations(rows: int = PROBE_ROWS, seed: int = 0) -> np.ndarray:
-    """(rows, 6) observations spanning the domain (herder, target, obstacle up to ~60 a.u. from the goal)."""
-    return np.random.default_rng(seed).normal(scale=20.0, size=(rows, 6))
+def probe_observations(rows: int = PROBE_ROWS, seed: int = 0, width: int = 6) -> np.ndarray:
+    """(rows, width) observations spanning the domain (herder, target, obstacle up to ~60 a.u. from the
+    goal); with width 8 the last two columns are a unit driving direction."""
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(scale=20.0, size=(rows, 6))
+    if width == 6:
+        return obs
+    angle = rng.uniform(-np.pi, np.pi, size=rows)
+    return np.concatenate((obs, np.stack((np.cos(angle), np.sin(angle)), -1)), axis=1)
 
 
 class Policy:
@@ -122,6 +130,11 @@ class Policy:
         self.path = path
         self.command_limit = command_limit
 
+    @property
+    def inputs(self) -> int:
+        """Observation columns: 6 (S), or 8 (S and the driving direction, a unicycle policy)."""
+        return self.net.inputs
+
     def with_command_limit(self, command_limit: str) -> "Policy":
         """The same network with ``command_limit`` (the weights are shared, not copied)."""
         return Policy(self.net, self.module, self.sidecar, self.path, command_limit)
@@ -140,7 +153,7 @@ class Policy:
 
     def probe_error(self, rows: int = PROBE_ROWS) -> tuple[float, float]:
         """(max |kernel - torch| in a.u./s, the limit PROBE_TOLERANCE allows) over the probe set."""
-        obs = probe_observations(rows)
+        obs = probe_observations(rows, width=self.inputs)
         with torch.no_grad():
             pre_clip = float(self.module.actor(torch.from_numpy(obs.astype(np.float32))).abs().max())
         return float(np.max(np.abs(self(obs) - self.torch_actions(obs)))), PROBE_TOLERANCE * max(1.0, pre_clip)
@@ -162,6 +175,9 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
         arch = Architecture.of(sidecar["ppo"])
         if net.architecture != arch.describe():
             raise PolicyError(f"policy {path} has layers {net.architecture}, its sidecar's run says {arch.describe()}")
+    shape = sidecar.get("input_shape")
+    if isinstance(shape, list) and len(shape) == 2 and shape[1] != net.inputs:
+        raise PolicyError(f"policy {path} reads {net.inputs} observation columns, its sidecar says {shape[1]}")
     policy = Policy(net, module, sidecar, Path(path))
     err, limit = policy.probe_error()
     if not err <= limit:
@@ -199,13 +215,19 @@ def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
             f"policy file {model_path} is not a loadable TorchScript module: {type(exc).__name__}"
         ) from None
     module.eval()
+    shape = sidecar.get("input_shape", [-1, 6])
+    width = shape[1] if isinstance(shape, list) and len(shape) == 2 and shape[1] in (6, 8) else None
+    if width is None:
+        raise PolicyError(f"policy sidecar {side} has input_shape {shape!r}: expected [-1, 6] or [-1, 8]")
     try:
         with torch.no_grad():
-            probe = module(torch.zeros((3, 6)))
+            probe = module(torch.zeros((3, width)))
     except Exception as exc:
-        raise PolicyError(f"policy {model_path} does not accept a (K, 6) observation: {type(exc).__name__}") from None
+        raise PolicyError(
+            f"policy {model_path} does not accept a (K, {width}) observation: {type(exc).__name__}"
+        ) from None
     if tuple(probe.shape) != (3, 2):
-        raise PolicyError(f"policy {model_path} maps (3, 6) to {tuple(probe.shape)}, expected (3, 2)")
+        raise PolicyError(f"policy {model_path} maps (3, {width}) to {tuple(probe.shape)}, expected (3, 2)")
     return kernel_policy(module, sidecar, model_path)
 
 

@@ -18,9 +18,10 @@ in it, since every row runs alone through the same code.
 ``tests/test_policy_kernel.py`` compiles the kernel for the baseline x86-64 target and for
 the host CPU and asserts bit-identical actions (a committed golden hash pins them).
 
-Shapes: obs (K, 6) a.u. -> actions (K, 2) a.u./s. The network (``NetworkWeights``) is read
-from a torch module by :func:`network_weights`: the exported ``DeterministicActor`` of a
-``FrameActor`` (obstacle-frame features) or of ``Sequential(ObsFeatures, MLP)``.
+Shapes: obs (K, 6) a.u. -> actions (K, 2) a.u./s; (K, 8) for a policy that also observes its
+driving direction (``FRAME_HEADING``). The network (``NetworkWeights``) is read from a torch
+module by :func:`network_weights`: the exported ``DeterministicActor`` of a ``FrameActor``
+(obstacle-frame features, with or without the heading) or of ``Sequential(ObsFeatures, MLP)``.
 """
 
 from __future__ import annotations
@@ -32,9 +33,12 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-FRAME, LINEAR = 0, 1
-"""Input stages: the obstacle frame (``ObstacleFrame``, 9 features, output rotated back) or a
-fixed linear map of S (``ObsFeatures``, 6 features), applied before the MLP."""
+FRAME, LINEAR, FRAME_HEADING = 0, 1, 2
+"""Input stages: the obstacle frame (``ObstacleFrame``, 9 features, output rotated back), a
+fixed linear map of S (``ObsFeatures``, 6 features), or the obstacle frame of S plus the
+driving direction d = obs[6:8] rotated into it (``ObstacleFrame(heading=True)``, 11 features),
+applied before the MLP."""
+STAGE_NAMES = {FRAME: "frame", LINEAR: "linear", FRAME_HEADING: "frame_heading"}
 LANES = 8
 """float32 lanes of one vector of output units (the packed widths are multiples of it)."""
 
@@ -46,7 +50,7 @@ class NetworkWeights:
     ``weights`` (L, W, W): layer l's weight transposed (inputs x outputs), zero-padded to a width
     W that is a multiple of LANES; ``biases`` (L, W); ``dims`` (L + 1,) int64: the layer widths,
     dims[0] the feature count;
-    ``stage``: FRAME or LINEAR; ``feature_map`` (6, 6): the LINEAR stage's matrix (y = W S);
+    ``stage``: FRAME, LINEAR or FRAME_HEADING; ``feature_map`` (6, 6): the LINEAR stage's matrix (y = W S);
     ``consts`` (4,): goal radius, domain radius, obstacle length (the frame's scales), action scale.
     """
 
@@ -85,7 +89,12 @@ class NetworkWeights:
     @property
     def architecture(self) -> str:
         """E.g. 'frame 9-64-64-64-64-64-2'."""
-        return f"{'frame' if self.stage == FRAME else 'linear'} " + "-".join(str(int(d)) for d in self.dims)
+        return f"{STAGE_NAMES[self.stage]} " + "-".join(str(int(d)) for d in self.dims)
+
+    @property
+    def inputs(self) -> int:
+        """Columns of the observation: 8 (S and the driving direction) for FRAME_HEADING, else 6."""
+        return 8 if self.stage == FRAME_HEADING else 6
 
 
 def _unit_tile(rows: int, vectors: int):
@@ -235,9 +244,14 @@ def _clip_unit(v):
 
 @njit(cache=True)
 def _features(s, x, stage, feature_map, consts):
-    """The input stage's features of S = s (6,) float32 into x; returns (cos, sin) of the frame (1, 0 for LINEAR)."""
+    """The input stage's features of S = s (6,) (FRAME_HEADING: (8,)) float32 into x; returns (cos, sin)
+    of the frame (1, 0 for LINEAR)."""
     if stage == FRAME:
         return _frame_features(s, x, consts)
+    if stage == FRAME_HEADING:
+        c, sn = _frame_features(s, x, consts)
+        x[9], x[10] = c * s[6] + sn * s[7], -sn * s[6] + c * s[7]
+        return c, sn
     for i in range(6):
         acc = np.float32(0.0)
         for m in range(6):
@@ -258,7 +272,7 @@ def _disc_unit(ax, ay):
 
 @njit(cache=True)
 def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=False):
-    """Deterministic actions (K, 2) float32 of obs (K, 6) float32: clip(actor(S), -1, 1) * scale,
+    """Deterministic actions (K, 2) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32: clip(actor(S), -1, 1) * scale,
     or with ``disc`` the actor's output scaled onto the unit disc (its direction kept) * scale.
 
     Rows go through the MLP in pairs (the last one alone when K is odd): a row's bits do not
@@ -277,7 +291,7 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=
         a = _mlp_rows(x, rows, weights, biases, dims, h, y)
         for q in range(rows):
             ax, ay = a[q, 0], a[q, 1]
-            if stage == FRAME:
+            if stage != LINEAR:
                 ax, ay = (
                     cos[q] * a[q, 0] - sin[q] * a[q, 1],
                     sin[q] * a[q, 0] + cos[q] * a[q, 1],
@@ -292,9 +306,9 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=
 
 
 def run_kernel(net: NetworkWeights, obs: np.ndarray, disc: bool = False) -> np.ndarray:
-    """Actions (K, 2) float64 a.u./s of obs (K, 6) a.u. under ``net``; ``disc``: limit each action's
-    norm instead of each axis (see :func:`policy_actions`)."""
-    obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, 6)
+    """Actions (K, 2) float64 a.u./s of obs (K, ``net.inputs``) a.u. under ``net``; ``disc``: limit each
+    action's norm instead of each axis (see :func:`policy_actions`)."""
+    obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, net.inputs)
     return policy_actions(
         obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts, disc
     ).astype(np.float64)
@@ -326,11 +340,12 @@ def network_weights(module) -> NetworkWeights | None:
         if _name(actor) == "FrameActor" and _name(actor.features) == "ObstacleFrame":
             layers = _mlp_layers(actor.net)
             f = actor.features
+            stage, size = (FRAME_HEADING, 11) if bool(getattr(f, "heading", False)) else (FRAME, 9)
             consts = (float(f.goal_radius), float(f.domain_radius), float(f.length), scale)
             return (
                 None
-                if layers is None or layers[0][0].shape[1] != 9
-                else NetworkWeights.pack(layers, FRAME, None, consts)
+                if layers is None or layers[0][0].shape[1] != size
+                else NetworkWeights.pack(layers, stage, None, consts)
             )
         parts = list(actor.children())
         if _name(actor) == "Sequential" and len(parts) == 2 and _name(parts[0]) == "ObsFeatures":

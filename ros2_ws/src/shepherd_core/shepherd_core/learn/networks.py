@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from shepherd_core.network import FEATURES, PAPER, Architecture
+from shepherd_core.network import FEATURES, HEADING_FEATURES, PAPER, Architecture
 from shepherd_core.params import Params
 
 
@@ -68,15 +68,19 @@ class ObstacleFrame(nn.Module):
     features (K, 9): [R(T - H)/rho_G, R T/R, R(P - T)/L, R(H - P)/L, |P|/R] with R the
     rotation into that frame. (The per-axis saturations break the symmetry slightly; the
     policy's output is clipped to the box after rotating back.)
+
+    With ``heading`` (unicycle herders, ``frame_heading``) the observation is (K, 8): S and the
+    unit vector d (cos, sin) of the herder's driving direction (its heading, reversed while it
+    drives backwards); the features (K, 11) add R d, so the policy knows where it can move fast.
     """
 
-    size = FEATURES["frame"]
-
-    def __init__(self, params: Params) -> None:
+    def __init__(self, params: Params, heading: bool = False) -> None:
         super().__init__()
         self.goal_radius = float(params.goal_radius)
         self.domain_radius = float(params.domain_radius)
         self.length = float(params.obstacle_length)
+        self.heading = heading
+        self.size = FEATURES["frame_heading" if heading else "frame"]
 
     @staticmethod
     def basis(obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -92,9 +96,9 @@ class ObstacleFrame(nn.Module):
         return torch.stack((c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]), -1)
 
     def embed(self, obs: torch.Tensor, c: torch.Tensor, s: torch.Tensor, r: torch.Tensor) -> torch.Tensor:
-        """The features (K, 9) given the frame ``basis(obs)``."""
+        """The features (K, 9), or (K, 11) with ``heading``, given the frame ``basis(obs)``."""
         h, t, p = obs[:, 0:2], obs[:, 2:4], obs[:, 4:6]
-        return torch.cat(
+        features = torch.cat(
             (
                 self.rotate(t - h, c, s) / self.goal_radius,
                 self.rotate(t, c, s) / self.domain_radius,
@@ -104,6 +108,9 @@ class ObstacleFrame(nn.Module):
             ),
             -1,
         )
+        if self.heading:
+            features = torch.cat((features, self.rotate(obs[:, 6:8], c, s)), -1)
+        return features
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         c, s, r = self.basis(obs)
@@ -115,7 +122,7 @@ class FrameActor(nn.Module):
 
     def __init__(self, params: Params, arch: Architecture) -> None:
         super().__init__()
-        self.features = ObstacleFrame(params)
+        self.features = ObstacleFrame(params, arch.features in HEADING_FEATURES)
         self.net = mlp(arch.widths(2), 0.01)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -124,15 +131,16 @@ class FrameActor(nn.Module):
 
 
 def make_actor(params: Params, arch: Architecture) -> nn.Module:
-    """Raw S (K, 6) -> action mean (K, 2) in units of v_H."""
-    if arch.features == "frame":
+    """Raw S (K, 6) (or (K, 8) with the driving direction) -> action mean (K, 2) in units of v_H."""
+    if arch.features.startswith("frame"):
         return FrameActor(params, arch)
     return nn.Sequential(ObsFeatures(arch.features, params), mlp(arch.widths(2), 0.01))
 
 
 def make_critic(params: Params, arch: Architecture) -> nn.Module:
-    """Raw S (K, 6) -> value (K, 1)."""
-    first = ObstacleFrame(params) if arch.features == "frame" else ObsFeatures(arch.features, params)
+    """Raw S (K, 6) (or (K, 8)) -> value (K, 1)."""
+    frame = arch.features.startswith("frame")
+    first = ObstacleFrame(params, arch.features in HEADING_FEATURES) if frame else ObsFeatures(arch.features, params)
     return nn.Sequential(first, mlp(arch.widths(1), 1.0))
 
 
@@ -152,6 +160,7 @@ class ActorCritic(nn.Module):
     ) -> None:
         super().__init__()
         arch = Architecture(features, layers, units)
+        self.inputs = arch.inputs
         self.action_scale = float(params.herder_speed)
         self.actor = make_actor(params, arch)
         self.critic = make_critic(params, arch)

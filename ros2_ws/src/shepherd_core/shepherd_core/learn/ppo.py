@@ -30,7 +30,7 @@ from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.network import FEATURES, PAPER
+from shepherd_core.network import FEATURES, PAPER, Architecture
 from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_tracking, load_training
 
 
@@ -349,7 +349,8 @@ def train(
     ckpt_path = run_dir / "checkpoint.pt"
     num_updates = max(1, config.total_steps // config.batch_size)
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
-    envs = DrivingBatch(config.num_envs, params, training, rng)
+    width = Architecture(config.obs_features).inputs  # 8: the driving direction too (frame_heading)
+    envs = DrivingBatch(config.num_envs, params, training, rng, heading_obs=width == 8)
     resuming = resume and ckpt_path.exists()
     if resuming:
         ck = torch.load(ckpt_path, weights_only=False)
@@ -363,8 +364,9 @@ def train(
         )
         rng.bit_generator.state = ck["rng"]
         torch.set_rng_state(ck["torch_rng"])
-        for name in ("herder", "target", "center", "in_cone", "steps"):
-            setattr(envs, name, ck["envs"][name])
+        for name in DrivingBatch.STATE:  # checkpoints before the unicycle's yaw and direction lack them
+            if name in ck["envs"]:
+                setattr(envs, name, ck["envs"][name])
     else:
         if config.init_from:
             agent.load_state_dict(load_snapshot(Path(config.init_from)))
@@ -377,7 +379,7 @@ def train(
     log = Logger(run_dir, resuming)
 
     T, B = config.num_steps, config.num_envs
-    obs_buf = torch.zeros((T, B, 6))
+    obs_buf = torch.zeros((T, B, width))
     act_buf = torch.zeros((T, B, 2))
     logp_buf = torch.zeros((T, B))
     rew_buf = torch.zeros((T, B))
@@ -431,7 +433,7 @@ def train(
         with torch.no_grad():
             adv, returns = gae(rew_buf, val_buf, done_buf, agent.value(next_obs), config.gamma, config.gae_lambda)
 
-        b_obs, b_act, b_logp = obs_buf.reshape(-1, 6), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
+        b_obs, b_act, b_logp = obs_buf.reshape(-1, width), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
         b_adv, b_ret, b_val = adv.reshape(-1), returns.reshape(-1), val_buf.reshape(-1)
         kls, clip_fracs = [], []
         for _ in range(config.update_epochs):
@@ -490,7 +492,7 @@ def train(
             bar.update(T * B)
             bar.set_postfix(success=f"{succ:.3f}", ret=f"{ret:.1f}", eps=episodes_done)
         if update % config.checkpoint_every == 0 or update == num_updates:
-            envs_state = {n: getattr(envs, n).copy() for n in ("herder", "target", "center", "in_cone", "steps")}
+            envs_state = {n: getattr(envs, n).copy() for n in DrivingBatch.STATE}
             # Unfinished episodes' returns are not saved: after a resume they restart at 0.
             save_checkpoint(
                 ckpt_path,
