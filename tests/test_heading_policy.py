@@ -84,7 +84,8 @@ def test_training_env_observes_the_driving_direction():
     batch.direction[:4] = -1.0
     obs = batch.observations()
     assert obs.shape == (8, 8)
-    np.testing.assert_allclose(obs[:, 6:8], batch.direction[:, None] * np.stack((np.cos(batch.yaw), np.sin(batch.yaw)), -1))
+    ahead = np.stack((np.cos(batch.yaw), np.sin(batch.yaw)), -1)
+    np.testing.assert_allclose(obs[:, 6:8], batch.direction[:, None] * ahead)
     plain = DrivingBatch(8, UNICYCLE, training, np.random.default_rng(1))
     plain.reset()
     plain.direction[:4] = -1.0
