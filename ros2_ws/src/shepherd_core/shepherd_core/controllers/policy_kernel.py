@@ -273,7 +273,8 @@ def _disc_unit(ax, ay):
 @njit(cache=True)
 def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=False):
     """Deterministic actions (K, 2) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32:
-    clip(actor(S), -1, 1) * scale, or with ``disc`` the actor's output scaled onto the unit disc (its direction kept) * scale.
+    clip(actor(S), -1, 1) * scale, or with ``disc`` the actor's output scaled onto the unit disc
+    (its direction kept) * scale.
 
     Rows go through the MLP in pairs (the last one alone when K is odd): a row's bits do not
     depend on its partner.
