@@ -9,6 +9,7 @@ from shepherd_core import registry
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.contain import fence
 from shepherd_core.kernels.records import sensing_of
+from shepherd_core.kernels.search import box_speed
 from shepherd_core.params import load_herding
 from shepherd_core.rollout import run_batch
 from shepherd_core.search_memory import SearchMemory
@@ -81,8 +82,8 @@ def test_a_herder_that_sees_nothing_heads_for_what_it_saw_longest_ago(params, he
     memory.last_seen[0, 0][stale] = 0.0  # ... except a patch above it, seen at 0 s
     cmd = np.zeros_like(herders)
     apply_idle_rule(cmd, herders, targets, np.ones((1, 1), bool), 11.0, params, herding, XI, memory)
-    assert cmd[0, 0, 1] > 0.9 * params.herder_speed  # toward the patch, at v_H
-    np.testing.assert_allclose(np.hypot(*cmd[0, 0]), params.herder_speed)
+    assert cmd[0, 0, 1] > 0.9 * params.herder_speed  # toward the patch, at full speed
+    np.testing.assert_allclose(np.abs(cmd[0, 0]).max(), params.herder_speed)  # the per-axis limit
 
 
 def test_a_blind_herder_fences_until_a_cell_is_stale_and_in_its_cycles_inner_half(params, herding):
@@ -130,7 +131,7 @@ def test_a_herder_goes_back_for_a_target_it_left_in_either_half_of_its_cycle(par
             np.testing.assert_array_equal(cmd, fenced)
         else:  # every herder, in the inner half of its cycle or not, heads for that cell
             assert (memory.waypoint[..., 0] == left[0]).all() and (memory.waypoint[..., 1] == left[1]).all()
-            np.testing.assert_allclose(np.hypot(cmd[..., 0], cmd[..., 1]), params.herder_speed)
+            np.testing.assert_allclose(np.abs(cmd).max(axis=-1), params.herder_speed)  # at the per-axis limit
 
 
 def test_a_blind_herder_first_explores_its_own_sector_in_either_half_of_its_cycle(params, herding):
@@ -140,10 +141,11 @@ def test_a_blind_herder_first_explores_its_own_sector_in_either_half_of_its_cycl
     cmd = np.zeros_like(herders)
     apply_idle_rule(cmd, herders, targets, np.ones((1, 4), bool), 0.0, params, herding, XI, memory)
     # at t = 0 herder 0 is in the inner half of its cycle (it would fence), but its sector, bearings
-    # within pi/4 of its slot at 0 rad, has never been seen: it heads there, into +x, at v_H
+    # within pi/4 of its slot at 0 rad, has never been seen: it heads there, into +x, at the
+    # per-axis limit (search_box_speed: its larger velocity component at v_H)
     iy, ix = memory.waypoint[0, 0]
     assert iy >= 0 and abs(memory.angle[iy, ix]) <= np.pi / 4
-    assert cmd[0, 0, 0] > 0 and np.hypot(*cmd[0, 0]) == pytest.approx(params.herder_speed)
+    assert cmd[0, 0, 0] == pytest.approx(params.herder_speed) and abs(cmd[0, 0, 1]) <= cmd[0, 0, 0]
     explored = herding.replace(search_explore=0.0)  # without exploration: the fence
     other = registry.idle_memory(explored, (1, 4), params, XI)
     fenced = np.zeros_like(herders)
@@ -152,6 +154,25 @@ def test_a_blind_herder_first_explores_its_own_sector_in_either_half_of_its_cycl
     expected = np.zeros_like(herders)
     fence(expected, herders, targets, np.array([[True, False, False, False]]), params, explored, sensing_of(params, XI))
     np.testing.assert_array_equal(fenced[0, 0], expected[0, 0])
+
+
+def test_search_box_speed_stretches_a_full_speed_way_to_the_per_axis_limit(params, herding):
+    v = params.herder_speed
+    assert box_speed(v, 0.0, v) == (v, 0.0)
+    np.testing.assert_allclose(box_speed(v / np.sqrt(2), -v / np.sqrt(2), v), (v, -v))
+    np.testing.assert_allclose(box_speed(0.6 * v, 0.8 * v, v), (0.75 * v, v))  # the direction kept
+    assert box_speed(1.0, 1.0, v) == (1.0, 1.0)  # arriving: slower than v_H, unchanged
+    herders = np.array([[[-15.0, 0.0], [0.0, 15.0], [15.0, 0.0], [0.0, -15.0]]])
+    targets = np.full((1, 1, 2), 60.0)
+    for flag, norm in ((1.0, None), (0.0, v)):
+        rule = herding.replace(search_box_speed=flag)
+        cmd = np.zeros_like(herders)
+        memory = registry.idle_memory(rule, (1, 4), params, XI)
+        apply_idle_rule(cmd, herders, targets, np.ones((1, 4), bool), 0.0, params, rule, XI, memory)
+        if norm is None:
+            np.testing.assert_allclose(np.abs(cmd).max(axis=-1), v)
+        else:
+            np.testing.assert_allclose(np.hypot(cmd[..., 0], cmd[..., 1]), norm)
 
 
 def test_search_outward_sends_an_exploring_herder_to_the_far_end_of_its_sector_first(params, herding):

@@ -211,6 +211,7 @@ register_idle_rule(
             "search_explore": (0.0, 1.0, True),
             "search_recall": (0.0, 1.0, True),
             "search_outward": (0.0, float("inf"), True),
+            "search_box_speed": (0.0, 1.0, True),
         },
         warm="shepherd_core.idle_rules:warm_search",
         memory="shepherd_core.search_memory:new_memory",

@@ -65,6 +65,7 @@ class SearchMemory:
             float(params.domain_radius) + 2.0 * xi if herding.search_explore else 0.0,
             self.recalled if herding.search_recall else -np.inf,
             float(herding.search_outward),
+            float(herding.search_box_speed),
         )
         self.angle = np.ascontiguousarray(portable_math.arctan2(cy, cx))
         # Targets leak out of the goal by diffusion: the rim band (cells from which the herder sees

@@ -71,6 +71,9 @@ search_outward: 3.0       # a.u. of travel per a.u. of radius: the exploration r
                           # (those targets take longest to bring in; it drives in what it meets on the way). xi = 2.5,
                           # seeds 0..199: t_g 8190 -> 7673 steps; held-out 1000..1199 8228 -> 7799 (screen.py;
                           # docs/results.md, sensing with memory); 0: the nearest never-seen cell first
+search_box_speed: 1.0     # 1: a searching herder travels at the paper's per-axis limit (the larger velocity component
+                          # at v_H: 8..11.3 a.u./s by direction, as the policy drives), 0: at |u| = v_H. xi = 2.5, seeds
+                          # 0..199: t_g 7673 -> 7199 steps (screen.py; docs/results.md, sensing with memory)
 # press (used only by idle_behavior: press):
 press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
 press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha

@@ -76,6 +76,7 @@ search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2
 search_recall: 1.0        # 1: a target the herder sees beyond contain_radius marks its cell recalled (it was
                           # left there, e.g. while driving another): its next search goes back to it first
 search_outward: 3.0       # the exploration ranks never-seen cells by distance - 3 x their radius (far end first)
+search_box_speed: 1.0     # travel at the per-axis limit (herding.yaml)
 # press (used only by idle_behavior: press):
 press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
 press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha

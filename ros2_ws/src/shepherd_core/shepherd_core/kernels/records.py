@@ -134,7 +134,8 @@ class SearchSettings(NamedTuple):
     out to which it first explores its own sector; 0: it does not) and ``recalled`` (s: the mark
     a cell gets where the herder saw a target and left it, below the never-seen -``stale``; -inf:
     the herder does not recall, ``search_recall: 0``) and ``outward`` (a.u. of travel per a.u. of
-    radius: how much the exploration prefers its sector's far cells, ``search_outward``)."""
+    radius: how much the exploration prefers its sector's far cells, ``search_outward``) and
+    ``box_speed`` (> 0: the herder travels at the per-axis limit, ``search_box_speed``)."""
 
     distance_weight: float
     sector_weight: float
@@ -142,3 +143,4 @@ class SearchSettings(NamedTuple):
     explore: float
     recalled: float = -np.inf
     outward: float = 0.0
+    box_speed: float = 0.0

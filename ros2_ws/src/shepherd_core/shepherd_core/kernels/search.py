@@ -185,6 +185,17 @@ def around_goal(hx, hy, gx, gy, keep, herder_speed, dt):
 
 
 @njit(cache=True, error_model="numpy")
+def box_speed(ux, uy, herder_speed):
+    """A full-speed command (|u| = v_H, a.u./s) stretched along its direction to the paper's per-axis
+    limit: the larger component becomes +-v_H, so the herder moves at v_H / max(|cos|, |sin|), 8 to
+    11.3 a.u./s by direction, as the world's saturation allows. Slower commands (arriving) pass."""
+    m = max(abs(ux), abs(uy))
+    if m > 0.0 and ux * ux + uy * uy >= 0.999 * herder_speed * herder_speed:
+        return ux * herder_speed / m, uy * herder_speed / m
+    return ux, uy
+
+
+@njit(cache=True, error_model="numpy")
 def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, search):
     """The ``search`` idle rule's search, for the herders marked in ``idle`` (B, N) bool (those
     that see no target outside the goal beyond ``contain_radius``; limited sensing only): each goes
@@ -209,6 +220,8 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
     the same cell, but for the detours around the goal), so the map is scanned once per
     waypoint, not per step. Without progress for SLIDE_AFTER s the herder moves at right angles
     to its way (to its left), after GIVE_UP_AFTER s it stamps the cell as seen and chooses again.
+    With ``search.box_speed`` the way to the waypoint is travelled at the per-axis limit
+    (:func:`box_speed`).
     """
     last_seen, angle, rate, next_stale, waypoint, chosen, searched, best_d, improved, explored = maps
     herder_speed, dt = motion.herder_speed, motion.dt
@@ -258,4 +271,6 @@ def search_idle(herders, idle, t, out, fence, motion, follow, keep, maps, grid, 
                 best_d[b, j], improved[b, j] = d, t[b]
             elif t[b] - improved[b, j] > SLIDE_AFTER:
                 ux, uy = -uy, ux
+            if search.box_speed > 0.0:
+                ux, uy = box_speed(ux, uy, herder_speed)
             out[b, j, 0], out[b, j, 1] = ux, uy
