@@ -8,6 +8,8 @@ d for such a controller only. A holonomic setup refuses the policy in one line.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 import torch
@@ -17,7 +19,8 @@ from shepherd_core.controllers.policy import PROBE_TOLERANCE, export_policy, loa
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo import PPOConfig, train
-from shepherd_core.params import load_params, load_tracking, load_training
+from shepherd_core.learn.ppo import main as ppo_main
+from shepherd_core.params import DEFAULT_TRACKING_FILE, load_params, load_tracking, load_training
 from shepherd_core.rollout import run_batch
 from shepherd_core.selection import group_commands, herder_commands, with_heading
 from shepherd_core.sim import BatchSim
@@ -105,6 +108,20 @@ def test_a_short_heading_training_resumes_exactly_and_exports_a_loadable_model(t
         assert torch.equal(a, b), name  # the unicycles' yaw and direction are in the checkpoint
     export_policy(straight.actor, straight.action_scale, tmp_path / "m.pt", {"herder_model": "unicycle"})
     assert load_policy(tmp_path / "m.pt").inputs == 8
+
+
+def test_the_trainer_drives_with_the_tracking_law_it_is_given_and_records_it(tmp_path, capsys):
+    config = PPOConfig(total_steps=128, num_envs=4, num_steps=32, num_minibatches=2, update_epochs=1, polish_steps=0)
+    short = load_tracking(offset=0.1)
+    train(config, tmp_path / "run", UNICYCLE, load_training(episode_steps_1h1t=60), progress=False, tracking=short)
+    assert json.loads((tmp_path / "run" / "config.json").read_text())["tracking"]["offset"] == 0.1
+    for argv, message in (
+        (["--obs-features", "frame_heading"], "needs unicycle herders"),
+        (["--tracking", str(DEFAULT_TRACKING_FILE)], "the herders are holonomic"),
+    ):
+        assert ppo_main(argv + ["--run-dir", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert message in err and "\n" not in err
 
 
 def test_the_evaluator_and_a_herder_group_give_each_herder_its_own_heading(heading_model):

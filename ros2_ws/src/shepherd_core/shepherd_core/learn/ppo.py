@@ -31,7 +31,15 @@ from torch import nn
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.network import FEATURES, PAPER, Architecture
-from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_tracking, load_training
+from shepherd_core.params import (
+    Params,
+    ParamsError,
+    TrackingConfig,
+    TrainingConfig,
+    load_params,
+    load_tracking,
+    load_training,
+)
 
 
 @dataclass
@@ -276,10 +284,16 @@ TRAIN_SCRIPT = "scripts/train"
 
 
 def write_run_config(
-    path: Path, config: PPOConfig, params: Params, training: TrainingConfig, argv: Sequence[str] | None, resuming: bool
+    path: Path,
+    config: PPOConfig,
+    params: Params,
+    training: TrainingConfig,
+    argv: Sequence[str] | None,
+    resuming: bool,
+    tracking: TrackingConfig | None = None,
 ) -> None:
     """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null);
-    for unicycle herders also the tracking law's settings (``config/unicycle.yaml``).
+    for unicycle herders also the tracking law's settings (``tracking``, default ``config/unicycle.yaml``).
 
     A resumed run with the same PPO config keeps the argv that started it.
     """
@@ -289,8 +303,8 @@ def write_run_config(
         "training": training.as_dict(),
         "argv": None if argv is None else list(argv),
     }
-    if params.unicycle:  # the tracking law the env drove the unicycle with (DrivingBatch's default)
-        record["tracking"] = load_tracking().as_dict()
+    if params.unicycle:  # the tracking law the env drove the unicycle with
+        record["tracking"] = (tracking if tracking is not None else load_tracking()).as_dict()
     if resuming and path.exists():
         before = json.loads(path.read_text())
         if before.get("ppo") == record["ppo"] and before.get("argv") is not None:
@@ -328,13 +342,15 @@ def train(
     resume: bool = False,
     progress: bool = True,
     argv: Sequence[str] | None = None,
+    tracking: TrackingConfig | None = None,
 ) -> ActorCritic:
     """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked.
 
     With ``config.polish_steps`` > 0 the polish phase follows in ``run_dir/polish``
     (:func:`polish_config`; resumed from its own checkpoint) and its agent is returned.
 
-    ``params`` and ``training`` default to the packaged shepherd.yaml and training.yaml.
+    ``params`` and ``training`` default to the packaged shepherd.yaml and training.yaml, ``tracking``
+    (unicycle herders: the law the env drives with) to the packaged unicycle.yaml.
     ``argv`` (the trainer's command-line arguments, if it was started from one) is recorded
     in ``config.json`` so that the export can write the command that made the run.
     """
@@ -350,7 +366,7 @@ def train(
     num_updates = max(1, config.total_steps // config.batch_size)
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
     width = Architecture(config.obs_features).inputs  # 8: the driving direction too (frame_heading)
-    envs = DrivingBatch(config.num_envs, params, training, rng, heading_obs=width == 8)
+    envs = DrivingBatch(config.num_envs, params, training, rng, tracking, heading_obs=width == 8)
     resuming = resume and ckpt_path.exists()
     if resuming:
         ck = torch.load(ckpt_path, weights_only=False)
@@ -375,7 +391,7 @@ def train(
         with torch.no_grad():
             agent.log_std.fill_(math.log(config.fixed_std))
         agent.log_std.requires_grad_(False)
-    write_run_config(run_dir / "config.json", config, params, training, argv, resuming)
+    write_run_config(run_dir / "config.json", config, params, training, argv, resuming, envs.tracking)
     log = Logger(run_dir, resuming)
 
     T, B = config.num_steps, config.num_envs
@@ -520,6 +536,7 @@ def train(
             training.replace(p_obs=training.polish_p_obs, p_face=training.polish_p_face),
             resume,
             progress,
+            tracking=tracking,
         )
     return agent
 
@@ -565,6 +582,12 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
     parser.add_argument(
         "--training", type=Path, default=None, help="reward/curriculum YAML (default: the packaged training.yaml)"
     )
+    parser.add_argument(
+        "--tracking",
+        type=Path,
+        default=None,
+        help="unicycle tracking-law YAML the env drives with (default: the packaged unicycle.yaml)",
+    )
     parser.add_argument("--resume", action="store_true", help="continue from run-dir/checkpoint.pt")
     parser.add_argument("--no-progress", action="store_true")
     return parser
@@ -587,12 +610,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     config, args = parse_args(argv)
     try:
         params, training = load_params(args.params), load_training(args.training)
+        tracking = load_tracking(args.tracking) if params.unicycle else None
+        if args.tracking is not None and not params.unicycle:
+            raise ParamsError(f"--tracking {args.tracking}: the herders are holonomic (herder_model in --params)")
+        if Architecture(config.obs_features).inputs == 8 and not params.unicycle:
+            raise ParamsError(f"--obs-features {config.obs_features} needs unicycle herders (herder_model in --params)")
         if config.init_from and not args.resume:
             load_snapshot(Path(config.init_from))
     except (ParamsError, SnapshotError) as exc:
         print(f"{TRAIN_SCRIPT}: error: {exc}", file=sys.stderr)
         return 2
-    train(config, args.run_dir, params, training, resume=args.resume, progress=not args.no_progress, argv=argv)
+    train(
+        config,
+        args.run_dir,
+        params,
+        training,
+        resume=args.resume,
+        progress=not args.no_progress,
+        argv=argv,
+        tracking=tracking,
+    )
     return 0
 
 
