@@ -57,8 +57,10 @@ search_margin: 15.0       # a.u.; the map covers rho_G + xi/2 <= r <= R + margin
                           # sector is explored out to R + 2 xi only. Screened at xi = 2.5 (results/sensing_memory/
                           # screen.py, 42 seeds): margin 5 lost 6 episodes whose last target had gone to r = 33..40
 search_distance_weight: 1.0   # s of staleness worth 1 s of travel at v_H
-search_sector_weight: 3.0     # s per rad: a cell 1 rad from the herder's own bearing turns stale 3 s later than
-                              # one on it (spreads the herders' later searches without messages; 0, 10, 120: slower)
+search_sector_weight: 1.0     # s per rad: a cell 1 rad from the herder's own bearing turns stale 1 s later than
+                              # one on it (spreads the herders' later searches without messages; 0, 10, 120: slower).
+                              # With search_box_speed, xi = 2.5: 3 -> 1 gives t_g 7199 -> 7066 steps on seeds 0..199,
+                              # 7437 -> 7143 on held-out 1000..1199; xi = 5: 4427 -> 4449 (screen.py)
 search_explore: 1.0       # 1: explore the own sector first (in either half of the cycle); 0: no (t_g +50% on the screen)
 search_rim_rate: 1.0      # the age of the cells on the goal's rim (rho_G + xi/2 <= r < rho_G + 3 xi/2)
                           # counts this many times faster: targets diffuse out of the goal there
