@@ -141,3 +141,16 @@ def test_the_evaluator_and_a_herder_group_give_each_herder_its_own_heading(headi
     assert not np.array_equal(turned, full)  # the policy reads the direction it is given
     summary = run_batch(sim, policy, tracking=tracking)[0]
     assert summary.steps == 40 or summary.success
+
+
+def test_the_evaluator_warns_where_a_model_was_trained_with_another_law(capsys):
+    from shepherd_core.evaluation.evaluate import warn_tracking_mismatch
+
+    tracking = load_tracking()
+    info = {"path": "m.pt", "sidecar": {"tracking": tracking.as_dict()}}
+    warn_tracking_mismatch(info, tracking)
+    warn_tracking_mismatch({"path": "holonomic.pt", "sidecar": {}}, tracking)
+    assert capsys.readouterr().err == ""
+    warn_tracking_mismatch(info, tracking.replace(offset=0.1))
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "trained with tracking offset 0.5; this run drives with offset 0.1" in err

@@ -218,6 +218,24 @@ def _worker_chunk(cfg: EvalConfig, seeds: list[int]) -> tuple[list[dict[str, Any
     return run_chunk(_WORKER["params"], cfg, seeds, _WORKER["controller"], lambda n, chi: queue.put((n, chi)))
 
 
+def warn_tracking_mismatch(model_info: dict[str, Any] | None, tracking: TrackingConfig) -> None:
+    """One line on stderr where the model's sidecar records a training law other than ``tracking``
+    (the run is still made: comparing laws is what the flags are for)."""
+    trained = (model_info or {}).get("sidecar", {}).get("tracking")
+    if not trained:
+        return
+    used = tracking.as_dict()
+    diff = {k: v for k, v in trained.items() if used.get(k) != v}
+    if diff:
+        print(
+            f"warning: {model_info['path']} was trained with tracking "
+            + ", ".join(f"{k} {v}" for k, v in diff.items())
+            + "; this run drives with "
+            + ", ".join(f"{k} {used.get(k)}" for k in diff),
+            file=sys.stderr,
+        )
+
+
 def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bool = True) -> dict[str, Any]:
     """All episodes of ``cfg`` under controller ``name``: records, infeasible seeds, summary, wall time."""
     import torch
@@ -226,6 +244,8 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     torch.set_num_threads(1)  # parallelism comes from --workers, not intra-op threads
     limit = cfg.command_limit(params)
     controller, model_info = registry.make_controller(name, params, cfg.model, limit)
+    if params.unicycle:
+        warn_tracking_mismatch(model_info, cfg.tracking_config)
     seeds = cfg.seeds
     # Smaller chunks where there are fewer than one per worker (the records do not depend on it).
     size = min(cfg.chunk, -(-len(seeds) // cfg.workers))
