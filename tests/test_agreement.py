@@ -13,6 +13,7 @@ import pytest
 
 from shepherd_bringup import agreement
 from shepherd_core.params import load_params
+from shepherd_core.paths import default_model_path
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -67,11 +68,14 @@ def test_100_herders_1000_targets_lockstep_smoke_agrees_bit_for_bit(tmp_path, ro
     assert record["steps"] == 50 and record["never_joined"] == [] and record["inactive_events"] == 0
 
 
-def test_unicycle_herders_agree_bit_for_bit(tmp_path, ros_env, monkeypatch):
+@pytest.mark.parametrize("model", [None, "driving_policy_unicycle_heading.pt"])
+def test_unicycle_herders_agree_bit_for_bit(tmp_path, ros_env, monkeypatch, model):
     """Unicycle herders (each on its own cmd_vel: linear.x = v, angular.z = omega) through the ROS
-    lockstep stack: the same trajectory summary, to the last bit, as the batch evaluator."""
+    lockstep stack: the same trajectory summary, to the last bit, as the batch evaluator; also with
+    the policy that observes its driving direction (each herder process feeds its own d)."""
     argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 400 --herder-model unicycle"
-    row, _ = run_agreement(tmp_path, ros_env, monkeypatch, argv.split())
+    extra = [] if model is None else ["--model", str(default_model_path().parent / model)]
+    row, _ = run_agreement(tmp_path, ros_env, monkeypatch, argv.split() + extra)
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
 
 
