@@ -14,6 +14,7 @@ BEST=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe o
 REV=(--law point_offset --offset 0.5 --reverse --reverse-hysteresis 0.5 --no-slow-on-turn --observe offset --command-limit disc)
 UNICYCLE_MODEL=models/driving_policy_unicycle.pt
 HEADING_MODEL=models/driving_policy_unicycle_heading.pt  # observes its driving direction (frame_heading)
+HEADING_L01_MODEL=models/driving_policy_unicycle_heading_l01.pt  # the same, trained with l = 0.1
 declare -A RUNS=(
   [holonomic_10h100t]="${E10[*]}"
   [best_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]}"
@@ -42,6 +43,8 @@ declare -A RUNS=(
   # the policy that also observes its driving direction, trained with the default law (REV)
   [headingobs40m_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --model $HEADING_MODEL"
   [headingobs40m_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --model $HEADING_MODEL"
+  [headingobs40m_l01_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --offset 0.1 --model $HEADING_L01_MODEL"
+  [headingobs40m_l01_w284_1h1t]="${E1[*]} --herder-model unicycle --omega-max 2.84 ${REV[*]} --offset 0.1 --model $HEADING_L01_MODEL"
   # held-out seeds 1000..1199, both herder models
   [holonomic_10h100t_heldout]="${E10[*]} --seed 1000"
   [revdisc_w284_10h100t_heldout]="${E10[*]} --seed 1000 --herder-model unicycle --omega-max 2.84 ${REV[*]}"
@@ -52,7 +55,8 @@ ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t ho
   speed113_w284_10h100t trained40m_w284_10h100t trained40m_w284_1h1t trained40m_w1_10h100t
   revdisc_w284_10h100t revdisc_w284_1h1t revdisc_w1_10h100t disc_w284_10h100t revbox_w284_10h100t
   revdisc_trained40m_w284_10h100t revdisc_trained40m_w284_1h1t holonomic_10h100t_heldout revdisc_w284_10h100t_heldout
-  best_w284_10h100t_heldout headingobs40m_w284_10h100t headingobs40m_w284_1h1t)
+  best_w284_10h100t_heldout headingobs40m_w284_10h100t headingobs40m_w284_1h1t
+  headingobs40m_l01_w284_10h100t headingobs40m_l01_w284_1h1t)
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
   echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"

@@ -34,13 +34,21 @@ from shepherd_core import registry
 from shepherd_core.machine import machine_info
 from shepherd_core.provenance import describe
 from shepherd_core.metrics import EpisodeSummary
-from shepherd_core.params import Params, ParamsError, TrainingConfig, load_params, load_training
+from shepherd_core.params import (
+    Params,
+    ParamsError,
+    TrackingConfig,
+    TrainingConfig,
+    load_params,
+    load_tracking,
+    load_training,
+)
 from shepherd_core.rollout import run_batch, trajectory
 from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize
+from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize, warn_tracking_mismatch
 from shepherd_core.controllers.policy import Policy, PolicyError, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.paths import default_model_path
@@ -67,8 +75,10 @@ def run_episodes(
     chunk: int = 250,
     desc: str | None = None,
     progress: bool = True,
+    tracking: TrackingConfig | None = None,
 ) -> list[EpisodeSummary]:
-    """1H-1T episodes with ``seeds`` under ``controller``, ``chunk`` per BatchSim; one summary per seed, in order."""
+    """1H-1T episodes with ``seeds`` under ``controller``, ``chunk`` per BatchSim; one summary per seed, in order.
+    ``tracking``: the unicycles' law (None: the packaged unicycle.yaml; unused for holonomic herders)."""
     from tqdm import tqdm
 
     seeds = list(seeds)
@@ -76,7 +86,7 @@ def run_episodes(
     with tqdm(total=len(seeds), desc=desc, unit="ep", disable=not progress, dynamic_ncols=True, leave=False) as bar:
         for i in range(0, len(seeds), chunk):
             sim = BatchSim.sample_1h1t(params, training, seeds[i : i + chunk], p_obs, max_steps)
-            out += run_batch(sim, controller)
+            out += run_batch(sim, controller, tracking=tracking)
             bar.update(sim.size)
     return out
 
@@ -109,11 +119,12 @@ def record_trajectory(
     seed: int,
     p_obs: float = P_OBS,
     max_steps: int | None = None,
+    tracking: TrackingConfig | None = None,
 ) -> dict[str, Any]:
     """Herder and target paths (K+1, 2) of one episode (the same episode as in a batch, bit for bit)."""
     sim = BatchSim.sample_1h1t(params, training, [seed], p_obs, max_steps)
     path = trajectory()
-    summary = run_batch(sim, controller, on_step=path)[0]
+    summary = run_batch(sim, controller, on_step=path, tracking=tracking)[0]
     herders, targets = (np.array(v) for v in zip(*path.values))  # (K+1, 1, 2) each
     return {
         "herder": herders[:, 0],
@@ -177,8 +188,10 @@ def validate(
     base_seed: int = 0,
     chunk: int = 250,
     progress: bool = True,
+    tracking: TrackingConfig | None = None,
 ) -> dict[str, Any]:
-    """Both controllers on seeds base_seed..base_seed+episodes-1; the JSON-ready report."""
+    """Both controllers on seeds base_seed..base_seed+episodes-1; the JSON-ready report. ``tracking``:
+    the unicycles' law for both (None: the packaged unicycle.yaml)."""
     seeds = list(range(base_seed, base_seed + episodes))
     report: dict[str, Any] = {
         "setup": {
@@ -187,6 +200,7 @@ def validate(
             "p_obs": P_OBS,
             "max_steps": training.episode_steps_1h1t,
             "chunk": chunk,
+            "tracking": tracking.as_dict() if tracking is not None and params.unicycle else None,
         },
         "model": {
             "path": str(policy.path),
@@ -201,7 +215,9 @@ def validate(
     }
     for name, controller in (("policy", policy), ("vortex", VortexController(params))):
         start = time.perf_counter()
-        summaries = run_episodes(controller, params, training, seeds, chunk=chunk, desc=name, progress=progress)
+        summaries = run_episodes(
+            controller, params, training, seeds, chunk=chunk, desc=name, progress=progress, tracking=tracking
+        )
         records = [episode_record(s) for s in summaries]
         report["controllers"][name] = {
             "wall_s": time.perf_counter() - start,
@@ -371,8 +387,11 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
         training = training.replace(episode_steps_1h1t=args.max_steps)
     policy = load_policy(args.model)
     torch.set_num_threads(args.threads)
+    tracking = load_tracking(args.tracking) if params.unicycle else None
+    if tracking is not None:
+        warn_tracking_mismatch({"path": str(args.model), "sidecar": policy.sidecar}, tracking)
     report = validate(
-        policy, params, training, args.episodes, args.base_seed, args.chunk, progress=not args.no_progress
+        policy, params, training, args.episodes, args.base_seed, args.chunk, not args.no_progress, tracking
     )
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -386,8 +405,8 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
             print("validate_1h1t: no in-cone episode solved by both controllers; no trajectory figure", file=sys.stderr)
         else:
             trajs = {
-                "vortex": record_trajectory(VortexController(params), params, training, seed),
-                "policy": record_trajectory(policy, params, training, seed),
+                "vortex": record_trajectory(VortexController(params), params, training, seed, tracking=tracking),
+                "policy": record_trajectory(policy, params, training, seed, tracking=tracking),
             }
             figures.append(plots.trajectory_pair(trajs, params, seed, out / "fig3cd_trajectories.png"))
             report["trajectory_seed"] = seed
@@ -427,6 +446,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     common.add_argument("--no-progress", action="store_true")
     v = sub.add_parser("validate", parents=[common], help="E episodes, both controllers, table and figures")
     v.add_argument("--model", type=Path, default=DEFAULT_MODEL)
+    v.add_argument(
+        "--tracking", type=Path, default=None, help="unicycle tracking-law YAML (default: the packaged unicycle.yaml)"
+    )
     v.add_argument("--episodes", type=int, default=1000, help="E (default 1000)")
     v.add_argument("--base-seed", type=int, default=0, help="episodes use seeds S..S+E-1 (default 0)")
     v.add_argument(
