@@ -20,11 +20,6 @@ HEADING_FEATURES = ("frame_heading",)
 """Input stages whose observation carries the herder's driving direction (K, 8) instead of S (K, 6)."""
 
 
-def observation_width(features: str) -> int:
-    """Columns of the raw observation an input stage reads: 8 with the driving direction, else 6."""
-    return 8 if features in HEADING_FEATURES else 6
-
-
 @dataclass(frozen=True)
 class Architecture:
     """``hidden_layers`` ReLU layers of ``hidden_units`` on the ``features`` input stage."""
@@ -38,9 +33,14 @@ class Architecture:
             raise ValueError(f"unknown observation features {self.features!r} (use {', '.join(FEATURES)})")
 
     @property
+    def heading(self) -> bool:
+        """Whether the observation carries the driving direction (:data:`HEADING_FEATURES`)."""
+        return self.features in HEADING_FEATURES
+
+    @property
     def inputs(self) -> int:
-        """Columns of the raw observation (:func:`observation_width`)."""
-        return observation_width(self.features)
+        """Columns of the raw observation: 8 with the driving direction, else 6."""
+        return 8 if self.heading else 6
 
     def widths(self, outputs: int) -> tuple[int, ...]:
         """Layer widths from the features to ``outputs`` (2: the action; 1: the critic's value)."""

@@ -13,7 +13,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from shepherd_core.network import FEATURES, HEADING_FEATURES, PAPER, Architecture
+from shepherd_core.network import FEATURES, PAPER, Architecture
 from shepherd_core.params import Params
 
 
@@ -122,7 +122,7 @@ class FrameActor(nn.Module):
 
     def __init__(self, params: Params, arch: Architecture) -> None:
         super().__init__()
-        self.features = ObstacleFrame(params, arch.features in HEADING_FEATURES)
+        self.features = ObstacleFrame(params, arch.heading)
         self.net = mlp(arch.widths(2), 0.01)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -140,7 +140,7 @@ def make_actor(params: Params, arch: Architecture) -> nn.Module:
 def make_critic(params: Params, arch: Architecture) -> nn.Module:
     """Raw S (K, 6) (or (K, 8)) -> value (K, 1)."""
     frame = arch.features.startswith("frame")
-    first = ObstacleFrame(params, arch.features in HEADING_FEATURES) if frame else ObsFeatures(arch.features, params)
+    first = ObstacleFrame(params, arch.heading) if frame else ObsFeatures(arch.features, params)
     return nn.Sequential(first, mlp(arch.widths(1), 1.0))
 
 
@@ -160,7 +160,6 @@ class ActorCritic(nn.Module):
     ) -> None:
         super().__init__()
         arch = Architecture(features, layers, units)
-        self.inputs = arch.inputs
         self.action_scale = float(params.herder_speed)
         self.actor = make_actor(params, arch)
         self.critic = make_critic(params, arch)

@@ -365,8 +365,9 @@ def train(
     ckpt_path = run_dir / "checkpoint.pt"
     num_updates = max(1, config.total_steps // config.batch_size)
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
-    width = Architecture(config.obs_features).inputs  # 8: the driving direction too (frame_heading)
-    envs = DrivingBatch(config.num_envs, params, training, rng, tracking, heading_obs=width == 8)
+    arch = Architecture(config.obs_features)
+    width = arch.inputs  # 8: the driving direction too (frame_heading)
+    envs = DrivingBatch(config.num_envs, params, training, rng, tracking, heading_obs=arch.heading)
     resuming = resume and ckpt_path.exists()
     if resuming:
         ck = torch.load(ckpt_path, weights_only=False)
@@ -613,7 +614,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         tracking = load_tracking(args.tracking) if params.unicycle else None
         if args.tracking is not None and not params.unicycle:
             raise ParamsError(f"--tracking {args.tracking}: the herders are holonomic (herder_model in --params)")
-        if Architecture(config.obs_features).inputs == 8 and not params.unicycle:
+        if Architecture(config.obs_features).heading and not params.unicycle:
             raise ParamsError(f"--obs-features {config.obs_features} needs unicycle herders (herder_model in --params)")
         if config.init_from and not args.resume:
             load_snapshot(Path(config.init_from))
