@@ -4,12 +4,15 @@ Runs 10H-100T C=3 episodes with unicycle herders (omega_max 2.84 rad/s unless gi
 of config/unicycle.yaml) in one batch (BatchSim + run_batch, the evaluator's closed loop) and
 prints success and the mean t_g of the successes. ``--smooth-tau`` low-passes each herder's
 holonomic command (u <- u + dt / (tau + dt) (u_new - u)) before the tracking law, an option
-screened and not kept (so it lives here, not in the core). For choosing options, not for
-results tables (those come from scripts/evaluate through run.sh).
+screened and not kept (so it lives here, not in the core); so is ``--turn-price``, a selection
+that ranks each herder's admissible targets by their distance from the goal minus C a.u. per rad
+the herder would have to turn toward them. ``--herding-set`` overrides herding.yaml keys (the idle rule). For choosing
+options, not for results tables (those come from scripts/evaluate through run.sh).
 
 Usage: python results/unicycle/screen.py --seeds 0..19 [--model M.pt] [--omega-max 2.84] [--smooth-tau 0.05]
-           [--holonomic] [key=value ...]   (config/unicycle.yaml keys, e.g. reverse_hysteresis=0.3 command_limit=box;
-           with --holonomic only command_limit applies)
+           [--turn-price 1.0] [--holonomic] [--herding-set key=value ...] [key=value ...]
+       key=value: config/unicycle.yaml keys, e.g. reverse_hysteresis=0.3 command_limit=box; with --holonomic
+       only command_limit applies (its default there is the packaged disc: command_limit=box is the paper's)
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ import time
 import numpy as np
 import yaml
 
-from shepherd_core import registry, rollout
+from shepherd_core import registry, rollout, selection
 from shepherd_core.params import load_herding, load_params, load_tracking
 from shepherd_core.paths import default_model_path
 from shepherd_core.sim import BatchSim
@@ -38,6 +41,32 @@ def smoothed_drive(tau: float):
         return drive_commands(u, yaw, params, tracking, direction)
 
     return drive
+
+
+def turn_priced_selection(price: float) -> None:
+    """Replace the selection of the closed loop with one that prices the turn: each herder takes the
+    admissible target (eq. 10's mask) with the largest |T| - price * angle(d, T - H), d its driving
+    direction (rad; the paper's rule is price 0). Patches rollout and selection for this process."""
+    heading: dict[str, np.ndarray] = {}
+    commands, observe = rollout.herder_commands, selection.observe
+
+    def herder_commands(*args, **kwargs):
+        heading["d"] = kwargs["heading"] if "heading" in kwargs else args[13]
+        return commands(*args, **kwargs)
+
+    def priced_observe(herders, targets, obstacles, params, episodes=None, rng=None, sensing_radius=None, active=None):
+        obs, has, idle = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
+        if heading["d"] is None:  # holonomic herders: no driving direction, the paper's selection
+            return obs, has, idle
+        mask = selection.admissible_targets(herders, targets, params, sensing_radius, active)  # (B, N, M)
+        to_target = targets[:, None, :, :] - herders[:, :, None, :]  # (B, N, M, 2)
+        cos = (to_target * heading["d"][:, :, None, :]).sum(-1) / np.maximum(np.linalg.norm(to_target, axis=-1), 1e-9)
+        score = np.linalg.norm(targets, axis=-1)[:, None, :] - price * np.arccos(np.clip(cos, -1.0, 1.0))
+        chosen = np.where(mask, score, -np.inf).argmax(-1)
+        obs[..., 2:4] = np.where(has[..., None], np.take_along_axis(targets, chosen[..., None], axis=1), obs[..., 2:4])
+        return obs, has, idle
+
+    rollout.herder_commands, selection.observe = herder_commands, priced_observe
 
 
 def parse_override(text: str) -> tuple[str, object]:
@@ -58,6 +87,14 @@ def main() -> None:
         action="store_true",
         help="holonomic herders instead (the policy limited as command_limit=box|disc says): the baseline",
     )
+    ap.add_argument("--turn-price", type=float, default=0.0, help="a.u. per rad; 0: the paper's selection")
+    ap.add_argument(
+        "--herding-set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a herding.yaml key overridden (repeatable), e.g. idle_behavior=contain",
+    )
     ap.add_argument("tracking", nargs="*", help="unicycle.yaml keys overridden, key=value (e.g. reverse=false)")
     args = ap.parse_args()
     first, _, last = args.seeds.partition("..")
@@ -67,16 +104,20 @@ def main() -> None:
         params = params.replace(herder_model="unicycle", omega_max=args.omega_max)
     if args.smooth_tau > 0:
         rollout.drive_commands = smoothed_drive(args.smooth_tau)
+    if args.turn_price > 0:
+        turn_priced_selection(args.turn_price)
     tracking = load_tracking(**dict(parse_override(kv) for kv in args.tracking))
     limit = tracking.command_limit if args.holonomic else command_limit(params, tracking)
     controller, _ = registry.make_controller("policy", params, args.model, limit)
     start = time.perf_counter()
     sim = BatchSim.sample(params, 10, 100, 3, seeds, args.steps)
-    res = rollout.run_batch(sim, controller, herding=load_herding(), tracking=tracking)
+    res = rollout.run_batch(
+        sim, controller, herding=load_herding(**dict(parse_override(kv) for kv in args.herding_set)), tracking=tracking
+    )
     t_g = [r.gathering_step for r in res if r.success]
     print(
         f"{args.model} {'holonomic' if args.holonomic else f'omega_max {args.omega_max:g}'} "
-        f"smooth_tau {args.smooth_tau:g} {' '.join(args.tracking)}: "
+        f"smooth_tau {args.smooth_tau:g} turn_price {args.turn_price:g} {' '.join(args.herding_set + args.tracking)}: "
         f"{len(t_g)}/{len(res)} gathered, mean t_g {np.mean(t_g) if t_g else float('nan'):.0f} steps, "
         f"{time.perf_counter() - start:.0f} s"
     )
