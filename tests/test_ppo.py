@@ -37,7 +37,7 @@ from shepherd_core.learn.ppo import (
     step_and_bootstrap,
     train,
 )
-from shepherd_core.params import load_params, load_training
+from shepherd_core.params import TrainingConfig, load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
 
 SHORT_LIMIT = 300  # steps per episode in the learning test (3 s): enough to reach the target and push
@@ -213,10 +213,11 @@ def test_defaults_are_the_committed_models_recipe():
     run_config = json.loads(
         (repo_root() / "tests" / "data" / "recipe2_config.json").read_text()
     )  # results/training/recipe2 (tests/make_fixtures.py)
-    assert SIDECAR["training"] == run_training_settings(run_config) == load_training().as_dict()
-    assert (
-        polish["training"]
-        == load_training().replace(p_obs=load_training().polish_p_obs, p_face=load_training().polish_p_face).as_dict()
+    # (read through the loader: keys added since, such as targets, take their defaults, the task they trained on)
+    settings = TrainingConfig.from_mapping
+    assert settings(SIDECAR["training"]) == settings(run_training_settings(run_config)) == load_training()
+    assert settings(polish["training"]) == load_training().replace(
+        p_obs=load_training().polish_p_obs, p_face=load_training().polish_p_face
     )
 
 

@@ -1,4 +1,5 @@
-"""The 1H-1T driving task (Sec. IV.A): one herder, one target, one obstacle.
+"""The 1H-1T driving task (Sec. IV.A): one herder, one target, one obstacle (with
+``training.targets`` > 1, one herder and several targets: the 1H-kT task).
 
 :class:`DrivingBatch` steps ``B`` independent episodes as one array operation through the
 core's batch step (the training path); :class:`DrivingEnv` is the standard single-episode
@@ -17,7 +18,7 @@ import numpy as np
 from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.params import Params, TrackingConfig, TrainingConfig, load_params, load_tracking, load_training
-from shepherd_core.scenario import sample_face_start, sample_scenario_1h1t
+from shepherd_core.scenario import sample_cluster, sample_face_start, sample_scenario_1h1t
 from shepherd_core.unicycle import command_limit, driving_headings, driving_points, track
 
 
@@ -57,9 +58,15 @@ class DrivingBatch:
     approach term uses the axle centre and the effort term the holonomic action. With
     ``heading_obs`` the observation also carries the driving direction (``frame_heading``
     policies): (B, 8) = [H, T, P, d] with d the unit vector ``direction`` (cos yaw, sin yaw).
+
+    Several targets (``training.targets`` = k > 1): ``target`` (B, 2) is the first (the
+    curriculum's), ``extra`` (B, k - 1, 2) the others, drawn after it within
+    ``training.cluster_radius`` (:func:`~shepherd_core.scenario.sample_cluster`). The observation's
+    T and the reward's target are the farthest of them outside the goal (:meth:`selected`); an
+    episode terminates when every one is in the goal. k = 1 draws and steps exactly as before.
     """
 
-    STATE = ("herder", "target", "center", "in_cone", "steps", "yaw", "direction")
+    STATE = ("herder", "target", "center", "in_cone", "steps", "yaw", "direction", "extra")
     """The attributes a training checkpoint saves and restores."""
 
     def __init__(
@@ -85,6 +92,7 @@ class DrivingBatch:
         self.max_steps = training.episode_steps_1h1t
         self.herder = np.zeros((num_envs, 2))
         self.target = np.zeros((num_envs, 2))
+        self.extra = np.zeros((num_envs, training.targets - 1, 2))
         self.center = np.zeros((num_envs, 2))
         self.in_cone = np.zeros(num_envs, dtype=bool)
         self.steps = np.zeros(num_envs, dtype=np.int64)
@@ -105,6 +113,27 @@ class DrivingBatch:
             if self.tracking is not None:
                 self.yaw[i] = self.rng.uniform(-np.pi, np.pi)
                 self.direction[i] = 1.0
+            if self.extra.shape[1] > 0:
+                obstacle = Obstacles(
+                    self.center[i][None, None], facing_yaw(self.center[i][None, None])
+                )  # a batch of one
+                self.extra[i] = sample_cluster(
+                    self.rng, self.extra.shape[1], self.target[i], self.training.cluster_radius, obstacle, self.params
+                )
+
+    @property
+    def targets(self) -> np.ndarray:
+        """Every target of every episode, (B, k, 2): the first, then ``extra``."""
+        return np.concatenate((self.target[:, None], self.extra), axis=1)
+
+    def selected(self) -> np.ndarray:
+        """The target each herder drives, (B, 2): the farthest from the goal centre (the paper's
+        selection with one herder; while all are in the goal, the farthest of those)."""
+        if self.extra.shape[1] == 0:
+            return self.target
+        targets = self.targets
+        far = np.argmax(np.hypot(targets[..., 0], targets[..., 1]), axis=1)
+        return targets[np.arange(self.num_envs), far]
 
     def observations(self) -> np.ndarray:
         """S = [H, T, P] for every episode, (B, 6); (B, 8) with ``heading_obs``."""
@@ -113,7 +142,7 @@ class DrivingBatch:
             if self.tracking is None
             else driving_points(self.herder, self.yaw, self.tracking, self.direction)
         )
-        parts = (seen, self.target, self.center)
+        parts = (seen, self.selected(), self.center)
         if self.heading_obs:
             parts += (driving_headings(self.yaw, self.direction),)
         return np.concatenate(parts, axis=1)
@@ -131,21 +160,21 @@ class DrivingBatch:
         """
         u = dynamics.limit_command(np.asarray(actions, dtype=float), self.params.herder_speed, self.command_limit)
         if noise is None:
-            noise = self.rng.standard_normal((self.num_envs, 1, 2))
+            noise = self.rng.standard_normal((self.num_envs, self.training.targets, 2))
         if self.tracking is None:
             herders, targets = dynamics.step(
-                self.herder[:, None], self.target[:, None], u[:, None], self.obstacles, noise, self.params
+                self.herder[:, None], self.targets, u[:, None], self.obstacles, noise, self.params
             )
         else:
             vw = track(u, self.yaw, self.tracking, self.params.unicycle_v_max, self.params.omega_max, self.direction)
             herders, targets, yaw = dynamics.step_unicycle(
-                self.herder[:, None], self.target[:, None], vw[:, None], self.obstacles, noise, self.params, self.yaw
+                self.herder[:, None], self.targets, vw[:, None], self.obstacles, noise, self.params, self.yaw
             )
             self.yaw = yaw[:, 0]
-        self.herder, self.target = herders[:, 0], targets[:, 0]
+        self.herder, self.target, self.extra = herders[:, 0], targets[:, 0], targets[:, 1:]
         self.steps += 1
-        reward = driving_reward(self.herder, self.target, u, self.params, self.training)
-        terminated = np.hypot(self.target[:, 0], self.target[:, 1]) <= self.params.goal_radius
+        reward = driving_reward(self.herder, self.selected(), u, self.params, self.training)
+        terminated = (np.hypot(targets[..., 0], targets[..., 1]) <= self.params.goal_radius).all(axis=1)
         truncated = ~terminated & (self.steps >= self.max_steps)
         return reward, terminated, truncated
 

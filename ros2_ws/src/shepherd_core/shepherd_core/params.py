@@ -44,7 +44,8 @@ class _Validated:
     """What both settings dataclasses share: validated construction from a mapping, replace, as_dict.
 
     A subclass is a frozen dataclass with a ``RANGES`` entry for every field and may add
-    cross-field rules in :meth:`_check`.
+    cross-field rules in :meth:`_check`. A field with a default may be absent from a file: a key
+    added after files (and the records of runs) were written, absent meaning what they did.
     """
 
     RANGES: ClassVar[dict[str, Range]]
@@ -59,6 +60,8 @@ class _Validated:
         for key in raw:
             if key not in fields:
                 raise ParamsError(f"unknown parameter '{key}'{_elsewhere(key, cls)}")
+        # a field with a default is a key added after files were written: absent means that default
+        raw = {**{k: f.default for k, f in fields.items() if f.default is not dataclasses.MISSING}, **raw}
         missing = [k for k in fields if k not in raw]
         if missing:
             raise ParamsError(f"missing parameter '{missing[0]}'")
@@ -185,7 +188,9 @@ class TrainingConfig(_Validated):
     gains of eq. 9; effort_scale: the effort term is k_c |u| / effort_scale (a.u./s);
     p_face: probability that an episode with the target in the cone starts with the herder at
     the obstacle's goal-side face (scenario.sample_face_start); polish_p_obs, polish_p_face: p_obs
-    and p_face of the trainer's low-noise polish phase.
+    and p_face of the trainer's low-noise polish phase; targets: targets per episode (1: the paper's
+    1H-1T task; more: the herder drives the farthest of them outside the goal, the paper's selection
+    with one herder, the others drawn within cluster_radius a.u. of the first).
     """
 
     p_obs: float
@@ -198,6 +203,8 @@ class TrainingConfig(_Validated):
     p_face: float
     polish_p_obs: float
     polish_p_face: float
+    targets: int = 1
+    cluster_radius: float = 8.0
 
     RANGES = {
         "p_obs": (0.0, 1.0, True),
@@ -210,6 +217,8 @@ class TrainingConfig(_Validated):
         "k_s": (0.0, math.inf, True),
         "k_c": (0.0, math.inf, True),
         "effort_scale": (0.0, math.inf, False),
+        "targets": (1, 1000, True),
+        "cluster_radius": (0.0, math.inf, False),
     }
 
 

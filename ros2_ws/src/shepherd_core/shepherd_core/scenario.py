@@ -153,6 +153,18 @@ def sample_free(
     return _rejection(rng, n, lambda k: uniform_disc(rng, k, params.domain_radius), accept, "points in Omega_0")
 
 
+def sample_cluster(
+    rng: np.random.Generator, n: int, around: np.ndarray, radius: float, obstacles: Obstacles, params: Params
+) -> np.ndarray:
+    """``n`` points uniform in the disc of ``radius`` about ``around`` (2,), within Omega_0 (the disc of
+    radius R minus obstacles), (n, 2): the further targets of a 1H-kT training episode."""
+
+    def accept(p: np.ndarray) -> np.ndarray:
+        return _free(p, obstacles, params) & (np.hypot(p[:, 0], p[:, 1]) <= params.domain_radius)
+
+    return _rejection(rng, n, lambda k: around + uniform_disc(rng, k, radius), accept, "cluster points in Omega_0")
+
+
 def cone_half_angle(center: np.ndarray, params: Params, cone_scale: float) -> float:
     """Half-angle (rad) of the cone Omega_0* behind an obstacle at ``center`` (2,).
 

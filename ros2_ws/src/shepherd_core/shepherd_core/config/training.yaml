@@ -42,3 +42,13 @@ k_c: 0.02   # control effort penalty
 # (k_s * 0.04 / (1 - gamma) = 0.2 per step): PPO then learns to wait beside the target instead
 # of pushing it (docs/training.md, "departures from Table II").
 effort_scale: 8.0
+
+# --- Several targets (1H-kT) -------------------------------------------------
+# The paper trains on one target (1H-1T). With targets > 1 the herder drives the farthest of
+# them outside the goal (the paper's selection, eq. 10, with one herder: every target is its
+# own), the reward of eq. 9 is taken on that target, and the episode ends when all are in the
+# goal. The first target follows the curriculum above; the others are uniform in the disc of
+# cluster_radius a.u. around it (within Omega_0), about the cell a herder of 10H-100T owns.
+# A training that sees target switching (results/unicycle/README.md). 1: the paper's task.
+targets: 1
+cluster_radius: 8.0   # a.u.
