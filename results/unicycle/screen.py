@@ -18,6 +18,7 @@ Usage: python results/unicycle/screen.py --seeds 0..19 [--model M.pt] [--omega-m
 from __future__ import annotations
 
 import argparse
+import inspect
 import time
 
 import numpy as np
@@ -50,8 +51,10 @@ def turn_priced_selection(price: float) -> None:
     heading: dict[str, np.ndarray] = {}
     commands, observe = rollout.herder_commands, selection.observe
 
+    signature = inspect.signature(commands)
+
     def herder_commands(*args, **kwargs):
-        heading["d"] = kwargs["heading"] if "heading" in kwargs else args[13]
+        heading["d"] = signature.bind(*args, **kwargs).arguments.get("heading")
         return commands(*args, **kwargs)
 
     def priced_observe(herders, targets, obstacles, params, episodes=None, rng=None, sensing_radius=None, active=None):

@@ -114,9 +114,7 @@ class DrivingBatch:
                 self.yaw[i] = self.rng.uniform(-np.pi, np.pi)
                 self.direction[i] = 1.0
             if self.extra.shape[1] > 0:
-                obstacle = Obstacles(
-                    self.center[i][None, None], facing_yaw(self.center[i][None, None])
-                )  # a batch of one
+                obstacle = self.obstacles.take([i])  # episode i's, a batch of one
                 self.extra[i] = sample_cluster(
                     self.rng, self.extra.shape[1], self.target[i], self.training.cluster_radius, obstacle, self.params
                 )
