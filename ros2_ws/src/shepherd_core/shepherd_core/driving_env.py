@@ -120,6 +120,11 @@ class DrivingBatch:
                 )
 
     @property
+    def acting(self) -> np.ndarray:
+        """(B,) bool, all True: every episode's herder drives with the policy (see FleetBatch)."""
+        return np.ones(self.num_envs, dtype=bool)
+
+    @property
     def targets(self) -> np.ndarray:
         """Every target of every episode, (B, k, 2): the first, then ``extra``."""
         return np.concatenate((self.target[:, None], self.extra), axis=1)

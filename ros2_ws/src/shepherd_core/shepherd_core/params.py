@@ -190,7 +190,12 @@ class TrainingConfig(_Validated):
     the obstacle's goal-side face (scenario.sample_face_start); polish_p_obs, polish_p_face: p_obs
     and p_face of the trainer's low-noise polish phase; targets: targets per episode (1: the paper's
     1H-1T task; more: the herder drives the farthest of them outside the goal, the paper's selection
-    with one herder, the others drawn within cluster_radius a.u. of the first).
+    with one herder, the others drawn within cluster_radius a.u. of the first); fleet_herders: > 0
+    trains in the N-herder task instead (:class:`~shepherd_core.fleet_env.FleetBatch`: fleet_herders
+    herders, fleet_targets targets, fleet_obstacles obstacles, episodes of at most
+    episode_steps_fleet steps; the curriculum and targets keys are then unused); 0: the driving task;
+    fleet_reward: eq. 9's goal term on the herder's own target (``own``) or the mean over the
+    episode's targets (``team``).
     """
 
     p_obs: float
@@ -205,7 +210,13 @@ class TrainingConfig(_Validated):
     polish_p_face: float
     targets: int = 1
     cluster_radius: float = 8.0
+    fleet_herders: int = 0
+    fleet_targets: int = 100
+    fleet_obstacles: int = 3
+    episode_steps_fleet: int = 12000
+    fleet_reward: str = "own"
 
+    CHOICES = {"fleet_reward": ("own", "team")}
     RANGES = {
         "p_obs": (0.0, 1.0, True),
         "p_face": (0.0, 1.0, True),
@@ -219,6 +230,10 @@ class TrainingConfig(_Validated):
         "effort_scale": (0.0, math.inf, False),
         "targets": (1, 1000, True),
         "cluster_radius": (0.0, math.inf, False),
+        "fleet_herders": (0, 1000, True),
+        "fleet_targets": (1, 100_000, True),
+        "fleet_obstacles": (0, 100, True),
+        "episode_steps_fleet": (1, 100_000_000, True),
     }
 
 

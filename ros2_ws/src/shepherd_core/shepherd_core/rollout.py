@@ -17,7 +17,8 @@ from functools import lru_cache
 
 from shepherd_core import registry
 from shepherd_core.metrics import EpisodeSummary
-from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
+from shepherd_core.geometry import Obstacles
+from shepherd_core.params import HerdingConfig, Params, TrackingConfig, load_tracking
 from shepherd_core.selection import Controller, herder_commands
 from shepherd_core.sim import BatchSim
 from shepherd_core.unicycle import drive_commands, driving_headings, observed_positions, reversing_points
@@ -130,6 +131,67 @@ class HerderLoss:
         return active
 
 
+def herder_views(
+    herders: np.ndarray, yaw: np.ndarray, params: Params, tracking: TrackingConfig | None, direction: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """What the selection and the driving policy read of the herders (B, N, 2) a.u. with yaw (B, N) rad:
+    the positions every herder sees of the others (B, N, 2), where each sees itself (``own``, None:
+    the same) and its driving direction (``heading`` (B, N, 2), None for holonomic herders); the
+    ``herders``, ``own`` and ``heading`` arguments of :func:`~shepherd_core.selection.herder_commands`."""
+    if not params.unicycle:
+        return herders, None, None
+    return (
+        observed_positions(herders, yaw, tracking),
+        reversing_points(herders, yaw, tracking, direction),
+        driving_headings(yaw, direction),
+    )
+
+
+def closed_loop_commands(
+    controller: Controller,
+    herders: np.ndarray,
+    yaw: np.ndarray,
+    targets: np.ndarray,
+    obstacles: Obstacles,
+    params: Params,
+    t: np.ndarray | float,
+    direction: np.ndarray | None,
+    tracking: TrackingConfig | None,
+    rng: np.random.Generator | None = None,
+    sensing_radius: float | None = None,
+    active: np.ndarray | None = None,
+    episodes: np.ndarray | None = None,
+    herding: HerdingConfig | None = None,
+    memory: Any = None,
+) -> np.ndarray:
+    """One step's commands (B, N, 2) of every herder: :func:`~shepherd_core.selection.herder_commands`
+    and, for unicycle herders (``params.herder_model``), the conversion to (v, omega).
+
+    herders (B, N, 2) a.u. (axle centres), yaw (B, N) rad, targets (B, M, 2); ``t`` each episode's
+    time in s. Unicycles: ``direction`` (B, N) their driving directions (updated in place) and
+    ``tracking`` the law; both unused (None) for holonomic herders. The other arguments are
+    :func:`run_batch`'s. The closed loop of the evaluator and of the fleet training env.
+    """
+    seen, own, heading = herder_views(herders, yaw, params, tracking, direction)
+    commands = herder_commands(
+        controller,
+        seen,
+        targets,
+        obstacles,
+        params,
+        rng,
+        sensing_radius,
+        active,
+        episodes,
+        herding,
+        t,
+        memory,
+        own,
+        heading,
+    )
+    return drive_commands(commands, yaw, params, tracking, direction) if params.unicycle else commands
+
+
 def run_batch(
     sim: BatchSim,
     controller: Controller,
@@ -164,24 +226,23 @@ def run_batch(
             break
         active = loss.active(sim) if loss is not None else None
         t = sim.metrics.steps * sim.params.dt
-        commands = herder_commands(
+        commands = closed_loop_commands(
             controller,
-            observed_positions(sim.herders, sim.yaw, tracking) if unicycle else sim.herders,
+            sim.herders,
+            sim.yaw,
             sim.targets,
             sim.obstacles,
             sim.params,
+            t,
+            direction,
+            tracking,
             rng,
             sensing_radius,
             active,
             episodes,
             herding,
-            t,
             memory,
-            reversing_points(sim.herders, sim.yaw, tracking, direction) if unicycle else None,
-            driving_headings(sim.yaw, direction) if unicycle else None,
         )
-        if unicycle:
-            commands = drive_commands(commands, sim.yaw, sim.params, tracking, direction)
         sim.step(commands)
         hook.step(sim)
     hook.end(sim)

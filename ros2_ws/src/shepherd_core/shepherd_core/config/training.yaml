@@ -52,3 +52,17 @@ effort_scale: 8.0
 # A training that sees target switching (results/unicycle/README.md). 1: the paper's task.
 targets: 1
 cluster_radius: 8.0   # a.u.
+
+# --- The N-herder task (fleet training) ----------------------------------------
+# fleet_herders > 0 trains in the task itself: fleet_herders herders, fleet_targets targets and
+# fleet_obstacles obstacles sampled as in Sec. VI, every herder a row of the shared policy, the
+# paper's selection and the idle rule of herding.yaml, episodes of at most episode_steps_fleet
+# steps. The trainer's num_envs must be a multiple of fleet_herders. fleet_reward: eq. 9's goal
+# term on the target the herder drives (own) or the mean over all targets, shared by the team
+# (team) (shepherd_core/fleet_env.py).
+# 0: the driving task above (the paper's training).
+fleet_herders: 0
+fleet_targets: 100
+fleet_obstacles: 3
+episode_steps_fleet: 12000   # 120 s: twice the unicycles' mean t_g in 10H-100T C=3
+fleet_reward: own

@@ -29,13 +29,16 @@ import torch
 from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
+from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.network import FEATURES, PAPER, Architecture
 from shepherd_core.params import (
+    HerdingConfig,
     Params,
     ParamsError,
     TrackingConfig,
     TrainingConfig,
+    load_herding,
     load_params,
     load_tracking,
     load_training,
@@ -291,6 +294,7 @@ def write_run_config(
     argv: Sequence[str] | None,
     resuming: bool,
     tracking: TrackingConfig | None = None,
+    herding: HerdingConfig | None = None,
 ) -> None:
     """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null);
     for unicycle herders also the tracking law's settings (``tracking``, default ``config/unicycle.yaml``).
@@ -305,6 +309,8 @@ def write_run_config(
     }
     if params.unicycle:  # the tracking law the env drove the unicycle with
         record["tracking"] = (tracking if tracking is not None else load_tracking()).as_dict()
+    if herding is not None:  # the fleet task's idle rule
+        record["herding"] = herding.as_dict()
     if resuming and path.exists():
         before = json.loads(path.read_text())
         if before.get("ppo") == record["ppo"] and before.get("argv") is not None:
@@ -343,6 +349,7 @@ def train(
     progress: bool = True,
     argv: Sequence[str] | None = None,
     tracking: TrackingConfig | None = None,
+    herding: HerdingConfig | None = None,
 ) -> ActorCritic:
     """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked.
 
@@ -350,7 +357,8 @@ def train(
     (:func:`polish_config`; resumed from its own checkpoint) and its agent is returned.
 
     ``params`` and ``training`` default to the packaged shepherd.yaml and training.yaml, ``tracking``
-    (unicycle herders: the law the env drives with) to the packaged unicycle.yaml.
+    (unicycle herders: the law the env drives with) to the packaged unicycle.yaml, ``herding`` (the
+    idle rule of the fleet task, ``training.fleet_herders`` > 0) to the packaged herding.yaml.
     ``argv`` (the trainer's command-line arguments, if it was started from one) is recorded
     in ``config.json`` so that the export can write the command that made the run.
     """
@@ -367,7 +375,12 @@ def train(
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
     arch = Architecture(config.obs_features)
     width = arch.inputs  # 8: the driving direction too (frame_heading)
-    envs = DrivingBatch(config.num_envs, params, training, rng, tracking, heading_obs=arch.heading)
+    if training.fleet_herders > 0:
+        batch = FleetBatch
+        envs = FleetBatch(config.num_envs, params, training, rng, tracking, arch.heading, herding)
+    else:
+        batch = DrivingBatch
+        envs = DrivingBatch(config.num_envs, params, training, rng, tracking, heading_obs=arch.heading)
     resuming = resume and ckpt_path.exists()
     if resuming:
         ck = torch.load(ckpt_path, weights_only=False)
@@ -381,7 +394,7 @@ def train(
         )
         rng.bit_generator.state = ck["rng"]
         torch.set_rng_state(ck["torch_rng"])
-        for name in DrivingBatch.STATE:  # checkpoints before the unicycle's yaw and direction lack them
+        for name in batch.STATE:  # checkpoints before the unicycle's yaw and direction lack them
             if name in ck["envs"]:
                 setattr(envs, name, ck["envs"][name])
     else:
@@ -392,13 +405,15 @@ def train(
         with torch.no_grad():
             agent.log_std.fill_(math.log(config.fixed_std))
         agent.log_std.requires_grad_(False)
-    write_run_config(run_dir / "config.json", config, params, training, argv, resuming, envs.tracking)
+    fleet_herding = envs.herding if batch is FleetBatch else None
+    write_run_config(run_dir / "config.json", config, params, training, argv, resuming, envs.tracking, fleet_herding)
     log = Logger(run_dir, resuming)
 
     T, B = config.num_steps, config.num_envs
     obs_buf = torch.zeros((T, B, width))
     act_buf = torch.zeros((T, B, 2))
     logp_buf = torch.zeros((T, B))
+    acting_buf = torch.ones((T, B), dtype=torch.bool)  # fleet: rows whose herder drove with the policy
     rew_buf = torch.zeros((T, B))
     done_buf = torch.zeros((T, B))
     val_buf = torch.zeros((T, B))
@@ -423,6 +438,7 @@ def train(
         ent_coef = config.ent_coef * remaining if config.anneal_ent else config.ent_coef
         for t in range(T):
             obs_buf[t] = next_obs
+            acting_buf[t] = torch.as_tensor(envs.acting)
             with torch.no_grad():
                 action, logp_buf[t] = agent.sample(next_obs)
                 val_buf[t] = agent.value(next_obs)
@@ -452,19 +468,23 @@ def train(
 
         b_obs, b_act, b_logp = obs_buf.reshape(-1, width), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
         b_adv, b_ret, b_val = adv.reshape(-1), returns.reshape(-1), val_buf.reshape(-1)
+        b_acting = acting_buf.reshape(-1)
         kls, clip_fracs = [], []
         for _ in range(config.update_epochs):
             perm = torch.randperm(config.batch_size)
             for start in range(0, config.batch_size, config.minibatch_size):
                 mb = perm[start : start + config.minibatch_size]
-                dist = agent.dist(b_obs[mb])
-                logp = dist.log_prob(b_act[mb]).sum(-1)
+                pi = mb[b_acting[mb]]  # the policy's rows (all but a fleet's idle herders)
+                if len(pi) == 0:
+                    continue
+                dist = agent.dist(b_obs[pi])
+                logp = dist.log_prob(b_act[pi]).sum(-1)
                 entropy = dist.entropy().sum(-1).mean()
-                ratio = (logp - b_logp[mb]).exp()
+                ratio = (logp - b_logp[pi]).exp()
                 with torch.no_grad():
-                    kls.append(((ratio - 1) - (logp - b_logp[mb])).mean().item())
+                    kls.append(((ratio - 1) - (logp - b_logp[pi])).mean().item())
                     clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
-                mb_adv = b_adv[mb]
+                mb_adv = b_adv[pi]
                 if config.norm_adv:
                     mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
                 pg_loss = torch.max(
@@ -509,7 +529,7 @@ def train(
             bar.update(T * B)
             bar.set_postfix(success=f"{succ:.3f}", ret=f"{ret:.1f}", eps=episodes_done)
         if update % config.checkpoint_every == 0 or update == num_updates:
-            envs_state = {n: getattr(envs, n).copy() for n in DrivingBatch.STATE}
+            envs_state = {n: getattr(envs, n).copy() for n in batch.STATE}
             # Unfinished episodes' returns are not saved: after a resume they restart at 0.
             save_checkpoint(
                 ckpt_path,
@@ -538,6 +558,7 @@ def train(
             resume,
             progress,
             tracking=tracking,
+            herding=herding,
         )
     return agent
 
@@ -589,6 +610,12 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
         default=None,
         help="unicycle tracking-law YAML the env drives with (default: the packaged unicycle.yaml)",
     )
+    parser.add_argument(
+        "--herding",
+        type=Path,
+        default=None,
+        help="idle-rule YAML of the fleet task (training.yaml fleet_herders > 0; default: the packaged herding.yaml)",
+    )
     parser.add_argument("--resume", action="store_true", help="continue from run-dir/checkpoint.pt")
     parser.add_argument("--no-progress", action="store_true")
     return parser
@@ -612,6 +639,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         params, training = load_params(args.params), load_training(args.training)
         tracking = load_tracking(args.tracking) if params.unicycle else None
+        herding = load_herding(args.herding)
+        if args.herding is not None and training.fleet_herders == 0:
+            raise ParamsError(
+                f"--herding {args.herding}: only the fleet task has idle herders (fleet_herders in --training)"
+            )
+        if training.fleet_herders and config.num_envs % training.fleet_herders:
+            raise ParamsError(
+                f"--num-envs {config.num_envs} is not a multiple of fleet_herders {training.fleet_herders} (--training)"
+            )
         if args.tracking is not None and not params.unicycle:
             raise ParamsError(f"--tracking {args.tracking}: the herders are holonomic (herder_model in --params)")
         if Architecture(config.obs_features).heading and not params.unicycle:
@@ -630,6 +666,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         progress=not args.no_progress,
         argv=argv,
         tracking=tracking,
+        herding=herding if training.fleet_herders else None,
     )
     return 0
 
