@@ -12,8 +12,9 @@ Reward of herder n, per step, eq. 9 in the fleet:
 the herder's own target T* (after the step) and its axle centre H, the effort term on its holonomic
 command u (0 while idle). The goal term G_n (``training.fleet_reward``): ``own``, |T*_n| - rho_G
 (0 without a target: eq. 9 on the target it drives, as in 1H-1T); ``team``, the mean of
-max(|T_j| - rho_G, 0) over the episode's targets, shared by the team (the 1H-1T scale). An episode terminates at chi >= chi* and is truncated at
-``training.episode_steps_fleet`` steps.
+max(|T_j| - rho_G, 0) over the episode's targets, shared by the team (the 1H-1T scale). An
+episode terminates at chi >= chi* and is truncated at ``training.episode_steps_fleet`` steps (its
+first episodes earlier, see :meth:`FleetBatch.reset`).
 """
 
 from __future__ import annotations
