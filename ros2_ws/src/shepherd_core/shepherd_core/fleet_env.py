@@ -150,7 +150,7 @@ class FleetBatch:
         Returns reward, terminated (chi >= chi*) and truncated (step limit), each (E N,).
         Finished episodes are not reset here.
         """
-        e_count, n = self.shape
+        n = self.shape[1]
         p, tr = self.params, self.training
         acting = self.acting.copy()
         u = dynamics.limit_command(np.asarray(actions, dtype=float), p.herder_speed, self.command_limit)
