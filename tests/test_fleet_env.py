@@ -129,6 +129,12 @@ def test_the_trainer_refuses_a_fleet_run_it_cannot_batch_in_one_line(tmp_path, c
     (tmp_path / "h.yaml").write_text(json.dumps(load_herding().as_dict()))
     code = main(["--herding", str(tmp_path / "h.yaml"), "--run-dir", str(tmp_path / "r")])
     assert code == 2 and "only the fleet task" in capsys.readouterr().err
+    (tmp_path / "c.yaml").write_text(
+        json.dumps({**load_training().as_dict(), "fleet_herders": 2, "fleet_obstacles": 99})
+    )
+    code = main(["--num-envs", "8", "--training", str(tmp_path / "c.yaml"), "--run-dir", str(tmp_path / "r")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "C=99 obstacles cannot be placed" in err and "\n" not in err
 
 
 def test_a_short_fleet_training_resumes_exactly_and_records_its_idle_rule(tmp_path):

@@ -32,6 +32,7 @@ from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.network import FEATURES, PAPER, Architecture
+from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.params import (
     HerdingConfig,
     Params,
@@ -648,13 +649,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ParamsError(
                 f"--num-envs {config.num_envs} is not a multiple of fleet_herders {training.fleet_herders} (--training)"
             )
+        if training.fleet_herders:
+            check_scenario_args(training.fleet_herders, training.fleet_targets, training.fleet_obstacles, params)
         if args.tracking is not None and not params.unicycle:
             raise ParamsError(f"--tracking {args.tracking}: the herders are holonomic (herder_model in --params)")
         if Architecture(config.obs_features).heading and not params.unicycle:
             raise ParamsError(f"--obs-features {config.obs_features} needs unicycle herders (herder_model in --params)")
         if config.init_from and not args.resume:
             load_snapshot(Path(config.init_from))
-    except (ParamsError, SnapshotError) as exc:
+    except (ParamsError, ScenarioError, SnapshotError) as exc:
         print(f"{TRAIN_SCRIPT}: error: {exc}", file=sys.stderr)
         return 2
     train(
