@@ -1,8 +1,9 @@
 """The N-herder task as a training env: every herder of E episodes is one row of the driving policy.
 
 A shared-parameter, decentralized-execution (MAPPO-style) setting: each herder sees what it sees in
-deployment (its driving observation from :func:`shepherd_core.rollout.closed_loop_commands`, the
-evaluator's closed loop: the paper's selection, its target, its closest obstacle) and acts alone;
+deployment (its driving observation from the pieces of the evaluator's closed loop,
+:func:`shepherd_core.rollout.closed_loop_commands`: the paper's selection, its target, its closest
+obstacle) and acts alone;
 only the reward carries the team's state. Rows are episode-major: row e * N + n is herder n of
 episode e. A herder with no admissible target follows the idle rule, not the policy, and its row
 is not ``acting`` that step (the trainer leaves such rows out of the policy loss).
@@ -25,8 +26,9 @@ from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.metrics import chi
 from shepherd_core.params import HerdingConfig, Params, TrackingConfig, TrainingConfig, load_herding, load_tracking
-from shepherd_core.rollout import closed_loop_commands
+from shepherd_core.rollout import herder_views, robot_commands
 from shepherd_core.scenario import sample_scenario
+from shepherd_core.selection import herder_commands
 from shepherd_core.unicycle import command_limit
 
 
@@ -76,6 +78,7 @@ class FleetBatch:
         self.limit = np.full(num_envs, self.max_steps, dtype=np.int64)  # per row: its episode's step limit
         self._obs: np.ndarray | None = None
         self._acting = np.zeros(num_envs, dtype=bool)
+        self._idle: np.ndarray | None = None  # (E, N, 2) the idle rule's commands, NaN on acting rows
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -115,33 +118,27 @@ class FleetBatch:
                 self.limit[e * n : (e + 1) * n] = self.max_steps
         self._obs = None
 
-    def _commands(self, controller: _Rows, direction: np.ndarray) -> np.ndarray:
-        """The closed loop's commands (E, N, 2) with ``controller`` driving the herders that have a target."""
-        return closed_loop_commands(
-            controller,
-            self.herders,
-            self.yaw,
-            self.targets,
-            self.obstacles,
-            self.params,
-            self.steps[:: self.shape[1]] * self.params.dt,
-            direction,
-            self.tracking,
-            herding=self.herding,
-        )
-
     def observations(self) -> np.ndarray:
         """The driving observations (E N, 6 | 8) of the current state, as the closed loop computes them."""
         if self._obs is None:
-            width = 8 if self.heading_obs else 6
-            capture = _Rows(width)
-            # on a copy of the driving directions: observing must not flip them
-            direction = None if self.tracking is None else self.direction.copy()
-            acting = np.isnan(self._commands(capture, direction)[..., 0]).reshape(-1)
-            obs = np.zeros((self.num_envs, width))
+            capture = _Capture(8 if self.heading_obs else 6)
+            seen, own, heading = herder_views(self.herders, self.yaw, self.params, self.tracking, self.direction)
+            t = self.steps[:: self.shape[1]] * self.params.dt
+            self._idle = herder_commands(
+                capture,
+                seen,
+                self.targets,
+                self.obstacles,
+                self.params,
+                herding=self.herding,
+                t=t,
+                own=own,
+                heading=heading,
+            )
+            self._acting = np.isnan(self._idle[..., 0]).reshape(-1)
+            self._obs = np.zeros((self.num_envs, capture.inputs))
             if capture.seen is not None:
-                obs[acting] = capture.seen
-            self._obs, self._acting = obs, acting
+                self._obs[self._acting] = capture.seen
         return self._obs
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -154,7 +151,9 @@ class FleetBatch:
         p, tr = self.params, self.training
         acting = self.acting.copy()
         u = dynamics.limit_command(np.asarray(actions, dtype=float), p.herder_speed, self.command_limit)
-        commands = self._commands(_Rows(self._obs.shape[1], u[acting]), self.direction)
+        holonomic = self._idle.copy()
+        holonomic.reshape(-1, 2)[acting] = u[acting]
+        commands = robot_commands(holonomic, self.yaw, p, self.tracking, self.direction)
         noise = self.rng.standard_normal(self.targets.shape)
         self.herders, self.targets, self.yaw = dynamics.step_unicycle(
             self.herders, self.targets, commands, self.obstacles, noise, p, self.yaw
@@ -176,13 +175,13 @@ class FleetBatch:
         return reward, terminated, truncated
 
 
-class _Rows:
-    """A controller for :func:`~shepherd_core.rollout.closed_loop_commands` that keeps the observations
-    (K, width) it is called with (``seen``) and answers ``commands`` (K, 2), or NaN rows to mark them."""
+class _Capture:
+    """A controller for :func:`~shepherd_core.selection.herder_commands` that keeps the observations
+    (K, inputs) it is called with (``seen``) and answers NaN commands (K, 2), which mark those rows."""
 
-    def __init__(self, inputs: int, commands: np.ndarray | None = None) -> None:
-        self.inputs, self.commands, self.seen = inputs, commands, None
+    def __init__(self, inputs: int) -> None:
+        self.inputs, self.seen = inputs, None
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         self.seen = np.array(obs, dtype=float)
-        return self.commands if self.commands is not None else np.full((len(obs), 2), np.nan)
+        return np.full((len(obs), 2), np.nan)

@@ -189,6 +189,15 @@ def closed_loop_commands(
         own,
         heading,
     )
+    return robot_commands(commands, yaw, params, tracking, direction)
+
+
+def robot_commands(
+    commands: np.ndarray, yaw: np.ndarray, params: Params, tracking: TrackingConfig | None, direction: np.ndarray | None
+) -> np.ndarray:
+    """What the herders (B, N) are sent: the holonomic commands (B, N, 2) a.u./s themselves, or for
+    unicycle herders (v, omega) by ``tracking``'s law (:func:`~shepherd_core.unicycle.drive_commands`;
+    ``direction`` updated in place)."""
     return drive_commands(commands, yaw, params, tracking, direction) if params.unicycle else commands
 
 
