@@ -162,3 +162,24 @@ def test_map_records_the_peak_chi_and_its_criterion(tmp_path):
     (cell,) = report["probes"]
     assert len(cell["peak_chi"]) == cell["episodes"] and cell["mean_peak_chi"] >= cell["mean_final_chi"]
     assert cell["gathered"] == (cell["mean_peak_chi"] >= 0.99 and cell["episodes"] == 2)
+
+
+def test_herdability_table_and_heatmap_compare_with_their_digitized_boundary(tmp_path):
+    """The table puts our smallest N beside theirs (digitized from their figure) and their legend's
+    fits moved out of index coordinates (N - 2 = a (sqrt(M) - 2) + b); the heatmap is written."""
+    from shepherd_core.evaluation import herdability_plot as hp
+
+    a, b_index = 0.70, -0.46  # their legend, PPO
+    assert hp.SINCRO_FITS["SINCRO PPO"] == pytest.approx((a, b_index + 2 - 2 * a))
+    assert [hp.sincro_smallest("SINCRO PPO", r) for r in (1, 2, 10, 25, 26)] == [None, 2, 8, 18, None]
+    probes = [
+        {"herders": n, "targets": 100, "gathered": n >= 7, "mean_peak_chi": 1.0 if n >= 7 else 0.6, "wall_s": 1.0}
+        for n in (6, 7)
+    ]
+    setup = {"criterion": "sincro", "herders_max": 25, "episodes": 20, "max_steps": 100000, "model": "m.pt"}
+    report = {"command": "python -m shepherd_core.evaluation.herdability ...", "setup": setup, "probes": probes}
+    maps = {"policy": {**report, "smallest_team": {"10": 7}}}
+    text = hp.table(maps, "title")
+    assert "| 10 | 100 | 7 | 9 (8.5) | 8 (7.1) |" in text
+    hp.plot_map(maps, "title", tmp_path / "map.png")
+    assert (tmp_path / "map.png").stat().st_size > 0

@@ -5,9 +5,15 @@
 panel per controller: sqrt(M) across, N up; each probed cell coloured by its mean final chi over
 the episodes it ran, or its mean peak chi under ``--criterion sincro``; unprobed cells left blank;
 the boundary, smallest N per sqrt(M), as a line with its least-squares fit N = a sqrt(M) + b; the
-SINCRO group's fits N = 0.84 sqrt(M) - 0.18 (rule) and 0.70 sqrt(M) - 0.46 (PPO), read off their
-comparison_plot.png, dashed) and ``OUT/herdability_<DIR name>.md`` (the smallest N per sqrt(M)
-for each controller, the fit).
+SINCRO group's boundaries, dashed) and ``OUT/herdability_<DIR name>.md`` (the smallest N per sqrt(M)
+for each controller, the fit, and theirs).
+
+Their boundaries come from their comparison_plot.png (stefanocovone/shepherding), read back cell by
+cell by results/open_field/sincro_reference/digitize.py (their_map.json there): the smallest N whose
+cell reaches mean peak chi 0.99, and their legend's line fits. The legend's fits (rule y = 0.84 x -
+0.18, PPO y = 0.70 x - 0.46) are in the heatmap's index coordinates, x = sqrt(M) - 2 and y = N - 2
+(their herdability_plot.py fits the contour of an imshow drawn without an extent), so in sqrt(M)
+and N they are N = 0.84 sqrt(M) + 0.14 and N = 0.70 sqrt(M) + 0.14.
 """
 
 from __future__ import annotations
@@ -20,8 +26,21 @@ from typing import Any
 
 import numpy as np
 
-SINCRO_FITS = {"SINCRO rule": (0.84, -0.18), "SINCRO PPO": (0.70, -0.46)}
-"""(slope, intercept) of N against sqrt(M) in stefanocovone/shepherding's comparison_plot.png."""
+SINCRO_FITS = {"SINCRO rule": (0.84, 0.14), "SINCRO PPO": (0.70, 0.14)}
+"""(slope, intercept) of N against sqrt(M): their legend's fits (index coordinates) in sqrt(M) and N."""
+
+SINCRO_SMALLEST_N = {
+    "SINCRO rule": (2, 3, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 12, 13, 14, 15, 15, 16, 17, 18, 19, 19, 20, 21),
+    "SINCRO PPO": (2, 2, 3, 4, 4, 5, 6, 7, 8, 9, 9, 10, 10, 11, 11, 12, 13, 13, 14, 15, 16, 17, 17, 18),
+}
+"""Their smallest N for sqrt(M) = 2..25 (their grid starts at N = 2), digitized from their figure:
+results/open_field/sincro_reference/their_map.json."""
+
+
+def sincro_smallest(label: str, root: int) -> int | None:
+    """Their digitized smallest N at ``root`` = sqrt(M) (None outside 2..25)."""
+    values = SINCRO_SMALLEST_N[label]
+    return values[root - 2] if 2 <= root < 2 + len(values) else None
 
 
 def read_maps(directory: Path) -> dict[str, dict[str, Any]]:
@@ -57,6 +76,11 @@ def _criterion_label(setup: dict[str, Any]) -> str:
     return "mean peak chi >= 0.99" if setup.get("criterion", "all") == "sincro" else "every episode chi = 1"
 
 
+def _theirs(n: int | None) -> str:
+    """Their smallest N as a table cell: their grid starts at N = 2, so 2 means "2 or fewer"."""
+    return "" if n is None else "<= 2" if n == 2 else str(n)
+
+
 def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
     """One panel per controller: probed cells (mean final chi), the boundary and the fits."""
     import matplotlib
@@ -82,8 +106,12 @@ def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
         xs = np.array([2.0, 25.0])
         if line is not None:
             ax.plot(xs, line[0] * xs + line[1], "w:", lw=1.5, label=f"fit N = {line[0]:.2f} sqrt(M) {line[1]:+.2f}")
+        roots = np.arange(2, 2 + len(SINCRO_SMALLEST_N["SINCRO PPO"]))
         for (label, (a, b)), style in zip(SINCRO_FITS.items(), ("k--", "m--")):
-            ax.plot(xs, a * xs + b, style, lw=1.2, label=f"{label}: {a:.2f} sqrt(M) {b:+.2f}")
+            steps = [sincro_smallest(label, int(r)) for r in roots]
+            ax.step(
+                roots, steps, style, where="mid", lw=1.2, label=f"{label} (digitized; fit {a:.2f} sqrt(M) {b:+.2f})"
+            )
         ax.set_facecolor("0.8")  # cells not probed
         ax.set_xlim(1.5, 25.5)
         ax.set_ylim(0.5, setup["herders_max"] + 0.5)
@@ -107,14 +135,17 @@ def table(maps: dict[str, dict[str, Any]], title: str) -> str:
     lines = [f"# {title}", ""]
     for name in names:
         lines.append(f"- {name}: `{maps[name]['command']}`")
-    lines += ["", "| sqrt(M) | M | " + " | ".join(f"N {n}" for n in names) + " | SINCRO rule fit | SINCRO PPO fit |"]
+    lines += [
+        "",
+        "| sqrt(M) | M | " + " | ".join(f"N {n}" for n in names) + " | SINCRO rule: N (fit) | SINCRO PPO: N (fit) |",
+    ]
     lines.append("|" + "---|" * (4 + len(names)))
     for r in roots:
         cells = []
         for name in names:
             n = dict(boundary(maps[name])).get(r, "")
             cells.append(f"> {maps[name]['setup']['herders_max']}" if n is None else str(n))
-        sincro = [f"{a * r + b:.1f}" for a, b in SINCRO_FITS.values()]
+        sincro = [f"{_theirs(sincro_smallest(label, r))} ({a * r + b:.1f})" for label, (a, b) in SINCRO_FITS.items()]
         lines.append(f"| {r} | {r * r} | " + " | ".join(cells) + f" | {' | '.join(sincro)} |")
     lines.append("")
     for name in names:
