@@ -16,6 +16,7 @@ per axis; a herder with none heads for the goal at v_H), on the same cells and s
 Each prints, per cell (N, M), the peak chi of each episode (max_t chi, their herdability.py's
 measure) and the step it reached chi = 1 (-1: never), capped at --max-steps (their 100000).
 ``python results/open_field/sincro_reference/their_rule.py --cells 8x100,9x100 --seeds 0..3``
+(``--which theirs --density area``: their step from our initial density.)
 """
 
 from __future__ import annotations
@@ -44,10 +45,15 @@ def their_actions(h: np.ndarray, t: np.ndarray) -> np.ndarray:
     return np.clip(u, -V_MAX, V_MAX)
 
 
-def theirs(n: int, m: int, seed: int, max_steps: int) -> tuple[float, int]:
-    """Their env's step (Shepherding-v0) with their heuristic: (peak chi, step of chi = 1 or -1)."""
+def theirs(n: int, m: int, seed: int, max_steps: int, density: str = "radius") -> tuple[float, int]:
+    """Their env's step (Shepherding-v0) with their heuristic: (peak chi, step of chi = 1 or -1).
+    density ``radius``: their starts (radius uniform in [rho_g + 1, 22.5]); ``area``: ours (uniform in
+    the disc of radius 22.5, the goal included)."""
     rng = np.random.default_rng(seed)
-    r = rng.uniform(RHO + 1, 0.9 * HALF, n + m)
+    if density == "area":
+        r = 0.9 * HALF * np.sqrt(rng.uniform(0.0, 1.0, n + m))
+    else:
+        r = rng.uniform(RHO + 1, 0.9 * HALF, n + m)
     a = rng.uniform(0, 2 * np.pi, n + m)
     p = np.column_stack((r * np.cos(a), r * np.sin(a)))
     h, t = p[:n].copy(), p[n:].copy()
@@ -94,6 +100,12 @@ def main() -> None:
     ap.add_argument("--seeds", default="0..3", help="first..last")
     ap.add_argument("--max-steps", type=int, default=100000)
     ap.add_argument("--which", choices=("theirs", "ours", "both"), default="both")
+    ap.add_argument(
+        "--density",
+        choices=("radius", "area"),
+        default="radius",
+        help="initial positions of their step: theirs (radius) or ours (area)",
+    )
     args = ap.parse_args()
     first, last = (int(x) for x in args.seeds.split(".."))
     seeds = list(range(first, last + 1))
@@ -101,7 +113,9 @@ def main() -> None:
         n, m = (int(x) for x in cell.split("x"))
         rows = {}
         if args.which in ("theirs", "both"):
-            rows["theirs"] = [theirs(n, m, s, args.max_steps) for s in seeds]
+            rows["theirs" if args.density == "radius" else "theirs, our density"] = [
+                theirs(n, m, s, args.max_steps, args.density) for s in seeds
+            ]
         if args.which in ("ours", "both"):
             rows["ours"] = ours(n, m, seeds, args.max_steps)
         for name, out in rows.items():
