@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # results/open_field: open fields (C = 0 obstacles), issue 24 item 4 (docs/results.md, "Open fields").
-#   results/open_field/run.sh [evaluate|summary|map_ours|map_walls|map_walls_paper_model|reference|plot]...   (default: all, in order)
+#   results/open_field/run.sh [evaluate|summary|map_ours|map_walls|map_walls_paper_model|heldout_walls|reference|plot]...   (default: all, in order)
 # evaluate:   5H-50T, 10H-100T at C = 0, E = 200 (seeds 0..199) in pieces of 20 seeds, both
 #             controllers, default idle rule (follow), episode cap episode_steps_multi = 30000 steps.
 #             2H-5T (2h5t_c0/results.json, both controllers, one run) was made by this stage's first
@@ -12,11 +12,16 @@
 # map_walls:  the map in the SINCRO group's setting (config/sincro_open_field.yaml: D = 1, dt 0.05,
 #             walls at +-25, cap 100000 steps) with their criterion (--criterion sincro: mean peak
 #             chi >= 0.99) and config/sincro_herding.yaml (press); the policy is the one trained in
-#             that setting (models/driving_policy_sincro.pt), and the vortex heuristic; roots ROOTS_WALLS.
+#             that setting (models/driving_policy_sincro.pt, every sqrt(M) = 2..25: ROOTS_WALLS), and
+#             the vortex heuristic (ROOTS_WALLS_OTHERS).
 # map_walls_paper_model: the same with the committed policy trained in the paper's physics
 #             (models/driving_policy.pt), policy only: what the training in their setting adds.
+# heldout_walls: the policy's cells (N x sqrt(M), HELDOUT_CELLS) where it needs one herder fewer
+#             than their PPO, rerun on seeds 20..49 (sincro_walls_heldout/).
 # reference:  their own heuristic herder in their env's step (transcribed) and in our core with
-#             config/sincro_open_field.yaml, on the cells of its boundary (sincro_reference/).
+#             config/sincro_open_field.yaml, on the cells of its boundary, and their step from our
+#             initial density (sincro_reference/). Their map itself is read back from their figure by
+#             sincro_reference/digitize.py (needs their repository; its output their_map.json is committed).
 # plot:       heatmaps (PNG) and tables (Markdown) of the maps.
 # The maps made before the walls (map_sincro, map_sincro_contain, map_sincro_herding): before_walls/.
 # Resumable: the maps skip the cells they hold; the evaluations rerun. CONTROLLERS="policy" (or
@@ -26,10 +31,11 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 OUT=results/open_field
 ROOTS_OURS=${ROOTS_OURS:-2,4,7,10,13,16,20,25}
-ROOTS_WALLS=${ROOTS_WALLS:-2,4,7,10,13,16,20,25}
-WALLS=(--params config/sincro_open_field.yaml --herding config/sincro_herding.yaml --criterion sincro --roots "$ROOTS_WALLS")
+ROOTS_WALLS=${ROOTS_WALLS:-2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,24,25}  # the policy: every sqrt(M)
+ROOTS_WALLS_OTHERS=${ROOTS_WALLS_OTHERS:-2,4,7,10,13,16,20,25}  # the vortex and the paper model
+WALLS=(--params config/sincro_open_field.yaml --herding config/sincro_herding.yaml --criterion sincro)
 stages=("$@")
-[ ${#stages[@]} -gt 0 ] || stages=(evaluate summary map_ours map_walls map_walls_paper_model reference plot)
+[ ${#stages[@]} -gt 0 ] || stages=(evaluate summary map_ours map_walls map_walls_paper_model heldout_walls reference plot)
 for stage in "${stages[@]}"; do
   case "$stage" in
     evaluate)
@@ -54,21 +60,33 @@ for stage in "${stages[@]}"; do
       done ;;
     map_walls)
       for controller in ${CONTROLLERS:-policy vortex}; do
-        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" "${WALLS[@]}" \
+        roots=$ROOTS_WALLS_OTHERS; [ "$controller" = policy ] && roots=$ROOTS_WALLS
+        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" "${WALLS[@]}" --roots "$roots" \
           --model models/driving_policy_sincro.pt --episodes 20 --batch 4 --out "$OUT/sincro_walls"
       done ;;
     map_walls_paper_model)
       scripts/_module shepherd_core.evaluation.herdability --controller policy "${WALLS[@]}" \
-        --episodes 20 --batch 4 --out "$OUT/sincro_walls_paper_model" ;;
+        --roots "$ROOTS_WALLS_OTHERS" --episodes 20 --batch 4 --out "$OUT/sincro_walls_paper_model" ;;
+    heldout_walls)
+      # the policy's cells where it needs one herder fewer than their PPO, on 30 more seeds (20..49)
+      for cell in ${HELDOUT_CELLS:-3x5 6x9 7x10 8x11 8x12 9x13 9x14 10x15 11x17 12x18 14x21 15x22 16x23}; do
+        n=${cell%x*} root=${cell#*x}
+        scripts/_module shepherd_core.evaluation.herdability --controller policy "${WALLS[@]}" --roots "$root" \
+          --herders-min "$n" --herders-max "$n" --seed 20 --episodes 30 --batch 6 \
+          --model models/driving_policy_sincro.pt --out "$OUT/sincro_walls_heldout/n${n}_sqrtm${root}"
+      done ;;
     reference)
       for cells in ${REFERENCE_CELLS:-8x100,9x100}; do
         python results/open_field/sincro_reference/their_rule.py --cells "$cells" --seeds 0..3 \
           | tee "$OUT/sincro_reference/results_${cells//,/_}.txt"
-      done ;;
+      done
+      # their step from our initial density (uniform in area): is the density what differs?
+      python results/open_field/sincro_reference/their_rule.py --cells 8x100,9x100 --seeds 0..3 --which theirs \
+        --density area | tee "$OUT/sincro_reference/results_8x100_9x100_theirs_area.txt" ;;
     plot)
       dirs=("$OUT/ours")
       for extra in sincro_walls sincro_walls_paper_model; do [ -d "$OUT/$extra" ] && dirs+=("$OUT/$extra"); done
       scripts/_module shepherd_core.evaluation.herdability_plot "${dirs[@]}" --out "$OUT" ;;
-    *) echo "run.sh: unknown stage '$stage' (evaluate, summary, map_ours, map_walls, map_walls_paper_model, reference, plot)" >&2; exit 2 ;;
+    *) echo "run.sh: unknown stage '$stage' (evaluate, summary, map_ours, map_walls, map_walls_paper_model, heldout_walls, reference, plot)" >&2; exit 2 ;;
   esac
 done
