@@ -9,8 +9,8 @@ that ranks each herder's admissible targets by their distance from the goal minu
 the herder would have to turn toward them. ``--herding-set`` overrides herding.yaml keys (the idle rule). For choosing
 options, not for results tables (those come from scripts/evaluate through run.sh).
 
-Usage: python results/unicycle/screen.py --seeds 0..19 [--model M.pt] [--omega-max 2.84] [--smooth-tau 0.05]
-           [--turn-price 1.0] [--holonomic] [--herding-set key=value ...] [key=value ...]
+Usage: python results/unicycle/screen.py --seeds 0..19 [--controller vortex] [--model M.pt] [--omega-max 2.84]
+           [--smooth-tau 0.05] [--turn-price 1.0] [--holonomic] [--herding-set key=value ...] [key=value ...]
        key=value: config/unicycle.yaml keys, e.g. reverse_hysteresis=0.3 command_limit=box; with --holonomic
        only command_limit applies (its default there is the packaged disc: command_limit=box is the paper's)
 """
@@ -82,6 +82,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", required=True, help="first..last or comma-separated")
     ap.add_argument("--model", default=str(default_model_path()))
+    ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--omega-max", type=float, default=2.84, help="rad/s")
     ap.add_argument("--smooth-tau", type=float, default=0.0, help="s; 0: the command as it is")
     ap.add_argument("--steps", type=int, default=30000)
@@ -111,7 +112,7 @@ def main() -> None:
         turn_priced_selection(args.turn_price)
     tracking = load_tracking(**dict(parse_override(kv) for kv in args.tracking))
     limit = tracking.command_limit if args.holonomic else command_limit(params, tracking)
-    controller, _ = registry.make_controller("policy", params, args.model, limit)
+    controller, _ = registry.make_controller(args.controller, params, args.model, limit)
     start = time.perf_counter()
     sim = BatchSim.sample(params, 10, 100, 3, seeds, args.steps)
     res = rollout.run_batch(
@@ -119,7 +120,7 @@ def main() -> None:
     )
     t_g = [r.gathering_step for r in res if r.success]
     print(
-        f"{args.model} {'holonomic' if args.holonomic else f'omega_max {args.omega_max:g}'} "
+        f"{args.controller} {args.model} {'holonomic' if args.holonomic else f'omega_max {args.omega_max:g}'} "
         f"smooth_tau {args.smooth_tau:g} turn_price {args.turn_price:g} {' '.join(args.herding_set + args.tracking)}: "
         f"{len(t_g)}/{len(res)} gathered, mean t_g {np.mean(t_g) if t_g else float('nan'):.0f} steps, "
         f"{time.perf_counter() - start:.0f} s"
