@@ -27,9 +27,16 @@ mean of its estimates from the stretches above and below. Pixels hidden by the c
 fitted line or the legend do not decode to a colorbar colour (RGB distance > 12) and are skipped;
 stretches flat at the top or bottom of the colorbar give 1.0 or its minimum.
 
+With ``--ours`` (a herdability map of ours, herdability_<controller>.json) it also writes
+``--compare`` (Markdown): per sqrt(M), our smallest N, theirs, and their cells' chi at our N and at
+our N - 1. Where their chi at our N - 1 is far below 0.99, "ours <= theirs" does not hang on the
+reading.
+
 Usage (after fetching the repository):
   python results/open_field/sincro_reference/digitize.py PATH/comparison_plot.png \
-      --out results/open_field/sincro_reference/their_map.json
+      --out results/open_field/sincro_reference/their_map.json \
+      --ours results/open_field/sincro_walls/herdability_policy.json \
+      --compare results/open_field/sincro_reference/comparison_ppo.md
 """
 
 from __future__ import annotations
@@ -140,11 +147,49 @@ def integer_fit(smallest: dict[str, int | None]) -> tuple[float, float]:
     return float(a), float(b)
 
 
+def comparison(ours: dict, theirs: dict, label: str) -> str:
+    """Markdown: per sqrt(M) in 2..25 of our map, our smallest N, theirs, their chi at our N and N - 1."""
+    lines = [
+        f"# Our smallest N against the SINCRO {label.upper()}'s (digitized)",
+        "",
+        f"- ours: `{ours['command']}`",
+        f"- theirs: {theirs['source']}",
+        "",
+        "| sqrt(M) | ours | theirs | their chi at our N | their chi at our N - 1 |",
+        "|---|---|---|---|---|",
+    ]
+    chi = theirs[label]["chi"]
+    gaps = []
+    for key, n in sorted(ours["smallest_team"].items(), key=lambda kv: int(kv[0])):
+        root = int(key)
+        if not 2 <= root <= SIDE + 1 or n is None:
+            continue
+        mine = theirs[label]["smallest_n"][key]
+        at_n = chi[n - 2][root - 2] if n >= 2 else None
+        below = chi[n - 3][root - 2] if n >= 3 else None
+        if mine is not None and mine > 2:
+            gaps.append(mine - n)
+        lines.append(
+            f"| {root} | {n} | {'<= 2' if mine == 2 else mine} | {at_n if at_n is not None else ''} | "
+            f"{below if below is not None else ''} |"
+        )
+    lines += [
+        "",
+        f"- where their grid tells (their N > 2): theirs - ours = {sorted(set(gaps))}, "
+        f"one fewer at {sum(g > 0 for g in gaps)} of {len(gaps)} sqrt(M), more at {sum(g < 0 for g in gaps)}",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("png", help="stefanocovone/shepherding's comparison_plot.png")
     ap.add_argument("--out", required=True)
+    ap.add_argument("--ours", help="a herdability map of ours (herdability_<controller>.json) to compare")
+    ap.add_argument("--compare", help="Markdown file for the comparison with --ours (their PPO)")
     args = ap.parse_args()
+    if bool(args.ours) != bool(args.compare):
+        raise SystemExit("digitize: --ours and --compare go together")
     data = Path(args.png).read_bytes()
     digest = hashlib.sha256(data).hexdigest()
     if digest != PNG_SHA256:
@@ -177,6 +222,9 @@ def main() -> None:
         print(f"  cells read within 0.01 of 0.99 (sqrt(M), N): {report[name]['near_level']}")
     Path(args.out).write_text(json.dumps(report, indent=1) + "\n")
     print(f"wrote {args.out}")
+    if args.ours:
+        Path(args.compare).write_text(comparison(json.loads(Path(args.ours).read_text()), report, "ppo"))
+        print(f"wrote {args.compare}")
 
 
 if __name__ == "__main__":
