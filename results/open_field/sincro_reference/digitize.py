@@ -164,13 +164,13 @@ def comparison(ours: dict, theirs: dict, label: str) -> str:
         root = int(key)
         if not 2 <= root <= SIDE + 1 or n is None:
             continue
-        mine = theirs[label]["smallest_n"][key]
+        their_n = theirs[label]["smallest_n"][key]
         at_n = chi[n - 2][root - 2] if n >= 2 else None
         below = chi[n - 3][root - 2] if n >= 3 else None
-        if mine is not None and mine > 2:
-            gaps.append(mine - n)
+        if their_n is not None and their_n > 2:
+            gaps.append(their_n - n)
         lines.append(
-            f"| {root} | {n} | {'<= 2' if mine == 2 else mine} | {at_n if at_n is not None else ''} | "
+            f"| {root} | {n} | {'<= 2' if their_n == 2 else their_n} | {at_n if at_n is not None else ''} | "
             f"{below if below is not None else ''} |"
         )
     lines += [
