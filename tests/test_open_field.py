@@ -183,3 +183,17 @@ def test_herdability_table_and_heatmap_compare_with_their_digitized_boundary(tmp
     assert "| 10 | 100 | 7 | 9 (8.5) | 8 (7.1) |" in text
     hp.plot_map(maps, "title", tmp_path / "map.png")
     assert (tmp_path / "map.png").stat().st_size > 0
+
+
+def test_herdability_plot_holds_the_digitized_boundaries_of_their_map():
+    """SINCRO_SMALLEST_N is their_map.json's smallest N (digitize.py's output), not a second reading."""
+    from pathlib import Path
+
+    from shepherd_core.evaluation import herdability_plot as hp
+
+    digitized = json.loads(
+        (Path(__file__).parents[1] / "results/open_field/sincro_reference/their_map.json").read_text()
+    )
+    for label, key in (("SINCRO rule", "rule"), ("SINCRO PPO", "ppo")):
+        smallest = digitized[key]["smallest_n"]
+        assert hp.SINCRO_SMALLEST_N[label] == tuple(smallest[str(r)] for r in range(2, 26))
