@@ -13,7 +13,7 @@ import pytest
 import torch
 
 from shepherd_core.driving_env import DrivingBatch
-from shepherd_core.learn.export import export_run, run_training_settings
+from shepherd_core.learn.export import export_run, run_training_settings, main as export_main
 from shepherd_core.controllers.policy import (
     PROBE_TOLERANCE,
     DeterministicActor,
@@ -329,6 +329,23 @@ def test_init_from_a_model_export_or_missing_file_is_one_line_error(tmp_path, ca
         err = capsys.readouterr().err
         assert says in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "run").exists()
+
+
+def test_export_of_a_missing_or_misnamed_snapshot_is_one_line_error(tmp_path, tiny_run, capsys):
+    run_dir, _ = tiny_run
+    misnamed = tmp_path / "init.pt"
+    misnamed.write_bytes(next(run_dir.glob("agent_*.pt")).read_bytes())
+    cases = (
+        (["--run-dir", str(run_dir), "--agent", str(misnamed)], "agent_<env steps>.pt"),
+        (["--run-dir", str(run_dir), "--agent", str(tmp_path / "none.pt")], "no snapshot"),
+        (["--run-dir", str(tmp_path)], "not a training run"),
+    )
+    for argv, says in cases:
+        with pytest.raises(SystemExit) as exit_:
+            export_main([*argv, "--out", str(tmp_path / "m.pt")])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and says in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "m.pt").exists()
 
 
 def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_training):

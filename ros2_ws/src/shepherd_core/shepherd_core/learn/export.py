@@ -54,8 +54,11 @@ def progress_wall(run_dir: Path) -> dict[int, float]:
 
 
 def snapshot_steps(snapshot: Path | str) -> int:
-    """Env steps of an ``agent_<steps>.pt`` snapshot, from its name."""
-    return int(Path(snapshot).stem.split("_")[1])
+    """Env steps of an ``agent_<steps>.pt`` snapshot, from its name; ValueError for any other name."""
+    prefix, _, steps = Path(snapshot).stem.partition("_")
+    if prefix != "agent" or not steps.isdigit():
+        raise ValueError(f"{snapshot}: a snapshot is named agent_<env steps>.pt (the steps go into the sidecar)")
+    return int(steps)
 
 
 def training_record(run_dir: Path, agent_path: Path) -> dict:
@@ -127,7 +130,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.agent is None or args.agent.is_absolute() or args.agent.exists()
         else args.run_dir / args.agent
     )
-    sidecar = export_run(args.run_dir, agent, args.out)
+    if agent is not None and not agent.is_file():
+        parser.exit(2, f"export_policy: no snapshot {agent}\n")
+    if not (args.run_dir / "config.json").is_file():
+        parser.exit(2, f"export_policy: {args.run_dir} is not a training run (no config.json)\n")
+    try:
+        sidecar = export_run(args.run_dir, agent, args.out)
+    except (FileNotFoundError, ValueError) as e:
+        parser.exit(2, f"export_policy: {e}\n")
     print(f"exported {args.out} (sha256 {sidecar['sha256'][:12]}..., {sidecar['env_steps']} env steps)")
     return 0
 
