@@ -87,25 +87,32 @@ def turn_priced_selection(price: float) -> None:
     rollout.herder_commands, selection.observe = herder_commands, priced_observe
 
 
+def ghost_commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, extra, steps=1):
+    """The holonomic commands (B, N, 2) a.u./s that closed_loop_commands (same arguments; ``extra`` its
+    last six) hands the tracking law, or with ``steps`` > 1 the mean velocity of a ghost team that the
+    same selection and controller drive ``steps`` steps ahead over the frozen targets."""
+    rng, sensing_radius, active, episodes, herding, memory = extra
+    seen, own, heading = rollout.herder_views(herders, yaw, params, tracking, direction)
+    start = seen if own is None else own
+    ghost_seen, ghost_own = seen, start
+    for k in range(steps):
+        u = selection.herder_commands(
+            controller, ghost_seen, targets, obstacles, params, rng, sensing_radius, active, episodes, herding,
+            t + k * params.dt, memory, None if own is None else ghost_own, heading,
+        )  # fmt: skip
+        if steps > 1:
+            ghost_seen, ghost_own = ghost_seen + u * params.dt, ghost_own + u * params.dt
+    return u if steps == 1 else (ghost_own - start) / (steps * params.dt)
+
+
 def closed_loop_variant(ghost_steps: int = 1, feedforward: str = "") -> None:
-    """Replace the evaluator's closed_loop_commands for this process: the holonomic command each
-    unicycle tracks is the mean velocity of a ghost team driven ``ghost_steps`` steps ahead by the
-    same selection and controller over the frozen targets (1: the command itself), then, with
-    ``feedforward`` (axle | point), {u + F_o(X)}_{v_H} with X the axle or the driving point."""
+    """Replace the evaluator's closed_loop_commands for this process: each unicycle tracks
+    :func:`ghost_commands` over ``ghost_steps`` and, with ``feedforward`` (axle | point),
+    {u + F_o(X)}_{v_H} with X its axle or its driving point."""
 
     def commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, *extra):
-        seen, own, heading = rollout.herder_views(herders, yaw, params, tracking, direction)
-        start = seen if own is None else own
-        ghost_seen, ghost_own = seen.copy(), start.copy()
-        rng, sensing_radius, active, episodes, herding, memory = extra + (None,) * (6 - len(extra))
-        for k in range(ghost_steps):
-            u = selection.herder_commands(
-                controller, ghost_seen, targets, obstacles, params, rng, sensing_radius, active, episodes, herding,
-                t + k * params.dt, memory, None if own is None else ghost_own, heading,
-            )  # fmt: skip
-            ghost_seen, ghost_own = ghost_seen + u * params.dt, ghost_own + u * params.dt
-        if ghost_steps > 1:
-            u = (ghost_own - start) / (ghost_steps * params.dt)
+        args = (controller, herders, yaw, targets, obstacles, params, t, direction, tracking, extra)
+        u = ghost_commands(*args, steps=ghost_steps)
         if feedforward:
             x = herders if feedforward == "axle" else driving_points(herders, yaw, tracking, direction)
             u = saturate(u + obstacle_force(x, obstacles, params), params.herder_speed)
@@ -124,13 +131,11 @@ def oracle_turn(phase: str, near: float, boost: float, omega_max: float) -> None
     or at ``boost`` x ``omega_max`` (the sim's limit is that; everyone else is clipped to ``omega_max``)."""
 
     def commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, *extra):
-        rng, sensing_radius, active, episodes, herding, memory = extra + (None,) * (6 - len(extra))
-        seen, own, heading = rollout.herder_views(herders, yaw, params, tracking, direction)
-        u = selection.herder_commands(
-            controller, seen, targets, obstacles, params, rng, sensing_radius, active, episodes, herding, t, memory,
-            own, heading,
-        )  # fmt: skip
-        chosen, has = selection.select_targets(seen, targets, params, sensing_radius, active)
+        u = ghost_commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, extra)
+        _, sensing_radius, active = extra[:3]  # rng, sensing_radius, active
+        chosen, has = selection.select_targets(
+            rollout.herder_views(herders, yaw, params, tracking, direction)[0], targets, params, sensing_radius, active
+        )
         target = np.take_along_axis(targets, np.maximum(chosen, 0)[..., None], axis=1)
         close = np.linalg.norm(target - herders, axis=-1) < near
         mask = {"push": has & close, "approach": has & ~close, "idle": ~has, "all": np.ones_like(has)}[phase]
@@ -181,6 +186,13 @@ def main() -> None:
     )
     ap.add_argument("tracking", nargs="*", help="unicycle.yaml keys overridden, key=value (e.g. reverse=false)")
     args = ap.parse_args()
+    if args.oracle_boost and not args.oracle_turn:
+        ap.error("--oracle-boost needs --oracle-turn")
+    if args.oracle_turn and (args.holonomic or args.ghost_steps > 1 or args.obstacle_feedforward):
+        ap.error(
+            "--oracle-turn is a diagnostic of the default conversion: not with --holonomic, --ghost-steps or "
+            "--obstacle-feedforward"
+        )
     first, _, last = args.seeds.partition("..")
     seeds = list(range(int(first), int(last) + 1)) if last else [int(s) for s in args.seeds.split(",")]
     params = load_params()
@@ -192,7 +204,7 @@ def main() -> None:
         turn_priced_selection(args.turn_price)
     if args.ghost_steps > 1 or args.obstacle_feedforward:
         closed_loop_variant(args.ghost_steps, args.obstacle_feedforward or "")
-    if args.oracle_turn and not args.holonomic:
+    if args.oracle_turn:
         oracle_turn(args.oracle_turn, args.oracle_near, args.oracle_boost, args.omega_max)
     tracking = load_tracking(**dict(parse_override(kv) for kv in args.tracking))
     limit = tracking.command_limit if args.holonomic else command_limit(params, tracking)
