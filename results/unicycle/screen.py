@@ -87,12 +87,13 @@ def turn_priced_selection(price: float) -> None:
     rollout.herder_commands, selection.observe = herder_commands, priced_observe
 
 
-def ghost_commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, extra, steps=1):
-    """The holonomic commands (B, N, 2) a.u./s that closed_loop_commands (same arguments; ``extra`` its
-    last six) hands the tracking law, or with ``steps`` > 1 the mean velocity of a ghost team that the
-    same selection and controller drive ``steps`` steps ahead over the frozen targets."""
+def ghost_commands(controller, views, targets, obstacles, params, t, extra, steps=1):
+    """The holonomic commands (B, N, 2) a.u./s that closed_loop_commands hands the tracking law, given
+    the herders' ``views`` (rollout.herder_views: seen, own, heading) and ``extra``, its last six
+    arguments; or with ``steps`` > 1 the mean velocity of a ghost team that the same selection and
+    controller drive ``steps`` steps ahead over the frozen targets."""
     rng, sensing_radius, active, episodes, herding, memory = extra
-    seen, own, heading = rollout.herder_views(herders, yaw, params, tracking, direction)
+    seen, own, heading = views
     start = seen if own is None else own
     ghost_seen, ghost_own = seen, start
     for k in range(steps):
@@ -111,8 +112,8 @@ def closed_loop_variant(ghost_steps: int = 1, feedforward: str = "") -> None:
     {u + F_o(X)}_{v_H} with X its axle or its driving point."""
 
     def commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, *extra):
-        args = (controller, herders, yaw, targets, obstacles, params, t, direction, tracking, extra)
-        u = ghost_commands(*args, steps=ghost_steps)
+        views = rollout.herder_views(herders, yaw, params, tracking, direction)
+        u = ghost_commands(controller, views, targets, obstacles, params, t, extra, ghost_steps)
         if feedforward:
             x = herders if feedforward == "axle" else driving_points(herders, yaw, tracking, direction)
             u = saturate(u + obstacle_force(x, obstacles, params), params.herder_speed)
@@ -131,11 +132,10 @@ def oracle_turn(phase: str, near: float, boost: float, omega_max: float) -> None
     or at ``boost`` x ``omega_max`` (the sim's limit is that; everyone else is clipped to ``omega_max``)."""
 
     def commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, *extra):
-        u = ghost_commands(controller, herders, yaw, targets, obstacles, params, t, direction, tracking, extra)
+        views = rollout.herder_views(herders, yaw, params, tracking, direction)
+        u = ghost_commands(controller, views, targets, obstacles, params, t, extra)
         _, sensing_radius, active = extra[:3]  # rng, sensing_radius, active
-        chosen, has = selection.select_targets(
-            rollout.herder_views(herders, yaw, params, tracking, direction)[0], targets, params, sensing_radius, active
-        )
+        chosen, has = selection.select_targets(views[0], targets, params, sensing_radius, active)
         target = np.take_along_axis(targets, np.maximum(chosen, 0)[..., None], axis=1)
         close = np.linalg.norm(target - herders, axis=-1) < near
         mask = {"push": has & close, "approach": has & ~close, "idle": ~has, "all": np.ones_like(has)}[phase]
