@@ -106,12 +106,12 @@ def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
         xs = np.array([2.0, 25.0])
         if line is not None:
             ax.plot(xs, line[0] * xs + line[1], "w:", lw=1.5, label=f"fit N = {line[0]:.2f} sqrt(M) {line[1]:+.2f}")
-        roots = np.arange(2, 2 + len(SINCRO_SMALLEST_N["SINCRO PPO"]))
         for (label, (a, b)), style in zip(SINCRO_FITS.items(), ("k--", "m--")):
-            steps = [sincro_smallest(label, int(r)) for r in roots]
+            steps = SINCRO_SMALLEST_N[label]  # sqrt(M) = 2, 3, ...
             ax.step(
-                roots, steps, style, where="mid", lw=1.2, label=f"{label} (digitized; fit {a:.2f} sqrt(M) {b:+.2f})"
-            )
+                np.arange(2, 2 + len(steps)), steps, style, where="mid", lw=1.2,
+                label=f"{label} (digitized; fit {a:.2f} sqrt(M) {b:+.2f})",
+            )  # fmt: skip
         ax.set_facecolor("0.8")  # cells not probed
         ax.set_xlim(1.5, 25.5)
         ax.set_ylim(0.5, setup["herders_max"] + 0.5)
