@@ -1,5 +1,7 @@
 """Write the small fixtures under tests/data/ from the committed results (tests never read results/).
 
+The records may be stored as ``.json.gz`` (``record_files.read_json`` reads either).
+
 ``python tests/make_fixtures.py`` after regenerating the records they copy:
   committed_records.json   the 1H-1T validation records the regression tests replay (policy seeds
                            0..49 and two failures, vortex seeds 0..19 and two failures), their
@@ -12,6 +14,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from shepherd_core.evaluation.record_files import read_json
+
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
 VALIDATION = ROOT / "results" / "1h1t" / "episodes.json"
@@ -21,7 +25,7 @@ REPLAYED = {"policy": 50, "vortex": 20}  # first seeds replayed per controller (
 
 
 def validation_records() -> dict:
-    report = json.loads(VALIDATION.read_text())
+    report = read_json(VALIDATION)
     out = {
         "model_sha256": report["model"]["sha256"],
         "p_obs": report["setup"]["p_obs"],
@@ -37,7 +41,7 @@ def validation_records() -> dict:
 
 
 def main() -> None:
-    multi = json.loads(MULTI.read_text())
+    multi = read_json(MULTI)
     policy = multi["controllers"]["policy"]
     fixture = {
         "validation_1h1t": validation_records(),

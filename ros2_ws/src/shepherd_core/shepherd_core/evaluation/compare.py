@@ -10,6 +10,7 @@ the successes' 95% Wilson interval. Exit 0; files missing at ``REV`` are listed 
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import math
 import subprocess
@@ -17,10 +18,11 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+from shepherd_core.evaluation.record_files import GZ, read_json
 from shepherd_core.evaluation.validation import wilson_interval
 from shepherd_core.paths import repo_root
 
-RESULT_NAMES = ("results.json", "episodes.json")
+RESULT_NAMES = ("results.json", "episodes.json", "results.json.gz", "episodes.json.gz")
 
 
 def episodes_of(report: dict[str, Any]) -> dict[str, list[dict[str, Any]]]:
@@ -44,9 +46,13 @@ def rate(s: int, n: int) -> str:
 
 
 def at_revision(rev: str, path: Path) -> dict[str, Any] | None:
-    """The JSON at ``rev`` of a repository file, None where it did not exist."""
-    run = subprocess.run(["git", "show", f"{rev}:{path.as_posix()}"], cwd=repo_root(), capture_output=True, text=True)
-    return json.loads(run.stdout) if run.returncode == 0 else None
+    """The JSON at ``rev`` of a repository record (stored plain or ``.gz`` there), None where it did not exist."""
+    plain = path.as_posix().removesuffix(GZ)
+    for name in (plain, plain + GZ):
+        run = subprocess.run(["git", "show", f"{rev}:{name}"], cwd=repo_root(), capture_output=True)
+        if run.returncode == 0:
+            return json.loads(gzip.decompress(run.stdout) if name.endswith(GZ) else run.stdout)
+    return None
 
 
 def compare(rev: str, root: Path) -> list[str]:
@@ -58,7 +64,7 @@ def compare(rev: str, root: Path) -> list[str]:
     base = repo_root()
     for path in sorted(p for name in RESULT_NAMES for p in (base / root).rglob(name)):
         rel = path.relative_to(base)
-        new = episodes_of(json.loads(path.read_text()))
+        new = episodes_of(read_json(path))
         old_report = at_revision(rev, rel)
         old = episodes_of(old_report) if old_report is not None else {}
         for name, records in new.items():

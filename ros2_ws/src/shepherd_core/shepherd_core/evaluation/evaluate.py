@@ -17,7 +17,6 @@ on ``--workers`` or ``--chunk``. By default one worker process per core runs the
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import shlex
@@ -49,6 +48,7 @@ from shepherd_core.sim import BatchSim
 from shepherd_core.unicycle import command_limit
 
 from shepherd_core.controllers.policy import PolicyError
+from shepherd_core.evaluation import record_files
 from shepherd_core.paths import default_model_path
 
 LEGACY_NAMES = {"ppo": "policy"}  # results files written before the rename say "ppo"
@@ -138,9 +138,13 @@ class EvalConfig:
 
 
 def read_results(path: Path) -> dict[str, Any]:
-    """A results file of the evaluation tools (``results.json``, ``episodes.json``), controller
-    names as they are now: files written before the rename of "ppo" to "policy" read the same."""
-    report = json.loads(Path(path).read_text())
+    """A results file of the evaluation tools (``results.json``, ``episodes.json``, plain or ``.gz``:
+    :func:`record_files.read_json`), controller names as they are now (:func:`normalize_names`)."""
+    return normalize_names(record_files.read_json(path))
+
+
+def normalize_names(report: dict[str, Any]) -> dict[str, Any]:
+    """``report`` with its controller names as they are now: "ppo" reads as "policy"."""
     if "controllers" in report:
         report["controllers"] = {LEGACY_NAMES.get(k, k): v for k, v in report["controllers"].items()}
     setup = report.get("setup", {})
@@ -471,7 +475,7 @@ def hold_rows() -> list[tuple[str, Callable[[dict[str, Any]], str]]]:
 def write_report(report: dict[str, Any], out: Path) -> None:
     """Write ``out/results.json`` and ``out/summary.md``."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
+    record_files.write_json(out / "results.json", report)
     (out / "summary.md").write_text(summary_markdown(report))
 
 

@@ -29,6 +29,7 @@ from shepherd_core.params import Params, ParamsError, TrainingConfig, load_param
 from shepherd_core.provenance import provenance
 from shepherd_core.selection import Controller
 
+from shepherd_core.evaluation.evaluate import read_results
 from shepherd_core.evaluation.validation import initial_conditions, record_trajectory
 
 
@@ -74,7 +75,7 @@ def failure_modes(
 
 def failed_seeds(episodes_json: Path, controller: str) -> list[int]:
     """The failed seeds of ``controller`` in a validation episodes.json."""
-    report = json.loads(episodes_json.read_text())
+    report = read_results(episodes_json)
     runs = report["controllers"]
     name = controller if controller in runs else next(n for n in runs if n in ("policy", "ppo"))
     return [int(e["seed"]) for e in runs[name]["episodes"] if not e["success"]]

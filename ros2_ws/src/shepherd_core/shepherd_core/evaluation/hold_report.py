@@ -22,6 +22,8 @@ import numpy as np
 
 from shepherd_core.hold import HELD_CHI, HELD_FRACTION, held
 from shepherd_core.plotting import pyplot, save_figure
+from shepherd_core.evaluation.evaluate import read_results
+from shepherd_core.evaluation.pack import BUNDLE, iter_reports
 
 FOLLOW_RECORDS = {  # (N, M) -> the committed follow records (C = 3, no hold) to compare t_g with
     (10, 100): Path("results/robust/ablation/10h100t_c3_follow/results.json"),  # E = 1000
@@ -34,12 +36,11 @@ TG_KEYS = ("success", "gathering_step", "path_length_at_gathering")
 def load_cell(cell: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """(setup of the first block, records of every block sorted by seed) of one cell folder."""
     setup, records = None, []
-    for block in sorted(cell.glob("s*/results.json")):
-        report = json.loads(block.read_text())
+    for _, report in iter_reports(cell):
         setup = setup or report["setup"]
         records += report["controllers"]["policy"]["episodes"]
     if setup is None:
-        raise ValueError(f"{cell}: no s*/results.json")
+        raise ValueError(f"{cell}: no results.json or {BUNDLE} below it")
     return setup, sorted(records, key=lambda r: r["seed"])
 
 
@@ -51,9 +52,12 @@ def _mean_std(values: list[float]) -> str:
 def follow_records(herders: int, targets: int) -> dict[int, dict]:
     """{seed: record} of the committed follow records of N herders and M targets ({} where none)."""
     path = FOLLOW_RECORDS.get((herders, targets))
-    if path is None or not path.is_file():
+    if path is None:
         return {}
-    report = json.loads(path.read_text())
+    try:
+        report = read_results(path)
+    except FileNotFoundError:
+        return {}
     if report["setup"]["herding"]["idle_behavior"] != "follow" or report["setup"]["obstacles"] != 3:
         raise ValueError(f"{path}: not follow records with C = 3")
     return {r["seed"]: r for r in report["controllers"]["policy"]["episodes"]}
@@ -154,7 +158,9 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m shepherd_core.evaluation.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
     try:
         cells = {
-            c.name: load_cell(c) for c in sorted(args.root.iterdir()) if c.is_dir() and any(c.glob("s*/results.json"))
+            c.name: load_cell(c)
+            for c in sorted(args.root.iterdir())
+            if c.is_dir() and (any(c.glob("s*/results.json")) or (c / BUNDLE).is_file())
         }
     except (OSError, ValueError, KeyError) as exc:
         print(f"hold_report: error: {exc}", file=sys.stderr)

@@ -16,15 +16,14 @@ from typing import Any
 
 import numpy as np
 
-from shepherd_core.evaluation.evaluate import read_results
+from shepherd_core.evaluation.pack import iter_reports
 from shepherd_core.evaluation.validation import wilson_interval
 
 
 def pool(root: Path) -> dict[tuple[int, int, int, str], dict[str, Any]]:
     """{(N, M, C, controller): {"episodes": records sorted by seed, "commands": [...]}} of ROOT's files."""
     groups: dict[tuple[int, int, int, str], dict[str, Any]] = {}
-    for path in sorted(root.rglob("results.json")):
-        report = read_results(path)
+    for path, report in iter_reports(root):
         setup = report["setup"]
         for name, result in report["controllers"].items():
             key = (setup["herders"], setup["targets"], setup["obstacles"], name)

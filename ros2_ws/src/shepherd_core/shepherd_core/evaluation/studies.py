@@ -29,6 +29,7 @@ from shepherd_core.evaluation.evaluate import (
     add_common_args,
     controllers_of,
     parse_radius,
+    read_results,
     run_evaluation,
     write_report,
 )
@@ -56,12 +57,9 @@ def cached_report(cell_dir: Path, cfg: EvalConfig, params: Params) -> dict[str, 
     """The cell's earlier report if it was made by the same code (source hash) with the same
     setup (_SETUP_KEYS), params and policy file: everything a result depends on. Chunk size and
     workers are left out: results do not depend on them."""
-    path = cell_dir / "results.json"
-    if not path.is_file():
-        return None
     try:
-        report = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):
+        report = read_results(cell_dir / "results.json")
+    except (OSError, ValueError):
         return None
     want = {
         "controllers": list(cfg.controllers),

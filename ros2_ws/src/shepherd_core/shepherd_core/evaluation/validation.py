@@ -48,6 +48,7 @@ from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
+from shepherd_core.evaluation import record_files
 from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize, warn_tracking_mismatch
 from shepherd_core.controllers.policy import Policy, PolicyError, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
@@ -411,7 +412,7 @@ def _main_validate(args: argparse.Namespace, command: str) -> int:
             figures.append(plots.trajectory_pair(trajs, params, seed, out / "fig3cd_trajectories.png"))
             report["trajectory_seed"] = seed
     report["command"] = command
-    (out / "episodes.json").write_text(json.dumps(report, indent=1) + "\n")
+    record_files.write_json(out / "episodes.json", report)
     (out / "summary.md").write_text(summary_markdown(report, command, [str(f) for f in figures]))
     if args.update_sidecar:
         path = update_sidecar(policy, report, regression_record(policy, params, training), command)
