@@ -11,7 +11,7 @@ still outside some herder had seen (within xi) and how many had ever been in the
 ``--activity`` prints, per chi band, the fraction of herder-steps driving a target, idle at the
 fence and idle elsewhere.
 
-Usage: python results/sensing_memory/screen.py --seeds 35,41,76,81,104,144,0,1,2,3,4,5,6,7,8,9 \
+Usage: python experiments/sensing_memory/screen.py --seeds 35,41,76,81,104,144,0,1,2,3,4,5,6,7,8,9 \
            [--xi 2.5 | --xi inf] [--steps 30000] [--trace] [--activity] [idle_behavior=search]
            [search_sector_weight=3 ...]
 """

@@ -33,10 +33,10 @@ our N - 1. Where their chi at our N - 1 is far below 0.99, "ours <= theirs" does
 reading.
 
 Usage (after fetching the repository):
-  python results/open_field/sincro_reference/digitize.py PATH/comparison_plot.png \
-      --out results/open_field/sincro_reference/their_map.json \
+  python experiments/sincro_reference/digitize.py PATH/comparison_plot.png \
+      --out experiments/sincro_reference/their_map.json \
       --ours results/open_field/sincro_walls/herdability_policy.json \
-      --compare results/open_field/sincro_reference/comparison_ppo.md
+      --compare experiments/sincro_reference/comparison_ppo.md
 """
 
 from __future__ import annotations
@@ -200,7 +200,7 @@ def main() -> None:
     lut = colorbar(image)
     report: dict[str, object] = {
         "source": "stefanocovone/shepherding comparison_plot.png (commit 19508c6, sha256 " + PNG_SHA256 + ")",
-        "command": "python results/open_field/sincro_reference/digitize.py PATH/comparison_plot.png --out " + args.out,
+        "command": "python experiments/sincro_reference/digitize.py PATH/comparison_plot.png --out " + args.out,
         "rows": "N = 2..25",
         "columns": "sqrt(M) = 2..25",
     }

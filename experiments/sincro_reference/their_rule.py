@@ -15,7 +15,7 @@ per axis; a herder with none heads for the goal at v_H), on the same cells and s
 
 Each prints, per cell (N, M), the peak chi of each episode (max_t chi, their herdability.py's
 measure) and the step it reached chi = 1 (-1: never), capped at --max-steps (their 100000).
-``python results/open_field/sincro_reference/their_rule.py --cells 8x100,9x100 --seeds 0..3``
+``python experiments/sincro_reference/their_rule.py --cells 8x100,9x100 --seeds 0..3``
 (``--which theirs --density area``: their step from our initial density.)
 """
 

@@ -6,9 +6,9 @@ the two columns that read the driving direction d are zero, so at step 0 it comm
 the converted holonomic policy commands (the screen gives the same t_g). The critic is a fresh one
 (``torch.manual_seed(SEED)``): the holonomic run's critic is not in git. The file is written as
 ``OUT/agent_00000000000.pt``, a snapshot ``scripts/train --init-from`` takes
-(results/unicycle/README.md, "Fine-tuning the converted policy with its heading in view").
+(experiments/unicycle/README.md, "Fine-tuning the converted policy with its heading in view").
 
-Usage: python results/unicycle/heading_init.py --out DIR [--model models/driving_policy.pt] [--seed 0]
+Usage: python experiments/unicycle/heading_init.py --out DIR [--model models/driving_policy.pt] [--seed 0]
 """
 
 from __future__ import annotations

@@ -3,11 +3,11 @@
 The turn rate of the training env's unicycles falls geometrically from ``--omega-start`` (rad/s)
 to the params file's omega_max over the first ``--anneal-steps`` env steps, then stays there:
 a policy that starts where the conversion is nearly holonomic (fast turning) and adapts its push
-as turning gets slower (results/unicycle/README.md, "Where the turn rate costs"). Every other
+as turning gets slower (experiments/unicycle/README.md, "Where the turn rate costs"). Every other
 argument goes to ``scripts/train`` unchanged. It patches ``DrivingBatch.step`` for this process,
 so it lives here, not in the trainer.
 
-Usage: python results/unicycle/omega_curriculum.py --omega-start 20 --anneal-steps 8000000 TRAIN_ARGS...
+Usage: python experiments/unicycle/omega_curriculum.py --omega-start 20 --anneal-steps 8000000 TRAIN_ARGS...
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# The committed commands of results/unicycle/README.md (issue 22, the core half): E = 200
+# The committed commands of experiments/unicycle/README.md (issue 22, the core half): E = 200
 # episodes, seeds 0..199, the committed policy, the default idle rule (follow), each command
-# writing results/unicycle/<name>/{results.json,summary.md}. Every run: nice -n 19, and it waits
+# writing experiments/unicycle/records/<name>/{results.json,summary.md}. Every run: nice -n 19, and it waits
 # while /tmp/shepherd_quiet exists (someone is benchmarking on this shared 2-core machine).
-# Usage: results/unicycle/run.sh [name ...]   (default: all, in this order)
+# Usage: experiments/unicycle/run.sh [name ...]   (default: all, in this order)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 E10=(--herders 10 --targets 100 --obstacles 3 --episodes 200 --controller policy --no-progress)
@@ -12,9 +12,9 @@ PLAIN=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe 
 BEST=(--law point_offset --offset 0.5 --no-reverse --no-slow-on-turn --observe offset --command-limit box --reverse-hysteresis 0)
 # the default since the reversing commit: BEST, reversing with hysteresis, the policy's output limited in norm
 REV=(--law point_offset --offset 0.5 --reverse --reverse-hysteresis 0.5 --no-slow-on-turn --observe offset --command-limit disc)
-UNICYCLE_MODEL=models/driving_policy_unicycle.pt
-HEADING_MODEL=models/driving_policy_unicycle_heading.pt  # observes its driving direction (frame_heading)
-HEADING_L01_MODEL=models/driving_policy_unicycle_heading_l01.pt  # the same, trained with l = 0.1
+UNICYCLE_MODEL=experiments/unicycle/models/driving_policy_unicycle.pt
+HEADING_MODEL=experiments/unicycle/models/driving_policy_unicycle_heading.pt  # observes its driving direction (frame_heading)
+HEADING_L01_MODEL=experiments/unicycle/models/driving_policy_unicycle_heading_l01.pt  # the same, trained with l = 0.1
 declare -A RUNS=(
   [holonomic_10h100t]="${E10[*]}"
   [best_w284_10h100t]="${E10[*]} --herder-model unicycle --omega-max 2.84 ${BEST[*]}"
@@ -59,7 +59,7 @@ ORDER=(holonomic_10h100t best_w284_10h100t best_w1_10h100t plain_w284_10h100t ho
   headingobs40m_l01_w284_10h100t headingobs40m_l01_w284_1h1t)
 for name in "${@:-${ORDER[@]}}"; do
   while [ -e /tmp/shepherd_quiet ]; do sleep 30; done
-  echo "== $name: scripts/evaluate ${RUNS[$name]} --out results/unicycle/$name"
+  echo "== $name: scripts/evaluate ${RUNS[$name]} --out experiments/unicycle/records/$name"
   # shellcheck disable=SC2086
-  nice -n 19 scripts/evaluate ${RUNS[$name]} --out "results/unicycle/$name"
+  nice -n 19 scripts/evaluate ${RUNS[$name]} --out "experiments/unicycle/records/$name"
 done

@@ -20,7 +20,7 @@ turn rate costs time. The herders in PHASE (``push``: a target within ``--oracle
 (their yaw set before the step, then v = +-|u|, omega = 0), or with ``--oracle-boost K`` turn at
 K omega_max while the others keep omega_max.
 
-Usage: python results/unicycle/screen.py --seeds 0..19 [--controller vortex] [--model M.pt] [--omega-max 2.84]
+Usage: python experiments/unicycle/screen.py --seeds 0..19 [--controller vortex] [--model M.pt] [--omega-max 2.84]
            [--smooth-tau 0.05] [--turn-price 1.0] [--ghost-steps 3] [--obstacle-feedforward axle|point]
            [--oracle-turn push|approach|idle|all [--oracle-near 3] [--oracle-boost K]]
            [--holonomic] [--herding-set key=value ...] [key=value ...]

@@ -1,6 +1,6 @@
 # results/unicycle: training.yaml with the polish phase's curriculum (p_obs 0.7, p_face 0.3, as POLISH in
 # learn/ppo.py with polish_p_obs / polish_p_face) as the main settings, for a polish phase run on its own
-# from a snapshot (results/unicycle/README.md, "A polish phase for the heading policy").
+# from a snapshot (experiments/unicycle/README.md, "A polish phase for the heading policy").
 # shepherd: the settings of the 1H-1T driving task that only training and 1H-1T validation
 # use: curriculum, episode limit and reward (Sec. IV.A, eq. 9, Table II). The physics is in
 # shepherd.yaml next to this file. The same loader (shepherd_core/params.py) rejects unknown
@@ -16,7 +16,7 @@ cone_scale: 1.0
 # p_obs of the trainer's polish phase (the low-noise phase after the main run, ppo.py POLISH):
 # the main phase's remaining failures mostly start in the cone, so the phase sees more of them.
 # Polishing the main run's last snapshot with 0.5 / 0.7 / 0.9: 4988 / 4996 / 4993 of 5000
-# selection episodes, 4975 / 4984 / 4980 within 1200 steps (results/training/polish.md).
+# selection episodes, 4975 / 4984 / 4980 within 1200 steps (experiments/training/polish.md).
 polish_p_obs: 0.7
 # Probability that an episode with its target in the cone starts with the herder 0.2-2 a.u. off
 # the obstacle's goal-side face, within +-0.3 L of its middle (scenario.sample_face_start): the

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The committed commands behind results/fleet_speed.md and results/step_breakdown.md (run from the
-# repository root after scripts/setup; never in CI). "old" is 0b4fb0b, the last revision with one
+# The commands behind results/fleet_speed.md, results/step_breakdown.md and results/agreement_100h (from the
+# repository root: bench/fleet_speed.sh; never in CI). "old" is 0b4fb0b, the last revision with one
 # state subscription and one TwistStamped per herder node, in a worktree of its own; old and new
 # alternate configuration by configuration so that load changes hit both alike. The 100H-1000T
-# realtime and 50H-1000T recorder rows are run for the new tree only (the old rates are the issue's).
+# realtime and 50H-1000T recorder rows are run for the new tree only.
 set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
 source scripts/env.sh
 old=${OLD_TREE:-/tmp/shepherd_old}
 if [ ! -d "$old" ]; then
