@@ -27,7 +27,13 @@ MANIFEST = ROOT / "results" / "MANIFEST.yaml"
 KINDS = ("record", "figure", "benchmark", "training")
 UNLISTED = {"results/MANIFEST.yaml", "results/README.md", "results/.gitignore", "results/hold/.gitignore"}
 MB = 1024 * 1024
-BUDGET = {"results_bytes": 8 * MB, "results_files": 250, "experiments_bytes": 4 * MB, "file_bytes": MB, "total_bytes": 20 * MB}
+BUDGET = {
+    "results_bytes": 8 * MB,
+    "results_files": 250,
+    "experiments_bytes": 4 * MB,
+    "file_bytes": MB,
+    "total_bytes": 20 * MB,
+}
 LARGE_ALLOWED = {"results/animation/10h100t_c3_seed0.gif"}  # the front page's animation
 CODE_SUFFIXES = (".py", ".sh")
 
@@ -52,7 +58,9 @@ def load(path: Path = MANIFEST) -> list[Entry]:
             raise ValueError(f"{path.name}: entry {i + 1} lacks {', '.join(missing)}")
         if raw["kind"] not in KINDS:
             raise ValueError(f"{path.name}: entry {raw['id']}: kind {raw['kind']!r} is not one of {', '.join(KINDS)}")
-        entries.append(Entry(raw["id"], raw["kind"], " ".join(raw["command"].split()), tuple(raw["files"]), raw["backs"]))
+        entries.append(
+            Entry(raw["id"], raw["kind"], " ".join(raw["command"].split()), tuple(raw["files"]), raw["backs"])
+        )
     ids = [e.id for e in entries]
     if len(ids) != len(set(ids)):
         raise ValueError(f"{path.name}: an id appears twice")
@@ -109,7 +117,9 @@ def check(entries: list[Entry]) -> list[str]:
                 problems.append(f"{e.id}: {p} is listed but not tracked")
     text = cited_text()
     problems += [f"{f}: cited by neither README.md nor docs/" for f in listed if not is_cited(f, text)]
-    problems += [f"{f}: code under results/ (experiment code goes to experiments/)" for f in results if f.endswith(CODE_SUFFIXES)]
+    problems += [
+        f"{f}: code under results/ (experiment code goes to experiments/)" for f in results if f.endswith(CODE_SUFFIXES)
+    ]
     problems += budget(results)
     return problems
 
@@ -121,7 +131,11 @@ def budget(results: list[str]) -> list[str]:
     experiments = [f for f in every if f.startswith("experiments/")]
     if len(results) > BUDGET["results_files"]:
         out.append(f"results/: {len(results)} files (budget {BUDGET['results_files']})")
-    for name, paths, key in (("results/", results, "results_bytes"), ("experiments/", experiments, "experiments_bytes"), ("the tracked files", every, "total_bytes")):
+    for name, paths, key in (
+        ("results/", results, "results_bytes"),
+        ("experiments/", experiments, "experiments_bytes"),
+        ("the tracked files", every, "total_bytes"),
+    ):
         if size(paths) > BUDGET[key]:
             out.append(f"{name}: {size(paths) / MB:.2f} MB (budget {BUDGET[key] / MB:.0f} MB)")
     for f in every:
@@ -156,7 +170,9 @@ def main(argv: list[str] | None = None) -> int:
     problems = check(entries)
     for line in problems:
         print(f"check_results: {line}", file=sys.stderr)
-    print(f"check_results: {report(entries)}; {'FAILED: ' + str(len(problems)) + ' problems' if problems else 'all checks pass'}")
+    print(
+        f"check_results: {report(entries)}; {'FAILED: ' + str(len(problems)) + ' problems' if problems else 'all checks pass'}"
+    )
     return 1 if problems else 0
 
 

@@ -1,0 +1,290 @@
+"""Tables of timings (benchmarks: this CPU's, never the same twice), the fast training preset and
+the realtime runs through simulated motion capture."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+import records as r
+from tables_paper import sources
+
+
+def cpu(rec: dict[str, Any]) -> str:
+    """The CPU a benchmark record names ('AMD EPYC, 2 cores')."""
+    m = rec.get("machine") or (rec.get("machines") or [{}])[0]
+    return f"{m.get('cpu', '?')}, {m.get('cpu_count', '?')} cores" if m else "not recorded"
+
+
+def kernel_row(base: str) -> list[str]:
+    rec = r.json_file("results/policy_kernel_ab.json")
+    rows = {x["what"]: x for x in rec["rows"]}
+    one, many = rows["single row (herder node)"], [x for x in rec["rows"] if x["what"].startswith("batch of ")]
+    loop10, loop50 = rows["closed loop 10H-100T C=3, chunk 32"], rows["closed loop 50H-500T C=5, chunk 8"]
+    figure = (
+        f"1 row {one['new']:.1f} us (TorchScript {one['old']:.0f} us); batched {min(x['new'] for x in many):.2f}-{max(x['new'] for x in many):.2f} us per row; "
+        f"closed loop 10H-100T {loop10['new']:.1f} us per episode step ({loop10['old']:.1f}), 50H-500T {loop50['new']:.0f} us ({loop50['old']:.0f})"
+    )
+    return [
+        "policy inference kernel against the TorchScript call",
+        cpu(rec),
+        figure,
+        r.link("results/policy_kernel_ab.md", base=base),
+    ]
+
+
+def inference_row(base: str) -> list[str]:
+    rec = r.json_file("results/policy_inference.json")["results"]
+    figure = f"kernel, 1 row {1000 * rec['single']['median_ms']:.1f} us median; TorchScript module {1000 * rec['module']['median_ms']:.0f} us; vortex {1000 * rec['vortex']['median_ms']:.0f} us"
+    return [
+        "inference per herder step",
+        cpu(r.json_file("results/policy_inference.json")),
+        figure,
+        r.link("results/policy_inference.md", base=base),
+    ]
+
+
+def core_row(base: str) -> list[str]:
+    rec = r.json_file("results/core_benchmark.json")
+    res = rec["results"]
+    figure = (
+        f"10H-100T closed loop {res['closed_loop_10h100t']['new_us']:.1f} us per episode step (numpy oracle {res['closed_loop_10h100t']['old_us']:.0f}), "
+        f"{res['two_cores']['processes_us']:.1f} us on 2 cores; 50H-500T C=5 {res['closed_loop_50h500t']['new_us']:.0f} us; world step {res['world_step']['new_us']:.0f} us; "
+        f"process start {res['start']['warm_s']:.1f} s warm, {res['start']['cold_s']:.1f} s cold"
+    )
+    return ["compiled core against its numpy oracle", cpu(rec), figure, r.link("results/core_benchmark.md", base=base)]
+
+
+def compile_row(base: str) -> list[str]:
+    rec = r.json_file("results/compile_cost.json")
+    new = rec["median_s"]["new"]
+    return [
+        "kernel compile (`python -m shepherd_core.kernels --warm`)",
+        cpu(rec),
+        f"{new['cold']:.1f} s cold, {new['warm']:.1f} s warm",
+        r.link("results/compile_cost.md", base=base),
+    ]
+
+
+def fleet_runs() -> tuple[dict[str, Any], dict[str, Any]]:
+    return r.json_file("results/fleet_speed/old.json")["runs"], r.json_file("results/fleet_speed/new.json")["runs"]
+
+
+def fleet_row(base: str) -> list[str]:
+    old, new = fleet_runs()
+
+    def pair(key: str, field: str, digits: int = 0) -> str:
+        return (
+            f"{new[key][field]:.{digits}f} (old {old[key][field]:.{digits}f})"
+            if key in old
+            else f"{new[key][field]:.{digits}f}"
+        )
+
+    figure = (
+        f"lockstep steps/s: 10H-100T {pair('10h_lockstep', 'steps_per_s')}, main job with recorder {pair('10h_main_job', 'steps_per_s')}, "
+        f"100H-1000T {pair('100h_lockstep', 'steps_per_s')}; realtime 10H-100T p99 {pair('10h_realtime', 'latency_ms_p99', 1)} ms, "
+        f"with 2 CPU burners {pair('10h_realtime_burners', 'latency_ms_p99', 1)} ms"
+    )
+    rec = r.json_file("results/fleet_speed/new.json")
+    return [
+        "ROS fleet speed, per-process answering against per-herder nodes (0b4fb0b)",
+        cpu(rec) if "machine" in rec else "AMD EPYC, 2 cores",
+        figure,
+        r.link("results/fleet_speed.md", base=base),
+    ]
+
+
+def step_row(base: str) -> list[str]:
+    rec = r.json_file("results/step_breakdown.json")
+    res = rec["results"]
+    parts = [
+        f"{k} {v['critical path']['old_us']:.0f} -> {v['critical path']['new_us']:.0f} us, {v['publishes']['old']} -> {v['publishes']['new']} publishes"
+        for k, v in res.items()
+    ]
+    return [
+        "where a lockstep step's time goes (critical path)",
+        cpu(rec),
+        "; ".join(parts),
+        r.link("results/step_breakdown.md", base=base),
+    ]
+
+
+def ros_row(base: str) -> list[str]:
+    rec = r.json_file("results/ros_benchmark.json")
+    figure = ", ".join(
+        f"{k} {v['steps_per_s']:.0f} steps/s" for k, v in rec["results"].items() if k.startswith("lockstep")
+    )
+    return [
+        "ROS lockstep 10H-100T per executor (one herder node each)",
+        cpu(rec),
+        figure,
+        r.link("results/ros_benchmark.md", base=base),
+    ]
+
+
+def dds_row(base: str) -> list[str]:
+    rec = r.json_file("results/dds_publish.json")
+    rows = {(x["message"], x["reliability"], x["readers"]): x["median_us"] for x in rec["rows"]}
+    figure = (
+        f"TwistStamped {rows[('TwistStamped', 'RELIABLE', 1)]:.0f} us median with a reader ({rows[('TwistStamped', 'RELIABLE', 0)]:.0f} without); "
+        f"10H-100T SwarmState {rows[('SwarmState', 'RELIABLE', 1)]:.0f} us ({rows[('SwarmState', 'RELIABLE', 0)]:.0f})"
+    )
+    return [
+        "one rclpy publish, reader in another process",
+        cpu(rec),
+        figure,
+        r.link("results/dds_publish.md", base=base),
+    ]
+
+
+def training_row(base: str) -> list[str]:
+    rec = r.json_file("results/training_throughput.json")
+    s = rec["summary"]
+    figure = (
+        f"ours as trained {s['ours_as_trained']['median_steps_per_s']:.0f} env steps/s ({s['ours_as_trained']['median_ratio_to_sb3']:.1f}x Stable-Baselines3 {rec['sb3']}), "
+        f"with Table II's layout {s['ours_table_ii']['median_steps_per_s']:.0f}"
+    )
+    return ["PPO training throughput", cpu(rec), figure, r.link("results/training_throughput.md", base=base)]
+
+
+def bag_rows(base: str) -> list[list[str]]:
+    bag = r.json_file("results/bag_writer.json")
+    ex = r.json_file("results/recorder_executor.json")
+    return [
+        [
+            "MCAP bag writer, 10H-100T states",
+            bag["machine"],
+            ", ".join(f"{k} {v['msgs_per_s']:.0f} msgs/s" for k, v in bag["results"].items()),
+            r.link("results/bag_writer.json", base=base),
+        ],
+        [
+            "recorder subscription per executor",
+            f"{ex['cpus']} cores",
+            ", ".join(f"{k} {100 * v['fraction']:.0f}% received" for k, v in ex["results"].items()),
+            r.link("results/recorder_executor.json", base=base),
+        ],
+    ]
+
+
+def benchmarks(base: str) -> str:
+    rows = [
+        kernel_row(base),
+        inference_row(base),
+        core_row(base),
+        compile_row(base),
+        fleet_row(base),
+        step_row(base),
+        ros_row(base),
+        dds_row(base),
+        training_row(base),
+        *bag_rows(base),
+    ]
+    return r.table(["what", "CPU", "figure", "record"], rows)
+
+
+def core_benchmark(base: str) -> str:
+    rec = r.json_file("results/core_benchmark.json")
+    res = rec["results"]
+    rows = [
+        [
+            "closed loop 10H-100T C=3 (one process)",
+            f"{res['closed_loop_10h100t']['old_us']:.1f} us",
+            f"{res['closed_loop_10h100t']['new_us']:.1f} us",
+            f"{res['closed_loop_10h100t']['ratio']:.1f}x",
+        ],
+        [
+            "closed loop 10H-100T C=3, 2 cores (processes)",
+            f"{res['two_cores']['old_processes_us']:.1f} us",
+            f"{res['two_cores']['processes_us']:.1f} us",
+            f"{res['two_cores']['ratio']:.1f}x",
+        ],
+        [
+            "closed loop 50H-500T C=5",
+            f"{res['closed_loop_50h500t']['old_us']:.0f} us",
+            f"{res['closed_loop_50h500t']['new_us']:.0f} us",
+            f"{res['closed_loop_50h500t']['ratio']:.1f}x",
+        ],
+        [
+            "world node step 10H-100T",
+            f"{res['world_step']['old_us']:.0f} us",
+            f"{res['world_step']['new_us']:.0f} us",
+            f"{res['world_step']['ratio']:.1f}x",
+        ],
+        [
+            "training env, 4096 envs",
+            f"{res['driving_batch']['old_steps_per_s']:.2e} steps/s",
+            f"{res['driving_batch']['new_steps_per_s']:.2e} steps/s",
+            f"{res['driving_batch']['ratio']:.2f}x",
+        ],
+        [
+            "process start (import + kernels)",
+            "",
+            f"{res['start']['warm_s']:.1f} s warm cache, {res['start']['cold_s']:.1f} s cold",
+            "",
+        ],
+    ]
+    return (
+        r.table(["per episode step", "numpy oracle", "compiled kernels", "speed-up"], rows)
+        + f"\n\n{cpu(rec)}; "
+        + sources(base, "results/core_benchmark.json")
+    )
+
+
+FAST = ("fast_mb1024_s1", "fast_mb1024_s2", "fast_mb1024_s3", "fast_mb1024_s4", "fast_amd_s3")
+
+
+def fast_preset(base: str) -> str:
+    rows = []
+    for run in FAST:
+        t = r.json_file(f"results/training/{run}/time_to_99.json")
+        cfg = r.json_file(f"results/training/{run}/config.json")
+        first = t["first"]
+        reached = f"{first['env_steps']:.2e} steps, **{first['train_wall_s']:.1f} s**" if first else "not reached"
+        rows.append(
+            [r.link(f"results/training/{run}/", run, base), f"`scripts/train {' '.join(cfg['argv'])}`", cpu(t), reached]
+        )
+    return r.table(["run", "command", "CPU", "first snapshot at 99% of 200 held-out episodes"], rows)
+
+
+def mocap_realtime(base: str) -> str:
+    rows = []
+    for model in ("unicycle", "holonomic"):
+        rec = r.json_file(f"results/mocap_realtime/{model}.json")
+        ref = r.tg(r.episodes(f"results/mocap_realtime/evaluator_{model}/results.json")) * 0.01
+        for latency in sorted({e["latency_ms"] for e in rec["episodes"]}):
+            eps = [e for e in rec["episodes"] if e["latency_ms"] == latency]
+            t = np.array([e["gathering_time"] for e in eps if e["success"]])
+            age = np.array([e["pose_age_ms"]["p99"] for e in eps])
+            rows.append(
+                [
+                    model,
+                    f"{latency:.0f} ms",
+                    r.rate(r.successes(eps), len(eps), 0),
+                    r.mean_std(t, 2),
+                    f"{np.median(age):.1f} ms",
+                    r.mean_std(ref, 2),
+                ]
+            )
+    header = [
+        "herders",
+        "pose latency",
+        "success",
+        "t_g [s]",
+        "pose age p99 (median over episodes)",
+        "evaluator t_g [s], same seeds",
+    ]
+    return (
+        r.table(header, rows)
+        + "\n\n"
+        + sources(base, "results/mocap_realtime/unicycle.json", "results/mocap_realtime/holonomic.json")
+    )
+
+
+TABLES: dict[str, Callable[[str], str]] = {
+    "benchmarks": benchmarks,
+    "core_benchmark": core_benchmark,
+    "fast_preset": fast_preset,
+    "mocap_realtime": mocap_realtime,
+}
