@@ -171,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     for line in problems:
         print(f"check_results: {line}", file=sys.stderr)
     print(
-        f"check_results: {report(entries)}; {'FAILED: ' + str(len(problems)) + ' problems' if problems else 'all checks pass'}"
+        f"check_results: {report(entries)}; " + (f"FAILED: {len(problems)} problems" if problems else "all checks pass")
     )
     return 1 if problems else 0
 

@@ -85,7 +85,8 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if not args.list:
         print(
-            f"render_docs: {'checked' if args.check else 'rendered'}; {len(stale)} page(s) {'stale' if args.check else 'rewritten'}"
+            f"render_docs: {'checked' if args.check else 'rendered'}; "
+            f"{len(stale)} page(s) {'stale' if args.check else 'rewritten'}"
         )
     return 0
 

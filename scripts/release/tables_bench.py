@@ -24,8 +24,10 @@ def kernel_row(base: str) -> list[str]:
     one, many = rows["single row (herder node)"], [x for x in rec["rows"] if x["what"].startswith("batch of ")]
     loop10, loop50 = rows["closed loop 10H-100T C=3, chunk 32"], rows["closed loop 50H-500T C=5, chunk 8"]
     figure = (
-        f"1 row {one['new']:.1f} us (TorchScript {one['old']:.0f} us); batched {min(x['new'] for x in many):.2f}-{max(x['new'] for x in many):.2f} us per row; "
-        f"closed loop 10H-100T {loop10['new']:.1f} us per episode step ({loop10['old']:.1f}), 50H-500T {loop50['new']:.0f} us ({loop50['old']:.0f})"
+        f"1 row {one['new']:.1f} us (TorchScript {one['old']:.0f} us); "
+        f"batched {min(x['new'] for x in many):.2f}-{max(x['new'] for x in many):.2f} us per row; "
+        f"closed loop 10H-100T {loop10['new']:.1f} us per episode step ({loop10['old']:.1f}), "
+        f"50H-500T {loop50['new']:.0f} us ({loop50['old']:.0f})"
     )
     return [
         "policy inference kernel against the TorchScript call",
@@ -37,7 +39,11 @@ def kernel_row(base: str) -> list[str]:
 
 def inference_row(base: str) -> list[str]:
     rec = r.json_file("results/policy_inference.json")["results"]
-    figure = f"kernel, 1 row {1000 * rec['single']['median_ms']:.1f} us median; TorchScript module {1000 * rec['module']['median_ms']:.0f} us; vortex {1000 * rec['vortex']['median_ms']:.0f} us"
+    figure = (
+        f"kernel, 1 row {1000 * rec['single']['median_ms']:.1f} us median; "
+        f"TorchScript module {1000 * rec['module']['median_ms']:.0f} us; "
+        f"vortex {1000 * rec['vortex']['median_ms']:.0f} us"
+    )
     return [
         "inference per herder step",
         cpu(r.json_file("results/policy_inference.json")),
@@ -50,8 +56,12 @@ def core_row(base: str) -> list[str]:
     rec = r.json_file("results/core_benchmark.json")
     res = rec["results"]
     figure = (
-        f"10H-100T closed loop {res['closed_loop_10h100t']['new_us']:.1f} us per episode step (numpy oracle {res['closed_loop_10h100t']['old_us']:.0f}), "
-        f"{res['two_cores']['processes_us']:.1f} us on 2 cores; 50H-500T C=5 {res['closed_loop_50h500t']['new_us']:.0f} us; world step {res['world_step']['new_us']:.0f} us; "
+        f"10H-100T closed loop {res['closed_loop_10h100t']['new_us']:.1f} us per episode step "
+        f"(numpy oracle {res['closed_loop_10h100t']['old_us']:.0f}), "
+        f""
+        f"{res['two_cores']['processes_us']:.1f} us on 2 cores; "
+        f"50H-500T C=5 {res['closed_loop_50h500t']['new_us']:.0f} us; "
+        f"world step {res['world_step']['new_us']:.0f} us; "
         f"process start {res['start']['warm_s']:.1f} s warm, {res['start']['cold_s']:.1f} s cold"
     )
     return ["compiled core against its numpy oracle", cpu(rec), figure, r.link("results/core_benchmark.md", base=base)]
@@ -83,8 +93,10 @@ def fleet_row(base: str) -> list[str]:
         )
 
     figure = (
-        f"lockstep steps/s: 10H-100T {pair('10h_lockstep', 'steps_per_s')}, main job with recorder {pair('10h_main_job', 'steps_per_s')}, "
-        f"100H-1000T {pair('100h_lockstep', 'steps_per_s')}; realtime 10H-100T p99 {pair('10h_realtime', 'latency_ms_p99', 1)} ms, "
+        f"lockstep steps/s: 10H-100T {pair('10h_lockstep', 'steps_per_s')}, "
+        f"main job with recorder {pair('10h_main_job', 'steps_per_s')}, "
+        f"100H-1000T {pair('100h_lockstep', 'steps_per_s')}; "
+        f"realtime 10H-100T p99 {pair('10h_realtime', 'latency_ms_p99', 1)} ms, "
         f"with 2 CPU burners {pair('10h_realtime_burners', 'latency_ms_p99', 1)} ms"
     )
     rec = r.json_file("results/fleet_speed/new.json")
@@ -100,7 +112,8 @@ def step_row(base: str) -> list[str]:
     rec = r.json_file("results/step_breakdown.json")
     res = rec["results"]
     parts = [
-        f"{k} {v['critical path']['old_us']:.0f} -> {v['critical path']['new_us']:.0f} us, {v['publishes']['old']} -> {v['publishes']['new']} publishes"
+        f"{k} {v['critical path']['old_us']:.0f} -> {v['critical path']['new_us']:.0f} us, "
+        f"{v['publishes']['old']} -> {v['publishes']['new']} publishes"
         for k, v in res.items()
     ]
     return [
@@ -128,7 +141,9 @@ def dds_row(base: str) -> list[str]:
     rec = r.json_file("results/dds_publish.json")
     rows = {(x["message"], x["reliability"], x["readers"]): x["median_us"] for x in rec["rows"]}
     figure = (
-        f"TwistStamped {rows[('TwistStamped', 'RELIABLE', 1)]:.0f} us median with a reader ({rows[('TwistStamped', 'RELIABLE', 0)]:.0f} without); "
+        f"TwistStamped {rows[('TwistStamped', 'RELIABLE', 1)]:.0f} us median with a reader "
+        f"({rows[('TwistStamped', 'RELIABLE', 0)]:.0f} without); "
+        f""
         f"10H-100T SwarmState {rows[('SwarmState', 'RELIABLE', 1)]:.0f} us ({rows[('SwarmState', 'RELIABLE', 0)]:.0f})"
     )
     return [
@@ -143,7 +158,9 @@ def training_row(base: str) -> list[str]:
     rec = r.json_file("results/training_throughput.json")
     s = rec["summary"]
     figure = (
-        f"ours as trained {s['ours_as_trained']['median_steps_per_s']:.0f} env steps/s ({s['ours_as_trained']['median_ratio_to_sb3']:.1f}x Stable-Baselines3 {rec['sb3']}), "
+        f"ours as trained {s['ours_as_trained']['median_steps_per_s']:.0f} env steps/s "
+        f"({s['ours_as_trained']['median_ratio_to_sb3']:.1f}x Stable-Baselines3 {rec['sb3']}), "
+        f""
         f"with Table II's layout {s['ours_table_ii']['median_steps_per_s']:.0f}"
     )
     return ["PPO training throughput", cpu(rec), figure, r.link("results/training_throughput.md", base=base)]

@@ -10,7 +10,7 @@ import numpy as np
 
 import records as r
 from shepherd_core.evaluation import herdability_plot
-from tables_paper import NAMES, sources
+from tables_paper import sources
 
 ROBUST = {"policy": "results/robust.json", "vortex": "results/vortex/robust.json"}
 HOLD = "results/hold/hold.json"
