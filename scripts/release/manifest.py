@@ -5,7 +5,9 @@
 
 Checks (run by .ci/run through scripts/check_results):
 - every tracked file under results/ is listed by exactly one entry, and every listed file exists;
-- every listed file is cited by the README or docs/ (its path, or a folder above it under results/);
+- every listed file is cited by the README or docs/ (its path, or a folder above it under results/),
+  and every relative link and every path under results/ or experiments/ that the README
+  and docs/ name leads to a file that exists;
 - no code under results/ (experiment code lives in experiments/);
 - the size budget: results/ <= 8 MB and <= 250 files, experiments/ <= 4 MB, no tracked file over
   1 MB but the front page's animation, the tracked files <= 20 MB in all.
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -99,6 +102,27 @@ def is_cited(path: str, text: str) -> bool:
     return any("/".join(parts[:k]) in text for k in range(2, len(parts) + 1))
 
 
+LINK = re.compile(r"\]\(([^)\s]+)\)")
+NAMED = re.compile(r"(?<![\w./-])((?:results|experiments)/[\w./*-]+)")
+
+
+def dead_links() -> list[str]:
+    """Relative links in the README and docs/ whose target does not exist."""
+    out = []
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        for target in LINK.findall(page.read_text()):
+            if target.startswith(("http://", "https://", "#", "mailto:")):
+                continue
+            path = (page.parent / target.split("#", 1)[0]).resolve()
+            if not path.exists():
+                out.append(f"{page.relative_to(ROOT)}: link to {target}, which does not exist")
+        for named in NAMED.findall(page.read_text()):
+            named = named.rstrip(".,:;")
+            if "*" not in named and not (ROOT / named).exists() and not (ROOT / (named + ".gz")).exists():
+                out.append(f"{page.relative_to(ROOT)}: names {named}, which does not exist")
+    return out
+
+
 def size(paths: list[str]) -> int:
     return sum((ROOT / p).stat().st_size for p in paths if (ROOT / p).is_file())
 
@@ -120,6 +144,7 @@ def check(entries: list[Entry]) -> list[str]:
     problems += [
         f"{f}: code under results/ (experiment code goes to experiments/)" for f in results if f.endswith(CODE_SUFFIXES)
     ]
+    problems += dead_links()
     problems += budget(results)
     return problems
 

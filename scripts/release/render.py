@@ -19,12 +19,18 @@ from collections.abc import Callable
 from pathlib import Path
 
 import tables_bench
+import tables_models
 import tables_paper
 import tables_study
 from manifest import ROOT
 
 BLOCK = re.compile(r"(<!-- render: ([a-z0-9_]+) -->\n)(.*?)(<!-- end render -->)", re.S)
-TABLES: dict[str, Callable[[str], str]] = {**tables_paper.TABLES, **tables_study.TABLES, **tables_bench.TABLES}
+TABLES: dict[str, Callable[[str], str]] = {
+    **tables_paper.TABLES,
+    **tables_study.TABLES,
+    **tables_bench.TABLES,
+    **tables_models.TABLES,
+}
 
 
 def pages() -> list[Path]:

@@ -12,6 +12,11 @@ import records as r
 from tables_paper import sources
 
 
+def md_json(stem: str, base: str) -> str:
+    """Links to a benchmark's table and its JSON record."""
+    return f"{r.link(stem + '.md', base=base)}, {r.link(stem + '.json', base=base)}"
+
+
 def cpu(rec: dict[str, Any]) -> str:
     """The CPU a benchmark record names ('AMD EPYC, 2 cores')."""
     m = rec.get("machine") or (rec.get("machines") or [{}])[0]
@@ -33,7 +38,7 @@ def kernel_row(base: str) -> list[str]:
         "policy inference kernel against the TorchScript call",
         cpu(rec),
         figure,
-        r.link("results/policy_kernel_ab.md", base=base),
+        md_json("results/policy_kernel_ab", base),
     ]
 
 
@@ -48,7 +53,7 @@ def inference_row(base: str) -> list[str]:
         "inference per herder step",
         cpu(r.json_file("results/policy_inference.json")),
         figure,
-        r.link("results/policy_inference.md", base=base),
+        md_json("results/policy_inference", base),
     ]
 
 
@@ -64,7 +69,7 @@ def core_row(base: str) -> list[str]:
         f"world step {res['world_step']['new_us']:.0f} us; "
         f"process start {res['start']['warm_s']:.1f} s warm, {res['start']['cold_s']:.1f} s cold"
     )
-    return ["compiled core against its numpy oracle", cpu(rec), figure, r.link("results/core_benchmark.md", base=base)]
+    return ["compiled core against its numpy oracle", cpu(rec), figure, md_json("results/core_benchmark", base)]
 
 
 def compile_row(base: str) -> list[str]:
@@ -74,7 +79,7 @@ def compile_row(base: str) -> list[str]:
         "kernel compile (`python -m shepherd_core.kernels --warm`)",
         cpu(rec),
         f"{new['cold']:.1f} s cold, {new['warm']:.1f} s warm",
-        r.link("results/compile_cost.md", base=base),
+        md_json("results/compile_cost", base),
     ]
 
 
@@ -104,7 +109,7 @@ def fleet_row(base: str) -> list[str]:
         "ROS fleet speed, per-process answering against per-herder nodes (0b4fb0b)",
         cpu(rec) if "machine" in rec else "AMD EPYC, 2 cores",
         figure,
-        r.link("results/fleet_speed.md", base=base),
+        f"{r.link('results/fleet_speed.md', base=base)}, {r.link('results/fleet_speed/new.json', base=base)}",
     ]
 
 
@@ -120,7 +125,7 @@ def step_row(base: str) -> list[str]:
         "where a lockstep step's time goes (critical path)",
         cpu(rec),
         "; ".join(parts),
-        r.link("results/step_breakdown.md", base=base),
+        md_json("results/step_breakdown", base),
     ]
 
 
@@ -133,7 +138,7 @@ def ros_row(base: str) -> list[str]:
         "ROS lockstep 10H-100T per executor (one herder node each)",
         cpu(rec),
         figure,
-        r.link("results/ros_benchmark.md", base=base),
+        md_json("results/ros_benchmark", base),
     ]
 
 
@@ -150,7 +155,7 @@ def dds_row(base: str) -> list[str]:
         "one rclpy publish, reader in another process",
         cpu(rec),
         figure,
-        r.link("results/dds_publish.md", base=base),
+        md_json("results/dds_publish", base),
     ]
 
 
@@ -163,7 +168,7 @@ def training_row(base: str) -> list[str]:
         f""
         f"with Table II's layout {s['ours_table_ii']['median_steps_per_s']:.0f}"
     )
-    return ["PPO training throughput", cpu(rec), figure, r.link("results/training_throughput.md", base=base)]
+    return ["PPO training throughput", cpu(rec), figure, md_json("results/training_throughput", base)]
 
 
 def bag_rows(base: str) -> list[list[str]]:
