@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import tables_bench
+import tables_front
 import tables_models
 import tables_paper
 import tables_study
@@ -30,6 +31,7 @@ TABLES: dict[str, Callable[[str], str]] = {
     **tables_study.TABLES,
     **tables_bench.TABLES,
     **tables_models.TABLES,
+    **tables_front.TABLES,
 }
 
 

@@ -13,7 +13,7 @@ cone_scale: 1.0
 # p_obs of the trainer's polish phase (the low-noise phase after the main run, ppo.py POLISH):
 # the main phase's remaining failures mostly start in the cone, so the phase sees more of them.
 # Polishing the main run's last snapshot with 0.5 / 0.7 / 0.9: 4988 / 4996 / 4993 of 5000
-# selection episodes, 4975 / 4984 / 4980 within 1200 steps (results/training/polish.md).
+# selection episodes, 4975 / 4984 / 4980 within 1200 steps (experiments/training/polish.md).
 polish_p_obs: 0.7
 # Probability that an episode with its target in the cone starts with the herder 0.2-2 a.u. off
 # the obstacle's goal-side face, within +-0.3 L of its middle (scenario.sample_face_start): the
@@ -49,7 +49,7 @@ effort_scale: 8.0
 # own), the reward of eq. 9 is taken on that target, and the episode ends when all are in the
 # goal. The first target follows the curriculum above; the others are uniform in the disc of
 # cluster_radius a.u. around it (within Omega_0), about the cell a herder of 10H-100T owns.
-# A training that sees target switching (results/unicycle/README.md). 1: the paper's task.
+# A training that sees target switching (experiments/unicycle/README.md). 1: the paper's task.
 targets: 1
 cluster_radius: 8.0   # a.u.
 

@@ -1,7 +1,7 @@
 # shepherd: how a unicycle herder (shepherd.yaml: herder_model: unicycle) turns the holonomic
 # velocity u (a.u./s) that its driving policy, the vortex heuristic or an idle rule commands into
 # (v, omega): shepherd_core/unicycle.py (track). Read by the herder side only (evaluator, herder
-# node); the world integrates (v, omega). Measured: results/unicycle/README.md, docs/real-robots.md.
+# node); the world integrates (v, omega). Measured: experiments/unicycle/README.md, docs/real-robots.md.
 #   law: point_offset: track the point P = (x, y) + offset * (cos theta, sin theta) ahead of the
 #          axle (near-identity / feedback linearisation): v = u . e, omega = (u . n) / offset,
 #          e = (cos theta, sin theta), n = (-sin theta, cos theta); then saturate.
@@ -23,9 +23,9 @@
 #     the network gives is kept).
 law: point_offset
 offset: 0.5               # a.u.
-reverse: true              # with the hysteresis below (results/unicycle/README.md)
+reverse: true              # with the hysteresis below (experiments/unicycle/README.md)
 reverse_hysteresis: 0.5    # flip at 120 deg off the driving direction
 slow_on_turn: false
 heading_gain: 10.0        # 1/s (heading law only)
-observe: offset           # measured best (results/unicycle/README.md)
+observe: offset           # measured best (experiments/unicycle/README.md)
 command_limit: disc
