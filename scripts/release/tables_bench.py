@@ -270,38 +270,47 @@ def fast_preset(base: str) -> str:
     return r.table(["run", "command", "CPU", "first snapshot at 99% of 200 held-out episodes"], rows)
 
 
+def md_rows(rel: str) -> list[list[str]]:
+    """The data rows of the first Markdown table in a record's .md (as its command wrote them)."""
+    lines = [ln for ln in r.path(rel).read_text().splitlines() if ln.startswith("| ")]
+    return [[c.strip() for c in ln.strip("|").split("|")] for ln in lines[2:]]
+
+
+MOCAP_LABEL = {"unicycle": "unicycle, 2.84 rad/s", "holonomic": "holonomic"}
+
+
 def mocap_realtime(base: str) -> str:
     rows = []
-    for model in ("unicycle", "holonomic"):
-        rec = r.json_file(f"results/mocap_realtime/{model}.json")
-        ref = r.tg(r.episodes(f"results/mocap_realtime/evaluator_{model}/results.json")) * 0.01
-        for latency in sorted({e["latency_ms"] for e in rec["episodes"]}):
-            eps = [e for e in rec["episodes"] if e["latency_ms"] == latency]
-            t = np.array([e["gathering_time"] for e in eps if e["success"]])
-            age = np.array([e["pose_age_ms"]["p99"] for e in eps])
-            rows.append(
-                [
-                    model,
-                    f"{latency:.0f} ms",
-                    r.rate(r.successes(eps), len(eps), 0),
-                    r.mean_std(t, 2),
-                    f"{np.median(age):.1f} ms",
-                    r.mean_std(ref, 2),
-                ]
-            )
+    for model, label in MOCAP_LABEL.items():
+        ref = r.episodes(f"results/mocap_realtime/evaluator_{model}/results.json")
+        t = r.tg(ref) * 0.01
+        rows.append(
+            [
+                label,
+                "evaluator (no ROS, no mocap)",
+                len(ref),
+                f"{r.successes(ref)}/{len(ref)}",
+                r.mean_std(t, 2),
+                "-",
+                "-",
+                "-",
+            ]
+        )
+        rows += [[label, *row] for row in md_rows(f"results/mocap_realtime/{model}.md")]
     header = [
         "herders",
         "pose latency",
+        "episodes",
         "success",
-        "t_g [s]",
-        "pose age p99 (median over episodes)",
-        "evaluator t_g [s], same seeds",
+        "t_g [s] (successful)",
+        "pose age p50 / p99 [ms]",
+        "dropped poses",
+        "missed periods",
     ]
-    return (
-        r.table(header, rows)
-        + "\n\n"
-        + sources(base, "results/mocap_realtime/unicycle.json", "results/mocap_realtime/holonomic.json")
-    )
+    records = [f"results/mocap_realtime/{m}.md" for m in MOCAP_LABEL] + [
+        f"results/mocap_realtime/evaluator_{m}/results.json" for m in MOCAP_LABEL
+    ]
+    return r.table(header, rows) + "\n\n" + sources(base, *records)
 
 
 TABLES: dict[str, Callable[[str], str]] = {

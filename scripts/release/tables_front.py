@@ -25,15 +25,26 @@ def robust_row(label: str, part: str, match: Callable[[dict[str, Any]], bool], b
     for name in ("policy", "vortex"):
         c = next(c for c in study.robust_cells(name)[part] if match(c["setup"]))
         out.append(cell(c["controllers"][name]))
-    return out + [r.link(study.ROBUST["policy"], "policy", base) + ", " + r.link(study.ROBUST["vortex"], "vortex", base)]
+    return out + [
+        r.link(study.ROBUST["policy"], "policy", base) + ", " + r.link(study.ROBUST["vortex"], "vortex", base)
+    ]
 
 
 def validation_rows(base: str) -> list[list[str]]:
     rows = []
-    for label, rel in (("1H-1T, seeds 0..999, 2000-step limit (paper: 99.3% / 96.5%)", paper.VALIDATION),
-                       ("1H-1T, held-out seeds 2000000..2002999", paper.HELDOUT)):
+    for label, rel in (
+        ("1H-1T, seeds 0..999, 2000-step limit (paper: 99.3% / 96.5%)", paper.VALIDATION),
+        ("1H-1T, held-out seeds 2000000..2002999", paper.HELDOUT),
+    ):
         ctrl = r.report(rel)["controllers"]
-        rows.append([label, cell(ctrl["policy"]["summary"], True), cell(ctrl["vortex"]["summary"], True), r.link(rel, None, base)])
+        rows.append(
+            [
+                label,
+                cell(ctrl["policy"]["summary"], True),
+                cell(ctrl["vortex"]["summary"], True),
+                r.link(rel, None, base),
+            ]
+        )
     return rows
 
 
@@ -68,35 +79,66 @@ def open_field_row(base: str) -> list[str]:
 def herdability_row(base: str) -> list[str]:
     ours = dict(study.herdability_plot.boundary(r.json_file("results/open_field/sincro_walls/herdability_policy.json")))
     theirs = {k: study.herdability_plot.sincro_smallest("SINCRO PPO", k) for k in ours}
-    resolved = [k for k in ours if theirs[k] is not None and theirs[k] > 2 and ours[k] is not None]  # their grid starts at N = 2
+    resolved = [
+        k for k in ours if theirs[k] is not None and theirs[k] > 2 and ours[k] is not None
+    ]  # their grid starts at N = 2
     fewer = sum(ours[k] < theirs[k] for k in resolved)
     at_most = sum(ours[k] <= theirs[k] for k in resolved)
-    text = (f"smallest N at most their PPO's at {at_most} of {len(resolved)} sqrt(M) where their grid resolves it, one or more fewer at {fewer}; "
-            f"N = {ours[10]} for 100 targets, {ours[25]} for 625")
-    return ["herdability, the SINCRO group's setting (C = 0, D = 1, walls, their cap and criterion), E = 20 per cell", text, "",
-            r.link("results/open_field/herdability_sincro_walls.md", None, base)]
+    text = (
+        f"smallest N at most their PPO's at {at_most} of {len(resolved)} sqrt(M) where their grid resolves it, one or more fewer at {fewer}; "
+        f"N = {ours[10]} for 100 targets, {ours[25]} for 625"
+    )
+    return [
+        "herdability, the SINCRO group's setting (C = 0, D = 1, walls, their cap and criterion), E = 20 per cell",
+        text,
+        "",
+        r.link("results/open_field/herdability_sincro_walls.md", None, base),
+    ]
 
 
 def ros_rows(base: str) -> list[list[str]]:
     eps = r.json_file(study.AGREEMENT[0])
     gathered = sum(e["batch_success"] for e in eps)
-    agree = [f"ROS lockstep = batch evaluator, 10H-100T C=3, seeds {r.seeds(eps)}",
-             f"{sum(e['agree'] for e in eps)}/{len(eps)} agree (success, t_g step, final chi, path); {gathered} of them gathered", "",
-             r.link(study.AGREEMENT[0].replace(".json", ".md"), None, base)]
+    agree = [
+        f"ROS lockstep = batch evaluator, 10H-100T C=3, seeds {r.seeds(eps)}",
+        f"{sum(e['agree'] for e in eps)}/{len(eps)} agree (success, t_g step, final chi, path); {gathered} of them gathered",
+        "",
+        r.link(study.AGREEMENT[0].replace(".json", ".md"), None, base),
+    ]
     _, new = fleet_runs()
-    speed = ["ROS speed, lockstep (one parse and one batched decision per herder process)",
-             f"10H-100T {new['10h_lockstep']['steps_per_s']:.0f} steps/s, 100H-1000T {new['100h_lockstep']['steps_per_s']:.0f} steps/s", "",
-             r.link("results/fleet_speed.md", None, base)]
+    speed = [
+        "ROS speed, lockstep (one parse and one batched decision per herder process)",
+        f"10H-100T {new['10h_lockstep']['steps_per_s']:.0f} steps/s, 100H-1000T {new['100h_lockstep']['steps_per_s']:.0f} steps/s",
+        "",
+        r.link("results/fleet_speed.md", None, base),
+    ]
     return [agree, speed]
 
 
 def headline(base: str) -> str:
     rows = [*validation_rows(base), multi_row(base)]
-    rows.append(robust_row("10H-100T C=3, seeds 0..999, idle rule `follow`", "ablation", lambda s: s["herding"]["idle_behavior"] == "follow", base))
-    rows.append(robust_row("5 of 10 herders lost at 10 s (10H-100T C=3, `follow`)", "loss", lambda s: s["kill"] == 5, base))
+    rows.append(
+        robust_row(
+            "10H-100T C=3, seeds 0..999, idle rule `follow`",
+            "ablation",
+            lambda s: s["herding"]["idle_behavior"] == "follow",
+            base,
+        )
+    )
+    rows.append(
+        robust_row("5 of 10 herders lost at 10 s (10H-100T C=3, `follow`)", "loss", lambda s: s["kill"] == 5, base)
+    )
     rows.append(robust_row("100H-1000T C=3 (`follow`)", "scale", lambda s: s["herders"] == 100, base))
-    rows.append(robust_row("sensing radius xi = 5 (10H-100T C=3, `follow`)", "sensing", lambda s: s["sensing_radius"] == 5, base))
-    rows.append(robust_row("sensing radius xi = 2.5 (10H-100T C=3, `follow`)", "sensing", lambda s: s["sensing_radius"] == 2.5, base))
+    rows.append(
+        robust_row(
+            "sensing radius xi = 5 (10H-100T C=3, `follow`)", "sensing", lambda s: s["sensing_radius"] == 5, base
+        )
+    )
+    rows.append(
+        robust_row(
+            "sensing radius xi = 2.5 (10H-100T C=3, `follow`)", "sensing", lambda s: s["sensing_radius"] == 2.5, base
+        )
+    )
     rows += [sensing_memory_row(base), open_field_row(base), herdability_row(base), *ros_rows(base)]
     return r.table(["result", "learned policy", "vortex heuristic", "record"], rows)
 
