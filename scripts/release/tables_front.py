@@ -85,7 +85,8 @@ def herdability_row(base: str) -> list[str]:
     fewer = sum(ours[k] < theirs[k] for k in resolved)
     at_most = sum(ours[k] <= theirs[k] for k in resolved)
     text = (
-        f"smallest N at most their PPO's at {at_most} of {len(resolved)} sqrt(M) where their grid resolves it, one or more fewer at {fewer}; "
+        f"smallest N at most their PPO's at {at_most} of {len(resolved)} sqrt(M) where their grid resolves it, "
+        f"one or more fewer at {fewer}; "
         f"N = {ours[10]} for 100 targets, {ours[25]} for 625"
     )
     return [
@@ -101,14 +102,16 @@ def ros_rows(base: str) -> list[list[str]]:
     gathered = sum(e["batch_success"] for e in eps)
     agree = [
         f"ROS lockstep = batch evaluator, 10H-100T C=3, seeds {r.seeds(eps)}",
-        f"{sum(e['agree'] for e in eps)}/{len(eps)} agree (success, t_g step, final chi, path); {gathered} of them gathered",
+        f"{sum(e['agree'] for e in eps)}/{len(eps)} agree (success, t_g step, final chi, path); "
+        f"{gathered} of them gathered",
         "",
         r.link(study.AGREEMENT[0].replace(".json", ".md"), None, base),
     ]
     _, new = fleet_runs()
     speed = [
         "ROS speed, lockstep (one parse and one batched decision per herder process)",
-        f"10H-100T {new['10h_lockstep']['steps_per_s']:.0f} steps/s, 100H-1000T {new['100h_lockstep']['steps_per_s']:.0f} steps/s",
+        f"10H-100T {new['10h_lockstep']['steps_per_s']:.0f} steps/s, "
+        f"100H-1000T {new['100h_lockstep']['steps_per_s']:.0f} steps/s",
         "",
         r.link("results/fleet_speed.md", None, base),
     ]
