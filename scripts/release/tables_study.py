@@ -254,3 +254,69 @@ TABLES: dict[str, Callable[[str], str]] = {
     "herdability_ours": herdability_ours,
     "agreement": agreement,
 }
+
+
+UNICYCLE = "experiments/unicycle/records"
+UNICYCLE_ROWS = (  # (herders, tracking, record, held-out record)
+    ("holonomic (the paper's)", "-", "holonomic_10h100t", "holonomic_10h100t_heldout"),
+    ("unicycle, omega_max 2.84", "point offset l = 0.5, observe axle (plain)", "plain_w284_10h100t", None),
+    ("unicycle, omega_max 2.84", "plain + reverse", "reverse_w284_10h100t", None),
+    ("unicycle, omega_max 2.84", "plain + slow_on_turn", "slow_w284_10h100t", None),
+    (
+        "unicycle, omega_max 2.84",
+        "point offset l = 0.5, observe offset (box limit, no reverse)",
+        "best_w284_10h100t",
+        "best_w284_10h100t_heldout",
+    ),
+    (
+        "unicycle, omega_max 2.84",
+        "**+ reverse, hysteresis 0.5, disc limit** (default)",
+        "revdisc_w284_10h100t",
+        "revdisc_w284_10h100t_heldout",
+    ),
+    ("unicycle, omega_max 2.84", "observe offset + disc limit (no reverse)", "disc_w284_10h100t", None),
+    ("unicycle, omega_max 2.84", "observe offset + reverse, hysteresis 0.5 (box limit)", "revbox_w284_10h100t", None),
+    ("unicycle, omega_max 2.84", "point offset l = 0.35, observe offset", "offset035_w284_10h100t", None),
+    ("unicycle, omega_max 2.84", "heading law (gain 10/s), observe offset", "heading_w284_10h100t", None),
+    (
+        "unicycle, omega_max 2.84, v_max 11.31",
+        "point offset l = 0.5, observe offset (box limit, no reverse)",
+        "speed113_w284_10h100t",
+        None,
+    ),
+    ("unicycle, omega_max 1.0", "point offset l = 0.5, observe offset", "best_w1_10h100t", None),
+    ("unicycle, omega_max 1.0", "the default (reverse, hysteresis, disc)", "revdisc_w1_10h100t", None),
+    ("unicycle, omega_max 1.0", "plain", "plain_w1_10h100t", None),
+)
+
+
+def summary_row(name: str) -> dict[str, str]:
+    """{metric: value} of the policy column of an evaluator summary.md."""
+    lines = [ln for ln in r.path(f"{UNICYCLE}/{name}/summary.md").read_text().splitlines() if ln.startswith("| ")]
+    return {c[0]: c[1] for c in ([x.strip() for x in ln.strip("|").split("|")] for ln in lines[2:])}
+
+
+def mean_of(stat: str) -> float | None:
+    return float(stat.split(" ± ")[0]) if " ± " in stat else None
+
+
+def unicycle_laws(base: str) -> str:
+    ref, ref_heldout = (
+        mean_of(summary_row(n)["t_g [s], successes"]) for n in ("holonomic_10h100t", "holonomic_10h100t_heldout")
+    )
+    rows = []
+    for herders, tracking, name, heldout in UNICYCLE_ROWS:
+        s = summary_row(name)
+        t = mean_of(s["t_g [s], successes"])
+        ratio = f"{t / ref:.2f}x" if t else "-"
+        if heldout:
+            ratio += f" (held-out seeds 1000..1199: {mean_of(summary_row(heldout)['t_g [s], successes']) / ref_heldout:.2f}x)"
+        rows.append([herders, tracking, s["success rate"].split(" ")[0], s["t_g [s], successes"] if t else "-", ratio])
+    header = ["herders", "tracking", "success", "t_g [s]", "t_g / holonomic"]
+    return (
+        r.table(header, rows)
+        + f"\n\nRecords: the `summary.md` of each folder under {r.link(UNICYCLE + '/', UNICYCLE, base)}."
+    )
+
+
+TABLES["unicycle_laws"] = unicycle_laws
