@@ -310,7 +310,8 @@ def unicycle_laws(base: str) -> str:
         t = mean_of(s["t_g [s], successes"])
         ratio = f"{t / ref:.2f}x" if t else "-"
         if heldout:
-            ratio += f" (held-out seeds 1000..1199: {mean_of(summary_row(heldout)['t_g [s], successes']) / ref_heldout:.2f}x)"
+            held = mean_of(summary_row(heldout)["t_g [s], successes"]) / ref_heldout
+            ratio += f" (held-out seeds 1000..1199: {held:.2f}x)"
         rows.append([herders, tracking, s["success rate"].split(" ")[0], s["t_g [s], successes"] if t else "-", ratio])
     header = ["herders", "tracking", "success", "t_g [s]", "t_g / holonomic"]
     return (
