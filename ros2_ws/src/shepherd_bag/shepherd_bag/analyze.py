@@ -25,28 +25,27 @@ import argparse
 import json
 import math
 import sys
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from shepherd_sim import conversions, topics
+from shepherd_sim import conversions
 from shepherd_bag.bag import (
     RECORDING_METADATA,
     RECOVERY_METADATA,
     RUN_METADATA,
     BagError,
-    iter_decoded,
     mcap_path,
     read_metadata,
     truncation,
 )
 from shepherd_bag.animate import animate_episodes, hold_start
+from shepherd_bag.episodes import EpisodeRecording, load_episodes, load_params_from_bag
 from shepherd_core.animation import add_animation_arguments, animation_options
 from shepherd_core.hold import HOLD_KEYS, HoldTracker, hold_steps_of
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
-from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.params import Params, ParamsError
 from shepherd_core.plotting import (
     draw_domain,
     draw_goal,
@@ -69,75 +68,6 @@ COMPARED = (
     *HOLD_KEYS,  # compared where the other side has them (the world's metrics of a run with hold_s > 0)
 )
 REL_TOL = 1e-12  # "equal": identical up to float printing; in practice the values are bit-identical
-
-
-@dataclass
-class EpisodeRecording:
-    """One episode as recorded. Arrays over the K+1 recorded steps: herders (K+1, N, 2), targets (K+1, M, 2)."""
-
-    episode: int
-    steps: np.ndarray  # (K+1,) step indices as recorded, sorted
-    t: np.ndarray  # (K+1,) s
-    herders: np.ndarray
-    targets: np.ndarray
-    chi: np.ndarray  # (K+1,) as the world published it
-    obstacles: Any = None  # decoded ObstacleSet of this episode, or None
-    status: Any = None  # decoded done=true EpisodeStatus, or None
-    duplicates: int = 0
-    missing: list[int] = field(default_factory=list)
-    active: np.ndarray | None = None  # (K+1, N) herder_active as recorded
-
-
-def load_params_from_bag(bag: str | Path) -> tuple[Params, dict]:
-    """The run's Params (``params`` of the shepherd_run record; packaged defaults if absent) and run info."""
-    meta = read_metadata(bag, RUN_METADATA)
-    info = json.loads(meta.get("run_info_json", "{}"))
-    raw = info.get("params") or json.loads(meta.get("params_json", "{}"))
-    return (load_params(**raw) if raw else load_params()), info
-
-
-def load_episodes(bag: str | Path) -> list[EpisodeRecording]:
-    """Group the recorded SwarmStates by episode (sorted by step) with their obstacles and final status."""
-    states: dict[int, dict[int, Any]] = {}
-    duplicates: dict[int, int] = {}
-    obstacles: list[Any] = []
-    done: dict[int, Any] = {}
-    for topic, _, msg in iter_decoded(bag, [topics.STATE, topics.OBSTACLES, topics.STATUS]):
-        if topic == topics.STATE:
-            state = conversions.swarm_arrays(msg)
-            per = states.setdefault(state.episode, {})
-            if state.step in per:
-                duplicates[state.episode] = duplicates.get(state.episode, 0) + 1
-            per[state.step] = state
-        elif topic == topics.OBSTACLES:
-            obstacles.append(msg)
-        elif msg.done:
-            done[int(msg.episode)] = msg
-    episodes = []
-    for e in sorted(states):
-        by_step = states[e]
-        steps = np.array(sorted(by_step))
-        recorded = [by_step[k] for k in steps]
-        # The ObstacleSet of an episode is published at its start, stamped like its step-0 state.
-        obs = next((o for o in obstacles if conversions.stamp_to_ns(o.header.stamp) == recorded[0].stamp_ns), None)
-        if obs is None and len(obstacles) == len(states):
-            obs = obstacles[sorted(states).index(e)]
-        episodes.append(
-            EpisodeRecording(
-                episode=e,
-                steps=steps,
-                t=np.array([m.t for m in recorded]),
-                herders=np.stack([m.herders for m in recorded]),
-                targets=np.stack([m.targets for m in recorded]),
-                chi=np.array([m.chi for m in recorded]),
-                obstacles=obs,
-                status=done.get(e),
-                duplicates=duplicates.get(e, 0),
-                missing=sorted(set(range(int(steps[-1]) + 1)) - set(steps.tolist())),
-                active=np.stack([m.herder_active for m in recorded]),
-            )
-        )
-    return episodes
 
 
 def recompute(

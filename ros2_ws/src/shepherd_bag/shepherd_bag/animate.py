@@ -20,7 +20,7 @@ from shepherd_core.params import Params
 from shepherd_sim import conversions
 
 if TYPE_CHECKING:
-    from shepherd_bag.analyze import EpisodeRecording
+    from shepherd_bag.episodes import EpisodeRecording
 
 
 def run_sensing_radius(info: dict) -> float | None:

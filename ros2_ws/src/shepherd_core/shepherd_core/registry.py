@@ -199,7 +199,7 @@ register_idle_rule(
     IdleRuleSpec(
         "search",
         "contain; seeing nothing, visit the cells its own coverage map has not seen for search_stale s, else fence",
-        "shepherd_core.idle_rules:search",
+        "shepherd_core.search_rule:search",
         {
             **_CONTAIN_SETTINGS,
             "search_stale": (0.0, float("inf"), True),
@@ -213,7 +213,7 @@ register_idle_rule(
             "search_outward": (0.0, float("inf"), True),
             "search_box_speed": (0.0, 1.0, True),
         },
-        warm="shepherd_core.idle_rules:warm_search",
+        warm="shepherd_core.search_rule:warm_search",
         memory="shepherd_core.search_memory:new_memory",
     )
 )

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from shepherd_core.evaluation.validation import wilson_interval
+from shepherd_core.evaluation.intervals import wilson_interval
 from shepherd_core.paths import repo_root
 
 RESULT_NAMES = ("results.json", "episodes.json")

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from shepherd_core.evaluation.evaluate import read_results
-from shepherd_core.evaluation.validation import wilson_interval
+from shepherd_core.evaluation.intervals import wilson_interval
 
 
 def pool(root: Path) -> dict[tuple[int, int, int, str], dict[str, Any]]:

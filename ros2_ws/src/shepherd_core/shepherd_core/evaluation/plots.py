@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from shepherd_core import registry
-from shepherd_core.evaluation.validation import COMPARED
+from shepherd_core.evaluation.episodes_1h1t import COMPARED
 from shepherd_core.learn.export import progress_wall
 from shepherd_core.learn.ppo import POLISH_DIR
 from shepherd_core.params import Params

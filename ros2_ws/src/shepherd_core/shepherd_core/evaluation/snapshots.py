@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from shepherd_core.controllers.policy import DeterministicActor, Policy, kernel_policy
-from shepherd_core.evaluation.validation import P_OBS, run_episodes, success_count
+from shepherd_core.evaluation.episodes_1h1t import P_OBS, run_episodes, success_count
 from shepherd_core.learn.export import load_agent, progress_wall, run_snapshots, snapshot_steps
 from shepherd_core.machine import machine_info
 from shepherd_core.provenance import describe

@@ -33,7 +33,6 @@ import torch
 from shepherd_core import registry
 from shepherd_core.machine import machine_info
 from shepherd_core.provenance import describe
-from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.params import (
     Params,
     ParamsError,
@@ -43,11 +42,18 @@ from shepherd_core.params import (
     load_tracking,
     load_training,
 )
-from shepherd_core.rollout import run_batch, trajectory
-from shepherd_core.scenario import ScenarioError, cone_half_angle, in_cone
+from shepherd_core.scenario import ScenarioError, cone_half_angle
 from shepherd_core.selection import Controller
-from shepherd_core.sim import BatchSim
 
+from shepherd_core.evaluation.episodes_1h1t import (
+    COMPARED,
+    P_OBS,
+    initial_conditions,
+    record_trajectory,
+    run_episodes,
+    success_count,
+)
+from shepherd_core.evaluation.intervals import wilson_interval
 from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize, warn_tracking_mismatch
 from shepherd_core.controllers.policy import Policy, PolicyError, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
@@ -56,111 +62,11 @@ from shepherd_core.paths import default_model_path
 DEFAULT_MODEL = default_model_path()
 DEFAULT_OUT = Path("results/1h1t")
 PAPER_SUCCESS = {"policy": 0.993, "vortex": 0.965}
-COMPARED = ("policy", "vortex")  # the paper's comparison (Sec. VI.A): the learned policy against the vortex baseline
 REGRESSION_SEEDS = list(range(50))  # the committed-model regression guard (tests/test_committed_model.py)
-P_OBS = 0.5
 LIMITS = (1200, 1500, 2000, 2500, 3000)  # episode limits [steps] of the summary's success-by-limit table
 
 
-# --- running episodes ------------------------------------------------------------------------
-
-
-def run_episodes(
-    controller: Controller,
-    params: Params,
-    training: TrainingConfig,
-    seeds: Sequence[int],
-    p_obs: float = P_OBS,
-    max_steps: int | None = None,
-    chunk: int = 250,
-    desc: str | None = None,
-    progress: bool = True,
-    tracking: TrackingConfig | None = None,
-) -> list[EpisodeSummary]:
-    """1H-1T episodes with ``seeds`` under ``controller``, ``chunk`` per BatchSim; one summary per seed, in order.
-    ``tracking``: the unicycles' law (None: the packaged unicycle.yaml; unused for holonomic herders)."""
-    from tqdm import tqdm
-
-    seeds = list(seeds)
-    out: list[EpisodeSummary] = []
-    with tqdm(total=len(seeds), desc=desc, unit="ep", disable=not progress, dynamic_ncols=True, leave=False) as bar:
-        for i in range(0, len(seeds), chunk):
-            sim = BatchSim.sample_1h1t(params, training, seeds[i : i + chunk], p_obs, max_steps)
-            out += run_batch(sim, controller, tracking=tracking)
-            bar.update(sim.size)
-    return out
-
-
-def initial_conditions(
-    params: Params, training: TrainingConfig, seeds: Sequence[int], p_obs: float = P_OBS
-) -> list[dict[str, Any]]:
-    """Per seed: herder, target and obstacle centre at t = 0 (a.u.) and whether the target starts in the cone."""
-    sim = BatchSim.sample_1h1t(params, training, list(seeds), p_obs)
-    records = []
-    for b, seed in enumerate(sim.seeds):
-        center = sim.obstacles.centers[b, 0]
-        target = sim.targets[b, 0]
-        records.append(
-            {
-                "seed": int(seed),
-                "herder": sim.herders[b, 0].tolist(),
-                "target": target.tolist(),
-                "obstacle": center.tolist(),
-                "in_cone": bool(in_cone(target[None], center, params, training.cone_scale)[0]),
-            }
-        )
-    return records
-
-
-def record_trajectory(
-    controller: Controller,
-    params: Params,
-    training: TrainingConfig,
-    seed: int,
-    p_obs: float = P_OBS,
-    max_steps: int | None = None,
-    tracking: TrackingConfig | None = None,
-) -> dict[str, Any]:
-    """Herder and target paths (K+1, 2) of one episode (the same episode as in a batch, bit for bit)."""
-    sim = BatchSim.sample_1h1t(params, training, [seed], p_obs, max_steps)
-    path = trajectory()
-    summary = run_batch(sim, controller, on_step=path, tracking=tracking)[0]
-    herders, targets = (np.array(v) for v in zip(*path.values))  # (K+1, 1, 2) each
-    return {
-        "herder": herders[:, 0],
-        "target": targets[:, 0],
-        "center": sim.obstacles.centers[0, 0],
-        "yaw": float(sim.obstacles.yaw[0, 0]),
-        "summary": summary,
-    }
-
-
-def success_count(
-    controller: Controller,
-    params: Params,
-    training: TrainingConfig,
-    seeds: Sequence[int],
-    p_obs: float = P_OBS,
-    max_steps: int | None = None,
-    progress: bool = False,
-) -> int:
-    """Number of successful episodes among ``seeds``."""
-    return sum(
-        s.success for s in run_episodes(controller, params, training, seeds, p_obs, max_steps, progress=progress)
-    )
-
-
 # --- statistics ------------------------------------------------------------------------------
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95% Wilson score interval of a binomial proportion."""
-    if n == 0:
-        return (math.nan, math.nan)
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def paired_t_g(policy: list[dict[str, Any]], vortex: list[dict[str, Any]]) -> dict[str, Any]:
