@@ -116,7 +116,7 @@ def test_bad_input_is_one_line(bad, says, tmp_path, capsys):
 
 
 def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys, monkeypatch):
-    from shepherd_core.evaluation import studies
+    from shepherd_core.studies import sweeps
 
     argv = [
         "scaling",
@@ -136,7 +136,7 @@ def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys
         str(tmp_path),
         "--no-progress",
     ]
-    assert studies.main(argv) == 0
+    assert sweeps.main(argv) == 0
     table = json.loads((tmp_path / "scaling.json").read_text())
     assert table["provenance"]["source_sha256"] == source_sha256()
     assert [
@@ -158,16 +158,16 @@ def test_scaling_study_tables_its_cells_and_reuses_them(tmp_path, policy, capsys
     for png in ("scaling_success.png", "scaling_tg.png"):
         assert (tmp_path / png).stat().st_size > 0
     capsys.readouterr()
-    assert studies.main(argv) == 0  # same code and setup: every cell is reused, same table
+    assert sweeps.main(argv) == 0  # same code and setup: every cell is reused, same table
     assert capsys.readouterr().err.count("reusing") == 2
     assert json.loads((tmp_path / "scaling.json").read_text())["cells"] == table["cells"]
-    monkeypatch.setattr(studies, "source_sha256", lambda: "0" * 64)  # other code: nothing is reused
-    assert studies.main(argv) == 0
+    monkeypatch.setattr(sweeps, "source_sha256", lambda: "0" * 64)  # other code: nothing is reused
+    assert sweeps.main(argv) == 0
     assert "reusing" not in capsys.readouterr().err
 
 
 def test_sensing_study_rows_follow_xi(tmp_path, policy):
-    from shepherd_core.evaluation.studies import main as study
+    from shepherd_core.studies.sweeps import main as study
 
     argv = [
         "sensing",
@@ -270,7 +270,7 @@ def test_representative_episode_is_median_success(tmp_path):
 
 
 def test_robust_study_run_by_parts_keeps_the_other_parts(tmp_path):
-    from shepherd_core.evaluation.studies import main as study
+    from shepherd_core.studies.sweeps import main as study
 
     common = [
         "--fraction",

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from shepherd_core.evaluation import failures
+from shepherd_core.studies import failures
 from shepherd_core.params import load_params
 
 

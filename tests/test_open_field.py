@@ -11,7 +11,7 @@ import pytest
 
 from shepherd_core import registry
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.evaluation import herdability
+from shepherd_core.studies import herdability
 from shepherd_core.evaluation.evaluate import main as evaluate_main
 from shepherd_core.geometry import Obstacles
 from shepherd_core.open_field import virtual_obstacle
@@ -167,7 +167,7 @@ def test_map_records_the_peak_chi_and_its_criterion(tmp_path):
 def test_herdability_table_and_heatmap_compare_with_their_digitized_boundary(tmp_path):
     """The table puts our smallest N beside theirs (digitized from their figure) and their legend's
     fits moved out of index coordinates (N - 2 = a (sqrt(M) - 2) + b); the heatmap is written."""
-    from shepherd_core.evaluation import herdability_plot as hp
+    from shepherd_core.studies import herdability_plot as hp
 
     a, b_index = 0.70, -0.46  # their legend, PPO
     assert hp.SINCRO_FITS["SINCRO PPO"] == pytest.approx((a, b_index + 2 - 2 * a))
@@ -177,7 +177,7 @@ def test_herdability_table_and_heatmap_compare_with_their_digitized_boundary(tmp
         for n in (6, 7)
     ]
     setup = {"criterion": "sincro", "herders_max": 25, "episodes": 20, "max_steps": 100000, "model": "m.pt"}
-    report = {"command": "python -m shepherd_core.evaluation.herdability ...", "setup": setup, "probes": probes}
+    report = {"command": "python -m shepherd_core.studies.herdability ...", "setup": setup, "probes": probes}
     maps = {"policy": {**report, "smallest_team": {"10": 7}}}
     text = hp.table(maps, "title")
     assert "| 10 | 100 | 7 | 9 (8.5) | 8 (7.1) |" in text
@@ -185,15 +185,20 @@ def test_herdability_table_and_heatmap_compare_with_their_digitized_boundary(tmp
     assert (tmp_path / "map.png").stat().st_size > 0
 
 
-def test_herdability_plot_holds_the_digitized_boundaries_of_their_map():
-    """SINCRO_SMALLEST_N is their_map.json's smallest N (digitize.py's output), not a second reading."""
-    from pathlib import Path
+def test_herdability_plot_loads_their_digitized_boundaries_from_the_package_data(tmp_path):
+    """Their smallest N per sqrt(M) = 2..25 comes from the packaged their_map.json; a map whose
+    roots are not consecutive from 2 is refused."""
+    from shepherd_core.studies import herdability_plot as hp
 
-    from shepherd_core.evaluation import herdability_plot as hp
-
-    digitized = json.loads(
-        (Path(__file__).parents[1] / "results/open_field/sincro_reference/their_map.json").read_text()
+    assert hp.THEIR_MAP.is_file()
+    smallest = hp.sincro_smallest_n()
+    assert set(smallest) == set(hp.SINCRO_FITS)
+    assert all(len(values) == 24 for values in smallest.values())  # sqrt(M) = 2..25
+    assert (
+        smallest["SINCRO rule"][:3] == (2, 3, 3)
+        and hp.sincro_smallest("SINCRO rule", 25) == smallest["SINCRO rule"][-1]
     )
-    for label, key in (("SINCRO rule", "rule"), ("SINCRO PPO", "ppo")):
-        smallest = digitized[key]["smallest_n"]
-        assert hp.SINCRO_SMALLEST_N[label] == tuple(smallest[str(r)] for r in range(2, 26))
+    gap = tmp_path / "their_map.json"
+    gap.write_text(json.dumps({key: {"smallest_n": {"2": 2, "4": 3}} for key in hp.SINCRO_KEYS.values()}))
+    with pytest.raises(ValueError, match="consecutive"):
+        hp.sincro_smallest_n(gap)

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from shepherd_core.evaluation import stall
+from shepherd_core.studies import stall
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.params import load_herding, load_params
 from shepherd_core.provenance import source_sha256

@@ -11,7 +11,7 @@ setup(
     name=package_name,
     version="0.2.0",
     packages=find_packages(exclude=["test", "tests"]),
-    package_data={package_name: ["config/*.yaml"]},
+    package_data={package_name: ["config/*.yaml", "studies/sincro_reference/*.json"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),

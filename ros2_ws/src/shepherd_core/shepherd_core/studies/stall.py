@@ -8,7 +8,7 @@ pushes targets back out), how many herders see it (within xi; unlimited sensing:
 fraction of such target-steps that no herder sees, and the idle herders' distance from the goal
 centre.
 
-Usage: python -m shepherd_core.evaluation.stall --herders 20 --targets 200 --obstacles 1 --seed 0 [--steps 8000]
+Usage: python -m shepherd_core.studies.stall --herders 20 --targets 200 --obstacles 1 --seed 0 [--steps 8000]
        [--sensing-radius XI] [--idle-behavior goal_rim|follow]
 """
 

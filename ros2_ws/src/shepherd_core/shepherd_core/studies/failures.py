@@ -8,8 +8,8 @@ otherwise (too slow). For each failure it also records on which side of the obst
 ends (``goal side``: between the goal and the obstacle's centre, along the goal-to-centre ray)
 and whether the target started in the cone behind the obstacle.
 
-Usage: python -m shepherd_core.evaluation.failures --model models/driving_policy.pt --seeds 359,368
-       python -m shepherd_core.evaluation.failures --model M --from results/1h1t/episodes.json
+Usage: python -m shepherd_core.studies.failures --model models/driving_policy.pt --seeds 359,368
+       python -m shepherd_core.studies.failures --model M --from results/1h1t/episodes.json
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from shepherd_core.params import Params, ParamsError, TrainingConfig, load_param
 from shepherd_core.provenance import provenance
 from shepherd_core.selection import Controller
 
-from shepherd_core.evaluation.validation import initial_conditions, record_trajectory
+from shepherd_core.evaluation.episodes_1h1t import initial_conditions, record_trajectory
 
 
 def classify(
@@ -81,9 +81,7 @@ def failed_seeds(episodes_json: Path, controller: str) -> list[int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m shepherd_core.evaluation.failures", description=__doc__.splitlines()[0]
-    )
+    ap = argparse.ArgumentParser(prog="python -m shepherd_core.studies.failures", description=__doc__.splitlines()[0])
     ap.add_argument("--model", required=True, help="TorchScript policy")
     group = ap.add_mutually_exclusive_group(required=True)
     group.add_argument("--seeds", help="comma-separated 1H-1T seeds")

@@ -1,4 +1,4 @@
-"""The hold study's report: ``python -m shepherd_core.evaluation.hold_report results/hold``.
+"""The hold study's report: ``python -m shepherd_core.studies.hold_report results/hold``.
 
 Reads every ``<root>/<cell>/s<first>/results.json`` (blocks of seeds written by
 ``results/hold/run.sh``, one evaluator run each, controller ``policy``), merges each cell's
@@ -147,11 +147,11 @@ def plot_quality(cells: dict[str, list[dict]], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m shepherd_core.evaluation.hold_report", description=__doc__.splitlines()[0]
+        prog="python -m shepherd_core.studies.hold_report", description=__doc__.splitlines()[0]
     )
     ap.add_argument("root", type=Path, help="folder of the cells (results/hold)")
     args = ap.parse_args(argv)
-    command = "python -m shepherd_core.evaluation.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m shepherd_core.studies.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
     try:
         cells = {
             c.name: load_cell(c) for c in sorted(args.root.iterdir()) if c.is_dir() and any(c.glob("s*/results.json"))

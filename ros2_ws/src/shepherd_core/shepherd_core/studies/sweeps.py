@@ -1,8 +1,8 @@
 """Studies beyond the paper, built on the batch evaluator: scaling in (N, M, C), limited sensing
 and robust herding (``robust``: herder loss, scale to 100H-1000T, sensing, idle-rule ablation).
 
-``python -m shepherd_core.evaluation.studies scaling --episodes 100`` evaluates every (N, M) x C cell;
-``python -m shepherd_core.evaluation.studies sensing --episodes 100`` evaluates 10H-100T C=3 for each
+``python -m shepherd_core.studies.sweeps scaling --episodes 100`` evaluates every (N, M) x C cell;
+``python -m shepherd_core.studies.sweeps sensing --episodes 100`` evaluates 10H-100T C=3 for each
 sensing radius xi. Each cell is one evaluator run, written to ``OUT/<study>/<cell>/``
 (results.json + summary.md) and reused on a rerun by the same code with the same setup, params
 and model (``--force`` recomputes), so a long study can be resumed. The study writes ``OUT/<study>.md``,
@@ -480,7 +480,7 @@ def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m shepherd_core.evaluation.studies",
+        prog="python -m shepherd_core.studies.sweeps",
         description="Scaling and limited-sensing studies with the batch evaluator.",
     )
     sub = parser.add_subparsers(dest="study", required=True)

@@ -1,6 +1,6 @@
 """Herdability map in open fields (C = 0): the smallest team N that gathers M targets, per sqrt(M).
 
-``python -m shepherd_core.evaluation.herdability --controller policy --roots 2,3,5 --out DIR``
+``python -m shepherd_core.studies.herdability --controller policy --roots 2,3,5 --out DIR``
 probes, for each sqrt(M) in ``--roots`` and one controller, team sizes N until it finds the
 smallest N whose ``--episodes`` E episodes (seeds S..S+E-1) gather, by ``--criterion``:
 
@@ -33,7 +33,7 @@ setting's strong noise (D = 1) needs. ``--herding`` takes another herding file
 (config/sincro_herding.yaml: press, with contain's fence tuned to D = 1).
 ``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
 is the SINCRO group's setting as far as shepherd.yaml can express it (docs/results.md, "Open fields").
-``python -m shepherd_core.evaluation.herdability_plot DIR`` draws the heatmap and the table.
+``python -m shepherd_core.studies.herdability_plot DIR`` draws the heatmap and the table.
 """
 
 from __future__ import annotations
@@ -183,7 +183,7 @@ def write_results(
     """Write the map (setup, smallest team per sqrt(M), every probe) atomically."""
     report = {
         "format": FORMAT,
-        "command": "python -m shepherd_core.evaluation.herdability " + " ".join(argv),
+        "command": "python -m shepherd_core.studies.herdability " + " ".join(argv),
         "setup": asdict(setup),
         "smallest_team": {str(k): v for k, v in sorted(answers.items())},
         "probes": probes,

@@ -1,6 +1,6 @@
-"""Heatmaps and tables of herdability maps (``shepherd_core.evaluation.herdability``).
+"""Heatmaps and tables of herdability maps (``shepherd_core.studies.herdability``).
 
-``python -m shepherd_core.evaluation.herdability_plot DIR [DIR...] --out OUT`` reads every
+``python -m shepherd_core.studies.herdability_plot DIR [DIR...] --out OUT`` reads every
 ``DIR/herdability_<controller>.json`` and writes, per DIR, ``OUT/herdability_<DIR name>.png`` (one
 panel per controller: sqrt(M) across, N up; each probed cell coloured by its mean final chi over
 the episodes it ran, or its mean peak chi under ``--criterion sincro``; unprobed cells left blank;
@@ -9,7 +9,7 @@ SINCRO group's boundaries, dashed) and ``OUT/herdability_<DIR name>.md`` (the sm
 for each controller, the fit, and theirs).
 
 Their boundaries come from their comparison_plot.png (stefanocovone/shepherding), read back cell by
-cell by results/open_field/sincro_reference/digitize.py (their_map.json there): the smallest N whose
+cell by their digitizer (:data:`THEIR_MAP`, package data next to this module): the smallest N whose
 cell reaches mean peak chi 0.99, and their legend's line fits. The legend's fits (rule y = 0.84 x -
 0.18, PPO y = 0.70 x - 0.46) are in the heatmap's index coordinates, x = sqrt(M) - 2 and y = N - 2
 (their herdability_plot.py fits the contour of an imshow drawn without an extent), so in sqrt(M)
@@ -19,6 +19,7 @@ and N they are N = 0.84 sqrt(M) + 0.14 and N = 0.70 sqrt(M) + 0.14.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 from pathlib import Path
@@ -29,17 +30,32 @@ import numpy as np
 SINCRO_FITS = {"SINCRO rule": (0.84, 0.14), "SINCRO PPO": (0.70, 0.14)}
 """(slope, intercept) of N against sqrt(M): their legend's fits (index coordinates) in sqrt(M) and N."""
 
-SINCRO_SMALLEST_N = {
-    "SINCRO rule": (2, 3, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 12, 13, 14, 15, 15, 16, 17, 18, 19, 19, 20, 21),
-    "SINCRO PPO": (2, 2, 3, 4, 4, 5, 6, 7, 8, 9, 9, 10, 10, 11, 11, 12, 13, 13, 14, 15, 16, 17, 17, 18),
-}
-"""Their smallest N for sqrt(M) = 2..25 (their grid starts at N = 2), digitized from their figure:
-results/open_field/sincro_reference/their_map.json."""
+THEIR_MAP = Path(__file__).with_name("sincro_reference") / "their_map.json"
+"""The SINCRO group's map digitized from their figure (package data; written by their digitizer)."""
+
+SINCRO_KEYS = {"SINCRO rule": "rule", "SINCRO PPO": "ppo"}
+"""Label of each of their controllers -> its key in :data:`THEIR_MAP`."""
+
+
+@functools.cache
+def sincro_smallest_n(path: Path = THEIR_MAP) -> dict[str, tuple[int, ...]]:
+    """{label: their smallest N for sqrt(M) = 2, 3, ... (consecutive)} from the digitized map at ``path``.
+
+    Their grid starts at N = 2 and sqrt(M) = 2. Raises ValueError when a controller's roots are not
+    consecutive from 2."""
+    digitized = json.loads(path.read_text())
+    smallest = {}
+    for label, key in SINCRO_KEYS.items():
+        by_root = {int(root): int(n) for root, n in digitized[key]["smallest_n"].items()}
+        if sorted(by_root) != list(range(2, 2 + len(by_root))):
+            raise ValueError(f"{path}: {key} smallest_n has roots {sorted(by_root)}, not 2, 3, ... consecutive")
+        smallest[label] = tuple(by_root[root] for root in sorted(by_root))
+    return smallest
 
 
 def sincro_smallest(label: str, root: int) -> int | None:
-    """Their digitized smallest N at ``root`` = sqrt(M) (None outside 2..25)."""
-    values = SINCRO_SMALLEST_N[label]
+    """Their digitized smallest N at ``root`` = sqrt(M) (None outside their grid, 2..25)."""
+    values = sincro_smallest_n()[label]
     return values[root - 2] if 2 <= root < 2 + len(values) else None
 
 
@@ -107,7 +123,7 @@ def plot_map(maps: dict[str, dict[str, Any]], title: str, out: Path) -> None:
         if line is not None:
             ax.plot(xs, line[0] * xs + line[1], "w:", lw=1.5, label=f"fit N = {line[0]:.2f} sqrt(M) {line[1]:+.2f}")
         for (label, (a, b)), style in zip(SINCRO_FITS.items(), ("k--", "m--")):
-            steps = SINCRO_SMALLEST_N[label]  # sqrt(M) = 2, 3, ...
+            steps = sincro_smallest_n()[label]  # sqrt(M) = 2, 3, ...
             ax.step(
                 np.arange(2, 2 + len(steps)), steps, style, where="mid", lw=1.2,
                 label=f"{label} (digitized; fit {a:.2f} sqrt(M) {b:+.2f})",
