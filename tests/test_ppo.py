@@ -24,19 +24,9 @@ from shepherd_core.controllers.policy import (
     sha256_of,
 )
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.learn.ppo import (
-    POLISH,
-    PPOConfig,
-    build_parser,
-    polish_config,
-    explained_variance,
-    gae,
-    main,
-    parse_args,
-    preset,
-    step_and_bootstrap,
-    train,
-)
+from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
+from shepherd_core.learn.ppo import build_parser, main, parse_args, train
+from shepherd_core.learn.ppo_config import POLISH, PPOConfig, polish_config, preset
 from shepherd_core.params import TrainingConfig, load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
 

@@ -14,7 +14,7 @@ import numpy as np
 from shepherd_core import registry
 from shepherd_core.evaluation.episodes_1h1t import COMPARED
 from shepherd_core.learn.export import progress_wall
-from shepherd_core.learn.ppo import POLISH_DIR
+from shepherd_core.learn.ppo_config import POLISH_DIR
 from shepherd_core.params import Params
 from shepherd_core.plotting import draw_domain, draw_goal, draw_obstacles, pyplot, save_figure
 

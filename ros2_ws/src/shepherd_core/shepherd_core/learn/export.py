@@ -21,7 +21,8 @@ from shepherd_core.params import Params, TrainingConfig, load_params, load_track
 from shepherd_core.controllers.policy import export_policy
 from shepherd_core.network import Architecture
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.learn.ppo import POLISH_DIR, training_command
+from shepherd_core.learn.ppo_config import POLISH_DIR
+from shepherd_core.learn.run_files import training_command
 from shepherd_core.paths import default_model_path
 
 DEFAULT_MODEL = default_model_path()

@@ -12,17 +12,12 @@ snapshot into the deployed TorchScript module.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
-import json
 import math
-import shlex
 import sys
 import time
-import warnings
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Sequence
 
 import numpy as np
 import torch
@@ -30,8 +25,18 @@ from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.fleet_env import FleetBatch
+from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.network import FEATURES, PAPER, Architecture
+from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, PPOConfig, polish_config, preset
+from shepherd_core.learn.run_files import (
+    TRAIN_SCRIPT,
+    Logger,
+    SnapshotError,
+    load_snapshot,
+    save_checkpoint,
+    write_run_config,
+)
+from shepherd_core.network import FEATURES, Architecture
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.params import (
     HerdingConfig,
@@ -44,301 +49,6 @@ from shepherd_core.params import (
     load_tracking,
     load_training,
 )
-
-
-@dataclass
-class PPOConfig:
-    """Hyperparameters. The defaults are the committed model's recipe (models/driving_policy.json).
-
-    They equal Table II (see :data:`PRESETS`) except where marked as a departure; docs/training.md's
-    "departures from Table II" table gives each one's reason.
-    """
-
-    learning_rate: float = 5e-4
-    gamma: float = 0.995  # departure (Table II: 0.98): the detour around an obstacle must pay within the horizon
-    gae_lambda: float = 0.95
-    clip_coef: float = 0.2
-    ent_coef: float = 0.01
-    vf_coef: float = 0.5
-    max_grad_norm: float = 0.5
-    # Departure: 128 x 256 (Table II: 8 x 4096) and 32 minibatches of 1024 (Table II: 128 of
-    # 256): the same 32,768-step batch with 4x fewer, cheaper-per-row gradient steps.
-    num_envs: int = 128
-    num_steps: int = 256
-    update_epochs: int = 10
-    num_minibatches: int = 32
-    hidden_layers: int = PAPER.hidden_layers
-    hidden_units: int = PAPER.hidden_units
-    obs_features: str = (
-        PAPER.features
-    )  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
-    # 310 updates of 32,768 steps: the committed snapshot agent_00010158080.pt is the run's last.
-    # (That run was started with --total-steps 60000000 and stopped after this snapshot;
-    # total_steps only sets the number of updates, so the updates up to it are the same.)
-    total_steps: int = 10_158_080
-    seed: int = 3
-    norm_adv: bool = True  # departure: per-minibatch advantage normalisation (CleanRL default)
-    anneal_lr: bool = False
-    # Entropy coefficient linearly from ent_coef to 0 over the run (the deployed actor is the mean: less noise
-    # late in training).
-    anneal_ent: bool = False
-    checkpoint_every: int = 10  # updates between checkpoints
-    init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
-    # > 0: the exploration std (units of v_H) held at this value instead of learned (the
-    # polish phase below; no entropy bonus then).
-    fixed_std: float = 0.0
-    # Departure: a second, low-noise phase of this many env steps from the last snapshot,
-    # with the settings of POLISH below and training.yaml's polish_p_obs, polish_p_face (0 = none). The
-    # deployed actor is the mean: this phase trains on the states that mean visits.
-    polish_steps: int = 6_000_000
-    torch_threads: int = 1
-
-    @property
-    def batch_size(self) -> int:
-        return self.num_envs * self.num_steps
-
-    @property
-    def minibatch_size(self) -> int:
-        return self.batch_size // self.num_minibatches
-
-
-PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measured)
-    # The paper's Table II, its S/R input and its 1.2e8 training steps (the reward gains k_a,
-    # k_s, k_c of Table II are training.yaml's; effort_scale and the episode limit are there too).
-    "table2": dict(
-        learning_rate=5e-4,
-        gamma=0.98,
-        gae_lambda=0.95,
-        clip_coef=0.2,
-        ent_coef=0.01,
-        vf_coef=0.5,
-        max_grad_norm=0.5,
-        num_envs=8,
-        num_steps=4096,
-        update_epochs=10,
-        num_minibatches=128,
-        hidden_layers=5,
-        hidden_units=64,
-        obs_features="scaled",
-        total_steps=120_000_000,
-        polish_steps=0,
-    ),
-    # Minutes to 99%: the recipe's 1024-row minibatches in 4 epochs instead of 10 over 256 envs x
-    # 128 steps, learning rate and entropy bonus annealed to 0. An update's cost is per row and
-    # epoch, nearly independent of the minibatch size, so fewer epochs are what saves time; small
-    # minibatches give 4x the gradient steps of 4096-row ones for the same cost, which reach 99%
-    # in fewer env steps (results/training/fast_preset.md, docs/training.md).
-    "fast": dict(
-        num_envs=256,
-        num_steps=128,
-        update_epochs=4,
-        num_minibatches=32,
-        anneal_lr=True,
-        anneal_ent=True,
-        total_steps=20_000_000,
-        polish_steps=0,
-    ),
-}
-
-POLISH: dict[str, Any] = dict(
-    num_envs=256,
-    num_steps=128,
-    update_epochs=4,
-    num_minibatches=8,
-    learning_rate=2e-4,
-    anneal_lr=True,
-    anneal_ent=False,
-    ent_coef=0.0,
-    fixed_std=0.3,
-    gamma=0.998,
-)
-"""The polish phase's settings over the main run's (docs/training.md): 256 envs
-x 128 steps in 4 epochs of 8 minibatches, a learning rate annealed from 2e-4 to 0, the exploration
-std fixed at 0.3 v_H (the main phase ends near 0.7), gamma 0.998 (a 5 s horizon: the slow detours
-count); its episodes start in the cone with training.yaml's polish_p_obs and, of those, at the
-obstacle's face with its polish_p_face (results/training/polish.md)."""
-POLISH_DIR = "polish"
-"""Sub-folder of a run directory that holds its polish phase (a run directory of its own)."""
-
-
-def polish_config(config: PPOConfig, snapshot: Path) -> PPOConfig:
-    """The polish phase of ``config``: :data:`POLISH` over it, ``polish_steps`` long, starting from ``snapshot``."""
-    return dataclasses.replace(
-        config, **POLISH, total_steps=config.polish_steps, polish_steps=0, init_from=str(snapshot)
-    )
-
-
-def preset(name: str) -> PPOConfig:
-    """The defaults with a named preset applied (``"table2"``: the paper's Table II)."""
-    return PPOConfig(**PRESETS[name])
-
-
-class Logger:
-    """CSV logs of updates and finished episodes (appending on resume)."""
-
-    def __init__(self, run_dir: Path, resume: bool) -> None:
-        mode = "a" if resume else "w"
-        self._upd = open(run_dir / "progress.csv", mode, newline="")
-        self._eps = open(run_dir / "episodes.csv", mode, newline="")
-        self.updates = csv.writer(self._upd)
-        self.episodes = csv.writer(self._eps)
-        if not resume:
-            self.updates.writerow(
-                [
-                    "update",
-                    "env_steps",
-                    "wall_s",
-                    "steps_per_s",
-                    "episodes",
-                    "success_rate_recent",
-                    "return_recent",
-                    "length_recent",
-                    "policy_loss",
-                    "value_loss",
-                    "entropy",
-                    "approx_kl",
-                    "std",
-                    "clip_fraction",
-                    "explained_variance",
-                ]
-            )
-            self.episodes.writerow(["env_steps", "episode_return", "length", "success"])
-
-    def flush(self) -> None:
-        self._upd.flush()
-        self._eps.flush()
-
-
-def step_and_bootstrap(
-    envs: DrivingBatch, actions: np.ndarray, value: Callable[[torch.Tensor], torch.Tensor], gamma: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Step every episode with ``actions`` (B, 2) a.u./s; returns reward, training reward, terminated, truncated (B,).
-
-    A time-limit end is not a terminal state: a truncated (not terminated) episode's
-    training reward adds gamma V(s_T), the value of its final observation (taken here, after
-    the step and before any reset). A terminated episode's return ends with its reward.
-    """
-    reward, terminated, truncated = envs.step(actions)
-    train_reward = reward
-    if truncated.any():
-        with torch.no_grad():
-            v_last = value(torch.as_tensor(envs.observations()[truncated], dtype=torch.float32)).numpy()
-        train_reward = reward.copy()
-        train_reward[truncated] += gamma * v_last
-    return reward, train_reward, terminated, truncated
-
-
-def gae(
-    rewards: torch.Tensor, values: torch.Tensor, dones: torch.Tensor, next_value: torch.Tensor, gamma: float, lam: float
-) -> tuple[torch.Tensor, torch.Tensor]:
-    """Advantages and returns (T, B) by GAE(lambda) over a rollout of T steps of B episodes.
-
-    rewards (T, B): training rewards (truncations already bootstrapped, see
-    :func:`step_and_bootstrap`); values (T, B): V(s_t); dones (T, B): 1 where an episode
-    ended at step t (terminated or truncated), so no advantage looks past an episode's end;
-    next_value (B,): V of the observation after the last step.
-    """
-    steps = rewards.shape[0]
-    adv = torch.zeros_like(rewards)
-    last = torch.zeros_like(next_value)
-    for t in reversed(range(steps)):
-        nv = next_value if t == steps - 1 else values[t + 1]
-        nonterminal = 1.0 - dones[t]
-        delta = rewards[t] + gamma * nv * nonterminal - values[t]
-        last = delta + gamma * lam * nonterminal * last
-        adv[t] = last
-    return adv, adv + values
-
-
-def explained_variance(predicted: torch.Tensor, target: torch.Tensor) -> float:
-    """1 - Var(target - predicted) / Var(target) (CleanRL's diagnostic of the critic); nan if Var(target) = 0."""
-    y_pred, y_true = predicted.numpy(), target.numpy()
-    var_y = np.var(y_true)
-    return float("nan") if var_y == 0 else float(1.0 - np.var(y_true - y_pred) / var_y)
-
-
-class SnapshotError(ValueError):
-    """An ``--init-from`` file that is not an agent snapshot the trainer can start from."""
-
-
-def load_snapshot(path: Path) -> dict[str, torch.Tensor]:
-    """The agent state dict in ``path`` (an ``agent_<steps>.pt`` of a run dir); SnapshotError if it
-    is missing, a TorchScript export (models/*.pt) or not a state dict."""
-    if not path.is_file():
-        raise SnapshotError(f"--init-from {path}: no such file")
-    try:
-        with warnings.catch_warnings():  # torch warns before refusing a TorchScript archive
-            warnings.simplefilter("ignore", UserWarning)
-            state = torch.load(path, weights_only=True)
-    except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ... by cause
-        hint = " (a TorchScript export; pass a run dir's agent_<steps>.pt)" if "TorchScript" in str(exc) else ""
-        raise SnapshotError(f"--init-from {path}: not an agent snapshot{hint}") from None
-    if not isinstance(state, dict) or not all(isinstance(v, torch.Tensor) for v in state.values()):
-        raise SnapshotError(f"--init-from {path}: not an agent state dict")
-    return state
-
-
-def save_checkpoint(path: Path, agent: ActorCritic, optimizer: torch.optim.Optimizer, state: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    torch.save({"agent": agent.state_dict(), "optimizer": optimizer.state_dict(), **state}, tmp)
-    tmp.replace(path)  # atomic: an interrupted save never corrupts the previous checkpoint
-
-
-TRAIN_SCRIPT = "scripts/train"
-
-
-def write_run_config(
-    path: Path,
-    config: PPOConfig,
-    params: Params,
-    training: TrainingConfig,
-    argv: Sequence[str] | None,
-    resuming: bool,
-    tracking: TrackingConfig | None = None,
-    herding: HerdingConfig | None = None,
-) -> None:
-    """Write ``config.json``: the PPO config, both settings files' values and the trainer's argv (or null);
-    for unicycle herders also the tracking law's settings (``tracking``, default ``config/unicycle.yaml``).
-
-    A resumed run with the same PPO config keeps the argv that started it.
-    """
-    record = {
-        "ppo": dataclasses.asdict(config),
-        "params": params.as_dict(),
-        "training": training.as_dict(),
-        "argv": None if argv is None else list(argv),
-    }
-    if params.unicycle:  # the tracking law the env drove the unicycle with
-        record["tracking"] = (tracking if tracking is not None else load_tracking()).as_dict()
-    if herding is not None:  # the fleet task's idle rule
-        record["herding"] = herding.as_dict()
-    if resuming and path.exists():
-        before = json.loads(path.read_text())
-        if before.get("ppo") == record["ppo"] and before.get("argv") is not None:
-            record["argv"] = before["argv"]
-    path.write_text(json.dumps(record, indent=2))
-
-
-def config_argv(config: PPOConfig) -> list[str]:
-    """Trainer arguments that give ``config`` whatever the defaults are: one flag per field."""
-    argv: list[str] = []
-    for field in dataclasses.fields(PPOConfig):
-        argv += ["--" + field.name.replace("_", "-"), str(getattr(config, field.name))]
-    return argv
-
-
-def training_command(run_config: dict[str, Any], run_dir: Path) -> str:
-    """The shell command that trains a run, from its ``config.json`` (runs as written).
-
-    The recorded argv if the trainer was started from its command line; otherwise (a run
-    from :func:`train` called in Python, or one older than the argv record) every PPO flag
-    and ``--run-dir``. Settings passed as Python objects rather than files cannot be named
-    on a command line: ``config.json`` records their values.
-    """
-    argv = run_config.get("argv")
-    if argv is None:
-        argv = config_argv(PPOConfig(**run_config["ppo"])) + ["--run-dir", str(run_dir)]
-    return shlex.join([TRAIN_SCRIPT, *argv])
 
 
 def train(

@@ -1,0 +1,138 @@
+"""PPO hyperparameters (:class:`PPOConfig`: the committed model's recipe), the named presets
+(Table II, fast) and the polish phase's settings."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from shepherd_core.network import PAPER
+
+
+@dataclass
+class PPOConfig:
+    """Hyperparameters. The defaults are the committed model's recipe (models/driving_policy.json).
+
+    They equal Table II (see :data:`PRESETS`) except where marked as a departure; docs/training.md's
+    "departures from Table II" table gives each one's reason.
+    """
+
+    learning_rate: float = 5e-4
+    gamma: float = 0.995  # departure (Table II: 0.98): the detour around an obstacle must pay within the horizon
+    gae_lambda: float = 0.95
+    clip_coef: float = 0.2
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 0.5
+    # Departure: 128 x 256 (Table II: 8 x 4096) and 32 minibatches of 1024 (Table II: 128 of
+    # 256): the same 32,768-step batch with 4x fewer, cheaper-per-row gradient steps.
+    num_envs: int = 128
+    num_steps: int = 256
+    update_epochs: int = 10
+    num_minibatches: int = 32
+    hidden_layers: int = PAPER.hidden_layers
+    hidden_units: int = PAPER.hidden_units
+    obs_features: str = (
+        PAPER.features
+    )  # departure: the obstacle frame (see ObstacleFrame); "scaled" is the paper's S/R input
+    # 310 updates of 32,768 steps: the committed snapshot agent_00010158080.pt is the run's last.
+    # (That run was started with --total-steps 60000000 and stopped after this snapshot;
+    # total_steps only sets the number of updates, so the updates up to it are the same.)
+    total_steps: int = 10_158_080
+    seed: int = 3
+    norm_adv: bool = True  # departure: per-minibatch advantage normalisation (CleanRL default)
+    anneal_lr: bool = False
+    # Entropy coefficient linearly from ent_coef to 0 over the run (the deployed actor is the mean: less noise
+    # late in training).
+    anneal_ent: bool = False
+    checkpoint_every: int = 10  # updates between checkpoints
+    init_from: str = ""  # agent snapshot to start from (a second training phase), "" = fresh
+    # > 0: the exploration std (units of v_H) held at this value instead of learned (the
+    # polish phase below; no entropy bonus then).
+    fixed_std: float = 0.0
+    # Departure: a second, low-noise phase of this many env steps from the last snapshot,
+    # with the settings of POLISH below and training.yaml's polish_p_obs, polish_p_face (0 = none). The
+    # deployed actor is the mean: this phase trains on the states that mean visits.
+    polish_steps: int = 6_000_000
+    torch_threads: int = 1
+
+    @property
+    def batch_size(self) -> int:
+        return self.num_envs * self.num_steps
+
+    @property
+    def minibatch_size(self) -> int:
+        return self.batch_size // self.num_minibatches
+
+
+PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measured)
+    # The paper's Table II, its S/R input and its 1.2e8 training steps (the reward gains k_a,
+    # k_s, k_c of Table II are training.yaml's; effort_scale and the episode limit are there too).
+    "table2": dict(
+        learning_rate=5e-4,
+        gamma=0.98,
+        gae_lambda=0.95,
+        clip_coef=0.2,
+        ent_coef=0.01,
+        vf_coef=0.5,
+        max_grad_norm=0.5,
+        num_envs=8,
+        num_steps=4096,
+        update_epochs=10,
+        num_minibatches=128,
+        hidden_layers=5,
+        hidden_units=64,
+        obs_features="scaled",
+        total_steps=120_000_000,
+        polish_steps=0,
+    ),
+    # Minutes to 99%: the recipe's 1024-row minibatches in 4 epochs instead of 10 over 256 envs x
+    # 128 steps, learning rate and entropy bonus annealed to 0. An update's cost is per row and
+    # epoch, nearly independent of the minibatch size, so fewer epochs are what saves time; small
+    # minibatches give 4x the gradient steps of 4096-row ones for the same cost, which reach 99%
+    # in fewer env steps (results/training/fast_preset.md, docs/training.md).
+    "fast": dict(
+        num_envs=256,
+        num_steps=128,
+        update_epochs=4,
+        num_minibatches=32,
+        anneal_lr=True,
+        anneal_ent=True,
+        total_steps=20_000_000,
+        polish_steps=0,
+    ),
+}
+
+POLISH: dict[str, Any] = dict(
+    num_envs=256,
+    num_steps=128,
+    update_epochs=4,
+    num_minibatches=8,
+    learning_rate=2e-4,
+    anneal_lr=True,
+    anneal_ent=False,
+    ent_coef=0.0,
+    fixed_std=0.3,
+    gamma=0.998,
+)
+"""The polish phase's settings over the main run's (docs/training.md): 256 envs
+x 128 steps in 4 epochs of 8 minibatches, a learning rate annealed from 2e-4 to 0, the exploration
+std fixed at 0.3 v_H (the main phase ends near 0.7), gamma 0.998 (a 5 s horizon: the slow detours
+count); its episodes start in the cone with training.yaml's polish_p_obs and, of those, at the
+obstacle's face with its polish_p_face (results/training/polish.md)."""
+POLISH_DIR = "polish"
+"""Sub-folder of a run directory that holds its polish phase (a run directory of its own)."""
+
+
+def polish_config(config: PPOConfig, snapshot: Path) -> PPOConfig:
+    """The polish phase of ``config``: :data:`POLISH` over it, ``polish_steps`` long, starting from ``snapshot``."""
+    return dataclasses.replace(
+        config, **POLISH, total_steps=config.polish_steps, polish_steps=0, init_from=str(snapshot)
+    )
+
+
+def preset(name: str) -> PPOConfig:
+    """The defaults with a named preset applied (``"table2"``: the paper's Table II)."""
+    return PPOConfig(**PRESETS[name])
