@@ -38,7 +38,8 @@ from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 
-from shepherd_core.evaluation.evaluate import DEFAULT_MODEL, episode_record, parse_radius, read_results
+from shepherd_core.evaluation.eval_args import DEFAULT_MODEL, parse_radius
+from shepherd_core.evaluation.evaluate import episode_record, read_results
 from shepherd_core.controllers.policy import PolicyError
 
 

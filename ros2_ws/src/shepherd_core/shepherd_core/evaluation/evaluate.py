@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import shlex
 import sys
 import time
@@ -27,9 +26,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-import numpy as np
 
-from shepherd_core.hold import hold_steps_of, hold_summary
+from shepherd_core.hold import hold_steps_of
 from shepherd_core.machine import machine_info
 from shepherd_core import registry
 from shepherd_core.params import (
@@ -41,7 +39,6 @@ from shepherd_core.params import (
     load_params,
     load_tracking,
 )
-from shepherd_core.provenance import describe
 from shepherd_core.rollout import HerderLoss, Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
@@ -49,12 +46,19 @@ from shepherd_core.sim import BatchSim
 from shepherd_core.unicycle import command_limit
 
 from shepherd_core.controllers.policy import PolicyError
-from shepherd_core.paths import default_model_path
+from shepherd_core.evaluation.eval_args import (
+    DEFAULT_MODEL,
+    DEFAULT_WORKERS,
+    add_common_args,
+    add_unicycle_args,
+    controllers_of,
+    parse_radius,
+    tracking_overrides,
+)
+from shepherd_core.evaluation.report import format_stat, summarize, write_report
 
 LEGACY_NAMES = {"ppo": "policy"}  # results files written before the rename say "ppo"
-DEFAULT_MODEL = default_model_path()
 PROGRESS_EVERY = 50  # steps between progress-bar refreshes
-DEFAULT_WORKERS = os.cpu_count() or 1  # one process per core
 
 
 @dataclass(frozen=True)
@@ -310,32 +314,6 @@ def _run_parallel(
     return results
 
 
-def _mean_std(values: list[float]) -> dict[str, float | None]:
-    if not values:
-        return {"mean": None, "std": None, "n": 0}
-    a = np.asarray(values, dtype=float)
-    return {"mean": float(a.mean()), "std": float(a.std()), "n": int(a.size)}
-
-
-def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) -> dict[str, Any]:
-    """Success rate; t_g (steps and s) and path length per herder, mean/std (population) over successes."""
-    wins = [r for r in records if r["success"]]
-    hold = hold_summary(records)
-    return {
-        "episodes": len(records),
-        "infeasible": infeasible,
-        "successes": len(wins),
-        "success_rate": len(wins) / len(records) if records else None,
-        "t_g_steps": _mean_std([r["gathering_step"] for r in wins]),
-        "t_g_s": _mean_std([r["gathering_time"] for r in wins]),
-        "path_length_at_t_g": _mean_std([r["path_length_at_gathering"] for r in wins]),
-        "path_length_all": _mean_std([r["mean_path_length"] for r in records]),
-        "final_chi": _mean_std([r["final_chi"] for r in records]),
-        "failed_seeds": [r["seed"] for r in records if not r["success"]],
-        **({"hold": hold} if hold is not None else {}),
-    }
-
-
 def run_evaluation(
     cfg: EvalConfig, params: Params | None = None, progress: bool = True, command: str | None = None
 ) -> dict[str, Any]:
@@ -363,211 +341,9 @@ def run_evaluation(
     return report
 
 
-def format_stat(stat: dict[str, Any], scale: float = 1.0, digits: int = 1) -> str:
-    if stat["mean"] is None:
-        return "n/a"
-    return f"{stat['mean'] * scale:.{digits}f} ± {stat['std'] * scale:.{digits}f}"
-
-
-def summary_markdown(report: dict[str, Any]) -> str:
-    """Markdown summary: setup, one column per controller."""
-    s = report["setup"]
-    ctrl = report["controllers"]
-    names = list(ctrl)
-    xi = "unlimited" if s["sensing_radius"] is None else f"{s['sensing_radius']:g}"
-    lines = [
-        f"# {s['herders']}H-{s['targets']}T, C={s['obstacles']}: {s['episodes']} episodes",
-        "",
-        f"- command: `{report['command']}`",
-        f"- seeds {s['seeds'][0]}..{s['seeds'][1]} (identical episodes for every controller); "
-        f"episode limit {s['max_steps']} steps "
-        f"({s['max_steps'] * report['params']['dt']:g} s at dt = "
-        f"{report['params']['dt']:g} s); sensing radius xi: {xi}",
-        f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start "
-        f"{report['machine']['load_avg_at_start'][0]:.2f}); "
-        f"chunk {s['chunk']} episodes, {s['workers']} worker(s); {describe(report['machine']['provenance'])}",
-    ]
-    if "herding" in s:
-        lines.append(
-            f"- idle rule: {s['herding']['idle_behavior']}"
-            + (
-                f"; {s['kill']} herders lost at {s['kill_at']:g} s"
-                + (f", back at {s['revive_at']:g} s" if s.get("revive_at") else "")
-                if s.get("kill")
-                else ""
-            )
-        )
-    if s.get("tracking"):
-        prm = report["params"]
-        lines.append(
-            f"- herders: unicycle, omega_max {prm['omega_max']:g} rad/s, v_max "
-            f"{prm['unicycle_speed'] or prm['herder_speed']:g} a.u./s; tracking: "
-            + ", ".join(f"{k} {v}" for k, v in s["tracking"].items())
-        )
-    for n in names:
-        if ctrl[n]["model"]:
-            lines.append(f"- {n} model: `{ctrl[n]['model']['path']}` sha256 {ctrl[n]['model']['sha256'][:16]}")
-    rows = [
-        ("episodes (feasible)", lambda c: str(c["summary"]["episodes"])),
-        ("infeasible layouts", lambda c: str(c["summary"]["infeasible"])),
-        (
-            "success rate",
-            lambda c: (
-                "n/a"
-                if c["summary"]["success_rate"] is None
-                else f"{100 * c['summary']['success_rate']:.1f}% ({c['summary']['successes']})"
-            ),
-        ),
-        ("t_g [steps], successes", lambda c: format_stat(c["summary"]["t_g_steps"], 1, 0)),
-        ("t_g [s], successes", lambda c: format_stat(c["summary"]["t_g_s"], 1, 2)),
-        ("path length per herder at t_g [a.u.]", lambda c: format_stat(c["summary"]["path_length_at_t_g"])),
-        ("path length per herder, all episodes [a.u.]", lambda c: format_stat(c["summary"]["path_length_all"])),
-        ("final chi, all episodes", lambda c: format_stat(c["summary"]["final_chi"], 1, 3)),
-        ("wall time [s]", lambda c: f"{c['wall_s']:.1f}"),
-    ]
-    if all("hold" in ctrl[n]["summary"] for n in names):
-        lines.append(
-            f"- hold phase: {s['hold_s']:g} s past t_g; held = chi >= 0.99 on >= 99% of the hold's steps "
-            "(shepherd_core/hold.py)"
-        )
-        rows[-1:-1] = hold_rows()
-    lines += ["", "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
-    lines += [f"| {label} | " + " | ".join(f(ctrl[n]) for n in names) + " |" for label, f in rows]
-    lines += [
-        "",
-        "Mean ± std (population std) over successful episodes unless stated; t_g = first step with chi >= chi*.",
-    ]
-    for n in names:
-        failed = ctrl[n]["summary"]["failed_seeds"]
-        if failed:
-            shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
-            lines.append(f"- {n} failed seeds ({len(failed)}): {shown}")
-    return "\n".join(lines) + "\n"
-
-
-def hold_rows() -> list[tuple[str, Callable[[dict[str, Any]], str]]]:
-    """summary.md rows of the hold metrics (over the gathered episodes; held: of all episodes)."""
-
-    def held(c: dict[str, Any]) -> str:
-        h, n = c["summary"]["hold"], c["summary"]["episodes"]
-        return f"{100 * h['held_rate']:.1f}% ({h['episodes_held']}/{n})"
-
-    def stat(key: str, digits: int) -> Callable[[dict[str, Any]], str]:
-        def fmt(c: dict[str, Any]) -> str:
-            v = c["summary"]["hold"][key]
-            return "n/a" if v["mean"] is None else f"{format_stat(v, 1, digits)} (min {v['min']:.{digits}f})"
-
-        return fmt
-
-    return [
-        ("held: chi >= 0.99 on >= 99% of the hold", held),
-        ("hold min chi", stat("hold_min_chi", 3)),
-        ("hold mean chi", stat("hold_mean_chi", 4)),
-        ("hold fraction of steps with chi >= 0.99", stat("hold_fraction_ge_0_99", 4)),
-        ("escaped targets at the hold's end", stat("escaped", 2)),
-    ]
-
-
-def write_report(report: dict[str, Any], out: Path) -> None:
-    """Write ``out/results.json`` and ``out/summary.md``."""
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "results.json").write_text(json.dumps(report, indent=1, allow_nan=False) + "\n")
-    (out / "summary.md").write_text(summary_markdown(report))
-
-
-def parse_radius(text: str) -> float | None:
-    """'inf' -> None (unlimited sensing), else a float."""
-    value = float(text)
-    return None if math.isinf(value) else value
-
-
 def default_out(cfg: EvalConfig) -> Path:
     xi = "" if cfg.sensing_radius is None else f"_xi{cfg.sensing_radius:g}"
     return Path("results/multi") / f"{cfg.herders}h{cfg.targets}t_c{cfg.obstacles}_e{cfg.episodes}_s{cfg.seed}{xi}"
-
-
-def add_common_args(parser: argparse.ArgumentParser) -> None:
-    """Flags shared by the evaluator and the studies."""
-    parser.add_argument("--seed", type=int, default=0, help="first seed; episodes use seeds S..S+E-1 (default 0)")
-    parser.add_argument(
-        "--controller",
-        choices=(*registry.controller_names(), "both"),
-        default="both",
-        help="one controller or both (every registered one)",
-    )
-    parser.add_argument(
-        "--model",
-        default=str(DEFAULT_MODEL),
-        help="TorchScript file of the policy controller (default models/driving_policy.pt)",
-    )
-    parser.add_argument(
-        "--max-steps",
-        type=int,
-        default=None,
-        help="episode limit in steps (default params.episode_steps_multi = 30000)",
-    )
-    parser.add_argument(
-        "--chunk",
-        type=int,
-        default=32,
-        help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)",
-    )
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=DEFAULT_WORKERS,
-        help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)",
-    )
-    parser.add_argument(
-        "--idle-behavior",
-        choices=registry.idle_rule_names(),
-        default=None,
-        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
-    )
-    parser.add_argument("--herding-file", default=None, help="idle rules' settings (default: config/herding.yaml)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-TRACKING_FLAGS = (
-    "law",
-    "offset",
-    "reverse",
-    "reverse_hysteresis",
-    "slow_on_turn",
-    "heading_gain",
-    "observe",
-    "command_limit",
-)
-
-
-def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
-    """--herder-model, --omega-max, --unicycle-speed and the tracking law's knobs (default: the files')."""
-    parser.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None, help="(shepherd.yaml)")
-    parser.add_argument("--omega-max", type=float, default=None, help="unicycle turn rate limit, rad/s (default 2.84)")
-    parser.add_argument(
-        "--unicycle-speed", type=float, default=None, help="unicycle v_max, a.u./s (default 0: v_H, shepherd.yaml)"
-    )
-    parser.add_argument("--law", choices=("point_offset", "heading"), default=None, help="tracking law (unicycle.yaml)")
-    parser.add_argument("--offset", type=float, default=None, help="point-offset l, a.u. (unicycle.yaml)")
-    parser.add_argument("--reverse", action=argparse.BooleanOptionalAction, default=None, help="drive backwards")
-    parser.add_argument(
-        "--reverse-hysteresis", type=float, default=None, help="flip direction beyond acos(-h) off it (unicycle.yaml)"
-    )
-    parser.add_argument("--slow-on-turn", action=argparse.BooleanOptionalAction, default=None, help="keep curvature")
-    parser.add_argument("--heading-gain", type=float, default=None, help="heading law's gain, 1/s")
-    parser.add_argument("--observe", choices=("axle", "offset"), default=None, help="position the policy sees")
-    parser.add_argument(
-        "--command-limit", choices=("box", "disc"), default=None, help="limit each axis or the norm (unicycle.yaml)"
-    )
-
-
-def tracking_overrides(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:
-    """The tracking flags given on the command line, as EvalConfig.tracking pairs."""
-    return tuple((k, getattr(args, k)) for k in TRACKING_FLAGS if getattr(args, k) is not None)
-
-
-def controllers_of(choice: str) -> tuple[str, ...]:
-    return registry.controller_names() if choice == "both" else (choice,)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -54,7 +54,8 @@ from shepherd_core.evaluation.episodes_1h1t import (
     success_count,
 )
 from shepherd_core.evaluation.intervals import wilson_interval
-from shepherd_core.evaluation.evaluate import episode_record, format_stat, summarize, warn_tracking_mismatch
+from shepherd_core.evaluation.evaluate import episode_record, warn_tracking_mismatch
+from shepherd_core.evaluation.report import format_stat, summarize
 from shepherd_core.controllers.policy import Policy, PolicyError, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.paths import default_model_path

@@ -23,15 +23,9 @@ from shepherd_core.plotting import pyplot, save_figure
 from shepherd_core.provenance import provenance, source_sha256
 from shepherd_core.scenario import ScenarioError
 
-from shepherd_core.evaluation.evaluate import (
-    EvalConfig,
-    format_stat,
-    add_common_args,
-    controllers_of,
-    parse_radius,
-    run_evaluation,
-    write_report,
-)
+from shepherd_core.evaluation.eval_args import add_common_args, controllers_of, parse_radius
+from shepherd_core.evaluation.evaluate import EvalConfig, run_evaluation
+from shepherd_core.evaluation.report import format_stat, write_report
 from shepherd_core.controllers.policy import PolicyError, sha256_of
 
 PAPER_CELLS = "5x50,10x100,20x200,50x500"

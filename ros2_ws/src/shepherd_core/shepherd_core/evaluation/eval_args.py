@@ -1,0 +1,106 @@
+"""Command-line flags shared by the evaluator and the studies, and their defaults: seeds,
+controllers, model, chunking and workers, idle rule, sensing radius, unicycle herders and their tracking law."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from typing import Any
+
+from shepherd_core import registry
+from shepherd_core.paths import default_model_path
+
+DEFAULT_MODEL = default_model_path()
+DEFAULT_WORKERS = os.cpu_count() or 1  # one process per core
+
+
+def parse_radius(text: str) -> float | None:
+    """'inf' -> None (unlimited sensing), else a float."""
+    value = float(text)
+    return None if math.isinf(value) else value
+
+
+def add_common_args(parser: argparse.ArgumentParser) -> None:
+    """Flags shared by the evaluator and the studies."""
+    parser.add_argument("--seed", type=int, default=0, help="first seed; episodes use seeds S..S+E-1 (default 0)")
+    parser.add_argument(
+        "--controller",
+        choices=(*registry.controller_names(), "both"),
+        default="both",
+        help="one controller or both (every registered one)",
+    )
+    parser.add_argument(
+        "--model",
+        default=str(DEFAULT_MODEL),
+        help="TorchScript file of the policy controller (default models/driving_policy.pt)",
+    )
+    parser.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        help="episode limit in steps (default params.episode_steps_multi = 30000)",
+    )
+    parser.add_argument(
+        "--chunk",
+        type=int,
+        default=32,
+        help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=DEFAULT_WORKERS,
+        help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)",
+    )
+    parser.add_argument(
+        "--idle-behavior",
+        choices=registry.idle_rule_names(),
+        default=None,
+        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+    )
+    parser.add_argument("--herding-file", default=None, help="idle rules' settings (default: config/herding.yaml)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+TRACKING_FLAGS = (
+    "law",
+    "offset",
+    "reverse",
+    "reverse_hysteresis",
+    "slow_on_turn",
+    "heading_gain",
+    "observe",
+    "command_limit",
+)
+
+
+def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
+    """--herder-model, --omega-max, --unicycle-speed and the tracking law's knobs (default: the files')."""
+    parser.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None, help="(shepherd.yaml)")
+    parser.add_argument("--omega-max", type=float, default=None, help="unicycle turn rate limit, rad/s (default 2.84)")
+    parser.add_argument(
+        "--unicycle-speed", type=float, default=None, help="unicycle v_max, a.u./s (default 0: v_H, shepherd.yaml)"
+    )
+    parser.add_argument("--law", choices=("point_offset", "heading"), default=None, help="tracking law (unicycle.yaml)")
+    parser.add_argument("--offset", type=float, default=None, help="point-offset l, a.u. (unicycle.yaml)")
+    parser.add_argument("--reverse", action=argparse.BooleanOptionalAction, default=None, help="drive backwards")
+    parser.add_argument(
+        "--reverse-hysteresis", type=float, default=None, help="flip direction beyond acos(-h) off it (unicycle.yaml)"
+    )
+    parser.add_argument("--slow-on-turn", action=argparse.BooleanOptionalAction, default=None, help="keep curvature")
+    parser.add_argument("--heading-gain", type=float, default=None, help="heading law's gain, 1/s")
+    parser.add_argument("--observe", choices=("axle", "offset"), default=None, help="position the policy sees")
+    parser.add_argument(
+        "--command-limit", choices=("box", "disc"), default=None, help="limit each axis or the norm (unicycle.yaml)"
+    )
+
+
+def tracking_overrides(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:
+    """The tracking flags given on the command line, as EvalConfig.tracking pairs."""
+    return tuple((k, getattr(args, k)) for k in TRACKING_FLAGS if getattr(args, k) is not None)
+
+
+def controllers_of(choice: str) -> tuple[str, ...]:
+    """The controllers of a ``--controller`` choice: every registered one for "both"."""
+    return registry.controller_names() if choice == "both" else (choice,)
