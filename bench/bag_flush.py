@@ -15,7 +15,8 @@ import time
 from pathlib import Path
 
 from bag_writer import state_pool
-from shepherd_bag.bag import BagWriter, qos_profile
+from shepherd_bag.bag import BagWriter
+from shepherd_bag.schemas import qos_profile
 
 
 def run(pool: list[bytes], count: int, every: int | None) -> tuple[float, int]:

@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shepherd_bag.bag import BagWriter, qos_profile
+from shepherd_bag.bag import BagWriter
+from shepherd_bag.schemas import qos_profile
 from shepherd_core.machine import machine_info
 
 
@@ -59,7 +60,7 @@ def time_bag_writer(data: list[bytes], count: int, compression: str, root: Path)
 def time_rosbags(data: list[bytes], count: int, root: Path) -> float:
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-    from shepherd_bag.bag import message_definition
+    from shepherd_bag.schemas import message_definition
 
     store = get_typestore(Stores.ROS2_JAZZY)
     store.register(

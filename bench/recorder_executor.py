@@ -51,7 +51,8 @@ def run_case(kind: str, count: int) -> dict:
     import rclpy
     from shepherd_msgs.msg import SwarmState
     from shepherd_sim import topics
-    from shepherd_bag.bag import BagWriter, qos_profile
+    from shepherd_bag.bag import BagWriter
+    from shepherd_bag.schemas import qos_profile
 
     rclpy.init()
     node = rclpy.create_node("bench_recorder")

@@ -168,7 +168,7 @@ def write_bag(path, params, seed=5, size=(2, 6, 1), max_steps=80, hold_s=0.0, he
     make other episodes; returns the trajectory hook and the episode's summary."""
     from rclpy.serialization import serialize_message
 
-    from shepherd_bag import bag
+    from shepherd_bag import bag, schemas
     from shepherd_core.controllers.vortex import VortexController
     from shepherd_core.metrics import chi
     from shepherd_core.rollout import trajectory, run_batch
@@ -182,11 +182,13 @@ def write_bag(path, params, seed=5, size=(2, 6, 1), max_steps=80, hold_s=0.0, he
     [summary] = run_batch(sim, VortexController(params), None, None, traj, herding)
     ns = lambda k: 10**9 + k * int(round(params.dt * 1e9))  # noqa: E731
     with bag.BagWriter(path) as w:
-        state = w.add_topic(topics.STATE, "shepherd_msgs/msg/SwarmState", [bag.qos_profile(depth=1000)])
+        state = w.add_topic(topics.STATE, "shepherd_msgs/msg/SwarmState", [schemas.qos_profile(depth=1000)])
         obstacles = w.add_topic(
-            topics.OBSTACLES, "shepherd_msgs/msg/ObstacleSet", [bag.qos_profile(depth=1, durability="transient_local")]
+            topics.OBSTACLES,
+            "shepherd_msgs/msg/ObstacleSet",
+            [schemas.qos_profile(depth=1, durability="transient_local")],
         )
-        status = w.add_topic(topics.STATUS, "shepherd_msgs/msg/EpisodeStatus", [bag.qos_profile(depth=1000)])
+        status = w.add_topic(topics.STATUS, "shepherd_msgs/msg/EpisodeStatus", [schemas.qos_profile(depth=1000)])
         w.write(
             obstacles,
             ns(0),

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shepherd_bag import analyze, bag
+from shepherd_bag import analyze, bag, recover, schemas
 from shepherd_bag.recorder_node import run_info_arg, stamp_of, world_bag_dir
 from shepherd_sim import topics
 
@@ -109,7 +109,7 @@ def test_truncated_file_reads_up_to_its_last_flushed_chunk(tmp_path):
     from shepherd_msgs.msg import EpisodeStatus
 
     w = bag.BagWriter(tmp_path / "b", flush_interval_s=0)
-    cid = w.add_topic(topics.STATUS, "shepherd_msgs/EpisodeStatus", [bag.qos_profile()])
+    cid = w.add_topic(topics.STATUS, "shepherd_msgs/EpisodeStatus", [schemas.qos_profile()])
     w.add_metadata("shepherd_run", {"seed": 4})
     for k in range(3000):
         w.write(cid, 10**9 + k, serialize_message(EpisodeStatus(step=k)))
@@ -124,14 +124,14 @@ def test_truncated_file_reads_up_to_its_last_flushed_chunk(tmp_path):
     assert [m.step for _, _, m in bag.iter_decoded(tmp_path / "b")] == list(range(2000))
     assert bag.read_metadata(tmp_path / "b") == {"seed": "4"}
     assert bag.channels(tmp_path / "b")[0]["count"] == 2000
-    out = bag.recover(tmp_path / "b", tmp_path / "fixed")
+    out = recover.recover(tmp_path / "b", tmp_path / "fixed")
     assert out is not None and out[0] == tmp_path / "fixed"
     assert (
         bag.truncation(tmp_path / "fixed") is None
         and bag.load_bag_metadata(tmp_path / "fixed")["message_count"] == 2000
     )
     assert bag.read_metadata(tmp_path / "fixed", bag.RECOVERY_METADATA)["messages"] == "2000"
-    assert bag.recover(tmp_path / "fixed") is None  # already complete
+    assert recover.recover(tmp_path / "fixed") is None  # already complete
 
 
 def test_sigkill_then_analyze_and_recover(tmp_path, domain_id, ros_env):

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from shepherd_bag import analyze, bag
+from shepherd_bag import analyze, bag, schemas
 
 from shepherd_sim import topics
 from shepherd_bag.recorder_node import RECORDING_METADATA, contract_topics, run_info_arg
@@ -90,7 +90,7 @@ def recorded(tmp_path_factory, request):
 
 
 def test_message_definition_is_rosbag2_style():
-    text = bag.message_definition("shepherd_msgs/msg/SwarmState")
+    text = schemas.message_definition("shepherd_msgs/msg/SwarmState")
     deps = [line for line in text.splitlines() if line.startswith("MSG: ")]
     assert deps == ["MSG: std_msgs/Header", "MSG: builtin_interfaces/Time"]
     assert text.count("=" * 80 + "\n") == 2
@@ -102,7 +102,7 @@ def test_writer_roundtrip_without_ros(tmp_path):
     from shepherd_msgs.msg import EpisodeStatus
 
     with bag.BagWriter(tmp_path / "b") as w:
-        cid = w.add_topic(topics.STATUS, "shepherd_msgs/EpisodeStatus", [bag.qos_profile(depth=1000)])
+        cid = w.add_topic(topics.STATUS, "shepherd_msgs/EpisodeStatus", [schemas.qos_profile(depth=1000)])
         for k in range(5):
             w.write(cid, 1000 + k, serialize_message(EpisodeStatus(step=k, done=k == 4, gathering_time=math.nan)))
         w.add_metadata("shepherd_run", {"seed": 5})

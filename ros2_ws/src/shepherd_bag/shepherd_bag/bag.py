@@ -19,7 +19,8 @@ Durability: the writer ends a chunk and flushes the file at least every ``flush_
 (default 1 s), so a recorder killed with SIGKILL loses at most that last second. Such a file has
 no summary or footer; every reader here then falls back to a sequential read (``mcap``'s
 StreamReader) that stops at the first incomplete record, and :func:`truncation` says how much was
-recovered. :func:`recover` rewrites a truncated bag as a well-formed one (summary, metadata.yaml).
+recovered. :func:`shepherd_bag.recover.recover` rewrites a truncated bag as a well-formed one
+(summary, metadata.yaml).
 """
 
 from __future__ import annotations
@@ -29,146 +30,19 @@ import dataclasses
 import functools
 import os
 import pathlib
-import re
 import time
 from typing import Any, Iterator, Sequence
 
 import yaml
+
+from shepherd_bag.errors import BagError
+from shepherd_bag.schemas import full_type_name, message_definition, qos_yaml
 
 ROSBAG2_VERSION = 9
 RUN_METADATA = "shepherd_run"  # name of the MCAP metadata record with the run parameters
 RECORDING_METADATA = "shepherd_recording"  # written at close: states, expected_states, episodes_done, interrupted
 RECOVERY_METADATA = "shepherd_recovery"  # written by recover(): what was read from a truncated file
 MCAP_MAGIC = b"\x89MCAP0\r\n"
-INFINITE_SEC, INFINITE_NSEC = 9223372036, 854775807  # RMW_DURATION_INFINITE as rosbag2 writes it
-_PRIMITIVES = {
-    "bool",
-    "byte",
-    "char",
-    "float32",
-    "float64",
-    "int8",
-    "uint8",
-    "int16",
-    "uint16",
-    "int32",
-    "uint32",
-    "int64",
-    "uint64",
-    "string",
-    "wstring",
-}
-_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:<=\d+)?(?:\[[^\]]*\])?\s+")
-
-
-class BagError(Exception):
-    """A bag that cannot be written or read; the message is one line naming the path."""
-
-
-# --- message definitions --------------------------------------------------------------------
-
-
-def split_type(type_name: str) -> tuple[str, str]:
-    """``'pkg/msg/Type'`` or ``'pkg/Type'`` -> ``('pkg', 'Type')``."""
-    parts = type_name.split("/")
-    if len(parts) == 3 and parts[1] == "msg":
-        return parts[0], parts[2]
-    if len(parts) == 2:
-        return parts[0], parts[1]
-    raise BagError(f"message type {type_name!r} is not of the form pkg/msg/Type")
-
-
-def full_type_name(type_name: str) -> str:
-    """Canonical ROS 2 name ``pkg/msg/Type``."""
-    pkg, name = split_type(type_name)
-    return f"{pkg}/msg/{name}"
-
-
-def _msg_file(pkg: str, name: str) -> pathlib.Path:
-    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
-
-    try:
-        path = pathlib.Path(get_package_share_directory(pkg)) / "msg" / f"{name}.msg"
-    except PackageNotFoundError:
-        raise BagError(
-            f"package {pkg!r} not found on AMENT_PREFIX_PATH (needed for the {pkg}/msg/{name} schema)"
-        ) from None
-    if not path.is_file():
-        raise BagError(f"no message definition {path}")
-    return path
-
-
-def _dependencies(text: str, pkg: str) -> list[str]:
-    """Non-primitive field types of one .msg text, as written (``pkg/Type``), sorted like rosbag2."""
-    deps = set()
-    for field_type in _FIELD_TYPE.findall(text):
-        if field_type in _PRIMITIVES:
-            continue
-        deps.add(field_type if "/" in field_type else f"{pkg}/{field_type}")
-    return sorted(deps)
-
-
-def message_definition(type_name: str) -> str:
-    """The ``ros2msg`` schema text of ``type_name``: its .msg file, then every dependency once.
-
-    Same layout as rosbag2's local message definition source: depth first, dependencies in sorted
-    order, each preceded by a line of 80 ``=`` and ``MSG: pkg/Type``. The .msg files are read from
-    the packages' share directories (ament index).
-    """
-    seen: set[str] = set()
-
-    def expand(name: str) -> str:
-        pkg, msg = split_type(name)
-        text = _msg_file(pkg, msg).read_text()
-        out = text
-        for dep in _dependencies(text, pkg):
-            if dep not in seen:
-                seen.add(dep)
-                out += "\n" + "=" * 80 + "\nMSG: " + dep + "\n" + expand(dep)
-        return out
-
-    return expand(type_name)
-
-
-# --- QoS ------------------------------------------------------------------------------------
-
-
-def qos_profile(
-    history: str = "keep_last",
-    depth: int = 10,
-    reliability: str = "reliable",
-    durability: str = "volatile",
-    liveliness: str = "automatic",
-    deadline_ns: int | None = None,
-    lifespan_ns: int | None = None,
-    lease_ns: int | None = None,
-) -> dict:
-    """One offered QoS profile in rosbag2's v9 form (policy names as in ``rmw_qos_*_to_str``).
-
-    Durations in ns; ``None`` (or 0, rclpy's "default") means infinite.
-    """
-
-    def duration(ns: int | None) -> dict:
-        if not ns or ns >= INFINITE_SEC * 10**9 + INFINITE_NSEC:
-            return {"sec": INFINITE_SEC, "nsec": INFINITE_NSEC}
-        return {"sec": int(ns // 10**9), "nsec": int(ns % 10**9)}
-
-    return {
-        "history": history,
-        "depth": int(depth),
-        "reliability": reliability,
-        "durability": durability,
-        "deadline": duration(deadline_ns),
-        "lifespan": duration(lifespan_ns),
-        "liveliness": liveliness,
-        "liveliness_lease_duration": duration(lease_ns),
-        "avoid_ros_namespace_conventions": False,
-    }
-
-
-def qos_yaml(profiles: Sequence[dict]) -> str:
-    """The ``offered_qos_profiles`` channel metadata string (a YAML list, as rosbag2 writes it)."""
-    return yaml.safe_dump(list(profiles), default_flow_style=False, sort_keys=False).strip() if profiles else ""
 
 
 # --- writing --------------------------------------------------------------------------------
@@ -556,73 +430,3 @@ def channels(bag: str | os.PathLike) -> list[dict]:
             }
         )
     return out
-
-
-# --- recovery -------------------------------------------------------------------------------
-
-
-def _copy_records(seq: SequentialRead, writer: BagWriter, source: Truncation | None, source_name: str) -> None:
-    """Channels (with their schemas and QoS), metadata records and messages of ``seq`` into ``writer``."""
-    new_id = {}
-    for cid, ch in sorted(seq.channels.items()):
-        schema = seq.schemas.get(ch.schema_id)
-        if schema is None:
-            raise BagError(f"{source_name}: channel {ch.topic} has no schema record")
-        qos = yaml.safe_load(ch.metadata.get("offered_qos_profiles") or "[]") or []
-        new_id[cid] = writer.add_topic(
-            ch.topic, schema.name, qos, ch.metadata.get("topic_type_hash", ""), schema_text=schema.data
-        )
-    for name, data in seq.metadata:
-        if name not in ("rosbag2", RECOVERY_METADATA):  # rosbag2's record is rewritten at close
-            writer.add_metadata(name, data)
-    if source is not None:
-        writer.add_metadata(
-            RECOVERY_METADATA,
-            {
-                "source": source_name,
-                "messages": source.messages,
-                "readable_bytes": source.readable_bytes,
-                "file_bytes": source.file_bytes,
-                "last_log_time_ns": source.last_log_time_ns if source.last_log_time_ns is not None else "",
-                "reason": source.reason,
-            },
-        )
-    for m in seq.messages:
-        writer.write(new_id[m.channel_id], m.log_time, m.data, m.publish_time)
-
-
-def recover(
-    bag: str | os.PathLike, out: str | os.PathLike | None = None
-) -> tuple[pathlib.Path, Truncation | None] | None:
-    """Rewrite a bag whose MCAP file was not closed (or that lacks metadata.yaml) as a well-formed bag.
-
-    Every message of the complete chunks is kept, in file order, with its channel, schema and QoS,
-    the run's metadata records and a ``shepherd_recovery`` record saying what was recovered.
-    ``out`` None: in place (the unreadable original is kept as ``<file>.mcap.truncated``); else a
-    new bag directory. Returns (bag directory, what the read recovered), or None when the bag is
-    already complete (MCAP footer and metadata.yaml present).
-    """
-    src = mcap_path(bag)
-    bag_dir = src.parent
-    trunc = truncation(src)
-    if trunc is None and (bag_dir / "metadata.yaml").is_file():
-        return None
-    seq = read_sequential(src)
-    if out is not None:
-        with BagWriter(out, flush_interval_s=0) as writer:
-            _copy_records(seq, writer, trunc, src.name)
-        return writer.bag_dir, trunc
-    tmp = bag_dir / ".recovering"
-    if tmp.exists():
-        for leftover in tmp.iterdir():  # a recovery that was itself interrupted
-            leftover.unlink()
-    with BagWriter(tmp, flush_interval_s=0, file_name=src.name) as writer:
-        _copy_records(seq, writer, trunc, src.name)
-    kept = src.with_name(src.name + ".truncated")
-    src.replace(kept)
-    (tmp / src.name).replace(src)
-    (tmp / "metadata.yaml").replace(bag_dir / "metadata.yaml")
-    tmp.rmdir()
-    if trunc is None:
-        kept.unlink()  # the MCAP file was complete: only metadata.yaml was missing
-    return bag_dir, trunc

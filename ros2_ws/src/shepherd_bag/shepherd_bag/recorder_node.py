@@ -55,7 +55,8 @@ from rclpy.serialization import deserialize_message
 from rclpy.signals import SignalHandlerOptions
 from shepherd_msgs.msg import EpisodeStatus
 
-from shepherd_bag.bag import RECORDING_METADATA, RUN_METADATA, BagError, BagWriter, qos_profile
+from shepherd_bag.bag import RECORDING_METADATA, RUN_METADATA, BagError, BagWriter
+from shepherd_bag.schemas import qos_profile
 from shepherd_core.params import ParamsError, load_params
 from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, declare, fail, make_executor, shutdown
