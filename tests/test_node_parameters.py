@@ -29,7 +29,7 @@ def test_world_parameters_are_read_only(node):
     from rclpy.parameter import Parameter
 
     from shepherd_core.params import Params
-    from shepherd_sim.world_node import RunConfig, declare_params
+    from shepherd_sim.world_config import RunConfig, declare_params
 
     params, _ = declare_params(node)
     names = (

@@ -48,9 +48,7 @@ Exit 0 when all episodes are done, 1 when the run failed (duplicate herder id in
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import math
 import sys
 import time
 
@@ -58,20 +56,18 @@ import numpy as np
 
 import rclpy
 from geometry_msgs.msg import PoseArray, TwistStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from shepherd_msgs.msg import EpisodeStatus, HerderCommands, HerderGroup, ObstacleSet, SwarmState
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import MarkerArray
 
 from shepherd_core.hold import hold_steps_of
-from shepherd_core.params import Params, ParamsError, load_params
-from shepherd_core.scenario import ScenarioError, check_scenario_args
+from shepherd_core.params import Params, ParamsError
+from shepherd_core.scenario import ScenarioError
 from shepherd_core.sim import BatchSim
 from shepherd_sim import conversions, topics, views
 from shepherd_sim.ros_common import (
     NodeConfigError,
-    declare,
     fail,
     first_line,
     make_executor,
@@ -80,117 +76,14 @@ from shepherd_sim.ros_common import (
     steady_clock,
     wait_for_all_acked,
 )
-from shepherd_sim.scheduling import MODES, Lockstep, make_schedule
+from shepherd_sim.scheduling import Lockstep, make_schedule
+from shepherd_sim.command_check import CommandCheck, percentile_ms
+from shepherd_sim.world_config import RunConfig, declare_params
 
 PROG = "world"
 LINGER_S = 0.5  # keep spinning after the last episode so reliable readers get the final messages
 ACK_TIMEOUT_S = 10.0  # at exit, wait this long at most for slow reliable readers to acknowledge everything
 LATENCY_KEEP = 256  # published stamps remembered for state-to-command latency
-
-
-@dataclasses.dataclass
-class RunConfig:
-    """The world's run knobs (all ROS parameters; times in s of wall time)."""
-
-    num_herders: int = 10
-    num_targets: int = 100
-    num_obstacles: int = 3
-    seed: int = 0
-    episodes: int = 1
-    mode: str = "lockstep"
-    max_steps: int = 0  # declared with default params.episode_steps_multi
-    herder_timeout_s: float = 2.0
-    startup_timeout_s: float = 60.0
-    max_command_age_s: float = 0.05
-    status_every: int = 10
-    view_every: int = 10
-    extra_state_subscribers: int = 0  # wait for these besides the herders (e.g. 1 recorder)
-    metrics_path: str = ""
-    executor: str = "events"
-    hold_s: float = 0.0  # s of simulated time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
-
-
-def validate_run(cfg: RunConfig, params: Params) -> None:
-    """Raise ScenarioError on an impossible N, M, C, seed or episode count (the core's one check),
-    NodeConfigError on another out-of-range run knob."""
-    check_scenario_args(cfg.num_herders, cfg.num_targets, cfg.num_obstacles, params, cfg.seed, cfg.episodes)
-    for name in ("max_steps", "status_every", "view_every"):
-        if getattr(cfg, name) < 1:
-            raise NodeConfigError(f"parameter '{name}' must be >= 1, got {getattr(cfg, name)}")
-    if cfg.extra_state_subscribers < 0:
-        raise NodeConfigError(f"parameter 'extra_state_subscribers' must be >= 0, got {cfg.extra_state_subscribers}")
-    if not (math.isfinite(cfg.hold_s) and cfg.hold_s >= 0):
-        raise NodeConfigError(f"parameter 'hold_s' must be a finite number of seconds >= 0, got {cfg.hold_s}")
-    for name in ("herder_timeout_s", "startup_timeout_s", "max_command_age_s"):
-        v = getattr(cfg, name)
-        if not (math.isfinite(v) and v > 0):
-            raise NodeConfigError(f"parameter '{name}' must be a positive number of seconds, got {v}")
-    if cfg.mode not in MODES:
-        raise NodeConfigError(f"parameter 'mode' must be one of {', '.join(MODES)}, got {cfg.mode!r}")
-
-
-def declare_params(node) -> tuple[Params, RunConfig]:
-    """Declare every physics parameter and run knob on ``node``; return them validated.
-
-    All are read-only: the world reads them once at start, so ``ros2 param set`` is refused
-    instead of reporting a change that would have no effect.
-    """
-    params_file = declare(
-        node,
-        "params_file",
-        "",
-        "YAML file with the physics/scenario defaults (empty: packaged shepherd.yaml)",
-        read_only=True,
-    )
-    base = load_params(params_file or None)
-    physics = {}
-    for field in dataclasses.fields(Params):
-        # Types are checked by Params.replace (its errors name the key), so no coercion here.
-        descriptor = ParameterDescriptor(
-            description=f"shepherd.yaml: {field.name}", read_only=True, dynamic_typing=True
-        )
-        physics[field.name] = node.declare_parameter(field.name, getattr(base, field.name), descriptor).value
-    params = base.replace(**physics)
-    values = {}
-    for field in dataclasses.fields(RunConfig):
-        default = params.episode_steps_multi if field.name == "max_steps" else field.default
-        values[field.name] = declare(node, field.name, default, f"world run knob {field.name}", read_only=True)
-    cfg = RunConfig(**values)
-    validate_run(cfg, params)
-    return params, cfg
-
-
-def percentile_ms(samples: list[float], q: float) -> float | None:
-    return float(np.percentile(samples, q) * 1e3) if samples else None
-
-
-class CommandCheck:
-    """Validates herder commands: NaN/inf rejected (zero), out-of-range clamped; counted, logged once."""
-
-    def __init__(self, num_herders: int, limit: np.ndarray, logger) -> None:
-        self.limit = np.asarray(limit, dtype=float)  # (2,): v_H per axis, or (v_max a.u./s, omega_max rad/s)
-        self.logger = logger
-        self.rejected = np.zeros(num_herders, dtype=np.int64)
-        self.clamped = np.zeros(num_herders, dtype=np.int64)
-
-    def __call__(self, ids: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The commands (K, 2) a.u./s to use for herders ``ids`` (K,) distinct that sent ``u`` (K, 2)."""
-        bad = ~np.isfinite(u).all(axis=1)
-        out = np.clip(np.where(bad[:, None], 0.0, u), -self.limit, self.limit)
-        clamped = ~bad & (out != u).any(axis=1)
-        for i, v in zip(ids[bad], u[bad]):
-            if self.rejected[i] == 0:
-                self.logger.warning(
-                    f"herder {i}: non-finite command {v.tolist()} rejected (counts as zero; logged once)"
-                )
-        for i, v in zip(ids[clamped], u[clamped]):
-            if self.clamped[i] == 0:
-                self.logger.warning(
-                    f"herder {i}: command {v.tolist()} beyond {self.limit.tolist()} clamped (logged once)"
-                )
-        self.rejected[ids[bad]] += 1
-        self.clamped[ids[clamped]] += 1
-        return out
 
 
 class World:
