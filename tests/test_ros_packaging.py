@@ -70,3 +70,90 @@ def test_dependencies_run_forward(package):
     assert declared_ours <= ALLOWED[package], (
         f"{package}/package.xml depends on {sorted(declared_ours - ALLOWED[package])}"
     )
+
+
+MAX_MODULE_LINES = 600
+
+
+def modules() -> dict[str, Path]:
+    """Every Python module of the ros2_ws packages by dotted name (a package by its own name)."""
+    found = {}
+    for package_dir in sorted(p for p in SRC.iterdir() if (p / p.name).is_dir()):
+        for path in (package_dir / package_dir.name).rglob("*.py"):
+            parts = path.relative_to(package_dir).with_suffix("").parts
+            found[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return found
+
+
+def imported_modules(name: str, path: Path, known: dict[str, Path]) -> set[str]:
+    """The modules of ``known`` that ``name`` imports anywhere (function-level and TYPE_CHECKING imports too):
+    ``from a import b`` counts as importing the module ``a.b`` where there is one, else ``a``."""
+    package = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    targets = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            targets += [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(package[: len(package) - node.level + 1] + [base]).strip(".")
+            targets += [base] + [f"{base}.{a.name}" for a in node.names]
+    found = set()
+    for target in targets:
+        while target and target not in known:
+            target = target.rpartition(".")[0]
+        if target and target != name:
+            found.add(target)
+    return found
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    cycles = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                cycles.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return cycles
+
+
+def test_import_cycles_are_found():
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert import_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def test_no_import_cycle():
+    """No modules of ros2_ws import each other, directly or through others (function-level imports included)."""
+    known = modules()
+    graph = {name: imported_modules(name, path, known) for name, path in known.items()}
+    assert graph["shepherd_core.studies.sweeps"] >= {"shepherd_core.evaluation.evaluate"}  # the graph sees imports
+    assert import_cycles(graph) == []
+
+
+def test_no_module_over_the_line_limit():
+    too_long = {
+        name: n for name, path in modules().items() if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES
+    }
+    assert too_long == {}, f"modules over {MAX_MODULE_LINES} lines: split them by responsibility"
