@@ -14,6 +14,9 @@ of os.environ for subprocesses with that id, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCAL
 FASTDDS_BUILTIN_TRANSPORTS=UDPv4 (no shared-memory files in /dev/shm that a killed process could
 leave behind). The pytest process itself also gets a session-wide reserved domain and the same
 transport settings, for tests that use rclpy in-process.
+
+Tests never read or write the committed results: opening a file under results/ or experiments/
+in the test process fails (an audit hook on ``open``); fixtures live in tests/data/.
 """
 
 import contextlib
@@ -25,6 +28,18 @@ import sys
 import pytest
 
 REPO_ROOT = pathlib.Path(__file__).resolve().parent.parent
+OFF_LIMITS = tuple(str(REPO_ROOT / name) + os.sep for name in ("results", "experiments"))
+
+
+def refuse_off_limits(event: str, args: tuple) -> None:
+    """Audit hook: an ``open`` of a path under results/ or experiments/ raises PermissionError."""
+    if event == "open" and isinstance(args[0], (str, bytes, os.PathLike)):
+        path = os.path.abspath(os.fsdecode(args[0]))
+        if path.startswith(OFF_LIMITS):
+            raise PermissionError(f"tests never open results/ or experiments/ (copy a fixture to tests/data/): {path}")
+
+
+sys.addaudithook(refuse_off_limits)
 
 DDS_ENV = {
     "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",

@@ -154,24 +154,3 @@ def test_the_evaluator_warns_where_a_model_was_trained_with_another_law(capsys):
     warn_tracking_mismatch(info, tracking.replace(offset=0.1))
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "trained with tracking offset 0.5; this run drives with offset 0.1" in err
-
-
-def test_heading_init_starts_as_the_converted_holonomic_policy(tmp_path):
-    # results/unicycle/heading_init.py: the committed holonomic actor widened to frame_heading with
-    # zero weights on d commands what the holonomic policy commands, whatever d is.
-    import importlib.util
-    from pathlib import Path
-
-    from shepherd_core.paths import default_model_path
-
-    script = Path(__file__).resolve().parent.parent / "results" / "unicycle" / "heading_init.py"
-    spec = importlib.util.spec_from_file_location("heading_init", script)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    agent = module.widened_agent(default_model_path(), seed=0)
-    obs = torch.as_tensor(probe_observations(256, seed=5), dtype=torch.float32)
-    d = torch.nn.functional.normalize(torch.randn(obs.shape[0], 2, generator=torch.Generator().manual_seed(6)), dim=1)
-    with torch.no_grad():
-        widened = agent.actor(torch.cat((obs, d), 1))
-        expected = torch.jit.load(str(default_model_path())).actor(obs)
-    assert torch.allclose(widened, expected, atol=1e-5)  # float32 through two paths: not bit for bit
