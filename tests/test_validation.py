@@ -1,6 +1,7 @@
 """1H-1T validation tooling: identical episodes for both controllers, the CLI outputs, the sidecar update."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -153,3 +154,17 @@ def test_select_scores_the_last_snapshots_on_their_own_seeds(tmp_path, params, t
         )
         assert row["successes"] == sum(s.success for s in wins)
         assert row["successes_by_1200"] == sum(s.success and s.gathering_step < 1200 for s in wins)
+
+
+def test_default_outputs_stay_out_of_the_committed_results(tmp_path, capsys):
+    """Without --out, validate writes under runs/, time-to-99 and select into the run; a run under
+    results/ or models/ needs --out (one line, exit 2)."""
+    from shepherd_core.paths import RUNS_DIR, repo_root
+
+    assert validation.parse_args(["validate"]).out == RUNS_DIR / "1h1t"
+    assert validation.parse_args(["time-to-99", "--run-dir", str(tmp_path)]).out == tmp_path
+    assert validation.parse_args(["select", "--run-dir", str(tmp_path), "--out", "x"]).out == Path("x")
+    with pytest.raises(SystemExit) as exit_:
+        validation.parse_args(["time-to-99", "--run-dir", str(repo_root() / "results" / "training" / "recipe2")])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--out" in err and len(err.strip().splitlines()) == 1

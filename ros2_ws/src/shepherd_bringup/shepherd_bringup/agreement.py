@@ -20,7 +20,7 @@ from pathlib import Path
 
 from shepherd_core import registry
 from shepherd_core.hold import HOLD_KEYS
-from shepherd_core.paths import repo_root
+from shepherd_core.paths import RUNS_DIR
 
 PATH_RTOL = 1e-9
 
@@ -183,8 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--out",
         type=Path,
-        default=repo_root() / "results" / "agreement",
-        help="report directory (default <repo>/results/agreement)",
+        default=RUNS_DIR / "agreement",
+        help="report directory (default runs/agreement)",
     )
     args = ap.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -11,6 +11,10 @@ import os
 from pathlib import Path
 
 MODEL_NAME = "driving_policy.pt"
+RUNS_DIR = Path("runs")
+"""Where the tools write when no ``--out`` is given: ``runs/`` of the working directory (git-ignored)."""
+COMMITTED_DIRS = ("results", "models")
+"""The repository's committed outputs: a tool writes there only where ``--out`` (or ``--force``) says so."""
 
 
 def repo_root() -> Path:
@@ -21,6 +25,15 @@ def repo_root() -> Path:
         if (parent / "models").is_dir() and (parent / "ros2_ws").is_dir():
             return parent
     return Path.cwd()
+
+
+def committed_dir_of(path: Path) -> str | None:
+    """The committed folder (results or models) of the repository that ``path`` lies in; None elsewhere."""
+    resolved = Path(path).resolve()
+    for name in COMMITTED_DIRS:
+        if resolved.is_relative_to((repo_root() / name).resolve()):
+            return name
+    return None
 
 
 def default_model_path() -> Path:

@@ -41,6 +41,7 @@ from shepherd_core.sim import BatchSim
 from shepherd_core.evaluation.eval_args import DEFAULT_MODEL, parse_radius
 from shepherd_core.evaluation.evaluate import episode_record, read_results
 from shepherd_core.controllers.policy import PolicyError
+from shepherd_core.paths import RUNS_DIR
 
 
 def record_episode(
@@ -166,7 +167,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--hold-s", type=float, default=0.0, help="s past t_g: Fig. 4 then shows chi(t) over the hold (default 0)"
     )
-    parser.add_argument("--out", type=Path, default=Path("results/multi/fig4_episode.png"))
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=RUNS_DIR / "multi" / "fig4_episode.png",
+        help="figure (default runs/multi/fig4_episode.png)",
+    )
     parser.add_argument(
         "--animate",
         action="store_true",

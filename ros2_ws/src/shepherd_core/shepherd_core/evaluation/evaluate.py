@@ -46,6 +46,7 @@ from shepherd_core.sim import BatchSim
 from shepherd_core.unicycle import command_limit
 
 from shepherd_core.controllers.policy import PolicyError
+from shepherd_core.paths import RUNS_DIR
 from shepherd_core.evaluation.eval_args import (
     DEFAULT_MODEL,
     DEFAULT_WORKERS,
@@ -343,7 +344,7 @@ def run_evaluation(
 
 def default_out(cfg: EvalConfig) -> Path:
     xi = "" if cfg.sensing_radius is None else f"_xi{cfg.sensing_radius:g}"
-    return Path("results/multi") / f"{cfg.herders}h{cfg.targets}t_c{cfg.obstacles}_e{cfg.episodes}_s{cfg.seed}{xi}"
+    return RUNS_DIR / "multi" / f"{cfg.herders}h{cfg.targets}t_c{cfg.obstacles}_e{cfg.episodes}_s{cfg.seed}{xi}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -368,7 +369,7 @@ def main(argv: list[str] | None = None) -> int:
         help="s of simulated time each episode runs past t_g, with the hold metrics (default 0: ends at t_g)",
     )
     parser.add_argument(
-        "--out", type=Path, default=None, help="output folder (default results/multi/<N>h<M>t_c<C>_e<E>_s<S>)"
+        "--out", type=Path, default=None, help="output folder (default runs/multi/<N>h<M>t_c<C>_e<E>_s<S>)"
     )
     add_common_args(parser)
     add_unicycle_args(parser)

@@ -7,13 +7,14 @@ results/training/recipe2) runs E episodes seeded S..S+E-1 with the training curr
 policy (the inference kernel) and for
 :class:`~shepherd_core.controllers.vortex.VortexController`. Each episode owns its generator and the
 herder never draws from it, so both controllers see identical initial conditions and noise.
-Writes under ``--out`` (default results/1h1t): ``episodes.json`` (per-episode records),
+Writes under ``--out`` (default runs/1h1t): ``episodes.json`` (per-episode records),
 ``summary.md``, ``fig2_training.png`` (with ``--run-dir``), ``fig3ab_metrics.png`` and
 ``fig3cd_trajectories.png``. ``--update-sidecar`` adds ``validation`` and ``regression_50``
 to the model's sidecar JSON (the sha256 is of the .pt file, so it stays valid).
 
 ``time-to-99 --run-dir RUN`` and ``select --run-dir RUN`` evaluate a run's snapshots
-(:mod:`shepherd_core.evaluation.snapshots`).
+(:mod:`shepherd_core.evaluation.snapshots`) and write into RUN unless ``--out`` says otherwise (a run
+under results/ or models/ needs ``--out``).
 """
 
 from __future__ import annotations
@@ -58,10 +59,9 @@ from shepherd_core.evaluation.evaluate import episode_record, warn_tracking_mism
 from shepherd_core.evaluation.report import format_stat, summarize
 from shepherd_core.controllers.policy import Policy, PolicyError, load_policy, sidecar_path
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.paths import default_model_path
+from shepherd_core.paths import RUNS_DIR, committed_dir_of, default_model_path
 
 DEFAULT_MODEL = default_model_path()
-DEFAULT_OUT = Path("results/1h1t")
 PAPER_SUCCESS = {"policy": 0.993, "vortex": 0.965}
 REGRESSION_SEEDS = list(range(50))  # the committed-model regression guard (tests/test_committed_model.py)
 LIMITS = (1200, 1500, 2000, 2500, 3000)  # episode limits [steps] of the summary's success-by-limit table
@@ -348,7 +348,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         default=None,
         help="curriculum/episode-limit YAML (default: the packaged training.yaml)",
     )
-    common.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
+    common.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: validate runs/1h1t, time-to-99 and select RUN)"
+    )
     common.add_argument("--threads", type=int, default=1, help="torch intra-op threads (default 1)")
     common.add_argument("--no-progress", action="store_true")
     v = sub.add_parser("validate", parents=[common], help="E episodes, both controllers, table and figures")
@@ -405,6 +407,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             parser.error(f"--{name.replace('_', '-')} must be >= 1")
     if args.cmd == "time-to-99" and not 0.0 < args.threshold <= 1.0:
         parser.error("--threshold must be in (0, 1]")
+    if args.out is None:
+        args.out = RUNS_DIR / "1h1t" if args.cmd == "validate" else args.run_dir
+        committed = committed_dir_of(args.out)
+        if committed is not None:
+            parser.exit(2, f"validate_1h1t: error: {args.out} is in {committed}/: name the output folder with --out\n")
     return args
 
 

@@ -27,6 +27,7 @@ from shepherd_core.evaluation.eval_args import add_common_args, controllers_of, 
 from shepherd_core.evaluation.evaluate import EvalConfig, run_evaluation
 from shepherd_core.evaluation.report import format_stat, write_report
 from shepherd_core.controllers.policy import PolicyError, sha256_of
+from shepherd_core.paths import RUNS_DIR
 
 PAPER_CELLS = "5x50,10x100,20x200,50x500"
 SENSING_RADII = "2.5,5,10,20,50,inf"
@@ -512,8 +513,8 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument(
             "--out",
             type=Path,
-            default=Path("results/multi"),
-            help="folder for <study>.md/.json/.png and the cell folders (default results/multi)",
+            default=RUNS_DIR / "multi",
+            help="folder for <study>.md/.json/.png and the cell folders (default runs/multi)",
         )
         p.add_argument("--force", action="store_true", help="recompute cells that have results with the same setup")
         add_common_args(p)
