@@ -338,6 +338,18 @@ def test_export_of_a_missing_or_misnamed_snapshot_is_one_line_error(tmp_path, ti
     assert not (tmp_path / "m.pt").exists()
 
 
+def test_export_refuses_to_overwrite_a_committed_model_without_force(tiny_run, capsys):
+    # The default --out is the committed model: one line, exit 2, nothing written; a new path is fine.
+    run_dir, _ = tiny_run
+    committed = default_model_path()
+    before = committed.read_bytes()
+    with pytest.raises(SystemExit) as exit_:
+        export_main(["--run-dir", str(run_dir)])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--force" in err and len(err.strip().splitlines()) == 1
+    assert committed.read_bytes() == before
+
+
 def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_training):
     # A run started from the command line: the sidecar's command is that command line, quoted.
     monkeypatch.setattr("shepherd_core.learn.ppo.load_training", lambda path=None: short_training)

@@ -18,12 +18,12 @@ import torch
 
 from shepherd_core.params import Params, TrainingConfig, load_params, load_tracking
 
-from shepherd_core.controllers.policy import export_policy
+from shepherd_core.controllers.policy import export_policy, sidecar_path
 from shepherd_core.network import Architecture
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR
 from shepherd_core.learn.run_files import training_command
-from shepherd_core.paths import default_model_path
+from shepherd_core.paths import default_model_path, repo_root
 
 DEFAULT_MODEL = default_model_path()
 
@@ -120,12 +120,30 @@ def export_run(run_dir: Path, agent_path: Path | None = None, model_path: Path =
     return export_policy(agent.actor, agent.action_scale, model_path, meta)
 
 
+def committed_file_in_the_way(model_path: Path) -> Path | None:
+    """The existing file under ``<repo>/models/`` (the model or its sidecar JSON) that exporting to
+    ``model_path`` would overwrite; None when there is none."""
+    models = (repo_root() / "models").resolve()
+    for path in (model_path, sidecar_path(model_path)):
+        if path.exists() and path.resolve().is_relative_to(models):
+            return path
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="Export a PPO snapshot to TorchScript + sidecar JSON.")
+    parser = argparse.ArgumentParser(
+        prog="scripts/export_policy", description="Export a PPO snapshot to TorchScript + sidecar JSON."
+    )
     parser.add_argument("--run-dir", type=Path, required=True)
     parser.add_argument("--agent", type=Path, default=None, help="snapshot file (default: latest in run-dir)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_MODEL)
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_MODEL, help="model file (default models/driving_policy.pt; see --force)"
+    )
+    parser.add_argument("--force", action="store_true", help="overwrite an existing model (or sidecar) in models/")
     args = parser.parse_args(argv)
+    in_the_way = None if args.force else committed_file_in_the_way(args.out)
+    if in_the_way is not None:
+        parser.exit(2, f"export_policy: error: {in_the_way} exists in models/: pass --force to overwrite it\n")
     agent = (
         args.agent
         if args.agent is None or args.agent.is_absolute() or args.agent.exists()
