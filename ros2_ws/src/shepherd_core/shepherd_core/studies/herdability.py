@@ -50,6 +50,7 @@ import numpy as np
 
 from shepherd_core import registry
 from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
+from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 from shepherd_core.rollout import run_batch
 from shepherd_core.sim import BatchSim
@@ -247,6 +248,11 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
+    try:
+        controller, _ = registry.make_controller(args.controller, params, args.model)
+    except PolicyError as exc:
+        print(f"herdability: {exc}", file=sys.stderr)
+        return 2
     setup = MapSetup(
         args.controller,
         args.params or "shepherd.yaml (packaged)",
@@ -271,7 +277,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"herdability: {exc}", file=sys.stderr)
         return 2
     cells = {(p["herders"], p["targets"]): p for p in probes}
-    controller, _ = registry.make_controller(args.controller, params, args.model)
     answers: dict[int, int | None] = {}
     previous: tuple[int, int] | None = None  # (sqrt(M), smallest N) of the last sqrt(M)
     for root in roots:
