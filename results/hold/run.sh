@@ -6,7 +6,7 @@
 # work through side by side: `main` (10H-100T contain, seeds 0..199) and `side` (20H-200T and
 # 50H-500T contain, the follow baseline), and `big` (20H-200T to 200 seeds, then 50H-500T); with no
 # argument all in turn. Then
-# python -m shepherd_core.evaluation.hold_report merges the blocks (hold.md, hold.json, PNGs).
+# python -m shepherd_core.studies.hold_report merges the blocks (hold.md, hold.json, PNGs).
 # Usage: results/hold/run.sh [main|side|big]   (from anywhere; nice 19; waits while /tmp/shepherd_quiet exists)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
@@ -41,4 +41,4 @@ case "${1:-all}" in
   all) main && side && big ;;
   *) echo "usage: results/hold/run.sh [main|side|big]" >&2 && exit 2 ;;
 esac
-scripts/_module shepherd_core.evaluation.hold_report results/hold
+scripts/_module shepherd_core.studies.hold_report results/hold

@@ -55,23 +55,23 @@ for stage in "${stages[@]}"; do
       scripts/_module shepherd_core.evaluation.pieces "$OUT" --out "$OUT/summary.md" ;;
     map_ours)
       for controller in ${CONTROLLERS:-policy vortex}; do
-        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" --roots "$ROOTS_OURS" \
+        scripts/_module shepherd_core.studies.herdability --controller "$controller" --roots "$ROOTS_OURS" \
           --max-steps 30000 --episodes 20 --batch 4 --out "$OUT/ours"
       done ;;
     map_walls)
       for controller in ${CONTROLLERS:-policy vortex}; do
         roots=$ROOTS_WALLS_OTHERS; [ "$controller" = policy ] && roots=$ROOTS_WALLS
-        scripts/_module shepherd_core.evaluation.herdability --controller "$controller" "${WALLS[@]}" --roots "$roots" \
+        scripts/_module shepherd_core.studies.herdability --controller "$controller" "${WALLS[@]}" --roots "$roots" \
           --model models/driving_policy_sincro.pt --episodes 20 --batch 4 --out "$OUT/sincro_walls"
       done ;;
     map_walls_paper_model)
-      scripts/_module shepherd_core.evaluation.herdability --controller policy "${WALLS[@]}" \
+      scripts/_module shepherd_core.studies.herdability --controller policy "${WALLS[@]}" \
         --roots "$ROOTS_WALLS_OTHERS" --episodes 20 --batch 4 --out "$OUT/sincro_walls_paper_model" ;;
     heldout_walls)
       # the policy's cells where it needs one herder fewer than their PPO, on 30 more seeds (20..49)
       for cell in ${HELDOUT_CELLS:-3x5 6x9 7x10 8x11 8x12 9x13 9x14 10x15 11x17 12x18 14x21 15x22 16x23}; do
         n=${cell%x*} root=${cell#*x}
-        scripts/_module shepherd_core.evaluation.herdability --controller policy "${WALLS[@]}" --roots "$root" \
+        scripts/_module shepherd_core.studies.herdability --controller policy "${WALLS[@]}" --roots "$root" \
           --herders-min "$n" --herders-max "$n" --seed 20 --episodes 30 --batch 6 \
           --model models/driving_policy_sincro.pt --out "$OUT/sincro_walls_heldout/n${n}_sqrtm${root}"
       done ;;
@@ -86,7 +86,7 @@ for stage in "${stages[@]}"; do
     plot)
       dirs=("$OUT/ours")
       for extra in sincro_walls sincro_walls_paper_model; do [ -d "$OUT/$extra" ] && dirs+=("$OUT/$extra"); done
-      scripts/_module shepherd_core.evaluation.herdability_plot "${dirs[@]}" --out "$OUT" ;;
+      scripts/_module shepherd_core.studies.herdability_plot "${dirs[@]}" --out "$OUT" ;;
     *) echo "run.sh: unknown stage '$stage' (evaluate, summary, map_ours, map_walls, map_walls_paper_model, heldout_walls, reference, plot)" >&2; exit 2 ;;
   esac
 done
