@@ -11,7 +11,7 @@
 
 - id: validation_1h1t
   kind: record
-  command: scripts/validate_1h1t validate --episodes 1000 --run-dir results/training/recipe2 --update-sidecar --no-progress
+  command: scripts/validate_1h1t validate --episodes 1000 --run-dir results/training/recipe2 --out results/1h1t --update-sidecar --no-progress
   files:
     - results/1h1t/episodes.json.gz
     - results/1h1t/summary.md
@@ -91,7 +91,7 @@
 
 - id: scaling
   kind: record
-  command: scripts/scaling_study --cells 5x50:16,10x100:16,20x200:8,50x500:4 --obstacle-counts 1,3,5 --controller policy --idle-behavior goal_rim --workers 2 --chunk 2 --no-progress --force && python -m shepherd_core.evaluation.pack gzip results/multi/scaling
+  command: scripts/scaling_study --cells 5x50:16,10x100:16,20x200:8,50x500:4 --obstacle-counts 1,3,5 --controller policy --idle-behavior goal_rim --workers 2 --chunk 2 --out results/multi --no-progress --force && python -m shepherd_core.evaluation.pack gzip results/multi/scaling
   files:
     - results/multi/scaling.json
     - results/multi/scaling.md
@@ -111,7 +111,7 @@
 
 - id: sensing
   kind: record
-  command: scripts/sensing_study --episodes 8 --radii 2.5,5,10,20,inf --controller both --idle-behavior goal_rim --workers 2 --chunk 4 --no-progress --force && python -m shepherd_core.evaluation.pack gzip results/multi/sensing
+  command: scripts/sensing_study --episodes 8 --radii 2.5,5,10,20,inf --controller both --idle-behavior goal_rim --workers 2 --chunk 4 --out results/multi --no-progress --force && python -m shepherd_core.evaluation.pack gzip results/multi/sensing
   files:
     - results/multi/sensing.json
     - results/multi/sensing.md

@@ -24,19 +24,9 @@ from shepherd_core.controllers.policy import (
     sha256_of,
 )
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.learn.ppo import (
-    POLISH,
-    PPOConfig,
-    build_parser,
-    polish_config,
-    explained_variance,
-    gae,
-    main,
-    parse_args,
-    preset,
-    step_and_bootstrap,
-    train,
-)
+from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
+from shepherd_core.learn.ppo import build_parser, main, parse_args, train
+from shepherd_core.learn.ppo_config import POLISH, PPOConfig, polish_config, preset
 from shepherd_core.params import TrainingConfig, load_params, load_training
 from shepherd_core.paths import default_model_path, repo_root
 
@@ -346,6 +336,18 @@ def test_export_of_a_missing_or_misnamed_snapshot_is_one_line_error(tmp_path, ti
         err = capsys.readouterr().err
         assert exit_.value.code == 2 and says in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "m.pt").exists()
+
+
+def test_export_refuses_to_overwrite_a_committed_model_without_force(tiny_run, capsys):
+    # The default --out is the committed model: one line, exit 2, nothing written; a new path is fine.
+    run_dir, _ = tiny_run
+    committed = default_model_path()
+    before = committed.read_bytes()
+    with pytest.raises(SystemExit) as exit_:
+        export_main(["--run-dir", str(run_dir)])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--force" in err and len(err.strip().splitlines()) == 1
+    assert committed.read_bytes() == before
 
 
 def test_exported_training_command_runs_as_written(tmp_path, monkeypatch, short_training):

@@ -34,7 +34,7 @@ reading.
 
 Usage (after fetching the repository):
   python experiments/sincro_reference/digitize.py PATH/comparison_plot.png \
-      --out experiments/sincro_reference/their_map.json \
+      --out ros2_ws/src/shepherd_core/shepherd_core/studies/sincro_reference/their_map.json \
       --ours results/open_field/sincro_walls/herdability_policy.json \
       --compare experiments/sincro_reference/comparison_ppo.md
 """

@@ -6,7 +6,7 @@ from collections.abc import Callable
 from typing import Any
 
 import records as r
-from shepherd_core.evaluation.sensing_memory_report import pieces_of
+from shepherd_core.studies.sensing_memory_report import pieces_of
 import tables_paper as paper
 import tables_study as study
 from tables_bench import fleet_runs

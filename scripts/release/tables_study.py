@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 import records as r
-from shepherd_core.evaluation import herdability_plot
+from shepherd_core.studies import herdability_plot
 from tables_paper import sources
 
 ROBUST = {"policy": "results/robust.json", "vortex": "results/vortex/robust.json"}

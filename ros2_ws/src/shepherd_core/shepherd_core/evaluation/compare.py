@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from shepherd_core.evaluation.record_files import GZ, read_json
-from shepherd_core.evaluation.validation import wilson_interval
+
+from shepherd_core.evaluation.intervals import wilson_interval
 from shepherd_core.paths import repo_root
 
 RESULT_NAMES = ("results.json", "episodes.json", "results.json.gz", "episodes.json.gz")

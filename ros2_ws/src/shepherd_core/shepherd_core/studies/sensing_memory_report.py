@@ -1,6 +1,6 @@
 """The limited-sensing study's report: success and t_g against the sensing radius xi, follow against search.
 
-``python -m shepherd_core.evaluation.sensing_memory_report [--results results]`` reads the
+``python -m shepherd_core.studies.sensing_memory_report [--results results]`` reads the
 evaluator's records (10H-100T C=3, the policy, seeds 0..199): follow at xi = 2.5 and 5 from
 ``results/robust/sensing``, follow at full sensing from the first 200 episodes of
 ``results/robust/ablation/10h100t_c3_follow``, search at full sensing (where it is contain bit for
@@ -78,7 +78,7 @@ def contain_full_sensing(results: Path) -> list[dict] | None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m shepherd_core.evaluation.sensing_memory_report", description=__doc__.splitlines()[0]
+        prog="python -m shepherd_core.studies.sensing_memory_report", description=__doc__.splitlines()[0]
     )
     ap.add_argument("--results", type=Path, default=Path("results"), help="the results folder (default: results)")
     args = ap.parse_args(argv)

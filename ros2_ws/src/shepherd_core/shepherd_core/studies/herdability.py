@@ -1,6 +1,6 @@
 """Herdability map in open fields (C = 0): the smallest team N that gathers M targets, per sqrt(M).
 
-``python -m shepherd_core.evaluation.herdability --controller policy --roots 2,3,5 --out DIR``
+``python -m shepherd_core.studies.herdability --controller policy --roots 2,3,5 --out DIR``
 probes, for each sqrt(M) in ``--roots`` and one controller, team sizes N until it finds the
 smallest N whose ``--episodes`` E episodes (seeds S..S+E-1) gather, by ``--criterion``:
 
@@ -33,7 +33,7 @@ setting's strong noise (D = 1) needs. ``--herding`` takes another herding file
 (config/sincro_herding.yaml: press, with contain's fence tuned to D = 1).
 ``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
 is the SINCRO group's setting as far as shepherd.yaml can express it (docs/results.md, "Open fields").
-``python -m shepherd_core.evaluation.herdability_plot DIR`` draws the heatmap and the table.
+``python -m shepherd_core.studies.herdability_plot DIR`` draws the heatmap and the table.
 """
 
 from __future__ import annotations
@@ -50,6 +50,7 @@ import numpy as np
 
 from shepherd_core import registry
 from shepherd_core.params import HerdingConfig, Params, ParamsError, load_herding, load_params
+from shepherd_core.controllers.policy import PolicyError
 from shepherd_core.paths import default_model_path
 from shepherd_core.rollout import run_batch
 from shepherd_core.sim import BatchSim
@@ -183,7 +184,7 @@ def write_results(
     """Write the map (setup, smallest team per sqrt(M), every probe) atomically."""
     report = {
         "format": FORMAT,
-        "command": "python -m shepherd_core.evaluation.herdability " + " ".join(argv),
+        "command": "python -m shepherd_core.studies.herdability " + " ".join(argv),
         "setup": asdict(setup),
         "smallest_team": {str(k): v for k, v in sorted(answers.items())},
         "probes": probes,
@@ -247,6 +248,11 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     torch.set_num_threads(1)
+    try:
+        controller, _ = registry.make_controller(args.controller, params, args.model)
+    except PolicyError as exc:
+        print(f"herdability: {exc}", file=sys.stderr)
+        return 2
     setup = MapSetup(
         args.controller,
         args.params or "shepherd.yaml (packaged)",
@@ -271,7 +277,6 @@ def main(argv: list[str] | None = None) -> int:
         print(f"herdability: {exc}", file=sys.stderr)
         return 2
     cells = {(p["herders"], p["targets"]): p for p in probes}
-    controller, _ = registry.make_controller(args.controller, params, args.model)
     answers: dict[int, int | None] = {}
     previous: tuple[int, int] | None = None  # (sqrt(M), smallest N) of the last sqrt(M)
     for root in roots:

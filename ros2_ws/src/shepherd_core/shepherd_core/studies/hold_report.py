@@ -1,7 +1,7 @@
-"""The hold study's report: ``python -m shepherd_core.evaluation.hold_report results/hold``.
+"""The hold study's report: ``python -m shepherd_core.studies.hold_report results/hold``.
 
 Reads every ``<root>/<cell>/s<first>/results.json`` (blocks of seeds written by
-``results/hold/run.sh``, one evaluator run each, controller ``policy``), merges each cell's
+``scripts/studies/hold``, one evaluator run each, controller ``policy``), merges each cell's
 records by seed and writes ``<root>/hold.md`` (one row per cell: episodes held, hold min / mean
 chi, escaped targets, t_g), ``<root>/hold.json`` and ``<root>/hold_quality.png`` (the
 distributions of hold_min_chi and of hold_fraction_ge_0_99 per cell). It compares each cell's t_g
@@ -105,7 +105,7 @@ def markdown(rows: list[dict], command: str) -> str:
     lines = [
         f"# Hold phase: {holds} s past t_g",
         "",
-        f"- command: `{command}` (the blocks: `results/hold/run.sh`)",
+        f"- command: `{command}` (the blocks: `scripts/studies/hold`)",
         f"- held: chi >= {HELD_CHI} on >= {100 * HELD_FRACTION:g}% of the hold's steps (shepherd_core/hold.py);"
         " the hold metrics are means over the gathered episodes; held: of all episodes",
         "- t_g vs follow: the mean t_g of the cell over the mean of the committed follow records of its size "
@@ -151,11 +151,11 @@ def plot_quality(cells: dict[str, list[dict]], path: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
-        prog="python -m shepherd_core.evaluation.hold_report", description=__doc__.splitlines()[0]
+        prog="python -m shepherd_core.studies.hold_report", description=__doc__.splitlines()[0]
     )
     ap.add_argument("root", type=Path, help="folder of the cells (results/hold)")
     args = ap.parse_args(argv)
-    command = "python -m shepherd_core.evaluation.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m shepherd_core.studies.hold_report " + " ".join(sys.argv[1:] if argv is None else argv)
     try:
         cells = {
             c.name: load_cell(c)

@@ -1,8 +1,8 @@
 """Studies beyond the paper, built on the batch evaluator: scaling in (N, M, C), limited sensing
 and robust herding (``robust``: herder loss, scale to 100H-1000T, sensing, idle-rule ablation).
 
-``python -m shepherd_core.evaluation.studies scaling --episodes 100`` evaluates every (N, M) x C cell;
-``python -m shepherd_core.evaluation.studies sensing --episodes 100`` evaluates 10H-100T C=3 for each
+``python -m shepherd_core.studies.sweeps scaling --episodes 100`` evaluates every (N, M) x C cell;
+``python -m shepherd_core.studies.sweeps sensing --episodes 100`` evaluates 10H-100T C=3 for each
 sensing radius xi. Each cell is one evaluator run, written to ``OUT/<study>/<cell>/``
 (results.json + summary.md) and reused on a rerun by the same code with the same setup, params
 and model (``--force`` recomputes), so a long study can be resumed. The study writes ``OUT/<study>.md``,
@@ -23,17 +23,11 @@ from shepherd_core.plotting import pyplot, save_figure
 from shepherd_core.provenance import provenance, source_sha256
 from shepherd_core.scenario import ScenarioError
 
-from shepherd_core.evaluation.evaluate import (
-    EvalConfig,
-    format_stat,
-    add_common_args,
-    controllers_of,
-    parse_radius,
-    read_results,
-    run_evaluation,
-    write_report,
-)
+from shepherd_core.evaluation.eval_args import add_common_args, controllers_of, parse_radius
+from shepherd_core.evaluation.evaluate import EvalConfig, read_results, run_evaluation
+from shepherd_core.evaluation.report import format_stat, write_report
 from shepherd_core.controllers.policy import PolicyError, sha256_of
+from shepherd_core.paths import RUNS_DIR
 
 PAPER_CELLS = "5x50,10x100,20x200,50x500"
 SENSING_RADII = "2.5,5,10,20,50,inf"
@@ -478,7 +472,7 @@ def robust(args: argparse.Namespace, params: Params, command: str) -> list[Path]
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
-        prog="python -m shepherd_core.evaluation.studies",
+        prog="python -m shepherd_core.studies.sweeps",
         description="Scaling and limited-sensing studies with the batch evaluator.",
     )
     sub = parser.add_subparsers(dest="study", required=True)
@@ -516,8 +510,8 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument(
             "--out",
             type=Path,
-            default=Path("results/multi"),
-            help="folder for <study>.md/.json/.png and the cell folders (default results/multi)",
+            default=RUNS_DIR / "multi",
+            help="folder for <study>.md/.json/.png and the cell folders (default runs/multi)",
         )
         p.add_argument("--force", action="store_true", help="recompute cells that have results with the same setup")
         add_common_args(p)
