@@ -62,7 +62,6 @@ def core_row(base: str) -> list[str]:
     figure = (
         f"10H-100T closed loop {res['closed_loop_10h100t']['new_us']:.1f} us per episode step "
         f"(numpy oracle {res['closed_loop_10h100t']['old_us']:.0f}), "
-        f""
         f"{res['two_cores']['processes_us']:.1f} us on 2 cores; "
         f"50H-500T C=5 {res['closed_loop_50h500t']['new_us']:.0f} us; "
         f"world step {res['world_step']['new_us']:.0f} us; "
@@ -147,7 +146,6 @@ def dds_row(base: str) -> list[str]:
     figure = (
         f"TwistStamped {rows[('TwistStamped', 'RELIABLE', 1)]:.0f} us median with a reader "
         f"({rows[('TwistStamped', 'RELIABLE', 0)]:.0f} without); "
-        f""
         f"10H-100T SwarmState {rows[('SwarmState', 'RELIABLE', 1)]:.0f} us ({rows[('SwarmState', 'RELIABLE', 0)]:.0f})"
     )
     return [
@@ -164,7 +162,6 @@ def training_row(base: str) -> list[str]:
     figure = (
         f"ours as trained {s['ours_as_trained']['median_steps_per_s']:.0f} env steps/s "
         f"({s['ours_as_trained']['median_ratio_to_sb3']:.1f}x Stable-Baselines3 {rec['sb3']}), "
-        f""
         f"with Table II's layout {s['ours_table_ii']['median_steps_per_s']:.0f}"
     )
     return ["PPO training throughput", cpu(rec), figure, md_json("results/training_throughput", base)]
