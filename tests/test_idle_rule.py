@@ -30,7 +30,7 @@ def test_goal_rim_is_the_papers_idle_command(params):
 def test_an_idle_follower_circles_to_a_point_behind_the_target_without_pushing_it(params):
     """Herder 1 starts between the goal and the target (herder 0 drives it): following, it never
     comes within lambda of the target and ends behind it, farther from the goal than the target."""
-    herding = load_herding()
+    herding = load_herding(idle_behavior="follow")
     target = np.array([[[15.0, 0.0]]])
     herders = np.array([[[16.5, 0.0], [11.0, 0.5]]])  # herder 0 is the target's driver
     chosen, has = select_targets(herders, target, params)
@@ -48,7 +48,7 @@ def test_an_idle_follower_circles_to_a_point_behind_the_target_without_pushing_i
 
 
 def test_followers_of_one_target_take_distinct_points(params):
-    herding = load_herding()
+    herding = load_herding(idle_behavior="follow")
     target = np.array([[[15.0, 0.0]]])
     herders = np.array([[[14.0, 0.0], [5.0, 5.0], [5.0, -5.0], [0.0, 8.0]]])
     for _ in range(800):
@@ -62,7 +62,7 @@ def test_followers_of_one_target_take_distinct_points(params):
 
 
 def test_a_herder_that_sees_nothing_sweeps_around_the_goal(params):
-    herding = load_herding()
+    herding = load_herding(idle_behavior="follow")  # follow's sweep (search keeps a memory)
     herders = np.array([[[6.0, 0.0]]])
     targets = np.array([[[0.0, -20.0]]])  # outside its sensing radius
     cmd = np.zeros_like(herders)

@@ -113,7 +113,7 @@ def test_map_is_resumable_and_refuses_another_setup(tmp_path, capsys):
     assert first["probes"] and set(first["smallest_team"]) == {"1"}
     assert herdability.main(argv) == 0  # every cell is reused
     assert json.loads(path.read_text())["probes"] == first["probes"]
-    assert first["setup"]["idle_behavior"] == "follow"  # herding.yaml's
+    assert first["setup"]["idle_behavior"] == "search"  # herding.yaml's
     assert herdability.main([*argv, "--batch", "2"]) == 2
     assert "another setup" in capsys.readouterr().err
     assert herdability.main([*argv, "--idle-behavior", "contain"]) == 2  # another idle rule: another map

@@ -222,7 +222,7 @@ def test_where_a_target_far_out_is_visible_search_is_follow(params, herding):
     memory = registry.idle_memory(herding, (3, 6), params, XI)
     for xi in (XI, 5.0):
         a, b = np.zeros_like(herders), np.zeros_like(herders)
-        apply_idle_rule(a, herders, targets, idle, 2.0, params, load_herding(), xi)
+        apply_idle_rule(a, herders, targets, idle, 2.0, params, load_herding(idle_behavior="follow"), xi)
         apply_idle_rule(b, herders, targets, idle, 2.0, params, herding, xi, memory)
         d = np.hypot(*(herders[:, :, None] - targets[:, None]).transpose(3, 0, 1, 2))
         far = np.hypot(*targets.transpose(2, 0, 1)) > herding.contain_radius

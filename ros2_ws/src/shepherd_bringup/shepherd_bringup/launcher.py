@@ -116,7 +116,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "--idle-behavior",
         choices=registry.idle_rule_names(),
         default=None,
-        help="idle rule of the herders (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+        help="idle rule of the herders (default: config/herding.yaml's, search; goal_rim: the paper's)",
     )
     ap.add_argument(
         "--sensing-radius",

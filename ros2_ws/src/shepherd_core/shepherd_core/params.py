@@ -278,7 +278,8 @@ class HerdingConfig:
     """The herders' decision rule beyond the paper's selection: ``herding.yaml``.
 
     idle_behavior: what a herder without an admissible target does, one of the idle rules of
-    :mod:`shepherd_core.registry` (``follow``, the default, or ``goal_rim``, the paper's);
+    :mod:`shepherd_core.registry` (``search``, the default, ``follow``, ``contain``, ``press`` or
+    ``goal_rim``, the paper's);
     ``settings``: the other keys, each a setting that some registered rule declares (with its
     range), read as attributes (``herding.follow_standoff``). The file must hold every setting of
     the selected rule. follow_standoff: distance in a.u. behind the followed target (each herder

@@ -101,7 +101,7 @@ class HerderConfig:
     params_file: str
     sensing_radius: float  # a.u.; <= 0: unlimited
     herding_file: str  # idle rule settings (empty: packaged herding.yaml)
-    idle_behavior: str  # overrides the file's idle_behavior where set (follow | goal_rim)
+    idle_behavior: str  # overrides the file's idle_behavior where set (a registered idle rule)
     executor: str
     world_timeout_s: float  # s of wall time without a state before "the world went silent" is logged
     tracking_file: str = ""  # unicycle tracking law (empty: packaged unicycle.yaml)
@@ -136,7 +136,11 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             node, "herding_file", "", "idle-rule settings (empty: packaged herding.yaml)", read_only=True
         ),
         idle_behavior=declare(
-            node, "idle_behavior", "", "idle rule: follow | goal_rim (empty: herding_file's)", read_only=True
+            node,
+            "idle_behavior",
+            "",
+            "idle rule: search | follow | contain | goal_rim | ... (empty: herding_file's)",
+            read_only=True,
         ),
         executor=declare(node, "executor", "events", "events | single", read_only=True),
         world_timeout_s=declare(

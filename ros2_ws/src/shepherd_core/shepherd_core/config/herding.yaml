@@ -31,9 +31,13 @@
 #     2 pi frac(j * golden ratio), the one with the least -age + search_distance_weight * travel
 #     time; in the inner half, or with no stale cell, it fences as contain does (without the fence
 #     the gathered targets leak out within seconds). No map is shared; a herder process restarted
-#     mid-episode starts with an empty map. Without xi it is contain. Not the default: follow keeps
-#     every committed record (results/sensing_memory).
-idle_behavior: follow
+#     mid-episode starts with an empty map. Without xi it is contain (bit for bit).
+# The default is search (experiments/idle_rule_default, held-out seeds 7000..): with unlimited
+# sensing it is contain, which gathers sooner than follow (10H-100T C=3: -1.8% with the policy,
+# -4.2% with the vortex heuristic, paired) and holds the gathered swarm (48 of 50 for 60 s, follow
+# 0); with a sensing radius contain fails (xi = 5: 8 of 100 gathered) and search does not.
+# Records made with follow pin --idle-behavior follow in their commands.
+idle_behavior: search
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
 # contain: hold the swarm once gathered (issue 24; shepherd_core/kernels/contain.py has the

@@ -160,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         "--idle-behavior",
         choices=registry.idle_rule_names(),
         default=None,
-        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+        help="idle rule (default: config/herding.yaml's, search; goal_rim: the paper's)",
     )
     parser.add_argument(
         "--hold-s", type=float, default=0.0, help="s past t_g: Fig. 4 then shows chi(t) over the hold (default 0)"

@@ -72,7 +72,7 @@ class EvalConfig:
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
     chunk: int = 32
     workers: int = DEFAULT_WORKERS
-    idle_behavior: str | None = None  # None: herding.yaml's (follow); "goal_rim": the paper's rule
+    idle_behavior: str | None = None  # None: herding.yaml's (search); "goal_rim": the paper's rule
     herding_file: str | None = None  # the idle rules' settings file; None: the packaged herding.yaml
     kill: int = 0  # herders lost per episode (HerderLoss), drawn from the episode's seed
     kill_at: float = 10.0  # s
@@ -522,7 +522,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
         "--idle-behavior",
         choices=registry.idle_rule_names(),
         default=None,
-        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+        help="idle rule (default: config/herding.yaml's, search; goal_rim: the paper's)",
     )
     parser.add_argument("--herding-file", default=None, help="idle rules' settings (default: config/herding.yaml)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")

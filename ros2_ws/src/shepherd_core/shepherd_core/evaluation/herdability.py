@@ -28,7 +28,7 @@ It is designed to be cheap:
   with the same setup skips the probes it holds (a different setup is refused).
 
 ``--idle-behavior`` picks the herders' idle rule (default: the herding file's; the packaged
-herding.yaml's is ``follow``); ``contain`` holds the gathered targets in, which the SINCRO
+herding.yaml's is ``search``); ``contain`` holds the gathered targets in, which the SINCRO
 setting's strong noise (D = 1) needs. ``--herding`` takes another herding file
 (config/sincro_herding.yaml: press, with contain's fence tuned to D = 1).
 ``--params`` takes a physics file (default the packaged shepherd.yaml): config/sincro_open_field.yaml
