@@ -57,7 +57,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
         "--idle-behavior",
         choices=registry.idle_rule_names(),
         default=None,
-        help="idle rule (default: config/herding.yaml's, follow; goal_rim: the paper's)",
+        help="idle rule (default: config/herding.yaml's, search; goal_rim: the paper's)",
     )
     parser.add_argument("--herding-file", default=None, help="idle rules' settings (default: config/herding.yaml)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -77,7 +77,7 @@ class EvalConfig:
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
     chunk: int = 32
     workers: int = DEFAULT_WORKERS
-    idle_behavior: str | None = None  # None: herding.yaml's (follow); "goal_rim": the paper's rule
+    idle_behavior: str | None = None  # None: herding.yaml's (search); "goal_rim": the paper's rule
     herding_file: str | None = None  # the idle rules' settings file; None: the packaged herding.yaml
     kill: int = 0  # herders lost per episode (HerderLoss), drawn from the episode's seed
     kill_at: float = 10.0  # s
