@@ -20,5 +20,5 @@ done
 python bench/fleet_speed.py --tree . --label new --out results/fleet_speed/new.json --only 100h_realtime,50h_recorder
 python bench/fleet_speed.py --report results/fleet_speed/old.json results/fleet_speed/new.json
 nice -n 10 python bench/step_breakdown.py --repeats 7
-python -m shepherd_bringup.agreement --herders 100 --targets 1000 --obstacles 3 --episodes 1 --max-steps 300 \
+python -m shepherd_bringup.agreement --herders 100 --targets 1000 --obstacles 3 --episodes 1 --max-steps 300 --idle-behavior follow \
     --out results/agreement_100h

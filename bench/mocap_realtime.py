@@ -19,7 +19,7 @@ with the run's settings; a rerun with the same settings skips what is there), an
 Usage: python bench/mocap_realtime.py [--episodes 10] [--latencies-ms 0,20,50] [--drop-rate 0.01]
        [--herders 10] [--targets 100] [--obstacles 3] [--max-steps 30000] [--noise-m 0]
        [--herder-model holonomic|unicycle] [--omega-max 2.84]
-       [--out-json results/mocap_realtime.json] [--out-md results/mocap_realtime.md]
+       [--out-json runs/mocap_realtime.json] [--out-md runs/mocap_realtime.md] [--idle-behavior RULE]
 """
 
 from __future__ import annotations
@@ -72,6 +72,8 @@ def herder_commands(args) -> list[tuple[str, list[str]]]:
     common = ["--controller", args.controller, "--ros-args", "-p", "realtime:=true", *params_args(args)]
     if args.herder_model == "unicycle":  # robots: each herder on its own cmd_vel, as run_main does
         common += ["-p", "group_commands:=false"]
+    if args.idle_behavior:
+        common += ["-p", f"idle_behavior:={args.idle_behavior}"]
     if args.herder_processes == 0:
         return [("herder", ["--id", str(i), *common]) for i in range(args.herders)]
     k = min(args.herder_processes, args.herders)
@@ -258,9 +260,10 @@ def main() -> None:
     ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default="holonomic")
     ap.add_argument("--omega-max", type=float, default=2.84, help="unicycle turn-rate limit, rad/s")
     ap.add_argument("--herder-processes", type=int, default=2, help="0: one process per herder")
+    ap.add_argument("--idle-behavior", default=None, help="the herders' idle rule (default: config/herding.yaml's)")
     ap.add_argument("--timeout", type=float, default=900.0, help="s per episode")
-    ap.add_argument("--out-json", type=Path, default=ROOT / "results" / "mocap_realtime.json")
-    ap.add_argument("--out-md", type=Path, default=ROOT / "results" / "mocap_realtime.md")
+    ap.add_argument("--out-json", type=Path, default=ROOT / "runs" / "mocap_realtime.json")
+    ap.add_argument("--out-md", type=Path, default=ROOT / "runs" / "mocap_realtime.md")
     args = ap.parse_args()
     from domain_coordinator import domain_id
 

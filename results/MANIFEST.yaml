@@ -50,6 +50,18 @@
   files: [results/multi/paper_10h100t_vortex/results.json.gz, results/multi/paper_10h100t_vortex/summary.md]
   backs: README headline 10H-100T; docs/results.md 10H-100T
 
+- id: multi_default_policy
+  kind: record
+  command: scripts/evaluate --herders 10 --targets 100 --obstacles 3 --episodes 1000 --seed 0 --controller policy --workers 2 --no-progress --out results/multi/10h100t_search_ppo && python -m shepherd_core.evaluation.pack gzip results/multi/10h100t_search_ppo
+  files: [results/multi/10h100t_search_ppo/results.json.gz, results/multi/10h100t_search_ppo/summary.md]
+  backs: README headline (the default idle rule); docs/results.md idle rules
+
+- id: multi_default_vortex
+  kind: record
+  command: scripts/evaluate --herders 10 --targets 100 --obstacles 3 --episodes 1000 --seed 0 --controller vortex --workers 2 --no-progress --out results/multi/10h100t_search_vortex && python -m shepherd_core.evaluation.pack gzip results/multi/10h100t_search_vortex
+  files: [results/multi/10h100t_search_vortex/results.json.gz, results/multi/10h100t_search_vortex/summary.md]
+  backs: README headline (the default idle rule); docs/results.md idle rules
+
 - id: fig4
   kind: figure
   command: scripts/plot_episode --representative results/multi/paper_10h100t_ppo/results.json --controller policy --out results/multi/fig4_episode.png
@@ -58,7 +70,7 @@
 
 - id: animation
   kind: figure
-  command: scripts/plot_episode --herders 10 --targets 100 --obstacles 3 --seed 0 --animate --size 400 --max-frames 100 --gif-colors 32 --idle-behavior goal_rim --out results/animation/10h100t_c3_seed0.png
+  command: scripts/plot_episode --herders 10 --targets 100 --obstacles 3 --seed 0 --animate --size 400 --max-frames 100 --gif-colors 32 --out results/animation/10h100t_c3_seed0.png
   files:
     - results/animation/10h100t_c3_seed0.gif
     - results/animation/10h100t_c3_seed0.mp4
@@ -68,7 +80,7 @@
 
 - id: agreement
   kind: record
-  command: python -m shepherd_bringup.agreement --episodes 20 --max-steps 300 --out results/agreement
+  command: python -m shepherd_bringup.agreement --episodes 20 --out results/agreement
   files:
     - results/agreement/agreement.json
     - results/agreement/agreement.md
@@ -79,7 +91,7 @@
 
 - id: agreement_unicycle
   kind: record
-  command: python -m shepherd_bringup.agreement --herders 10 --targets 100 --obstacles 3 --episodes 3 --herder-model unicycle --out results/agreement_unicycle
+  command: python -m shepherd_bringup.agreement --herders 10 --targets 100 --obstacles 3 --episodes 3 --herder-model unicycle --idle-behavior follow --out results/agreement_unicycle
   files:
     - results/agreement_unicycle/agreement.json
     - results/agreement_unicycle/agreement.md

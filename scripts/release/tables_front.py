@@ -30,6 +30,14 @@ def robust_row(label: str, part: str, match: Callable[[dict[str, Any]], bool], b
     ]
 
 
+def default_rule_row(base: str) -> list[str]:
+    reports = {name: r.report(rel) for name, rel in study.DEFAULT_RULE.items()}
+    rule = reports["policy"]["setup"]["herding"]["idle_behavior"]
+    cells = [cell(reports[name]["controllers"][name]["summary"]) for name in reports]
+    links = ", ".join(r.link(rel, name, base) for name, rel in study.DEFAULT_RULE.items())
+    return [f"10H-100T C=3, seeds 0..999, the default idle rule `{rule}` (the main job's)", *cells, links]
+
+
 def validation_rows(base: str) -> list[list[str]]:
     rows = []
     for label, rel in (
@@ -119,7 +127,7 @@ def ros_rows(base: str) -> list[list[str]]:
 
 
 def headline(base: str) -> str:
-    rows = [*validation_rows(base), multi_row(base)]
+    rows = [*validation_rows(base), default_rule_row(base), multi_row(base)]
     rows.append(
         robust_row(
             "10H-100T C=3, seeds 0..999, idle rule `follow`",
@@ -147,3 +155,39 @@ def headline(base: str) -> str:
 
 
 TABLES: dict[str, Callable[[str], str]] = {"headline": headline}
+
+
+ANIMATION = "results/animation/10h100t_c3_seed0.json"
+
+
+def animation_caption(base: str) -> str:
+    """The front page's caption: what the animation shows, from the figure's own record."""
+    rec = r.json_file(ANIMATION)
+    ep = rec["episode"]
+    return (
+        f"*{rec['herders']}H-{rec['targets']}T, C = {rec['obstacles']}, seed {rec['seed']}, "
+        "the committed learned policy "
+        f"and the idle rule `{rec['idle_behavior']}` (t_g = {ep['gathering_time']:.2f} s; "
+        f"{ep['gathering_step']} steps shown "
+        "as 100 frames at 10 fps). Lines join each herder to the target it chose (the paper's selection rule); trails: "
+        f"the last 3 s. {r.link(ANIMATION.replace('.json', '.mp4'), 'MP4', base)}. Made by:*\n\n"
+        f"```bash\n{rec['command']}\n```"
+    )
+
+
+def main_job(base: str) -> str:
+    """What the main job's seed 0 gives, from the evaluator's seed-0 records."""
+    default = r.report(study.DEFAULT_RULE["policy"])
+    paper_rule = r.report(paper.MULTI["policy"])
+    d, p = (rep["controllers"]["policy"]["episodes"][0] for rep in (default, paper_rule))
+    rule = default["setup"]["herding"]["idle_behavior"]
+    return (
+        f"Seed 0 gathers at t_g = {d['gathering_time']:.2f} s = {d['gathering_step']} steps with the default idle rule "
+        f"`{rule}`; with `--idle-behavior goal_rim`, the paper's rule, at {p['gathering_time']:.2f} s = "
+        f"{p['gathering_step']} steps: the evaluator's seed-0 records "
+        f"({r.link(study.DEFAULT_RULE['policy'], rule, base)}, {r.link(paper.MULTI['policy'], 'goal_rim', base)})."
+    )
+
+
+TABLES["animation_caption"] = animation_caption
+TABLES["main_job"] = main_job

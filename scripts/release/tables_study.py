@@ -60,13 +60,24 @@ def robust(base: str) -> str:
     return r.table(header, rows) + "\n\n" + sources(base, *ROBUST.values())
 
 
+DEFAULT_RULE = {
+    "policy": "results/multi/10h100t_search_ppo/results.json",
+    "vortex": "results/multi/10h100t_search_vortex/results.json",
+}
+
+
 def idle_rule(base: str) -> str:
-    """The ablation part: the same 1000 seeds under each idle rule, both controllers."""
+    """The same 1000 seeds under each idle rule, both controllers: the robust study's ablation part
+    and the default rule's evaluation."""
     policy, vortex = robust_cells("policy")["ablation"], robust_cells("vortex")["ablation"]
     rows = []
     for p, v in zip(policy, vortex):
         rule = p["setup"]["herding"]["idle_behavior"]
         rows.append([f"`{rule}`", *cell_columns(p["controllers"]["policy"]), *cell_columns(v["controllers"]["vortex"])])
+    default = {name: r.report(rel) for name, rel in DEFAULT_RULE.items()}
+    rule = default["policy"]["setup"]["herding"]["idle_behavior"]
+    columns = [c for n in ("policy", "vortex") for c in cell_columns(default[n]["controllers"][n]["summary"])]
+    rows.append([f"`{rule}` (the default)", *columns])
     header = [
         "idle rule",
         "policy success",
@@ -76,7 +87,7 @@ def idle_rule(base: str) -> str:
         "vortex t_g [steps]",
         "vortex path/herder",
     ]
-    return r.table(header, rows) + "\n\n" + sources(base, *ROBUST.values())
+    return r.table(header, rows) + "\n\n" + sources(base, *ROBUST.values(), *DEFAULT_RULE.values())
 
 
 def hold(base: str) -> str:
@@ -224,10 +235,13 @@ def agreement(base: str) -> str:
         md = r.path(rel).with_suffix(".md").read_text().splitlines()
         command = next(line for line in md if line.startswith("- command:")).split("`")[1]
         gathered = sum(1 for e in eps if e["batch_success"])
+        batch = r.report(rel.replace("agreement.json", "batch/results.json"))
+        rule = batch["setup"]["herding"]["idle_behavior"]
         steps = [e["batch_gathering_step"] for e in eps if e["batch_success"]]
         rows.append(
             [
                 f"`{command}`",
+                f"`{rule}`",
                 f"{sum(e['agree'] for e in eps)}/{len(eps)}",
                 f"{gathered}/{len(eps)}",
                 f"{max(steps)}" if steps else "-",
@@ -236,6 +250,7 @@ def agreement(base: str) -> str:
         )
     header = [
         "command",
+        "idle rule",
         "episodes that agree",
         "gathered",
         "longest gathered episode [steps]",
