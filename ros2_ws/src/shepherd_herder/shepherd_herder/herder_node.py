@@ -1,6 +1,7 @@
 """`ros2 run shepherd_herder herder --id 3 [--controller vortex]`: one decentralized herder.
 
-Subscribes only to the world's /swarm/state and /swarm/obstacles and answers every state with
+Subscribes to the world's /swarm/state and /swarm/obstacles and to the latched /swarm/estop (a
+stop that zeroes every command while it holds), and answers every state with
 a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u./s, header.stamp copied
 from the state it answers); announces itself once on the latched /swarm/herder_groups. The
 answering loop is :class:`shepherd_herder.answering.Herders` with this one id: the core's
@@ -139,7 +140,7 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             node,
             "idle_behavior",
             "",
-            "idle rule: search | follow | contain | goal_rim | ... (empty: herding_file's)",
+            "idle rule: search | follow | contain | press | goal_rim (empty: herding_file's)",
             read_only=True,
         ),
         executor=declare(node, "executor", "events", "events | single", read_only=True),

@@ -40,7 +40,7 @@
 idle_behavior: search
 follow_standoff: 3.0      # a.u.; above lambda = 2.5
 sweep_period: 20.0        # s
-# contain: hold the swarm once gathered (issue 24; shepherd_core/kernels/contain.py has the
+# contain: hold the swarm once gathered (docs/hold.md; shepherd_core/kernels/contain.py has the
 #   physics). An idle herder that sees a target outside the goal farther than contain_radius
 #   from its centre, or with a sensing radius nothing at all, does what follow does (so
 #   gathering away from the goal is follow's); otherwise it fences: it parks at its own slot,

@@ -45,7 +45,7 @@ layout_max_tries: 2000
 episode_steps_multi: 30000
 
 
-# --- Herder kinematics (issue 22: herders that drive real robots) --------------
+# --- Herder kinematics (herders that drive real robots: docs/real-robots.md) ---
 # holonomic: the paper's velocity-saturated point, H += {{u}_vH + F_o(H)}_vH dt.
 # unicycle: a differential-drive robot with state (x, y, theta) and inputs v in
 #   [-v_max, v_max] (a.u./s, along its heading) and omega in [-omega_max, omega_max] (rad/s),
