@@ -8,7 +8,8 @@ Checks (run by .ci/run through scripts/check_results):
 - every listed file is cited by the README or docs/ (its path, or a folder above it under results/),
   and every relative link and every path under results/ or experiments/ that the README
   and docs/ name leads to a file that exists;
-- no code under results/ (experiment code lives in experiments/);
+- no code under results/ (experiment code lives in experiments/), and every program an entry's
+  command runs (scripts/..., bench/..., python -m MODULE) exists;
 - the size budget: results/ <= 8 MB and <= 250 files, experiments/ <= 4 MB, no tracked file over
   1 MB but the front page's animation, the tracked files <= 20 MB in all.
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
+import importlib.util
 import re
 import subprocess
 import sys
@@ -97,9 +99,13 @@ def cited_text() -> str:
 
 
 def is_cited(path: str, text: str) -> bool:
-    """``path`` (results/...) or a folder above it under results/ appears in ``text``."""
+    """``path`` (results/...) appears in ``text``, or a folder above it under results/ does as a
+    folder of its own (``results/robust/``, not as the start of another file's path)."""
     parts = path.split("/")
-    return any("/".join(parts[:k]) in text for k in range(2, len(parts) + 1))
+    if path in text:
+        return True
+    folders = ("/".join(parts[:k]) for k in range(2, len(parts)))
+    return any(re.search(re.escape(f) + r"/?(?![\w./-])", text) for f in folders)
 
 
 LINK = re.compile(r"\]\(([^)\s]+)\)")
@@ -120,6 +126,22 @@ def dead_links() -> list[str]:
             named = named.rstrip(".,:;")
             if "*" not in named and not (ROOT / named).exists() and not (ROOT / (named + ".gz")).exists():
                 out.append(f"{page.relative_to(ROOT)}: names {named}, which does not exist")
+    return out
+
+
+STEP = re.compile(r"(?:^|&&|;|\bdo\b)\s*(?:nice -n -?\d+\s+)?(?:bash\s+)?(\S+)(?:\s+-m\s+(\S+))?")
+
+
+def missing_programs(entries: list[Entry]) -> list[str]:
+    """Each entry's programs (scripts/..., bench/..., python -m MODULE) that do not exist."""
+    out = []
+    for e in entries:
+        for program, module in STEP.findall(e.command):
+            if program.startswith(("scripts/", "bench/")) and not (ROOT / program).is_file():
+                out.append(f"{e.id}: {program} does not exist")
+            elif program in ("python", "python3") and module and importlib.util.find_spec(module.split(".")[0]):
+                if importlib.util.find_spec(module) is None:
+                    out.append(f"{e.id}: no module {module}")
     return out
 
 
@@ -145,6 +167,7 @@ def check(entries: list[Entry]) -> list[str]:
         f"{f}: code under results/ (experiment code goes to experiments/)" for f in results if f.endswith(CODE_SUFFIXES)
     ]
     problems += dead_links()
+    problems += missing_programs(entries)
     problems += budget(results)
     return problems
 

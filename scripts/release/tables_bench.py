@@ -107,7 +107,8 @@ def fleet_row(base: str) -> list[str]:
         "ROS fleet speed, per-process answering against per-herder nodes (0b4fb0b)",
         cpu(rec) if "machine" in rec else "AMD EPYC, 2 cores",
         figure,
-        f"{r.link('results/fleet_speed.md', base=base)}, {r.link('results/fleet_speed/new.json', base=base)}",
+        f"{r.link('results/fleet_speed.md', base=base)}, {r.link('results/fleet_speed/old.json', base=base)}, "
+        f"{r.link('results/fleet_speed/new.json', base=base)}",
     ]
 
 
@@ -303,7 +304,7 @@ def mocap_realtime(base: str) -> str:
         "dropped poses",
         "missed periods",
     ]
-    records = [f"results/mocap_realtime/{m}.md" for m in MOCAP_LABEL] + [
+    records = [f"results/mocap_realtime/{m}.{ext}" for m in MOCAP_LABEL for ext in ("md", "json")] + [
         f"results/mocap_realtime/evaluator_{m}/results.json" for m in MOCAP_LABEL
     ]
     return r.table(header, rows) + "\n\n" + sources(base, *records)

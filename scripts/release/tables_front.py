@@ -170,7 +170,8 @@ def animation_caption(base: str) -> str:
         f"and the idle rule `{rec['idle_behavior']}` (t_g = {ep['gathering_time']:.2f} s; "
         f"{ep['gathering_step']} steps shown "
         "as 100 frames at 10 fps). Lines join each herder to the target it chose (the paper's selection rule); trails: "
-        f"the last 3 s. {r.link(ANIMATION.replace('.json', '.mp4'), 'MP4', base)}. Made by:*\n\n"
+        f"the last 3 s. {r.link(ANIMATION.replace('.json', '.mp4'), 'MP4', base)}, "
+        f"{r.link(ANIMATION, 'record', base)}. Made by:*\n\n"
         f"```bash\n{rec['command']}\n```"
     )
 

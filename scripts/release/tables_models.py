@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Callable
+from pathlib import Path
 
 import records as r
 
@@ -65,7 +66,7 @@ def card(name: str, base: str) -> str:
                 f"seeds {seeds}: policy {r.rate(summ['policy']['successes'], summ['policy']['episodes'])}, t_g "
                 f"{r.stat(summ['policy']['t_g_s'], 2)} s; "
                 f"vortex {r.rate(summ['vortex']['successes'], summ['vortex']['episodes'])} "
-                f"({r.link(rel, base=base)})",
+                f"({r.link(rel, base=base)}; {r.link(str(Path(rel).parent) + '/', 'summary and figures', base)})",
             ]
         )
     return r.table(["", ""], rows)

@@ -4,6 +4,7 @@ open fields and herdability, and the ROS stack's agreement with the evaluator.""
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -158,7 +159,8 @@ def open_field(base: str) -> str:
                 ]
             )
     header = ["cell", "controller", "episodes (seeds)", "success; 95% CI", "t_g [steps]", "median"]
-    return r.table(header, rows) + "\n\n" + sources(base, "results/open_field/summary.md")
+    cells = ", ".join(r.link(rel + "/", Path(rel).name, base) for rel in OPEN_FIELD.values())
+    return r.table(header, rows) + "\n\n" + sources(base, "results/open_field/summary.md") + f" Cells: {cells}."
 
 
 def smallest_n(rel: str) -> dict[int, str]:
