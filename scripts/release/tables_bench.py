@@ -316,3 +316,34 @@ TABLES: dict[str, Callable[[str], str]] = {
     "fast_preset": fast_preset,
     "mocap_realtime": mocap_realtime,
 }
+
+
+REALTIME_FAULTS = "experiments/reliability/data/realtime_faults_10h100t_60s.json"
+
+
+def realtime_faults(base: str) -> str:
+    """Realtime 10H-100T under injected command drops (bench/realtime_faults.py)."""
+    rec = r.json_file(REALTIME_FAULTS)
+    rows = [
+        [
+            f"{100 * row['drop_rate']:.0f}%",
+            f"{row['success']}/{row['episodes']}",
+            f"{100 * row['missed_fraction']:.2f}%",
+            f"{row['latency_ms_p50_median']:.1f} / {row['latency_ms_p99_max']:.1f} ms",
+            f"{100 * row['unanswered_fraction']:.1f}%",
+            f"{100 * row['stale_fraction']:.3f}%",
+        ]
+        for row in rec["rows"]
+    ]
+    header = [
+        "drop",
+        "success (t_g <= 60 s)",
+        "missed periods",
+        "latency p50 / p99 (worst episode)",
+        "unanswered",
+        "stale",
+    ]
+    return r.table(header, rows) + "\n\n" + sources(base, REALTIME_FAULTS)
+
+
+TABLES["realtime_faults"] = realtime_faults
