@@ -113,15 +113,19 @@ NAMED = re.compile(r"(?<![\w./-])((?:results|experiments)/[\w./*-]+)")
 
 
 def dead_links() -> list[str]:
-    """Relative links in the README and docs/ whose target does not exist."""
+    """Relative links in the README, docs/ and the experiments' READMEs whose target does not exist,
+    and paths under results/ or experiments/ that the README and docs/ name but that do not exist."""
     out = []
-    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+    experiments = sorted((ROOT / "experiments").rglob("*.md"))
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md")), *experiments]:
         for target in LINK.findall(page.read_text()):
             if target.startswith(("http://", "https://", "#", "mailto:")):
                 continue
             path = (page.parent / target.split("#", 1)[0]).resolve()
             if not path.exists():
                 out.append(f"{page.relative_to(ROOT)}: link to {target}, which does not exist")
+        if page in experiments:
+            continue  # an experiment's notes name the outputs of its runs, which stay out of git
         for named in NAMED.findall(page.read_text()):
             named = named.rstrip(".,:;")
             if "*" not in named and not (ROOT / named).exists() and not (ROOT / (named + ".gz")).exists():
