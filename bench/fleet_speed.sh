@@ -6,6 +6,7 @@
 # realtime and 50H-1000T recorder rows are run for the new tree only.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+case "${1:-}" in -h | --help) sed -n '2,6p' "$0" | cut -c3-; exit 0 ;; esac
 source scripts/env.sh
 old=${OLD_TREE:-/tmp/shepherd_old}
 if [ ! -d "$old" ]; then
