@@ -308,6 +308,18 @@
   files: [results/training_throughput.md, results/training_throughput.json]
   backs: docs/results.md benchmarks; docs/training.md
 
+- id: bench_training_breakdown
+  kind: benchmark
+  command: nice -n 10 python bench/training_breakdown.py --repeats 5 --snapshot-repeats 3 --out results/training_breakdown
+  files: [results/training_breakdown.md, results/training_breakdown.json]
+  backs: docs/results.md benchmarks
+
+- id: bench_evaluator_breakdown
+  kind: benchmark
+  command: nice -n 10 python bench/evaluator_breakdown.py --repeats 5 --steps 300 --e2e --out results/evaluator_breakdown
+  files: [results/evaluator_breakdown.md, results/evaluator_breakdown.json]
+  backs: docs/results.md benchmarks
+
 - id: training_recipe2
   kind: training
   command: scripts/train --run-dir results/training/recipe2 --no-progress
