@@ -157,6 +157,10 @@ def loop_repeats(params: Any, cfg: EvalConfig, controller: Any, repeats: int) ->
             rows.append(row)
     finally:
         pieces.unwrap()
+    for row in rows:  # the same chunk without timers (alternating would need rewrapping: run after)
+        t0 = time.perf_counter()
+        evaluate.run_chunk(params, cfg, cfg.seeds, controller, lambda n, chi: None)
+        row["uninstrumented chunk us"] = (time.perf_counter() - t0) / row["episode steps"] * 1e6
     return rows
 
 
@@ -301,6 +305,7 @@ def markdown(res: dict[str, Any], machine: dict[str, Any], command: str) -> list
             lines.append(f"| &nbsp;&nbsp;of which metrics (metrics_update alone) | {al['metrics (alone)']:.2f} | |")
     lines += [
         f"| **loop (wall)** | **{total:.2f}** | 100% |",
+        f"| the same chunk without timers (incl. chunk setup and records) | {loop['uninstrumented chunk us']:.2f} | |",
         "",
         f"Process overhead of `--workers 2` ({ov['chunks']} chunks of {res['chunk']}; amortised over the "
         "episode-steps of the end-to-end run):",

@@ -36,6 +36,7 @@ Writes OUT.md and OUT.json.
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import os
 import shlex
@@ -180,6 +181,19 @@ def run_training(repeats: int, run_dir: Path) -> tuple[list[dict[str, Any]], dic
     return its.rows[1:], info
 
 
+def uninstrumented(repeats: int, run_dir: Path) -> list[float]:
+    """Wall s of each update after the first of the same run without timers (differences of progress.csv's wall_s,
+    which has 0.1 s resolution)."""
+    config = preset("fast")
+    config = dataclasses.replace(config, total_steps=(1 + repeats) * config.batch_size)
+    params, training = load_params(), load_training()
+    tracking = load_tracking() if params.unicycle else None
+    ppo.train(config, run_dir, params, training, progress=False, tracking=tracking)
+    with open(run_dir / "progress.csv") as f:
+        walls = [float(row["wall_s"]) for row in csv.DictReader(f)]
+    return [b - a for a, b in zip(walls, walls[1:])][:-1]  # the last update also saves a checkpoint
+
+
 def snapshot_cost(run_dir: Path, repeats: int) -> list[float]:
     """Wall s of one time-to-99 snapshot evaluation (200 1H-1T episodes) of the run's last snapshot, per repeat."""
     params, training = load_params(), load_training()
@@ -216,6 +230,7 @@ def summarize(rows: list[dict[str, Any]], config: dict[str, Any], snap_s: list[f
         "median_s_per_update": med,
         "median_us_per_env_step": {k: v / steps * 1e6 for k, v in med.items()},
         "env_steps_per_s": steps / med["total"],
+        "update_wall_range_s": [min(p["total"] for p in per_update), max(p["total"] for p in per_update)],
         "cpu_over_wall": med["cpu"] / med["total"],
         "checkpoint_save_s": save_s,
         "checkpoint_save_s_all": saves,
@@ -263,7 +278,12 @@ def markdown(res: dict[str, Any], config: dict[str, Any], machine: dict[str, Any
         f"{res['snapshot_eval_amortised_s_per_update'] * 1e3:.1f} | "
         f"{res['snapshot_eval_amortised_s_per_update'] / res['env_steps_per_update'] * 1e6:.2f} | | |",
         "",
-        f"- env steps/s overall (update wall, no checkpoint): {res['env_steps_per_s']:.0f}",
+        f"- env steps/s overall (update wall, no checkpoint): {res['env_steps_per_s']:.0f}; the same run without "
+        f"timers: {res['uninstrumented_s_per_update'] * 1e3:.0f} ms per update (median of progress.csv wall "
+        f"differences, 0.1 s resolution), {res['env_steps_per_update'] / res['uninstrumented_s_per_update']:.0f} "
+        f"env steps/s (range over updates: with timers {res['update_wall_range_s'][0]:.2f}-"
+        f"{res['update_wall_range_s'][1]:.2f} s, without {min(res['uninstrumented_s_per_update_all'], default=0):.1f}-"
+        f"{max(res['uninstrumented_s_per_update_all'], default=0):.1f} s)",
         f"- CPU time / wall time of the update: {res['cpu_over_wall']:.2f} (1.0 = one core busy; the trainer sets "
         f"{config['torch_threads_set']} torch thread, torch.get_num_threads() = {config['torch_threads_after']}; "
         "above 1 would mean a second core is used)",
@@ -284,7 +304,11 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         rows, config = run_training(args.repeats, Path(tmp))
         snap_s = snapshot_cost(Path(tmp), args.snapshot_repeats)
+    with tempfile.TemporaryDirectory() as tmp:
+        plain_s = uninstrumented(args.repeats, Path(tmp))
     res = summarize(rows, config, snap_s)
+    res["uninstrumented_s_per_update_all"] = plain_s
+    res["uninstrumented_s_per_update"] = sorted(plain_s)[len(plain_s) // 2] if plain_s else float("nan")
     record = {
         "command": command.strip(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
