@@ -187,6 +187,44 @@ def bag_rows(base: str) -> list[list[str]]:
     ]
 
 
+def training_breakdown_row(base: str) -> list[str]:
+    rec = r.json_file("results/training_breakdown.json")
+    res = rec["result"]
+    share = res["median_s_per_update"]
+    total = share["total"]
+    top = sorted((k for k in share if k not in ("total", "cpu")), key=lambda k: -share[k])[:3]
+    figure = (
+        f"{res['env_steps_per_s']:.0f} env steps/s, one core (CPU/wall {res['cpu_over_wall']:.2f}); "
+        + ", ".join(f"{k} {100 * share[k] / total:.0f}%" for k in top)
+        + f" of a {total:.2f} s update"
+    )
+    return [
+        "one PPO update of `--preset fast`, piece by piece",
+        cpu(rec),
+        figure,
+        md_json("results/training_breakdown", base),
+    ]
+
+
+def evaluator_breakdown_row(base: str) -> list[str]:
+    rec = r.json_file("results/evaluator_breakdown.json")
+    res = rec["result"]
+    loop, e2e = res["loop"], res["e2e"]
+    top = ("inference", "selection + observation", "dynamics + metrics")
+    figure = (
+        f"10H-100T loop {loop['loop total']:.1f} us per episode step ("
+        + ", ".join(f"{k} {loop[k]:.1f}" for k in top)
+        + f"); 1000 episodes end to end {e2e['wall_s']:.1f} s wall, "
+        f"{res['overhead']['e2e_wall_us_per_episode_step']:.1f} us per episode step"
+    )
+    return [
+        "one evaluator episode step, piece by piece",
+        cpu(rec),
+        figure,
+        md_json("results/evaluator_breakdown", base),
+    ]
+
+
 def benchmarks(base: str) -> str:
     rows = [
         kernel_row(base),
@@ -198,6 +236,8 @@ def benchmarks(base: str) -> str:
         ros_row(base),
         dds_row(base),
         training_row(base),
+        training_breakdown_row(base),
+        evaluator_breakdown_row(base),
         *bag_rows(base),
     ]
     return r.table(["what", "CPU", "figure", "record"], rows)
