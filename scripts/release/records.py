@@ -102,6 +102,12 @@ def percentile(values: np.ndarray, q: float) -> float:
     return float(np.percentile(values, q)) if values.size else math.nan
 
 
+def md_rows(rel: str) -> list[list[str]]:
+    """The data rows (cells stripped) of the Markdown table in a record's .md, as its command wrote it."""
+    lines = [ln for ln in path(rel).read_text().splitlines() if ln.startswith("| ")]
+    return [[c.strip() for c in ln.strip("|").split("|")] for ln in lines[2:]]
+
+
 def table(header: Sequence[str], rows: Sequence[Sequence[Any]], align: Sequence[str] | None = None) -> str:
     """A Markdown table; ``align`` per column: '' (default) or '---:' style markers."""
     marks = align or ["---"] * len(header)

@@ -307,12 +307,6 @@ def fast_preset(base: str) -> str:
     return r.table(["run", "command", "CPU", "first snapshot at 99% of 200 held-out episodes"], rows)
 
 
-def md_rows(rel: str) -> list[list[str]]:
-    """The data rows of the first Markdown table in a record's .md (as its command wrote them)."""
-    lines = [ln for ln in r.path(rel).read_text().splitlines() if ln.startswith("| ")]
-    return [[c.strip() for c in ln.strip("|").split("|")] for ln in lines[2:]]
-
-
 MOCAP_LABEL = {"unicycle": "unicycle, 2.84 rad/s", "holonomic": "holonomic"}
 
 
@@ -333,7 +327,7 @@ def mocap_realtime(base: str) -> str:
                 "-",
             ]
         )
-        rows += [[label, *row] for row in md_rows(f"results/mocap_realtime/{model}.md")]
+        rows += [[label, *row] for row in r.md_rows(f"results/mocap_realtime/{model}.md")]
     header = [
         "herders",
         "pose latency",

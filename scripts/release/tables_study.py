@@ -309,8 +309,7 @@ UNICYCLE_ROWS = (  # (herders, tracking, record, held-out record)
 
 def summary_row(name: str) -> dict[str, str]:
     """{metric: value} of the policy column of an evaluator summary.md."""
-    lines = [ln for ln in r.path(f"{UNICYCLE}/{name}/summary.md").read_text().splitlines() if ln.startswith("| ")]
-    return {c[0]: c[1] for c in ([x.strip() for x in ln.strip("|").split("|")] for ln in lines[2:])}
+    return {row[0]: row[1] for row in r.md_rows(f"{UNICYCLE}/{name}/summary.md")}
 
 
 def mean_of(stat: str) -> float | None:

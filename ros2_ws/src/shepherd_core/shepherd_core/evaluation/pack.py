@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from shepherd_core.evaluation.evaluate import normalize_names, read_results
-from shepherd_core.evaluation.record_files import GZ, read_json, relative_paths, write_json
+from shepherd_core.evaluation.record_files import GZ, read_json, write_json
 
 BUNDLE = "pieces.json.gz"
 FORMAT = "shepherd-pieces/1"
@@ -95,7 +95,7 @@ def _remove_empty_dirs(path: Path, root: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m shepherd_core.evaluation.pack", description=__doc__.split("\n")[0])
-    parser.add_argument("action", choices=("bundle", "unbundle", "gzip", "relative"))
+    parser.add_argument("action", choices=("bundle", "unbundle", "gzip"))
     parser.add_argument("dirs", nargs="+", type=Path)
     args = parser.parse_args(argv)
     try:
@@ -106,35 +106,12 @@ def main(argv: list[str] | None = None) -> int:
                 print(bundle(root))
             elif args.action == "unbundle":
                 print(f"{root}: {len(unbundle(root))} pieces")
-            elif args.action == "gzip":
-                print(f"{root}: {len(gzip_records(root))} records compressed")
             else:
-                print(f"{root}: {len(relative_records(root))} records with repository-relative paths")
+                print(f"{root}: {len(gzip_records(root))} records compressed")
     except (OSError, ValueError) as exc:
         print(f"pack: {exc}", file=sys.stderr)
         return 2
     return 0
-
-
-def relative_records(root: Path) -> list[Path]:
-    """Rewrite the JSON records under ``root`` whose text names this checkout by absolute path."""
-    changed = []
-    for path in sorted(root.rglob("*.json")) + sorted(root.rglob("*.json" + GZ)):
-        doc = read_json(path)
-        if relative_paths(doc) != doc:
-            changed.append(write_json(path, doc, indent=_indent_of(path)))
-    return changed
-
-
-def _indent_of(path: Path) -> int | None:
-    """The indent a plain JSON file was written with (1 when unknown or compressed)."""
-    if path.name.endswith(GZ):
-        return 1
-    lines = path.read_text().splitlines()
-    if len(lines) < 2:
-        return None
-    second = lines[1]
-    return len(second) - len(second.lstrip(" ")) or 1
 
 
 if __name__ == "__main__":
