@@ -119,6 +119,14 @@ class Params(_Validated):
     omega_max: float
     unicycle_speed: float
     arena_half_width: float
+    time_scale: float = 1.0
+    herder_radius: float = 0.0
+    target_radius: float = 0.0
+    contact_gain: float = 20.0
+    contact_margin: float = 0.1
+    target_model: str = "points"
+    target_command_rate: float = 10.0
+    target_noise_gain: float = 1.0
 
     @property
     def obstacle_spacing(self) -> float:
@@ -148,13 +156,35 @@ class Params(_Validated):
         "omega_max": (0.0, math.inf, False),
         "unicycle_speed": (0.0, math.inf, True),
         "arena_half_width": (0.0, math.inf, True),
+        "time_scale": (1.0, math.inf, True),
+        "herder_radius": (0.0, math.inf, True),
+        "target_radius": (0.0, math.inf, True),
+        "contact_gain": (0.0, math.inf, True),
+        "contact_margin": (0.0, math.inf, True),
+        "target_command_rate": (0.0, math.inf, False),
+        "target_noise_gain": (0.0, math.inf, True),
     }
-    CHOICES = {"herder_model": ("holonomic", "unicycle")}
+    CHOICES = {"herder_model": ("holonomic", "unicycle"), "target_model": ("points", "unicycle_robots")}
 
     @property
     def unicycle(self) -> bool:
         """Whether herders are unicycles (x, y, theta) driven by (v, omega), not holonomic points."""
         return self.herder_model == "unicycle"
+
+    @property
+    def policy_omega_max(self) -> float:
+        """omega_max in the policy's time, rad/s: ``omega_max`` (lab seconds) x ``time_scale``."""
+        return self.omega_max * self.time_scale
+
+    @property
+    def bodies(self) -> bool:
+        """Whether herders or targets have bodies (a radius > 0)."""
+        return self.herder_radius > 0 or self.target_radius > 0
+
+    @property
+    def robot_targets(self) -> bool:
+        """Whether targets are unicycle robots (``target_model: unicycle_robots``), not points."""
+        return self.target_model == "unicycle_robots"
 
     @property
     def unicycle_v_max(self) -> float:

@@ -56,7 +56,7 @@ episode_steps_multi: 30000
 #   are those of the holonomic episode of the same seed. How the herder turns its holonomic
 #   command into (v, omega): unicycle.yaml next to this file.
 herder_model: holonomic
-omega_max: 2.84           # rad/s, a TurtleBot3 Burger's top turn rate
+omega_max: 2.84           # rad/s of lab time (time_scale below), a TurtleBot3 Burger's top turn rate
 unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0.22 m/s at 1 a.u. = 0.22/8 m
 
 # --- Walls (the SINCRO group's open-field setting) ------------------------------
@@ -64,3 +64,27 @@ unicycle_speed: 0.0       # v_max in a.u./s; 0: v_H (herder_speed), a Burger's 0
 # into it (after the obstacle projection), as in stefanocovone/shepherding's 50 x 50 region.
 # 0: no walls, the unbounded plane of the paper. Must be 0 or >= domain_radius.
 arena_half_width: 0.0
+
+# --- A lab: time scale, robot bodies, robot targets (docs/real-robots.md) ------
+# Time scale k >= 1: lab time = k x the policy's time. The core integrates in the policy's time
+# (dt, v_H, v_T, D as in Table I); k acts only at the boundary: the world's period and clock run
+# k times slower and its reported times are multiplied by k, published speeds are divided by k,
+# and omega_max (given in lab seconds) is k x omega_max in the policy's time. With holonomic
+# herders an episode is the same trajectory at every k, k times slower.
+time_scale: 1.0
+# Body radii, a.u. (the lab YAML gives metres). 0: the paper's points (every record is made with 0).
+# With radii set, obstacles are inflated by each body's radius for its repulsion and projection,
+# bodies closer than r_i + r_j + contact_margin repel each other (targets: from targets and
+# herders), and the herders' collision guard (herding.yaml) is on by default.
+herder_radius: 0.0
+target_radius: 0.0
+contact_gain: 20.0        # 1/s: the contact repulsion's speed per a.u. of overlap of the margin
+contact_margin: 0.1       # a.u. beyond r_i + r_j where the contact repulsion starts
+# Targets: points (the paper's diffusing points) or unicycle_robots (differential-drive robots
+# that track the target law's velocity, diffusion included, through the point-offset law, with
+# the herders' v_max and omega_max, commanded at target_command_rate Hz of lab time; the noise is
+# held over each command period and scaled by target_noise_gain so that the robots' effective
+# diffusion matches D).
+target_model: points
+target_command_rate: 10.0 # Hz of lab time
+target_noise_gain: 1.0
