@@ -43,6 +43,7 @@ from shepherd_msgs.msg import EpisodeStatus
 
 from shepherd_bag.recorder_node import run_info_arg
 from shepherd_core import registry
+from shepherd_core.evaluation.eval_args import add_lab_args, lab_overrides
 from shepherd_core.params import ParamsError, load_params, write_params
 from shepherd_core.paths import default_model_path, repo_root
 from shepherd_core.scenario import ScenarioError, check_scenario_args
@@ -110,6 +111,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "cmd_vel with linear.x and angular.z",
     )
     ap.add_argument("--omega-max", type=float, default=None, help="unicycle turn-rate limit, rad/s (default 2.84)")
+    add_lab_args(ap)
     ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
     ap.add_argument(
@@ -287,9 +289,9 @@ class Progress:
 
 
 def physics_overrides(args: argparse.Namespace) -> dict:
-    """The shepherd.yaml values the command line sets (--herder-model, --omega-max)."""
+    """The shepherd.yaml values the command line sets (--herder-model, --omega-max, the lab flags)."""
     keys = {"herder_model": args.herder_model, "omega_max": args.omega_max}
-    return {k: v for k, v in keys.items() if v is not None}
+    return {**{k: v for k, v in keys.items() if v is not None}, **lab_overrides(args)}
 
 
 def launch(args: argparse.Namespace, domain: int) -> int:

@@ -1,5 +1,6 @@
 """Command-line flags shared by the evaluator and the studies, and their defaults: seeds,
-controllers, model, chunking and workers, idle rule, sensing radius, unicycle herders and their tracking law."""
+controllers, model, chunking and workers, idle rule, sensing radius, unicycle herders and their
+tracking law, and the lab keys (time scale, bodies, robot targets)."""
 
 from __future__ import annotations
 
@@ -94,6 +95,30 @@ def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--command-limit", choices=("box", "disc"), default=None, help="limit each axis or the norm (unicycle.yaml)"
     )
+
+
+LAB_FLAGS = ("time_scale", "herder_radius", "target_radius", "target_model")
+
+
+def add_lab_args(parser: argparse.ArgumentParser) -> None:
+    """--time-scale, --herder-radius, --target-radius, --target-model: the lab keys of shepherd.yaml
+    (default: the file's; docs/real-robots.md)."""
+    parser.add_argument(
+        "--time-scale", type=float, default=None, help="k >= 1: lab time = k x the policy's time (default 1)"
+    )
+    parser.add_argument("--herder-radius", type=float, default=None, help="herder body radius, a.u. (default 0)")
+    parser.add_argument("--target-radius", type=float, default=None, help="target body radius, a.u. (default 0)")
+    parser.add_argument(
+        "--target-model",
+        choices=("points", "unicycle_robots"),
+        default=None,
+        help="targets: the paper's diffusing points or unicycle robots tracking the target law (default points)",
+    )
+
+
+def lab_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The lab keys of shepherd.yaml the command line sets (:func:`add_lab_args`)."""
+    return {k: getattr(args, k) for k in LAB_FLAGS if getattr(args, k, None) is not None}
 
 
 def tracking_overrides(args: argparse.Namespace) -> tuple[tuple[str, Any], ...]:

@@ -51,7 +51,9 @@ from shepherd_core.evaluation.eval_args import (
     DEFAULT_MODEL,
     DEFAULT_WORKERS,
     add_common_args,
+    add_lab_args,
     add_unicycle_args,
+    lab_overrides,
     controllers_of,
     parse_radius,
     tracking_overrides,
@@ -85,6 +87,7 @@ class EvalConfig:
     herder_model: str | None = None  # None: shepherd.yaml's (holonomic); "unicycle"
     omega_max: float | None = None  # rad/s; None: shepherd.yaml's (2.84)
     unicycle_speed: float | None = None  # v_max, a.u./s; None: shepherd.yaml's (0: v_H)
+    lab: tuple[tuple[str, Any], ...] = ()  # shepherd.yaml's lab keys set on the command line (eval_args.LAB_FLAGS)
     tracking: tuple[tuple[str, Any], ...] = ()  # unicycle.yaml keys overridden, (key, value) pairs
     hold_s: float = 0.0  # s of simulated time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
 
@@ -108,9 +111,10 @@ class EvalConfig:
         return command_limit(params, self.tracking_config if params.unicycle else None)
 
     def physics(self, params: Params) -> Params:
-        """``params`` with ``herder_model``, ``omega_max`` and ``unicycle_speed`` overridden where set."""
+        """``params`` with ``herder_model``, ``omega_max``, ``unicycle_speed`` and the ``lab`` keys overridden
+        where set."""
         keys = ("herder_model", "omega_max", "unicycle_speed")
-        changes = {k: getattr(self, k) for k in keys if getattr(self, k) is not None}
+        changes = {**{k: getattr(self, k) for k in keys if getattr(self, k) is not None}, **dict(self.lab)}
         return params.replace(**changes) if changes else params
 
     @property
@@ -377,6 +381,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     add_common_args(parser)
     add_unicycle_args(parser)
+    add_lab_args(parser)
     args = parser.parse_args(argv)
     cfg = EvalConfig(
         herders=args.herders,
@@ -399,6 +404,7 @@ def main(argv: list[str] | None = None) -> int:
         omega_max=args.omega_max,
         unicycle_speed=args.unicycle_speed,
         tracking=tracking_overrides(args),
+        lab=tuple(lab_overrides(args).items()),
         hold_s=args.hold_s,
     )
     out = args.out if args.out is not None else default_out(cfg)
