@@ -88,11 +88,7 @@ def time_scale_row(base: str) -> list[str]:
     rec = r.json_file(f"{LAB}/time_scale_k3.json")
     c = rec["comparison"]
     k1, k = rec["k1"]["episodes"], rec["k"]["episodes"]
-    lab_ok = all(
-        b["t_g_lab_s"] == rec["k"]["time_scale"] * a["t_g_s"]
-        for a, b in zip(k1, k)
-        if a["t_g_s"] is not None
-    )
+    lab_ok = all(b["t_g_lab_s"] == rec["k"]["time_scale"] * a["t_g_s"] for a, b in zip(k1, k) if a["t_g_s"] is not None)
     return [
         f"time scale k = 3, holonomic, 10H-100T C=3 ({r.link(f'{LAB}/time_scale_k3.json', None, base)})",
         "bit-identical to k = 1 step for step",
@@ -113,9 +109,11 @@ def diffusion_row(base: str) -> list[str]:
         ok &= abs(err) <= 0.10
         parts.append(f"k = {k}: {rec['d_measured']:.4f} ({100 * err:+.1f}%)")
     links = ", ".join(r.link(f"{LAB}/diffusion_k{k}.json", None, base) for k in (1, 11))
-    return [f"effective D of free robot targets ({links})", "within 10% of D = 0.1", "; ".join(parts)] + ["-"] * 4 + [
-        verdict(ok)
-    ]
+    return (
+        [f"effective D of free robot targets ({links})", "within 10% of D = 0.1", "; ".join(parts)]
+        + ["-"] * 4
+        + [verdict(ok)]
+    )
 
 
 def lab(base: str) -> str:
@@ -143,9 +141,7 @@ def lab(base: str) -> str:
     lab_target = ">= 99%; no hh, ht contact; tt <= 0.1%; <= 1.3x points"
     rows.append(evaluated_row("5H-10T C=1, r = 0.3, point targets", lab_target, "5h10t_r03", p5, lab_size, base))
     rows.append(
-        evaluated_row(
-            "the same, held-out seeds 1000..1199", lab_target, "5h10t_r03_heldout", p5_held, lab_size, base
-        )
+        evaluated_row("the same, held-out seeds 1000..1199", lab_target, "5h10t_r03_heldout", p5_held, lab_size, base)
     )
     rows.append(
         evaluated_row(
@@ -163,14 +159,13 @@ def lab(base: str) -> str:
             ">= 99%; no herder contact; tt <= 1%; <= 1.5x points",
             "10h100t_r03",
             holo,
-            lambda x, q: success(x) >= 0.99 and no_contact(x, ("hh", "ht")) and contact_fraction(x, "tt") <= 0.01
-            and q <= 1.5,
+            lambda x, q: (
+                success(x) >= 0.99 and no_contact(x, ("hh", "ht")) and contact_fraction(x, "tt") <= 0.01 and q <= 1.5
+            ),
             base,
         )
     )
-    rows.append(
-        evaluated_row("5H-10T C=1, r = 0.9", "measured", "5h10t_r09", p5, lambda x, q: True, base)
-    )
+    rows.append(evaluated_row("5H-10T C=1, r = 0.9", "measured", "5h10t_r09", p5, lambda x, q: True, base))
     rows.append(diffusion_row(base))
     header = [
         "case",
