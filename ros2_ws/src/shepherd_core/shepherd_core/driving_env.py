@@ -169,7 +169,9 @@ class DrivingBatch:
                 self.herder[:, None], self.targets, u[:, None], self.obstacles, noise, self.params
             )
         else:
-            vw = track(u, self.yaw, self.tracking, self.params.unicycle_v_max, self.params.omega_max, self.direction)
+            vw = track(
+                u, self.yaw, self.tracking, self.params.unicycle_v_max, self.params.policy_omega_max, self.direction
+            )
             herders, targets, yaw = dynamics.step_unicycle(
                 self.herder[:, None], self.targets, vw[:, None], self.obstacles, noise, self.params, self.yaw
             )

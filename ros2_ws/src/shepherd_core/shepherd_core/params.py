@@ -24,6 +24,8 @@ from typing import Any, ClassVar, Mapping, TypeVar
 
 import yaml
 
+from shepherd_core.time_scale import to_policy_speed
+
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
 DEFAULT_PARAMS_FILE = CONFIG_DIR / "shepherd.yaml"
 DEFAULT_TRAINING_FILE = CONFIG_DIR / "training.yaml"
@@ -173,8 +175,9 @@ class Params(_Validated):
 
     @property
     def policy_omega_max(self) -> float:
-        """omega_max in the policy's time, rad/s: ``omega_max`` (lab seconds) x ``time_scale``."""
-        return self.omega_max * self.time_scale
+        """omega_max in the policy's time, rad/s: ``omega_max`` (lab seconds) x ``time_scale``
+        (:func:`shepherd_core.time_scale.to_policy_speed`); equal to omega_max at k = 1."""
+        return to_policy_speed(self.omega_max, self.time_scale)
 
     @property
     def bodies(self) -> bool:

@@ -46,7 +46,8 @@ def track(
     """(v, omega) of K unicycles given holonomic commands.
 
     command: (K, 2) a.u./s; heading: (K,) rad; tracking: the law and its settings; v_max a.u./s,
-    omega_max rad/s: the robot's limits (``Params.unicycle_v_max``, ``Params.omega_max``);
+    omega_max rad/s: the robot's limits in the policy's time (``Params.unicycle_v_max``,
+    ``Params.policy_omega_max``: k x the lab's ``omega_max`` under a time scale k);
     direction: (K,) float, each robot's driving direction (+1 forwards, -1 backwards), updated in
     place by ``reverse`` (None: every robot starts this call going forwards).
     Returns (K, 2): column 0 v in [-v_max, v_max] a.u./s, column 1 omega in
@@ -110,10 +111,13 @@ def drive_commands(
     tracking: TrackingConfig,
     direction: np.ndarray | None = None,
 ) -> np.ndarray:
-    """:func:`track` over a batch: commands (B, N, 2) a.u./s, yaw (B, N) rad -> (B, N, 2) (v, omega);
+    """:func:`track` over a batch: commands (B, N, 2) a.u./s, yaw (B, N) rad -> (B, N, 2) (v a.u./s, omega rad/s),
+    limited in the policy's time (omega to ``params.policy_omega_max``, k x the lab's omega_max);
     ``direction`` (B, N) the herders' driving directions, updated in place (see :func:`track`)."""
     flat = None if direction is None else direction.reshape(-1)
-    out = track(commands.reshape(-1, 2), yaw.reshape(-1), tracking, params.unicycle_v_max, params.omega_max, flat)
+    out = track(
+        commands.reshape(-1, 2), yaw.reshape(-1), tracking, params.unicycle_v_max, params.policy_omega_max, flat
+    )
     if direction is not None and not np.shares_memory(flat, direction):
         direction[...] = flat.reshape(direction.shape)
     return out.reshape(commands.shape)

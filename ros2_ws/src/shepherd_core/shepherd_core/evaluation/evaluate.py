@@ -42,6 +42,7 @@ from shepherd_core.rollout import HerderLoss, Progress, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
+from shepherd_core.time_scale import lab_time
 from shepherd_core.unicycle import command_limit
 
 from shepherd_core.controllers.policy import PolicyError
@@ -187,10 +188,14 @@ def sample_batch(params: Params, cfg: EvalConfig, seeds: list[int]) -> tuple[Bat
     return sim, infeasible
 
 
-def episode_record(summary: Any) -> dict[str, Any]:
-    """JSON-ready record of one EpisodeSummary (NaN -> null), with t_g also in steps."""
+def episode_record(summary: Any, time_scale: float | None = None) -> dict[str, Any]:
+    """JSON-ready record of one EpisodeSummary (NaN -> null), with t_g also in steps and, given the time
+    scale k (``time_scale``, the evaluator's records), in lab seconds: ``t_g_lab_s`` = k t_g
+    (:mod:`shepherd_core.time_scale`). The other times (gathering_time, hold_s) are the policy's seconds."""
     rec = summary.as_dict()
     rec["t_g_steps"] = rec["gathering_step"] if rec["success"] else None
+    if time_scale is not None:
+        rec["t_g_lab_s"] = lab_time(rec["gathering_time"], time_scale) if rec["success"] else None
     return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in rec.items()}
 
 
@@ -211,7 +216,7 @@ def run_chunk(
     hook = Progress(report, PROGRESS_EVERY) if report is not None else None
     tracking = cfg.tracking_config if params.unicycle else None
     summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook, cfg.herding, cfg.loss, tracking)
-    return [episode_record(s) for s in summaries], infeasible
+    return [episode_record(s, params.time_scale) for s in summaries], infeasible
 
 
 # --- worker processes (``--workers`` > 1): each loads its own controller -------------------

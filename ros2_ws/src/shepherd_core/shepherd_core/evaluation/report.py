@@ -11,6 +11,7 @@ import numpy as np
 from shepherd_core.hold import hold_summary
 from shepherd_core.params import Params
 from shepherd_core.provenance import describe
+from shepherd_core.time_scale import to_policy_speed
 from shepherd_core.evaluation import record_files
 
 
@@ -23,7 +24,8 @@ def _mean_std(values: list[float]) -> dict[str, float | None]:
 
 
 def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) -> dict[str, Any]:
-    """Success rate; t_g (steps and s) and path length per herder, mean/std (population) over successes."""
+    """Success rate; t_g (steps, the policy's s and lab s) and path length per herder, mean/std (population)
+    over successes."""
     wins = [r for r in records if r["success"]]
     hold = hold_summary(records)
     return {
@@ -33,6 +35,7 @@ def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) ->
         "success_rate": len(wins) / len(records) if records else None,
         "t_g_steps": _mean_std([r["gathering_step"] for r in wins]),
         "t_g_s": _mean_std([r["gathering_time"] for r in wins]),
+        "t_g_lab_s": _mean_std([r["t_g_lab_s"] for r in wins if r.get("t_g_lab_s") is not None]),
         "path_length_at_t_g": _mean_std([r["path_length_at_gathering"] for r in wins]),
         "path_length_all": _mean_std([r["mean_path_length"] for r in records]),
         "final_chi": _mean_std([r["final_chi"] for r in records]),
@@ -63,6 +66,7 @@ def summary_markdown(report: dict[str, Any]) -> str:
         f"episode limit {s['max_steps']} steps "
         f"({s['max_steps'] * report['params']['dt']:g} s at dt = "
         f"{report['params']['dt']:g} s); sensing radius xi: {xi}",
+        time_scale_line(report["params"].get("time_scale", 1.0)),
         f"- machine: {report['machine']['cpu']} ({report['machine']['cpu_count']} cores, load at start "
         f"{report['machine']['load_avg_at_start'][0]:.2f}); "
         f"chunk {s['chunk']} episodes, {s['workers']} worker(s); {describe(report['machine']['provenance'])}",
@@ -80,7 +84,8 @@ def summary_markdown(report: dict[str, Any]) -> str:
     if s.get("tracking"):
         prm = report["params"]
         lines.append(
-            f"- herders: unicycle, omega_max {prm['omega_max']:g} rad/s, v_max "
+            f"- herders: unicycle, omega_max {prm['omega_max']:g} rad/s (lab; "
+            f"{to_policy_speed(prm['omega_max'], prm.get('time_scale', 1.0)):g} in the policy's time), v_max "
             f"{prm['unicycle_speed'] or prm['herder_speed']:g} a.u./s; tracking: "
             + ", ".join(f"{k} {v}" for k, v in s["tracking"].items())
         )
@@ -100,6 +105,7 @@ def summary_markdown(report: dict[str, Any]) -> str:
         ),
         ("t_g [steps], successes", lambda c: format_stat(c["summary"]["t_g_steps"], 1, 0)),
         ("t_g [s], successes", lambda c: format_stat(c["summary"]["t_g_s"], 1, 2)),
+        *lab_rows(report["params"].get("time_scale", 1.0)),
         ("path length per herder at t_g [a.u.]", lambda c: format_stat(c["summary"]["path_length_at_t_g"])),
         ("path length per herder, all episodes [a.u.]", lambda c: format_stat(c["summary"]["path_length_all"])),
         ("final chi, all episodes", lambda c: format_stat(c["summary"]["final_chi"], 1, 3)),
@@ -123,6 +129,21 @@ def summary_markdown(report: dict[str, Any]) -> str:
             shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
             lines.append(f"- {n} failed seeds ({len(failed)}): {shown}")
     return "\n".join(lines) + "\n"
+
+
+def time_scale_line(k: float) -> str:
+    """summary.md's line on the time scale k (:mod:`shepherd_core.time_scale`)."""
+    return (
+        f"- time scale k = {k:g}: lab time = k x the policy's; t_g [s] and every other time here are the "
+        "policy's seconds, t_g [lab s] = k t_g (omega_max is rad per lab second)"
+    )
+
+
+def lab_rows(k: float) -> list[tuple[str, Callable[[dict[str, Any]], str]]]:
+    """summary.md's row of t_g in lab seconds, where the time scale k is not 1."""
+    if k == 1:
+        return []
+    return [("t_g [lab s], successes", lambda c: format_stat(c["summary"]["t_g_lab_s"], 1, 2))]
 
 
 def hold_rows() -> list[tuple[str, Callable[[dict[str, Any]], str]]]:

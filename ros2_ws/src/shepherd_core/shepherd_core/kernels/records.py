@@ -46,7 +46,7 @@ class Motion(NamedTuple):
 
 class Drive(NamedTuple):
     """Herder kinematics: ``unicycle`` (False: the paper's holonomic point), the unicycle's limits
-    v_max (a.u./s) and omega_max (rad/s), and the step dt (s)."""
+    v_max (a.u./s) and omega_max (rad/s), all in the policy's time, and the step dt (s)."""
 
     unicycle: bool
     v_max: float
@@ -92,7 +92,8 @@ def motion_of(params: Params) -> Motion:
 
 
 def drive_of(params: Params) -> Drive:
-    return Drive(bool(params.unicycle), float(params.unicycle_v_max), float(params.omega_max), float(params.dt))
+    """The unicycle's limits in the policy's time: omega_max is ``Params.policy_omega_max`` (k x the lab's)."""
+    return Drive(bool(params.unicycle), float(params.unicycle_v_max), float(params.policy_omega_max), float(params.dt))
 
 
 def sensing_of(params: Params, sensing_radius: float | None) -> Sensing:
