@@ -16,7 +16,10 @@ so the world knows that one state reader serves them.
 Unicycle herders (``Params.herder_model: unicycle``): the policy and the selection see the
 positions :func:`shepherd_core.unicycle.observed_positions` gives (from the state's herder_yaw),
 and the holonomic command is turned into (v, omega) by :func:`shepherd_core.unicycle.track`,
-sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). Robots get safety
+sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). Time scale k
+(``Params.time_scale``, :mod:`shepherd_core.time_scale`): the core decides in the policy's time and
+every command goes out per lab second, linear and angular divided by k (the world multiplies them
+back); the state's t (lab seconds) is divided by k before the idle rules see it. Robots get safety
 stops: a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
 every herder while ``/swarm/estop`` (std_msgs/Bool, latched) is true answers with zero. Message
 fields to and from arrays: :mod:`shepherd_sim.conversions`.
@@ -42,6 +45,7 @@ from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
+from shepherd_core.time_scale import policy_time, to_lab_speed
 from shepherd_core.unicycle import driving_headings, observed_positions, reversing_points, track
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
@@ -105,8 +109,9 @@ class Herders:
     namespace), or None to send every answer in one HerderCommands on /swarm/commands;
     ``stamped`` False sends plain Twist on those topics (for a robot base; the world reads
     TwistStamped). ``tracking``: the unicycle tracking law (None: the packaged unicycle.yaml).
-    ``metres_per_au`` > 0: linear velocities go out in m/s (a.u./s times it), for robots; 0: a.u./s,
-    the simulated world's unit. Angular rates are rad/s either way.
+    ``metres_per_au`` > 0: linear velocities go out in m/s (a.u. per lab second times it), for robots;
+    0: a.u. per lab second, the simulated world's unit. Angular rates are rad per lab second either
+    way. Lab second: the policy's second times ``params.time_scale``.
     """
 
     def __init__(
@@ -210,7 +215,8 @@ class Herders:
         if rows.size == 0:
             return
         linear, angular = self.decide(state, rows)
-        linear = linear * self.linear_scale
+        k = self.params.time_scale
+        linear, angular = to_lab_speed(linear, k) * self.linear_scale, to_lab_speed(angular, k)
         if self.group_pub is not None:
             data = conversions.herder_commands_cdr(state.stamp_ns, self.ids[mine], linear, angular)
             self.link.publish(self.group_pub, data)
@@ -224,8 +230,9 @@ class Herders:
             self.link.publish(self.cmd_pubs[k], data)
 
     def decide(self, state: conversions.SwarmArrays, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The commands of the herders at ``rows`` (K,) of ``state``: linear (K, 2) (holonomic: the
-        velocity a.u./s; unicycle: (v a.u./s, 0)) and angular (K,) (holonomic: 0; unicycle: omega rad/s)."""
+        """The commands of the herders at ``rows`` (K,) of ``state``, in the policy's time: linear (K, 2)
+        (holonomic: the velocity a.u./s; unicycle: (v a.u./s, 0)) and angular (K,) (holonomic: 0;
+        unicycle: omega rad/s, within ``params.policy_omega_max``)."""
         herders, own, heading = state.herders[None], None, None
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
         memory, direction = self._episode_state(state.step, len(state.herder_ids))
@@ -244,7 +251,7 @@ class Herders:
             self.sensing_radius,
             state.herder_active[None],
             self.herding,
-            state.t,
+            policy_time(state.t, self.params.time_scale),
             memory,
             own,
             heading,
@@ -252,7 +259,7 @@ class Herders:
         angular = np.zeros(len(rows))
         if self.params.unicycle:
             mine = direction[rows]  # a copy: track updates it, then it is stored back
-            vw = track(u, yaw[rows], self.tracking, self.params.unicycle_v_max, self.params.omega_max, mine)
+            vw = track(u, yaw[rows], self.tracking, self.params.unicycle_v_max, self.params.policy_omega_max, mine)
             direction[rows] = mine
             u = np.zeros_like(u)
             u[:, 0], angular = vw[:, 0], vw[:, 1]

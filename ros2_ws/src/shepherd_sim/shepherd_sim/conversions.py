@@ -6,7 +6,8 @@ ROS graph. Builders return rclpy messages; their message classes are imported in
 functions, so importing this module needs neither rclpy nor the generated message packages.
 
 Units: positions in a.u., velocities in a.u./s, times as integer nanoseconds of simulation time
-(``header.stamp``). Shapes: N herders, M targets, C obstacles.
+(``header.stamp``; lab time under a time scale k, :mod:`shepherd_core.time_scale`). Shapes: N
+herders, M targets, C obstacles.
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from shepherd_core.time_scale import lab_time
 
 NS_PER_S = 1_000_000_000
 FRAME = "world"  # frame_id of every message the world publishes
@@ -172,18 +175,30 @@ def command_msg(stamp: Any, velocity: np.ndarray, frame_id: str = FRAME):
 
 
 def episode_status_msg(
-    stamp_ns: int, episode: int, seed: int, step: int, dt: float, metrics, b: int, done: bool, frame_id: str = FRAME
+    stamp_ns: int,
+    episode: int,
+    seed: int,
+    step: int,
+    dt: float,
+    metrics,
+    b: int,
+    done: bool,
+    frame_id: str = FRAME,
+    time_scale: float = 1.0,
 ):
-    """shepherd_msgs/EpisodeStatus of episode ``b`` of a MetricsTracker at ``step`` (t = step * dt s)."""
+    """shepherd_msgs/EpisodeStatus of episode ``b`` of a MetricsTracker at ``step``: t = step * dt s of the
+    policy's time (``dt``) in lab seconds, times ``time_scale`` k (:func:`shepherd_core.time_scale.lab_time`),
+    and so is gathering_time."""
     from shepherd_msgs.msg import EpisodeStatus
 
     msg = EpisodeStatus()
     msg.header.stamp, msg.header.frame_id = ns_to_stamp(stamp_ns), frame_id
-    msg.episode, msg.seed, msg.step, msg.t = episode, seed, step, step * dt
+    msg.episode, msg.seed, msg.step, msg.t = episode, seed, step, lab_time(step * dt, time_scale)
     msg.chi = float(metrics.chi[b])
     msg.done = done
     msg.success = bool(metrics.gathered[b])
-    msg.gathering_time = float(metrics.gathering_step[b] * dt) if metrics.gathered[b] else float("nan")
+    gathered = metrics.gathered[b]
+    msg.gathering_time = float(lab_time(metrics.gathering_step[b] * dt, time_scale)) if gathered else float("nan")
     msg.mean_path_length = float(metrics.path[b].mean())
     return msg
 

@@ -11,9 +11,11 @@ No rotation: the a.u. axes are the lab frame's axes, so headings (yaw, rad) are 
 Keys (unknown keys are refused; every error is one line naming the file and the key):
 
 - ``frame`` (str): the frame_id every pose must carry.
-- ``scale`` (m per a.u.) or ``robot_max_speed`` (m/s; scale = robot_max_speed / v_H, the natural
-  default that maps the robot's top speed to v_H, so seconds and rad/s keep their meaning); at most
-  one of them; neither: robot_max_speed = 0.22 m/s (a TurtleBot3 Burger), scale = 0.0275 m/a.u.
+- ``scale`` (m per a.u.) or ``robot_max_speed`` (m/s; scale = k robot_max_speed / v_H, the natural
+  default that maps the robot's top speed to v_H at the time scale k = ``Params.time_scale``: v_H
+  a.u. per policy second is v_H scale / k m per lab second, :mod:`shepherd_core.time_scale`); at
+  most one of them; neither: robot_max_speed = 0.22 m/s (a TurtleBot3 Burger), scale = 0.0275 k
+  m/a.u.
 - ``goal``: ``{x, y}``, the goal disc's centre, m.
 - ``obstacles``: a list (``[]``: an open field, see shepherd_core.open_field) of
   ``{x, y, yaw}`` (centre in m, long side's angle in rad) with optional ``length`` and ``width`` (m),
@@ -34,6 +36,7 @@ import numpy as np
 
 from shepherd_core.geometry import Obstacles, surface_distance
 from shepherd_core.params import Params, read_yaml
+from shepherd_core.time_scale import to_lab_speed, to_policy_speed
 
 TURTLEBOT3_BURGER_MAX_SPEED = 0.22  # m/s: the default robot_max_speed
 SIZE_RTOL = 0.01  # obstacle length/width in the file may differ from L, S (scaled) by this fraction
@@ -50,8 +53,9 @@ class LabLayoutError(ValueError):
 
 
 def natural_scale(robot_max_speed: float, params: Params) -> float:
-    """Metres per a.u. that map ``robot_max_speed`` (m/s) to v_H (a.u./s): robot_max_speed / v_H."""
-    return robot_max_speed / params.herder_speed
+    """Metres per a.u. that map ``robot_max_speed`` (m per lab second) to v_H (a.u. per policy second) at
+    the time scale k: k robot_max_speed / v_H (robot_max_speed / v_H at k = 1)."""
+    return to_policy_speed(robot_max_speed, params.time_scale) / params.herder_speed
 
 
 @dataclass(frozen=True)
@@ -89,11 +93,12 @@ class LabLayout:
         return Obstacles(self.obstacle_centers[None], self.obstacle_yaw[None])
 
     def describe(self, params: Params) -> str:
-        """One line for the log: scale, goal and what the arena measures in metres."""
-        s = self.scale
+        """One line for the log: scale, time scale, goal and what the arena measures in metres."""
+        s, k = self.scale, params.time_scale
         return (
             f"lab layout {self.source}: frame '{self.frame}', scale {s:g} m/a.u. (v_H {params.herder_speed:g} a.u./s"
-            f" = {params.herder_speed * s:g} m/s), goal at ({self.goal_m[0]:g}, {self.goal_m[1]:g}) m, radius"
+            f" = {to_lab_speed(params.herder_speed * s, k):g} m/s at time scale {k:g}), goal at"
+            f" ({self.goal_m[0]:g}, {self.goal_m[1]:g}) m, radius"
             f" {params.goal_radius * s:g} m; arena radius R {params.domain_radius * s:g} m;"
             f" {len(self.obstacle_centers)} obstacle(s) of {params.obstacle_length * s:g} x"
             f" {params.obstacle_width * s:g} m; {len(self.herder_ids)} herders, {len(self.target_ids)} targets"

@@ -22,8 +22,10 @@ naming the missing targets, exit 2.
 Each state: stamp = the ROS clock (made strictly increasing), step = 0, 1, 2, ... (episode 0),
 t = seconds since the first state, chi from the core (:func:`shepherd_core.metrics.chi`). Parameters
 (all read-only): layout_file, params_file, pose_type, herder_topic, target_topic, stale_after_s,
-startup_timeout_s, rate_hz (default 1/dt), log_every_s, summary_path (JSON of the counts written at
-exit), executor. Bad parameter or layout: one line, exit 2. Stopped by SIGINT/SIGTERM: exit 0.
+startup_timeout_s, rate_hz (default 1 / (k dt): the world's lab step at the time scale k =
+``time_scale`` of params_file; t is lab seconds, the herders divide by k), log_every_s,
+summary_path (JSON of the counts written at exit), executor. Bad parameter or layout: one line,
+exit 2. Stopped by SIGINT/SIGTERM: exit 0.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ from shepherd_msgs.msg import ObstacleSet, SwarmState
 
 from shepherd_core.metrics import chi as chi_of
 from shepherd_core.params import Params, ParamsError, load_params
+from shepherd_core.time_scale import lab_time
 from shepherd_sim import conversions, topics
 from shepherd_sim.lab_layout import LabLayout, LabLayoutError, load_lab_layout
 from shepherd_sim.pose_messages import POSE_TYPES, pose_reader
@@ -78,7 +81,7 @@ class BridgeConfig:
     target_topic: str = "/target_{id}/pose"
     stale_after_s: float = 0.3
     startup_timeout_s: float = 30.0
-    rate_hz: float = 0.0  # declared with default 1 / params.dt
+    rate_hz: float = 0.0  # declared with default 1 / (time_scale * dt): one lab step
     log_every_s: float = 5.0
     summary_path: str = ""
     executor: str = "events"
@@ -111,7 +114,7 @@ def declare_bridge_params(node) -> tuple[Params, LabLayout, BridgeConfig]:
     values = {"params_file": params_file}
     for f in dataclasses.fields(BridgeConfig):
         if f.name != "params_file":
-            default = 1.0 / params.dt if f.name == "rate_hz" else f.default
+            default = 1.0 / lab_time(params.dt, params.time_scale) if f.name == "rate_hz" else f.default
             values[f.name] = declare(node, f.name, default, f"pose bridge: {f.name}", read_only=True)
     cfg = BridgeConfig(**values)
     validate_bridge(cfg)

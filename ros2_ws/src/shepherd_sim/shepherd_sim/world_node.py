@@ -34,9 +34,18 @@ clamped to v_H per axis (unicycles: |v| to v_max, |omega| to omega_max); both ar
 logged once per herder.
 
 Global time: header.stamp of state k of episode e is (sum over earlier episodes of their
-published states, steps + 1 each, plus k) * dt, equal to the /clock time; strictly increasing,
+published states, steps + 1 each, plus k) * k_s dt, equal to the /clock time; strictly increasing,
 so no command for one episode's last state can be taken for the next episode's first. The
 world's own timers use the steady wall clock (use_sim_time does not affect them).
+
+Time scale k_s (``time_scale``, :mod:`shepherd_core.time_scale`): the core steps dt in the policy's
+time; the world is the lab, k_s times slower. Its realtime period is k_s dt of wall time, stamps and
+/clock advance k_s dt per step, and the times it reports (SwarmState.t, EpisodeStatus t and
+gathering_time, the record's gathering_time and hold_s) are lab seconds; step counts are the
+core's. Commands arrive per lab second (a.u./s, rad/s): they are checked against the limits in
+those units (the policy's / k_s) and multiplied by k_s before the core steps. The record carries
+``time_scale``; its ``dt`` is the policy's step. ``hold_s`` is read in the policy's seconds (as
+the evaluator's --hold-s), the run knobs ending in _s are wall seconds.
 
 Every parameter of shepherd.yaml is a ROS parameter (defaults from ``params_file`` or the
 packaged file), validated by Params.replace; N, M, C, seed and episodes by the core's
@@ -65,6 +74,7 @@ from shepherd_core.hold import hold_steps_of
 from shepherd_core.params import Params, ParamsError
 from shepherd_core.scenario import ScenarioError
 from shepherd_core.sim import BatchSim
+from shepherd_core.time_scale import lab_record, lab_step_ns, lab_time, to_lab_speed, to_policy_speed
 from shepherd_sim import conversions, topics, views
 from shepherd_sim.ros_common import (
     NodeConfigError,
@@ -93,13 +103,14 @@ class World:
     def __init__(self, node, params: Params, cfg: RunConfig) -> None:
         self.node, self.params, self.cfg = node, params, cfg
         self.log = node.get_logger()
-        self.dt_ns = round(params.dt * 1e9)
+        self.k = params.time_scale  # lab time = k x the policy's
+        self.dt_ns = lab_step_ns(params.dt, self.k)  # one step in lab ns (stamps, /clock)
+        self.period_s = lab_time(params.dt, self.k)  # the realtime period, wall s
         n = cfg.num_herders
-        limits = (params.unicycle_v_max, params.omega_max) if params.unicycle else (params.herder_speed,) * 2
-        self.check = CommandCheck(n, np.array(limits), self.log)
-        self.schedule = make_schedule(
-            cfg.mode, n, cfg.herder_timeout_s, cfg.startup_timeout_s, cfg.max_command_age_s, params.dt, time.monotonic()
-        )
+        limits = (params.unicycle_v_max, params.policy_omega_max) if params.unicycle else (params.herder_speed,) * 2
+        self.check = CommandCheck(n, to_lab_speed(np.array(limits), self.k), self.log)  # per lab second
+        timeouts = (cfg.herder_timeout_s, cfg.startup_timeout_s, cfg.max_command_age_s)
+        self.schedule = make_schedule(cfg.mode, n, *timeouts, self.period_s, time.monotonic())
         self.episode = 0
         self.global_index = 0  # index of the current state in the run, its stamp is this * dt
         self.finished = False
@@ -146,7 +157,8 @@ class World:
         self.identity_timer = None
         self.log.info(
             f"{cfg.mode} world: {n} herders, {cfg.num_targets} targets, {cfg.num_obstacles} obstacles, "
-            f"{cfg.episodes} episode(s) from seed {cfg.seed}, max {cfg.max_steps} steps, dt={params.dt}; "
+            f"{cfg.episodes} episode(s) from seed {cfg.seed}, max {cfg.max_steps} steps, dt={params.dt}"
+            f"{f', time scale {self.k:g} (lab step {self.period_s:g} s)' if self.k != 1 else ''}; "
             f"waiting up to {cfg.startup_timeout_s:g} s for the herders"
         )
 
@@ -202,7 +214,7 @@ class World:
             self.watch_timer = self.node.create_timer(0.02, self._watch_lockstep, clock=self.clock)
         self._begin_episode()
         if not isinstance(self.schedule, Lockstep):
-            self.tick_timer = self.node.create_timer(self.params.dt, self._tick_realtime, clock=self.clock)
+            self.tick_timer = self.node.create_timer(self.period_s, self._tick_realtime, clock=self.clock)
 
     def _begin_episode(self) -> None:
         if self.episode > 0:
@@ -221,20 +233,21 @@ class World:
         self._publish_state()
 
     def _episode_record(self) -> dict:
-        """The metrics.jsonl record of the current episode (so far)."""
+        """The metrics.jsonl record of the current episode (so far); times in lab seconds."""
         s = self.sim.summaries()[0]
         wall = time.monotonic() - self.ep_wall_start
         return {
             "episode": self.episode,
-            **s.as_dict(),
+            **lab_record(s.as_dict(), self.k),
             "num_herders": self.cfg.num_herders,
             "num_targets": self.cfg.num_targets,
             "num_obstacles": self.cfg.num_obstacles,
             "mode": self.cfg.mode,
             "dt": self.params.dt,
+            "time_scale": self.k,
             "wall_s": wall,
             "steps_per_s": s.steps / wall if wall > 0 else None,
-            "realtime_factor": s.steps * self.params.dt / wall if wall > 0 else None,
+            "realtime_factor": s.steps * self.period_s / wall if wall > 0 else None,
             "missed_periods": self.schedule.missed,
             "missed_fraction": self.schedule.missed_fraction(),
             "latency_ms_p50": percentile_ms(self.latencies, 50),
@@ -256,14 +269,14 @@ class World:
         s = self.sim.summaries()[0]
         self._publish_status(done=True)
         record = self._episode_record()
-        tg = f"{s.gathering_time:.2f} s ({s.gathering_step} steps)" if s.success else "not gathered"
+        tg = f"{record['gathering_time']:.2f} s ({s.gathering_step} steps)" if s.success else "not gathered"
         self.log.info(
             f"episode {self.episode} seed {s.seed}: chi={s.final_chi:.3f} t_g={tg} mean path "
             f"length={s.mean_path_length:.1f} a.u. "
             f"steps={s.steps} ({record['steps_per_s'] or 0:.0f} steps/s, "
             f"{record['realtime_factor'] or 0:.2f}x real time)"
             + (
-                f"; hold {s.hold['hold_s']:g} s: min chi {s.hold['hold_min_chi']:.3f}, chi >= 0.99 on "
+                f"; hold {record['hold_s']:g} s: min chi {s.hold['hold_min_chi']:.3f}, chi >= 0.99 on "
                 f"{100 * s.hold['hold_fraction_ge_0_99']:.1f}% of its steps, {s.hold['escaped']} escaped"
                 if s.hold and s.hold["hold_steps"]
                 else ""
@@ -322,7 +335,7 @@ class World:
             stamp_ns=ns,
             episode=self.episode,
             step=k,
-            t=k * self.params.dt,
+            t=lab_time(k * self.params.dt, self.k),
             herder_ids=np.arange(self.cfg.num_herders),
             herder_active=self.schedule.active,
             herders=h,
@@ -362,6 +375,7 @@ class World:
                 self.sim.metrics,
                 0,
                 done,
+                time_scale=self.k,
             )
         )
 
@@ -426,14 +440,16 @@ class World:
         self.groups[msg.name] = (ids[self._known_ids(ids, f"announcement of {msg.name}")], bool(msg.group_commands))
 
     def _on_commands(self, ids: np.ndarray, ns: int, linear: np.ndarray, angular: np.ndarray) -> None:
-        """Herders ``ids`` (K,) distinct answered the state stamped ``ns`` with ``linear`` (K, 2) a.u./s and
-        ``angular`` (K,) rad/s: holonomic herders step with linear, unicycles with (linear x, angular)."""
+        """Herders ``ids`` (K,) distinct answered the state stamped ``ns`` with ``linear`` (K, 2) a.u. and
+        ``angular`` (K,) rad per lab second: holonomic herders step with linear, unicycles with
+        (linear x, angular), both checked in lab units and then k times faster in the policy's time."""
         if self.finished or ids.size == 0:
             return
         now = time.monotonic()
         self.answered_twice.update(int(i) for i in ids[self.last_answer_ns[ids] == ns])
         self.last_answer_ns[ids] = ns
-        u = self.check(ids, np.stack((linear[:, 0], angular), axis=-1) if self.params.unicycle else linear)
+        u_lab = self.check(ids, np.stack((linear[:, 0], angular), axis=-1) if self.params.unicycle else linear)
+        u = to_policy_speed(u_lab, self.k)
         if ns in self.pub_times:
             self.latencies.extend([now - self.pub_times[ns]] * ids.size)
         back = self.schedule.on_commands(ids, ns, u, now)
