@@ -20,6 +20,7 @@ from pathlib import Path
 
 import tables_bench
 import tables_front
+import tables_lab
 import tables_models
 import tables_paper
 import tables_study
@@ -32,6 +33,7 @@ TABLES: dict[str, Callable[[str], str]] = {
     **tables_bench.TABLES,
     **tables_models.TABLES,
     **tables_front.TABLES,
+    **tables_lab.TABLES,
 }
 
 

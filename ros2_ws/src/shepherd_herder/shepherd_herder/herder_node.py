@@ -2,7 +2,7 @@
 
 Subscribes to the world's /swarm/state and /swarm/obstacles and to the latched /swarm/estop (a
 stop that zeroes every command while it holds), and answers every state with
-a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u./s, header.stamp copied
+a relative ``cmd_vel`` (geometry_msgs/TwistStamped, linear.x/y in a.u. per lab second, header.stamp copied
 from the state it answers); announces itself once on the latched /swarm/herder_groups. The
 answering loop is :class:`shepherd_herder.answering.Herders` with this one id: the core's
 :func:`shepherd_core.selection.group_commands` (decentralized target selection, closest obstacle,
@@ -107,7 +107,7 @@ class HerderConfig:
     world_timeout_s: float  # s of wall time without a state before "the world went silent" is logged
     tracking_file: str = ""  # unicycle tracking law (empty: packaged unicycle.yaml)
     cmd_vel_stamped: bool = True  # False: plain Twist on cmd_vel (a robot base; the world reads TwistStamped)
-    metres_per_au: float = 0.0  # > 0: cmd_vel linear in m/s (robots); 0: a.u./s (the simulated world)
+    metres_per_au: float = 0.0  # > 0: cmd_vel linear in m/s (robots); 0: a.u./s; per lab second (time_scale)
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
@@ -169,7 +169,7 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             node,
             "metres_per_au",
             0.0,
-            "> 0: cmd_vel linear velocities in m/s (robots; e.g. v_max / v_H = 0.22 / 8); 0: a.u./s (the world)",
+            "> 0: cmd_vel linear velocities in m/s (robots: the lab's scale, m per a.u.); 0: a.u./s (the world)",
             read_only=True,
         ),
     )

@@ -16,7 +16,7 @@ from shepherd_sim.scheduling import MODES
 
 @dataclasses.dataclass
 class RunConfig:
-    """The world's run knobs (all ROS parameters; times in s of wall time)."""
+    """The world's run knobs (all ROS parameters; times in s of wall time, but hold_s)."""
 
     num_herders: int = 10
     num_targets: int = 100
@@ -33,7 +33,7 @@ class RunConfig:
     extra_state_subscribers: int = 0  # wait for these besides the herders (e.g. 1 recorder)
     metrics_path: str = ""
     executor: str = "events"
-    hold_s: float = 0.0  # s of simulated time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
+    hold_s: float = 0.0  # s of the policy's time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
 
 
 def validate_run(cfg: RunConfig, params: Params) -> None:
