@@ -71,7 +71,7 @@ def record_episode(
     h, t = (np.stack([v[i] for v in states.values]) for i in (0, 1))
     (t_mean, t_std), (h_mean, h_std) = radial_profile(t), radial_profile(h)
     return {
-        "summary": episode_record(summary),
+        "summary": episode_record(summary, params.time_scale),
         "initial": initial,
         "target_mean": t_mean,
         "target_std": t_std,
