@@ -142,3 +142,20 @@ def test_unicycle_omega_max_is_k_times_faster_in_the_policys_time():
         runs.append(record.values)
     for (h1, y1), (h2, y2) in zip(*runs):
         assert np.array_equal(h1, h2) and np.array_equal(y1, y2)
+
+
+def test_lab_plan_arithmetic_of_the_docs_table():
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts" / "release"))
+    import tables_lab
+
+    robot = tables_lab.Robot("GRITSbot", 0.2, 0.055, (3.2, 2.0), "test")
+    plan = tables_lab.lab_plan(robot, 8.0, half_side_au=30.0)
+    assert plan.scale == pytest.approx(2.0 / 60.0) and plan.arena_au == pytest.approx((96.0, 60.0))
+    assert plan.k == 2 and plan.k_diagonal == 2  # 8 s / 0.2 = 1.33, 8 sqrt(2) s / 0.2 = 1.89
+    assert plan.radius_au == pytest.approx(1.65)
+    assert plan.side_for_body_m == pytest.approx(60.0 * 0.055 / 0.3) and plan.k_for_body == 8  # 8 (0.055/0.3) / 0.2
+    exact = tables_lab.lab_plan(tables_lab.Robot("r", 0.4, 0.1, (6.0, 6.0), "test"), 8.0, half_side_au=30.0)
+    assert exact.k == 2  # v_H s / k = 8 x 0.1 / 2 = 0.4: exactly the top speed
