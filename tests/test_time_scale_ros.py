@@ -1,7 +1,7 @@
 """The time scale k over ROS: a lockstep world and a herder process (2H-3T C=1, vortex herders) at
 k = 2 run the k = 1 episode, step for step and bit for bit, at stamps, /clock and reported times
 k times apart; the herders' commands are per lab second (k times smaller), and the gathering step
-is the batch evaluator's.
+is the batch evaluator's. In realtime mode the world's period is k dt of wall time.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ pytestmark = pytest.mark.ros
 SEED, N, M, C, MAX_STEPS = 0, 2, 3, 1, 3000
 
 
-def run_episode(tmp_path, domain_id, ros_env, k: float) -> dict:
+def run_episode(tmp_path, domain_id, ros_env, k: float, mode: str = "lockstep", max_steps: int = MAX_STEPS) -> dict:
     """One seeded episode through world + herders at time scale ``k``: what a listener saw, and the record."""
     from rosgraph_msgs.msg import Clock
     from shepherd_msgs.msg import EpisodeStatus, HerderCommands, SwarmState
@@ -27,15 +27,15 @@ def run_episode(tmp_path, domain_id, ros_env, k: float) -> dict:
     from shepherd_sim import topics
     from shepherd_sim.conversions import stamp_to_ns
 
-    out = tmp_path / f"k{k:g}"
+    out = tmp_path / f"{mode}_k{k:g}"
     out.mkdir()
     params_file = write_params(load_params(time_scale=k), out / "params.yaml")
     metrics = out / "metrics.jsonl"
     (out / "world.yaml").write_text(
         "/world:\n  ros__parameters:\n"
         f"    params_file: {params_file}\n    num_herders: {N}\n    num_targets: {M}\n    num_obstacles: {C}\n"
-        f"    seed: {SEED}\n    max_steps: {MAX_STEPS}\n    episodes: 1\n    startup_timeout_s: 120.0\n"
-        f"    herder_timeout_s: 20.0\n    extra_state_subscribers: 1\n    metrics_path: {metrics}\n"
+        f"    seed: {SEED}\n    max_steps: {max_steps}\n    episodes: 1\n    startup_timeout_s: 120.0\n"
+        f"    mode: {mode}\n    herder_timeout_s: 20.0\n    extra_state_subscribers: 1\n    metrics_path: {metrics}\n"
     )
     listener = Listener(domain_id, f"listener_k{k:g}".replace(".", "_"))
     stream = topics.stream_qos()
@@ -45,6 +45,7 @@ def run_episode(tmp_path, domain_id, ros_env, k: float) -> dict:
     procs = []
     try:
         args = ["--ids", f"0-{N - 1}", "--controller", "vortex", "--ros-args", "-p", f"params_file:={params_file}"]
+        args += ["-p", "realtime:=true"] if mode == "realtime" else []
         procs.append(ros2_run("shepherd_herder", "herders", args, ros_env, out / "herders.log"))
         assert listener.spin_until(lambda: listener.node.count_publishers(topics.COMMANDS) >= 1, 60), log_text(
             out / "herders.log"
@@ -112,3 +113,12 @@ def test_world_and_herders_at_time_scale_2_run_the_same_episode(tmp_path, domain
     cfg = EvalConfig(N, M, C, 1, seed=SEED, controllers=("vortex",), workers=1, max_steps=MAX_STEPS)
     batch = run_evaluation(cfg, progress=False)["controllers"]["vortex"]["episodes"][0]
     assert batch["gathering_step"] == r1["gathering_step"] and batch["steps"] == r1["steps"]
+
+
+def test_realtime_world_steps_every_k_dt_of_wall_time(tmp_path, domain_id, ros_env):
+    run = run_episode(tmp_path, domain_id, ros_env, 2.0, mode="realtime", max_steps=100)
+    rec = run["record"]
+    assert rec["mode"] == "realtime" and rec["steps"] == 100 and rec["time_scale"] == 2.0
+    assert np.all(np.diff(run["stamps"]) == 20_000_000)  # a lab step of k dt = 0.02 s
+    assert rec["wall_s"] >= 0.9 * rec["steps"] * 0.02  # a timer at 0.02 s: no faster than 50 steps/s
+    assert rec["realtime_factor"] <= 1.1
