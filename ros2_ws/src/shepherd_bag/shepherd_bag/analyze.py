@@ -46,6 +46,7 @@ from shepherd_core.animation import add_animation_arguments, animation_options
 from shepherd_core.hold import HOLD_KEYS, HoldTracker, hold_steps_of
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError
+from shepherd_core.time_scale import lab_record
 from shepherd_core.plotting import (
     draw_domain,
     draw_goal,
@@ -189,7 +190,7 @@ def analyze(bag: str | Path, metrics: dict[int, dict] | None = None) -> dict:
     for rec in recordings:
         seed = int(rec.status.seed) if rec.status is not None else int(info.get("seed", 0)) + rec.episode
         summary, chi_t = recompute(rec, params, seed, float(info.get("hold_s") or 0.0))
-        ours = summary.as_dict()
+        ours = lab_record(summary.as_dict(), params.time_scale)  # the run's times: lab seconds, as recorded
         ep = {
             "episode": rec.episode,
             "seed": seed,

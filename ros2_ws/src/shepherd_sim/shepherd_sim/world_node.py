@@ -30,8 +30,8 @@ record (``never_joined``). Identity: every 0.5 s each herder id must have one so
 answers to one state for one id, or one id announced by two processes (two herders with the same
 id) is logged and counted (``duplicate_ids``: id -> sources); in lockstep it stops the run (record
 with ``aborted``, exit 1). Commands with NaN/inf are rejected (zero), out-of-range ones are
-clamped to v_H per axis (unicycles: |v| to v_max, |omega| to omega_max); both are counted and
-logged once per herder.
+clamped to v_H per axis (unicycles: |v| to v_max, |omega| to omega_max; all per lab second, see
+the time scale below); both are counted and logged once per herder.
 
 Global time: header.stamp of state k of episode e is (sum over earlier episodes of their
 published states, steps + 1 each, plus k) * k_s dt, equal to the /clock time; strictly increasing,
