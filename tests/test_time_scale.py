@@ -25,7 +25,6 @@ from shepherd_core.params import ParamsError, load_params, load_tracking
 from shepherd_core.rollout import Record, run_batch
 from shepherd_core.sim import BatchSim
 from shepherd_core.time_scale import (
-    check_time_scale,
     lab_record,
     lab_step_ns,
     lab_time,
@@ -42,10 +41,9 @@ def test_conversions_are_multiplications_by_k():
     u = np.array([8.0, -3.3, 0.0])
     np.testing.assert_array_equal(to_lab_speed(u, 2.0), u / 2.0)
     assert lab_step_ns(0.01, 1.0) == 10_000_000 and lab_step_ns(0.01, 3.0) == 30_000_000
-    assert check_time_scale(2) == 2.0
-    for bad in (0.5, math.nan, math.inf):
-        with pytest.raises(ValueError, match="time_scale must be a finite number >= 1"):
-            check_time_scale(bad)
+    for bad in (0.5, math.nan, math.inf):  # k >= 1 and finite, checked with the other keys
+        with pytest.raises(ParamsError, match="time_scale"):
+            load_params(time_scale=bad)
 
 
 def test_round_trip_is_exact_for_powers_of_two_and_within_one_ulp_otherwise():

@@ -32,14 +32,6 @@ import numpy as np
 Number = TypeVar("Number", float, np.ndarray)
 
 
-def check_time_scale(k: float) -> float:
-    """``k`` as a float; ValueError (one line) unless it is a finite number >= 1."""
-    k = float(k)
-    if not (np.isfinite(k) and k >= 1.0):
-        raise ValueError(f"time_scale must be a finite number >= 1, got {k}")
-    return k
-
-
 def lab_time(t: Number, k: float) -> Number:
     """Policy seconds ``t`` (scalar or array) -> lab seconds: k t."""
     return t * k
