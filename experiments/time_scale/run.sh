@@ -16,10 +16,11 @@ declare -A RUNS=(
   [unicycle_k1]="--herder-model unicycle --omega-max 2.84 --time-scale 1"
   [unicycle_k2]="--herder-model unicycle --omega-max 2.84 --time-scale 2"
   [unicycle_k4]="--herder-model unicycle --omega-max 2.84 --time-scale 4"
+  [unicycle_k1_l0.25]="--herder-model unicycle --omega-max 2.84 --time-scale 1 --offset 0.25"
   [unicycle_k2_l0.25]="--herder-model unicycle --omega-max 2.84 --time-scale 2 --offset 0.25"
   [unicycle_k4_l0.25]="--herder-model unicycle --omega-max 2.84 --time-scale 4 --offset 0.25"
 )
-ORDER=(holonomic unicycle_k1 unicycle_k2 unicycle_k4 unicycle_k4_l0.25 unicycle_k2_l0.25)
+ORDER=(holonomic unicycle_k1 unicycle_k2 unicycle_k4 unicycle_k4_l0.25 unicycle_k2_l0.25 unicycle_k1_l0.25)
 RUNS[screen_holonomic]="--episodes 48 --seed 1000"
 for l in 0.5 0.35 0.25 0.15 0.1; do
   RUNS[screen_k4_l$l]="--episodes 48 --seed 1000 --herder-model unicycle --omega-max 2.84 --time-scale 4 --offset $l"
