@@ -157,3 +157,12 @@ def test_lab_plan_arithmetic_of_the_docs_table():
     assert plan.side_for_body_m == pytest.approx(60.0 * 0.055 / 0.3) and plan.k_for_body == 8  # 8 (0.055/0.3) / 0.2
     exact = tables_lab.lab_plan(tables_lab.Robot("r", 0.4, 0.1, (6.0, 6.0), "test"), 8.0, half_side_au=30.0)
     assert exact.k == 2  # v_H s / k = 8 x 0.1 / 2 = 0.4: exactly the top speed
+
+
+def test_lab_layout_natural_scale_maps_the_top_speed_to_v_h_at_k():
+    from shepherd_sim.lab_layout import natural_scale
+
+    assert natural_scale(0.22, load_params()) == 0.22 / 8.0
+    params = load_params(time_scale=2.0)
+    scale = natural_scale(0.22, params)
+    assert scale == 2.0 * 0.22 / 8.0 and to_lab_speed(params.herder_speed * scale, 2.0) == pytest.approx(0.22)
