@@ -160,7 +160,14 @@ def test_lab_plan_arithmetic_of_the_docs_table():
 
 
 def test_lab_layout_natural_scale_maps_the_top_speed_to_v_h_at_k():
-    from shepherd_sim.lab_layout import natural_scale
+    try:
+        from shepherd_sim.lab_layout import natural_scale
+    except ImportError:  # a plain venv without the ROS packages: lab_layout is pure Python
+        import sys
+        from pathlib import Path
+
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "ros2_ws" / "src" / "shepherd_sim"))
+        from shepherd_sim.lab_layout import natural_scale
 
     assert natural_scale(0.22, load_params()) == 0.22 / 8.0
     params = load_params(time_scale=2.0)

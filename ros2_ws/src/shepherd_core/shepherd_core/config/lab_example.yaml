@@ -6,10 +6,11 @@
 
 frame: mocap               # frame_id every pose must carry (others are rejected, counted)
 
-# Metres per a.u.: give `scale` (m/a.u.) or `robot_max_speed` (m/s, scale = robot_max_speed / v_H),
-# not both. The natural default maps the robot's top speed to v_H = 8 a.u./s, so seconds and rad/s
-# keep their meaning: a TurtleBot3 Burger (0.22 m/s) gives 0.0275 m/a.u., a goal of radius
-# rho_G = 5 a.u. = 0.1375 m and an arena of radius R = 25 a.u. = 0.6875 m.
+# Metres per a.u.: give `scale` (m/a.u.) or `robot_max_speed` (m/s, scale = k robot_max_speed / v_H
+# with k the params file's time_scale), not both. The natural default maps the robot's top speed to
+# v_H = 8 a.u. per policy second: at k = 1 a TurtleBot3 Burger (0.22 m/s) gives 0.0275 m/a.u., a goal
+# of radius rho_G = 5 a.u. = 0.1375 m and an arena of radius R = 25 a.u. = 0.6875 m; k times larger
+# at time_scale k (docs/real-robots.md, "Time scale, scale and bodies").
 robot_max_speed: 0.22
 
 goal: {x: 1.5, y: 1.0}     # centre of the goal disc, m (the a.u. origin)
