@@ -5,6 +5,11 @@ before the kernels (commit 998d33f), unchanged, plus :class:`OracleSim` / :func:
 the numpy BatchSim.step and rollout loop. tests/test_kernels.py holds the core equal to them
 bit for bit; bench/core_steps.py times them as "old". Not part of the installed package.
 Shapes and units as in the core modules: herders (B, N, 2), targets (B, M, 2), a.u. and s.
+
+Bodies (added with kernels/bodies.py): ``body`` r inflates an obstacle's corner radius by r for
+that body's force and projection, :func:`add_contacts` is the targets' contact repulsion and
+:meth:`MetricsTracker.update` the contact metrics, in plain numpy; radii 0 leave every function
+as it was.
 """
 
 from __future__ import annotations
@@ -47,20 +52,27 @@ def _distance(qx: np.ndarray, qy: np.ndarray, r: float) -> tuple[np.ndarray, np.
     return outer + np.minimum(np.maximum(qx, qy), 0.0) - r, ox, oy, outer
 
 
-def surface_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+def _corner(params: Params, body: float) -> float:
+    """The corner radius of the obstacles inflated by a body of radius ``body`` a.u."""
+    return params.corner_radius if body == 0.0 else params.corner_radius + body
+
+
+def surface_distance(points: np.ndarray, obstacles: Obstacles, params: Params, body: float = 0.0) -> np.ndarray:
     """Signed distance (B, P, C) from points (B, P, 2) to every obstacle's boundary, a.u. (negative inside)."""
     _, _, _, _, qx, qy = _local(points, obstacles, params)
-    return _distance(qx, qy, params.corner_radius)[0]
+    return _distance(qx, qy, _corner(params, body))[0]
 
 
-def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) -> tuple[np.ndarray, np.ndarray]:
+def signed_distance(
+    points: np.ndarray, obstacles: Obstacles, params: Params, body: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """Signed distance from points to every obstacle's boundary, and its gradient.
 
     points: (B, P, 2). Returns ``sd`` (B, P, C) in a.u. (negative inside) and ``grad``
     (B, P, C, 2), the unit outward direction of steepest increase of ``sd``.
     """
     cos, sin, lx, ly, qx, qy = _local(points, obstacles, params)
-    sd, ox, oy, outer = _distance(qx, qy, params.corner_radius)
+    sd, ox, oy, outer = _distance(qx, qy, _corner(params, body))
     sx = np.where(lx >= 0.0, 1.0, -1.0)
     sy = np.where(ly >= 0.0, 1.0, -1.0)
     outside_core = outer > 0.0
@@ -74,7 +86,7 @@ def signed_distance(points: np.ndarray, obstacles: Obstacles, params: Params) ->
     return sd, grad
 
 
-def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params, body: float = 0.0) -> np.ndarray:
     """Repulsive force F_o = -sum_k grad U_k at each point (eq. 5), (B, P, 2).
 
     U_k = 0.5 k_o (1/s - 1/d*)^2 for s <= d*, else 0, with s the distance to obstacle k's
@@ -83,23 +95,23 @@ def obstacle_force(points: np.ndarray, obstacles: Obstacles, params: Params) -> 
     """
     if obstacles.count == 0:
         return np.zeros_like(points)
-    sd, grad = signed_distance(points, obstacles, params)
+    sd, grad = signed_distance(points, obstacles, params, body)
     d_star = params.obstacle_activation
     s = np.maximum(sd, params.min_surface_distance)
     magnitude = np.where(sd <= d_star, params.obstacle_gain * (1.0 / s - 1.0 / d_star) / s**2, 0.0)
     return (magnitude[..., None] * grad).sum(axis=2)
 
 
-def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
+def project_outside(points: np.ndarray, obstacles: Obstacles, params: Params, body: float = 0.0) -> np.ndarray:
     """Move any point inside an obstacle onto its boundary along the signed-distance gradient.
 
     points: (B, P, 2) -> (B, P, 2). Points outside every obstacle are returned unchanged.
     """
     if obstacles.count == 0:
         return points
-    if not (surface_distance(points, obstacles, params) < 0.0).any():
+    if not (surface_distance(points, obstacles, params, body) < 0.0).any():
         return points
-    sd, grad = signed_distance(points, obstacles, params)
+    sd, grad = signed_distance(points, obstacles, params, body)
     inside = sd < 0.0
     # The small extra margin keeps the projected point strictly outside after rounding.
     push = np.where(inside, -sd + 1e-9, 0.0)[..., None] * grad
@@ -134,16 +146,42 @@ def herder_repulsion(herders: np.ndarray, targets: np.ndarray, params: Params) -
     return params.beta * (gain[..., None] * d).sum(axis=2)
 
 
+def _contact_terms(d: np.ndarray, reach: float, gain: float) -> np.ndarray:
+    """k_c (s - |d|) d / |d| where 0 < |d| < s, else 0.0 (masked product), for offsets d (..., 2)."""
+    dist = norm(d)
+    ok = (dist < reach) & (dist > 0.0)
+    g = gain * (reach - dist) / np.where(dist > 0.0, dist, 1.0)
+    return np.where(ok[..., None], g[..., None] * d, 0.0)
+
+
+def add_contacts(force: np.ndarray, herders: np.ndarray, targets: np.ndarray, params: Params) -> np.ndarray:
+    """The targets' contact repulsion added onto ``force`` (B, M, 2) (their F_o) in order: herders
+    j = 0..N-1 (reach r_H + r_T + m), then, with r_T > 0, targets j = 0..M-1 (reach 2 r_T + m)."""
+    p = params
+    if not p.bodies:
+        return force
+    acc = force
+    reach = p.herder_radius + p.target_radius + p.contact_margin
+    for j in range(herders.shape[1]):
+        acc = acc + _contact_terms(targets - herders[:, j : j + 1, :], reach, p.contact_gain)
+    if p.target_radius > 0.0 and targets.shape[1] > 1:
+        reach = (p.target_radius + p.target_radius) + p.contact_margin
+        for j in range(targets.shape[1]):
+            acc = acc + _contact_terms(targets - targets[:, j : j + 1, :], reach, p.contact_gain)
+    return acc
+
+
 def target_drift(herders: np.ndarray, targets: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
-    """Saturated deterministic target velocity {beta sum(...) + F_o(T)}_{v_T}, (B, M, 2)."""
-    force = herder_repulsion(herders, targets, params) + obstacle_force(targets, obstacles, params)
+    """Saturated deterministic target velocity {beta sum(...) + (F_o(T) + contacts)}_{v_T}, (B, M, 2)."""
+    f_o = add_contacts(obstacle_force(targets, obstacles, params, params.target_radius), herders, targets, params)
+    force = herder_repulsion(herders, targets, params) + f_o
     return saturate(force, params.target_speed)
 
 
 def herder_velocity(herders: np.ndarray, commands: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
     """Herder velocity {u + F_o(H)}_{v_H} with u clipped to [-v_H, v_H]^2, (B, N, 2)."""
     u = saturate(commands, params.herder_speed)
-    return saturate(u + obstacle_force(herders, obstacles, params), params.herder_speed)
+    return saturate(u + obstacle_force(herders, obstacles, params, params.herder_radius), params.herder_speed)
 
 
 def step(
@@ -168,12 +206,13 @@ def step(
     )
     new_herders = herders + herder_velocity(herders, commands, obstacles, params) * dt
     new_herders, new_targets = (
-        project_outside(new_herders, obstacles, params),
-        project_outside(new_targets, obstacles, params),
+        project_outside(new_herders, obstacles, params, params.herder_radius),
+        project_outside(new_targets, obstacles, params, params.target_radius),
     )
     a = params.arena_half_width
-    if a > 0:  # the square arena's walls, after the projection
-        new_herders, new_targets = np.clip(new_herders, -a, a), np.clip(new_targets, -a, a)
+    if a > 0:  # the square arena's walls, after the projection (inflated by the radii)
+        ah, at = a - params.herder_radius, a - params.target_radius
+        new_herders, new_targets = np.clip(new_herders, -ah, ah), np.clip(new_targets, -at, at)
     return new_herders, new_targets
 
 
@@ -300,6 +339,25 @@ class MetricsTracker(metrics.MetricsTracker):
         self.steps += active
         self.chi = np.where(active, chi(targets, self.params.goal_radius), self.chi)
         self._mark_gathered(active)
+        self._contacts(new_herders, targets, active)
+
+    def _contacts(self, herders: np.ndarray, targets: np.ndarray, active: np.ndarray) -> None:
+        """The contact metrics: all pairs' squared distances (NaN ignored), their minimum per kind."""
+
+        def min_d2(a: np.ndarray, b: np.ndarray, same_kind: bool) -> np.ndarray:
+            d = a[:, :, None, :] - b[:, None, :, :]
+            d2 = d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+            if same_kind:
+                d2 = np.where(np.triu(np.ones(d2.shape[1:], dtype=bool), 1), d2, np.inf)
+            d2 = np.where(np.isnan(d2), np.inf, d2).reshape(len(d2), -1)
+            return d2.min(axis=1) if d2.shape[1] else np.full(len(d2), np.inf)
+
+        step = np.stack(
+            (min_d2(herders, herders, True), min_d2(herders, targets, False), min_d2(targets, targets, True)), 1
+        )
+        self.min_d2 = np.where(active[:, None], np.minimum(self.min_d2, step), self.min_d2)
+        touching = active[:, None] & (np.sqrt(step) < self.touch)
+        self.contact_steps = self.contact_steps + np.concatenate((touching.any(1, keepdims=True), touching), 1)
 
     def _mark_gathered(self, active: np.ndarray) -> None:
         new = active & (self.gathering_step < 0) & (self.chi >= self.params.chi_star - 1e-12)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from shepherd_core.geometry import Obstacles
-from shepherd_core.metrics import MetricsTracker, chi
+from shepherd_core.metrics import CONTACT_KEYS, MetricsTracker, chi
 from shepherd_core.params import load_params
 from shepherd_core.selection import (
     admissible_targets,
@@ -68,6 +68,7 @@ def test_tracker_gathering_time_and_path_length(params):
         "path_length_at_gathering",
         "steps",
         "final_chi",
+        *CONTACT_KEYS,
     }
 
 

@@ -280,7 +280,7 @@ def test_metrics_equal_oracle(params):
             mine.update(h, new, t, active)
             oracle.update(h, new, t, active)
             h = new
-            for key in ("steps", "path", "chi", "gathering_step", "path_at_gathering"):
+            for key in ("steps", "path", "chi", "gathering_step", "path_at_gathering", "min_d2", "contact_steps"):
                 same(getattr(mine, key), getattr(oracle, key), f"metrics {key} N={n} step {k}")
         assert mine.gathered.sum() >= 2
 
@@ -303,7 +303,7 @@ def closed_loop(controller, params, nb, n, m, c, steps, rng_seed=None, sensing_r
         k += 1
         same(sim.herders, oracle.herders, f"herders step {k}")
         same(sim.targets, oracle.targets, f"targets step {k}")
-        for key in ("steps", "path", "chi", "gathering_step", "path_at_gathering"):
+        for key in ("steps", "path", "chi", "gathering_step", "path_at_gathering", "min_d2", "contact_steps"):
             same(getattr(sim.metrics, key), getattr(oracle.metrics, key), f"{key} step {k}")
     assert sim.done.all() and k == sim.metrics.steps.max()
     return sim

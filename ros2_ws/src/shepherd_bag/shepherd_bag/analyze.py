@@ -44,7 +44,7 @@ from shepherd_bag.animate import animate_episodes, hold_start
 from shepherd_bag.episodes import EpisodeRecording, load_episodes, load_params_from_bag
 from shepherd_core.animation import add_animation_arguments, animation_options
 from shepherd_core.hold import HOLD_KEYS, HoldTracker, hold_steps_of
-from shepherd_core.metrics import EpisodeSummary, MetricsTracker, chi
+from shepherd_core.metrics import CONTACT_KEYS, EpisodeSummary, MetricsTracker, chi
 from shepherd_core.params import Params, ParamsError
 from shepherd_core.plotting import (
     draw_domain,
@@ -65,6 +65,7 @@ COMPARED = (
     "steps",
     "final_chi",
     "success",
+    *CONTACT_KEYS,  # compared where the other side has them (records made before them lack them)
     *HOLD_KEYS,  # compared where the other side has them (the world's metrics of a run with hold_s > 0)
 )
 REL_TOL = 1e-12  # "equal": identical up to float printing; in practice the values are bit-identical

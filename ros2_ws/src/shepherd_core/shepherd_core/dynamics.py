@@ -12,7 +12,7 @@ import numpy as np
 
 from shepherd_core import kernels
 from shepherd_core.geometry import Obstacles, as_points
-from shepherd_core.kernels.records import drive_of, force_of, gathering_of, motion_of, shape_of
+from shepherd_core.kernels.records import bodies_of, drive_of, force_of, gathering_of, motion_of, shape_of
 from shepherd_core.metrics import MetricsTracker
 from shepherd_core.params import Params
 
@@ -49,6 +49,10 @@ def step(
     Targets: T += sqrt(2 D dt) xi + {beta sum_j (lambda - |d_j|) d_j/|d_j| + F_o(T)}_{v_T} dt,
     xi = ``noise``, d_j = T - H_j over the herders within lambda (a coincident herder adds nothing).
     Herders: H += {{u}_{v_H} + F_o(H)}_{v_H} dt. Both use the positions at the start of the step.
+    Bodies (``params.herder_radius``, ``target_radius`` > 0): F_o and the projection of each kind
+    are those of the obstacles inflated by its radius, and targets add the contact repulsion
+    k_c (r_i + r_j + m - d) d_hat from targets and herders within r_i + r_j + m to F_o(T)
+    (:mod:`shepherd_core.kernels.bodies`); herders feel none (their guard is on the command).
     An agent that would end the step inside an obstacle (possible through the noise term,
     which the bounded repulsion cannot always cancel) is projected onto the boundary.
     """
@@ -80,6 +84,7 @@ def step_unicycle(
         shape_of(params),
         yaw,
         drive_of(params),
+        bodies_of(params),
     )
 
 
@@ -123,4 +128,5 @@ def step_and_measure(
         yaw,
         out_yaw,
         drive_of(params),
+        bodies_of(params),
     )

@@ -1,5 +1,5 @@
 """The evaluator's report: per-controller summaries of the episode records (success rate, t_g in
-steps and s, path lengths in a.u., final chi, hold metrics) and ``summary.md`` beside ``results.json``."""
+steps and s, path lengths in a.u., final chi, hold metrics, contacts) and ``summary.md`` beside ``results.json``."""
 
 from __future__ import annotations
 
@@ -22,10 +22,34 @@ def _mean_std(values: list[float]) -> dict[str, float | None]:
     return {"mean": float(a.mean()), "std": float(a.std()), "n": int(a.size)}
 
 
+KINDS = ("hh", "ht", "tt")
+
+
+def contact_summary(records: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """The bodies' contacts over the episodes: per pair kind (and ``any``) the fraction of all steps
+    in contact (sum of contact steps / sum of steps) and the episodes with a contact; per kind the
+    minimum (over episodes) and mean of the episodes' min_distance (centre distance - r_i - r_j,
+    a.u.; null where the kind has no pairs). None where a record lacks them (made before them)."""
+    if not records or any("contact_steps" not in r for r in records):
+        return None
+    steps = sum(r["steps"] for r in records)
+    out: dict[str, Any] = {}
+    for kind, key in (("any", "contact_steps"), *((k, f"contact_steps_{k}") for k in KINDS)):
+        n = sum(r[key] for r in records)
+        out[f"steps_fraction_{kind}"] = n / steps if steps else None
+        out[f"episodes_{kind}"] = sum(1 for r in records if r[key] > 0)
+    for kind in KINDS:
+        d = [r[f"min_distance_{kind}"] for r in records if r[f"min_distance_{kind}"] is not None]
+        d = [v for v in d if v == v]  # NaN (an unconverted record) as null
+        out[f"min_distance_{kind}"] = {"min": min(d) if d else None, **_mean_std(d)}
+    return out
+
+
 def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) -> dict[str, Any]:
     """Success rate; t_g (steps and s) and path length per herder, mean/std (population) over successes."""
     wins = [r for r in records if r["success"]]
     hold = hold_summary(records)
+    contacts = contact_summary(records)
     return {
         "episodes": len(records),
         "infeasible": infeasible,
@@ -38,6 +62,7 @@ def summarize(records: list[dict[str, Any]], infeasible: int, params: Params) ->
         "final_chi": _mean_std([r["final_chi"] for r in records]),
         "failed_seeds": [r["seed"] for r in records if not r["success"]],
         **({"hold": hold} if hold is not None else {}),
+        **({"contacts": contacts} if contacts is not None else {}),
     }
 
 
@@ -111,6 +136,8 @@ def summary_markdown(report: dict[str, Any]) -> str:
             "(shepherd_core/hold.py)"
         )
         rows[-1:-1] = hold_rows()
+    if all("contacts" in ctrl[n]["summary"] for n in names):
+        rows[-1:-1] = contact_rows()
     lines += ["", "| metric | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
     lines += [f"| {label} | " + " | ".join(f(ctrl[n]) for n in names) + " |" for label, f in rows]
     lines += [
@@ -123,6 +150,33 @@ def summary_markdown(report: dict[str, Any]) -> str:
             shown = ", ".join(map(str, failed[:20])) + (" ..." if len(failed) > 20 else "")
             lines.append(f"- {n} failed seeds ({len(failed)}): {shown}")
     return "\n".join(lines) + "\n"
+
+
+def contact_rows() -> list[tuple[str, Callable[[dict[str, Any]], str]]]:
+    """summary.md rows of the contacts: % of steps with a pair in contact (and the episodes with
+    one), the same per pair kind (herder-herder / herder-target / target-target), and the closest
+    approach per kind."""
+
+    def pct(f: float | None) -> str:
+        return "n/a" if f is None else f"{100 * f:.2f}%"
+
+    def any_pair(c: dict[str, Any]) -> str:
+        x = c["summary"]["contacts"]
+        return f"{pct(x['steps_fraction_any'])} ({x['episodes_any']} ep.)"
+
+    def per_kind(c: dict[str, Any]) -> str:
+        x = c["summary"]["contacts"]
+        return " / ".join(pct(x[f"steps_fraction_{k}"]) for k in KINDS)
+
+    def closest(c: dict[str, Any]) -> str:
+        x = c["summary"]["contacts"]
+        return " / ".join("n/a" if v is None else f"{v:.3f}" for v in (x[f"min_distance_{k}"]["min"] for k in KINDS))
+
+    return [
+        ("steps in contact, any pair (episodes with a contact)", any_pair),
+        ("steps in contact, hh / ht / tt pairs", per_kind),
+        ("closest approach hh / ht / tt, min over episodes [a.u. beyond r_i + r_j]", closest),
+    ]
 
 
 def hold_rows() -> list[tuple[str, Callable[[dict[str, Any]], str]]]:

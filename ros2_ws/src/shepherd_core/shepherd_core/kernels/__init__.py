@@ -5,6 +5,7 @@
   selection    target selection (eq. 10) and the fused observation of every herder
   idle         the idle rules' kernels (goal rim, follow)
   dynamics     one step of herders and targets
+  bodies       body radii: inflated obstacles, the targets' contact repulsion, the contact metrics
   unicycle     the exact (arc) step of unicycle herders (x, y, theta) under (v, omega)
   metrics      chi, path length, t_g, and the fused closed-loop step
   records      the named-tuple parameter records every kernel takes (no long scalar lists)
@@ -34,6 +35,12 @@ Bit-identity rules (each held by tests/test_kernels.py):
   * error_model="numpy": x / 0 gives inf/NaN as in numpy (and lets LLVM vectorise);
   * the numpy projection's batch-wide side effect on signed zeros is replicated
     (_signed_zero_fixup).
+  * bodies: radii 0 run none of kernels.bodies (the same Shape, no contact terms); with radii,
+    each kind's Shape has corner radius + r, and the contact terms are added onto F_o(T) in the
+    oracle's order (herders, then targets by index) as masked products (a skipped pair adds +0.0,
+    which never changes the sum), whatever order the x sort finds the pairs in;
+  * contact metrics compare squared distances and take one sqrt of the minimum (exact: sqrt is
+    monotone and correctly rounded), pruned only where fl(dx^2) >= the best (exact).
 Selection compares squared distances and takes the sqrt only of the two smallest (exact:
 see _select_unlimited).
 
@@ -59,7 +66,7 @@ from shepherd_core.kernels.geometry import (
 )
 from shepherd_core.kernels.idle import follow_idle, idle_command
 from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
-from shepherd_core.kernels.records import Drive, Force, Gathering, Motion, Sensing, Shape
+from shepherd_core.kernels.records import Bodies, Drive, Force, Gathering, Motion, Sensing, Shape
 from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
 from shepherd_core.kernels.unicycle import unicycle_step
 
@@ -106,7 +113,15 @@ def warm() -> list[str]:
         np.zeros(b),
         np.full(b, -1, dtype=np.int64),
         np.full(b, np.nan),
+        (
+            np.full((b, 3), np.inf),
+            np.zeros((b, 4), dtype=np.int64),
+            np.tile(np.arange(m), (b, 1)),
+            np.empty((b, m)),
+            np.zeros(3),
+        ),
     )
+    bodies = Bodies(0.3, 0.3, 20.0, 0.1)
     surface_distance(h, cen, oc, os, shape)
     signed_distance(h, cen, oc, os, shape)
     obstacle_force(h, cen, oc, os, shape, force)
@@ -118,7 +133,7 @@ def warm() -> list[str]:
         observe(h, t, cen, oc, os, act, ep, sensing, shape, motion)
     idle_command(h, 5.0, 5.0, 0.01)
     yaw_h, drive = np.zeros((b, n)), Drive(True, 5.0, 2.0, 0.01)
-    step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive)
+    step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive, bodies)
     unicycle_step(np.zeros((n, 3)), u[0], drive)
     chi(t, 5.0)
     metrics_start(t, state, gathering)
@@ -142,6 +157,7 @@ def warm() -> list[str]:
         yaw_h,
         np.empty_like(yaw_h),
         drive,
+        bodies,
     )
     from shepherd_core import registry  # the idle rules' kernels (follow_idle, ...) and the policy's
     from shepherd_core.controllers import policy_kernel

@@ -2,7 +2,8 @@
 
 ``motion`` a :class:`~.records.Motion`, ``force`` a :class:`~.records.Force`, ``shape`` a
 :class:`~.records.Shape`, ``drive`` a :class:`~.records.Drive` (holonomic or unicycle herders);
-``yaw`` (B, N) the herders' headings, rad.
+``yaw`` (B, N) the herders' headings, rad; ``bodies`` a :class:`~.records.Bodies` (radii 0: points,
+nothing of kernels.bodies runs).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from shepherd_core.kernels.bodies import contact_soa, has_bodies, inflated
 from shepherd_core.kernels.geometry import _force_soa, _project_soa, _signed_zero_fixup
 from shepherd_core.kernels.numeric import _clip
 from shepherd_core.kernels.unicycle import _drive_soa
@@ -26,15 +28,19 @@ def _wall_soa(x, y, half_width):
 
 
 @njit(cache=True, error_model="numpy")
-def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose):
+def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose, bodies):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
     flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected.
     pose = (yaw (N,), out_yaw (N,), drive): holonomic herders (drive.unicycle False) keep their
     yaw; unicycles take u = (v, omega) and step exactly (kernels.unicycle), with no F_o.
     With walls (motion.arena_half_width a > 0) every agent ends the step clipped into the square
-    [-a, a]^2, after the obstacle projection."""
+    [-a, a]^2, after the obstacle projection.
+    Bodies (kernels.bodies): each kind's obstacles (walls included) are inflated by its radius, and
+    the targets' contact repulsion is added to F_o(T)."""
     beta, diffusion, lam, vh, vt, dt, arena = motion
+    shape_h = inflated(shape, bodies.herder_radius)
+    shape_t = inflated(shape, bodies.target_radius)
     n = h.shape[0]
     m = t.shape[0]
     ncen = cen.shape[0]
@@ -60,10 +66,12 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
             ax[i] += g * dx
             ay[i] += g * dy
     if ncen > 0:
-        _force_soa(tx, ty, cen, oc, os, shape, force, fx, fy)
+        _force_soa(tx, ty, cen, oc, os, shape_t, force, fx, fy)
     else:
         fx[:] = 0.0
         fy[:] = 0.0
+    if has_bodies(bodies):
+        contact_soa(tx, ty, h, bodies, fx, fy)
     c_noise = math.sqrt(2.0 * diffusion * dt)
     for i in range(m):
         tx[i] = tx[i] + c_noise * noise[i, 0] + _clip(beta * ax[i] + fx[i], vt) * dt
@@ -71,9 +79,9 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
     found_t = False
     found_h = False
     if ncen > 0:
-        found_t = _project_soa(tx, ty, cen, oc, os, shape, flag_t)
+        found_t = _project_soa(tx, ty, cen, oc, os, shape_t, flag_t)
     if arena > 0.0:
-        _wall_soa(tx, ty, arena)
+        _wall_soa(tx, ty, arena - bodies.target_radius)
     for i in range(m):
         out_t[i, 0] = tx[i]
         out_t[i, 1] = ty[i]
@@ -87,7 +95,7 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
         # herders: {u + F_o(H)}_{v_H}
         out_yaw[:] = yaw
         if ncen > 0:
-            _force_soa(hx, hy, cen, oc, os, shape, force, gx, gy)
+            _force_soa(hx, hy, cen, oc, os, shape_h, force, gx, gy)
         else:
             gx[:] = 0.0
             gy[:] = 0.0
@@ -95,9 +103,9 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
             hx[j] = hx[j] + _clip(_clip(u[j, 0], vh) + gx[j], vh) * dt
             hy[j] = hy[j] + _clip(_clip(u[j, 1], vh) + gy[j], vh) * dt
     if ncen > 0:
-        found_h = _project_soa(hx, hy, cen, oc, os, shape, flag_h)
+        found_h = _project_soa(hx, hy, cen, oc, os, shape_h, flag_h)
     if arena > 0.0:
-        _wall_soa(hx, hy, arena)
+        _wall_soa(hx, hy, arena - bodies.herder_radius)
     for j in range(n):
         out_h[j, 0] = hx[j]
         out_h[j, 1] = hy[j]
@@ -117,7 +125,7 @@ def step_scratch(herders, targets):
 
 
 @njit(cache=True, error_model="numpy")
-def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive):
+def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive, bodies):
     """numpy_oracle.step: returns new herders (B, N, 2), new targets (B, M, 2) and the herders'
     new headings (B, N) (``yaw`` unchanged for holonomic herders; see _step_episode)."""
     nb = herders.shape[0]
@@ -143,6 +151,7 @@ def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, 
             flag_t[b],
             work[b],
             (yaw[b], out_yaw[b], drive),
+            bodies,
         )
     all_eps = np.ones(nb, dtype=np.bool_)
     _signed_zero_fixup(out_h, flag_h, all_eps, found_h)

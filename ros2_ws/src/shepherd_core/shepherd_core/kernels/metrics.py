@@ -1,6 +1,8 @@
-"""Metrics in place (chi, path length, t_g) and the fused closed-loop step (dynamics + metrics).
+"""Metrics in place (chi, path length, t_g, contacts) and the fused closed-loop step (dynamics + metrics).
 
-``gathering`` a :class:`~.records.Gathering`.
+``gathering`` a :class:`~.records.Gathering`; ``state`` = (steps (B,) int64, path (B, N), chi (B,),
+gathering_step (B,) int64, path_at_gathering (B,), contact) with ``contact`` the contact metrics'
+tuple (kernels.bodies.contact_episode), updated after every step.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from shepherd_core.kernels.bodies import contact_episode
 from shepherd_core.kernels.dynamics import _step_episode, step_scratch
 from shepherd_core.kernels.geometry import _signed_zero_fixup
 from shepherd_core.kernels.numeric import _pairwise_sum
@@ -37,7 +40,7 @@ def chi(targets, goal_radius):
 
 @njit(cache=True, error_model="numpy")
 def _mark_gathered(b, state, chi_star):
-    steps, path, chi, gathering_step, path_at_gathering = state
+    steps, path, chi, gathering_step, path_at_gathering = state[0], state[1], state[2], state[3], state[4]
     if gathering_step[b] < 0 and chi[b] >= chi_star - 1e-12:
         gathering_step[b] = steps[b]
         n = path.shape[1]
@@ -54,12 +57,13 @@ def _metrics_episode(b, old_h, new_h, t, state, gathering):
     steps[b] += 1
     chi[b] = _chi_episode(t, gathering.goal_radius)
     _mark_gathered(b, state, gathering.chi_star)
+    contact_episode(b, new_h, t, state[5])
 
 
 @njit(cache=True, error_model="numpy")
 def metrics_start(targets, state, gathering):
-    """numpy_oracle.MetricsTracker.start, in place on ``state`` = (steps (B,) int64, path (B, N),
-    chi (B,), gathering_step (B,) int64, path_at_gathering (B,))."""
+    """numpy_oracle.MetricsTracker.start, in place on ``state`` (see the module docstring; the
+    contacts count from the first step)."""
     chi = state[2]
     for b in range(targets.shape[0]):
         chi[b] = _chi_episode(targets[b], gathering.goal_radius)
@@ -94,11 +98,12 @@ def _step_measure(
     yaw,
     out_yaw,
     drive,
+    bodies,
 ):
     """numpy_oracle.BatchSim.step (dynamics + metrics): episodes in ep_mask advance into out_h/out_t (others are
     copied unchanged) and their metrics are updated in place (``state``, see metrics_start).
     yaw (B, N) rad -> out_yaw (B, N): the herders' headings (``drive`` a Drive: holonomic herders
-    keep theirs). out_* must not alias inputs."""
+    keep theirs); ``bodies`` a Bodies (radii, contact repulsion). out_* must not alias inputs."""
     nb = herders.shape[0]
     flag_h, flag_t, found_h, found_t, work = step_scratch(herders, targets)
     for b in prange(nb):
@@ -120,6 +125,7 @@ def _step_measure(
                 flag_t[b],
                 work[b],
                 (yaw[b], out_yaw[b], drive),
+                bodies,
             )
             found_h[b] = fh
             found_t[b] = ft

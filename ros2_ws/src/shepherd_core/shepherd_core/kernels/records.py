@@ -44,6 +44,18 @@ class Motion(NamedTuple):
     arena_half_width: float
 
 
+class Bodies(NamedTuple):
+    """Body radii of herders r_H and targets r_T (a.u.; 0: the paper's points), and the targets'
+    contact repulsion: gain k_c (1/s) and margin m (a.u.). A target within r_i + r_j + m of another
+    target or of a herder moves at k_c (r_i + r_j + m - d) a.u./s away from it (before the v_T
+    saturation); obstacles are inflated by each body's radius."""
+
+    herder_radius: float
+    target_radius: float
+    contact_gain: float
+    contact_margin: float
+
+
 class Drive(NamedTuple):
     """Herder kinematics: ``unicycle`` (False: the paper's holonomic point), the unicycle's limits
     v_max (a.u./s) and omega_max (rad/s), and the step dt (s)."""
@@ -72,6 +84,11 @@ class Gathering(NamedTuple):
 def shape_of(params: Params) -> Shape:
     r = float(params.corner_radius)
     return Shape(0.5 * float(params.obstacle_length) - r, 0.5 * float(params.obstacle_width) - r, r)
+
+
+def bodies_of(params: Params) -> Bodies:
+    p = params
+    return Bodies(float(p.herder_radius), float(p.target_radius), float(p.contact_gain), float(p.contact_margin))
 
 
 def force_of(params: Params) -> Force:
