@@ -6,8 +6,12 @@ selection.herder_commands, BatchSim.step) for ``--episodes`` episodes of ``--con
 
   sim.step        BatchSim.step: noise draws, the fused step + metrics kernel (kernels.step_measure,
                   which now includes the contact metrics), the state copies
-  contact alone   kernels.bodies.contact_episode on each post-step state, on a copy of the
-                  tracker's contact state (its target order kept across steps, as in the run)
+  metrics before  the metrics kernel as it was before the contacts (path, steps, chi, t_g: a
+                  replica here, from kernels.metrics' own pieces), over the run's recorded states,
+                  one call per step on the whole batch
+  metrics after   kernels.metrics_update (the same plus kernels.bodies.contact_episode) on the same
+                  states; "after - before" is what the contact metrics add (the two interleaved,
+                  in the same process, so the machine's load is shared)
 
 Medians over ``--repeats``. Run it on a tree without the contact metrics (e.g. ``git archive
 dcc45e2``, PYTHONPATH at its ros2_ws/src/shepherd_core, NUMBA_CACHE_DIR elsewhere) for the
@@ -27,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from shepherd_core import selection
 from shepherd_core.controllers.policy import load_policy
@@ -34,20 +39,34 @@ from shepherd_core.params import load_params
 from shepherd_core.paths import default_model_path
 from shepherd_core.sim import BatchSim
 
-try:
-    from shepherd_core.kernels.bodies import contact_episode
-except ImportError:  # a tree from before the contact metrics
-    contact_episode = None
+from shepherd_core.kernels import metrics as km
+from shepherd_core.kernels.records import gathering_of
+from shepherd_core.metrics import MetricsTracker
+
+CONTACTS = hasattr(MetricsTracker(1, 1, load_params()), "min_d2")  # False on a tree from before them
 
 
-def one_run(params, policy, n: int, m: int, c: int, episodes: int, steps: int) -> dict[str, float]:
-    """One run: us per episode-step of sim.step and of contact_episode alone."""
+@njit(cache=False, error_model="numpy")
+def metrics_update_before(old_herders, new_herders, targets, ep_mask, state, gathering):
+    """kernels.metrics_update before the contact metrics (its _metrics_episode without contact_episode)."""
+    steps, path, chi = state[0], state[1], state[2]
+    for b in range(targets.shape[0]):
+        if ep_mask[b]:
+            for j in range(old_herders.shape[1]):
+                dx = new_herders[b, j, 0] - old_herders[b, j, 0]
+                dy = new_herders[b, j, 1] - old_herders[b, j, 1]
+                path[b, j] += np.sqrt(dx * dx + dy * dy)
+            steps[b] += 1
+            chi[b] = km._chi_episode(targets[b], gathering.goal_radius)
+            km._mark_gathered(b, state, gathering.chi_star)
+
+
+def one_run(params, policy, n: int, m: int, c: int, episodes: int, steps: int) -> tuple[dict[str, float], list]:
+    """One run: us per episode-step of sim.step, and the recorded (herders, targets, active) per step."""
     sim = BatchSim.sample(params, n, m, c, list(range(episodes)), max_steps=steps)
-    if contact_episode is not None:
-        min_d2, csteps, order, xs, touch = sim.metrics.state[5]
-        mine = (min_d2.copy(), csteps.copy(), order.copy(), xs.copy(), touch)
-    t_step = t_contact = 0.0
+    t_step = 0.0
     count = 0
+    states = [(sim.herders.copy(), sim.targets.copy(), None)]
     for _ in range(steps):
         active = ~sim.done
         if not active.any():
@@ -57,15 +76,24 @@ def one_run(params, policy, n: int, m: int, c: int, episodes: int, steps: int) -
         sim.step(u)
         t_step += time.perf_counter() - t0
         count += int(active.sum())
-        if contact_episode is not None:
-            t0 = time.perf_counter()
-            for b in np.flatnonzero(active):
-                contact_episode(b, sim.herders[b], sim.targets[b], mine)
-            t_contact += time.perf_counter() - t0
-    out = {"sim.step": 1e6 * t_step / count, "episode_steps": count}
-    if contact_episode is not None:
-        out["contact alone"] = 1e6 * t_contact / count
-    return out
+        states.append((sim.herders.copy(), sim.targets.copy(), active))
+    return {"sim.step": 1e6 * t_step / count}, states
+
+
+def time_metrics(params, states: list, contacts: bool) -> float:
+    """us per episode-step of the metrics kernel (after: with the contacts) over the recorded states."""
+    b, n = states[0][0].shape[:2]
+    tracker = MetricsTracker(b, n, params)
+    tracker.start(states[0][1])
+    g = gathering_of(params)
+    state = tracker.state
+    kernel = km.metrics_update if contacts else metrics_update_before
+    count = 0
+    t0 = time.perf_counter()
+    for (h0, _, _), (h1, t1, act) in zip(states, states[1:]):
+        kernel(h0, h1, t1, act, state, g)
+        count += int(act.sum())
+    return 1e6 * (time.perf_counter() - t0) / count
 
 
 def main() -> int:
@@ -83,9 +111,22 @@ def main() -> int:
     if args.herder_radius or args.target_radius:
         params = params.replace(herder_radius=args.herder_radius, target_radius=args.target_radius)
     policy = load_policy(default_model_path())
-    one_run(params, policy, n, m, c, 2, 5)  # compile / load the kernels
-    runs = [one_run(params, policy, n, m, c, args.episodes, args.steps) for _ in range(args.repeats)]
-    keys = [k for k in runs[0] if k != "episode_steps"]
+    _, warm = one_run(params, policy, n, m, c, 2, 5)  # compile / load the kernels
+    if CONTACTS:
+        time_metrics(params, warm, True)
+        time_metrics(params, warm, False)
+    runs = []
+    for _ in range(args.repeats):
+        run, states = one_run(params, policy, n, m, c, args.episodes, args.steps)
+        if CONTACTS:
+            before, after = [], []
+            for _ in range(3):  # interleaved; the best of three of each
+                before.append(time_metrics(params, states, False))
+                after.append(time_metrics(params, states, True))
+            run |= {"metrics before": min(before), "metrics after": min(after)}
+            run["after - before"] = run["metrics after"] - run["metrics before"]
+        runs.append(run)
+    keys = list(runs[0])
     med = {k: statistics.median(r[k] for r in runs) for k in keys}
     print(f"{n}H-{m}T C={c}, {args.episodes} episodes x {args.steps} steps, {args.repeats} repeats (median):")
     for k in keys:

@@ -94,10 +94,10 @@ class MetricsTracker:
             self._target_scratch(num_targets)
 
     def _target_scratch(self, num_targets: int) -> None:
-        """The targets' x order (B, M) kept across steps, and its sorted keys."""
+        """The targets' x order (B, M) kept across steps, and the scratch (B, 2, M) of the sorted x and y."""
         if self._order is None or self._order.shape[1] != num_targets:
             self._order = np.tile(np.arange(num_targets, dtype=np.int64), (len(self.steps), 1))
-            self._xs = np.empty((len(self.steps), num_targets))
+            self._xs = np.empty((len(self.steps), 2, num_targets))
 
     @property
     def state(self) -> tuple:

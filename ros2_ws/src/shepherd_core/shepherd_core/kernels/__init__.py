@@ -117,7 +117,7 @@ def warm() -> list[str]:
             np.full((b, 3), np.inf),
             np.zeros((b, 4), dtype=np.int64),
             np.tile(np.arange(m), (b, 1)),
-            np.empty((b, m)),
+            np.empty((b, 2, m)),
             np.zeros(3),
         ),
     )

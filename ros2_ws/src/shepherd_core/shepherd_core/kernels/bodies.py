@@ -164,24 +164,49 @@ def _min_d2_hh(h):
 
 
 @njit(cache=True, error_model="numpy")
-def _min_d2_tt(t, order, xs):
-    """Minimum squared distance over target pairs, targets sorted by x (order, xs): for each target
-    the sweep to the right stops once dx^2 >= the best so far (exact: d^2 >= fl(dx^2))."""
-    best = np.inf
+def _min_d2_tt(t, order, xs, ys):
+    """Minimum squared distance over target pairs, targets sorted by x (order, keys xs; ys (M,)
+    scratch: their y in that order). Seeded with the pairs adjacent in x (one branch-free pass),
+    then for each target the sweep to the right stops once dx^2 >= the best so far (exact:
+    d^2 >= fl(dx^2)). Offsets from the keys equal those of the coordinates (a NaN x, key inf,
+    gives an inf or NaN distance: skipped, as a NaN pair is)."""
     m = t.shape[0]
+    for k in range(m):
+        ys[k] = t[order[k], 1]
+    best = np.inf
+    for p in range(m - 1):
+        dx = xs[p + 1] - xs[p]
+        dy = ys[p + 1] - ys[p]
+        d2 = dx * dx + dy * dy
+        best = d2 if d2 < best else best
     for p in range(m):
-        i = order[p]
-        for q in range(p + 1, m):
-            dxs = xs[q] - xs[p]
-            if dxs * dxs >= best:
+        xp = xs[p]
+        yp = ys[p]
+        for q in range(p + 2, m):
+            dx = xs[q] - xp
+            dx2 = dx * dx
+            if dx2 >= best:
                 break
-            j = order[q]
-            dx = t[j, 0] - t[i, 0]
-            dy = t[j, 1] - t[i, 1]
-            d2 = dx * dx + dy * dy
+            dy = ys[q] - yp
+            d2 = dx2 + dy * dy
             if d2 < best:
                 best = d2
     return best
+
+
+@njit(cache=True, error_model="numpy")
+def _lower_bound(xs, v):
+    """The first index k of the sorted xs with xs[k] >= v (np.searchsorted, side left: numba's costs
+    ~200 ns a call, this a few)."""
+    lo = 0
+    hi = xs.shape[0]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if xs[mid] < v:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @njit(cache=True, error_model="numpy")
@@ -193,7 +218,7 @@ def _min_d2_ht(h, t, order, xs):
     for j in range(h.shape[0]):
         hx = h[j, 0]
         hy = h[j, 1]
-        p = np.searchsorted(xs, _key(hx))
+        p = _lower_bound(xs, _key(hx))
         for direction in (1, -1):
             q = p if direction == 1 else p - 1
             while 0 <= q < m:
@@ -213,14 +238,15 @@ def _min_d2_ht(h, t, order, xs):
 @njit(cache=True, error_model="numpy")
 def contact_episode(b, h, t, contact):
     """Account the contacts of episode b's state h (N, 2), t (M, 2) (after a step) in ``contact`` =
-    (min_d2 (B, 3) float, steps (B, 4) int64, order (B, M) int64, xs (B, M) float, touch (3,)):
+    (min_d2 (B, 3) float, steps (B, 4) int64, order (B, M) int64, xs (B, 2, M) float, touch (3,)):
     min_d2[b] = min over the steps of the squared centre distance per pair kind (hh, ht, tt),
     steps[b] = steps with a pair of any kind / hh / ht / tt closer than its touch distance
-    touch = (r_H + r_H, r_H + r_T, r_T + r_T) (strict: d < r_i + r_j). order, xs: the targets'
-    x order kept across steps (scratch, see _sort_targets)."""
+    touch = (r_H + r_H, r_H + r_T, r_T + r_T) (strict: d < r_i + r_j). order: the targets' x order
+    kept across steps (see _sort_targets); xs: scratch, the sorted x keys and the y in that order."""
     min_d2, steps, order, xs, touch = contact
-    _sort_targets(t, order[b], xs[b])
-    d2 = (_min_d2_hh(h), _min_d2_ht(h, t, order[b], xs[b]), _min_d2_tt(t, order[b], xs[b]))
+    keys = xs[b, 0]
+    _sort_targets(t, order[b], keys)
+    d2 = (_min_d2_hh(h), _min_d2_ht(h, t, order[b], keys), _min_d2_tt(t, order[b], keys, xs[b, 1]))
     any_contact = False
     for k in range(3):
         if d2[k] < min_d2[b, k]:
