@@ -189,3 +189,29 @@ def test_closed_loop_with_bodies_equals_oracle(params, radii):
         for key in METRIC_KEYS:
             same(getattr(sim.metrics, key), getattr(oracle.metrics, key), f"{key} step {k}")
     assert k == 300 and sim.metrics.contact_steps[:, 2].sum() > 0  # the herders do touch targets
+
+
+def test_report_contacts_and_old_records(params):
+    """The evaluator's summary carries the contacts (pooled step fractions, episodes with one, the
+    closest approach) and skips them for records made before them; summary.md shows them."""
+    from shepherd_core.evaluation.report import contact_summary, summarize
+
+    old = {"seed": 0, "success": True, "gathering_step": 10, "gathering_time": 0.1, "steps": 10}
+    old |= {"path_length_at_gathering": 1.0, "mean_path_length": 1.0, "final_chi": 1.0}
+    new = [
+        old
+        | {"min_distance_hh": None, "min_distance_ht": -0.2, "min_distance_tt": 0.5}
+        | {"contact_steps": 4, "contact_steps_hh": 0, "contact_steps_ht": 4, "contact_steps_tt": 0},
+        old
+        | {"seed": 1, "steps": 30, "min_distance_hh": None, "min_distance_ht": 0.1, "min_distance_tt": -0.1}
+        | {"contact_steps": 2, "contact_steps_hh": 0, "contact_steps_ht": 0, "contact_steps_tt": 2},
+    ]
+    assert contact_summary([old]) is None and "contacts" not in summarize([old, new[0]], 0, params)
+    x = summarize(new, 0, params)["contacts"]
+    assert x["steps_fraction_any"] == 6 / 40 and x["steps_fraction_ht"] == 4 / 40 and x["episodes_tt"] == 1
+    assert x["min_distance_ht"]["min"] == -0.2 and x["min_distance_hh"] == {
+        "min": None,
+        "mean": None,
+        "std": None,
+        "n": 0,
+    }

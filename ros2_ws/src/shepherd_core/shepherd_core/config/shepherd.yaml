@@ -78,6 +78,10 @@ time_scale: 1.0
 # herders), and the herders' collision guard (herding.yaml) is on by default.
 herder_radius: 0.0
 target_radius: 0.0
+# The repulsion is added to the target's velocity before the v_T saturation. Measured at r = 0.3
+# without the herders' guard (policy, seeds 0..): 5H-10T C=1 E=50 target-target contact in 1.98% of
+# steps at (20, 0.1), 0.70% at (50, 0.1), 0.08% at (50, 0.2); 10H-100T C=3 E=8 t_g 1.0 / 1.16 / 1.59x
+# that of (20, 0.1) (a wider margin spreads the flock in the goal): kept at (20, 0.1).
 contact_gain: 20.0        # 1/s: the contact repulsion's speed per a.u. of overlap of the margin
 contact_margin: 0.1       # a.u. beyond r_i + r_j where the contact repulsion starts
 # Targets: points (the paper's diffusing points) or unicycle_robots (differential-drive robots

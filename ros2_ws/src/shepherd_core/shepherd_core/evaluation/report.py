@@ -109,6 +109,12 @@ def summary_markdown(report: dict[str, Any]) -> str:
             f"{prm['unicycle_speed'] or prm['herder_speed']:g} a.u./s; tracking: "
             + ", ".join(f"{k} {v}" for k, v in s["tracking"].items())
         )
+    prm = report["params"]
+    if prm.get("herder_radius") or prm.get("target_radius"):
+        lines.append(
+            f"- bodies: r_H {prm['herder_radius']:g}, r_T {prm['target_radius']:g} a.u.; targets' contact "
+            f"repulsion {prm['contact_gain']:g} 1/s within r_i + r_j + {prm['contact_margin']:g} a.u."
+        )
     for n in names:
         if ctrl[n]["model"]:
             lines.append(f"- {n} model: `{ctrl[n]['model']['path']}` sha256 {ctrl[n]['model']['sha256'][:16]}")
