@@ -87,6 +87,7 @@ def _target_contacts(tx, ty, reach, gain, fx, fy):
         pos[order[k]] = k
     buf = np.empty(m, dtype=np.int64)
     sweep = reach * _SWEEP_PAD
+    reach2 = reach * reach * _SWEEP_PAD  # a prefilter before the sqrt; the exact test follows
     for i in range(m):
         p = pos[i]
         xi = tx[i]
@@ -101,7 +102,7 @@ def _target_contacts(tx, ty, reach, gain, fx, fy):
                 dx = xi - tx[j]
                 dy = yi - ty[j]
                 d2 = dx * dx + dy * dy
-                if math.sqrt(d2) < reach and d2 > 0.0:
+                if d2 <= reach2 and d2 > 0.0 and math.sqrt(d2) < reach:
                     buf[c] = j
                     c += 1
                 k += direction
