@@ -43,7 +43,7 @@ from shepherd_msgs.msg import EpisodeStatus
 
 from shepherd_bag.recorder_node import run_info_arg
 from shepherd_core import registry
-from shepherd_core.evaluation.eval_args import add_lab_args, lab_overrides
+from shepherd_core.evaluation.eval_args import add_guard_args, add_lab_args, lab_overrides
 from shepherd_core.params import ParamsError, load_params, write_params
 from shepherd_core.paths import default_model_path, repo_root
 from shepherd_core.scenario import ScenarioError, check_scenario_args
@@ -112,6 +112,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     )
     ap.add_argument("--omega-max", type=float, default=None, help="unicycle turn-rate limit, rad/s (default 2.84)")
     add_lab_args(ap)
+    add_guard_args(ap)
     ap.add_argument("--out", default=None, help="output directory (default recordings/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
     ap.add_argument(
@@ -402,6 +403,7 @@ def launch(args: argparse.Namespace, domain: int) -> int:
             realtime=args.mode == "realtime",
             **({} if args.params_file is None else {"params_file": args.params_file}),
             **({} if args.idle_behavior is None else {"idle_behavior": args.idle_behavior}),
+            **({} if args.collision_guard is None else {"collision_guard": args.collision_guard}),
             **({} if args.sensing_radius is None else {"sensing_radius": float(args.sensing_radius)}),
             **({} if args.herding_file is None else {"herding_file": str(Path(args.herding_file).resolve())}),
         )

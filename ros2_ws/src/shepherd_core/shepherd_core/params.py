@@ -315,21 +315,27 @@ class HerdingConfig:
     the selected rule. follow_standoff: distance in a.u. behind the followed target (each herder
     adds its own 0..25% and a bearing within +-45 deg); sweep_period: s, period of the sweep's
     breathing radius (used only with a sensing radius).
+    collision_guard: the safety layer on every herder's command, ``auto`` (``barrier`` where
+    ``Params.bodies``, else ``none``) or a guard of :mod:`shepherd_core.registry`; its settings
+    (``guard_margin``, ...) are in ``settings`` too, each with its registered default where the file
+    lacks it.
     """
 
     idle_behavior: str
     settings: tuple[tuple[str, float], ...] = ()
+    collision_guard: str = "auto"
 
     @classmethod
     def from_mapping(cls, raw: Mapping[str, Any]) -> "HerdingConfig":
-        """Validate the mapping against the registered idle rules and build the config."""
+        """Validate the mapping against the registered idle rules and guards and build the config."""
         from shepherd_core import registry  # the rule table (names and settings; imports nothing heavy)
 
         if not isinstance(raw, Mapping):
             raise ParamsError(f"parameter file must hold a mapping of key: value, got {type(raw).__name__}")
-        declared = {key: spec for spec in registry.IDLE_RULES.values() for key in spec.settings}
+        declared = {key: spec.settings[key] for spec in registry.IDLE_RULES.values() for key in spec.settings}
+        guard_keys = registry.guard_settings()
         for key in raw:
-            if key != "idle_behavior" and key not in declared:
+            if key not in ("idle_behavior", "collision_guard") and key not in declared and key not in guard_keys:
                 raise ParamsError(f"unknown parameter '{key}'{_elsewhere(key, cls)}")
         if "idle_behavior" not in raw:
             raise ParamsError("missing parameter 'idle_behavior'")
@@ -342,12 +348,18 @@ class HerdingConfig:
         for key in rule.settings:
             if key not in raw:
                 raise ParamsError(f"missing parameter '{key}' (idle rule {rule.name})")
+        guard = _check_choice("collision_guard", raw.get("collision_guard", "auto"), registry.guard_names())
         settings = tuple(
-            (key, _check_value(key, raw[key], float, declared[key].settings[key]))
+            (key, _check_value(key, raw[key], float, declared[key]))
             for key in raw
-            if key != "idle_behavior"
+            if key in declared
         )
-        return cls(rule.name, settings)
+        # the guard settings: the file's where given, else the registered defaults (files older than the guard)
+        guard_settings = tuple(
+            (key, _check_value(key, raw.get(key, default), float, allowed))
+            for key, (allowed, default) in guard_keys.items()
+        )
+        return cls(rule.name, settings + guard_settings, guard)
 
     def __getattr__(self, name: str) -> float:
         for key, value in object.__getattribute__(self, "settings"):
@@ -360,8 +372,8 @@ class HerdingConfig:
         return HerdingConfig.from_mapping({**self.as_dict(), **changes})
 
     def as_dict(self) -> dict[str, Any]:
-        """{"idle_behavior": ..., setting: value, ...}: the file's keys."""
-        return {"idle_behavior": self.idle_behavior, **dict(self.settings)}
+        """{"idle_behavior": ..., setting: value, ..., "collision_guard": ...}: the file's keys."""
+        return {"idle_behavior": self.idle_behavior, **dict(self.settings), "collision_guard": self.collision_guard}
 
 
 _FILES: dict[type, str] = {
@@ -377,7 +389,12 @@ def _keys(cls: type) -> set[str]:
     if cls is HerdingConfig:
         from shepherd_core import registry
 
-        return {"idle_behavior", *(key for spec in registry.IDLE_RULES.values() for key in spec.settings)}
+        return {
+            "idle_behavior",
+            "collision_guard",
+            *(key for spec in registry.IDLE_RULES.values() for key in spec.settings),
+            *registry.guard_settings(),
+        }
     return {f.name for f in dataclasses.fields(cls)}
 
 

@@ -60,8 +60,29 @@ class IdleRuleSpec:
     memory: str | None = None
 
 
+@dataclass(frozen=True)
+class GuardSpec:
+    """A collision guard: its name, a one-line description, its ``apply`` ("module:function", None:
+    the command is left untouched) and ``warm`` functions, and the herding.yaml settings it reads
+    with their ranges and defaults (a file without them reads the defaults).
+
+    ``apply`` is called as ``apply(commands, herders, yaw, targets, params, herding, sensing_radius,
+    active, guarded, tracking, direction)`` and changes, in place, the holonomic commands (B, N, 2)
+    a.u./s of the herders marked in ``guarded`` (B, N) (:func:`shepherd_core.guard.guard_commands`)."""
+
+    name: str
+    label: str
+    apply: str | None
+    settings: dict[str, Range]
+    defaults: dict[str, float]
+    warm: str | None = None
+
+
 CONTROLLERS: dict[str, ControllerSpec] = {}
 IDLE_RULES: dict[str, IdleRuleSpec] = {}
+GUARDS: dict[str, GuardSpec] = {}
+GUARD_AUTO = "auto"
+"""``collision_guard: auto``: ``barrier`` where the bodies have radii (``Params.bodies``), else ``none``."""
 
 
 def register_controller(spec: ControllerSpec) -> ControllerSpec:
@@ -72,6 +93,37 @@ def register_controller(spec: ControllerSpec) -> ControllerSpec:
 def register_idle_rule(spec: IdleRuleSpec) -> IdleRuleSpec:
     IDLE_RULES[spec.name] = spec
     return spec
+
+
+def register_guard(spec: GuardSpec) -> GuardSpec:
+    GUARDS[spec.name] = spec
+    return spec
+
+
+def guard_names() -> tuple[str, ...]:
+    """``auto`` and every registered guard."""
+    return (GUARD_AUTO, *GUARDS)
+
+
+def guard_settings() -> dict[str, tuple[Range, float]]:
+    """Every guard setting: its range and default."""
+    return {key: (spec.settings[key], spec.defaults[key]) for spec in GUARDS.values() for key in spec.settings}
+
+
+def resolve_guard(name: str, params: Any) -> str:
+    """The guard that ``name`` means under ``params``: ``auto`` -> ``barrier`` with bodies, else ``none``;
+    ValueError (one line) naming the choices for an unknown name."""
+    if name == GUARD_AUTO:
+        return "barrier" if getattr(params, "bodies", False) else "none"
+    if name not in GUARDS:
+        raise ValueError(f"unknown collision guard {name!r}: choose from {', '.join(guard_names())}")
+    return name
+
+
+def guard_apply(name: str, params: Any) -> Callable[..., None] | None:
+    """The ``apply`` function of the guard ``name`` resolves to (None: commands untouched)."""
+    ref = GUARDS[resolve_guard(name, params)].apply
+    return resolve(ref) if ref else None
 
 
 @lru_cache(maxsize=None)
@@ -132,6 +184,14 @@ def idle_memory(herding: Any, shape: tuple[int, int], params: Any, sensing_radiu
         raise ValueError(f"unknown idle rule {herding.idle_behavior!r}: choose from {', '.join(IDLE_RULES)}")
     ref = IDLE_RULES[herding.idle_behavior].memory
     return resolve(ref)(shape, params, herding, sensing_radius) if ref else None
+
+
+def warm_guards() -> list[str]:
+    """Compile every registered guard's kernels (their ``warm``); returns the guard names."""
+    for spec in GUARDS.values():
+        if spec.warm:
+            resolve(spec.warm)()
+    return list(GUARDS)
 
 
 def warm_idle_rules() -> list[str]:
@@ -215,5 +275,30 @@ register_idle_rule(
         },
         warm="shepherd_core.search_rule:warm_search",
         memory="shepherd_core.search_memory:new_memory",
+    )
+)
+
+# --- the registered collision guards (herding.yaml's collision_guard; docs in its comments) -----
+register_guard(GuardSpec("none", "no guard: the command as the controller or idle rule gives it", None, {}, {}))
+register_guard(
+    GuardSpec(
+        "barrier",
+        "barrier certificates for single integrators (Wang, Ames & Egerstedt 2017): one exact 2-D QP per herder",
+        "shepherd_core.guard:barrier",
+        {
+            "guard_margin": (0.0, float("inf"), True),
+            "guard_gain": (0.0, 100.0, False),
+            "guard_range": (0.0, float("inf"), False),
+            "guard_target_drift": (0.0, 1.0, True),
+            "guard_target_slack": (0.0, float("inf"), True),
+        },
+        {
+            "guard_margin": 0.2,
+            "guard_gain": 20.0,
+            "guard_range": 3.0,
+            "guard_target_drift": 1.0,
+            "guard_target_slack": 0.0,
+        },
+        warm="shepherd_core.guard:warm",
     )
 )

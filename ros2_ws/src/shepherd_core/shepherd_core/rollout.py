@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from shepherd_core import registry
+from shepherd_core.guard import guard_commands
 from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.geometry import Obstacles
 from shepherd_core.params import HerdingConfig, Params, TrackingConfig, load_tracking
@@ -164,8 +165,10 @@ def closed_loop_commands(
     herding: HerdingConfig | None = None,
     memory: Any = None,
 ) -> np.ndarray:
-    """One step's commands (B, N, 2) of every herder: :func:`~shepherd_core.selection.herder_commands`
-    and, for unicycle herders (``params.herder_model``), the conversion to (v, omega).
+    """One step's commands (B, N, 2) of every herder: :func:`~shepherd_core.selection.herder_commands`,
+    the collision guard of ``herding`` (:func:`~shepherd_core.guard.guard_commands`; ``none``, the
+    default without bodies, leaves them as they are) and, for unicycle herders
+    (``params.herder_model``), the conversion to (v, omega).
 
     herders (B, N, 2) a.u. (axle centres), yaw (B, N) rad, targets (B, M, 2); ``t`` each episode's
     time in s. Unicycles: ``direction`` (B, N) their driving directions (updated in place) and
@@ -189,6 +192,8 @@ def closed_loop_commands(
         own,
         heading,
     )
+    guarded = None if episodes is None else np.asarray(episodes, dtype=bool)[:, None] & np.ones(yaw.shape, dtype=bool)
+    guard_commands(commands, herders, yaw, targets, params, herding, sensing_radius, active, guarded, tracking, direction)
     return robot_commands(commands, yaw, params, tracking, direction)
 
 

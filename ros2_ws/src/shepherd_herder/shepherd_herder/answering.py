@@ -17,7 +17,9 @@ Unicycle herders (``Params.herder_model: unicycle``): the policy and the selecti
 positions :func:`shepherd_core.unicycle.observed_positions` gives (from the state's herder_yaw),
 and the holonomic command is turned into (v, omega) by :func:`shepherd_core.unicycle.track`,
 sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). Robots get safety
-stops: a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
+stops: the collision guard of the herding file (:func:`shepherd_core.guard.guard_group`, the
+evaluator's :func:`shepherd_core.guard.guard_commands`) acts on the holonomic command before the
+tracking; a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
 every herder while ``/swarm/estop`` (std_msgs/Bool, latched) is true answers with zero. Message
 fields to and from arrays: :mod:`shepherd_sim.conversions`.
 
@@ -40,6 +42,7 @@ from std_msgs.msg import Bool
 
 from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
+from shepherd_core.guard import guard_group
 from shepherd_core.params import HerdingConfig, TrackingConfig, load_tracking
 from shepherd_core.selection import group_commands
 from shepherd_core.unicycle import driving_headings, observed_positions, reversing_points, track
@@ -227,13 +230,14 @@ class Herders:
         """The commands of the herders at ``rows`` (K,) of ``state``: linear (K, 2) (holonomic: the
         velocity a.u./s; unicycle: (v a.u./s, 0)) and angular (K,) (holonomic: 0; unicycle: omega rad/s)."""
         herders, own, heading = state.herders[None], None, None
+        axles, yaw = herders, np.zeros(herders.shape[:2])
         # Herders the world marks inactive (silent, dead) are no competitors: the same rule as the evaluator's.
         memory, direction = self._episode_state(state.step, len(state.herder_ids))
         if self.params.unicycle:
-            yaw = state.yaw()
-            own = reversing_points(herders, yaw[None], self.tracking, direction[None])
-            heading = driving_headings(yaw[None], direction[None])
-            herders = observed_positions(herders, yaw[None], self.tracking)
+            yaw = state.yaw()[None]
+            own = reversing_points(herders, yaw, self.tracking, direction[None])
+            heading = driving_headings(yaw, direction[None])
+            herders = observed_positions(herders, yaw, self.tracking)
         u = group_commands(
             rows,
             self.controller,
@@ -249,10 +253,24 @@ class Herders:
             own,
             heading,
         )
+        # the collision guard (herding.yaml's collision_guard): the evaluator's call, on this process's rows
+        u = guard_group(
+            rows,
+            u,
+            axles,
+            yaw,
+            state.targets[None],
+            self.params,
+            self.herding,
+            self.sensing_radius,
+            state.herder_active[None],
+            self.tracking,
+            direction[None],
+        )
         angular = np.zeros(len(rows))
         if self.params.unicycle:
             mine = direction[rows]  # a copy: track updates it, then it is stored back
-            vw = track(u, yaw[rows], self.tracking, self.params.unicycle_v_max, self.params.omega_max, mine)
+            vw = track(u, yaw[0, rows], self.tracking, self.params.unicycle_v_max, self.params.omega_max, mine)
             direction[rows] = mine
             u = np.zeros_like(u)
             u[:, 0], angular = vw[:, 0], vw[:, 1]

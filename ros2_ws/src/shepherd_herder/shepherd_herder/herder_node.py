@@ -108,6 +108,7 @@ class HerderConfig:
     tracking_file: str = ""  # unicycle tracking law (empty: packaged unicycle.yaml)
     cmd_vel_stamped: bool = True  # False: plain Twist on cmd_vel (a robot base; the world reads TwistStamped)
     metres_per_au: float = 0.0  # > 0: cmd_vel linear in m/s (robots); 0: a.u./s (the simulated world)
+    collision_guard: str = ""  # overrides the file's collision_guard where set (a registered guard or auto)
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
@@ -172,6 +173,13 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             "> 0: cmd_vel linear velocities in m/s (robots; e.g. v_max / v_H = 0.22 / 8); 0: a.u./s (the world)",
             read_only=True,
         ),
+        collision_guard=declare(
+            node,
+            "collision_guard",
+            "",
+            "collision guard: auto | none | barrier (empty: herding_file's)",
+            read_only=True,
+        ),
     )
 
 
@@ -191,9 +199,11 @@ def load_tracking_config(cfg: HerderConfig) -> TrackingConfig:
 
 
 def load_herding_config(cfg: HerderConfig) -> HerdingConfig:
-    """The idle rule of this herder: ``herding_file`` with ``idle_behavior`` overriding it where set (ParamsError if
-    bad)."""
+    """The idle rule and collision guard of this herder: ``herding_file`` with ``idle_behavior`` and
+    ``collision_guard`` overriding it where set (ParamsError if bad)."""
     overrides = {"idle_behavior": cfg.idle_behavior} if cfg.idle_behavior else {}
+    if cfg.collision_guard:
+        overrides["collision_guard"] = cfg.collision_guard
     return load_herding(cfg.herding_file or None, **overrides)
 
 

@@ -83,3 +83,23 @@ search_box_speed: 1.0     # 1: a searching herder travels at the paper's per-axi
 # press (used only by idle_behavior: press):
 press_gap: 1.25           # a.u. beyond the pressed target: lambda / 2, the SINCRO heuristic's delta (push beta (lambda - gap) = 3.75 a.u./s)
 press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha
+# The collision guard: a safety layer on every herder's command, after the controller or idle rule
+# and before the unicycle tracking (shepherd_core/guard.py, one call for the evaluator and the
+# herder node; registered in shepherd_core/registry.py). Each herder decides from the poses it
+# senses (within guard_range, and within xi where a sensing radius is set), with no messages.
+#   none: the command as given (the paper's points: every record without bodies is made this way).
+#   barrier: barrier certificates for single integrators (Wang, Ames & Egerstedt 2017, the
+#     Robotarium's): for every sensed body j, h = |p - p_j|^2 - (r + r_j + guard_margin)^2 and
+#     -2 (p - p_j) . u <= a gamma h - 2 (p - p_j) . v_j - 2 |p - p_j| guard_target_slack, a = 1/2
+#     for another herder (each takes half: the decentralized split), 1 for a target (and for a
+#     stopped herder), v_j a target's predicted drift (eq. 3's repulsion from the herders this
+#     herder senses, times guard_target_drift; 0 for herders); the nearest command to the given
+#     one under these half-planes and the box |u_x|, |u_y| <= v_H, solved exactly (2-D QP).
+#     Unicycles: on the tracked point-offset point, radii grown by the offset (shepherd_core/guard.py).
+#   auto: barrier where the bodies have radii (shepherd.yaml's herder_radius, target_radius), else none.
+collision_guard: auto
+guard_margin: 0.2         # a.u. kept beyond r_i + r_j (the targets' noise: sqrt(2 D dt) = 0.045 a.u. per step and axis)
+guard_gain: 20.0          # 1/s, gamma in (0, 100]; gamma dt <= 1 keeps the certificate step for step
+guard_range: 3.0          # a.u.: bodies whose centre is farther are ignored (the barrier binds within ~ speed / gamma of D)
+guard_target_drift: 1.0   # 0..1: the fraction of a target's predicted drift (away from the herders pushing it) credited
+guard_target_slack: 0.0   # a.u./s: allowance for a target's unmodelled speed toward the herder (obstacle force, contacts)

@@ -1,6 +1,6 @@
 """Command-line flags shared by the evaluator and the studies, and their defaults: seeds,
 controllers, model, chunking and workers, idle rule, sensing radius, unicycle herders and their
-tracking law, and the lab keys (time scale, bodies, robot targets)."""
+tracking law, the lab keys (time scale, bodies, robot targets) and the collision guard."""
 
 from __future__ import annotations
 
@@ -113,6 +113,16 @@ def add_lab_args(parser: argparse.ArgumentParser) -> None:
         choices=("points", "unicycle_robots"),
         default=None,
         help="targets: the paper's diffusing points or unicycle robots tracking the target law (default points)",
+    )
+
+
+def add_guard_args(parser: argparse.ArgumentParser) -> None:
+    """--collision-guard: herding.yaml's collision_guard (auto: barrier with bodies, else none)."""
+    parser.add_argument(
+        "--collision-guard",
+        choices=registry.guard_names(),
+        default=None,
+        help="the herders' collision guard (default: config/herding.yaml's, auto: barrier where the bodies have radii)",
     )
 
 

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 
+from shepherd_core.guard import guard_name
 from shepherd_core.hold import hold_steps_of
 from shepherd_core.machine import machine_info
 from shepherd_core import registry
@@ -51,6 +52,7 @@ from shepherd_core.evaluation.eval_args import (
     DEFAULT_MODEL,
     DEFAULT_WORKERS,
     add_common_args,
+    add_guard_args,
     add_lab_args,
     add_unicycle_args,
     lab_overrides,
@@ -90,6 +92,7 @@ class EvalConfig:
     lab: tuple[tuple[str, Any], ...] = ()  # shepherd.yaml's lab keys set on the command line (eval_args.LAB_FLAGS)
     tracking: tuple[tuple[str, Any], ...] = ()  # unicycle.yaml keys overridden, (key, value) pairs
     hold_s: float = 0.0  # s of simulated time each episode runs past t_g (shepherd_core.hold); 0: ends at t_g
+    collision_guard: str | None = None  # None: herding.yaml's (auto: barrier with bodies, else none)
 
     @property
     def seeds(self) -> list[int]:
@@ -97,8 +100,10 @@ class EvalConfig:
 
     @property
     def herding(self) -> HerdingConfig:
-        """herding.yaml (or ``herding_file``) with ``idle_behavior`` overridden where set."""
+        """herding.yaml (or ``herding_file``) with ``idle_behavior`` and ``collision_guard`` overridden where set."""
         overrides = {} if self.idle_behavior is None else {"idle_behavior": self.idle_behavior}
+        if self.collision_guard is not None:
+            overrides["collision_guard"] = self.collision_guard
         return load_herding(self.herding_file, **overrides)
 
     @property
@@ -141,6 +146,8 @@ class EvalConfig:
             raise ValueError(
                 f"unknown idle behavior {self.idle_behavior!r}: choose from {', '.join(registry.IDLE_RULES)}"
             )
+        if self.collision_guard is not None:
+            registry.resolve_guard(self.collision_guard, params)
         bad = [c for c in self.controllers if c not in registry.CONTROLLERS]
         if bad or not self.controllers:
             raise ValueError(f"unknown controller {bad}: choose from {registry.controller_names()}")
@@ -336,6 +343,7 @@ def run_evaluation(
     setup["max_steps"] = params.episode_steps_multi if cfg.max_steps is None else cfg.max_steps
     setup["seeds"] = [cfg.seed, cfg.seed + cfg.episodes - 1]
     setup["herding"] = cfg.herding.as_dict()
+    setup["collision_guard"] = guard_name(params, cfg.herding)  # the guard that ran (auto resolved)
     report: dict[str, Any] = {
         "command": command,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -382,6 +390,7 @@ def main(argv: list[str] | None = None) -> int:
     add_common_args(parser)
     add_unicycle_args(parser)
     add_lab_args(parser)
+    add_guard_args(parser)
     args = parser.parse_args(argv)
     cfg = EvalConfig(
         herders=args.herders,
@@ -406,6 +415,7 @@ def main(argv: list[str] | None = None) -> int:
         tracking=tracking_overrides(args),
         lab=tuple(lab_overrides(args).items()),
         hold_s=args.hold_s,
+        collision_guard=args.collision_guard,
     )
     out = args.out if args.out is not None else default_out(cfg)
     command = "scripts/evaluate " + shlex.join(sys.argv[1:] if argv is None else argv)

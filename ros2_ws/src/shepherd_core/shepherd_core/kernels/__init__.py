@@ -4,6 +4,7 @@
   geometry     rounded-rectangle obstacles: distance, force F_o, projection, closest obstacle
   selection    target selection (eq. 10) and the fused observation of every herder
   idle         the idle rules' kernels (goal rim, follow)
+  guard        the collision guard: barrier certificates, one exact 2-D QP per body
   dynamics     one step of herders and targets
   unicycle     the exact (arc) step of unicycle herders (x, y, theta) under (v, omega)
   metrics      chi, path length, t_g, and the fused closed-loop step
@@ -147,10 +148,12 @@ def warm() -> list[str]:
     from shepherd_core.controllers import policy_kernel
 
     rules = registry.warm_idle_rules()
+    guards = registry.warm_guards()
     policy_kernel.warm()
     return [
         *(name for name in __all__ if name not in ("warm", "follow_idle")),
         *(f"idle rule {r}" for r in rules),
+        *(f"collision guard {g}" for g in guards),
         "policy_actions",
     ]
 

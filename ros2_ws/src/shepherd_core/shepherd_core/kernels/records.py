@@ -144,3 +144,18 @@ class SearchSettings(NamedTuple):
     recalled: float = -np.inf
     outward: float = 0.0
     box_speed: float = 0.0
+
+
+class GuardSettings(NamedTuple):
+    """The collision guard's barrier certificates (:mod:`.guard`): ``margin`` (a.u. kept beyond the
+    two radii), ``gain`` gamma (1/s), ``sense_range`` (a.u.: bodies whose centre is farther are
+    ignored), ``speed`` (a.u./s: the per-axis box of the guarded velocity; inf: none),
+    ``target_drift`` (the fraction of a target's predicted deterministic drift credited, 0..1) and
+    ``target_slack`` (a.u./s: the allowance for a target's unmodelled speed toward the herder)."""
+
+    margin: float
+    gain: float
+    sense_range: float
+    speed: float
+    target_drift: float = 1.0
+    target_slack: float = 0.0
