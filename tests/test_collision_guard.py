@@ -20,7 +20,9 @@ DT = 0.01
 
 
 def _body_step(p, u_nom, others, radii, resp, radius, settings):
-    return guard_body(p, u_nom, others, radii, resp, np.zeros((len(others), 2)), np.zeros(len(others)), radius, settings)
+    return guard_body(
+        p, u_nom, others, radii, resp, np.zeros((len(others), 2)), np.zeros(len(others)), radius, settings
+    )
 
 
 @pytest.mark.parametrize("lateral", [0.0, 0.02])
@@ -152,7 +154,7 @@ def test_unicycles_head_on_keep_their_axles_apart():
 
 def test_settings_registry_and_one_line_refusals():
     herding = load_herding()
-    assert herding.collision_guard == "auto" and herding.guard_margin == 0.2
+    assert herding.collision_guard == "auto" and herding.guard_margin == 0.25
     assert guard_settings(load_params(), herding).speed == V_H
     with pytest.raises(ParamsError, match="collision_guard") as err:
         load_herding(collision_guard="wall")

@@ -7,7 +7,8 @@ Runs the policy controller through :func:`shepherd_core.rollout.run_batch` (the 
 on seeds S..S+E-1 twice: with r_H = r_T = ``radius`` and the guard, and with the paper's points
 (radius 0, no guard), and records per episode success, t_g and, for the bodies run, the minimum
 over the episode of the centre distance minus the two radii per pair kind (herder-herder,
-herder-target, target-target) and the fraction of steps with any herder-herder / herder-target /
+herder-target, target-target) after the first step (the sampled start ignores radii: its gaps are
+recorded apart) and the fraction of steps with any herder-herder / herder-target /
 target-target contact (centre distance < r_i + r_j). Writes a JSON file and prints a summary.
 """
 
@@ -39,9 +40,9 @@ class Contacts(StepHook):
         self.gap = np.full((b, 3), np.inf)
         self.steps = np.zeros((b, 3), dtype=np.int64)
         self.live = np.zeros(b, dtype=np.int64)
-        self.step(sim)
+        self.initial = self._gaps(sim)  # the sampled start (radii ignored by the sampler): not the guard's
 
-    def step(self, sim: BatchSim) -> None:
+    def _gaps(self, sim: BatchSim) -> np.ndarray:
         h, t = sim.herders, sim.targets
         n, m = h.shape[1], t.shape[1]
         hh = np.linalg.norm(h[:, :, None] - h[:, None], axis=-1) + np.where(np.eye(n, dtype=bool), np.inf, 0)
@@ -55,6 +56,10 @@ class Contacts(StepHook):
             ),
             axis=1,
         )
+        return gaps
+
+    def step(self, sim: BatchSim) -> None:
+        gaps = self._gaps(sim)
         live = ~sim.done
         self.gap[live] = np.minimum(self.gap[live], gaps[live])
         self.steps[live] += gaps[live] < 0
@@ -84,6 +89,9 @@ def run(args: argparse.Namespace, seeds: list[int], bodies: bool) -> list[dict]:
                 contact_frac_hh=float(hook.steps[k, 0] / live),
                 contact_frac_ht=float(hook.steps[k, 1] / live),
                 contact_frac_tt=float(hook.steps[k, 2] / live),
+                initial_gap_hh=float(hook.initial[k, 0]),
+                initial_gap_ht=float(hook.initial[k, 1]),
+                initial_gap_tt=float(hook.initial[k, 2]),
             )
         out.append(rec)
     return out
@@ -110,6 +118,7 @@ def summarize(bodies: list[dict], points: list[dict]) -> dict:
         s[f"min_gap_{kind}"] = float(min(b[f"min_gap_{kind}"] for b in bodies))
         s[f"episodes_with_contact_{kind}"] = int(sum(b[f"contact_frac_{kind}"] > 0 for b in bodies))
         s[f"contact_frac_{kind}_mean"] = float(np.mean([b[f"contact_frac_{kind}"] for b in bodies]))
+        s[f"episodes_starting_in_contact_{kind}"] = int(sum(b[f"initial_gap_{kind}"] < 0 for b in bodies))
     return s
 
 

@@ -42,12 +42,30 @@ def guard_settings(params: Params, herding: HerdingConfig | None) -> GuardSettin
         float(speed),
         float(values["guard_target_drift"]),
         float(values["guard_target_slack"]),
+        float(values["guard_observe_bodies"]),
     )
 
 
 def guard_name(params: Params, herding: HerdingConfig | None) -> str:
     """The guard that runs: ``herding.collision_guard`` resolved (``auto``: barrier with bodies)."""
     return registry.resolve_guard(herding.collision_guard if herding is not None else registry.GUARD_AUTO, params)
+
+
+def body_observation(obs: np.ndarray, params: Params, herding: HerdingConfig | None) -> None:
+    """With the ``barrier`` guard, the driving observations (..., 6+) = [H, T*, P, ...] in place with T*
+    moved toward H by ``guard_observe_bodies`` x (r_H + r_T + guard_margin) a.u. (never past H):
+    the driving policy, trained on points, sees the gap to the barrier as the distance to its
+    target, so it closes in and pushes as it would on points while the guard keeps the bodies
+    apart (the push beta (lambda - d) is still the true distance's). ``none``: untouched."""
+    if guard_name(params, herding) != "barrier":
+        return
+    settings = guard_settings(params, herding)
+    shift = settings.observe_bodies * (params.herder_radius + params.target_radius + settings.margin)
+    if shift <= 0.0:
+        return
+    rel = obs[..., 2:4] - obs[..., 0:2]
+    dist = np.sqrt(rel[..., 0] * rel[..., 0] + rel[..., 1] * rel[..., 1])[..., None]
+    obs[..., 2:4] -= np.minimum(shift, dist) / np.where(dist > 0.0, dist, 1.0) * rel
 
 
 def guard_commands(
@@ -99,8 +117,9 @@ def guard_group(
     guarded = np.zeros((1, n), dtype=bool)
     guarded[0, rows] = True
     working = np.ones((1, n), dtype=bool) if active is None else np.asarray(active, dtype=bool).reshape(1, n)
-    guard_commands(full, herders, yaw, targets, params, herding, sensing_radius, working, guarded & working,
-                   tracking, direction)
+    guard_commands(
+        full, herders, yaw, targets, params, herding, sensing_radius, working, guarded & working, tracking, direction
+    )
     return full[0, rows]
 
 
@@ -155,8 +174,17 @@ def warm() -> None:
     settings = GuardSettings(0.2, 20.0, 3.0, 8.0, 1.0, 0.0)
     for sensing in (Sensing(5.0, np.inf, False), Sensing(5.0, 6.0, True)):
         guard_herders(
-            h, h, h, t, np.ones((1, 3, 2)), np.ones((1, 3), dtype=np.bool_), np.ones((1, 3), dtype=np.bool_),
-            (0.3, 0.3), sensing, Motion(3.0, 0.1, 2.5, 8.0, 7.5, 0.01, 0.0), settings,
+            h,
+            h,
+            h,
+            t,
+            np.ones((1, 3, 2)),
+            np.ones((1, 3), dtype=np.bool_),
+            np.ones((1, 3), dtype=np.bool_),
+            (0.3, 0.3),
+            sensing,
+            Motion(3.0, 0.1, 2.5, 8.0, 7.5, 0.01, 0.0),
+            settings,
         )
     guard_body(np.zeros(2), np.ones(2), t[0], np.full(4, 0.3), np.ones(4), np.zeros((4, 2)), np.zeros(4), 0.3, settings)
 

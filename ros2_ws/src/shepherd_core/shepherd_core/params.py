@@ -349,11 +349,7 @@ class HerdingConfig:
             if key not in raw:
                 raise ParamsError(f"missing parameter '{key}' (idle rule {rule.name})")
         guard = _check_choice("collision_guard", raw.get("collision_guard", "auto"), registry.guard_names())
-        settings = tuple(
-            (key, _check_value(key, raw[key], float, declared[key]))
-            for key in raw
-            if key in declared
-        )
+        settings = tuple((key, _check_value(key, raw[key], float, declared[key])) for key in raw if key in declared)
         # the guard settings: the file's where given, else the registered defaults (files older than the guard)
         guard_settings = tuple(
             (key, _check_value(key, raw.get(key, default), float, allowed))

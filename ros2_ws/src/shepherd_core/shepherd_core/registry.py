@@ -291,13 +291,15 @@ register_guard(
             "guard_range": (0.0, float("inf"), False),
             "guard_target_drift": (0.0, 1.0, True),
             "guard_target_slack": (0.0, float("inf"), True),
+            "guard_observe_bodies": (0.0, float("inf"), True),
         },
         {
-            "guard_margin": 0.2,
-            "guard_gain": 20.0,
+            "guard_margin": 0.25,
+            "guard_gain": 50.0,
             "guard_range": 3.0,
             "guard_target_drift": 1.0,
             "guard_target_slack": 0.0,
+            "guard_observe_bodies": 1.0,
         },
         warm="shepherd_core.guard:warm",
     )

@@ -193,7 +193,9 @@ def closed_loop_commands(
         heading,
     )
     guarded = None if episodes is None else np.asarray(episodes, dtype=bool)[:, None] & np.ones(yaw.shape, dtype=bool)
-    guard_commands(commands, herders, yaw, targets, params, herding, sensing_radius, active, guarded, tracking, direction)
+    guard_commands(
+        commands, herders, yaw, targets, params, herding, sensing_radius, active, guarded, tracking, direction
+    )
     return robot_commands(commands, yaw, params, tracking, direction)
 
 

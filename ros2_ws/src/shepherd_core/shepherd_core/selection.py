@@ -14,6 +14,7 @@ import numpy as np
 
 from shepherd_core import kernels, registry
 from shepherd_core.geometry import Obstacles, as_points, break_ties, closest_obstacle
+from shepherd_core.guard import body_observation
 from shepherd_core.kernels.records import motion_of, sensing_of, shape_of
 from shepherd_core.open_field import fill_open_field
 from shepherd_core.params import HerdingConfig, Params
@@ -223,6 +224,7 @@ def herder_commands(
     obs, has, commands = observe(herders, targets, obstacles, params, episodes, rng, sensing_radius, active)
     if own is not None:
         obs[..., 0:2] = own
+    body_observation(obs, params, herding)
     if has.any():
         commands[has] = controller(with_heading(controller, obs, heading)[has])
     working = _active(active, as_points(herders))
@@ -265,6 +267,7 @@ def group_commands(
     )
     if own is not None:
         obs[0, rows, 0:2] = np.asarray(own, dtype=float).reshape(obs.shape[:2] + (2,))[0, rows]
+    body_observation(obs, params, herding)
     mine = np.zeros(has_target.shape, dtype=bool)
     mine[0, rows] = True
     drive = mine & has_target
@@ -302,6 +305,7 @@ def single_herder_command(
     obs, has_target, command = observe(
         herders, targets, obstacles, params, sensing_radius=sensing_radius, active=active
     )
+    body_observation(obs, params, herding)
     if not has_target[0, herder]:
         idle = np.zeros(has_target.shape, dtype=bool)
         idle[0, herder] = True

@@ -96,10 +96,19 @@ press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha
 #     herder senses, times guard_target_drift; 0 for herders); the nearest command to the given
 #     one under these half-planes and the box |u_x|, |u_y| <= v_H, solved exactly (2-D QP).
 #     Unicycles: on the tracked point-offset point, radii grown by the offset (shepherd_core/guard.py).
+#     With barrier the driving observation sees the bodies (guard_observe_bodies below).
 #   auto: barrier where the bodies have radii (shepherd.yaml's herder_radius, target_radius), else none.
 collision_guard: auto
-guard_margin: 0.2         # a.u. kept beyond r_i + r_j (the targets' noise: sqrt(2 D dt) = 0.045 a.u. per step and axis)
-guard_gain: 20.0          # 1/s, gamma in (0, 100]; gamma dt <= 1 keeps the certificate step for step
+guard_margin: 0.25        # a.u. kept beyond r_i + r_j: the targets' noise, sqrt(2 D dt) = 0.045 a.u. per step and
+                          # axis, is 5.6 sigma from contact (0.2 with gamma 20: noise contacts in 7 of 50 episodes)
+guard_gain: 50.0          # 1/s, gamma in (0, 100]; gamma dt <= 1 keeps the certificate step for step; gamma dt = 0.5
+                          # undoes half a noise kick per step (5H-10T r = 0.3, 50 seeds: 20, 50, 100 gave t_g 1.09x,
+                          # 1.08x, 1.09x points with the shifted observation below)
 guard_range: 3.0          # a.u.: bodies whose centre is farther are ignored (the barrier binds within ~ speed / gamma of D)
 guard_target_drift: 1.0   # 0..1: the fraction of a target's predicted drift (away from the herders pushing it) credited
 guard_target_slack: 0.0   # a.u./s: allowance for a target's unmodelled speed toward the herder (obstacle force, contacts)
+guard_observe_bodies: 1.0 # the driving observation moves the herder's target toward it by this x (r_H + r_T + margin)
+                          # (never past the herder): the policy, trained on points, sees the gap to the barrier as the
+                          # distance, closes in and pushes as on points. 0: the true position (5H-10T r = 0.3, 50 seeds:
+                          # t_g 1.85x points, targets pushed outward while the herder works round a body it cannot pass
+                          # through); 1: 1.08x (experiments/collision_guard)

@@ -151,7 +151,9 @@ class GuardSettings(NamedTuple):
     two radii), ``gain`` gamma (1/s), ``sense_range`` (a.u.: bodies whose centre is farther are
     ignored), ``speed`` (a.u./s: the per-axis box of the guarded velocity; inf: none),
     ``target_drift`` (the fraction of a target's predicted deterministic drift credited, 0..1) and
-    ``target_slack`` (a.u./s: the allowance for a target's unmodelled speed toward the herder)."""
+    ``target_slack`` (a.u./s: the allowance for a target's unmodelled speed toward the herder);
+    ``observe_bodies``: the fraction of r_H + r_T + margin by which the driving observation moves
+    the herder's target toward it (:func:`shepherd_core.guard.body_observation`; not a kernel input)."""
 
     margin: float
     gain: float
@@ -159,3 +161,4 @@ class GuardSettings(NamedTuple):
     speed: float
     target_drift: float = 1.0
     target_slack: float = 0.0
+    observe_bodies: float = 0.0
