@@ -124,3 +124,44 @@ def test_ids_missing_from_the_state_are_not_answered(answering, params):
     feed(herders, sim, params)
     [(_, ids, linear, _)] = answers
     assert ids.tolist() == [2] and linear.shape == (1, 2) and herders.warned_missing == {7}
+
+
+def test_guarded_answers_are_the_evaluators(answering, params):
+    """With bodies the herder node's answer is the evaluator's closed loop (guard and shifted observation)."""
+    from shepherd_core.rollout import closed_loop_commands
+    from shepherd_core.params import load_herding
+    from shepherd_core.sim import BatchSim
+
+    bodies = params.replace(herder_radius=0.3, target_radius=0.3)
+    sim = BatchSim.sample(bodies, 4, 12, 1, [3])
+    sim.herders[0, 1] = sim.herders[0, 0] + [0.7, 0.1]  # two herders and a target in each other's guard range
+    sim.targets[0, 0] = sim.herders[0, 0] + [-0.5, 0.6]
+    herders, answers = answering(bodies, [0, 1, 2, 3])
+    feed(herders, sim, bodies)
+    [(_, ids, linear, _)] = answers
+    expected = closed_loop_commands(
+        herders.controller,
+        sim.herders,
+        sim.yaw,
+        sim.targets,
+        sim.obstacles,
+        bodies,
+        0.0,
+        None,
+        None,
+        herding=load_herding(),
+    )
+    assert np.array_equal(linear, expected[0])
+    points = closed_loop_commands(
+        herders.controller,
+        sim.herders,
+        sim.yaw,
+        sim.targets,
+        sim.obstacles,
+        bodies,
+        0.0,
+        None,
+        None,
+        herding=load_herding(collision_guard="none"),
+    )
+    assert not np.array_equal(points[0, :2], expected[0, :2])  # the guard acted on the close pair

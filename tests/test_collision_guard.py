@@ -168,3 +168,22 @@ def test_settings_registry_and_one_line_refusals():
     from shepherd_core.params import HerdingConfig
 
     assert HerdingConfig.from_mapping(raw) == herding
+
+
+def test_body_observation_moves_the_target_toward_the_herder_only_with_barrier():
+    from shepherd_core.guard import body_observation
+
+    obs = np.array([[[0.0, 0.0, 3.0, 4.0, 9.0, 9.0], [1.0, 1.0, 1.0, 1.0, 9.0, 9.0], [0.0, 0.0, 0.3, 0.4, 9.0, 9.0]]])
+    bodies = load_params(herder_radius=0.3, target_radius=0.3)
+    same = obs.copy()
+    body_observation(same, bodies, load_herding(collision_guard="none"))
+    assert np.array_equal(same, obs)
+    body_observation(same, load_params(), load_herding())  # auto without bodies: none
+    assert np.array_equal(same, obs)
+    moved = obs.copy()
+    body_observation(moved, bodies, load_herding())
+    shift = 0.3 + 0.3 + 0.25
+    assert np.allclose(moved[0, 0, 2:4], np.array([3.0, 4.0]) * (1 - shift / 5.0))
+    assert np.array_equal(moved[0, 1], obs[0, 1])  # no target (T* = H): unchanged
+    assert np.allclose(moved[0, 2, 2:4], 0.0)  # never past the herder
+    assert np.array_equal(moved[..., 4:], obs[..., 4:])

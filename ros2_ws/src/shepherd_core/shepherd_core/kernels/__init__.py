@@ -58,6 +58,7 @@ from shepherd_core.kernels.geometry import (
     signed_distance,
     surface_distance,
 )
+from shepherd_core.kernels.guard import guard_body, guard_herders
 from shepherd_core.kernels.idle import follow_idle, idle_command
 from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
 from shepherd_core.kernels.records import Drive, Force, Gathering, Motion, Sensing, Shape
@@ -69,6 +70,8 @@ __all__ = [
     "chi",
     "closest_obstacle",
     "follow_idle",
+    "guard_body",
+    "guard_herders",
     "idle_command",
     "metrics_start",
     "metrics_update",
