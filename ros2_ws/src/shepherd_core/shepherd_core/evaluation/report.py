@@ -77,6 +77,13 @@ def summary_markdown(report: dict[str, Any]) -> str:
                 else ""
             )
         )
+    if s.get("collision_guard", "none") != "none":
+        herd, prm = s.get("herding", {}), report["params"]
+        lines.append(
+            f"- collision guard: {s['collision_guard']} ("
+            + ", ".join(f"{k} {v:g}" for k, v in herd.items() if k.startswith("guard_"))
+            + f"); radii r_H {prm.get('herder_radius', 0):g}, r_T {prm.get('target_radius', 0):g} a.u."
+        )
     if s.get("tracking"):
         prm = report["params"]
         lines.append(
