@@ -47,8 +47,9 @@ def guard_settings(params: Params, herding: HerdingConfig | None) -> GuardSettin
 
 
 def guard_name(params: Params, herding: HerdingConfig | None) -> str:
-    """The guard that runs: ``herding.collision_guard`` resolved (``auto``: barrier with bodies)."""
-    return registry.resolve_guard(herding.collision_guard if herding is not None else registry.GUARD_AUTO, params)
+    """The guard that runs: ``herding.collision_guard`` resolved (``auto``: barrier with bodies);
+    ``none`` where ``herding`` is None (no herding settings: the paper's herders, as the idle rule)."""
+    return "none" if herding is None else registry.resolve_guard(herding.collision_guard, params)
 
 
 def body_observation(obs: np.ndarray, params: Params, herding: HerdingConfig | None) -> None:
@@ -86,8 +87,8 @@ def guard_commands(
     herders (B, N, 2) a.u. (axle centres), yaw (B, N) rad, targets (B, M, 2); ``active`` (B, N)
     the herders at work (None: all); ``guarded`` (B, N) those whose command is guarded (None: the
     active ones); ``tracking`` and ``direction`` (B, N) for unicycle herders. With the guard
-    ``none`` nothing is read or changed."""
-    apply = registry.guard_apply(herding.collision_guard if herding is not None else registry.GUARD_AUTO, params)
+    ``none``, or ``herding`` None (the paper's herders), nothing is read or changed."""
+    apply = None if herding is None else registry.guard_apply(herding.collision_guard, params)
     if apply is None:
         return commands
     apply(commands, herders, yaw, targets, params, herding, sensing_radius, active, guarded, tracking, direction)
