@@ -17,8 +17,6 @@ r_i + r_j apart. The tracked point follows the command exactly until omega_max s
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from shepherd_core import registry
@@ -190,4 +188,4 @@ def warm() -> None:
     guard_body(np.zeros(2), np.ones(2), t[0], np.full(4, 0.3), np.ones(4), np.zeros((4, 2)), np.zeros(4), 0.3, settings)
 
 
-__all__: list[Any] = ["guard_commands", "guard_group", "guard_settings", "guard_name", "barrier", "warm"]
+__all__ = ["barrier", "body_observation", "guard_commands", "guard_group", "guard_name", "guard_settings", "warm"]

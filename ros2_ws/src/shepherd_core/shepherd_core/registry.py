@@ -1,4 +1,4 @@
-"""The core's extension points: the driving controllers and the idle rules, by name.
+"""The core's extension points: the driving controllers, the idle rules and the collision guards, by name.
 
 Every CLI and node reads these tables (the evaluator, the herder node, the launcher, the
 agreement check, the studies, the stall diagnostic, the herding settings' validation), so a new
@@ -20,6 +20,10 @@ sensing_radius)``; it returns None (no state needed) or an object with
 (:func:`shepherd_core.selection.apply_idle_rule`) before ``apply`` reads it. Each row (b, j) of
 it belongs to herder j of episode b alone; ``apply`` gets it as a ninth argument. Rules without a
 factory (or whose factory returned None) are called with the first eight only, as before.
+
+A collision guard (:class:`GuardSpec`; herding.yaml's ``collision_guard``, ``auto`` resolving to
+``barrier`` with bodies and ``none`` without) changes the holonomic commands after the controller
+and the idle rule, before a unicycle's tracking (:func:`shepherd_core.guard.guard_commands`).
 """
 
 from __future__ import annotations
