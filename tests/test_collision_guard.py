@@ -187,3 +187,17 @@ def test_body_observation_moves_the_target_toward_the_herder_only_with_barrier()
     assert np.array_equal(moved[0, 1], obs[0, 1])  # no target (T* = H): unchanged
     assert np.allclose(moved[0, 2, 2:4], 0.0)  # never past the herder
     assert np.array_equal(moved[..., 4:], obs[..., 4:])
+
+
+@pytest.mark.ros
+def test_herder_node_and_run_main_pass_the_guard():
+    """run_main's --collision-guard reaches the herders as a herding-file override (collision_guard)."""
+    from shepherd_bringup.launcher import parse_args
+    from shepherd_herder.herder_node import HerderConfig, load_herding_config
+
+    assert parse_args(["--collision-guard", "barrier"]).collision_guard == "barrier"
+    cfg = HerderConfig("policy", "", "", 0.0, "", "", "events", 3.0, collision_guard="none")
+    assert load_herding_config(cfg).collision_guard == "none"
+    assert load_herding_config(HerderConfig("policy", "", "", 0.0, "", "", "events", 3.0)).collision_guard == "auto"
+    with pytest.raises(ParamsError, match="collision_guard"):
+        load_herding_config(HerderConfig("policy", "", "", 0.0, "", "", "events", 3.0, collision_guard="wall"))
