@@ -4,6 +4,7 @@
   geometry     rounded-rectangle obstacles: distance, force F_o, projection, closest obstacle
   selection    target selection (eq. 10) and the fused observation of every herder
   idle         the idle rules' kernels (goal rim, follow)
+  guard        the collision guard: barrier certificates, one exact 2-D QP per body
   dynamics     one step of herders and targets
   bodies       body radii: inflated obstacles, the targets' contact repulsion, the contact metrics
   unicycle     the exact (arc) step of unicycle herders (x, y, theta) under (v, omega)
@@ -64,6 +65,7 @@ from shepherd_core.kernels.geometry import (
     signed_distance,
     surface_distance,
 )
+from shepherd_core.kernels.guard import guard_body, guard_herders
 from shepherd_core.kernels.idle import follow_idle, idle_command
 from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
 from shepherd_core.kernels.records import Bodies, Drive, Force, Gathering, Motion, Sensing, Shape
@@ -75,6 +77,8 @@ __all__ = [
     "chi",
     "closest_obstacle",
     "follow_idle",
+    "guard_body",
+    "guard_herders",
     "idle_command",
     "metrics_start",
     "metrics_update",
@@ -163,10 +167,12 @@ def warm() -> list[str]:
     from shepherd_core.controllers import policy_kernel
 
     rules = registry.warm_idle_rules()
+    guards = registry.warm_guards()
     policy_kernel.warm()
     return [
         *(name for name in __all__ if name not in ("warm", "follow_idle")),
         *(f"idle rule {r}" for r in rules),
+        *(f"collision guard {g}" for g in guards),
         "policy_actions",
     ]
 
