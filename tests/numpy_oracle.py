@@ -9,6 +9,7 @@ Shapes and units as in the core modules: herders (B, N, 2), targets (B, M, 2), a
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Callable
 
 import numpy as np
@@ -16,8 +17,11 @@ import numpy as np
 from shepherd_core import portable_math as pm
 from shepherd_core import metrics
 from shepherd_core.geometry import Obstacles, norm
-from shepherd_core.params import Params
+from shepherd_core.kernels.records import drive_of
+from shepherd_core.params import Params, TrackingConfig
 from shepherd_core.sim import BatchSim
+from shepherd_core.target_robots import TargetRobots
+from shepherd_core.unicycle import track
 
 Controller = Callable[[np.ndarray], np.ndarray]
 
@@ -177,6 +181,72 @@ def step(
     return new_herders, new_targets
 
 
+def arc(pos: np.ndarray, theta: np.ndarray, v: np.ndarray, omega: np.ndarray, dt: float):
+    """Exact unicycle step under constant (v, omega): pos (..., 2), theta (...,) -> (pos', theta' in [-pi, pi))."""
+    half = 0.5 * omega * dt
+    nz = half != 0.0
+    sinc = np.where(nz, pm.sin(half) / np.where(nz, half, 1.0), 1.0)
+    chord = v * dt * sinc
+    mid = theta + half
+    out = np.empty(pos.shape)
+    out[..., 0] = pos[..., 0] + chord * pm.cos(mid)
+    out[..., 1] = pos[..., 1] + chord * pm.sin(mid)
+    return out, np.remainder(theta + omega * dt + np.pi, 2.0 * np.pi) - np.pi
+
+
+def step_robots(
+    herders: np.ndarray,
+    targets: np.ndarray,
+    commands: np.ndarray,
+    obstacles: Obstacles,
+    noise: np.ndarray,
+    params: Params,
+    yaw: np.ndarray,
+    robots: TargetRobots,
+    tracking: TrackingConfig,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`step` with unicycle herders (``params.herder_model``; commands (v, omega)) and/or robot
+    targets (``robots`` enabled; its state updated in place): on command steps (phase 0) each
+    target's driver tracks w = target_drift + noise_scale * xi by unicycle.track (point_offset),
+    and every step it moves along the arc of its held (v, omega). Returns (herders, targets, yaw)."""
+    dt = params.dt
+    rec = robots.record
+    if rec.enabled:
+        law = dataclasses.replace(tracking, law="point_offset")
+        cmd_rows = robots.phase == 0
+        nv = rec.noise_scale * noise
+        w = target_drift(herders, targets, obstacles, params) + nv
+        m = targets.shape[1]
+        direction = robots.direction[cmd_rows].reshape(-1)
+        vw = track(w[cmd_rows].reshape(-1, 2), robots.yaw[cmd_rows].reshape(-1), law, rec.v_max, rec.omega_max, direction)
+        robots.command[cmd_rows] = vw.reshape(-1, m, 2)
+        robots.noise[cmd_rows] = nv[cmd_rows]
+        robots.direction[cmd_rows] = direction.reshape(-1, m)
+        v = np.clip(robots.command[..., 0], -rec.v_max, rec.v_max)
+        om = np.clip(robots.command[..., 1], -rec.omega_max, rec.omega_max)
+        new_targets, robots.yaw[...] = arc(targets, robots.yaw, v, om, dt)
+        robots.phase[...] = (robots.phase + 1) % rec.period
+    else:
+        new_targets = targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(
+            herders, targets, obstacles, params
+        ) * dt
+    if params.unicycle:
+        drive = drive_of(params)
+        v = np.clip(commands[..., 0], -drive.v_max, drive.v_max)
+        om = np.clip(commands[..., 1], -drive.omega_max, drive.omega_max)
+        new_herders, new_yaw = arc(herders, yaw, v, om, drive.dt)
+    else:
+        new_herders, new_yaw = herders + herder_velocity(herders, commands, obstacles, params) * dt, yaw.copy()
+    new_herders, new_targets = (
+        project_outside(new_herders, obstacles, params),
+        project_outside(new_targets, obstacles, params),
+    )
+    a = params.arena_half_width
+    if a > 0:
+        new_herders, new_targets = np.clip(new_herders, -a, a), np.clip(new_targets, -a, a)
+    return new_herders, new_targets, new_yaw
+
+
 def _pairwise(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances (B, A, K) between a (B, A, 2) and b (B, K, 2)."""
     return norm(a[:, :, None, :] - b[:, None, :, :])
@@ -313,11 +383,16 @@ class OracleSim(BatchSim):
     ``sim`` must not be stepped elsewhere: its per-episode generators are used (and advanced) here.
     """
 
-    def __init__(self, sim: BatchSim) -> None:  # a copy of sim, not BatchSim.__init__
+    def __init__(self, sim: BatchSim, tracking: TrackingConfig | None = None) -> None:  # a copy, not __init__
+        from shepherd_core.params import load_tracking
+
+        self.tracking = load_tracking() if tracking is None else tracking
         self.__dict__.update(sim.__dict__)
         self.herders = sim.herders.copy()
         self.targets = sim.targets.copy()
         self.obstacles = Obstacles(sim.obstacles.centers.copy(), sim.obstacles.yaw.copy())
+        self.yaw = sim.yaw.copy()
+        self.target_robots = sim.target_robots.copy()
         self.metrics = MetricsTracker(self.size, self.herders.shape[1], self.params)
         self.metrics.start(self.targets)
 
@@ -328,9 +403,19 @@ class OracleSim(BatchSim):
         noise = np.stack([self.rngs[b].standard_normal(self.targets.shape[1:]) for b in idx])
         obstacles = Obstacles(self.obstacles.centers[idx], self.obstacles.yaw[idx])
         old = self.herders.copy()
-        self.herders[idx], self.targets[idx] = step(
-            self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params
-        )
+        if self.target_robots.enabled or self.params.unicycle:
+            r = self.target_robots
+            sub = TargetRobots(*(a[idx] for a in r.arrays), r.record)
+            self.herders[idx], self.targets[idx], self.yaw[idx] = step_robots(
+                self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params, self.yaw[idx], sub,
+                self.tracking,
+            )
+            for whole, part in zip(r.arrays, sub.arrays):
+                whole[idx] = part
+        else:
+            self.herders[idx], self.targets[idx] = step(
+                self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params
+            )
         active = np.zeros(self.size, dtype=bool)
         active[idx] = True
         self.metrics.update(old, self.herders, self.targets, active)

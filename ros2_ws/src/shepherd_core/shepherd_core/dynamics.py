@@ -15,6 +15,7 @@ from shepherd_core.geometry import Obstacles, as_points
 from shepherd_core.kernels.records import drive_of, force_of, gathering_of, motion_of, shape_of
 from shepherd_core.metrics import MetricsTracker
 from shepherd_core.params import Params
+from shepherd_core.target_robots import TargetRobots
 
 
 def saturate(v: np.ndarray, limit: float) -> np.ndarray:
@@ -64,10 +65,15 @@ def step_unicycle(
     noise: np.ndarray,
     params: Params,
     yaw: np.ndarray | None = None,
+    target_robots: TargetRobots | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`step` that also returns the herders' new headings (B, N) rad (``yaw`` None: zeros;
-    unchanged for holonomic herders)."""
+    unchanged for holonomic herders). ``target_robots``: robot targets' state
+    (``params.target_model: unicycle_robots``; :mod:`shepherd_core.target_robots`), updated in
+    place; None: point targets."""
     h = as_points(herders)
+    if target_robots is None:
+        target_robots = TargetRobots.points(h.shape[0], params)
     yaw = np.zeros(h.shape[:2]) if yaw is None else np.ascontiguousarray(yaw, dtype=float).reshape(h.shape[:2])
     return kernels.step(
         h,
@@ -80,6 +86,8 @@ def step_unicycle(
         shape_of(params),
         yaw,
         drive_of(params),
+        target_robots.arrays,
+        target_robots.record,
     )
 
 
@@ -96,6 +104,7 @@ def step_and_measure(
     params: Params,
     yaw: np.ndarray,
     out_yaw: np.ndarray,
+    target_robots: TargetRobots,
 ) -> None:
     """:func:`step` of the episodes in ``episodes`` (B,) bool into ``out_herders`` (B, N, 2) and
     ``out_targets`` (B, M, 2) (the other episodes are copied unchanged), and their metrics update
@@ -103,6 +112,7 @@ def step_and_measure(
 
     ``yaw`` (B, N) rad the herders' headings, their new ones into ``out_yaw`` (unchanged for
     holonomic herders; commands are (v, omega) for unicycles, see :func:`step`).
+    ``target_robots`` the robot targets' state (updated in place; disabled for points).
     All arrays are float64 C-contiguous over the whole batch; the outputs must not alias the inputs.
     """
     m = metrics
@@ -123,4 +133,6 @@ def step_and_measure(
         yaw,
         out_yaw,
         drive_of(params),
+        target_robots.arrays,
+        target_robots.record,
     )

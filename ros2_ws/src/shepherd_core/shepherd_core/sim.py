@@ -4,7 +4,9 @@ Episode ``b`` owns ``numpy.random.default_rng(seeds[b])``: it samples the episod
 scenario and then its noise, one draw per step, so a batch of B episodes reproduces B
 single-episode runs bit for bit. Shapes: herders (B, N, 2), targets (B, M, 2), herder headings
 ``yaw`` (B, N) rad (unicycle herders, ``Params.herder_model``; zeros for holonomic ones), drawn
-from a stream of their own (:func:`initial_headings`).
+from a stream of their own (:func:`initial_headings`). Robot targets
+(``Params.target_model: unicycle_robots``): their headings, held commands and command phase in
+``target_robots`` (:mod:`shepherd_core.target_robots`); they use the draw of every command step.
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ from shepherd_core import dynamics
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.hold import HoldTracker
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker
-from shepherd_core.params import Params, TrainingConfig
+from shepherd_core.params import Params, TrackingConfig, TrainingConfig
 from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h1t
+from shepherd_core.target_robots import TargetRobots
 
 
 HEADING_SALT = 0x7E4D1A6
@@ -45,7 +48,11 @@ class BatchSim:
         max_steps: int,
         headings: np.ndarray | None = None,
         hold_steps: int = 0,
+        tracking: TrackingConfig | None = None,
     ) -> None:
+        """``headings`` (B, N) the herders' initial headings (None: :func:`initial_headings` for
+        unicycles); ``tracking`` the point-offset law robot targets track with
+        (``params.target_model: unicycle_robots``; None: ``unicycle.yaml``)."""
         self.params = params
         self.seeds = list(seeds)
         self.rngs = list(rngs)
@@ -57,6 +64,8 @@ class BatchSim:
             headings = initial_headings(self.seeds, n) if params.unicycle else np.zeros((len(self.seeds), n))
         self.yaw = np.array(headings, dtype=float).reshape(self.herders.shape[:2])
         """(B, N) the herders' headings, rad in [-pi, pi] (0 for holonomic herders)."""
+        self.target_robots = TargetRobots.start(params, self.seeds, self.targets.shape[1], tracking)
+        """Robot targets' headings, held commands, noise, directions and phase (zero-size for points)."""
         centers = np.stack([s.obstacle_centers for s in scenarios]).astype(float)
         self.obstacles = Obstacles(centers, facing_yaw(centers))
         self.metrics = MetricsTracker(len(scenarios), self.herders.shape[1], params)
@@ -114,6 +123,13 @@ class BatchSim:
         return np.where(gathered, self.hold.done(self.metrics), self.metrics.steps >= self.max_steps)
 
     @property
+    def target_yaw(self) -> np.ndarray:
+        """(B, M) the targets' headings, rad: the robot targets' (a view), zeros for points."""
+        if self.target_robots.enabled:
+            return self.target_robots.yaw
+        return np.zeros(self.targets.shape[:2])
+
+    @property
     def chi(self) -> np.ndarray:
         return self.metrics.chi
 
@@ -155,6 +171,7 @@ class BatchSim:
             self.params,
             self.yaw,
             yaw,
+            self.target_robots,
         )
         self.herders[...] = herders
         self.targets[...] = targets

@@ -6,6 +6,7 @@
   idle         the idle rules' kernels (goal rim, follow)
   dynamics     one step of herders and targets
   unicycle     the exact (arc) step of unicycle herders (x, y, theta) under (v, omega)
+  robots       robot targets: the target law tracked by unicycles at the command rate
   metrics      chi, path length, t_g, and the fused closed-loop step
   records      the named-tuple parameter records every kernel takes (no long scalar lists)
 
@@ -59,7 +60,8 @@ from shepherd_core.kernels.geometry import (
 )
 from shepherd_core.kernels.idle import follow_idle, idle_command
 from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, step_measure
-from shepherd_core.kernels.records import Drive, Force, Gathering, Motion, Sensing, Shape
+from shepherd_core.kernels.records import Drive, Force, Gathering, Motion, Robots, Sensing, Shape
+from shepherd_core.kernels.robots import track as robot_track
 from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
 from shepherd_core.kernels.unicycle import unicycle_step
 
@@ -74,6 +76,7 @@ __all__ = [
     "observe",
     "obstacle_force",
     "project_outside",
+    "robot_track",
     "select_targets",
     "signed_distance",
     "step",
@@ -118,7 +121,10 @@ def warm() -> list[str]:
         observe(h, t, cen, oc, os, act, ep, sensing, shape, motion)
     idle_command(h, 5.0, 5.0, 0.01)
     yaw_h, drive = np.zeros((b, n)), Drive(True, 5.0, 2.0, 0.01)
-    step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive)
+    robots = Robots(True, 10, 1.0, 8.0, 2.84, 0.01, 0.5, True, 0.5, False)
+    tstate = (np.zeros((b, m)), np.zeros((b, m, 2)), np.zeros((b, m, 2)), np.ones((b, m)), np.zeros(b, dtype=np.int64))
+    step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive, tstate, robots)
+    robot_track(u[0], yaw_h[0], np.ones(n), robots)
     unicycle_step(np.zeros((n, 3)), u[0], drive)
     chi(t, 5.0)
     metrics_start(t, state, gathering)
@@ -142,6 +148,8 @@ def warm() -> list[str]:
         yaw_h,
         np.empty_like(yaw_h),
         drive,
+        tstate,
+        robots,
     )
     from shepherd_core import registry  # the idle rules' kernels (follow_idle, ...) and the policy's
     from shepherd_core.controllers import policy_kernel

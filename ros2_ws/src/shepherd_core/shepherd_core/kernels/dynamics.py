@@ -2,7 +2,10 @@
 
 ``motion`` a :class:`~.records.Motion`, ``force`` a :class:`~.records.Force`, ``shape`` a
 :class:`~.records.Shape`, ``drive`` a :class:`~.records.Drive` (holonomic or unicycle herders);
-``yaw`` (B, N) the herders' headings, rad.
+``yaw`` (B, N) the herders' headings, rad. Robot targets (``target_model: unicycle_robots``):
+``tstate`` = (target yaw (B, M) rad, held commands (B, M, 2), noise velocities (B, M, 2),
+driving directions (B, M), command phase (B,) int64) updated in place, and a
+:class:`~.records.Robots` (kernels.robots; disabled: the paper's points, the state untouched).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from numba import njit
 
 from shepherd_core.kernels.geometry import _force_soa, _project_soa, _signed_zero_fixup
 from shepherd_core.kernels.numeric import _clip
+from shepherd_core.kernels.robots import _robot_targets
 from shepherd_core.kernels.unicycle import _drive_soa
 
 
@@ -26,14 +30,16 @@ def _wall_soa(x, y, half_width):
 
 
 @njit(cache=True, error_model="numpy")
-def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose):
+def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose, tpose):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
     flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected.
     pose = (yaw (N,), out_yaw (N,), drive): holonomic herders (drive.unicycle False) keep their
     yaw; unicycles take u = (v, omega) and step exactly (kernels.unicycle), with no F_o.
     With walls (motion.arena_half_width a > 0) every agent ends the step clipped into the square
-    [-a, a]^2, after the obstacle projection."""
+    [-a, a]^2, after the obstacle projection. tpose = (target yaw (M,), command (M, 2), noise
+    (M, 2), direction (M,), phase (1,), robots): with robots.enabled the targets are unicycle
+    robots (kernels.robots), their state updated in place."""
     beta, diffusion, lam, vh, vt, dt, arena = motion
     n = h.shape[0]
     m = t.shape[0]
@@ -64,10 +70,14 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
     else:
         fx[:] = 0.0
         fy[:] = 0.0
-    c_noise = math.sqrt(2.0 * diffusion * dt)
-    for i in range(m):
-        tx[i] = tx[i] + c_noise * noise[i, 0] + _clip(beta * ax[i] + fx[i], vt) * dt
-        ty[i] = ty[i] + c_noise * noise[i, 1] + _clip(beta * ay[i] + fy[i], vt) * dt
+    robots = tpose[5]
+    if robots.enabled:
+        _robot_targets(tx, ty, ax, ay, fx, fy, noise, tpose[:5], robots, motion)
+    else:
+        c_noise = math.sqrt(2.0 * diffusion * dt)
+        for i in range(m):
+            tx[i] = tx[i] + c_noise * noise[i, 0] + _clip(beta * ax[i] + fx[i], vt) * dt
+            ty[i] = ty[i] + c_noise * noise[i, 1] + _clip(beta * ay[i] + fy[i], vt) * dt
     found_t = False
     found_h = False
     if ncen > 0:
@@ -117,9 +127,11 @@ def step_scratch(herders, targets):
 
 
 @njit(cache=True, error_model="numpy")
-def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive):
+def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive, tstate, robots):
     """numpy_oracle.step: returns new herders (B, N, 2), new targets (B, M, 2) and the herders'
-    new headings (B, N) (``yaw`` unchanged for holonomic herders; see _step_episode)."""
+    new headings (B, N) (``yaw`` unchanged for holonomic herders; see _step_episode); robot
+    targets' ``tstate`` (module doc) updated in place."""
+    tyaw, tcmd, tnoise, tdir, tphase = tstate
     nb = herders.shape[0]
     out_h = np.empty(herders.shape)
     out_t = np.empty(targets.shape)
@@ -143,6 +155,7 @@ def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, 
             flag_t[b],
             work[b],
             (yaw[b], out_yaw[b], drive),
+            (tyaw[b], tcmd[b], tnoise[b], tdir[b], tphase[b : b + 1], robots),
         )
     all_eps = np.ones(nb, dtype=np.bool_)
     _signed_zero_fixup(out_h, flag_h, all_eps, found_h)

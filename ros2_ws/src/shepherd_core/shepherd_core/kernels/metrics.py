@@ -94,12 +94,16 @@ def _step_measure(
     yaw,
     out_yaw,
     drive,
+    tstate,
+    robots,
 ):
     """numpy_oracle.BatchSim.step (dynamics + metrics): episodes in ep_mask advance into out_h/out_t (others are
     copied unchanged) and their metrics are updated in place (``state``, see metrics_start).
     yaw (B, N) rad -> out_yaw (B, N): the herders' headings (``drive`` a Drive: holonomic herders
-    keep theirs). out_* must not alias inputs."""
+    keep theirs). Robot targets: ``tstate`` and ``robots`` as in kernels.dynamics, updated in place
+    for the episodes in ep_mask. out_* must not alias inputs."""
     nb = herders.shape[0]
+    tyaw, tcmd, tnoise, tdir, tphase = tstate
     flag_h, flag_t, found_h, found_t, work = step_scratch(herders, targets)
     for b in prange(nb):
         if ep_mask[b]:
@@ -120,6 +124,7 @@ def _step_measure(
                 flag_t[b],
                 work[b],
                 (yaw[b], out_yaw[b], drive),
+                (tyaw[b], tcmd[b], tnoise[b], tdir[b], tphase[b : b + 1], robots),
             )
             found_h[b] = fh
             found_t[b] = ft

@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from shepherd_core.params import Params
+from shepherd_core.params import Params, TrackingConfig
 
 
 class Shape(NamedTuple):
@@ -54,6 +54,25 @@ class Drive(NamedTuple):
     dt: float
 
 
+class Robots(NamedTuple):
+    """Robot targets (``target_model: unicycle_robots``, kernels.robots): ``enabled`` (False: the
+    paper's points), the command period in steps (>= 1), the noise velocity per standard normal
+    (a.u./s), the unicycle's limits v_max (a.u./s) and omega_max (rad/s of the policy's time), the
+    step dt (s) and the point-offset law's settings (offset a.u., reverse, its hysteresis,
+    slow_on_turn; ``unicycle.yaml``)."""
+
+    enabled: bool
+    period: int
+    noise_scale: float
+    v_max: float
+    omega_max: float
+    dt: float
+    offset: float
+    reverse: bool
+    hysteresis: float
+    slow_on_turn: bool
+
+
 class Sensing(NamedTuple):
     """What a herder sees: the goal radius rho_G, its sensing radius xi (a.u.) and whether xi applies."""
 
@@ -93,6 +112,37 @@ def motion_of(params: Params) -> Motion:
 
 def drive_of(params: Params) -> Drive:
     return Drive(bool(params.unicycle), float(params.unicycle_v_max), float(params.omega_max), float(params.dt))
+
+
+def command_period(params: Params) -> int:
+    """The robot targets' command period in steps: 1 / target_command_rate s of lab time, i.e.
+    that / time_scale s of the policy's time, over dt, rounded to a whole number of steps >= 1."""
+    period = 1.0 / (float(params.target_command_rate) * float(params.time_scale))
+    return max(1, int(round(period / float(params.dt))))
+
+
+def robots_of(params: Params, tracking: TrackingConfig | None) -> Robots:
+    """The robot targets' record; ``tracking`` the point-offset law's settings (the herders',
+    ``unicycle.yaml``; only its offset, reverse, reverse_hysteresis and slow_on_turn are used).
+    Points (``target_model: points``) or tracking None: a disabled record.
+    The noise velocity is target_noise_gain x sqrt(2 D / T_c), T_c = period x dt (policy s): held
+    over T_c it is a random walk of diffusion D (x gain^2) for a point."""
+    period = command_period(params)
+    if not params.robot_targets or tracking is None:
+        return Robots(False, period, 0.0, 0.0, 0.0, float(params.dt), 1.0, False, 0.0, False)
+    t_c = period * float(params.dt)
+    return Robots(
+        True,
+        period,
+        float(params.target_noise_gain) * float(np.sqrt(2.0 * float(params.diffusion) / t_c)),
+        float(params.unicycle_v_max),
+        float(params.policy_omega_max),
+        float(params.dt),
+        float(tracking.offset),
+        bool(tracking.reverse),
+        float(tracking.reverse_hysteresis),
+        bool(tracking.slow_on_turn),
+    )
 
 
 def sensing_of(params: Params, sensing_radius: float | None) -> Sensing:
