@@ -206,30 +206,35 @@ def step_robots(
     tracking: TrackingConfig,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """:func:`step` with unicycle herders (``params.herder_model``; commands (v, omega)) and/or robot
-    targets (``robots`` enabled; its state updated in place): on command steps (phase 0) each
-    target's driver tracks w = target_drift + noise_scale * xi by unicycle.track (point_offset),
-    and every step it moves along the arc of its held (v, omega). Returns (herders, targets, yaw)."""
+    targets (``robots`` enabled; its state updated in place): the noise velocity noise_scale * xi
+    is drawn at phase 0 and held; on command steps (phase % period 0) each target's driver tracks
+    w = target_drift + noise by unicycle.track (point_offset), and every step it moves along the
+    arc of its held (v, omega). Returns (herders, targets, yaw)."""
     dt = params.dt
     rec = robots.record
     if rec.enabled:
         law = dataclasses.replace(tracking, law="point_offset")
-        cmd_rows = robots.phase == 0
-        nv = rec.noise_scale * noise
-        w = target_drift(herders, targets, obstacles, params) + nv
+        draw_rows = robots.phase == 0
+        robots.noise[draw_rows] = (rec.noise_scale * noise)[draw_rows]
+        cmd_rows = robots.phase % rec.period == 0
+        w = target_drift(herders, targets, obstacles, params) + robots.noise
         m = targets.shape[1]
         direction = robots.direction[cmd_rows].reshape(-1)
-        vw = track(w[cmd_rows].reshape(-1, 2), robots.yaw[cmd_rows].reshape(-1), law, rec.v_max, rec.omega_max, direction)
+        vw = track(
+            w[cmd_rows].reshape(-1, 2), robots.yaw[cmd_rows].reshape(-1), law, rec.v_max, rec.omega_max, direction
+        )
         robots.command[cmd_rows] = vw.reshape(-1, m, 2)
-        robots.noise[cmd_rows] = nv[cmd_rows]
         robots.direction[cmd_rows] = direction.reshape(-1, m)
         v = np.clip(robots.command[..., 0], -rec.v_max, rec.v_max)
         om = np.clip(robots.command[..., 1], -rec.omega_max, rec.omega_max)
         new_targets, robots.yaw[...] = arc(targets, robots.yaw, v, om, dt)
-        robots.phase[...] = (robots.phase + 1) % rec.period
+        robots.phase[...] = (robots.phase + 1) % rec.noise_period
     else:
-        new_targets = targets + np.sqrt(2.0 * params.diffusion * dt) * noise + target_drift(
-            herders, targets, obstacles, params
-        ) * dt
+        new_targets = (
+            targets
+            + np.sqrt(2.0 * params.diffusion * dt) * noise
+            + target_drift(herders, targets, obstacles, params) * dt
+        )
     if params.unicycle:
         drive = drive_of(params)
         v = np.clip(commands[..., 0], -drive.v_max, drive.v_max)
@@ -407,7 +412,14 @@ class OracleSim(BatchSim):
             r = self.target_robots
             sub = TargetRobots(*(a[idx] for a in r.arrays), r.record)
             self.herders[idx], self.targets[idx], self.yaw[idx] = step_robots(
-                self.herders[idx], self.targets[idx], commands, obstacles, noise, self.params, self.yaw[idx], sub,
+                self.herders[idx],
+                self.targets[idx],
+                commands,
+                obstacles,
+                noise,
+                self.params,
+                self.yaw[idx],
+                sub,
                 self.tracking,
             )
             for whole, part in zip(r.arrays, sub.arrays):

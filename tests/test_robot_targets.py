@@ -12,7 +12,7 @@ import pytest
 import numpy_oracle as O
 from shepherd_core import dynamics, kernels
 from shepherd_core.controllers.vortex import VortexController
-from shepherd_core.kernels.records import command_period, robots_of
+from shepherd_core.kernels.records import command_period, noise_period, robots_of
 from shepherd_core.params import load_tracking
 from shepherd_core.selection import herder_commands
 from shepherd_core.sim import BatchSim
@@ -49,6 +49,7 @@ def test_numba_tracking_equals_unicycle_track(robots, reverse, hysteresis, slow)
 def test_command_period_and_noise_scale(robots):
     assert command_period(robots) == 10  # 10 Hz of lab time at dt = 0.01 s, k = 1
     assert command_period(robots.replace(time_scale=4.0)) == 2 and command_period(robots.replace(time_scale=11.0)) == 1
+    assert [noise_period(robots.replace(time_scale=k)) for k in (1.0, 3.0, 4.0, 11.0, 30.0)] == [10, 9, 10, 10, 10]
     rec = robots_of(robots, load_tracking())
     assert rec.enabled and rec.noise_scale == pytest.approx(robots.target_noise_gain * np.sqrt(2 * 0.1 / 0.1))
     assert not robots_of(robots.replace(target_model="points"), load_tracking()).enabled
@@ -58,26 +59,42 @@ def _free_sim(params, seeds, m, steps=50):
     return BatchSim.sample(params, 1, m, 0, seeds, max_steps=steps)
 
 
-def test_zero_order_hold_over_the_command_period(robots):
-    """(v, omega) changes only on command steps (every 10th at k = 1); the held noise velocity is
-    noise_scale x the draw of that step; headings start from their own stream."""
-    sim = _free_sim(robots, [0, 1], 20)
+@pytest.mark.parametrize("k, period, every", [(1.0, 10, 10), (4.0, 2, 10), (11.0, 1, 10)])
+def test_zero_order_hold_over_the_command_period(robots, k, period, every):
+    """(v, omega) changes only on command steps (every 1 / (10 Hz x k) s), the noise velocity only
+    every 0.1 s of policy time (noise_scale x the draw of that step); headings from their own
+    stream; the rng streams and the initial positions are the point episode's."""
+    p = robots.replace(time_scale=k)
+    rec = robots_of(p, load_tracking())
+    assert (rec.period, rec.noise_period) == (period, every)
+    sim = _free_sim(p, [0, 1], 20)
+    point = _free_sim(p.replace(target_model="points"), [0, 1], 20)
+    same(sim.targets, point.targets, "initial positions")
     sim.herders[...] = 1e6  # no herder in reach
     same(sim.target_robots.yaw, initial_target_headings([0, 1], 20), "headings")
-    history = []
-    point = _free_sim(robots.replace(target_model="points"), [0, 1], 20)
-    for k in range(35):
+    commands, noises = [], []
+    for step in range(35):
         sim.step(np.zeros((2, 1, 2)))
         point.step(np.zeros((2, 1, 2)))
-        history.append(sim.target_robots.command.copy())
-        assert sim.target_robots.phase.tolist() == [(k + 1) % 10] * 2
-    for k in range(1, 35):
-        changed = not np.array_equal(history[k], history[k - 1])
-        assert changed == (k % 10 == 0), k
-    assert (np.abs(history[0][..., 1]) > 0).all()
-    # the positions and the rng streams are the point episode's: same draws taken
-    for b in range(2):
+        commands.append(sim.target_robots.command.copy())
+        noises.append(sim.target_robots.noise.copy())
+        assert sim.target_robots.phase.tolist() == [(step + 1) % every] * 2
+    for step in range(1, 35):
+        assert (not np.array_equal(commands[step], commands[step - 1])) == (step % period == 0), step
+        assert (not np.array_equal(noises[step], noises[step - 1])) == (step % every == 0), step
+    for b in range(2):  # the same draws were taken
         same(sim.rngs[b].standard_normal(3), point.rngs[b].standard_normal(3), "rng stream")
+
+
+def test_noise_is_the_draw_of_its_step(robots):
+    """The held noise velocity is noise_scale x the standard normal the episode drew at its step."""
+    sim = _free_sim(robots, [3], 5)
+    twin = _free_sim(robots, [3], 5)
+    for step in range(12):
+        xi = twin.rngs[0].standard_normal((5, 2))
+        sim.step(np.zeros((1, 1, 2)))
+        if step % 10 == 0:
+            same(sim.target_robots.noise[0], sim.target_robots.record.noise_scale * xi, f"noise step {step}")
 
 
 def test_robot_targets_step_equals_oracle(robots):
@@ -132,8 +149,11 @@ def test_points_unchanged(params):
     assert sim.target_yaw.shape == (2, 10) and not sim.target_yaw.any()
 
 
-def test_free_robots_diffuse_at_D(robots):
-    """The calibrated noise gain: free robots' MSD slope / 4 is within 10% of D (k = 1), seeded."""
-    fit = measure_diffusion(robots, num_robots=600, duration=20.0, fit_from=4.0, seed=0, groups=10)
+@pytest.mark.parametrize("k, gain", [(1.0, None), (11.0, 1.23)])
+def test_free_robots_diffuse_at_D(robots, k, gain):
+    """The calibrated noise gain (shepherd.yaml's at k = 1, a Burger's 1.23 at k = 11): free robots'
+    MSD slope / 4 is within 10% of D on 1000 robots over 30 s, seeded (deterministic)."""
+    p = robots.replace(time_scale=k) if gain is None else robots.replace(time_scale=k, target_noise_gain=gain)
+    fit = measure_diffusion(p, num_robots=1000, duration=30.0, fit_from=5.0, seed=0, groups=10)
     assert abs(fit.diffusion / robots.diffusion - 1.0) < 0.1, fit
     assert fit.stderr / robots.diffusion < 0.05, fit

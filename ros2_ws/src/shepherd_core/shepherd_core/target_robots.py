@@ -78,7 +78,7 @@ class TargetRobots:
     def points(cls, num_episodes: int, params: Params | None = None) -> "TargetRobots":
         """The paper's point targets: zero-size state, a disabled record (kernels untouched)."""
         b = num_episodes
-        record = Robots(False, 1, 0.0, 0.0, 0.0, 0.01, 1.0, False, 0.0, False)
+        record = Robots(False, 1, 1, 0.0, 0.0, 0.0, 0.01, 1.0, False, 0.0, False)
         if params is not None:
             record = robots_of(params.replace(target_model="points"), None)
         return cls(

@@ -81,10 +81,13 @@ target_radius: 0.0
 contact_gain: 20.0        # 1/s: the contact repulsion's speed per a.u. of overlap of the margin
 contact_margin: 0.1       # a.u. beyond r_i + r_j where the contact repulsion starts
 # Targets: points (the paper's diffusing points) or unicycle_robots (differential-drive robots
-# that track the target law's velocity, diffusion included, through the point-offset law, with
-# the herders' v_max and omega_max, commanded at target_command_rate Hz of lab time; the noise is
-# held over each command period and scaled by target_noise_gain so that the robots' effective
-# diffusion matches D).
+# that track the target law's velocity, diffusion included, through the herders' point-offset law
+# (unicycle.yaml) and limits (v_max, omega_max x time_scale), commanded at target_command_rate Hz
+# of lab time and held in between; kernels/robots.py). The noise velocity
+# target_noise_gain x sqrt(2 D / T_n) x xi is held over T_n = 1 / target_command_rate s of the
+# policy's time (the same at every k) and scaled so that the robots' effective diffusion matches D.
+# The gain depends on k (the robot's turn rate in the policy's time): 1.44 gives D within 3% at
+# k = 1, a Burger at k = 11 needs 1.23 (python -m shepherd_core.studies.robot_diffusion --calibrate).
 target_model: points
 target_command_rate: 10.0 # Hz of lab time
-target_noise_gain: 1.0
+target_noise_gain: 1.44

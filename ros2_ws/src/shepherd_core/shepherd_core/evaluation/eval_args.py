@@ -97,12 +97,12 @@ def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
     )
 
 
-LAB_FLAGS = ("time_scale", "herder_radius", "target_radius", "target_model")
+LAB_FLAGS = ("time_scale", "herder_radius", "target_radius", "target_model", "target_noise_gain")
 
 
 def add_lab_args(parser: argparse.ArgumentParser) -> None:
-    """--time-scale, --herder-radius, --target-radius, --target-model: the lab keys of shepherd.yaml
-    (default: the file's; docs/real-robots.md)."""
+    """--time-scale, --herder-radius, --target-radius, --target-model, --target-noise-gain: the lab
+    keys of shepherd.yaml (default: the file's; docs/real-robots.md)."""
     parser.add_argument(
         "--time-scale", type=float, default=None, help="k >= 1: lab time = k x the policy's time (default 1)"
     )
@@ -113,6 +113,12 @@ def add_lab_args(parser: argparse.ArgumentParser) -> None:
         choices=("points", "unicycle_robots"),
         default=None,
         help="targets: the paper's diffusing points or unicycle robots tracking the target law (default points)",
+    )
+    parser.add_argument(
+        "--target-noise-gain",
+        type=float,
+        default=None,
+        help="robot targets' noise gain (default shepherd.yaml's, calibrated at k = 1; a Burger's k = 11: 1.23)",
     )
 
 

@@ -121,7 +121,7 @@ def warm() -> list[str]:
         observe(h, t, cen, oc, os, act, ep, sensing, shape, motion)
     idle_command(h, 5.0, 5.0, 0.01)
     yaw_h, drive = np.zeros((b, n)), Drive(True, 5.0, 2.0, 0.01)
-    robots = Robots(True, 10, 1.0, 8.0, 2.84, 0.01, 0.5, True, 0.5, False)
+    robots = Robots(True, 2, 10, 1.0, 8.0, 2.84, 0.01, 0.5, True, 0.5, False)
     tstate = (np.zeros((b, m)), np.zeros((b, m, 2)), np.zeros((b, m, 2)), np.ones((b, m)), np.zeros(b, dtype=np.int64))
     step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive, tstate, robots)
     robot_track(u[0], yaw_h[0], np.ones(n), robots)

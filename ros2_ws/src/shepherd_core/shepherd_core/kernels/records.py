@@ -56,13 +56,15 @@ class Drive(NamedTuple):
 
 class Robots(NamedTuple):
     """Robot targets (``target_model: unicycle_robots``, kernels.robots): ``enabled`` (False: the
-    paper's points), the command period in steps (>= 1), the noise velocity per standard normal
-    (a.u./s), the unicycle's limits v_max (a.u./s) and omega_max (rad/s of the policy's time), the
-    step dt (s) and the point-offset law's settings (offset a.u., reverse, its hysteresis,
-    slow_on_turn; ``unicycle.yaml``)."""
+    paper's points), the command period in steps (>= 1), the noise period in steps (a whole
+    number of command periods), the noise velocity per standard normal (a.u./s), the unicycle's
+    limits v_max (a.u./s) and omega_max (rad/s of the policy's time), the step dt (s) and the
+    point-offset law's settings (offset a.u., reverse, its hysteresis, slow_on_turn;
+    ``unicycle.yaml``)."""
 
     enabled: bool
     period: int
+    noise_period: int
     noise_scale: float
     v_max: float
     omega_max: float
@@ -121,19 +123,31 @@ def command_period(params: Params) -> int:
     return max(1, int(round(period / float(params.dt))))
 
 
+def noise_period(params: Params) -> int:
+    """The robot targets' noise period in steps: 1 / target_command_rate s of the policy's time
+    (the command period at time_scale 1), as a whole number >= 1 of command periods. The noise
+    is part of the problem the policy solves, so its correlation time is the same at every k;
+    the command period (a lab property) shortens with k and the driver tracks it better."""
+    period = command_period(params)
+    steps = 1.0 / (float(params.target_command_rate) * float(params.dt))
+    return period * max(1, int(round(steps / period)))
+
+
 def robots_of(params: Params, tracking: TrackingConfig | None) -> Robots:
     """The robot targets' record; ``tracking`` the point-offset law's settings (the herders',
     ``unicycle.yaml``; only its offset, reverse, reverse_hysteresis and slow_on_turn are used).
     Points (``target_model: points``) or tracking None: a disabled record.
-    The noise velocity is target_noise_gain x sqrt(2 D / T_c), T_c = period x dt (policy s): held
-    over T_c it is a random walk of diffusion D (x gain^2) for a point."""
+    The noise velocity is target_noise_gain x sqrt(2 D / T_n), T_n = noise_period x dt (policy
+    s): held over T_n it is a random walk of diffusion D (x gain^2) for a point."""
     period = command_period(params)
+    every = noise_period(params)
     if not params.robot_targets or tracking is None:
-        return Robots(False, period, 0.0, 0.0, 0.0, float(params.dt), 1.0, False, 0.0, False)
-    t_c = period * float(params.dt)
+        return Robots(False, period, every, 0.0, 0.0, 0.0, float(params.dt), 1.0, False, 0.0, False)
+    t_c = every * float(params.dt)
     return Robots(
         True,
         period,
+        every,
         float(params.target_noise_gain) * float(np.sqrt(2.0 * float(params.diffusion) / t_c)),
         float(params.unicycle_v_max),
         float(params.policy_omega_max),

@@ -1,18 +1,20 @@
 """Robot targets (``target_model: unicycle_robots``): unicycle targets driven by the target law.
 
 ``robots`` a :class:`~.records.Robots`. Each target is a unicycle (x, y, theta). Its driver runs
-at the command rate: every ``robots.period`` steps (the command step, phase 0) it takes the
-target law's velocity w = {beta sum (lambda - d) d/|d| + F_o}_{v_T} + n (a.u./s; the
-deterministic part is the point model's, n the noise velocity ``robots.noise_scale`` x xi, xi
-the step's standard normal draw) and turns it into (v, omega) by the herders' point-offset
+at the command rate: every ``robots.period`` steps (a command step) it takes the target law's
+velocity w = {beta sum (lambda - d) d/|d| + F_o}_{v_T} + n (a.u./s; the deterministic part is
+the point model's, n the noise velocity) and turns it into (v, omega) by the herders' point-offset
 tracking law (:func:`_track`, the numba port of :func:`shepherd_core.unicycle.track` with
 ``law: point_offset``); between command steps (v, omega) is held (zero-order hold) and the
-robot moves along the exact arc (:func:`~.unicycle._arc`). The caller projects the new positions
-out of obstacles and onto the walls, as for every agent (headings are kept).
+robot moves along the exact arc (:func:`~.unicycle._arc`). The noise velocity
+n = ``robots.noise_scale`` x xi, xi the standard normal draw of the step, is drawn anew every
+``robots.noise_period`` steps (a whole number of command periods; phase 0) and held in between.
+The caller projects the new positions out of obstacles and onto the walls, as for every agent
+(headings are kept).
 
 The per-episode state ``tstate`` = (yaw (M,) rad, command (M, 2) the held (v a.u./s, omega
-rad/s), noise (M, 2) the noise velocity of the last command step a.u./s, direction (M,) +-1
-each driver's driving direction, phase (1,) int64 the step within the command period), updated
+rad/s), noise (M, 2) the held noise velocity a.u./s, direction (M,) +-1 each driver's
+driving direction, phase (1,) int64 the step within the noise period), updated
 in place.
 """
 
@@ -74,20 +76,20 @@ def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
     """Step the robot targets of one episode in place: tx, ty (M,) a.u. (positions at the start of
     the step -> after the arc, before projection); ax, ay (M,) the herder repulsion sums and
     fx, fy (M,) F_o at the start positions (see dynamics._step_episode); noise (M, 2) the step's
-    standard normals (used on command steps only); tstate and robots as in the module doc."""
+    standard normals (used at phase 0 only); tstate and robots as in the module doc."""
     yaw, command, held_noise, direction, phase = tstate
     beta, vt = motion.beta, motion.target_speed
     if phase[0] == 0:
         for i in range(tx.shape[0]):
-            nx = robots.noise_scale * noise[i, 0]
-            ny = robots.noise_scale * noise[i, 1]
-            held_noise[i, 0] = nx
-            held_noise[i, 1] = ny
-            wx = _clip(beta * ax[i] + fx[i], vt) + nx
-            wy = _clip(beta * ay[i] + fy[i], vt) + ny
+            held_noise[i, 0] = robots.noise_scale * noise[i, 0]
+            held_noise[i, 1] = robots.noise_scale * noise[i, 1]
+    if phase[0] % robots.period == 0:
+        for i in range(tx.shape[0]):
+            wx = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
+            wy = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
             command[i, 0], command[i, 1], direction[i] = _track(wx, wy, yaw[i], direction[i], robots)
     for i in range(tx.shape[0]):
         v = _clip(command[i, 0], robots.v_max)
         w = _clip(command[i, 1], robots.omega_max)
         tx[i], ty[i], yaw[i] = _arc(tx[i], ty[i], yaw[i], v, w, robots.dt)
-    phase[0] = (phase[0] + 1) % robots.period
+    phase[0] = (phase[0] + 1) % robots.noise_period

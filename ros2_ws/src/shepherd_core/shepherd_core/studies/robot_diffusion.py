@@ -1,8 +1,9 @@
 """The effective diffusion of free robot targets (``target_model: unicycle_robots``).
 
-A robot target's driver holds a noise velocity over each command period T_c and tracks it with
-the herders' point-offset law under v_max and omega_max: a coloured noise that the robot follows
-only in part. This measures the diffusion coefficient it shows: free robots (one herder far out
+A robot target's driver holds a noise velocity over each noise period T_n (1 / target_command_rate
+s of the policy's time, kernels.records.noise_period) and tracks it, at the command rate, with the
+herders' point-offset law under v_max and omega_max: a coloured noise that the robot follows only
+in part. This measures the diffusion coefficient it shows: free robots (one herder far out
 of reach, no obstacles, no walls), their mean squared displacement MSD(t) = <|x(t) - x(0)|^2>
 fitted by 4 D t + c over t >= ``fit_from`` s (policy time, >> T_c and the heading's memory); the
 robots are split into ``groups`` groups fitted apart, D their mean and its standard error
@@ -10,7 +11,15 @@ std / sqrt(groups). ``target_noise_gain`` in shepherd.yaml is calibrated with it
 ``--points``, gives D by construction: a check of the method).
 
     python -m shepherd_core.studies.robot_diffusion --time-scale 1 11 --robots 4000 --duration 60 \\
-        --out runs/robot_diffusion/robot_diffusion.json
+        --points --out runs/robot_diffusion/robot_diffusion.json
+    python -m shepherd_core.studies.robot_diffusion --time-scale 11 --calibrate  # the gain for k = 11
+
+Measured (4000 robots, 60 s, fit over 10..60 s): the robot's D is k-dependent, through its turn
+rate in the policy's time (k x omega_max) and its command period. At gain 1 it is 0.50 D at k = 1
+(2.84 rad/s cannot follow a noise that turns every 0.1 s) and 0.66 D at k = 11 (the reversing
+point-offset law loses part of the displacement where it flips between front and back):
+target_noise_gain 1.44 (shepherd.yaml) gives D within 3% at k = 1, 1.23 at k = 11 (a Burger at
+0.3 m/a.u.).
 """
 
 from __future__ import annotations
@@ -75,7 +84,12 @@ def msd(params: Params, num_robots: int, duration: float, seed: int, every: int 
 
 
 def measure_diffusion(
-    params: Params, num_robots: int = 4000, duration: float = 60.0, fit_from: float = 10.0, seed: int = 0, groups: int = 20
+    params: Params,
+    num_robots: int = 4000,
+    duration: float = 60.0,
+    fit_from: float = 10.0,
+    seed: int = 0,
+    groups: int = 20,
 ) -> DiffusionFit:
     """D of free robots (module doc): ``params`` as given (target_model, time_scale, gain)."""
     from shepherd_core.kernels.records import command_period
@@ -102,8 +116,22 @@ def measure_diffusion(
     )
 
 
+def calibrate(params: Params, iterations: int = 3, **measure: float) -> tuple[float, DiffusionFit]:
+    """The target_noise_gain at which free robots diffuse at D under ``params`` (time_scale,
+    command rate, tracking): g <- g sqrt(D / D_measured), ``iterations`` times from ``params``'
+    gain (D is close to proportional to g^2 below the speed limits); returns (g, the last fit at g)."""
+    gain = float(params.target_noise_gain)
+    fit = measure_diffusion(params, **measure)
+    for _ in range(iterations):
+        gain = gain * float(np.sqrt(params.diffusion / fit.diffusion))
+        fit = measure_diffusion(params.replace(target_noise_gain=gain), **measure)
+    return gain, fit
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m shepherd_core.studies.robot_diffusion", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m shepherd_core.studies.robot_diffusion", description=__doc__.split("\n")[0]
+    )
     parser.add_argument("--time-scale", type=float, nargs="+", default=[1.0], help="time scales k to measure at")
     parser.add_argument("--robots", type=int, default=4000)
     parser.add_argument("--duration", type=float, default=60.0, help="s of policy time")
@@ -112,6 +140,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--groups", type=int, default=20)
     parser.add_argument("--gain", type=float, default=None, help="target_noise_gain (default: shepherd.yaml's)")
     parser.add_argument("--points", action="store_true", help="also measure point targets (the method's check)")
+    parser.add_argument("--calibrate", action="store_true", help="find the gain that gives D at each k (3 iterations)")
     parser.add_argument("--out", type=Path, default=None, help="JSON of the fits")
     args = parser.parse_args(argv)
     base = load_params(target_model="unicycle_robots")
@@ -121,9 +150,18 @@ def main(argv: list[str] | None = None) -> int:
     for k in args.time_scale:
         models = ("unicycle_robots", "points") if args.points else ("unicycle_robots",)
         for model in models:
-            fit = measure_diffusion(
-                base.replace(time_scale=k, target_model=model), args.robots, args.duration, args.fit_from, args.seed, args.groups
+            params = base.replace(time_scale=k, target_model=model)
+            measure = dict(
+                num_robots=args.robots,
+                duration=args.duration,
+                fit_from=args.fit_from,
+                seed=args.seed,
+                groups=args.groups,
             )
+            if args.calibrate and model != "points":
+                fit = calibrate(params, **measure)[1]
+            else:
+                fit = measure_diffusion(params, **measure)
             fits.append(fit)
             print(
                 f"{model:16s} k={k:g} gain={fit.noise_gain:.4f} period={fit.period} steps: D = {fit.diffusion:.5f} "
