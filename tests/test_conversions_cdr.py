@@ -22,6 +22,7 @@ def random_state(rng, n, m, frame="world"):
         targets=rng.normal(scale=20, size=(m, 2)),
         chi=float(rng.random()),
         herder_yaw=rng.uniform(-3.2, 3.2, size=n) if rng.random() < 0.5 else None,
+        target_yaw=rng.uniform(-3.2, 3.2, size=m) if m and rng.random() < 0.5 else None,
     )
 
 
@@ -40,6 +41,17 @@ def test_swarm_state_bytes_read_like_the_message(n, m, frame):
         a, b = getattr(got, field), getattr(want, field)
         assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
     assert np.array_equal(got.yaw(), want.yaw()) and np.array_equal(got.yaw(), state.yaw())
+    for a in (got.target_yaw, want.target_yaw):  # robot targets' headings, None for points
+        assert (a is None) == (state.target_yaw is None) and (a is None or np.array_equal(a, state.target_yaw))
+
+
+def test_swarm_state_bytes_from_before_the_target_yaw_field_read_without_it():
+    """A SwarmState serialized before target_yaw existed (the bytes up to chi) reads as points."""
+    state = random_state(np.random.default_rng(5), 4, 6)
+    data = conversions.swarm_state_cdr(state)
+    old = data[: len(data) - 4 - (0 if state.target_yaw is None else 8 * len(state.target_yaw))]
+    got = conversions.swarm_arrays_cdr(old)
+    assert got.target_yaw is None and got.chi == state.chi and np.array_equal(got.targets, state.targets)
 
 
 @pytest.mark.parametrize("n, m, frame", [(10, 100, "world"), (1, 1, "w"), (3, 0, "a_longer_frame_id"), (0, 5, "")])

@@ -30,6 +30,7 @@ def test_messages_import_with_documented_fields():
         "target_x": "sequence<double>",
         "target_y": "sequence<double>",
         "chi": "double",
+        "target_yaw": "sequence<double>",
     }
     assert ObstacleSet.get_fields_and_field_types() == {
         "header": "std_msgs/Header",

@@ -14,6 +14,7 @@ from shepherd_core import dynamics, kernels
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.kernels.records import command_period, noise_period, robots_of
 from shepherd_core.params import load_tracking
+from shepherd_core.rollout import run_batch
 from shepherd_core.selection import herder_commands
 from shepherd_core.sim import BatchSim
 from shepherd_core.studies.robot_diffusion import measure_diffusion
@@ -157,3 +158,17 @@ def test_free_robots_diffuse_at_D(robots, k, gain):
     fit = measure_diffusion(p, num_robots=1000, duration=30.0, fit_from=5.0, seed=0, groups=10)
     assert abs(fit.diffusion / robots.diffusion - 1.0) < 0.1, fit
     assert fit.stderr / robots.diffusion < 0.05, fit
+
+
+def test_robot_targets_batch_equals_single_runs(robots):
+    """A batch of robot-target episodes gives each episode's single run bit for bit (unicycle herders)."""
+    p = robots.replace(herder_model="unicycle", time_scale=4.0)
+    seeds = [2, 5, 9]
+    vortex = VortexController(p)
+    batch = BatchSim.sample(p, 3, 8, 1, seeds, max_steps=150)
+    records = run_batch(batch, vortex)
+    for b, s in enumerate(seeds):
+        one = BatchSim.sample(p, 3, 8, 1, [s], max_steps=150)
+        assert repr(run_batch(one, vortex)[0].as_dict()) == repr(records[b].as_dict())
+        same(one.targets[0], batch.targets[b], f"targets seed {s}")
+        same(one.target_robots.yaw[0], batch.target_robots.yaw[b], f"target yaw seed {s}")

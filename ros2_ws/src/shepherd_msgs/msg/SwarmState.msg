@@ -18,3 +18,6 @@ float64[] target_x        # target x positions, a.u., frame world, length N_T
 float64[] target_y        # target y positions, a.u., frame world, length N_T
 
 float64 chi               # fraction of targets inside the goal region, dimensionless in [0, 1]
+float64[] target_yaw       # target headings, rad from the world x axis (CCW), length N_T for robot targets
+                           # (target_model: unicycle_robots); empty for point targets (last: readers
+                           # of the fields above are unchanged, bags recorded before it decode without it)

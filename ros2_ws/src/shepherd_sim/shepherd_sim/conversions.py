@@ -62,7 +62,8 @@ def points_to_xy(points: np.ndarray) -> tuple[list[float], list[float]]:
 @dataclass(frozen=True)
 class SwarmArrays:
     """One SwarmState as arrays: herders (N, 2), targets (M, 2), herder_ids (N,) int, herder_active (N,) bool,
-    herder_yaw (N,) rad (None when built: zeros, the holonomic herders' heading)."""
+    herder_yaw (N,) rad (None when built: zeros, the holonomic herders' heading), target_yaw (M,) rad
+    (robot targets; None: point targets, an empty field, or a message from before the field)."""
 
     stamp_ns: int
     episode: int
@@ -74,6 +75,7 @@ class SwarmArrays:
     targets: np.ndarray
     chi: float
     herder_yaw: np.ndarray | None = None
+    target_yaw: np.ndarray | None = None
 
     def yaw(self) -> np.ndarray:
         """herder_yaw (N,) rad, zeros where it was not set."""
@@ -93,6 +95,7 @@ def swarm_arrays(msg: Any) -> SwarmArrays:
         targets=target_points(msg),
         chi=float(msg.chi),
         herder_yaw=_optional_array(msg, "herder_yaw"),
+        target_yaw=_optional_array(msg, "target_yaw"),
     )
 
 
@@ -126,6 +129,7 @@ def swarm_state_msg(state: SwarmArrays, frame_id: str = FRAME):
     msg.herder_yaw = state.yaw().tolist()
     msg.target_x, msg.target_y = points_to_xy(state.targets)
     msg.chi = float(state.chi)
+    msg.target_yaw = [] if state.target_yaw is None else np.asarray(state.target_yaw, dtype=float).tolist()
     return msg
 
 
@@ -253,6 +257,11 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
     hx, hy, yaw, tx, ty = (r.array("<f8", 8) for _ in range(5))
     r._align(8)
     (chi,) = _F64.unpack_from(data, r.pos)
+    r.pos += 8
+    try:  # the last field: absent in a state serialized before it existed
+        target_yaw = r.array("<f8", 8) if r.pos + 4 <= len(data) else None
+    except ValueError:
+        target_yaw = None
     return SwarmArrays(
         stamp_ns=sec * NS_PER_S + nanosec,
         episode=episode,
@@ -264,6 +273,7 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
         targets=_points(tx, ty),
         chi=chi,
         herder_yaw=yaw.copy(),
+        target_yaw=target_yaw.copy() if target_yaw is not None and target_yaw.size else None,
     )
 
 
@@ -314,6 +324,7 @@ def swarm_state_cdr(state: SwarmArrays, frame_id: str = FRAME) -> bytes:
         _cdr_array(out, values, "<f8")
     _cdr_align(out, 8)
     out += struct.pack("<d", state.chi)
+    _cdr_array(out, np.zeros(0) if state.target_yaw is None else state.target_yaw, "<f8")
     return bytes(out)
 
 

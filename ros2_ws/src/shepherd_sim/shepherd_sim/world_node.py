@@ -329,6 +329,7 @@ class World:
             targets=t,
             chi=float(self.sim.chi[0]),
             herder_yaw=self.sim.yaw[0],
+            target_yaw=self.sim.target_robots.yaw[0] if self.sim.target_robots.enabled else None,
         )
         data = conversions.swarm_state_cdr(state)
         now = time.monotonic()
