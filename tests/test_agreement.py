@@ -78,6 +78,14 @@ def test_unicycle_herders_agree_bit_for_bit(tmp_path, ros_env, monkeypatch, head
     assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
 
 
+def test_robot_targets_agree_bit_for_bit(tmp_path, ros_env, monkeypatch):
+    """Robot targets (``--target-model unicycle_robots``) with unicycle herders through the ROS
+    lockstep stack: the world's BatchSim steps them as the evaluator's does, to the last bit."""
+    argv = "--herders 3 --targets 6 --obstacles 1 --episodes 1 --seed 3 --max-steps 400 --herder-model unicycle"
+    row, _ = run_agreement(tmp_path, ros_env, monkeypatch, [*argv.split(), "--target-model", "unicycle_robots"])
+    assert row["ros_final_chi"] == row["batch_final_chi"] and row["path_rel_diff"] == 0.0, row
+
+
 def test_a_hold_phase_agrees_bit_for_bit_including_the_hold_metrics(tmp_path, ros_env, monkeypatch):
     """3H-6T C=1 seed 3 with the contain idle rule and a 2 s hold (world ``hold_s``, launcher
     ``--hold-s``) in lockstep: the episode runs 200 steps past t_g, and ROS and the evaluator agree

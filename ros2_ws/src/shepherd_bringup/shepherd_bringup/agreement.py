@@ -26,8 +26,10 @@ PATH_RTOL = 1e-9
 
 
 def extra_args(args: argparse.Namespace) -> list[str]:
-    """The flags both runs take alike: herder model, sensing radius, idle rule and its settings, hold phase."""
+    """The flags both runs take alike: herder model, target model, sensing radius, idle rule and its
+    settings, hold phase."""
     cmd = ["--herder-model", args.herder_model] if args.herder_model else []
+    cmd += ["--target-model", args.target_model] if args.target_model else []
     cmd += [] if args.sensing_radius is None else ["--sensing-radius", f"{args.sensing_radius!r}"]
     cmd += [] if args.herding_file is None else ["--herding-file", str(Path(args.herding_file).resolve())]
     cmd += ["--idle-behavior", args.idle_behavior] if args.idle_behavior else []
@@ -176,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--controller", choices=registry.controller_names(), default="policy")
     ap.add_argument("--model", default=None)
     ap.add_argument("--herder-model", choices=("holonomic", "unicycle"), default=None)
+    ap.add_argument("--target-model", choices=("points", "unicycle_robots"), default=None)
     ap.add_argument("--sensing-radius", type=float, default=None, help="xi, a.u. (default unlimited)")
     ap.add_argument("--idle-behavior", choices=registry.idle_rule_names(), default=None)
     ap.add_argument("--herding-file", default=None, help="idle-rule settings (default: herding.yaml)")
