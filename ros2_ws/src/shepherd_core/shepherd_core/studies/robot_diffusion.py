@@ -141,7 +141,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--gain", type=float, default=None, help="target_noise_gain (default: shepherd.yaml's)")
     parser.add_argument("--points", action="store_true", help="also measure point targets (the method's check)")
     parser.add_argument("--calibrate", action="store_true", help="find the gain that gives D at each k (3 iterations)")
-    parser.add_argument("--out", type=Path, default=None, help="JSON of the fits")
+    parser.add_argument(
+        "--out", type=Path, default=None, help="JSON: d_target, d_measured, d_stderr of the first k's robots, every fit"
+    )
     args = parser.parse_args(argv)
     base = load_params(target_model="unicycle_robots")
     if args.gain is not None:
@@ -170,7 +172,17 @@ def main(argv: list[str] | None = None) -> int:
             sys.stdout.flush()
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"argv": sys.argv[1:], "fits": [asdict(f) for f in fits]}, indent=2) + "\n")
+        robot = next(f for f in fits if f.target_model == "unicycle_robots")
+        summary = {
+            "argv": sys.argv[1:] if argv is None else argv,
+            "d_target": float(base.diffusion),
+            "d_measured": robot.diffusion,  # the first robot fit's (the first --time-scale)
+            "d_stderr": robot.stderr,
+            "time_scale": robot.time_scale,
+            "noise_gain": robot.noise_gain,
+            "fits": [asdict(f) for f in fits],
+        }
+        args.out.write_text(json.dumps(summary, indent=2) + "\n")
     return 0
 
 
