@@ -102,7 +102,13 @@ def test_robot_targets_step_equals_oracle(robots):
     """One step of the kernel (obstacles, projection, walls, unicycle herders too) = the oracle."""
     rng = np.random.default_rng(7)
     tracking = load_tracking()
-    for p in (robots, robots.replace(arena_half_width=26.0), robots.replace(herder_model="unicycle", time_scale=4.0)):
+    variants = (
+        robots,
+        robots.replace(arena_half_width=26.0),
+        robots.replace(herder_model="unicycle", time_scale=4.0),
+        robots.replace(herder_radius=0.3, target_radius=0.3, arena_half_width=26.0),  # bodies: contacts, inflation
+    )
+    for p in variants:
         for nb, n, m, c in [(4, 5, 30, 3), (3, 2, 9, 1), (2, 10, 100, 0)]:
             h, t, obs = random_state(rng, p, nb, n, m, c)
             h[:, : min(n, m)] = t[:, : min(n, m)] + rng.uniform(-2, 2, (nb, min(n, m), 2))
