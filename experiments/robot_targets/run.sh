@@ -17,8 +17,11 @@ declare -A RUNS=(
   [uni_robots_k1]="${E[*]} --herder-model unicycle --target-model unicycle_robots"
   [uni_points_k11]="${E[*]} --herder-model unicycle --target-model points --time-scale 11"
   [uni_robots_k11]="${E[*]} --herder-model unicycle --target-model unicycle_robots --time-scale 11 --target-noise-gain 1.23"
+  [uni_points_r03_k11]="${E[*]} --herder-model unicycle --target-model points --time-scale 11 --herder-radius 0.3 --target-radius 0.3"
+  [uni_robots_r03_k11]="${E[*]} --herder-model unicycle --target-model unicycle_robots --time-scale 11 --target-noise-gain 1.23 --herder-radius 0.3 --target-radius 0.3"
 )
-ORDER=(diffusion holo_points_k1 holo_robots_k1 uni_points_k1 uni_robots_k1 uni_points_k11 uni_robots_k11)
+ORDER=(diffusion holo_points_k1 holo_robots_k1 uni_points_k1 uni_robots_k1 uni_points_k11 uni_robots_k11
+  uni_points_r03_k11 uni_robots_r03_k11)
 for name in "${@:-${ORDER[@]}}"; do
   if [ "$name" = diffusion ]; then
     python -m shepherd_core.studies.robot_diffusion --time-scale 1 --robots 4000 --duration 60 --points \
