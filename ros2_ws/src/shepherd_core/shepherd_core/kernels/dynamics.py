@@ -3,7 +3,11 @@
 ``motion`` a :class:`~.records.Motion`, ``force`` a :class:`~.records.Force`, ``shape`` a
 :class:`~.records.Shape`, ``drive`` a :class:`~.records.Drive` (holonomic or unicycle herders);
 ``yaw`` (B, N) the herders' headings, rad; ``bodies`` a :class:`~.records.Bodies` (radii 0: points,
-nothing of kernels.bodies runs).
+nothing of kernels.bodies runs). Robot targets
+(``target_model: unicycle_robots``): ``tstate`` = (target yaw (B, M) rad, held commands (B, M, 2),
+noise velocities (B, M, 2), driving directions (B, M), command phase (B,) int64) updated in
+place, and a :class:`~.records.Robots` (kernels.robots; disabled: the paper's points, the state
+untouched).
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from numba import njit
 from shepherd_core.kernels.bodies import contact_soa, has_bodies, inflated
 from shepherd_core.kernels.geometry import _force_soa, _project_soa, _signed_zero_fixup
 from shepherd_core.kernels.numeric import _clip
+from shepherd_core.kernels.robots import _robot_targets
 from shepherd_core.kernels.unicycle import _drive_soa
 
 
@@ -28,14 +33,18 @@ def _wall_soa(x, y, half_width):
 
 
 @njit(cache=True, error_model="numpy")
-def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose, bodies):
+def _step_episode(
+    h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose, tpose, bodies
+):
     """numpy_oracle.step for one episode into out_h (N, 2), out_t (M, 2). Structure-of-arrays
     loops over points (vectorised by LLVM), reductions over herders / obstacles in order.
     flag_h (N,), flag_t (M,): projected points; returns (any herder, any target) projected.
     pose = (yaw (N,), out_yaw (N,), drive): holonomic herders (drive.unicycle False) keep their
     yaw; unicycles take u = (v, omega) and step exactly (kernels.unicycle), with no F_o.
     With walls (motion.arena_half_width a > 0) every agent ends the step clipped into the square
-    [-a, a]^2, after the obstacle projection.
+    [-a, a]^2, after the obstacle projection. tpose = (target yaw (M,), command (M, 2), noise
+    (M, 2), direction (M,), phase (1,), robots): with robots.enabled the targets are unicycle
+    robots (kernels.robots), their state updated in place.
     Bodies (kernels.bodies): each kind's obstacles (walls included) are inflated by its radius, and
     the targets' contact repulsion is added to F_o(T)."""
     beta, diffusion, lam, vh, vt, dt, arena = motion
@@ -72,10 +81,14 @@ def _step_episode(h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_
         fy[:] = 0.0
     if has_bodies(bodies):
         contact_soa(tx, ty, h, bodies, fx, fy)
-    c_noise = math.sqrt(2.0 * diffusion * dt)
-    for i in range(m):
-        tx[i] = tx[i] + c_noise * noise[i, 0] + _clip(beta * ax[i] + fx[i], vt) * dt
-        ty[i] = ty[i] + c_noise * noise[i, 1] + _clip(beta * ay[i] + fy[i], vt) * dt
+    robots = tpose[5]
+    if robots.enabled:
+        _robot_targets(tx, ty, ax, ay, fx, fy, noise, tpose[:5], robots, motion)
+    else:
+        c_noise = math.sqrt(2.0 * diffusion * dt)
+        for i in range(m):
+            tx[i] = tx[i] + c_noise * noise[i, 0] + _clip(beta * ax[i] + fx[i], vt) * dt
+            ty[i] = ty[i] + c_noise * noise[i, 1] + _clip(beta * ay[i] + fy[i], vt) * dt
     found_t = False
     found_h = False
     if ncen > 0:
@@ -125,9 +138,13 @@ def step_scratch(herders, targets):
 
 
 @njit(cache=True, error_model="numpy")
-def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive, bodies):
+def step(
+    herders, targets, commands, centers, ocos, osin, noise, motion, force, shape, yaw, drive, tstate, robots, bodies
+):
     """numpy_oracle.step: returns new herders (B, N, 2), new targets (B, M, 2) and the herders'
-    new headings (B, N) (``yaw`` unchanged for holonomic herders; see _step_episode)."""
+    new headings (B, N) (``yaw`` unchanged for holonomic herders; see _step_episode); robot
+    targets' ``tstate`` (module doc) updated in place."""
+    tyaw, tcmd, tnoise, tdir, tphase = tstate
     nb = herders.shape[0]
     out_h = np.empty(herders.shape)
     out_t = np.empty(targets.shape)
@@ -151,6 +168,7 @@ def step(herders, targets, commands, centers, ocos, osin, noise, motion, force, 
             flag_t[b],
             work[b],
             (yaw[b], out_yaw[b], drive),
+            (tyaw[b], tcmd[b], tnoise[b], tdir[b], tphase[b : b + 1], robots),
             bodies,
         )
     all_eps = np.ones(nb, dtype=np.bool_)
