@@ -24,6 +24,7 @@ setup(
             "info = shepherd_sim.cli_info:main",
             "world = shepherd_sim.world_node:main",
             "pose_bridge = shepherd_sim.pose_bridge:main",
+            "estop = shepherd_sim.estop:main",
         ],
     },
 )

@@ -18,8 +18,10 @@ positions :func:`shepherd_core.unicycle.observed_positions` gives (from the stat
 and the holonomic command is turned into (v, omega) by :func:`shepherd_core.unicycle.track`,
 sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). Robots get safety
 stops: a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
-every herder while ``/swarm/estop`` (std_msgs/Bool, latched) is true answers with zero. Message
-fields to and from arrays: :mod:`shepherd_sim.conversions`.
+every herder while the e-stop holds answers with zero; while the newest state is older than
+``state_timeout_s`` every herder gets zero commands at 10 Hz (:mod:`shepherd_sim.safety`: the
+latch of ``/swarm/estop``, ``require_estop`` and the watchdog; a watchdog zero is stamped with the
+system clock, a time no state carries). Message fields to and from arrays: :mod:`shepherd_sim.conversions`.
 
 An idle rule with memory (``search``: each herder's coverage map) keeps it here, one row per
 herder of the state, written only from this process's own herders' positions: a new episode (a
@@ -36,7 +38,6 @@ import time
 import numpy as np
 from geometry_msgs.msg import Twist, TwistStamped
 from shepherd_msgs.msg import HerderCommands, HerderGroup, ObstacleSet, SwarmState
-from std_msgs.msg import Bool
 
 from shepherd_core import registry
 from shepherd_core.geometry import Obstacles
@@ -46,6 +47,7 @@ from shepherd_core.unicycle import driving_headings, observed_positions, reversi
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
 from shepherd_sim.ros_common import steady_clock
+from shepherd_sim.safety import Safety, SafetyConfig
 
 
 def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:
@@ -106,7 +108,8 @@ class Herders:
     ``stamped`` False sends plain Twist on those topics (for a robot base; the world reads
     TwistStamped). ``tracking``: the unicycle tracking law (None: the packaged unicycle.yaml).
     ``metres_per_au`` > 0: linear velocities go out in m/s (a.u./s times it), for robots; 0: a.u./s,
-    the simulated world's unit. Angular rates are rad/s either way.
+    the simulated world's unit. Angular rates are rad/s either way. ``safety``: the e-stop and
+    watchdog settings (None: the defaults, :class:`shepherd_sim.safety.SafetyConfig`).
     """
 
     def __init__(
@@ -122,12 +125,12 @@ class Herders:
         stamped: bool = True,
         tracking: TrackingConfig | None = None,
         metres_per_au: float = 0.0,
+        safety: SafetyConfig | None = None,
     ) -> None:
         self.node, self.ids, self.controller, self.params = node, np.asarray(ids, dtype=np.int64), controller, params
         self.sensing_radius, self.herding, self.stamped = sensing_radius, herding, stamped
         self.linear_scale = metres_per_au if metres_per_au > 0 else 1.0
         self.tracking = tracking if tracking is not None or not params.unicycle else load_tracking()
-        self.estop = False
         self.log = node.get_logger()
         self.error: str | None = None  # set on a fatal inconsistency (the process exits 2)
         self.watch = WorldWatch(self.log, world_timeout_s)
@@ -152,7 +155,7 @@ class Herders:
             self.group_pub = None
             self.cmd_pubs = [node.create_publisher(TwistStamped if stamped else Twist, n, stream) for n in cmd_topics]
         self._announce(cmd_topics is None)
-        node.create_subscription(Bool, topics.ESTOP, self.on_estop, topics.latched_qos())
+        self.safety = Safety(node, safety or SafetyConfig(), self.publish_zero)
         node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
         # raw: the state arrives as CDR bytes and is read straight into arrays (conversions.swarm_arrays_cdr)
         node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos, raw=True)
@@ -167,10 +170,25 @@ class Herders:
         msg.header.stamp, msg.header.frame_id = self.node.get_clock().now().to_msg(), conversions.FRAME
         self.roster_pub.publish(msg)
 
-    def on_estop(self, msg: Bool) -> None:
-        if bool(msg.data) != self.estop:
-            self.estop = bool(msg.data)
-            self.log.warning("e-stop: every command is zero" if self.estop else "e-stop released")
+    @property
+    def estop(self) -> bool:
+        """True while the e-stop zeroes every command."""
+        return self.safety.stopped
+
+    def on_estop(self, msg) -> None:
+        """A /swarm/estop sample (std_msgs/Bool), as the latch's subscription delivers it."""
+        self.safety.latch.on_msg(msg)
+
+    def publish_zero(self) -> None:
+        """One zero command for every herder of this process, stamped with the system clock (the watchdog's)."""
+        ns, k = time.time_ns(), len(self.ids)
+        if self.group_pub is not None:
+            data = conversions.herder_commands_cdr(ns, self.ids, np.zeros((k, 2)), np.zeros(k))
+            self.link.publish(self.group_pub, data)
+            return
+        zero = np.zeros(2)
+        for pub in self.cmd_pubs:
+            self.link.publish(pub, conversions.command_cdr(ns, zero) if self.stamped else conversions.twist_cdr(zero))
 
     def on_obstacles(self, msg: ObstacleSet) -> None:
         mismatch = obstacle_mismatch(msg, self.params)
@@ -200,6 +218,7 @@ class Herders:
         """One serialized SwarmState: answer it with every herder's command (serialized too)."""
         if self.error is not None:
             return
+        self.safety.on_state()
         state = conversions.swarm_arrays_cdr(data)
         self.watch.on_state(state.stamp_ns, time.monotonic())
         # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).

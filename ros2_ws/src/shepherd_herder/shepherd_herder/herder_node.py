@@ -16,6 +16,9 @@ defaults of the ``id`` and ``controller`` parameters and of the namespace, so ``
 Parameters: id, controller (policy|vortex), model_path (default <repo>/models/driving_policy.pt,
 see :func:`shepherd_core.paths.default_model_path`), params_file
 (physics, default packaged shepherd.yaml; must match the world's), sensing_radius (<= 0: none),
+state_timeout_s (s of wall time without a state before zero commands at 10 Hz, default 0.5),
+require_estop (stay stopped until an e-stop owner says off; default true for robots, i.e. where
+metres_per_au > 0, false for the simulated world; :mod:`shepherd_sim.safety`),
 executor (events|single), realtime and the TEST-ONLY fault_drop_rate / fault_delay_s / fault_seed
 (:mod:`shepherd_sim.command_link`); all read-only (read once at start). Message fields to and from
 arrays: :mod:`shepherd_sim.conversions`. Missing/corrupt model or bad parameter: one line, exit code 2.
@@ -40,6 +43,7 @@ from shepherd_core.paths import default_model_path
 from shepherd_core.unicycle import command_limit
 from shepherd_herder.answering import Herders
 from shepherd_sim import topics
+from shepherd_sim.safety import SafetyConfig
 from shepherd_sim.ros_common import (
     NodeConfigError,
     coerce,
@@ -108,11 +112,28 @@ class HerderConfig:
     tracking_file: str = ""  # unicycle tracking law (empty: packaged unicycle.yaml)
     cmd_vel_stamped: bool = True  # False: plain Twist on cmd_vel (a robot base; the world reads TwistStamped)
     metres_per_au: float = 0.0  # > 0: cmd_vel linear in m/s (robots); 0: a.u./s (the simulated world)
+    safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)  # e-stop and watchdog
+
+
+def declare_safety_params(node, robot: bool) -> SafetyConfig:
+    """Declare state_timeout_s and require_estop on ``node`` (``robot``: the require_estop default) and return them."""
+    return SafetyConfig(
+        state_timeout_s=declare(
+            node, "state_timeout_s", 0.5, "s without a state before zero commands go out at 10 Hz", read_only=True
+        ),
+        require_estop=declare(
+            node,
+            "require_estop",
+            robot,
+            "stay stopped until an e-stop owner (estop serve) says off (default: true where metres_per_au > 0)",
+            read_only=True,
+        ),
+    )
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
     """Declare the herder's parameters on ``node`` (``cli_controller``: the --controller default) and return them."""
-    return HerderConfig(
+    cfg = HerderConfig(
         controller=declare(
             node, "controller", cli_controller or "policy", "driving controller: policy | vortex", read_only=True
         ),
@@ -173,6 +194,8 @@ def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:
             read_only=True,
         ),
     )
+    cfg.safety = declare_safety_params(node, cfg.metres_per_au > 0)
+    return cfg
 
 
 def check_herder_config(cfg: HerderConfig) -> None:
@@ -183,6 +206,7 @@ def check_herder_config(cfg: HerderConfig) -> None:
         raise NodeConfigError(
             f"parameter 'world_timeout_s' must be a positive number of seconds, got {cfg.world_timeout_s}"
         )
+    cfg.safety.check()
 
 
 def load_tracking_config(cfg: HerderConfig) -> TrackingConfig:
@@ -235,6 +259,7 @@ class Herder(Herders):
         stamped: bool = True,
         tracking: TrackingConfig | None = None,
         metres_per_au: float = 0.0,
+        safety: SafetyConfig | None = None,
     ) -> None:
         super().__init__(
             node,
@@ -248,6 +273,7 @@ class Herder(Herders):
             stamped,
             tracking,
             metres_per_au,
+            safety,
         )
         self.id = herder_id
 
@@ -303,6 +329,7 @@ def _main(argv: list[str] | None) -> int:
             cfg.cmd_vel_stamped,
             tracking,
             cfg.metres_per_au,
+            cfg.safety,
         )
         kind = f"unicycle ({tracking.law}, offset {tracking.offset:g} a.u.)" if params.unicycle else "holonomic"
         node.get_logger().info(

@@ -129,6 +129,7 @@ def _main(argv: list[str]) -> int:
             cfg.cmd_vel_stamped,
             tracking,
             cfg.metres_per_au,
+            safety=cfg.safety,
         )
         executor.add_node(node)
         node.get_logger().info(

@@ -14,16 +14,25 @@ drivers publish; a best-effort reader also matches reliable writers). Poses must
 ``frame``; others are rejected (counted, logged once per agent). herder_yaw is the pose's yaw.
 
 Staleness and startup (rules in :mod:`shepherd_sim.pose_tracking`): a pose older than
-``stale_after_s`` (header stamp against this node's ROS clock) makes its agent stale: a stale herder
-is ``herder_active`` false, a stale target keeps its last position (counted in chi). Nothing is
-published until every target was seen once; after ``startup_timeout_s`` without that: one line
-naming the missing targets, exit 2.
+``stale_after_s`` makes its agent stale: a stale herder is ``herder_active`` false, a stale target
+keeps its last position (counted in chi). Nothing is published until every target was seen once;
+after ``startup_timeout_s`` without that: one line naming the missing targets, exit 2.
+
+Time: with ``stamp_source: header`` (the default) a pose's age is this node's ROS clock minus its
+header stamp. That assumes the stamp is the capture time and the mocap host's clock agrees with
+this one to well under ``stale_after_s`` (chrony, PTP). A clock skew shows as the median of
+arrival - stamp over the newest poses: below ``-max_clock_skew_s`` (stamps in the future; such a
+stamp counts as the arrival time) or above ``stale_after_s`` (every pose arrives stale) it gives
+one warning naming the offset. ``stamp_source: arrival`` judges every pose by its arrival time
+instead (unsynced clocks; the pipeline's latency is then not seen).
 
 Each state: stamp = the ROS clock (made strictly increasing), step = 0, 1, 2, ... (episode 0),
 t = seconds since the first state, chi from the core (:func:`shepherd_core.metrics.chi`). Parameters
 (all read-only): layout_file, params_file, pose_type, herder_topic, target_topic, stale_after_s,
 startup_timeout_s, rate_hz (default 1/dt), log_every_s, summary_path (JSON of the counts written at
-exit), executor. Bad parameter or layout: one line, exit 2. Stopped by SIGINT/SIGTERM: exit 0.
+exit, ``faults`` included), executor, stamp_source (header | arrival), max_clock_skew_s. Bad
+parameter or layout: one line, exit 2. Stopped by SIGINT/SIGTERM: exit 0, or 1 with one line when
+the run had a fault (herders never seen, a clock skew).
 """
 
 from __future__ import annotations
@@ -60,6 +69,7 @@ from shepherd_sim.ros_common import (
 )
 
 PROG = "pose_bridge"
+STAMP_SOURCES = ("header", "arrival")
 
 
 def pose_qos():
@@ -82,6 +92,8 @@ class BridgeConfig:
     log_every_s: float = 5.0
     summary_path: str = ""
     executor: str = "events"
+    stamp_source: str = "header"  # header | arrival: what a pose's age is measured from
+    max_clock_skew_s: float = 0.05  # stamps further in the future than this: the clock-skew warning
 
 
 def validate_bridge(cfg: BridgeConfig) -> None:
@@ -98,7 +110,11 @@ def validate_bridge(cfg: BridgeConfig) -> None:
             ok = False
         if not ok:
             raise NodeConfigError(f"parameter '{name}' must be a topic with '{{id}}' in it, got {pattern!r}")
-    for name in ("stale_after_s", "startup_timeout_s", "rate_hz", "log_every_s"):
+    if cfg.stamp_source not in STAMP_SOURCES:
+        raise NodeConfigError(
+            f"parameter 'stamp_source' must be one of {', '.join(STAMP_SOURCES)}, got {cfg.stamp_source!r}"
+        )
+    for name in ("stale_after_s", "startup_timeout_s", "rate_hz", "log_every_s", "max_clock_skew_s"):
         v = getattr(cfg, name)
         if not (math.isfinite(v) and v > 0):
             raise NodeConfigError(f"parameter '{name}' must be a positive number, got {v}")
@@ -137,7 +153,7 @@ class PoseBridge:
     def __init__(self, node, params: Params, layout: LabLayout, cfg: BridgeConfig) -> None:
         self.node, self.params, self.layout, self.cfg = node, params, layout, cfg
         self.log = node.get_logger()
-        self.tracker = PoseTracker(layout, cfg.stale_after_s)
+        self.tracker = PoseTracker(layout, cfg.stale_after_s, cfg.stamp_source, cfg.max_clock_skew_s)
         self.unreadable = {kind: np.zeros(len(a.ids), dtype=np.int64) for kind, a in self.tracker.agents.items()}
         self.read = pose_reader(cfg.pose_type)
         self.error: str | None = None  # fatal (exit 2), e.g. the startup timeout
@@ -169,7 +185,8 @@ class PoseBridge:
         self.log.info(
             f"reading {cfg.pose_type} on {cfg.herder_topic} / {cfg.target_topic}; publishing {topics.STATE} at "
             f"{cfg.rate_hz:g} Hz once all {len(layout.target_ids)} targets are seen (waiting up to "
-            f"{cfg.startup_timeout_s:g} s); stale after {cfg.stale_after_s:g} s"
+            f"{cfg.startup_timeout_s:g} s); stale after {cfg.stale_after_s:g} s of "
+            + ("header stamp age" if cfg.stamp_source == "header" else "arrival age")
         )
 
     def _pose_callback(self, kind: str, index: int):
@@ -288,7 +305,17 @@ class PoseBridge:
             "unreadable": {kind: int(c.sum()) for kind, c in self.unreadable.items()},
             "never_seen": {"herders": h.ids[~h.seen].tolist(), "targets": t.ids[~t.seen].tolist()},
             "pose_age_ms": self.tracker.age_ms(),
+            "clock_offset_ms": None if (m := self.tracker.skew.median_ns()) is None else m * 1e-6,
+            "faults": self.faults(),
         }
+
+    def faults(self) -> list[str]:
+        """What went wrong in the run (one line each): herders never seen, a clock skew."""
+        h = self.tracker.agents["herder"]
+        out = [f"herders never seen (inactive all along): {_ids_text(h.ids[~h.seen])}"] if not h.seen.all() else []
+        if self.tracker.skew.warned:
+            out.append(f"clock skew: arrival - stamp median {self.tracker.skew.median_ns() * 1e-9:+.3f} s")
+        return out
 
     def write_summary(self) -> None:
         if self.cfg.summary_path:
@@ -299,6 +326,12 @@ class PoseBridge:
 def _ids_text(ids: np.ndarray, most: int = 20) -> str:
     shown = ids[:most].tolist()
     return str(shown) if ids.size <= most else f"{str(shown)[:-1]}, ... ({ids.size} in all)]"
+
+
+def stopped_code(bridge: PoseBridge | None) -> int:
+    """The exit code of a bridge stopped by a signal: 0, or 1 after one line naming the run's faults."""
+    faults = bridge.faults() if bridge is not None and bridge.step >= 0 else []
+    return fail(PROG, "; ".join(faults), 1) if faults else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -322,9 +355,9 @@ def main(argv: list[str] | None = None) -> int:
         spin_while(executor, lambda: bridge.error is None)
         if bridge.error is not None:
             return fail(PROG, bridge.error)
-        return 0
+        return stopped_code(bridge)
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        return stopped_code(bridge)
     finally:
         if bridge is not None:
             bridge.write_summary()

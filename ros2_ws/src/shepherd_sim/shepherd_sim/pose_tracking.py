@@ -3,8 +3,13 @@
 The bridge feeds :class:`PoseTracker` each pose as it arrives (:meth:`PoseTracker.on_pose`) and asks
 it for a snapshot at each published state (:meth:`PoseTracker.snapshot`), with times as integer
 nanoseconds of the ROS clock. A pose's age is ``now - header.stamp`` (the arrival time where a
-driver leaves the stamp at zero): the clocks of the mocap host and the bridge must agree (chrony,
-PTP) to better than ``stale_after_s``.
+driver leaves the stamp at zero, or with ``stamp_source: arrival``): this assumes that the stamp is
+the capture time and that the clocks of the mocap host and the bridge agree (chrony, PTP) to better
+than ``stale_after_s``. :class:`ClockSkew` checks it: arrival - stamp, the median over the newest
+poses, below ``-max_clock_skew_s`` (stamps in the future) or above ``stale_after_s`` (every pose
+older than the stale limit on arrival: unsynced clocks, or a driver that stamps late) gives one
+warning naming the offset. A stamp in the future counts as its arrival time, so a pose never stays
+fresh longer than ``stale_after_s`` after it arrived.
 
 Rules:
 - a pose in another frame than the layout's, or with a NaN / infinite position or heading (a
@@ -29,6 +34,8 @@ from shepherd_sim.lab_layout import LabLayout
 from shepherd_sim.pose_messages import PlanarPose
 
 KINDS = ("herder", "target")
+SKEW_WINDOW = 200  # arrival - stamp offsets in the clock-skew median, the newest ones
+SKEW_MIN_SAMPLES = 20  # offsets before the first clock-skew verdict
 AGE_SAMPLES = 1 << 16  # pose ages (at arrival) kept for the percentiles, the newest ones
 COUNTS = ("received", "rejected_frame", "rejected_nonfinite", "out_of_order", "stale_events")  # per agent
 
@@ -86,12 +93,57 @@ class Snapshot:
     became_fresh: list[tuple[str, int]]
 
 
-class PoseTracker:
-    """Last poses of the layout's herders and targets, with the staleness rule of ``stale_after_s``."""
+class ClockSkew:
+    """The offset arrival - header.stamp of the newest poses (ns) and the one warning when it shows that
+    the stamps cannot be judged against this clock: median below ``-max_skew_s`` or above ``stale_after_s``."""
 
-    def __init__(self, layout: LabLayout, stale_after_s: float) -> None:
+    def __init__(self, stale_after_s: float, max_skew_s: float, window: int = SKEW_WINDOW) -> None:
+        self.stale_after_ns, self.max_skew_ns = round(stale_after_s * 1e9), round(max_skew_s * 1e9)
+        self.offsets = np.zeros(window, dtype=np.int64)
+        self.count = 0
+        self.warned = False
+
+    def median_ns(self) -> int | None:
+        """Median offset over the window (None before any pose)."""
+        if not self.count:
+            return None
+        return int(np.median(self.offsets[: min(self.count, len(self.offsets))]))
+
+    def add(self, offset_ns: int) -> str | None:
+        """One pose's arrival - stamp; the warning, once, when the median is out of bounds."""
+        self.offsets[self.count % len(self.offsets)] = offset_ns
+        self.count += 1
+        if self.warned or self.count < SKEW_MIN_SAMPLES or self.count % SKEW_MIN_SAMPLES:
+            return None
+        median = self.median_ns()
+        if -self.max_skew_ns <= median <= self.stale_after_ns:
+            return None
+        self.warned = True
+        n = min(self.count, len(self.offsets))
+        why = (
+            f"stamped {-median * 1e-9:.3f} s in the future (beyond max_clock_skew_s {self.max_skew_ns * 1e-9:g} s): "
+            "they count as their arrival time"
+            if median < 0
+            else f"older than stale_after_s {self.stale_after_ns * 1e-9:g} s on arrival: their agents are stale"
+        )
+        return (
+            f"clock skew: poses arrive {median * 1e-9:+.3f} s after their header stamps (arrival - stamp, median "
+            f"of {n} poses), {why}; sync the mocap host's clock with this one (chrony, PTP) or run with "
+            "stamp_source:=arrival"
+        )
+
+
+class PoseTracker:
+    """Last poses of the layout's herders and targets, with the staleness rule of ``stale_after_s``;
+    ``stamp_source`` 'header' (a pose's time is its header stamp) or 'arrival' (its arrival time)."""
+
+    def __init__(
+        self, layout: LabLayout, stale_after_s: float, stamp_source: str = "header", max_clock_skew_s: float = 0.05
+    ) -> None:
         self.layout = layout
         self.stale_after_ns = round(stale_after_s * 1e9)
+        self.use_header = stamp_source == "header"
+        self.skew = ClockSkew(stale_after_s, max_clock_skew_s)
         self.agents = {"herder": AgentPoses(layout.herder_ids), "target": AgentPoses(layout.target_ids)}
         self.ages_ns = np.zeros(AGE_SAMPLES, dtype=np.int64)
         self.age_count = 0
@@ -99,8 +151,9 @@ class PoseTracker:
     def on_pose(self, kind: str, index: int, pose: PlanarPose, now_ns: int) -> str | None:
         """Take agent ``index`` (its row in the layout's ids) of ``kind``'s pose, arrived at ``now_ns``.
 
-        Returns None if it was accepted or ignored as reordered, or the reason it was rejected (a wrong
-        frame, a non-finite pose) on that agent's first rejection of that kind, for a log-once warning.
+        Returns None if it was accepted or ignored as reordered, the reason it was rejected (a wrong
+        frame, a non-finite pose) on that agent's first rejection of that kind, for a log-once warning,
+        or the clock-skew warning (once).
         """
         a = self.agents[kind]
         if pose.frame_id != self.layout.frame:
@@ -116,17 +169,21 @@ class PoseTracker:
             if a.rejected_nonfinite[index] == 1:
                 return f"{kind} {a.ids[index]}: non-finite pose {pose[2:]} rejected (counted; logged once per agent)"
             return None
-        stamp = pose.stamp_ns if pose.stamp_ns > 0 else now_ns
+        warning = None
+        stamp = now_ns
+        if self.use_header and pose.stamp_ns > 0:
+            warning = self.skew.add(now_ns - pose.stamp_ns)
+            stamp = min(pose.stamp_ns, now_ns)
         if stamp < a.stamp_ns[index]:
             a.out_of_order[index] += 1
-            return None
+            return warning
         a.position[index] = self.layout.to_au_xy(pose.x, pose.y)
         a.yaw[index] = pose.yaw
         a.stamp_ns[index] = stamp
         a.received[index] += 1
         self.ages_ns[self.age_count % AGE_SAMPLES] = now_ns - stamp
         self.age_count += 1
-        return None
+        return warning
 
     def missing_targets(self) -> np.ndarray:
         """Ids of the targets never seen (the bridge publishes nothing until this is empty)."""

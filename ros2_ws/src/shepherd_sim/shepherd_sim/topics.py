@@ -18,6 +18,7 @@ CMD_VEL = "cmd_vel"  # geometry_msgs/TwistStamped, relative to the herder's name
 COMMANDS = "/swarm/commands"  # shepherd_msgs/HerderCommands: a herder process's answers to one state, in one message
 HERDER_GROUPS = "/swarm/herder_groups"  # shepherd_msgs/HerderGroup, latched: which herders a process runs
 ESTOP = "/swarm/estop"  # std_msgs/Bool, latched: true zeroes every herder's command until false
+ESTOP_REQUEST = "/swarm/estop_request"  # std_msgs/Bool, reliable: on/off requests to the latch owner (estop serve)
 
 
 def herder_namespace(herder_id: int) -> str:

@@ -42,8 +42,10 @@ Every parameter of shepherd.yaml is a ROS parameter (defaults from ``params_file
 packaged file), validated by Params.replace; N, M, C, seed and episodes by the core's
 ``scenario.check_scenario_args``. All parameters are read-only: they are read once at start, so
 ``ros2 param set`` is refused. Bad input: one line on stderr, exit code 2.
-Exit 0 when all episodes are done, 1 when the run failed (duplicate herder id in lockstep),
-130 when interrupted.
+Exit 0 when all episodes are done, 1 when the run failed, with one line saying why: a duplicate
+herder id in lockstep (the episode's record says ``aborted``), or herders that never joined (after
+the episodes, which run without them; every record names them in ``never_joined``); 130 when
+interrupted.
 """
 
 from __future__ import annotations
@@ -495,6 +497,8 @@ def main(argv: list[str] | None = None) -> int:
         end = time.monotonic() + LINGER_S
         spin_while(executor, lambda: time.monotonic() < end, 0.05)
         world.wait_for_readers(ACK_TIMEOUT_S)
+        if world.never_joined:
+            return fail(PROG, f"herders never joined within {cfg.startup_timeout_s:g} s: {world.never_joined}", 1)
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
