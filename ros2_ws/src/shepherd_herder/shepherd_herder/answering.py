@@ -20,8 +20,9 @@ sent as linear.x = v, angular.z = omega (the diff_drive_controller convention). 
 stops: a herder that the state marks inactive (the world's, or the pose bridge's stale pose) and
 every herder while the e-stop holds answers with zero; while the newest state is older than
 ``state_timeout_s`` every herder gets zero commands at 10 Hz (:mod:`shepherd_sim.safety`: the
-latch of ``/swarm/estop``, ``require_estop`` and the watchdog; a watchdog zero is stamped with the
-system clock, a time no state carries). Message fields to and from arrays: :mod:`shepherd_sim.conversions`.
+latch of ``/swarm/estop``, ``require_estop``, the first states held until the latched sample came,
+and the watchdog; a watchdog zero is stamped with the system clock, a time no state carries).
+Message fields to and from arrays: :mod:`shepherd_sim.conversions`.
 
 An idle rule with memory (``search``: each herder's coverage map) keeps it here, one row per
 herder of the state, written only from this process's own herders' positions: a new episode (a
@@ -139,7 +140,7 @@ class Herders:
         )
         self.obstacles = None
         self.obstacles_ns = None
-        self.pending = None  # a state that arrived before its episode's obstacles
+        self.pending = None  # a state held: it came before its episode's obstacles or the e-stop's sample
         self.warned_missing: set[int] = set()
         self.memory = None  # the idle rule's per-herder state (registry.idle_memory), per episode
         self.direction = np.ones(0)  # each unicycle's driving direction (+1 / -1), per episode
@@ -155,7 +156,7 @@ class Herders:
             self.group_pub = None
             self.cmd_pubs = [node.create_publisher(TwistStamped if stamped else Twist, n, stream) for n in cmd_topics]
         self._announce(cmd_topics is None)
-        self.safety = Safety(node, safety or SafetyConfig(), self.publish_zero)
+        self.safety = Safety(node, safety or SafetyConfig(), self.publish_zero, self._answer_held)
         node.create_subscription(ObstacleSet, topics.OBSTACLES, self.on_obstacles, topics.latched_qos())
         # raw: the state arrives as CDR bytes and is read straight into arrays (conversions.swarm_arrays_cdr)
         node.create_subscription(SwarmState, topics.STATE, self.on_state, self.link.state_qos, raw=True)
@@ -177,7 +178,13 @@ class Herders:
 
     def on_estop(self, msg) -> None:
         """A /swarm/estop sample (std_msgs/Bool), as the latch's subscription delivers it."""
-        self.safety.latch.on_msg(msg)
+        self.safety.on_estop(msg)
+
+    def _answer_held(self) -> None:
+        """The e-stop's latched sample came (or did not in time): answer the state held meanwhile."""
+        if self.pending is not None:
+            state, self.pending = self.pending, None
+            self.on_state(state)
 
     def publish_zero(self) -> None:
         """One zero command for every herder of this process, stamped with the system clock (the watchdog's)."""
@@ -219,6 +226,9 @@ class Herders:
         if self.error is not None:
             return
         self.safety.on_state()
+        if self.safety.settling():  # a stop may be latched: its sample first
+            self.pending = data
+            return
         state = conversions.swarm_arrays_cdr(data)
         self.watch.on_state(state.stamp_ns, time.monotonic())
         # Step 0 opens an episode: its obstacles carry the same stamp (they may arrive second).

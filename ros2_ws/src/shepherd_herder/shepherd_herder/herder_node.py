@@ -43,7 +43,7 @@ from shepherd_core.paths import default_model_path
 from shepherd_core.unicycle import command_limit
 from shepherd_herder.answering import Herders
 from shepherd_sim import topics
-from shepherd_sim.safety import SafetyConfig
+from shepherd_sim.safety import ESTOP_SETTLE_S, SafetyConfig
 from shepherd_sim.ros_common import (
     NodeConfigError,
     coerce,
@@ -128,6 +128,7 @@ def declare_safety_params(node, robot: bool) -> SafetyConfig:
             "stay stopped until an e-stop owner (estop serve) says off (default: true where metres_per_au > 0)",
             read_only=True,
         ),
+        estop_settle_s=ESTOP_SETTLE_S,
     )
 
 

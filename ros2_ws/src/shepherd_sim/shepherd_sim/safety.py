@@ -8,12 +8,19 @@ pressed). ``require`` False arms at once when no owner is there (a simulation); 
 robots requires the owner, so it starts stopped until ``estop off``.
 
 :class:`StateWatchdog` tells when the newest input state is older than ``timeout_s`` of steady wall
-time (or none came yet): the node then publishes zero commands at :data:`ZERO_RATE_HZ` on its usual
-command topics instead of falling silent, and resumes with the next state. Each change is logged
-once.
+time: the node then publishes zero commands at :data:`ZERO_RATE_HZ` on its usual command topics
+instead of falling silent, and resumes with the next state. Each change is logged once. Before its
+first state a node has commanded nothing and publishes nothing.
 
 :class:`Safety` puts both on a node: the subscription and one steady-clock timer at
 :data:`ZERO_RATE_HZ` that checks the owner and publishes zeros (through a callback) while stale.
+A node that starts while an owner holds the stop must not answer its first states before the
+latched sample arrives (DDS delivers the two in no set order): without ``require_estop`` the node
+holds its states unanswered (:meth:`Safety.settling`) until a sample came, for at most
+``estop_settle_s`` after it started, or :data:`ESTOP_SETTLE_MAX_S` while a writer of /swarm/estop
+is in the graph; then the held state is answered (``on_settled``). That covers discovery on a
+lightly loaded host but guarantees nothing: only ``require_estop`` makes "a node that joins during a
+stop starts stopped" hold whatever the order of discovery.
 """
 
 from __future__ import annotations
@@ -29,15 +36,19 @@ from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, steady_clock
 
 ZERO_RATE_HZ = 10.0  # zero commands per second while the state is stale
+ESTOP_SETTLE_S = 2.0  # the nodes' estop_settle_s: s after start that states wait for the e-stop's latched sample
+ESTOP_SETTLE_MAX_S = 5.0  # ... and while a writer of /swarm/estop is known but its sample has not come
 
 
 @dataclasses.dataclass(frozen=True)
 class SafetyConfig:
     """``state_timeout_s``: s of wall time without a state before zero commands; ``require_estop``: stay
-    stopped until an e-stop owner says ``off`` (and stop when it leaves)."""
+    stopped until an e-stop owner says ``off`` (and stop when it leaves); ``estop_settle_s``: s after the
+    start that states wait for the latched e-stop sample (0: none; the nodes use :data:`ESTOP_SETTLE_S`)."""
 
     state_timeout_s: float = 0.5
     require_estop: bool = False
+    estop_settle_s: float = 0.0
 
     def check(self) -> None:
         """NodeConfigError (one line) on a bad value."""
@@ -81,41 +92,54 @@ class EstopLatch:
 
 
 class StateWatchdog:
-    """Stale when the newest state is older than ``timeout_s`` (steady s) or none came yet."""
+    """Stale when the newest state is older than ``timeout_s`` (steady s); never before the first state."""
 
-    def __init__(self, log, timeout_s: float, now: float) -> None:
+    def __init__(self, log, timeout_s: float) -> None:
         self.log, self.timeout_s = log, timeout_s
         self.last: float | None = None
-        self.started = now
         self.stale = False
+        self.periods = 0  # stale periods so far
 
     def on_state(self, now: float) -> None:
         """A state arrived at ``now``."""
         if self.stale:
-            self.log.info(f"states again after {now - (self.last if self.last is not None else self.started):.1f} s")
+            self.log.info(f"states again after {now - self.last:.1f} s: answering them")
         self.last, self.stale = now, False
 
     def check(self, now: float) -> bool:
         """True while stale; logs the first check of each stale period."""
-        age = now - (self.last if self.last is not None else self.started)
-        if age > self.timeout_s and not self.stale:
-            self.stale = True
-            what = f"no state for {age:.2f} s" if self.last is not None else "no state yet"
-            self.log.warning(f"{what} (state_timeout_s {self.timeout_s:g}): publishing zero commands")
-        return self.stale
+        if self.last is None or self.stale or now - self.last <= self.timeout_s:
+            return self.stale
+        self.stale = True
+        self.periods += 1
+        self.log.warning(
+            f"no state for {now - self.last:.2f} s (state_timeout_s {self.timeout_s:g}): publishing zero commands "
+            f"at {ZERO_RATE_HZ:g} Hz"
+        )
+        return True
 
 
 class Safety:
     """The e-stop latch and the watchdog on ``node``; ``publish_zero()`` sends one zero command on
-    every command topic and is called at :data:`ZERO_RATE_HZ` while the state is stale."""
+    every command topic and is called at :data:`ZERO_RATE_HZ` while the state is stale;
+    ``on_settled()`` (optional) is called once when :meth:`settling` turns False."""
 
-    def __init__(self, node, cfg: SafetyConfig, publish_zero: Callable[[], None]) -> None:
-        self.node, self.cfg, self.publish_zero = node, cfg, publish_zero
+    def __init__(
+        self,
+        node,
+        cfg: SafetyConfig,
+        publish_zero: Callable[[], None],
+        on_settled: Callable[[], None] | None = None,
+    ) -> None:
+        self.node, self.cfg, self.publish_zero, self.on_settled = node, cfg, publish_zero, on_settled
         log = node.get_logger()
         self.latch = EstopLatch(log, cfg.require_estop)
-        self.watchdog = StateWatchdog(log, cfg.state_timeout_s, time.monotonic())
+        self.watchdog = StateWatchdog(log, cfg.state_timeout_s)
+        self.started = time.monotonic()
+        self.writers = 0  # writers of /swarm/estop at the last check
+        self.settled = cfg.require_estop or cfg.estop_settle_s <= 0
         self.zeros = 0  # zero commands sent by the watchdog
-        self.latch.sub = node.create_subscription(Bool, topics.ESTOP, self.latch.on_msg, topics.latched_qos())
+        self.latch.sub = node.create_subscription(Bool, topics.ESTOP, self.on_estop, topics.latched_qos())
         node.create_timer(1.0 / ZERO_RATE_HZ, self._tick, clock=steady_clock())
         if cfg.require_estop:
             log.info("require_estop: stopped until the e-stop owner says off (ros2 run shepherd_sim estop off)")
@@ -125,12 +149,33 @@ class Safety:
         """True while the e-stop zeroes every command."""
         return self.latch.stopped
 
+    def settling(self) -> bool:
+        """True while states must wait for the latched e-stop sample (see the module docstring)."""
+        if self.settled:
+            return False
+        waited = time.monotonic() - self.started
+        if self.latch.on is None and (
+            waited < self.cfg.estop_settle_s or (self.writers > 0 and waited < ESTOP_SETTLE_MAX_S)
+        ):
+            return True
+        self.settled = True
+        if self.on_settled is not None:
+            self.on_settled()
+        return False
+
+    def on_estop(self, msg: Bool) -> None:
+        """A /swarm/estop sample."""
+        self.latch.on_msg(msg)
+        self.settling()
+
     def on_state(self) -> None:
         """Call for every input state."""
         self.watchdog.on_state(time.monotonic())
 
     def _tick(self) -> None:
-        self.latch.check_owner(self.node.count_publishers(topics.ESTOP))
+        self.writers = self.node.count_publishers(topics.ESTOP)
+        self.latch.check_owner(self.writers)
+        self.settling()
         if self.watchdog.check(time.monotonic()):
             self.zeros += 1
             self.publish_zero()
