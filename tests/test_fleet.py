@@ -222,7 +222,10 @@ def test_herder_that_never_joins_is_named_and_counted(tmp_path, fleet_env):
         stop([world, h0])
     record = json.loads(metrics.read_text().splitlines()[0])
     assert record["never_joined"] == [1]
-    assert "herders never joined within 8 s (inactive; the run fails): [1]" in log_text(tmp_path / "world.log")
+    text = log_text(tmp_path / "world.log")
+    assert "herders never joined within 8 s (inactive; the run fails): [1]" in text
+    errors = [line for line in text.splitlines() if line.startswith("world: error:")]
+    assert world.returncode == 1 and errors == ["world: error: herders never joined within 8 s: [1]"], text
     from shepherd_bringup.launcher import fleet_failures
 
     assert fleet_failures([record], "lockstep") == ["herders never joined the world: [1]"]
