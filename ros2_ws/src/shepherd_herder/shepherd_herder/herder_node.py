@@ -43,7 +43,7 @@ from shepherd_core.paths import default_model_path
 from shepherd_core.unicycle import command_limit
 from shepherd_herder.answering import Herders
 from shepherd_sim import topics
-from shepherd_sim.safety import ESTOP_SETTLE_S, SafetyConfig
+from shepherd_sim.safety import SafetyConfig, declare_safety_params
 from shepherd_sim.ros_common import (
     NodeConfigError,
     coerce,
@@ -113,23 +113,6 @@ class HerderConfig:
     cmd_vel_stamped: bool = True  # False: plain Twist on cmd_vel (a robot base; the world reads TwistStamped)
     metres_per_au: float = 0.0  # > 0: cmd_vel linear in m/s (robots); 0: a.u./s (the simulated world)
     safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)  # e-stop and watchdog
-
-
-def declare_safety_params(node, robot: bool) -> SafetyConfig:
-    """Declare state_timeout_s and require_estop on ``node`` (``robot``: the require_estop default) and return them."""
-    return SafetyConfig(
-        state_timeout_s=declare(
-            node, "state_timeout_s", 0.5, "s without a state before zero commands go out at 10 Hz", read_only=True
-        ),
-        require_estop=declare(
-            node,
-            "require_estop",
-            robot,
-            "stay stopped until an e-stop owner (estop serve) says off (default: true where metres_per_au > 0)",
-            read_only=True,
-        ),
-        estop_settle_s=ESTOP_SETTLE_S,
-    )
 
 
 def declare_herder_params(node, cli_controller: str | None) -> HerderConfig:

@@ -33,7 +33,7 @@ from typing import Callable
 from std_msgs.msg import Bool
 
 from shepherd_sim import topics
-from shepherd_sim.ros_common import NodeConfigError, steady_clock
+from shepherd_sim.ros_common import NodeConfigError, declare, steady_clock
 
 ZERO_RATE_HZ = 10.0  # zero commands per second while the state is stale
 ESTOP_SETTLE_S = 2.0  # the nodes' estop_settle_s: s after start that states wait for the e-stop's latched sample
@@ -56,6 +56,24 @@ class SafetyConfig:
             raise NodeConfigError(
                 f"parameter 'state_timeout_s' must be a positive number of seconds, got {self.state_timeout_s}"
             )
+
+
+def declare_safety_params(node, robot: bool) -> SafetyConfig:
+    """Declare ``state_timeout_s`` and ``require_estop`` (read-only) on ``node`` and return the settings;
+    ``robot``: the node drives robots (the ``require_estop`` default). Checked with :meth:`SafetyConfig.check`."""
+    return SafetyConfig(
+        state_timeout_s=declare(
+            node, "state_timeout_s", 0.5, "s without a state before zero commands go out at 10 Hz", read_only=True
+        ),
+        require_estop=declare(
+            node,
+            "require_estop",
+            robot,
+            "stay stopped until an e-stop owner (estop serve) says off (default: true for robots)",
+            read_only=True,
+        ),
+        estop_settle_s=ESTOP_SETTLE_S,
+    )
 
 
 class EstopLatch:
