@@ -182,3 +182,17 @@ def test_make_schedule_by_mode():
     assert isinstance(scheduling.make_schedule("realtime", 2, 1.0, 1.0, 0.1, DT, 0.0), scheduling.Realtime)
     with pytest.raises(ValueError, match="lockstep, realtime"):
         scheduling.make_schedule("fast", 2, 1.0, 1.0, 0.1, DT, 0.0)
+
+
+def test_realtime_command_stamped_beyond_every_state_answers_none():
+    """A herder's watchdog zero (stamped with the system clock) is a command but answers no state."""
+    from shepherd_sim.scheduling import Realtime
+
+    rt = Realtime(1, 2.0, 60.0, 0.05, 0.01, 0.0)
+    rt.start(np.array([True]), 0.0)
+    rt.published(0, 0.0)
+    rt.on_commands(np.array([0]), 1_800_000_000 * 10**9, np.zeros((1, 2)), 0.001)
+    assert rt.counters()["unanswered_states"] == [1] and not rt.commands.any()
+    rt.published(10_000_000, 0.01)
+    rt.on_commands(np.array([0]), 10_000_000, np.ones((1, 2)), 0.011)
+    assert rt.counters()["unanswered_states"] == [1] and rt.commands.all()

@@ -186,7 +186,8 @@ class Realtime(HerderRoster):
         returns the ids that were inactive and are active again."""
         back = self._heard_from(ids)
         self.commands[ids], self.command_time[ids] = velocities, now
-        newer = ids[stamp_ns > self.answered_stamp[ids]]
+        # a stamp beyond every published state answers none of them (a herder's watchdog zero)
+        newer = ids[(stamp_ns > self.answered_stamp[ids]) & (stamp_ns <= self.latest_stamp_ns)]
         self.answered[newer] += 1
         self.answered_stamp[newer] = stamp_ns
         if stamp_ns < self.latest_stamp_ns:
