@@ -122,12 +122,17 @@ def test_estop_holds_stops_running_and_late_herders_and_releases(tmp_path, domai
         procs.append(herder(0, ros_env, tmp_path / "h0.log"))
         assert listener.spin_until(lambda: sum(cmds[0].since(0)) >= 5, 90), log_text(tmp_path / "h0.log")
 
+        requested = time.monotonic()
         res = estop(ros_env, "on", "--timeout", "30", listener=listener)  # returns once the latched state is on
         acked = time.monotonic()
         assert (res.returncode, res.stdout.strip()) == (0, "on"), res.stderr
         assert listener.spin_until(lambda: cmds[0].first_zero_after(acked) is not None, 20)
         stopped = cmds[0].first_zero_after(acked)
-        print(f"e-stop: first zero of the running herder {1e3 * (stopped - acked):.0f} ms after `estop on` returned")
+        began = cmds[0].first_zero_after(requested)
+        print(
+            f"e-stop: the running herder's first zero {1e3 * (began - requested):.0f} ms after `estop on` started "
+            f"(the command took {1e3 * (acked - requested):.0f} ms); {1e3 * (stopped - acked):.0f} ms after it returned"
+        )
         listener.spin_until(lambda: False, 1.5)
         after = cmds[0].since(stopped)
         assert len(after) >= 10 and not any(after), f"{sum(after)} of {len(after)} commands nonzero after the stop"
@@ -137,10 +142,13 @@ def test_estop_holds_stops_running_and_late_herders_and_releases(tmp_path, domai
         # default: stopped until the owner's latched state says off, whichever DDS discovers first).
         late_start = time.monotonic()
         procs.append(herder(1, ros_env, tmp_path / "h1.log", "require_estop:=true"))
-        assert listener.spin_until(lambda: len(cmds[1].since(late_start)) >= 30, 90), log_text(tmp_path / "h1.log")
+        saw_stop = lambda: "e-stop on: every command is zero" in log_text(tmp_path / "h1.log")  # noqa: E731
+        assert listener.spin_until(lambda: len(cmds[1].since(late_start)) >= 30 and saw_stop(), 90), log_text(
+            tmp_path / "h1.log"
+        )
+        listener.spin_until(lambda: False, 1.0)  # answers after it read the latched state too
         late = cmds[1].since(late_start)
         assert not any(late), f"the late herder sent {sum(late)} nonzero commands of {len(late)} during the stop"
-        assert "e-stop on: every command is zero" in log_text(tmp_path / "h1.log")
         assert "no state for" not in log_text(tmp_path / "h0.log")  # the zeros were the e-stop's
         res = estop(ros_env, "status", listener=listener)
         assert (res.returncode, res.stdout.strip()) == (1, "on"), res.stderr
@@ -154,6 +162,42 @@ def test_estop_holds_stops_running_and_late_herders_and_releases(tmp_path, domai
         stop(procs)
         listener.close()
     assert "e-stop off (commands go out)" in log_text(tmp_path / "serve.log")
+
+
+def test_estop_console_stops_at_once(tmp_path, domain_id, ros_env):
+    """`estop serve --stdin`: Enter in the owner's terminal stops a running herder (no process start), off releases."""
+    listener = Listener(domain_id)
+    FakeWorld(listener, 1)
+    cmds = Commands(listener, 0)
+    with open(tmp_path / "serve.log", "wb") as log:
+        owner = subprocess.Popen(
+            ["ros2", "run", "shepherd_sim", "estop", "serve", "--state", "off", "--stdin"],
+            env=ros_env,
+            stdin=subprocess.PIPE,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            start_new_session=True,
+        )
+    procs = [owner, herder(0, ros_env, tmp_path / "h0.log")]
+    try:
+        assert listener.spin_until(lambda: sum(cmds.since(0)) >= 5, 90), log_text(tmp_path / "h0.log")
+        assert listener.spin_until(lambda: "e-stop console" in log_text(tmp_path / "serve.log"), 30)
+        pressed = time.monotonic()
+        owner.stdin.write(b"\n")
+        owner.stdin.flush()
+        assert listener.spin_until(lambda: cmds.first_zero_after(pressed) is not None, 20)
+        stopped = cmds.first_zero_after(pressed)
+        print(f"e-stop console: the running herder's first zero {1e3 * (stopped - pressed):.0f} ms after Enter")
+        listener.spin_until(lambda: False, 1.0)
+        after = cmds.since(stopped)
+        assert len(after) >= 10 and not any(after), f"{sum(after)} of {len(after)} nonzero after the stop"
+        owner.stdin.write(b"off\n")
+        owner.stdin.flush()
+        released = time.monotonic()
+        assert listener.spin_until(lambda: sum(cmds.since(released)) >= 5, 30), "no motion after off"
+    finally:
+        stop(procs)
+        listener.close()
 
 
 def test_require_estop_waits_for_an_owner_and_estop_without_owner_fails(tmp_path, domain_id, ros_env):

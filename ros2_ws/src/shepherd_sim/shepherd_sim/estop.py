@@ -8,7 +8,9 @@ takes it along, and a herder started later never sees it. So one long-lived proc
   requests on ``/swarm/estop_request`` (std_msgs/Bool, reliable, volatile), publishes each change
   and logs it. It refuses to start (exit 2) when another writer of /swarm/estop is in the graph.
   Stopped by SIGINT/SIGTERM: exit 0; the herders then keep the last state they read, and those with
-  ``require_estop`` stop (no owner, no stop to press).
+  ``require_estop`` stop (no owner, no stop to press). With ``--stdin`` (run in a terminal of its
+  own, in the foreground) it reads its standard input: a line ``on`` or an empty line (Enter)
+  stops, ``off`` releases; the fastest stop, with no process to start and nothing to discover.
 - ``estop on`` / ``estop off`` send one request and return once the owner's latched state says
   so (exit 0), or exit 2 with one line when no owner answered within ``--timeout`` s.
 - ``estop status`` prints ``on`` or ``off`` (the owner's latched state) and exits 1 for on, 0 for
@@ -20,7 +22,9 @@ Readers (herders, and any node that commands robots) use :class:`shepherd_sim.sa
 from __future__ import annotations
 
 import argparse
+import queue
 import sys
+import threading
 import time
 
 import rclpy
@@ -50,6 +54,7 @@ def parse_cli(argv: list[str]) -> argparse.Namespace:
     sub = parser.add_subparsers(dest="command", required=True)
     serve = sub.add_parser("serve", help="own the latched /swarm/estop for as long as it runs")
     serve.add_argument("--state", choices=STATES, default="on", help="the state it starts with (on)")
+    serve.add_argument("--stdin", action="store_true", help="read lines from stdin: Enter or on stops, off releases")
     for name in ("on", "off", "status"):
         p = sub.add_parser(name, help=f"{name}: ask the owner" if name != "status" else "print the latched state")
         p.add_argument("--timeout", type=float, default=5.0, help="s to wait for the owner (5)")
@@ -89,22 +94,46 @@ class Owner:
 
     def on_request(self, msg: Bool) -> None:
         """A request: publish the state asked for (again, if unchanged: the requester waits for it)."""
-        changed = bool(msg.data) != self.state
-        self.state = bool(msg.data)
+        self.set(bool(msg.data))
+
+    def set(self, on: bool) -> None:
+        """Publish ``on`` as the latched state, logging a change."""
+        changed = on != self.state
+        self.state = on
         self.pub.publish(Bool(data=self.state))
         if changed:
             self.log.warning(f"e-stop {self._word()}")
 
 
-def serve(node, executor, initial: bool) -> int:
-    """Run the owner until SIGINT/SIGTERM."""
+def read_lines(lines: queue.Queue) -> None:
+    """Put every line of stdin on ``lines`` (a daemon thread; None at end of input)."""
+    for line in sys.stdin:
+        lines.put(line.strip().lower())
+    lines.put(None)
+
+
+def serve(node, executor, initial: bool, console: bool) -> int:
+    """Run the owner until SIGINT/SIGTERM; with ``console``, stdin lines on / off / empty (on) too."""
     owner = Owner(node, initial)
     end = time.monotonic() + DISCOVERY_S
     spin_while(executor, lambda: time.monotonic() < end, 0.05)
     owner.start()
     if owner.error is not None:
         return fail(PROG, owner.error)
-    spin_while(executor)
+    if not console:
+        spin_while(executor)
+        return 0
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=read_lines, args=(lines,), daemon=True).start()
+    print("e-stop console: Enter or 'on' stops, 'off' releases", flush=True)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.01)
+        while not lines.empty():
+            line = lines.get()
+            if line in ("", "on", "off"):
+                owner.set(line != "off")
+            elif line is not None:
+                print(f"{PROG}: '{line}' ignored: Enter or 'on' stops, 'off' releases", file=sys.stderr, flush=True)
     return 0
 
 
@@ -144,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         if cli.command == "serve":
-            return serve(node, executor, cli.state == "on")
+            return serve(node, executor, cli.state == "on", cli.stdin)
         wanted = None if cli.command == "status" else cli.command == "on"
         request = node.create_publisher(Bool, topics.ESTOP_REQUEST, request_qos()) if wanted is not None else None
         state = read_state(node, executor, cli.timeout, wanted, request)
