@@ -85,3 +85,12 @@ def test_future_stamps_count_as_their_arrival():
     arrival = PoseTracker(layout, 0.3, stamp_source="arrival")
     arrival.on_pose("herder", 0, PlanarPose(now - 5 * 10**9, layout.frame, 1.5, 1.0, 0.0), now)
     assert arrival.fresh("herder", now)[0] and np.isclose(arrival.agents["herder"].stamp_ns[0], now)
+
+
+def test_estop_bad_arguments_are_one_line_exit_2(capsys):
+    from shepherd_sim.estop import main
+
+    for argv in (["estop"], ["estop", "bogus"], ["estop", "on", "--timeout", "0"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("estop: error:"), err
