@@ -21,6 +21,11 @@ holds its states unanswered (:meth:`Safety.settling`) until a sample came, for a
 is in the graph; then the held state is answered (``on_settled``). That covers discovery on a
 lightly loaded host but guarantees nothing: only ``require_estop`` makes "a node that joins during a
 stop starts stopped" hold whatever the order of discovery.
+
+A node that commands robots (the herders' :class:`shepherd_herder.answering.Herders`) uses it so:
+``cfg = declare_safety_params(node, robot)``, ``cfg.check()``, ``safety = Safety(node, cfg,
+publish_zero, answer_held)``; for each input state ``safety.on_state()``, then hold the state while
+``safety.settling()``, and answer zero while ``safety.stopped``.
 """
 
 from __future__ import annotations
