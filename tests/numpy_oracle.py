@@ -176,10 +176,13 @@ def add_contacts(force: np.ndarray, herders: np.ndarray, targets: np.ndarray, pa
 
 
 def target_drift(herders: np.ndarray, targets: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
-    """Saturated deterministic target velocity {beta sum(...) + (F_o(T) + contacts)}_{v_T}, (B, M, 2)."""
-    f_o = add_contacts(obstacle_force(targets, obstacles, params, params.target_radius), herders, targets, params)
-    force = herder_repulsion(herders, targets, params) + f_o
-    return saturate(force, params.target_speed)
+    """Deterministic target velocity {beta sum(...) + F_o(T)}_{v_T} (+ {contacts}_{v_T} with bodies), (B, M, 2)."""
+    force = herder_repulsion(herders, targets, params) + obstacle_force(targets, obstacles, params, params.target_radius)
+    if not params.bodies:
+        return saturate(force, params.target_speed)
+    # the contact repulsion, saturated on its own
+    contact = add_contacts(np.zeros_like(targets), herders, targets, params)
+    return saturate(force, params.target_speed) + saturate(contact, params.target_speed)
 
 
 def herder_velocity(herders: np.ndarray, commands: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:

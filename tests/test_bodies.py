@@ -97,7 +97,8 @@ def test_inflated_shape_keeps_a_body_outside(params):
 
 def test_contact_repulsion_separates_targets(params):
     """Two overlapping targets (no noise, no herder in lambda) move apart along their axis at
-    k_c (2 r_T + m - d) (clipped to v_T); a target touching a herder is pushed off it."""
+    k_c (2 r_T + m - d) (clipped to v_T); a target touching a herder is pushed off it, the contact
+    saturated apart from the herders' repulsion."""
     p = params.replace(target_radius=0.3, herder_radius=0.3, diffusion=0.0)
     t = np.array([[[10.0, 10.0], [10.4, 10.0], [-10.0, 0.0]]])
     h = np.array([[[30.0, 30.0], [-10.0, 0.55]]])
@@ -105,8 +106,11 @@ def test_contact_repulsion_separates_targets(params):
     _, tk = dynamics.step(h, t, np.zeros_like(h), obs, np.zeros_like(t), p)
     push = min(p.contact_gain * (0.6 + p.contact_margin - 0.4), p.target_speed) * p.dt
     assert tk[0, 0] == pytest.approx([10.0 - push, 10.0]) and tk[0, 1] == pytest.approx([10.4 + push, 10.0])
-    # the herder at 0.55 (< lambda): repulsion beta (lambda - d) plus contact k_c (0.7 - 0.55), clipped
-    assert tk[0, 2, 0] == pytest.approx(-10.0) and tk[0, 2, 1] == pytest.approx(-p.target_speed * p.dt)
+    # the herder at 0.55 (< lambda): repulsion beta (lambda - d) and contact k_c (r_H + r_T + m - d), each
+    # clipped to v_T on its own: the contact still acts on a target the herders push at full speed
+    drift = min(p.beta * (p.interaction_radius - 0.55), p.target_speed)
+    contact = min(p.contact_gain * (0.6 + p.contact_margin - 0.55), p.target_speed)
+    assert tk[0, 2, 0] == pytest.approx(-10.0) and tk[0, 2, 1] == pytest.approx(-(drift + contact) * p.dt)
     _, t0 = dynamics.step(h, t, np.zeros_like(h), obs, np.zeros_like(t), params.replace(diffusion=0.0))
     same(t0[0, :2], t[0, :2], "points: no contact repulsion")
 

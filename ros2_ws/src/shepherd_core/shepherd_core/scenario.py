@@ -206,12 +206,48 @@ def sample_cone(
 def sample_scenario(
     rng: np.random.Generator, num_herders: int, num_targets: int, num_obstacles: int, params: Params
 ) -> Scenario:
-    """A multi-agent initial condition: layout first, then herders and targets uniform in Omega_0."""
+    """A multi-agent initial condition: layout first, then herders and targets uniform in Omega_0
+    (with bodies, :func:`separate_bodies` moves the few that overlap)."""
     centers = sample_layout(rng, num_obstacles, params)
     obstacles = Obstacles(centers[None], facing_yaw(centers[None]))
     herders = sample_free(rng, num_herders, obstacles, params)
     targets = sample_free(rng, num_targets, obstacles, params)
+    if params.bodies:
+        herders, targets = separate_bodies(rng, herders, targets, obstacles, params)
     return Scenario(centers, herders, targets)
+
+
+def separate_bodies(
+    rng: np.random.Generator, herders: np.ndarray, targets: np.ndarray, obstacles: Obstacles, params: Params
+) -> tuple[np.ndarray, np.ndarray]:
+    """Herders (N, 2) and targets (M, 2) a.u. where no two bodies start closer than r_i + r_j +
+    contact_margin and no body reaches within contact_margin of an obstacle: a robot is placed apart
+    from the others. Each agent in turn (herders, then targets) that breaks the rule is redrawn uniform
+    in Omega_0 until it keeps it, from an independent stream (``rng``'s jumped copy: ``rng`` itself
+    does not advance), so every other position and the episode's noise are those of the same seed
+    with point bodies."""
+    extra = np.random.Generator(rng.bit_generator.jumped())
+    margin = params.contact_margin
+    points = np.concatenate([herders, targets]).astype(float)
+    radii = np.concatenate([np.full(len(herders), params.herder_radius), np.full(len(targets), params.target_radius)])
+
+    def clear(k: int, p: np.ndarray) -> bool:
+        gaps = np.hypot(*(points[:k] - p).T) - radii[:k] - radii[k]
+        if (gaps < margin).any():
+            return False
+        if obstacles.count == 0:
+            return True
+        sd, _ = signed_distance(p[None, None], obstacles, params)
+        return bool((sd[0, 0] > radii[k] + margin).all())
+
+    for k in range(len(points)):
+        for _ in range(10_000):
+            if clear(k, points[k]):
+                break
+            points[k] = sample_free(extra, 1, obstacles, params)[0]
+        else:
+            raise ScenarioError("cannot place the bodies apart: the radii are too large for the domain")
+    return points[: len(herders)], points[len(herders) :]
 
 
 def sample_scenario_1h1t(

@@ -4,10 +4,11 @@
 With both radii 0 (the paper's points) the physics never calls into this module
 (:func:`inflated` returns the very Shape it is given), so every point-body record is unchanged.
 
-Contact repulsion on target i (added to F_o(T_i), before the v_T saturation): with reach
+Contact repulsion on target i (saturated at v_T on its own and added to the target's saturated
+drift {beta sum + F_o}_{v_T}, so a target the herders push at v_T still gives way): with reach
 s = r_i + r_j + m and d = T_i - X_j,
     F_c += k_c (s - |d|) d / |d|   where 0 < |d| < s (masked product: 0.0 elsewhere),
-summed in order onto the obstacle force: herders j = 0..N-1 (reach r_H + r_T + m, whenever a
+summed in order from 0.0: herders j = 0..N-1 (reach r_H + r_T + m, whenever a
 radius is set), then targets j = 0..M-1, j != i (reach (r_T + r_T) + m, only with r_T > 0).
 The target-target pairs are found by sorting the targets by x once per step and sweeping only
 |dx| <= s (slightly padded); each target's neighbours are then summed in index order, so the

@@ -46,14 +46,14 @@ def _step_episode(
     (M, 2), direction (M,), phase (1,), robots): with robots.enabled the targets are unicycle
     robots (kernels.robots), their state updated in place.
     Bodies (kernels.bodies): each kind's obstacles (walls included) are inflated by its radius, and
-    the targets' contact repulsion is added to F_o(T)."""
+    the targets' contact repulsion F_c, saturated at v_T on its own, is added to their drift."""
     beta, diffusion, lam, vh, vt, dt, arena = motion
     shape_h = inflated(shape, bodies.herder_radius)
     shape_t = inflated(shape, bodies.target_radius)
     n = h.shape[0]
     m = t.shape[0]
     ncen = cen.shape[0]
-    # scratch rows (work is (10, max(N, M)), reused across episodes: no allocation per episode)
+    # scratch rows (work is (12, max(N, M)), reused across episodes: no allocation per episode)
     tx, ty, ax, ay, fx, fy = work[0, :m], work[1, :m], work[2, :m], work[3, :m], work[4, :m], work[5, :m]
     hx, hy, gx, gy = work[6, :n], work[7, :n], work[8, :n], work[9, :n]
     for i in range(m):
@@ -79,11 +79,22 @@ def _step_episode(
     else:
         fx[:] = 0.0
         fy[:] = 0.0
-    if has_bodies(bodies):
-        contact_soa(tx, ty, h, bodies, fx, fy)
+    contact = has_bodies(bodies)
+    cx, cy = work[10, :m], work[11, :m]
+    if contact:
+        cx[:] = 0.0
+        cy[:] = 0.0
+        contact_soa(tx, ty, h, bodies, cx, cy)
     robots = tpose[5]
     if robots.enabled:
-        _robot_targets(tx, ty, ax, ay, fx, fy, noise, tpose[:5], robots, motion)
+        _robot_targets(tx, ty, ax, ay, fx, fy, (contact, cx, cy), noise, tpose[:5], robots, motion)
+    elif contact:
+        # bodies: {beta sum + F_o}_{v_T} + {F_c}_{v_T}: the contact is saturated on its own, so a
+        # target pushed at v_T by the herders still gives way to a body it touches
+        c_noise = math.sqrt(2.0 * diffusion * dt)
+        for i in range(m):
+            tx[i] = tx[i] + c_noise * noise[i, 0] + (_clip(beta * ax[i] + fx[i], vt) + _clip(cx[i], vt)) * dt
+            ty[i] = ty[i] + c_noise * noise[i, 1] + (_clip(beta * ay[i] + fy[i], vt) + _clip(cy[i], vt)) * dt
     else:
         c_noise = math.sqrt(2.0 * diffusion * dt)
         for i in range(m):
@@ -128,13 +139,13 @@ def _step_episode(
 @njit(cache=True, error_model="numpy")
 def step_scratch(herders, targets):
     """Scratch of a batch step: projected-point flags (B, N), (B, M), per-episode found flags (B,)
-    for herders and targets, and the per-episode work rows (B, 10, max(N, M)) (prange-safe)."""
+    for herders and targets, and the per-episode work rows (B, 12, max(N, M)) (prange-safe)."""
     nb = herders.shape[0]
     flag_h = np.zeros(herders.shape[:2], dtype=np.bool_)
     flag_t = np.zeros(targets.shape[:2], dtype=np.bool_)
     found_h = np.zeros(nb, dtype=np.bool_)
     found_t = np.zeros(nb, dtype=np.bool_)
-    return flag_h, flag_t, found_h, found_t, np.empty((nb, 10, max(herders.shape[1], targets.shape[1])))
+    return flag_h, flag_t, found_h, found_t, np.empty((nb, 12, max(herders.shape[1], targets.shape[1])))
 
 
 @njit(cache=True, error_model="numpy")

@@ -72,10 +72,11 @@ def track(command, heading, direction, robots):
 
 
 @njit(cache=True, error_model="numpy")
-def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
+def _robot_targets(tx, ty, ax, ay, fx, fy, contact, noise, tstate, robots, motion):
     """Step the robot targets of one episode in place: tx, ty (M,) a.u. (positions at the start of
     the step -> after the arc, before projection); ax, ay (M,) the herder repulsion sums and
-    fx, fy (M,) F_o at the start positions (see dynamics._step_episode); noise (M, 2) the step's
+    fx, fy (M,) F_o at the start positions (see dynamics._step_episode); contact = (with bodies,
+    cx (M,), cy (M,)) the contact repulsion, saturated on its own and added; noise (M, 2) the step's
     standard normals (used at phase 0 only); tstate and robots as in the module doc."""
     yaw, command, held_noise, direction, phase = tstate
     beta, vt = motion.beta, motion.target_speed
@@ -85,8 +86,13 @@ def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
             held_noise[i, 1] = robots.noise_scale * noise[i, 1]
     if phase[0] % robots.period == 0:
         for i in range(tx.shape[0]):
-            wx = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
-            wy = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
+            wx = _clip(beta * ax[i] + fx[i], vt)
+            wy = _clip(beta * ay[i] + fy[i], vt)
+            if contact[0]:
+                wx = wx + _clip(contact[1][i], vt)
+                wy = wy + _clip(contact[2][i], vt)
+            wx = wx + held_noise[i, 0]
+            wy = wy + held_noise[i, 1]
             command[i, 0], command[i, 1], direction[i] = _track(wx, wy, yaw[i], direction[i], robots)
     for i in range(tx.shape[0]):
         v = _clip(command[i, 0], robots.v_max)
