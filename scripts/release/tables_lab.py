@@ -150,6 +150,8 @@ def lab_scales(base: str) -> str:
 LAB = "results/lab"
 HOLONOMIC_10H100T = "results/multi/10h100t_search_ppo/results.json"  # seeds 0..999; the rows use 0..199
 KINDS = ("hh", "ht", "tt")
+LAMBDA = 2.5  # the interaction radius of shepherd.yaml (Table I)
+RADII = ((0.6, "5h10t_r06"), (0.75, "5h10t_r075"), (0.9, "5h10t_r09"))  # the body-radius sweep, 5H-10T C=1
 
 
 def rows_of(rel: str, seeds: range | None = None) -> list[dict[str, Any]]:
@@ -271,6 +273,17 @@ def lab(base: str) -> str:
             )
         )
 
+    rows.append(
+        evaluated_row(
+            "the same at k = 4, point offset 0.25",
+            "<= 1.3x holonomic",
+            "unicycle_k4_l025",
+            holo,
+            lambda x, q: success(x) >= 0.99 and q <= 1.3,
+            base,
+        )
+    )
+
     def lab_size(x: Sequence[dict[str, Any]], q: float) -> bool:
         return success(x) >= 0.99 and no_contact(x, ("hh", "ht")) and contact_fraction(x, "tt") <= 0.001 and q <= 1.3
 
@@ -301,7 +314,17 @@ def lab(base: str) -> str:
             base,
         )
     )
-    rows.append(evaluated_row("5H-10T C=1, r = 0.9", "measured", "5h10t_r09", p5, lambda x, q: True, base))
+    for r_body, name in RADII:
+        rows.append(
+            evaluated_row(
+                f"5H-10T C=1, r = {r_body:g} ({r_body * 2 / LAMBDA:.2f} lambda apart)",
+                "measured",
+                name,
+                p5,
+                lambda x, q: True,
+                base,
+            )
+        )
     rows.append(diffusion_row(base))
     header = [
         "case",
@@ -322,4 +345,26 @@ def lab(base: str) -> str:
     )
 
 
-TABLES: dict[str, Callable[[str], str]] = {"lab_scales": lab_scales, "lab": lab}
+def lab_radius(base: str) -> str:
+    """The largest body radius of the sweep at which 5H-10T C=1 still gathers >= 99% of its episodes,
+    and at what t_g, from the records."""
+    p5 = rows_of(f"{LAB}/5h10t_points/results.json")
+    sweep = [(0.3, "5h10t_r03"), *RADII]
+    herds = [(r_body, rows_of(f"{LAB}/{name}/results.json")) for r_body, name in sweep]
+    ok = [(r_body, rows) for r_body, rows in herds if success(rows) >= 0.99]
+    if not ok:
+        return "No radius of the sweep gathers 99% of 5H-10T C=1."
+    r_body, rows = ok[-1]
+    worst = [(x, rows) for x, rows in herds if x > r_body]
+    tail = (
+        f" At r = {worst[0][0]:g} it gathers {100 * success(worst[0][1]):.1f}% at {tg_ratio(worst[0][1], p5):.2f}x."
+        if worst
+        else ""
+    )
+    return (
+        f"The stack still herds 5H-10T C=1 (>= 99% of 200 episodes) with bodies up to r_H = r_T = {r_body:g} a.u., "
+        f"r_H + r_T = {2 * r_body / LAMBDA:.2f} lambda, at {tg_ratio(rows, p5):.2f}x the t_g of points.{tail}"
+    )
+
+
+TABLES: dict[str, Callable[[str], str]] = {"lab_scales": lab_scales, "lab": lab, "lab_radius": lab_radius}
