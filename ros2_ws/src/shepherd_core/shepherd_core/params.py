@@ -124,8 +124,8 @@ class Params(_Validated):
     time_scale: float = 1.0
     herder_radius: float = 0.0
     target_radius: float = 0.0
-    contact_gain: float = 20.0
-    contact_margin: float = 0.1
+    contact_gain: float = 50.0
+    contact_margin: float = 0.25
     target_model: str = "points"
     target_command_rate: float = 10.0
     target_noise_gain: float = 1.0

@@ -78,12 +78,13 @@ time_scale: 1.0
 # herders), and the herders' collision guard (herding.yaml) is on by default.
 herder_radius: 0.0
 target_radius: 0.0
-# The repulsion is added to the target's velocity before the v_T saturation. Measured at r = 0.3
-# without the herders' guard (policy, seeds 0..): 5H-10T C=1 E=50 target-target contact in 1.98% of
-# steps at (20, 0.1), 0.70% at (50, 0.1), 0.08% at (50, 0.2); 10H-100T C=3 E=8 t_g 1.0 / 1.16 / 1.59x
-# that of (20, 0.1) (a wider margin spreads the flock in the goal): kept at (20, 0.1).
-contact_gain: 20.0        # 1/s: the contact repulsion's speed per a.u. of overlap of the margin
-contact_margin: 0.1       # a.u. beyond r_i + r_j where the contact repulsion starts
+# The repulsion k_c (r_i + r_j + m - d) along the pair's axis, saturated at v_T on its own, is added to
+# the target's saturated drift (a target the herders push at v_T still gives way to a body it touches).
+# Screened at r = 0.3 with the guard (experiments/bodies/README.md, seeds 0..): a wider margin m keeps
+# the targets apart but spreads the gathered flock (100 bodies fill a third of the goal's area):
+# 10H-100T C=3 target-target contact in 72% / 8.1% / 2.8% of steps at m = 0.1 / 0.2 / 0.25 (k_c 50),
+# t_g 1.23 / 1.34 / 1.46x points; 5H-10T C=1 0.44% / 0.014% at m = 0.1 / 0.2, t_g 1.10x.
+contact_margin: 0.25      # a.u. beyond r_i + r_j where the contact repulsion starts
 # Targets: points (the paper's diffusing points) or unicycle_robots (differential-drive robots
 # that track the target law's velocity, diffusion included, through the herders' point-offset law
 # (unicycle.yaml) and limits (v_max, omega_max x time_scale), commanded at target_command_rate Hz
