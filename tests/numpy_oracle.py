@@ -177,7 +177,8 @@ def add_contacts(force: np.ndarray, herders: np.ndarray, targets: np.ndarray, pa
 
 def target_drift(herders: np.ndarray, targets: np.ndarray, obstacles: Obstacles, params: Params) -> np.ndarray:
     """Deterministic target velocity {beta sum(...) + F_o(T)}_{v_T} (+ {contacts}_{v_T} with bodies), (B, M, 2)."""
-    force = herder_repulsion(herders, targets, params) + obstacle_force(targets, obstacles, params, params.target_radius)
+    f_o = obstacle_force(targets, obstacles, params, params.target_radius)
+    force = herder_repulsion(herders, targets, params) + f_o
     if not params.bodies:
         return saturate(force, params.target_speed)
     # the contact repulsion, saturated on its own

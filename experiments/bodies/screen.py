@@ -46,7 +46,8 @@ def main() -> None:
         print(json.dumps({"cell": cell, "points": True, **ref}), flush=True)
         for v in args.variants:
             gain, margin = (float(x) for x in v.split(":"))
-            p = base.replace(herder_radius=args.radius, target_radius=args.radius, contact_gain=gain, contact_margin=margin)
+            bodies = {"herder_radius": args.radius, "target_radius": args.radius}
+            p = base.replace(**bodies, contact_gain=gain, contact_margin=margin)
             out = run(p, n, m, c, e, args.seed, controller)
             out["t_g_ratio"] = out["t_g"] / ref["t_g"] if out["t_g"] else None
             print(json.dumps({"cell": cell, "gain": gain, "margin": margin, **out}), flush=True)
