@@ -234,3 +234,24 @@ def test_publish_pacer_keeps_the_rate_and_counts_missed_periods():
     assert not pacer.due(100.0149) and pacer.due(100.02)
     assert pacer.due(100.065) and pacer.missed == 3  # 100.03, .04, .05 passed without a call
     assert not pacer.due(100.066) and pacer.due(100.07) and pacer.ticks == 5
+
+
+def test_body_radii_in_metres_must_match_the_params_times_the_scale(params):
+    """The layout's herder_radius / target_radius (m) are shepherd.yaml's (a.u.) times the scale; a
+    mismatch is one line naming the key and the a.u. value to set."""
+    points, params = params, params.replace(herder_radius=0.3, target_radius=0.3)
+    raw = {
+        "frame": "mocap",
+        "scale": 0.3,
+        "goal": {"x": 0.0, "y": 0.0},
+        "obstacles": [],
+        "herders": [0],
+        "targets": [0],
+    }
+    layout = lab_layout.parse_lab_layout({**raw, "herder_radius": 0.09, "target_radius": 0.0901}, params)
+    assert layout.scale == 0.3
+    with pytest.raises(lab_layout.LabLayoutError, match="herder_radius") as exc:
+        lab_layout.parse_lab_layout({**raw, "herder_radius": 0.105}, params)
+    assert "\n" not in str(exc.value) and "0.35 a.u." in str(exc.value)
+    with pytest.raises(lab_layout.LabLayoutError, match="target_radius"):
+        lab_layout.parse_lab_layout({**raw, "target_radius": 0.05}, points)

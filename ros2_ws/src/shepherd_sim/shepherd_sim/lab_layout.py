@@ -23,6 +23,9 @@ Keys (unknown keys are refused; every error is one line naming the file and the 
   No obstacle may overlap the goal disc (rho_G + goal_clearance, scaled).
 - ``herders``, ``targets``: the agent ids (unique, >= 0), e.g. ``[0, 1, 2]``: herder i's poses come
   from ``/herder_<i>/pose``, and ``herder_ids`` of the SwarmState are these, in this order.
+- ``herder_radius``, ``target_radius`` (optional, m): the robots' body radii, which must equal
+  shepherd.yaml's ``herder_radius`` / ``target_radius`` (a.u.) times the scale (within 1%: the herders'
+  collision guard and the target law use shepherd.yaml's).
 """
 
 from __future__ import annotations
@@ -41,7 +44,17 @@ from shepherd_core.time_scale import to_lab_speed, to_policy_speed
 TURTLEBOT3_BURGER_MAX_SPEED = 0.22  # m/s: the default robot_max_speed
 SIZE_RTOL = 0.01  # obstacle length/width in the file may differ from L, S (scaled) by this fraction
 
-KEYS = ("frame", "scale", "robot_max_speed", "goal", "obstacles", "herders", "targets")
+KEYS = (
+    "frame",
+    "scale",
+    "robot_max_speed",
+    "goal",
+    "obstacles",
+    "herders",
+    "targets",
+    "herder_radius",
+    "target_radius",
+)
 REQUIRED = ("frame", "goal", "obstacles", "herders", "targets")
 GOAL_KEYS = ("x", "y")
 OBSTACLE_KEYS = ("x", "y", "yaw", "length", "width")
@@ -138,6 +151,9 @@ def parse_lab_layout(raw: Any, params: Params, source: str = "<layout>") -> LabL
     centers, yaw = _obstacles(raw["obstacles"], scale, goal_m, params, error)
     herders = _ids(raw["herders"], "herders", error)
     targets = _ids(raw["targets"], "targets", error)
+    for key in ("herder_radius", "target_radius"):
+        if key in raw:
+            _check_radius(_number(raw[key], key, error), getattr(params, key), key, scale, error)
     return LabLayout(frame, scale, goal_m, centers, yaw, herders, targets, source)
 
 
@@ -175,6 +191,16 @@ def _obstacles(items: Any, scale: float, goal_m: np.ndarray, params: Params, err
             f"({goal_m[0]:g}, {goal_m[1]:g}) m): its surface is {clearance[i] * scale:g} m from the goal centre"
         )
     return c, yaw
+
+
+def _check_radius(given_m: float, au: float, key: str, scale: float, error) -> None:
+    """A body radius of the file (m) against shepherd.yaml's (a.u.) times the scale, within SIZE_RTOL."""
+    expected = au * scale
+    if given_m < 0 or abs(given_m - expected) > SIZE_RTOL * max(expected, 1e-12):
+        raise error(
+            f"'{key}' = {given_m:g} m disagrees with shepherd.yaml's {key} = {au:g} a.u. x scale {scale:g} m/a.u. "
+            f"= {expected:g} m (set shepherd.yaml's {key} to {max(given_m, 0.0) / scale:.4g} a.u.; tolerance 1%)"
+        )
 
 
 def _check_keys(raw: Mapping, allowed: tuple[str, ...], required: tuple[str, ...], prefix: str, error) -> None:
@@ -241,4 +267,6 @@ def lab_layout_dict(
         "obstacles": obstacles,
         "herders": [int(i) for i in herder_ids],
         "targets": [int(j) for j in target_ids],
+        "herder_radius": float(params.herder_radius * scale),
+        "target_radius": float(params.target_radius * scale),
     }
