@@ -320,6 +320,16 @@
   files: [results/evaluator_breakdown.md, results/evaluator_breakdown.json]
   backs: docs/results.md benchmarks
 
+- id: lab_study
+  kind: record
+  command: scripts/studies/lab time_scale unicycle bodies robots diffusion
+  files:
+    - results/lab/time_scale_k3.json
+    - results/lab/diffusion_k*.json
+    - results/lab/*/results.json.gz
+    - results/lab/*/summary.md
+  backs: docs/real-robots.md (bodies, the collision guard and robot targets; the time scale)
+
 - id: training_recipe2
   kind: training
   command: scripts/train --run-dir results/training/recipe2 --no-progress
