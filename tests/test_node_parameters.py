@@ -50,7 +50,9 @@ def test_herder_parameters_are_read_only(node):
 
     cfg = declare_herder_params(node, "vortex")
     assert cfg.controller == "vortex" and cfg.sensing_radius == 0.0
-    for name in [f.name for f in dataclasses.fields(HerderConfig)]:
+    for name in [f.name for f in dataclasses.fields(HerderConfig) if f.name != "safety"]:
+        assert node.describe_parameter(name).read_only, name
+    for name in ("state_timeout_s", "require_estop"):  # the safety settings (shepherd_sim.safety)
         assert node.describe_parameter(name).read_only, name
     result = node.set_parameters([Parameter("sensing_radius", Parameter.Type.DOUBLE, 5.0)])[0]
     assert not result.successful and node.get_parameter("sensing_radius").value == 0.0
