@@ -20,6 +20,7 @@ setup(
         "console_scripts": [
             "run_episode = shepherd_bringup.launcher:main",
             "agreement = shepherd_bringup.agreement:main",
+            "twin = shepherd_bringup.twin:main",
         ],
     },
 )

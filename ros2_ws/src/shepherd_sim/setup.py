@@ -25,6 +25,7 @@ setup(
             "world = shepherd_sim.world_node:main",
             "pose_bridge = shepherd_sim.pose_bridge:main",
             "estop = shepherd_sim.estop:main",
+            "robot_sim = shepherd_sim.robot_sim:main",
         ],
     },
 )
