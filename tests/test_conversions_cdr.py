@@ -23,6 +23,8 @@ def random_state(rng, n, m, frame="world"):
         chi=float(rng.random()),
         herder_yaw=rng.uniform(-3.2, 3.2, size=n) if rng.random() < 0.5 else None,
         target_yaw=rng.uniform(-3.2, 3.2, size=m) if m and rng.random() < 0.5 else None,
+        target_ids=rng.permutation(m) + 3 if m and rng.random() < 0.5 else None,
+        target_active=rng.random(m) < 0.7 if m and rng.random() < 0.5 else None,
     )
 
 
@@ -43,15 +45,28 @@ def test_swarm_state_bytes_read_like_the_message(n, m, frame):
     assert np.array_equal(got.yaw(), want.yaw()) and np.array_equal(got.yaw(), state.yaw())
     for a in (got.target_yaw, want.target_yaw):  # robot targets' headings, None for points
         assert (a is None) == (state.target_yaw is None) and (a is None or np.array_equal(a, state.target_yaw))
+    for name, dtype in (("target_ids", np.int64), ("target_active", bool)):  # None: the defaults
+        sent = getattr(state, name)
+        for a in (getattr(got, name), getattr(want, name)):
+            assert (a is None) == (sent is None) and (a is None or (a.dtype == dtype and np.array_equal(a, sent)))
+    assert np.array_equal(got.ids_of_targets(), want.ids_of_targets())
+    assert np.array_equal(got.targets_active(), want.targets_active()) and got.targets_active().shape == (m,)
 
 
-def test_swarm_state_bytes_from_before_the_target_yaw_field_read_without_it():
-    """A SwarmState serialized before target_yaw existed (the bytes up to chi) reads as points."""
-    state = random_state(np.random.default_rng(5), 4, 6)
+@pytest.mark.parametrize("cut", ["target_yaw", "target_ids"])
+def test_swarm_state_bytes_from_before_the_trailing_fields_read_without_them(cut):
+    """A SwarmState serialized before target_yaw (the bytes up to chi) or before target_ids existed
+    reads with those fields None: points, ids 0 .. M - 1, every target active."""
+    rng = np.random.default_rng(5)
+    state = random_state(rng, 4, 6)
+    yaw = None if cut == "target_yaw" else rng.uniform(-3, 3, 6)
+    state = conversions.SwarmArrays(**{**state.__dict__, "target_yaw": yaw, "target_ids": None, "target_active": None})
     data = conversions.swarm_state_cdr(state)
-    old = data[: len(data) - 4 - (0 if state.target_yaw is None else 8 * len(state.target_yaw))]
+    old = data[: len(data) - (12 if cut == "target_yaw" else 8)]  # the empty sequences' lengths, 4 bytes each
     got = conversions.swarm_arrays_cdr(old)
-    assert got.target_yaw is None and got.chi == state.chi and np.array_equal(got.targets, state.targets)
+    assert got.chi == state.chi and np.array_equal(got.targets, state.targets)
+    assert (got.target_yaw is None) == (cut == "target_yaw") and got.target_ids is None and got.target_active is None
+    assert got.ids_of_targets().tolist() == list(range(6)) and got.targets_active().all()
 
 
 @pytest.mark.parametrize("n, m, frame", [(10, 100, "world"), (1, 1, "w"), (3, 0, "a_longer_frame_id"), (0, 5, "")])

@@ -31,6 +31,8 @@ def test_messages_import_with_documented_fields():
         "target_y": "sequence<double>",
         "chi": "double",
         "target_yaw": "sequence<double>",
+        "target_ids": "sequence<uint32>",
+        "target_active": "sequence<boolean>",
     }
     assert ObstacleSet.get_fields_and_field_types() == {
         "header": "std_msgs/Header",

@@ -25,6 +25,7 @@ setup(
             "world = shepherd_sim.world_node:main",
             "pose_bridge = shepherd_sim.pose_bridge:main",
             "estop = shepherd_sim.estop:main",
+            "target_driver = shepherd_sim.target_driver:main",
         ],
     },
 )

@@ -38,7 +38,6 @@ applies to that episode).
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -54,24 +53,9 @@ from shepherd_core.time_scale import policy_time, to_lab_speed
 from shepherd_core.unicycle import driving_headings, observed_positions, reversing_points, track
 from shepherd_sim import conversions, topics
 from shepherd_sim.command_link import CommandLink
+from shepherd_sim.conversions import obstacle_mismatch
 from shepherd_sim.ros_common import steady_clock
 from shepherd_sim.safety import Safety, SafetyConfig
-
-
-def obstacle_mismatch(msg: ObstacleSet, params) -> str | None:
-    """One line naming the obstacle sizes (L, S, corner radius) where the world's ObstacleSet and
-    this herder's params differ, or None when they agree."""
-    pairs = (("obstacle_length", msg.length), ("obstacle_width", msg.width), ("corner_radius", msg.corner_radius))
-    diff = [
-        f"{name} {getattr(params, name):g} (world {value:g})"
-        for name, value in pairs
-        if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)
-    ]
-    if not diff:
-        return None
-    return (
-        f"this herder's parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
-    )
 
 
 class WorldWatch:

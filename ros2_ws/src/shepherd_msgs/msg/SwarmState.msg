@@ -19,5 +19,10 @@ float64[] target_y        # target y positions, a.u., frame world, length N_T
 
 float64 chi               # fraction of targets inside the goal region, dimensionless in [0, 1]
 float64[] target_yaw       # target headings, rad from the world x axis (CCW), length N_T for robot targets
-                           # (target_model: unicycle_robots); empty for point targets (last: readers
-                           # of the fields above are unchanged, bags recorded before it decode without it)
+                           # (the world's target_model: unicycle_robots, the pose bridge's target poses);
+                           # empty for point targets (after chi: readers of the fields above are unchanged,
+                           # bags recorded before it decode without it)
+uint32[] target_ids        # target ids (the <id> of /target_<id>/pose and /target_<id>/cmd_vel), length N_T;
+                           # empty: 0 .. N_T - 1 (the world)
+bool[] target_active       # false where target j's pose is stale (the pose bridge), length N_T; empty: every
+                           # target is current (the world)

@@ -12,6 +12,7 @@ herders, M targets, C obstacles.
 
 from __future__ import annotations
 
+import math
 import struct
 from dataclasses import dataclass
 from typing import Any
@@ -66,7 +67,9 @@ def points_to_xy(points: np.ndarray) -> tuple[list[float], list[float]]:
 class SwarmArrays:
     """One SwarmState as arrays: herders (N, 2), targets (M, 2), herder_ids (N,) int, herder_active (N,) bool,
     herder_yaw (N,) rad (None when built: zeros, the holonomic herders' heading), target_yaw (M,) rad
-    (robot targets; None: point targets, an empty field, or a message from before the field)."""
+    (robot targets; None: point targets, an empty field, or a message from before the field),
+    target_ids (M,) int and target_active (M,) bool (None: an empty field or a message from before
+    it; :meth:`ids_of_targets` and :meth:`targets_active` give the defaults)."""
 
     stamp_ns: int
     episode: int
@@ -79,10 +82,22 @@ class SwarmArrays:
     chi: float
     herder_yaw: np.ndarray | None = None
     target_yaw: np.ndarray | None = None
+    target_ids: np.ndarray | None = None
+    target_active: np.ndarray | None = None
 
     def yaw(self) -> np.ndarray:
         """herder_yaw (N,) rad, zeros where it was not set."""
         return np.zeros(len(self.herders)) if self.herder_yaw is None else np.asarray(self.herder_yaw, dtype=float)
+
+    def ids_of_targets(self) -> np.ndarray:
+        """target_ids (M,) int64, 0 .. M - 1 where they were not set."""
+        m = len(self.targets)
+        return np.arange(m, dtype=np.int64) if self.target_ids is None else np.asarray(self.target_ids, dtype=np.int64)
+
+    def targets_active(self) -> np.ndarray:
+        """target_active (M,) bool, all True where it was not set."""
+        m = len(self.targets)
+        return np.ones(m, dtype=bool) if self.target_active is None else np.asarray(self.target_active, dtype=bool)
 
 
 def swarm_arrays(msg: Any) -> SwarmArrays:
@@ -99,14 +114,16 @@ def swarm_arrays(msg: Any) -> SwarmArrays:
         chi=float(msg.chi),
         herder_yaw=_optional_array(msg, "herder_yaw"),
         target_yaw=_optional_array(msg, "target_yaw"),
+        target_ids=_optional_array(msg, "target_ids", np.int64),
+        target_active=_optional_array(msg, "target_active", bool),
     )
 
 
-def _optional_array(msg: Any, name: str) -> np.ndarray | None:
-    """Field ``name`` of ``msg`` as a float array, None where it is absent or empty (bags recorded
-    before the field existed decode without it)."""
+def _optional_array(msg: Any, name: str, dtype: Any = float) -> np.ndarray | None:
+    """Field ``name`` of ``msg`` as an array of ``dtype``, None where it is absent or empty (bags
+    recorded before the field existed decode without it)."""
     values = getattr(msg, name, None)
-    return np.asarray(values, dtype=float).reshape(-1) if values is not None and len(values) else None
+    return np.asarray(values, dtype=dtype).reshape(-1) if values is not None and len(values) else None
 
 
 def herder_points(msg: Any) -> np.ndarray:
@@ -133,6 +150,8 @@ def swarm_state_msg(state: SwarmArrays, frame_id: str = FRAME):
     msg.target_x, msg.target_y = points_to_xy(state.targets)
     msg.chi = float(state.chi)
     msg.target_yaw = [] if state.target_yaw is None else np.asarray(state.target_yaw, dtype=float).tolist()
+    msg.target_ids = [] if state.target_ids is None else np.asarray(state.target_ids, dtype=np.int64).tolist()
+    msg.target_active = [] if state.target_active is None else np.asarray(state.target_active, dtype=bool).tolist()
     return msg
 
 
@@ -142,6 +161,20 @@ def swarm_state_msg(state: SwarmArrays, frame_id: str = FRAME):
 def obstacle_arrays(msg: Any) -> tuple[np.ndarray, np.ndarray]:
     """An ObstacleSet's centres (C, 2) a.u. and yaws (C,) rad."""
     return xy_to_points(msg.center_x, msg.center_y), np.asarray(msg.yaw, dtype=float).reshape(-1)
+
+
+def obstacle_mismatch(msg: Any, params: Any, who: str = "this herder") -> str | None:
+    """One line naming the obstacle sizes (L, S, corner radius) where the world's ObstacleSet and the
+    params of ``who`` (a herder, the target driver) differ, or None when they agree."""
+    pairs = (("obstacle_length", msg.length), ("obstacle_width", msg.width), ("corner_radius", msg.corner_radius))
+    diff = [
+        f"{name} {getattr(params, name):g} (world {value:g})"
+        for name, value in pairs
+        if not math.isclose(getattr(params, name), value, rel_tol=1e-12, abs_tol=0.0)
+    ]
+    if not diff:
+        return None
+    return f"{who}'s parameters disagree with the world's obstacles: {', '.join(diff)}: use the world's params_file"
 
 
 def obstacle_set_msg(stamp_ns: int, centers: np.ndarray, yaw: np.ndarray, params, frame_id: str = FRAME):
@@ -273,10 +306,8 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
     r._align(8)
     (chi,) = _F64.unpack_from(data, r.pos)
     r.pos += 8
-    try:  # the last field: absent in a state serialized before it existed
-        target_yaw = r.array("<f8", 8) if r.pos + 4 <= len(data) else None
-    except ValueError:
-        target_yaw = None
+    # the fields after chi: absent in a state serialized before they existed
+    target_yaw, target_ids, target_active = (_trailing(r, dtype, size) for dtype, size in _TRAILING)
     return SwarmArrays(
         stamp_ns=sec * NS_PER_S + nanosec,
         episode=episode,
@@ -288,8 +319,25 @@ def swarm_arrays_cdr(data: bytes) -> SwarmArrays:
         targets=_points(tx, ty),
         chi=chi,
         herder_yaw=yaw.copy(),
-        target_yaw=target_yaw.copy() if target_yaw is not None and target_yaw.size else None,
+        target_yaw=target_yaw,
+        target_ids=None if target_ids is None else target_ids.astype(np.int64),
+        target_active=None if target_active is None else target_active.astype(bool),
     )
+
+
+_TRAILING = (("<f8", 8), ("<u4", 4), ("u1", 1))  # target_yaw, target_ids, target_active
+
+
+def _trailing(r: _CdrReader, dtype: str, itemsize: int) -> np.ndarray | None:
+    """The next sequence of ``r``, or None where it is empty or the buffer ends before it."""
+    if r.pos + 4 > len(r.data):
+        return None
+    try:
+        values = r.array(dtype, itemsize)
+    except ValueError:
+        r.pos = len(r.data)
+        return None
+    return values.copy() if values.size else None
 
 
 _HEADER = struct.Struct("<iII")
@@ -340,6 +388,8 @@ def swarm_state_cdr(state: SwarmArrays, frame_id: str = FRAME) -> bytes:
     _cdr_align(out, 8)
     out += struct.pack("<d", state.chi)
     _cdr_array(out, np.zeros(0) if state.target_yaw is None else state.target_yaw, "<f8")
+    _cdr_array(out, np.zeros(0) if state.target_ids is None else state.target_ids, "<u4")
+    _cdr_array(out, np.zeros(0) if state.target_active is None else state.target_active, "u1")
     return bytes(out)
 
 

@@ -11,12 +11,14 @@ Inputs: ``geometry_msgs/PoseStamped`` (``pose_type: pose``) or ``nav_msgs/Odomet
 on ``herder_topic`` / ``target_topic`` with ``{id}`` replaced by each id (default ``/herder_{id}/pose``,
 ``/target_{id}/pose``), read best effort, keep last 5 (ROS's sensor-data profile, the way mocap
 drivers publish; a best-effort reader also matches reliable writers). Poses must carry the layout's
-``frame``; others are rejected (counted, logged once per agent). herder_yaw is the pose's yaw.
+``frame``; others are rejected (counted, logged once per agent). herder_yaw and target_yaw are the
+poses' yaws; target_ids are the layout's target ids (the target driver's ``/target_<id>/cmd_vel``).
 
 Staleness and startup (rules in :mod:`shepherd_sim.pose_tracking`): a pose older than
 ``stale_after_s`` makes its agent stale: a stale herder is ``herder_active`` false, a stale target
-keeps its last position (counted in chi). Nothing is published until every target was seen once;
-after ``startup_timeout_s`` without that: one line naming the missing targets, exit 2.
+keeps its last position (counted in chi) and is ``target_active`` false. Nothing is published until
+every target was seen once; after ``startup_timeout_s`` without that: one line naming the missing
+targets, exit 2.
 
 Time: with ``stamp_source: header`` (the default) a pose's age is this node's ROS clock minus its
 header stamp. That assumes the stamp is the capture time and the mocap host's clock agrees with
@@ -236,7 +238,7 @@ class PoseBridge:
         stamp = max(now_ns, self.last_ns + 1)  # strictly increasing even if the ROS clock is not
         snap = self.tracker.snapshot(stamp)
         for kind, i in snap.became_stale:
-            what = "herder_active false" if kind == "herder" else "kept at its last position"
+            what = "herder_active false" if kind == "herder" else "kept at its last position, target_active false"
             self.log.warning(f"{kind} {i}: no pose for {self.cfg.stale_after_s:g} s: stale, {what}")
         for kind, i in snap.became_fresh:
             if self.step >= 0:
@@ -260,6 +262,9 @@ class PoseBridge:
             targets=snap.targets,
             chi=self.chi,
             herder_yaw=snap.herder_yaw,
+            target_yaw=snap.target_yaw,
+            target_ids=self.layout.target_ids,
+            target_active=snap.target_active,
         )
         self.pub_state.publish(conversions.swarm_state_cdr(state))
         wall = time.monotonic()

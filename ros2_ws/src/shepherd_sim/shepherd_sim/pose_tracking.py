@@ -19,7 +19,8 @@ Rules:
   ignored and counted;
 - an agent whose newest pose is older than ``stale_after_s`` (or that was never seen) is stale:
   a stale herder is inactive (``herder_active`` false) at its last position and heading (never
-  seen: (0, 0), yaw 0); a stale target keeps its last known position and still counts in chi;
+  seen: (0, 0), yaw 0); a stale target keeps its last known position and heading, still counts in
+  chi and is ``target_active`` false (its driver commands it zero);
 - states are published only once every target has been seen (:meth:`PoseTracker.missing_targets`).
 """
 
@@ -83,7 +84,8 @@ class AgentPoses:
 @dataclass(frozen=True)
 class Snapshot:
     """What one SwarmState carries: herders (N, 2) a.u., herder_yaw (N,) rad, herder_active (N,) bool,
-    targets (M, 2) a.u.; became_stale / became_fresh: (kind, id) pairs that changed since the last one."""
+    targets (M, 2) a.u.; became_stale / became_fresh: (kind, id) pairs that changed since the last one;
+    target_yaw (M,) rad and target_active (M,) bool (false: the target's pose is stale)."""
 
     herders: np.ndarray
     herder_yaw: np.ndarray
@@ -91,6 +93,8 @@ class Snapshot:
     targets: np.ndarray
     became_stale: list[tuple[str, int]]
     became_fresh: list[tuple[str, int]]
+    target_yaw: np.ndarray
+    target_active: np.ndarray
 
 
 class ClockSkew:
@@ -207,7 +211,14 @@ class PoseTracker:
             a.stale = stale
         h, t = self.agents["herder"], self.agents["target"]
         return Snapshot(
-            h.position.copy(), h.yaw.copy(), ~h.stale, t.position.copy(), changed["stale"], changed["fresh"]
+            h.position.copy(),
+            h.yaw.copy(),
+            ~h.stale,
+            t.position.copy(),
+            changed["stale"],
+            changed["fresh"],
+            t.yaw.copy(),
+            ~t.stale,
         )
 
     def age_ms(self) -> dict:

@@ -9,6 +9,7 @@
   bodies       body radii: inflated obstacles, the targets' contact repulsion, the contact metrics
   unicycle     the exact (arc) step of unicycle herders (x, y, theta) under (v, omega)
   robots       robot targets: the target law tracked by unicycles at the command rate
+  target_law   the target law's inputs (repulsion, F_o, contact) and the drivers' command step alone
   metrics      chi, path length, t_g, and the fused closed-loop step
   records      the named-tuple parameter records every kernel takes (no long scalar lists)
 
@@ -72,6 +73,7 @@ from shepherd_core.kernels.metrics import chi, metrics_start, metrics_update, st
 from shepherd_core.kernels.records import Bodies, Drive, Force, Gathering, Motion, Robots, Sensing, Shape
 from shepherd_core.kernels.robots import track as robot_track
 from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
+from shepherd_core.kernels.target_law import target_commands
 from shepherd_core.kernels.unicycle import unicycle_step
 
 __all__ = [
@@ -93,6 +95,7 @@ __all__ = [
     "step",
     "step_measure",
     "surface_distance",
+    "target_commands",
     "unicycle_step",
     "warm",
 ]
@@ -144,6 +147,10 @@ def warm() -> list[str]:
     tstate = (np.zeros((b, m)), np.zeros((b, m, 2)), np.zeros((b, m, 2)), np.ones((b, m)), np.zeros(b, dtype=np.int64))
     step(h, t, u, cen, oc, os, noise, motion, force, shape, yaw_h, drive, tstate, robots, bodies)
     robot_track(u[0], yaw_h[0], np.ones(n), robots)
+    held, ones = np.zeros((m, 2)), np.ones(m)
+    target_commands(
+        h[0], t[0], tstate[0][0], cen[0], oc[0], os[0], noise[0], True, held, ones, motion, force, shape, bodies, robots
+    )
     unicycle_step(np.zeros((n, 3)), u[0], drive)
     chi(t, 5.0)
     metrics_start(t, state, gathering)

@@ -17,10 +17,11 @@ import math
 import numpy as np
 from numba import njit
 
-from shepherd_core.kernels.bodies import contact_soa, has_bodies, inflated
+from shepherd_core.kernels.bodies import inflated
 from shepherd_core.kernels.geometry import _force_soa, _project_soa, _signed_zero_fixup
 from shepherd_core.kernels.numeric import _clip
 from shepherd_core.kernels.robots import _robot_targets
+from shepherd_core.kernels.target_law import target_drift
 from shepherd_core.kernels.unicycle import _drive_soa
 
 
@@ -59,28 +60,7 @@ def _step_episode(
     for i in range(m):
         tx[i] = t[i, 0]
         ty[i] = t[i, 1]
-        ax[i] = 0.0
-        ay[i] = 0.0
-    # herder_repulsion: 0.0 + sum over herders j of gain * (T - H_j)
-    for j in range(n):
-        hjx = h[j, 0]
-        hjy = h[j, 1]
-        for i in range(m):
-            dx = tx[i] - hjx
-            dy = ty[i] - hjy
-            dist = math.sqrt(dx * dx + dy * dy)
-            ok = (dist <= lam) & (dist > 0.0)
-            g = (lam - dist) / (dist if dist > 0.0 else 1.0)
-            g = g if ok else 0.0
-            ax[i] += g * dx
-            ay[i] += g * dy
-    if ncen > 0:
-        _force_soa(tx, ty, cen, oc, os, shape_t, force, fx, fy)
-    else:
-        fx[:] = 0.0
-        fy[:] = 0.0
-    if has_bodies(bodies):
-        contact_soa(tx, ty, h, bodies, fx, fy)
+    target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx, fy)
     robots = tpose[5]
     if robots.enabled:
         _robot_targets(tx, ty, ax, ay, fx, fy, noise, tpose[:5], robots, motion)

@@ -10,7 +10,9 @@ robot moves along the exact arc (:func:`~.unicycle._arc`). The noise velocity
 n = ``robots.noise_scale`` x xi, xi the standard normal draw of the step, is drawn anew every
 ``robots.noise_period`` steps (a whole number of command periods; phase 0) and held in between.
 The caller projects the new positions out of obstacles and onto the walls, as for every agent
-(headings are kept).
+(headings are kept). A command step is :func:`hold_noise` (at phase 0) and
+:func:`command_targets`; :func:`~.target_law.target_commands` runs the same two outside the
+physics step, for the driver node of real robot targets.
 
 The per-episode state ``tstate`` = (yaw (M,) rad, command (M, 2) the held (v a.u./s, omega
 rad/s), noise (M, 2) the held noise velocity a.u./s, direction (M,) +-1 each driver's
@@ -72,22 +74,38 @@ def track(command, heading, direction, robots):
 
 
 @njit(cache=True, error_model="numpy")
+def hold_noise(noise, held_noise, robots):
+    """A new noise velocity: held_noise (M, 2) a.u./s = ``robots.noise_scale`` x noise (M, 2), the
+    standard normals of the draw (in place)."""
+    for i in range(held_noise.shape[0]):
+        held_noise[i, 0] = robots.noise_scale * noise[i, 0]
+        held_noise[i, 1] = robots.noise_scale * noise[i, 1]
+
+
+@njit(cache=True, error_model="numpy")
+def command_targets(ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion):
+    """The drivers' law at a command step, into command (M, 2) (v a.u./s, omega rad/s) and
+    direction (M,) +-1 (in place): w = {beta a + f}_{v_T} + n tracked from heading yaw (M,) rad;
+    ax, ay (M,) the herder repulsion sums, fx, fy (M,) F_o (+ contact) at the targets' positions
+    (:func:`~.target_law.target_drift`), held_noise (M, 2) n a.u./s."""
+    beta, vt = motion.beta, motion.target_speed
+    for i in range(ax.shape[0]):
+        wx = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
+        wy = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
+        command[i, 0], command[i, 1], direction[i] = _track(wx, wy, yaw[i], direction[i], robots)
+
+
+@njit(cache=True, error_model="numpy")
 def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
     """Step the robot targets of one episode in place: tx, ty (M,) a.u. (positions at the start of
     the step -> after the arc, before projection); ax, ay (M,) the herder repulsion sums and
     fx, fy (M,) F_o at the start positions (see dynamics._step_episode); noise (M, 2) the step's
     standard normals (used at phase 0 only); tstate and robots as in the module doc."""
     yaw, command, held_noise, direction, phase = tstate
-    beta, vt = motion.beta, motion.target_speed
     if phase[0] == 0:
-        for i in range(tx.shape[0]):
-            held_noise[i, 0] = robots.noise_scale * noise[i, 0]
-            held_noise[i, 1] = robots.noise_scale * noise[i, 1]
+        hold_noise(noise, held_noise, robots)
     if phase[0] % robots.period == 0:
-        for i in range(tx.shape[0]):
-            wx = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
-            wy = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
-            command[i, 0], command[i, 1], direction[i] = _track(wx, wy, yaw[i], direction[i], robots)
+        command_targets(ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion)
     for i in range(tx.shape[0]):
         v = _clip(command[i, 0], robots.v_max)
         w = _clip(command[i, 1], robots.omega_max)
