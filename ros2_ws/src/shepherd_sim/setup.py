@@ -26,6 +26,7 @@ setup(
             "pose_bridge = shepherd_sim.pose_bridge:main",
             "estop = shepherd_sim.estop:main",
             "robot_sim = shepherd_sim.robot_sim:main",
+            "target_driver = shepherd_sim.target_driver:main",
         ],
     },
 )
