@@ -39,7 +39,7 @@ def test_cmd_vel_moves_the_robot_and_the_base_timeout_stops_it(tmp_path, ros_env
     for p in (
         f"layout_file:={layout}",
         f"seed:={SEED}",
-        "kinematics:=omni",
+        "herder_kinematics:=omni",
         "herder_v_max:=1.0",
         "herder_accel_max:=50.0",
         f"command_timeout_s:={TIMEOUT_S}",
@@ -103,7 +103,10 @@ def test_bad_parameters_exit_2_with_one_line(tmp_path, ros_env, params):
     layout = _layout(tmp_path / "lab.yaml", params, obstacles=1)
     for extra, text in (
         ([], "parameter 'layout_file' is required"),
-        ([f"layout_file:={layout}", "kinematics:=tank"], "parameter 'kinematics' must be one of omni, unicycle"),
+        (
+            [f"layout_file:={layout}", "herder_kinematics:=tank"],
+            "parameter 'herder_kinematics' must be one of omni, unicycle",
+        ),
         ([f"layout_file:={layout}", "herder_v_max:=-1.0"], "herder_v_max must be a positive number"),
         ([f"layout_file:={layout}", "seed:=7"], "not those of seed 7"),
     ):

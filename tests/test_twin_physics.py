@@ -113,3 +113,23 @@ def test_episode_is_the_evaluators():
     assert np.array_equal(ep.herder_yaw, initial_headings([seed], n)[0])
     with pytest.raises(ValueError, match="not those of seed 4"):
         twin_episode(4, layout, PARAMS)
+
+
+def test_omni_herders_and_unicycle_targets_together():
+    p = TwinPhysics(
+        ("omni", "unicycle"),
+        (FAST, FAST),
+        np.array([[0.0, 0.0], [0.0, 1.0]]),
+        np.array([0.0, math.pi / 2]),
+        1,
+        PARAMS,
+        np.zeros(2),
+        0.3,
+        np.zeros((0, 2)),
+        np.zeros(0),
+    )
+    p.command(0, 0.0, 0.5)  # omni: v_y
+    p.command(1, 0.5, 0.0)  # unicycle: v along its heading (+y)
+    run(p, 1.0)
+    assert p.pos[0] == pytest.approx([0.0, 0.5], abs=0.01) and p.yaw[0] == 0.0
+    assert p.pos[1] == pytest.approx([0.0, 1.5], abs=0.01)

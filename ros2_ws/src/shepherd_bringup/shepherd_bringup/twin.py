@@ -44,9 +44,14 @@ from shepherd_sim.twin_scenario import episode_layout_dict
 PROG = "twin"
 GOAL_M = (0.0, 0.0)  # the goal's place in the twin's frame, m
 OMNI_ACCEL = 10.0  # m/s^2: the default acceleration limit of omni bases (per axis)
+# With omni herders the targets are robots that turn fast: unicycles (the target driver's law) with
+# omega_max = 11 x 2.84 rad/s, the policy-time turn rate of a Burger at k = 11, whose noise gain is
+# calibrated (shepherd.yaml: 1.23), and an angular acceleration that reaches it in 0.1 s.
+OMNI_TARGET_OMEGA = 31.24  # rad/s
+OMNI_TARGET_ALPHA = 300.0  # rad/s^2
+OMNI_TARGET_NOISE_GAIN = 1.23
 UNICYCLE_ACCEL = 1.0  # m/s^2: a Burger-like base
 UNICYCLE_ALPHA = 10.0  # rad/s^2
-TARGET_SPEED_FACTOR = 2.0  # omni target bases: v_max = this x v_T (the target law's noise rides on v_T)
 READY_TEXT = "] [herder_"  # a herder's first log line: its node is up
 
 
@@ -80,7 +85,22 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         help=f"linear acceleration limit, m/s^2 (omni {OMNI_ACCEL:g}, unicycle {UNICYCLE_ACCEL:g})",
     )
     ap.add_argument(
-        "--alpha", type=float, default=UNICYCLE_ALPHA, help="angular acceleration limit, rad/s^2 (unicycle)"
+        "--alpha",
+        type=float,
+        default=None,
+        help=f"angular acceleration limit, rad/s^2 (unicycles {UNICYCLE_ALPHA:g}; omni: targets {OMNI_TARGET_ALPHA:g})",
+    )
+    ap.add_argument(
+        "--omega-max",
+        type=float,
+        default=None,
+        help=f"unicycles' turn rate limit, rad/s (default: the params file's; omni's targets {OMNI_TARGET_OMEGA:g})",
+    )
+    ap.add_argument(
+        "--target-noise-gain",
+        type=float,
+        default=None,
+        help=f"robot targets' noise gain (default: the params file's; omni {OMNI_TARGET_NOISE_GAIN:g})",
     )
     ap.add_argument("--latency-ms", type=float, default=0.0, help="pose latency, ms (default 0)")
     ap.add_argument("--drop-rate", type=float, default=0.0, help="fraction of poses dropped (default 0)")
@@ -99,8 +119,9 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--log-every-s", type=float, default=5.0, help="progress line period, s of wall time")
     ap.add_argument("--grace", type=float, default=10.0, help="s each stop signal waits")
     args = ap.parse_args(argv)
-    positive = ("scale", "mocap_hz", "command_timeout_s", "timeout_s", "alpha", "startup_timeout_s", "log_every_s")
-    for name in positive + (("accel",) if args.accel is not None else ()):
+    positive = ("scale", "mocap_hz", "command_timeout_s", "timeout_s", "startup_timeout_s", "log_every_s")
+    optional = ("accel", "alpha", "omega_max", "target_noise_gain")
+    for name in positive + tuple(n for n in optional if getattr(args, n) is not None):
         v = getattr(args, name)
         if not (math.isfinite(v) and v > 0):
             ap.error(f"--{name.replace('_', '-')} must be > 0, got {v}")
@@ -116,34 +137,37 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
 
 
 def twin_params(args: argparse.Namespace) -> Params:
-    """The physics every process reads: the time scale, the radii in a.u., the kinematics."""
+    """The physics every process reads: the time scale, the radii in a.u., the herders' kinematics
+    (omni: holonomic; unicycle), robot targets, their turn limit and noise gain."""
     radius_au = args.radius_m / args.scale if args.radius_m is not None else args.radius_au
-    unicycle = args.kinematics == "unicycle"
-    return load_params(args.params_file).replace(
-        time_scale=args.time_scale,
-        herder_radius=radius_au,
-        target_radius=radius_au,
-        herder_model="unicycle" if unicycle else "holonomic",
-        target_model="unicycle_robots" if unicycle else "points",
-    )
+    omni = args.kinematics == "omni"
+    changes = {
+        "time_scale": args.time_scale,
+        "herder_radius": radius_au,
+        "target_radius": radius_au,
+        "herder_model": "holonomic" if omni else "unicycle",
+        "target_model": "unicycle_robots",
+    }
+    omega = OMNI_TARGET_OMEGA if omni and args.omega_max is None else args.omega_max
+    gain = OMNI_TARGET_NOISE_GAIN if omni and args.target_noise_gain is None else args.target_noise_gain
+    changes.update({k: v for k, v in (("omega_max", omega), ("target_noise_gain", gain)) if v is not None})
+    return load_params(args.params_file).replace(**changes)
 
 
 def robot_sim_params(args: argparse.Namespace, params: Params, seed: int, layout: Path, summary: Path) -> dict:
-    """robot_sim's parameters: the bases' limits in m/s (the stack's speeds at the scale and time scale)."""
+    """robot_sim's parameters: the bases' limits in m/s and rad/s, the stack's at the scale and time
+    scale (omni herders: v_H per axis; unicycles, the targets included: v_max and omega_max)."""
     k, s = params.time_scale, args.scale
-    out = {"layout_file": layout, "seed": seed, "kinematics": args.kinematics}
-    if args.kinematics == "omni":
-        speeds = {"herder": params.herder_speed, "target": TARGET_SPEED_FACTOR * params.target_speed}
-        accel = OMNI_ACCEL if args.accel is None else args.accel
-    else:
-        v = params.unicycle_speed or params.herder_speed
-        speeds = {"herder": v, "target": v}
-        accel = UNICYCLE_ACCEL if args.accel is None else args.accel
+    omni = args.kinematics == "omni"
+    out = {"layout_file": layout, "seed": seed, "herder_kinematics": args.kinematics, "target_kinematics": "unicycle"}
+    v = params.unicycle_speed or params.herder_speed  # a.u. per policy second; omni per axis: v_H
+    accel = (OMNI_ACCEL if omni else UNICYCLE_ACCEL) if args.accel is None else args.accel
+    alpha = (OMNI_TARGET_ALPHA if omni else UNICYCLE_ALPHA) if args.alpha is None else args.alpha
     for kind in ("herder", "target"):
-        out[f"{kind}_v_max"] = to_lab_speed(speeds[kind], k) * s
+        out[f"{kind}_v_max"] = to_lab_speed(params.herder_speed if omni and kind == "herder" else v, k) * s
         out[f"{kind}_omega_max"] = params.omega_max
         out[f"{kind}_accel_max"] = accel
-        out[f"{kind}_alpha_max"] = args.alpha
+        out[f"{kind}_alpha_max"] = alpha
         out[f"{kind}_radius_m"] = (params.herder_radius if kind == "herder" else params.target_radius) * s
     out.update(
         command_timeout_s=args.command_timeout_s,
@@ -238,7 +262,7 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
             knobs = ros_params(**common, realtime=True, metres_per_au=args.scale)
             herders.append(run(f"herder_{i}", "shepherd_herder", "herder", herder_args + knobs))
         if not args.static_targets:
-            driver_knobs = ros_params(**common, metres_per_au=args.scale)
+            driver_knobs = ros_params(**common, metres_per_au=args.scale, seed=seed)
             run("target_driver", "shepherd_sim", "target_driver", ["--ros-args", *driver_knobs])
         why = wait_ready(herders, args.startup_timeout_s)
         if why is not None:

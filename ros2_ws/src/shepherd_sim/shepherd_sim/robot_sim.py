@@ -4,8 +4,8 @@ It knows nothing of the stack's state. It integrates every robot of the lab layo
 :mod:`shepherd_sim.lab_layout`), herders and targets, from the commands on ``herder_cmd_topic`` /
 ``target_cmd_topic`` (default ``/herder_{id}/cmd_vel``, ``/target_{id}/cmd_vel``;
 geometry_msgs/TwistStamped, m/s and rad/s of lab time, read best effort keep last 5) with the
-physics of :mod:`shepherd_sim.twin_physics`: ``kinematics: omni`` (linear.x, linear.y per axis) or
-``unicycle`` (linear.x = v, angular.z = omega), per-kind limits ``<kind>_v_max`` (m/s),
+physics of :mod:`shepherd_sim.twin_physics`: ``<kind>_kinematics`` ``omni`` (linear.x, linear.y per
+axis) or ``unicycle`` (linear.x = v, angular.z = omega), per-kind limits ``<kind>_v_max`` (m/s),
 ``<kind>_omega_max`` (rad/s), ``<kind>_accel_max`` (m/s^2), ``<kind>_alpha_max`` (rad/s^2) and body
 radius ``<kind>_radius_m`` (m), with kind herder or target. Commands beyond the limits are clamped
 (counted). A base keeps its last command until ``command_timeout_s`` s pass without one (the way a
@@ -63,7 +63,8 @@ class TwinConfig:
     layout_file: str = ""
     params_file: str = ""
     seed: int = 0
-    kinematics: str = "unicycle"
+    herder_kinematics: str = "unicycle"
+    target_kinematics: str = "unicycle"
     herder_v_max: float = 0.22
     herder_omega_max: float = 2.84
     herder_accel_max: float = 1.0
@@ -99,10 +100,12 @@ class TwinConfig:
         """NodeConfigError (one line) on a bad value."""
         if not self.layout_file:
             raise NodeConfigError("parameter 'layout_file' is required: the lab layout YAML (scripts/twin writes one)")
-        if self.kinematics not in KINEMATICS:
-            raise NodeConfigError(
-                f"parameter 'kinematics' must be one of {', '.join(KINEMATICS)}, got {self.kinematics!r}"
-            )
+        for kind in KINDS:
+            k = getattr(self, f"{kind}_kinematics")
+            if k not in KINEMATICS:
+                raise NodeConfigError(
+                    f"parameter '{kind}_kinematics' must be one of {', '.join(KINEMATICS)}, got {k!r}"
+                )
         if self.require_commands not in REQUIRE:
             raise NodeConfigError(f"parameter 'require_commands' must be one of {', '.join(REQUIRE)}")
         for kind in KINDS:
@@ -147,7 +150,7 @@ class RobotSim:
         self.ids = {"herder": [int(i) for i in layout.herder_ids], "target": [int(j) for j in layout.target_ids]}
         n = len(self.ids["herder"])
         self.physics = TwinPhysics(
-            cfg.kinematics,
+            (cfg.herder_kinematics, cfg.target_kinematics),
             (cfg.limits("herder"), cfg.limits("target")),
             np.concatenate((ep.herders_m, ep.targets_m)),
             np.concatenate((ep.herder_yaw, ep.target_yaw)),
@@ -185,16 +188,17 @@ class RobotSim:
         node.create_timer(self.period, self._tick, clock=steady_clock())
         lim = cfg.limits("herder"), cfg.limits("target")
         self.log.info(
-            f"twin of {layout.source}, seed {cfg.seed}: {n} herders and {count - n} targets, {cfg.kinematics} bases "
-            f"(herders v_max {lim[0].v_max:g} m/s, r {lim[0].radius:g} m; targets v_max {lim[1].v_max:g} m/s, "
-            f"r {lim[1].radius:g} m), command timeout {cfg.command_timeout_s:g} s; poses at {cfg.rate_hz:g} Hz, noise "
+            f"twin of {layout.source}, seed {cfg.seed}: {n} herders ({cfg.herder_kinematics}) and {count - n} "
+            f"targets ({cfg.target_kinematics}) (herders v_max {lim[0].v_max:g} m/s, r {lim[0].radius:g} m; "
+            f"targets v_max {lim[1].v_max:g} m/s, r {lim[1].radius:g} m), command timeout "
+            f"{cfg.command_timeout_s:g} s; poses at {cfg.rate_hz:g} Hz, noise "
             f"{cfg.noise_m:g} m / {cfg.noise_yaw:g} rad, latency {cfg.latency_s:g} s, drops {cfg.drop_rate:g}"
         )
         if self.physics.contacts():
             self.log.warning(f"bodies overlap at the start: {self.physics.report()['contact_steps']}")
 
     def _command_callback(self, r: int):
-        unicycle = self.cfg.kinematics == "unicycle"
+        unicycle = not self.physics.omni[r]
 
         def callback(msg: TwistStamped) -> None:
             a = msg.twist.linear.x
@@ -281,7 +285,7 @@ class RobotSim:
         per = lambda a: dict(zip(self.names, np.asarray(a).tolist()))  # noqa: E731
         return {
             **self.physics.report(),
-            "kinematics": self.cfg.kinematics,
+            "kinematics": {"herder": self.cfg.herder_kinematics, "target": self.cfg.target_kinematics},
             "seed": self.cfg.seed,
             "path_m": per(self.physics.path),
             "commands": per(self.commands),

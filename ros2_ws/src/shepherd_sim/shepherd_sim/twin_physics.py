@@ -9,10 +9,11 @@ Used by :mod:`shepherd_sim.robot_sim`. Every quantity is in the lab's units: met
 - ``cmd`` (R, 2): the velocity it was last commanded (same units; ``omni`` from linear.x, linear.y,
   ``unicycle`` from linear.x, angular.z), clamped to the limits.
 
-Kinematics (:class:`Limits`, per kind): ``omni`` bases (holonomic-limit robots) limit each axis of
-the velocity to ``v_max`` and each axis of its change to ``accel_max`` m/s^2, with no turn limit
-(yaw stays); ``unicycle`` bases limit |v| to ``v_max`` and |omega| to ``omega_max``, the change of v to
-``accel_max`` and of omega to ``alpha_max`` rad/s^2, and drive an arc over each substep.
+Kinematics, per kind (herders' and targets' may differ), with limits per kind (:class:`Limits`):
+``omni`` bases (holonomic-limit robots) limit each axis of the velocity to ``v_max`` and each axis of
+its change to ``accel_max`` m/s^2, with no turn limit (yaw stays); ``unicycle`` bases limit |v| to
+``v_max`` and |omega| to ``omega_max``, the change of v to ``accel_max`` and of omega to
+``alpha_max`` rad/s^2, and drive an arc over each substep.
 
 Bodies: discs of radius ``radius`` m per kind; the obstacles are the layout's rounded rectangles
 (the core's shape, a.u. converted with the layout's scale). A contact is a substep where a pair's
@@ -21,7 +22,8 @@ obstacle's surface (robot-obstacle), after the robots' unconstrained motion: the
 resolves it by removing, from each robot's displacement and velocity, the part along the contact
 normal that moves it into the other body (a robot stops against what it touched; it is not pushed
 back). Counts per pair kind (:data:`PAIR_KINDS`): substeps with a contact, and the minimum gap
-(distance minus the radii, m) over the run.
+(distance minus the radii, m) over the run, taken before the resolution: a negative gap is how far a
+body would have gone into the other.
 """
 
 from __future__ import annotations
@@ -64,14 +66,15 @@ class Limits:
 class TwinPhysics:
     """Robots of two kinds integrated from their commands (module doc).
 
-    ``pos`` (R, 2) m, ``yaw`` (R,) rad: initial poses, herders first (``num_herders`` of them);
+    ``kinematics``: one of :data:`KINEMATICS` for every robot, or (herders', targets'); ``pos`` (R, 2) m,
+    ``yaw`` (R,) rad: initial poses, herders first (``num_herders`` of them);
     ``obstacle_centers`` (C, 2) / ``obstacle_yaw`` (C,) in the core's a.u. about the goal at
     ``goal_m`` with ``scale`` m per a.u. (``params`` gives their shape).
     """
 
     def __init__(
         self,
-        kinematics: str,
+        kinematics: str | tuple[str, str],
         limits: tuple[Limits, Limits],
         pos: np.ndarray,
         yaw: np.ndarray,
@@ -82,8 +85,10 @@ class TwinPhysics:
         obstacle_centers: np.ndarray,
         obstacle_yaw: np.ndarray,
     ) -> None:
-        if kinematics not in KINEMATICS:
-            raise ValueError(f"kinematics must be one of {', '.join(KINEMATICS)}, got {kinematics!r}")
+        kinematics = (kinematics, kinematics) if isinstance(kinematics, str) else tuple(kinematics)
+        for k in kinematics:
+            if k not in KINEMATICS:
+                raise ValueError(f"kinematics must be one of {', '.join(KINEMATICS)}, got {k!r}")
         self.kinematics = kinematics
         self.pos = np.array(pos, dtype=float).reshape(-1, 2)
         self.yaw = np.array(yaw, dtype=float).reshape(-1)
@@ -92,6 +97,7 @@ class TwinPhysics:
         pick = lambda attr: np.array([getattr(limits[k], attr) for k in self.kind], dtype=float)  # noqa: E731
         self.v_max, self.omega_max = pick("v_max"), pick("omega_max")
         self.accel_max, self.alpha_max, self.radius = pick("accel_max"), pick("alpha_max"), pick("radius")
+        self.omni = np.array([kinematics[k] == "omni" for k in self.kind], dtype=bool)
         self.vel = np.zeros((n, 2))
         self.cmd = np.zeros((n, 2))
         self.params, self.goal_m, self.scale = params, np.asarray(goal_m, dtype=float), float(scale)
@@ -113,7 +119,7 @@ class TwinPhysics:
     def command(self, index: int, a: float, b: float) -> bool:
         """Set robot ``index``'s command: omni (v_x, v_y) m/s, unicycle (v m/s, omega rad/s); clamped to
         its limits. Returns True when it was clamped."""
-        if self.kinematics == "omni":
+        if self.omni[index]:
             lim = (self.v_max[index], self.v_max[index])
         else:
             lim = (self.v_max[index], self.omega_max[index])
@@ -130,25 +136,21 @@ class TwinPhysics:
         then positions (omni: straight; unicycle: an arc), then contacts counted and resolved."""
         if dt <= 0:
             return
-        if self.kinematics == "omni":
-            limit = (self.accel_max * dt)[:, None]
-            self.vel += np.clip(self.cmd - self.vel, -limit, limit)
-            disp = self.vel * dt
-        else:
-            dv = np.clip(self.cmd[:, 0] - self.vel[:, 0], -self.accel_max * dt, self.accel_max * dt)
-            dw = np.clip(self.cmd[:, 1] - self.vel[:, 1], -self.alpha_max * dt, self.alpha_max * dt)
-            self.vel[:, 0] += dv
-            self.vel[:, 1] += dw
-            v, w = self.vel[:, 0], self.vel[:, 1]
-            turn = w * dt
-            small = np.abs(turn) < 1e-9
-            safe = np.where(small, 1.0, w)
-            c0, s0 = np.cos(self.yaw), np.sin(self.yaw)
-            c1, s1 = np.cos(self.yaw + turn), np.sin(self.yaw + turn)
-            dx = np.where(small, v * dt * c0, v / safe * (s1 - s0))
-            dy = np.where(small, v * dt * s0, -v / safe * (c1 - c0))
-            disp = np.stack((dx, dy), axis=-1)
-            self.yaw = np.arctan2(s1, c1)
+        omni = self.omni[:, None]
+        linear = (self.accel_max * dt)[:, None]
+        angular = (self.alpha_max * dt)[:, None]
+        limit = np.where(omni, linear, np.concatenate((linear, angular), axis=1))
+        self.vel += np.clip(self.cmd - self.vel, -limit, limit)
+        v, w = self.vel[:, 0], np.where(self.omni, 0.0, self.vel[:, 1])
+        turn = w * dt
+        small = np.abs(turn) < 1e-9
+        safe = np.where(small, 1.0, w)
+        c0, s0 = np.cos(self.yaw), np.sin(self.yaw)
+        c1, s1 = np.cos(self.yaw + turn), np.sin(self.yaw + turn)
+        dx = np.where(small, v * dt * c0, v / safe * (s1 - s0))
+        dy = np.where(small, v * dt * s0, -v / safe * (c1 - c0))
+        disp = np.where(omni, self.vel * dt, np.stack((dx, dy), axis=-1))
+        self.yaw = np.where(self.omni, self.yaw, np.arctan2(s1, c1))
         disp = self._resolve(disp)
         self.pos = self.pos + disp
         self.path += np.hypot(disp[:, 0], disp[:, 1])
@@ -210,7 +212,7 @@ class TwinPhysics:
     def _stop_along(self, index: int, normal: np.ndarray) -> None:
         """Robot ``index`` stopped by a contact whose normal (toward it) is ``normal``: its velocity into it
         is zeroed (unicycle: v, when it drives into the contact)."""
-        if self.kinematics == "omni":
+        if self.omni[index]:
             into = float(self.vel[index] @ normal)
             if into < 0:
                 self.vel[index] -= into * normal
