@@ -133,3 +133,12 @@ def test_omni_herders_and_unicycle_targets_together():
     run(p, 1.0)
     assert p.pos[0] == pytest.approx([0.0, 0.5], abs=0.01) and p.yaw[0] == 0.0
     assert p.pos[1] == pytest.approx([0.0, 1.5], abs=0.01)
+
+
+def test_bodies_that_overlap_at_the_start_are_placed_clear():
+    p = physics("omni", [[0.0, 0.0], [0.05, 0.0], [2.9, 0.0]], centers=[[10.0, 0.0]], obstacle_yaw=math.pi / 2)
+    assert np.hypot(*(p.pos[1] - p.pos[0])) >= 0.2  # the two robots apart (radius 0.1 m each)
+    assert p.pos[2, 0] <= 2.85 - 0.1  # robot 2 out of the obstacle's face at x = 2.85 m
+    moved = p.report()["start_moved_m"]
+    assert moved[0] == pytest.approx(0.075, abs=1e-3) and moved[2] == pytest.approx(0.15, abs=1e-3)
+    assert p.contacts() == 0

@@ -25,6 +25,7 @@ import json
 import math
 import os
 import shutil
+import signal
 import sys
 import time
 from datetime import datetime, timezone
@@ -44,10 +45,11 @@ from shepherd_sim.twin_scenario import episode_layout_dict
 PROG = "twin"
 GOAL_M = (0.0, 0.0)  # the goal's place in the twin's frame, m
 OMNI_ACCEL = 10.0  # m/s^2: the default acceleration limit of omni bases (per axis)
-# With omni herders the targets are robots that turn fast: unicycles (the target driver's law) with
-# omega_max = 11 x 2.84 rad/s, the policy-time turn rate of a Burger at k = 11, whose noise gain is
-# calibrated (shepherd.yaml: 1.23), and an angular acceleration that reaches it in 0.1 s.
-OMNI_TARGET_OMEGA = 31.24  # rad/s
+# With omni herders the targets are robots that turn fast: unicycles (the target driver's law) that
+# turn 11 x 2.84 = 31.24 rad per policy second (omega_max = 31.24 / k rad/s of lab time), the policy-time
+# turn rate of a Burger at k = 11, whose noise gain is calibrated (shepherd.yaml: 1.23), with an
+# angular acceleration that reaches it in about 0.1 s.
+OMNI_TARGET_OMEGA = 31.24  # rad per policy second
 OMNI_TARGET_ALPHA = 300.0  # rad/s^2
 OMNI_TARGET_NOISE_GAIN = 1.23
 UNICYCLE_ACCEL = 1.0  # m/s^2: a Burger-like base
@@ -94,7 +96,7 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
         "--omega-max",
         type=float,
         default=None,
-        help=f"unicycles' turn rate limit, rad/s (default: the params file's; omni's targets {OMNI_TARGET_OMEGA:g})",
+        help=f"unicycles' turn rate limit, rad/s (default: the params file's; omni: targets {OMNI_TARGET_OMEGA:g} / k)",
     )
     ap.add_argument(
         "--target-noise-gain",
@@ -148,7 +150,7 @@ def twin_params(args: argparse.Namespace) -> Params:
         "herder_model": "holonomic" if omni else "unicycle",
         "target_model": "unicycle_robots",
     }
-    omega = OMNI_TARGET_OMEGA if omni and args.omega_max is None else args.omega_max
+    omega = OMNI_TARGET_OMEGA / args.time_scale if omni and args.omega_max is None else args.omega_max
     gain = OMNI_TARGET_NOISE_GAIN if omni and args.target_noise_gain is None else args.target_noise_gain
     changes.update({k: v for k, v in (("omega_max", omega), ("target_noise_gain", gain)) if v is not None})
     return load_params(args.params_file).replace(**changes)
@@ -368,8 +370,16 @@ def launch(args: argparse.Namespace, domain: int) -> int:
     return 0 if all(ok) else 1
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    # SIGINT and SIGTERM stop every process of the episode (also where a shell started this in the
+    # background with SIGINT ignored; the children then get the default disposition back).
+    signal.signal(signal.SIGINT, _interrupt)
+    signal.signal(signal.SIGTERM, _interrupt)
     if shutil.which("ros2") is None:
         print(f"{PROG}: error: no 'ros2' on PATH: source scripts/env.sh", file=sys.stderr)
         return 2

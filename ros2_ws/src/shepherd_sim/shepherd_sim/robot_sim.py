@@ -12,7 +12,9 @@ radius ``<kind>_radius_m`` (m), with kind herder or target. Commands beyond the 
 robot base times out), then stops at its acceleration limits (counted, logged once per timeout).
 
 Initial poses: the core's episode ``seed`` with the layout's N, M and C (the evaluator's, see
-:mod:`shepherd_sim.twin_scenario`), in metres; the layout's obstacles must be that seed's.
+:mod:`shepherd_sim.twin_scenario`), in metres; the layout's obstacles must be that seed's. The core
+samples centres: a body that overlaps another or an obstacle there is placed just clear of it, as a
+lab would place the robot (logged, ``start_moved_m`` in the summary).
 
 Motion capture: every robot's pose as geometry_msgs/PoseStamped on ``herder_topic`` / ``target_topic``
 (default ``/herder_{id}/pose``, ``/target_{id}/pose``; best effort, keep last 5, the layout's frame) at
@@ -194,8 +196,11 @@ class RobotSim:
             f"{cfg.command_timeout_s:g} s; poses at {cfg.rate_hz:g} Hz, noise "
             f"{cfg.noise_m:g} m / {cfg.noise_yaw:g} rad, latency {cfg.latency_s:g} s, drops {cfg.drop_rate:g}"
         )
-        if self.physics.contacts():
-            self.log.warning(f"bodies overlap at the start: {self.physics.report()['contact_steps']}")
+        for r in np.flatnonzero(self.physics.start_moved > 0):
+            self.log.warning(
+                f"{self.names[r]}: its body overlapped another or an obstacle at the start: placed "
+                f"{self.physics.start_moved[r] * 1e3:.1f} mm away"
+            )
 
     def _command_callback(self, r: int):
         unicycle = not self.physics.omni[r]
@@ -321,7 +326,11 @@ def main(argv: list[str] | None = None) -> int:
             return fail(PROG, first_line(exc))
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        spin_while(executor, period_s=0.01)
+        try:
+            spin_while(executor, period_s=0.01)
+        except Exception:
+            if rclpy.ok():
+                raise  # a signal's shutdown makes a publish in flight fail: that is the stop, not a fault
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

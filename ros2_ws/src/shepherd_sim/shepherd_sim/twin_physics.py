@@ -40,6 +40,8 @@ KINEMATICS = ("omni", "unicycle")
 HERDER, TARGET = 0, 1
 PAIR_KINDS = ("herder_herder", "herder_target", "target_target", "herder_obstacle", "target_obstacle")
 RESOLVE_PASSES = 3  # passes of the contact resolution per substep (chains of touching robots)
+PLACE_PASSES = 20  # passes that separate overlapping bodies at the start
+PLACE_CLEARANCE_M = 1e-4  # gap left between bodies separated at the start, m
 
 
 @dataclasses.dataclass(frozen=True)
@@ -114,7 +116,7 @@ class TwinPhysics:
         kinds = self.kind[iu[0]] + self.kind[iu[1]]  # 0 hh, 1 ht, 2 tt
         self._pair_kind = np.array(PAIR_KINDS[:3])[kinds]
         self._reach = self.radius[iu[0]] + self.radius[iu[1]]
-        self._count(self.pos, initial=True)
+        self.start_moved = self._place()
 
     def command(self, index: int, a: float, b: float) -> bool:
         """Set robot ``index``'s command: omni (v_x, v_y) m/s, unicycle (v m/s, omega rad/s); clamped to
@@ -164,7 +166,32 @@ class TwinPhysics:
         sd, grad = signed_distance(au[None], self.obstacles, self.params)
         return sd[0] * self.scale, grad[0]
 
-    def _count(self, pos: np.ndarray, initial: bool = False) -> list[tuple[int, int, np.ndarray]]:
+    def _place(self) -> np.ndarray:
+        """Separate bodies that overlap at the start (the core samples centres, not bodies), as a lab
+        places its robots: each out of the obstacle along the surface normal, each overlapping pair
+        apart along its centre line, by the overlap plus :data:`PLACE_CLEARANCE_M`. Returns how far
+        each robot was moved, (R,) m."""
+        start = self.pos.copy()
+        i, j = self._pairs
+        for _ in range(PLACE_PASSES):
+            moved = False
+            sd, grad = self._obstacle_distance(self.pos)
+            for r, c in zip(*np.nonzero(sd - self.radius[:, None] < 0)):
+                self.pos[r] += grad[r, c] * (self.radius[r] - sd[r, c] + PLACE_CLEARANCE_M)
+                moved = True
+            d = self.pos[i] - self.pos[j]
+            dist = np.hypot(d[:, 0], d[:, 1])
+            for p in np.flatnonzero(dist < self._reach):
+                n = d[p] / dist[p] if dist[p] > 0 else np.array([1.0, 0.0])
+                push = 0.5 * (self._reach[p] - dist[p] + PLACE_CLEARANCE_M) * n
+                self.pos[i[p]] += push
+                self.pos[j[p]] -= push
+                moved = True
+            if not moved:
+                break
+        return np.hypot(*(self.pos - start).T)
+
+    def _count(self, pos: np.ndarray) -> list[tuple[int, int, np.ndarray]]:
         """Count this substep's contacts at ``pos`` (R, 2); return them as (i, j or -1, normal from the
         other body to i) for the resolution (j = -1: an obstacle)."""
         found: list[tuple[int, int, np.ndarray]] = []
@@ -232,4 +259,5 @@ class TwinPhysics:
             "contact_steps": dict(self.contact_steps),
             "min_gap_m": {k: (None if math.isinf(v) else v) for k, v in self.min_gap.items()},
             "substeps": self.substeps,
+            "start_moved_m": self.start_moved.tolist(),
         }
