@@ -7,7 +7,8 @@ it reads from the pose bridge.
   heading, omega turning it toward the push), equal to the core's law in m/s at metres_per_au and
   the time scale k; a stale target gets zero; e-stop on -> zeros, off -> it drives again; no state
   for state_timeout_s -> zeros at 10 Hz, logged once; SIGINT -> exit 0 with its counts.
-- Bad parameters (point targets, a rate of 0): one line on stderr, exit 2, no traceback.
+- Bad parameters (point targets, a rate of 0): one line on stderr, exit 2, no traceback; a driver
+  stopped without ever getting a state: exit 1, one line. Its parameters are read-only.
 
 The states come from this test (the same state again at 20 Hz). The asserts are on behaviour,
 with generous time bounds.
@@ -134,6 +135,7 @@ def test_driver_drives_away_stops_stale_targets_estop_and_watchdog(tmp_path, dom
     from std_msgs.msg import Bool
 
     params, params_file = robot_params
+    want = expected_command(params)  # before the states start: the listener spins only in spin_until
     listener = Listener(domain_id)
     bridge = FakeBridge(listener, params)
     cmds = {int(i): Commands(listener, int(i)) for i in IDS}
@@ -143,7 +145,6 @@ def test_driver_drives_away_stops_stale_targets_estop_and_watchdog(tmp_path, dom
     proc = ros2_run("shepherd_sim", "target_driver", ["--ros-args", *sum((["-p", a] for a in args), [])], ros_env, log)
     try:
         assert listener.spin_until(lambda: cmds[7].moving(0) >= 5, 90), log_text(log)
-        want = expected_command(params)
         v, w = cmds[7].since(0)[-1]
         print(f"target 7: v {v:.4f} m/s, omega {w:.4f} rad/s (core: {want[0, 0]:.4f}, {want[0, 1]:.4f})")
         assert v > 0 and w < 0  # pushed along +x: forwards, turning clockwise from its heading 0.3 rad
@@ -167,12 +168,12 @@ def test_driver_drives_away_stops_stale_targets_estop_and_watchdog(tmp_path, dom
         assert listener.spin_until(lambda: cmds[7].moving(released) >= 5, 20), "no motion after off"
 
         bridge.running = False
-        silent = time.monotonic()
-        assert listener.spin_until(lambda: "no state for" in log_text(log), TIMEOUT_S + 10), log_text(log)
-        listener.spin_until(lambda: False, 1.5)
+        silent, before = time.monotonic(), log_text(log).count("no state for")
+        assert listener.spin_until(lambda: log_text(log).count("no state for") > before, TIMEOUT_S + 10), log_text(log)
+        listener.spin_until(lambda: time.monotonic() > silent + TIMEOUT_S + 2.0, TIMEOUT_S + 10)
         late = [(a, v, w) for a, v, w, _ in cmds[7].got if a >= silent + TIMEOUT_S + 0.5]
         assert len(late) >= 5 and all(v == w == 0 for _, v, w in late), late[:5]
-        assert log_text(log).count("no state for") == 1
+        assert log_text(log).count("no state for") == before + 1  # logged once per silence
     finally:
         stop([proc])
         listener.close()
@@ -197,3 +198,43 @@ def test_bad_parameters_exit_2_with_one_line(ros_env, robot_params):
         lines = [line for line in res.stderr.splitlines() if line.startswith("target_driver: error:")]
         assert res.returncode == 2 and len(lines) == 1 and text in lines[0], res.stdout + res.stderr
         assert "Traceback" not in res.stderr
+
+
+def test_a_driver_that_never_got_a_state_exits_1_naming_it(tmp_path, ros_env, robot_params):
+    _, params_file = robot_params
+    log = tmp_path / "driver.log"
+    proc = ros2_run("shepherd_sim", "target_driver", ["--ros-args", "-p", f"params_file:={params_file}"], ros_env, log)
+    end = time.monotonic() + 60
+    while "driving every target" not in log_text(log) and time.monotonic() < end and proc.poll() is None:
+        time.sleep(0.2)
+    stop([proc])
+    lines = [line for line in log_text(log).splitlines() if line.startswith("target_driver: error:")]
+    assert proc.returncode == 1 and len(lines) == 1 and "no state ever came on /swarm/state" in lines[0], log_text(log)
+
+
+def test_parameters_are_read_only_with_defaults_from_the_physics(robot_params):
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from shepherd_sim.target_driver import declare_driver_params
+
+    params, params_file = robot_params
+    context = Context()
+    rclpy.init(context=context)
+    overrides = [Parameter("params_file", value=str(params_file)), Parameter("targets", value=[3, 5])]
+    node = rclpy.create_node("target_driver", context=context, parameter_overrides=overrides)
+    try:
+        got, tracking, cfg = declare_driver_params(node)
+        assert got == params and tracking.law == "point_offset"
+        assert cfg.rate_hz == params.target_command_rate and cfg.targets == (3, 5) and cfg.seed == 0
+        assert cfg.metres_per_au == 0.0 and not cfg.safety.require_estop  # a.u.: no robot, no owner required
+        names = [n for n in node._parameters if n != "use_sim_time"]
+        assert {"params_file", "rate_hz", "seed", "targets", "state_timeout_s", "require_estop"} <= set(names)
+        for name in names:
+            assert node.describe_parameter(name).read_only, name
+        result = node.set_parameters([Parameter("rate_hz", Parameter.Type.DOUBLE, 3.0)])[0]
+        assert not result.successful and node.get_parameter("rate_hz").value == params.target_command_rate
+    finally:
+        node.destroy_node()
+        context.try_shutdown()

@@ -34,7 +34,9 @@ without a turn limit (holonomic-like) are unicycles with a large ``omega_max``.
 
 Parameters (all read-only): params_file, tracking_file, metres_per_au, rate_hz, seed, targets,
 cmd_topic (with ``{id}``), cmd_vel_stamped, executor, state_timeout_s, require_estop. Bad
-parameter: one line on stderr, exit 2; stopped by SIGINT/SIGTERM: exit 0, with one line of counts.
+parameter, or obstacles of other sizes than params_file's: one line on stderr, exit 2. Stopped by
+SIGINT/SIGTERM: a line of counts, and exit 0, or 1 with one line when it never drove (no state or no
+obstacles ever came).
 """
 
 from __future__ import annotations
@@ -260,6 +262,14 @@ class TargetDriver:
         for i in list(self.pubs):
             self._send(i, ns, (0.0, 0.0))
 
+    def faults(self) -> list[str]:
+        """What kept the run from driving (one line each): no state, or no obstacles, ever."""
+        if self.state is None:
+            return [f"no state ever came on {topics.STATE}: no target was driven"]
+        if self.obstacles is None and self.error is None:
+            return [f"no obstacles ever came on {topics.OBSTACLES}: no target was driven"]
+        return []
+
     def describe(self) -> str:
         which = "every target of the state" if self.cfg.targets is None else f"targets {list(self.cfg.targets)}"
         unit = f"m/s at {self.cfg.metres_per_au:g} m/a.u." if self.cfg.metres_per_au > 0 else "a.u. per lab s"
@@ -267,6 +277,17 @@ class TargetDriver:
             f"driving {which} on {self.cfg.cmd_topic} at {self.cfg.rate_hz:g} Hz ({unit}, rad per lab s, "
             f"time scale {self.params.time_scale:g}); noise held {self.hold} commands, seed {self.cfg.seed}"
         )
+
+
+def stopped_code(driver: TargetDriver | None) -> int:
+    """The exit code of a stopped driver: 2 after a fatal error, 1 after one line naming the run's
+    faults (it never drove), else 0."""
+    if driver is None:
+        return 0
+    if driver.error is not None:
+        return fail(PROG, driver.error)
+    faults = driver.faults()
+    return fail(PROG, "; ".join(faults), 1) if faults else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -289,9 +310,9 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().info(driver.describe())
         executor.add_node(node)
         spin_while(executor, lambda: driver.error is None)
-        return 0 if driver.error is None else fail(PROG, driver.error)
+        return stopped_code(driver)
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        return stopped_code(driver)
     finally:
         if driver is not None:
             line = f"stopped after {driver.sent} commands ({driver.zeros} zero)"
