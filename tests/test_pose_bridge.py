@@ -302,6 +302,12 @@ def test_stale_herder_inactive_and_stale_target_keeps_its_last_position(loop):
     frozen = [s.targets[STOPPED_TARGET] for s in states if s.stamp_ns > stamp + 0.2e9]
     assert len(frozen) > 50
     np.testing.assert_allclose(np.array(frozen), np.broadcast_to(last_au, (len(frozen), 2)), atol=1e-12)
+    # ... and is target_active false (its driver commands zero); every state carries the layout's
+    # target ids and the poses' headings
+    assert not any(s.target_active[STOPPED_TARGET] for s in states if s.stamp_ns > stamp + (STALE_S + 0.15) * 1e9)
+    assert all(s.target_active[STOPPED_TARGET] for s in states if s.stamp_ns < stamp)
+    assert all(np.array_equal(s.ids_of_targets(), loop.layout.target_ids) for s in states)
+    assert all(s.target_yaw is not None and s.target_yaw.shape == (M,) for s in states)
     bridge = loop.json("bridge.json")
     assert bridge["herders"]["stale_events"][str(STOPPED_HERDER)] >= 1
     assert f"herder {STOPPED_HERDER}: no pose for {STALE_S:g} s: stale, herder_active false" in loop.log("bridge.log")
