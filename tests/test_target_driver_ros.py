@@ -111,8 +111,9 @@ class Commands:
         return sum(1 for v, w in self.since(t) if v or w)
 
 
-def expected_command(params) -> np.ndarray:
-    """The core's command of the test state (noise gain 0), per lab second, v in m/s: (M, 2)."""
+def expected_command(params, metres_per_au: float = METRES_PER_AU) -> np.ndarray:
+    """The core's command of the test state (noise gain 0), per lab second, v in m/s at
+    ``metres_per_au`` (1: a.u.): (M, 2)."""
     from shepherd_core.geometry import Obstacles
     from shepherd_core.target_robots import DriverState, target_commands
 
@@ -120,7 +121,7 @@ def expected_command(params) -> np.ndarray:
         HERDERS, TARGETS, TARGET_YAW, Obstacles(np.zeros((1, 0, 2)), np.zeros((1, 0))), params,
         DriverState.start(2), np.zeros((2, 2)),
     )  # fmt: skip
-    return np.stack([vw[:, 0] / K * METRES_PER_AU, vw[:, 1] / K], axis=1)
+    return np.stack([vw[:, 0] / K * metres_per_au, vw[:, 1] / K], axis=1)
 
 
 @pytest.fixture
@@ -235,6 +236,58 @@ def test_parameters_are_read_only_with_defaults_from_the_physics(robot_params):
             assert node.describe_parameter(name).read_only, name
         result = node.set_parameters([Parameter("rate_hz", Parameter.Type.DOUBLE, 3.0)])[0]
         assert not result.successful and node.get_parameter("rate_hz").value == params.target_command_rate
+    finally:
+        node.destroy_node()
+        context.try_shutdown()
+
+
+def test_driver_rules_in_process(robot_params):
+    """The driver's rules on an in-process node, its publishes recorded: listed ids (one the state
+    lacks gets zero), a state without target_yaw gives zeros, the e-stop zeroes, a new episode (the
+    step went back) restarts the drivers' state."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+    from std_msgs.msg import Bool
+
+    from shepherd_sim.target_driver import TargetDriver, declare_driver_params
+
+    params, params_file = robot_params
+    context = Context()
+    rclpy.init(context=context)
+    overrides = [Parameter("params_file", value=str(params_file)), Parameter("targets", value=[9, 7, 4])]
+    node = rclpy.create_node("target_driver", context=context, parameter_overrides=overrides)
+    try:
+        _, tracking, cfg = declare_driver_params(node)
+        driver = TargetDriver(node, params, tracking, cfg)
+        sent: list[tuple[int, float, float]] = []
+        driver._send = lambda i, ns, vw: sent.append((i, float(vw[0]), float(vw[1])))
+        driver.safety.settled = True
+        driver.on_obstacles(conversions.obstacle_set_msg(1, np.zeros((0, 2)), np.zeros(0), params))
+
+        def state(step: int, yaw=TARGET_YAW) -> bytes:
+            arrays = conversions.SwarmArrays(
+                step, 0, step, 0.0, np.arange(2), np.ones(2, bool), HERDERS, TARGETS, 0.0,
+                herder_yaw=np.zeros(2), target_yaw=yaw, target_ids=IDS, target_active=ACTIVE,
+            )  # fmt: skip
+            return conversions.swarm_state_cdr(arrays)
+
+        driver.on_state(state(5))
+        driver.tick()
+        want = expected_command(params, 1.0)  # metres_per_au 0: a.u. per lab second
+        assert sent == [(9, 0.0, 0.0), (7, want[0, 0], want[0, 1]), (4, 0.0, 0.0)]
+        assert driver.driver.commands == 1
+        driver.on_state(state(2))  # the step went back: a new episode
+        assert driver.driver.commands == 0
+        sent.clear()
+        driver.on_state(state(3, yaw=None))
+        driver.tick()
+        assert [s[1:] for s in sent] == [(0.0, 0.0)] * 3 and "yaw" in driver.warned
+        sent.clear()
+        driver.safety.on_estop(Bool(data=True))
+        driver.on_state(state(4))
+        driver.tick()
+        assert [s[1:] for s in sent] == [(0.0, 0.0)] * 3 and driver.driver.commands == 0
     finally:
         node.destroy_node()
         context.try_shutdown()

@@ -45,6 +45,7 @@ import dataclasses
 import math
 import sys
 import time
+from typing import Sequence
 
 import numpy as np
 import rclpy
@@ -52,6 +53,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from shepherd_msgs.msg import ObstacleSet, SwarmState
 
 from shepherd_core.geometry import Obstacles
@@ -165,7 +167,7 @@ class TargetDriver:
         self.obstacles: Obstacles | None = None
         self.driver: DriverState | None = None
         self.last_step = -1
-        self.pubs: dict[int, object] = {}
+        self.pubs: dict[int, Publisher] = {}
         self.warned: set[str] = set()
         self.sent = self.zeros = 0  # commands published: all, zero ones
         self.msg_type = TwistStamped if cfg.cmd_vel_stamped else Twist
@@ -176,7 +178,8 @@ class TargetDriver:
         node.create_subscription(SwarmState, topics.STATE, self.on_state, topics.fresh_qos(), raw=True)
         node.create_timer(1.0 / cfg.rate_hz, self.tick, clock=steady_clock())
 
-    def _publisher(self, target_id: int):
+    def _publisher(self, target_id: int) -> Publisher:
+        """The command publisher of ``target_id`` (created on first use)."""
         if target_id not in self.pubs:
             topic = self.cfg.cmd_topic.format(id=target_id)
             self.pubs[target_id] = self.node.create_publisher(self.msg_type, topic, topics.stream_qos())
@@ -188,6 +191,7 @@ class TargetDriver:
             self.log.warning(text)
 
     def on_obstacles(self, msg: ObstacleSet) -> None:
+        """The latched obstacle set (sizes checked against params_file: a mismatch is fatal)."""
         mismatch = conversions.obstacle_mismatch(msg, self.params, "the target driver")
         if mismatch is not None:
             self.error = mismatch
@@ -245,7 +249,8 @@ class TargetDriver:
                 self._warn_once(f"id{i}", f"target {i} is not in the state (ids {ids.tolist()}): sending it zero")
             self._send(int(i), state.stamp_ns, (0.0, 0.0) if r is None else vw[r])
 
-    def _send(self, target_id: int, stamp_ns: int, vw) -> None:
+    def _send(self, target_id: int, stamp_ns: int, vw: Sequence[float]) -> None:
+        """Publish (v, omega) ``vw`` (lab units) to ``target_id``, stamped ``stamp_ns``."""
         v, w = float(vw[0]), float(vw[1])
         data = (
             conversions.command_cdr(stamp_ns, (v, 0.0), angular_z=w)
@@ -271,6 +276,7 @@ class TargetDriver:
         return []
 
     def describe(self) -> str:
+        """One line for the log: what it drives, where, at which rate and units."""
         which = "every target of the state" if self.cfg.targets is None else f"targets {list(self.cfg.targets)}"
         unit = f"m/s at {self.cfg.metres_per_au:g} m/a.u." if self.cfg.metres_per_au > 0 else "a.u. per lab s"
         return (
