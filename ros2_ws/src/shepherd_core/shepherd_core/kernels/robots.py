@@ -83,29 +83,33 @@ def hold_noise(noise, held_noise, robots):
 
 
 @njit(cache=True, error_model="numpy")
-def command_targets(ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion):
+def command_targets(tx, ty, ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion, herders):
     """The drivers' law at a command step, into command (M, 2) (v a.u./s, omega rad/s) and
-    direction (M,) +-1 (in place): w = {beta a + f}_{v_T} + n tracked from heading yaw (M,) rad;
-    ax, ay (M,) the herder repulsion sums, fx, fy (M,) F_o (+ contact) at the targets' positions
-    (:func:`~.target_law.target_drift`), held_noise (M, 2) n a.u./s."""
+    direction (M,) +-1 (in place): w = {beta a + f}_{v_T} + n tracked from the poses tx, ty (M,)
+    a.u., yaw (M,) rad; ax, ay (M,) the herder repulsion sums, fx, fy (M,) F_o (+ contact) at the
+    targets' positions (:func:`~.target_law.target_drift`), held_noise (M, 2) n a.u./s; herders =
+    (centres (N, 2) a.u., r_H, r_T a.u.): the bodies around the targets at the step's start."""
     beta, vt = motion.beta, motion.target_speed
-    for i in range(ax.shape[0]):
-        wx = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
-        wy = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
-        command[i, 0], command[i, 1], direction[i] = _track(wx, wy, yaw[i], direction[i], robots)
+    w = np.empty((tx.shape[0], 2))
+    for i in range(tx.shape[0]):
+        w[i, 0] = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
+        w[i, 1] = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
+    for i in range(tx.shape[0]):
+        command[i, 0], command[i, 1], direction[i] = _track(w[i, 0], w[i, 1], yaw[i], direction[i], robots)
 
 
 @njit(cache=True, error_model="numpy")
-def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
+def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion, herders):
     """Step the robot targets of one episode in place: tx, ty (M,) a.u. (positions at the start of
     the step -> after the arc, before projection); ax, ay (M,) the herder repulsion sums and
     fx, fy (M,) F_o at the start positions (see dynamics._step_episode); noise (M, 2) the step's
-    standard normals (used at phase 0 only); tstate and robots as in the module doc."""
+    standard normals (used at phase 0 only); tstate and robots as in the module doc; herders =
+    (centres (N, 2) a.u., r_H, r_T a.u.)."""
     yaw, command, held_noise, direction, phase = tstate
     if phase[0] == 0:
         hold_noise(noise, held_noise, robots)
     if phase[0] % robots.period == 0:
-        command_targets(ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion)
+        command_targets(tx, ty, ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion, herders)
     for i in range(tx.shape[0]):
         v = _clip(command[i, 0], robots.v_max)
         w = _clip(command[i, 1], robots.omega_max)

@@ -79,5 +79,6 @@ def target_commands(
     if refresh:
         hold_noise(noise, held_noise, robots)
     command = np.zeros((m, 2))
-    command_targets(ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion)
+    herders = (h, bodies.herder_radius, bodies.target_radius)
+    command_targets(tx, ty, ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion, herders)
     return command
