@@ -34,7 +34,9 @@ without a turn limit (holonomic-like) are unicycles with a large ``omega_max``.
 
 Parameters (all read-only): params_file, tracking_file, metres_per_au, rate_hz, seed, targets,
 cmd_topic (with ``{id}``), cmd_vel_stamped, executor, state_timeout_s, require_estop. Bad
-parameter: one line on stderr, exit 2; stopped by SIGINT/SIGTERM: exit 0, with one line of counts.
+parameter, or obstacles of other sizes than params_file's: one line on stderr, exit 2. Stopped by
+SIGINT/SIGTERM: a line of counts, and exit 0, or 1 with one line when it never drove (no state or no
+obstacles ever came).
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ import dataclasses
 import math
 import sys
 import time
+from typing import Sequence
 
 import numpy as np
 import rclpy
@@ -50,6 +53,7 @@ from geometry_msgs.msg import Twist, TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from shepherd_msgs.msg import ObstacleSet, SwarmState
 
 from shepherd_core.geometry import Obstacles
@@ -163,7 +167,7 @@ class TargetDriver:
         self.obstacles: Obstacles | None = None
         self.driver: DriverState | None = None
         self.last_step = -1
-        self.pubs: dict[int, object] = {}
+        self.pubs: dict[int, Publisher] = {}
         self.warned: set[str] = set()
         self.sent = self.zeros = 0  # commands published: all, zero ones
         self.msg_type = TwistStamped if cfg.cmd_vel_stamped else Twist
@@ -174,7 +178,8 @@ class TargetDriver:
         node.create_subscription(SwarmState, topics.STATE, self.on_state, topics.fresh_qos(), raw=True)
         node.create_timer(1.0 / cfg.rate_hz, self.tick, clock=steady_clock())
 
-    def _publisher(self, target_id: int):
+    def _publisher(self, target_id: int) -> Publisher:
+        """The command publisher of ``target_id`` (created on first use)."""
         if target_id not in self.pubs:
             topic = self.cfg.cmd_topic.format(id=target_id)
             self.pubs[target_id] = self.node.create_publisher(self.msg_type, topic, topics.stream_qos())
@@ -186,6 +191,7 @@ class TargetDriver:
             self.log.warning(text)
 
     def on_obstacles(self, msg: ObstacleSet) -> None:
+        """The latched obstacle set (sizes checked against params_file: a mismatch is fatal)."""
         mismatch = conversions.obstacle_mismatch(msg, self.params, "the target driver")
         if mismatch is not None:
             self.error = mismatch
@@ -243,7 +249,8 @@ class TargetDriver:
                 self._warn_once(f"id{i}", f"target {i} is not in the state (ids {ids.tolist()}): sending it zero")
             self._send(int(i), state.stamp_ns, (0.0, 0.0) if r is None else vw[r])
 
-    def _send(self, target_id: int, stamp_ns: int, vw) -> None:
+    def _send(self, target_id: int, stamp_ns: int, vw: Sequence[float]) -> None:
+        """Publish (v, omega) ``vw`` (lab units) to ``target_id``, stamped ``stamp_ns``."""
         v, w = float(vw[0]), float(vw[1])
         data = (
             conversions.command_cdr(stamp_ns, (v, 0.0), angular_z=w)
@@ -260,13 +267,33 @@ class TargetDriver:
         for i in list(self.pubs):
             self._send(i, ns, (0.0, 0.0))
 
+    def faults(self) -> list[str]:
+        """What kept the run from driving (one line each): no state, or no obstacles, ever."""
+        if self.state is None:
+            return [f"no state ever came on {topics.STATE}: no target was driven"]
+        if self.obstacles is None and self.error is None:
+            return [f"no obstacles ever came on {topics.OBSTACLES}: no target was driven"]
+        return []
+
     def describe(self) -> str:
+        """One line for the log: what it drives, where, at which rate and units."""
         which = "every target of the state" if self.cfg.targets is None else f"targets {list(self.cfg.targets)}"
         unit = f"m/s at {self.cfg.metres_per_au:g} m/a.u." if self.cfg.metres_per_au > 0 else "a.u. per lab s"
         return (
             f"driving {which} on {self.cfg.cmd_topic} at {self.cfg.rate_hz:g} Hz ({unit}, rad per lab s, "
             f"time scale {self.params.time_scale:g}); noise held {self.hold} commands, seed {self.cfg.seed}"
         )
+
+
+def stopped_code(driver: TargetDriver | None) -> int:
+    """The exit code of a stopped driver: 2 after a fatal error, 1 after one line naming the run's
+    faults (it never drove), else 0."""
+    if driver is None:
+        return 0
+    if driver.error is not None:
+        return fail(PROG, driver.error)
+    faults = driver.faults()
+    return fail(PROG, "; ".join(faults), 1) if faults else 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -289,9 +316,9 @@ def main(argv: list[str] | None = None) -> int:
         node.get_logger().info(driver.describe())
         executor.add_node(node)
         spin_while(executor, lambda: driver.error is None)
-        return 0 if driver.error is None else fail(PROG, driver.error)
+        return stopped_code(driver)
     except (KeyboardInterrupt, ExternalShutdownException):
-        return 0
+        return stopped_code(driver)
     finally:
         if driver is not None:
             line = f"stopped after {driver.sent} commands ({driver.zeros} zero)"
