@@ -9,7 +9,7 @@ Shapes and units as in the core modules: herders (B, N, 2), targets (B, M, 2), a
 Bodies (added with kernels/bodies.py): ``body`` r inflates an obstacle's corner radius by r for
 that body's force and projection, :func:`add_contacts` is the targets' contact repulsion and
 :meth:`MetricsTracker.update` the contact metrics, in plain numpy; radii 0 leave every function
-as it was.
+as it was. Robot targets' collision guard: :mod:`oracle_guard`.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+import oracle_guard
 from shepherd_core import portable_math as pm
 from shepherd_core import metrics
 from shepherd_core.geometry import Obstacles, norm
@@ -257,6 +258,18 @@ def step_robots(
         robots.noise[draw_rows] = (rec.noise_scale * noise)[draw_rows]
         cmd_rows = robots.phase % rec.period == 0
         w = target_drift(herders, targets, obstacles, params) + robots.noise
+        if rec.guard:  # the drivers' collision guard (oracle_guard), on the episodes at a command step
+            for b in np.flatnonzero(cmd_rows):
+                w[b] = oracle_guard.guard_targets(
+                    w[b],
+                    targets[b],
+                    robots.yaw[b],
+                    robots.direction[b],
+                    herders[b],
+                    rec,
+                    params.herder_radius,
+                    params.target_radius,
+                )
         m = targets.shape[1]
         direction = robots.direction[cmd_rows].reshape(-1)
         vw = track(

@@ -129,6 +129,11 @@ class Params(_Validated):
     target_model: str = "points"
     target_command_rate: float = 10.0
     target_noise_gain: float = 1.0
+    target_guard: str = "auto"
+    target_guard_margin: float = 0.25
+    target_guard_gain: float = 50.0
+    target_guard_range: float = 3.0
+    target_guard_herders: float = 0.5
 
     @property
     def obstacle_spacing(self) -> float:
@@ -165,8 +170,16 @@ class Params(_Validated):
         "contact_margin": (0.0, math.inf, True),
         "target_command_rate": (0.0, math.inf, False),
         "target_noise_gain": (0.0, math.inf, True),
+        "target_guard_margin": (0.0, math.inf, True),
+        "target_guard_gain": (0.0, 100.0, False),
+        "target_guard_range": (0.0, math.inf, False),
+        "target_guard_herders": (0.0, 1.0, True),
     }
-    CHOICES = {"herder_model": ("holonomic", "unicycle"), "target_model": ("points", "unicycle_robots")}
+    CHOICES = {
+        "herder_model": ("holonomic", "unicycle"),
+        "target_model": ("points", "unicycle_robots"),
+        "target_guard": ("auto", "none", "barrier"),
+    }
 
     @property
     def unicycle(self) -> bool:
@@ -188,6 +201,14 @@ class Params(_Validated):
     def robot_targets(self) -> bool:
         """Whether targets are unicycle robots (``target_model: unicycle_robots``), not points."""
         return self.target_model == "unicycle_robots"
+
+    @property
+    def target_guarded(self) -> bool:
+        """Whether robot targets' drivers run the barrier guard (kernels.robots): ``target_guard``
+        resolved (``auto``: barrier for ``unicycle_robots`` with bodies); never for point targets."""
+        if not self.robot_targets or self.target_guard == "none":
+            return False
+        return self.target_guard == "barrier" or self.bodies
 
     @property
     def unicycle_v_max(self) -> float:

@@ -95,3 +95,23 @@ contact_margin: 0.1       # a.u. beyond r_i + r_j where the contact repulsion st
 target_model: points
 target_command_rate: 10.0 # Hz of lab time
 target_noise_gain: 1.44
+# The robot targets' collision guard (their drivers are part of the targets' physics, so it is set
+# here, not in herding.yaml): each target's driver, at its command steps, passes its nominal velocity
+# (target law + noise) through the herders' barrier certificates (kernels/guard.py guard_body, the
+# same kernel) before the point-offset tracking: h = |P - X_j|^2 - (r + r_j + margin)^2 for every
+# other target and every herder j within target_guard_range, from the poses at the command step;
+# P is the point the driver tracks, its radius grown by the offset (as the unicycle herders' guard
+# does), the others seen as their bodies at their centres (kernels/robots.py).
+#   none: no guard; barrier: the guard; auto: barrier for unicycle_robots with bodies (a radius > 0).
+# Point targets never run it (every record with points or without radii is unchanged).
+target_guard: auto
+target_guard_margin: 0.25 # a.u. beyond r_i + r_j (the herders' guard_margin)
+target_guard_gain: 50.0   # 1/s, gamma in (0, 100]; capped at 1 / (command period) s so that the certificate
+                          # holds over the held command (k = 11: period 0.01 s, 50; k = 1: 0.1 s, 10)
+target_guard_range: 3.0   # a.u.: bodies whose centre is farther are ignored
+# Responsibility a_j toward herders, in [0, 1] (toward other targets it is 1/2: they run the same
+# guard on the same poses). The herders' guard already takes 1 toward targets; 1/2 here means a
+# target robot does not rely on the herders alone (a stopped herder, or one without the guard, is
+# still kept apart: against a static body the certificate holds at gain a gamma), while it never
+# brakes its flight from a herder (the law moves it away). 0: rely on the herders (no herder rows).
+target_guard_herders: 0.5

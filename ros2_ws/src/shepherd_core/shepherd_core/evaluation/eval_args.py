@@ -97,12 +97,12 @@ def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
     )
 
 
-LAB_FLAGS = ("time_scale", "herder_radius", "target_radius", "target_model", "target_noise_gain")
+LAB_FLAGS = ("time_scale", "herder_radius", "target_radius", "target_model", "target_noise_gain", "target_guard")
 
 
 def add_lab_args(parser: argparse.ArgumentParser) -> None:
-    """--time-scale, --herder-radius, --target-radius, --target-model, --target-noise-gain: the lab
-    keys of shepherd.yaml (default: the file's; docs/real-robots.md)."""
+    """--time-scale, --herder-radius, --target-radius, --target-model, --target-noise-gain,
+    --target-guard: the lab keys of shepherd.yaml (default: the file's; docs/real-robots.md)."""
     parser.add_argument(
         "--time-scale", type=float, default=None, help="k >= 1: lab time = k x the policy's time (default 1)"
     )
@@ -119,6 +119,12 @@ def add_lab_args(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         help="robot targets' noise gain (default shepherd.yaml's, calibrated at k = 1; a Burger's k = 11: 1.23)",
+    )
+    parser.add_argument(
+        "--target-guard",
+        choices=("auto", "none", "barrier"),
+        default=None,
+        help="robot targets' collision guard (default shepherd.yaml's, auto: barrier for unicycle_robots with bodies)",
     )
 
 

@@ -83,7 +83,8 @@ def _step_episode(
         contact_soa(tx, ty, h, bodies, fx, fy)
     robots = tpose[5]
     if robots.enabled:
-        _robot_targets(tx, ty, ax, ay, fx, fy, noise, tpose[:5], robots, motion)
+        herders = (h, bodies.herder_radius, bodies.target_radius)
+        _robot_targets(tx, ty, ax, ay, fx, fy, noise, tpose[:5], robots, motion, herders)
     else:
         c_noise = math.sqrt(2.0 * diffusion * dt)
         for i in range(m):

@@ -66,13 +66,38 @@ class Drive(NamedTuple):
     dt: float
 
 
+class GuardSettings(NamedTuple):
+    """The collision guard's barrier certificates (:mod:`.guard`): ``margin`` (a.u. kept beyond the
+    two radii), ``gain`` gamma (1/s), ``sense_range`` (a.u.: bodies whose centre is farther are
+    ignored), ``speed`` (a.u./s: the per-axis box of the guarded velocity; inf: none),
+    ``target_drift`` (the fraction of a target's predicted deterministic drift credited, 0..1) and
+    ``target_slack`` (a.u./s: the allowance for a target's unmodelled speed toward the herder);
+    ``observe_bodies``: the fraction of r_H + r_T + margin by which the driving observation moves
+    the herder's target toward it (:func:`shepherd_core.guard.body_observation`; not a kernel input)."""
+
+    margin: float
+    gain: float
+    sense_range: float
+    speed: float
+    target_drift: float = 1.0
+    target_slack: float = 0.0
+    observe_bodies: float = 0.0
+
+
+NO_GUARD = GuardSettings(0.0, 1.0, 0.0, 0.0)
+"""The guard settings of a record without a guard (never read)."""
+
+
 class Robots(NamedTuple):
     """Robot targets (``target_model: unicycle_robots``, kernels.robots): ``enabled`` (False: the
     paper's points), the command period in steps (>= 1), the noise period in steps (a whole
     number of command periods), the noise velocity per standard normal (a.u./s), the unicycle's
     limits v_max (a.u./s) and omega_max (rad/s of the policy's time), the step dt (s) and the
     point-offset law's settings (offset a.u., reverse, its hysteresis, slow_on_turn;
-    ``unicycle.yaml``)."""
+    ``unicycle.yaml``); the collision guard (``Params.target_guarded``, kernels.robots): ``guard``
+    (False: none), its kernel settings ``guard_settings`` (a :class:`GuardSettings`: margin, gain
+    capped at 1 / (period dt), range, box = v_max) and ``guard_herders`` (the responsibility
+    toward herders; 0: no herder rows)."""
 
     enabled: bool
     period: int
@@ -85,6 +110,9 @@ class Robots(NamedTuple):
     reverse: bool
     hysteresis: float
     slow_on_turn: bool
+    guard: bool = False
+    guard_settings: GuardSettings = NO_GUARD
+    guard_herders: float = 0.0
 
 
 class Sensing(NamedTuple):
@@ -174,7 +202,19 @@ def robots_of(params: Params, tracking: TrackingConfig | None) -> Robots:
         bool(tracking.reverse),
         float(tracking.reverse_hysteresis),
         bool(tracking.slow_on_turn),
+        *_target_guard(params, period),
     )
+
+
+def _target_guard(params: Params, period: int) -> tuple:
+    """(guard, guard_settings, guard_herders) of the robot targets' record."""
+    if not params.target_guarded:
+        return False, NO_GUARD, 0.0
+    gain = min(float(params.target_guard_gain), 1.0 / (period * float(params.dt)))
+    settings = GuardSettings(
+        float(params.target_guard_margin), gain, float(params.target_guard_range), float(params.unicycle_v_max)
+    )
+    return True, settings, float(params.target_guard_herders)
 
 
 def sensing_of(params: Params, sensing_radius: float | None) -> Sensing:
@@ -226,21 +266,3 @@ class SearchSettings(NamedTuple):
     recalled: float = -np.inf
     outward: float = 0.0
     box_speed: float = 0.0
-
-
-class GuardSettings(NamedTuple):
-    """The collision guard's barrier certificates (:mod:`.guard`): ``margin`` (a.u. kept beyond the
-    two radii), ``gain`` gamma (1/s), ``sense_range`` (a.u.: bodies whose centre is farther are
-    ignored), ``speed`` (a.u./s: the per-axis box of the guarded velocity; inf: none),
-    ``target_drift`` (the fraction of a target's predicted deterministic drift credited, 0..1) and
-    ``target_slack`` (a.u./s: the allowance for a target's unmodelled speed toward the herder);
-    ``observe_bodies``: the fraction of r_H + r_T + margin by which the driving observation moves
-    the herder's target toward it (:func:`shepherd_core.guard.body_observation`; not a kernel input)."""
-
-    margin: float
-    gain: float
-    sense_range: float
-    speed: float
-    target_drift: float = 1.0
-    target_slack: float = 0.0
-    observe_bodies: float = 0.0

@@ -12,6 +12,20 @@ n = ``robots.noise_scale`` x xi, xi the standard normal draw of the step, is dra
 The caller projects the new positions out of obstacles and onto the walls, as for every agent
 (headings are kept).
 
+The collision guard (``robots.guard``, :func:`guard_targets`): at a command step, before the
+tracking, each driver passes w through the herders' barrier certificates
+(:func:`~.guard.guard_body`, the same kernel) from the poses at the start of the step: its own
+point is the one the tracking law moves, P_i = T_i + l d_i e_i (offset l, driving direction d_i),
+its radius grown by l (the disc of radius r_T + l about P_i contains the body, as in the unicycle
+herders' guard); the others are seen as their bodies, at their centres (what a mocap pose gives):
+the other targets (radius r_T, responsibility 1/2: they run the same guard on the same poses)
+and the herders (r_H, responsibility ``robots.guard_herders``; 0: no herder rows); predicted
+velocities and allowances 0; bodies beyond the guard's range ignored; the box |w_x|, |w_y| <=
+v_max. |P_i - X_j| >= r_T + l + r_j + margin keeps the centres r_T + r_j + margin apart. (The
+herders' guard sees other unicycles at their forward points with grown radii too: for two robot
+targets head-on at l = 0.5, r = 0.3 that keeps the centres 2.85 a.u. apart, 1.85 seen at their
+centres, of lambda = 2.5.)
+
 The per-episode state ``tstate`` = (yaw (M,) rad, command (M, 2) the held (v a.u./s, omega
 rad/s), noise (M, 2) the held noise velocity a.u./s, direction (M,) +-1 each driver's
 driving direction, phase (1,) int64 the step within the noise period), updated
@@ -25,6 +39,7 @@ import math
 import numpy as np
 from numba import njit
 
+from shepherd_core.kernels.guard import guard_body
 from shepherd_core.kernels.numeric import _clip, _npmin
 from shepherd_core.kernels.unicycle import _arc
 
@@ -72,11 +87,49 @@ def track(command, heading, direction, robots):
 
 
 @njit(cache=True, error_model="numpy")
-def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
+def guard_targets(tx, ty, yaw, direction, h, r_h, r_t, nominal, robots):
+    """Guard the nominal velocities ``nominal`` (M, 2) a.u./s of the robot targets in place (module
+    doc): tx, ty (M,) a.u. and yaw (M,) rad their poses, direction (M,) +-1 their driving
+    directions, h (N, 2) a.u. the herders' centres, r_h, r_t the radii (a.u.). Target i's rows:
+    the targets j != i in index order, then the herders in index order."""
+    m = tx.shape[0]
+    n = h.shape[0] if robots.guard_herders > 0.0 else 0
+    if m == 0:
+        return
+    k = m - 1 + n
+    others = np.empty((k, 2))
+    radii = np.empty(k)
+    resp = np.empty(k)
+    vel = np.zeros((k, 2))
+    slack = np.zeros(k)
+    for j in range(1, m):  # target 0's rows: targets 1..M-1, then the herders
+        others[j - 1, 0], others[j - 1, 1] = tx[j], ty[j]
+        radii[j - 1] = r_t
+        resp[j - 1] = 0.5
+    for j in range(n):
+        others[m - 1 + j, 0], others[m - 1 + j, 1] = h[j, 0], h[j, 1]
+        radii[m - 1 + j] = r_h
+        resp[m - 1 + j] = robots.guard_herders
+    p = np.empty(2)
+    u = np.empty(2)
+    for i in range(m):
+        if i > 0:  # target i's rows: targets 0..i-1, then i+1..M-1 (row i-1 was target i)
+            others[i - 1, 0], others[i - 1, 1] = tx[i - 1], ty[i - 1]
+        ld = robots.offset * direction[i]
+        p[0] = tx[i] + ld * math.cos(yaw[i])
+        p[1] = ty[i] + ld * math.sin(yaw[i])
+        u[0], u[1] = nominal[i, 0], nominal[i, 1]
+        out = guard_body(p, u, others, radii, resp, vel, slack, r_t + robots.offset, robots.guard_settings)
+        nominal[i, 0], nominal[i, 1] = out[0], out[1]
+
+
+@njit(cache=True, error_model="numpy")
+def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion, herders):
     """Step the robot targets of one episode in place: tx, ty (M,) a.u. (positions at the start of
     the step -> after the arc, before projection); ax, ay (M,) the herder repulsion sums and
     fx, fy (M,) F_o at the start positions (see dynamics._step_episode); noise (M, 2) the step's
-    standard normals (used at phase 0 only); tstate and robots as in the module doc."""
+    standard normals (used at phase 0 only); tstate and robots as in the module doc; herders =
+    (centres (N, 2) a.u., r_H, r_T a.u.) for the guard."""
     yaw, command, held_noise, direction, phase = tstate
     beta, vt = motion.beta, motion.target_speed
     if phase[0] == 0:
@@ -84,10 +137,15 @@ def _robot_targets(tx, ty, ax, ay, fx, fy, noise, tstate, robots, motion):
             held_noise[i, 0] = robots.noise_scale * noise[i, 0]
             held_noise[i, 1] = robots.noise_scale * noise[i, 1]
     if phase[0] % robots.period == 0:
+        w = np.empty((tx.shape[0], 2))
         for i in range(tx.shape[0]):
-            wx = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
-            wy = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
-            command[i, 0], command[i, 1], direction[i] = _track(wx, wy, yaw[i], direction[i], robots)
+            w[i, 0] = _clip(beta * ax[i] + fx[i], vt) + held_noise[i, 0]
+            w[i, 1] = _clip(beta * ay[i] + fy[i], vt) + held_noise[i, 1]
+        if robots.guard:
+            h, r_h, r_t = herders
+            guard_targets(tx, ty, yaw, direction, h, r_h, r_t, w, robots)
+        for i in range(tx.shape[0]):
+            command[i, 0], command[i, 1], direction[i] = _track(w[i, 0], w[i, 1], yaw[i], direction[i], robots)
     for i in range(tx.shape[0]):
         v = _clip(command[i, 0], robots.v_max)
         w = _clip(command[i, 1], robots.omega_max)
