@@ -97,12 +97,22 @@ def add_unicycle_args(parser: argparse.ArgumentParser) -> None:
     )
 
 
-LAB_FLAGS = ("time_scale", "herder_radius", "target_radius", "target_model", "target_noise_gain", "target_guard")
+LAB_FLAGS = (
+    "time_scale",
+    "herder_radius",
+    "target_radius",
+    "target_model",
+    "target_noise_gain",
+    "target_guard",
+    "target_guard_margin",
+    "target_guard_herders",
+)
 
 
 def add_lab_args(parser: argparse.ArgumentParser) -> None:
     """--time-scale, --herder-radius, --target-radius, --target-model, --target-noise-gain,
-    --target-guard: the lab keys of shepherd.yaml (default: the file's; docs/real-robots.md)."""
+    --target-guard, --target-guard-margin, --target-guard-herders: the lab keys of shepherd.yaml
+    (default: the file's; docs/real-robots.md)."""
     parser.add_argument(
         "--time-scale", type=float, default=None, help="k >= 1: lab time = k x the policy's time (default 1)"
     )
@@ -125,6 +135,15 @@ def add_lab_args(parser: argparse.ArgumentParser) -> None:
         choices=("auto", "none", "barrier"),
         default=None,
         help="robot targets' collision guard (default shepherd.yaml's, auto: barrier for unicycle_robots with bodies)",
+    )
+    parser.add_argument(
+        "--target-guard-margin", type=float, default=None, help="robot targets' guard margin, a.u. (default 0.25)"
+    )
+    parser.add_argument(
+        "--target-guard-herders",
+        type=float,
+        default=None,
+        help="robot targets' responsibility toward herders, 0..1 (default 0.5; 0: no herder rows)",
     )
 
 
