@@ -26,11 +26,13 @@ from shepherd_core.kernels.robots import command_targets, hold_noise
 
 
 @njit(cache=True, error_model="numpy")
-def target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx, fy):
+def target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx, fy, cx, cy):
     """Into ax, ay (M,) the herder repulsion sums at targets tx, ty (M,) a.u. (numpy's sequential
     sum over the herders h (N, 2), 0.0 + ...; a coincident herder adds nothing) and into fx, fy
     (M,) F_o(T) of the obstacles (``shape_t`` already inflated by the target radius; no obstacle:
-    zeros) plus the contact repulsion of ``bodies``; lam the interaction radius lambda, a.u."""
+    zeros), and with bodies into cx, cy (M,) the contact repulsion of ``bodies`` (saturated apart by
+    the callers; untouched without bodies); lam the interaction radius lambda, a.u. Returns whether
+    there are bodies (cx, cy written)."""
     n = h.shape[0]
     m = tx.shape[0]
     for i in range(m):
@@ -54,8 +56,12 @@ def target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx
     else:
         fx[:] = 0.0
         fy[:] = 0.0
-    if has_bodies(bodies):
-        contact_soa(tx, ty, h, bodies, fx, fy)
+    contact = has_bodies(bodies)
+    if contact:
+        cx[:] = 0.0
+        cy[:] = 0.0
+        contact_soa(tx, ty, h, bodies, cx, cy)
+    return contact
 
 
 @njit(cache=True, error_model="numpy")
@@ -73,12 +79,13 @@ def target_commands(
     for i in range(m):
         tx[i] = t[i, 0]
         ty[i] = t[i, 1]
-    ax, ay, fx, fy = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    ax, ay, fx, fy, cx, cy = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
     shape_t = inflated(shape, bodies.target_radius)
-    target_drift(h, tx, ty, cen, oc, os, motion.interaction_radius, shape_t, force, bodies, ax, ay, fx, fy)
+    lam = motion.interaction_radius
+    contact = target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx, fy, cx, cy)
     if refresh:
         hold_noise(noise, held_noise, robots)
     command = np.zeros((m, 2))
     herders = (h, bodies.herder_radius, bodies.target_radius)
-    command_targets(tx, ty, ax, ay, fx, fy, yaw, held_noise, command, direction, robots, motion, herders)
+    command_targets(tx, ty, ax, ay, fx, fy, (contact, cx, cy), yaw, held_noise, command, direction, robots, motion, herders)
     return command
