@@ -179,7 +179,8 @@ def test_contact_metrics_equal_oracle(params):
 def test_closed_loop_with_bodies_equals_oracle(params, radii):
     """The policy's closed loop with bodies: states and every metric (contacts included) equal the
     oracle after every step."""
-    p = params.replace(herder_radius=radii[0], target_radius=radii[1])
+    # a soft contact repulsion, so that the policy (no guard here) does touch targets within 300 steps
+    p = params.replace(herder_radius=radii[0], target_radius=radii[1], contact_gain=5.0, contact_margin=0.05)
     policy = load_policy(default_model_path())
     seeds = [0, 1, 2]
     sim = BatchSim.sample(p, 5, 10, 1, seeds, max_steps=300)

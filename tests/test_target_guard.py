@@ -48,8 +48,9 @@ def test_two_robot_targets_pushed_at_each_other_keep_their_radii(lateral):
     guarded = _lab()
     assert guarded.target_guarded and robots_of(guarded, load_tracking()).guard
     assert _push_together(guarded, lateral) >= 2 * R
-    # the contact repulsion alone lets them close to within 0.01 a.u. of contact (0.61) or overlap (0.57)
-    assert _push_together(guarded.replace(target_guard="none"), lateral) < 2 * R + 0.02
+    # a soft contact repulsion alone (k_c 20, margin 0.1) lets them close to within 0.02 a.u. of contact
+    soft = guarded.replace(target_guard="none", contact_gain=20.0, contact_margin=0.1)
+    assert _push_together(soft, lateral) < 2 * R + 0.02
 
 
 def test_robot_target_pushed_into_a_standing_herder_keeps_the_radii():
