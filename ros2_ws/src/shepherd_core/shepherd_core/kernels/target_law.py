@@ -87,5 +87,7 @@ def target_commands(
         hold_noise(noise, held_noise, robots)
     command = np.zeros((m, 2))
     herders = (h, bodies.herder_radius, bodies.target_radius)
-    command_targets(tx, ty, ax, ay, fx, fy, (contact, cx, cy), yaw, held_noise, command, direction, robots, motion, herders)
+    command_targets(
+        tx, ty, ax, ay, fx, fy, (contact, cx, cy), yaw, held_noise, command, direction, robots, motion, herders
+    )
     return command
