@@ -201,3 +201,24 @@ def test_herder_node_and_run_main_pass_the_guard():
     assert load_herding_config(HerderConfig("policy", "", "", 0.0, "", "", "events", 3.0)).collision_guard == "auto"
     with pytest.raises(ParamsError, match="collision_guard"):
         load_herding_config(HerderConfig("policy", "", "", 0.0, "", "", "events", 3.0, collision_guard="wall"))
+
+
+def test_target_drift_includes_the_obstacle_force():
+    """A target on an obstacle's face is pushed off it (F_o) toward a herder coming at it from
+    outside: with the obstacles, the guard credits that motion and the herder backs off;
+    without obstacles (None, or none in the episode) the command is the one of before."""
+    from shepherd_core.geometry import Obstacles
+
+    params = load_params(herder_radius=0.3, target_radius=0.3)
+    herding = load_herding()
+    obstacles = Obstacles(np.zeros((1, 1, 2)), np.zeros((1, 1)))  # long side along x, face at y = 0.5
+    targets = np.array([[[0.0, 0.5 + 0.3 + 0.2]]])
+    herders = np.array([[[0.0, 1.95]]])  # 0.1 a.u. beyond r_H + r_T + margin
+    u = np.array([[[0.0, -V_H]]])
+    plain = guard_commands(u.copy(), herders, np.zeros((1, 1)), targets, params, herding)
+    seen = guard_commands(u.copy(), herders, np.zeros((1, 1)), targets, params, herding, obstacles=obstacles)
+    assert plain[0, 0, 1] == -V_H  # credited: the target flees the herder at beta (lambda - d)
+    assert seen[0, 0, 1] > 0.0  # F_o(T) turns that into v_T toward the herder: it backs off
+    empty = Obstacles(np.zeros((1, 0, 2)), np.zeros((1, 0)))
+    same = guard_commands(u.copy(), herders, np.zeros((1, 1)), targets, params, herding, obstacles=empty)
+    assert np.array_equal(same, plain)

@@ -21,7 +21,18 @@ import numpy as np
 
 from shepherd_core import registry
 from shepherd_core.kernels.guard import guard_herders
-from shepherd_core.kernels.records import GuardSettings, Motion, Sensing, motion_of, sensing_of
+from shepherd_core.geometry import Obstacles
+from shepherd_core.kernels.records import (
+    Force,
+    GuardSettings,
+    Motion,
+    Sensing,
+    Shape,
+    force_of,
+    motion_of,
+    sensing_of,
+    shape_of,
+)
 from shepherd_core.params import HerdingConfig, Params, TrackingConfig
 from shepherd_core.unicycle import driving_points, offset_points
 
@@ -79,17 +90,32 @@ def guard_commands(
     guarded: np.ndarray | None = None,
     tracking: TrackingConfig | None = None,
     direction: np.ndarray | None = None,
+    obstacles: Obstacles | None = None,
 ) -> np.ndarray:
     """The guarded holonomic commands (B, N, 2) a.u./s (``commands`` itself, changed in place).
 
     herders (B, N, 2) a.u. (axle centres), yaw (B, N) rad, targets (B, M, 2); ``active`` (B, N)
     the herders at work (None: all); ``guarded`` (B, N) those whose command is guarded (None: the
-    active ones); ``tracking`` and ``direction`` (B, N) for unicycle herders. With the guard
-    ``none``, or ``herding`` None (the paper's herders), nothing is read or changed."""
+    active ones); ``tracking`` and ``direction`` (B, N) for unicycle herders; ``obstacles`` the
+    episodes' obstacles (their force is in a target's predicted drift; None: no obstacles). With
+    the guard ``none``, or ``herding`` None (the paper's herders), nothing is read or changed."""
     apply = None if herding is None else registry.guard_apply(herding.collision_guard, params)
     if apply is None:
         return commands
-    apply(commands, herders, yaw, targets, params, herding, sensing_radius, active, guarded, tracking, direction)
+    apply(
+        commands,
+        herders,
+        yaw,
+        targets,
+        params,
+        herding,
+        sensing_radius,
+        active,
+        guarded,
+        tracking,
+        direction,
+        obstacles,
+    )
     return commands
 
 
@@ -105,10 +131,11 @@ def guard_group(
     active: np.ndarray | None,
     tracking: TrackingConfig | None = None,
     direction: np.ndarray | None = None,
+    obstacles: Obstacles | None = None,
 ) -> np.ndarray:
     """:func:`guard_commands` for the herders at ``rows`` (K,) of one episode (herders (1, N, 2),
-    yaw (1, N), targets (1, M, 2), active (1, N), direction (1, N)): commands (K, 2) -> (K, 2), what
-    the herder node sends (each herder's row equals the evaluator's)."""
+    yaw (1, N), targets (1, M, 2), active (1, N), direction (1, N), obstacles a batch of 1): commands
+    (K, 2) -> (K, 2), what the herder node sends (each herder's row equals the evaluator's)."""
     rows = np.asarray(rows, dtype=np.int64).reshape(-1)
     n = herders.shape[1]
     full = np.zeros((1, n, 2))
@@ -117,7 +144,18 @@ def guard_group(
     guarded[0, rows] = True
     working = np.ones((1, n), dtype=bool) if active is None else np.asarray(active, dtype=bool).reshape(1, n)
     guard_commands(
-        full, herders, yaw, targets, params, herding, sensing_radius, working, guarded & working, tracking, direction
+        full,
+        herders,
+        yaw,
+        targets,
+        params,
+        herding,
+        sensing_radius,
+        working,
+        guarded & working,
+        tracking,
+        direction,
+        obstacles,
     )
     return full[0, rows]
 
@@ -134,6 +172,7 @@ def barrier(
     guarded: np.ndarray | None,
     tracking: TrackingConfig | None,
     direction: np.ndarray | None,
+    obstacles: Obstacles | None = None,
 ) -> None:
     """The ``barrier`` guard (registered ``apply``): see :mod:`shepherd_core.kernels.guard`."""
     herders = np.ascontiguousarray(herders, dtype=float)
@@ -159,9 +198,20 @@ def barrier(
         sensing_of(params, sensing_radius),
         motion_of(params),
         guard_settings(params, herding),
+        _world(obstacles, herders.shape[0], params),
     )
     if out is not commands:
         commands[...] = out
+
+
+def _world(obstacles: Obstacles | None, num_episodes: int, params: Params) -> tuple:
+    """The kernel's obstacles: (centers (B, C, 2), cos, sin (B, C), shape inflated by r_T, force)."""
+    shape = shape_of(params)
+    shape = Shape(shape.half_l, shape.half_s, shape.radius + float(params.target_radius))
+    if obstacles is None:
+        none = np.zeros((num_episodes, 0))
+        return np.zeros((num_episodes, 0, 2)), none, none, shape, force_of(params)
+    return (*obstacles.arrays, shape, force_of(params))
 
 
 def warm() -> None:
@@ -184,6 +234,7 @@ def warm() -> None:
             sensing,
             Motion(3.0, 0.1, 2.5, 8.0, 7.5, 0.01, 0.0),
             settings,
+            (np.zeros((1, 1, 2)), np.ones((1, 1)), np.zeros((1, 1)), Shape(4.75, 0.25, 0.55), Force(3.0, 3.0, 0.05)),
         )
     guard_body(np.zeros(2), np.ones(2), t[0], np.full(4, 0.3), np.ones(4), np.zeros((4, 2)), np.zeros(4), 0.3, settings)
 

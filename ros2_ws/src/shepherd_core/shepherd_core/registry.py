@@ -71,7 +71,7 @@ class GuardSpec:
     with their ranges and defaults (a file without them reads the defaults).
 
     ``apply`` is called as ``apply(commands, herders, yaw, targets, params, herding, sensing_radius,
-    active, guarded, tracking, direction)`` and changes, in place, the holonomic commands (B, N, 2)
+    active, guarded, tracking, direction, obstacles)`` and changes, in place, the holonomic commands (B, N, 2)
     a.u./s of the herders marked in ``guarded`` (B, N) (:func:`shepherd_core.guard.guard_commands`)."""
 
     name: str

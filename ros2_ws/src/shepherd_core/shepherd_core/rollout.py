@@ -194,7 +194,18 @@ def closed_loop_commands(
     )
     guarded = None if episodes is None else np.asarray(episodes, dtype=bool)[:, None] & np.ones(yaw.shape, dtype=bool)
     guard_commands(
-        commands, herders, yaw, targets, params, herding, sensing_radius, active, guarded, tracking, direction
+        commands,
+        herders,
+        yaw,
+        targets,
+        params,
+        herding,
+        sensing_radius,
+        active,
+        guarded,
+        tracking,
+        direction,
+        obstacles,
     )
     return robot_commands(commands, yaw, params, tracking, direction)
 

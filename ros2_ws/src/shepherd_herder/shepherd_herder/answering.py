@@ -302,6 +302,7 @@ class Herders:
             state.herder_active[None],
             self.tracking,
             direction[None],
+            self.obstacles,
         )
         angular = np.zeros(len(rows))
         if self.params.unicycle:

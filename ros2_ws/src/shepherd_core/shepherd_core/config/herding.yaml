@@ -93,7 +93,8 @@ press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha
 #     -2 (p - p_j) . u <= a gamma h - 2 (p - p_j) . v_j - 2 |p - p_j| guard_target_slack, a = 1/2
 #     for another herder (each takes half: the decentralized split), 1 for a target (and for a
 #     stopped herder), v_j a target's predicted drift (eq. 3's repulsion from the herders this
-#     herder senses, times guard_target_drift; 0 for herders); the nearest command to the given
+#     herder senses plus the obstacle force F_o(T), times guard_target_drift; 0 for herders); the
+#     nearest command to the given
 #     one under these half-planes and the box |u_x|, |u_y| <= v_H, solved exactly (2-D QP).
 #     Unicycles: on the tracked point-offset point, radii grown by the offset (shepherd_core/guard.py).
 #     With barrier the driving observation sees the bodies (guard_observe_bodies below).
@@ -106,7 +107,7 @@ guard_gain: 50.0          # 1/s, gamma in (0, 100]; gamma dt <= 1 keeps the cert
                           # 1.08x, 1.09x points with the shifted observation below)
 guard_range: 3.0          # a.u.: bodies whose centre is farther are ignored (the barrier binds within ~ speed / gamma of D)
 guard_target_drift: 1.0   # 0..1: the fraction of a target's predicted drift (away from the herders pushing it) credited
-guard_target_slack: 0.0   # a.u./s: allowance for a target's unmodelled speed toward the herder (obstacle force, contacts)
+guard_target_slack: 0.0   # a.u./s: allowance for a target's unmodelled speed toward the herder (contact repulsion)
 guard_observe_bodies: 1.0 # the driving observation moves the herder's target toward it by this x (r_H + r_T + margin)
                           # (never past the herder): the policy, trained on points, sees the gap to the barrier as the
                           # distance, closes in and pushes as on points. 0: the true position (5H-10T r = 0.3, 50 seeds:

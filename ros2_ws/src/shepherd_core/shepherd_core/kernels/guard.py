@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from shepherd_core.kernels.geometry import _force_term
 from shepherd_core.kernels.numeric import _clip
 
 _FEASIBLE_TOL = 1e-9  # a.u./s: slack of the feasibility test (rows are normalised to unit normals)
@@ -141,9 +142,26 @@ def guard_body(p, u_nom, others, radii, resp, vel, slack, radius, settings):
 
 
 @njit(cache=True, error_model="numpy")
-def _target_drift(tx, ty, repel, n, motion):
-    """The deterministic target velocity of eq. 3 from the herders ``repel`` (N, 2) (the first n):
-    clip(beta sum_k (lambda - |T - H_k|) (T - H_k) / |T - H_k|, v_T) per axis (no obstacle force)."""
+def _obstacle_force(px, py, world):
+    """F_o at one point (a.u./s): 0.0 + the obstacles' terms in order (kernels.geometry._force_soa's
+    sum); ``world`` = (centers (C, 2), cos (C,), sin (C,), shape, force); C = 0: (0.0, 0.0)."""
+    cen, oc, os, shape, force = world
+    inv_d = 1.0 / force.activation
+    fx = 0.0
+    fy = 0.0
+    for k in range(cen.shape[0]):
+        tx, ty = _force_term(px, py, cen[k, 0], cen[k, 1], oc[k], os[k], shape, force, inv_d)
+        fx += tx
+        fy += ty
+    return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def _target_drift(tx, ty, repel, n, motion, world):
+    """The deterministic target velocity of eq. 3 from the herders ``repel`` (N, 2) (the first n)
+    and the obstacles ``world`` (see :func:`_obstacle_force`, the shape inflated by r_T):
+    clip(beta sum_k (lambda - |T - H_k|) (T - H_k) / |T - H_k| + F_o(T), v_T) per axis (not the
+    contact repulsion)."""
     ax = 0.0
     ay = 0.0
     for k in range(n):
@@ -153,11 +171,12 @@ def _target_drift(tx, ty, repel, n, motion):
             g = (motion.interaction_radius - dist) / dist
             ax += g * dx
             ay += g * dy
-    return _clip(motion.beta * ax, motion.target_speed), _clip(motion.beta * ay, motion.target_speed)
+    fx, fy = _obstacle_force(tx, ty, world)
+    return _clip(motion.beta * ax + fx, motion.target_speed), _clip(motion.beta * ay + fy, motion.target_speed)
 
 
 @njit(cache=True, error_model="numpy")
-def guard_herders(own, points, repel, targets, commands, guarded, active, radii, sensing, motion, settings):
+def guard_herders(own, points, repel, targets, commands, guarded, active, radii, sensing, motion, settings, world):
     """Guard the commands (B, N, 2) a.u./s in place of the herders marked in ``guarded`` (B, N).
 
     own (B, N, 2) a.u.: each herder's guard point, the point its command moves (its centre; a
@@ -167,7 +186,9 @@ def guard_herders(own, points, repel, targets, commands, guarded, active, radii,
     active (B, N): herders running this guard (an inactive one stands still: responsibility 1);
     radii = (herder radius, target radius) a.u. (the herder's grown by a unicycle's offset);
     sensing a :class:`~.records.Sensing` (a herder senses bodies within xi when limited);
-    motion a :class:`~.records.Motion` (the targets' predicted drift); settings a GuardSettings.
+    motion a :class:`~.records.Motion` (the targets' predicted drift); settings a GuardSettings;
+    world = (centers (B, C, 2), cos (B, C), sin (B, C), shape (inflated by r_T), force): the
+    obstacles, whose force F_o(T) is in a target's predicted drift (C = 0: none).
     Each herder reads only the poses it senses: decentralized, no messages."""
     nb, n = points.shape[0], points.shape[1]
     m = targets.shape[1]
@@ -177,7 +198,9 @@ def guard_herders(own, points, repel, targets, commands, guarded, active, radii,
     k_max = n + m + 4
     ax, ay, b = np.empty(k_max), np.empty(k_max), np.empty(k_max)
     seen_pos = np.empty((n, 2))  # the herders this one senses, for the targets' drift
+    cen, oc, os, shape, force = world
     for e in range(nb):
+        obstacles = (cen[e], oc[e], os[e], shape, force)
         for i in range(n):
             if not guarded[e, i]:
                 continue
@@ -204,7 +227,7 @@ def guard_herders(own, points, repel, targets, commands, guarded, active, radii,
                 d2 = dx * dx + dy * dy
                 if d2 > rng2 or (sensing.limited and d2 > xi2):
                     continue
-                vx, vy = _target_drift(tx, ty, seen_pos, ns, motion)
+                vx, vy = _target_drift(tx, ty, seen_pos, ns, motion, obstacles)
                 vx, vy = settings.target_drift * vx, settings.target_drift * vy
                 reach = r_h + r_t + settings.margin
                 nrow = _add_row(
