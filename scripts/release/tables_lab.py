@@ -205,6 +205,8 @@ def evaluated_row(
     case: str, target: str, rel: str, ref: Sequence[dict[str, Any]], check: Callable[..., bool], base: str
 ) -> list[str]:
     rows = rows_of(f"{LAB}/{rel}/results.json")
+    prm = r.report(f"{LAB}/{rel}/results.json")["params"]
+    bodies = prm.get("herder_radius", 0.0) > 0 or prm.get("target_radius", 0.0) > 0
     ratio = tg_ratio(rows, ref)
     return [
         f"{case} ({r.link(f'{LAB}/{rel}/summary.md', rel, base)})",
@@ -212,8 +214,8 @@ def evaluated_row(
         r.rate(r.successes(rows), len(rows)),
         r.mean_std(r.tg(rows)),
         f"{ratio:.2f}x",
-        contacts(rows),
-        gaps(rows),
+        contacts(rows) if bodies else "- (points)",
+        gaps(rows) if bodies else "-",
         verdict(check(rows, ratio)),
     ]
 
