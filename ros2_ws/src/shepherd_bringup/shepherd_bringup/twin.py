@@ -61,6 +61,10 @@ class TwinError(ValueError):
     """A bad argument or setting (one line)."""
 
 
+class StartError(RuntimeError):
+    """A process of the episode could not be started (one line)."""
+
+
 class OneLineParser(argparse.ArgumentParser):
     def error(self, message: str):  # noqa: D102
         self.exit(2, f"{PROG}: error: {message}\n")
@@ -250,7 +254,10 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
     watch = StateWatch(domain)
 
     def run(name: str, package: str, exe: str, args_: list[str]) -> Proc:
-        proc = Proc(name, ["ros2", "run", package, exe, *args_], env, logs)
+        try:
+            proc = Proc(name, ["ros2", "run", package, exe, *args_], env, logs)
+        except OSError as exc:  # e.g. the environment's ros2 went missing
+            raise StartError(f"could not start {name}: {exc}") from None
         procs.append(proc)
         return proc
 
@@ -273,6 +280,8 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
         bridge_knobs = ros_params(**common, layout_file=layout, summary_path=ep / "bridge.json", log_every_s=1e6)
         run("pose_bridge", "shepherd_sim", "pose_bridge", ["--ros-args", *bridge_knobs])
         record.update(_watch(args, params, watch, procs))
+    except StartError as exc:
+        record["faults"].append(str(exc))
     finally:
         watch.close()
         stop(procs[::-1], args.grace)
