@@ -84,6 +84,7 @@ target_radius: 0.0
 # the targets apart but spreads the gathered flock (100 bodies fill a third of the goal's area):
 # 10H-100T C=3 target-target contact in 72% / 8.1% / 2.8% of steps at m = 0.1 / 0.2 / 0.25 (k_c 50),
 # t_g 1.23 / 1.34 / 1.46x points; 5H-10T C=1 0.44% / 0.014% at m = 0.1 / 0.2, t_g 1.10x.
+contact_gain: 50.0        # 1/s: the contact repulsion's speed per a.u. of overlap of the margin
 contact_margin: 0.25      # a.u. beyond r_i + r_j where the contact repulsion starts
 # Targets: points (the paper's diffusing points) or unicycle_robots (differential-drive robots
 # that track the target law's velocity, diffusion included, through the herders' point-offset law
