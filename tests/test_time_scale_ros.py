@@ -104,7 +104,8 @@ def test_world_and_herders_at_time_scale_2_run_the_same_episode(tmp_path, domain
     assert s1.done and s2.done and s1.step == s2.step and s2.t == 2.0 * s1.t
     assert s2.gathering_time == 2.0 * s1.gathering_time
     # the herders' answers: per lab second, half the k = 1 speeds (exact: k is a power of two)
-    for ns, u1 in one["commands"].items():
+    answers = set(one["stamps"].tolist())  # the watchdog's zeros after the end carry other stamps
+    for ns, u1 in ((ns, u) for ns, u in one["commands"].items() if ns in answers):
         np.testing.assert_array_equal(two["commands"][2 * ns], u1 / 2.0)
     assert max(np.abs(u).max() for u in one["commands"].values()) > 1.0
 

@@ -18,7 +18,9 @@ A node that starts while an owner holds the stop must not answer its first state
 latched sample arrives (DDS delivers the two in no set order): without ``require_estop`` the node
 holds its states unanswered (:meth:`Safety.settling`) until a sample came, for at most
 ``estop_settle_s`` after it started, or :data:`ESTOP_SETTLE_MAX_S` while a writer of /swarm/estop
-is in the graph; then the held state is answered (``on_settled``). That covers discovery on a
+is in the graph; then the held state is answered (``on_settled``). Only nodes that drive robots
+(``metres_per_au`` > 0) wait: a simulated herder answers at once, so that a lockstep world's
+herder timeout never sees it silent. That covers discovery on a
 lightly loaded host but guarantees nothing: only ``require_estop`` makes "a node that joins during a
 stop starts stopped" hold whatever the order of discovery.
 
@@ -77,7 +79,7 @@ def declare_safety_params(node, robot: bool) -> SafetyConfig:
             "stay stopped until an e-stop owner (estop serve) says off (default: true for robots)",
             read_only=True,
         ),
-        estop_settle_s=ESTOP_SETTLE_S,
+        estop_settle_s=ESTOP_SETTLE_S if robot else 0.0,  # a simulated herder answers at once (lockstep timing)
     )
 
 
