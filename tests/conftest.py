@@ -151,3 +151,10 @@ def heading_model(tmp_path_factory):
     path = tmp_path_factory.mktemp("heading") / "m.pt"
     sidecar = export_policy(agent.actor, agent.action_scale, path, {"note": "test", "herder_model": "unicycle"})
     return path, sidecar
+
+
+def committed_fields(rows: list[dict], committed: list[dict]) -> list[dict]:
+    """``rows`` (episode records made now) restricted to the keys of the ``committed`` records they are
+    compared with: a record made before a field existed (the contact metrics, t_g_lab_s) stays the
+    reference for every field it has."""
+    return [{k: row.get(k) for k in ref} for row, ref in zip(rows, committed)] + rows[len(committed) :]

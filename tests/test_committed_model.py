@@ -11,6 +11,7 @@ failure, not a skip.
 import json
 
 import pytest
+from conftest import committed_fields
 
 from shepherd_core.controllers.policy import load_policy, sha256_of
 from shepherd_core.evaluation import validation
@@ -66,7 +67,7 @@ def test_1h1t_episodes_equal_the_committed_validation_records(policy, records):
         max_steps=committed_1h1t["max_steps"],
         progress=False,
     )
-    assert [episode_record(s) for s in got] == expected
+    assert committed_fields([episode_record(s) for s in got], expected) == expected
 
 
 def test_sidecar_regression_record_agrees_with_the_validation_records(sidecar, records):
@@ -94,4 +95,5 @@ def test_main_job_episode_equals_the_committed_evaluation(policy, records):
         max_steps=seed0["max_steps"],
         idle_behavior=seed0["idle_behavior"],
     )
-    assert run_evaluation(cfg, load_params(), progress=False)["controllers"]["policy"]["episodes"] == [record]
+    episodes = run_evaluation(cfg, load_params(), progress=False)["controllers"]["policy"]["episodes"]
+    assert committed_fields(episodes, [record]) == [record]

@@ -39,6 +39,7 @@ def test_twin_episode_gathers_with_no_contacts(tmp_path, ros_env, domain_id):
     assert f"seed {SEED}: t_g" in res.stdout and "1/1 gathered" in res.stdout
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize(
     "args, text",
     [

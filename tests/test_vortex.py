@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import committed_fields
 
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.evaluation import validation
@@ -73,5 +74,5 @@ def test_vortex_reproduces_the_committed_validation_records(params, training):
         max_steps=committed["max_steps"],
         progress=False,
     )
-    assert [episode_record(s) for s in got] == records
+    assert committed_fields([episode_record(s) for s in got], records) == records
     assert [s.success for s in got].count(False) == 2
