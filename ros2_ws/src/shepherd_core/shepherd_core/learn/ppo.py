@@ -28,6 +28,7 @@ from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, PPOConfig, polish_config, preset
+from shepherd_core.learn.progress import RECENT_EPISODES, Progress
 from shepherd_core.learn.run_files import (
     TRAIN_SCRIPT,
     Logger,
@@ -61,6 +62,7 @@ def train(
     argv: Sequence[str] | None = None,
     tracking: TrackingConfig | None = None,
     herding: HerdingConfig | None = None,
+    progress_every_s: float = 10.0,
 ) -> ActorCritic:
     """Train with PPO; returns the final agent. Resumes from ``run_dir/checkpoint.pt`` if asked.
 
@@ -72,6 +74,10 @@ def train(
     idle rule of the fleet task, ``training.fleet_herders`` > 0) to the packaged herding.yaml.
     ``argv`` (the trainer's command-line arguments, if it was started from one) is recorded
     in ``config.json`` so that the export can write the command that made the run.
+
+    ``progress`` shows env steps / total, env steps/s, the recent episodes' success and the ETA on stderr
+    (:class:`~shepherd_core.learn.progress.Progress`: a bar on a terminal, else a line every
+    ``progress_every_s`` seconds); ``progress.csv`` is written either way.
     """
     params = params if params is not None else load_params()
     training = training if training is not None else load_training()
@@ -133,13 +139,7 @@ def train(
     actor_params = list(agent.actor.parameters()) + ([agent.log_std] if agent.log_std.requires_grad else [])
     critic_params = list(agent.critic.parameters())
 
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(
-            total=num_updates * config.batch_size, initial=global_step, unit="step", unit_scale=True, dynamic_ncols=True
-        )
+    shown = Progress(str(run_dir), num_updates * config.batch_size, global_step, progress, progress_every_s)
     t0 = time.time()
     next_obs = torch.as_tensor(envs.observations(), dtype=torch.float32)
     for update in range(start_update, num_updates + 1):
@@ -212,7 +212,7 @@ def train(
                 optimizer.step()
 
         wall = wall_before + time.time() - t0
-        window = recent[-200:]
+        window = recent[-RECENT_EPISODES:]
         succ = float(np.mean([w[2] for w in window])) if window else float("nan")
         ret = float(np.mean([w[0] for w in window])) if window else float("nan")
         length = float(np.mean([w[1] for w in window])) if window else float("nan")
@@ -236,9 +236,7 @@ def train(
             ]
         )
         log.flush()
-        if bar is not None:
-            bar.update(T * B)
-            bar.set_postfix(success=f"{succ:.3f}", ret=f"{ret:.1f}", eps=episodes_done)
+        shown.update(global_step, succ, ret, episodes_done, len(window))
         if update % config.checkpoint_every == 0 or update == num_updates:
             envs_state = {n: getattr(envs, n).copy() for n in batch.STATE}
             # Unfinished episodes' returns are not saved: after a resume they restart at 0.
@@ -257,8 +255,7 @@ def train(
                 },
             )
             torch.save(agent.state_dict(), run_dir / f"agent_{global_step:011d}.pt")
-    if bar is not None:
-        bar.close()
+    shown.close()
     if config.polish_steps > 0:
         polish = polish_config(config, run_dir / f"agent_{global_step:011d}.pt")
         return train(
@@ -270,6 +267,7 @@ def train(
             progress,
             tracking=tracking,
             herding=herding,
+            progress_every_s=progress_every_s,
         )
     return agent
 
@@ -328,7 +326,14 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
         help="idle-rule YAML of the fleet task (training.yaml fleet_herders > 0; default: the packaged herding.yaml)",
     )
     parser.add_argument("--resume", action="store_true", help="continue from run-dir/checkpoint.pt")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="show no progress (progress.csv is written)")
+    parser.add_argument(
+        "--progress-every",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="seconds between progress lines where stderr is not a terminal (default 10; 0: every update)",
+    )
     return parser
 
 
@@ -380,6 +385,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv=argv,
         tracking=tracking,
         herding=herding if training.fleet_herders else None,
+        progress_every_s=args.progress_every,
     )
     return 0
 
