@@ -2,10 +2,10 @@
 
 On a terminal it is a tqdm bar; written to a file or a pipe (a log, CI, ``nohup``) it is one plain
 line per ``every_s`` seconds of wall time, and one for the last update, so that a log reads line by
-line instead of holding a bar's carriage returns::
+line instead of holding a bar's carriage returns (``scripts/train --preset fast --total-steps 196608``)::
 
-    runs/fast: 3.28M/20.0M env steps (16%), 10213 steps/s, success 0.915 (last 200 episodes), return -21.4, \
-episodes 6874, elapsed 5m21s, ETA 27m17s
+    runs/fast_short: 197k/197k env steps (100%), 16159 steps/s, success 1.000 (last 2 episodes), \
+return -367.8, episodes 2, elapsed 12s, ETA 0s
 
 Steps/s is the rate since the end of this process's first update (the first update, which holds
 the warm-up, counts only on the first line), and the ETA is the remaining steps of this phase at
@@ -58,12 +58,13 @@ def progress_line(
     the first finished episode) and mean return of the last ``recent`` finished episodes (at most
     RECENT_EPISODES), the episodes finished in all, and the elapsed and remaining wall time [s]."""
     pct = 100.0 * steps / total if total else 100.0
-    succ = "n/a" if math.isnan(success) else f"{success:.3f}"
-    ret = "n/a" if math.isnan(episode_return) else f"{episode_return:.1f}"
+    if recent and not math.isnan(success):
+        finished = f"success {success:.3f} (last {recent} episodes), return {episode_return:.1f}"
+    else:
+        finished = "success n/a (no episode finished)"
     return (
         f"{label}: {count(steps)}/{count(total)} env steps ({pct:.0f}%), {steps_per_s:.0f} steps/s, "
-        f"success {succ} (last {recent} episodes), return {ret}, episodes {episodes}, "
-        f"elapsed {duration(elapsed_s)}, ETA {duration(eta_s)}"
+        f"{finished}, episodes {episodes}, elapsed {duration(elapsed_s)}, ETA {duration(eta_s)}"
     )
 
 
