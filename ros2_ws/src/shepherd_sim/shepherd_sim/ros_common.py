@@ -86,10 +86,29 @@ def spin_while(executor, keep_going=lambda: True, period_s: float = 0.1) -> None
 
     Uses spin_once with a timeout on purpose: with the rclpy 7.1.6 wheel, EventsExecutor.spin()
     and spin_until_future_complete() without a timeout busy-loop holding the GIL (a full core
-    while idle, signals never handled); spin_once(timeout_sec) idles and stays interruptible.
+    while idle, signals never handled); spin_once(timeout_sec) idles and stays interruptible. A
+    Ctrl-C (SIGINT) that lands inside a numba-compiled call reaches the callback as a SystemError
+    caused by the KeyboardInterrupt: it is raised as the KeyboardInterrupt it is, so the node stops
+    as it does on any other SIGINT.
     """
     while rclpy.ok() and keep_going():
-        executor.spin_once(timeout_sec=period_s)
+        try:
+            executor.spin_once(timeout_sec=period_s)
+        except Exception as exc:
+            if caused_by_interrupt(exc):
+                raise KeyboardInterrupt from exc
+            raise
+
+
+def caused_by_interrupt(exc: BaseException | None) -> bool:
+    """True when a KeyboardInterrupt is in ``exc``'s chain of causes and contexts."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 def wait_for_all_acked(publishers: Iterable, timeout_s: float) -> str | None:
