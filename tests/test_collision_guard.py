@@ -222,3 +222,46 @@ def test_target_drift_includes_the_obstacle_force():
     empty = Obstacles(np.zeros((1, 0, 2)), np.zeros((1, 0)))
     same = guard_commands(u.copy(), herders, np.zeros((1, 1)), targets, params, herding, obstacles=empty)
     assert np.array_equal(same, plain)
+
+
+def test_herder_driven_into_an_obstacle_keeps_its_radius_and_margin():
+    """A herder commanded straight at an obstacle's face, with no target in range, stops r_H + margin
+    short of the bare surface (a static-surface certificate) and slides along the face when the
+    command has a tangential part; without obstacles the command is untouched."""
+    from shepherd_core.geometry import Obstacles, signed_distance
+
+    params = load_params(herder_radius=0.3, target_radius=0.3)
+    herding = load_herding()
+    margin = guard_settings(params, herding).margin
+    bare = load_params()
+    obstacles = Obstacles(np.zeros((1, 1, 2)), np.zeros((1, 1)))  # long side along x, face at y = 0.5
+    far = np.array([[[100.0, 100.0]]])  # the one target, out of range
+    h = np.array([[[0.0, 3.0]]])
+    closest = np.inf
+    for _ in range(400):
+        u = np.array([[[2.0, -V_H]]])
+        guard_commands(u, h, np.zeros((1, 1)), far, params, herding, obstacles=obstacles)
+        h = h + u * DT
+        gap = float(signed_distance(h, obstacles, bare)[0][0, 0, 0])  # to the bare surface
+        assert gap >= 0.3 + margin - 1e-9
+        closest = min(closest, gap) if h[0, 0, 0] < 4.0 else closest
+    assert closest < 0.3 + margin + 0.01  # it closed in to the kept distance on the face
+    assert h[0, 0, 0] > 5.0  # and slid along the face, round the end
+    u = np.array([[[2.0, -V_H]]])
+    plain = guard_commands(u.copy(), h, np.zeros((1, 1)), far, params, herding)
+    assert np.array_equal(plain, u)
+
+
+def test_loop_delay_caps_both_guards_gains():
+    """shepherd.yaml's loop_delay_s tau caps the herders' and the robot targets' barrier gains at
+    k / (e tau) per policy second; 0 leaves them (the evaluator's records)."""
+    from shepherd_core.kernels.records import robots_of
+
+    herding = load_herding()
+    assert guard_settings(load_params(), herding).gain == 50.0
+    lab = load_params(time_scale=2.0, loop_delay_s=0.14)
+    assert guard_settings(lab, herding).gain == pytest.approx(2.0 / (np.e * 0.14))
+    robots = load_params(time_scale=2.0, loop_delay_s=0.14, target_model="unicycle_robots", target_radius=0.3)
+    assert robots_of(robots, load_tracking()).guard_settings.gain == pytest.approx(2.0 / (np.e * 0.14))
+    with pytest.raises(ParamsError, match="loop_delay_s"):
+        load_params(loop_delay_s=-1.0)

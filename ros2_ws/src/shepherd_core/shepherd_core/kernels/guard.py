@@ -32,7 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
-from shepherd_core.kernels.geometry import _force_term
+from shepherd_core.kernels.geometry import _force_term, _frame, _gradient
 from shepherd_core.kernels.numeric import _clip
 
 _FEASIBLE_TOL = 1e-9  # a.u./s: slack of the feasibility test (rows are normalised to unit normals)
@@ -99,6 +99,16 @@ def _add_row(ax, ay, b, nrow, dx, dy, h, resp, vx, vy, slack, gain):
     ax[nrow] = -dx / dist
     ay[nrow] = -dy / dist
     b[nrow] = (resp * gain * h - 2.0 * (dx * vx + dy * vy) - 2.0 * dist * slack) / (2.0 * dist)
+    return nrow + 1
+
+
+@njit(cache=True, error_model="numpy")
+def _add_surface(ax, ay, b, nrow, gx, gy, h, gain):
+    """Append the certificate of a static surface: h (a.u.) the gap beyond the kept distance, (gx, gy)
+    its outward unit normal; dh/dt = g . u >= -gain h."""
+    ax[nrow] = -gx
+    ay[nrow] = -gy
+    b[nrow] = gain * h
     return nrow + 1
 
 
@@ -188,17 +198,19 @@ def guard_herders(own, points, repel, targets, commands, guarded, active, radii,
     sensing a :class:`~.records.Sensing` (a herder senses bodies within xi when limited);
     motion a :class:`~.records.Motion` (the targets' predicted drift); settings a GuardSettings;
     world = (centers (B, C, 2), cos (B, C), sin (B, C), shape (inflated by r_T), force): the
-    obstacles, whose force F_o(T) is in a target's predicted drift (C = 0: none).
+    obstacles, whose force F_o(T) is in a target's predicted drift (C = 0: none), and which every
+    herder keeps r_H + margin from (h = signed distance - r_H - margin, a static surface; for
+    obstacles whose surface is within ``settings.sense_range``).
     Each herder reads only the poses it senses: decentralized, no messages."""
     nb, n = points.shape[0], points.shape[1]
     m = targets.shape[1]
     r_h, r_t = radii
     xi2 = sensing.radius * sensing.radius
     rng2 = settings.sense_range * settings.sense_range
-    k_max = n + m + 4
+    cen, oc, os, shape, force = world
+    k_max = n + m + cen.shape[1] + 4
     ax, ay, b = np.empty(k_max), np.empty(k_max), np.empty(k_max)
     seen_pos = np.empty((n, 2))  # the herders this one senses, for the targets' drift
-    cen, oc, os, shape, force = world
     for e in range(nb):
         obstacles = (cen[e], oc[e], os[e], shape, force)
         for i in range(n):
@@ -233,6 +245,15 @@ def guard_herders(own, points, repel, targets, commands, guarded, active, radii,
                 nrow = _add_row(
                     ax, ay, b, nrow, dx, dy, d2 - reach * reach, 1.0, vx, vy, settings.target_slack, settings.gain
                 )
+            for c in range(cen.shape[1]):
+                lx, ly, qx, qy, ox, oy, outer, sd = _frame(
+                    px, py, cen[e, c, 0], cen[e, c, 1], oc[e, c], os[e, c], shape
+                )
+                if sd > settings.sense_range:
+                    continue
+                gx, gy = _gradient(lx, ly, qx, qy, ox, oy, outer, oc[e, c], os[e, c])
+                # the shape is inflated by r_T: the herder's gap to the bare surface is sd + r_T
+                nrow = _add_surface(ax, ay, b, nrow, gx, gy, sd + r_t - r_h - settings.margin, settings.gain)
             nrow = _add_box(ax, ay, b, nrow, settings.speed)
             if nrow == 0:
                 continue
