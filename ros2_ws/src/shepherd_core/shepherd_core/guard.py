@@ -39,14 +39,15 @@ from shepherd_core.unicycle import driving_points, offset_points
 
 def guard_settings(params: Params, herding: HerdingConfig | None) -> GuardSettings:
     """The barrier's kernel record from the herding settings (None: the registered defaults); the box
-    is the paper's per-axis v_H (unicycles: their v_max)."""
+    is the paper's per-axis v_H (unicycles: their v_max); the gain is capped by the lab's loop delay
+    (``Params.delay_gain_cap``)."""
     values = {k: d for k, (_, d) in registry.guard_settings().items()}
     if herding is not None:
         values.update({k: v for k, v in herding.settings if k in values})
     speed = params.unicycle_v_max if params.unicycle else params.herder_speed
     return GuardSettings(
         float(values["guard_margin"]),
-        float(values["guard_gain"]),
+        min(float(values["guard_gain"]), params.delay_gain_cap),
         float(values["guard_range"]),
         float(speed),
         float(values["guard_target_drift"]),

@@ -134,6 +134,7 @@ class Params(_Validated):
     target_guard_gain: float = 50.0
     target_guard_range: float = 3.0
     target_guard_herders: float = 0.5
+    loop_delay_s: float = 0.0
 
     @property
     def obstacle_spacing(self) -> float:
@@ -174,6 +175,7 @@ class Params(_Validated):
         "target_guard_gain": (0.0, 100.0, False),
         "target_guard_range": (0.0, math.inf, False),
         "target_guard_herders": (0.0, 1.0, True),
+        "loop_delay_s": (0.0, math.inf, True),
     }
     CHOICES = {
         "herder_model": ("holonomic", "unicycle"),
@@ -191,6 +193,15 @@ class Params(_Validated):
         """omega_max in the policy's time, rad/s: ``omega_max`` (lab seconds) x ``time_scale``
         (:func:`shepherd_core.time_scale.to_policy_speed`); equal to omega_max at k = 1."""
         return to_policy_speed(self.omega_max, self.time_scale)
+
+    @property
+    def delay_gain_cap(self) -> float:
+        """The largest barrier gain (1/s of the policy's time) for the lab's loop delay tau =
+        ``loop_delay_s`` lab s: k / (e tau), where the delayed certificate dh/dt = -gamma h(t - tau)
+        still approaches its boundary without crossing it (gamma tau <= 1/e); inf for tau = 0."""
+        if self.loop_delay_s <= 0.0:
+            return math.inf
+        return self.time_scale / (math.e * self.loop_delay_s)
 
     @property
     def bodies(self) -> bool:

@@ -117,3 +117,9 @@ target_guard_range: 3.0   # a.u.: bodies whose centre is farther are ignored
 # still kept apart: against a static body the certificate holds at gain a gamma), while it never
 # brakes its flight from a herder (the law moves it away). 0: rely on the herders (no herder rows).
 target_guard_herders: 0.5
+# A lab's loop delay tau, lab s: from a pose's capture to the robot doing the command (mocap
+# latency + its period + a herder's step k dt + the base's braking v / (2 a); scripts/twin writes
+# its own). Both collision guards' gains are capped at k / (e tau) per policy second: a barrier
+# whose state is tau old, dh/dt = -gamma h(t - tau), approaches the kept distance without crossing
+# it when gamma tau <= 1/e (the herders' 50 assumes the evaluator's tau = 0). 0: no delay (no cap).
+loop_delay_s: 0.0

@@ -106,12 +106,13 @@ LAB_FLAGS = (
     "target_guard",
     "target_guard_margin",
     "target_guard_herders",
+    "loop_delay_s",
 )
 
 
 def add_lab_args(parser: argparse.ArgumentParser) -> None:
     """--time-scale, --herder-radius, --target-radius, --target-model, --target-noise-gain,
-    --target-guard, --target-guard-margin, --target-guard-herders: the lab keys of shepherd.yaml
+    --target-guard, --target-guard-margin, --target-guard-herders, --loop-delay-s: the lab keys of shepherd.yaml
     (default: the file's; docs/real-robots.md)."""
     parser.add_argument(
         "--time-scale", type=float, default=None, help="k >= 1: lab time = k x the policy's time (default 1)"
@@ -144,6 +145,12 @@ def add_lab_args(parser: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         help="robot targets' responsibility toward herders, 0..1 (default 0.5; 0: no herder rows)",
+    )
+    parser.add_argument(
+        "--loop-delay-s",
+        type=float,
+        default=None,
+        help="a lab's loop delay, lab s: caps both guards' gains at k / (e tau) (default 0: none; scripts/twin's)",
     )
 
 

@@ -96,7 +96,7 @@ class Robots(NamedTuple):
     point-offset law's settings (offset a.u., reverse, its hysteresis, slow_on_turn;
     ``unicycle.yaml``); the collision guard (``Params.target_guarded``, kernels.robots): ``guard``
     (False: none), its kernel settings ``guard_settings`` (a :class:`GuardSettings`: margin, gain
-    capped at 1 / (period dt), range, box = v_max) and ``guard_herders`` (the responsibility
+    capped at 1 / (period dt) and at Params.delay_gain_cap, range, box = v_max) and ``guard_herders`` (the responsibility
     toward herders; 0: no herder rows)."""
 
     enabled: bool
@@ -210,7 +210,7 @@ def _target_guard(params: Params, period: int) -> tuple:
     """(guard, guard_settings, guard_herders) of the robot targets' record."""
     if not params.target_guarded:
         return False, NO_GUARD, 0.0
-    gain = min(float(params.target_guard_gain), 1.0 / (period * float(params.dt)))
+    gain = min(float(params.target_guard_gain), 1.0 / (period * float(params.dt)), params.delay_gain_cap)
     settings = GuardSettings(
         float(params.target_guard_margin), gain, float(params.target_guard_range), float(params.unicycle_v_max)
     )
