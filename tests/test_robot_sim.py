@@ -46,6 +46,7 @@ def test_cmd_vel_moves_the_robot_and_the_base_timeout_stops_it(tmp_path, ros_env
         f"latency_s:={LATENCY_S}",
         "require_commands:=herders",
         f"summary_path:={summary}",
+        f"trace_path:={tmp_path / 'trace.csv'}",
     ):
         args += ["-p", p]
     listener = Listener(domain_id, "robot_sim_test")
@@ -97,6 +98,12 @@ def test_cmd_vel_moves_the_robot_and_the_base_timeout_stops_it(tmp_path, ros_env
     assert s["timeouts"]["herder 0"] == 1 and s["commands"]["herder 0"] >= 10
     assert s["nonfinite_commands"]["herder 0"] == 5 and s["contacts"] == 0
     assert s["path_m"]["target 0"] == 0.0  # targets never commanded: they stand
+    header = (tmp_path / "trace.csv").read_text().splitlines()[0].split(",")
+    assert header == ["t_s"] + [f"{n}_{c}" for c in ("speed", "cmd") for n in ("herder_0", "target_0", "target_1")]
+    trace = np.loadtxt(tmp_path / "trace.csv", delimiter=",", skiprows=1)
+    assert np.all(np.diff(trace[:, 0]) > 0)  # one row per capture, steady clock
+    assert trace[:, 1].max() == pytest.approx(SPEED) and trace[-1, 1] == 0.0  # driven, then stopped
+    assert trace[:, 4].max() == pytest.approx(SPEED)  # its newest command
 
 
 def test_bad_parameters_exit_2_with_one_line(tmp_path, ros_env, params):

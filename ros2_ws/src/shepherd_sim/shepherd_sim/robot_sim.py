@@ -28,6 +28,11 @@ a robot of that set never commanded, a NaN or infinite command (that robot is st
 (SIGINT/SIGTERM) it writes ``summary_path`` (JSON: contacts per pair kind, minimum gaps, per robot path
 m, commands, clamped commands, timeouts, poses published and dropped, the faults) and exits 0, or 1 with
 one line naming the fault. Bad parameter or layout: one line, exit 2.
+
+``trace_path`` (empty: none): at exit, a CSV with one row per pose capture: ``t_s`` (the steady
+clock, s; the same clock as ``time.monotonic()`` in every process of the host), then per robot
+``<name>_speed`` (its linear speed, m/s) and ``<name>_cmd`` (the largest magnitude of its newest
+received command's two components, m/s or rad/s; 0 is a zero command). scripts/twin's drills read it.
 """
 
 from __future__ import annotations
@@ -91,6 +96,7 @@ class TwinConfig:
     noise_seed: int = 1
     require_commands: str = "all"
     summary_path: str = ""
+    trace_path: str = ""
     log_every_s: float = 5.0
 
     def limits(self, kind: str) -> Limits:
@@ -173,6 +179,8 @@ class RobotSim:
         self.dropped = np.zeros(count, dtype=np.int64)
         self.last_cmd = np.full(count, -math.inf)  # monotonic s of each robot's newest command
         self.timed_out = np.zeros(count, dtype=bool)
+        self.received = np.zeros(count)  # largest magnitude of each robot's newest command
+        self.trace: list[np.ndarray] = []  # rows of trace_path (module doc)
         self.rng = np.random.default_rng(cfg.noise_seed)
         self.queue: collections.deque = collections.deque()  # (due monotonic s, robot index, CDR bytes)
         qos = qos_profile_sensor_data
@@ -217,6 +225,7 @@ class RobotSim:
                 return
             self.commands[r] += 1
             self.last_cmd[r] = now
+            self.received[r] = max(abs(a), abs(b))
             if self.timed_out[r]:
                 self.timed_out[r] = False
                 self.log.info(f"{self.names[r]}: commands again")
@@ -243,6 +252,8 @@ class RobotSim:
         if now >= self.next_capture:
             self.next_capture = max(self.next_capture + self.capture_period, now)
             self._capture(now)
+            if self.cfg.trace_path:
+                self.trace.append(np.concatenate(([now], self.physics.speed(), self.received)))
         while self.queue and self.queue[0][0] <= now:
             _, r, data = self.queue.popleft()
             self.pose_pubs[r].publish(data)
@@ -307,6 +318,18 @@ class RobotSim:
     def write_summary(self) -> None:
         if self.cfg.summary_path:
             Path(self.cfg.summary_path).write_text(json.dumps(self.summary(), indent=1))
+        if self.cfg.trace_path:
+            names = [n.replace(" ", "_") for n in self.names]
+            header = ",".join(["t_s"] + [f"{n}_speed" for n in names] + [f"{n}_cmd" for n in names])
+            rows = np.array(self.trace) if self.trace else np.zeros((0, 1 + 2 * len(names)))
+            np.savetxt(
+                self.cfg.trace_path,
+                rows,
+                delimiter=",",
+                header=header,
+                comments="",
+                fmt=["%.4f"] + ["%.5g"] * (2 * len(names)),
+            )
 
 
 def main(argv: list[str] | None = None) -> int:

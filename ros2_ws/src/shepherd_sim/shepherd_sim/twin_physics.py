@@ -129,6 +129,10 @@ class TwinPhysics:
         self.cmd[index] = c
         return c != (a, b)
 
+    def speed(self) -> np.ndarray:
+        """(R,) linear speed of every robot, m/s (omni: the norm of (v_x, v_y); unicycle: |v|)."""
+        return np.where(self.omni, np.hypot(self.vel[:, 0], self.vel[:, 1]), np.abs(self.vel[:, 0]))
+
     def stop(self, index: int) -> None:
         """Command robot ``index`` to zero (a base whose command timed out); it decelerates at its limits."""
         self.cmd[index] = 0.0
