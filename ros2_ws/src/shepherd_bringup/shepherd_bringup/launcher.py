@@ -190,13 +190,14 @@ class LaunchError(RuntimeError):
 class Proc:
     """One child `ros2 run` process, its log file and its stopping."""
 
-    def __init__(self, name: str, cmd: list[str], env: dict, log_dir: Path) -> None:
+    def __init__(self, name: str, cmd: list[str], env: dict, log_dir: Path, stdin_pipe: bool = False) -> None:
         self.name = name
         self.log_path = log_dir / f"{name}.log"
         self.log = open(self.log_path, "wb")
         # Own session: a terminal Ctrl-C reaches only the launcher, which stops children in order.
+        stdin = subprocess.PIPE if stdin_pipe else subprocess.DEVNULL
         self.popen = subprocess.Popen(
-            cmd, env=env, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True
+            cmd, env=env, stdout=self.log, stderr=subprocess.STDOUT, stdin=stdin, start_new_session=True
         )
 
     def poll(self) -> int | None:

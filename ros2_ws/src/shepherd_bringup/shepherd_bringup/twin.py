@@ -35,7 +35,8 @@ import yaml
 from domain_coordinator import domain_id as reserve_domain_id
 
 from shepherd_bringup.launcher import Proc, dds_env, ros_params, stop
-from shepherd_core.params import Params, ParamsError, load_params, write_params
+from shepherd_bringup.twin_drills import DRILLS, Drill
+from shepherd_core.params import DEFAULT_HERDING_FILE, Params, ParamsError, load_herding, load_params, write_params
 from shepherd_core.paths import repo_root
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.time_scale import lab_time, to_lab_speed
@@ -55,6 +56,11 @@ OMNI_TARGET_NOISE_GAIN = 1.23
 UNICYCLE_ACCEL = 1.0  # m/s^2: a Burger-like base
 UNICYCLE_ALPHA = 10.0  # rad/s^2
 READY_TEXT = "] [herder_"  # a herder's first log line: its node is up
+# The herders' guard credits a target's predicted drift away from them (herding.yaml
+# guard_target_drift, 1 in the evaluator, whose robot targets have no acceleration limit). The twin's
+# bases reach a command only after v / a (0.11 s at 1.1 m/s and 10 m/s^2), so a target flees later
+# than predicted: the twin's herders credit half (screen: seed 2 at 50 ms, ht gap -1 mm at 1, +67 mm at 0.5).
+LAB_TARGET_DRIFT = 0.5
 
 
 class TwinError(ValueError):
@@ -118,23 +124,45 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     ap.add_argument("--timeout-s", type=float, default=120.0, help="lab s per episode before it counts as not gathered")
     ap.add_argument("--static-targets", action="store_true", help="no target driver: the targets stand still")
     ap.add_argument("--controller", choices=("policy", "vortex"), default="policy", help="herder controller")
+    ap.add_argument("--drill", choices=DRILLS, default="none", help="a fault drill in every episode (default none)")
+    ap.add_argument("--drill-at-s", type=float, default=8.0, help="lab s at which the drill acts (default 8)")
+    ap.add_argument("--drill-hold-s", type=float, default=3.0, help="s the stop or the freeze lasts (default 3)")
     ap.add_argument("--params-file", default=None, help="physics file to start from (default: the packaged one)")
+    ap.add_argument("--herding-file", default=None, help="the herders' herding file (default: the packaged one)")
+    ap.add_argument(
+        "--guard-target-drift",
+        type=float,
+        default=LAB_TARGET_DRIFT,
+        help=f"the herders' guard_target_drift, 0..1 (default {LAB_TARGET_DRIFT:g}: robot targets lag their commands)",
+    )
     ap.add_argument("--out", default=None, help="output directory (default runs/twin/<time>_...)")
     ap.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID (default: reserve a free one)")
     ap.add_argument("--startup-timeout-s", type=float, default=120.0, help="s to wait for the herders' nodes")
     ap.add_argument("--log-every-s", type=float, default=5.0, help="progress line period, s of wall time")
     ap.add_argument("--grace", type=float, default=10.0, help="s each stop signal waits")
     args = ap.parse_args(argv)
-    positive = ("scale", "mocap_hz", "command_timeout_s", "timeout_s", "startup_timeout_s", "log_every_s")
+    positive = (
+        "scale",
+        "mocap_hz",
+        "command_timeout_s",
+        "timeout_s",
+        "startup_timeout_s",
+        "log_every_s",
+        "drill_hold_s",
+    )
     optional = ("accel", "alpha", "omega_max", "target_noise_gain")
     for name in positive + tuple(n for n in optional if getattr(args, n) is not None):
         v = getattr(args, name)
         if not (math.isfinite(v) and v > 0):
             ap.error(f"--{name.replace('_', '-')} must be > 0, got {v}")
-    for name in ("latency_ms", "noise_mm", "radius_au") + (("radius_m",) if args.radius_m is not None else ()):
+    for name in ("latency_ms", "noise_mm", "radius_au", "drill_at_s") + (
+        ("radius_m",) if args.radius_m is not None else ()
+    ):
         v = getattr(args, name)
         if not (math.isfinite(v) and v >= 0):
             ap.error(f"--{name.replace('_', '-')} must be >= 0, got {v}")
+    if not 0 <= args.guard_target_drift <= 1:
+        ap.error(f"--guard-target-drift must be in [0, 1], got {args.guard_target_drift}")
     if not 0 <= args.drop_rate < 1:
         ap.error(f"--drop-rate must be in [0, 1), got {args.drop_rate}")
     if args.episodes < 1:
@@ -157,7 +185,32 @@ def twin_params(args: argparse.Namespace) -> Params:
     omega = OMNI_TARGET_OMEGA / args.time_scale if omni and args.omega_max is None else args.omega_max
     gain = OMNI_TARGET_NOISE_GAIN if omni and args.target_noise_gain is None else args.target_noise_gain
     changes.update({k: v for k, v in (("omega_max", omega), ("target_noise_gain", gain)) if v is not None})
-    return load_params(args.params_file).replace(**changes)
+    params = load_params(args.params_file).replace(**changes)
+    return params.replace(loop_delay_s=loop_delay(args, params))
+
+
+def loop_delay(args: argparse.Namespace, params: Params) -> float:
+    """The twin's loop delay, lab s (shepherd.yaml ``loop_delay_s``): the pose latency, one pose
+    period, one herder step (k dt) and the bases' braking from top speed, v / (2 a)."""
+    v = to_lab_speed(params.unicycle_speed or params.herder_speed, params.time_scale) * args.scale
+    accel = (OMNI_ACCEL if args.kinematics == "omni" else UNICYCLE_ACCEL) if args.accel is None else args.accel
+    return args.latency_ms * 1e-3 + 1.0 / args.mocap_hz + lab_time(params.dt, params.time_scale) + v / (2.0 * accel)
+
+
+def write_herding(args: argparse.Namespace, path: Path) -> Path:
+    """The herders' herding file: ``--herding-file`` (default: the packaged one) with
+    ``guard_target_drift`` = ``--guard-target-drift``."""
+    src = Path(args.herding_file) if args.herding_file else DEFAULT_HERDING_FILE
+    try:
+        data = yaml.safe_load(src.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise TwinError(f"--herding-file {src}: {str(exc).splitlines()[0]}") from None
+    if not isinstance(data, dict):
+        raise TwinError(f"--herding-file {src}: not a mapping of settings")
+    data["guard_target_drift"] = args.guard_target_drift
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    load_herding(path)  # a bad --herding-file fails here, in one line (ParamsError)
+    return path
 
 
 def robot_sim_params(args: argparse.Namespace, params: Params, seed: int, layout: Path, summary: Path) -> dict:
@@ -245,6 +298,7 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
     logs = ep / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     params_file = write_params(params, ep / "params.yaml")
+    herding_file = write_herding(args, ep / "herding.yaml")
     layout = ep / "lab.yaml"
     lab = episode_layout_dict(seed, args.herders, args.targets, args.obstacles, params, args.scale, GOAL_M)
     layout.write_text(yaml.safe_dump(lab, sort_keys=False))
@@ -252,24 +306,28 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
     procs: list[Proc] = []
     record: dict = {"seed": seed, "gathered": False, "t_g_lab_s": None, "t_g_steps": None, "faults": []}
     watch = StateWatch(domain)
+    drill = Drill(args.drill, args.drill_at_s, args.drill_hold_s, args.herders)
 
-    def run(name: str, package: str, exe: str, args_: list[str]) -> Proc:
+    def run(name: str, package: str, exe: str, args_: list[str], stdin_pipe: bool = False) -> Proc:
         try:
-            proc = Proc(name, ["ros2", "run", package, exe, *args_], env, logs)
+            proc = Proc(name, ["ros2", "run", package, exe, *args_], env, logs, stdin_pipe)
         except OSError as exc:  # e.g. the environment's ros2 went missing
             raise StartError(f"could not start {name}: {exc}") from None
         procs.append(proc)
         return proc
 
     try:
-        run("estop", "shepherd_sim", "estop", ["serve", "--state", "off"])
+        run("estop", "shepherd_sim", "estop", drill.serve_args(), stdin_pipe=args.drill == "estop")
         sim_params = robot_sim_params(args, params, seed, layout, ep / "robot_sim.json")
-        run("robot_sim", "shepherd_sim", "robot_sim", ["--ros-args", *ros_params(**common, **sim_params)])
-        herders = []
-        for i in range(args.herders):
+        trace = {"trace_path": ep / "trace.csv"} if args.drill != "none" else {}
+        run("robot_sim", "shepherd_sim", "robot_sim", ["--ros-args", *ros_params(**common, **sim_params, **trace)])
+
+        def start_herder(i: int) -> Proc:
             herder_args = ["--id", str(i), "--controller", args.controller, "--ros-args"]
-            knobs = ros_params(**common, realtime=True, metres_per_au=args.scale)
-            herders.append(run(f"herder_{i}", "shepherd_herder", "herder", herder_args + knobs))
+            knobs = ros_params(**common, herding_file=herding_file, realtime=True, metres_per_au=args.scale)
+            return run(f"herder_{i}", "shepherd_herder", "herder", herder_args + knobs)
+
+        herders = [start_herder(i) for i in range(args.herders) if i != drill.late]
         if not args.static_targets:
             driver_knobs = ros_params(**common, metres_per_au=args.scale, seed=seed)
             run("target_driver", "shepherd_sim", "target_driver", ["--ros-args", *driver_knobs])
@@ -279,19 +337,26 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
             return record
         bridge_knobs = ros_params(**common, layout_file=layout, summary_path=ep / "bridge.json", log_every_s=1e6)
         run("pose_bridge", "shepherd_sim", "pose_bridge", ["--ros-args", *bridge_knobs])
-        record.update(_watch(args, params, watch, procs))
+        record.update(_watch(args, params, watch, procs, drill, lambda: start_herder(drill.late)))
     except StartError as exc:
         record["faults"].append(str(exc))
     finally:
         watch.close()
+        drill.release()
         stop(procs[::-1], args.grace)
         record["exit_codes"] = {p.name: p.poll() for p in procs}
         record.update(_reports(ep, record))
+        record.update(drill.measure(ep / "trace.csv"))
+        if args.drill != "none" and not record["drill_done"]:
+            record["faults"].append(f"the {args.drill} drill did not complete")
     return record
 
 
-def _watch(args: argparse.Namespace, params: Params, watch: StateWatch, procs: list[Proc]) -> dict:
-    """Follow chi until chi >= chi*, the timeout, or a process that exits; the record's fields."""
+def _watch(
+    args: argparse.Namespace, params: Params, watch: StateWatch, procs: list[Proc], drill: Drill, start_late
+) -> dict:
+    """Follow chi until chi >= chi*, the timeout, or a process that exits, acting the drill on the
+    way (``start_late()`` starts its held-back herder); the record's fields."""
     wall0 = last = time.monotonic()
     first_state_by = wall0 + 60.0  # the bridge publishes once every target was seen
     while True:
@@ -299,6 +364,9 @@ def _watch(args: argparse.Namespace, params: Params, watch: StateWatch, procs: l
         dead = [p.name for p in procs if p.poll() is not None]
         if dead:
             return {"faults": [f"{', '.join(dead)} exited during the episode"]}
+        why = drill.tick(watch.t, {p.name: p for p in procs}, start_late)
+        if why is not None:
+            return {"faults": [why]}
         now = time.monotonic()
         if watch.states == 0 and now > first_state_by:
             return {"faults": ["no state from pose_bridge within 60 s"]}
