@@ -96,8 +96,8 @@ class Robots(NamedTuple):
     point-offset law's settings (offset a.u., reverse, its hysteresis, slow_on_turn;
     ``unicycle.yaml``); the collision guard (``Params.target_guarded``, kernels.robots): ``guard``
     (False: none), its kernel settings ``guard_settings`` (a :class:`GuardSettings`: margin, gain
-    capped at 1 / (period dt) and at Params.delay_gain_cap, range, box = v_max) and ``guard_herders`` (the responsibility
-    toward herders; 0: no herder rows)."""
+    capped at 1 / (period dt) and at Params.delay_gain_cap, range, box = v_max) and
+    ``guard_herders`` (the responsibility toward herders; 0: no herder rows)."""
 
     enabled: bool
     period: int
