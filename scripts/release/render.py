@@ -24,6 +24,7 @@ import tables_lab
 import tables_models
 import tables_paper
 import tables_study
+import tables_twin
 from manifest import ROOT
 
 BLOCK = re.compile(r"(<!-- render: ([a-z0-9_]+) -->\n)(.*?)(<!-- end render -->)", re.S)
@@ -34,6 +35,7 @@ TABLES: dict[str, Callable[[str], str]] = {
     **tables_models.TABLES,
     **tables_front.TABLES,
     **tables_lab.TABLES,
+    **tables_twin.TABLES,
 }
 
 
