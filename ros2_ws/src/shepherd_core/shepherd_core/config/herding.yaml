@@ -95,7 +95,10 @@ press_gain: 5.0           # 1/s, the SINCRO heuristic's alpha
 #     stopped herder), v_j a target's predicted drift (eq. 3's repulsion from the herders this
 #     herder senses plus the obstacle force F_o(T), times guard_target_drift; 0 for herders); the
 #     nearest command to the given
-#     one under these half-planes and the box |u_x|, |u_y| <= v_H, solved exactly (2-D QP).
+#     one under these half-planes and the box |u_x|, |u_y| <= v_H, solved exactly (2-D QP). Every
+#     obstacle whose surface is within guard_range adds g . u >= -gamma h with h its signed
+#     distance minus r_H + guard_margin and g its outward normal (a static surface).
+#     shepherd.yaml's loop_delay_s caps gamma for a lab's delayed loop.
 #     Unicycles: on the tracked point-offset point, radii grown by the offset (shepherd_core/guard.py).
 #     With barrier the driving observation sees the bodies (guard_observe_bodies below).
 #   auto: barrier where the bodies have radii (shepherd.yaml's herder_radius, target_radius), else none.
@@ -107,6 +110,7 @@ guard_gain: 50.0          # 1/s, gamma in (0, 100]; gamma dt <= 1 keeps the cert
                           # 1.08x, 1.09x points with the shifted observation below)
 guard_range: 3.0          # a.u.: bodies whose centre is farther are ignored (the barrier binds within ~ speed / gamma of D)
 guard_target_drift: 1.0   # 0..1: the fraction of a target's predicted drift (away from the herders pushing it) credited
+                          # (scripts/twin: 0.5, its robot bases reach a command only after v / a)
 guard_target_slack: 0.0   # a.u./s: allowance for a target's unmodelled speed toward the herder (contact repulsion)
 guard_observe_bodies: 1.0 # the driving observation moves the herder's target toward it by this x (r_H + r_T + margin)
                           # (never past the herder): the policy, trained on points, sees the gap to the barrier as the
