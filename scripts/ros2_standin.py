@@ -91,8 +91,8 @@ def _run_child(cmd):
     try:
         while proc.poll() is None:
             info = signal.sigtimedwait(watched, 0.5)
-            if info is None or info.si_signo == signal.SIGCHLD:
-                continue
+            if info is None or info.si_signo not in FORWARDED:
+                continue  # SIGCHLD (the child exited, stopped or continued), or nothing
             # A terminal Ctrl-C (si_code SI_KERNEL) reaches the whole foreground process group,
             # the child included: forwarding it again would deliver it twice.
             if info.si_signo == signal.SIGINT and info.si_code == SI_KERNEL:
@@ -101,6 +101,8 @@ def _run_child(cmd):
                 proc.send_signal(info.si_signo)
             except ProcessLookupError:
                 pass
+            except OSError as e:  # never leave the child running unforwarded: say so and go on
+                print(f"ros2 run: could not forward signal {info.si_signo}: {e.strerror}", file=sys.stderr)
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
     rc = proc.returncode
