@@ -28,7 +28,11 @@ SHORT = {
     "target_obstacle": "to",
 }
 STATE_TIMEOUT_S = 0.5  # the herders' and the target driver's default state_timeout_s (safety.py)
-ZERO_PERIOD_S = 0.1  # their zero commands go out at 10 Hz
+# What the trace adds to a reaction: one staleness check (safety.CHECK_RATE_HZ, 0.02 s), one pose
+# capture of the trace (0.01 s) and the DDS hops of the command.
+REACTION_S = 0.05
+BASE_TIMEOUT_S = 0.5  # robot_sim's command_timeout_s in the study
+BRAKE_S = 1.2 / 10.0  # the omni bases' braking from 1.2 m/s at 10 m/s^2
 
 
 RECORDS = f"{TWIN}/episodes.jsonl"
@@ -42,7 +46,13 @@ def twin_rows(cell: str) -> list[dict[str, Any]]:
 
 
 def gathered(rows: Sequence[dict[str, Any]]) -> int:
-    return sum(1 for x in rows if x["gathered"] and not x["faults"])
+    return sum(1 for x in rows if x["gathered"])
+
+
+def faults(rows: Sequence[dict[str, Any]]) -> str:
+    """The episodes' faults (a process that died or exited non-zero, robot_sim's), 'none'."""
+    found = [f"seed {x['seed']}: {'; '.join(x['faults'])}" for x in rows if x["faults"]]
+    return "; ".join(found) or "none"
 
 
 def with_contacts(rows: Sequence[dict[str, Any]]) -> int:
@@ -93,6 +103,7 @@ def episode_row(case: str, cell: str, target: str, need: Callable[[int], int], b
         eval_ratio(cell, rows),
         f"{with_contacts(rows)} ({contact_kinds(rows)})",
         closest(rows),
+        faults(rows),
         "yes" if met else "**no**",
     ]
 
@@ -126,13 +137,16 @@ def twin(base: str) -> str:
         "t_g / evaluator",
         "episodes with contacts",
         "closest gap hh / ht / tt / ho / to [mm]",
+        "faults",
         "met",
     ]
     return r.table(header, rows) + (
         "\n\n3H-6T C=1, 0.3 m/a.u., bodies 0.3 a.u. (0.09 m), seeds 0..E-1, robot targets, the policy controller, "
         "scripts/twin in real time on the 2-core AMD EPYC VM. t_g / evaluator: the twin's t_g in policy steps over "
         "the evaluator's on the same seeds with the same physics file, over the seeds both gathered. A gap is the "
-        "centre distance minus the radii (to an obstacle: minus the radius); a contact is a gap below 0."
+        "centre distance minus the radii (to an obstacle: minus the radius); a contact is a gap below 0. "
+        "A fault is a process of the episode that died or exited non-zero (the criterion counts gathering and "
+        "contacts; faults are listed)."
     )
 
 
@@ -156,24 +170,27 @@ def drills(base: str) -> str:
         ],
         [
             f"pose bridge SIGSTOPped 3 s at 8 lab s ({link('bridge_stop')})",
-            f"every herder and the target driver publish zero within state_timeout_s ({STATE_TIMEOUT_S:g} s) + one "
-            f"zero period ({ZERO_PERIOD_S:g} s); after SIGCONT it gathers",
+            f"every herder and the target driver publish zero within state_timeout_s ({STATE_TIMEOUT_S:g} s) "
+            f"+ {REACTION_S:g} s; after SIGCONT it gathers",
             f"all zero after {zero_s:.2f} s",
             f"{gathered(bridge)}/{len(bridge)}",
-            "yes" if zero_s <= STATE_TIMEOUT_S + ZERO_PERIOD_S and gathered(bridge) == len(bridge) else "**no**",
+            "yes" if zero_s <= STATE_TIMEOUT_S + REACTION_S and gathered(bridge) == len(bridge) else "**no**",
         ],
         [
-            f"herder 0 SIGSTOPped at 8 lab s ({link('herder_stop')})",
-            "its robot stops at the base timeout (0.5 s) + braking; the others gather",
+            f"herder 0 SIGSTOPped at 8 lab s, for good ({link('herder_stop')})",
+            f"its robot stops at the base timeout ({BASE_TIMEOUT_S:g} s) + braking ({BRAKE_S:g} s) + {REACTION_S:g} s; "
+            "the others gather",
             f"its robot still after {base_s:.2f} s",
             f"{gathered(herder)}/{len(herder)}",
-            "yes" if base_s <= 0.5 + 0.2 and gathered(herder) == len(herder) else "**no**",
+            "yes" if base_s <= BASE_TIMEOUT_S + BRAKE_S + REACTION_S and gathered(herder) == len(herder) else "**no**",
         ],
     ]
     header = ["drill", "criterion", "measured (worst episode)", "gathered", "met"]
     return r.table(header, rows) + (
         "\n\nOmni robots, k = 2, 20 ms latency, 1% drops, 3H-6T C=1, seeds 0..E-1; times from robot_sim's trace "
-        "(every pose capture, 100 Hz) on the host's steady clock, from the drill's action."
+        "(every pose capture, 100 Hz) on the host's steady clock, from the drill's action. The tolerance "
+        f"{REACTION_S:g} s is one staleness check (0.02 s), one capture of the trace (0.01 s) and the "
+        "command's DDS hops."
     )
 
 

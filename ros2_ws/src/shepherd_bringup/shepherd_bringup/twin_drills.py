@@ -9,11 +9,11 @@ command; :mod:`shepherd_sim.robot_sim`). Times are the host's steady clock (``ti
   ``--drill-hold-s`` more seconds passed, ``off``. Measured: ``stop_s`` (from ``on`` until every robot
   is below :data:`STILL_M_S` and stays so until ``off``), ``late_max_speed`` (the late herder's robot
   between its start and ``off``, m/s) and ``moved_after_off`` (some robot above STILL_M_S after ``off``).
-- ``bridge_stop``: the pose bridge's process group gets SIGSTOP, then SIGCONT ``--drill-hold-s`` s
+- ``bridge_stop``: the pose bridge's node process gets SIGSTOP, then SIGCONT ``--drill-hold-s`` s
   later. Measured: ``zero_s`` (from SIGSTOP until every robot's newest command is zero, for herders
   and targets alike: the herders' and the target driver's watchdogs) and ``zero_held`` (they stay zero
   until SIGCONT).
-- ``herder_stop``: herder 0's process group gets SIGSTOP for the rest of the episode (SIGCONT before
+- ``herder_stop``: herder 0's node process gets SIGSTOP for the rest of the episode (SIGCONT before
   the stop). Measured: ``base_stop_s`` (from SIGSTOP until its robot is below STILL_M_S: the base
   timeout plus the braking).
 """
@@ -85,14 +85,14 @@ class Drill:
             return self._estop_step(now, procs, start_late)
         if self.name == "bridge_stop" and "end" not in self.times and now >= self.times["begin"] + self.hold_s:
             self.times["end"] = time.monotonic()
-            _group_signal(procs["pose_bridge"], signal.SIGCONT)
+            _node_signal(procs["pose_bridge"], signal.SIGCONT)
         return None
 
     def _begin(self, procs: dict[str, Proc]) -> str | None:
         if self.name == "estop":
             return _write_line(procs["estop"], "on")
         self.frozen = procs["pose_bridge" if self.name == "bridge_stop" else "herder_0"]
-        _group_signal(self.frozen, signal.SIGSTOP)
+        _node_signal(self.frozen, signal.SIGSTOP)
         return None
 
     def _estop_step(self, now: float, procs: dict[str, Proc], start_late) -> str | None:
@@ -114,7 +114,7 @@ class Drill:
     def release(self) -> None:
         """Before the episode's processes stop: a frozen process continues (so that it can exit)."""
         if self.frozen is not None:
-            _group_signal(self.frozen, signal.SIGCONT)
+            _node_signal(self.frozen, signal.SIGCONT)
 
     def measure(self, trace_path: Path) -> dict:
         """The drill's measures (module doc) from robot_sim's trace; {} for ``none``."""
@@ -146,10 +146,23 @@ class Drill:
         return self.name == "herder_stop" or "end" in self.times
 
 
-def _group_signal(proc: Proc, sig: int) -> None:
+def node_pids(pid: int) -> list[int]:
+    """The processes that run the node started as ``pid``: the leaves of its process tree (``ros2 run``
+    runs the node as its child; a process without children is the node itself)."""
+    try:
+        tasks = Path(f"/proc/{pid}/task").iterdir()
+        children = [int(c) for t in tasks for c in (t / "children").read_text().split()]
+    except OSError:
+        return []
+    return [leaf for c in children for leaf in node_pids(c)] or [pid]
+
+
+def _node_signal(proc: Proc, sig: int) -> None:
+    """Send ``sig`` to the node's own process (not ``ros2 run``, which forwards only INT/TERM/HUP)."""
     if proc.poll() is None:
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.popen.pid, sig)
+        for pid in node_pids(proc.popen.pid):
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, sig)
 
 
 def _write_line(proc: Proc, line: str) -> str | None:

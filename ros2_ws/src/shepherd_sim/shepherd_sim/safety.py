@@ -13,7 +13,9 @@ instead of falling silent, and resumes with the next state. Each change is logge
 first state a node has commanded nothing and publishes nothing.
 
 :class:`Safety` puts both on a node: the subscription and one steady-clock timer at
-:data:`ZERO_RATE_HZ` that checks the owner and publishes zeros (through a callback) while stale.
+:data:`CHECK_RATE_HZ` that checks the state's age (so the first zero goes out within one check
+period of ``timeout_s``) and, at :data:`ZERO_RATE_HZ`, the owner and the zeros (through a callback)
+while stale.
 A node that starts while an owner holds the stop must not answer its first states before the
 latched sample arrives (DDS delivers the two in no set order): without ``require_estop`` the node
 holds its states unanswered (:meth:`Safety.settling`) until a sample came, for at most
@@ -43,6 +45,7 @@ from shepherd_sim import topics
 from shepherd_sim.ros_common import NodeConfigError, declare, steady_clock
 
 ZERO_RATE_HZ = 10.0  # zero commands per second while the state is stale
+CHECK_RATE_HZ = 50.0  # staleness checks per second (a whole multiple of ZERO_RATE_HZ)
 ESTOP_SETTLE_S = 2.0  # the nodes' estop_settle_s: s after start that states wait for the e-stop's latched sample
 ESTOP_SETTLE_MAX_S = 5.0  # ... and while a writer of /swarm/estop is known but its sample has not come
 
@@ -164,8 +167,9 @@ class Safety:
         self.writers = 0  # writers of /swarm/estop at the last check
         self.settled = cfg.require_estop or cfg.estop_settle_s <= 0
         self.zeros = 0  # zero commands sent by the watchdog
+        self.ticks = 0
         self.latch.sub = node.create_subscription(Bool, topics.ESTOP, self.on_estop, topics.latched_qos())
-        node.create_timer(1.0 / ZERO_RATE_HZ, self._tick, clock=steady_clock())
+        node.create_timer(1.0 / CHECK_RATE_HZ, self._tick, clock=steady_clock())
         if cfg.require_estop:
             log.info("require_estop: stopped until the e-stop owner says off (ros2 run shepherd_sim estop off)")
 
@@ -198,9 +202,17 @@ class Safety:
         self.watchdog.on_state(time.monotonic())
 
     def _tick(self) -> None:
-        self.writers = self.node.count_publishers(topics.ESTOP)
-        self.latch.check_owner(self.writers)
-        self.settling()
-        if self.watchdog.check(time.monotonic()):
+        every = round(CHECK_RATE_HZ / ZERO_RATE_HZ)
+        self.ticks += 1
+        if self.ticks % every == 1 or every == 1:
+            self.writers = self.node.count_publishers(topics.ESTOP)
+            self.latch.check_owner(self.writers)
+            self.settling()
+        was_stale = self.watchdog.stale
+        if not self.watchdog.check(time.monotonic()):
+            return
+        if not was_stale:
+            self.ticks = 1  # the first zero now, then every ``every`` checks
+        if self.ticks % every == 1 or every == 1:
             self.zeros += 1
             self.publish_zero()
