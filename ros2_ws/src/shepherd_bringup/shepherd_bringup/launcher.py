@@ -214,19 +214,31 @@ class Proc:
                 self.popen.send_signal(sig)
 
 
-def stop(procs: list[Proc], grace: float) -> None:
-    """SIGINT every process, then SIGTERM after ``grace`` s, then SIGKILL (to the process group)."""
+def stop(procs: list[Proc], grace: float) -> list[str]:
+    """SIGINT every process, then SIGTERM after ``grace`` s, then SIGKILL (to the process group).
+
+    Each process runs in a session (and process group) of its own, so whatever is still in that
+    group once its leader exited (a node whose ``ros2 run`` died before it) is killed too: nothing
+    of a run outlives it. Returns the names of the processes that left such a member behind."""
     for sig in (signal.SIGINT, signal.SIGTERM):
         for p in procs:
             p.signal(sig)
         end = time.monotonic() + grace
         while time.monotonic() < end and any(p.poll() is None for p in procs):
             time.sleep(0.05)
+    left = []
     for p in procs:
         if p.poll() is None:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(p.popen.pid, signal.SIGKILL)
             p.popen.wait()
+            continue
+        try:
+            os.killpg(p.popen.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            continue  # the group is empty: the usual case
+        left.append(p.name)
+    return left
 
 
 def ros_params(**kv) -> list[str]:

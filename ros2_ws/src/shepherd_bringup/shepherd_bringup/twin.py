@@ -343,7 +343,8 @@ def run_episode(args: argparse.Namespace, params: Params, e: int, out: Path, env
     finally:
         watch.close()
         drill.release()
-        stop(procs[::-1], args.grace)
+        left = stop(procs[::-1], args.grace)
+        record["faults"] += [f"{name}: a process of its group outlived it (killed)" for name in left]
         record["exit_codes"] = {p.name: p.poll() for p in procs}
         record.update(_reports(ep, record))
         record.update(drill.measure(ep / "trace.csv"))
