@@ -88,16 +88,27 @@ def spin_while(executor, keep_going=lambda: True, period_s: float = 0.1) -> None
     and spin_until_future_complete() without a timeout busy-loop holding the GIL (a full core
     while idle, signals never handled); spin_once(timeout_sec) idles and stays interruptible. A
     Ctrl-C (SIGINT) that lands inside a numba-compiled call reaches the callback as a SystemError
-    caused by the KeyboardInterrupt: it is raised as the KeyboardInterrupt it is, so the node stops
-    as it does on any other SIGINT.
+    caused by the KeyboardInterrupt, and one during a message take as a RuntimeError: an exception
+    caused by the interrupt, or followed by the context's shutdown, is raised as the
+    KeyboardInterrupt it is, so the node stops as it does on any other SIGINT.
     """
     while rclpy.ok() and keep_going():
         try:
             executor.spin_once(timeout_sec=period_s)
         except Exception as exc:
-            if caused_by_interrupt(exc):
+            if caused_by_interrupt(exc) or shut_down_soon():
                 raise KeyboardInterrupt from exc
             raise
+
+
+def shut_down_soon(wait_s: float = 0.5) -> bool:
+    """True when the default context is, or within ``wait_s`` s goes, down: rclpy shuts it down for
+    a SIGINT/SIGTERM on a thread of its own, so an exception that the signal caused in a callback
+    (e.g. a message take cut short) can come first."""
+    end = time.monotonic() + wait_s
+    while rclpy.ok() and time.monotonic() < end:
+        time.sleep(0.01)
+    return not rclpy.ok()
 
 
 def caused_by_interrupt(exc: BaseException | None) -> bool:
