@@ -14,6 +14,7 @@
   <exec_depend>shepherd_bag</exec_depend>
   <exec_depend>shepherd_core</exec_depend>
   <exec_depend>python3-domain-coordinator</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
