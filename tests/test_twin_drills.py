@@ -5,6 +5,8 @@ herder's base stop. A drill that never acted is reported as not done."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -79,3 +81,29 @@ def test_an_interrupt_inside_a_numba_call_is_the_interrupt():
     except SystemError as exc:
         assert caused_by_interrupt(exc)
     assert not caused_by_interrupt(ValueError("x"))
+
+
+def test_stop_kills_what_a_process_left_in_its_group_and_names_it(tmp_path):
+    """A leader that exits leaving a child in its group (a node whose ros2 run died) is reported,
+    and the child is killed: nothing of a run outlives it."""
+    import os
+    import sys
+    import time
+
+    from shepherd_bringup.launcher import Proc, stop
+
+    pid_file = tmp_path / "child.pid"
+    leader = (
+        "import subprocess, sys, time\n"
+        f"c = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(120)'])\n"
+        f"open({str(pid_file)!r}, 'w').write(str(c.pid))\n"
+    )  # the leader exits at once; its child sleeps on in the group
+    orphaning = Proc("orphaning", [sys.executable, "-c", leader], dict(os.environ), tmp_path)
+    clean = Proc("clean", [sys.executable, "-c", "pass"], dict(os.environ), tmp_path)
+    end = time.monotonic() + 20
+    while (orphaning.poll() is None or not pid_file.exists()) and time.monotonic() < end:
+        time.sleep(0.05)
+    child = int(pid_file.read_text())
+    assert stop([orphaning, clean], 1.0) == ["orphaning"]
+    time.sleep(0.2)
+    assert not Path(f"/proc/{child}").exists() or "Z" in Path(f"/proc/{child}/stat").read_text().split()[2]
