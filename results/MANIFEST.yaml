@@ -330,6 +330,14 @@
     - results/lab/*/summary.md
   backs: docs/real-robots.md (bodies, the collision guard and robot targets; the time scale)
 
+- id: twin_study
+  kind: record
+  command: scripts/studies/twin omni drills burger evaluator
+  files:
+    - results/twin/episodes.jsonl
+    - results/twin/eval_*/results.json.gz
+  backs: "docs/lab.md: the twin's measured runs (omni robots at three latencies, Burger-like unicycles, the drills)"
+
 - id: training_recipe2
   kind: training
   command: scripts/train --run-dir results/training/recipe2 --no-progress

@@ -166,6 +166,7 @@ def drills(base: str) -> str:
             f"all still after {stop_s:.2f} s; late herder max {late * 1e3:.1f} mm/s; "
             f"resumed: {'yes' if resumed else 'no'}",
             f"{gathered(estop)}/{len(estop)}",
+            faults(estop),
             "yes" if stop_s <= 0.5 and late < 0.01 and resumed and gathered(estop) == len(estop) else "**no**",
         ],
         [
@@ -174,6 +175,7 @@ def drills(base: str) -> str:
             f"+ {REACTION_S:g} s; after SIGCONT it gathers",
             f"all zero after {zero_s:.2f} s",
             f"{gathered(bridge)}/{len(bridge)}",
+            faults(bridge),
             "yes" if zero_s <= STATE_TIMEOUT_S + REACTION_S and gathered(bridge) == len(bridge) else "**no**",
         ],
         [
@@ -182,10 +184,11 @@ def drills(base: str) -> str:
             "the others gather",
             f"its robot still after {base_s:.2f} s",
             f"{gathered(herder)}/{len(herder)}",
+            faults(herder),
             "yes" if base_s <= BASE_TIMEOUT_S + BRAKE_S + REACTION_S and gathered(herder) == len(herder) else "**no**",
         ],
     ]
-    header = ["drill", "criterion", "measured (worst episode)", "gathered", "met"]
+    header = ["drill", "criterion", "measured (worst episode)", "gathered", "faults", "met"]
     return r.table(header, rows) + (
         "\n\nOmni robots, k = 2, 20 ms latency, 1% drops, 3H-6T C=1, seeds 0..E-1; times from robot_sim's trace "
         "(every pose capture, 100 Hz) on the host's steady clock, from the drill's action. The tolerance "
