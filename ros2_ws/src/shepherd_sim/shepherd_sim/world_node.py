@@ -115,6 +115,10 @@ class World:
         self.schedule = make_schedule(cfg.mode, n, *timeouts, self.period_s, time.monotonic())
         self.episode = 0
         self.global_index = 0  # index of the current state in the run, its stamp is this * dt
+        # per episode (reset by _begin_episode); here too, for commands that arrive before it (a
+        # herder of an earlier world answering its old states during the startup wait)
+        self.latencies: list[float] = []
+        self.pub_times: dict[int, float] = {}
         self.finished = False
         self.failure: str | None = None  # why the run failed (the node exits 1), e.g. a duplicate herder id in lockstep
         self.never_joined: list[int] = []  # herders not discovered within startup_timeout_s
