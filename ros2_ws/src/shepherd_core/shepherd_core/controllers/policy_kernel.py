@@ -178,14 +178,18 @@ def _unit_tile(rows: int, vectors: int):
     return tile
 
 
-# Wide tiles keep 8 accumulators busy: 64 units of one row, or 32 units of two rows.
+# Wide tiles keep 8 accumulators busy: 64 units of one row, 32 units of two rows or 16 of four.
+# Four rows share each weight load: a 64-wide layer's 16 KB of weights come from L2 half as often.
 _tile_1x64, _tile_1x8 = _unit_tile(1, 8), _unit_tile(1, 1)
 _tile_2x32, _tile_2x8 = _unit_tile(2, 4), _unit_tile(2, 1)
+_tile_4x16, _tile_4x8 = _unit_tile(4, 2), _unit_tile(4, 1)
+ROWS = 4
+"""Rows that go through the MLP together (a row's bits do not depend on it)."""
 
 
 @njit(cache=True)
 def _mlp_rows(x, rows, weights, biases, dims, h, y):
-    """The MLP on ``rows`` (1 or 2) feature rows x[:rows] of the (2, W) float32 buffers; returns
+    """The MLP on ``rows`` (1, 2 or 4) feature rows x[:rows] of the (ROWS, W) float32 buffers; returns
     the buffer holding the outputs (h or y, padded width)."""
     layers = len(dims) - 1
     stride = weights.shape[2]
@@ -195,17 +199,21 @@ def _mlp_rows(x, rows, weights, biases, dims, h, y):
         dst = y if layer % 2 == 0 else h
         relu = 1 if layer < layers - 1 else 0
         w, b, x_addr, y_addr = weights[layer].ctypes.data, biases[layer].ctypes.data, src.ctypes.data, dst.ctypes.data
-        wide = 4 * LANES if rows == 2 else 8 * LANES
+        wide = 2 * LANES if rows == 4 else 4 * LANES if rows == 2 else 8 * LANES
         j = 0  # units; 4-byte float32 offsets below
         while j < n_out:
             if j + wide <= n_out:
-                if rows == 2:
+                if rows == 4:
+                    _tile_4x16(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
+                elif rows == 2:
                     _tile_2x32(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
                 else:
                     _tile_1x64(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
                 j += wide
             else:
-                if rows == 2:
+                if rows == 4:
+                    _tile_4x8(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
+                elif rows == 2:
                     _tile_2x8(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
                 else:
                     _tile_1x8(y_addr + 4 * j, x_addr, stride, w + 4 * j, b + 4 * j, n_in, stride, relu)
@@ -276,17 +284,22 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=
     clip(actor(S), -1, 1) * scale, or with ``disc`` the actor's output scaled onto the unit disc
     (its direction kept) * scale.
 
-    Rows go through the MLP in pairs (the last one alone when K is odd): a row's bits do not
-    depend on its partner.
+    Rows go through the MLP in fours, then a pair and a single for the rest: a row's bits do not
+    depend on its partners.
     """
     k = obs.shape[0]
     width = weights.shape[2]  # >= 9, the frame's features
     out = np.empty((k, 2), dtype=np.float32)
-    x, h, y = np.zeros((2, width), np.float32), np.zeros((2, width), np.float32), np.zeros((2, width), np.float32)
-    cos, sin = np.empty(2, np.float32), np.empty(2, np.float32)
+    x, h, y = (
+        np.zeros((ROWS, width), np.float32),
+        np.zeros((ROWS, width), np.float32),
+        np.zeros((ROWS, width), np.float32),
+    )
+    cos, sin = np.empty(ROWS, np.float32), np.empty(ROWS, np.float32)
     scale = consts[3]
-    for r0 in range(0, k, 2):
-        rows = min(2, k - r0)
+    r0 = 0
+    while r0 < k:
+        rows = ROWS if k - r0 >= ROWS else 2 if k - r0 >= 2 else 1
         for q in range(rows):
             cos[q], sin[q] = _features(obs[r0 + q], x[q], stage, feature_map, consts)
         a = _mlp_rows(x, rows, weights, biases, dims, h, y)
@@ -303,6 +316,7 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=
                 ax, ay = _clip_unit(ax), _clip_unit(ay)
             out[r0 + q, 0] = ax * scale
             out[r0 + q, 1] = ay * scale
+        r0 += rows
     return out
 
 
