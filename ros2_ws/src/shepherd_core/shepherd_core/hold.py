@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from shepherd_core.batch_rows import load_rows
+
 HELD_CHI = 0.99  # chi of a held step: at most 1 target in 100 outside
 HELD_FRACTION = 0.99  # fraction of held steps of a held episode
 EPS = 1e-12  # as the gathering criterion (chi >= chi* - 1e-12)
@@ -44,6 +46,9 @@ def inside_goal(targets: np.ndarray, goal_radius: float) -> np.ndarray:
 
 class HoldTracker:
     """chi over the hold phase of B episodes; updated by :class:`shepherd_core.sim.BatchSim` after each step."""
+
+    ROWS = ("inside_at_tg", "count", "count_held", "chi_sum", "chi_min")
+    """The per-episode arrays (:mod:`shepherd_core.batch_rows`)."""
 
     def __init__(self, num_episodes: int, num_targets: int, hold_steps: int, goal_radius: float) -> None:
         self.hold_steps = int(hold_steps)
@@ -75,6 +80,10 @@ class HoldTracker:
         self.count_held[held] += chi >= HELD_CHI - EPS
         self.chi_sum[held] += chi
         self.chi_min[held] = np.minimum(self.chi_min[held], chi)
+
+    def load(self, rows: np.ndarray, fresh: "HoldTracker") -> None:
+        """Episodes ``rows`` (K,) become those of ``fresh`` (a tracker of K episodes, started)."""
+        load_rows(self, fresh, rows, self.ROWS)
 
     def done(self, metrics: Any) -> np.ndarray:
         """(B,) bool: gathered and held for ``hold_steps`` steps."""

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from shepherd_core.batch_rows import load_rows
 from shepherd_core import kernels
 from shepherd_core.geometry import as_points as _points
 from shepherd_core.kernels.records import gathering_of
@@ -70,6 +71,9 @@ class EpisodeSummary:
 class MetricsTracker:
     """Accumulates chi, t_g and path length over the steps of a batch of episodes."""
 
+    ROWS = ("steps", "path", "chi", "gathering_step", "path_at_gathering", "min_d2", "contact_steps")
+    """The per-episode arrays (:mod:`shepherd_core.batch_rows`)."""
+
     def __init__(self, num_episodes: int, num_herders: int, params: Params, num_targets: int | None = None) -> None:
         """``num_targets`` M: the size of the contact metrics' target order (None: taken from the
         first ``start`` or ``update``)."""
@@ -123,6 +127,12 @@ class MetricsTracker:
         kernels.metrics_update(
             _points(old_herders), _points(new_herders), _points(targets), active, self.state, gathering_of(self.params)
         )
+
+    def load(self, rows: np.ndarray, fresh: "MetricsTracker") -> None:
+        """Episodes ``rows`` (K,) become those of ``fresh`` (a tracker of K episodes, started)."""
+        load_rows(self, fresh, rows, self.ROWS)
+        if self._order is not None and fresh._order is not None:
+            self._order[rows] = fresh._order
 
     @property
     def gathered(self) -> np.ndarray:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 from shepherd_core import registry
+from shepherd_core.feed import Feed
 from shepherd_core.guard import guard_commands
 from shepherd_core.metrics import EpisodeSummary
 from shepherd_core.geometry import Obstacles
@@ -228,6 +229,7 @@ def run_batch(
     herding: HerdingConfig | None = None,
     loss: HerderLoss | None = None,
     tracking: TrackingConfig | None = None,
+    feed: Feed | None = None,
 ) -> list[EpisodeSummary]:
     """Step ``sim`` until every episode is done; returns one summary per episode.
 
@@ -237,7 +239,9 @@ def run_batch(
     ``herding`` the idle rule (None: the paper's goal rim); ``loss`` herders lost mid-episode;
     ``tracking`` how unicycle herders (``sim.params.herder_model``) turn the holonomic commands
     into (v, omega) and which position they observe (None: ``config/unicycle.yaml``; unused for
-    holonomic herders).
+    holonomic herders). With a ``feed`` (:class:`~shepherd_core.feed.Feed`) a slot whose episode
+    ended takes the next waiting episode, until none waits, and the summaries are the feed's
+    records, in the order the episodes ended (hooks then see slots, not episodes).
     """
     unicycle = sim.params.unicycle
     if unicycle and tracking is None:
@@ -248,6 +252,8 @@ def run_batch(
     hook = on_step if isinstance(on_step, StepHook) else _CallEachStep(on_step) if on_step is not None else StepHook()
     hook.start(sim)
     while True:
+        if feed is not None:
+            _fresh_slots(feed.swap(sim), sim, memory, direction, herding, sensing_radius)
         episodes = ~sim.done
         if not episodes.any():
             break
@@ -273,4 +279,21 @@ def run_batch(
         sim.step(commands)
         hook.step(sim)
     hook.end(sim)
-    return sim.summaries()
+    return sim.summaries() if feed is None else feed.records
+
+
+def _fresh_slots(
+    rows: np.ndarray,
+    sim: BatchSim,
+    memory: Any,
+    direction: np.ndarray | None,
+    herding: HerdingConfig | None,
+    sensing_radius: float | None,
+) -> None:
+    """The loop's own state of the episodes just loaded into ``rows``: a fresh idle-rule memory, driving forwards."""
+    if rows.size == 0:
+        return
+    if memory is not None:
+        memory.load(rows, registry.idle_memory(herding, (rows.size, sim.herders.shape[1]), sim.params, sensing_radius))
+    if direction is not None:
+        direction[rows] = 1.0

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from shepherd_core import portable_math
+from shepherd_core.batch_rows import load_rows
 from shepherd_core.kernels.records import SearchGrid, SearchSettings
 from shepherd_core.kernels.search import search_recall, search_see
 from shepherd_core.params import HerdingConfig, Params
@@ -86,6 +87,13 @@ class SearchMemory:
         self.best_d = np.full(shape, np.inf)  # a.u.: its least distance to the waypoint so far
         self.improved = np.full(shape, -np.inf)  # s: when that distance last fell
         self.explored = np.zeros(shape, dtype=bool)  # its own sector holds no cell it has never seen
+
+    ROWS = ("last_seen", "next_stale", "waypoint", "chosen", "searched", "best_d", "improved", "explored")
+    """The per-herder arrays (B, N, ...) (:mod:`shepherd_core.batch_rows`)."""
+
+    def load(self, rows: np.ndarray, fresh: "SearchMemory") -> None:
+        """The herders of episodes ``rows`` (K,) get the maps of ``fresh`` (a memory of K episodes, same settings)."""
+        load_rows(self, fresh, rows, self.ROWS)
 
     @property
     def maps(self) -> tuple[np.ndarray, ...]:

@@ -16,6 +16,7 @@ from typing import Sequence
 import numpy as np
 
 from shepherd_core import dynamics
+from shepherd_core.batch_rows import load_rows
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.hold import HoldTracker
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker
@@ -178,9 +179,27 @@ class BatchSim:
         self.yaw[...] = yaw
         self.hold.update(self.targets, self.metrics, episodes)
 
-    def summaries(self) -> list[EpisodeSummary]:
-        out = [self.metrics.summary(b, s) for b, s in enumerate(self.seeds)]
+    def load(self, rows: np.ndarray, fresh: "BatchSim") -> None:
+        """Episodes ``rows`` (K,) of this batch become the K episodes of ``fresh`` (a batch of the
+        same N, M, C, physics, limit and hold, not yet stepped), as if they had started in it: a
+        batch's episodes are independent, so their steps and records are those of ``fresh`` run
+        alone (:class:`shepherd_core.feed.Feed` refills finished slots this way)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        load_rows(self, fresh, rows, ("herders", "targets", "yaw"))
+        for k, b in enumerate(rows):
+            self.seeds[b], self.rngs[b] = fresh.seeds[k], fresh.rngs[k]
+        centers, yaw = self.obstacles.centers.copy(), self.obstacles.yaw.copy()
+        centers[rows], yaw[rows] = fresh.obstacles.centers, fresh.obstacles.yaw
+        self.obstacles = Obstacles(centers, yaw)  # a new set: its cached kernel arrays are the new ones
+        self.target_robots.load(rows, fresh.target_robots)
+        self.metrics.load(rows, fresh.metrics)
+        self.hold.load(rows, fresh.hold)
+
+    def summaries(self, indices: Sequence[int] | None = None) -> list[EpisodeSummary]:
+        """The records of episodes ``indices`` (default: all, in order)."""
+        rows = range(self.size) if indices is None else indices
+        out = [self.metrics.summary(b, self.seeds[b]) for b in rows]
         if self.hold.hold_steps:
-            for b, s in enumerate(out):
+            for b, s in zip(rows, out):
                 s.hold = self.hold.record(b, self.targets[b], self.params.dt, s.success)
         return out

@@ -24,6 +24,7 @@ from typing import Sequence
 
 import numpy as np
 
+from shepherd_core.batch_rows import load_rows
 from shepherd_core.geometry import Obstacles
 from shepherd_core.kernels import target_commands as _target_commands
 from shepherd_core.kernels.records import (
@@ -108,6 +109,10 @@ class TargetRobots:
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(yaw, command, noise, direction, phase): the kernels' ``tstate``."""
         return self.yaw, self.command, self.noise, self.direction, self.phase
+
+    def load(self, rows: np.ndarray, fresh: "TargetRobots") -> None:
+        """Episodes ``rows`` (K,) become those of ``fresh`` (the state of K episodes)."""
+        load_rows(self, fresh, rows, ("yaw", "command", "noise", "direction", "phase"))
 
     def copy(self) -> "TargetRobots":
         return TargetRobots(*(a.copy() for a in self.arrays), self.record)

@@ -46,13 +46,16 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
         "--chunk",
         type=int,
         default=32,
-        help="episodes per BatchSim (default 32: least CPU per episode step here; results do not depend on it)",
+        help=(
+            "slots of each worker's BatchSim: a slot whose episode ends takes the next seed "
+            "(default %(default)s; results do not depend on it)"
+        ),
     )
     parser.add_argument(
         "--workers",
         type=int,
         default=DEFAULT_WORKERS,
-        help=f"processes running chunks in parallel (default {DEFAULT_WORKERS}: one per core)",
+        help=f"worker processes, each running its share of the seeds (default {DEFAULT_WORKERS}: one per core)",
     )
     parser.add_argument(
         "--idle-behavior",

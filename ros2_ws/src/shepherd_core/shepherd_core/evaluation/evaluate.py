@@ -2,7 +2,8 @@
 
 ``python -m shepherd_core.evaluation.evaluate --herders 10 --targets 100 --obstacles 3 --episodes 1000
 --seed 0 --controller both`` runs episodes seeded S..S+E-1 (identical episodes for every
-controller) in chunks of B episodes per :class:`~shepherd_core.sim.BatchSim`, through
+controller) in a :class:`~shepherd_core.sim.BatchSim` of B slots per worker (``--chunk``; a slot
+whose episode ends takes the worker's next seed, :class:`~shepherd_core.feed.Feed`), through
 :func:`shepherd_core.rollout.run_batch`: the herder node's target selection and observation
 code, one controller call per step for every herder of every unfinished episode.
 Writes ``OUT/results.json`` (per-episode records and run metadata) and ``OUT/summary.md``.
@@ -10,8 +11,8 @@ Writes ``OUT/results.json`` (per-episode records and run metadata) and ``OUT/sum
 Episodes end at chi >= chi* or after ``--max-steps`` (default ``episode_steps_multi`` =
 30000 steps = 300 s at dt = 0.01). Closest-obstacle ties are broken by first index (no
 shared generator), so every episode depends on its own seed only: the records do not depend
-on ``--workers`` or ``--chunk``. By default one worker process per core runs the chunks
-(faster than numba threads on 2 cores: bench/core_steps.py, results/core_benchmark.md).
+on ``--workers`` or ``--chunk``. By default one worker process per core runs its share of the
+seeds (faster than numba threads on 2 cores: bench/core_steps.py, results/core_benchmark.md).
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ from shepherd_core.params import (
     load_params,
     load_tracking,
 )
-from shepherd_core.rollout import HerderLoss, Progress, run_batch
+from shepherd_core.feed import Feed
+from shepherd_core.rollout import HerderLoss, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
@@ -213,17 +215,27 @@ def run_chunk(
     controller: Controller,
     report: Callable[[int, float], None] | None = None,
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """Run one chunk of episodes; returns (episode records, infeasible seeds).
+    """Run the episodes of ``seeds`` in one batch of ``cfg.chunk`` slots, each slot taking the next
+    seed when its episode ends (:class:`~shepherd_core.feed.Feed`); returns (episode records,
+    infeasible seeds), each in seed order.
 
-    ``report(newly_finished, mean_chi_of_chunk)`` is called every PROGRESS_EVERY steps.
+    ``report(newly_finished, mean_chi_of_batch)`` is called whenever episodes end.
     """
-    sim, infeasible = sample_batch(params, cfg, seeds)
+    infeasible: list[dict[str, Any]] = []
+
+    def sample(batch_seeds: list[int]) -> BatchSim | None:
+        sim, bad = sample_batch(params, cfg, batch_seeds)
+        infeasible.extend(bad)
+        return sim
+
+    feed = Feed(seeds, sample, report)
+    sim = feed.first(cfg.chunk)
     if sim is None:
         return [], infeasible
-    hook = Progress(report, PROGRESS_EVERY) if report is not None else None
     tracking = cfg.tracking_config if params.unicycle else None
-    summaries = run_batch(sim, controller, None, cfg.sensing_radius, hook, cfg.herding, cfg.loss, tracking)
-    return [episode_record(s, params.time_scale) for s in summaries], infeasible
+    summaries = run_batch(sim, controller, None, cfg.sensing_radius, None, cfg.herding, cfg.loss, tracking, feed)
+    records = sorted((episode_record(s, params.time_scale) for s in summaries), key=lambda r: r["seed"])
+    return records, sorted(infeasible, key=lambda r: r["seed"])
 
 
 # --- worker processes (``--workers`` > 1): each loads its own controller -------------------
@@ -272,9 +284,11 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     if params.unicycle:
         warn_tracking_mismatch(model_info, cfg.tracking_config)
     seeds = cfg.seeds
-    # Smaller chunks where there are fewer than one per worker (the records do not depend on it).
-    size = min(cfg.chunk, -(-len(seeds) // cfg.workers))
-    chunks = [seeds[i : i + size] for i in range(0, len(seeds), size)]
+    # One stream of seeds per worker, interleaved so that each gets as many long seeds as short
+    # ones; fewer slots where a worker has fewer seeds (the records depend on neither).
+    workers = min(cfg.workers, len(seeds))
+    chunks = [seeds[w::workers] for w in range(workers)]
+    cfg = EvalConfig(**{**asdict(cfg), "chunk": min(cfg.chunk, len(chunks[0]))})
     bar = tqdm(
         total=len(seeds),
         desc=f"{name} {cfg.herders}H-{cfg.targets}T C={cfg.obstacles}",
