@@ -19,6 +19,7 @@ from shepherd_core import dynamics
 from shepherd_core.batch_rows import load_rows
 from shepherd_core.geometry import Obstacles, facing_yaw
 from shepherd_core.hold import HoldTracker
+from shepherd_core.kernels.noise import fill_normals, state_addresses
 from shepherd_core.metrics import EpisodeSummary, MetricsTracker
 from shepherd_core.params import Params, TrackingConfig, TrainingConfig
 from shepherd_core.scenario import Scenario, sample_scenario, sample_scenario_1h1t
@@ -76,6 +77,9 @@ class BatchSim:
         self.hold.start(self.targets, self.metrics)
         # scratch of step(): the noise and the kernel's outputs (copied back into herders/targets)
         self._noise = np.zeros_like(self.targets)
+        # where each episode's PCG64 state lies, for drawing every episode's noise in one kernel call
+        # (kernels.noise: numpy's arithmetic on numpy's state); None: each generator draws it
+        self._noise_at = state_addresses(self.rngs)
         self._next = (np.empty_like(self.herders), np.empty_like(self.targets), np.empty_like(self.yaw))
 
     @classmethod
@@ -156,8 +160,11 @@ class BatchSim:
             commands = full
         episodes = np.zeros(self.size, dtype=bool)
         episodes[idx] = True
-        for b in idx:
-            self.rngs[b].standard_normal(out=self._noise[b])
+        if self._noise_at is not None:
+            fill_normals(self._noise_at, episodes, self._noise)
+        else:
+            for b in idx:
+                self.rngs[b].standard_normal(out=self._noise[b])
         herders, targets, yaw = self._next
         dynamics.step_and_measure(
             self.herders,
@@ -188,6 +195,7 @@ class BatchSim:
         load_rows(self, fresh, rows, ("herders", "targets", "yaw"))
         for k, b in enumerate(rows):
             self.seeds[b], self.rngs[b] = fresh.seeds[k], fresh.rngs[k]
+        self._noise_at = state_addresses(self.rngs)
         centers, yaw = self.obstacles.centers.copy(), self.obstacles.yaw.copy()
         centers[rows], yaw[rows] = fresh.obstacles.centers, fresh.obstacles.yaw
         self.obstacles = Obstacles(centers, yaw)  # a new set: its cached kernel arrays are the new ones

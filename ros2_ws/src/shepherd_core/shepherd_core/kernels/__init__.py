@@ -11,6 +11,7 @@
   robots       robot targets: the target law tracked by unicycles at the command rate
   target_law   the target law's inputs (repulsion, F_o, contact) and the drivers' command step alone
   metrics      chi, path length, t_g, and the fused closed-loop step
+  noise        every episode's Gaussian noise in one call: numpy's PCG64 and ziggurat, numpy's bits
   records      the named-tuple parameter records every kernel takes (no long scalar lists)
 
 Array API (float64 C-contiguous arrays, bool masks, int64 indices) plus parameter records;
@@ -184,11 +185,15 @@ def warm() -> list[str]:
     rules = registry.warm_idle_rules()
     guards = registry.warm_guards()
     policy_kernel.warm()
+    from shepherd_core.kernels import noise
+
+    noise.layout_ok()  # compiles fill_normals on its check
     return [
         *(name for name in __all__ if name not in ("warm", "follow_idle")),
         *(f"idle rule {r}" for r in rules),
         *(f"collision guard {g}" for g in guards),
         "policy_actions",
+        "fill_normals",
     ]
 
 
