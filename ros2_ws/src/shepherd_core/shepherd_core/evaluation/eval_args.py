@@ -45,7 +45,7 @@ def add_common_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--chunk",
         type=int,
-        default=32,
+        default=128,
         help=(
             "slots of each worker's BatchSim: a slot whose episode ends takes the next seed "
             "(default %(default)s; results do not depend on it)"

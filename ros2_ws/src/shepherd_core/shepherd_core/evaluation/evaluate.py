@@ -82,7 +82,7 @@ class EvalConfig:
     model: str = str(DEFAULT_MODEL)
     max_steps: int | None = None  # None: params.episode_steps_multi
     sensing_radius: float | None = None  # xi in a.u.; None: unlimited
-    chunk: int = 32
+    chunk: int = 128  # slots of each worker's batch (a step costs about the same for few or many)
     workers: int = DEFAULT_WORKERS
     idle_behavior: str | None = None  # None: herding.yaml's (search); "goal_rim": the paper's rule
     herding_file: str | None = None  # the idle rules' settings file; None: the packaged herding.yaml
