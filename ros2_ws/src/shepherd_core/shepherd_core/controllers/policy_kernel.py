@@ -306,6 +306,43 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=
     return out
 
 
+@njit(cache=True)
+def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rotate):
+    """The network's raw outputs (K, dims[-1]) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32: the last
+    layer's units, neither clipped nor scaled (``consts[3]`` is not used).
+
+    With ``rotate`` (an actor: 2 outputs) a frame stage's output is rotated back to the world frame, as in
+    :func:`policy_actions`, whose arithmetic this is up to the clip and the scale; without it (a critic: 1 output,
+    its value) the outputs are the MLP's as they are. Rows go through the MLP in pairs, as there.
+    """
+    k = obs.shape[0]
+    n = dims[len(dims) - 1]
+    width = weights.shape[2]
+    out = np.empty((k, n), dtype=np.float32)
+    x, h, y = np.zeros((2, width), np.float32), np.zeros((2, width), np.float32), np.zeros((2, width), np.float32)
+    cos, sin = np.empty(2, np.float32), np.empty(2, np.float32)
+    turn = rotate and stage != LINEAR
+    for r0 in range(0, k, 2):
+        rows = min(2, k - r0)
+        for q in range(rows):
+            cos[q], sin[q] = _features(obs[r0 + q], x[q], stage, feature_map, consts)
+        a = _mlp_rows(x, rows, weights, biases, dims, h, y)
+        for q in range(rows):
+            if turn:
+                out[r0 + q, 0] = cos[q] * a[q, 0] - sin[q] * a[q, 1]
+                out[r0 + q, 1] = sin[q] * a[q, 0] + cos[q] * a[q, 1]
+            else:
+                for j in range(n):
+                    out[r0 + q, j] = a[q, j]
+    return out
+
+
+def run_outputs(net: NetworkWeights, obs: np.ndarray, rotate: bool) -> np.ndarray:
+    """:func:`network_outputs` (K, outputs) float32 of obs (K, ``net.inputs``) a.u. under ``net``."""
+    obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, net.inputs)
+    return network_outputs(obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts, rotate)
+
+
 def run_kernel(net: NetworkWeights, obs: np.ndarray, disc: bool = False) -> np.ndarray:
     """Actions (K, 2) float64 a.u./s of obs (K, ``net.inputs``) a.u. under ``net``; ``disc``: limit each
     action's norm instead of each axis (see :func:`policy_actions`)."""
@@ -332,6 +369,22 @@ def _mlp_layers(seq) -> list[tuple[np.ndarray, np.ndarray]] | None:
     ]
 
 
+def stage_weights(features, seq, scale: float) -> NetworkWeights | None:
+    """The packed network of an input stage ``features`` (``ObstacleFrame`` or ``ObsFeatures``, scripted or eager)
+    followed by the MLP ``seq``, with action scale ``scale``; None for any other structure."""
+    layers = _mlp_layers(seq)
+    if layers is None:
+        return None
+    if _name(features) == "ObstacleFrame":
+        stage, size = (FRAME_HEADING, 11) if bool(getattr(features, "heading", False)) else (FRAME, 9)
+        consts = (float(features.goal_radius), float(features.domain_radius), float(features.length), scale)
+        return None if layers[0][0].shape[1] != size else NetworkWeights.pack(layers, stage, None, consts)
+    if _name(features) == "ObsFeatures":
+        fmap = features.weight.detach().cpu().numpy()
+        return None if layers[0][0].shape[1] != 6 else NetworkWeights.pack(layers, LINEAR, fmap, (1.0, 1.0, 1.0, scale))
+    return None
+
+
 def network_weights(module) -> NetworkWeights | None:
     """The packed network of a ``DeterministicActor`` (scripted or eager), or None if its structure is another."""
     try:
@@ -339,24 +392,10 @@ def network_weights(module) -> NetworkWeights | None:
             return None
         actor, scale = module.actor, float(module.action_scale)
         if _name(actor) == "FrameActor" and _name(actor.features) == "ObstacleFrame":
-            layers = _mlp_layers(actor.net)
-            f = actor.features
-            stage, size = (FRAME_HEADING, 11) if bool(getattr(f, "heading", False)) else (FRAME, 9)
-            consts = (float(f.goal_radius), float(f.domain_radius), float(f.length), scale)
-            return (
-                None
-                if layers is None or layers[0][0].shape[1] != size
-                else NetworkWeights.pack(layers, stage, None, consts)
-            )
+            return stage_weights(actor.features, actor.net, scale)
         parts = list(actor.children())
         if _name(actor) == "Sequential" and len(parts) == 2 and _name(parts[0]) == "ObsFeatures":
-            layers = _mlp_layers(parts[1])
-            fmap = parts[0].weight.detach().cpu().numpy()
-            return (
-                None
-                if layers is None or layers[0][0].shape[1] != 6
-                else NetworkWeights.pack(layers, LINEAR, fmap, (1.0, 1.0, 1.0, scale))
-            )
+            return stage_weights(parts[0], parts[1], scale)
     except (AttributeError, RuntimeError, ValueError):
         return None
     return None

@@ -175,8 +175,12 @@ class ActorCritic(nn.Module):
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Action (K, 2) and its log-probability (K,), without building a distribution (rollout hot path)."""
         mean = self.actor(obs)
+        return self.perturb(mean, torch.randn_like(mean))
+
+    def perturb(self, mean: torch.Tensor, noise: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The action mean + std * noise (K, 2) of a mean and standard normal noise (K, 2), and its log-probability
+        (K,) (:meth:`sample`'s arithmetic; the kernel rollout's means and numpy's noise come this way)."""
         std = self.log_std.exp()
-        noise = torch.randn_like(mean)
         logp = (-0.5 * noise**2 - self.log_std - 0.5 * math.log(2 * math.pi)).sum(-1)
         return mean + std * noise, logp
 
