@@ -55,7 +55,9 @@ def test_kernel_mean_and_value_agree_with_torch(features):
 def test_kernel_mean_under_the_deployed_clip_is_the_deployed_kernels_action():
     agent, obs = random_agent("frame")
     raw = KernelNetworks(agent).mean(obs).numpy()
-    deployed = kernel_policy(DeterministicActor(agent.actor, agent.action_scale).eval(), {"sha256": None}, Path("in-memory"))
+    deployed = kernel_policy(
+        DeterministicActor(agent.actor, agent.action_scale).eval(), {"sha256": None}, Path("in-memory")
+    )
     scale = np.float32(agent.action_scale)
     assert np.array_equal(np.clip(raw, np.float32(-1), np.float32(1)) * scale, deployed(obs.numpy()).astype(np.float32))
 
