@@ -146,13 +146,15 @@ def test_short_training_improves_the_return(tmp_path, short_params, short_traini
 TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, checkpoint_every=1, polish_steps=0)
 
 
-def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training):
+@pytest.mark.parametrize("rollout", ["kernel", "torch"])
+def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training, rollout):
+    tiny = dict(TINY, rollout=rollout)  # the kernel's noise generator and torch's are in the checkpoint
     straight = train(
-        PPOConfig(total_steps=3 * 128, **TINY), tmp_path / "a", short_params, short_training, progress=False
+        PPOConfig(total_steps=3 * 128, **tiny), tmp_path / "a", short_params, short_training, progress=False
     )
-    train(PPOConfig(total_steps=2 * 128, **TINY), tmp_path / "b", short_params, short_training, progress=False)
+    train(PPOConfig(total_steps=2 * 128, **tiny), tmp_path / "b", short_params, short_training, progress=False)
     resumed = train(
-        PPOConfig(total_steps=3 * 128, **TINY),
+        PPOConfig(total_steps=3 * 128, **tiny),
         tmp_path / "b",
         short_params,
         short_training,
@@ -309,6 +311,16 @@ def test_boolean_flags_reject_a_typo(capsys):
     with pytest.raises(SystemExit):
         build_parser().parse_args(["--norm-adv", "flase"])
     assert "expected true or false" in capsys.readouterr().err
+
+
+def test_rollout_flag_takes_kernel_or_torch(tmp_path, capsys):
+    assert PPOConfig().rollout == "kernel" and parse_args(["--rollout", "torch"])[0].rollout == "torch"
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--rollout", "gpu"])
+    assert "invalid choice" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown rollout 'gpu'"):
+        train(PPOConfig(rollout="gpu", **TINY), tmp_path / "run", progress=False)
+    assert not (tmp_path / "run").exists()
 
 
 def test_init_from_a_model_export_or_missing_file_is_one_line_error(tmp_path, capsys):

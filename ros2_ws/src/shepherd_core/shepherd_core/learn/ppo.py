@@ -27,7 +27,8 @@ from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, PPOConfig, polish_config, preset
+from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, ROLLOUTS, PPOConfig, polish_config, preset
+from shepherd_core.learn.rollout_kernel import KernelNetworks, noise_generator
 from shepherd_core.learn.progress import RECENT_EPISODES, Progress
 from shepherd_core.learn.run_files import (
     TRAIN_SCRIPT,
@@ -79,12 +80,15 @@ def train(
     (:class:`~shepherd_core.learn.progress.Progress`: a bar on a terminal, else a line every
     ``progress_every_s`` seconds); ``progress.csv`` is written either way.
     """
+    if config.rollout not in ROLLOUTS:
+        raise ValueError(f"unknown rollout '{config.rollout}' (use one of {', '.join(ROLLOUTS)})")
     params = params if params is not None else load_params()
     training = training if training is not None else load_training()
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(config.torch_threads)
     torch.manual_seed(config.seed)
     rng = np.random.default_rng(config.seed)
+    noise_rng = noise_generator(config.seed)  # the kernel rollout's action noise
     agent = ActorCritic(params, config.hidden_layers, config.hidden_units, config.obs_features)
     optimizer = torch.optim.Adam(agent.parameters(), lr=config.learning_rate, eps=1e-5)
     ckpt_path = run_dir / "checkpoint.pt"
@@ -110,6 +114,8 @@ def train(
             ck["episodes"],
         )
         rng.bit_generator.state = ck["rng"]
+        if "noise_rng" in ck:  # (checkpoints of runs before the kernel rollout have none: its seeded start)
+            noise_rng.bit_generator.state = ck["noise_rng"]
         torch.set_rng_state(ck["torch_rng"])
         for name in batch.STATE:  # checkpoints before the unicycle's yaw and direction lack them
             if name in ck["envs"]:
@@ -147,15 +153,23 @@ def train(
         if config.anneal_lr:
             optimizer.param_groups[0]["lr"] = config.learning_rate * remaining
         ent_coef = config.ent_coef * remaining if config.anneal_ent else config.ent_coef
+        # rollout kernel: this update's weights, packed once for its steps, the bootstraps and GAE's last value
+        kernel = KernelNetworks(agent) if config.rollout == "kernel" else None
+        value = agent.value if kernel is None else kernel.value
         for t in range(T):
             obs_buf[t] = next_obs
             acting_buf[t] = torch.as_tensor(envs.acting)
             with torch.no_grad():
-                action, logp_buf[t] = agent.sample(next_obs)
-                val_buf[t] = agent.value(next_obs)
+                if kernel is None:
+                    action, logp_buf[t] = agent.sample(next_obs)
+                    val_buf[t] = agent.value(next_obs)
+                else:
+                    noise = torch.from_numpy(noise_rng.standard_normal((B, 2), dtype=np.float32))
+                    action, logp_buf[t] = agent.perturb(kernel.mean(next_obs), noise)
+                    val_buf[t] = kernel.value(next_obs)
             act_buf[t] = action
             reward, train_reward, terminated, truncated = step_and_bootstrap(
-                envs, agent.to_env_action(action, envs.command_limit).numpy().astype(float), agent.value, config.gamma
+                envs, agent.to_env_action(action, envs.command_limit).numpy().astype(float), value, config.gamma
             )
             ep_return += reward
             done = terminated | truncated
@@ -175,7 +189,7 @@ def train(
         global_step += T * B
 
         with torch.no_grad():
-            adv, returns = gae(rew_buf, val_buf, done_buf, agent.value(next_obs), config.gamma, config.gae_lambda)
+            adv, returns = gae(rew_buf, val_buf, done_buf, value(next_obs), config.gamma, config.gae_lambda)
 
         b_obs, b_act, b_logp = obs_buf.reshape(-1, width), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
         b_adv, b_ret, b_val = adv.reshape(-1), returns.reshape(-1), val_buf.reshape(-1)
@@ -250,6 +264,7 @@ def train(
                     "wall_s": wall,
                     "episodes": episodes_done,
                     "rng": rng.bit_generator.state,
+                    "noise_rng": noise_rng.bit_generator.state,
                     "torch_rng": torch.get_rng_state(),
                     "envs": envs_state,
                 },
@@ -305,7 +320,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
             flag,
             type=_boolean if isinstance(value, bool) else type(value),
             default=value,
-            choices=tuple(FEATURES) if field.name == "obs_features" else None,
+            choices=tuple(FEATURES) if field.name == "obs_features" else ROLLOUTS if field.name == "rollout" else None,
             help=f"(default {value})",
         )
     parser.add_argument("--run-dir", type=Path, default=Path("runs/ppo"), help="where logs and checkpoints go")

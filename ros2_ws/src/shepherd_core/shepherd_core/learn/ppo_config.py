@@ -57,6 +57,11 @@ class PPOConfig:
     # deployed actor is the mean: this phase trains on the states that mean visits.
     polish_steps: int = 6_000_000
     torch_threads: int = 1
+    # The rollout's forward passes: "kernel" runs the actor's mean and the critic's value through the
+    # inference kernel (learn/rollout_kernel.py) and draws the noise from numpy (a generator of its own under
+    # the seed); "torch" runs the torch modules and torch's generator. The same distribution either way; the
+    # update is torch's in both.
+    rollout: str = "kernel"
 
     @property
     def batch_size(self) -> int:
@@ -66,6 +71,9 @@ class PPOConfig:
     def minibatch_size(self) -> int:
         return self.batch_size // self.num_minibatches
 
+
+ROLLOUTS = ("kernel", "torch")
+"""The values of :attr:`PPOConfig.rollout`."""
 
 PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measured)
     # The paper's Table II, its S/R input and its 1.2e8 training steps (the reward gains k_a,
