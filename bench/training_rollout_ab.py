@@ -149,18 +149,25 @@ def markdown(res: dict[str, dict[str, Any]], info: dict[str, Any], machine: dict
         f"- {info['rounds']} rounds, each variant once per round (rotating order), {info['updates']} counted updates "
         "per run after a warm-up update; medians over the rounds of each run's median",
         "",
-        "| rollout | torch threads | rollout ms | update ms | total ms per update | env steps/s | CPU/wall "
-        "(update) | runs' totals ms |",
-        "|---|---:|---:|---:|---:|---:|---:|---|",
+        "| rollout | torch threads | rollout ms | update ms | total ms per update | env steps/s | CPU s per update | "
+        "CPU/wall (update) | runs' totals ms | runs' CPU/wall (update) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
     ]
     for v in res.values():
         m = v["median"]
         totals = ", ".join(f"{p['total_s'] * 1e3:.0f}" for p in v["per_run"])
+        shares = ", ".join(f"{p['update_cpu_s'] / p['update_s']:.2f}" for p in v["per_run"])
         lines.append(
             f"| {v['rollout']} | {v['threads']} | {m['rollout_s'] * 1e3:.0f} | {m['update_s'] * 1e3:.0f} | "
-            f"{m['total_s'] * 1e3:.0f} | {v['env_steps_per_s']:.0f} | {m['update_cpu_s'] / m['update_s']:.2f} | "
-            f"{totals} |"
+            f"{m['total_s'] * 1e3:.0f} | {v['env_steps_per_s']:.0f} | {m['total_cpu_s']:.2f} | "
+            f"{m['update_cpu_s'] / m['update_s']:.2f} | {totals} | {shares} |"
         )
+    lines += [
+        "",
+        "A run's CPU/wall well below its torch threads means it shared the cores with another process (the",
+        "benchmark runs niced): its wall time is not the variant's; the medians over the rounds discount such runs",
+        "while they are a minority.",
+    ]
     base = next(iter(res.values()))
     lines += ["", f"Against {base['rollout']}, {base['threads']} thread (total ms per update):", ""]
     for name, v in res.items():
