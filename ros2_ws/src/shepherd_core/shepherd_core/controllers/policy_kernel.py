@@ -22,6 +22,8 @@ Shapes: obs (K, 6) a.u. -> actions (K, 2) a.u./s; (K, 8) for a policy that also 
 driving direction (``FRAME_HEADING``). The network (``NetworkWeights``) is read from a torch
 module by :func:`network_weights`: the exported ``DeterministicActor`` of a ``FrameActor``
 (obstacle-frame features, with or without the heading) or of ``Sequential(ObsFeatures, MLP)``.
+:func:`network_outputs` is the same arithmetic without the clip and the scale: the actor's raw mean, or a
+critic's value, for the PPO trainer's rollout (``learn/rollout_kernel.py``).
 """
 
 from __future__ import annotations
