@@ -329,17 +329,22 @@ def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rota
 
     With ``rotate`` (an actor: 2 outputs) a frame stage's output is rotated back to the world frame, as in
     :func:`policy_actions`, whose arithmetic this is up to the clip and the scale; without it (a critic: 1 output,
-    its value) the outputs are the MLP's as they are. Rows go through the MLP in pairs, as there.
+    its value) the outputs are the MLP's as they are. Rows go through the MLP in fours, as there.
     """
     k = obs.shape[0]
     n = dims[len(dims) - 1]
     width = weights.shape[2]
     out = np.empty((k, n), dtype=np.float32)
-    x, h, y = np.zeros((2, width), np.float32), np.zeros((2, width), np.float32), np.zeros((2, width), np.float32)
-    cos, sin = np.empty(2, np.float32), np.empty(2, np.float32)
+    x, h, y = (
+        np.zeros((ROWS, width), np.float32),
+        np.zeros((ROWS, width), np.float32),
+        np.zeros((ROWS, width), np.float32),
+    )
+    cos, sin = np.empty(ROWS, np.float32), np.empty(ROWS, np.float32)
     turn = rotate and stage != LINEAR
-    for r0 in range(0, k, 2):
-        rows = min(2, k - r0)
+    r0 = 0
+    while r0 < k:
+        rows = ROWS if k - r0 >= ROWS else 2 if k - r0 >= 2 else 1
         for q in range(rows):
             cos[q], sin[q] = _features(obs[r0 + q], x[q], stage, feature_map, consts)
         a = _mlp_rows(x, rows, weights, biases, dims, h, y)
@@ -350,6 +355,7 @@ def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rota
             else:
                 for j in range(n):
                     out[r0 + q, j] = a[q, j]
+        r0 += rows
     return out
 
 

@@ -60,8 +60,8 @@ class PPOConfig:
     # The rollout's forward passes: "kernel" runs the actor's mean and the critic's value through the
     # inference kernel (learn/rollout_kernel.py) and draws the noise from numpy (a generator of its own under
     # the seed); "torch" runs the torch modules and torch's generator. The same distribution either way; the
-    # update is torch's in both.
-    rollout: str = "kernel"
+    # update is torch's in both. The recipe's is torch (the committed model's run); the fast preset's is kernel.
+    rollout: str = "torch"
 
     @property
     def batch_size(self) -> int:
@@ -110,6 +110,7 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
         anneal_ent=True,
         total_steps=20_000_000,
         polish_steps=0,
+        rollout="kernel",
     ),
 }
 
