@@ -84,11 +84,15 @@ def main(argv: list[str] | None = None) -> int:
                     return 1
                 print(f"round {r + 1}/{args.rounds} {name}: {wall:.1f} s", file=sys.stderr, flush=True)
     steps = sum(rec["steps"] for rec in records["old"])
+    old_commit = subprocess.run(
+        ["git", "-C", str(args.old_tree), "rev-parse", "HEAD"], capture_output=True, text=True
+    ).stdout.strip()
     med = {k: statistics.median(v) for k, v in walls.items()}
     result = {
         "command": "python bench/evaluator_throughput.py " + shlex.join(sys.argv[1:] if argv is None else argv),
         "machine": machine_info(),
         "setup": {"evaluator_args": base, "old_args": args.old_args, "new_args": args.new_args},
+        "old_commit": old_commit,
         "episode_steps": steps,
         "walls_s": walls,
         "median_s": med,
@@ -106,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         f"- machine: {m.get('cpu', '?')}, {m.get('usable_cores', '?')} cores, load at start "
         f"{m.get('load_avg_at_start', ['?'])[0]}; {args.rounds} rounds alternating old and new",
         f"- evaluator: `{' '.join(base)}`; old adds `{args.old_args}`, new adds `{args.new_args}`",
+        f"- old tree: {old_commit}; new: this checkout ({result['machine']['provenance']['git_commit'][:10]})",
         f"- records: identical in every run ({len(records['old'])} episodes, {steps} episode-steps)",
         "",
         "| tree | median wall s (start to exit) | runs | us per episode-step |",

@@ -225,6 +225,31 @@ def evaluator_breakdown_row(base: str) -> list[str]:
     ]
 
 
+def evaluator_throughput_row(base: str) -> list[str]:
+    rec = r.json_file("results/evaluator_throughput.json")
+    med, us = rec["median_s"], rec["us_per_episode_step"]
+    figure = (
+        f"1000 episodes 10H-100T C=3, `scripts/evaluate --workers 2` start to exit: {med['new']:.1f} s "
+        f"({us['new']:.1f} us per episode step) against {med['old']:.1f} s ({us['old']:.1f}) of "
+        f"{rec['old_commit'][:7]}, {rec['ratio_new_to_old']:.2f}x; records identical"
+    )
+    return ["evaluator end to end, an older tree against this one", cpu(rec), figure, md_json(EVAL_AB, base)]
+
+
+EVAL_AB = "results/evaluator_throughput"
+
+
+def training_rollout_row(base: str) -> list[str]:
+    rec = r.json_file("results/training_rollout_ab.json")
+    res = rec["result"]
+    parts = [f"{k} {v['env_steps_per_s']:.0f}" for k, v in res.items()]
+    figure = "`--preset fast` env steps/s incl. updates: " + ", ".join(parts)
+    return ["PPO rollout through the inference kernel against torch's", cpu(rec), figure, md_json(ROLLOUT_AB, base)]
+
+
+ROLLOUT_AB = "results/training_rollout_ab"
+
+
 def benchmarks(base: str) -> str:
     rows = [
         kernel_row(base),
@@ -238,6 +263,8 @@ def benchmarks(base: str) -> str:
         training_row(base),
         training_breakdown_row(base),
         evaluator_breakdown_row(base),
+        evaluator_throughput_row(base),
+        training_rollout_row(base),
         *bag_rows(base),
     ]
     return r.table(["what", "CPU", "figure", "record"], rows)
