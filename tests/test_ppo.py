@@ -247,7 +247,6 @@ def test_fast_preset_changes_only_batching_and_annealing(tmp_path):
         "anneal_ent",
         "total_steps",
         "polish_steps",
-        "rollout",
     }
     assert (config.batch_size, config.minibatch_size) == (PPOConfig().batch_size, PPOConfig().minibatch_size)
     # an annealed run trains end to end (its last update has lr and entropy bonus near 0)
@@ -315,7 +314,8 @@ def test_boolean_flags_reject_a_typo(capsys):
 
 
 def test_rollout_flag_takes_kernel_or_torch(tmp_path, capsys):
-    assert PPOConfig().rollout == "torch" and preset("fast").rollout == "kernel" and parse_args(["--rollout", "torch"])[0].rollout == "torch"
+    assert PPOConfig().rollout == "torch" and preset("quick").rollout == "kernel"
+    assert parse_args(["--rollout", "kernel"])[0].rollout == "kernel"
     with pytest.raises(SystemExit):
         build_parser().parse_args(["--rollout", "gpu"])
     assert "invalid choice" in capsys.readouterr().err

@@ -18,19 +18,34 @@ from shepherd_core.sim import BatchSim
 
 Sampler = Callable[[list[int]], "BatchSim | None"]
 """The batch of the feasible episodes among some seeds (None: none of them is), not yet stepped."""
+Source = Callable[[int], list[int]]
+"""Up to n more seeds to run ([] once there are none): a list's next ones, or a queue that workers share."""
+
+
+def list_source(seeds: Sequence[int]) -> Source:
+    """The seeds of ``seeds``, in order."""
+    waiting = list(seeds)
+
+    def take(n: int) -> list[int]:
+        nonlocal waiting
+        out, waiting = waiting[:n], waiting[n:]
+        return out
+
+    return take
 
 
 class Feed:
-    """The seeds still to run, in order, and the records of the episodes that ended.
+    """The seeds still to run and the records of the episodes that ended.
 
-    ``sample(seeds)`` builds the episodes of ``seeds`` (dropping infeasible ones);
-    ``report(newly_recorded, mean_chi)``, if given, is called whenever episodes end.
+    ``seeds`` a sequence (run in order) or a :data:`Source`; ``sample(seeds)`` builds the episodes of
+    ``seeds`` (dropping infeasible ones); ``report(newly_recorded, mean_chi)``, if given, is called
+    whenever episodes end.
     """
 
     def __init__(
-        self, seeds: Sequence[int], sample: Sampler, report: Callable[[int, float], None] | None = None
+        self, seeds: Sequence[int] | Source, sample: Sampler, report: Callable[[int, float], None] | None = None
     ) -> None:
-        self.waiting = list(seeds)
+        self.next_seeds = seeds if callable(seeds) else list_source(seeds)
         self.sample = sample
         self.report = report
         self.records: list[EpisodeSummary] = []
@@ -38,8 +53,7 @@ class Feed:
 
     def _take(self, n: int) -> BatchSim | None:
         """A batch of at most ``n`` waiting episodes (None when no waiting seed is feasible)."""
-        while self.waiting:
-            seeds, self.waiting = self.waiting[:n], self.waiting[n:]
+        while seeds := self.next_seeds(n):
             fresh = self.sample(seeds)
             if fresh is not None:
                 return fresh

@@ -11,8 +11,9 @@ Writes ``OUT/results.json`` (per-episode records and run metadata) and ``OUT/sum
 Episodes end at chi >= chi* or after ``--max-steps`` (default ``episode_steps_multi`` =
 30000 steps = 300 s at dt = 0.01). Closest-obstacle ties are broken by first index (no
 shared generator), so every episode depends on its own seed only: the records do not depend
-on ``--workers`` or ``--chunk``. By default one worker process per core runs its share of the
-seeds (faster than numba threads on 2 cores: bench/core_steps.py, results/core_benchmark.md).
+on ``--workers`` or ``--chunk``. By default one process per core (this one and ``--workers`` - 1
+spawned ones) takes its seeds from one queue (faster than numba threads on 2 cores:
+bench/core_steps.py, results/core_benchmark.md).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from shepherd_core.params import (
     load_params,
     load_tracking,
 )
-from shepherd_core.feed import Feed
+from shepherd_core.feed import Feed, Source
 from shepherd_core.rollout import HerderLoss, run_batch
 from shepherd_core.scenario import ScenarioError, check_scenario_args
 from shepherd_core.selection import Controller
@@ -66,7 +67,7 @@ from shepherd_core.evaluation.eval_args import (
 from shepherd_core.evaluation.report import format_stat, summarize, write_report
 
 LEGACY_NAMES = {"ppo": "policy"}  # results files written before the rename say "ppo"
-PROGRESS_EVERY = 50  # steps between progress-bar refreshes
+SEED_WAIT_S = 60.0  # s a worker waits for the shared seed queue before it gives up (a dead parent)
 
 
 @dataclass(frozen=True)
@@ -211,13 +212,14 @@ def episode_record(summary: Any, time_scale: float | None = None) -> dict[str, A
 def run_chunk(
     params: Params,
     cfg: EvalConfig,
-    seeds: list[int],
+    seeds: list[int] | Source,
     controller: Controller,
     report: Callable[[int, float], None] | None = None,
 ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """Run the episodes of ``seeds`` in one batch of ``cfg.chunk`` slots, each slot taking the next
-    seed when its episode ends (:class:`~shepherd_core.feed.Feed`); returns (episode records,
-    infeasible seeds), each in seed order.
+    """Run the episodes of ``seeds`` (a list, or a :data:`~shepherd_core.feed.Source` the workers
+    share) in one batch of ``cfg.chunk`` slots, each slot taking the next seed when its episode
+    ends (:class:`~shepherd_core.feed.Feed`); returns (episode records, infeasible seeds), each in
+    seed order.
 
     ``report(newly_finished, mean_chi_of_batch)`` is called whenever episodes end.
     """
@@ -243,16 +245,37 @@ def run_chunk(
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(params: Params, name: str, model: str, queue: Any, limit: str = "box") -> None:
+def _worker_init(params: Params, name: str, model: str, queue: Any, limit: str = "box", seeds: Any = None) -> None:
     import torch
 
     torch.set_num_threads(1)
-    _WORKER.update(params=params, controller=registry.make_controller(name, params, model, limit)[0], queue=queue)
+    controller = registry.make_controller(name, params, model, limit)[0]
+    _WORKER.update(params=params, controller=controller, queue=queue, seeds=seeds)
 
 
-def _worker_chunk(cfg: EvalConfig, seeds: list[int]) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+def _queue_source(seeds: Any) -> Source:
+    """Seeds from the queue the workers share, until this worker takes its end marker (None)."""
+    ended = False
+
+    def take(n: int) -> list[int]:
+        nonlocal ended
+        out: list[int] = []
+        while not ended and len(out) < n:
+            seed = seeds.get(timeout=SEED_WAIT_S)
+            if seed is None:
+                ended = True
+            else:
+                out.append(seed)
+        return out
+
+    return take
+
+
+def _worker_chunk(cfg: EvalConfig, seeds: list[int] | None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """The worker's share: ``seeds``, or (None) seeds from the shared queue until its end marker."""
     queue = _WORKER["queue"]
-    return run_chunk(_WORKER["params"], cfg, seeds, _WORKER["controller"], lambda n, chi: queue.put((n, chi)))
+    source = seeds if seeds is not None else _queue_source(_WORKER["seeds"])
+    return run_chunk(_WORKER["params"], cfg, source, _WORKER["controller"], lambda n, chi: queue.put((n, chi)))
 
 
 def warn_tracking_mismatch(model_info: dict[str, Any] | None, tracking: TrackingConfig) -> None:
@@ -284,11 +307,10 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
     if params.unicycle:
         warn_tracking_mismatch(model_info, cfg.tracking_config)
     seeds = cfg.seeds
-    # One stream of seeds per worker, interleaved so that each gets as many long seeds as short
-    # ones; fewer slots where a worker has fewer seeds (the records depend on neither).
+    # Every worker takes its next seeds from one queue, so the workers end together; fewer slots
+    # where a worker would get fewer seeds (the records depend on neither).
     workers = min(cfg.workers, len(seeds))
-    chunks = [seeds[w::workers] for w in range(workers)]
-    cfg = EvalConfig(**{**asdict(cfg), "chunk": min(cfg.chunk, len(chunks[0]))})
+    cfg = EvalConfig(**{**asdict(cfg), "chunk": min(cfg.chunk, -(-len(seeds) // workers))})
     bar = tqdm(
         total=len(seeds),
         desc=f"{name} {cfg.herders}H-{cfg.targets}T C={cfg.obstacles}",
@@ -303,10 +325,10 @@ def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bo
 
     start = time.perf_counter()
     results = []
-    if cfg.workers == 1 or len(chunks) == 1:
-        results = [run_chunk(params, cfg, c, controller, report) for c in chunks]
+    if workers == 1:
+        results = [run_chunk(params, cfg, seeds, controller, report)]
     else:
-        results = _run_parallel(params, cfg, name, limit, chunks, report)
+        results = _run_parallel(params, cfg, name, limit, seeds, workers, controller, report)
     wall = time.perf_counter() - start
     bar.close()
     records = sorted((r for rec, _ in results for r in rec), key=lambda r: r["seed"])
@@ -325,27 +347,45 @@ def _run_parallel(
     cfg: EvalConfig,
     name: str,
     limit: str,
-    chunks: list[list[int]],
+    seeds: list[int],
+    workers: int,
+    controller: Controller,
     report: Callable[[int, float], None],
 ) -> list:
+    """``workers`` - 1 spawned worker processes and this one take their seeds from one queue: this
+    process starts on its share at once (it has loaded everything), the workers as they come up."""
     import multiprocessing as mp
     import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor
 
     ctx = mp.get_context("spawn")  # no fork after torch has started its thread pool
-    q = ctx.Queue()
+    q, shared = ctx.Queue(), ctx.Queue()
+    for seed in [*seeds, *[None] * workers]:  # then one end marker per taker
+        shared.put(seed)
+
+    def drain() -> None:
+        while True:
+            try:
+                report(*q.get_nowait())
+            except queue_mod.Empty:
+                return
+
+    def own_report(n: int, chi: float) -> None:
+        report(n, chi)
+        drain()
+
     with ProcessPoolExecutor(
-        cfg.workers, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q, limit)
+        workers - 1, mp_context=ctx, initializer=_worker_init, initargs=(params, name, cfg.model, q, limit, shared)
     ) as pool:
-        futures = [pool.submit(_worker_chunk, cfg, c) for c in chunks]
+        futures = [pool.submit(_worker_chunk, cfg, None) for _ in range(workers - 1)]
+        results = [run_chunk(params, cfg, _queue_source(shared), controller, own_report)]
         while not all(f.done() for f in futures):
             try:
                 report(*q.get(timeout=0.5))
             except queue_mod.Empty:
                 pass
-        results = [f.result() for f in futures]
-    while not q.empty():
-        report(*q.get())
+        results += [f.result() for f in futures]
+    drain()
     return results
 
 

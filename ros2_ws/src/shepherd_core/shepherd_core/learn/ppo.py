@@ -90,7 +90,7 @@ def train(
     rng = np.random.default_rng(config.seed)
     noise_rng = noise_generator(config.seed)  # the kernel rollout's action noise
     agent = ActorCritic(params, config.hidden_layers, config.hidden_units, config.obs_features)
-    optimizer = torch.optim.Adam(agent.parameters(), lr=config.learning_rate, eps=1e-5)
+    optimizer = torch.optim.Adam(agent.parameters(), lr=config.learning_rate, eps=1e-5, fused=config.fused_adam or None)
     ckpt_path = run_dir / "checkpoint.pt"
     num_updates = max(1, config.total_steps // config.batch_size)
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
@@ -309,7 +309,8 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
         choices=sorted(PRESETS),
         default=None,
         help=(
-            "start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%); "
+            "start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%; "
+            "quick: 2 epochs, the kernel rollout, fused Adam); "
             "other flags override it"
         ),
     )

@@ -62,6 +62,9 @@ class PPOConfig:
     # the seed); "torch" runs the torch modules and torch's generator. The same distribution either way; the
     # update is torch's in both. The recipe's is torch (the committed model's run); the fast preset's is kernel.
     rollout: str = "torch"
+    # Adam as one fused kernel per step (torch's fused=True): the same update rule, a third of the
+    # per-step cost of the default implementation on 64-unit layers (its last bits differ).
+    fused_adam: bool = False
 
     @property
     def batch_size(self) -> int:
@@ -110,7 +113,23 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
         anneal_ent=True,
         total_steps=20_000_000,
         polish_steps=0,
+    ),
+    # 99% of the held-out 1H-1T episodes in under two minutes on 2 cores: the fast preset's layout
+    # in 2 epochs instead of 4 (each update costs about half; C = 1 epoch stalls at 55%), the
+    # rollout through the inference kernel, fused Adam, 7e6 steps and a snapshot every 5 updates
+    # (the time-to-99 protocol reads the snapshots). results/training/quick_s*, docs/training.md.
+    "quick": dict(
+        num_envs=256,
+        num_steps=128,
+        update_epochs=2,
+        num_minibatches=32,
+        anneal_lr=True,
+        anneal_ent=True,
+        total_steps=7_000_000,
+        polish_steps=0,
         rollout="kernel",
+        fused_adam=True,
+        checkpoint_every=5,
     ),
 }
 
