@@ -21,11 +21,12 @@ is ``--chunk`` episode-steps); timers are wrapped around the functions it calls
   progress hook             rollout.Progress (what the workers report to the progress bar)
   loop rest                 the chunk's wall minus the pieces (run_batch's loop, done masks, t)
 
-Process overhead (``--workers 2`` runs chunks in spawned worker processes): the worker start (spawn,
-imports, policy load, first-call kernel loads: the first chunk of 1 step on a fresh worker minus the
-same chunk on the warm worker), pickling per chunk (its config and seeds to the worker, its records
-back) and per worker (the initializer's arguments), chunk setup (BatchSim.sample) and records, each
-per occurrence and amortised over the episode-steps of the end-to-end run. With ``--e2e`` the bench
+Process overhead (``--workers 2``: the evaluator's own process and one spawned worker take seeds
+from one queue): the worker start (spawn, imports, policy load, first-call kernel loads: the first
+chunk of 1 step on a fresh worker minus the same chunk on the warm worker), pickling of the
+worker's job, results and initializer arguments, batch setup (BatchSim.sample) and records counted
+per ``--chunk`` episodes, each per occurrence and amortised over the episode-steps of the
+end-to-end run. With ``--e2e`` the bench
 runs ``scripts/evaluate ... --episodes 1000 --workers 2`` once and reports its wall.
 
 Usage (repository root, after source scripts/env.sh):
@@ -257,11 +258,12 @@ def overhead(
     episodes = e2e["episodes"] if e2e else 1000
     steps = e2e["episode_steps"] if e2e else float("nan")
     chunks = -(-episodes // chunk)
+    spawned = workers - 1  # evaluate runs a share itself and spawns the others, one job each
     rows = {
-        "worker start": (start["worker start s"], workers),
-        "pickling: initargs": (pick["initargs us"] * 1e-6, workers),
-        "pickling: chunk job": (pick["chunk job us"] * 1e-6, chunks),
-        "pickling: chunk results": (pick["chunk results us"] * 1e-6, chunks),
+        "worker start": (start["worker start s"], spawned),
+        "pickling: initargs": (pick["initargs us"] * 1e-6, spawned),
+        "pickling: chunk job": (pick["chunk job us"] * 1e-6, spawned),
+        "pickling: chunk results": (pick["chunk results us"] * 1e-6, spawned),
         "chunk setup (BatchSim.sample)": (loop["chunk setup s"], chunks),
         "records (summaries)": (loop["records s"], chunks),
     }
@@ -307,7 +309,8 @@ def markdown(res: dict[str, Any], machine: dict[str, Any], command: str) -> list
         f"| **loop (wall)** | **{total:.2f}** | 100% |",
         f"| the same chunk without timers (incl. chunk setup and records) | {loop['uninstrumented chunk us']:.2f} | |",
         "",
-        f"Process overhead of `--workers 2` ({ov['chunks']} chunks of {res['chunk']}; amortised over the "
+        f"Process overhead of `--workers 2` (this process and 1 spawned worker; batch setup and records "
+        f"counted per {res['chunk']} episodes, {ov['chunks']} times; amortised over the "
         "episode-steps of the end-to-end run):",
         "",
         "| piece | s each | count | us per episode-step |",

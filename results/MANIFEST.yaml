@@ -314,6 +314,25 @@
   files: [results/training_breakdown.md, results/training_breakdown.json]
   backs: docs/results.md benchmarks
 
+- id: bench_evaluator_throughput
+  kind: benchmark
+  command: >-
+    git worktree add /tmp/old_9b3f18b 9b3f18b &&
+    nice -n 5 python bench/evaluator_throughput.py --old-tree /tmp/old_9b3f18b --rounds 3 --out results/evaluator_throughput &&
+    nice -n 5 python bench/evaluator_throughput.py --old-tree /tmp/old_9b3f18b --rounds 1 --herders 100 --targets 1000 --episodes 20 --out results/evaluator_throughput_100h
+  files:
+    - results/evaluator_throughput.md
+    - results/evaluator_throughput.json
+    - results/evaluator_throughput_100h.md
+    - results/evaluator_throughput_100h.json
+  backs: docs/results.md benchmarks
+
+- id: bench_training_rollout
+  kind: benchmark
+  command: nice -n 19 python bench/training_rollout_ab.py --updates 4 --rounds 4 --out results/training_rollout_ab
+  files: [results/training_rollout_ab.md, results/training_rollout_ab.json]
+  backs: docs/results.md benchmarks; docs/training.md
+
 - id: bench_evaluator_breakdown
   kind: benchmark
   command: nice -n 10 python bench/evaluator_breakdown.py --repeats 5 --steps 300 --e2e --out results/evaluator_breakdown
@@ -359,16 +378,16 @@
 - id: training_fast_preset
   kind: training
   command: >-
-    for s in 1 2 3 4; do
-    scripts/train --preset fast --num-minibatches 32 --seed $s --run-dir results/training/fast_mb1024_s$s --no-progress &&
-    scripts/validate_1h1t time-to-99 --run-dir results/training/fast_mb1024_s$s --episodes 200 --every 2 --stop-at-first --out results/training/fast_mb1024_s$s --no-progress; done &&
+    for s in 1 2 3; do
+    scripts/train --preset quick --seed $s --run-dir results/training/quick_s$s --no-progress &&
+    scripts/validate_1h1t time-to-99 --run-dir results/training/quick_s$s --episodes 200 --every 1 --stop-at-first --out results/training/quick_s$s --no-progress; done &&
     scripts/train --preset fast --seed 3 --total-steps 7000000 --run-dir results/training/fast_amd_s3 --no-progress &&
     scripts/validate_1h1t time-to-99 --run-dir results/training/fast_amd_s3 --episodes 200 --every 2 --stop-at-first --out results/training/fast_amd_s3 --no-progress
   files:
-    - results/training/fast_mb1024_s*/config.json
-    - results/training/fast_mb1024_s*/progress.csv
-    - results/training/fast_mb1024_s*/time_to_99.json
+    - results/training/quick_s*/config.json
+    - results/training/quick_s*/progress.csv
+    - results/training/quick_s*/time_to_99.json
     - results/training/fast_amd_s3/config.json
     - results/training/fast_amd_s3/progress.csv
     - results/training/fast_amd_s3/time_to_99.json
-  backs: docs/training.md (the fast preset)
+  backs: docs/training.md (the fast and quick presets)

@@ -6,6 +6,7 @@ own readers (plain or ``.json.gz``, bundles of pieces), so a table says exactly 
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from collections.abc import Sequence
@@ -32,6 +33,12 @@ def report(rel: str) -> dict[str, Any]:
 
 def json_file(rel: str) -> Any:
     return json.loads(path(rel).read_text())
+
+
+def csv_rows(rel: str) -> list[dict[str, str]]:
+    """The rows of a CSV record (a training run's progress.csv) as dicts by header."""
+    with path(rel).open(newline="") as f:
+        return list(csv.DictReader(f))
 
 
 def episodes(rel: str, controller: str = "policy") -> list[dict[str, Any]]:

@@ -228,12 +228,16 @@ def evaluator_breakdown_row(base: str) -> list[str]:
 def evaluator_throughput_row(base: str) -> list[str]:
     rec = r.json_file("results/evaluator_throughput.json")
     med, us = rec["median_s"], rec["us_per_episode_step"]
+    big = r.json_file("results/evaluator_throughput_100h.json")
     figure = (
         f"1000 episodes 10H-100T C=3, `scripts/evaluate --workers 2` start to exit: {med['new']:.1f} s "
         f"({us['new']:.1f} us per episode step) against {med['old']:.1f} s ({us['old']:.1f}) of "
-        f"{rec['old_commit'][:7]}, {rec['ratio_new_to_old']:.2f}x; records identical"
+        f"{rec['old_commit'][:7]}, {rec['ratio_new_to_old']:.2f}x; 20 episodes 100H-1000T "
+        f"{big['median_s']['new']:.1f} s against {big['median_s']['old']:.1f} s, {big['ratio_new_to_old']:.2f}x; "
+        "records identical"
     )
-    return ["evaluator end to end, an older tree against this one", cpu(rec), figure, md_json(EVAL_AB, base)]
+    links = f"{md_json(EVAL_AB, base)}, {md_json(EVAL_AB + '_100h', base)}"
+    return ["evaluator end to end, an older tree against this one", cpu(rec), figure, links]
 
 
 EVAL_AB = "results/evaluator_throughput"
@@ -318,20 +322,41 @@ def core_benchmark(base: str) -> str:
     )
 
 
-FAST = ("fast_mb1024_s1", "fast_mb1024_s2", "fast_mb1024_s3", "fast_mb1024_s4", "fast_amd_s3")
+QUICK = ("quick_s1", "quick_s2", "quick_s3")
+FAST = (*QUICK, "fast_amd_s3")
+
+
+def _steps_per_s(run: str) -> float:
+    """The run's env steps/s at its last progress row (env steps over training wall)."""
+    last = r.csv_rows(f"results/training/{run}/progress.csv")[-1]
+    return float(last["env_steps"]) / float(last["wall_s"])
 
 
 def fast_preset(base: str) -> str:
-    rows = []
+    rows, quick = [], []
     for run in FAST:
         t = r.json_file(f"results/training/{run}/time_to_99.json")
         cfg = r.json_file(f"results/training/{run}/config.json")
         first = t["first"]
         reached = f"{first['env_steps']:.2e} steps, **{first['train_wall_s']:.1f} s**" if first else "not reached"
+        if run in QUICK and first:
+            quick.append(first["train_wall_s"])
         rows.append(
-            [r.link(f"results/training/{run}/", run, base), f"`scripts/train {' '.join(cfg['argv'])}`", cpu(t), reached]
+            [
+                r.link(f"results/training/{run}/", run, base),
+                f"`scripts/train {' '.join(cfg['argv'])}`",
+                cpu(t),
+                f"{_steps_per_s(run):.0f}",
+                reached,
+            ]
         )
-    return r.table(["run", "command", "CPU", "first snapshot at 99% of 200 held-out episodes"], rows)
+    table = r.table(["run", "command", "CPU", "env steps/s", "first snapshot at 99% of 200 held-out episodes"], rows)
+    median = sorted(quick)[len(quick) // 2] if len(quick) == len(QUICK) else None
+    return table + (
+        f"\n\n`--preset quick`, median of {len(QUICK)} seeds: **{median:.1f} s** of training to 99%."
+        if median is not None
+        else f"\n\n`--preset quick`: {len(quick)} of {len(QUICK)} seeds reached 99%."
+    )
 
 
 MOCAP_LABEL = {"unicycle": "unicycle, 2.84 rad/s", "holonomic": "holonomic"}

@@ -310,7 +310,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
         default=None,
         help=(
             "start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%; "
-            "quick: 2 epochs, the kernel rollout, fused Adam); "
+            "quick: fast with the kernel rollout and fused Adam); "
             "other flags override it"
         ),
     )
