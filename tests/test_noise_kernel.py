@@ -30,3 +30,21 @@ def test_noise_kernel_is_numpys_standard_normal():
 
 def test_other_bit_generators_fall_back_to_numpy():
     assert state_addresses([np.random.default_rng(0), np.random.Generator(np.random.MT19937(0))]) is None
+
+
+def test_a_copied_batch_draws_from_its_own_generators(params):
+    """A deep copy of a BatchSim (new generators) draws what the original draws and leaves the
+    original's generators alone: the noise addresses follow the generators."""
+    import copy
+
+    from shepherd_core.sim import BatchSim
+
+    sim = BatchSim.sample(params, 2, 4, 1, [5, 6], 20)
+    before = [g.bit_generator.state for g in sim.rngs]
+    twin = copy.deepcopy(sim)
+    commands = np.zeros((2, 2, 2))
+    twin.step(commands)
+    assert [g.bit_generator.state for g in sim.rngs] == before
+    sim.step(commands)
+    assert np.array_equal(sim.targets, twin.targets)
+    assert [g.bit_generator.state for g in sim.rngs] == [g.bit_generator.state for g in twin.rngs]

@@ -77,9 +77,8 @@ class BatchSim:
         self.hold.start(self.targets, self.metrics)
         # scratch of step(): the noise and the kernel's outputs (copied back into herders/targets)
         self._noise = np.zeros_like(self.targets)
-        # where each episode's PCG64 state lies, for drawing every episode's noise in one kernel call
-        # (kernels.noise: numpy's arithmetic on numpy's state); None: each generator draws it
-        self._noise_at = state_addresses(self.rngs)
+        self._noise_for: list[np.random.Generator] = []
+        self._noise_at: np.ndarray | None = None
         self._next = (np.empty_like(self.herders), np.empty_like(self.targets), np.empty_like(self.yaw))
 
     @classmethod
@@ -160,7 +159,7 @@ class BatchSim:
             commands = full
         episodes = np.zeros(self.size, dtype=bool)
         episodes[idx] = True
-        if self._noise_at is not None:
+        if self._noise_addresses() is not None:
             fill_normals(self._noise_at, episodes, self._noise)
         else:
             for b in idx:
@@ -195,13 +194,28 @@ class BatchSim:
         load_rows(self, fresh, rows, ("herders", "targets", "yaw"))
         for k, b in enumerate(rows):
             self.seeds[b], self.rngs[b] = fresh.seeds[k], fresh.rngs[k]
-        self._noise_at = state_addresses(self.rngs)
         centers, yaw = self.obstacles.centers.copy(), self.obstacles.yaw.copy()
         centers[rows], yaw[rows] = fresh.obstacles.centers, fresh.obstacles.yaw
         self.obstacles = Obstacles(centers, yaw)  # a new set: its cached kernel arrays are the new ones
         self.target_robots.load(rows, fresh.target_robots)
         self.metrics.load(rows, fresh.metrics)
         self.hold.load(rows, fresh.hold)
+
+    def _noise_addresses(self) -> np.ndarray | None:
+        """Where each episode's PCG64 state lies, for drawing every episode's noise in one kernel call
+        (kernels.noise: numpy's arithmetic on numpy's state); None: each generator draws its own.
+        Taken again whenever ``rngs`` holds other generators than it was taken for (a load, a copy);
+        ``_noise_for`` keeps those alive, so an address never outlives its generator."""
+        if len(self._noise_for) != len(self.rngs) or any(a is not b for a, b in zip(self._noise_for, self.rngs)):
+            self._noise_for = list(self.rngs)
+            self._noise_at = state_addresses(self._noise_for)
+        return self._noise_at
+
+    def __getstate__(self) -> dict:
+        """Pickled and copied without the noise addresses (they are this process's, of these generators)."""
+        state = dict(self.__dict__)
+        state["_noise_for"], state["_noise_at"] = [], None
+        return state
 
     def summaries(self, indices: Sequence[int] | None = None) -> list[EpisodeSummary]:
         """The records of episodes ``indices`` (default: all, in order)."""
