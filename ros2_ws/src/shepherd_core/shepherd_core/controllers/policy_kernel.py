@@ -281,55 +281,14 @@ def _disc_unit(ax, ay):
 
 
 @njit(cache=True)
-def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=False):
-    """Deterministic actions (K, 2) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32:
-    clip(actor(S), -1, 1) * scale, or with ``disc`` the actor's output scaled onto the unit disc
-    (its direction kept) * scale.
-
-    Rows go through the MLP in fours, then a pair and a single for the rest: a row's bits do not
-    depend on its partners.
-    """
-    k = obs.shape[0]
-    width = weights.shape[2]  # >= 9, the frame's features
-    out = np.empty((k, 2), dtype=np.float32)
-    x, h, y = (
-        np.zeros((ROWS, width), np.float32),
-        np.zeros((ROWS, width), np.float32),
-        np.zeros((ROWS, width), np.float32),
-    )
-    cos, sin = np.empty(ROWS, np.float32), np.empty(ROWS, np.float32)
-    scale = consts[3]
-    r0 = 0
-    while r0 < k:
-        rows = ROWS if k - r0 >= ROWS else 2 if k - r0 >= 2 else 1
-        for q in range(rows):
-            cos[q], sin[q] = _features(obs[r0 + q], x[q], stage, feature_map, consts)
-        a = _mlp_rows(x, rows, weights, biases, dims, h, y)
-        for q in range(rows):
-            ax, ay = a[q, 0], a[q, 1]
-            if stage != LINEAR:
-                ax, ay = (
-                    cos[q] * a[q, 0] - sin[q] * a[q, 1],
-                    sin[q] * a[q, 0] + cos[q] * a[q, 1],
-                )  # back to the world frame
-            if disc:
-                ax, ay = _disc_unit(ax, ay)
-            else:
-                ax, ay = _clip_unit(ax), _clip_unit(ay)
-            out[r0 + q, 0] = ax * scale
-            out[r0 + q, 1] = ay * scale
-        r0 += rows
-    return out
-
-
-@njit(cache=True)
 def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rotate):
     """The network's raw outputs (K, dims[-1]) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32: the last
     layer's units, neither clipped nor scaled (``consts[3]`` is not used).
 
-    With ``rotate`` (an actor: 2 outputs) a frame stage's output is rotated back to the world frame, as in
-    :func:`policy_actions`, whose arithmetic this is up to the clip and the scale; without it (a critic: 1 output,
-    its value) the outputs are the MLP's as they are. Rows go through the MLP in fours, as there.
+    With ``rotate`` (an actor: 2 outputs) a frame stage's output is rotated back to the world frame (what
+    :func:`policy_actions` limits and scales); without it (a critic: 1 output, its value) the outputs are the
+    MLP's as they are. Rows go through the MLP in fours, then a pair and a
+    single for the rest: a row's bits do not depend on its partners.
     """
     k = obs.shape[0]
     n = dims[len(dims) - 1]
@@ -356,6 +315,28 @@ def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rota
                 for j in range(n):
                     out[r0 + q, j] = a[q, j]
         r0 += rows
+    return out
+
+
+@njit(cache=True)
+def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=False):
+    """Deterministic actions (K, 2) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32:
+    clip(actor(S), -1, 1) * scale, or with ``disc`` the actor's output scaled onto the unit disc
+    (its direction kept) * scale.
+
+    The actor's output is :func:`network_outputs`' (rotated back to the world frame), then the limit
+    and the scale, row by row.
+    """
+    a = network_outputs(obs, weights, biases, dims, stage, feature_map, consts, True)
+    out = np.empty((obs.shape[0], 2), dtype=np.float32)
+    scale = consts[3]
+    for r in range(obs.shape[0]):
+        if disc:
+            ax, ay = _disc_unit(a[r, 0], a[r, 1])
+        else:
+            ax, ay = _clip_unit(a[r, 0]), _clip_unit(a[r, 1])
+        out[r, 0] = ax * scale
+        out[r, 1] = ay * scale
     return out
 
 
