@@ -114,25 +114,13 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
         total_steps=20_000_000,
         polish_steps=0,
     ),
-    # The fast preset at a lower cost per step: the rollout through the inference kernel, fused
-    # Adam, 7e6 steps and a snapshot every 5 updates (the time-to-99 protocol reads the
-    # snapshots). 2 epochs halve an update but stall below 99% on seeds 1 and 2 within 7e6 steps,
-    # 1 epoch at 55% (experiments/training/quick_preset.md). results/training/quick_s*: seeds 1
-    # and 2 reach 99% within the 7e6 steps, seed 3 stops at 197/200.
-    "quick": dict(
-        num_envs=256,
-        num_steps=128,
-        update_epochs=4,
-        num_minibatches=32,
-        anneal_lr=True,
-        anneal_ent=True,
-        total_steps=7_000_000,
-        polish_steps=0,
-        rollout="kernel",
-        fused_adam=True,
-        checkpoint_every=5,
-    ),
 }
+# The fast preset at a lower cost per step: the rollout through the inference kernel, fused Adam,
+# 7e6 steps and a snapshot every 5 updates (the time-to-99 protocol reads the snapshots). 2 epochs
+# halve an update but stall below 99% on seeds 1 and 2 within 7e6 steps, 1 epoch at 55%
+# (experiments/training/quick_preset.md). results/training/quick_s*: seeds 1 and 2 reach 99%
+# within the 7e6 steps, seed 3 stops at 197/200.
+PRESETS["quick"] = dict(PRESETS["fast"], total_steps=7_000_000, rollout="kernel", fused_adam=True, checkpoint_every=5)
 
 POLISH: dict[str, Any] = dict(
     num_envs=256,
