@@ -61,10 +61,7 @@ class Feed:
 
     def first(self, slots: int) -> BatchSim | None:
         """The running batch: the first ``slots`` feasible waiting episodes at most (None if there is none)."""
-        sim = self._take(slots)
-        if sim is not None:
-            self._recorded = np.zeros(sim.size, dtype=bool)
-        return sim
+        return self._take(slots)
 
     def swap(self, sim: BatchSim) -> np.ndarray:
         """Record the episodes of ``sim`` that ended and load waiting ones into free slots, until no
