@@ -12,7 +12,8 @@ around the functions it calls (bench/breakdown_timers.py), so its arithmetic is 
   value              ActorCritic.value under no_grad: V(s_t) per step and V of the last observation
   value (bootstrap)  V of truncated envs' final observations in step_and_bootstrap
   GAE                advantages.gae over the 128 x 256 rollout
-  minibatch forward  ActorCritic.dist and .value with gradients (update_epochs x num_minibatches calls)
+  minibatch forward  ActorCritic.dist_of and .value_of with gradients (update_epochs x num_minibatches calls)
+                     and the rollout's feature step they read (ActorCritic.encode, once per update)
   backward           Tensor.backward of the loss
   grad clip          nn.utils.clip_grad_norm_ (actor, critic)
   optimizer step     Adam.step and zero_grad
@@ -138,7 +139,9 @@ def instrument(pieces: Pieces, its: Iterations) -> None:
     pieces.wrap(ActorCritic, "sample", sample_label)
     pieces.wrap(ActorCritic, "to_env_action", "policy sample")
     pieces.wrap(ActorCritic, "value", value_label)
-    pieces.wrap(ActorCritic, "dist", "minibatch forward")
+    pieces.wrap(ActorCritic, "encode", "minibatch forward")
+    pieces.wrap(ActorCritic, "dist_of", "minibatch forward")
+    pieces.wrap(ActorCritic, "value_of", "minibatch forward")
     pieces.wrap(ppo, "gae", "GAE")
     pieces.wrap(torch.Tensor, "backward", "backward")
     pieces.wrap(torch.nn.utils, "clip_grad_norm_", "grad clip")

@@ -110,6 +110,28 @@ def deterministic_return(agent: ActorCritic, params, training, episodes: int = 1
     return float(total.mean())
 
 
+@pytest.mark.parametrize("features", ["frame", "frame_heading", "scaled", "relative"])
+def test_encoded_rows_give_the_networks_outputs_bit_for_bit(features):
+    """The trainer encodes a rollout once and reads minibatches of it: the same mean, log-probability and
+    value as the networks on those rows' raw observations."""
+    params = load_params()
+    if features == "frame_heading":
+        params = dataclasses.replace(params, herder_model="unicycle")
+    agent = ActorCritic(params, 2, 16, features)
+    width = 8 if features == "frame_heading" else 6
+    obs = torch.randn(512, width) * 40.0
+    obs[:, 4:6] += 30.0  # obstacles avoid the goal
+    rows = torch.randperm(512)[:100]
+    with torch.no_grad():
+        features_all, basis_all = agent.encode(obs)
+        mine = agent.dist_of(features_all[rows], None if basis_all is None else basis_all[rows])
+        theirs = agent.dist(obs[rows])
+        assert torch.equal(mine.mean, theirs.mean)
+        action = torch.randn(100, 2)
+        assert torch.equal(mine.log_prob(action), theirs.log_prob(action))
+        assert torch.equal(agent.value_of(features_all[rows]), agent.value(obs[rows]))
+
+
 def test_short_training_improves_the_return(tmp_path, short_params, short_training):
     # 32 updates of 1024 steps, 5 epochs, lr 1e-3: on seeds 1-3 this gains 7-10% over the
     # untrained actor (which barely moves: head gain 0.01); the assertion asks for 3%.

@@ -129,6 +129,11 @@ class FrameActor(nn.Module):
         c, s, r = ObstacleFrame.basis(obs)  # once per call: the features and the rotation back share it
         return ObstacleFrame.rotate(self.net(self.features.embed(obs, c, s, r)), c, -s)
 
+    def head(self, features: torch.Tensor, basis: torch.Tensor) -> torch.Tensor:
+        """The action mean (K, 2) of the frame features (K, F) and the frame's basis (K, 2) (cos, sin):
+        :meth:`forward` after its feature step."""
+        return ObstacleFrame.rotate(self.net(features), basis[:, 0], -basis[:, 1])
+
 
 def make_actor(params: Params, arch: Architecture) -> nn.Module:
     """Raw S (K, 6) (or (K, 8) with the driving direction) -> action mean (K, 2) in units of v_H."""
@@ -161,6 +166,7 @@ class ActorCritic(nn.Module):
         super().__init__()
         arch = Architecture(features, layers, units)
         self.action_scale = float(params.herder_speed)
+        self.frame = arch.features.startswith("frame")
         self.actor = make_actor(params, arch)
         self.critic = make_critic(params, arch)
         self.log_std = nn.Parameter(torch.zeros(2))
@@ -171,6 +177,26 @@ class ActorCritic(nn.Module):
     def dist(self, obs: torch.Tensor) -> torch.distributions.Normal:
         mean = self.actor(obs)
         return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
+
+    def encode(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """What the two MLPs read of raw S (K, 6) (or (K, 8)), with no parameters in it: the obstacle-frame
+        features (K, F) and the frame's basis (K, 2) (cos, sin of P's bearing) the actor rotates its output back
+        with; the raw S and None for the other architectures. Row by row, so the trainer encodes a whole
+        rollout once and :meth:`dist_of` / :meth:`value_of` of its rows equal :meth:`dist` / :meth:`value` of
+        theirs, bit for bit."""
+        if not self.frame:
+            return obs, None
+        c, s, r = ObstacleFrame.basis(obs)
+        return self.actor.features.embed(obs, c, s, r), torch.stack((c, s), -1)
+
+    def dist_of(self, features: torch.Tensor, basis: torch.Tensor | None) -> torch.distributions.Normal:
+        """:meth:`dist` of encoded rows (:meth:`encode`)."""
+        mean = self.actor(features) if basis is None else self.actor.head(features, basis)
+        return torch.distributions.Normal(mean, self.log_std.exp().expand_as(mean), validate_args=False)
+
+    def value_of(self, features: torch.Tensor) -> torch.Tensor:
+        """:meth:`value` (K,) of encoded rows (:meth:`encode`): the critic after its feature step."""
+        return (self.critic[1](features) if self.frame else self.critic(features)).squeeze(-1)
 
     def sample(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Action (K, 2) and its log-probability (K,), without building a distribution (rollout hot path)."""

@@ -194,6 +194,8 @@ def train(
         b_obs, b_act, b_logp = obs_buf.reshape(-1, width), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
         b_adv, b_ret, b_val = adv.reshape(-1), returns.reshape(-1), val_buf.reshape(-1)
         b_acting = acting_buf.reshape(-1)
+        with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
+            b_features, b_basis = agent.encode(b_obs)
         kls, clip_fracs = [], []
         for _ in range(config.update_epochs):
             perm = torch.randperm(config.batch_size)
@@ -202,7 +204,7 @@ def train(
                 pi = mb[b_acting[mb]]  # the policy's rows (all but a fleet's idle herders)
                 if len(pi) == 0:
                     continue
-                dist = agent.dist(b_obs[pi])
+                dist = agent.dist_of(b_features[pi], None if b_basis is None else b_basis[pi])
                 logp = dist.log_prob(b_act[pi]).sum(-1)
                 entropy = dist.entropy().sum(-1).mean()
                 ratio = (logp - b_logp[pi]).exp()
@@ -215,7 +217,7 @@ def train(
                 pg_loss = torch.max(
                     -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
                 ).mean()
-                v_loss = 0.5 * ((agent.value(b_obs[mb]) - b_ret[mb]) ** 2).mean()
+                v_loss = 0.5 * ((agent.value_of(b_features[mb]) - b_ret[mb]) ** 2).mean()
                 loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
                 optimizer.zero_grad()
                 loss.backward()
