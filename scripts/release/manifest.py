@@ -30,7 +30,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[2]
 MANIFEST = ROOT / "results" / "MANIFEST.yaml"
 KINDS = ("record", "figure", "benchmark", "training")
-UNLISTED = {"results/MANIFEST.yaml", "results/README.md", "results/.gitignore"}
+UNLISTED = {"results/MANIFEST.yaml", "results/README.md"}
 MB = 1024 * 1024
 BUDGET = {
     "results_bytes": 8 * MB,
