@@ -18,7 +18,6 @@ is ``--chunk`` episode-steps); timers are wrapped around the functions it calls
     of which metrics        MetricsTracker.update (kernels.metrics_update) timed alone on the run's state
   dynamics: noise, copies   the rest of BatchSim.step (per-episode noise draws, state copies)
   hold                      HoldTracker.update (the hold after gathering)
-  progress hook             rollout.Progress (what the workers report to the progress bar)
   loop rest                 the chunk's wall minus the pieces (run_batch's loop, done masks, t)
 
 Process overhead (``--workers 2``: the evaluator's own process and one spawned worker take seeds
@@ -81,7 +80,6 @@ LOOP = [
     "dynamics + metrics",
     "dynamics: noise, copies",
     "hold",
-    "progress hook",
 ]
 
 
@@ -128,7 +126,6 @@ def instrument(pieces: Pieces) -> None:
     pieces.wrap(dynamics, "step_and_measure", "dynamics + metrics")
     pieces.wrap(BatchSim, "step", "dynamics: noise, copies")
     pieces.wrap(HoldTracker, "update", "hold")
-    pieces.wrap(rollout.Progress, "step", "progress hook")
     pieces.wrap(evaluate, "sample_batch", "chunk setup")
     pieces.wrap(BatchSim, "summaries", "records")
     pieces.wrap(evaluate, "episode_record", "records")

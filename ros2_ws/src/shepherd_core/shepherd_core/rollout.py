@@ -3,7 +3,8 @@
 The same selection and observation code as the herder node (``selection.herder_commands``)
 turns states into commands: one controller call per step for every herder of every
 unfinished episode. :func:`run_batch` is the one loop of every evaluation tool; what a tool
-records per step is a :class:`StepHook` (:class:`Record`, :func:`trajectory`, :class:`Progress`).
+records per step is a :class:`StepHook` (:class:`Record`, :func:`trajectory`); the evaluator's
+progress comes from its :class:`~shepherd_core.feed.Feed`.
 """
 
 from __future__ import annotations
@@ -63,34 +64,6 @@ class Record(StepHook):
         self.values.append(self.fn(sim))
 
     step = start
-
-
-class Progress(StepHook):
-    """Calls ``report(newly_finished, mean_chi)`` at the start, every ``every`` steps and at the end.
-
-    The ``newly_finished`` counts add up to the batch size.
-    """
-
-    def __init__(self, report: Callable[[int, float], None], every: int = 50) -> None:
-        self.report, self.every = report, every
-        self.steps = self.reported = 0
-
-    def _report(self, sim: BatchSim) -> None:
-        done = int(sim.done.sum())
-        self.report(done - self.reported, float(sim.chi.mean()))
-        self.reported = done
-
-    def start(self, sim: BatchSim) -> None:
-        if sim.done.any():
-            self._report(sim)
-
-    def step(self, sim: BatchSim) -> None:
-        self.steps += 1
-        if self.steps % self.every == 0:
-            self._report(sim)
-
-    def end(self, sim: BatchSim) -> None:
-        self._report(sim)
 
 
 def trajectory(b: int = 0) -> Record:
