@@ -23,6 +23,7 @@ from shepherd_core.controllers.policy import (
     load_policy,
     sha256_of,
 )
+from shepherd_core.learn.flat_params import FlatParameters
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
 from shepherd_core.learn.ppo import build_parser, main, parse_args, train
@@ -130,6 +131,45 @@ def test_encoded_rows_give_the_networks_outputs_bit_for_bit(features):
         action = torch.randn(100, 2)
         assert torch.equal(mine.log_prob(action), theirs.log_prob(action))
         assert torch.equal(agent.value_of(features_all[rows]), agent.value(obs[rows]))
+
+
+def _agent_with_gradients(seed: int) -> ActorCritic:
+    torch.manual_seed(seed)
+    agent = ActorCritic(load_params(), 2, 16, "frame")
+    obs = torch.randn(64, 6) * 40.0
+    obs[:, 4:6] += 30.0
+    dist = agent.dist(obs)
+    loss = dist.log_prob(dist.mean + 1.0).sum() + dist.mean.square().sum() * 50.0 + agent.value(obs).square().sum()
+    loss.backward()
+    return agent
+
+
+def test_flat_parameters_clip_and_adam_give_the_per_layer_bits():
+    """The trainer's flat buffers: the gradient clip and Adam on them equal clip_grad_norm_ and Adam on the
+    layers, and an Adam state saved layer by layer (an older checkpoint) resumes on the buffer."""
+    ref, mine = _agent_with_gradients(0), _agent_with_gradients(0)
+    layers_ref, layers = list(ref.parameters()), list(mine.parameters())
+    adam_ref = torch.optim.Adam(layers_ref, lr=1e-3, eps=1e-5)
+    adam_ref.step()  # one step layer by layer, saved as an older trainer's checkpoint would be
+    saved = adam_ref.state_dict()
+    for p, q in zip(layers_ref, layers):
+        q.data.copy_(p.data)
+    flat = FlatParameters([[*mine.actor.parameters(), mine.log_std], list(mine.critic.parameters())])
+    adam = torch.optim.Adam([flat.param], lr=1e-3, eps=1e-5)
+    adam.load_state_dict(flat.adam_state(saved, layers))
+    for p, q in zip(layers_ref, layers):
+        q.grad.copy_(p.grad)
+    torch.nn.utils.clip_grad_norm_([*ref.actor.parameters(), ref.log_std], 0.5)
+    torch.nn.utils.clip_grad_norm_(list(ref.critic.parameters()), 0.5)
+    flat.clip(0.5)
+    assert all(torch.equal(p.grad, q.grad) for p, q in zip(layers_ref, layers))
+    adam_ref.step()
+    adam.step()
+    assert all(torch.equal(p, q) for p, q in zip(layers_ref, layers))
+    flat.check()
+    mine.log_std.grad = torch.zeros(2)  # a gradient that left the buffer is caught
+    with pytest.raises(RuntimeError, match="left the flat buffer"):
+        flat.check()
 
 
 def test_short_training_improves_the_return(tmp_path, short_params, short_training):

@@ -21,11 +21,11 @@ from typing import Sequence
 
 import numpy as np
 import torch
-from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
+from shepherd_core.learn.flat_params import FlatParameters
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, ROLLOUTS, PPOConfig, polish_config, preset
 from shepherd_core.learn.rollout_kernel import KernelNetworks, noise_generator
@@ -90,7 +90,6 @@ def train(
     rng = np.random.default_rng(config.seed)
     noise_rng = noise_generator(config.seed)  # the kernel rollout's action noise
     agent = ActorCritic(params, config.hidden_layers, config.hidden_units, config.obs_features)
-    optimizer = torch.optim.Adam(agent.parameters(), lr=config.learning_rate, eps=1e-5, fused=config.fused_adam or None)
     ckpt_path = run_dir / "checkpoint.pt"
     num_updates = max(1, config.total_steps // config.batch_size)
     start_update, global_step, wall_before, episodes_done = 1, 0, 0.0, 0
@@ -106,7 +105,6 @@ def train(
     if resuming:
         ck = torch.load(ckpt_path, weights_only=False)
         agent.load_state_dict(ck["agent"])
-        optimizer.load_state_dict(ck["optimizer"])
         start_update, global_step, wall_before, episodes_done = (
             ck["update"] + 1,
             ck["global_step"],
@@ -128,6 +126,15 @@ def train(
         with torch.no_grad():
             agent.log_std.fill_(math.log(config.fixed_std))
         agent.log_std.requires_grad_(False)
+    # Separate networks, separate clipping: the critic's large early gradients must not shrink the
+    # actor's step through a shared norm.
+    flat = FlatParameters([[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())])
+    # torch's fused Adam rounds by tensor layout: it keeps the layers one by one (views into the buffer)
+    layers = list(agent.parameters())
+    adam_params = layers if config.fused_adam else [flat.param]
+    optimizer = torch.optim.Adam(adam_params, lr=config.learning_rate, eps=1e-5, fused=config.fused_adam or None)
+    if resuming:
+        optimizer.load_state_dict(ck["optimizer"] if config.fused_adam else flat.adam_state(ck["optimizer"], layers))
     fleet_herding = envs.herding if batch is FleetBatch else None
     write_run_config(run_dir / "config.json", config, params, training, argv, resuming, envs.tracking, fleet_herding)
     log = Logger(run_dir, resuming)
@@ -142,8 +149,6 @@ def train(
     val_buf = torch.zeros((T, B))
     ep_return = np.zeros(B)
     recent: list[tuple[float, int, bool]] = []
-    actor_params = list(agent.actor.parameters()) + ([agent.log_std] if agent.log_std.requires_grad else [])
-    critic_params = list(agent.critic.parameters())
 
     shown = Progress(str(run_dir), num_updates * config.batch_size, global_step, progress, progress_every_s)
     t0 = time.time()
@@ -219,13 +224,11 @@ def train(
                 ).mean()
                 v_loss = 0.5 * ((agent.value_of(b_features[mb]) - b_ret[mb]) ** 2).mean()
                 loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
-                optimizer.zero_grad()
+                flat.zero_grad()
                 loss.backward()
-                # Separate networks, separate clipping: the critic's large early gradients
-                # must not shrink the actor's step through a shared norm.
-                nn.utils.clip_grad_norm_(actor_params, config.max_grad_norm)
-                nn.utils.clip_grad_norm_(critic_params, config.max_grad_norm)
+                flat.clip(config.max_grad_norm)
                 optimizer.step()
+        flat.check()
 
         wall = wall_before + time.time() - t0
         window = recent[-RECENT_EPISODES:]
