@@ -18,7 +18,7 @@ setup(
         ("share/" + package_name + "/config", sorted(glob(package_name + "/config/*.yaml"))),
     ],
     python_requires=">=3.10",
-    install_requires=["numpy", "numba", "pyyaml", "gymnasium", "torch", "matplotlib", "tqdm"],
+    install_requires=["numpy", "numba", "pyyaml", "gymnasium", "pettingzoo", "torch", "matplotlib", "tqdm"],
     zip_safe=False,
     maintainer="shepherd maintainers",
     maintainer_email="shepherd@example.com",
