@@ -1,0 +1,41 @@
+"""The multi-agent env's rewards (``config/marl.yaml``), per step.
+
+Team reward of an episode (every herder alive at the step's start gets it):
+``chi_gain (chi(t + dt) - chi(t)) - time_penalty dt + goal_bonus [chi* first reached this step]``,
+0 once the episode has ended. Per-agent term: herder n adds ``- approach_gain |T*_n - H_n| / R``,
+its observed distance to its own target (0 without one), the approach term of eq. 9.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shepherd_core.marl.settings import MarlConfig
+
+
+def team_reward(
+    chi_before: np.ndarray,
+    chi_after: np.ndarray,
+    gathered_before: np.ndarray,
+    gathered_after: np.ndarray,
+    config: MarlConfig,
+    dt: float,
+) -> np.ndarray:
+    """(B,) the team reward of one step from chi and whether chi* was reached, before and after (B,).
+    Episodes that had ended before the step (chi unchanged, already gathered or capped) are given 0 by
+    the caller's ``alive`` mask."""
+    reached = np.asarray(gathered_after) & ~np.asarray(gathered_before)
+    return config.chi_gain * (chi_after - chi_before) - config.time_penalty * dt + config.goal_bonus * reached
+
+
+def herder_rewards(
+    team: np.ndarray, obs: np.ndarray, has_target: np.ndarray, config: MarlConfig, unicycle: bool
+) -> np.ndarray:
+    """(B, N) each herder's reward: the team's (B,) plus its approach term, read from its observation
+    (B, N, D) (the target offset's entries, in units of R) where it has a target (B, N)."""
+    out = np.repeat(np.asarray(team, dtype=float)[:, None], obs.shape[1], axis=1)
+    if config.approach_gain > 0:
+        at = 5 if unicycle else 3
+        offset = obs[..., at : at + 2].astype(float)
+        out -= config.approach_gain * np.where(has_target, np.hypot(offset[..., 0], offset[..., 1]), 0.0)
+    return out

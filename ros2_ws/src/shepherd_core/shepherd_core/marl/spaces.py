@@ -1,0 +1,127 @@
+"""What each herder of the multi-agent env observes and commands: the layout, the spaces, the arrays.
+
+Observation of herder n, float32, positions in units of R (``domain_radius``), goal at the origin,
+every entry clipped to +-``observation_bound``:
+
+  own      H_n / R (2), and for unicycle herders (cos yaw_n, sin yaw_n) (2)
+  target   [has T*] (1), (T*_n - H_n) / R (2): its target of the paper's selection (eq. 10, among
+           what it senses; zeros without one)
+  obstacle (P_n - H_n) / R (2): the centre of its closest obstacle (C = 0: the virtual obstacle of
+           shepherd_core.open_field), the P of the driving policy's S = [H, T*, P]
+  targets  the k_T nearest targets within xi: (T_i - H_n) / R (k_T, 2), then their mask (k_T)
+  herders  the k_H nearest other herders within xi: (H_j - H_n) / R (k_H, 2), then their mask (k_H)
+
+Nothing is shared: every entry is computed from herder n's own position and what lies within xi of
+it (the selection's competitors too). Action: holonomic herders a velocity (2,) a.u./s in
+[-v_H, v_H]^2; unicycles (v a.u./s, omega rad/s) in [-v_max, v_max] x [-omega_max, omega_max]
+(``Params.unicycle_v_max``, ``Params.policy_omega_max``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from shepherd_core.kernels.neighbours import nearest_points
+from shepherd_core.marl.settings import MarlConfig
+from shepherd_core.params import Params
+from shepherd_core.selection import observe
+from shepherd_core.sim import BatchSim
+
+
+def observation_size(config: MarlConfig, unicycle: bool) -> int:
+    """Entries of one herder's observation (see the module's layout)."""
+    return (4 if unicycle else 2) + 3 + 2 + 3 * config.observed_targets + 3 * config.observed_herders
+
+
+def observation_space(config: MarlConfig, unicycle: bool) -> spaces.Box:
+    """The Box of one herder's observation, float32, +-``observation_bound``."""
+    bound = np.float32(config.observation_bound)
+    return spaces.Box(-bound, bound, shape=(observation_size(config, unicycle),), dtype=np.float32)
+
+
+def action_space(params: Params) -> spaces.Box:
+    """The Box of one herder's command: a velocity a.u./s (holonomic) or (v a.u./s, omega rad/s) (unicycle)."""
+    if params.unicycle:
+        high = np.array([params.unicycle_v_max, params.policy_omega_max], dtype=np.float32)
+    else:
+        high = np.full(2, params.herder_speed, dtype=np.float32)
+    return spaces.Box(-high, high, dtype=np.float32)
+
+
+class Hints:
+    """The last observation's k nearest targets and herders of every herder, (B, N, k_T) and (B, N, k_H)
+    indices (-1: none): where :func:`~shepherd_core.kernels.neighbours.nearest_points` starts (speed only:
+    the result does not depend on them)."""
+
+    def __init__(self, shape: tuple[int, int], config: MarlConfig) -> None:
+        self.targets = np.full((*shape, config.observed_targets), -1, dtype=np.int64)
+        self.herders = np.full((*shape, config.observed_herders), -1, dtype=np.int64)
+
+
+def _nearest(
+    origins: np.ndarray, points: np.ndarray, hint: np.ndarray, skip_self: bool, xi: float | None, live: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(B, N, k, 2) offsets a.u. and (B, N, k) mask of the k nearest ``points`` within xi of each origin."""
+    b, n, k = hint.shape
+    rel, mask = np.zeros((b, n, k, 2)), np.zeros((b, n, k))
+    if k:
+        radius2 = 0.0 if xi is None else float(xi) * float(xi)
+        nearest_points(origins, points, skip_self, radius2, xi is not None, live, hint, rel, mask)
+    return rel, mask
+
+
+def observations(
+    sim: BatchSim,
+    config: MarlConfig,
+    sensing_radius: float | None,
+    active: np.ndarray | None,
+    live: np.ndarray | None = None,
+    hints: Hints | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every herder's observation (B, N, D) float32 and whether it has a target T* (B, N) bool.
+
+    ``sensing_radius`` xi a.u. (None: unlimited); ``active`` (B, N) the herders taking part (None:
+    all; a lost herder is no competitor in the selection); only the episodes in ``live`` (B,) bool
+    are computed (None: all; the others' rows are zeros); ``hints`` the last call's neighbours (updated)."""
+    p = sim.params
+    herders, targets = sim.herders, sim.targets
+    b, n = herders.shape[:2]
+    live = np.ones(b, dtype=bool) if live is None else np.ascontiguousarray(live, dtype=bool)
+    hints = Hints((b, n), config) if hints is None else hints
+    s, has, _ = observe(herders, targets, sim.obstacles, p, live, None, sensing_radius, active)
+    t_rel, t_mask = _nearest(herders, targets, hints.targets, False, sensing_radius, live)
+    h_rel, h_mask = _nearest(herders, herders, hints.herders, True, sensing_radius, live)
+    own = [herders]
+    if p.unicycle:
+        own += [np.cos(sim.yaw)[..., None], np.sin(sim.yaw)[..., None]]
+    target = np.where(has[..., None], s[..., 2:4] - herders, 0.0)
+    parts = (
+        *own,
+        has[..., None].astype(float),
+        target,
+        s[..., 4:6] - herders,
+        t_rel.reshape(b, n, -1),
+        t_mask,
+        h_rel.reshape(b, n, -1),
+        h_mask,
+    )
+    out = np.concatenate(parts, axis=-1)
+    out *= observation_scale(config, p)
+    out[~live] = 0.0
+    bound = config.observation_bound
+    return np.clip(out, -bound, bound).astype(np.float32), has
+
+
+def observation_scale(config: MarlConfig, params: Params) -> np.ndarray:
+    """(D,) what each raw entry is multiplied by: 1/R for positions and offsets, 1 for flags, masks
+    and the heading's (cos, sin)."""
+    own = 4 if params.unicycle else 2
+    scale = np.full(observation_size(config, params.unicycle), 1.0 / params.domain_radius)
+    scale[2:own] = 1.0
+    scale[own] = 1.0
+    k_t, k_h = config.observed_targets, config.observed_herders
+    start = own + 5 + 2 * k_t
+    scale[start : start + k_t] = 1.0
+    scale[start + k_t + 2 * k_h :] = 1.0
+    return scale
