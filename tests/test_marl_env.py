@@ -223,3 +223,26 @@ def test_aec_env_runs(recwarn):
     for agent in env.agent_iter(12):
         _, _, term, trunc, _ = env.last()
         env.step(None if term or trunc else env.action_space(agent).sample())
+
+
+@pytest.mark.parametrize("xi", [None, 25.0])
+def test_the_nearest_targets_and_herders_are_a_brute_force_ranking(params, xi):
+    config = load_marl()
+    batch = herding_v0.batch_env(5, 40, 2, params=params, sensing_radius=xi)
+    batch.reset([3, 8])
+    for a in _random_actions(np.random.default_rng(1), batch, 20):
+        batch.step(a)
+    h, t, r = batch.sim.herders, batch.sim.targets, params.domain_radius
+    k_t, k_h = config.observed_targets, config.observed_herders
+    for points, k, start, skip in ((t, k_t, 7, False), (h, k_h, 7 + 3 * k_t, True)):
+        d2 = ((points[:, None] - h[:, :, None]) ** 2).sum(-1)
+        if skip:
+            d2[:, np.arange(5), np.arange(5)] = np.inf
+        if xi is not None:
+            d2[d2 > xi * xi] = np.inf
+        order = np.argsort(d2, axis=-1, kind="stable")[..., :k]
+        valid = np.take_along_axis(d2, order, -1) < np.inf
+        rel = np.take_along_axis(points[:, None], order[..., None], 2) - h[:, :, None]
+        want = np.where(valid[..., None], rel * (1.0 / r), 0.0).astype(np.float32).reshape(2, 5, -1)
+        assert np.array_equal(batch.obs[..., start : start + 2 * k], want)
+        assert np.array_equal(batch.obs[..., start + 2 * k : start + 3 * k], valid.astype(np.float32))

@@ -1,9 +1,10 @@
-"""The k nearest points each herder senses: the multi-agent env's observation (shepherd_core.marl.spaces).
+"""The multi-agent env's observation of every herder (shepherd_core.marl.spaces), in one pass.
 
-Not physics: a read-only view of the state. Points are ranked by (squared distance, index), so
-the result is a function of the positions alone, whatever order they are visited in. The last
-step's k nearest (``hint``) are ranked first: points move little in a step, so they bound the
-k-th distance at once and the scan over the others rarely inserts (few mispredicted branches).
+Not physics: a read-only view of the state. The k nearest targets and herders each herder
+senses are ranked by (squared distance, index), so the result is a function of the positions
+alone, whatever order they are visited in. The last step's k nearest (``hint``) are ranked first:
+points move little in a step, so they bound the k-th distance at once and the scan over the
+others rarely inserts (few mispredicted branches).
 """
 
 from __future__ import annotations
@@ -39,46 +40,91 @@ def _offer(points, b, i, ox, oy, radius2, use_radius, count, k, best, which):
 
 
 @njit(cache=True, error_model="numpy")
-def nearest_points(origins, points, skip_self, radius2, use_radius, episodes, hint, rel, mask):
-    """Fill ``rel`` (B, N, k, 2) with points (B, K, 2) - origins (B, N, 2) of the k nearest points of
-    each origin, nearest first, and ``mask`` (B, N, k) with 1.0 where a slot holds one (0.0 and zeros
-    past the last); ``hint`` (B, N, k) int64 (-1: none) is read first and set to the new indices.
-    ``skip_self``: point j is origin j itself (herders among herders) and is left out. With
-    ``use_radius`` only points with squared distance <= ``radius2`` count. Only the episodes marked
-    in ``episodes`` (B,) are computed. k >= 1."""
-    nb, nn, k = rel.shape[0], rel.shape[1], rel.shape[2]
-    npts = points.shape[1]
-    best = np.empty(k)
-    which = np.empty(k, dtype=np.int64)
-    taken = np.zeros(npts, dtype=np.bool_)
+def _rank(points, b, j, ox, oy, skip_self, radius2, use_radius, hint, best, which, taken):
+    """The k nearest points of episode b to (ox, oy) into best/which (hint[b, j] first; point j left
+    out with ``skip_self``); sets hint[b, j] to them (-1 past the last) and returns how many."""
+    k, npts = hint.shape[2], points.shape[1]
+    count = 0
+    for s in range(k):
+        i = hint[b, j, s]
+        if i < 0 or i >= npts or taken[i] or (skip_self and i == j):
+            continue
+        taken[i] = True
+        count = _offer(points, b, i, ox, oy, radius2, use_radius, count, k, best, which)
+    for i in range(npts):
+        if not (taken[i] or (skip_self and i == j)):
+            count = _offer(points, b, i, ox, oy, radius2, use_radius, count, k, best, which)
+    for s in range(k):
+        i = hint[b, j, s]
+        if i >= 0 and i < npts:
+            taken[i] = False
+        hint[b, j, s] = which[s] if s < count else -1
+    return count
+
+
+@njit(cache=True, error_model="numpy")
+def _put(out, b, j, at, value, bound):
+    """out[b, j, at] = value clipped to +-bound (NaN passes, as np.clip)."""
+    out[b, j, at] = min(max(value, -bound), bound)
+
+
+@njit(cache=True, error_model="numpy")
+def _write_nearest(out, b, j, at, points, hint, count, ox, oy, inv_r, bound):
+    """Offsets (k, 2) / R of the ranked points, then their mask (k), from column ``at``; the next column."""
+    k = hint.shape[2]
+    for s in range(k):
+        if s < count:
+            i = hint[b, j, s]
+            _put(out, b, j, at + 2 * s, (points[b, i, 0] - ox) * inv_r, bound)
+            _put(out, b, j, at + 2 * s + 1, (points[b, i, 1] - oy) * inv_r, bound)
+            out[b, j, at + 2 * k + s] = 1.0
+        else:
+            out[b, j, at + 2 * s] = 0.0
+            out[b, j, at + 2 * s + 1] = 0.0
+            out[b, j, at + 2 * k + s] = 0.0
+    return at + 3 * k
+
+
+@njit(cache=True, error_model="numpy")
+def herder_observations(
+    herders, cos_yaw, sin_yaw, targets, s_obs, has, episodes, radius2, use_radius, inv_r, bound, hint_t, hint_h, out
+):
+    """Every herder's observation into ``out`` (B, N, D) float32 (layout: shepherd_core.marl.spaces).
+
+    herders (B, N, 2), targets (B, M, 2) a.u.; cos_yaw / sin_yaw (B, N) (zero-size (B, 0): holonomic
+    herders, no heading entries); s_obs (B, N, 6) = [H, T*, P] and has (B, N) of the selection;
+    ``radius2`` xi^2 with ``use_radius``; ``inv_r`` 1/R; entries clipped to +-``bound``. hint_t
+    (B, N, k_T) and hint_h (B, N, k_H): the last step's neighbours, updated. Only the episodes
+    in ``episodes`` (B,) are computed; the others' rows are zeros."""
+    nb, nn = herders.shape[0], herders.shape[1]
+    heading = cos_yaw.shape[1] > 0
+    kmax = max(hint_t.shape[2], hint_h.shape[2], 1)
+    best = np.empty(kmax)
+    which = np.empty(kmax, dtype=np.int64)
+    taken_t = np.zeros(targets.shape[1], dtype=np.bool_)
+    taken_h = np.zeros(nn, dtype=np.bool_)
     for b in prange(nb):
         if not episodes[b]:
+            out[b] = 0.0
             continue
         for j in range(nn):
-            ox, oy = origins[b, j, 0], origins[b, j, 1]
-            count = 0
-            for s in range(k):
-                i = hint[b, j, s]
-                if i < 0 or i >= npts or taken[i] or (skip_self and i == j):
-                    continue
-                taken[i] = True
-                count = _offer(points, b, i, ox, oy, radius2, use_radius, count, k, best, which)
-            for i in range(npts):
-                if not (taken[i] or (skip_self and i == j)):
-                    count = _offer(points, b, i, ox, oy, radius2, use_radius, count, k, best, which)
-            for s in range(k):
-                i = hint[b, j, s]
-                if i >= 0 and i < npts:
-                    taken[i] = False
-            for s in range(k):
-                if s < count:
-                    i = which[s]
-                    hint[b, j, s] = i
-                    rel[b, j, s, 0] = points[b, i, 0] - ox
-                    rel[b, j, s, 1] = points[b, i, 1] - oy
-                    mask[b, j, s] = 1.0
-                else:
-                    hint[b, j, s] = -1
-                    rel[b, j, s, 0] = 0.0
-                    rel[b, j, s, 1] = 0.0
-                    mask[b, j, s] = 0.0
+            ox, oy = herders[b, j, 0], herders[b, j, 1]
+            _put(out, b, j, 0, ox * inv_r, bound)
+            _put(out, b, j, 1, oy * inv_r, bound)
+            at = 2
+            if heading:
+                out[b, j, 2] = cos_yaw[b, j]
+                out[b, j, 3] = sin_yaw[b, j]
+                at = 4
+            out[b, j, at] = 1.0 if has[b, j] else 0.0
+            _put(out, b, j, at + 1, (s_obs[b, j, 2] - ox) * inv_r if has[b, j] else 0.0, bound)
+            _put(out, b, j, at + 2, (s_obs[b, j, 3] - oy) * inv_r if has[b, j] else 0.0, bound)
+            _put(out, b, j, at + 3, (s_obs[b, j, 4] - ox) * inv_r, bound)
+            _put(out, b, j, at + 4, (s_obs[b, j, 5] - oy) * inv_r, bound)
+            at += 5
+            if hint_t.shape[2] > 0:
+                count = _rank(targets, b, j, ox, oy, False, radius2, use_radius, hint_t, best, which, taken_t)
+                at = _write_nearest(out, b, j, at, targets, hint_t, count, ox, oy, inv_r, bound)
+            if hint_h.shape[2] > 0:
+                count = _rank(herders, b, j, ox, oy, True, radius2, use_radius, hint_h, best, which, taken_h)
+                at = _write_nearest(out, b, j, at, herders, hint_h, count, ox, oy, inv_r, bound)

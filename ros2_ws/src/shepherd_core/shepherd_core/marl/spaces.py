@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from shepherd_core.kernels.neighbours import nearest_points
+from shepherd_core.kernels.neighbours import herder_observations
 from shepherd_core.marl.settings import MarlConfig
 from shepherd_core.params import Params
 from shepherd_core.selection import observe
@@ -51,24 +51,12 @@ def action_space(params: Params) -> spaces.Box:
 
 class Hints:
     """The last observation's k nearest targets and herders of every herder, (B, N, k_T) and (B, N, k_H)
-    indices (-1: none): where :func:`~shepherd_core.kernels.neighbours.nearest_points` starts (speed only:
-    the result does not depend on them)."""
+    indices (-1: none): where :func:`~shepherd_core.kernels.neighbours.herder_observations` starts
+    ranking (speed only: the result does not depend on them)."""
 
     def __init__(self, shape: tuple[int, int], config: MarlConfig) -> None:
         self.targets = np.full((*shape, config.observed_targets), -1, dtype=np.int64)
         self.herders = np.full((*shape, config.observed_herders), -1, dtype=np.int64)
-
-
-def _nearest(
-    origins: np.ndarray, points: np.ndarray, hint: np.ndarray, skip_self: bool, xi: float | None, live: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """(B, N, k, 2) offsets a.u. and (B, N, k) mask of the k nearest ``points`` within xi of each origin."""
-    b, n, k = hint.shape
-    rel, mask = np.zeros((b, n, k, 2)), np.zeros((b, n, k))
-    if k:
-        radius2 = 0.0 if xi is None else float(xi) * float(xi)
-        nearest_points(origins, points, skip_self, radius2, xi is not None, live, hint, rel, mask)
-    return rel, mask
 
 
 def observations(
@@ -85,43 +73,28 @@ def observations(
     all; a lost herder is no competitor in the selection); only the episodes in ``live`` (B,) bool
     are computed (None: all; the others' rows are zeros); ``hints`` the last call's neighbours (updated)."""
     p = sim.params
-    herders, targets = sim.herders, sim.targets
+    herders = sim.herders
     b, n = herders.shape[:2]
     live = np.ones(b, dtype=bool) if live is None else np.ascontiguousarray(live, dtype=bool)
     hints = Hints((b, n), config) if hints is None else hints
-    s, has, _ = observe(herders, targets, sim.obstacles, p, live, None, sensing_radius, active)
-    t_rel, t_mask = _nearest(herders, targets, hints.targets, False, sensing_radius, live)
-    h_rel, h_mask = _nearest(herders, herders, hints.herders, True, sensing_radius, live)
-    own = [herders]
-    if p.unicycle:
-        own += [np.cos(sim.yaw)[..., None], np.sin(sim.yaw)[..., None]]
-    target = np.where(has[..., None], s[..., 2:4] - herders, 0.0)
-    parts = (
-        *own,
-        has[..., None].astype(float),
-        target,
-        s[..., 4:6] - herders,
-        t_rel.reshape(b, n, -1),
-        t_mask,
-        h_rel.reshape(b, n, -1),
-        h_mask,
+    s, has, _ = observe(herders, sim.targets, sim.obstacles, p, live, None, sensing_radius, active)
+    yaw = sim.yaw if p.unicycle else np.zeros((b, 0))
+    out = np.empty((b, n, observation_size(config, p.unicycle)), dtype=np.float32)
+    radius2 = 0.0 if sensing_radius is None else float(sensing_radius) ** 2
+    herder_observations(
+        herders,
+        np.cos(yaw),
+        np.sin(yaw),
+        sim.targets,
+        s,
+        has,
+        live,
+        radius2,
+        sensing_radius is not None,
+        1.0 / p.domain_radius,
+        float(config.observation_bound),
+        hints.targets,
+        hints.herders,
+        out,
     )
-    out = np.concatenate(parts, axis=-1)
-    out *= observation_scale(config, p)
-    out[~live] = 0.0
-    bound = config.observation_bound
-    return np.clip(out, -bound, bound).astype(np.float32), has
-
-
-def observation_scale(config: MarlConfig, params: Params) -> np.ndarray:
-    """(D,) what each raw entry is multiplied by: 1/R for positions and offsets, 1 for flags, masks
-    and the heading's (cos, sin)."""
-    own = 4 if params.unicycle else 2
-    scale = np.full(observation_size(config, params.unicycle), 1.0 / params.domain_radius)
-    scale[2:own] = 1.0
-    scale[own] = 1.0
-    k_t, k_h = config.observed_targets, config.observed_herders
-    start = own + 5 + 2 * k_t
-    scale[start : start + k_t] = 1.0
-    scale[start + k_t + 2 * k_h :] = 1.0
-    return scale
+    return out, has
