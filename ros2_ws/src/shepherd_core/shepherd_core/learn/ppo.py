@@ -21,7 +21,6 @@ from typing import Sequence
 
 import numpy as np
 import torch
-from torch import nn
 
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.fleet_env import FleetBatch
@@ -29,6 +28,7 @@ from shepherd_core.learn.advantages import explained_variance, gae, step_and_boo
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, ROLLOUTS, PPOConfig, polish_config, preset
 from shepherd_core.learn.rollout_kernel import KernelNetworks, noise_generator
+from shepherd_core.learn.update import RolloutBatch, ppo_update
 from shepherd_core.learn.progress import RECENT_EPISODES, Progress
 from shepherd_core.learn.run_files import (
     TRAIN_SCRIPT,
@@ -191,39 +191,16 @@ def train(
         with torch.no_grad():
             adv, returns = gae(rew_buf, val_buf, done_buf, value(next_obs), config.gamma, config.gae_lambda)
 
-        b_obs, b_act, b_logp = obs_buf.reshape(-1, width), act_buf.reshape(-1, 2), logp_buf.reshape(-1)
-        b_adv, b_ret, b_val = adv.reshape(-1), returns.reshape(-1), val_buf.reshape(-1)
-        b_acting = acting_buf.reshape(-1)
-        kls, clip_fracs = [], []
-        for _ in range(config.update_epochs):
-            perm = torch.randperm(config.batch_size)
-            for start in range(0, config.batch_size, config.minibatch_size):
-                mb = perm[start : start + config.minibatch_size]
-                pi = mb[b_acting[mb]]  # the policy's rows (all but a fleet's idle herders)
-                if len(pi) == 0:
-                    continue
-                dist = agent.dist(b_obs[pi])
-                logp = dist.log_prob(b_act[pi]).sum(-1)
-                entropy = dist.entropy().sum(-1).mean()
-                ratio = (logp - b_logp[pi]).exp()
-                with torch.no_grad():
-                    kls.append(((ratio - 1) - (logp - b_logp[pi])).mean().item())
-                    clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
-                mb_adv = b_adv[pi]
-                if config.norm_adv:
-                    mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
-                pg_loss = torch.max(
-                    -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
-                ).mean()
-                v_loss = 0.5 * ((agent.value(b_obs[mb]) - b_ret[mb]) ** 2).mean()
-                loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
-                optimizer.zero_grad()
-                loss.backward()
-                # Separate networks, separate clipping: the critic's large early gradients
-                # must not shrink the actor's step through a shared norm.
-                nn.utils.clip_grad_norm_(actor_params, config.max_grad_norm)
-                nn.utils.clip_grad_norm_(critic_params, config.max_grad_norm)
-                optimizer.step()
+        rollout = RolloutBatch(
+            obs_buf.reshape(-1, width),
+            act_buf.reshape(-1, 2),
+            logp_buf.reshape(-1),
+            adv.reshape(-1),
+            returns.reshape(-1),
+            acting_buf.reshape(-1),
+        )
+        b_val, b_ret = val_buf.reshape(-1), rollout.ret
+        stats = ppo_update(agent, optimizer, config, rollout, ent_coef, actor_params, critic_params)
 
         wall = wall_before + time.time() - t0
         window = recent[-RECENT_EPISODES:]
@@ -240,12 +217,12 @@ def train(
                 f"{succ:.4f}",
                 f"{ret:.3f}",
                 f"{length:.1f}",
-                f"{pg_loss.item():.5f}",
-                f"{v_loss.item():.4f}",
-                f"{entropy.item():.4f}",
-                f"{np.mean(kls):.5f}",
+                f"{stats.pg_loss:.5f}",
+                f"{stats.v_loss:.4f}",
+                f"{stats.entropy:.4f}",
+                f"{np.mean(stats.kls):.5f}",
                 f"{agent.log_std.exp().mean().item():.4f}",
-                f"{np.mean(clip_fracs):.4f}",
+                f"{np.mean(stats.clip_fracs):.4f}",
                 f"{explained_variance(b_val, b_ret):.4f}",
             ]
         )

@@ -1,0 +1,88 @@
+"""PPO's update: the clipped-surrogate epochs over one rollout's minibatches (CleanRL's loop).
+
+The trainer (:mod:`shepherd_core.learn.ppo`) and the multi-agent example (:mod:`shepherd_core.marl.ippo`)
+both call :func:`ppo_update`. Tensors are flat over the rollout's rows: ``config.batch_size`` rows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+
+from shepherd_core.learn.networks import ActorCritic
+from shepherd_core.learn.ppo_config import PPOConfig
+
+
+@dataclass(frozen=True)
+class RolloutBatch:
+    """One rollout, flat over its rows (R = ``config.batch_size``): observations (R, D), actions (R, 2)
+    in the network's units, their log-probabilities (R,), advantages and returns (R,), and ``acting``
+    (R,) bool, the rows whose action the policy chose (the others train the critic only)."""
+
+    obs: torch.Tensor
+    act: torch.Tensor
+    logp: torch.Tensor
+    adv: torch.Tensor
+    ret: torch.Tensor
+    acting: torch.Tensor
+
+
+@dataclass
+class UpdateStats:
+    """The last minibatch's policy loss, value loss and entropy, and every minibatch's approximate KL
+    and clip fraction (NaN where no minibatch had a policy row)."""
+
+    pg_loss: float = math.nan
+    v_loss: float = math.nan
+    entropy: float = math.nan
+    kls: list[float] = field(default_factory=list)
+    clip_fracs: list[float] = field(default_factory=list)
+
+
+def ppo_update(
+    agent: ActorCritic,
+    optimizer: torch.optim.Optimizer,
+    config: PPOConfig,
+    batch: RolloutBatch,
+    ent_coef: float,
+    actor_params: list[torch.nn.Parameter],
+    critic_params: list[torch.nn.Parameter],
+) -> UpdateStats:
+    """``config.update_epochs`` epochs of shuffled minibatches (``torch.randperm``) of the clipped
+    surrogate, the entropy bonus ``ent_coef`` and the value loss; the actor's and the critic's gradients
+    clipped separately to ``config.max_grad_norm``."""
+    stats = UpdateStats()
+    for _ in range(config.update_epochs):
+        perm = torch.randperm(config.batch_size)
+        for start in range(0, config.batch_size, config.minibatch_size):
+            mb = perm[start : start + config.minibatch_size]
+            pi = mb[batch.acting[mb]]  # the policy's rows (all but a fleet's idle herders)
+            if len(pi) == 0:
+                continue
+            dist = agent.dist(batch.obs[pi])
+            logp = dist.log_prob(batch.act[pi]).sum(-1)
+            entropy = dist.entropy().sum(-1).mean()
+            ratio = (logp - batch.logp[pi]).exp()
+            with torch.no_grad():
+                stats.kls.append(((ratio - 1) - (logp - batch.logp[pi])).mean().item())
+                stats.clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
+            mb_adv = batch.adv[pi]
+            if config.norm_adv:
+                mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
+            pg_loss = torch.max(
+                -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
+            ).mean()
+            v_loss = 0.5 * ((agent.value(batch.obs[mb]) - batch.ret[mb]) ** 2).mean()
+            loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
+            optimizer.zero_grad()
+            loss.backward()
+            # Separate networks, separate clipping: the critic's large early gradients
+            # must not shrink the actor's step through a shared norm.
+            nn.utils.clip_grad_norm_(actor_params, config.max_grad_norm)
+            nn.utils.clip_grad_norm_(critic_params, config.max_grad_norm)
+            optimizer.step()
+            stats.pg_loss, stats.v_loss, stats.entropy = pg_loss.item(), v_loss.item(), entropy.item()
+    return stats
