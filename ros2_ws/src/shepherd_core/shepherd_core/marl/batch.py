@@ -114,7 +114,8 @@ class HerdingBatch:
         active = self.loss.active(sim) if self.loss is not None else None
         live = ~sim.done
         self.alive = (np.ones(sim.herders.shape[:2], dtype=bool) if active is None else active) & live[:, None]
-        self.obs, self.has_target = observations(sim, self.config, self.sensing_radius, active, live, self._hints)
+        # every episode's, so that an episode's last step returns its final observation
+        self.obs, self.has_target = observations(sim, self.config, self.sensing_radius, active, None, self._hints)
 
     @property
     def size(self) -> int:
