@@ -246,3 +246,18 @@ def test_the_nearest_targets_and_herders_are_a_brute_force_ranking(params, xi):
         want = np.where(valid[..., None], rel * (1.0 / r), 0.0).astype(np.float32).reshape(2, 5, -1)
         assert np.array_equal(batch.obs[..., start : start + 2 * k], want)
         assert np.array_equal(batch.obs[..., start + 2 * k : start + 3 * k], valid.astype(np.float32))
+
+
+def test_per_agent_terms_are_eq_9s_on_the_herders_own_target(params):
+    config = load_marl(approach_gain=0.5, goal_gain=0.25)
+    batch = herding_v0.batch_env(**SMALL, params=params, config=config)
+    batch.reset([4])
+    chi = batch.sim.chi.copy()
+    result = batch.step(np.zeros((1, 3, 2)))
+    team = config.chi_gain * (batch.sim.chi - chi) - config.time_penalty * params.dt
+    r = params.domain_radius
+    h, offset = batch.obs[0, :, 0:2].astype(float), batch.obs[0, :, 3:5].astype(float)
+    target = h + offset
+    outside = np.maximum(np.hypot(*target.T) - params.goal_radius / r, 0.0)
+    want = team[0] - np.where(batch.has_target[0], 0.5 * np.hypot(*offset.T) + 0.25 * outside, 0.0)
+    assert batch.has_target[0].any() and np.allclose(result.reward[0], want, rtol=0, atol=1e-12)

@@ -21,6 +21,7 @@ from pathlib import Path
 import tables_bench
 import tables_front
 import tables_lab
+import tables_marl
 import tables_models
 import tables_paper
 import tables_study
@@ -35,6 +36,7 @@ TABLES: dict[str, Callable[[str], str]] = {
     **tables_models.TABLES,
     **tables_front.TABLES,
     **tables_lab.TABLES,
+    **tables_marl.TABLES,
     **tables_twin.TABLES,
 }
 

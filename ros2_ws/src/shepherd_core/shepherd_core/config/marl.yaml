@@ -10,9 +10,11 @@ observation_bound: 10.0   # |entries| are clipped to this (positions are in unit
 chi_gain: 10.0
 time_penalty: 1.0         # 1/s
 goal_bonus: 10.0
-# per-agent term added to each herder's reward: - approach_gain |T*_n - H_n| / R (0 for a herder without
-# a target or lost); 0 gives every herder the team reward alone
+# per-agent terms added to each herder's reward (eq. 9's, on its own target T*_n; 0 for a herder without a
+# target or lost): - approach_gain |T*_n - H_n| / R - goal_gain max(|T*_n| - rho_G, 0) / R; 0 and 0 give
+# every herder the team reward alone
 approach_gain: 0.0
+goal_gain: 0.0
 
 # step cap (truncation); 0: shepherd.yaml's episode_steps_multi
 max_steps: 0

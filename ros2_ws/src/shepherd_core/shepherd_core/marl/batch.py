@@ -140,7 +140,9 @@ class HerdingBatch:
         sim.step(commands)
         team = rewards.team_reward(chi, sim.chi, gathered, sim.metrics.gathered, self.config, self.params.dt)
         self._observe()
-        reward = rewards.herder_rewards(team, self.obs, self.has_target, self.config, self.params.unicycle) * before
+        rho = self.params.goal_radius / self.params.domain_radius
+        reward = rewards.herder_rewards(team, self.obs, self.has_target, self.config, self.params.unicycle, rho)
+        reward = reward * before
         ended = sim.done[:, None] & before
         success = sim.metrics.gathered[:, None]
         terminated = (ended & success) | (before & ~self.alive & ~ended)

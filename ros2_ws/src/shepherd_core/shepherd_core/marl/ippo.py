@@ -40,14 +40,15 @@ EVAL_SEED = 1_000_000_000  # the evaluation episodes' seeds start here (training
 
 @dataclass(frozen=True)
 class IPPOConfig:
-    """The example's run: the scenario (N, M, C), its step cap and per-agent approach gain (marl.yaml
-    keys), E episodes stepped together, PPO's settings, the evaluation's episodes and cadence."""
+    """The example's run: the scenario (N, M, C), its step cap and per-agent gains (marl.yaml keys),
+    E episodes stepped together, PPO's settings, the evaluation's episodes and cadence."""
 
     herders: int = 2
     targets: int = 5
     obstacles: int = 0
     max_steps: int = 3000  # 30 s
     approach_gain: float = 0.01
+    goal_gain: float = 0.01
     envs: int = 64
     num_steps: int = 128
     updates: int = 300
@@ -105,8 +106,8 @@ class HerderRows:
 
 
 def make_batch(cfg: IPPOConfig) -> HerdingBatch:
-    """The example's env: the packaged settings with its step cap and approach gain."""
-    config = load_marl(max_steps=cfg.max_steps, approach_gain=cfg.approach_gain)
+    """The example's env: the packaged settings with its step cap and per-agent gains."""
+    config = load_marl(max_steps=cfg.max_steps, approach_gain=cfg.approach_gain, goal_gain=cfg.goal_gain)
     return HerdingBatch(cfg.herders, cfg.targets, cfg.obstacles, config=config)
 
 

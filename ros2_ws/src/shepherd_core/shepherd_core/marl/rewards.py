@@ -2,8 +2,9 @@
 
 Team reward of an episode (every herder alive at the step's start gets it):
 ``chi_gain (chi(t + dt) - chi(t)) - time_penalty dt + goal_bonus [chi* first reached this step]``,
-0 once the episode has ended. Per-agent term: herder n adds ``- approach_gain |T*_n - H_n| / R``,
-its observed distance to its own target (0 without one), the approach term of eq. 9.
+0 once the episode has ended. Per-agent terms of herder n with a target T*_n (0 without one), eq. 9's
+on its own target: ``- approach_gain |T*_n - H_n| / R`` and ``- goal_gain max(|T*_n| - rho_G, 0) / R``,
+read from its observation.
 """
 
 from __future__ import annotations
@@ -29,13 +30,16 @@ def team_reward(
 
 
 def herder_rewards(
-    team: np.ndarray, obs: np.ndarray, has_target: np.ndarray, config: MarlConfig, unicycle: bool
+    team: np.ndarray, obs: np.ndarray, has_target: np.ndarray, config: MarlConfig, unicycle: bool, rho_over_r: float
 ) -> np.ndarray:
-    """(B, N) each herder's reward: the team's (B,) plus its approach term, read from its observation
-    (B, N, D) (the target offset's entries, in units of R) where it has a target (B, N)."""
+    """(B, N) each herder's reward: the team's (B,) plus its approach and goal terms, read from its
+    observation (B, N, D) (its position and target offset, in units of R) where it has a target (B, N)."""
     out = np.repeat(np.asarray(team, dtype=float)[:, None], obs.shape[1], axis=1)
-    if config.approach_gain > 0:
+    if config.approach_gain > 0 or config.goal_gain > 0:
         at = 5 if unicycle else 3
         offset = obs[..., at : at + 2].astype(float)
-        out -= config.approach_gain * np.where(has_target, np.hypot(offset[..., 0], offset[..., 1]), 0.0)
+        target = obs[..., 0:2].astype(float) + offset
+        outside = np.maximum(np.hypot(target[..., 0], target[..., 1]) - rho_over_r, 0.0)
+        shaping = config.approach_gain * np.hypot(offset[..., 0], offset[..., 1]) + config.goal_gain * outside
+        out -= np.where(has_target, shaping, 0.0)
     return out

@@ -16,7 +16,7 @@ DEFAULT_MARL_FILE = CONFIG_DIR / "marl.yaml"
 class MarlConfig(_Validated):
     """What each herder observes (``observed_targets`` k_T and ``observed_herders`` k_H nearest, entries
     clipped to +-``observation_bound``), the team reward's gains (``chi_gain``, ``time_penalty`` 1/s,
-    ``goal_bonus``), the per-agent approach term's gain and the step cap (``max_steps``; 0: the physics
+    ``goal_bonus``), the per-agent approach and goal terms' gains and the step cap (``max_steps``; 0: the physics
     file's ``episode_steps_multi``)."""
 
     observed_targets: int
@@ -26,6 +26,7 @@ class MarlConfig(_Validated):
     time_penalty: float
     goal_bonus: float
     approach_gain: float
+    goal_gain: float
     max_steps: int
 
     RANGES = {
@@ -36,6 +37,7 @@ class MarlConfig(_Validated):
         "time_penalty": (0.0, math.inf, True),
         "goal_bonus": (0.0, math.inf, True),
         "approach_gain": (0.0, math.inf, True),
+        "goal_gain": (0.0, math.inf, True),
         "max_steps": (0, 10**9, True),
     }
 
