@@ -55,8 +55,11 @@ def marl_rule(base: str) -> str:
     ok = sum(e["eval_success"] for e in eps)
     tg_eval = [e["eval_t_g"] for e in eps if e["eval_success"]]
     rows = [
-        ["the rule in herding_v0 (`env.rule_actions()`)", r.rate(sum(e["env_success"] for e in eps), len(eps)),
-         f"{rec['t_g_mean_s']:.2f}"],
+        [
+            "the rule in herding_v0 (`env.rule_actions()`)",
+            r.rate(sum(e["env_success"] for e in eps), len(eps)),
+            f"{rec['t_g_mean_s']:.2f}",
+        ],
         ["the evaluator (`evaluate.run_chunk`)", r.rate(ok, len(eps)), f"{sum(tg_eval) / len(tg_eval):.2f}"],
     ]
     same = "identical, seed by seed" if rec["identical"] else "NOT identical"
