@@ -9,7 +9,8 @@ action spaces before the timing, so the figure is env.step alone) and of the bat
 
 Usage (repository root, after source scripts/env.sh):
   nice -n 5 python bench/marl_throughput.py [--repeats 5] [--seconds 2] [--batch 256] [--seeds 20]
-      [--out results/marl_throughput.json]
+      [--out results/marl.json]
+Writes the section "throughput" of OUT (its other sections kept; default runs/marl.json).
 """
 
 from __future__ import annotations
@@ -26,12 +27,13 @@ import numpy as np
 
 from shepherd_core import registry
 from shepherd_core.evaluation.evaluate import EvalConfig, run_chunk
-from shepherd_core.evaluation.record_files import write_json
+from shepherd_core.evaluation.record_files import write_section
 from shepherd_core.machine import machine_info
 from shepherd_core.marl import herding_v0
 from shepherd_core.params import load_params
 
 SCENARIO = (10, 100, 3)
+SECTION = "throughput"  # this tool's section of the record (python -m shepherd_core.marl.ippo writes "ippo")
 POOL = 64  # distinct random action sets, cycled
 
 
@@ -113,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=2.0)
     parser.add_argument("--batch", type=int, default=256)
     parser.add_argument("--seeds", type=int, default=20)
-    parser.add_argument("--out", type=Path, default=Path("runs/marl_throughput.json"))
+    parser.add_argument("--out", type=Path, default=Path("runs/marl.json"))
     args = parser.parse_args(argv)
     if min(args.repeats, args.batch, args.seeds) < 1 or not args.seconds > 0:
         print("marl_throughput: error: --repeats, --batch, --seeds must be >= 1 and --seconds > 0", file=sys.stderr)
@@ -137,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "rule_vs_evaluator": rule,
     }
-    write_json(args.out, report)
+    write_section(args.out, SECTION, report)
     print(
         f"single {report['single']['steps_per_s_median']:.0f} env steps/s, batched B={args.batch} "
         f"{report['batched']['steps_per_s_median']:.0f} env steps/s; rule = evaluator on {args.seeds} seeds: "

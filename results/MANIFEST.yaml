@@ -391,3 +391,11 @@
     - results/training/fast_amd_s3/progress.csv
     - results/training/fast_amd_s3/time_to_99.json
   backs: docs/training.md (the fast and quick presets)
+
+- id: bench_marl
+  kind: benchmark
+  command: >-
+    nice -n 5 python bench/marl_throughput.py --out results/marl.json &&
+    nice -n 5 python -m shepherd_core.marl.ippo --out results/marl.json
+  files: [results/marl.json]
+  backs: docs/marl.md (throughput of herding_v0; the rule as a PettingZoo policy against the evaluator; the example learner's curve against the rule)

@@ -7,10 +7,13 @@ from shepherd_core.marl import ippo
 
 
 def test_a_short_run_writes_the_curve_and_the_rules_reference(tmp_path):
-    out = tmp_path / "ippo.json"
+    out = tmp_path / "marl.json"
+    out.write_text(json.dumps({"throughput": {"kept": True}}))
     argv = ["--envs", "4", "--num-steps", "16", "--updates", "2", "--eval-every", "1", "--eval-episodes", "2"]
     assert ippo.main([*argv, "--max-steps", "200", "--num-minibatches", "2", "--out", str(out)]) == 0
-    report = json.loads(out.read_text())
+    record = json.loads(out.read_text())
+    assert record["throughput"] == {"kept": True}  # the other tool's section stays
+    report = record["ippo"]
     assert [p["update"] for p in report["curve"]] == [1, 2]
     assert report["curve"][-1]["env_steps"] == 2 * 16 * 4
     assert 0.0 <= report["rule"]["success"] <= 1.0 and report["config"]["herders"] == 2

@@ -10,8 +10,7 @@ import records as r
 from tables_bench import cpu
 from tables_paper import sources
 
-THROUGHPUT = "results/marl_throughput.json"
-IPPO = "results/marl_ippo.json"
+RECORD = "results/marl.json"  # sections "throughput" (bench/marl_throughput.py) and "ippo" (marl.ippo)
 
 
 def _met(value: float, target: float) -> str:
@@ -20,7 +19,7 @@ def _met(value: float, target: float) -> str:
 
 def marl_throughput(base: str) -> str:
     """Env steps/s of one ParallelEnv and of the batched interface (bench/marl_throughput.py)."""
-    rec = r.json_file(THROUGHPUT)
+    rec = r.json_file(RECORD)["throughput"]
     sc = rec["scenario"]
     scenario = f"{sc['herders']}H-{sc['targets']}T C={sc['obstacles']}"
     single, batched = rec["single"], rec["batched"]
@@ -43,14 +42,14 @@ def marl_throughput(base: str) -> str:
     head = ["what", "anchor", "env steps/s (median)", "target", "met"]
     note = (
         f"\nMachine: {cpu(rec)}; medians of {rec['repeats']} runs of {rec['seconds']:g} s. "
-        f"Command: `{rec['command']}`. {sources(base, THROUGHPUT)}"
+        f"Command: `{rec['command']}`. {sources(base, RECORD)}"
     )
     return r.table(head, rows, ["---", "---", "---:", "---:", "---"]) + "\n" + note
 
 
 def marl_rule(base: str) -> str:
     """The committed rule as a PettingZoo policy against the evaluator on the same seeds."""
-    rec = r.json_file(THROUGHPUT)["rule_vs_evaluator"]
+    rec = r.json_file(RECORD)["throughput"]["rule_vs_evaluator"]
     eps = rec["episodes"]
     ok = sum(e["eval_success"] for e in eps)
     tg_eval = [e["eval_t_g"] for e in eps if e["eval_success"]]
@@ -63,7 +62,7 @@ def marl_rule(base: str) -> str:
         ["the evaluator (`evaluate.run_chunk`)", r.rate(ok, len(eps)), f"{sum(tg_eval) / len(tg_eval):.2f}"],
     ]
     same = "identical, seed by seed" if rec["identical"] else "NOT identical"
-    note = f"\nSeeds {rec['seeds'][0]}..{rec['seeds'][1]}: success and t_g {same}. {sources(base, THROUGHPUT)}"
+    note = f"\nSeeds {rec['seeds'][0]}..{rec['seeds'][1]}: success and t_g {same}. {sources(base, RECORD)}"
     return r.table(["policy", "success", "mean t_g (s)"], rows, ["---", "---:", "---:"]) + "\n" + note
 
 
@@ -73,7 +72,7 @@ def _cell(value: Any, fmt: str) -> str:
 
 def marl_ippo(base: str) -> str:
     """The example learner's evaluations against the rule's, on the same seeds and step cap."""
-    rec = r.json_file(IPPO)
+    rec = r.json_file(RECORD)["ippo"]
     cfg, rule = rec["config"], rec["rule"]
     rows = [
         [
@@ -100,7 +99,7 @@ def marl_ippo(base: str) -> str:
     note = (
         f"\n{cfg['herders']}H-{cfg['targets']}T C={cfg['obstacles']}, {cfg['eval_episodes']} evaluation episodes "
         f"of at most {cfg['max_steps']} steps; machine: {cpu(rec)}. Command: `{rec['command']}`. "
-        f"{sources(base, IPPO)}"
+        f"{sources(base, RECORD)}"
     )
     return r.table(head, rows, ["---:"] * 6) + "\n" + note
 

@@ -62,3 +62,13 @@ def write_json(path: Path | str, obj: Any, indent: int | None = 1) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(gzip.compress(text, compresslevel=9, mtime=0) if path.name.endswith(GZ) else text)
     return path
+
+
+def write_section(path: Path | str, key: str, obj: Any) -> Path:
+    """Write ``obj`` as the section ``key`` of the JSON record ``path``, keeping its other sections (a record
+    that several commands fill, one section each)."""
+    path = Path(path)
+    doc = read_json(path) if path.exists() else {}
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path} holds no sections (a JSON object), so it cannot take {key!r}")
+    return write_json(path, {**doc, key: obj})

@@ -188,12 +188,19 @@ def warm() -> list[str]:
     from shepherd_core.kernels import noise
 
     noise.layout_ok()  # compiles fill_normals on its check
+    from shepherd_core.kernels.neighbours import herder_observations  # the multi-agent env's observation
+
+    hint_t, hint_h = np.full((b, n, 2), -1, dtype=np.int64), np.full((b, n, 1), -1, dtype=np.int64)
+    out = np.empty((b, n, 2 + 5 + 3 * 2 + 3 * 1), dtype=np.float32)
+    no_yaw = np.zeros((b, 0))
+    herder_observations(h, no_yaw, no_yaw, t, np.zeros((b, n, 6)), act, ep, 0.0, False, 0.02, 10.0, hint_t, hint_h, out)
     return [
         *(name for name in __all__ if name not in ("warm", "follow_idle")),
         *(f"idle rule {r}" for r in rules),
         *(f"collision guard {g}" for g in guards),
         "policy_actions",
         "fill_normals",
+        "herder_observations",
     ]
 
 

@@ -8,7 +8,7 @@ the actor-critic (:class:`~shepherd_core.learn.networks.ActorCritic` with plain 
 Every ``--eval-every`` updates the mean action is evaluated on the seeds ``EVAL_SEED`` + 0..E-1, where
 the committed rule (:mod:`shepherd_core.marl.rule`) is run too, as the reference line.
 
-    python -m shepherd_core.marl.ippo --out results/marl_ippo.json   # docs/marl.md, the example
+    python -m shepherd_core.marl.ippo --out results/marl.json   # docs/marl.md: the section "ippo" of OUT
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
-from shepherd_core.evaluation.record_files import write_json
+from shepherd_core.evaluation.record_files import write_section
 from shepherd_core.learn.advantages import gae, step_and_bootstrap
 from shepherd_core.learn.networks import ActorCritic, mlp
 from shepherd_core.learn.ppo_config import PPOConfig
@@ -51,7 +51,7 @@ class IPPOConfig:
     goal_gain: float = 0.01
     envs: int = 64
     num_steps: int = 128
-    updates: int = 300
+    updates: int = 600
     update_epochs: int = 4
     num_minibatches: int = 8
     learning_rate: float = 3e-4
@@ -60,7 +60,7 @@ class IPPOConfig:
     ent_coef: float = 0.0
     hidden_units: int = 64
     hidden_layers: int = 2
-    eval_every: int = 50
+    eval_every: int = 100
     eval_episodes: int = 50
     seed: int = 0
 
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m shepherd_core.marl.ippo", description=__doc__.splitlines()[0])
     for f in dataclasses.fields(IPPOConfig):
         parser.add_argument("--" + f.name.replace("_", "-"), type=type(f.default), default=f.default)
-    parser.add_argument("--out", type=Path, default=Path("runs/marl_ippo.json"))
+    parser.add_argument("--out", type=Path, default=Path("runs/marl.json"))
     args = parser.parse_args(argv)
     cfg = IPPOConfig(**{f.name: getattr(args, f.name) for f in dataclasses.fields(IPPOConfig)})
     if cfg.updates < 1 or cfg.eval_every < 1 or cfg.eval_episodes < 1 or cfg.envs < 1:
@@ -222,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"ippo: error: {exc}", file=sys.stderr)
         return 2
-    write_json(args.out, {**report, "config": dataclasses.asdict(cfg), **result})
+    write_section(args.out, "ippo", {**report, "config": dataclasses.asdict(cfg), **result})
     print(f"rule: success {result['rule']['success']:.2f}; wrote {args.out}")
     return 0
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from shepherd_core.marl.batch import HerdingBatch
@@ -45,13 +46,16 @@ class HerdingParallelEnv(ParallelEnv):
         self._next_seed: int | None = None
         self.seed: int | None = None
 
-    def observation_space(self, agent: str):
+    def observation_space(self, agent: str) -> spaces.Box:
+        """The agent's observation Box (its own object, the same at every call)."""
         return self._observation_spaces[agent]
 
-    def action_space(self, agent: str):
+    def action_space(self, agent: str) -> spaces.Box:
+        """The agent's action Box (its own object and random generator, the same at every call)."""
         return self._action_spaces[agent]
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        """Start the evaluator's episode of ``seed`` (None: the seed after the last one); ``options`` unused."""
         if seed is not None:
             self.batch.reset([int(seed)])
             self.seed = int(seed)
@@ -123,8 +127,6 @@ class HerdingParallelEnv(ParallelEnv):
         pass
 
 
-def _copy(space):
+def _copy(space: spaces.Box) -> spaces.Box:
     """An independent copy of a Box (its own random generator, for per-agent seeding)."""
-    from gymnasium import spaces
-
     return spaces.Box(space.low, space.high, dtype=space.dtype)
