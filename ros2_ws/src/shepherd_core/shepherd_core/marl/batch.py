@@ -16,7 +16,7 @@ from typing import NamedTuple, Sequence
 import numpy as np
 
 from shepherd_core.hold import hold_steps_of
-from shepherd_core.marl import rewards
+from shepherd_core.marl.rewards import herder_rewards, team_reward
 from shepherd_core.marl.rule import RuleState
 from shepherd_core.marl.settings import MarlConfig, load_marl
 from shepherd_core.marl.spaces import Hints, action_space, observation_space, observations
@@ -138,10 +138,10 @@ class HerdingBatch:
         before = self.alive
         chi, gathered = sim.chi.copy(), sim.metrics.gathered.copy()
         sim.step(commands)
-        team = rewards.team_reward(chi, sim.chi, gathered, sim.metrics.gathered, self.config, self.params.dt)
+        team = team_reward(chi, sim.chi, gathered, sim.metrics.gathered, self.config, self.params.dt)
         self._observe()
         rho = self.params.goal_radius / self.params.domain_radius
-        reward = rewards.herder_rewards(team, self.obs, self.has_target, self.config, self.params.unicycle, rho)
+        reward = herder_rewards(team, self.obs, self.has_target, self.config, self.params.unicycle, rho)
         reward = reward * before
         ended = sim.done[:, None] & before
         success = sim.metrics.gathered[:, None]
