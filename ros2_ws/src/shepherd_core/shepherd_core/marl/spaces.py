@@ -3,7 +3,7 @@
 Observation of herder n, float32, positions in units of R (``domain_radius``), goal at the origin,
 every entry clipped to +-``observation_bound``:
 
-  own      H_n / R (2), and for unicycle herders (cos yaw_n, sin yaw_n) (2)
+  own      H_n / R (2), and for unicycle herders (cos yaw_n, sin yaw_n) (2) (glibc's: portable_math)
   target   [has T*] (1), (T*_n - H_n) / R (2): its target of the paper's selection (eq. 10, among
            what it senses; zeros without one)
   obstacle (P_n - H_n) / R (2): the centre of its closest obstacle (C = 0: the virtual obstacle of
@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
+from shepherd_core import portable_math as pm
 from shepherd_core.kernels.neighbours import herder_observations
 from shepherd_core.marl.settings import MarlConfig
 from shepherd_core.params import Params
@@ -83,8 +84,8 @@ def observations(
     radius2 = 0.0 if sensing_radius is None else float(sensing_radius) ** 2
     herder_observations(
         herders,
-        np.cos(yaw),
-        np.sin(yaw),
+        np.ascontiguousarray(pm.cos(yaw), dtype=float),
+        np.ascontiguousarray(pm.sin(yaw), dtype=float),
         sim.targets,
         s,
         has,
