@@ -1,7 +1,8 @@
 """PPO's update: the clipped-surrogate epochs over one rollout's minibatches (CleanRL's loop).
 
-The trainer (:mod:`shepherd_core.learn.ppo`) calls :func:`ppo_update` once per rollout. Tensors are flat
-over the rollout's rows: ``config.batch_size`` rows.
+The trainer (:mod:`shepherd_core.learn.ppo`) and the multi-agent example (:mod:`shepherd_core.marl.ippo`)
+both call :func:`ppo_update`, once per rollout. Tensors are flat over the rollout's rows: ``config.batch_size``
+rows.
 """
 
 from __future__ import annotations
