@@ -226,7 +226,7 @@ def run_batch(
     hook.start(sim)
     while True:
         if feed is not None:
-            _fresh_slots(feed.swap(sim), sim, memory, direction, herding, sensing_radius)
+            fresh_slots(feed.swap(sim), sim, memory, direction, herding, sensing_radius)
         episodes = ~sim.done
         if not episodes.any():
             break
@@ -255,7 +255,7 @@ def run_batch(
     return sim.summaries() if feed is None else feed.records
 
 
-def _fresh_slots(
+def fresh_slots(
     rows: np.ndarray,
     sim: BatchSim,
     memory: Any,

@@ -19,7 +19,7 @@ import numpy as np
 from shepherd_core import registry
 from shepherd_core.params import HerdingConfig, Params, TrackingConfig
 from shepherd_core.paths import default_model_path
-from shepherd_core.rollout import HerderLoss, _fresh_slots, closed_loop_commands
+from shepherd_core.rollout import HerderLoss, fresh_slots, closed_loop_commands
 from shepherd_core.selection import Controller
 from shepherd_core.sim import BatchSim
 from shepherd_core.unicycle import command_limit
@@ -52,7 +52,7 @@ class RuleState:
     def load(self, rows: np.ndarray, sim: BatchSim) -> None:
         """Fresh state for the episodes just started in ``rows`` (K,)."""
         rows = np.asarray(rows, dtype=np.int64)
-        _fresh_slots(rows, sim, self.memory, self.direction, self.herding, self.sensing_radius)
+        fresh_slots(rows, sim, self.memory, self.direction, self.herding, self.sensing_radius)
 
     def commands(self, sim: BatchSim, loss: HerderLoss | None) -> np.ndarray:
         """Every herder's command (B, N, 2) in the state of ``sim`` (a.u./s, or (v, omega) for unicycles);
