@@ -15,7 +15,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- PyTorch (pinned torch==2.13.0, CPU build) Gymnasium and PettingZoo come from requirements.txt. -->
+  <!-- PyTorch (pinned torch==2.13.0, CPU build), Gymnasium and PettingZoo come from requirements.txt. -->
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-gymnasium-pip</exec_depend>
