@@ -305,7 +305,9 @@ def test_stale_herder_inactive_and_stale_target_keeps_its_last_position(loop):
     # ... and is target_active false (its driver commands zero); every state carries the layout's
     # target ids and the poses' headings
     assert not any(s.target_active[STOPPED_TARGET] for s in states if s.stamp_ns > stamp + (STALE_S + 0.15) * 1e9)
-    assert all(s.target_active[STOPPED_TARGET] for s in states if s.stamp_ns < stamp)
+    # (from step 50 on, as for the herders: on a starved host the simulated capture's first poses can pause
+    # for more than stale_after_s, and the bridge rightly marks everyone stale until they resume)
+    assert all(s.target_active[STOPPED_TARGET] for s in states if s.stamp_ns < stamp and s.step > 50)
     assert all(np.array_equal(s.ids_of_targets(), loop.layout.target_ids) for s in states)
     assert all(s.target_yaw is not None and s.target_yaw.shape == (M,) for s in states)
     bridge = loop.json("bridge.json")
