@@ -25,11 +25,10 @@ import torch
 from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
-from shepherd_core.learn.flat_params import FlatParameters
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, ROLLOUTS, PPOConfig, polish_config, preset
 from shepherd_core.learn.rollout_kernel import KernelNetworks, noise_generator
-from shepherd_core.learn.update import RolloutBatch, ppo_update
+from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
 from shepherd_core.learn.progress import RECENT_EPISODES, Progress
 from shepherd_core.learn.run_files import (
     TRAIN_SCRIPT,
@@ -127,15 +126,10 @@ def train(
         with torch.no_grad():
             agent.log_std.fill_(math.log(config.fixed_std))
         agent.log_std.requires_grad_(False)
-    # Separate networks, separate clipping: the critic's large early gradients must not shrink the
-    # actor's step through a shared norm.
-    flat = FlatParameters([[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())])
-    # torch's fused Adam rounds by tensor layout: it keeps the layers one by one (views into the buffer)
-    layers = list(agent.parameters())
-    adam_params = layers if config.fused_adam else [flat.param]
-    optimizer = torch.optim.Adam(adam_params, lr=config.learning_rate, eps=1e-5, fused=config.fused_adam or None)
+    flat, optimizer = agent_optimizer(agent, config.learning_rate, config.fused_adam)
     if resuming:
-        optimizer.load_state_dict(ck["optimizer"] if config.fused_adam else flat.adam_state(ck["optimizer"], layers))
+        saved = ck["optimizer"]
+        optimizer.load_state_dict(saved if config.fused_adam else flat.adam_state(saved, list(agent.parameters())))
     fleet_herding = envs.herding if batch is FleetBatch else None
     write_run_config(run_dir / "config.json", config, params, training, argv, resuming, envs.tracking, fleet_herding)
     log = Logger(run_dir, resuming)

@@ -43,6 +43,18 @@ class UpdateStats:
     clip_fracs: list[float] = field(default_factory=list)
 
 
+def agent_optimizer(
+    agent: ActorCritic, learning_rate: float, fused: bool = False
+) -> tuple[FlatParameters, torch.optim.Adam]:
+    """The agent's flat buffers (groups actor with its log-std, and critic: clipped separately, so the
+    critic's large early gradients do not shrink the actor's step through a shared norm) and its Adam:
+    on the buffer, or with ``fused`` (torch's fused Adam rounds by tensor layout) on the layers one by
+    one, views into the buffer."""
+    flat = FlatParameters([[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())])
+    params = list(agent.parameters()) if fused else [flat.param]
+    return flat, torch.optim.Adam(params, lr=learning_rate, eps=1e-5, fused=fused or None)
+
+
 def ppo_update(
     agent: ActorCritic,
     optimizer: torch.optim.Optimizer,
@@ -53,9 +65,8 @@ def ppo_update(
 ) -> UpdateStats:
     """``config.update_epochs`` epochs of shuffled minibatches (``torch.randperm``) of the clipped
     surrogate, the entropy bonus ``ent_coef`` and the value loss. ``flat`` holds the agent's parameters
-    and gradients (:class:`FlatParameters`, groups actor and critic): the two networks' gradients are
-    clipped separately to ``config.max_grad_norm``, so the critic's large early gradients do not
-    shrink the actor's step through a shared norm."""
+    and gradients (:func:`agent_optimizer`): the two networks' gradients are clipped separately to
+    ``config.max_grad_norm``."""
     stats = UpdateStats()
     last = None
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout

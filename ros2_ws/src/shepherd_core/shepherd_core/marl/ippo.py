@@ -29,8 +29,7 @@ from shepherd_core.evaluation.record_files import write_section
 from shepherd_core.learn.advantages import gae, step_and_bootstrap
 from shepherd_core.learn.networks import ActorCritic, mlp
 from shepherd_core.learn.ppo_config import PPOConfig
-from shepherd_core.learn.flat_params import FlatParameters
-from shepherd_core.learn.update import RolloutBatch, ppo_update
+from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
 from shepherd_core.machine import machine_info
 from shepherd_core.marl.batch import HerdingBatch
 from shepherd_core.marl.settings import load_marl
@@ -150,8 +149,7 @@ def train(cfg: IPPOConfig, progress: Callable[[dict], None] | None = None) -> di
         raise ValueError("the example drives holonomic herders (herder_model: holonomic)")
     rows, width, n = HerderRows(batch), batch.observation_space.shape[0], cfg.herders
     agent = SharedAgent(batch.params, width, cfg.hidden_units, cfg.hidden_layers)
-    flat = FlatParameters([[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())])
-    optimizer = torch.optim.Adam([flat.param], lr=cfg.learning_rate, eps=1e-5)
+    flat, optimizer = agent_optimizer(agent, cfg.learning_rate)
     eval_seeds = [EVAL_SEED + i for i in range(cfg.eval_episodes)]
     rule = run_episodes(make_batch(cfg), eval_seeds, lambda b: b.rule_actions())
     next_seed = cfg.seed * 10**6
