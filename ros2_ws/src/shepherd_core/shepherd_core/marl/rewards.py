@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from shepherd_core.marl.settings import MarlConfig
+from shepherd_core.marl.spaces import target_offset_at
 
 
 def team_reward(
@@ -36,7 +37,7 @@ def herder_rewards(
     observation (B, N, D) (its position and target offset, in units of R) where it has a target (B, N)."""
     out = np.repeat(np.asarray(team, dtype=float)[:, None], obs.shape[1], axis=1)
     if config.approach_gain > 0 or config.goal_gain > 0:
-        at = 5 if unicycle else 3
+        at = target_offset_at(unicycle)
         offset = obs[..., at : at + 2].astype(float)
         target = obs[..., 0:2].astype(float) + offset
         outside = np.maximum(np.hypot(target[..., 0], target[..., 1]) - rho_over_r, 0.0)

@@ -30,6 +30,11 @@ from shepherd_core.selection import observe
 from shepherd_core.sim import BatchSim
 
 
+def target_offset_at(unicycle: bool) -> int:
+    """Where (T*_n - H_n) / R starts in the observation: after the own entries and the has-T* flag."""
+    return (4 if unicycle else 2) + 1
+
+
 def observation_size(config: MarlConfig, unicycle: bool) -> int:
     """Entries of one herder's observation (see the module's layout)."""
     return (4 if unicycle else 2) + 3 + 2 + 3 * config.observed_targets + 3 * config.observed_herders
