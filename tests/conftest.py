@@ -24,6 +24,7 @@ import os
 import re
 import pathlib
 import sys
+import tempfile
 
 import pytest
 
@@ -48,6 +49,7 @@ DDS_ENV = {
 }
 
 _session_domain = contextlib.ExitStack()
+_session_cache = contextlib.ExitStack()
 
 
 def ros_available() -> bool:
@@ -63,6 +65,12 @@ def ros_available() -> bool:
 
 
 def pytest_configure(config):
+    # the policy loader's cache of packed weights (controllers/policy_cache.py): one per test session,
+    # inherited by the nodes and tools the tests start, never the user's
+    if "SHEPHERD_CACHE_DIR" not in os.environ:
+        os.environ["SHEPHERD_CACHE_DIR"] = _session_cache.enter_context(
+            tempfile.TemporaryDirectory(prefix="shepherd-test-cache-")
+        )
     if not ros_available():
         if "not ros" not in (config.option.markexpr or ""):
             pytest.exit(
@@ -89,6 +97,7 @@ def pytest_ignore_collect(collection_path, config):
 
 def pytest_unconfigure(config):
     _session_domain.close()
+    _session_cache.close()
 
 
 @pytest.fixture

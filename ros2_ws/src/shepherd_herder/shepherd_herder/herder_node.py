@@ -220,8 +220,9 @@ def make_controller(kind: str, model_path: str, params, limit: str = "box"):
     command limited by ``limit`` (box or disc, :func:`shepherd_core.unicycle.command_limit`), and
     a description for the log. NodeConfigError (one line) for an unknown name or a bad model.
 
-    Factories import what they need (torch only for the policy, to read its weights), so a
-    vortex herder and a bad-parameter error do not pay torch's import time.
+    Factories import what they need (torch only for a policy file not read before on this machine:
+    controllers/policy_cache.py), so a vortex herder, a known policy and a bad-parameter error do not
+    pay torch's import time.
     """
     if kind not in registry.CONTROLLERS:
         raise NodeConfigError(f"parameter 'controller' must be one of {', '.join(registry.CONTROLLERS)}, got {kind!r}")

@@ -8,79 +8,36 @@ was made and its sha256; :func:`load_policy` refuses a file whose hash or shapes
 
 The file is the exchange format only: the loader reads its weights into the project's own
 inference kernel (:mod:`~shepherd_core.controllers.policy_kernel`), whose actions are the same
-bits on every x86-64 CPU, and checks the kernel against the module on a probe set.
+bits on every x86-64 CPU, and checks the kernel against the module on a probe set. It then keeps
+the packed weights under the file's sha256 (:mod:`~shepherd_core.controllers.policy_cache`), so
+a later load of the same file imports no torch. The torch side (``DeterministicActor``,
+``export_policy``) lives in :mod:`~shepherd_core.controllers.policy_module`; its names are
+importable from here too.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
-from torch import nn
 
+from shepherd_core.controllers import policy_cache
+from shepherd_core.controllers.policy_files import PolicyError, sha256_of, sidecar_path
 from shepherd_core.controllers.policy_kernel import NetworkWeights, network_weights, run_kernel
 from shepherd_core.network import Architecture
-from shepherd_core.registry import ControllerError
+
+_TORCH_SIDE = ("DeterministicActor", "export_policy")
 
 
-class PolicyError(ControllerError):
-    """The policy file is missing, corrupt or does not match its sidecar (one-line message)."""
+def __getattr__(name: str) -> Any:
+    """The torch side's names (:mod:`.policy_module`), imported on first use."""
+    if name in _TORCH_SIDE:
+        from shepherd_core.controllers import policy_module
 
-
-class DeterministicActor(nn.Module):
-    """clip(actor(S), -1, 1) * action_scale: the Gaussian mean, std = 0.
-
-    The trainer's actor carries its own fixed observation features, so S goes in raw.
-    """
-
-    def __init__(self, actor: nn.Module, action_scale: float) -> None:
-        super().__init__()
-        self.actor = actor
-        self.action_scale = action_scale
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.clamp(self.actor(obs), -1.0, 1.0) * self.action_scale
-
-
-def sha256_of(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
-
-
-def sidecar_path(model_path: Path) -> Path:
-    return Path(model_path).with_suffix(".json")
-
-
-def export_policy(actor: nn.Module, action_scale: float, model_path: Path, metadata: dict[str, Any]) -> dict[str, Any]:
-    """Script ``actor`` into ``model_path`` and write its sidecar; returns the sidecar dict."""
-    import copy
-    import warnings
-
-    model_path = Path(model_path)
-    model_path.parent.mkdir(parents=True, exist_ok=True)
-    module = DeterministicActor(copy.deepcopy(actor).cpu().eval(), float(action_scale))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # torch 2.13 deprecates jit.script but saves/loads fine
-        scripted = torch.jit.script(module)
-        scripted.save(str(model_path))
-    features = getattr(module.actor, "features", None)
-    sidecar = {
-        **metadata,
-        "file": model_path.name,
-        "sha256": sha256_of(model_path),
-        "input_shape": [-1, 8 if bool(getattr(features, "heading", False)) else 6],
-        "output_shape": [-1, 2],
-        "action_scale": action_scale,
-    }
-    sidecar_path(model_path).write_text(json.dumps(sidecar, indent=2) + "\n")
-    return sidecar
+        return getattr(policy_module, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 PROBE_ROWS = 4096
@@ -108,7 +65,8 @@ class Policy:
 
     The actions come from the project's own kernel (:mod:`~shepherd_core.controllers.policy_kernel`)
     on the module's weights, the same bits on every x86-64 CPU and for every batch size;
-    ``module`` is the torch module they were read from (kept as the reference, never called here).
+    ``module`` is the torch module they were read from (the reference, never called for actions),
+    read from ``path`` on first use when the weights came from :mod:`.policy_cache`.
     ``command_limit``: ``box`` (each axis clipped to v_H, as trained and exported) or ``disc`` (the
     norm limited to v_H, the network's direction kept: for unicycle herders, see
     :class:`~shepherd_core.params.TrackingConfig`).
@@ -117,7 +75,7 @@ class Policy:
     def __init__(
         self,
         net: NetworkWeights,
-        module: torch.nn.Module,
+        module: Any,
         sidecar: dict[str, Any],
         path: Path,
         command_limit: str = "box",
@@ -125,10 +83,19 @@ class Policy:
         if command_limit not in ("box", "disc"):
             raise PolicyError(f"unknown command limit {command_limit!r}: use 'box' or 'disc'")
         self.net = net
-        self.module = module
+        self._module = module
         self.sidecar = sidecar
         self.path = path
         self.command_limit = command_limit
+
+    @property
+    def module(self) -> Any:
+        """The TorchScript module (torch.nn.Module) of the weights, read from :attr:`path` if not yet read."""
+        if self._module is None:
+            from shepherd_core.controllers.policy_module import load_module
+
+            self._module = load_module(self.path, self.inputs)
+        return self._module
 
     @property
     def inputs(self) -> int:
@@ -137,7 +104,7 @@ class Policy:
 
     def with_command_limit(self, command_limit: str) -> "Policy":
         """The same network with ``command_limit`` (the weights are shared, not copied)."""
-        return Policy(self.net, self.module, self.sidecar, self.path, command_limit)
+        return Policy(self.net, self._module, self.sidecar, self.path, command_limit)
 
     @property
     def sha256(self) -> str:
@@ -148,18 +115,32 @@ class Policy:
 
     def torch_actions(self, obs: np.ndarray) -> np.ndarray:
         """The torch module's actions (K, 2) on obs (K, 6): the reference, CPU-dependent in the last bits."""
-        with torch.no_grad():
-            return self.module(torch.from_numpy(np.asarray(obs, dtype=np.float32))).numpy().astype(np.float64)
+        from shepherd_core.controllers.policy_module import module_actions
+
+        return module_actions(self.module, obs)
 
     def probe_error(self, rows: int = PROBE_ROWS) -> tuple[float, float]:
         """(max |kernel - torch| in a.u./s, the limit PROBE_TOLERANCE allows) over the probe set."""
+        from shepherd_core.controllers.policy_module import pre_clip_peak
+
         obs = probe_observations(rows, width=self.inputs)
-        with torch.no_grad():
-            pre_clip = float(self.module.actor(torch.from_numpy(obs.astype(np.float32))).abs().max())
+        pre_clip = pre_clip_peak(self.module, obs)
         return float(np.max(np.abs(self(obs) - self.torch_actions(obs)))), PROBE_TOLERANCE * max(1.0, pre_clip)
 
 
-def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) -> Policy:
+def check_against_sidecar(net: NetworkWeights, sidecar: dict[str, Any], path: Path) -> None:
+    """PolicyError (one line) unless the packed network's layers are the sidecar's run's and it reads the
+    sidecar's observation columns."""
+    if "ppo" in sidecar:  # the exported run's architecture (shepherd_core.network): the layers must be it
+        arch = Architecture.of(sidecar["ppo"])
+        if net.architecture != arch.describe():
+            raise PolicyError(f"policy {path} has layers {net.architecture}, its sidecar's run says {arch.describe()}")
+    shape = sidecar.get("input_shape")
+    if isinstance(shape, list) and len(shape) == 2 and shape[1] != net.inputs:
+        raise PolicyError(f"policy {path} reads {net.inputs} observation columns, its sidecar says {shape[1]}")
+
+
+def kernel_policy(module: Any, sidecar: dict[str, Any], path: Path) -> Policy:
     """The kernel policy of a DeterministicActor ``module`` (scripted or eager), checked on the probe set.
 
     PolicyError (one line) if the module's structure is not one the kernel computes, or if the
@@ -171,13 +152,7 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
             f"policy {path} is not a DeterministicActor of a FrameActor or of Sequential(ObsFeatures, MLP): the "
             "inference kernel cannot compute it"
         )
-    if "ppo" in sidecar:  # the exported run's architecture (shepherd_core.network): the layers must be it
-        arch = Architecture.of(sidecar["ppo"])
-        if net.architecture != arch.describe():
-            raise PolicyError(f"policy {path} has layers {net.architecture}, its sidecar's run says {arch.describe()}")
-    shape = sidecar.get("input_shape")
-    if isinstance(shape, list) and len(shape) == 2 and shape[1] != net.inputs:
-        raise PolicyError(f"policy {path} reads {net.inputs} observation columns, its sidecar says {shape[1]}")
+    check_against_sidecar(net, sidecar, path)
     policy = Policy(net, module, sidecar, Path(path))
     err, limit = policy.probe_error()
     if not err <= limit:
@@ -188,47 +163,54 @@ def kernel_policy(module: torch.nn.Module, sidecar: dict[str, Any], path: Path) 
     return policy
 
 
-def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
-    """Load a scripted policy after checking its sidecar's sha256, its shapes, its structure and the kernel against
-    it."""
-    model_path = Path(model_path)
+def read_sidecar(model_path: Path) -> dict[str, Any]:
+    """The sidecar of ``model_path`` (both files must exist); PolicyError (one line) otherwise."""
     if not model_path.is_file():
         raise PolicyError(f"policy file not found: {model_path}")
     side = sidecar_path(model_path)
     if not side.is_file():
         raise PolicyError(f"policy sidecar not found: {side} (export writes it next to the .pt file)")
     try:
-        sidecar = json.loads(side.read_text())
+        return json.loads(side.read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise PolicyError(f"policy sidecar {side} is not valid JSON: {exc}") from None
+
+
+def load_policy(model_path: str | Path, check_sha256: bool = True) -> Policy:
+    """Load a scripted policy after checking its sidecar's sha256, its shapes, its structure and the kernel against
+    it.
+
+    A file whose sha256 matches its sidecar and whose packed weights are in :mod:`.policy_cache` loads from
+    there, without torch (its checks against torch passed when the entry was written); the sidecar's shapes
+    are checked against them again. Otherwise torch reads the file and the checked weights go to the cache.
+    ``check_sha256`` False skips the hash check, and with it the cache.
+    """
+    model_path = Path(model_path)
+    sidecar = read_sidecar(model_path)
+    sha = None
     if check_sha256:
-        actual = sha256_of(model_path)
-        if actual != sidecar.get("sha256"):
+        sha = sha256_of(model_path)
+        if sha != sidecar.get("sha256"):
             raise PolicyError(
-                f"policy file {model_path} has sha256 {actual[:12]}..., its sidecar says "
+                f"policy file {model_path} has sha256 {sha[:12]}..., its sidecar says "
                 f"{str(sidecar.get('sha256'))[:12]}...: the file is corrupt or replaced"
             )
-    try:
-        module = torch.jit.load(str(model_path), map_location="cpu")
-    except Exception as exc:  # torch raises several types for a bad archive
-        raise PolicyError(
-            f"policy file {model_path} is not a loadable TorchScript module: {type(exc).__name__}"
-        ) from None
-    module.eval()
     shape = sidecar.get("input_shape", [-1, 6])
     width = shape[1] if isinstance(shape, list) and len(shape) == 2 and shape[1] in (6, 8) else None
     if width is None:
-        raise PolicyError(f"policy sidecar {side} has input_shape {shape!r}: expected [-1, 6] or [-1, 8]")
-    try:
-        with torch.no_grad():
-            probe = module(torch.zeros((3, width)))
-    except Exception as exc:
         raise PolicyError(
-            f"policy {model_path} does not accept a (K, {width}) observation: {type(exc).__name__}"
-        ) from None
-    if tuple(probe.shape) != (3, 2):
-        raise PolicyError(f"policy {model_path} maps (3, {width}) to {tuple(probe.shape)}, expected (3, 2)")
-    return kernel_policy(module, sidecar, model_path)
+            f"policy sidecar {sidecar_path(model_path)} has input_shape {shape!r}: expected [-1, 6] or [-1, 8]"
+        )
+    cached = policy_cache.read(sha) if sha is not None else None
+    if cached is not None:
+        check_against_sidecar(cached, sidecar, model_path)
+        return Policy(cached, None, sidecar, model_path)
+    from shepherd_core.controllers.policy_module import load_module
+
+    policy = kernel_policy(load_module(model_path, width), sidecar, model_path)
+    if sha is not None:
+        policy_cache.write(sha, policy.net)
+    return policy
 
 
 def controller_from_file(params: Any, model_path: str | Path) -> tuple[Policy, dict[str, Any]]:

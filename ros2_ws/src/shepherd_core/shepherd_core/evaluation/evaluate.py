@@ -245,11 +245,17 @@ def run_chunk(
 _WORKER: dict[str, Any] = {}
 
 
-def _worker_init(params: Params, name: str, model: str, queue: Any, limit: str = "box", seeds: Any = None) -> None:
-    import torch
+def one_torch_thread() -> None:
+    """torch, where a controller imported it (a policy file read for the first time), on one intra-op thread:
+    the parallelism comes from ``--workers``. The loop itself runs no torch."""
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_num_threads(1)
 
-    torch.set_num_threads(1)
+
+def _worker_init(params: Params, name: str, model: str, queue: Any, limit: str = "box", seeds: Any = None) -> None:
     controller = registry.make_controller(name, params, model, limit)[0]
+    one_torch_thread()
     _WORKER.update(params=params, controller=controller, queue=queue, seeds=seeds)
 
 
@@ -298,12 +304,11 @@ def warn_tracking_mismatch(model_info: dict[str, Any] | None, tracking: Tracking
 
 def evaluate_controller(params: Params, cfg: EvalConfig, name: str, progress: bool = True) -> dict[str, Any]:
     """All episodes of ``cfg`` under controller ``name``: records, infeasible seeds, summary, wall time."""
-    import torch
     from tqdm import tqdm
 
-    torch.set_num_threads(1)  # parallelism comes from --workers, not intra-op threads
     limit = cfg.command_limit(params)
     controller, model_info = registry.make_controller(name, params, cfg.model, limit)
+    one_torch_thread()
     if params.unicycle:
         warn_tracking_mismatch(model_info, cfg.tracking_config)
     seeds = cfg.seeds
