@@ -7,7 +7,8 @@ change of the machine's load falls on both. After the runs the per-episode recor
 are compared: they must be identical (the speed-up must not change a bit of a record).
 
 The old tree is a checkout of an older commit: ``git worktree add /tmp/old COMMIT`` (its kernels
-compile into its own cache on the warm-up run, which is not counted).
+compile into its own cache on the warm-up run, which is not counted; the same run fills this tree's
+cache of the policy's packed weights, as any earlier run on the machine would).
 
 Usage (repository root, after source scripts/env.sh):
   nice -n 10 python bench/evaluator_throughput.py --old-tree /tmp/old [--rounds 3] [--episodes 1000]
@@ -112,6 +113,8 @@ def main(argv: list[str] | None = None) -> int:
         f"- evaluator: `{' '.join(base)}`; old adds `{args.old_args}`, new adds `{args.new_args}`",
         f"- old tree: {old_commit}; new: this checkout ({result['machine']['provenance']['git_commit'][:10]})",
         f"- records: identical in every run ({len(records['old'])} episodes, {steps} episode-steps)",
+        "- warm-up, not counted: one 2-episode run of each tree first (its numba kernel cache and, in a tree that "
+        "has one, its cache of the policy's packed weights, controllers/policy_cache.py)",
         "",
         "| tree | median wall s (start to exit) | runs | us per episode-step |",
         "|---|---:|---|---:|",
