@@ -51,7 +51,8 @@ see _select_unlimited).
 Compilation is lazy (each kernel on its first call, per argument types) and cached on disk
 (``cache=True``: ``__pycache__`` next to these files, or NUMBA_CACHE_DIR where that is not
 writable). ``python -m shepherd_core.kernels --warm`` compiles every kernel with the argument
-types the core uses (scripts/setup runs it). The episode loops use ``prange``, which is a plain
+types the core uses and reads the committed policy once into the policy loader's cache
+(controllers/policy_cache.py); scripts/setup runs it. The episode loops use ``prange``, which is a plain
 range in these serial kernels; ``njit(parallel=True)(kernel.py_func)`` gives a threaded variant
 (bench/evaluator_parallelism.py, bench/core_steps.py measure it against worker processes).
 """
@@ -223,4 +224,24 @@ def main(argv: list[str] | None = None) -> int:
         f"kernels: {len(names)} kernels ready in {time.perf_counter() - start:.1f} s (cache: "
         f"{surface_distance.stats.cache_path})"
     )
+    return warm_policy()
+
+
+def warm_policy() -> int:
+    """Read the committed policy once (controllers/policy_cache.py keeps its checked, packed weights), so that
+    the evaluator's processes and the herder nodes load it without torch; 1 with one line if it does not load."""
+    from shepherd_core.controllers import policy_cache
+    from shepherd_core.controllers.policy import PolicyError, load_policy
+    from shepherd_core.paths import default_model_path
+
+    path = default_model_path()
+    if not path.is_file():  # a core installed without the repository's models/
+        print(f"kernels: no committed policy at {path}: nothing to cache")
+        return 0
+    try:
+        policy = load_policy(path)
+    except PolicyError as exc:
+        print(f"kernels: error: {exc}")
+        return 1
+    print(f"kernels: policy {path.name} ready (packed weights: {policy_cache.entry_path(policy.sha256)})")
     return 0
