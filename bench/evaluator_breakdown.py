@@ -1,8 +1,8 @@
 """Where one evaluator episode-step of 10H-100T C=3 with the committed policy spends its time.
 
 The evaluator's own chunk function runs (``evaluate.run_chunk``: BatchSim.sample, rollout.run_batch,
-the records), one process, 1 torch thread as its workers set it, on ``--chunk`` episodes (the
-evaluator's default chunk, 32) for ``--steps`` steps (nothing finishes that early, so every batch step
+the records), one process, as its workers run it, on ``--chunk`` episodes (the
+evaluator's default chunk) for ``--steps`` steps (nothing finishes that early, so every batch step
 is ``--chunk`` episode-steps); timers are wrapped around the functions it calls
 (bench/breakdown_timers.py). Pieces, exclusive wall time in microseconds per episode-step:
 
@@ -48,7 +48,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
 BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
@@ -99,8 +98,7 @@ class TimedController:
 
 def setup(chunk: int, steps: int) -> tuple[Any, EvalConfig, Any]:
     """Params, the evaluation config (10H-100T C=3, policy, ``chunk`` episodes of <= ``steps`` steps) and the
-    controller, as evaluate.evaluate_controller builds them (1 torch thread)."""
-    torch.set_num_threads(1)
+    controller, as evaluate.evaluate_controller builds them."""
     cfg = EvalConfig(
         herders=10,
         targets=100,
@@ -112,6 +110,7 @@ def setup(chunk: int, steps: int) -> tuple[Any, EvalConfig, Any]:
     )
     params = cfg.physics(load_params())
     controller, _ = registry.make_controller("policy", params, cfg.model, cfg.command_limit(params))
+    evaluate.one_torch_thread()
     return params, cfg, controller
 
 
@@ -288,7 +287,7 @@ def markdown(res: dict[str, Any], machine: dict[str, Any], command: str) -> list
         "",
         f"- command: `{command}`",
         f"- machine: {machine['cpu']}, {machine['cpu_count']} cores ({machine['usable_cores']} usable), load at "
-        f"start {machine['load_avg_at_start'][0]:.2f}, nice {machine['nice']}; torch {machine['torch']} (1 thread), "
+        f"start {machine['load_avg_at_start'][0]:.2f}, nice {machine['nice']}; torch {machine['torch']}, "
         f"numba {machine['numba']}",
         f"- loop: evaluate.run_chunk of {res['chunk']} episodes x {res['steps']} steps, one process; medians over "
         f"{res['repeats']} repeats (after a warm-up chunk)",
