@@ -66,6 +66,9 @@ def write(sha256: str, net: NetworkWeights) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
+    except OSError:
+        return
+    try:
         with os.fdopen(fd, "wb") as f:
             np.savez(
                 f,
@@ -76,7 +79,4 @@ def write(sha256: str, net: NetworkWeights) -> None:
             )
         os.replace(tmp, entry_path(sha256))
     except OSError:
-        try:
-            os.unlink(tmp)
-        except (OSError, UnboundLocalError):
-            pass
+        Path(tmp).unlink(missing_ok=True)
