@@ -34,26 +34,20 @@ log = np.array(log)
 dt = np.diff(np.append(log[:, 0], t1))
 act = log[:, 1]
 print("episodes", len(recs), "wall", round(t1 - t0, 2), "steps", len(log), "episode-steps", int(act.sum()))
+
+
+def report(name: str, steps: np.ndarray) -> None:
+    """Steps, wall s, episode-steps and us per episode-step of the batch steps marked in ``steps``."""
+    work = max(1, int(act[steps].sum()))
+    print(
+        f"{name} steps {int(steps.sum())}, time {dt[steps].sum():.2f}s, ep-steps {work}, "
+        f"us/ep-step {dt[steps].sum() / work * 1e6:.2f}"
+    )
+
+
 full = act == act.max()
-print(
-    "full-batch steps",
-    int(full.sum()),
-    "time",
-    round(dt[full].sum(), 2),
-    "us/ep-step",
-    round(dt[full].sum() / act[full].sum() * 1e6, 2),
-)
-part = ~full
-print(
-    "partial steps",
-    int(part.sum()),
-    "time",
-    round(dt[part].sum(), 2),
-    "ep-steps",
-    int(act[part].sum()),
-    "us/ep-step",
-    round(dt[part].sum() / max(1, act[part].sum()) * 1e6, 2),
-)
+report("full-batch", full)
+report("partial", ~full)
 for lo, hi in ((1, 8), (8, 32), (32, 64), (64, 127)):
     m = (act >= lo) & (act < hi)
     if m.any():
