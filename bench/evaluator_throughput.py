@@ -12,7 +12,7 @@ cache of the policy's packed weights, as any earlier run on the machine would).
 
 Usage (repository root, after source scripts/env.sh):
   nice -n 10 python bench/evaluator_throughput.py --old-tree /tmp/old [--rounds 3] [--episodes 1000]
-      [--herders 10 --targets 100 --obstacles 3] [--old-args "--chunk 32"] [--new-args ""] [--out OUT]
+      [--herders 10 --targets 100 --obstacles 3] [--workers 2] [--old-args "--chunk 32"] [--new-args ""] [--out OUT]
 Writes OUT.md and OUT.json (default runs/evaluator_throughput).
 """
 
@@ -57,16 +57,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--targets", type=int, default=100)
     parser.add_argument("--obstacles", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--workers", type=int, default=2, help="the evaluator's --workers (1: its start-up alone)")
     parser.add_argument("--old-args", default="", help="extra evaluator arguments of the old tree's runs")
     parser.add_argument("--new-args", default="", help="extra evaluator arguments of this tree's runs")
     parser.add_argument("--out", type=Path, default=Path("runs/evaluator_throughput"))
     args = parser.parse_args(argv)
-    if args.rounds < 1 or not (args.old_tree / CORE).is_dir():
-        print("evaluator_throughput: error: --rounds must be >= 1 and --old-tree a checkout", file=sys.stderr)
+    if args.rounds < 1 or args.workers < 1 or not (args.old_tree / CORE).is_dir():
+        print("evaluator_throughput: error: --rounds and --workers must be >= 1, --old-tree a checkout", file=sys.stderr)
         return 2
     base = [
         *("--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", str(args.obstacles)),
-        *("--episodes", str(args.episodes), "--seed", str(args.seed), "--controller", "policy", "--workers", "2"),
+        *("--episodes", str(args.episodes), "--seed", str(args.seed), "--controller", "policy"),
+        *("--workers", str(args.workers)),
     ]
     trees = {"old": (args.old_tree.resolve(), shlex.split(args.old_args)), "new": (ROOT, shlex.split(args.new_args))}
     walls: dict[str, list[float]] = {"old": [], "new": []}
