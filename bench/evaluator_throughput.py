@@ -63,7 +63,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("runs/evaluator_throughput"))
     args = parser.parse_args(argv)
     if args.rounds < 1 or args.workers < 1 or not (args.old_tree / CORE).is_dir():
-        print("evaluator_throughput: error: --rounds and --workers must be >= 1, --old-tree a checkout", file=sys.stderr)
+        error = "evaluator_throughput: error: --rounds and --workers must be >= 1, --old-tree a checkout"
+        print(error, file=sys.stderr)
         return 2
     base = [
         *("--herders", str(args.herders), "--targets", str(args.targets), "--obstacles", str(args.obstacles)),
