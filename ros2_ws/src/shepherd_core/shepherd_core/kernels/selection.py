@@ -36,7 +36,9 @@ def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
     The two smallest distances are tracked as squared distances d2 = x*x + y*y (numpy's
     norm before its sqrt) and square-rooted at the end: sqrt is monotone, so the order, the
     NaN positions and the argmin agree, and ties that only appear after rounding the sqrt
-    (d2 differ, sqrt(d2) equal) are caught by the final sqrt(m1) < sqrt(m2) as in numpy."""
+    (d2 differ, sqrt(d2) equal) are caught by the final sqrt(m1) < sqrt(m2) as in numpy.
+    Every row of m1, m2, k1 is read before it is written: LLVM then vectorises the updates as
+    selects (a conditional store of k1 alone keeps the loop scalar, ~4x slower)."""
     n = h.shape[0]
     m = t.shape[0]
     want_mask = adm.shape[0] > 0
@@ -66,10 +68,11 @@ def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
                 dy = hy - ty[i]
                 v = dx * dx + dy * dy
                 a = m1[i]
+                k = k1[i]
                 lt = _less_nan_last(v, a)
                 m2[i] = a if lt else v
                 m1[i] = v if lt else a
-                k1[i] = j if lt else k1[i]
+                k1[i] = j if lt else k
         else:
             for i in range(m):
                 dx = hx - tx[i]
@@ -77,11 +80,12 @@ def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
                 v = dx * dx + dy * dy
                 a = m1[i]
                 bb = m2[i]
+                k = k1[i]
                 lt1 = _less_nan_last(v, a)
                 lt2 = _less_nan_last(v, bb)
                 m2[i] = a if lt1 else (v if lt2 else bb)
                 m1[i] = v if lt1 else a
-                k1[i] = j if lt1 else k1[i]
+                k1[i] = j if lt1 else k
         na += 1
     if na == 0:
         return
