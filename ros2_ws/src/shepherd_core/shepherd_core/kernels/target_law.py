@@ -22,7 +22,92 @@ from numba import njit
 
 from shepherd_core.kernels.bodies import contact_soa, has_bodies, inflated
 from shepherd_core.kernels.geometry import _force_soa
+from shepherd_core.kernels.grid import LIMIT, MARGIN, build, finite
 from shepherd_core.kernels.robots import command_targets, hold_noise
+
+
+GRID_PAIRS = 2048
+"""Herder-target pairs (N * M) from which the repulsion bins the targets (kernels.grid): below it
+the full loop is as fast (bench/grid_kernels.py)."""
+NO_MASK = np.zeros(0, dtype=np.bool_)
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_gain(tx, ty, hx, hy, lam):
+    """(lambda - |d|) / |d| of the target at (tx, ty) and the herder at (hx, hy), d = T - H, and d;
+    0 outside lambda or at d = 0 (a coincident herder adds nothing)."""
+    dx = tx - hx
+    dy = ty - hy
+    dist = math.sqrt(dx * dx + dy * dy)
+    ok = (dist <= lam) & (dist > 0.0)
+    g = (lam - dist) / (dist if dist > 0.0 else 1.0)
+    return (g if ok else 0.0), dx, dy
+
+
+@njit(cache=True, error_model="numpy")
+def _repulsion_all(h, tx, ty, lam, ax, ay):
+    """ax, ay (M,) += sum_j gain * (T - H_j) over every herder j in order (numpy's sequential sum)."""
+    for j in range(h.shape[0]):
+        hjx = h[j, 0]
+        hjy = h[j, 1]
+        for i in range(tx.shape[0]):
+            g, dx, dy = _pair_gain(tx[i], ty[i], hjx, hjy, lam)
+            ax[i] += g * dx
+            ay[i] += g * dy
+
+
+@njit(cache=True, error_model="numpy")
+def _repulsion_grid(h, tx, ty, lam, ax, ay):
+    """:func:`_repulsion_all` over the targets binned in cells of side lambda * (1 + 1e-2): a herder
+    only meets the targets of the 3 x 3 cells around its own, the rest lie beyond lambda. The
+    terms it skips are 0 * d = +-0.0, which leave a sum that starts at +0.0 as it is, and each
+    target's terms still arrive in herder order: the same bits (finite coordinates only).
+    The targets are copied in cell order, so the 3 cells of a row are one contiguous run, and
+    their sums are kept in that order too, then written back by target."""
+    x0, y0, side, gx, gy, start, order = build(tx, ty, NO_MASK, lam * 1.01, 4 * tx.shape[0] + 16)
+    m = order.shape[0]
+    sx, sy, sax, say = np.empty(m), np.empty(m), np.zeros(m), np.zeros(m)
+    for k in range(m):
+        sx[k] = tx[order[k]]
+        sy[k] = ty[order[k]]
+    # a pair with fl(|d|^2) above reach2 is beyond lambda after the sqrt too (sqrt is monotone and
+    # correctly rounded): its term is 0 * d, skipped without the sqrt and the division
+    reach2 = lam * lam * (1.0 + MARGIN)
+    for j in range(h.shape[0]):
+        hjx = h[j, 0]
+        hjy = h[j, 1]
+        fx = math.floor((hjx - x0) / side)
+        fy = math.floor((hjy - y0) / side)
+        if fx < -1.0 or fx > gx or fy < -1.0 or fy > gy:
+            continue
+        cx0, cx1 = max(int(fx) - 1, 0), min(int(fx) + 1, gx - 1)
+        cy0, cy1 = max(int(fy) - 1, 0), min(int(fy) + 1, gy - 1)
+        for cy in range(cy0, cy1 + 1):
+            for k in range(start[cx0 + gx * cy], start[cx1 + gx * cy + 1]):
+                dx = sx[k] - hjx
+                dy = sy[k] - hjy
+                if dx * dx + dy * dy <= reach2:
+                    g, dx, dy = _pair_gain(sx[k], sy[k], hjx, hjy, lam)
+                    sax[k] += g * dx
+                    say[k] += g * dy
+    for k in range(m):
+        ax[order[k]] = sax[k]
+        ay[order[k]] = say[k]
+
+
+@njit(cache=True, error_model="numpy")
+def herder_repulsion(h, tx, ty, lam, ax, ay):
+    """ax, ay (M,) = the herder repulsion sums at the targets tx, ty (M,) a.u. of the herders h (N, 2),
+    lambda ``lam`` a.u.: :func:`_repulsion_grid` for large swarms with finite positions, else
+    :func:`_repulsion_all` (the same bits)."""
+    for i in range(tx.shape[0]):
+        ax[i] = 0.0
+        ay[i] = 0.0
+    big = h.shape[0] * tx.shape[0] >= GRID_PAIRS and 0.0 < lam < LIMIT
+    if big and finite(tx, ty, NO_MASK) and finite(h[:, 0], h[:, 1], NO_MASK):
+        _repulsion_grid(h, tx, ty, lam, ax, ay)
+    else:
+        _repulsion_all(h, tx, ty, lam, ax, ay)
 
 
 @njit(cache=True, error_model="numpy")
@@ -33,24 +118,7 @@ def target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx
     zeros), and with bodies into cx, cy (M,) the contact repulsion of ``bodies`` (saturated apart by
     the callers; untouched without bodies); lam the interaction radius lambda, a.u. Returns whether
     there are bodies (cx, cy written)."""
-    n = h.shape[0]
-    m = tx.shape[0]
-    for i in range(m):
-        ax[i] = 0.0
-        ay[i] = 0.0
-    # herder_repulsion: 0.0 + sum over herders j of gain * (T - H_j)
-    for j in range(n):
-        hjx = h[j, 0]
-        hjy = h[j, 1]
-        for i in range(m):
-            dx = tx[i] - hjx
-            dy = ty[i] - hjy
-            dist = math.sqrt(dx * dx + dy * dy)
-            ok = (dist <= lam) & (dist > 0.0)
-            g = (lam - dist) / (dist if dist > 0.0 else 1.0)
-            g = g if ok else 0.0
-            ax[i] += g * dx
-            ay[i] += g * dy
+    herder_repulsion(h, tx, ty, lam, ax, ay)
     if cen.shape[0] > 0:
         _force_soa(tx, ty, cen, oc, os, shape_t, force, fx, fy)
     else:
