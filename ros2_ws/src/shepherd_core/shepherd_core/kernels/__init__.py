@@ -12,6 +12,8 @@
   target_law   the target law's inputs (repulsion, F_o, contact) and the drivers' command step alone
   metrics      chi, path length, t_g, and the fused closed-loop step
   noise        every episode's Gaussian noise in one call: numpy's PCG64 and ziggurat, numpy's bits
+  grid         square cells over a swarm, for the herder repulsion of large swarms
+  cache        drops compile-cache entries built from older kernel sources
   records      the named-tuple parameter records every kernel takes (no long scalar lists)
 
 Array API (float64 C-contiguous arrays, bool masks, int64 indices) plus parameter records;
@@ -34,7 +36,9 @@ Bit-identity rules (each held by tests/test_kernels.py):
   * np.maximum / np.minimum semantics: NaN propagates, equal operands give the second one;
     np.clip as min(max(x, lo), hi) with NaN passing through;
   * sums over herders (repulsion) and obstacles (forces, projection) are numpy's sequential
-    reductions: 0.0 + x0 + x1 + ..., every term included (zeros too, for the sign of zero);
+    reductions: 0.0 + x0 + x1 + ..., every term included (zeros too, for the sign of zero); the
+    binned repulsion of large swarms (target_law._repulsion_grid) skips only terms 0 * d with d
+    finite, which never change a sum that starts at +0.0, and keeps the herder order;
   * mean over herders (path length at gathering) is numpy's pairwise summation;
   * error_model="numpy": x / 0 gives inf/NaN as in numpy (and lets LLVM vectorise);
   * the numpy projection's batch-wide side effect on signed zeros is replicated
@@ -59,8 +63,11 @@ range in these serial kernels; ``njit(parallel=True)(kernel.py_func)`` gives a t
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from shepherd_core.kernels.cache import keep_consistent
 from shepherd_core.kernels.dynamics import step
 from shepherd_core.kernels.geometry import (
     closest_obstacle,
@@ -77,6 +84,9 @@ from shepherd_core.kernels.robots import track as robot_track
 from shepherd_core.kernels.selection import admissible_targets, observe, select_targets
 from shepherd_core.kernels.target_law import target_commands
 from shepherd_core.kernels.unicycle import unicycle_step
+
+# before any kernel is called (and loaded from the cache): entries compiled from older sources go
+keep_consistent(Path(__file__).parent, getattr(getattr(step, "_cache", None), "_cache_path", None))
 
 __all__ = [
     "admissible_targets",
