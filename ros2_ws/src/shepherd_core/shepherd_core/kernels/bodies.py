@@ -212,40 +212,27 @@ def _lower_bound(xs, v):
 
 
 @njit(cache=True, error_model="numpy")
-def _closer(best, t, i, hx, hy):
-    """The smaller of ``best`` and the squared distance of target i (t (M, 2)) to (hx, hy) (a NaN distance: best)."""
-    dx = t[i, 0] - hx
-    dy = t[i, 1] - hy
-    d2 = dx * dx + dy * dy
-    return d2 if d2 < best else best
-
-
-@njit(cache=True, error_model="numpy")
 def _min_d2_ht(h, t, order, xs):
     """Minimum squared herder-target distance: each herder's position in the sorted x (binary
-    search), the best over the targets next to those positions, then sweeps both ways from each,
-    pruned by the best so far (a minimum: the same whatever order finds it)."""
+    search), then sweeps both ways pruned by the best so far."""
     best = np.inf
     m = t.shape[0]
-    at = np.empty(h.shape[0], dtype=np.int64)
-    for j in range(h.shape[0]):  # seed the bound with each herder's neighbours in x: shorter sweeps
-        hx = h[j, 0]
-        hy = h[j, 1]
-        at[j] = _lower_bound(xs, _key(hx))
-        for q in (at[j] - 1, at[j]):
-            if 0 <= q < m:
-                best = _closer(best, t, order[q], hx, hy)
     for j in range(h.shape[0]):
         hx = h[j, 0]
         hy = h[j, 1]
-        p = at[j]
+        p = _lower_bound(xs, _key(hx))
         for direction in (1, -1):
             q = p if direction == 1 else p - 1
             while 0 <= q < m:
                 dxs = xs[q] - hx
                 if dxs * dxs >= best:
                     break
-                best = _closer(best, t, order[q], hx, hy)
+                i = order[q]
+                dx = t[i, 0] - hx
+                dy = t[i, 1] - hy
+                d2 = dx * dx + dy * dy
+                if d2 < best:
+                    best = d2
                 q += direction
     return best
 
