@@ -319,7 +319,7 @@
   command: >-
     git worktree add /tmp/old_9b3f18b 9b3f18b &&
     nice -n 5 python bench/evaluator_throughput.py --old-tree /tmp/old_9b3f18b --rounds 3 --out results/evaluator_throughput &&
-    nice -n 5 python bench/evaluator_throughput.py --old-tree /tmp/old_9b3f18b --rounds 1 --herders 100 --targets 1000 --episodes 20 --out results/evaluator_throughput_100h
+    nice -n 5 python bench/evaluator_throughput.py --old-tree /tmp/old_9b3f18b --rounds 3 --herders 100 --targets 1000 --episodes 20 --out results/evaluator_throughput_100h
   files:
     - results/evaluator_throughput.md
     - results/evaluator_throughput.json
