@@ -12,7 +12,8 @@ Then kernels.noise.fill_normals on 128 episodes x 100 targets x 2 against each g
 from __future__ import annotations
 
 import argparse
-import time
+import sys
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -21,6 +22,9 @@ from shepherd_core.kernels.noise import fill_normals, state_addresses
 from shepherd_core.kernels.numeric import _less_nan_last
 from shepherd_core.params import load_params
 from shepherd_core.sim import BatchSim
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+from core_steps import median_per_call  # noqa: E402
 
 
 @njit(cache=False, error_model="numpy")
@@ -49,17 +53,6 @@ def _two_min(h, tx, ty, m1, m2, k1, read_first):
                 k1[i] = j if lt1 else k1[i]
 
 
-def _median_s(call, repeats: int, inner: int) -> float:
-    call()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(inner):
-            call()
-        times.append((time.perf_counter() - start) / inner)
-    return float(np.median(times))
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=7)
@@ -69,13 +62,13 @@ def main(argv: list[str] | None = None) -> int:
     tx, ty = np.ascontiguousarray(t[:, 0]), np.ascontiguousarray(t[:, 1])
     m1, m2, k1 = np.empty(1000), np.empty(1000), np.empty(1000, dtype=np.int64)
     for read_first, label in ((False, "conditional store of the argmin"), (True, "read, then select")):
-        s = _median_s(lambda: _two_min(h, tx, ty, m1, m2, k1, read_first), args.repeats, 50)
+        s = median_per_call(lambda: _two_min(h, tx, ty, m1, m2, k1, read_first), 0.2, args.repeats)
         print(f"two-minimum, {label}: {s / 1e5 * 1e9:.2f} ns per pair")
     rngs = [np.random.default_rng(i) for i in range(128)]
     out, mask, at = np.empty((128, 100, 2)), np.ones(128, dtype=bool), state_addresses(rngs)
-    s = _median_s(lambda: fill_normals(at, mask, out), args.repeats, 50)
+    s = median_per_call(lambda: fill_normals(at, mask, out), 0.2, args.repeats)
     print(f"noise, fill_normals: {s / out.size * 1e9:.2f} ns per normal")
-    s = _median_s(lambda: [g.standard_normal(out=out[b]) for b, g in enumerate(rngs)], args.repeats, 20)
+    s = median_per_call(lambda: [g.standard_normal(out=out[b]) for b, g in enumerate(rngs)], 0.2, args.repeats)
     print(f"noise, numpy per generator: {s / out.size * 1e9:.2f} ns per normal")
     return 0
 
