@@ -65,10 +65,9 @@ def test_target_drift_takes_the_full_loop_on_non_finite_positions():
 def test_grid_lists_every_point_once_by_cell():
     rng = np.random.default_rng(2)
     x, y = rng.uniform(-5, 30, 500), rng.uniform(-1, 2, 500)
-    mask = rng.random(500) < 0.7
-    x0, y0, side, gx, gy, start, order = build(x, y, mask, 0.5, 400)
-    assert sorted(order.tolist()) == np.flatnonzero(mask).tolist()
-    assert side >= 0.5 and gx * gy <= 2 * 400 and start[-1] == mask.sum()
+    x0, y0, side, gx, gy, start, order = build(x, y, 0.5, 400)
+    assert sorted(order.tolist()) == list(range(500))
+    assert side >= 0.5 and gx * gy <= 2 * 400 and start[-1] == 500
     for c in range(gx * gy):
         for i in order[start[c] : start[c + 1]]:
             assert cell_index(x[i], x0, side, gx) + gx * cell_index(y[i], y0, side, gy) == c

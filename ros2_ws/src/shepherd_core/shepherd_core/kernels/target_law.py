@@ -29,19 +29,16 @@ from shepherd_core.kernels.robots import command_targets, hold_noise
 GRID_PAIRS = 2048
 """Herder-target pairs (N * M) from which the repulsion bins the targets (kernels.grid): below it
 the full loop is as fast (bench/grid_kernels.py)."""
-NO_MASK = np.zeros(0, dtype=np.bool_)
 
 
 @njit(cache=True, error_model="numpy")
-def _pair_gain(tx, ty, hx, hy, lam):
-    """(lambda - |d|) / |d| of the target at (tx, ty) and the herder at (hx, hy), d = T - H, and d;
+def _gain(d2, lam):
+    """(lambda - |d|) / |d| of a target-herder offset d = T - H with d2 = fl(dx * dx + dy * dy);
     0 outside lambda or at d = 0 (a coincident herder adds nothing)."""
-    dx = tx - hx
-    dy = ty - hy
-    dist = math.sqrt(dx * dx + dy * dy)
+    dist = math.sqrt(d2)
     ok = (dist <= lam) & (dist > 0.0)
     g = (lam - dist) / (dist if dist > 0.0 else 1.0)
-    return (g if ok else 0.0), dx, dy
+    return g if ok else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -51,7 +48,9 @@ def _repulsion_all(h, tx, ty, lam, ax, ay):
         hjx = h[j, 0]
         hjy = h[j, 1]
         for i in range(tx.shape[0]):
-            g, dx, dy = _pair_gain(tx[i], ty[i], hjx, hjy, lam)
+            dx = tx[i] - hjx
+            dy = ty[i] - hjy
+            g = _gain(dx * dx + dy * dy, lam)
             ax[i] += g * dx
             ay[i] += g * dy
 
@@ -64,7 +63,7 @@ def _repulsion_grid(h, tx, ty, lam, ax, ay):
     target's terms still arrive in herder order: the same bits (finite coordinates only).
     The targets are copied in cell order, so the 3 cells of a row are one contiguous run, and
     their sums are kept in that order too, then written back by target."""
-    x0, y0, side, gx, gy, start, order = build(tx, ty, NO_MASK, lam * 1.01, 4 * tx.shape[0] + 16)
+    x0, y0, side, gx, gy, start, order = build(tx, ty, lam * 1.01, 4 * tx.shape[0] + 16)
     m = order.shape[0]
     sx, sy, sax, say = np.empty(m), np.empty(m), np.zeros(m), np.zeros(m)
     for k in range(m):
@@ -86,8 +85,9 @@ def _repulsion_grid(h, tx, ty, lam, ax, ay):
             for k in range(start[cx0 + gx * cy], start[cx1 + gx * cy + 1]):
                 dx = sx[k] - hjx
                 dy = sy[k] - hjy
-                if dx * dx + dy * dy <= reach2:
-                    g, dx, dy = _pair_gain(sx[k], sy[k], hjx, hjy, lam)
+                d2 = dx * dx + dy * dy
+                if d2 <= reach2:
+                    g = _gain(d2, lam)
                     sax[k] += g * dx
                     say[k] += g * dy
     for k in range(m):
@@ -104,7 +104,7 @@ def herder_repulsion(h, tx, ty, lam, ax, ay):
         ax[i] = 0.0
         ay[i] = 0.0
     big = h.shape[0] * tx.shape[0] >= GRID_PAIRS and 0.0 < lam < LIMIT
-    if big and finite(tx, ty, NO_MASK) and finite(h[:, 0], h[:, 1], NO_MASK):
+    if big and finite(tx, ty) and finite(h[:, 0], h[:, 1]):
         _repulsion_grid(h, tx, ty, lam, ax, ay)
     else:
         _repulsion_all(h, tx, ty, lam, ax, ay)
