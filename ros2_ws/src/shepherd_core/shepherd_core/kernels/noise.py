@@ -11,7 +11,9 @@ any draw that follows:
   output rotr64(hi ^ lo, state >> 122), in LLVM's 128-bit integers; the state passes between
   draws as two 64-bit values, so it stays in registers for an episode's run of draws;
 * numpy's ``random_standard_normal``: the 256-step ziggurat with numpy's tables (the copies numba
-  ships for its own Generator), its tail by log1p and its wedges by exp.
+  ships for its own Generator), its tail by log1p and its wedges by exp. The sign is a multiply by
+  +-1.0 (the same bits as numpy's negation) and the integers below 2^53 convert through int64: no
+  branch on the random sign bit, one conversion instruction.
 
 :func:`state_addresses` checks, once per process, that a fresh generator gives numpy's draws
 through this kernel; where it does not (another bit generator, another memory layout of numpy's
@@ -34,6 +36,8 @@ KI = np.asarray(ki_double, dtype=np.uint64)
 WI = np.asarray(wi_double, dtype=np.float64)
 FI = np.asarray(fi_double, dtype=np.float64)
 R, INV_R = float(ziggurat_nor_r), float(ziggurat_nor_inv_r)
+SIGNS = np.array([1.0, -1.0])
+"""x * SIGNS[sign] is numpy's ``if sign: x = -x`` without the branch (mispredicted half the time)."""
 MULTIPLIER = 0x2360ED051FC65DA44385DF649FCCF645  # PCG_DEFAULT_MULTIPLIER_128
 
 
@@ -95,7 +99,7 @@ def _next64(typingctx, lo, hi, inc_lo, inc_hi):
 @njit(cache=True)
 def _as_double(r):
     """numpy's next_double of one 64-bit output: its top 53 bits / 2^53."""
-    return np.float64(r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+    return np.float64(np.int64(r >> np.uint64(11))) * (1.0 / 9007199254740992.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -130,11 +134,10 @@ def fill_normals(addresses, ep_mask, out):
                     lo, hi, r = _next64(lo, hi, inc_lo, inc_hi)
                     idx = np.intp(r & np.uint64(0xFF))
                     r >>= np.uint64(8)
-                    sign = r & np.uint64(1)
+                    sign = np.intp(r & np.uint64(1))
                     rabs = (r >> np.uint64(1)) & np.uint64(0x000FFFFFFFFFFFFF)
-                    x = np.float64(rabs) * WI[idx]
-                    if sign:
-                        x = -x
+                    # via int64 (exact below 2^63): one conversion instruction, not the unsigned sequence
+                    x = np.float64(np.int64(rabs)) * WI[idx] * SIGNS[sign]
                     if rabs < KI[idx]:
                         break
                     accepted, x, lo, hi = _off_strip(idx, rabs, x, lo, hi, inc_lo, inc_hi)
