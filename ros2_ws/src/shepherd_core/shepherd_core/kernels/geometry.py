@@ -14,16 +14,41 @@ from numba import njit
 from shepherd_core.kernels.numeric import _npmax, _npmin
 
 
+BEYOND_LIMIT = 1e100
+"""|local coordinate| below which :func:`_beyond`'s bound is exact (no square overflows or underflows)."""
+
+
 @njit(cache=True, error_model="numpy")
-def _frame(px, py, cx, cy, c, s, shape):
-    """numpy_oracle._local + _distance for one point (px, py) and one obstacle at (cx, cy), yaw (c, s)."""
-    half_l, half_s, r = shape
+def _local(px, py, cx, cy, c, s, shape):
+    """numpy_oracle._local: point (px, py) in the frame of the obstacle at (cx, cy), yaw (c, s) -> (lx, ly),
+    and its excess over the half sides (qx, qy) = (|lx| - L/2, |ly| - S/2)."""
+    half_l, half_s, _ = shape
     relx = px - cx
     rely = py - cy
     lx = c * relx + s * rely
     ly = -s * relx + c * rely
-    qx = abs(lx) - half_l
-    qy = abs(ly) - half_s
+    return lx, ly, abs(lx) - half_l, abs(ly) - half_s
+
+
+@njit(cache=True, error_model="numpy")
+def _beyond(px, py, cx, cy, c, s, shape, reach):
+    """True only if :func:`_frame`'s signed distance sd of the point is > ``reach`` (>= 0), without its sqrt.
+
+    With q = qx (or qy) > r + reach in floating point: outer = fl(sqrt(fl(ox^2) + fl(oy^2))) >= q, since
+    sqrt(fl(q^2)) = q for a correctly rounded sqrt, so sd = fl(outer - r) >= fl(q - r) > reach. The
+    limits keep the squares normal; NaN gives False. False means nothing (compute sd)."""
+    lx, ly, qx, qy = _local(px, py, cx, cy, c, s, shape)
+    r = shape[2]
+    sane = (abs(lx) < BEYOND_LIMIT) & (abs(ly) < BEYOND_LIMIT)
+    tiny = 1.0 / BEYOND_LIMIT
+    return sane & (((qx > tiny) & (qx - r > reach)) | ((qy > tiny) & (qy - r > reach)))
+
+
+@njit(cache=True, error_model="numpy")
+def _frame(px, py, cx, cy, c, s, shape):
+    """numpy_oracle._local + _distance for one point (px, py) and one obstacle at (cx, cy), yaw (c, s)."""
+    r = shape[2]
+    lx, ly, qx, qy = _local(px, py, cx, cy, c, s, shape)
     ox = _npmax(qx, 0.0)
     oy = _npmax(qy, 0.0)
     outer = math.sqrt(ox * ox + oy * oy)
@@ -115,42 +140,64 @@ def _force_term(px, py, cx, cy, c, s, shape, force, inv_d):
 
 
 @njit(cache=True, error_model="numpy")
-def _force_soa(x, y, cen, oc, os, shape, force, fx, fy):
-    """fx, fy (P,) = obstacle_force at points (x, y) (P,): 0.0 + sum over obstacles in order."""
-    inv_d = 1.0 / force.activation
-    npt = x.shape[0]
-    for i in range(npt):
-        fx[i] = 0.0
-        fy[i] = 0.0
+def _near_mask(x, y, cen, oc, os, shape, reach, near):
+    """near (P,) bool = not :func:`_beyond` ``reach`` of some obstacle, for points (x, y) (P,): one
+    branch-free pass per obstacle (vectorised), no sqrt. Returns how many points are near."""
+    for i in range(x.shape[0]):
+        near[i] = False
     for k in range(cen.shape[0]):
         cx = cen[k, 0]
         cy = cen[k, 1]
         c = oc[k]
         s = os[k]
-        for i in range(npt):
-            tx, ty = _force_term(x[i], y[i], cx, cy, c, s, shape, force, inv_d)
-            fx[i] += tx
-            fy[i] += ty
+        for i in range(x.shape[0]):
+            near[i] |= not _beyond(x[i], y[i], cx, cy, c, s, shape, reach)
+    count = 0
+    for i in range(x.shape[0]):
+        count += near[i]
+    return count
+
+
+@njit(cache=True, error_model="numpy")
+def _force_soa(x, y, cen, oc, os, shape, force, fx, fy):
+    """fx, fy (P,) = obstacle_force at points (x, y) (P,): 0.0 + sum over obstacles in order.
+
+    The terms of an obstacle a point is :func:`_beyond` d* of are skipped (a first pass, :func:`_near_mask`,
+    finds the points near any): each would be 0 * g with g finite, +-0.0, which leaves a sum that starts
+    at +0.0 as it is (the same bits)."""
+    inv_d = 1.0 / force.activation
+    npt = x.shape[0]
+    near = np.empty(npt, dtype=np.bool_)
+    _near_mask(x, y, cen, oc, os, shape, force.activation, near)
+    for i in range(npt):
+        sx = 0.0
+        sy = 0.0
+        if near[i]:
+            for k in range(cen.shape[0]):
+                if not _beyond(x[i], y[i], cen[k, 0], cen[k, 1], oc[k], os[k], shape, force.activation):
+                    tx, ty = _force_term(x[i], y[i], cen[k, 0], cen[k, 1], oc[k], os[k], shape, force, inv_d)
+                    sx += tx
+                    sy += ty
+        fx[i] = sx
+        fy[i] = sy
 
 
 @njit(cache=True, error_model="numpy")
 def _project_soa(x, y, cen, oc, os, shape, flag):
-    """project_outside in place on points (x, y) (P,); flag (P,) bool: inside some obstacle.
-    Returns whether any point was inside (see _signed_zero_fixup)."""
-    npt = x.shape[0]
-    for i in range(npt):
-        flag[i] = False
-    for k in range(cen.shape[0]):
-        cx = cen[k, 0]
-        cy = cen[k, 1]
-        c = oc[k]
-        s = os[k]
-        for i in range(npt):
-            sd = _frame(x[i], y[i], cx, cy, c, s, shape)[7]
-            flag[i] |= sd < 0.0
+    """project_outside in place on points (x, y) (P,); flag (P,) bool: inside some obstacle (sd < 0,
+    computed only for the points :func:`_near_mask` 0 leaves). Returns whether any point was inside
+    (see _signed_zero_fixup)."""
+    if _near_mask(x, y, cen, oc, os, shape, 0.0, flag) == 0:
+        return False
     found = False
-    for i in range(npt):
-        if flag[i]:
+    for i in range(x.shape[0]):
+        if not flag[i]:
+            continue
+        inside = False
+        for k in range(cen.shape[0]):
+            inside |= _frame(x[i], y[i], cen[k, 0], cen[k, 1], oc[k], os[k], shape)[7] < 0.0
+        flag[i] = inside
+        if inside:
             x[i], y[i] = _project_point(x[i], y[i], cen, oc, os, shape)
             found = True
     return found
