@@ -9,7 +9,8 @@ is ``--chunk`` episode-steps); timers are wrapped around the functions it calls
   selection + observation   selection.observe: one kernel (kernels.observe) selects each herder's target,
                             builds its observation and the idle commands; with_heading (a no-op here)
     of which selection      selection.select_targets (kernels.select_targets) timed alone on the run's state
-  inference                 the policy (the inference kernel) on the rows with a target
+  inference                 the policy (the inference kernel) on the rows with a target, read and
+                            written in place (selection.drive)
   idle rule                 selection.apply_idle_rule (the default herding.yaml rule and its memory)
   selection glue            the rest of selection.herder_commands (masks, scatter of the commands)
   command conversion        rollout.herder_views + robot_commands (unicycle only; holonomic here)
@@ -83,14 +84,19 @@ LOOP = [
 
 
 class TimedController:
-    """The controller with its calls timed as ``inference``; every other attribute is the controller's."""
+    """The controller with its calls (``__call__`` and the in-place ``act_into`` that
+    selection.drive uses) timed as ``inference``; every other attribute is the controller's."""
 
     def __init__(self, inner: Any, pieces: Pieces) -> None:
         self._inner = inner
         self._call = pieces.timed(inner, "inference")
+        self._act_into = pieces.timed(inner.act_into, "inference")
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return self._call(obs)
+
+    def act_into(self, obs: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+        self._act_into(obs, rows, out)
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._inner, name)

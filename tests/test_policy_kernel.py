@@ -74,6 +74,30 @@ def test_actions_do_not_depend_on_batch_size_or_row_position(committed):
     assert np.array_equal(np.concatenate([committed(obs[i : i + 7]) for i in range(0, len(obs), 7)]), batch)
 
 
+@pytest.mark.parametrize("limit", ["box", "disc"])
+def test_act_into_writes_the_callers_bits_into_the_masked_rows_only(committed, limit):
+    from shepherd_core.selection import drive
+
+    policy = committed.with_command_limit(limit)
+    obs = np.concatenate((probe_observations(300, seed=3), closed_loop_observations(committed, 30))).reshape(-1, 10, 6)
+    rows = np.random.default_rng(1).random(obs.shape[:2]) < 0.8
+    rows[0] = False  # an episode without a driving herder
+    before = np.random.default_rng(2).normal(size=obs.shape[:2] + (2,))
+    got = before.copy()
+    policy.act_into(obs, rows, got)
+    want = before.copy()
+    want[rows] = policy(obs[rows])
+    assert np.array_equal(got.view(np.uint64), want.view(np.uint64))
+    assert np.array_equal(got[~rows], before[~rows])
+    # selection.drive takes the same path, and a controller without act_into the plain call
+    through_drive, plain = before.copy(), before.copy()
+    drive(policy, obs, rows, through_drive)
+    drive(lambda o: policy(o), obs, rows, plain)
+    assert np.array_equal(through_drive, want) and np.array_equal(plain, want)
+    with pytest.raises(ValueError):
+        policy.act_into(obs, rows, np.zeros(obs.shape[:2] + (2,), dtype=np.float32))
+
+
 def test_disc_limit_keeps_the_network_direction_and_limits_the_norm(committed):
     obs = np.concatenate((probe_observations(2000, seed=9), closed_loop_observations(committed, 50)))
     box, disc = committed(obs), committed.with_command_limit("disc")(obs)

@@ -195,6 +195,17 @@ def with_heading(controller: Controller, obs: np.ndarray, heading: np.ndarray | 
     return np.concatenate((obs, np.asarray(heading, dtype=float).reshape(obs.shape[:-1] + (2,))), axis=-1)
 
 
+def drive(controller: Controller, obs: np.ndarray, rows: np.ndarray, commands: np.ndarray) -> None:
+    """commands[rows] = controller(obs[rows]) (obs (B, N, inputs), rows (B, N) bool, commands (B, N, 2)
+    a.u./s), in one call of the controller's ``act_into`` where it has one (the inference kernel
+    reads and writes the rows in place)."""
+    act_into = getattr(controller, "act_into", None)
+    if act_into is not None and commands.dtype == np.float64 and commands.flags.c_contiguous:
+        act_into(obs, rows, commands)
+    else:
+        commands[rows] = np.asarray(controller(obs[rows]), dtype=float)
+
+
 def herder_commands(
     controller: Controller,
     herders: np.ndarray,
@@ -226,7 +237,7 @@ def herder_commands(
         obs[..., 0:2] = own
     body_observation(obs, params, herding)
     if has.any():
-        commands[has] = controller(with_heading(controller, obs, heading)[has])
+        drive(controller, with_heading(controller, obs, heading), has, commands)
     working = _active(active, as_points(herders))
     live = working if episodes is None else working & np.asarray(episodes, dtype=bool)[:, None]
     apply_idle_rule(commands, herders, targets, live & ~has, t, params, herding, sensing_radius, memory, live)
@@ -270,9 +281,9 @@ def group_commands(
     body_observation(obs, params, herding)
     mine = np.zeros(has_target.shape, dtype=bool)
     mine[0, rows] = True
-    drive = mine & has_target
-    if drive.any():
-        command[drive] = np.asarray(controller(with_heading(controller, obs, heading)[drive]), dtype=float)
+    driving = mine & has_target
+    if driving.any():
+        drive(controller, with_heading(controller, obs, heading), driving, command)
     seeing = mine & _active(active, herders)
     apply_idle_rule(command, herders, targets, mine & ~has_target, t, params, herding, sensing_radius, memory, seeing)
     return command[0, rows]

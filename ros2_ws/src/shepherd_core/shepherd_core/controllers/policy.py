@@ -25,7 +25,7 @@ import numpy as np
 
 from shepherd_core.controllers import policy_cache
 from shepherd_core.controllers.policy_files import PolicyError, sha256_of, sidecar_path
-from shepherd_core.controllers.policy_kernel import NetworkWeights, network_weights, run_kernel
+from shepherd_core.controllers.policy_kernel import NetworkWeights, network_weights, run_kernel, run_kernel_into
 from shepherd_core.network import Architecture
 
 _TORCH_SIDE = ("DeterministicActor", "export_policy")
@@ -112,6 +112,11 @@ class Policy:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         return run_kernel(self.net, obs, self.command_limit == "disc")
+
+    def act_into(self, obs: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+        """out[rows] = self(obs[rows]) in place, the same bits in one kernel call: obs (..., inputs) a.u.,
+        rows (...) bool, out (..., 2) float64 a.u./s, C-contiguous."""
+        run_kernel_into(self.net, obs, rows, out, self.command_limit == "disc")
 
     def torch_actions(self, obs: np.ndarray) -> np.ndarray:
         """The torch module's actions (K, 2) on obs (K, 6): the reference, CPU-dependent in the last bits."""

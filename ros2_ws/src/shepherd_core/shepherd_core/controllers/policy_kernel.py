@@ -340,6 +340,23 @@ def policy_actions(obs, weights, biases, dims, stage, feature_map, consts, disc=
     return out
 
 
+@njit(cache=True)
+def policy_actions_into(obs, rows, out, weights, biases, dims, stage, feature_map, consts, disc=False):
+    """out[r] = :func:`policy_actions` of obs[r] (rounded to float32) for every r with rows[r]; obs (K, inputs)
+    float64, rows (K,) bool, out (K, 2) float64, the other rows of out left as they are. The same bits
+    as policy_actions on obs[rows] (a row's actions do not depend on the others), without the
+    gather, conversions and scatter as separate numpy passes."""
+    idx = np.flatnonzero(rows)
+    sub = np.empty((idx.shape[0], obs.shape[1]), dtype=np.float32)
+    for q in range(idx.shape[0]):
+        for c in range(obs.shape[1]):
+            sub[q, c] = obs[idx[q], c]
+    a = policy_actions(sub, weights, biases, dims, stage, feature_map, consts, disc)
+    for q in range(idx.shape[0]):
+        out[idx[q], 0] = a[q, 0]
+        out[idx[q], 1] = a[q, 1]
+
+
 def run_outputs(net: NetworkWeights, obs: np.ndarray, rotate: bool) -> np.ndarray:
     """:func:`network_outputs` (K, outputs) float32 of obs (K, ``net.inputs``) a.u. under ``net``."""
     obs32 = np.ascontiguousarray(obs, dtype=np.float32).reshape(-1, net.inputs)
@@ -353,6 +370,20 @@ def run_kernel(net: NetworkWeights, obs: np.ndarray, disc: bool = False) -> np.n
     return policy_actions(
         obs32, net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts, disc
     ).astype(np.float64)
+
+
+def run_kernel_into(
+    net: NetworkWeights, obs: np.ndarray, rows: np.ndarray, out: np.ndarray, disc: bool = False
+) -> None:
+    """out[rows] = :func:`run_kernel` (net, obs[rows], disc), in place: obs (..., ``net.inputs``) a.u., rows (...)
+    bool, out (..., 2) float64 a.u./s C-contiguous (ValueError otherwise: a copy would lose the writes)."""
+    if out.dtype != np.float64 or not out.flags.c_contiguous:
+        raise ValueError("run_kernel_into writes into a C-contiguous float64 array")
+    flat = np.ascontiguousarray(obs, dtype=np.float64).reshape(-1, net.inputs)
+    mask = np.ascontiguousarray(rows, dtype=np.bool_).reshape(-1)
+    policy_actions_into(
+        flat, mask, out.reshape(-1, 2), net.weights, net.biases, net.dims, net.stage, net.feature_map, net.consts, disc
+    )
 
 
 def _name(module) -> str:
@@ -405,9 +436,12 @@ def network_weights(module) -> NetworkWeights | None:
 
 
 def warm() -> None:
-    """Compile (or load from numba's cache) the kernel (one compiled function serves every stage and batch)."""
+    """Compile (or load from numba's cache) the kernel and its in-place form (one compiled function each serves
+    every stage and batch)."""
     layers = [
         (np.ones((4, 9), np.float32), np.zeros(4, np.float32)),
         (np.ones((2, 4), np.float32), np.zeros(2, np.float32)),
     ]
-    run_kernel(NetworkWeights.pack(layers, FRAME, None, (1.0, 1.0, 1.0, 1.0)), np.ones((3, 6)))
+    net = NetworkWeights.pack(layers, FRAME, None, (1.0, 1.0, 1.0, 1.0))
+    run_kernel(net, np.ones((3, 6)))
+    run_kernel_into(net, np.ones((3, 6)), np.ones(3, dtype=bool), np.zeros((3, 2)))

@@ -210,6 +210,7 @@ def warm() -> list[str]:
         *(f"idle rule {r}" for r in rules),
         *(f"collision guard {g}" for g in guards),
         "policy_actions",
+        "policy_actions_into",
         "fill_normals",
         "herder_observations",
     ]
