@@ -154,10 +154,11 @@ def observe(
     """Selection, observations and idle commands of the episodes in ``episodes`` (B,) bool (default all).
 
     Returns ``obs`` (B, N, 6) = [H, T*, P] (see :func:`driving_observations`), ``has_target``
-    (B, N) (False outside ``episodes``) and ``idle`` (B, N, 2), every herder's
-    :func:`idle_command`. Closest-obstacle ties are broken with ``rng`` over the computed
-    episodes, row-major, as :func:`closest_obstacle` on their sub-batch would. With no obstacle
-    (C = 0) P is the virtual obstacle of :mod:`shepherd_core.open_field`.
+    (B, N) (False outside ``episodes``) and ``idle`` (B, N, 2), the :func:`idle_command` of every
+    herder without a target (0 where it has one: the controller's command goes there).
+    Closest-obstacle ties are broken with ``rng`` over the computed episodes, row-major, as
+    :func:`closest_obstacle` on their sub-batch would. With no obstacle (C = 0) P is the virtual
+    obstacle of :mod:`shepherd_core.open_field`.
     """
     herders, targets = as_points(herders), as_points(targets)
     episodes = np.ones(herders.shape[0], dtype=bool) if episodes is None else np.ascontiguousarray(episodes, dtype=bool)

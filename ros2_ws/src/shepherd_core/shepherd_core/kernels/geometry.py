@@ -102,19 +102,18 @@ def _project_point(px, py, cen, oc, os, shape):
 def _closest_point(px, py, cen, oc, os, shape):
     """np.argmin over obstacles of the surface distance (first minimum; the first NaN if any)
     and the number of obstacles at exactly np.min of it (0 when that is NaN)."""
-    ncen = cen.shape[0]
     best = 0
     m = np.inf
-    for k in range(ncen):
+    ntied = 0
+    for k in range(cen.shape[0]):
         sd = _frame(px, py, cen[k, 0], cen[k, 1], oc[k], os[k], shape)[7]
         if sd != sd:
             return k, 0
         if k == 0 or sd < m:
             m = sd
             best = k
-    ntied = 0
-    for k in range(ncen):
-        if _frame(px, py, cen[k, 0], cen[k, 1], oc[k], os[k], shape)[7] == m:
+            ntied = 1
+        elif sd == m:  # one pass: a later minimum resets the count, so it counts the final m
             ntied += 1
     return best, ntied
 

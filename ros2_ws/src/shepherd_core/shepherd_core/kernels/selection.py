@@ -202,9 +202,10 @@ def _observe_episode(h, t, cen, oc, os, act, sensing, shape, motion, chosen, has
             ntied[j] = nt
             obs[j, 4] = cen[k, 0]
             obs[j, 5] = cen[k, 1]
-        ux, uy = _idle_point(hx, hy, sensing.goal_radius, motion.herder_speed, motion.dt)
-        idle[j, 0] = ux
-        idle[j, 1] = uy
+        if not has[j]:  # a herder with a target drives: its idle command would be overwritten
+            ux, uy = _idle_point(hx, hy, sensing.goal_radius, motion.herder_speed, motion.dt)
+            idle[j, 0] = ux
+            idle[j, 1] = uy
 
 
 def _observe(herders, targets, centers, ocos, osin, active, ep_mask, sensing, shape, motion):
@@ -212,7 +213,8 @@ def _observe(herders, targets, centers, ocos, osin, active, ep_mask, sensing, sh
 
     Returns obs (B, N, 6) = [H, T*, P], chosen (B, N), has_target (B, N) (False outside
     ep_mask), nearest (B, N) obstacle index (first minimum), ntied (B, N) (caller breaks ties
-    with its rng), idle (B, N, 2) idle commands. ``obs[has_target]`` are the controller rows
+    with its rng), idle (B, N, 2) the idle commands of the herders without a target (0 for those
+    with one: the controller's commands replace them). ``obs[has_target]`` are the controller rows
     in numpy's order. With C = 0 the P slot is left 0 (selection.observe writes the virtual
     obstacle of shepherd_core.open_field)."""
     nb, n = herders.shape[0], herders.shape[1]
