@@ -1,4 +1,5 @@
-"""The binned herder repulsion (kernels.grid) gives the full loop's bits, and the kernel cache
+"""The herder repulsion's loops (target_law._repulsion_all skips the pairs beyond reach, the binned
+_repulsion_grid the cells beyond it) give the bits of every term summed, and the kernel cache
 drops entries compiled from older sources."""
 
 from __future__ import annotations
@@ -8,8 +9,22 @@ import os
 import numpy as np
 import pytest
 
+from numba import njit
+
 from shepherd_core.kernels import cache, target_law
 from shepherd_core.kernels.grid import build, cell_index
+
+
+@njit(cache=False)
+def _every_term(h, tx, ty, lam, ax, ay):
+    """The reference: every herder's term at every target, in herder order."""
+    for j in range(h.shape[0]):
+        for i in range(tx.shape[0]):
+            dx = tx[i] - h[j, 0]
+            dy = ty[i] - h[j, 1]
+            g = target_law._gain(dx * dx + dy * dy, lam)
+            ax[i] += g * dx
+            ay[i] += g * dy
 
 
 def _repulsion(fn, h, t, lam):
@@ -39,8 +54,10 @@ def test_binned_repulsion_is_the_full_loop(scale):
         if trial % 3 == 1:
             t[: m // 4] = h[rng.integers(0, n, m // 4)]
             t[m // 4 : m // 2] = h[0] + np.array([lam, 0.0])
+        every = _repulsion(_every_term, h, t, lam)
         full = _repulsion(target_law._repulsion_all, h, t, lam)
         binned = _repulsion(target_law._repulsion_grid, h, t, lam)
+        assert _same_bits(full[0], every[0]) and _same_bits(full[1], every[1])
         assert _same_bits(full[0], binned[0]) and _same_bits(full[1], binned[1])
 
 
@@ -48,18 +65,21 @@ def test_target_drift_takes_the_full_loop_on_non_finite_positions():
     """A NaN or infinite herder or target: the full loop's result (NaN where numpy's would be)."""
     rng = np.random.default_rng(5)
     h, t = rng.uniform(-20, 20, (60, 2)), rng.uniform(-20, 20, (400, 2))
-    for bad_h, bad_t in ((np.nan, None), (None, np.inf), (None, np.nan)):
+    for bad_h, bad_t in ((np.nan, None), (None, np.inf), (None, np.nan), (np.inf, None), (None, 1e200)):
         hh, tt = h.copy(), t.copy()
         if bad_h is not None:
             hh[7, 0] = bad_h
         if bad_t is not None:
             tt[11, 1] = bad_t
         full = _repulsion(target_law._repulsion_all, hh, tt, 2.5)
+        every = _repulsion(_every_term, hh, tt, 2.5)
+        assert _same_bits(full[0], every[0]) and _same_bits(full[1], every[1])
         tx, ty = np.ascontiguousarray(tt[:, 0]), np.ascontiguousarray(tt[:, 1])
         ax, ay = np.full(len(tt), 9.0), np.full(len(tt), 9.0)
         target_law.herder_repulsion(hh, tx, ty, 2.5, ax, ay)
         assert _same_bits(full[0], ax) and _same_bits(full[1], ay)
-    assert np.isnan(ay[11])  # 0 * NaN: what numpy gives a target at NaN
+        if bad_t is not None and np.isnan(bad_t):
+            assert np.isnan(ay[11])  # 0 * NaN: what numpy gives a target at NaN
 
 
 def test_grid_lists_every_point_once_by_cell():

@@ -26,7 +26,7 @@ from shepherd_core.kernels.grid import LIMIT, MARGIN, build, finite
 from shepherd_core.kernels.robots import command_targets, hold_noise
 
 
-GRID_PAIRS = 2048
+GRID_PAIRS = 4096
 """Herder-target pairs (N * M) from which the repulsion bins the targets (kernels.grid): below it
 the full loop is as fast (bench/grid_kernels.py)."""
 
@@ -43,16 +43,34 @@ def _gain(d2, lam):
 
 @njit(cache=True, error_model="numpy")
 def _repulsion_all(h, tx, ty, lam, ax, ay):
-    """ax, ay (M,) += sum_j gain * (T - H_j) over every herder j in order (numpy's sequential sum)."""
+    """ax, ay (M,) += sum_j gain * (T - H_j) over every herder j in order (numpy's sequential sum).
+
+    Per herder a branch-free pass marks the targets within reach; the gain (a sqrt and a division)
+    is taken for those only. The others' terms are 0 * d with d finite, +-0.0, which leave a sum that
+    starts at +0.0 as it is (see :func:`_repulsion_grid`); a NaN or infinite offset keeps its term."""
+    reach2 = lam * lam * (1.0 + MARGIN)
+    m = tx.shape[0]
+    near = np.empty(m, dtype=np.bool_)
     for j in range(h.shape[0]):
         hjx = h[j, 0]
         hjy = h[j, 1]
-        for i in range(tx.shape[0]):
+        count = 0
+        for i in range(m):
             dx = tx[i] - hjx
             dy = ty[i] - hjy
-            g = _gain(dx * dx + dy * dy, lam)
-            ax[i] += g * dx
-            ay[i] += g * dy
+            d2 = dx * dx + dy * dy
+            keep = not ((d2 > reach2) & (d2 < np.inf))
+            near[i] = keep
+            count += keep
+        if count == 0:
+            continue
+        for i in range(m):
+            if near[i]:
+                dx = tx[i] - hjx
+                dy = ty[i] - hjy
+                g = _gain(dx * dx + dy * dy, lam)
+                ax[i] += g * dx
+                ay[i] += g * dy
 
 
 @njit(cache=True, error_model="numpy")
