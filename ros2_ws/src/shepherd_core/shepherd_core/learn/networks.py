@@ -19,14 +19,16 @@ from shepherd_core.params import Params
 
 def mlp(widths: tuple[int, ...], out_gain: float) -> nn.Sequential:
     """Linear layers of ``widths`` (:meth:`Architecture.widths`) with ReLU between them; orthogonal init as in
-    CleanRL."""
+    CleanRL. The ReLUs work in place on their Linear's output (which no backward reads): the same values
+    and gradients, one (rows, units) tensor less written per layer (a PPO update of the fast preset runs
+    in ~0.8 of the time, experiments/speed/README.md)."""
     mods: list[nn.Module] = []
     for i, (n_in, n_out) in enumerate(zip(widths, widths[1:])):
         lin = nn.Linear(n_in, n_out)
         last = i == len(widths) - 2
         nn.init.orthogonal_(lin.weight, out_gain if last else np.sqrt(2))
         nn.init.zeros_(lin.bias)
-        mods += [lin] if last else [lin, nn.ReLU()]
+        mods += [lin] if last else [lin, nn.ReLU(inplace=True)]
     return nn.Sequential(*mods)
 
 

@@ -43,6 +43,25 @@ class UpdateStats:
     clip_fracs: list[float] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class _Shuffled:
+    """One epoch's copy of the rollout's rows in its shuffled order: the encoded features (R, F), their
+    basis (R, 2) or None, and :class:`RolloutBatch`'s act, logp, adv, ret and acting."""
+
+    features: torch.Tensor
+    basis: torch.Tensor | None
+    act: torch.Tensor
+    logp: torch.Tensor
+    adv: torch.Tensor
+    ret: torch.Tensor
+    acting: torch.Tensor
+
+
+def _columns(batch: RolloutBatch) -> tuple[torch.Tensor, ...]:
+    """The per-row tensors of ``batch`` an epoch shuffles (:class:`_Shuffled`'s order after the features)."""
+    return batch.act, batch.logp, batch.adv, batch.ret, batch.acting
+
+
 def agent_optimizer(
     agent: ActorCritic, learning_rate: float, fused: bool = False
 ) -> tuple[FlatParameters, torch.optim.Adam]:
@@ -63,7 +82,8 @@ def ppo_update(
     ent_coef: float,
     flat: FlatParameters,
 ) -> UpdateStats:
-    """``config.update_epochs`` epochs of shuffled minibatches (``torch.randperm``) of the clipped
+    """``config.update_epochs`` epochs of shuffled minibatches (``torch.randperm``, one copy of the rollout
+    in that order per epoch, its minibatches slices of it) of the clipped
     surrogate, the entropy bonus ``ent_coef`` and the value loss. ``flat`` holds the agent's parameters
     and gradients (:func:`agent_optimizer`): the two networks' gradients are clipped separately to
     ``config.max_grad_norm``."""
@@ -72,26 +92,32 @@ def ppo_update(
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
         features, basis = agent.encode(batch.obs)
     for _ in range(config.update_epochs):
+        # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
+        # of it instead of ten gathers, with the same rows in the same order
         perm = torch.randperm(config.batch_size)
+        rows = _Shuffled(features[perm], None if basis is None else basis[perm], *(t[perm] for t in _columns(batch)))
+        every_row_acts = bool(rows.acting.all())
         for start in range(0, config.batch_size, config.minibatch_size):
-            mb = perm[start : start + config.minibatch_size]
-            pi = mb[batch.acting[mb]]  # the policy's rows (all but a fleet's idle herders)
-            if len(pi) == 0:
+            mb = slice(start, start + config.minibatch_size)
+            # the policy's rows (all but a fleet's idle herders)
+            pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
+            if not every_row_acts and len(pi) == 0:
                 continue
-            dist = agent.dist_of(features[pi], None if basis is None else basis[pi])
-            logp = dist.log_prob(batch.act[pi]).sum(-1)
+            dist = agent.dist_of(rows.features[pi], None if rows.basis is None else rows.basis[pi])
+            logp = dist.log_prob(rows.act[pi]).sum(-1)
             entropy = dist.entropy().sum(-1).mean()
-            ratio = (logp - batch.logp[pi]).exp()
+            log_ratio = logp - rows.logp[pi]
+            ratio = log_ratio.exp()
             with torch.no_grad():
-                stats.kls.append(((ratio - 1) - (logp - batch.logp[pi])).mean().item())
+                stats.kls.append(((ratio - 1) - log_ratio).mean().item())
                 stats.clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
-            mb_adv = batch.adv[pi]
+            mb_adv = rows.adv[pi]
             if config.norm_adv:
                 mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
             pg_loss = torch.max(
                 -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
             ).mean()
-            v_loss = 0.5 * ((agent.value_of(features[mb]) - batch.ret[mb]) ** 2).mean()
+            v_loss = 0.5 * ((agent.value_of(rows.features[mb]) - rows.ret[mb]) ** 2).mean()
             loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
             flat.zero_grad()
             loss.backward()
