@@ -103,3 +103,54 @@ def test_herder_loss_is_seeded_and_stops_the_lost_herders(params):
 def test_bad_idle_behavior_is_one_line(tmp_path):
     with pytest.raises(ParamsError, match="idle_behavior' must be one of follow, goal_rim"):
         load_herding(idle_behavior="wander")
+
+
+def test_nearest_visible_outside_is_the_one_pass_sqrt_loop():
+    """kernels.idle.nearest_visible_outside (squared distances first, a sqrt only for near ties)
+    picks what the plain loop picks: the first target at the least sqrt distance outside the goal,
+    with exact duplicates, distances whose squares differ but whose square roots round equal,
+    NaN and infinite coordinates, every target inside the goal, and with a sensing radius."""
+    from numba import njit
+
+    from shepherd_core.kernels.idle import nearest_visible_outside
+
+    @njit(cache=False)
+    def plain(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing):
+        best, best_d = -1, np.inf
+        for i in range(targets.shape[1]):
+            tx, ty = targets[b, i, 0], targets[b, i, 1]
+            if not tx * tx + ty * ty > r_goal2:
+                continue
+            d = np.sqrt((tx - hx) ** 2 + (ty - hy) ** 2)
+            if (use_sensing and d > sensing_radius) or not d < best_d:
+                continue
+            best, best_d = i, d
+        return best
+
+    rng = np.random.default_rng(4)
+    hx, hy = 0.0, 0.0
+    cases = []
+    for _ in range(200):
+        t = rng.uniform(-30, 30, (1, 60, 2))
+        t[0, rng.integers(0, 60, 5)] = t[0, rng.integers(0, 60)]  # exact duplicates
+        cases.append(t)
+    # a point whose squared distance is larger than that of (6.1, 0) but whose root rounds equal
+    near = 6.1
+    for angle in rng.uniform(0, 2 * np.pi, 10000):
+        p = (near * np.cos(angle), near * np.sin(angle))
+        if p[0] ** 2 + p[1] ** 2 > near**2 and np.sqrt(p[0] ** 2 + p[1] ** 2) == near:
+            break
+    else:
+        raise AssertionError("no sqrt-rounding tie found")
+    tie = np.tile([[[20.0, 20.0]]], (1, 8, 1))
+    tie[0, 2], tie[0, 5] = p, (near, 0.0)  # equal roots: the earlier index wins, though its square is larger
+    cases.append(tie)
+    odd = rng.uniform(-30, 30, (1, 12, 2))
+    odd[0, :4] = [[np.nan, 1.0], [np.inf, 2.0], [1e200, 0.0], [-np.inf, np.nan]]
+    cases.append(odd)
+    cases.append(np.zeros((1, 5, 2)))  # all inside the goal
+    for t in cases:
+        for herder in ((hx, hy), (np.nan, 0.0), (np.inf, 1.0), (1e170, 1e170)):
+            for sensing in ((0.0, False), (9.0, True)):
+                args = (t, 0, herder[0], herder[1], 16.0, *sensing)
+                assert nearest_visible_outside(*args) == plain(*args)

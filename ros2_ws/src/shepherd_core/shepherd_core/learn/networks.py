@@ -20,8 +20,8 @@ from shepherd_core.params import Params
 def mlp(widths: tuple[int, ...], out_gain: float) -> nn.Sequential:
     """Linear layers of ``widths`` (:meth:`Architecture.widths`) with ReLU between them; orthogonal init as in
     CleanRL. The ReLUs work in place on their Linear's output (which no backward reads): the same values
-    and gradients, one (rows, units) tensor less written per layer (a PPO update of the fast preset runs
-    in ~0.8 of the time, experiments/speed/README.md)."""
+    and gradients, one (rows, units) tensor less written per layer (experiments/speed/README.md, the
+    PPO update's memory traffic)."""
     mods: list[nn.Module] = []
     for i, (n_in, n_out) in enumerate(zip(widths, widths[1:])):
         lin = nn.Linear(n_in, n_out)
