@@ -31,46 +31,10 @@ def _toward(hx, hy, gx, gy, herder_speed, dt):
     return ox / dist * speed, oy / dist * speed
 
 
-SQRT_TIE_GAP = 1e-12
-"""Relative gap between two squared distances beyond which their rounded square roots differ."""
-
-
 @njit(cache=True, error_model="numpy")
 def nearest_visible_outside(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing):
     """Index of the target of episode ``b`` nearest to the herder at (hx, hy) among those outside
-    the goal (|T|^2 > ``r_goal2``) and, with ``use_sensing``, within ``sensing_radius``; -1 if none.
-    The first of equal distances d = sqrt(dx^2 + dy^2) wins (NaN and infinite distances never do)."""
-    if use_sensing:
-        return _nearest_sensed(targets, b, hx, hy, r_goal2, sensing_radius)
-    # the least squared distance first, without a sqrt a target; then the first target whose
-    # distance rounds to the same sqrt (only those within a hair of it take one)
-    best_d2 = np.inf
-    for i in range(targets.shape[1]):
-        d2 = _outside_d2(targets, b, i, hx, hy, r_goal2)
-        best_d2 = d2 if d2 < best_d2 else best_d2
-    if not best_d2 < np.inf:
-        return -1
-    best_d = math.sqrt(best_d2)
-    normal = 1e-300 < best_d2 < 1e300
-    near2 = best_d2 * (1.0 + SQRT_TIE_GAP)
-    for i in range(targets.shape[1]):
-        d2 = _outside_d2(targets, b, i, hx, hy, r_goal2)
-        if (not normal or d2 <= near2) and math.sqrt(d2) == best_d:
-            return i
-    return -1  # not reached: the target of best_d2 matches
-
-
-@njit(cache=True, error_model="numpy")
-def _outside_d2(targets, b, i, hx, hy, r_goal2):
-    """Squared distance of target i of episode b from (hx, hy); inf for a target inside the goal."""
-    tx, ty = targets[b, i, 0], targets[b, i, 1]
-    dx, dy = tx - hx, ty - hy
-    return dx * dx + dy * dy if tx * tx + ty * ty > r_goal2 else np.inf
-
-
-@njit(cache=True, error_model="numpy")
-def _nearest_sensed(targets, b, hx, hy, r_goal2, sensing_radius):
-    """:func:`nearest_visible_outside` with a sensing radius: one pass, a sqrt a target outside the goal."""
+    the goal (|T|^2 > ``r_goal2``) and, with ``use_sensing``, within ``sensing_radius``; -1 if none."""
     best, best_d = -1, np.inf
     for i in range(targets.shape[1]):
         tx, ty = targets[b, i, 0], targets[b, i, 1]
@@ -78,7 +42,7 @@ def _nearest_sensed(targets, b, hx, hy, r_goal2, sensing_radius):
             continue
         dx, dy = tx - hx, ty - hy
         d = math.sqrt(dx * dx + dy * dy)
-        if d > sensing_radius or not d < best_d:
+        if (use_sensing and d > sensing_radius) or not d < best_d:
             continue
         best, best_d = i, d
     return best
