@@ -30,6 +30,10 @@ class RolloutBatch:
     ret: torch.Tensor
     acting: torch.Tensor
 
+    def take(self, rows: torch.Tensor) -> "RolloutBatch":
+        """The batch of ``rows`` (K,) int64, in that order."""
+        return RolloutBatch(*(t[rows] for t in (self.obs, self.act, self.logp, self.adv, self.ret, self.acting)))
+
 
 @dataclass
 class UpdateStats:
@@ -41,25 +45,6 @@ class UpdateStats:
     entropy: float = math.nan
     kls: list[float] = field(default_factory=list)
     clip_fracs: list[float] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class _Shuffled:
-    """One epoch's copy of the rollout's rows in its shuffled order: the encoded features (R, F), their
-    basis (R, 2) or None, and :class:`RolloutBatch`'s act, logp, adv, ret and acting."""
-
-    features: torch.Tensor
-    basis: torch.Tensor | None
-    act: torch.Tensor
-    logp: torch.Tensor
-    adv: torch.Tensor
-    ret: torch.Tensor
-    acting: torch.Tensor
-
-
-def _columns(batch: RolloutBatch) -> tuple[torch.Tensor, ...]:
-    """The per-row tensors of ``batch`` an epoch shuffles (:class:`_Shuffled`'s order after the features)."""
-    return batch.act, batch.logp, batch.adv, batch.ret, batch.acting
 
 
 def agent_optimizer(
@@ -95,7 +80,8 @@ def ppo_update(
         # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
         # of it instead of ten gathers, with the same rows in the same order
         perm = torch.randperm(config.batch_size)
-        rows = _Shuffled(features[perm], None if basis is None else basis[perm], *(t[perm] for t in _columns(batch)))
+        rows, feats = batch.take(perm), features[perm]
+        frame = None if basis is None else basis[perm]
         every_row_acts = bool(rows.acting.all())
         for start in range(0, config.batch_size, config.minibatch_size):
             mb = slice(start, start + config.minibatch_size)
@@ -103,7 +89,7 @@ def ppo_update(
             pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
             if not every_row_acts and len(pi) == 0:
                 continue
-            dist = agent.dist_of(rows.features[pi], None if rows.basis is None else rows.basis[pi])
+            dist = agent.dist_of(feats[pi], None if frame is None else frame[pi])
             logp = dist.log_prob(rows.act[pi]).sum(-1)
             entropy = dist.entropy().sum(-1).mean()
             log_ratio = logp - rows.logp[pi]
@@ -117,7 +103,7 @@ def ppo_update(
             pg_loss = torch.max(
                 -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
             ).mean()
-            v_loss = 0.5 * ((agent.value_of(rows.features[mb]) - rows.ret[mb]) ** 2).mean()
+            v_loss = 0.5 * ((agent.value_of(feats[mb]) - rows.ret[mb]) ** 2).mean()
             loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
             flat.zero_grad()
             loss.backward()
