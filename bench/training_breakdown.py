@@ -22,7 +22,10 @@ around the functions it calls (bench/breakdown_timers.py), so its arithmetic is 
   rest               the iteration's wall minus the pieces: buffer copies, loss arithmetic, .item(),
                      episode CSV rows, the progress row
 
-The first update (numba compilation, torch warm-up) is not counted; each of the others is one repeat
+The timed run takes the critic's minibatch pass in the trainer's thread (``critic_thread`` off: the
+timers of two threads would overlap; the same bits either way); the run without timers is the preset's
+as it trains (the critic's pass in a second thread). The first update (numba compilation, torch
+warm-up) is not counted; each of the others is one repeat
 and the table gives medians over them. The trainer does not evaluate snapshots: the time-to-99
 evaluation (``scripts/validate_1h1t time-to-99``) scores every 5th snapshot afterwards on 200 1H-1T
 episodes; its cost per snapshot is measured here on the run's last snapshot and amortised per update
@@ -160,9 +163,10 @@ def instrument(pieces: Pieces, its: Iterations) -> None:
 
 
 def run_training(repeats: int, run_dir: Path) -> tuple[list[dict[str, Any]], dict[str, Any]]:
-    """Run the fast preset for 1 + ``repeats`` updates under the timers; the counted updates' rows and the config."""
+    """Run the fast preset for 1 + ``repeats`` updates under the timers, the critic's pass in this thread; the
+    counted updates' rows and the config."""
     config = preset("fast")
-    config = dataclasses.replace(config, total_steps=(1 + repeats) * config.batch_size)
+    config = dataclasses.replace(config, total_steps=(1 + repeats) * config.batch_size, critic_thread=False)
     params, training = load_params(), load_training()
     tracking = load_tracking() if params.unicycle else None
     pieces = Pieces()
@@ -184,17 +188,19 @@ def run_training(repeats: int, run_dir: Path) -> tuple[list[dict[str, Any]], dic
     return its.rows[1:], info
 
 
-def uninstrumented(repeats: int, run_dir: Path) -> list[float]:
-    """Wall s of each update after the first of the same run without timers (differences of progress.csv's wall_s,
-    which has 0.1 s resolution)."""
+def uninstrumented(repeats: int, run_dir: Path) -> tuple[list[float], float]:
+    """Wall s of each update after the first of the preset's run without timers (differences of progress.csv's
+    wall_s, which has 0.1 s resolution), and the run's CPU time over its wall time (warm-up included)."""
     config = preset("fast")
     config = dataclasses.replace(config, total_steps=(1 + repeats) * config.batch_size)
     params, training = load_params(), load_training()
     tracking = load_tracking() if params.unicycle else None
+    cpu0, wall0 = time.process_time(), time.perf_counter()
     ppo.train(config, run_dir, params, training, progress=False, tracking=tracking)
+    cpu_over_wall = (time.process_time() - cpu0) / (time.perf_counter() - wall0)
     with open(run_dir / "progress.csv") as f:
         walls = [float(row["wall_s"]) for row in csv.DictReader(f)]
-    return [b - a for a, b in zip(walls, walls[1:])][:-1]  # the last update also saves a checkpoint
+    return [b - a for a, b in zip(walls, walls[1:])][:-1], cpu_over_wall  # the last update also saves a checkpoint
 
 
 def snapshot_cost(run_dir: Path, repeats: int) -> list[float]:
@@ -259,7 +265,9 @@ def markdown(res: dict[str, Any], config: dict[str, Any], machine: dict[str, Any
         f"numba {machine['numba']}",
         f"- preset fast: {config['num_envs']} envs x {config['num_steps']} steps = {res['env_steps_per_update']} env "
         f"steps per update, {config['update_epochs']} epochs x {config['num_minibatches']} minibatches of "
-        f"{config['minibatch_size']}; torch threads {config['torch_threads_set']} (trainer's torch.set_num_threads)",
+        f"{config['minibatch_size']}; torch threads {config['torch_threads_set']} (trainer's torch.set_num_threads); "
+        "the pieces timed with the critic's pass in the trainer's thread, the run without timers with it in a "
+        f"second thread as the preset trains (critic_thread {preset('fast').critic_thread})",
         f"- medians over {res['updates_without_save']} updates without a checkpoint (of {res['updates_counted']} "
         "counted; the first update is warm-up and not counted)",
         "",
@@ -281,15 +289,17 @@ def markdown(res: dict[str, Any], config: dict[str, Any], machine: dict[str, Any
         f"{res['snapshot_eval_amortised_s_per_update'] * 1e3:.1f} | "
         f"{res['snapshot_eval_amortised_s_per_update'] / res['env_steps_per_update'] * 1e6:.2f} | | |",
         "",
-        f"- env steps/s overall (update wall, no checkpoint): {res['env_steps_per_s']:.0f}; the same run without "
+        f"- env steps/s overall (update wall, no checkpoint): {res['env_steps_per_s']:.0f}; the preset's run without "
         f"timers: {res['uninstrumented_s_per_update'] * 1e3:.0f} ms per update (median of progress.csv wall "
         f"differences, 0.1 s resolution), {res['env_steps_per_update'] / res['uninstrumented_s_per_update']:.0f} "
         f"env steps/s (range over updates: with timers {res['update_wall_range_s'][0]:.2f}-"
         f"{res['update_wall_range_s'][1]:.2f} s, without {min(res['uninstrumented_s_per_update_all'], default=0):.1f}-"
         f"{max(res['uninstrumented_s_per_update_all'], default=0):.1f} s)",
-        f"- CPU time / wall time of the update: {res['cpu_over_wall']:.2f} (1.0 = one core busy; the trainer sets "
+        f"- CPU time / wall time of the timed update: {res['cpu_over_wall']:.2f} (1.0 = one core busy; the trainer "
+        "sets "
         f"{config['torch_threads_set']} torch thread, torch.get_num_threads() = {config['torch_threads_after']}; "
-        "above 1 would mean a second core is used)",
+        f"above 1 would mean a second core is used); of the preset's run without timers: "
+        f"{res['uninstrumented_cpu_over_wall']:.2f}",
         "- snapshot evaluation is not part of the trainer: it runs afterwards (scripts/validate_1h1t time-to-99); "
         "the amortised row says what it adds per update if counted",
     ]
@@ -308,9 +318,10 @@ def main(argv: list[str] | None = None) -> int:
         rows, config = run_training(args.repeats, Path(tmp))
         snap_s = snapshot_cost(Path(tmp), args.snapshot_repeats)
     with tempfile.TemporaryDirectory() as tmp:
-        plain_s = uninstrumented(args.repeats, Path(tmp))
+        plain_s, plain_cpu = uninstrumented(args.repeats, Path(tmp))
     res = summarize(rows, config, snap_s)
     res["uninstrumented_s_per_update_all"] = plain_s
+    res["uninstrumented_cpu_over_wall"] = plain_cpu
     res["uninstrumented_s_per_update"] = sorted(plain_s)[len(plain_s) // 2] if plain_s else float("nan")
     record = {
         "command": command.strip(),

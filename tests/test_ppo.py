@@ -309,6 +309,7 @@ def test_fast_preset_changes_only_batching_and_annealing(tmp_path):
         "anneal_ent",
         "total_steps",
         "polish_steps",
+        "critic_thread",
     }
     assert (config.batch_size, config.minibatch_size) == (PPOConfig().batch_size, PPOConfig().minibatch_size)
     # an annealed run trains end to end (its last update has lr and entropy bonus near 0)

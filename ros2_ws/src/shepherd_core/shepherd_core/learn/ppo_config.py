@@ -65,6 +65,9 @@ class PPOConfig:
     # Adam as one fused kernel per step (torch's fused=True): the same update rule, a third of the
     # per-step cost of the default implementation on 64-unit layers (its last bits differ).
     fused_adam: bool = False
+    # The critic's minibatch forward and backward in a second thread beside the actor's (learn/update.py):
+    # the same bits, the update on two cores.
+    critic_thread: bool = False
 
     @property
     def batch_size(self) -> int:
@@ -100,7 +103,8 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
         polish_steps=0,
     ),
     # Minutes to 99%: the recipe's 1024-row minibatches in 4 epochs instead of 10 over 256 envs x
-    # 128 steps, learning rate and entropy bonus annealed to 0. An update's cost is per row and
+    # 128 steps, learning rate and entropy bonus annealed to 0, the critic's update in a second thread
+    # (the same bits). An update's cost is per row and
     # epoch, nearly independent of the minibatch size, so fewer epochs are what saves time; small
     # minibatches give 4x the gradient steps of 4096-row ones for the same cost, which reach 99%
     # in fewer env steps (results/training/fast_preset.md, docs/training.md).
@@ -113,6 +117,7 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
         anneal_ent=True,
         total_steps=20_000_000,
         polish_steps=0,
+        critic_thread=True,
     ),
 }
 # The fast preset at a lower cost per step: the rollout through the inference kernel, fused Adam,

@@ -8,6 +8,8 @@ rows.
 from __future__ import annotations
 
 import math
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import torch
@@ -59,6 +61,45 @@ def agent_optimizer(
     return flat, torch.optim.Adam(params, lr=learning_rate, eps=1e-5, fused=fused or None)
 
 
+def _actor_pass(
+    agent: ActorCritic,
+    config: PPOConfig,
+    rows: RolloutBatch,
+    feats: torch.Tensor,
+    frame: torch.Tensor | None,
+    pi: slice | torch.Tensor,
+    ent_coef: float,
+    stats: UpdateStats,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The clipped surrogate and the entropy bonus of the minibatch's policy rows ``pi``, backward into the
+    actor's gradients; appends the minibatch's KL and clip fraction to ``stats``. Returns the policy loss
+    and the entropy (scalars)."""
+    dist = agent.dist_of(feats[pi], None if frame is None else frame[pi])
+    logp = dist.log_prob(rows.act[pi]).sum(-1)
+    entropy = dist.entropy().sum(-1).mean()
+    log_ratio = logp - rows.logp[pi]
+    ratio = log_ratio.exp()
+    with torch.no_grad():
+        stats.kls.append(((ratio - 1) - log_ratio).mean().item())
+        stats.clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
+    mb_adv = rows.adv[pi]
+    if config.norm_adv:
+        mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
+    pg_loss = torch.max(-mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)).mean()
+    (pg_loss - ent_coef * entropy).backward()
+    return pg_loss, entropy
+
+
+def _critic_pass(
+    agent: ActorCritic, config: PPOConfig, rows: RolloutBatch, feats: torch.Tensor, mb: slice
+) -> torch.Tensor:
+    """0.5 x the critic's mean squared error on the minibatch's rows ``mb``, backward (times
+    ``config.vf_coef``) into the critic's gradients. Returns the value loss (scalar)."""
+    v_loss = 0.5 * ((agent.value_of(feats[mb]) - rows.ret[mb]) ** 2).mean()
+    (config.vf_coef * v_loss).backward()
+    return v_loss
+
+
 def ppo_update(
     agent: ActorCritic,
     optimizer: torch.optim.Optimizer,
@@ -71,45 +112,41 @@ def ppo_update(
     in that order per epoch, its minibatches slices of it) of the clipped
     surrogate, the entropy bonus ``ent_coef`` and the value loss. ``flat`` holds the agent's parameters
     and gradients (:func:`agent_optimizer`): the two networks' gradients are clipped separately to
-    ``config.max_grad_norm``."""
+    ``config.max_grad_norm``.
+
+    The actor and the critic share no parameter, so each minibatch's loss is backpropagated as its two
+    terms, the actor's and the critic's, which give the gradients of their sum bit for bit. With
+    ``config.critic_thread`` the critic's pass runs in a second thread while the actor's runs in this one
+    (torch's kernels release the GIL): on two cores the update takes about the longer of the two."""
     stats = UpdateStats()
     last = None
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
         features, basis = agent.encode(batch.obs)
-    for _ in range(config.update_epochs):
-        # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
-        # of it instead of ten gathers, with the same rows in the same order
-        perm = torch.randperm(config.batch_size)
-        rows, feats = batch.take(perm), features[perm]
-        frame = None if basis is None else basis[perm]
-        every_row_acts = bool(rows.acting.all())
-        for start in range(0, config.batch_size, config.minibatch_size):
-            mb = slice(start, start + config.minibatch_size)
-            # the policy's rows (all but a fleet's idle herders)
-            pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
-            if not every_row_acts and len(pi) == 0:
-                continue
-            dist = agent.dist_of(feats[pi], None if frame is None else frame[pi])
-            logp = dist.log_prob(rows.act[pi]).sum(-1)
-            entropy = dist.entropy().sum(-1).mean()
-            log_ratio = logp - rows.logp[pi]
-            ratio = log_ratio.exp()
-            with torch.no_grad():
-                stats.kls.append(((ratio - 1) - log_ratio).mean().item())
-                stats.clip_fracs.append(((ratio - 1.0).abs() > config.clip_coef).float().mean().item())
-            mb_adv = rows.adv[pi]
-            if config.norm_adv:
-                mb_adv = (mb_adv - mb_adv.mean()) / (mb_adv.std() + 1e-8)
-            pg_loss = torch.max(
-                -mb_adv * ratio, -mb_adv * ratio.clamp(1 - config.clip_coef, 1 + config.clip_coef)
-            ).mean()
-            v_loss = 0.5 * ((agent.value_of(feats[mb]) - rows.ret[mb]) ** 2).mean()
-            loss = pg_loss - ent_coef * entropy + config.vf_coef * v_loss
-            flat.zero_grad()
-            loss.backward()
-            flat.clip(config.max_grad_norm)
-            optimizer.step()
-            last = (pg_loss, v_loss, entropy)
+    with (
+        ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic")
+        if config.critic_thread
+        else nullcontext() as pool
+    ):
+        for _ in range(config.update_epochs):
+            # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
+            # of it instead of ten gathers, with the same rows in the same order
+            perm = torch.randperm(config.batch_size)
+            rows, feats = batch.take(perm), features[perm]
+            frame = None if basis is None else basis[perm]
+            every_row_acts = bool(rows.acting.all())
+            for start in range(0, config.batch_size, config.minibatch_size):
+                mb = slice(start, start + config.minibatch_size)
+                # the policy's rows (all but a fleet's idle herders)
+                pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
+                if not every_row_acts and len(pi) == 0:
+                    continue
+                flat.zero_grad()
+                critic = None if pool is None else pool.submit(_critic_pass, agent, config, rows, feats, mb)
+                pg_loss, entropy = _actor_pass(agent, config, rows, feats, frame, pi, ent_coef, stats)
+                v_loss = _critic_pass(agent, config, rows, feats, mb) if critic is None else critic.result()
+                flat.clip(config.max_grad_norm)
+                optimizer.step()
+                last = (pg_loss, v_loss, entropy)
     flat.check()
     if last is not None:
         stats.pg_loss, stats.v_loss, stats.entropy = (x.item() for x in last)

@@ -1,0 +1,45 @@
+"""The PPO update with the critic's pass in a second thread gives the bits of the one-thread update."""
+
+import dataclasses
+
+import pytest
+import torch
+
+from shepherd_core.learn.networks import ActorCritic
+from shepherd_core.learn.ppo_config import preset
+from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
+from shepherd_core.params import load_params
+
+
+def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.Tensor], tuple]:
+    """The parameters and the stats after two small updates of seed 0 on a seeded synthetic rollout."""
+    torch.manual_seed(0)
+    cfg = dataclasses.replace(
+        preset("quick"), num_envs=16, num_steps=32, num_minibatches=4, update_epochs=2, critic_thread=critic_thread
+    )
+    agent = ActorCritic(load_params(), cfg.hidden_layers, cfg.hidden_units, cfg.obs_features)
+    flat, opt = agent_optimizer(agent, cfg.learning_rate, fused)
+    g = torch.Generator().manual_seed(1)
+    n = cfg.batch_size
+    acting = torch.ones(n, dtype=torch.bool)
+    if idle:
+        acting[::3] = False
+    batch = RolloutBatch(*(torch.randn(*s, generator=g) for s in ((n, 6), (n, 2), (n,), (n,), (n,))), acting)
+    batch = dataclasses.replace(batch, obs=batch.obs * 10, logp=batch.logp - 2)
+    stats = [ppo_update(agent, opt, cfg, batch, 0.01, flat) for _ in range(2)]
+    return [p.detach().clone() for p in agent.parameters()], tuple(
+        (s.pg_loss, s.v_loss, s.entropy, tuple(s.kls), tuple(s.clip_fracs)) for s in stats
+    )
+
+
+@pytest.mark.parametrize("idle", [False, True])
+@pytest.mark.parametrize("fused", [False, True])
+def test_critic_thread_gives_the_same_parameters_and_stats(idle, fused):
+    params_one, stats_one = _updated(False, idle, fused)
+    params_two, stats_two = _updated(True, idle, fused)
+    assert all(torch.equal(a, b) for a, b in zip(params_one, params_two))
+    assert stats_one == stats_two
+    # the update moved the parameters (the comparison is not of two untouched networks)
+    torch.manual_seed(0)
+    fresh = ActorCritic(load_params(), 5, 64, "frame")
+    assert not all(torch.equal(a, b) for a, b in zip(fresh.parameters(), params_one))
