@@ -1,4 +1,5 @@
-"""The PPO update with the critic's pass in a second thread gives the bits of the one-thread update."""
+"""The trainer with the critic in a second thread (the rollout's values, the update's value loss) gives the bits
+of the one-thread trainer."""
 
 import dataclasses
 
@@ -6,9 +7,10 @@ import pytest
 import torch
 
 from shepherd_core.learn.networks import ActorCritic
-from shepherd_core.learn.ppo_config import preset
+from shepherd_core.learn.ppo import train
+from shepherd_core.learn.ppo_config import PPOConfig, preset
 from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
-from shepherd_core.params import load_params
+from shepherd_core.params import load_params, load_training
 
 
 def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.Tensor], tuple]:
@@ -43,3 +45,27 @@ def test_critic_thread_gives_the_same_parameters_and_stats(idle, fused):
     torch.manual_seed(0)
     fresh = ActorCritic(load_params(), 5, 64, "frame")
     assert not all(torch.equal(a, b) for a, b in zip(fresh.parameters(), params_one))
+
+
+@pytest.mark.parametrize("rollout", ["kernel", "torch"])
+def test_training_with_the_critic_thread_is_the_same_run(tmp_path, rollout):
+    tiny = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, polish_steps=0)
+    params, training = load_params(), load_training(episode_steps_1h1t=300)
+    runs = [
+        train(
+            PPOConfig(total_steps=3 * 128, rollout=rollout, critic_thread=on, **tiny),
+            tmp_path / str(on),
+            params,
+            training,
+            progress=False,
+        )
+        for on in (False, True)
+    ]
+    for (name, a), (_, b) in zip(runs[0].state_dict().items(), runs[1].state_dict().items()):
+        assert torch.equal(a, b), name
+
+    def logged(run: str) -> list[list[str]]:  # progress.csv but for the wall and steps/s columns
+        rows = (tmp_path / run / "progress.csv").read_text().splitlines()
+        return [r.split(",")[:2] + r.split(",")[4:] for r in rows]
+
+    assert logged("False") == logged("True")
