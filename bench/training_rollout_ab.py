@@ -1,9 +1,12 @@
-"""PPO updates of the fast preset (``scripts/train --preset fast``) by rollout path and torch threads, alternating.
+"""PPO updates of the fast preset (``scripts/train --preset fast``) by rollout path, torch threads and critic thread,
+alternating.
 
 Variants: ``--rollout torch`` (the torch modules' forward and torch's noise) and ``--rollout kernel`` (the
 inference kernel's forward, numpy's noise), each with ``--torch-threads`` 1 and 2 (the torch threads serve the
 update's minibatch forward, backward and Adam, and the torch rollout's forward; the kernel and the env are one
-thread). Each round runs every variant once, in an order that rotates from round to round: the trainer itself
+thread) and the critic in the trainer's thread, and each with 1 torch thread and ``--critic-thread true`` (the
+critic's minibatch passes and the rollout's values in a second thread: the same bits). Each round runs every
+variant once, in an order that rotates from round to round: the trainer itself
 (``shepherd_core.learn.ppo.train`` on ``preset("fast")``, the packaged YAMLs) for 1 + ``--updates`` updates in a
 temporary run directory. Two timestamps per update, taken where the trainer calls ``gae`` (the rollout is done)
 and ``Logger.flush`` (the update is done), split each update into its rollout (env steps, forward passes,
@@ -40,7 +43,14 @@ from shepherd_core.learn.ppo_config import preset  # noqa: E402
 from shepherd_core.machine import machine_info  # noqa: E402
 from shepherd_core.params import load_params, load_tracking, load_training  # noqa: E402
 
-VARIANTS = [("torch", 1), ("kernel", 1), ("torch", 2), ("kernel", 2)]
+VARIANTS = [  # (rollout, torch threads, critic thread)
+    ("torch", 1, False),
+    ("kernel", 1, False),
+    ("torch", 2, False),
+    ("kernel", 2, False),
+    ("torch", 1, True),
+    ("kernel", 1, True),
+]
 
 
 class Marks:
@@ -89,13 +99,15 @@ class Marks:
         return rows
 
 
-def run_variant(rollout: str, threads: int, updates: int, run_dir: Path) -> list[dict[str, float]]:
-    """The counted updates of one fast-preset run with ``rollout`` and ``threads`` torch threads."""
+def run_variant(rollout: str, threads: int, critic: bool, updates: int, run_dir: Path) -> list[dict[str, float]]:
+    """The counted updates of one fast-preset run with ``rollout``, ``threads`` torch threads and ``critic``
+    (the critic thread)."""
     config = preset("fast")
     config = dataclasses.replace(
         config,
         rollout=rollout,
         torch_threads=threads,
+        critic_thread=critic,
         total_steps=(1 + updates) * config.batch_size,
         checkpoint_every=1000,
     )
@@ -111,6 +123,11 @@ def run_variant(rollout: str, threads: int, updates: int, run_dir: Path) -> list
     return marks.updates()
 
 
+def variant_name(rollout: str, threads: int, critic: bool) -> str:
+    """E.g. ``kernel, 1 thread, critic thread``."""
+    return f"{rollout}, {threads} thread{'s' if threads > 1 else ''}" + (", critic thread" if critic else "")
+
+
 def median(values: list[float]) -> float:
     return statistics.median(values) if values else float("nan")
 
@@ -118,9 +135,9 @@ def median(values: list[float]) -> float:
 def summarize(runs: list[dict[str, Any]], steps: int) -> dict[str, dict[str, Any]]:
     """Per variant: the median over rounds of each run's median per update, and every run's medians."""
     out: dict[str, dict[str, Any]] = {}
-    for rollout, threads in VARIANTS:
-        name = f"{rollout}, {threads} thread{'s' if threads > 1 else ''}"
-        mine = [r for r in runs if r["rollout"] == rollout and r["threads"] == threads]
+    for rollout, threads, critic in VARIANTS:
+        name = variant_name(rollout, threads, critic)
+        mine = [r for r in runs if (r["rollout"], r["threads"], r["critic_thread"]) == (rollout, threads, critic)]
         if not mine:
             continue
         per_run = [{k: median([u[k] for u in r["updates"]]) for k in r["updates"][0]} for r in mine]
@@ -128,6 +145,7 @@ def summarize(runs: list[dict[str, Any]], steps: int) -> dict[str, dict[str, Any
         out[name] = {
             "rollout": rollout,
             "threads": threads,
+            "critic_thread": critic,
             "median": med,
             "per_run": per_run,
             "env_steps_per_s": steps / med["total_s"],
@@ -138,7 +156,7 @@ def summarize(runs: list[dict[str, Any]], steps: int) -> dict[str, dict[str, Any
 
 def markdown(res: dict[str, dict[str, Any]], info: dict[str, Any], machine: dict[str, Any], command: str) -> list[str]:
     lines = [
-        "# PPO updates of the fast preset: rollout torch vs kernel, torch threads 1 vs 2",
+        "# PPO updates of the fast preset: rollout torch vs kernel, torch threads 1 vs 2, the critic thread",
         "",
         f"- command: `{command}`",
         f"- machine: {machine['cpu']}, {machine['cpu_count']} cores ({machine['usable_cores']} usable), load at "
@@ -149,27 +167,28 @@ def markdown(res: dict[str, dict[str, Any]], info: dict[str, Any], machine: dict
         f"- {info['rounds']} rounds, each variant once per round (rotating order), {info['updates']} counted updates "
         "per run after a warm-up update; medians over the rounds of each run's median",
         "",
-        "| rollout | torch threads | rollout ms | update ms | total ms per update | env steps/s | CPU s per update | "
-        "CPU/wall (update) | runs' totals ms | runs' CPU/wall (update) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
+        "| rollout | torch threads | critic thread | rollout ms | update ms | total ms per update | env steps/s | "
+        "CPU s per update | CPU/wall (update) | runs' totals ms | runs' CPU/wall (update) |",
+        "|---|---:|---|---:|---:|---:|---:|---:|---:|---|---|",
     ]
     for v in res.values():
         m = v["median"]
         totals = ", ".join(f"{p['total_s'] * 1e3:.0f}" for p in v["per_run"])
         shares = ", ".join(f"{p['update_cpu_s'] / p['update_s']:.2f}" for p in v["per_run"])
         lines.append(
-            f"| {v['rollout']} | {v['threads']} | {m['rollout_s'] * 1e3:.0f} | {m['update_s'] * 1e3:.0f} | "
+            f"| {v['rollout']} | {v['threads']} | {'yes' if v['critic_thread'] else 'no'} | "
+            f"{m['rollout_s'] * 1e3:.0f} | {m['update_s'] * 1e3:.0f} | "
             f"{m['total_s'] * 1e3:.0f} | {v['env_steps_per_s']:.0f} | {m['total_cpu_s']:.2f} | "
             f"{m['update_cpu_s'] / m['update_s']:.2f} | {totals} | {shares} |"
         )
     lines += [
         "",
-        "A run's CPU/wall well below its torch threads means it shared the cores with another process (the",
+        "A run's CPU/wall well below its threads means it shared the cores with another process (the",
         "benchmark runs niced): its wall time is not the variant's; the medians over the rounds discount such runs",
         "while they are a minority.",
     ]
     base = next(iter(res.values()))
-    lines += ["", f"Against {base['rollout']}, {base['threads']} thread (total ms per update):", ""]
+    lines += ["", f"Against {next(iter(res))} (total ms per update):", ""]
     for name, v in res.items():
         lines.append(f"- {name}: {base['median']['total_s'] / v['median']['total_s']:.2f}x")
     return lines
@@ -180,25 +199,32 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--updates", type=int, default=4, help="updates counted per run after the warm-up update")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of every variant")
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="torch threads to measure (default 1 2)")
+    parser.add_argument(
+        "--no-critic-thread", dest="critic_thread", action="store_false", help="leave out the critic-thread variants"
+    )
     parser.add_argument("--out", type=Path, default=Path("runs/training_rollout_ab"), help="writes OUT.md, OUT.json")
     args = parser.parse_args(argv)
     command = "nice -n 19 python bench/training_rollout_ab.py " + shlex.join(sys.argv[1:] if argv is None else argv)
     machine = machine_info()
     variants = [v for v in VARIANTS if v[1] in args.threads]
+    if not args.critic_thread:
+        variants = [v for v in variants if not v[2]]
     runs = []
     for r in range(args.rounds):
         order = variants[r % len(variants) :] + variants[: r % len(variants)]
-        for rollout, threads in order:
+        for rollout, threads, critic in order:
             with tempfile.TemporaryDirectory() as tmp:
                 t0 = time.perf_counter()
-                updates = run_variant(rollout, threads, args.updates, Path(tmp))
+                updates = run_variant(rollout, threads, critic, args.updates, Path(tmp))
                 print(
-                    f"round {r + 1}: {rollout}, {threads} threads: "
+                    f"round {r + 1}: {variant_name(rollout, threads, critic)}: "
                     + ", ".join(f"{u['total_s'] * 1e3:.0f}" for u in updates)
                     + f" ms per update ({time.perf_counter() - t0:.0f} s in all)",
                     file=sys.stderr,
                 )
-            runs.append({"round": r, "rollout": rollout, "threads": threads, "updates": updates})
+            runs.append(
+                {"round": r, "rollout": rollout, "threads": threads, "critic_thread": critic, "updates": updates}
+            )
     config = preset("fast")
     info = dataclasses.asdict(config)
     info.update(

@@ -193,10 +193,12 @@ def training_breakdown_row(base: str) -> list[str]:
     share = res["median_s_per_update"]
     total = share["total"]
     top = sorted((k for k in share if k not in ("total", "cpu")), key=lambda k: -share[k])[:3]
+    plain = res["env_steps_per_update"] / res["uninstrumented_s_per_update"]
     figure = (
-        f"{res['env_steps_per_s']:.0f} env steps/s, one core (CPU/wall {res['cpu_over_wall']:.2f}); "
+        f"timed in one thread: {res['env_steps_per_s']:.0f} env steps/s (CPU/wall {res['cpu_over_wall']:.2f}); "
         + ", ".join(f"{k} {100 * share[k] / total:.0f}%" for k in top)
-        + f" of a {total:.2f} s update"
+        + f" of a {total:.2f} s update; the preset without timers {plain:.0f} env steps/s "
+        f"(CPU/wall {res['uninstrumented_cpu_over_wall']:.2f})"
     )
     return [
         "one PPO update of `--preset fast`, piece by piece",
@@ -248,7 +250,8 @@ def training_rollout_row(base: str) -> list[str]:
     res = rec["result"]
     parts = [f"{k} {v['env_steps_per_s']:.0f}" for k, v in res.items()]
     figure = "`--preset fast` env steps/s incl. updates: " + ", ".join(parts)
-    return ["PPO rollout through the inference kernel against torch's", cpu(rec), figure, md_json(ROLLOUT_AB, base)]
+    title = "PPO trainer by rollout path (inference kernel or torch), torch threads and critic thread"
+    return [title, cpu(rec), figure, md_json(ROLLOUT_AB, base)]
 
 
 ROLLOUT_AB = "results/training_rollout_ab"
