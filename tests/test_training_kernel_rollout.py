@@ -1,4 +1,4 @@
-"""A short training through the kernel rollout (``--rollout kernel``): the critic learns, the checkpoint keeps the
+"""A short training through the kernel rollout (``--rollout kernel``, the critic in its own thread): the critic learns, the checkpoint keeps the
 noise generator, and the exported file loads with the deployed loader and acts as the rollout's mean does."""
 
 import csv
@@ -31,6 +31,7 @@ def test_a_short_kernel_rollout_training_learns_and_exports_a_loadable_policy(tm
         checkpoint_every=1000,
         polish_steps=0,
         rollout="kernel",
+        critic_thread=True,  # as the quick preset trains (the same bits: tests/test_critic_thread.py)
     )
     run = tmp_path / "run"
     agent = train(config, run, load_params(), load_training(episode_steps_1h1t=300), progress=False)
