@@ -382,7 +382,7 @@
     nice -n 10 scripts/validate_1h1t time-to-99 --run-dir results/training/quick_s$1 --episodes 200 --every 1 --stop-at-first --out results/training/quick_s$1 --no-progress; } &&
     fast() { nice -n 10 scripts/train --preset fast --seed 3 --total-steps 7000000 --run-dir results/training/fast_amd_s3 --no-progress &&
     nice -n 10 scripts/validate_1h1t time-to-99 --run-dir results/training/fast_amd_s3 --episodes 200 --every 2 --stop-at-first --out results/training/fast_amd_s3 --no-progress; } &&
-    { quick 1 & quick 2 & wait -n && wait -n; } && { quick 3 & fast & wait -n && wait -n; }
+    quick 1 && quick 2 && quick 3 && fast
   files:
     - results/training/quick_s*/config.json
     - results/training/quick_s*/progress.csv

@@ -120,12 +120,21 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
         critic_thread=True,
     ),
 }
-# The fast preset at a lower cost per step: the rollout through the inference kernel, fused Adam,
-# 7e6 steps and a snapshot every 5 updates (the time-to-99 protocol reads the snapshots). 2 epochs
+# The fast preset at a lower cost per step and sample: the rollout through the inference kernel, fused
+# Adam, 64-step rollouts of the 256 envs (16 minibatches of 1024: twice the updates per sample at the
+# same cost per sample), 7e6 steps and a snapshot every 5 updates (the time-to-99 protocol reads the
+# snapshots). The 64-step rollouts reach 99% in fewer steps on seeds 1-4 than 128-step ones; 2 epochs
 # halve an update but stall below 99% on seeds 1 and 2 within 7e6 steps, 1 epoch at 55%
-# (experiments/training/quick_preset.md). results/training/quick_s*: seeds 1 and 2 reach 99%
-# within the 7e6 steps, seed 3 stops at 197/200.
-PRESETS["quick"] = dict(PRESETS["fast"], total_steps=7_000_000, rollout="kernel", fused_adam=True, checkpoint_every=5)
+# (experiments/training/quick_preset.md, experiments/training/README.md).
+PRESETS["quick"] = dict(
+    PRESETS["fast"],
+    num_steps=64,
+    num_minibatches=16,
+    total_steps=7_000_000,
+    rollout="kernel",
+    fused_adam=True,
+    checkpoint_every=5,
+)
 
 POLISH: dict[str, Any] = dict(
     num_envs=256,
