@@ -1,5 +1,4 @@
-"""The trainer with the critic in a second thread (the rollout's values, the update's value loss) gives the bits
-of the one-thread trainer."""
+"""The trainer with the critic's minibatch passes in a second thread gives the bits of the one-thread trainer."""
 
 import dataclasses
 

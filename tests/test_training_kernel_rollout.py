@@ -1,4 +1,5 @@
-"""A short training through the kernel rollout (``--rollout kernel``, the critic in its own thread): the critic learns, the checkpoint keeps the
+"""A short training through the kernel rollout (``--rollout kernel``, the critic in its own thread): the critic
+learns, the checkpoint keeps the
 noise generator, and the exported file loads with the deployed loader and acts as the rollout's mean does."""
 
 import csv

@@ -1,8 +1,8 @@
 """One PPO update of the quick preset, an old source tree against this one: wall time and the parameters' bits.
 
 Each run is a fresh process (the old tree through PYTHONPATH, e.g. ``git worktree add /tmp/old COMMIT``)
-that builds the quick preset's agent and optimizer from seed 0 and a synthetic rollout of its batch
-size (``update_profile.setup``; every row acting, or every 7th idle with ``--idle``), runs ``--updates`` updates
+that builds the quick preset's agent and optimizer from seed 0 and a synthetic 32,768-row rollout
+(``update_profile.setup``; every row acting, or every 7th idle with ``--idle``), runs ``--updates`` updates
 (``learn.update.ppo_update``, 1 torch thread) and prints the wall time of each and a hash of the
 parameters after the last. The trees alternate over ``--rounds``; the first update of a run is its
 warm-up and not counted.

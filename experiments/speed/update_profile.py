@@ -1,6 +1,8 @@
 """torch's profiler over one PPO update of the quick preset: which ops take the update's time.
 
-The quick preset's agent and optimizer from seed 0, a synthetic rollout of its batch size (seeded),
+The quick preset's agent and optimizer from seed 0 on a 32,768-row rollout (256 envs x 128 steps, 32
+minibatches of 1024: the same work on trees before and after the preset's 64-step rollouts), synthetic
+and seeded,
 one warm-up update, then one update under ``torch.profiler`` (CPU, 1 torch thread). Prints the
 profiler's table by self CPU time (its overhead inflates short ops) and the wall time of the
 profiled and an unprofiled update.
@@ -11,6 +13,7 @@ profiled and an unprofiled update.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import torch
@@ -24,10 +27,11 @@ from shepherd_core.params import load_params
 
 def setup(idle: bool = False) -> tuple:
     """(agent, optimizer, config, rollout, flat buffers) of the quick preset from seed 0 on a synthetic
-    rollout of its batch size (seeded); ``idle``: every 7th row idle (a fleet's waiting herders)."""
+    32,768-row rollout (seeded; 256 envs x 128 steps, 32 minibatches); ``idle``: every 7th row idle (a fleet's
+    waiting herders)."""
     torch.set_num_threads(1)
     torch.manual_seed(0)
-    cfg = preset("quick")
+    cfg = dataclasses.replace(preset("quick"), num_envs=256, num_steps=128, num_minibatches=32)
     agent = ActorCritic(load_params(), cfg.hidden_layers, cfg.hidden_units, cfg.obs_features)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, cfg.fused_adam)
     g = torch.Generator().manual_seed(1)

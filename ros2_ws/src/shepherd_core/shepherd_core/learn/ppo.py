@@ -16,7 +16,6 @@ import dataclasses
 import math
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Sequence
 
@@ -148,7 +147,6 @@ def train(
 
     shown = Progress(str(run_dir), num_updates * config.batch_size, global_step, progress, progress_every_s)
     t0 = time.time()
-    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic") if config.critic_thread else None
     next_obs = torch.as_tensor(envs.observations(), dtype=torch.float32)
     for update in range(start_update, num_updates + 1):
         remaining = 1.0 - (update - 1.0) / num_updates
@@ -161,15 +159,14 @@ def train(
         for t in range(T):
             obs_buf[t] = next_obs
             acting_buf[t] = torch.as_tensor(envs.acting)
-            # V(s_t) in the critic's thread while this one samples the action (the same arithmetic)
-            pending = None if pool is None else pool.submit(_no_grad, value, next_obs)
             with torch.no_grad():
                 if kernel is None:
                     action, logp_buf[t] = agent.sample(next_obs)
+                    val_buf[t] = agent.value(next_obs)
                 else:
                     noise = torch.from_numpy(noise_rng.standard_normal((B, 2), dtype=np.float32))
                     action, logp_buf[t] = agent.perturb(kernel.mean(next_obs), noise)
-                val_buf[t] = value(next_obs) if pending is None else pending.result()
+                    val_buf[t] = kernel.value(next_obs)
             act_buf[t] = action
             reward, train_reward, terminated, truncated = step_and_bootstrap(
                 envs, agent.to_env_action(action, envs.command_limit).numpy().astype(float), value, config.gamma
@@ -251,8 +248,6 @@ def train(
             )
             torch.save(agent.state_dict(), run_dir / f"agent_{global_step:011d}.pt")
     shown.close()
-    if pool is not None:
-        pool.shutdown()
     if config.polish_steps > 0:
         polish = polish_config(config, run_dir / f"agent_{global_step:011d}.pt")
         return train(
@@ -267,12 +262,6 @@ def train(
             progress_every_s=progress_every_s,
         )
     return agent
-
-
-def _no_grad(fn, x: torch.Tensor) -> torch.Tensor:
-    """``fn(x)`` under ``torch.no_grad`` (a thread's grad mode is its own)."""
-    with torch.no_grad():
-        return fn(x)
 
 
 def _boolean(text: str) -> bool:
