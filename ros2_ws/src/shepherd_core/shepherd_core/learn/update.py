@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import nullcontext
 from dataclasses import dataclass, field
 
 import torch
@@ -59,6 +58,18 @@ def agent_optimizer(
     flat = FlatParameters([[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())])
     params = list(agent.parameters()) if fused else [flat.param]
     return flat, torch.optim.Adam(params, lr=learning_rate, eps=1e-5, fused=fused or None)
+
+
+_CRITIC_THREAD: ThreadPoolExecutor | None = None
+
+
+def _critic_thread() -> ThreadPoolExecutor:
+    """The process's one worker thread for the critic's passes, made on first use and kept (a thread made
+    per update costs the rollout after it)."""
+    global _CRITIC_THREAD
+    if _CRITIC_THREAD is None:
+        _CRITIC_THREAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic")
+    return _CRITIC_THREAD
 
 
 def _actor_pass(
@@ -122,31 +133,27 @@ def ppo_update(
     last = None
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
         features, basis = agent.encode(batch.obs)
-    with (
-        ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic")
-        if config.critic_thread
-        else nullcontext() as pool
-    ):
-        for _ in range(config.update_epochs):
-            # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
-            # of it instead of ten gathers, with the same rows in the same order
-            perm = torch.randperm(config.batch_size)
-            rows, feats = batch.take(perm), features[perm]
-            frame = None if basis is None else basis[perm]
-            every_row_acts = bool(rows.acting.all())
-            for start in range(0, config.batch_size, config.minibatch_size):
-                mb = slice(start, start + config.minibatch_size)
-                # the policy's rows (all but a fleet's idle herders)
-                pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
-                if not every_row_acts and len(pi) == 0:
-                    continue
-                flat.zero_grad()
-                critic = None if pool is None else pool.submit(_critic_pass, agent, config, rows, feats, mb)
-                pg_loss, entropy = _actor_pass(agent, config, rows, feats, frame, pi, ent_coef, stats)
-                v_loss = _critic_pass(agent, config, rows, feats, mb) if critic is None else critic.result()
-                flat.clip(config.max_grad_norm)
-                optimizer.step()
-                last = (pg_loss, v_loss, entropy)
+    pool = _critic_thread() if config.critic_thread else None
+    for _ in range(config.update_epochs):
+        # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
+        # of it instead of ten gathers, with the same rows in the same order
+        perm = torch.randperm(config.batch_size)
+        rows, feats = batch.take(perm), features[perm]
+        frame = None if basis is None else basis[perm]
+        every_row_acts = bool(rows.acting.all())
+        for start in range(0, config.batch_size, config.minibatch_size):
+            mb = slice(start, start + config.minibatch_size)
+            # the policy's rows (all but a fleet's idle herders)
+            pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
+            if not every_row_acts and len(pi) == 0:
+                continue
+            flat.zero_grad()
+            critic = None if pool is None else pool.submit(_critic_pass, agent, config, rows, feats, mb)
+            pg_loss, entropy = _actor_pass(agent, config, rows, feats, frame, pi, ent_coef, stats)
+            v_loss = _critic_pass(agent, config, rows, feats, mb) if critic is None else critic.result()
+            flat.clip(config.max_grad_norm)
+            optimizer.step()
+            last = (pg_loss, v_loss, entropy)
     flat.check()
     if last is not None:
         stats.pg_loss, stats.v_loss, stats.entropy = (x.item() for x in last)
