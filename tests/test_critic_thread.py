@@ -68,3 +68,24 @@ def test_training_with_the_critic_thread_is_the_same_run(tmp_path, rollout):
         return [r.split(",")[:2] + r.split(",")[4:] for r in rows]
 
     assert logged("False") == logged("True")
+
+
+def test_a_forked_child_trains_with_a_critic_thread_of_its_own():
+    """After the parent made its critic thread, a forked child's update does not wait on a thread it lacks."""
+    import multiprocessing
+
+    _updated(True, False, False)  # the parent's thread exists now
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        child = pool.apply_async(_child_update).get(timeout=60)
+    assert child == _child_update()
+
+
+def _child_update() -> list[list[float]]:
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # one torch thread, as the trainer runs (and no OpenMP team in a forked child)
+    try:
+        params, _ = _updated(True, True, False)
+    finally:
+        torch.set_num_threads(threads)
+    return [p.reshape(-1)[:4].tolist() for p in params]

@@ -8,6 +8,7 @@ rows.
 from __future__ import annotations
 
 import math
+import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -70,6 +71,15 @@ def _critic_thread() -> ThreadPoolExecutor:
     if _CRITIC_THREAD is None:
         _CRITIC_THREAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic")
     return _CRITIC_THREAD
+
+
+def _forget_critic_thread() -> None:
+    """A forked child has no copy of the parent's thread: it makes its own on first use."""
+    global _CRITIC_THREAD
+    _CRITIC_THREAD = None
+
+
+os.register_at_fork(after_in_child=_forget_critic_thread)
 
 
 def _actor_pass(
