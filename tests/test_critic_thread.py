@@ -12,13 +12,20 @@ from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
 from shepherd_core.params import load_params, load_training
 
 
-def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.Tensor], tuple]:
-    """The parameters and the stats after two small updates of seed 0 on a seeded synthetic rollout."""
+SMALL = dict(num_envs=16, num_steps=32, num_minibatches=4, update_epochs=2)
+
+
+def _agent(cfg: PPOConfig) -> ActorCritic:
+    """The agent of ``cfg``'s architecture as seed 0 makes it."""
     torch.manual_seed(0)
-    cfg = dataclasses.replace(
-        preset("quick"), num_envs=16, num_steps=32, num_minibatches=4, update_epochs=2, critic_thread=critic_thread
-    )
-    agent = ActorCritic(load_params(), cfg.hidden_layers, cfg.hidden_units, cfg.obs_features)
+    return ActorCritic(load_params(), cfg.hidden_layers, cfg.hidden_units, cfg.obs_features)
+
+
+def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.Tensor], tuple]:
+    """The parameters and the stats after two small updates of seed 0 on a seeded synthetic rollout
+    (drawn as experiments/speed/update_profile.setup draws its own, which must also run on older trees)."""
+    cfg = dataclasses.replace(preset("quick"), critic_thread=critic_thread, **SMALL)
+    agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, fused)
     g = torch.Generator().manual_seed(1)
     n = cfg.batch_size
@@ -41,8 +48,7 @@ def test_critic_thread_gives_the_same_parameters_and_stats(idle, fused):
     assert all(torch.equal(a, b) for a, b in zip(params_one, params_two))
     assert stats_one == stats_two
     # the update moved the parameters (the comparison is not of two untouched networks)
-    torch.manual_seed(0)
-    fresh = ActorCritic(load_params(), 5, 64, "frame")
+    fresh = _agent(dataclasses.replace(preset("quick"), **SMALL))
     assert not all(torch.equal(a, b) for a, b in zip(fresh.parameters(), params_one))
 
 

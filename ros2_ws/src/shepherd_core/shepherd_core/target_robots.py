@@ -96,7 +96,7 @@ class TargetRobots:
         b = num_episodes
         record = Robots(False, 1, 1, 0.0, 0.0, 0.0, 0.01, 1.0, False, 0.0, False)
         if params is not None:
-            record = robots_of(params.replace(target_model="points"), None)
+            record = robots_of(params, None)  # no tracking: the disabled record, whatever target_model says
         return cls(
             np.zeros((b, 0)), np.zeros((b, 0, 2)), np.zeros((b, 0, 2)), np.zeros((b, 0)), np.zeros(b, np.int64), record
         )
