@@ -52,9 +52,10 @@ def test_critic_thread_gives_the_same_parameters_and_stats(idle, fused):
     assert not all(torch.equal(a, b) for a, b in zip(fresh.parameters(), params_one))
 
 
-@pytest.mark.parametrize("rollout", ["kernel", "torch"])
-def test_training_with_the_critic_thread_is_the_same_run(tmp_path, rollout):
-    tiny = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, polish_steps=0)
+@pytest.mark.parametrize("rollout, fused", [("kernel", False), ("torch", False), ("kernel", True)])
+def test_training_with_the_critic_thread_is_the_same_run(tmp_path, rollout, fused):
+    """The critic's passes in the worker thread (unfused Adam), or its whole sequence of steps (fused)."""
+    tiny = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, polish_steps=0, fused_adam=fused)
     params, training = load_params(), load_training(episode_steps_1h1t=300)
     runs = [
         train(
@@ -76,22 +77,23 @@ def test_training_with_the_critic_thread_is_the_same_run(tmp_path, rollout):
     assert logged("False") == logged("True")
 
 
-def test_a_forked_child_trains_with_a_critic_thread_of_its_own():
+@pytest.mark.parametrize("fused", [False, True])
+def test_a_forked_child_trains_with_a_critic_thread_of_its_own(fused):
     """After the parent made its critic thread, a forked child's update does not wait on a thread it lacks."""
     import multiprocessing
 
-    _updated(True, False, False)  # the parent's thread exists now
+    _updated(True, False, fused)  # the parent's thread exists now
     ctx = multiprocessing.get_context("fork")
     with ctx.Pool(1) as pool:
-        child = pool.apply_async(_child_update).get(timeout=60)
-    assert child == _child_update()
+        child = pool.apply_async(_child_update, (fused,)).get(timeout=60)
+    assert child == _child_update(fused)
 
 
-def _child_update() -> list[list[float]]:
+def _child_update(fused: bool) -> list[list[float]]:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # one torch thread, as the trainer runs (and no OpenMP team in a forked child)
     try:
-        params, _ = _updated(True, True, False)
+        params, _ = _updated(True, True, fused)
     finally:
         torch.set_num_threads(threads)
     return [p.reshape(-1)[:4].tolist() for p in params]

@@ -208,9 +208,11 @@ def test_short_training_improves_the_return(tmp_path, short_params, short_traini
 TINY = dict(num_envs=4, num_steps=32, num_minibatches=2, update_epochs=2, seed=3, checkpoint_every=1, polish_steps=0)
 
 
-@pytest.mark.parametrize("rollout", ["kernel", "torch"])
-def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training, rollout):
+@pytest.mark.parametrize("rollout, apart", [("kernel", False), ("torch", False), ("kernel", True)])
+def test_resume_continues_exactly_where_the_run_stopped(tmp_path, short_params, short_training, rollout, apart):
     tiny = dict(TINY, rollout=rollout)  # the kernel's noise generator and torch's are in the checkpoint
+    if apart:  # the quick preset's update: fused Adam, the critic's steps in the worker thread
+        tiny.update(fused_adam=True, critic_thread=True)
     straight = train(
         PPOConfig(total_steps=3 * 128, **tiny), tmp_path / "a", short_params, short_training, progress=False
     )

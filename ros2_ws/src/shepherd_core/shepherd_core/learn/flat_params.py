@@ -40,9 +40,13 @@ class FlatParameters:
                 offset += n
             self.segments.append((start, offset, [p.grad for p in group]))
 
-    def zero_grad(self) -> None:
-        """Every gradient to 0 (backward then adds into the buffer)."""
-        self.param.grad.zero_()
+    def zero_grad(self, group: int | None = None) -> None:
+        """Every gradient (or group ``group``'s) to 0 (backward then adds into the buffer)."""
+        if group is None:
+            self.param.grad.zero_()
+        else:
+            start, end, _ = self.segments[group]
+            self.param.grad[start:end].zero_()
 
     def check(self) -> None:
         """Raise if a parameter or its gradient no longer lies in the buffers (something replaced it)."""
@@ -52,11 +56,11 @@ class FlatParameters:
             if p.untyped_storage().data_ptr() != self.param.untyped_storage().data_ptr():
                 raise RuntimeError("a parameter left the flat buffer")
 
-    def clip(self, max_norm: float) -> None:
-        """:func:`torch.nn.utils.clip_grad_norm_` of each group, in place: the same norms and factor, one
-        multiplication per group."""
+    def clip(self, max_norm: float, group: int | None = None) -> None:
+        """:func:`torch.nn.utils.clip_grad_norm_` of each group (or of group ``group`` only), in place: the same
+        norms and factor, one multiplication per group."""
         grad = self.param.grad
-        for start, end, grads in self.segments:
+        for start, end, grads in self.segments if group is None else self.segments[group : group + 1]:
             if start == end:
                 continue
             norms = torch._foreach_norm(grads, 2.0)

@@ -11,10 +11,12 @@ import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
+from typing import Iterator
 
 import torch
 
 from shepherd_core.learn.flat_params import FlatParameters
+from shepherd_core.learn.group_adam import GroupSteps
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import PPOConfig
 
@@ -49,14 +51,23 @@ class UpdateStats:
     clip_fracs: list[float] = field(default_factory=list)
 
 
+ACTOR, CRITIC = 0, 1
+"""The parameter groups of :func:`network_groups`."""
+
+
+def network_groups(agent: ActorCritic) -> list[list[torch.nn.Parameter]]:
+    """The agent's parameters by network: [actor's layers and the log-std, critic's layers]."""
+    return [[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())]
+
+
 def agent_optimizer(
     agent: ActorCritic, learning_rate: float, fused: bool = False
 ) -> tuple[FlatParameters, torch.optim.Adam]:
-    """The agent's flat buffers (groups actor with its log-std, and critic: clipped separately, so the
-    critic's large early gradients do not shrink the actor's step through a shared norm) and its Adam:
-    on the buffer, or with ``fused`` (torch's fused Adam rounds by tensor layout) on the layers one by
-    one, views into the buffer."""
-    flat = FlatParameters([[*agent.actor.parameters(), agent.log_std], list(agent.critic.parameters())])
+    """The agent's flat buffers (groups: :func:`network_groups`, clipped separately, so the critic's large
+    early gradients do not shrink the actor's step through a shared norm) and its Adam: on the buffer, or
+    with ``fused`` (torch's fused Adam rounds by tensor layout) on the layers one by one, views into the
+    buffer."""
+    flat = FlatParameters(network_groups(agent))
     params = list(agent.parameters()) if fused else [flat.param]
     return flat, torch.optim.Adam(params, lr=learning_rate, eps=1e-5, fused=fused or None)
 
@@ -112,13 +123,106 @@ def _actor_pass(
 
 
 def _critic_pass(
-    agent: ActorCritic, config: PPOConfig, rows: RolloutBatch, feats: torch.Tensor, mb: slice
+    agent: ActorCritic, config: PPOConfig, feats: torch.Tensor, ret: torch.Tensor, mb: slice
 ) -> torch.Tensor:
-    """0.5 x the critic's mean squared error on the minibatch's rows ``mb``, backward (times
-    ``config.vf_coef``) into the critic's gradients. Returns the value loss (scalar)."""
-    v_loss = 0.5 * ((agent.value_of(feats[mb]) - rows.ret[mb]) ** 2).mean()
+    """0.5 x the critic's mean squared error on the minibatch's rows ``mb`` of the returns ``ret``, backward
+    (times ``config.vf_coef``) into the critic's gradients. Returns the value loss (scalar)."""
+    v_loss = 0.5 * ((agent.value_of(feats[mb]) - ret[mb]) ** 2).mean()
     (config.vf_coef * v_loss).backward()
     return v_loss
+
+
+def _minibatches(config: PPOConfig, acting: torch.Tensor) -> Iterator[tuple[slice, slice | torch.Tensor]]:
+    """The minibatches of one epoch's shuffled rows that take a step: (rows ``mb``, policy rows ``pi``), given
+    the rows' ``acting`` (R,) in that order; a minibatch without a policy row (only a fleet's idle
+    herders) is skipped by both networks."""
+    every_row_acts = bool(acting.all())
+    for start in range(0, config.batch_size, config.minibatch_size):
+        mb = slice(start, start + config.minibatch_size)
+        if every_row_acts:
+            yield mb, mb
+            continue
+        pi = start + torch.nonzero(acting[mb]).squeeze(-1)
+        if len(pi) > 0:
+            yield mb, pi
+
+
+@dataclass
+class _Update:
+    """One update's inputs: the rollout ``batch``, its :meth:`ActorCritic.encode` ``encoded`` (features, basis)
+    and the epochs' row orders ``perms``; ``stats`` collects the actor's KL and clip fractions."""
+
+    agent: ActorCritic
+    optimizer: torch.optim.Optimizer
+    config: PPOConfig
+    batch: RolloutBatch
+    encoded: tuple[torch.Tensor, torch.Tensor | None]
+    perms: list[torch.Tensor]
+    ent_coef: float
+    flat: FlatParameters
+    stats: UpdateStats
+
+
+def _actor_epochs(u: _Update, steps: GroupSteps) -> tuple[torch.Tensor, torch.Tensor] | None:
+    """Every epoch's minibatch steps of the actor alone (group 0: its gradients, clip and Adam step); returns
+    the last step's policy loss and entropy (None: no step)."""
+    features, basis = u.encoded
+    last = None
+    for perm in u.perms:
+        rows, feats = u.batch.take(perm), features[perm]
+        frame = None if basis is None else basis[perm]
+        for _, pi in _minibatches(u.config, rows.acting):
+            u.flat.zero_grad(ACTOR)
+            last = _actor_pass(u.agent, u.config, rows, feats, frame, pi, u.ent_coef, u.stats)
+            u.flat.clip(u.config.max_grad_norm, ACTOR)
+            steps.step(ACTOR)
+    return last
+
+
+def _critic_epochs(u: _Update, steps: GroupSteps) -> torch.Tensor | None:
+    """Every epoch's minibatch steps of the critic alone (group 1); returns the last value loss (None: no step)."""
+    last = None
+    for perm in u.perms:
+        feats, ret = u.encoded[0][perm], u.batch.ret[perm]
+        for mb, _ in _minibatches(u.config, u.batch.acting[perm]):
+            u.flat.zero_grad(CRITIC)
+            last = _critic_pass(u.agent, u.config, feats, ret, mb)
+            u.flat.clip(u.config.max_grad_norm, CRITIC)
+            steps.step(CRITIC)
+    return last
+
+
+def _networks_apart(u: _Update) -> tuple | None:
+    """The update with the critic's whole sequence of minibatch steps in the worker thread and the actor's in
+    this one (fused Adam: :class:`~shepherd_core.learn.group_adam.GroupSteps`); (pg_loss, v_loss, entropy)
+    of the last step."""
+    steps = GroupSteps(u.optimizer, network_groups(u.agent))
+    critic = _critic_thread().submit(_critic_epochs, u, steps)
+    actor = _actor_epochs(u, steps)
+    v_loss = critic.result()
+    return None if actor is None else (actor[0], v_loss, actor[1])
+
+
+def _in_step(u: _Update) -> tuple | None:
+    """The update with both networks' passes in each minibatch, then one clip and ``optimizer.step()``;
+    with ``config.critic_thread`` the critic's pass runs in the worker thread beside the actor's."""
+    (features, basis), config = u.encoded, u.config
+    pool = _critic_thread() if config.critic_thread else None
+    last = None
+    for perm in u.perms:
+        # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
+        # of it instead of ten gathers, with the same rows in the same order
+        rows, feats = u.batch.take(perm), features[perm]
+        frame = None if basis is None else basis[perm]
+        for mb, pi in _minibatches(config, rows.acting):
+            u.flat.zero_grad()
+            critic = None if pool is None else pool.submit(_critic_pass, u.agent, config, feats, rows.ret, mb)
+            pg_loss, entropy = _actor_pass(u.agent, config, rows, feats, frame, pi, u.ent_coef, u.stats)
+            v_loss = _critic_pass(u.agent, config, feats, rows.ret, mb) if critic is None else critic.result()
+            u.flat.clip(config.max_grad_norm)
+            u.optimizer.step()
+            last = (pg_loss, v_loss, entropy)
+    return last
 
 
 def ppo_update(
@@ -129,41 +233,25 @@ def ppo_update(
     ent_coef: float,
     flat: FlatParameters,
 ) -> UpdateStats:
-    """``config.update_epochs`` epochs of shuffled minibatches (``torch.randperm``, one copy of the rollout
-    in that order per epoch, its minibatches slices of it) of the clipped
+    """``config.update_epochs`` epochs of shuffled minibatches (``torch.randperm`` per epoch, drawn before the
+    first step; one copy of the rollout in that order per epoch, its minibatches slices of it) of the clipped
     surrogate, the entropy bonus ``ent_coef`` and the value loss. ``flat`` holds the agent's parameters
     and gradients (:func:`agent_optimizer`): the two networks' gradients are clipped separately to
     ``config.max_grad_norm``.
 
-    The actor and the critic share no parameter, so each minibatch's loss is backpropagated as its two
-    terms, the actor's and the critic's, which give the gradients of their sum bit for bit. With
-    ``config.critic_thread`` the critic's pass runs in a second thread while the actor's runs in this one
-    (torch's kernels release the GIL): on two cores the update takes about the longer of the two."""
+    The actor and the critic share no parameter, and each has its own clip, so each minibatch's loss is
+    backpropagated as its two terms, the actor's and the critic's, which give the gradients of their sum bit
+    for bit. With ``config.critic_thread`` the critic works in a second thread (torch's kernels release the
+    GIL): with a fused Adam the critic's whole sequence of minibatch steps (pass, clip, Adam step) runs there
+    while the actor's runs in this one, meeting once at the end; otherwise the critic's pass of each minibatch
+    runs there beside the actor's. Every way gives the same bits."""
     stats = UpdateStats()
-    last = None
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
-        features, basis = agent.encode(batch.obs)
-    pool = _critic_thread() if config.critic_thread else None
-    for _ in range(config.update_epochs):
-        # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
-        # of it instead of ten gathers, with the same rows in the same order
-        perm = torch.randperm(config.batch_size)
-        rows, feats = batch.take(perm), features[perm]
-        frame = None if basis is None else basis[perm]
-        every_row_acts = bool(rows.acting.all())
-        for start in range(0, config.batch_size, config.minibatch_size):
-            mb = slice(start, start + config.minibatch_size)
-            # the policy's rows (all but a fleet's idle herders)
-            pi = mb if every_row_acts else start + torch.nonzero(rows.acting[mb]).squeeze(-1)
-            if not every_row_acts and len(pi) == 0:
-                continue
-            flat.zero_grad()
-            critic = None if pool is None else pool.submit(_critic_pass, agent, config, rows, feats, mb)
-            pg_loss, entropy = _actor_pass(agent, config, rows, feats, frame, pi, ent_coef, stats)
-            v_loss = _critic_pass(agent, config, rows, feats, mb) if critic is None else critic.result()
-            flat.clip(config.max_grad_norm)
-            optimizer.step()
-            last = (pg_loss, v_loss, entropy)
+        encoded = agent.encode(batch.obs)
+    perms = [torch.randperm(config.batch_size) for _ in range(config.update_epochs)]
+    work = _Update(agent, optimizer, config, batch, encoded, perms, ent_coef, flat, stats)
+    apart = config.critic_thread and bool(optimizer.param_groups[0].get("fused"))
+    last = _networks_apart(work) if apart else _in_step(work)
     flat.check()
     if last is not None:
         stats.pg_loss, stats.v_loss, stats.entropy = (x.item() for x in last)
