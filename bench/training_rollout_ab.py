@@ -5,7 +5,8 @@ Variants: ``--rollout torch`` (the torch modules' forward and torch's noise) and
 inference kernel's forward, numpy's noise), each with ``--torch-threads`` 1 and 2 (the torch threads serve the
 update's minibatch forward, backward and Adam, and the torch rollout's forward; the kernel and the env are one
 thread) and the critic in the trainer's thread, and each with 1 torch thread and ``--critic-thread true`` (the
-critic's minibatch passes in a second thread: the same bits). Each round runs every
+critic's minibatch passes in a second thread: the same bits), and the kernel rollout with both (four threads on
+a 2-core machine). Each round runs every
 variant once, in an order that rotates from round to round: the trainer itself
 (``shepherd_core.learn.ppo.train`` on ``preset("fast")``, the packaged YAMLs) for 1 + ``--updates`` updates in a
 temporary run directory. Two timestamps per update, taken where the trainer calls ``gae`` (the rollout is done)
@@ -50,6 +51,7 @@ VARIANTS = [  # (rollout, torch threads, critic thread)
     ("kernel", 2, False),
     ("torch", 1, True),
     ("kernel", 1, True),
+    ("kernel", 2, True),
 ]
 
 

@@ -65,8 +65,9 @@ class PPOConfig:
     # Adam as one fused kernel per step (torch's fused=True): the same update rule, a third of the
     # per-step cost of the default implementation on 64-unit layers (its last bits differ).
     fused_adam: bool = False
-    # The critic's minibatch forward and backward in a second thread beside the actor's (learn/update.py):
-    # the same bits, the update on two cores.
+    # The critic in a second thread (learn/update.py): with fused Adam its whole sequence of minibatch steps
+    # beside the actor's, else its forward and backward of each minibatch beside the actor's. The same
+    # bits, the update on two cores.
     critic_thread: bool = False
 
     @property
