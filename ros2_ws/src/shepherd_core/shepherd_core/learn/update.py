@@ -163,14 +163,19 @@ class _Update:
     stats: UpdateStats
 
 
+def _epoch_rows(u: _Update, perm: torch.Tensor) -> tuple[RolloutBatch, torch.Tensor, torch.Tensor | None]:
+    """The rollout, its features and its frame basis in the epoch's shuffled order ``perm``, once: each
+    minibatch is then a slice (a view) of them instead of ten gathers, with the same rows in the same order."""
+    features, basis = u.encoded
+    return u.batch.take(perm), features[perm], None if basis is None else basis[perm]
+
+
 def _actor_epochs(u: _Update, steps: GroupSteps) -> tuple[torch.Tensor, torch.Tensor] | None:
     """Every epoch's minibatch steps of the actor alone (group 0: its gradients, clip and Adam step); returns
     the last step's policy loss and entropy (None: no step)."""
-    features, basis = u.encoded
     last = None
     for perm in u.perms:
-        rows, feats = u.batch.take(perm), features[perm]
-        frame = None if basis is None else basis[perm]
+        rows, feats, frame = _epoch_rows(u, perm)
         for _, pi in _minibatches(u.config, rows.acting):
             u.flat.zero_grad(ACTOR)
             last = _actor_pass(u.agent, u.config, rows, feats, frame, pi, u.ent_coef, u.stats)
@@ -206,14 +211,11 @@ def _networks_apart(u: _Update) -> tuple | None:
 def _in_step(u: _Update) -> tuple | None:
     """The update with both networks' passes in each minibatch, then one clip and ``optimizer.step()``;
     with ``config.critic_thread`` the critic's pass runs in the worker thread beside the actor's."""
-    (features, basis), config = u.encoded, u.config
+    config = u.config
     pool = _critic_thread() if config.critic_thread else None
     last = None
     for perm in u.perms:
-        # the rollout in the epoch's shuffled order, once: each minibatch is then a slice (a view)
-        # of it instead of ten gathers, with the same rows in the same order
-        rows, feats = u.batch.take(perm), features[perm]
-        frame = None if basis is None else basis[perm]
+        rows, feats, frame = _epoch_rows(u, perm)
         for mb, pi in _minibatches(config, rows.acting):
             u.flat.zero_grad()
             critic = None if pool is None else pool.submit(_critic_pass, u.agent, config, feats, rows.ret, mb)
