@@ -16,15 +16,20 @@ from shepherd_core.kernels.numeric import _less_nan_last
 
 
 @njit(cache=True, error_model="numpy")
-def _admit(j, i, rad, want_mask, adm, has, best_r, chosen):
-    """Target i (at radius rad from the goal) is admissible for herder j: mark it and keep the
-    farthest (first on equal radius, as np.argmax)."""
-    if want_mask:
-        adm[j, i] = True
-    has[j] = True
-    if rad > best_r[j]:
-        best_r[j] = rad
-        chosen[j] = i
+def _admit_rows(owner, ok, rad, want_mask, adm, has, best_r, chosen):
+    """Every target i with ok[i] (M,) is admissible for herder owner[i] (M,) int64, at radius rad[i]
+    (M,) from the goal: mark it and keep each herder's farthest (first on equal radius, as
+    np.argmax). One call per episode: the loop body inline, as a call per target costs more than
+    the selection's distance passes together (numba's calls with array arguments)."""
+    for i in range(ok.shape[0]):
+        if ok[i]:
+            j = owner[i]
+            if want_mask:
+                adm[j, i] = True
+            has[j] = True
+            if rad[i] > best_r[j]:
+                best_r[j] = rad[i]
+                chosen[j] = i
 
 
 @njit(cache=True, error_model="numpy")
@@ -89,15 +94,16 @@ def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
         na += 1
     if na == 0:
         return
+    # branch-free over targets (LLVM vectorises the square roots), then the admissions in order
+    rad = np.empty(m)
+    ok = np.empty(m, dtype=np.bool_)
     for i in range(m):
-        rad = math.sqrt(tx[i] * tx[i] + ty[i] * ty[i])
-        if not rad > goal_radius:
-            continue
-        if na >= 2:
-            s1 = math.sqrt(m1[i])
-            if not (s1 == s1 and s1 < math.sqrt(m2[i])):
-                continue
-        _admit(k1[i], i, rad, want_mask, adm, has, best_r, chosen)
+        r = math.sqrt(tx[i] * tx[i] + ty[i] * ty[i])
+        s1 = math.sqrt(m1[i])
+        s2 = math.sqrt(m2[i]) if na >= 2 else np.inf
+        rad[i] = r
+        ok[i] = (r > goal_radius) & ((na < 2) | ((s1 == s1) & (s1 < s2)))
+    _admit_rows(k1, ok, rad, want_mask, adm, has, best_r, chosen)
 
 
 @njit(cache=True, error_model="numpy")
@@ -129,15 +135,19 @@ def _select_episode(h, t, act, sensing, chosen, has, adm):
                 dx = h[j, 0] - h[k, 0]
                 dy = h[j, 1] - h[k, 1]
                 vis[j, k] = math.sqrt(dx * dx + dy * dy) <= sensing_radius
+    rad = np.empty(m)
+    for i in range(m):
+        rad[i] = math.sqrt(t[i, 0] * t[i, 0] + t[i, 1] * t[i, 1])
+    owner = np.empty(m, dtype=np.int64)
+    ok = np.empty(m, dtype=np.bool_)
     for j in range(n):
         if not act[j]:
             continue
         for i in range(m):
-            tx = t[i, 0]
-            ty = t[i, 1]
-            rad = math.sqrt(tx * tx + ty * ty)
+            owner[i] = j
             dji = d[j, i]
-            if not (rad > goal_radius and dji <= sensing_radius):
+            ok[i] = False
+            if not (rad[i] > goal_radius and dji <= sensing_radius):
                 continue
             comp = np.inf
             for k in range(n):
@@ -148,8 +158,8 @@ def _select_episode(h, t, act, sensing, chosen, has, adm):
                         break
                     if v < comp:
                         comp = v
-            if dji < comp:
-                _admit(j, i, rad, want_mask, adm, has, best_r, chosen)
+            ok[i] = dji < comp
+        _admit_rows(owner, ok, rad, want_mask, adm, has, best_r, chosen)
 
 
 @njit(cache=True, error_model="numpy")
