@@ -195,12 +195,15 @@ def _mlp_rows(x, rows, weights, biases, dims, h, y):
     the buffer holding the outputs (h or y, padded width)."""
     layers = len(dims) - 1
     stride = weights.shape[2]
+    # layer addresses from the packed arrays' own (C-contiguous): views per layer would cost a
+    # reference count each, every ROWS rows
+    w_base, b_base, w_step, b_step = weights.ctypes.data, biases.ctypes.data, 4 * stride * stride, 4 * stride
     src = x
     for layer in range(layers):
         n_in, n_out = dims[layer], (dims[layer + 1] + LANES - 1) // LANES * LANES
         dst = y if layer % 2 == 0 else h
         relu = 1 if layer < layers - 1 else 0
-        w, b, x_addr, y_addr = weights[layer].ctypes.data, biases[layer].ctypes.data, src.ctypes.data, dst.ctypes.data
+        w, b, x_addr, y_addr = w_base + w_step * layer, b_base + b_step * layer, src.ctypes.data, dst.ctypes.data
         wide = 2 * LANES if rows == 4 else 4 * LANES if rows == 2 else 8 * LANES
         j = 0  # units; 4-byte float32 offsets below
         while j < n_out:
@@ -225,21 +228,22 @@ def _mlp_rows(x, rows, weights, biases, dims, h, y):
 
 
 @njit(cache=True)
-def _frame_features(s, x, consts):
-    """ObstacleFrame features of S = s (6,) float32 into x (9,); returns (cos, sin) of P's bearing."""
-    hx, hy, tx, ty, px, py = s[0], s[1], s[2], s[3], s[4], s[5]
+def _frame_features(obs, r, x, q, consts):
+    """ObstacleFrame features of S = obs[r, :6] float32 into x[q, :9]; returns (cos, sin) of P's bearing.
+    Rows by index, not as views: a view made per row costs more than the features (its reference count)."""
+    hx, hy, tx, ty, px, py = obs[r, 0], obs[r, 1], obs[r, 2], obs[r, 3], obs[r, 4], obs[r, 5]
     goal, domain, length = consts[0], consts[1], consts[2]
-    r = np.sqrt(px * px + py * py)
-    safe = r if r > np.float32(1e-6) or r != r else np.float32(1e-6)
+    rad = np.sqrt(px * px + py * py)
+    safe = rad if rad > np.float32(1e-6) or rad != rad else np.float32(1e-6)
     c, sn = px / safe, py / safe
     vx, vy = tx - hx, ty - hy
-    x[0], x[1] = (c * vx + sn * vy) / goal, (-sn * vx + c * vy) / goal
-    x[2], x[3] = (c * tx + sn * ty) / domain, (-sn * tx + c * ty) / domain
+    x[q, 0], x[q, 1] = (c * vx + sn * vy) / goal, (-sn * vx + c * vy) / goal
+    x[q, 2], x[q, 3] = (c * tx + sn * ty) / domain, (-sn * tx + c * ty) / domain
     vx, vy = px - tx, py - ty
-    x[4], x[5] = (c * vx + sn * vy) / length, (-sn * vx + c * vy) / length
+    x[q, 4], x[q, 5] = (c * vx + sn * vy) / length, (-sn * vx + c * vy) / length
     vx, vy = hx - px, hy - py
-    x[6], x[7] = (c * vx + sn * vy) / length, (-sn * vx + c * vy) / length
-    x[8] = r / domain
+    x[q, 6], x[q, 7] = (c * vx + sn * vy) / length, (-sn * vx + c * vy) / length
+    x[q, 8] = rad / domain
     return c, sn
 
 
@@ -253,20 +257,20 @@ def _clip_unit(v):
 
 
 @njit(cache=True)
-def _features(s, x, stage, feature_map, consts):
-    """The input stage's features of S = s (6,) (FRAME_HEADING: (8,)) float32 into x; returns (cos, sin)
-    of the frame (1, 0 for LINEAR)."""
+def _features(obs, r, x, q, stage, feature_map, consts):
+    """The input stage's features of S = obs[r] (6,) (FRAME_HEADING: (8,)) float32 into x[q]; returns
+    (cos, sin) of the frame (1, 0 for LINEAR)."""
     if stage == FRAME:
-        return _frame_features(s, x, consts)
+        return _frame_features(obs, r, x, q, consts)
     if stage == FRAME_HEADING:
-        c, sn = _frame_features(s, x, consts)
-        x[9], x[10] = c * s[6] + sn * s[7], -sn * s[6] + c * s[7]
+        c, sn = _frame_features(obs, r, x, q, consts)
+        x[q, 9], x[q, 10] = c * obs[r, 6] + sn * obs[r, 7], -sn * obs[r, 6] + c * obs[r, 7]
         return c, sn
     for i in range(6):
         acc = np.float32(0.0)
         for m in range(6):
-            acc = acc + feature_map[i, m] * s[m]
-        x[i] = acc
+            acc = acc + feature_map[i, m] * obs[r, m]
+        x[q, i] = acc
     return np.float32(1.0), np.float32(0.0)
 
 
@@ -305,7 +309,7 @@ def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rota
     while r0 < k:
         rows = ROWS if k - r0 >= ROWS else 2 if k - r0 >= 2 else 1
         for q in range(rows):
-            cos[q], sin[q] = _features(obs[r0 + q], x[q], stage, feature_map, consts)
+            cos[q], sin[q] = _features(obs, r0 + q, x, q, stage, feature_map, consts)
         a = _mlp_rows(x, rows, weights, biases, dims, h, y)
         for q in range(rows):
             if turn:
