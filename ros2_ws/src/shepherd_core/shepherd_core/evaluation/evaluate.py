@@ -12,7 +12,7 @@ Episodes end at chi >= chi* or after ``--max-steps`` (default ``episode_steps_mu
 30000 steps = 300 s at dt = 0.01). Closest-obstacle ties are broken by first index (no
 shared generator), so every episode depends on its own seed only: the records do not depend
 on ``--workers`` or ``--chunk``. By default one process per core (this one and ``--workers`` - 1
-spawned ones) takes its seeds from one queue (faster than numba threads on 2 cores:
+forked or spawned ones, see _start_method) takes its seeds from one queue (faster than numba threads on 2 cores:
 bench/core_steps.py, results/core_benchmark.md).
 """
 
@@ -253,6 +253,14 @@ def one_torch_thread() -> None:
         torch.set_num_threads(1)
 
 
+def _start_method() -> str:
+    """How the workers start: forked (10 ms; the modules and kernels loaded here) on Linux while torch is
+    not imported (the policy's packed weights came from their cache, controllers/policy_cache.py), else
+    spawned (about 1 s of imports and kernel loads each): a fork after torch has started its thread
+    pool can hang the child."""
+    return "fork" if sys.platform == "linux" and "torch" not in sys.modules else "spawn"
+
+
 def _worker_init(params: Params, name: str, model: str, queue: Any, limit: str = "box", seeds: Any = None) -> None:
     controller = registry.make_controller(name, params, model, limit)[0]
     one_torch_thread()
@@ -357,13 +365,13 @@ def _run_parallel(
     controller: Controller,
     report: Callable[[int, float], None],
 ) -> list:
-    """``workers`` - 1 spawned worker processes and this one take their seeds from one queue: this
+    """``workers`` - 1 worker processes (:func:`_start_method`) and this one take their seeds from one queue: this
     process starts on its share at once (it has loaded everything), the workers as they come up."""
     import multiprocessing as mp
     import queue as queue_mod
     from concurrent.futures import ProcessPoolExecutor
 
-    ctx = mp.get_context("spawn")  # no fork after torch has started its thread pool
+    ctx = mp.get_context(_start_method())
     q, shared = ctx.Queue(), ctx.Queue()
     for seed in [*seeds, *[None] * workers]:  # then one end marker per taker
         shared.put(seed)
