@@ -21,8 +21,9 @@ is ``--chunk`` episode-steps); timers are wrapped around the functions it calls
   hold                      HoldTracker.update (the hold after gathering)
   loop rest                 the chunk's wall minus the pieces (run_batch's loop, done masks, t)
 
-Process overhead (``--workers 2``: the evaluator's own process and one spawned worker take seeds
-from one queue): the worker start (spawn, imports, policy load, first-call kernel loads: the first
+Process overhead (``--workers 2``: the evaluator's own process and one worker, forked or spawned as
+evaluate._start_method picks, take seeds from one queue): the worker start (fork, or spawn with its
+imports; policy load, first-call kernel loads: the first
 chunk of 1 step on a fresh worker minus the same chunk on the warm worker), pickling of the
 worker's job, results and initializer arguments, batch setup (BatchSim.sample) and records counted
 per ``--chunk`` episodes, each per occurrence and amortised over the episode-steps of the
@@ -189,8 +190,9 @@ def _first_chunk(cfg: EvalConfig) -> Any:
 
 
 def worker_start(params: Any, cfg: EvalConfig, repeats: int) -> list[dict[str, float]]:
-    """Per repeat, seconds to a fresh spawned worker's first 1-step chunk, and the same chunk on the warm worker."""
-    ctx = mp.get_context("spawn")  # as evaluate._run_parallel
+    """Per repeat, seconds to a fresh worker's first 1-step chunk, and the same chunk on the warm worker; the
+    worker starts as evaluate._run_parallel starts its own (evaluate._start_method)."""
+    ctx = mp.get_context(evaluate._start_method())
     rows = []
     for _ in range(repeats):
         q = ctx.Queue()
@@ -260,7 +262,7 @@ def overhead(
     episodes = e2e["episodes"] if e2e else 1000
     steps = e2e["episode_steps"] if e2e else float("nan")
     chunks = -(-episodes // chunk)
-    spawned = workers - 1  # evaluate runs a share itself and spawns the others, one job each
+    spawned = workers - 1  # evaluate runs a share itself and starts the others, one job each
     rows = {
         "worker start": (start["worker start s"], spawned),
         "pickling: initargs": (pick["initargs us"] * 1e-6, spawned),
@@ -311,7 +313,8 @@ def markdown(res: dict[str, Any], machine: dict[str, Any], command: str) -> list
         f"| **loop (wall)** | **{total:.2f}** | 100% |",
         f"| the same chunk without timers (incl. chunk setup and records) | {loop['uninstrumented chunk us']:.2f} | |",
         "",
-        f"Process overhead of `--workers 2` (this process and 1 spawned worker; batch setup and records "
+        f"Process overhead of `--workers 2` (this process and 1 worker, started by {res['start_method']}; "
+        "batch setup and records "
         f"counted per {res['chunk']} episodes, {ov['chunks']} times; amortised over the "
         "episode-steps of the end-to-end run):",
         "",
@@ -382,6 +385,7 @@ def main(argv: list[str] | None = None) -> int:
         "alone": al,
         "pickling": pick,
         "worker": start,
+        "start_method": evaluate._start_method(),
         "overhead": overhead(loop, start, pick, e2e, args.chunk),
         "e2e": e2e,
     }
