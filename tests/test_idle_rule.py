@@ -7,6 +7,7 @@ import pytest
 
 from shepherd_core.controllers.vortex import VortexController
 from shepherd_core.geometry import Obstacles, facing_yaw
+from shepherd_core.kernels.idle import nearest_visible, outside_targets
 from shepherd_core.params import ParamsError, load_herding
 from shepherd_core.rollout import HerderLoss, run_batch
 from shepherd_core.selection import apply_idle_rule, herder_commands, idle_command, select_targets
@@ -103,3 +104,28 @@ def test_herder_loss_is_seeded_and_stops_the_lost_herders(params):
 def test_bad_idle_behavior_is_one_line(tmp_path):
     with pytest.raises(ParamsError, match="idle_behavior' must be one of follow, goal_rim"):
         load_herding(idle_behavior="wander")
+
+
+def _nearest_reference(t, hx, hy, r_goal2, radius, limited):
+    """numpy: the first index of the least distance among the targets outside the goal (and within the
+    radius when limited); NaN distances excluded; -1 if none."""
+    d = np.sqrt((t[:, 0] - hx) ** 2 + (t[:, 1] - hy) ** 2)
+    ok = ((t**2).sum(axis=1) > r_goal2) & ~np.isnan(d) & ~(limited & (d > radius))
+    return int(np.flatnonzero(ok)[np.argmin(d[ok])]) if ok.any() else -1
+
+
+def test_the_follower_picks_the_first_nearest_visible_target_outside_the_goal():
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        m = int(rng.integers(1, 40))
+        t = rng.uniform(-12.0, 12.0, (1, m, 2))
+        if trial % 4 == 0:
+            t[0, rng.integers(m)] = np.nan
+        if trial % 3 == 0 and m > 3:
+            t[0, 3] = t[0, 1]  # an exact tie: the first index wins
+        hx, hy = rng.uniform(-12.0, 12.0, 2)
+        limited = bool(trial % 2)
+        ox, oy, oi, d = np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(m)
+        count = outside_targets(t, 0, 25.0, ox, oy, oi)
+        got = nearest_visible(ox, oy, oi, count, hx, hy, 6.0, limited, d)
+        assert got == _nearest_reference(t[0], hx, hy, 25.0, 6.0, limited)

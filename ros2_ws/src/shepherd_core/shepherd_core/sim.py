@@ -206,7 +206,8 @@ class BatchSim:
         (kernels.noise: numpy's arithmetic on numpy's state); None: each generator draws its own.
         Taken again whenever ``rngs`` holds other generators than it was taken for (a load, a copy);
         ``_noise_for`` keeps those alive, so an address never outlives its generator."""
-        if len(self._noise_for) != len(self.rngs) or any(a is not b for a, b in zip(self._noise_for, self.rngs)):
+        # list equality compares generators by identity (they define no __eq__), in C: ~1 us, not 36
+        if self._noise_for != self.rngs:
             self._noise_for = list(self.rngs)
             self._noise_at = state_addresses(self._noise_for)
         return self._noise_at

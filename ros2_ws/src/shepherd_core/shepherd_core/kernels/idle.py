@@ -32,19 +32,33 @@ def _toward(hx, hy, gx, gy, herder_speed, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def nearest_visible_outside(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing):
-    """Index of the target of episode ``b`` nearest to the herder at (hx, hy) among those outside
-    the goal (|T|^2 > ``r_goal2``) and, with ``use_sensing``, within ``sensing_radius``; -1 if none."""
-    best, best_d = -1, np.inf
+def outside_targets(targets, b, r_goal2, ox, oy, oi):
+    """The targets of episode ``b`` outside the goal (|T|^2 > ``r_goal2``), in index order: their
+    positions into ox, oy (M,) and indices into oi (M,) int64; returns their count (a branch-free
+    compaction, once per episode for all its idle herders)."""
+    k = 0
     for i in range(targets.shape[1]):
         tx, ty = targets[b, i, 0], targets[b, i, 1]
-        if not tx * tx + ty * ty > r_goal2:
-            continue
-        dx, dy = tx - hx, ty - hy
-        d = math.sqrt(dx * dx + dy * dy)
-        if (use_sensing and d > sensing_radius) or not d < best_d:
-            continue
-        best, best_d = i, d
+        ox[k], oy[k], oi[k] = tx, ty, i
+        k += tx * tx + ty * ty > r_goal2
+    return k
+
+
+@njit(cache=True, error_model="numpy")
+def nearest_visible(ox, oy, oi, count, hx, hy, sensing_radius, use_sensing, d):
+    """The index oi[q] of the target nearest to the herder at (hx, hy) among the first ``count`` of
+    ox, oy (:func:`outside_targets`) and, with ``use_sensing``, within ``sensing_radius``; the first
+    on equal distance, -1 if none (a NaN distance never wins). d (M,) scratch: the distances,
+    taken in one vectorised pass before the scan."""
+    for q in range(count):
+        dx, dy = ox[q] - hx, oy[q] - hy
+        d[q] = math.sqrt(dx * dx + dy * dy)
+    best, best_d = -1, np.inf
+    for q in range(count):
+        dq = d[q]
+        take = (dq < best_d) & ~(use_sensing & (dq > sensing_radius))
+        best = oi[q] if take else best
+        best_d = dq if take else best_d
     return best
 
 
@@ -105,13 +119,18 @@ def follow_idle(herders, targets, idle, t, out, sensing, motion, follow):
     standoff = follow.standoff
     n_ep, n = herders.shape[0], herders.shape[1]
     r_goal2 = goal_radius * goal_radius
+    m = targets.shape[1]
+    ox, oy, oi, d = np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(m)
     for b in range(n_ep):
+        count = -1  # this episode's targets outside the goal, listed at its first idle herder
         for j in range(n):
             if not idle[b, j]:
                 continue
+            if count < 0:
+                count = outside_targets(targets, b, r_goal2, ox, oy, oi)
             hx, hy = herders[b, j, 0], herders[b, j, 1]
             f = (j * GOLDEN) % 1.0
-            best = nearest_visible_outside(targets, b, hx, hy, r_goal2, sensing_radius, use_sensing)
+            best = nearest_visible(ox, oy, oi, count, hx, hy, sensing_radius, use_sensing, d)
             if best >= 0:
                 tx, ty = targets[b, best, 0], targets[b, best, 1]
                 out[b, j, 0], out[b, j, 1] = follow_command(hx, hy, tx, ty, f, standoff, herder_speed, dt)
