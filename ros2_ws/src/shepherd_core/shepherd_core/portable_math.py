@@ -86,3 +86,9 @@ def arctan2(y: np.ndarray | float, x: np.ndarray | float) -> np.ndarray | np.flo
     out = np.empty(x.shape)
     _arctan2(_flat(y), _flat(x), out.reshape(-1))
     return _result(out)
+
+
+def warm() -> None:
+    """Compile (or load from the cache) the four loops (``python -m shepherd_core.kernels --warm``)."""
+    x = np.zeros(1)
+    cos(x), sin(x), arccos(x), arctan2(x, x)

@@ -199,6 +199,9 @@ def warm() -> list[str]:
     from shepherd_core.kernels import noise
 
     noise.layout_ok()  # compiles fill_normals on its check
+    from shepherd_core import portable_math  # cos, sin, arccos, arctan2 (compiled at their first call)
+
+    portable_math.warm()
     from shepherd_core.kernels.neighbours import herder_observations  # the multi-agent env's observation
 
     hint_t, hint_h = np.full((b, n, 2), -1, dtype=np.int64), np.full((b, n, 1), -1, dtype=np.int64)
@@ -213,6 +216,7 @@ def warm() -> list[str]:
         "policy_actions_into",
         "fill_normals",
         "herder_observations",
+        "portable_math",
     ]
 
 
