@@ -28,7 +28,7 @@ from shepherd_core.learn.advantages import explained_variance, gae, step_and_boo
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, ROLLOUTS, PPOConfig, polish_config, preset
 from shepherd_core.learn.rollout_kernel import KernelNetworks, noise_generator
-from shepherd_core.learn.update import RolloutBatch, agent_optimizer, critic_worker, ppo_update
+from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
 from shepherd_core.learn.progress import RECENT_EPISODES, Progress
 from shepherd_core.learn.run_files import (
     TRAIN_SCRIPT,
@@ -156,13 +156,9 @@ def train(
         # rollout kernel: this update's weights, packed once for its steps, the bootstraps and GAE's last value
         kernel = KernelNetworks(agent) if config.rollout == "kernel" else None
         value = agent.value if kernel is None else kernel.value
-        # with the critic thread the kernel's V(s_t) runs there (the kernel releases the GIL) while this thread
-        # samples the action and steps the envs: the same numbers, off the rollout's path
-        values = critic_worker() if kernel is not None and config.critic_thread else None
         for t in range(T):
             obs_buf[t] = next_obs
             acting_buf[t] = torch.as_tensor(envs.acting)
-            pending = values.submit(kernel.value, next_obs) if values is not None else None
             with torch.no_grad():
                 if kernel is None:
                     action, logp_buf[t] = agent.sample(next_obs)
@@ -170,14 +166,11 @@ def train(
                 else:
                     noise = torch.from_numpy(noise_rng.standard_normal((B, 2), dtype=np.float32))
                     action, logp_buf[t] = agent.perturb(kernel.mean(next_obs), noise)
-                    if pending is None:
-                        val_buf[t] = kernel.value(next_obs)
+                    val_buf[t] = kernel.value(next_obs)
             act_buf[t] = action
             reward, train_reward, terminated, truncated = step_and_bootstrap(
                 envs, agent.to_env_action(action, envs.command_limit).numpy().astype(float), value, config.gamma
             )
-            if pending is not None:
-                val_buf[t] = pending.result()
             ep_return += reward
             done = terminated | truncated
             rew_buf[t] = torch.as_tensor(train_reward, dtype=torch.float32)

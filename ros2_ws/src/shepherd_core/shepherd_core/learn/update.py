@@ -75,9 +75,9 @@ def agent_optimizer(
 _CRITIC_THREAD: ThreadPoolExecutor | None = None
 
 
-def critic_worker() -> ThreadPoolExecutor:
-    """The process's one worker thread for the critic's passes (and the kernel rollout's values,
-    learn/ppo.py), made on first use and kept (a thread made per update costs the rollout after it)."""
+def _critic_thread() -> ThreadPoolExecutor:
+    """The process's one worker thread for the critic's passes, made on first use and kept (a thread made
+    per update costs the rollout after it)."""
     global _CRITIC_THREAD
     if _CRITIC_THREAD is None:
         _CRITIC_THREAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic")
@@ -202,7 +202,7 @@ def _networks_apart(u: _Update) -> tuple | None:
     this one (fused Adam: :class:`~shepherd_core.learn.group_adam.GroupSteps`); (pg_loss, v_loss, entropy)
     of the last step."""
     steps = GroupSteps(u.optimizer, network_groups(u.agent))
-    critic = critic_worker().submit(_critic_epochs, u, steps)
+    critic = _critic_thread().submit(_critic_epochs, u, steps)
     actor = _actor_epochs(u, steps)
     v_loss = critic.result()
     return None if actor is None else (actor[0], v_loss, actor[1])
@@ -212,7 +212,7 @@ def _in_step(u: _Update) -> tuple | None:
     """The update with both networks' passes in each minibatch, then one clip and ``optimizer.step()``;
     with ``config.critic_thread`` the critic's pass runs in the worker thread beside the actor's."""
     config = u.config
-    pool = critic_worker() if config.critic_thread else None
+    pool = _critic_thread() if config.critic_thread else None
     last = None
     for perm in u.perms:
         rows, feats, frame = _epoch_rows(u, perm)
