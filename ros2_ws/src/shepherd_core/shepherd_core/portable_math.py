@@ -53,28 +53,27 @@ def _result(out: np.ndarray) -> np.ndarray | np.float64:
     return out[()] if out.ndim == 0 else out
 
 
-def cos(x: np.ndarray | float) -> np.ndarray | np.float64:
-    """cos of x (any shape) rad, elementwise."""
+def _unary(loop, x: np.ndarray | float) -> np.ndarray | np.float64:
+    """``loop`` (one of the kernels above) over x (any shape) taken as float64, in x's shape."""
     x = np.asarray(x, dtype=np.float64)
     out = np.empty(x.shape)
-    _cos(_flat(x), out.reshape(-1))
+    loop(_flat(x), out.reshape(-1))
     return _result(out)
+
+
+def cos(x: np.ndarray | float) -> np.ndarray | np.float64:
+    """cos of x (any shape) rad, elementwise."""
+    return _unary(_cos, x)
 
 
 def sin(x: np.ndarray | float) -> np.ndarray | np.float64:
     """sin of x (any shape) rad, elementwise."""
-    x = np.asarray(x, dtype=np.float64)
-    out = np.empty(x.shape)
-    _sin(_flat(x), out.reshape(-1))
-    return _result(out)
+    return _unary(_sin, x)
 
 
 def arccos(x: np.ndarray | float) -> np.ndarray | np.float64:
     """arccos of x (any shape), rad in [0, pi] (NaN outside [-1, 1])."""
-    x = np.asarray(x, dtype=np.float64)
-    out = np.empty(x.shape)
-    _arccos(_flat(x), out.reshape(-1))
-    return _result(out)
+    return _unary(_arccos, x)
 
 
 def arctan2(y: np.ndarray | float, x: np.ndarray | float) -> np.ndarray | np.float64:
