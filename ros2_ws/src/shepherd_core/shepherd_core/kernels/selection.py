@@ -16,14 +16,14 @@ from shepherd_core.kernels.numeric import _less_nan_last
 
 
 @njit(cache=True, error_model="numpy")
-def _admit_rows(owner, ok, rad, want_mask, adm, has, best_r, chosen):
-    """Every target i with ok[i] (M,) is admissible for herder owner[i] (M,) int64, at radius rad[i]
-    (M,) from the goal: mark it and keep each herder's farthest (first on equal radius, as
+def _admit_rows(owner, rad, want_mask, adm, has, best_r, chosen):
+    """Every target i with owner[i] >= 0 (M,) int64 is admissible for herder owner[i] (-1: for none), at
+    radius rad[i] (M,) from the goal: mark it and keep each herder's farthest (first on equal radius, as
     np.argmax). One call per episode: the loop body inline, as a call per target costs more than
     the selection's distance passes together (numba's calls with array arguments)."""
-    for i in range(ok.shape[0]):
-        if ok[i]:
-            j = owner[i]
+    for i in range(owner.shape[0]):
+        j = owner[i]
+        if j >= 0:
             if want_mask:
                 adm[j, i] = True
             has[j] = True
@@ -94,16 +94,17 @@ def _select_unlimited(h, t, act, goal_radius, chosen, has, adm, best_r):
         na += 1
     if na == 0:
         return
-    # branch-free over targets (LLVM vectorises the square roots), then the admissions in order
+    # branch-free over targets (LLVM vectorises the square roots; k1 -1: admissible for none), then the
+    # admissions in order
     rad = np.empty(m)
-    ok = np.empty(m, dtype=np.bool_)
     for i in range(m):
         r = math.sqrt(tx[i] * tx[i] + ty[i] * ty[i])
         s1 = math.sqrt(m1[i])
         s2 = math.sqrt(m2[i]) if na >= 2 else np.inf
         rad[i] = r
-        ok[i] = (r > goal_radius) & ((na < 2) | ((s1 == s1) & (s1 < s2)))
-    _admit_rows(k1, ok, rad, want_mask, adm, has, best_r, chosen)
+        ok = (r > goal_radius) & ((na < 2) | ((s1 == s1) & (s1 < s2)))
+        k1[i] = k1[i] if ok else -1
+    _admit_rows(k1, rad, want_mask, adm, has, best_r, chosen)
 
 
 @njit(cache=True, error_model="numpy")
@@ -139,14 +140,12 @@ def _select_episode(h, t, act, sensing, chosen, has, adm):
     for i in range(m):
         rad[i] = math.sqrt(t[i, 0] * t[i, 0] + t[i, 1] * t[i, 1])
     owner = np.empty(m, dtype=np.int64)
-    ok = np.empty(m, dtype=np.bool_)
     for j in range(n):
         if not act[j]:
             continue
         for i in range(m):
-            owner[i] = j
             dji = d[j, i]
-            ok[i] = False
+            owner[i] = -1
             if not (rad[i] > goal_radius and dji <= sensing_radius):
                 continue
             comp = np.inf
@@ -158,8 +157,8 @@ def _select_episode(h, t, act, sensing, chosen, has, adm):
                         break
                     if v < comp:
                         comp = v
-            ok[i] = dji < comp
-        _admit_rows(owner, ok, rad, want_mask, adm, has, best_r, chosen)
+            owner[i] = j if dji < comp else -1
+        _admit_rows(owner, rad, want_mask, adm, has, best_r, chosen)
 
 
 @njit(cache=True, error_model="numpy")
