@@ -4,7 +4,9 @@ Runs the evaluator's own chunk (10H-100T C=3, the committed policy, 128 slots, s
 ``--step``, keeps the arguments of that step's kernels.observe, kernels.step_measure and
 policy_kernel.policy_actions_into, then times each call alone (median of 7 x 200 calls) and
 kernels.select_targets on the observation's state. Prints us per episode (per row for the
-policy). Run it once per tree, the old one through PYTHONPATH, alternating:
+policy), and kernels.step of the trainer's env (the quick preset's 256 1H-1T episodes of
+DrivingBatch, seed 0, after 50 steps of seeded random commands). Run it once per tree, the old one
+through PYTHONPATH, alternating:
 
   python experiments/speed/kernel_calls.py
   PYTHONPATH=/tmp/old/ros2_ws/src/shepherd_core:$PYTHONPATH python experiments/speed/kernel_calls.py
@@ -21,8 +23,12 @@ import numpy as np
 
 import shepherd_core
 from shepherd_core import kernels
+from shepherd_core import dynamics
 from shepherd_core.controllers import policy_kernel
+from shepherd_core.driving_env import DrivingBatch
 from shepherd_core.evaluation import evaluate
+from shepherd_core.learn.ppo import load_training
+from shepherd_core.params import load_params
 
 CAPTURED = {"observe": (kernels, "observe"), "step_measure": (kernels, "step_measure")}
 CAPTURED["policy"] = (policy_kernel, "policy_actions_into")
@@ -63,6 +69,29 @@ def capture(step: int) -> dict[str, tuple]:
     return got
 
 
+def driving_step_args(envs: int = 256) -> tuple:
+    """The arguments of kernels.step in DrivingBatch.step for ``envs`` 1H-1T training episodes after 50 steps."""
+    params = load_params()
+    batch = DrivingBatch(envs, params, load_training(), np.random.default_rng(0))
+    batch.reset()
+    commands = np.random.default_rng(1).uniform(-1.0, 1.0, (envs, 2)) * params.herder_speed
+    for _ in range(50):
+        batch.step(commands)
+    got: list[tuple] = []
+    original = dynamics.kernels.step
+
+    def wrapped(*args: Any) -> Any:
+        got.append(copy.deepcopy(args))
+        return original(*args)
+
+    dynamics.kernels.step = wrapped
+    try:
+        batch.step(commands)
+    finally:
+        dynamics.kernels.step = original
+    return got[0]
+
+
 def median_us(fn: Callable, args: tuple, calls: int = 200) -> float:
     fn(*args)
     times = []
@@ -87,6 +116,8 @@ def main() -> None:
     print(f"select_targets {median_us(kernels.select_targets, select) / episodes:.2f} us an episode")
     print(f"step_measure {median_us(kernels.step_measure, step) / episodes:.2f} us an episode")
     print(f"policy_actions_into {median_us(policy_kernel.policy_actions_into, pol) / rows:.3f} us a row")
+    driving = driving_step_args()
+    print(f"step (1H-1T training env) {median_us(kernels.step, driving) / driving[0].shape[0]:.2f} us an episode")
 
 
 if __name__ == "__main__":

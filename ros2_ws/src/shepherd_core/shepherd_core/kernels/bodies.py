@@ -34,7 +34,7 @@ from shepherd_core.kernels.records import Shape
 _SWEEP_PAD = 1.0 + 1e-12
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def inflated(shape, radius):
     """The rounded rectangle ``shape`` inflated by ``radius`` a.u. (same half sides, corner radius +
     radius): what a body of that radius's centre must stay outside of. radius 0: ``shape`` itself."""

@@ -25,7 +25,7 @@ from shepherd_core.kernels.target_law import target_drift
 from shepherd_core.kernels.unicycle import _drive_soa
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _wall_soa(x, y, half_width):
     """Clip points (x (K,), y (K,)) in place to the square [-half_width, half_width]^2: the arena's walls."""
     for i in range(x.shape[0]):
@@ -33,7 +33,7 @@ def _wall_soa(x, y, half_width):
         y[i] = _clip(y[i], half_width)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _step_episode(
     h, t, u, cen, oc, os, noise, motion, force, shape, out_h, out_t, flag_h, flag_t, work, pose, tpose, bodies
 ):

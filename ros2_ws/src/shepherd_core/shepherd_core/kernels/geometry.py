@@ -157,7 +157,7 @@ def _near_mask(x, y, cen, oc, os, shape, reach, near):
     return count
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _force_soa(x, y, cen, oc, os, shape, force, fx, fy):
     """fx, fy (P,) = obstacle_force at points (x, y) (P,): 0.0 + sum over obstacles in order.
 
@@ -181,7 +181,7 @@ def _force_soa(x, y, cen, oc, os, shape, force, fx, fy):
         fy[i] = sy
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _project_soa(x, y, cen, oc, os, shape, flag):
     """project_outside in place on points (x, y) (P,); flag (P,) bool: inside some obstacle (sd < 0,
     computed only for the points :func:`_near_mask` 0 leaves). Returns whether any point was inside

@@ -41,7 +41,7 @@ def _gain(d2, lam):
     return g if ok else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _repulsion_all(h, tx, ty, lam, ax, ay):
     """ax, ay (M,) += sum_j gain * (T - H_j) over every herder j in order (numpy's sequential sum).
 
@@ -113,7 +113,7 @@ def _repulsion_grid(h, tx, ty, lam, ax, ay):
         ay[order[k]] = say[k]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def herder_repulsion(h, tx, ty, lam, ax, ay):
     """ax, ay (M,) = the herder repulsion sums at the targets tx, ty (M,) a.u. of the herders h (N, 2),
     lambda ``lam`` a.u.: :func:`_repulsion_grid` for large swarms with finite positions, else
@@ -128,7 +128,7 @@ def herder_repulsion(h, tx, ty, lam, ax, ay):
         _repulsion_all(h, tx, ty, lam, ax, ay)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def target_drift(h, tx, ty, cen, oc, os, lam, shape_t, force, bodies, ax, ay, fx, fy, cx, cy):
     """Into ax, ay (M,) the herder repulsion sums at targets tx, ty (M,) a.u. (numpy's sequential
     sum over the herders h (N, 2), 0.0 + ...; a coincident herder adds nothing) and into fx, fy
