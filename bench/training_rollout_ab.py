@@ -1,5 +1,5 @@
-"""PPO updates of the fast preset (``scripts/train --preset fast``) by rollout path, torch threads and critic thread,
-alternating.
+"""PPO updates of the fast preset (``scripts/train --preset fast``; ``--preset quick``: that one) by rollout path,
+torch threads and critic thread, alternating.
 
 Variants: ``--rollout torch`` (the torch modules' forward and torch's noise) and ``--rollout kernel`` (the
 inference kernel's forward, numpy's noise), each with ``--torch-threads`` 1 and 2 (the torch threads serve the
@@ -8,7 +8,7 @@ thread) and the critic in the trainer's thread, and each with 1 torch thread and
 critic's minibatch passes in a second thread: the same bits), and the kernel rollout with both (four threads on
 a 2-core machine). Each round runs every
 variant once, in an order that rotates from round to round: the trainer itself
-(``shepherd_core.learn.ppo.train`` on ``preset("fast")``, the packaged YAMLs) for 1 + ``--updates`` updates in a
+(``shepherd_core.learn.ppo.train`` on ``preset(PRESET)``, the packaged YAMLs) for 1 + ``--updates`` updates in a
 temporary run directory. Two timestamps per update, taken where the trainer calls ``gae`` (the rollout is done)
 and ``Logger.flush`` (the update is done), split each update into its rollout (env steps, forward passes,
 buffers: from the previous flush to gae) and its update (GAE, the epochs of minibatches, the progress row: gae
@@ -18,7 +18,8 @@ not counted; a run's figure is the median over its counted updates, a variant's 
 no checkpoint is saved before the last update's flush.
 
 Usage (repository root, after source scripts/env.sh):
-  nice -n 19 python bench/training_rollout_ab.py [--updates 4] [--rounds 3] [--out runs/training_rollout_ab]
+  nice -n 19 python bench/training_rollout_ab.py [--preset fast] [--updates 4] [--rounds 3]
+      [--out runs/training_rollout_ab]
 Writes OUT.md and OUT.json.
 """
 
@@ -101,10 +102,12 @@ class Marks:
         return rows
 
 
-def run_variant(rollout: str, threads: int, critic: bool, updates: int, run_dir: Path) -> list[dict[str, float]]:
-    """The counted updates of one fast-preset run with ``rollout``, ``threads`` torch threads and ``critic``
+def run_variant(
+    rollout: str, threads: int, critic: bool, updates: int, run_dir: Path, name: str = "fast"
+) -> list[dict[str, float]]:
+    """The counted updates of one run of preset ``name`` with ``rollout``, ``threads`` torch threads and ``critic``
     (the critic thread)."""
-    config = preset("fast")
+    config = preset(name)
     config = dataclasses.replace(
         config,
         rollout=rollout,
@@ -158,14 +161,16 @@ def summarize(runs: list[dict[str, Any]], steps: int) -> dict[str, dict[str, Any
 
 def markdown(res: dict[str, dict[str, Any]], info: dict[str, Any], machine: dict[str, Any], command: str) -> list[str]:
     lines = [
-        "# PPO updates of the fast preset: rollout torch vs kernel, torch threads 1 vs 2, the critic thread",
+        f"# PPO updates of the {info['preset']} preset: rollout torch vs kernel, torch threads 1 vs 2, "
+        "the critic thread",
         "",
         f"- command: `{command}`",
         f"- machine: {machine['cpu']}, {machine['cpu_count']} cores ({machine['usable_cores']} usable), load at "
         f"start {machine['load_avg_at_start'][0]:.2f}, nice {machine['nice']}; torch {machine['torch']}, "
         f"numba {machine['numba']}",
-        f"- preset fast: {info['num_envs']} envs x {info['num_steps']} steps = {info['batch_size']} env steps per "
-        f"update, {info['update_epochs']} epochs x {info['num_minibatches']} minibatches of {info['minibatch_size']}",
+        f"- preset {info['preset']}: {info['num_envs']} envs x {info['num_steps']} steps = {info['batch_size']} "
+        f"env steps per update, {info['update_epochs']} epochs x {info['num_minibatches']} minibatches of "
+        f"{info['minibatch_size']}",
         f"- {info['rounds']} rounds, each variant once per round (rotating order), {info['updates']} counted updates "
         "per run after a warm-up update; medians over the rounds of each run's median",
         "",
@@ -198,6 +203,7 @@ def markdown(res: dict[str, dict[str, Any]], info: dict[str, Any], machine: dict
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--preset", choices=("fast", "quick"), default="fast", help="the preset timed (default fast)")
     parser.add_argument("--updates", type=int, default=4, help="updates counted per run after the warm-up update")
     parser.add_argument("--rounds", type=int, default=3, help="rounds of every variant")
     parser.add_argument("--threads", type=int, nargs="+", default=[1, 2], help="torch threads to measure (default 1 2)")
@@ -217,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         for rollout, threads, critic in order:
             with tempfile.TemporaryDirectory() as tmp:
                 t0 = time.perf_counter()
-                updates = run_variant(rollout, threads, critic, args.updates, Path(tmp))
+                updates = run_variant(rollout, threads, critic, args.updates, Path(tmp), args.preset)
                 print(
                     f"round {r + 1}: {variant_name(rollout, threads, critic)}: "
                     + ", ".join(f"{u['total_s'] * 1e3:.0f}" for u in updates)
@@ -227,10 +233,14 @@ def main(argv: list[str] | None = None) -> int:
             runs.append(
                 {"round": r, "rollout": rollout, "threads": threads, "critic_thread": critic, "updates": updates}
             )
-    config = preset("fast")
+    config = preset(args.preset)
     info = dataclasses.asdict(config)
     info.update(
-        batch_size=config.batch_size, minibatch_size=config.minibatch_size, rounds=args.rounds, updates=args.updates
+        preset=args.preset,
+        batch_size=config.batch_size,
+        minibatch_size=config.minibatch_size,
+        rounds=args.rounds,
+        updates=args.updates,
     )
     res = summarize(runs, config.batch_size)
     record = {

@@ -1,4 +1,5 @@
-"""PPO updates of the fast preset, an old source tree against this one, alternating in the same run.
+"""PPO updates of the fast preset (``--preset quick``: that one), an old source tree against this one, alternating in
+the same run.
 
 Each round runs ``bench/training_rollout_ab.py --threads 1 --rounds 1`` (this checkout's bench script) once
 with the old tree's core first on PYTHONPATH and once with this checkout's, in an order that alternates
@@ -8,7 +9,8 @@ per update (rollout and update). Both trees must give the same trajectories for 
 ratio alone (tests/test_ppo.py and the commit messages say which changes keep the bits).
 
 Usage (repository root, after source scripts/env.sh; OLD a checkout, e.g. git worktree add --detach OLD REV):
-  nice -n 19 python bench/training_tree_ab.py --old-tree OLD [--rounds 4] [--updates 4] [--out runs/training_tree_ab]
+  nice -n 19 python bench/training_tree_ab.py --old-tree OLD [--preset fast] [--rounds 4] [--updates 4]
+      [--out runs/training_tree_ab]
 Writes OUT.md and OUT.json.
 """
 
@@ -38,12 +40,21 @@ def git_rev(tree: Path) -> str:
     return out.stdout.strip() or "unknown"
 
 
-def run_once(tree: Path, updates: int) -> dict[str, float]:
+def run_once(tree: Path, updates: int, name: str = "fast") -> dict[str, float]:
     """One run of the rollout bench with ``tree``'s core: median total ms per update of each rollout."""
     env = dict(os.environ, PYTHONPATH=f"{tree / CORE}{os.pathsep}{os.environ.get('PYTHONPATH', '')}")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "ab"
-        cmd = [sys.executable, str(ROOT / "bench/training_rollout_ab.py"), "--threads", "1", "--rounds", "1"]
+        cmd = [
+            sys.executable,
+            str(ROOT / "bench/training_rollout_ab.py"),
+            "--preset",
+            name,
+            "--threads",
+            "1",
+            "--rounds",
+            "1",
+        ]
         subprocess.run([*cmd, "--updates", str(updates), "--out", str(out)], env=env, check=True, capture_output=True)
         res = json.loads(out.with_suffix(".json").read_text())["result"]
     return {v["rollout"]: v["median"]["total_s"] * 1e3 for v in res.values()}
@@ -52,7 +63,7 @@ def run_once(tree: Path, updates: int) -> dict[str, float]:
 def markdown(rec: dict[str, Any]) -> list[str]:
     m = rec["machine"]
     lines = [
-        "# PPO updates of the fast preset: an old tree against this one",
+        f"# PPO updates of the {rec['preset']} preset: an old tree against this one",
         "",
         f"- command: `{rec['command']}`",
         f"- machine: {m['cpu']}, {m['cpu_count']} cores, load at start {m['load_avg_at_start'][0]:.2f}; 1 torch thread",
@@ -76,6 +87,7 @@ def markdown(rec: dict[str, Any]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--old-tree", type=Path, required=True, help="a checkout of the old revision")
+    parser.add_argument("--preset", choices=("fast", "quick"), default="fast", help="the preset timed (default fast)")
     parser.add_argument("--rounds", type=int, default=4)
     parser.add_argument("--updates", type=int, default=4, help="counted updates per run after the warm-up update")
     parser.add_argument("--out", type=Path, default=Path("runs/training_tree_ab"), help="writes OUT.md, OUT.json")
@@ -89,7 +101,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in range(args.rounds):
         order = [("old", args.old_tree), ("new", ROOT)]
         for name, tree in order if r % 2 == 0 else order[::-1]:
-            runs[name].append(run_once(tree, args.updates))
+            runs[name].append(run_once(tree, args.updates, args.preset))
             print(f"round {r + 1}: {name}: {runs[name][-1]}", file=sys.stderr)
     rollouts = {}
     for rollout in runs["new"][0]:
@@ -106,6 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": machine,
         "old_rev": git_rev(args.old_tree),
         "new_rev": git_rev(ROOT),
+        "preset": args.preset,
         "rounds": args.rounds,
         "updates": args.updates,
         "rollouts": rollouts,

@@ -100,3 +100,22 @@ def test_network_outputs_without_rotate_are_the_mlps():
     obs = np.asarray([[3.0, -4.0, 0, 0, 0, 0]])
     for rotate in (False, True):  # a linear stage is not rotated either way; no clip, no scale
         assert policy_kernel.run_outputs(net, obs, rotate).tolist() == [[3.0, -8.0]]
+
+
+def test_values_behind_the_rollout_are_the_bits_of_one_call_per_step():
+    from concurrent.futures import ThreadPoolExecutor
+
+    from shepherd_core.learn.rollout_kernel import ValuesBehind
+
+    agent, obs = random_agent("frame")
+    nets = KernelNetworks(agent)
+    steps, envs = 13, 77  # 13 steps in chunks of 5: two chunks in the worker, the last 3 steps at finish
+    rollout = obs[: steps * envs].reshape(steps, envs, -1).clone()
+    values = torch.full((steps, envs), float("nan"))
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        behind = ValuesBehind(nets, rollout, values, pool, chunk=5)
+        for t in range(steps):
+            behind.stepped(t)
+        behind.finish()
+    want = torch.stack([nets.value(rollout[t]) for t in range(steps)])
+    assert torch.equal(values, want)

@@ -45,7 +45,7 @@ def timed_updates(work: U._Update, count: int) -> tuple[dict[str, float], float]
     """``count`` runs of ``_in_step(work)`` (fresh shuffles each) with its pieces timed: (seconds per piece,
     seconds per update)."""
     totals = dict.fromkeys(PIECES, 0.0)
-    pool, flat, opt = U._critic_thread(), work.flat, work.optimizer
+    pool, flat, opt = U.critic_thread(), work.flat, work.optimizer
     patches = [
         (U, "_epoch_rows", "gather"),
         (U, "_actor_pass", "actor pass"),

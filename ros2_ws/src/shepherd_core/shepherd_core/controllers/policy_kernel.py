@@ -284,7 +284,7 @@ def _disc_unit(ax, ay):
     return ax, ay
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def network_outputs(obs, weights, biases, dims, stage, feature_map, consts, rotate):
     """The network's raw outputs (K, dims[-1]) float32 of obs (K, 6) (FRAME_HEADING: (K, 8)) float32: the last
     layer's units, neither clipped nor scaled (``consts[3]`` is not used).

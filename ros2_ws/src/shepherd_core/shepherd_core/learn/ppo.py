@@ -27,8 +27,8 @@ from shepherd_core.fleet_env import FleetBatch
 from shepherd_core.learn.advantages import explained_variance, gae, step_and_bootstrap
 from shepherd_core.learn.networks import ActorCritic
 from shepherd_core.learn.ppo_config import POLISH_DIR, PRESETS, ROLLOUTS, PPOConfig, polish_config, preset
-from shepherd_core.learn.rollout_kernel import KernelNetworks, noise_generator
-from shepherd_core.learn.update import RolloutBatch, agent_optimizer, ppo_update
+from shepherd_core.learn.rollout_kernel import KernelNetworks, ValuesBehind, noise_generator
+from shepherd_core.learn.update import RolloutBatch, agent_optimizer, critic_thread, ppo_update
 from shepherd_core.learn.progress import RECENT_EPISODES, Progress
 from shepherd_core.learn.run_files import (
     TRAIN_SCRIPT,
@@ -156,6 +156,8 @@ def train(
         # rollout kernel: this update's weights, packed once for its steps, the bootstraps and GAE's last value
         kernel = KernelNetworks(agent) if config.rollout == "kernel" else None
         value = agent.value if kernel is None else kernel.value
+        # the kernel rollout's V(s_t): in the critic's thread, a few steps behind (the same bits)
+        behind = None if kernel is None else ValuesBehind(kernel, obs_buf, val_buf, critic_thread())
         for t in range(T):
             obs_buf[t] = next_obs
             acting_buf[t] = torch.as_tensor(envs.acting)
@@ -166,7 +168,7 @@ def train(
                 else:
                     noise = torch.from_numpy(noise_rng.standard_normal((B, 2), dtype=np.float32))
                     action, logp_buf[t] = agent.perturb(kernel.mean(next_obs), noise)
-                    val_buf[t] = kernel.value(next_obs)
+                    behind.stepped(t)
             act_buf[t] = action
             reward, train_reward, terminated, truncated = step_and_bootstrap(
                 envs, agent.to_env_action(action, envs.command_limit).numpy().astype(float), value, config.gamma
@@ -187,6 +189,8 @@ def train(
                 envs.reset(idx)
             next_obs = torch.as_tensor(envs.observations(), dtype=torch.float32)
         global_step += T * B
+        if behind is not None:
+            behind.finish()
 
         with torch.no_grad():
             adv, returns = gae(rew_buf, val_buf, done_buf, value(next_obs), config.gamma, config.gae_lambda)

@@ -69,6 +69,15 @@ class PPOConfig:
     # beside the actor's, else its forward and backward of each minibatch beside the actor's. The same
     # bits, the update on two cores.
     critic_thread: bool = False
+    # The critic's epochs over each rollout (0: update_epochs). Only with the critic's steps apart from the
+    # actor's (fused Adam and the critic thread): the critic's extra epochs then run in its thread while the
+    # actor's epochs run in the trainer's.
+    critic_epochs: int = 0
+
+    @property
+    def value_epochs(self) -> int:
+        """The critic's epochs per update."""
+        return self.critic_epochs if self.critic_epochs > 0 else self.update_epochs
 
     @property
     def batch_size(self) -> int:

@@ -8,12 +8,16 @@ v_H (no clip, no action scale) and the value (K,), float32 tensors, equal to tor
 after the optimizer's steps, and the rollout's steps share it.
 
 :func:`noise_generator` is the numpy generator the rollout draws the actions' standard normal noise from.
+:class:`ValuesBehind` computes the rollout's values V(s_t) in a worker thread a few steps behind the rollout:
+a row's value does not depend on the rows computed with it, so they are the bits of one call per step.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import torch
+
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from shepherd_core.controllers.policy_kernel import NetworkWeights, network_outputs, stage_weights
 from shepherd_core.learn.networks import ActorCritic, FrameActor
@@ -58,3 +62,35 @@ class KernelNetworks:
     def value(self, obs: torch.Tensor) -> torch.Tensor:
         """The value (K,) of obs (K, 6) (or (K, 8)), as ``agent.value(obs)``."""
         return torch.from_numpy(_outputs(self.critic, obs, False)[:, 0])
+
+
+class ValuesBehind:
+    """The rollout's values V(s_t) (T, B) of its observations (T, B, D), ``chunk`` steps at a time in ``pool``'s
+    thread while the rollout goes on (the kernel releases the GIL), the last steps in the caller's at
+    :meth:`finish`. The rollout writes ``obs[t]`` before calling :meth:`stepped` (t) and reads ``values`` only
+    after :meth:`finish`; the worker reads rows the rollout no longer writes and writes rows it does not read."""
+
+    def __init__(
+        self, nets: KernelNetworks, obs: torch.Tensor, values: torch.Tensor, pool: ThreadPoolExecutor, chunk: int = 8
+    ) -> None:
+        self.nets, self.obs, self.values, self.pool, self.chunk = nets, obs, values, pool, chunk
+        self.done = 0  # steps submitted
+        self.jobs: list[Future] = []
+
+    def _fill(self, start: int, stop: int) -> None:
+        rows = self.obs[start:stop]
+        self.values[start:stop] = self.nets.value(rows.reshape(-1, rows.shape[-1])).reshape(rows.shape[:2])
+
+    def stepped(self, t: int) -> None:
+        """Step ``t``'s observation is in ``obs[t]``: submit the chunk it completes."""
+        if t + 1 - self.done >= self.chunk:
+            self.jobs.append(self.pool.submit(self._fill, self.done, t + 1))
+            self.done = t + 1
+
+    def finish(self) -> None:
+        """The values of the steps not yet submitted, here, then wait for the worker's (its errors raise)."""
+        self._fill(self.done, len(self.obs))
+        self.done = len(self.obs)
+        for job in self.jobs:
+            job.result()
+        self.jobs.clear()

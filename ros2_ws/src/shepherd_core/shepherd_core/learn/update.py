@@ -75,9 +75,9 @@ def agent_optimizer(
 _CRITIC_THREAD: ThreadPoolExecutor | None = None
 
 
-def _critic_thread() -> ThreadPoolExecutor:
-    """The process's one worker thread for the critic's passes, made on first use and kept (a thread made
-    per update costs the rollout after it)."""
+def critic_thread() -> ThreadPoolExecutor:
+    """The process's one worker thread for the critic's work (its passes, the kernel rollout's values), made on
+    first use and kept (a thread made per update costs the rollout after it)."""
     global _CRITIC_THREAD
     if _CRITIC_THREAD is None:
         _CRITIC_THREAD = ThreadPoolExecutor(max_workers=1, thread_name_prefix="critic")
@@ -174,7 +174,7 @@ def _actor_epochs(u: _Update, steps: GroupSteps) -> tuple[torch.Tensor, torch.Te
     """Every epoch's minibatch steps of the actor alone (group 0: its gradients, clip and Adam step); returns
     the last step's policy loss and entropy (None: no step)."""
     last = None
-    for perm in u.perms:
+    for perm in u.perms[: u.config.update_epochs]:
         rows, feats, frame = _epoch_rows(u, perm)
         for _, pi in _minibatches(u.config, rows.acting):
             u.flat.zero_grad(ACTOR)
@@ -187,7 +187,7 @@ def _actor_epochs(u: _Update, steps: GroupSteps) -> tuple[torch.Tensor, torch.Te
 def _critic_epochs(u: _Update, steps: GroupSteps) -> torch.Tensor | None:
     """Every epoch's minibatch steps of the critic alone (group 1); returns the last value loss (None: no step)."""
     last = None
-    for perm in u.perms:
+    for perm in u.perms[: u.config.value_epochs]:
         feats, ret = u.encoded[0][perm], u.batch.ret[perm]
         for mb, _ in _minibatches(u.config, u.batch.acting[perm]):
             u.flat.zero_grad(CRITIC)
@@ -202,7 +202,7 @@ def _networks_apart(u: _Update) -> tuple | None:
     this one (fused Adam: :class:`~shepherd_core.learn.group_adam.GroupSteps`); (pg_loss, v_loss, entropy)
     of the last step."""
     steps = GroupSteps(u.optimizer, network_groups(u.agent))
-    critic = _critic_thread().submit(_critic_epochs, u, steps)
+    critic = critic_thread().submit(_critic_epochs, u, steps)
     actor = _actor_epochs(u, steps)
     v_loss = critic.result()
     return None if actor is None else (actor[0], v_loss, actor[1])
@@ -212,7 +212,7 @@ def _in_step(u: _Update) -> tuple | None:
     """The update with both networks' passes in each minibatch, then one clip and ``optimizer.step()``;
     with ``config.critic_thread`` the critic's pass runs in the worker thread beside the actor's."""
     config = u.config
-    pool = _critic_thread() if config.critic_thread else None
+    pool = critic_thread() if config.critic_thread else None
     last = None
     for perm in u.perms:
         rows, feats, frame = _epoch_rows(u, perm)
@@ -250,9 +250,12 @@ def ppo_update(
     stats = UpdateStats()
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
         encoded = agent.encode(batch.obs)
-    perms = [torch.randperm(config.batch_size) for _ in range(config.update_epochs)]
-    work = _Update(agent, optimizer, config, batch, encoded, perms, ent_coef, flat, stats)
     apart = config.critic_thread and bool(optimizer.param_groups[0].get("fused"))
+    if config.value_epochs != config.update_epochs and not apart:
+        raise ValueError("critic_epochs other than update_epochs needs fused Adam and the critic thread")
+    epochs = max(config.update_epochs, config.value_epochs)
+    perms = [torch.randperm(config.batch_size) for _ in range(epochs)]
+    work = _Update(agent, optimizer, config, batch, encoded, perms, ent_coef, flat, stats)
     last = _networks_apart(work) if apart else _in_step(work)
     flat.check()
     if last is not None:
