@@ -97,3 +97,56 @@ def _child_update(fused: bool) -> list[list[float]]:
     finally:
         torch.set_num_threads(threads)
     return [p.reshape(-1)[:4].tolist() for p in params]
+
+
+def _apart_update(**extra) -> tuple[ActorCritic, torch.optim.Optimizer]:
+    """Two small updates (fused Adam, the critic thread: the steps apart) of seed 0 with ``extra`` config fields."""
+    cfg = dataclasses.replace(preset("quick"), critic_thread=True, **SMALL, **extra)
+    agent = _agent(cfg)
+    flat, opt = agent_optimizer(agent, cfg.learning_rate, True)
+    g = torch.Generator().manual_seed(1)
+    n = cfg.batch_size
+    batch = RolloutBatch(
+        *(torch.randn(*s, generator=g) for s in ((n, 6), (n, 2), (n,), (n,), (n,))), torch.ones(n, dtype=torch.bool)
+    )
+    for _ in range(2):
+        ppo_update(agent, opt, cfg, batch, 0.01, flat)
+    return agent, opt
+
+
+def test_critic_epochs_step_the_critic_alone_more_often():
+    agent, opt = _apart_update(critic_epochs=3)
+    steps = {id(p): int(opt.state[p]["step"]) for p in agent.parameters()}
+    per_update = SMALL["num_minibatches"]
+    assert {steps[id(p)] for p in agent.critic.parameters()} == {2 * 3 * per_update}
+    assert {steps[id(p)] for p in agent.actor.parameters()} == {2 * SMALL["update_epochs"] * per_update}
+    # critic_epochs equal to update_epochs is the default's run
+    same, _ = _apart_update(critic_epochs=SMALL["update_epochs"])
+    default, _ = _apart_update()
+    assert all(torch.equal(a, b) for a, b in zip(same.parameters(), default.parameters()))
+
+
+def test_critic_epochs_need_the_steps_apart():
+    cfg = dataclasses.replace(preset("fast"), critic_epochs=6, **SMALL)
+    agent = _agent(cfg)
+    flat, opt = agent_optimizer(agent, cfg.learning_rate, False)
+    n = cfg.batch_size
+    batch = RolloutBatch(
+        torch.zeros(n, 6),
+        torch.zeros(n, 2),
+        torch.zeros(n),
+        torch.zeros(n),
+        torch.zeros(n),
+        torch.ones(n, dtype=torch.bool),
+    )
+    with pytest.raises(ValueError, match="critic_epochs"):
+        ppo_update(agent, opt, cfg, batch, 0.01, flat)
+
+
+def test_the_trainer_refuses_critic_epochs_without_the_steps_apart(tmp_path, capsys):
+    from shepherd_core.learn.ppo import main
+
+    assert main(["--preset", "fast", "--critic-epochs", "6", "--run-dir", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--critic-epochs 6 needs" in err[0]
+    assert not (tmp_path / "run").exists()
