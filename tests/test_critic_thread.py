@@ -24,7 +24,8 @@ def _agent(cfg: PPOConfig) -> ActorCritic:
 def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.Tensor], tuple]:
     """The parameters and the stats after two small updates of seed 0 on a seeded synthetic rollout
     (drawn as experiments/speed/update_profile.setup draws its own, which must also run on older trees)."""
-    cfg = dataclasses.replace(preset("quick"), critic_thread=critic_thread, **SMALL)
+    # fused: the steps apart, the critic's 3 epochs to the actor's 2 (the quick preset's extra critic epochs)
+    cfg = dataclasses.replace(preset("quick"), critic_thread=critic_thread, critic_epochs=3 if fused else 0, **SMALL)
     agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, fused)
     g = torch.Generator().manual_seed(1)
@@ -48,7 +49,7 @@ def test_critic_thread_gives_the_same_parameters_and_stats(idle, fused):
     assert all(torch.equal(a, b) for a, b in zip(params_one, params_two))
     assert stats_one == stats_two
     # the update moved the parameters (the comparison is not of two untouched networks)
-    fresh = _agent(dataclasses.replace(preset("quick"), **SMALL))
+    fresh = _agent(dataclasses.replace(preset("quick"), critic_epochs=0, **SMALL))
     assert not all(torch.equal(a, b) for a, b in zip(fresh.parameters(), params_one))
 
 
@@ -100,8 +101,9 @@ def _child_update(fused: bool) -> list[list[float]]:
 
 
 def _apart_update(**extra) -> tuple[ActorCritic, torch.optim.Optimizer]:
-    """Two small updates (fused Adam, the critic thread: the steps apart) of seed 0 with ``extra`` config fields."""
-    cfg = dataclasses.replace(preset("quick"), critic_thread=True, **SMALL, **extra)
+    """Two small updates (fused Adam, the critic thread: the steps apart) of seed 0 with ``extra`` config fields
+    (the critic's epochs the actor's unless ``extra`` sets them)."""
+    cfg = dataclasses.replace(preset("quick"), critic_thread=True, **SMALL, **(dict(critic_epochs=0) | extra))
     agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, True)
     g = torch.Generator().manual_seed(1)
@@ -127,7 +129,7 @@ def test_critic_epochs_step_the_critic_alone_more_often():
 
 
 def test_critic_epochs_need_the_steps_apart():
-    cfg = dataclasses.replace(preset("fast"), critic_epochs=6, **SMALL)
+    cfg = dataclasses.replace(preset("fast"), critic_epochs=6, **SMALL)  # the unfused Adam: one step for both
     agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, False)
     n = cfg.batch_size

@@ -1,7 +1,8 @@
 """torch's profiler over one PPO update of the quick preset: which ops take the update's time.
 
 The quick preset's agent and optimizer from seed 0 on a 32,768-row rollout (256 envs x 128 steps, 32
-minibatches of 1024: the same work on trees before and after the preset's 64-step rollouts), synthetic
+minibatches of 1024, the critic's epochs the actor's: the same work on trees before and after the preset's
+64-step rollouts and its critic epochs), synthetic
 and seeded,
 one warm-up update, then one update under ``torch.profiler`` (CPU, 1 torch thread). Prints the
 profiler's table by self CPU time (its overhead inflates short ops) and the wall time of the
@@ -32,6 +33,8 @@ def setup(idle: bool = False) -> tuple:
     torch.set_num_threads(1)
     torch.manual_seed(0)
     cfg = dataclasses.replace(preset("quick"), num_envs=256, num_steps=128, num_minibatches=32)
+    if hasattr(cfg, "critic_epochs"):  # the critic's epochs the actor's, as on trees before the field
+        cfg = dataclasses.replace(cfg, critic_epochs=0)
     agent = ActorCritic(load_params(), cfg.hidden_layers, cfg.hidden_units, cfg.obs_features)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, cfg.fused_adam)
     g = torch.Generator().manual_seed(1)

@@ -70,8 +70,8 @@ class PPOConfig:
     # bits, the update on two cores.
     critic_thread: bool = False
     # The critic's epochs over each rollout (0: update_epochs). Only with the critic's steps apart from the
-    # actor's (fused Adam and the critic thread): the critic's extra epochs then run in its thread while the
-    # actor's epochs run in the trainer's.
+    # actor's (fused Adam); with the critic thread its extra epochs run there while the actor's run in the
+    # trainer's thread.
     critic_epochs: int = 0
 
     @property
@@ -132,10 +132,12 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
 }
 # The fast preset at a lower cost per step and sample: the rollout through the inference kernel, fused
 # Adam, 64-step rollouts of the 256 envs (16 minibatches of 1024: twice the updates per sample at the
-# same cost per sample), 7e6 steps and a snapshot every 5 updates (the time-to-99 protocol reads the
-# snapshots). The 64-step rollouts reach 99% in fewer steps on seeds 1-4 than 128-step ones; 2 epochs
-# halve an update but stall below 99% on seeds 1 and 2 within 7e6 steps, 1 epoch at 55%
-# (experiments/training/quick_preset.md, experiments/training/README.md).
+# same cost per sample), 6 critic epochs to the actor's 4, 7e6 steps and a snapshot every 5 updates
+# (the time-to-99 protocol reads the snapshots). The 64-step rollouts reach 99% in fewer steps on
+# seeds 1-4 than 128-step ones; 2 epochs halve an update but stall below 99% on seeds 1 and 2 within
+# 7e6 steps, 1 epoch at 55%; the critic's 2 extra epochs, in its own thread beside the actor's,
+# reach 99% in 0.79x the steps on seeds 1-5 (mean) for ~7% more update time
+# (experiments/training/quick_preset.md, critic_epochs.md, experiments/training/README.md).
 PRESETS["quick"] = dict(
     PRESETS["fast"],
     num_steps=64,
@@ -143,6 +145,7 @@ PRESETS["quick"] = dict(
     total_steps=7_000_000,
     rollout="kernel",
     fused_adam=True,
+    critic_epochs=6,
     checkpoint_every=5,
 )
 

@@ -198,13 +198,13 @@ def _critic_epochs(u: _Update, steps: GroupSteps) -> torch.Tensor | None:
 
 
 def _networks_apart(u: _Update) -> tuple | None:
-    """The update with the critic's whole sequence of minibatch steps in the worker thread and the actor's in
-    this one (fused Adam: :class:`~shepherd_core.learn.group_adam.GroupSteps`); (pg_loss, v_loss, entropy)
-    of the last step."""
+    """The update with the actor's and the critic's sequences of minibatch steps apart (fused Adam:
+    :class:`~shepherd_core.learn.group_adam.GroupSteps`): with ``config.critic_thread`` the critic's in the
+    worker thread beside the actor's, else after it in this one; (pg_loss, v_loss, entropy) of the last step."""
     steps = GroupSteps(u.optimizer, network_groups(u.agent))
-    critic = critic_thread().submit(_critic_epochs, u, steps)
+    critic = critic_thread().submit(_critic_epochs, u, steps) if u.config.critic_thread else None
     actor = _actor_epochs(u, steps)
-    v_loss = critic.result()
+    v_loss = _critic_epochs(u, steps) if critic is None else critic.result()
     return None if actor is None else (actor[0], v_loss, actor[1])
 
 
@@ -243,16 +243,17 @@ def ppo_update(
 
     The actor and the critic share no parameter, and each has its own clip, so each minibatch's loss is
     backpropagated as its two terms, the actor's and the critic's, which give the gradients of their sum bit
-    for bit. With ``config.critic_thread`` the critic works in a second thread (torch's kernels release the
-    GIL): with a fused Adam the critic's whole sequence of minibatch steps (pass, clip, Adam step) runs there
-    while the actor's runs in this one, meeting once at the end; otherwise the critic's pass of each minibatch
-    runs there beside the actor's. Every way gives the same bits."""
+    for bit. With a fused Adam the two networks' sequences of minibatch steps (pass, clip, Adam step) run apart,
+    the critic's for ``config.value_epochs`` epochs; with ``config.critic_thread`` the critic's runs in a second
+    thread (torch's kernels release the GIL) while the actor's runs in this one, meeting once at the end. With
+    the unfused Adam (one step on the flat buffer) each minibatch steps both networks, the critic's pass in the
+    second thread with ``config.critic_thread``. Every way gives the same bits."""
     stats = UpdateStats()
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
         encoded = agent.encode(batch.obs)
-    apart = config.critic_thread and bool(optimizer.param_groups[0].get("fused"))
+    apart = bool(optimizer.param_groups[0].get("fused"))
     if config.value_epochs != config.update_epochs and not apart:
-        raise ValueError("critic_epochs other than update_epochs needs fused Adam and the critic thread")
+        raise ValueError("critic_epochs other than update_epochs needs the fused Adam (the networks' steps apart)")
     epochs = max(config.update_epochs, config.value_epochs)
     perms = [torch.randperm(config.batch_size) for _ in range(epochs)]
     work = _Update(agent, optimizer, config, batch, encoded, perms, ent_coef, flat, stats)
