@@ -136,7 +136,7 @@ PRESETS: dict[str, dict[str, Any]] = {  # neither has the polish phase (as measu
 # (the time-to-99 protocol reads the snapshots). The 64-step rollouts reach 99% in fewer steps on
 # seeds 1-4 than 128-step ones; 2 epochs halve an update but stall below 99% on seeds 1 and 2 within
 # 7e6 steps, 1 epoch at 55%; the critic's 2 extra epochs, in its own thread beside the actor's,
-# reach 99% in 0.79x the steps on seeds 1-5 (mean) for ~7% more update time
+# reach 99% in 0.79x the steps on seeds 1-5 (mean) for 7-18% more update time (two runs)
 # (experiments/training/quick_preset.md, critic_epochs.md, experiments/training/README.md).
 PRESETS["quick"] = dict(
     PRESETS["fast"],

@@ -14,10 +14,10 @@ a row's value does not depend on the rows computed with it, so they are the bits
 
 from __future__ import annotations
 
+from concurrent.futures import Future, ThreadPoolExecutor
+
 import numpy as np
 import torch
-
-from concurrent.futures import Future, ThreadPoolExecutor
 
 from shepherd_core.controllers.policy_kernel import NetworkWeights, network_outputs, stage_weights
 from shepherd_core.learn.networks import ActorCritic, FrameActor
@@ -89,7 +89,8 @@ class ValuesBehind:
 
     def finish(self) -> None:
         """The values of the steps not yet submitted, here, then wait for the worker's (its errors raise)."""
-        self._fill(self.done, len(self.obs))
+        if self.done < len(self.obs):
+            self._fill(self.done, len(self.obs))
         self.done = len(self.obs)
         for job in self.jobs:
             job.result()
