@@ -291,7 +291,7 @@ def build_parser(defaults: PPOConfig | None = None) -> argparse.ArgumentParser:
         default=None,
         help=(
             "start from a preset instead of the recipe (table2: the paper's Table II; fast: minutes to 99%%; "
-            "quick: fast with the kernel rollout and fused Adam); "
+            "quick: fast with the kernel rollout, fused Adam and 6 critic epochs); "
             "other flags override it"
         ),
     )
