@@ -129,3 +129,18 @@ def test_the_follower_picks_the_first_nearest_visible_target_outside_the_goal():
         count = outside_targets(t, 0, 25.0, ox, oy, oi)
         got = nearest_visible(ox, oy, oi, count, hx, hy, 6.0, limited, d)
         assert got == _nearest_reference(t[0], hx, hy, 25.0, 6.0, limited)
+
+
+def test_a_scalar_time_reaches_the_idle_kernel_as_the_warmed_writable_array(params, monkeypatch):
+    """A read-only times array (a broadcast of the scalar) would be another numba signature: compiled in the
+    herder node at its first idle command, a stall of the node, instead of loaded from the warmed cache."""
+    from shepherd_core import kernels
+
+    seen = []
+    real = kernels.follow_idle
+    monkeypatch.setattr(kernels, "follow_idle", lambda *args: (seen.append(args[3]), real(*args))[1])
+    herders, target = np.array([[[16.5, 0.0], [11.0, 0.5]]]), np.array([[[15.0, 0.0]]])
+    cmd = np.zeros_like(herders)
+    apply_idle_rule(cmd, herders, target, np.array([[False, True]]), 2.5, params, load_herding(idle_behavior="follow"))
+    (times,) = seen
+    assert times.flags.writeable and times.flags.c_contiguous and times.tolist() == [2.5]

@@ -128,7 +128,9 @@ def apply_idle_rule(
     """
     rule = registry.idle_rule_apply(herding.idle_behavior) if herding is not None else None
     herders, targets = as_points(herders), as_points(targets)
-    times = np.ascontiguousarray(np.broadcast_to(np.asarray(t, dtype=float), herders.shape[:1]))
+    # a copy: a broadcast view is read-only, and a read-only array is another numba signature (compiled in the
+    # herder node at its first idle command instead of loaded from the warmed cache)
+    times = np.array(np.broadcast_to(np.asarray(t, dtype=float), herders.shape[:1]))
     if memory is not None and seeing is not None:
         memory.see(herders, seeing, times, targets)
     if rule is None or not idle.any():
