@@ -21,6 +21,16 @@ def _agent(cfg: PPOConfig) -> ActorCritic:
     return ActorCritic(load_params(), cfg.hidden_layers, cfg.hidden_units, cfg.obs_features)
 
 
+def _rollout(n: int, idle: bool = False) -> RolloutBatch:
+    """A seeded synthetic rollout of ``n`` rows; ``idle``: every third row idle (a fleet's waiting herders)."""
+    g = torch.Generator().manual_seed(1)
+    acting = torch.ones(n, dtype=torch.bool)
+    if idle:
+        acting[::3] = False
+    batch = RolloutBatch(*(torch.randn(*s, generator=g) for s in ((n, 6), (n, 2), (n,), (n,), (n,))), acting)
+    return dataclasses.replace(batch, obs=batch.obs * 10, logp=batch.logp - 2)
+
+
 def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.Tensor], tuple]:
     """The parameters and the stats after two small updates of seed 0 on a seeded synthetic rollout
     (drawn as experiments/speed/update_profile.setup draws its own, which must also run on older trees)."""
@@ -28,13 +38,7 @@ def _updated(critic_thread: bool, idle: bool, fused: bool) -> tuple[list[torch.T
     cfg = dataclasses.replace(preset("quick"), critic_thread=critic_thread, critic_epochs=3 if fused else 0, **SMALL)
     agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, fused)
-    g = torch.Generator().manual_seed(1)
-    n = cfg.batch_size
-    acting = torch.ones(n, dtype=torch.bool)
-    if idle:
-        acting[::3] = False
-    batch = RolloutBatch(*(torch.randn(*s, generator=g) for s in ((n, 6), (n, 2), (n,), (n,), (n,))), acting)
-    batch = dataclasses.replace(batch, obs=batch.obs * 10, logp=batch.logp - 2)
+    batch = _rollout(cfg.batch_size, idle)
     stats = [ppo_update(agent, opt, cfg, batch, 0.01, flat) for _ in range(2)]
     return [p.detach().clone() for p in agent.parameters()], tuple(
         (s.pg_loss, s.v_loss, s.entropy, tuple(s.kls), tuple(s.clip_fracs)) for s in stats
@@ -106,11 +110,7 @@ def _apart_update(**extra) -> tuple[ActorCritic, torch.optim.Optimizer]:
     cfg = dataclasses.replace(preset("quick"), critic_thread=True, **SMALL, **(dict(critic_epochs=0) | extra))
     agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, True)
-    g = torch.Generator().manual_seed(1)
-    n = cfg.batch_size
-    batch = RolloutBatch(
-        *(torch.randn(*s, generator=g) for s in ((n, 6), (n, 2), (n,), (n,), (n,))), torch.ones(n, dtype=torch.bool)
-    )
+    batch = _rollout(cfg.batch_size)
     for _ in range(2):
         ppo_update(agent, opt, cfg, batch, 0.01, flat)
     return agent, opt
@@ -132,15 +132,7 @@ def test_critic_epochs_need_the_steps_apart():
     cfg = dataclasses.replace(preset("fast"), critic_epochs=6, **SMALL)  # the unfused Adam: one step for both
     agent = _agent(cfg)
     flat, opt = agent_optimizer(agent, cfg.learning_rate, False)
-    n = cfg.batch_size
-    batch = RolloutBatch(
-        torch.zeros(n, 6),
-        torch.zeros(n, 2),
-        torch.zeros(n),
-        torch.zeros(n),
-        torch.zeros(n),
-        torch.ones(n, dtype=torch.bool),
-    )
+    batch = _rollout(cfg.batch_size)
     with pytest.raises(ValueError, match="critic_epochs"):
         ppo_update(agent, opt, cfg, batch, 0.01, flat)
 

@@ -369,7 +369,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ParamsError(f"--obs-features {config.obs_features} needs unicycle herders (herder_model in --params)")
         if config.init_from and not args.resume:
             load_snapshot(Path(config.init_from))
-        if config.value_epochs != config.update_epochs and not config.fused_adam:
+        if config.epochs_problem(config.fused_adam):
             raise ParamsError(
                 f"--critic-epochs {config.critic_epochs} needs the critic's steps apart from the actor's: "
                 "--fused-adam true (the quick preset)"

@@ -79,6 +79,13 @@ class PPOConfig:
         """The critic's epochs per update."""
         return self.critic_epochs if self.critic_epochs > 0 else self.update_epochs
 
+    def epochs_problem(self, fused: bool) -> str | None:
+        """Why these epochs cannot train with an Adam that is ``fused`` or not (None: they can): the critic's own
+        epochs need the networks' steps apart, which only the fused Adam's per-layer steps allow."""
+        if self.value_epochs != self.update_epochs and not fused:
+            return f"critic_epochs {self.critic_epochs} needs the fused Adam (the networks' steps apart)"
+        return None
+
     @property
     def batch_size(self) -> int:
         return self.num_envs * self.num_steps

@@ -252,8 +252,9 @@ def ppo_update(
     with torch.no_grad():  # the networks' fixed feature step, once for the whole rollout
         encoded = agent.encode(batch.obs)
     apart = bool(optimizer.param_groups[0].get("fused"))
-    if config.value_epochs != config.update_epochs and not apart:
-        raise ValueError("critic_epochs other than update_epochs needs the fused Adam (the networks' steps apart)")
+    problem = config.epochs_problem(apart)
+    if problem:
+        raise ValueError(problem)
     epochs = max(config.update_epochs, config.value_epochs)
     perms = [torch.randperm(config.batch_size) for _ in range(epochs)]
     work = _Update(agent, optimizer, config, batch, encoded, perms, ent_coef, flat, stats)
